@@ -1,0 +1,31 @@
+# The two commands: `make demo` and `make test` do all set-up themselves.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+
+.PHONY: demo test bench conformance golden clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(BIN)/appear demo -o appear-demo
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+bench: $(STAMP)
+	@for b in benchmarks/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
+
+conformance: $(STAMP)
+	$(BIN)/python -m appear_cli.iccmax.conformance
+
+golden: $(STAMP)
+	$(BIN)/python -m tests.golden regenerate
+
+clean:
+	rm -rf $(VENV) appear-demo .pytest_cache

@@ -1,0 +1,31 @@
+"""The ``appear`` command line: a thin click layer over the library.
+
+Each module in :mod:`appear_cli.commands` defines its click commands and lists them in a
+module-level ``COMMANDS``; they are registered here in sorted module order. A command
+parses options, calls one library function, and prints.
+"""
+
+from __future__ import annotations
+
+import importlib
+import pkgutil
+
+import click
+
+from appear_cli import __version__, commands
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="appear")
+def main() -> None:
+    """Spectral and material-appearance reproduction through iccMAX colour management."""
+
+
+def _register() -> None:
+    for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
+        module = importlib.import_module(f"{commands.__name__}.{info.name}")
+        for command in getattr(module, "COMMANDS", ()):
+            main.add_command(command)
+
+
+_register()

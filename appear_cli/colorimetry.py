@@ -1,0 +1,326 @@
+"""Colorimetry on arrays, thin over colour-science.
+
+Conventions (``../shared/docs/GUIDE.md``):
+
+* Reflectance is in [0, 1], shape ``(..., n_bands)`` on a :class:`Grid`.
+* Tristimulus values come from ASTM E2022 weighting factors built from the 1 nm observer and
+  illuminant, trimmed to the grid with ASTM E308, applied as one matrix product
+  ``R @ W``. They are on the **Y = 100** scale (a perfect diffuser has Y = 100); divide by
+  100 for the Y = 1 scale used inside profiles.
+* CIELAB is relative to the perfect diffuser under the same illuminant and observer.
+
+Everything here is a pure function of its arguments; the weighting matrices are memoised
+by value (grid, illuminant values, observer), which is not observable state.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from appear_cli.errors import AppearError
+
+#: Observer keys accepted everywhere, mapped to colour-science's names.
+OBSERVERS = {
+    "2": "CIE 1931 2 Degree Standard Observer",
+    "10": "CIE 1964 10 Degree Standard Observer",
+}
+
+#: The evaluation illuminants of the seed (Article II) and GUIDE.md.
+EVALUATION_ILLUMINANTS = ("D50", "D65", "A", "F11", "LED-V1")
+
+#: Range on which ASTM E2022 weights are built (the 1 nm tables of colour-science).
+_ASTM_START, _ASTM_END = 360, 780
+
+
+@dataclass(frozen=True)
+class Grid:
+    """A wavelength grid ``start:stop:step`` in nm, both ends included."""
+
+    start: float
+    stop: float
+    step: float
+
+    def __post_init__(self):
+        if not (self.step > 0 and self.stop >= self.start):
+            raise AppearError(f"invalid wavelength grid {self.start}:{self.stop}:{self.step}")
+        n = (self.stop - self.start) / self.step
+        if abs(n - round(n)) > 1e-6:
+            raise AppearError(
+                f"wavelength grid {self.start}:{self.stop}:{self.step}: the step does not divide the range")
+
+    @classmethod
+    def parse(cls, text: str) -> "Grid":
+        """Parse ``"380:730:10"``."""
+        try:
+            start, stop, step = (float(p) for p in str(text).split(":"))
+        except ValueError:
+            raise AppearError(f"wavelength grid {text!r}: expected START:STOP:STEP in nm, e.g. 380:730:10")
+        return cls(_tidy(start), _tidy(stop), _tidy(step))
+
+    @classmethod
+    def from_wavelengths(cls, wavelengths) -> "Grid":
+        """The grid of evenly spaced ``wavelengths``; error if they are not evenly spaced."""
+        wl = np.asarray(wavelengths, dtype=float)
+        if wl.ndim != 1 or wl.size < 2:
+            raise AppearError("need at least two wavelengths to define a grid")
+        steps = np.diff(wl)
+        if not np.allclose(steps, steps[0], atol=1e-6) or steps[0] <= 0:
+            raise AppearError("wavelengths are not evenly spaced and increasing")
+        return cls(_tidy(wl[0]), _tidy(wl[-1]), _tidy(steps[0]))
+
+    @property
+    def n(self) -> int:
+        return int(round((self.stop - self.start) / self.step)) + 1
+
+    @property
+    def wavelengths(self) -> np.ndarray:
+        return self.start + self.step * np.arange(self.n, dtype=float)
+
+    def __str__(self) -> str:
+        return f"{_fmt(self.start)}:{_fmt(self.stop)}:{_fmt(self.step)}"
+
+
+DEFAULT_GRID = Grid(380, 730, 10)
+
+
+def _tidy(x: float):
+    x = float(x)
+    return int(x) if x.is_integer() else x
+
+
+def _fmt(x) -> str:
+    return str(_tidy(x))
+
+
+@dataclass(frozen=True, eq=False)
+class Illuminant:
+    """A relative spectral power distribution at 1 nm on 360-780 nm.
+
+    ``name`` is what the user gave (a CIE name or a file path); ``values`` the SPD.
+    """
+
+    name: str
+    values: np.ndarray  # shape (421,), 360..780 nm at 1 nm
+
+    @property
+    def key(self) -> str:
+        """A digest identifying the SPD by value (for memoisation and model files)."""
+        return hashlib.sha256(np.ascontiguousarray(self.values, dtype="<f8").tobytes()).hexdigest()[:16]
+
+
+def _canonical_illuminant_name(name: str) -> str:
+    n = name.strip().upper().replace(" ", "")
+    if n.startswith("F") and not n.startswith("FL") and n[1:].isdigit():
+        n = "FL" + n[1:]
+    if n.startswith("LED") and not n.startswith("LED-"):
+        n = "LED-" + n[3:]
+    return n
+
+
+def illuminant_names() -> list[str]:
+    """CIE illuminant names colour-science ships (D50, D65, A, C, E, FL1..FL12, LED-*, ...)."""
+    import colour
+
+    return sorted(colour.SDS_ILLUMINANTS)
+
+
+def get_illuminant(name_or_path: str | Illuminant) -> Illuminant:
+    """An :class:`Illuminant` by CIE name (``D50``, ``F11`` = ``FL11``, ``LED-V1``, ...) or SPD file.
+
+    An SPD file is CSV or whitespace text with two columns, wavelength (nm) and relative
+    power; it is interpolated (linear) to 1 nm and must cover 380-730 nm at least; it is
+    extended to 360-780 nm with its end values.
+    """
+    if isinstance(name_or_path, Illuminant):
+        return name_or_path
+    text = str(name_or_path)
+    path = Path(text)
+    if path.suffix.lower() in (".csv", ".txt", ".spd") or path.is_file():
+        return _illuminant_from_file(path)
+    return _illuminant_by_name(_canonical_illuminant_name(text), text)
+
+
+@functools.lru_cache(maxsize=64)
+def _illuminant_by_name(canonical: str, given: str) -> Illuminant:
+    import colour
+
+    table = {k.upper(): k for k in colour.SDS_ILLUMINANTS}
+    if canonical not in table:
+        raise AppearError(
+            f"unknown illuminant {given!r}; known: D50, D65, A, C, E, F1-F12, LED-B1..LED-V2, "
+            "or give an SPD file (wavelength, value)")
+    sd = colour.SDS_ILLUMINANTS[table[canonical]]
+    values = _to_1nm(np.asarray(sd.wavelengths, float), np.asarray(sd.values, float))
+    return Illuminant(name=given if given.upper() != canonical else table[canonical], values=values)
+
+
+def _illuminant_from_file(path: Path) -> Illuminant:
+    if not path.is_file():
+        raise AppearError("illuminant SPD file not found", where=str(path))
+    rows = []
+    for lineno, line in enumerate(path.read_text(encoding="utf-8", errors="replace").splitlines(), 1):
+        parts = [p for p in line.replace(",", " ").replace(";", " ").split()]
+        if not parts or parts[0].startswith("#"):
+            continue
+        try:
+            wl, v = float(parts[0]), float(parts[1])
+        except (ValueError, IndexError):
+            if not rows:  # header line
+                continue
+            raise AppearError("expected two numbers: wavelength and value", where=f"{path}:{lineno}")
+        if not np.isfinite(v) or v < 0:
+            raise AppearError(f"invalid spectral power {parts[1]!r}", where=f"{path}:{lineno}")
+        rows.append((wl, v))
+    if len(rows) < 2:
+        raise AppearError("no spectral data found", where=str(path))
+    arr = np.array(rows)
+    order = np.argsort(arr[:, 0])
+    wl, v = arr[order, 0], arr[order, 1]
+    if wl[0] > 380 or wl[-1] < 730:
+        raise AppearError(f"SPD covers {wl[0]:g}-{wl[-1]:g} nm; need at least 380-730 nm", where=str(path))
+    return Illuminant(name=str(path), values=_to_1nm(wl, v))
+
+
+def _to_1nm(wl: np.ndarray, v: np.ndarray) -> np.ndarray:
+    grid = np.arange(_ASTM_START, _ASTM_END + 1, dtype=float)
+    return np.interp(grid, wl, v)  # constant beyond the ends
+
+
+def observer_name(observer: str | int) -> str:
+    key = str(observer).strip().lower().replace("deg", "").replace("°", "").strip()
+    if key not in OBSERVERS:
+        raise AppearError(f"unknown observer {observer!r}; use 2 (CIE 1931) or 10 (CIE 1964)")
+    return key
+
+
+@functools.lru_cache(maxsize=32)
+def _cmfs_1nm(observer: str) -> np.ndarray:
+    import colour
+
+    cmfs = colour.MSDS_CMFS[OBSERVERS[observer]]
+    grid = np.arange(_ASTM_START, _ASTM_END + 1, dtype=float)
+    return np.stack([np.interp(grid, cmfs.wavelengths, cmfs.values[:, i]) for i in range(3)], axis=1)
+
+
+def weighting_matrix(grid: Grid = DEFAULT_GRID, illuminant: str | Illuminant = "D50",
+                     observer: str | int = "2") -> np.ndarray:
+    """ASTM E2022 / E308 tristimulus weighting factors ``W`` of shape ``(grid.n, 3)``.
+
+    ``reflectance @ W`` gives XYZ on the Y = 100 scale; ``W.sum(0)`` is the white point.
+    The grid must lie within 360-780 nm and its step be a whole number of nm.
+    """
+    ill = get_illuminant(illuminant)
+    obs = observer_name(observer)
+    W = _weighting_matrix_cached(grid, ill.key, obs, ill.values.tobytes())
+    return W.copy()
+
+
+@functools.lru_cache(maxsize=128)
+def _weighting_matrix_cached(grid: Grid, ill_key: str, observer: str, ill_bytes: bytes) -> np.ndarray:
+    """The weights of ASTM E308 as colour-science computes them, as a matrix.
+
+    For the intervals ASTM E308 covers (1, 5, 10, 20 nm) the matrix is the response of
+    colour-science's ``sd_to_XYZ(method="ASTM E308")`` to each unit spectrum (the practice
+    is linear in the reflectance: 1 and 5 nm integrate, 10 nm uses the E2022 weights, 20 nm
+    interpolates to 10 nm first), so ``R @ W`` equals that function to rounding. Other whole-nm
+    intervals use the E2022 weights for that interval trimmed with E308's end adjustment.
+    """
+    import colour
+    from colour.colorimetry import (adjust_tristimulus_weighting_factors_ASTME308,
+                                    tristimulus_weighting_factors_ASTME2022)
+
+    step = grid.step
+    if float(step) != int(step) or step < 1:
+        raise AppearError(f"grid {grid}: the ASTM weighting needs a whole-nm step")
+    if grid.start < _ASTM_START or grid.stop > _ASTM_END:
+        raise AppearError(f"grid {grid}: must lie within {_ASTM_START}-{_ASTM_END} nm")
+    step = int(step)
+    wl1 = np.arange(_ASTM_START, _ASTM_END + 1, dtype=float)
+    cmfs = colour.MultiSpectralDistributions(_cmfs_1nm(observer), wl1)
+    ill = colour.SpectralDistribution(np.frombuffer(ill_bytes, dtype=float), wl1)
+    if step in (1, 5, 10, 20):
+        eye = np.eye(grid.n)
+        wl = grid.wavelengths
+        W = np.array([colour.sd_to_XYZ(colour.SpectralDistribution(e, wl), cmfs, ill, method="ASTM E308")
+                      for e in eye])
+    else:
+        lo = grid.start - step * int((grid.start - _ASTM_START) // step)
+        hi = grid.stop + step * int((_ASTM_END - grid.stop) // step)
+        shape_r = colour.SpectralShape(lo, hi, step)
+        W = tristimulus_weighting_factors_ASTME2022(cmfs, ill, shape_r)
+        W = adjust_tristimulus_weighting_factors_ASTME308(
+            W, shape_r, colour.SpectralShape(grid.start, grid.stop, step))
+    W = np.asarray(W, dtype=float)
+    W.setflags(write=False)
+    return W
+
+
+def reflectance_to_xyz(reflectance, grid: Grid = DEFAULT_GRID, illuminant="D50", observer="2") -> np.ndarray:
+    """XYZ (Y = 100 scale) of reflectances ``(..., grid.n)``: one matrix product."""
+    R = np.asarray(reflectance, dtype=float)
+    if R.shape[-1] != grid.n:
+        raise AppearError(f"reflectance has {R.shape[-1]} bands, grid {grid} has {grid.n}")
+    return R @ weighting_matrix(grid, illuminant, observer)
+
+
+def white_xyz(illuminant="D50", observer="2", grid: Grid = DEFAULT_GRID) -> np.ndarray:
+    """XYZ of the perfect diffuser (Y = 100) under ``illuminant`` on ``grid``."""
+    return weighting_matrix(grid, illuminant, observer).sum(axis=0)
+
+
+def xyz_to_lab(xyz, white) -> np.ndarray:
+    """CIELAB of ``xyz`` relative to ``white`` (both on the same scale, any leading shape)."""
+    import colour
+
+    xyz = np.asarray(xyz, dtype=float)
+    white = np.asarray(white, dtype=float)
+    return colour.XYZ_to_Lab(xyz / white[..., 1:2], colour.XYZ_to_xy(white))
+
+
+def lab_to_xyz(lab, white) -> np.ndarray:
+    """Inverse of :func:`xyz_to_lab`: XYZ on the scale of ``white``."""
+    import colour
+
+    white = np.asarray(white, dtype=float)
+    return colour.Lab_to_XYZ(np.asarray(lab, float), colour.XYZ_to_xy(white)) * white[..., 1:2]
+
+
+_DELTA_E = {"de76": "CIE 1976", "deab": "CIE 1976", "de94": "CIE 1994", "de00": "CIE 2000"}
+
+
+def delta_e(lab1, lab2, method: str = "de00") -> np.ndarray:
+    """Colour difference of CIELAB arrays: ``de76``/``deab``, ``de94`` (graphic arts), ``de00``."""
+    import colour
+
+    if method not in _DELTA_E:
+        raise AppearError(f"unknown colour difference {method!r}; use one of {sorted(_DELTA_E)}")
+    return np.asarray(colour.delta_E(np.asarray(lab1, float), np.asarray(lab2, float), method=_DELTA_E[method]))
+
+
+def delta_e_xyz(xyz1, xyz2, white, method: str = "de00") -> np.ndarray:
+    """Colour difference of two XYZ arrays relative to ``white``."""
+    return delta_e(xyz_to_lab(xyz1, white), xyz_to_lab(xyz2, white), method)
+
+
+def xyz_to_srgb(xyz, white, clip: bool = True):
+    """Encoded sRGB in [0, 1] of ``xyz`` (scale of ``white``), Bradford-adapted from ``white`` to D65.
+
+    Returns ``(rgb, clipped_fraction)``; the fraction counts pixels with any channel
+    outside [0, 1] before clipping.
+    """
+    import colour
+
+    xyz = np.asarray(xyz, dtype=float)
+    white = np.asarray(white, dtype=float)
+    rgb = colour.XYZ_to_sRGB(xyz / white[..., 1:2], illuminant=colour.XYZ_to_xy(white),
+                             chromatic_adaptation_transform="Bradford")
+    out = (rgb < 0) | (rgb > 1)
+    frac = float(out.any(axis=-1).mean()) if rgb.size else 0.0
+    if clip:
+        rgb = np.clip(rgb, 0.0, 1.0)
+    return rgb, frac

@@ -1,0 +1,1 @@
+"""CLI command modules. Each defines click commands and a ``COMMANDS`` list."""

@@ -1,0 +1,60 @@
+"""Safe output files: written to a temporary file beside the target, renamed on success.
+
+No command leaves a partial output file behind, and no input is ever modified.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Iterator
+
+from appear_cli.errors import AppearError
+
+
+@contextlib.contextmanager
+def atomic_output(path: str | os.PathLike, inputs: tuple = ()) -> Iterator[Path]:
+    """Yield a temporary path next to ``path``; rename it onto ``path`` only on success.
+
+    ``inputs`` are paths the command reads: writing onto one of them is refused, so that
+    an input is never modified.
+    """
+    target = Path(path)
+    for src in inputs:
+        try:
+            if Path(src).resolve() == target.resolve():
+                raise AppearError("output would overwrite an input file", where=str(target))
+        except OSError:
+            pass
+    parent = target.parent if str(target.parent) else Path(".")
+    if not parent.is_dir():
+        raise AppearError("output folder does not exist", where=str(parent))
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=parent)
+    os.close(fd)
+    tmp_path = Path(tmp)
+    try:
+        yield tmp_path
+        os.replace(tmp_path, target)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            tmp_path.unlink()
+        raise
+
+
+def write_text(path: str | os.PathLike, text: str, inputs: tuple = ()) -> None:
+    """Write ``text`` (UTF-8, ``\\n`` line ends) to ``path`` atomically."""
+    with atomic_output(path, inputs) as tmp:
+        tmp.write_text(text, encoding="utf-8", newline="\n")
+
+
+def dumps_json(obj) -> str:
+    """Deterministic JSON: sorted keys, 2-space indent, floats as repr (round-trip)."""
+    return json.dumps(obj, indent=2, sort_keys=True, allow_nan=False) + "\n"
+
+
+def write_json(path: str | os.PathLike, obj, inputs: tuple = ()) -> None:
+    """Write ``obj`` as deterministic JSON to ``path`` atomically."""
+    write_text(path, dumps_json(obj), inputs)

@@ -1,0 +1,67 @@
+"""Progress on stderr for long work; silent when ``quiet``.
+
+Lines are only written when stderr is a terminal or at coarse steps otherwise, so logs
+of CI runs stay short.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+
+class Progress:
+    """Report ``done / total`` for a named task on stderr.
+
+    >>> p = Progress("fitting", total=10, quiet=True)
+    >>> p.advance(3); p.close()
+    """
+
+    def __init__(self, label: str, total: int | None = None, quiet: bool = False,
+                 stream=None, min_interval: float = 0.5):
+        self.label = label
+        self.total = total
+        self.quiet = quiet
+        self.stream = stream if stream is not None else sys.stderr
+        self.done = 0
+        self.min_interval = min_interval
+        self._start = time.perf_counter()
+        self._last = 0.0
+        self._tty = hasattr(self.stream, "isatty") and self.stream.isatty()
+
+    def advance(self, n: int = 1) -> None:
+        self.done += n
+        now = time.perf_counter()
+        if self.quiet or now - self._last < self.min_interval:
+            return
+        self._last = now
+        self._write(final=False)
+
+    def _write(self, final: bool) -> None:
+        elapsed = time.perf_counter() - self._start
+        if self.total:
+            text = f"{self.label}: {self.done}/{self.total} ({100.0 * self.done / self.total:.0f}%) {elapsed:.1f}s"
+        else:
+            text = f"{self.label}: {self.done} {elapsed:.1f}s"
+        end = "\n" if (final or not self._tty) else "\r"
+        self.stream.write(text + end)
+        self.stream.flush()
+
+    def close(self) -> None:
+        if not self.quiet:
+            self._write(final=True)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        if exc[0] is None:
+            self.close()
+        return False
+
+
+def info(message: str, quiet: bool = False) -> None:
+    """A one-line note on stderr (unless quiet)."""
+    if not quiet:
+        sys.stderr.write(message + "\n")
+        sys.stderr.flush()

@@ -1,0 +1,56 @@
+"""Colorimetry against colour-science's own ASTM E308 integration and CIELAB."""
+
+import numpy as np
+import pytest
+
+import colour
+
+from appear_cli.colorimetry import (Grid, delta_e, get_illuminant, reflectance_to_xyz, weighting_matrix,
+                                    white_xyz, xyz_to_lab)
+from appear_cli.errors import AppearError
+
+
+def _reference_xyz(R, grid, illuminant, observer):
+    cmfs = colour.MSDS_CMFS[{"2": "CIE 1931 2 Degree Standard Observer",
+                             "10": "CIE 1964 10 Degree Standard Observer"}[observer]]
+    sd = colour.SpectralDistribution(R, grid.wavelengths)
+    return colour.sd_to_XYZ(sd, cmfs, colour.SDS_ILLUMINANTS[illuminant], method="ASTM E308")
+
+
+@pytest.mark.parametrize("grid", ["380:730:10", "400:700:10", "380:780:5", "360:780:20"])
+@pytest.mark.parametrize("illuminant,observer", [("D50", "2"), ("D65", "10"), ("A", "2"), ("FL11", "2"),
+                                                 ("LED-V1", "10")])
+def test_weights_match_colour_astm_e308(grid, illuminant, observer):
+    g = Grid.parse(grid)
+    rng = np.random.default_rng(1)
+    R = rng.uniform(0.02, 0.98, size=(4, g.n))
+    ours = reflectance_to_xyz(R, g, illuminant, observer)
+    ref = np.array([_reference_xyz(r, g, illuminant, observer) for r in R])
+    np.testing.assert_allclose(ours, ref, rtol=1e-9, atol=1e-9)
+
+
+def test_white_is_y100_and_lab_of_white_is_100():
+    W = weighting_matrix(Grid(380, 730, 10), "D50", "2")
+    np.testing.assert_allclose(W.sum(0)[1], 100.0, atol=1e-9)
+    lab = xyz_to_lab(white_xyz("D50"), white_xyz("D50"))
+    np.testing.assert_allclose(lab, [100, 0, 0], atol=1e-9)
+
+
+def test_f11_alias_and_unknown_illuminant():
+    assert np.array_equal(get_illuminant("F11").values, get_illuminant("FL11").values)
+    with pytest.raises(AppearError, match="unknown illuminant"):
+        get_illuminant("D42")
+
+
+def test_delta_e_matches_colour():
+    a, b = np.array([50.0, 10, -20]), np.array([52.0, 8, -18])
+    assert delta_e(a, b, "de00") == pytest.approx(colour.delta_E(a, b, method="CIE 2000"))
+    assert delta_e(a, b, "deab") == pytest.approx(np.sqrt(4 + 4 + 4))
+
+
+def test_grid_parse_errors():
+    with pytest.raises(AppearError):
+        Grid.parse("380-730")
+    with pytest.raises(AppearError):
+        Grid.parse("380:735:10")
+    assert Grid.parse("380:730:10").n == 36
