@@ -1,0 +1,167 @@
+"""The appearance image: the seed's 2.5D file format (section 3.1.4, Article VIII; Fig. 3.1, 5.2).
+
+A float32 TIFF whose samples are, per pixel, the BRDF parameters of one model (in the
+model's parameter order) followed by the unit surface normal ``N_x, N_y, N_z`` (OpenGL
+convention: x right, y up, z out of the print). The ImageDescription holds JSON::
+
+    {"format": "appear-appearance", "version": 1, "model": "ward",
+     "channels": ["Rd_X", ..., "N_x", "N_y", "N_z"], "white": [X, Y, Z], "illuminant": "D50"}
+
+(``white`` on the Y = 1 scale; further keys may be added by the writer). The file is
+read and written in row blocks through :mod:`appear_cli.io.tiff`.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from appear_cli.errors import AppearError
+
+FORMAT = "appear-appearance"
+VERSION = 1
+NORMAL_CHANNELS = ("N_x", "N_y", "N_z")
+
+
+def appearance_metadata(model: str, parameters, white, illuminant: str, **extra) -> dict:
+    """The JSON description of an appearance image (see the module docstring)."""
+    meta = {"format": FORMAT, "version": VERSION, "model": str(model),
+            "channels": [str(p) for p in parameters] + list(NORMAL_CHANNELS),
+            "white": [float(w) for w in np.asarray(white, dtype=float).reshape(3)],
+            "illuminant": str(illuminant)}
+    for k, v in extra.items():
+        if k in meta:
+            raise ValueError(f"metadata key {k!r} is reserved")
+        meta[k] = v
+    return meta
+
+
+@dataclass(frozen=True)
+class AppearanceInfo:
+    """What an appearance image's description says."""
+
+    model: str
+    parameters: tuple
+    white: tuple
+    illuminant: str
+    metadata: dict
+
+    @property
+    def channels(self) -> tuple:
+        return self.parameters + NORMAL_CHANNELS
+
+
+def parse_metadata(meta: dict, where: str | None = None) -> AppearanceInfo:
+    """Validate an appearance description; :class:`AppearError` naming ``where`` otherwise."""
+    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
+        raise AppearError(f"not an appearance image (no {FORMAT!r} description)", where=where)
+    if meta.get("version") != VERSION:
+        raise AppearError(f"appearance image version {meta.get('version')!r} is not supported "
+                          f"(this program reads version {VERSION})", where=where)
+    channels = meta.get("channels")
+    if (not isinstance(channels, list) or len(channels) < 4
+            or tuple(channels[-3:]) != NORMAL_CHANNELS):
+        raise AppearError("appearance description: channels must end with N_x, N_y, N_z", where=where)
+    white = meta.get("white")
+    try:
+        white = tuple(float(w) for w in white)
+        if len(white) != 3:
+            raise ValueError
+    except (TypeError, ValueError):
+        raise AppearError("appearance description: white must be three numbers", where=where)
+    if not isinstance(meta.get("model"), str):
+        raise AppearError("appearance description: model name missing", where=where)
+    return AppearanceInfo(meta["model"], tuple(str(c) for c in channels[:-3]), white,
+                          str(meta.get("illuminant", "")), dict(meta))
+
+
+class AppearanceWriter:
+    """Write an appearance image in row blocks, top to bottom (atomic, like every output).
+
+    >>> with AppearanceWriter(path, w, h, meta) as out:        # doctest: +SKIP
+    ...     out.write(params_block, normals_block)              # (rows, w, P), (rows, w, 3)
+    """
+
+    def __init__(self, path: str | os.PathLike, width: int, height: int, metadata: dict,
+                 inputs: tuple = ()):
+        from appear_cli.io.tiff import TiffWriter
+
+        self.info = parse_metadata(metadata, str(path))
+        self.n_params = len(self.info.parameters)
+        self._writer = TiffWriter(path, width, height, self.n_params + 3, np.float32,
+                                  metadata=metadata, inputs=inputs)
+        self.width = width
+
+    def __enter__(self):
+        self._writer.__enter__()
+        return self
+
+    def __exit__(self, *exc):
+        return self._writer.__exit__(*exc)
+
+    def write(self, params: np.ndarray, normals: np.ndarray) -> None:
+        p = np.asarray(params, dtype=np.float32)
+        n = np.asarray(normals, dtype=np.float32)
+        if p.shape[-1] != self.n_params or n.shape[-1] != 3 or p.shape[:2] != n.shape[:2]:
+            raise ValueError(f"blocks of shape {p.shape} and {n.shape} do not fit "
+                             f"{self.n_params} parameters and a normal")
+        self._writer.write(np.concatenate([p, n], axis=-1))
+
+
+def write_appearance(path, params: np.ndarray, normals: np.ndarray, metadata: dict, inputs=()) -> None:
+    """Write a whole (small) appearance image at once."""
+    params = np.asarray(params)
+    with AppearanceWriter(path, params.shape[1], params.shape[0], metadata, inputs) as w:
+        w.write(params, normals)
+
+
+class AppearanceReader:
+    """Read an appearance image: ``.info``, ``.height``, ``.width``, ``blocks(rows)``."""
+
+    def __init__(self, path: str | os.PathLike):
+        from appear_cli.io.tiff import open_tiff
+
+        self.path = str(path)
+        self._cm = open_tiff(path)
+        self._r = self._cm.__enter__()
+        try:
+            self.info = parse_metadata(self._r.metadata, self.path)
+            if self._r.channels != len(self.info.channels):
+                raise AppearError(f"image has {self._r.channels} samples per pixel, its description "
+                                  f"names {len(self.info.channels)} channels", where=self.path)
+            if np.dtype(self._r.dtype) != np.float32:
+                raise AppearError(f"appearance images are float32, this one is {self._r.dtype}",
+                                  where=self.path)
+        except BaseException:
+            self.close()
+            raise
+        self.height, self.width = self._r.height, self._r.width
+
+    def blocks(self, rows: int = 256):
+        """Yield ``(y0, params (h, w, P), normals (h, w, 3))`` as float32."""
+        P = len(self.info.parameters)
+        for y0, block in self._r.blocks(rows=rows):
+            yield y0, block[..., :P], block[..., P:P + 3]
+
+    def read(self):
+        """The whole image as ``(params, normals)`` (refused above the TIFF reader's cap)."""
+        a = self._r.read()
+        P = len(self.info.parameters)
+        return a[..., :P], a[..., P:P + 3]
+
+    def close(self):
+        self._cm.__exit__(None, None, None)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+
+def open_appearance(path) -> AppearanceReader:
+    """Open an appearance image for reading (a context manager)."""
+    return AppearanceReader(path)
