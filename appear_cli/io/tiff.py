@@ -1,0 +1,469 @@
+"""Streaming TIFF images: read and write row blocks of strips or tiles.
+
+Images are read segment by segment (strips or tiles, contiguous or planar, 8/16-bit
+unsigned integers, float32 or float64, any number of channels) so that a whole large
+image is never in memory; the writer takes successive row blocks and hands them to
+tifffile through an iterator, so memory stays flat whatever the image size.
+
+Every size implied by a file header is checked against a cap before anything is
+allocated. Metadata travels as a JSON object in the ImageDescription tag.
+
+Pixel blocks are always shaped ``(rows, width, channels)``. Conversions to and from unit
+floats: 8-bit values are divided by 255, 16-bit by 65535, floats are taken as they are
+(:func:`to_unit_float`, :func:`from_unit_float`, which rounds to nearest and clips to the
+integer range).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import queue
+import threading
+from pathlib import Path
+from typing import Iterator
+
+import numpy as np
+
+from appear_cli.errors import AppearError
+from appear_cli.fileio import atomic_output
+
+#: Largest width or height accepted (pixels).
+MAX_DIMENSION = 1 << 20
+#: Largest number of samples (width x height x channels) an image header may announce.
+MAX_SAMPLES = 1 << 36
+#: Largest number of channels.
+MAX_CHANNELS = 4096
+#: Largest decoded segment (strip or tile) in bytes.
+MAX_SEGMENT_BYTES = 256 << 20
+#: Largest image :meth:`TiffReader.read` loads whole (bytes, native dtype).
+MAX_READ_BYTES = 512 << 20
+#: Target size of one block yielded by :meth:`TiffReader.blocks` (bytes, native dtype).
+BLOCK_BYTES = 32 << 20
+
+SUPPORTED_DTYPES = ("uint8", "uint16", "float32", "float64")
+
+_INT_SCALE = {"uint8": 255.0, "uint16": 65535.0}
+
+
+def to_unit_float(block: np.ndarray) -> np.ndarray:
+    """float32 copy of ``block`` on the unit scale: uint8 / 255, uint16 / 65535, floats as is."""
+    name = block.dtype.name
+    if name in _INT_SCALE:
+        return block.astype(np.float32) * np.float32(1.0 / _INT_SCALE[name])
+    return np.asarray(block, dtype=np.float32)
+
+
+def from_unit_float(block: np.ndarray, dtype) -> np.ndarray:
+    """Encode unit floats as ``dtype``: round(x * 255) or round(x * 65535) clipped, floats as is.
+
+    NaN encodes as 0 in the integer encodings.
+    """
+    name = np.dtype(dtype).name
+    if name in _INT_SCALE:
+        scale = _INT_SCALE[name]
+        x = np.nan_to_num(np.asarray(block, dtype=np.float64) * scale, nan=0.0)
+        return np.clip(np.rint(x), 0.0, scale).astype(name)
+    if name not in ("float32", "float64"):
+        raise AppearError(f"unsupported output encoding {name!r}")
+    return np.asarray(block, dtype=name)
+
+
+def _parse_metadata(description: str | None) -> dict:
+    """Our JSON ImageDescription as a dict; anything else (or tifffile's own shape note) gives {}."""
+    if not description:
+        return {}
+    try:
+        value = json.loads(description)
+    except (ValueError, TypeError):
+        return {}
+    if not isinstance(value, dict) or set(value) <= {"shape", "axes"}:
+        return {}
+    return value
+
+
+class TiffReader:
+    """Read one TIFF image (its first page) by row blocks.
+
+    Use :func:`open_tiff`. Attributes: ``height``, ``width``, ``channels``, ``dtype``
+    (numpy dtype of the samples), ``metadata`` (dict from a JSON ImageDescription, else {}),
+    ``tiled``, ``planar``, ``segment_rows`` (rows per strip or tile).
+    """
+
+    def __init__(self, path):
+        import tifffile
+
+        self.path = Path(path)
+        try:
+            self._tif = tifffile.TiffFile(str(self.path))
+        except FileNotFoundError:
+            raise AppearError("file not found", where=str(path)) from None
+        except Exception as exc:  # tifffile raises several kinds on a damaged file
+            raise AppearError(f"not a readable TIFF file ({exc})", where=str(path)) from None
+        try:
+            self._setup()
+        except BaseException:
+            self._tif.close()
+            raise
+
+    def _setup(self) -> None:
+        where = str(self.path)
+        if not self._tif.pages:
+            raise AppearError("TIFF file has no image", where=where)
+        page = self._tif.pages.first
+        self._page = page
+        separate, depth, height, width, contig = page.shaped
+        if depth != 1:
+            raise AppearError("volumetric TIFF images are not supported", where=where)
+        if page.dtype is None or page.dtype.name not in SUPPORTED_DTYPES:
+            raise AppearError(
+                f"unsupported sample type (bits per sample {page.bitspersample}, "
+                f"sample format {int(page.sampleformat)}); use 8 or 16-bit unsigned or float32",
+                where=where)
+        self.width = int(width)
+        self.height = int(height)
+        self.channels = int(separate * contig)
+        self.dtype = np.dtype(page.dtype.name)
+        if not (0 < self.width <= MAX_DIMENSION and 0 < self.height <= MAX_DIMENSION):
+            raise AppearError(f"image size {self.width} x {self.height} exceeds the cap "
+                              f"of {MAX_DIMENSION} pixels a side", where=where)
+        if not 0 < self.channels <= MAX_CHANNELS:
+            raise AppearError(f"{self.channels} channels exceed the cap of {MAX_CHANNELS}",
+                              where=where)
+        if self.width * self.height * self.channels > MAX_SAMPLES:
+            raise AppearError("image exceeds the sample cap", where=where)
+        self.planar = separate > 1
+        self._contig = int(contig)
+        self._separate = int(separate)
+        self.tiled = bool(page.is_tiled)
+        if self.tiled:
+            self.segment_rows = int(page.tilelength)
+            self._tile_width = int(page.tilewidth)
+            self._tiles_across = -(-self.width // self._tile_width)
+            seg_bytes = self.segment_rows * self._tile_width * self._contig * self.dtype.itemsize
+        else:
+            self.segment_rows = int(min(page.rowsperstrip or self.height, self.height))
+            self._tile_width = self.width
+            self._tiles_across = 1
+            seg_bytes = self.segment_rows * self.width * self._contig * self.dtype.itemsize
+        self._segments_down = -(-self.height // self.segment_rows)
+        # uncompressed strips are read row by row straight from the file
+        self._raw_rows = (not self.tiled) and page.compression == 1 and page.fillorder == 1
+        if not self._raw_rows and seg_bytes > MAX_SEGMENT_BYTES:
+            raise AppearError(f"one {'tile' if self.tiled else 'strip'} would decode to "
+                              f"{seg_bytes} bytes, above the cap of {MAX_SEGMENT_BYTES}",
+                              where=where)
+        expected = self._separate * self._segments_down * self._tiles_across
+        if len(page.dataoffsets) < expected:
+            raise AppearError(f"TIFF lists {len(page.dataoffsets)} segments, "
+                              f"{expected} expected", where=where)
+        self._file_dtype = np.dtype(self.dtype).newbyteorder(self._tif.byteorder)
+        self.metadata = _parse_metadata(page.description)
+
+    # -- reading -----------------------------------------------------------------------
+
+    def _read_bytes(self, offset: int, count: int) -> bytes:
+        fh = self._tif.filehandle
+        fh.seek(offset)
+        data = fh.read(count)
+        if len(data) != count:
+            raise AppearError("TIFF file is truncated", where=str(self.path))
+        return data
+
+    def _segment(self, index: int):
+        page = self._page
+        offset, count = page.dataoffsets[index], page.databytecounts[index]
+        if count == 0:
+            return None
+        try:
+            seg, _, _ = page.decode(self._read_bytes(offset, count), index,
+                                    _fullsize=self.tiled)
+        except AppearError:
+            raise
+        except Exception as exc:
+            raise AppearError(f"cannot decode segment {index} ({exc})",
+                              where=str(self.path)) from None
+        return seg
+
+    def _raw_strip_rows(self, plane: int, y0: int, y1: int) -> np.ndarray:
+        """Rows [y0, y1) of one plane (all contiguous samples) from uncompressed strips."""
+        page = self._page
+        row_bytes = self.width * self._contig * self._file_dtype.itemsize
+        out = np.empty((y1 - y0, self.width, self._contig), dtype=self.dtype)
+        y = y0
+        while y < y1:
+            strip = y // self.segment_rows
+            s_end = min((strip + 1) * self.segment_rows, y1, self.height)
+            index = plane * self._segments_down + strip
+            start = page.dataoffsets[index] + (y - strip * self.segment_rows) * row_bytes
+            data = self._read_bytes(start, (s_end - y) * row_bytes)
+            out[y - y0:s_end - y0] = np.frombuffer(data, self._file_dtype).reshape(
+                s_end - y, self.width, self._contig)
+            y = s_end
+        return out
+
+    def _segment_rows_block(self, plane: int, row: int) -> np.ndarray:
+        """One row of segments (a strip, or a row of tiles) of one plane, cropped to the image."""
+        y0 = row * self.segment_rows
+        y1 = min(y0 + self.segment_rows, self.height)
+        out = np.zeros((y1 - y0, self.width, self._contig), dtype=self.dtype)
+        for tx in range(self._tiles_across):
+            index = (plane * self._segments_down + row) * self._tiles_across + tx
+            seg = self._segment(index)
+            if seg is None:
+                continue
+            seg = seg.reshape(seg.shape[-3:])
+            x0 = tx * self._tile_width
+            x1 = min(x0 + self._tile_width, self.width)
+            out[:, x0:x1] = seg[: y1 - y0, : x1 - x0]
+        return out
+
+    def rows(self, y0: int, y1: int) -> np.ndarray:
+        """Rows ``[y0, y1)`` as ``(y1 - y0, width, channels)`` in the native dtype."""
+        if not 0 <= y0 <= y1 <= self.height:
+            raise ValueError(f"rows {y0}:{y1} outside 0:{self.height}")
+        out = np.empty((y1 - y0, self.width, self.channels), dtype=self.dtype)
+        for plane in range(self._separate):
+            cs = slice(plane * self._contig, (plane + 1) * self._contig)
+            if self._raw_rows:
+                out[:, :, cs] = self._raw_strip_rows(plane, y0, y1)
+                continue
+            r0, r1 = y0 // self.segment_rows, -(-y1 // self.segment_rows)
+            for r in range(r0, r1):
+                seg = self._segment_rows_block(plane, r)
+                s0 = r * self.segment_rows
+                a, b = max(y0, s0), min(y1, s0 + seg.shape[0])
+                out[a - y0:b - y0, :, cs] = seg[a - s0:b - s0]
+        return out
+
+    def block_rows(self, rows: int | None = None) -> int:
+        """Rows per block: ``rows`` (default: about BLOCK_BYTES) rounded up to whole segments."""
+        row_bytes = self.width * self.channels * self.dtype.itemsize
+        if rows is None or rows <= 0:
+            rows = max(1, BLOCK_BYTES // max(row_bytes, 1))
+        if not self._raw_rows:
+            rows = -(-rows // self.segment_rows) * self.segment_rows
+        return int(min(rows, self.height))
+
+    def blocks(self, rows: int | None = None) -> Iterator[tuple[int, np.ndarray]]:
+        """Yield ``(y0, block)`` top to bottom; block ``(h, width, channels)``, native dtype.
+
+        ``rows`` is rounded up to whole strips or tiles (compressed files decode whole
+        segments); without it a block holds about :data:`BLOCK_BYTES`.
+        """
+        step = self.block_rows(rows)
+        for y0 in range(0, self.height, step):
+            yield y0, self.rows(y0, min(y0 + step, self.height))
+
+    def read(self) -> np.ndarray:
+        """The whole image ``(height, width, channels)``; refused above :data:`MAX_READ_BYTES`."""
+        size = self.width * self.height * self.channels * self.dtype.itemsize
+        if size > MAX_READ_BYTES:
+            raise AppearError(f"image of {size} bytes is too large to load whole "
+                              f"(cap {MAX_READ_BYTES}); read it by blocks", where=str(self.path))
+        return self.rows(0, self.height)
+
+    def close(self) -> None:
+        self._tif.close()
+
+    def __enter__(self) -> "TiffReader":
+        return self
+
+    def __exit__(self, *exc) -> bool:
+        self.close()
+        return False
+
+
+def open_tiff(path) -> TiffReader:
+    """Open a TIFF for block reading (a context manager)."""
+    return TiffReader(path)
+
+
+_END = object()
+
+
+class TiffWriter:
+    """Write a contiguous TIFF from successive row blocks, atomically.
+
+    ``with TiffWriter(path, width, height, channels, dtype, metadata=None, inputs=()) as w:
+    w.write(block)`` with blocks ``(h, width, channels)`` (or ``(h, width)`` for one
+    channel) top to bottom; the file appears at ``path`` only when all ``height`` rows were
+    written and the block exits without an exception. ``tile=(th, tw)`` (multiples of 16)
+    writes tiles instead of strips; ``compression="zlib"`` compresses tiles.
+
+    tifffile pulls segments from an iterator; a worker thread runs it while ``write`` pushes
+    blocks through a bounded queue, so at most a few blocks are in memory.
+    """
+
+    def __init__(self, path, width: int, height: int, channels: int, dtype,
+                 metadata: dict | None = None, inputs: tuple = (), tile=None,
+                 compression: str | None = None, rows_per_strip: int | None = None):
+        self.path = Path(path)
+        self.width, self.height, self.channels = int(width), int(height), int(channels)
+        self.dtype = np.dtype(dtype)
+        if self.dtype.name not in SUPPORTED_DTYPES:
+            raise AppearError(f"unsupported TIFF sample type {self.dtype.name}", where=str(path))
+        if not (0 < self.width <= MAX_DIMENSION and 0 < self.height <= MAX_DIMENSION
+                and 0 < self.channels <= MAX_CHANNELS):
+            raise AppearError(f"bad image size {width} x {height} x {channels}", where=str(path))
+        if tile is not None:
+            tile = (int(tile[0]), int(tile[1]))
+            if tile[0] % 16 or tile[1] % 16 or min(tile) <= 0:
+                raise ValueError("tile sizes must be positive multiples of 16")
+        if compression not in (None, "none", "zlib"):
+            raise ValueError(f"unsupported compression {compression!r}")
+        if compression == "zlib" and tile is None:
+            raise ValueError("zlib compression is available for tiled output only")
+        self.tile = tile
+        self.compression = None if compression in (None, "none") else compression
+        row_bytes = self.width * self.channels * self.dtype.itemsize
+        self.rows_per_strip = int(rows_per_strip or max(1, (256 << 10) // row_bytes))
+        self.metadata = metadata
+        self.inputs = tuple(inputs)
+        self.rows_written = 0
+        self._pending: list[np.ndarray] = []
+        self._pending_rows = 0
+        self._queue: queue.Queue = queue.Queue(maxsize=4)
+        self._error: BaseException | None = None
+        self._thread: threading.Thread | None = None
+        self._atomic = None
+
+    # -- the worker --------------------------------------------------------------------
+
+    def _items(self):
+        while True:
+            item = self._queue.get()
+            if item is _END:
+                return
+            if isinstance(item, BaseException):
+                raise item
+            yield item
+
+    def _run(self, tmp: Path) -> None:
+        import tifffile
+
+        try:
+            description = (json.dumps(self.metadata, sort_keys=True, allow_nan=False)
+                           if self.metadata is not None else None)
+            photometric = "rgb" if self.channels == 3 else "minisblack"
+            kwargs = dict(dtype=self.dtype, photometric=photometric,
+                          description=description, metadata=None, software=False)
+            if self.channels == 1:
+                kwargs.update(shape=(self.height, self.width))
+            else:
+                kwargs.update(shape=(self.height, self.width, self.channels),
+                              planarconfig="contig")
+            if self.tile:
+                kwargs.update(tile=self.tile, compression=self.compression)
+            else:
+                kwargs.update(rowsperstrip=self.rows_per_strip)
+            with tifffile.TiffWriter(str(tmp)) as tw:
+                tw.write(self._items(), **kwargs)
+        except BaseException as exc:  # reported to the writing thread
+            self._error = exc
+            # drain so that a blocked producer wakes up
+            while True:
+                try:
+                    self._queue.get_nowait()
+                except queue.Empty:
+                    break
+
+    def _put(self, item) -> None:
+        while True:
+            if self._error is not None:
+                raise RuntimeError(f"TIFF writer failed: {self._error}") from self._error
+            try:
+                self._queue.put(item, timeout=0.1)
+                return
+            except queue.Full:
+                if not self._thread.is_alive():
+                    raise RuntimeError(f"TIFF writer failed: {self._error}")
+
+    def __enter__(self) -> "TiffWriter":
+        self._atomic = atomic_output(self.path, inputs=self.inputs)
+        tmp = self._atomic.__enter__()
+        self._thread = threading.Thread(target=self._run, args=(tmp,), daemon=True)
+        self._thread.start()
+        return self
+
+    def write(self, block: np.ndarray) -> None:
+        """Append rows ``(h, width, channels)``; converted to the file's dtype as is."""
+        block = np.asarray(block)
+        if block.ndim == 2 and self.channels == 1:
+            block = block[:, :, None]
+        if block.ndim != 3 or block.shape[1:] != (self.width, self.channels):
+            raise ValueError(f"block of shape {block.shape} does not fit an image "
+                             f"{self.width} wide with {self.channels} channels")
+        if self.rows_written + block.shape[0] > self.height:
+            raise ValueError("more rows written than the image height")
+        block = np.ascontiguousarray(block, dtype=self.dtype)
+        self.rows_written += block.shape[0]
+        if self.tile is None:
+            # contiguous uncompressed strips: tifffile writes the bytes in order
+            if block.size:
+                self._put(block.tobytes())
+            return
+        self._pending.append(block)
+        self._pending_rows += block.shape[0]
+        th = self.tile[0]
+        while self._pending_rows >= th or (self.rows_written == self.height
+                                           and self._pending_rows > 0):
+            self._emit_tile_row(min(th, self._pending_rows))
+
+    def _emit_tile_row(self, rows: int) -> None:
+        th, tw = self.tile
+        buf = np.concatenate(self._pending) if len(self._pending) > 1 else self._pending[0]
+        head, rest = buf[:rows], buf[rows:]
+        self._pending = [rest] if rest.shape[0] else []
+        self._pending_rows = rest.shape[0]
+        for x0 in range(0, self.width, tw):
+            t = np.zeros((th, tw, self.channels), dtype=self.dtype)
+            part = head[:, x0:x0 + tw]
+            t[: part.shape[0], : part.shape[1]] = part
+            self._put(t if self.channels > 1 else t[:, :, 0])
+
+    def __exit__(self, exc_type, exc, tb) -> bool:
+        failure = exc
+        if failure is None and self.rows_written != self.height:
+            failure = AppearError(f"only {self.rows_written} of {self.height} rows written",
+                                  where=str(self.path))
+        try:
+            if failure is None:
+                self._put(_END)
+            else:
+                self._put_abort()
+        except RuntimeError as err:
+            failure = failure or err
+        self._thread.join()
+        if failure is None and self._error is not None:
+            failure = RuntimeError(f"TIFF writer failed: {self._error}")
+        if failure is None:
+            self._atomic.__exit__(None, None, None)
+            return False
+        self._atomic.__exit__(type(failure), failure, None)  # removes the temporary file
+        if exc is None:
+            raise failure
+        return False
+
+    def _put_abort(self) -> None:
+        abort = RuntimeError("aborted")
+        while self._thread.is_alive():
+            try:
+                self._queue.put(abort, timeout=0.1)
+                return
+            except queue.Full:
+                continue
+
+
+def write_tiff(path, array: np.ndarray, metadata: dict | None = None, inputs: tuple = (),
+               **options) -> None:
+    """Write a whole array ``(height, width[, channels])`` as a TIFF (atomically)."""
+    array = np.asarray(array)
+    if array.ndim == 2:
+        array = array[:, :, None]
+    h, w, c = array.shape
+    with TiffWriter(path, w, h, c, array.dtype, metadata=metadata, inputs=inputs,
+                    **options) as writer:
+        step = max(1, BLOCK_BYTES // max(1, w * c * array.dtype.itemsize))
+        for y0 in range(0, h, step):
+            writer.write(array[y0:y0 + step])
