@@ -1,0 +1,254 @@
+"""Colour data files, one colour per line: the ICC reference's text format and CSV.
+
+The reference format (read by the reference's ``iccApplyNamedCmm``) is::
+
+    'RGB '          ; Data Format
+    icEncodeFloat   ; Encoding
+
+    0.5 0.25 1.0
+    ...
+
+The first line names the colour space signature in quotes (``'XYZ '``, ``'nc0006'``,
+``'nmcl'`` for named colours), the second the value encoding (``icEncodeValue``,
+``icEncodeFloat``, ``icEncodeUnitFloat``, ``icEncodePercent``, ``icEncode8Bit``,
+``icEncode16Bit``, ``icEncode16BitV2``; case does not matter). Then one colour per line,
+``;`` starts a comment. Named colours are written ``{ "Name" } tint`` (tint 1 when absent).
+Unlike the reference, which skips a line it cannot read, a malformed line is an error that
+names the file and the line.
+
+CSV: numbers separated by commas, one colour per line; an optional first line of channel
+names; lines starting with ``#`` are comments. CSV carries no colour space.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from appear_cli.errors import AppearError, located
+from appear_cli.fileio import write_text
+
+ENCODINGS = ("icEncodeValue", "icEncodePercent", "icEncodeUnitFloat", "icEncodeFloat",
+             "icEncode8Bit", "icEncode16Bit", "icEncode16BitV2")
+_ENCODING_BY_LOWER = {e.lower(): e for e in ENCODINGS}
+
+#: Named colour data space.
+NAMED = "nmcl"
+
+_FIXED_SPACES = {
+    "XYZ ": 3, "Lab ": 3, "Luv ": 3, "YCbr": 3, "Yxy ": 3, "RGB ": 3, "GRAY": 1, "HSV ": 3,
+    "HLS ": 3, "CMYK": 4, "CMY ": 3,
+}
+#: Prefixes of the iccMAX colour spaces whose channel count is the 4 hex digits that follow
+#: (n-channel device, multiplex, reflectance / transmission / emission / bi-spectral /
+#: sparse-matrix spectral PCS).
+_HEX_PREFIXES = ("nc", "mc", "rs", "ts", "es", "bs", "sm")
+
+#: Largest number of channels a colour-space signature may announce.
+MAX_CHANNELS = 65535
+
+
+def space_channels(space: str) -> int:
+    """Number of channels of a colour-space signature ('RGB ' -> 3, 'nc0006' -> 6, '6CLR' -> 6).
+
+    Raises ValueError for an unknown signature. Named data ('nmcl') has none (0).
+    """
+    if space == NAMED:
+        return 0
+    if space in _FIXED_SPACES:
+        return _FIXED_SPACES[space]
+    if len(space) == 4 and space.endswith("CLR") and space[0] in "23456789ABCDEF":
+        return int(space[0], 16)
+    if len(space) == 6 and space[:2] in _HEX_PREFIXES:
+        try:
+            n = int(space[2:], 16)
+        except ValueError:
+            raise ValueError(f"unknown colour space {space!r}") from None
+        return n
+    raise ValueError(f"unknown colour space {space!r}")
+
+
+@dataclass
+class ColorData:
+    """Colours read from a data file.
+
+    ``values``: (N, n) float64 as written in the file (encoding not applied);
+    ``space``: colour space signature or None (CSV); ``encoding``: one of
+    :data:`ENCODINGS` or None (CSV); ``names``: colour names for named data, else None;
+    ``channels``: channel names (CSV header) or None; ``lines``: source line of each colour.
+    """
+
+    values: np.ndarray
+    space: str | None = None
+    encoding: str | None = None
+    names: list[str] | None = None
+    channels: list[str] | None = None
+    lines: list[int] = field(default_factory=list)
+    path: str | None = None
+
+
+def _strip_comment(text: str) -> str:
+    i = text.find(";")
+    return text if i < 0 else text[:i]
+
+
+_NAME_RE = re.compile(r'^\{ "(?P<name>[^"]+)" \}(?P<rest>.*)$')
+
+
+def read_reference_text(path) -> ColorData:
+    """Read the reference's text data format (see module docstring)."""
+    path = Path(path)
+    where = str(path)
+    try:
+        text = path.read_text(encoding="utf-8", errors="strict")
+    except FileNotFoundError:
+        raise AppearError("file not found", where=where) from None
+    except UnicodeDecodeError:
+        raise AppearError("not a text file", where=where) from None
+    lines = text.splitlines()
+    if len(lines) < 2:
+        raise AppearError("expected a colour space line and an encoding line", where=where)
+    m = re.match(r"^\s*'([^']{1,6})'", lines[0])
+    if not m:
+        raise AppearError("first line must give the colour space in quotes, e.g. 'RGB '",
+                          where=located(path, 1))
+    space = m.group(1)
+    if len(space) < 4:
+        space = space.ljust(4)
+    try:
+        n = space_channels(space)
+    except ValueError as exc:
+        raise AppearError(str(exc), where=located(path, 1)) from None
+    tokens = _strip_comment(lines[1]).split()
+    encoding = _ENCODING_BY_LOWER.get(tokens[0].lower()) if tokens else None
+    if encoding is None:
+        raise AppearError(f"unknown encoding {tokens[0] if tokens else ''!r}; one of "
+                          + ", ".join(ENCODINGS), where=located(path, 2))
+    values, names, where_lines = [], [], []
+    for number, raw in enumerate(lines[2:], start=3):
+        if space == NAMED:
+            line = raw.strip()
+            if not line or line.startswith(";"):
+                continue
+            nm = _NAME_RE.match(line)
+            if not nm:
+                raise AppearError('expected { "name" } [tint]', where=located(path, number))
+            rest = _strip_comment(nm.group("rest")).split()
+            try:
+                tint = float(rest[0]) if rest else 1.0
+            except ValueError:
+                raise AppearError(f"bad tint {rest[0]!r}", where=located(path, number)) from None
+            names.append(nm.group("name"))
+            values.append([tint])
+        else:
+            fields = _strip_comment(raw).split()
+            if not fields:
+                continue
+            if len(fields) != n:
+                raise AppearError(f"{len(fields)} values, {n} expected for {space!r}",
+                                  where=located(path, number))
+            try:
+                values.append([float(f) for f in fields])
+            except ValueError as exc:
+                raise AppearError(f"bad number ({exc})", where=located(path, number)) from None
+        where_lines.append(number)
+    arr = np.asarray(values, dtype=np.float64).reshape(-1, 1 if space == NAMED else n)
+    return ColorData(arr, space, encoding, names if space == NAMED else None, None,
+                     where_lines, where)
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+        return True
+    except ValueError:
+        return False
+
+
+def read_csv(path) -> ColorData:
+    """Read a CSV of colours (optional header line of channel names)."""
+    path = Path(path)
+    where = str(path)
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except FileNotFoundError:
+        raise AppearError("file not found", where=where) from None
+    except UnicodeDecodeError:
+        raise AppearError("not a text file", where=where) from None
+    values, where_lines, channels, n = [], [], None, None
+    for number, row in enumerate(csv.reader(io.StringIO(text)), start=1):
+        row = [c.strip() for c in row]
+        if not row or all(not c for c in row) or row[0].startswith("#"):
+            continue
+        if n is None and channels is None and not all(_is_number(c) for c in row):
+            channels, n = row, len(row)
+            continue
+        if n is None:
+            n = len(row)
+        if len(row) != n:
+            raise AppearError(f"{len(row)} values, {n} expected", where=located(path, number))
+        try:
+            values.append([float(c) for c in row])
+        except ValueError:
+            bad = next(i for i, c in enumerate(row) if not _is_number(c))
+            raise AppearError(f"bad number {row[bad]!r}",
+                              where=located(path, number, channels[bad] if channels else str(bad + 1))) from None
+        where_lines.append(number)
+    if n is None:
+        raise AppearError("no colours in file", where=where)
+    return ColorData(np.asarray(values, dtype=np.float64).reshape(-1, n), None, None, None,
+                     channels, where_lines, where)
+
+
+def read_color_data(path) -> ColorData:
+    """Read a colour data file: CSV when the name ends in ``.csv``, else the reference format."""
+    if str(path).lower().endswith(".csv"):
+        return read_csv(path)
+    return read_reference_text(path)
+
+
+def format_reference_text(data: ColorData, precision: int = 9) -> str:
+    """The reference text format for ``data`` (space and encoding must be set)."""
+    if data.space is None or data.encoding is None:
+        raise ValueError("the reference format needs a colour space and an encoding")
+    out = [f"'{data.space}'\t; Data Format", f"{data.encoding}\t; Encoding", ""]
+    fmt = f"{{:.{precision}f}}"
+    if data.names is not None:
+        for name, row in zip(data.names, data.values):
+            out.append(f'{{ "{name}" }}' + (" " + fmt.format(row[0]) if len(row) else ""))
+    else:
+        for row in np.asarray(data.values, dtype=np.float64):
+            out.append(" ".join(_fmt(v, fmt) for v in row))
+    return "\n".join(out) + "\n"
+
+
+def _fmt(v: float, fmt: str) -> str:
+    if np.isnan(v):
+        return "nan"
+    if np.isinf(v):
+        return "inf" if v > 0 else "-inf"
+    text = fmt.format(v)
+    return "0." + "0" * (len(text) - 3) if text.startswith("-0.") and float(text) == 0 else text
+
+
+def format_csv(data: ColorData, precision: int = 9) -> str:
+    """CSV text for ``data`` (a header line when channel names are known)."""
+    fmt = f"{{:.{precision}f}}"
+    out = []
+    if data.channels:
+        out.append(",".join(data.channels))
+    for row in np.asarray(data.values, dtype=np.float64):
+        out.append(",".join(_fmt(v, fmt) for v in row))
+    return "\n".join(out) + "\n"
+
+
+def write_color_data(path, data: ColorData, inputs: tuple = (), precision: int = 9) -> None:
+    """Write ``data`` atomically: CSV for ``*.csv``, else the reference text format."""
+    text = (format_csv(data, precision) if str(path).lower().endswith(".csv")
+            else format_reference_text(data, precision))
+    write_text(path, text, inputs=inputs)

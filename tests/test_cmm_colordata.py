@@ -1,0 +1,86 @@
+"""Colour data files: the reference's text format (the kit's own data files) and CSV."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from appear_cli.errors import AppearError
+from appear_cli.io import colordata as cd
+from tests.conftest import shared_path
+
+
+def test_reads_the_kits_data_files():
+    root = shared_path("iccmax-conformance", "profiles")
+    d = cd.read_color_data(root / "SpecRef" / "sixChanTest.txt")
+    assert d.space == "6CLR" and d.encoding == "icEncodeFloat"
+    assert d.values.shape[1] == 6
+    np.testing.assert_array_equal(d.values[:2], [[1.0] * 6, [0.5] * 6])
+    d = cd.read_color_data(root / "CalcTest" / "rgbExercise8bit.txt")
+    assert (d.space, d.encoding) == ("RGB ", "icEncode8Bit")  # written 'icEncode8bit' there
+    d = cd.read_color_data(root / "Named" / "NamedColorTest.txt")
+    assert d.space == "nmcl" and d.names[:2] == ["Black", "Black"]
+    np.testing.assert_array_equal(d.values[:2, 0], [0.0, 1.0])
+
+
+def test_space_channels():
+    assert cd.space_channels("RGB ") == 3
+    assert cd.space_channels("nc0024") == 36
+    assert cd.space_channels("mc0007") == 7
+    assert cd.space_channels("rs001F") == 31
+    assert cd.space_channels("ACLR") == 10
+    with pytest.raises(ValueError):
+        cd.space_channels("abcd")
+
+
+@pytest.mark.parametrize("suffix", [".txt", ".csv"])
+def test_round_trip(tmp_path, suffix):
+    rng = np.random.default_rng(5)
+    vals = rng.random((7, 4))
+    vals[2, 1] = np.nan
+    data = cd.ColorData(vals, space="CMYK", encoding="icEncodeFloat",
+                        channels=["C", "M", "Y", "K"])
+    path = tmp_path / f"out{suffix}"
+    cd.write_color_data(path, data)
+    back = cd.read_color_data(path)
+    np.testing.assert_allclose(back.values, vals, atol=5e-10)
+    if suffix == ".csv":
+        assert back.channels == ["C", "M", "Y", "K"]
+    else:
+        assert (back.space, back.encoding) == ("CMYK", "icEncodeFloat")
+    text = path.read_bytes()
+    cd.write_color_data(path, data)
+    assert path.read_bytes() == text
+
+
+def test_named_round_trip(tmp_path):
+    data = cd.ColorData(np.array([[1.0], [0.25]]), "nmcl", "icEncodeValue", names=["Red", "Light Blue"])
+    cd.write_color_data(tmp_path / "n.txt", data)
+    back = cd.read_color_data(tmp_path / "n.txt")
+    assert back.names == ["Red", "Light Blue"]
+    np.testing.assert_array_equal(back.values, data.values)
+
+
+@pytest.mark.parametrize("text,match", [
+    ("RGB\nicEncodeFloat\n1 2 3\n", r":1: first line"),
+    ("'QQQQ'\nicEncodeFloat\n", r":1: unknown colour space"),
+    ("'RGB '\nicEncodeNothing\n", r":2: unknown encoding"),
+    ("'RGB '\nicEncodeFloat\n\n1 2 3\n1 2\n", r":5: 2 values, 3 expected"),
+    ("'RGB '\nicEncodeFloat\n1 2 x\n", r":3: bad number"),
+    ("'nmcl'\nicEncodeValue\nRed 1\n", r":3: expected"),
+])
+def test_bad_reference_text(tmp_path, text, match):
+    path = tmp_path / "bad.txt"
+    path.write_text(text)
+    with pytest.raises(AppearError, match=match):
+        cd.read_color_data(path)
+
+
+def test_bad_csv(tmp_path):
+    path = tmp_path / "bad.csv"
+    path.write_text("R,G,B\n1,2,3\n1,2\n")
+    with pytest.raises(AppearError, match=r"bad.csv:3: 2 values, 3 expected"):
+        cd.read_color_data(path)
+    path.write_text("R,G,B\n1,oops,3\n")
+    with pytest.raises(AppearError, match=r"bad.csv:2 \(column G\): bad number"):
+        cd.read_color_data(path)
