@@ -1,0 +1,357 @@
+"""BRDF models behind one registry, vectorised over pixels and geometries.
+
+Every model returns the **reflectance factor** ``rf_c = pi * f_r,c`` per channel ``c`` (X, Y, Z)
+on the Y = 1 scale (a perfect diffuser gives 1; XYZ on the Y = 100 scale is ``100 * rf``).
+``Rd = (Rd_X, Rd_Y, Rd_Z)`` is the diffuse colour on the Y = 1 scale; the specular term
+carries the light's white ``W`` (Y = 1 scale, for example D50 2 degree ``(0.9642, 1, 0.8249)``).
+See ``../shared/docs/GUIDE.md`` (BRDF) and ``docs/brdf.md``.
+
+Geometry, from unit vectors ``L`` (to the light), ``V`` (to the viewer) and the normal ``N``::
+
+    ci = N.L   cr = N.V   H = normalize(L + V)   ch = N.H   vh = V.H   tan2 = (1 - ch^2) / ch^2
+
+``ch = cos(delta)``, the half angle of the seed (Article V, ``delta = (theta_r - theta_i)/2`` in
+the GUIDE.md sign convention). **Shadowed and grazing geometries**: wherever ``ci <= EPS`` or
+``cr <= EPS`` (``EPS = 1e-6``, so that 90 degrees, whose cosine is 6e-17 in floating point,
+counts as grazing) the whole reflectance factor (diffuse and specular) is 0.
+
+Formulas (exactly what :meth:`BRDFModel.evaluate` computes, also in ``BRDFModel.formula``):
+
+* ``ward`` (seed eq. 2.19; Article VI eq. 1; Article V eq. 1 without ``I_i cos theta_i``)::
+
+      rf_c = Rd_c + ks W_c exp(-tan2 / m^2) / (4 m^2 sqrt(ci cr))
+
+* ``ct5`` (seed eq. 2.20, 2.22; Article V eq. 2-5, F = 1, no ambient term)::
+
+      rf_c = (1 - ks) Rd_c + ks W_c F D G / (ci cr)
+      D = exp(-tan2 / m^2) / (m^2 ch^4)     G = min(1, 2 ch cr / vh, 2 ch ci / vh)     F = 1
+
+  (``pi Rs`` with ``Rs = F D G / (pi ci cr)`` of Article V eq. 2.)
+* ``ct7``: ``ct5`` with a Schlick Fresnel term (seed eq. 2.21, taken at the microfacet angle
+  ``vh`` as in Article V's description of F) with a free exponent ``p``::
+
+      F = F0 + (1 - F0) (1 - vh)^p           (p = 5 is Schlick's approximation)
+
+* ``ct9``: ``ct7`` plus a second Beckmann lobe (haze) ``ks2, m2`` sharing F and G::
+
+      rf_c = (1 - ks)(1 - ks2) Rd_c + W_c F G (ks D(m) + ks2 D(m2)) / (ci cr)
+
+* ``blinn-phong`` (seed eq. 2.18, ``f_r = kd/pi + ks cos^alpha theta_h``, unnormalised)::
+
+      rf_c = Rd_c + pi ks W_c ch^alpha
+
+* ``lafortune``: Lambert plus one isotropic Lafortune lobe, normalised as in BRDFLab
+  (``(n + 2) / (2 pi)``, lobe divided by ``max(|Cxy|, |Cz|)^n``)::
+
+      s = Cxy (Lx Vx + Ly Vy) + Cz Lz Vz      (components in the frame of N)
+      rf_c = Rd_c + ks W_c (n + 2)/2 * (max(s, 0) / max(|Cxy|, |Cz|))^n
+
+All six are reciprocal (symmetric in L and V).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from appear_cli.errors import AppearError
+
+#: D50, CIE 1931 2 degree white on the Y = 1 scale (the default light white W).
+D50_WHITE = (0.9642, 1.0, 0.8249)
+
+#: Cosines at or below this count as shadowed / grazing (reflectance factor 0).
+EPS = 1e-6
+
+#: Pixels per block in :meth:`BRDFModel.evaluate` (keeps temporaries in cache).
+_BLOCK = 65536
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """Per-geometry cosines (arrays of any common shape, no channel axis)."""
+
+    ci: np.ndarray
+    cr: np.ndarray
+    ch: np.ndarray
+    vh: np.ndarray
+    tan2: np.ndarray
+    lx_vx_ly_vy: np.ndarray  # tangential part of L.V in the frame of N (Lafortune)
+    lit: np.ndarray           # ci > 0 and cr > 0
+
+
+def geometry(L, V, N=None) -> Geometry:
+    """Cosines of the model geometry from unit vectors ``L, V`` and normal ``N`` (default +z).
+
+    ``L``, ``V``, ``N`` broadcast against each other (``(..., 3)``); they are used as given
+    (callers pass unit vectors). Shadowed geometries are flagged in ``lit``.
+    """
+    L = np.asarray(L, dtype=float)
+    V = np.asarray(V, dtype=float)
+    if N is None:
+        ci = L[..., 2]
+        cr = V[..., 2]
+    else:
+        N = np.asarray(N, dtype=float)
+        ci = np.einsum("...k,...k->...", L, N) if L.shape == N.shape else (L * N).sum(-1)
+        cr = (V * N).sum(-1)
+    S = L + V
+    norm = np.sqrt((S * S).sum(-1))
+    lit = (ci > EPS) & (cr > EPS) & (norm > 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = np.where(norm > 0, 1.0 / np.where(norm > 0, norm, 1.0), 0.0)
+        ch = (ci + cr) * inv  # N.H = (N.L + N.V) / |L + V|
+        vh = 0.5 * norm       # V.H = |L + V| / 2 for unit L, V
+        ch_safe = np.where(lit, ch, 1.0)
+        tan2 = np.maximum(1.0 - ch_safe * ch_safe, 0.0) / (ch_safe * ch_safe)
+    lv = (L * V).sum(-1)
+    tang = lv - ci * cr  # L.V minus the normal components
+    return Geometry(ci=ci, cr=cr, ch=ch, vh=vh, tan2=tan2, lx_vx_ly_vy=tang, lit=lit)
+
+
+# --- model terms ---------------------------------------------------------------------------
+# Each function takes (p, g, W): p is a tuple of parameter arrays (shape (...,) each, already
+# broadcast with the geometry), g a Geometry, W the white (..., 3). It returns rf (..., 3)
+# for lit geometries; evaluate() zeroes the shadowed ones.
+
+def _col(a):
+    return np.asarray(a)[..., None]
+
+
+def _safe(g: Geometry):
+    ci = np.where(g.lit, g.ci, 1.0)
+    cr = np.where(g.lit, g.cr, 1.0)
+    ch = np.where(g.lit, g.ch, 1.0)
+    vh = np.where(g.lit, g.vh, 1.0)
+    return ci, cr, ch, vh
+
+
+def _beckmann(tan2, ch, m):
+    m2 = m * m
+    return np.exp(-tan2 / m2) / (m2 * ch ** 4)
+
+
+def _shadowing(ci, cr, ch, vh):
+    return np.minimum(1.0, np.minimum(2.0 * ch * cr / vh, 2.0 * ch * ci / vh))
+
+
+def _schlick(vh, F0, p):
+    return F0 + (1.0 - F0) * np.maximum(1.0 - vh, 0.0) ** p
+
+
+def _rd(p):
+    return np.stack(np.broadcast_arrays(p[0], p[1], p[2]), axis=-1)
+
+
+def _ward(p, g, W):
+    Rd, ks, m = _rd(p), p[3], p[4]
+    ci, cr, _, _ = _safe(g)
+    m2 = m * m
+    spec = ks * np.exp(-g.tan2 / m2) / (4.0 * m2 * np.sqrt(ci * cr))
+    return Rd + _col(spec) * W
+
+
+def _ct5(p, g, W):
+    Rd, ks, m = _rd(p), p[3], p[4]
+    ci, cr, ch, vh = _safe(g)
+    spec = ks * _beckmann(g.tan2, ch, m) * _shadowing(ci, cr, ch, vh) / (ci * cr)
+    return _col(1.0 - ks) * Rd + _col(spec) * W
+
+
+def _ct7(p, g, W):
+    Rd, ks, m, F0, pw = _rd(p), p[3], p[4], p[5], p[6]
+    ci, cr, ch, vh = _safe(g)
+    F = _schlick(vh, F0, pw)
+    spec = ks * F * _beckmann(g.tan2, ch, m) * _shadowing(ci, cr, ch, vh) / (ci * cr)
+    return _col(1.0 - ks) * Rd + _col(spec) * W
+
+
+def _ct9(p, g, W):
+    Rd, ks, m, F0, pw, ks2, m2 = _rd(p), p[3], p[4], p[5], p[6], p[7], p[8]
+    ci, cr, ch, vh = _safe(g)
+    F = _schlick(vh, F0, pw)
+    lobes = ks * _beckmann(g.tan2, ch, m) + ks2 * _beckmann(g.tan2, ch, m2)
+    spec = F * _shadowing(ci, cr, ch, vh) * lobes / (ci * cr)
+    return _col((1.0 - ks) * (1.0 - ks2)) * Rd + _col(spec) * W
+
+
+def _blinn_phong(p, g, W):
+    Rd, ks, alpha = _rd(p), p[3], p[4]
+    _, _, ch, _ = _safe(g)
+    spec = np.pi * ks * ch ** alpha
+    return Rd + _col(spec) * W
+
+
+def _lafortune(p, g, W):
+    Rd, ks, cxy, cz, n = _rd(p), p[3], p[4], p[5], p[6]
+    s = cxy * g.lx_vx_ly_vy + cz * g.ci * g.cr
+    cmax = np.maximum(np.abs(cxy), np.abs(cz))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(cmax > 0, np.maximum(s, 0.0) / np.where(cmax > 0, cmax, 1.0), 0.0)
+    spec = ks * 0.5 * (n + 2.0) * ratio ** n
+    return Rd + _col(spec) * W
+
+
+@dataclass(frozen=True)
+class BRDFModel:
+    """One BRDF model: parameter names (in order), bounds, start values and the formula.
+
+    ``evaluate`` and ``evaluate_inplane`` give the reflectance factor ``pi f_r`` per channel on
+    the Y = 1 scale; ``diffuse`` lists the indices of ``Rd_X, Rd_Y, Rd_Z`` (Article V scales them).
+    """
+
+    name: str
+    parameters: tuple
+    bounds: tuple
+    start: tuple
+    formula: str
+    description: str
+    _term: Callable = field(repr=False, compare=False)
+    diffuse: tuple = (0, 1, 2)
+    reciprocal: bool = True
+
+    @property
+    def n_parameters(self) -> int:
+        return len(self.parameters)
+
+    def check_params(self, params) -> np.ndarray:
+        p = np.asarray(params, dtype=float)
+        if p.shape[-1:] != (self.n_parameters,):
+            raise AppearError(
+                f"model {self.name} takes {self.n_parameters} parameters "
+                f"({', '.join(self.parameters)}), got shape {p.shape}")
+        return p
+
+    def evaluate(self, params, L, V, N=None, white=D50_WHITE) -> np.ndarray:
+        """Reflectance factor ``pi f_r`` per channel, ``(..., 3)``, Y = 1 scale.
+
+        ``params (..., P)``, ``L, V, N (..., 3)`` unit vectors (``N`` defaults to +z) and
+        ``white (3,)`` or ``(..., 3)`` broadcast against each other. Shadowed geometries
+        (``N.L <= EPS`` or ``N.V <= EPS``) give 0. Large inputs are evaluated in blocks along the
+        first axis of the broadcast shape.
+        """
+        p = self.check_params(params)
+        L = np.asarray(L, dtype=float)
+        V = np.asarray(V, dtype=float)
+        Nv = None if N is None else np.asarray(N, dtype=float)
+        W = np.asarray(white, dtype=float)
+        arrays = [p[..., 0], L[..., 0], V[..., 0], W[..., 0]] + ([] if Nv is None else [Nv[..., 0]])
+        shape = np.broadcast_shapes(*(a.shape for a in arrays))
+        n_total = int(np.prod(shape)) if shape else 1
+        if not shape or n_total <= _BLOCK or shape[0] == 1:
+            return self._evaluate_block(p, L, V, Nv, W)
+        out = np.empty(shape + (3,), dtype=float)
+        rows = max(1, _BLOCK // max(1, n_total // shape[0]))
+        lead = len(shape)
+
+        def part(a, s):
+            # slice the leading axis when the array spans it, else broadcast as is
+            if a is None:
+                return None
+            if a.ndim - 1 == lead and a.shape[0] == shape[0]:
+                return a[s]
+            return a
+
+        for r0 in range(0, shape[0], rows):
+            s = slice(r0, min(r0 + rows, shape[0]))
+            out[s] = self._evaluate_block(part(p, s), part(L, s), part(V, s), part(Nv, s), part(W, s))
+        return out
+
+    def _evaluate_block(self, p, L, V, N, W):
+        g = geometry(L, V, N)
+        params = tuple(p[..., k] for k in range(self.n_parameters))
+        with np.errstate(over="ignore", under="ignore", invalid="ignore", divide="ignore"):
+            rf = self._term(params, g, W)
+        shape = np.broadcast_shapes(rf.shape, g.lit.shape + (3,))
+        rf = np.broadcast_to(rf, shape)
+        return np.where(g.lit[..., None], rf, 0.0)
+
+    def evaluate_inplane(self, params, theta_i, theta_r, white=D50_WHITE) -> np.ndarray:
+        """:meth:`evaluate` for in-plane angles in degrees (GUIDE.md sign convention).
+
+        ``theta_i``, ``theta_r`` broadcast against the leading shape of ``params``.
+        """
+        from appear_cli.brdf.geometry import inplane_vectors
+
+        L, V = inplane_vectors(theta_i, theta_r)
+        return self.evaluate(params, L, V, None, white)
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "parameters": list(self.parameters),
+                "bounds": [list(b) for b in self.bounds], "formula": self.formula}
+
+
+_RD = ("Rd_X", "Rd_Y", "Rd_Z")
+_RD_BOUNDS = ((0.0, 2.0),) * 3
+
+MODELS: dict[str, BRDFModel] = {
+    "ward": BRDFModel(
+        name="ward",
+        parameters=_RD + ("ks", "m"),
+        bounds=_RD_BOUNDS + ((0.0, 1.0), (0.01, 1.0)),
+        start=(0.5, 0.5, 0.5, 0.05, 0.15),
+        formula="rf_c = Rd_c + ks*W_c*exp(-tan(delta)^2/m^2) / (4*m^2*sqrt(cos(ti)*cos(tr)))",
+        description="isotropic Ward (seed eq. 2.19, Article VI eq. 1)",
+        _term=_ward),
+    "ct5": BRDFModel(
+        name="ct5",
+        parameters=_RD + ("ks", "m"),
+        bounds=_RD_BOUNDS + ((0.0, 1.0), (0.01, 1.0)),
+        start=(0.5, 0.5, 0.5, 0.05, 0.15),
+        formula=("rf_c = (1-ks)*Rd_c + ks*W_c*F*D*G/(cos(ti)*cos(tr)); F = 1; "
+                 "D = exp(-tan(delta)^2/m^2)/(m^2*cos(delta)^4); "
+                 "G = min(1, 2*(n.h)*(n.v)/(v.h), 2*(n.h)*(n.l)/(v.h))"),
+        description="Cook-Torrance, 5 parameters (seed eq. 2.20, 2.22; Article V eq. 2-5, F = 1)",
+        _term=_ct5),
+    "ct7": BRDFModel(
+        name="ct7",
+        parameters=_RD + ("ks", "m", "F0", "p"),
+        bounds=_RD_BOUNDS + ((0.0, 1.0), (0.01, 1.0), (0.0, 1.0), (0.5, 10.0)),
+        start=(0.5, 0.5, 0.5, 0.05, 0.15, 0.5, 5.0),
+        formula=("rf_c = (1-ks)*Rd_c + ks*W_c*F*D*G/(cos(ti)*cos(tr)); "
+                 "F = F0 + (1-F0)*(1-(v.h))^p; D, G as ct5"),
+        description="Cook-Torrance, 7 parameters: ct5 with Schlick Fresnel (seed eq. 2.21) of free exponent p",
+        _term=_ct7),
+    "ct9": BRDFModel(
+        name="ct9",
+        parameters=_RD + ("ks", "m", "F0", "p", "ks2", "m2"),
+        bounds=_RD_BOUNDS + ((0.0, 1.0), (0.01, 1.0), (0.0, 1.0), (0.5, 10.0), (0.0, 1.0), (0.01, 1.0)),
+        start=(0.5, 0.5, 0.5, 0.05, 0.1, 0.5, 5.0, 0.02, 0.4),
+        formula=("rf_c = (1-ks)*(1-ks2)*Rd_c + W_c*F*G*(ks*D(m) + ks2*D(m2))/(cos(ti)*cos(tr)); "
+                 "F, G as ct7; D(m) = exp(-tan(delta)^2/m^2)/(m^2*cos(delta)^4)"),
+        description="Cook-Torrance, 9 parameters: ct7 plus a second Beckmann lobe (haze) ks2, m2",
+        _term=_ct9),
+    "blinn-phong": BRDFModel(
+        name="blinn-phong",
+        parameters=_RD + ("ks", "alpha"),
+        bounds=_RD_BOUNDS + ((0.0, 100.0), (1.0, 1.0e5)),
+        start=(0.5, 0.5, 0.5, 1.0, 100.0),
+        formula="rf_c = Rd_c + pi*ks*W_c*cos(delta)^alpha",
+        description="Blinn-Phong (seed eq. 2.18: f_r = kd/pi + ks cos^alpha theta_h), unnormalised",
+        _term=_blinn_phong),
+    "lafortune": BRDFModel(
+        name="lafortune",
+        parameters=_RD + ("ks", "Cxy", "Cz", "n"),
+        bounds=_RD_BOUNDS + ((0.0, 1.0), (-1.0, 1.0), (0.0, 1.0), (1.0, 1.0e5)),
+        start=(0.5, 0.5, 0.5, 0.05, -1.0, 1.0, 50.0),
+        formula=("rf_c = Rd_c + ks*W_c*(n+2)/2*(max(s,0)/max(|Cxy|,|Cz|))^n; "
+                 "s = Cxy*(Lx*Vx + Ly*Vy) + Cz*Lz*Vz"),
+        description="Lambert + one isotropic Lafortune lobe, normalised (n+2)/(2 pi) as BRDFLab",
+        _term=_lafortune),
+}
+
+
+def get_model(name: str) -> BRDFModel:
+    """The model registered as ``name`` (``ward``, ``ct5``, ``ct7``, ``ct9``, ``blinn-phong``, ``lafortune``)."""
+    key = str(name).strip().lower()
+    if key in ("blinnphong", "blinn_phong", "phong"):
+        key = "blinn-phong"
+    if key not in MODELS:
+        raise AppearError(f"unknown BRDF model {name!r}; use one of {', '.join(MODELS)}")
+    return MODELS[key]
+
+
+def evaluate(params, L, V, N=None, white=D50_WHITE, method: str = "ward") -> np.ndarray:
+    """Reflectance factor of model ``method`` (colour-science style entry point)."""
+    return get_model(method).evaluate(params, L, V, N, white)

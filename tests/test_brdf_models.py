@@ -1,0 +1,215 @@
+"""BRDF models against closed forms, reciprocity, energy bounds and the Ngan et al. 2005 fits."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from appear_cli.brdf.geometry import inplane_vectors, vectors_3d
+from appear_cli.brdf.models import MODELS, get_model
+from appear_cli.errors import AppearError
+
+W = np.array([0.9642, 1.0, 0.8249])
+RD = np.array([0.3, 0.4, 0.2])
+
+
+def _p(*spec):
+    return np.array(list(RD) + list(spec), dtype=float)
+
+
+# --- closed forms at chosen angles, written out by hand from the formulas -----------------
+
+def test_ward_closed_form():
+    ks, m = 0.07, 0.12
+    p = _p(ks, m)
+    # mirror geometry (30, 30): delta = 0
+    rf = get_model("ward").evaluate_inplane(p, 30.0, 30.0, W)
+    expect = RD + ks * W / (4 * m * m * math.cos(math.radians(30)))
+    np.testing.assert_allclose(rf, expect, rtol=1e-12)
+    # (45, 15): delta = -15 degrees
+    d = math.radians(15.0)
+    spec = ks * math.exp(-math.tan(d) ** 2 / m ** 2) / (4 * m * m * math.sqrt(math.cos(math.radians(45)) * math.cos(math.radians(15))))
+    np.testing.assert_allclose(get_model("ward").evaluate_inplane(p, 45.0, 15.0, W), RD + spec * W, rtol=1e-12)
+
+
+def test_ct5_closed_form():
+    ks, m = 0.2, 0.25
+    p = _p(ks, m)
+    ti, tr = 40.0, 20.0
+    d = math.radians((tr - ti) / 2)
+    ci, cr = math.cos(math.radians(ti)), math.cos(math.radians(tr))
+    vh = math.cos(math.radians((ti + tr) / 2))   # half the angle between L and V
+    D = math.exp(-(math.tan(d) / m) ** 2) / (m * m * math.cos(d) ** 4)
+    G = min(1.0, 2 * math.cos(d) * cr / vh, 2 * math.cos(d) * ci / vh)
+    expect = (1 - ks) * RD + ks * W * D * G / (ci * cr)
+    np.testing.assert_allclose(get_model("ct5").evaluate_inplane(p, ti, tr, W), expect, rtol=1e-12)
+
+
+def test_ct5_shadowing_active_at_grazing():
+    # at (80, 80) G = 2 cos(delta) cos(80) / cos(80) ... = min(1, 2*1*cr/vh) with vh = cos 80 -> 1
+    # and at (60, -20) the masking term is below 1
+    ti, tr = 70.0, -10.0
+    d = math.radians((tr - ti) / 2)
+    ci, cr = math.cos(math.radians(ti)), math.cos(math.radians(tr))
+    vh = math.cos(math.radians((ti + tr) / 2))
+    G = min(1.0, 2 * math.cos(d) * cr / vh, 2 * math.cos(d) * ci / vh)
+    assert G < 1.0
+    ks, m = 0.3, 0.5
+    D = math.exp(-(math.tan(d) / m) ** 2) / (m * m * math.cos(d) ** 4)
+    expect = (1 - ks) * RD + ks * W * D * G / (ci * cr)
+    np.testing.assert_allclose(get_model("ct5").evaluate_inplane(_p(ks, m), ti, tr, W), expect, rtol=1e-12)
+
+
+def test_ct7_reduces_to_ct5_and_schlick():
+    p5 = _p(0.2, 0.2)
+    p7 = _p(0.2, 0.2, 1.0, 5.0)  # F0 = 1 -> F = 1
+    g = np.array([[0, 0], [30, 25], [45, 45], [60, -20]], float)
+    np.testing.assert_allclose(get_model("ct7").evaluate_inplane(p7, g[:, 0], g[:, 1], W),
+                               get_model("ct5").evaluate_inplane(p5, g[:, 0], g[:, 1], W), rtol=1e-12)
+    # F0 = 0.04, p = 5 at the mirror geometry (60, 60): v.h = cos 60 = 0.5
+    p7 = _p(0.2, 0.2, 0.04, 5.0)
+    F = 0.04 + 0.96 * 0.5 ** 5
+    spec5 = get_model("ct5").evaluate_inplane(p5, 60, 60, W) - 0.8 * RD
+    spec7 = get_model("ct7").evaluate_inplane(p7, 60, 60, W) - 0.8 * RD
+    np.testing.assert_allclose(spec7, F * spec5, rtol=1e-12)
+
+
+def test_ct9_reduces_to_ct7():
+    p7 = _p(0.2, 0.2, 0.3, 4.0)
+    p9 = _p(0.2, 0.2, 0.3, 4.0, 0.0, 0.5)
+    g = np.array([[0, 5], [30, 25], [45, 45], [60, -20]], float)
+    np.testing.assert_allclose(get_model("ct9").evaluate_inplane(p9, g[:, 0], g[:, 1], W),
+                               get_model("ct7").evaluate_inplane(p7, g[:, 0], g[:, 1], W), rtol=1e-12)
+
+
+def test_blinn_phong_closed_form():
+    ks, a = 0.5, 40.0
+    rf = get_model("blinn-phong").evaluate_inplane(_p(ks, a), 20.0, 50.0, W)
+    expect = RD + math.pi * ks * math.cos(math.radians(15.0)) ** a * W
+    np.testing.assert_allclose(rf, expect, rtol=1e-12)
+
+
+def test_lafortune_closed_form():
+    ks, cxy, cz, n = 0.1, -0.9, 0.8, 30.0
+    ti, tr = 30.0, 10.0
+    L, V = inplane_vectors(ti, tr)
+    s = cxy * (L[0] * V[0] + L[1] * V[1]) + cz * L[2] * V[2]
+    expect = RD + ks * W * (n + 2) / 2 * (s / 0.9) ** n
+    np.testing.assert_allclose(get_model("lafortune").evaluate_inplane(_p(ks, cxy, cz, n), ti, tr, W),
+                               expect, rtol=1e-12)
+    # the classic mirror lobe Cxy = -1, Cz = 1 is cos(theta_r - theta_i)^n
+    rf = get_model("lafortune").evaluate_inplane(_p(ks, -1.0, 1.0, n), ti, tr, W)
+    np.testing.assert_allclose(rf, RD + ks * W * (n + 2) / 2 * math.cos(math.radians(20)) ** n, rtol=1e-12)
+
+
+@pytest.mark.parametrize("name", list(MODELS))
+def test_shadowed_and_grazing_are_zero(name):
+    model = get_model(name)
+    p = np.array(model.start)
+    rf = model.evaluate_inplane(p, np.array([30.0, 95.0, 90.0, 0.0]), np.array([90.0, 10.0, 10.0, -90.0]), W)
+    assert np.all(rf == 0.0)
+    # a normal turned away from the light
+    L, V = inplane_vectors(30.0, 30.0)
+    rf = model.evaluate(p, L, V, N=np.array([0.0, 0.0, -1.0]), white=W)
+    assert np.all(rf == 0.0)
+
+
+@pytest.mark.parametrize("name", list(MODELS))
+def test_helmholtz_reciprocity(name):
+    model = get_model(name)
+    rng = np.random.default_rng(3)
+    lo = np.array([b[0] for b in model.bounds])
+    hi = np.array([b[1] for b in model.bounds])
+    hi = np.minimum(hi, np.where(np.isin(model.parameters, ("alpha", "n")), 200.0, hi))
+    lo = np.where(np.isin(model.parameters, ("m", "m2")), 0.05, lo)
+    P = lo + (hi - lo) * rng.random((50, model.n_parameters))
+    ti, tr = rng.uniform(0, 85, 50), rng.uniform(0, 85, 50)
+    pi_, pr = rng.uniform(0, 360, 50), rng.uniform(0, 360, 50)
+    L, V = vectors_3d(ti, pi_, tr, pr)
+    np.testing.assert_allclose(model.evaluate(P, L, V, white=W), model.evaluate(P, V, L, white=W), rtol=1e-10)
+
+
+@pytest.mark.parametrize("name", list(MODELS))
+def test_rotated_normal_equals_rotated_frame(name):
+    """Evaluating with a tilted normal equals rotating L, V into the normal's frame."""
+    model = get_model(name)
+    p = np.array(model.start)
+    a = math.radians(20.0)
+    R = np.array([[math.cos(a), 0, math.sin(a)], [0, 1, 0], [-math.sin(a), 0, math.cos(a)]])
+    L, V = inplane_vectors(np.array([10.0, 30.0, 40.0]), np.array([5.0, 35.0, -10.0]))
+    N = R @ np.array([0, 0, 1.0])
+    np.testing.assert_allclose(model.evaluate(p, L @ R.T, V @ R.T, N=N, white=W),
+                               model.evaluate(p, L, V, white=W), rtol=1e-10, atol=1e-12)
+
+
+def _albedo(model, p, theta_i, n=400):
+    """Directional-hemispherical reflectance: (1/pi) integral of rf cos(theta_r) d omega."""
+    t = (np.arange(n) + 0.5) * (math.pi / 2) / n
+    ph = (np.arange(2 * n) + 0.5) * (2 * math.pi) / (2 * n)
+    T, P = np.meshgrid(t, ph, indexing="ij")
+    V = np.stack([np.sin(T) * np.cos(P), np.sin(T) * np.sin(P), np.cos(T)], -1)
+    ti = math.radians(theta_i)
+    L = np.array([-math.sin(ti), 0.0, math.cos(ti)])
+    rf = model.evaluate(p, L, V, white=np.ones(3))[..., 1]
+    dw = (math.pi / 2 / n) * (2 * math.pi / (2 * n)) * np.sin(T)
+    return float((rf * np.cos(T) * dw).sum() / math.pi)
+
+
+def test_energy_diffuse_and_ward_lobe():
+    # diffuse only: albedo = Rd exactly (the reflectance factor of a Lambertian is Rd)
+    p = np.array([0.4, 0.4, 0.4, 0.0, 0.1])
+    assert _albedo(get_model("ward"), p, 0.0) == pytest.approx(0.4, rel=1e-4)
+    # Ward's lobe is normalised for small m: specular albedo ~ ks at normal incidence
+    p = np.array([0.0, 0.0, 0.0, 0.5, 0.08])
+    assert _albedo(get_model("ward"), p, 0.0, n=800) == pytest.approx(0.5, rel=0.02)
+
+
+@pytest.mark.parametrize("name", ["ct5", "ct7", "ct9", "lafortune"])
+def test_energy_bound(name):
+    """Physically plausible parameters (Rd <= 1 - specular weight) never reflect more than received."""
+    model = get_model(name)
+    p = np.array(model.start, dtype=float)
+    p[:3] = 0.6
+    for ti in (0.0, 30.0, 60.0):
+        a = _albedo(model, p, ti)
+        assert 0.3 < a <= 1.0, (name, ti, a)
+
+
+def test_blinn_phong_lobe_integral_in_half_angle_domain():
+    """The view-domain albedo equals the same integral done over half vectors.
+
+    At normal incidence theta_v = 2 theta_h and d omega_v = 4 (v.h) d omega_h with v.h = cos theta_h,
+    so int f cos(theta_v) d omega_v = 8 pi ks int_0^{pi/4} cos^(a+1) t cos(2t) sin t dt; with
+    ks = (a + 2)/(2 pi) (Ngan et al.'s normalisation, of the half-vector distribution) it is near 4.
+    """
+    a = 400.0
+    ks = (a + 2) / (2 * math.pi)
+    t = (np.arange(200000) + 0.5) * (math.pi / 4) / 200000
+    ref = 8 * math.pi * ks * float((np.cos(t) ** (a + 1) * np.cos(2 * t) * np.sin(t)).sum() * (math.pi / 4) / 200000)
+    p = np.array([0, 0, 0, ks, a])
+    assert _albedo(get_model("blinn-phong"), p, 0.0, n=800) == pytest.approx(ref, rel=5e-3)
+    assert 3.8 < ref < 4.0
+
+
+def test_vectorised_shapes_and_blocks():
+    model = get_model("ct7")
+    rng = np.random.default_rng(0)
+    P = np.array(model.start) * rng.uniform(0.8, 1.2, (70000, 7))
+    L, V = inplane_vectors(30.0, 20.0)
+    big = model.evaluate(P, L, V, white=W)  # blocked path
+    small = np.concatenate([model.evaluate(P[i:i + 1000], L, V, white=W) for i in range(0, 70000, 1000)])
+    np.testing.assert_array_equal(big, small)
+    # image-shaped params with one geometry, and one param set over many geometries
+    img = P[:600].reshape(20, 30, 7)
+    assert model.evaluate(img, L, V, white=W).shape == (20, 30, 3)
+    th = np.linspace(-30, 65, 20)
+    assert model.evaluate_inplane(np.array(model.start), 30.0, th, W).shape == (20, 3)
+
+
+def test_bad_parameter_count():
+    with pytest.raises(AppearError, match="5 parameters"):
+        get_model("ward").evaluate_inplane(np.zeros(4), 0, 0)
+    with pytest.raises(AppearError, match="unknown BRDF model"):
+        get_model("nope")
