@@ -1,0 +1,288 @@
+"""CGATS.17 / ISO 28178 text tables: reader and writer.
+
+A CGATS file holds keyword lines (``KEYWORD value``), a ``BEGIN_DATA_FORMAT`` ...
+``END_DATA_FORMAT`` block naming the fields, and a ``BEGIN_DATA`` ... ``END_DATA`` block
+with one row per sample. Tokens are separated by tabs or spaces (runs count as one);
+double-quoted strings may contain separators (``""`` inside a string is a quote).
+``#`` starts a comment outside strings. Trailing separators (common in exported files)
+are ignored.
+
+Spectral fields come in three dialects, all accepted: ``SPECTRAL_NM_380`` (CGATS.17),
+``SPECTRAL_NM380`` (i1Profiler, APTEC) and ``nm380``. Only the first table of a file is
+read. Every error names the file and line.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from appear_cli.errors import AppearError, located
+
+#: Upper bound on the number of data rows accepted (a cap before building arrays).
+MAX_ROWS = 5_000_000
+
+_SPECTRAL_RE = re.compile(r"^(?:SPECTRAL_NM_?|NM_?|SPECTRAL_)(\d+(?:\.\d+)?)$", re.IGNORECASE)
+
+
+@dataclass
+class CgatsTable:
+    """One parsed CGATS table.
+
+    ``keywords``: header ``(name, value)`` pairs in file order (values unquoted);
+    ``fields``: the data format; ``rows``: the data rows as strings, one list per sample;
+    ``row_lines``: the 1-based line number of each row; ``format_line``: line of the field names.
+    """
+
+    path: str
+    signature: str
+    keywords: list = field(default_factory=list)
+    fields: list = field(default_factory=list)
+    rows: list = field(default_factory=list)
+    row_lines: list = field(default_factory=list)
+    format_line: int = 0
+
+    def keyword(self, name: str, default=None):
+        """Value of the first keyword line ``name`` (case-insensitive), else ``default``."""
+        for key, value in self.keywords:
+            if key.upper() == name.upper():
+                return value
+        return default
+
+    def index(self, name: str) -> int | None:
+        """Column index of field ``name`` (case-insensitive) or ``None``."""
+        up = name.upper()
+        for i, f in enumerate(self.fields):
+            if f.upper() == up:
+                return i
+        return None
+
+    def column(self, name: str) -> list[str]:
+        i = self.index(name)
+        if i is None:
+            raise AppearError(f"field {name} is missing from the data format", where=located(self.path, self.format_line))
+        return [row[i] for row in self.rows]
+
+    def spectral_fields(self) -> list[tuple[int, float]]:
+        """``(column index, wavelength nm)`` of every spectral field, in file order."""
+        return [(i, wl) for i, wl in ((i, spectral_wavelength(f)) for i, f in enumerate(self.fields)) if wl is not None]
+
+    def numbers(self, columns: list[int]):
+        """The given columns of every row as a float array ``(rows, len(columns))``.
+
+        Text in a number column is an error naming the line and the field.
+        """
+        import numpy as np
+
+        out = np.empty((len(self.rows), len(columns)), dtype=float)
+        for r, (row, line) in enumerate(zip(self.rows, self.row_lines)):
+            for c, i in enumerate(columns):
+                try:
+                    out[r, c] = float(row[i])
+                except ValueError:
+                    raise AppearError(f"expected a number, found {row[i]!r}",
+                                      where=located(self.path, line, self.fields[i])) from None
+        return out
+
+
+def spectral_wavelength(name: str) -> float | None:
+    """The wavelength of a spectral field name (``SPECTRAL_NM_380``, ``SPECTRAL_NM380``, ``nm380``)."""
+    m = _SPECTRAL_RE.match(name.strip())
+    if not m:
+        return None
+    wl = float(m.group(1))
+    return int(wl) if wl.is_integer() else wl
+
+
+def tokenize(line: str, where: str) -> list[str]:
+    """Split a CGATS line into tokens: whitespace separated, double-quoted strings kept whole."""
+    tokens: list[str] = []
+    i, n = 0, len(line)
+    while i < n:
+        ch = line[i]
+        if ch in " \t\r\n\f\v":
+            i += 1
+            continue
+        if ch == "#":
+            break
+        if ch == '"':
+            j = i + 1
+            buf = []
+            while True:
+                if j >= n:
+                    raise AppearError("unterminated quoted string", where=where)
+                if line[j] == '"':
+                    if j + 1 < n and line[j + 1] == '"':
+                        buf.append('"')
+                        j += 2
+                        continue
+                    break
+                buf.append(line[j])
+                j += 1
+            tokens.append("".join(buf))
+            i = j + 1
+            continue
+        j = i
+        while j < n and line[j] not in " \t\r\n\f\v":
+            j += 1
+        tokens.append(line[i:j])
+        i = j
+    return tokens
+
+
+def is_cgats(path: str | Path) -> bool:
+    """True when the file looks like CGATS (it has a ``BEGIN_DATA_FORMAT`` line)."""
+    try:
+        with open(path, "r", encoding="utf-8", errors="replace") as fh:
+            head = fh.read(65536)
+    except OSError:
+        return False
+    return "BEGIN_DATA_FORMAT" in head.upper()
+
+
+def read_cgats(path: str | Path) -> CgatsTable:
+    """Parse the first table of a CGATS file; errors name the file and line.
+
+    Checks: the data format and data blocks exist and are closed, every row has as many
+    values as there are fields, ``NUMBER_OF_FIELDS`` and ``NUMBER_OF_SETS`` agree with
+    what was read.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise AppearError("file not found", where=str(p))
+    text = p.read_text(encoding="utf-8", errors="replace")
+    lines = text.splitlines()
+    table = CgatsTable(path=str(p), signature="")
+    state = "header"
+    n_fields_decl = n_sets_decl = None
+    n_fields_line = n_sets_line = None
+    format_start = None
+    data_start = None
+    for lineno, raw in enumerate(lines, 1):
+        where = located(p, lineno)
+        toks = tokenize(raw, where)
+        if not toks:
+            continue
+        head = toks[0].upper()
+        if state == "header":
+            if not table.signature and not table.keywords and len(toks) == 1 and head not in (
+                    "BEGIN_DATA_FORMAT", "BEGIN_DATA"):
+                table.signature = toks[0]
+                continue
+            if head == "BEGIN_DATA_FORMAT":
+                state, format_start = "format", lineno
+                continue
+            if head == "BEGIN_DATA":
+                if not table.fields:
+                    raise AppearError("BEGIN_DATA before any BEGIN_DATA_FORMAT block", where=where)
+                state, data_start = "data", lineno
+                continue
+            value = " ".join(toks[1:])
+            if head == "NUMBER_OF_FIELDS":
+                n_fields_decl, n_fields_line = _int(toks, where), lineno
+            elif head == "NUMBER_OF_SETS":
+                n_sets_decl, n_sets_line = _int(toks, where), lineno
+            table.keywords.append((toks[0], value))
+        elif state == "format":
+            if head == "END_DATA_FORMAT":
+                state = "header"
+                if not table.fields:
+                    raise AppearError("empty data format", where=where)
+                continue
+            if head in ("BEGIN_DATA", "BEGIN_DATA_FORMAT"):
+                raise AppearError("END_DATA_FORMAT missing before this line", where=where)
+            if not table.fields:
+                table.format_line = lineno
+            table.fields.extend(toks)
+        elif state == "data":
+            if head == "END_DATA":
+                state = "done"
+                break
+            if len(toks) != len(table.fields):
+                raise AppearError(
+                    f"ragged row: {len(toks)} values for {len(table.fields)} fields", where=where)
+            if len(table.rows) >= MAX_ROWS:
+                raise AppearError(f"more than {MAX_ROWS} data rows", where=where)
+            table.rows.append(toks)
+            table.row_lines.append(lineno)
+    if format_start is None:
+        raise AppearError("no BEGIN_DATA_FORMAT block: not a CGATS table", where=str(p))
+    if state == "format":
+        raise AppearError("END_DATA_FORMAT missing", where=located(p, format_start))
+    if data_start is None:
+        raise AppearError("no BEGIN_DATA block", where=str(p))
+    if state == "data":
+        raise AppearError("END_DATA missing", where=located(p, data_start))
+    dup = sorted({f for f in table.fields if [g.upper() for g in table.fields].count(f.upper()) > 1})
+    if dup:
+        raise AppearError(f"duplicate fields {', '.join(dup)}", where=located(p, table.format_line))
+    if n_fields_decl is not None and n_fields_decl != len(table.fields):
+        raise AppearError(f"NUMBER_OF_FIELDS says {n_fields_decl}, the data format lists {len(table.fields)}",
+                          where=located(p, n_fields_line))
+    if n_sets_decl is not None and n_sets_decl != len(table.rows):
+        raise AppearError(f"NUMBER_OF_SETS says {n_sets_decl}, the data block has {len(table.rows)} rows",
+                          where=located(p, n_sets_line))
+    if not table.rows:
+        raise AppearError("the data block is empty", where=located(p, data_start))
+    return table
+
+
+def _int(toks, where) -> int:
+    try:
+        value = int(toks[1])
+    except (IndexError, ValueError):
+        raise AppearError(f"{toks[0]} needs a whole number", where=where) from None
+    if value < 0:
+        raise AppearError(f"{toks[0]} must not be negative", where=where)
+    return value
+
+
+def _quote(value: str) -> str:
+    s = str(value)
+    if s == "" or any(c in s for c in ' \t"#'):
+        return '"' + s.replace('"', '""') + '"'
+    return s
+
+
+def format_number(x: float, digits: int = 6) -> str:
+    """A deterministic, compact decimal for CGATS data (``digits`` after the point, trailing zeros kept)."""
+    v = float(x)
+    if v == 0.0:
+        v = 0.0  # no "-0"
+    return f"{v:.{digits}f}"
+
+
+def cgats_text(fields: list[str], rows: list[list[str]], keywords: list[tuple[str, str]] = (),
+               signature: str = "CGATS.17") -> str:
+    """The text of a CGATS.17 table (tab separated, ``\\n`` line ends, deterministic)."""
+    out = [signature, ""]
+    for key, value in keywords:
+        out.append(f"{key}\t{_quote(value)}")
+    out.append(f"NUMBER_OF_FIELDS\t{len(fields)}")
+    out.append("BEGIN_DATA_FORMAT")
+    out.append("\t".join(fields))
+    out.append("END_DATA_FORMAT")
+    out.append(f"NUMBER_OF_SETS\t{len(rows)}")
+    out.append("BEGIN_DATA")
+    for row in rows:
+        if len(row) != len(fields):
+            raise ValueError("row length does not match the fields")
+        out.append("\t".join(_quote(v) if not _is_plain_number(v) else v for v in row))
+    out.append("END_DATA")
+    return "\n".join(out) + "\n"
+
+
+def _is_plain_number(v: str) -> bool:
+    try:
+        float(v)
+        return True
+    except ValueError:
+        return False
+
+
+def write_cgats(path, fields, rows, keywords=(), inputs=()) -> None:
+    """Write a CGATS.17 table atomically (see :func:`cgats_text`)."""
+    from appear_cli.fileio import write_text
+
+    write_text(path, cgats_text(list(fields), [list(r) for r in rows], list(keywords)), inputs=inputs)

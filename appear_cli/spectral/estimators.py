@@ -1,0 +1,231 @@
+"""Spectral estimation from XYZ: one class per method behind the registry :data:`ESTIMATORS`.
+
+Notation of the seed (2.2.2): ``r`` training reflectances, ``T = A^T r`` their tristimulus
+values (eq. 2.3, ``A`` the ASTM E308 weighting matrix of :mod:`appear_cli.colorimetry`),
+``M`` the estimation matrix, ``r_hat = M T`` (eq. 2.1, 2.2). Arrays here are row-major:
+reflectances ``(N, n)``, XYZ ``(N, 3)`` on the **Y = 100 scale**.
+
+=========  ===========================================================================
+pi         pseudo-inverse, ``M = r T^T (T T^T)^-1`` (eq. 2.4)
+wiener     Wiener inverse, ``M = mu A (A^T mu A)^-1``, ``mu = r r^T / N`` (eq. 2.5)
+pca        Fairman-Brill mean-centred PCA, 3 components (eq. 2.6-2.8)
+poly2/3    polynomial pseudo-inverse with the terms of Table 2.1 (eq. 2.4 on expanded T)
+wpi        Babaei weighted pseudo-inverse, eq. 2.4 with ``T W``, ``r W`` (eq. 2.9)
+wpca       Agahian weighted PCA, eq. 2.6-2.8 on ``r W`` (eq. 2.9)
+waypoint   Derhak-style decomposition, non-selective + characteristic reflectances
+burns      Burns' smoothest reflectance in log space (LLSS) / tanh space (LHTSS)
+=========  ===========================================================================
+
+Every method is fitted with :func:`fit_estimator` and rebuilt from its model file with
+:func:`load_estimator`; ``export()`` gives what a profile needs (docs/INTERFACES.md).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from appear_cli.colorimetry import DEFAULT_GRID, Grid
+from appear_cli.errors import AppearError
+from appear_cli.spectral.base import (MODEL_FORMAT, MODEL_VERSION, Estimator, _array, _floats, pca_affine,
+                                      pca_basis, pseudo_inverse_matrix)
+from appear_cli.spectral.burns import Burns
+from appear_cli.spectral.waypoint import Waypoint
+from appear_cli.spectral.weighted import WeightedPCA, WeightedPseudoInverse
+
+
+#: Polynomial terms in the order of the seed's Table 2.1 (letters multiply: "XYY" = X Y^2).
+TERMS = {
+    2: ["1", "X", "Y", "Z", "XY", "XZ", "YZ", "XX", "YY", "ZZ"],
+    3: ["1", "X", "Y", "Z", "XY", "XZ", "YZ", "XX", "YY", "ZZ",
+        "XYY", "XZZ", "XXY", "XXZ", "YYZ", "YZZ", "XYZ", "XXX", "YYY", "ZZZ"],
+}
+
+
+
+def polynomial_terms(xyz, order: int) -> np.ndarray:
+    """Expand XYZ ``(..., 3)`` into the terms of Table 2.1 ``(..., 10 | 20)`` in :data:`TERMS` order."""
+    if order not in TERMS:
+        raise AppearError(f"polynomial order {order} is not 2 or 3")
+    t = np.asarray(xyz, dtype=float)
+    X, Y, Z = t[..., 0], t[..., 1], t[..., 2]
+    var = {"X": X, "Y": Y, "Z": Z}
+    cols = []
+    for term in TERMS[order]:
+        if term == "1":
+            cols.append(np.ones_like(X))
+        else:
+            v = var[term[0]]
+            for ch in term[1:]:
+                v = v * var[ch]
+            cols.append(v)
+    return np.stack(cols, axis=-1)
+
+
+def _term_degree(term: str) -> int:
+    return 0 if term == "1" else len(term)
+
+
+# ----------------------------------------------------------------------------- linear methods
+
+
+class AffineEstimator(Estimator):
+    """``R = xyz @ B^T + b``: the form of pi, wiener and pca, exported as ``affine``."""
+
+    kind = "affine"
+
+    def __init__(self, *a, **k):
+        super().__init__(*a, **k)
+        self.B = np.zeros((self.grid.n, 3))
+        self.b = np.zeros(self.grid.n)
+
+    def _predict(self, xyz):
+        return xyz @ self.B.T + self.b
+
+    def _data(self):
+        return {"matrix": _floats(self.B), "offset": _floats(self.b)}
+
+    def _load(self, data):
+        self.B = _array(data, "matrix", (self.grid.n, 3))
+        self.b = _array(data, "offset", (self.grid.n,))
+
+    def export(self):
+        return {"kind": "affine", "matrix": _floats(self.B), "offset": _floats(self.b), "xyz_scale": 100}
+
+
+class PseudoInverse(AffineEstimator):
+    """Pseudo-inverse (eq. 2.4): ``M = r T^T (T T^T)^-1``, solved as least squares."""
+
+    name = "pi"
+
+    def _fit(self, R, T):
+        self.B = pseudo_inverse_matrix(T, R)
+        self.b = np.zeros(self.grid.n)
+
+
+class Wiener(AffineEstimator):
+    """Wiener inverse (eq. 2.5): ``M = mu A (A^T mu A)^-1`` with ``mu = r r^T / N``."""
+
+    name = "wiener"
+
+    def _fit(self, R, T):
+        mu = R.T @ R / R.shape[0]
+        muA = mu @ self.A
+        self.B = np.linalg.solve((self.A.T @ muA).T, muA.T).T
+        self.b = np.zeros(self.grid.n)
+
+
+class PCA(AffineEstimator):
+    """Fairman-Brill PCA (eq. 2.6-2.8): ``r_hat = V0 + V (A^T V)^-1 (T - A^T V0)``.
+
+    ``V0`` is the mean training reflectance, ``V`` the first three eigenvectors of the
+    covariance of ``r - V0``. Folded into affine form: ``B = V (A^T V)^-1``,
+    ``b = V0 - B A^T V0``.
+    """
+
+    name = "pca"
+
+    def _fit(self, R, T):
+        V0, V = pca_basis(R, self.options.get("components", 3))
+        self.V0, self.V = V0, V
+        self.B, self.b = pca_affine(V0, V, self.A)
+
+
+class Polynomial(Estimator):
+    """Polynomial pseudo-inverse: eq. 2.4 on the Table 2.1 expansion of T (order 2 or 3).
+
+    Fitted on the Y = 1 scale for conditioning; the exported matrix acts on the terms of
+    XYZ on the Y = 100 scale (each column divided by 100^degree).
+    """
+
+    kind = "polynomial"
+    order = 2
+
+    def _fit(self, R, T):
+        P = polynomial_terms(T / 100.0, self.order)
+        M1 = pseudo_inverse_matrix(P, R)  # (n, terms) on Y = 1 terms
+        scale = np.array([100.0 ** _term_degree(t) for t in TERMS[self.order]])
+        self.M = M1 / scale
+
+    def _predict(self, xyz):
+        return polynomial_terms(xyz, self.order) @ self.M.T
+
+    def _data(self):
+        return {"order": self.order, "terms": list(TERMS[self.order]), "matrix": _floats(self.M)}
+
+    def _load(self, data):
+        self.M = _array(data, "matrix", (self.grid.n, len(TERMS[self.order])))
+
+    def export(self):
+        return {"kind": "polynomial", "order": self.order, "terms": list(TERMS[self.order]),
+                "matrix": _floats(self.M), "xyz_scale": 100}
+
+
+class Poly2(Polynomial):
+    name = "poly2"
+    order = 2
+
+
+class Poly3(Polynomial):
+    name = "poly3"
+    order = 3
+
+
+# ----------------------------------------------------------------------------- registry
+
+
+#: Method name -> estimator class, in the order of the seed (GUIDE.md).
+ESTIMATORS = {
+    "pi": PseudoInverse, "wiener": Wiener, "pca": PCA, "wpca": WeightedPCA,
+    "wpi": WeightedPseudoInverse, "poly2": Poly2, "poly3": Poly3,
+    "waypoint": Waypoint, "burns": Burns,
+}
+
+METHOD_ORDER = ("pi", "wiener", "pca", "wpca", "wpi", "poly2", "poly3", "waypoint", "burns")
+
+
+def get_estimator_class(method: str):
+    if method not in ESTIMATORS:
+        raise AppearError(f"unknown spectral estimation method {method!r}; use one of {', '.join(METHOD_ORDER)}")
+    return ESTIMATORS[method]
+
+
+def fit_estimator(method: str, reflectances, grid: Grid | None = None, illuminant="D50", observer="2",
+                  source: str = "", **options) -> Estimator:
+    """Fit ``method`` on training ``reflectances`` (a ``SpectralSet`` or an ``(N, n)`` array).
+
+    ``illuminant`` and ``observer`` define the source colorimetry (the XYZ the estimator
+    takes). ``options`` are method-specific (e.g. ``e`` for the weighted methods,
+    ``variant`` for burns, ``planes`` for waypoint).
+    """
+    cls = get_estimator_class(method)
+    R = reflectances
+    if hasattr(reflectances, "reflectance"):
+        R = reflectances.reflectance
+        grid = grid or reflectances.grid
+        source = source or getattr(reflectances, "source", "")
+    grid = grid or DEFAULT_GRID
+    est = cls(grid, illuminant, observer, options)
+    return est.fit(R, source=source)
+
+
+def load_estimator(model: dict) -> Estimator:
+    """Rebuild an estimator from its model file dict (:meth:`Estimator.to_model`)."""
+    if not isinstance(model, dict) or model.get("format") != MODEL_FORMAT:
+        raise AppearError(f"not an appear spectral model (format must be {MODEL_FORMAT!r})")
+    if model.get("version") != MODEL_VERSION:
+        raise AppearError(f"unsupported spectral model version {model.get('version')!r}")
+    cls = get_estimator_class(str(model.get("method")))
+    grid = Grid.parse(model.get("grid", ""))
+    ill = model.get("illuminant", "D50")
+    if "illuminant_spd_360_780_1nm" in model:
+        from appear_cli.colorimetry import Illuminant
+
+        vals = np.asarray(model["illuminant_spd_360_780_1nm"], dtype=float)
+        if vals.shape != (421,):
+            raise AppearError("model file: illuminant_spd_360_780_1nm must have 421 values")
+        ill = Illuminant(name=str(ill), values=vals)
+    est = cls(grid, ill, model.get("observer", "2"), model.get("options") or {})
+    tr = model.get("training") or {}
+    est.training = {"digest": str(tr.get("digest", "")), "n": int(tr.get("n", 0)), "source": str(tr.get("source", ""))}
+    est._load(model.get("data") or {})
+    return est

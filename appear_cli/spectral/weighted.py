@@ -1,0 +1,119 @@
+"""Colorimetrically weighted estimators: ``wpi`` (Babaei) and ``wpca`` (Agahian), seed eq. 2.9.
+
+For each test XYZ the training samples are weighted by ``w_j = 1 / (dE*ab_j + e)``
+(eq. 2.9, ``e = 0.01``), ``dE*ab_j`` the CIELAB difference between the test value and
+training value ``j`` under the estimation illuminant. Both methods are batched over test
+samples: a block of ``B`` test values is solved with a handful of matrix products and one
+batched 3 x 3 solve (wpi) or one batched ``n x n`` eigen-decomposition (wpca).
+
+wpi:  eq. 2.4 with ``T' = T W`` and ``r' = r W``:
+      ``M = r W^2 T^T (T W^2 T^T)^-1``, so ``r_hat = sum_j c_j r_j`` with
+      ``c_j = w_j^2 T_j . u``, ``u = (T W^2 T^T)^-1 t``. Scale-free in ``w``.
+wpca: eq. 2.6-2.8 on the weighted reflectances ``r' = r W`` with the weights normalised to
+      mean 1 (so that equal weights give exactly ``pca``; the normalisation is our choice,
+      the seed leaves the scale open): ``V0' = mean(w_j r_j)``, ``V'`` the first three
+      eigenvectors of the covariance of ``w_j r_j``, then eq. 2.8.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from appear_cli.colorimetry import xyz_to_lab
+from appear_cli.spectral.base import Estimator, _array, _floats
+
+DEFAULT_E = 0.01
+
+
+def colorimetric_weights(lab_test, lab_train, e: float = DEFAULT_E) -> np.ndarray:
+    """Eq. 2.9 weights ``(B, N)``: ``1 / (dE*ab + e)`` between each test and training Lab."""
+    lt = np.asarray(lab_test, float)
+    lr = np.asarray(lab_train, float)
+    d2 = (lt * lt).sum(1)[:, None] + (lr * lr).sum(1)[None, :] - 2.0 * (lt @ lr.T)
+    return 1.0 / (np.sqrt(np.maximum(d2, 0.0)) + e)
+
+
+def wpi_solve(xyz, T, R, w) -> np.ndarray:
+    """Weighted pseudo-inverse estimates for test ``xyz (B, 3)`` with weights ``w (B, N)``.
+
+    ``T (N, 3)``, ``R (N, n)`` training XYZ and reflectances. Equal weights give ``pi``.
+    """
+    w2 = np.asarray(w, float) ** 2
+    TT = (T[:, :, None] * T[:, None, :]).reshape(T.shape[0], 9)
+    G = (w2 @ TT).reshape(-1, 3, 3)
+    u = np.linalg.solve(G, xyz[:, :, None])[:, :, 0]
+    c = w2 * (u @ T.T)
+    return c @ R
+
+
+def wpca_solve(xyz, A, R, w, k: int = 3, RR=None) -> np.ndarray:
+    """Weighted PCA estimates for test ``xyz (B, 3)``; ``A (n, 3)`` weights, ``w (B, N)``.
+
+    ``RR`` (optional) is the precomputed ``(N, n*n)`` outer products of ``R``.
+    Equal weights give ``pca``.
+    """
+    N, n = R.shape
+    w = np.asarray(w, float)
+    w = w / w.mean(axis=1, keepdims=True)
+    if RR is None:
+        RR = (R[:, :, None] * R[:, None, :]).reshape(N, n * n)
+    V0 = (w @ R) / N
+    S = ((w * w) @ RR).reshape(-1, n, n) / N - V0[:, :, None] * V0[:, None, :]
+    _, vecs = np.linalg.eigh(S)
+    V = vecs[:, :, ::-1][:, :, :k]  # (B, n, k); the sign does not change the estimate
+    AV = np.einsum("nc,bnk->bck", A, V)
+    rhs = xyz - V0 @ A
+    C = np.linalg.solve(AV, rhs[:, :, None])[:, :, 0]
+    return V0 + np.einsum("bnk,bk->bn", V, C)
+
+
+class _Weighted(Estimator):
+    """Shared parts: the training set is kept (it is needed at run time), Lab precomputed."""
+
+    def _fit(self, R, T):
+        self.R = R
+        self._prepare()
+
+    def _prepare(self):
+        self.T = self.R @ self.A
+        self.lab = xyz_to_lab(self.T, self.white)
+        self.e = float(self.options.get("e", DEFAULT_E))
+
+    def weights(self, xyz) -> np.ndarray:
+        return colorimetric_weights(xyz_to_lab(xyz, self.white), self.lab, self.e)
+
+    def _data(self):
+        return {"training_reflectance": _floats(self.R)}
+
+    def _load(self, data):
+        n = len(data.get("training_reflectance") or [])
+        self.R = _array(data, "training_reflectance", (n, self.grid.n))
+        self._prepare()
+
+
+class WeightedPseudoInverse(_Weighted):
+    """Babaei's weighted pseudo-inverse (eq. 2.4 with eq. 2.9 weights on T and r)."""
+
+    name = "wpi"
+
+    def _predict(self, xyz):
+        return wpi_solve(xyz, self.T, self.R, self.weights(xyz))
+
+
+class WeightedPCA(_Weighted):
+    """Agahian's weighted PCA (eq. 2.6-2.8 on eq. 2.9-weighted reflectances)."""
+
+    name = "wpca"
+    block = 256  # the (B, n, n) covariances bound the block size
+
+    def _prepare(self):
+        super()._prepare()
+        N, n = self.R.shape
+        self.RR = (self.R[:, :, None] * self.R[:, None, :]).reshape(N, n * n)
+
+    def _predict(self, xyz):
+        out = np.empty((xyz.shape[0], self.grid.n))
+        for i in range(0, xyz.shape[0], self.block):
+            x = xyz[i:i + self.block]
+            out[i:i + self.block] = wpca_solve(x, self.A, self.R, self.weights(x), RR=self.RR)
+        return out
