@@ -1,0 +1,436 @@
+"""iccMAX profiles in the reference XML format, read into :class:`Profile` objects.
+
+A profile is its header (device class including ``'mid '`` and ``'mvis'``, data colour
+space including ``ncNNNN`` / ``mcNNNN``, PCS, spectral PCS and range, MCS) and its tags.
+Transforms (multiProcessElementType tags: A2Bx, B2Ax, D2Bx, B2Dx, A2M0, M2Bx, M2Sx, and the
+custom PCC conversions c2sp / s2cp) are parsed on first use by the engine's
+:func:`appear_cli.iccmax.mpe.parse_mpe` and kept for the profile's lifetime.
+The other tags a chain needs are read into plain values: ``mcta`` channel names (tagArrayType
+of utf8 texts), ``svcn`` spectral viewing conditions, ``wtpt`` media white, ``desc`` and
+``cprt`` texts, ``mdv `` material default values and ``ncl2`` named colours.
+
+The file is parsed without network access, DTD loading or entity expansion
+(:mod:`appear_cli.iccmax.xmlsafe`).
+
+Profiles in the seed: Article VI (MID, MVIS, MCS, environment variables, custom PCC tags
+c2sp / s2cp, spectralViewingConditions) and Appendix B (Listings B.1-B.3).
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+
+from appear_cli.errors import AppearError, located
+from appear_cli.io.colordata import space_channels
+
+#: Tags whose type must be a multiProcessElementType to be used as a transform.
+TRANSFORM_TAG_RE = re.compile(r"^(A2B[0-3]|B2A[0-3]|D2B[0-3]|B2D[0-3]|A2M0|M2B[0-3]|M2S[0-3]|"
+                              r"M2A0|c2sp|s2cp)$")
+
+INTENTS = {
+    "perceptual": 0, "relative": 1, "relative colorimetric": 1, "saturation": 2,
+    "absolute": 3, "absolute colorimetric": 3,
+}
+
+#: Largest number of values a numeric tag may hold (an allocation cap).
+MAX_TAG_VALUES = 1 << 24
+
+DEVICE_CLASSES = ("scnr", "mntr", "prtr", "link", "spac", "abst", "nmcl", "cenc", "mid ",
+                  "mlnk", "mvis")
+
+
+@dataclass(frozen=True)
+class SpectralRange:
+    """Wavelength sampling ``start``..``end`` nm in ``steps`` samples (inclusive)."""
+
+    start: float
+    end: float
+    steps: int
+
+    @property
+    def wavelengths(self) -> np.ndarray:
+        return np.linspace(self.start, self.end, self.steps)
+
+
+@dataclass
+class Header:
+    """The header fields a CMM needs (signatures as 4- or 6-character strings, '' if unset)."""
+
+    device_class: str
+    colour_space: str
+    pcs: str
+    version: float = 5.0
+    sub_class: str = ""
+    rendering_intent: int = 0
+    illuminant: tuple = (0.9642, 1.0, 0.8249)
+    spectral_pcs: str = ""
+    spectral_range: SpectralRange | None = None
+    bispectral_range: SpectralRange | None = None
+    mcs: str = ""
+    mcs_needs_subset: bool = False
+
+    @property
+    def colour_channels(self) -> int:
+        """Channels of the data colour space (0 when unset)."""
+        return space_channels(self.colour_space) if self.colour_space else 0
+
+    @property
+    def pcs_channels(self) -> int:
+        return space_channels(self.pcs) if self.pcs else 0
+
+    @property
+    def spectral_channels(self) -> int:
+        return self.spectral_range.steps if self.spectral_range else 0
+
+    @property
+    def mcs_channels(self) -> int:
+        return space_channels(self.mcs) if self.mcs else 0
+
+
+@dataclass
+class ViewingConditions:
+    """A ``spectralViewingConditionsType`` tag (svcn).
+
+    ``observer``: (3, n) colour matching functions on ``observer_range``; ``illuminant``:
+    spectral power on ``illuminant_range``; ``illuminant_xyz`` / ``surround_xyz`` absolute
+    (Y in cd/m2); ``std_illuminant`` and ``std_observer`` as written.
+    """
+
+    observer: np.ndarray | None
+    observer_range: SpectralRange | None
+    illuminant: np.ndarray | None
+    illuminant_range: SpectralRange | None
+    illuminant_xyz: tuple | None
+    surround_xyz: tuple | None
+    std_illuminant: str = ""
+    std_observer: str = ""
+    colour_temperature: float | None = None
+
+
+@dataclass
+class NamedColour:
+    """One named colour of an ``ncl2`` array: ``pcs`` and ``spectral`` values (None if absent)."""
+
+    name: str
+    pcs: np.ndarray | None
+    spectral: np.ndarray | None
+
+
+@dataclass
+class Tag:
+    """A raw tag: its XML type name, its signature and the element (parsed on demand)."""
+
+    type: str
+    signature: str
+    node: object = field(repr=False)
+
+
+def _xml_parser():
+    """The project's safe XML parser (no network, no DTD, no entity expansion)."""
+    try:
+        from appear_cli.iccmax import xmlsafe
+    except ImportError:  # the engine area provides it; until then the same settings here
+        xmlsafe = None
+    if xmlsafe is not None and hasattr(xmlsafe, "parse"):
+        return xmlsafe.parse
+    from lxml import etree
+
+    def parse(path):
+        parser = etree.XMLParser(resolve_entities=False, no_network=True, load_dtd=False,
+                                 huge_tree=False, remove_comments=True)
+        return etree.parse(str(path), parser)
+
+    return parse
+
+
+def _floats(text: str | None, where: str, limit: int = MAX_TAG_VALUES) -> np.ndarray:
+    parts = (text or "").split()
+    if len(parts) > limit:
+        raise AppearError(f"{len(parts)} values exceed the cap of {limit}", where=where)
+    try:
+        return np.array([float(p) for p in parts], dtype=np.float64)
+    except ValueError as exc:
+        raise AppearError(f"bad number ({exc})", where=where) from None
+
+
+_LEADING_NUMBER = re.compile(r"^\s*[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?")
+
+
+def _leading_float(text: str | None) -> float | None:
+    """The number a C ``atof`` reads at the start of ``text`` (the reference is that lenient)."""
+    m = _LEADING_NUMBER.match(text or "")
+    return float(m.group(0)) if m else None
+
+
+def _range(node, where: str) -> SpectralRange | None:
+    if node is None:
+        return None
+    try:
+        start, end = _leading_float(node.get("start")), _leading_float(node.get("end"))
+        steps = int(_leading_float(node.get("steps")))
+        if start is None or end is None:
+            raise ValueError
+    except (TypeError, ValueError):
+        raise AppearError("spectral range needs start, end and steps", where=where) from None
+    if not 0 < steps <= 65535 or end < start:
+        raise AppearError(f"bad spectral range {start}-{end} nm in {steps} steps", where=where)
+    return SpectralRange(start, end, steps)
+
+
+def _signature(text: str | None) -> str:
+    """A signature as written ('' when empty); 1-3 characters are padded to 4 with spaces."""
+    text = (text or "").replace("\n", "").strip("\t\r")
+    if not text.strip():
+        return ""
+    return text.ljust(4) if len(text) < 4 else text
+
+
+def _xyz(node, where: str):
+    if node is None:
+        return None
+    try:
+        return (float(node.get("X")), float(node.get("Y")), float(node.get("Z")))
+    except (TypeError, ValueError):
+        raise AppearError("XYZ needs numbers X, Y and Z", where=where) from None
+
+
+class Profile:
+    """An iccMAX profile read from the reference XML format (see :func:`load_profile`)."""
+
+    def __init__(self, path, header: Header, tags: dict[str, Tag]):
+        self.path = Path(path)
+        self.header = header
+        self.tags = tags
+        self._transforms: dict[str, object] = {}
+
+    def __repr__(self) -> str:
+        h = self.header
+        return (f"Profile({self.path.name!r}, class={h.device_class!r}, space={h.colour_space!r}, "
+                f"pcs={h.pcs!r}, tags={sorted(self.tags)})")
+
+    @property
+    def where(self) -> str:
+        return str(self.path)
+
+    def has(self, signature: str) -> bool:
+        return signature in self.tags
+
+    def transform(self, signature: str):
+        """The :class:`ElementChain` of a multiProcessElementType tag (parsed once)."""
+        if signature in self._transforms:
+            return self._transforms[signature]
+        tag = self.tags.get(signature)
+        if tag is None:
+            raise AppearError(f"profile has no {signature} tag", where=self.where)
+        if tag.type != "multiProcessElementType":
+            raise AppearError(f"tag {signature} is a {tag.type}, not a multiProcessElementType; "
+                              "it cannot be run as an iccMAX transform", where=self.where)
+        from appear_cli.iccmax.mpe import parse_mpe
+
+        chain = parse_mpe(tag.node, self.path.parent)
+        self._transforms[signature] = chain
+        return chain
+
+    def is_transform(self, signature: str) -> bool:
+        tag = self.tags.get(signature)
+        return tag is not None and tag.type == "multiProcessElementType"
+
+    # -- plain tags --------------------------------------------------------------------
+
+    def text(self, signature: str) -> str | None:
+        """Text of a desc / cprt style tag (first localized text), else None."""
+        tag = self.tags.get(signature)
+        if tag is None:
+            return None
+        for name in ("LocalizedText", "TextData", "ASCII", "Text"):
+            node = tag.node.find(f".//{name}")
+            if node is not None:
+                return (node.text or "").strip()
+        return None
+
+    @property
+    def description(self) -> str | None:
+        return self.text("desc")
+
+    @property
+    def copyright(self) -> str | None:
+        return self.text("cprt")
+
+    def channel_names(self, signature: str = "mcta") -> list[str] | None:
+        """Names of a tagArrayType of utf8 texts (``mcta``: the MCS channels), else None."""
+        tag = self.tags.get(signature)
+        if tag is None or tag.type != "tagArrayType":
+            return None
+        array = tag.node.find("ArrayTags")
+        names = []
+        for item in (array if array is not None else []):
+            if not isinstance(item.tag, str):
+                continue
+            if item.tag != "utf8TextType":
+                raise AppearError(f"{signature} holds a {item.tag}, utf8TextType expected",
+                                  where=self.where)
+            names.append((item.findtext("TextData") or "").strip())
+        return names
+
+    def numbers(self, signature: str) -> np.ndarray | None:
+        """Values of a numeric array tag (uInt16NumberType, float16NumberType, ...), else None."""
+        tag = self.tags.get(signature)
+        if tag is None or not tag.type.endswith("NumberType"):
+            return None
+        return _floats(tag.node.findtext("Data"), f"{self.where} (tag {signature})")
+
+    def xyz(self, signature: str) -> tuple | None:
+        """First XYZ of an XYZType tag (``wtpt``), else None."""
+        tag = self.tags.get(signature)
+        if tag is None or tag.type != "XYZType":
+            return None
+        return _xyz(tag.node.find("XYZNumber"), self.where)
+
+    @property
+    def media_white(self) -> tuple | None:
+        return self.xyz("wtpt")
+
+    @cached_property
+    def viewing_conditions(self) -> ViewingConditions | None:
+        """The ``svcn`` tag, else None."""
+        tag = self.tags.get("svcn")
+        if tag is None or tag.type != "spectralViewingConditionsType":
+            return None
+        node, where = tag.node, f"{self.where} (tag svcn)"
+        obs_node = node.find("ObserverFuncs")
+        obs_range = _range(obs_node, where)
+        observer = None
+        if obs_range is not None:
+            observer = _floats(obs_node.text, where, 3 * obs_range.steps)
+            if observer.size != 3 * obs_range.steps:
+                raise AppearError(f"ObserverFuncs holds {observer.size} values, "
+                                  f"{3 * obs_range.steps} expected", where=where)
+            observer = observer.reshape(3, obs_range.steps)
+        ill_node = node.find("IlluminantSPD")
+        ill_range = _range(ill_node, where)
+        illuminant = None
+        if ill_range is not None:
+            illuminant = _floats(ill_node.text, where, ill_range.steps)
+            if illuminant.size != ill_range.steps:
+                raise AppearError(f"IlluminantSPD holds {illuminant.size} values, "
+                                  f"{ill_range.steps} expected", where=where)
+        cct = node.findtext("ColorTemperature")
+        return ViewingConditions(
+            observer, obs_range, illuminant, ill_range,
+            _xyz(node.find("IlluminantXYZ"), where), _xyz(node.find("SurroundXYZ"), where),
+            (node.findtext("StdIlluminant") or "").strip(),
+            (node.findtext("StdObserver") or "").strip(),
+            _leading_float(cct))
+
+    @cached_property
+    def named_colours(self) -> dict[str, NamedColour] | None:
+        """The ``ncl2`` named colour array: name -> colour; the tint-zero entry as key ''."""
+        tag = self.tags.get("ncl2")
+        if tag is None or tag.type != "tagArrayType":
+            return None
+        out: dict[str, NamedColour] = {}
+        for item in tag.node.iterfind("ArrayTags/tagStructureType"):
+            sig = (item.findtext("StructureSignature") or "").strip()
+            members = {}
+            for m in item.iterfind("MemberTags/*"):
+                if isinstance(m.tag, str):
+                    members[_signature(m.findtext("TagSignature"))] = m
+            name = ""
+            if "name" in members:
+                name = (members["name"].findtext("TextData") or "").strip()
+            elif sig != "tnt0":
+                continue
+
+            def values(key):
+                node = members.get(key)
+                if node is None:
+                    return None
+                return _floats(node.findtext("Data"), f"{self.where} (ncl2 {name or sig})")
+
+            out[name] = NamedColour(name, values("pcs "), values("spec"))
+        return out
+
+
+def _parse_header(node, where: str) -> Header:
+    if node is None:
+        raise AppearError("profile has no Header", where=where)
+
+    def text(name):
+        return node.findtext(name)
+
+    device_class = _signature(text("ProfileDeviceClass"))
+    if device_class not in DEVICE_CLASSES:
+        raise AppearError(f"unknown profile class {device_class!r}", where=where)
+    colour_space = _signature(text("DataColourSpace"))
+    pcs = _signature(text("PCS"))
+    for label, sig in (("data colour space", colour_space), ("PCS", pcs),
+                       ("spectral PCS", _signature(text("SpectralPCS"))),
+                       ("MCS", _signature(text("MCS")))):
+        if sig:
+            try:
+                space_channels(sig)
+            except ValueError:
+                raise AppearError(f"unknown {label} {sig!r}", where=where) from None
+    try:
+        version = float((text("ProfileVersion") or "5.0").strip())
+    except ValueError:
+        raise AppearError(f"bad ProfileVersion {text('ProfileVersion')!r}", where=where) from None
+    intent_text = (text("RenderingIntent") or "perceptual").strip().lower()
+    if intent_text.isdigit():
+        intent = int(intent_text)
+    elif intent_text in INTENTS:
+        intent = INTENTS[intent_text]
+    else:
+        raise AppearError(f"unknown rendering intent {intent_text!r}", where=where)
+    ill = node.find("PCSIlluminant/XYZNumber")
+    illuminant = _xyz(ill, where) if ill is not None else (0.9642, 1.0, 0.8249)
+    flags = node.find("ProfileFlags")
+    subset = flags is not None and (flags.get("MCSNeedsSubset") or "").lower() == "true"
+    sr = node.find("SpectralRange/Wavelengths")
+    bsr = node.find("BiSpectralRange/Wavelengths")
+    header = Header(device_class, colour_space, pcs, version,
+                    _signature(text("ProfileDeviceSubClass")), intent, illuminant,
+                    _signature(text("SpectralPCS")), _range(sr, where), _range(bsr, where),
+                    _signature(text("MCS")), subset)
+    if header.spectral_pcs and header.spectral_range is None:
+        raise AppearError("spectral PCS without a SpectralRange", where=where)
+    return header
+
+
+def load_profile(path) -> Profile:
+    """Read an iccMAX XML profile (the reference's format); errors name the file."""
+    path = Path(path)
+    where = str(path)
+    if not path.is_file():
+        raise AppearError("profile not found", where=where)
+    if path.suffix.lower() in (".icc", ".icm"):
+        raise AppearError("binary ICC profiles go through littleCMS "
+                          "(appear_cli.iccmax.cmm.apply_icc); load_profile reads iccMAX XML",
+                          where=where)
+    try:
+        tree = _xml_parser()(path)
+    except AppearError:
+        raise
+    except Exception as exc:  # lxml.etree.XMLSyntaxError and friends
+        line = getattr(exc, "lineno", None)
+        msg = getattr(exc, "msg", None) or str(exc)
+        raise AppearError(f"not a readable XML profile: {msg}", where=located(path, line)) from None
+    root = tree.getroot()
+    if root.tag != "IccProfile":
+        raise AppearError(f"root element is <{root.tag}>, <IccProfile> expected", where=where)
+    header = _parse_header(root.find("Header"), where)
+    tags: dict[str, Tag] = {}
+    tags_node = root.find("Tags")
+    for node in (tags_node if tags_node is not None else []):
+        if not isinstance(node.tag, str):
+            continue
+        for sig_node in node.findall("TagSignature"):
+            sig = _signature(sig_node.text)
+            if sig:
+                tags[sig] = Tag(node.tag, sig, node)
+    return Profile(path, header, tags)
