@@ -1,0 +1,179 @@
+"""Soft-proof pipeline: wedge geometry against a closed form, streaming, bad inputs."""
+
+import numpy as np
+import pytest
+
+from appear_cli.brdf import get_model
+from appear_cli.errors import AppearError
+from appear_cli.io.tiff import open_tiff, write_tiff
+from appear_cli import softproof as sp
+
+WHITE = np.array([0.9642, 1.0, 0.8249])
+WARD = np.array([0.42, 0.35, 0.21, 0.06, 0.18])   # Rd_X, Rd_Y, Rd_Z, ks, m
+
+
+def ward_closed_form(p, ti, tr, white=WHITE):
+    """Article VI eq. 1 in reflectance factors, in-plane angles (GUIDE.md convention), degrees."""
+    ti, tr = np.radians(ti), np.radians(tr)
+    d = (tr - ti) / 2
+    spec = p[3] * np.exp(-np.tan(d) ** 2 / p[4] ** 2) / (4 * p[4] ** 2 * np.sqrt(np.cos(ti) * np.cos(tr)))
+    return np.asarray(p[:3]) + spec * white
+
+
+class ConstantAIB:
+    """A stand-in AIB step for tests of the streaming: Rd = the pixel XYZ, fixed ks and m."""
+
+    model = get_model("ward")
+    white = WHITE
+    illuminant = "D50"
+    distinct_evaluated = 0
+
+    def __call__(self, xyz, slope):
+        out = np.empty((xyz.shape[0], 5))
+        out[:, :3] = xyz
+        out[:, 3] = 0.06
+        out[:, 4] = 0.18
+        return out
+
+
+@pytest.mark.parametrize("angle", [15.0, 30.0, 45.0, 60.0])
+@pytest.mark.parametrize("light", [(50.0, 180.0), (65.0, 180.0), (20.0, 0.0)])
+def test_wedge_faces_render_with_their_own_geometry(angle, light):
+    """A ramp of known angle: the face sees the light at |theta_L -/+ a| and the view at a."""
+    a = np.radians(angle)
+    n = np.array([-np.sin(a), 0.0, np.cos(a)])       # rises towards +x: leans to -x
+    normals = np.broadcast_to(n, (3, 4, 3))
+    params = np.broadcast_to(WARD, (3, 4, 5))
+    xyz = sp.render_model(get_model("ward"), params, normals, light, (0.0, 0.0), WHITE)
+    # in the face's frame: light on the -x side when its azimuth is 180
+    theta_l = light[0] if light[1] == 180.0 else -light[0]
+    ti = theta_l - angle                               # incidence on the face (>0: -x side)
+    tr = angle                                         # the vertical view, on the +x side
+    assert ti > 0 or ti < 0
+    if ti < 0:   # light on the +x side of the face normal: mirror the frame
+        ti, tr = -ti, -tr
+    expect = np.cos(np.radians(ti)) * ward_closed_form(WARD, ti, tr)
+    np.testing.assert_allclose(xyz, np.broadcast_to(expect, xyz.shape), rtol=1e-10)
+
+
+def test_shadowed_face_is_black():
+    a = np.radians(60)
+    n = np.array([np.sin(a), 0.0, np.cos(a)])          # faces +x
+    xyz = sp.render_model(get_model("ward"), WARD[None], n[None], (45.0, 180.0), (0.0, 0.0), WHITE)
+    np.testing.assert_array_equal(xyz, 0.0)
+
+
+def _height_tif(path, h):
+    write_tiff(path, np.asarray(h, np.float32))
+    return path
+
+
+def _xyz_tif(path, xyz):
+    write_tiff(path, np.asarray(xyz, np.float32))
+    return path
+
+
+def test_build_appearance_streams_like_whole(tmp_path):
+    rng = np.random.default_rng(3)
+    h = rng.normal(size=(21, 13)).cumsum(1) * 0.01
+    xyz = rng.uniform(0.05, 0.9, size=(21, 13, 3))
+    colour = sp.ColourSource(_xyz_tif(tmp_path / "c.tif", xyz), WHITE)
+    surface = sp.open_surface(height=_height_tif(tmp_path / "h.tif", h))
+    out = tmp_path / "a.tif"
+    summary = sp.build_appearance(colour, surface, out, ConstantAIB(), scale=10.0, rows=4)
+    from appear_cli.io.appearance import open_appearance
+    from appear_cli.normals import height_to_normals, slope_angle
+    with open_appearance(out) as r:
+        p, n = r.read()
+    np.testing.assert_allclose(p[..., :3], xyz.astype(np.float32), rtol=1e-6)
+    expect_n = height_to_normals(h.astype(np.float32), 10.0)
+    np.testing.assert_allclose(n, expect_n, atol=1e-6)
+    assert summary.slope_max == pytest.approx(slope_angle(expect_n).max(), abs=1e-3)
+    assert summary.width == 13 and summary.height == 21
+
+
+def test_render_appearance_writes_xyz_and_png(tmp_path):
+    from appear_cli.io.appearance import appearance_metadata, write_appearance
+    p = np.broadcast_to(WARD, (6, 5, 5)).astype(np.float32)
+    n = np.zeros((6, 5, 3), np.float32)
+    n[..., 2] = 1
+    a = tmp_path / "a.tif"
+    write_appearance(a, p, n, appearance_metadata("ward", get_model("ward").parameters, WHITE, "D50"))
+    summary = sp.render_appearance(a, "45,180", "0,0", sp.ModelRenderer(get_model("ward"), WHITE),
+                                   xyz_out=tmp_path / "x.tif", png_out=tmp_path / "x.png", rows=2)
+    with open_tiff(tmp_path / "x.tif") as r:
+        xyz = r.read()
+        assert r.metadata["format"] == "appear-xyz" and r.metadata["light"] == [45.0, 180.0]
+    expect = np.cos(np.radians(45)) * ward_closed_form(WARD, 45.0, 0.0)
+    np.testing.assert_allclose(xyz, np.broadcast_to(expect, xyz.shape), rtol=1e-6)
+    assert summary.y_mean == pytest.approx(expect[1], rel=1e-6)
+    from PIL import Image
+    with Image.open(tmp_path / "x.png") as im:
+        assert im.size == (5, 6) and im.mode == "RGB"
+        got = np.asarray(im)
+    rgb, _ = sp.preview_rgb8(expect[None, None], WHITE)
+    np.testing.assert_array_equal(got, np.broadcast_to(rgb[0, 0], got.shape))
+
+
+def test_maps_of_different_sizes(tmp_path):
+    colour = sp.ColourSource(_xyz_tif(tmp_path / "c.tif", np.full((4, 5, 3), 0.5)), WHITE)
+    surface = sp.open_surface(height=_height_tif(tmp_path / "h.tif", np.zeros((4, 6))))
+    with pytest.raises(AppearError, match="same size"):
+        sp.build_appearance(colour, surface, tmp_path / "a.tif", ConstantAIB(), scale=1.0)
+    assert not (tmp_path / "a.tif").exists()
+
+
+def test_missing_pitch(tmp_path):
+    colour = sp.ColourSource(_xyz_tif(tmp_path / "c.tif", np.full((4, 5, 3), 0.5)), WHITE)
+    surface = sp.open_surface(height=_height_tif(tmp_path / "h.tif", np.zeros((4, 5))))
+    with pytest.raises(AppearError, match="pitch"):
+        sp.build_appearance(colour, surface, tmp_path / "a.tif", ConstantAIB(), scale=None)
+    assert not (tmp_path / "a.tif").exists()
+
+
+def test_nan_in_height_map_leaves_no_output(tmp_path):
+    h = np.zeros((9, 5))
+    h[7, 3] = np.nan
+    colour = sp.ColourSource(_xyz_tif(tmp_path / "c.tif", np.full((9, 5, 3), 0.5)), WHITE)
+    surface = sp.open_surface(height=_height_tif(tmp_path / "h.tif", h))
+    with pytest.raises(AppearError, match=r"h.tif.*row 7, column 3"):
+        sp.build_appearance(colour, surface, tmp_path / "a.tif", ConstantAIB(), scale=1.0, rows=3)
+    assert not (tmp_path / "a.tif").exists()
+    assert list(tmp_path.glob(".a.tif*")) == []
+
+
+def test_rgb_colour_map_with_icc_profile(tmp_path):
+    """sRGB image + an sRGB ICC profile -> XYZ D50 as colour-science computes it (8-bit Lab)."""
+    import colour
+    from PIL import Image, ImageCms
+    icc = tmp_path / "srgb.icc"
+    icc.write_bytes(ImageCms.ImageCmsProfile(ImageCms.createProfile("sRGB")).tobytes())
+    rgb = np.array([[[255, 255, 255], [200, 30, 40], [20, 120, 220], [128, 128, 128]]], np.uint8)
+    Image.fromarray(rgb).save(tmp_path / "c.png")
+    src = sp.ColourSource(tmp_path / "c.png", sp.D50_XYZ, profile=icc)
+    xyz = src.rows(0, 1)
+    d50 = colour.CCS_ILLUMINANTS["CIE 1931 2 Degree Standard Observer"]["D50"]
+    ref = colour.sRGB_to_XYZ(rgb / 255.0, illuminant=d50, chromatic_adaptation_transform="Bradford")
+    lab_got = colour.XYZ_to_Lab(xyz, d50)
+    lab_ref = colour.XYZ_to_Lab(ref, d50)
+    assert np.abs(colour.delta_E(lab_got, lab_ref, method="CIE 2000")).max() < 1.5
+
+
+def test_integer_colour_map_needs_a_profile(tmp_path):
+    write_tiff(tmp_path / "c.tif", np.zeros((2, 2, 3), np.uint8))
+    with pytest.raises(AppearError, match="ICC profile"):
+        sp.ColourSource(tmp_path / "c.tif", WHITE)
+
+
+@pytest.mark.parametrize("text", ["45", "45,0,0", "90,0", "-5,0", "a,b"])
+def test_bad_directions(text):
+    with pytest.raises(AppearError):
+        sp.parse_direction(text)
+
+
+def test_sweep():
+    assert sp.parse_sweep("0:60:15") == [0.0, 15.0, 30.0, 45.0, 60.0]
+    with pytest.raises(AppearError):
+        sp.parse_sweep("0:90:15")    # 90 degrees is grazing
+    with pytest.raises(AppearError):
+        sp.parse_sweep("60:0:15")
