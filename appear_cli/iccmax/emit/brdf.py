@@ -1,0 +1,185 @@
+"""Contexts of the BRDF profile kinds: ``brdf-mid``, ``brdf-mvis``, ``brdf-mvis-normal``.
+
+Article VI: a MID profile carries the appearance channels (the model's parameters, then the
+normal ``Nx, Ny, Nz`` if asked) into the multiplex connection space with named channels; an
+MVIS profile's M2B0 calculator evaluates the model (:mod:`appear_cli.brdf.models`, formulas
+in its docstring, seed eq. 2.18-2.22, Article V eq. 1-5) for the geometry given at run time
+by environment variables, with Listing B.3's env handling and defaults (tI = 0, tR = 45).
+Article VII: the normal variant takes the per-pixel normal from the channels and the light
+and view directions as zenith/azimuth variables ``lZ, lA, vZ, vA``.
+
+Output forms (GUIDE.md, iccMAX: radiance-like output = cos(theta_i) x BRDF x light):
+
+* ``fit`` (default): ``XYZ = cos(theta_i) * rf`` with ``rf = pi f_r`` as the model evaluates it
+  (the diffuse colour Rd already under the light, only the specular term times the white W).
+  A perfect diffuser lit at normal incidence gives the PCS white's Y = 1.
+* ``listing``: Listing B.3 exactly, ``XYZ = cos(theta_i) * W * rf'(unit light) / pi``: both
+  terms times W, and the 1/pi of f_r kept.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from appear_cli.errors import AppearError
+from appear_cli.iccmax.emit.common import finite_array, header_context, tail_context
+
+#: Format name and versions of a BRDF fit file (``appear fit-brdf``). Files without a
+#: ``format`` key are read as the issue #5 layout (``model``, ``parameters``, ``samples``).
+FIT_FORMAT = "appear-brdf-fit"
+FIT_VERSIONS = (1,)
+
+NORMAL_CHANNELS = ("Nx", "Ny", "Nz")
+FLAT_DEFAULTS = {"tI": 0.0, "tR": 45.0}
+NORMAL_DEFAULTS = {"lZ": 0.0, "lA": 180.0, "vZ": 45.0, "vA": 0.0}
+FORMS = ("fit", "listing")
+MID_ENCODINGS = ("raw", "unit")
+
+_TEMPLATE_DIR = Path(__file__).resolve().parent.parent.parent.parent / "profiles_templates" / "brdf"
+
+
+def read_fit(model: dict, where: str = "model") -> tuple:
+    """``(BRDFModel, white (3,), fit dict)`` from a BRDF fit file dict.
+
+    Checks the format/version when the file states one, that the model is registered, and
+    that the parameter list (when given) is the model's, in its order.
+    """
+    from appear_cli.brdf.models import D50_WHITE, get_model
+
+    if not isinstance(model, dict):
+        raise AppearError(f"{where}: expected a JSON object (a BRDF fit file)")
+    fmt = model.get("format")
+    if fmt is not None:
+        if fmt != FIT_FORMAT:
+            hint = " (a spectral model: use the spectral kind)" if fmt == "appear-spectral-model" else ""
+            raise AppearError(f"{where}: format {fmt!r}{hint}; the BRDF kinds need a BRDF fit "
+                              f"file ({FIT_FORMAT!r}, from appear fit-brdf)")
+        version = model.get("version")
+        if version not in FIT_VERSIONS or isinstance(version, bool):
+            raise AppearError(f"{where}: {FIT_FORMAT} version {version!r} is not supported "
+                              f"(supported: {', '.join(map(str, FIT_VERSIONS))})")
+    if "model" not in model:
+        raise AppearError(f"{where}: missing 'model' (the BRDF model name)")
+    try:
+        brdf = get_model(model["model"])
+    except AppearError as exc:
+        raise AppearError(f"{where}: {exc.message}") from None
+    params = model.get("parameters")
+    if params is not None and list(params) != list(brdf.parameters):
+        raise AppearError(f"{where}: parameters {list(params)} do not match model {brdf.name}'s "
+                          f"{list(brdf.parameters)} ({len(brdf.parameters)} channels)")
+    white = finite_array(model.get("white", D50_WHITE), f"{where}: white", (3,))
+    if white[1] <= 0:
+        raise AppearError(f"{where}: white {list(white)} must have Y > 0")
+    return brdf, white, model
+
+
+def _param_index(brdf) -> dict:
+    return {name: i for i, name in enumerate(brdf.parameters)}
+
+
+def _check_template(brdf) -> str:
+    name = f"brdf/{brdf.name}.calc.j2"
+    if not (_TEMPLATE_DIR / f"{brdf.name}.calc.j2").is_file():
+        raise AppearError(f"no calculator template for BRDF model {brdf.name!r} ({name})")
+    return name
+
+
+def _model_label(brdf) -> str:
+    return f"{brdf.name} ({brdf.description}): {brdf.formula}"
+
+
+def mid_context(model: dict, options: dict) -> dict:
+    """MID profile: appearance channels -> multiplex connection space (A2M0 + mcta)."""
+    from appear_cli.iccmax.templates import sig_count
+
+    where = options.get("model_path") or "model"
+    brdf, white, _ = read_fit(model, where)
+    normal = bool(options.get("normal", False))
+    channels = list(brdf.parameters) + (list(NORMAL_CHANNELS) if normal else [])
+    n = len(channels)
+    encoding = options.get("encoding") or "raw"
+    if encoding not in MID_ENCODINGS:
+        raise AppearError(f"MID encoding {encoding!r}; use one of {', '.join(MID_ENCODINGS)}")
+    lo = np.array([b[0] for b in brdf.bounds] + ([-1.0] * 3 if normal else []), dtype=float)
+    hi = np.array([b[1] for b in brdf.bounds] + ([1.0] * 3 if normal else []), dtype=float)
+    desc = options.get("description") or (
+        f"MID: {n} appearance channels ({', '.join(channels)}) of BRDF model {brdf.name} into the "
+        f"multiplex connection space, {encoding} encoding")
+    return {
+        "header": header_context("mid ", sig_count("nc", n), "", white, options["date"],
+                                 mcs=sig_count("mc", n)),
+        "description": desc, "n": n, "channels": channels, "encoding": encoding,
+        "unit_matrix": np.diag(hi - lo), "unit_offset": lo,
+        "tail": tail_context(white, options["copyright"]),
+        "report": {"model": brdf.name, "channels": channels, "encoding": encoding},
+    }
+
+
+def _mvis(model: dict, options: dict, normal: bool) -> dict:
+    from appear_cli.iccmax.templates import sig_count
+
+    where = options.get("model_path") or "model"
+    brdf, white, _ = read_fit(model, where)
+    form = options.get("form") or "fit"
+    if form not in FORMS:
+        raise AppearError(f"MVIS form {form!r}; use one of {', '.join(FORMS)}")
+    channels = list(brdf.parameters) + (list(NORMAL_CHANNELS) if normal else [])
+    n = len(channels)
+    defaults = dict(NORMAL_DEFAULTS if normal else FLAT_DEFAULTS)
+    light = white if form == "fit" else np.ones(3)
+    if form == "fit":
+        form_text = ("output XYZ = cos(theta_i) x pi f_r (specular term x light white W; "
+                     "a perfect diffuser at normal incidence gives Y = 1)")
+    else:
+        form_text = "output XYZ = cos(theta_i) x f_r x W (Listing B.3: both terms times the light white W)"
+    if normal:
+        env_text = ("per-pixel normal Nx Ny Nz; light zenith/azimuth env lZ, lA, view env vZ, vA in degrees "
+                    f"(defaults {defaults['lZ']:g}, {defaults['lA']:g}, {defaults['vZ']:g}, {defaults['vA']:g})")
+    else:
+        env_text = (f"flat surface, env tI, tR in degrees (defaults {defaults['tI']:g}, {defaults['tR']:g}; "
+                    "mirror direction at tR = tI)")
+    desc = options.get("description") or (
+        f"MVIS: BRDF model {_model_label(brdf)}; {env_text}; {form_text}; "
+        f"white {', '.join(f'{v:.4f}' for v in white)}")
+    return {
+        "header": header_context("mvis", "", "XYZ ", white, options["date"], mcs=sig_count("mc", n)),
+        "description": desc, "n_in": n, "channels": channels, "form": form,
+        "white": white, "light": light, "p": _param_index(brdf), "normal_channel": brdf.n_parameters,
+        "defaults": defaults,
+        "geometry_template": "brdf/geometry-normal.calc.j2" if normal else "brdf/geometry-flat.calc.j2",
+        "model_template": _check_template(brdf),
+        "tail": tail_context(white, options["copyright"]),
+        "report": {"model": brdf.name, "channels": channels, "form": form,
+                   "environment": defaults, "white": [float(v) for v in white]},
+    }
+
+
+def mvis_context(model: dict, options: dict) -> dict:
+    """MVIS profile, flat surface, env tI / tR."""
+    return _mvis(model, options, normal=False)
+
+
+def mvis_normal_context(model: dict, options: dict) -> dict:
+    """MVIS profile with per-pixel normals and env lZ, lA, vZ, vA."""
+    return _mvis(model, options, normal=True)
+
+
+def reference_mvis(brdf, params, white, form: str = "fit", theta_i=None, theta_r=None,
+                   L=None, V=None, N=None) -> np.ndarray:
+    """What an MVIS profile computes, in numpy from the BRDF model itself (for tests and
+    notebooks): in-plane angles (degrees) or vectors ``L, V, N``."""
+    white = np.asarray(white, dtype=float)
+    if theta_i is not None:
+        from appear_cli.brdf.geometry import inplane_vectors
+
+        L, V = inplane_vectors(theta_i, theta_r)
+        N = None
+    ci = (L[..., 2] if N is None else (np.asarray(L) * np.asarray(N)).sum(-1))
+    if form == "fit":
+        rf = brdf.evaluate(params, L, V, N, white)
+        return ci[..., None] * rf
+    rf = brdf.evaluate(params, L, V, N, np.ones(3))
+    return ci[..., None] * rf * white / np.pi

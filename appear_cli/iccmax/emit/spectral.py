@@ -1,0 +1,224 @@
+"""Context of the ``spectral`` profile kind (the seed's Listings B.1 and B.2, Article II).
+
+The data colour space is the reflectance on the model's grid (``ncNNNN``), the PCS is XYZ:
+
+* ``A2B3`` reflectance -> XYZ (Y = 1): the ASTM E308 weighting matrix of the estimation
+  illuminant and observer (``appear_cli.colorimetry.weighting_matrix``) divided by 100;
+* ``B2A3`` XYZ (Y = 1) -> reflectance: the estimator's ``export()``:
+  ``affine`` ``R = B (s XYZ) + b`` (eq. 2.4-2.8: pi, wiener, pca) as one MatrixElement with
+  ``s B`` and offset ``b``; ``polynomial`` ``R = M terms(s XYZ)`` (Table 2.1, eq. 2.1-2.3:
+  poly2, poly3) as a calculator whose macro pushes the terms of the Y = 1 values, with the
+  scale folded into the matrix (term of degree k times ``s**k``), so that no number in the
+  program is larger than it needs to be in float32; ``function`` (wpi, wpca, burns, waypoint,
+  eq. 2.9 and the training-free methods) as a CLUT over ``XYZ / white`` sampled from
+  ``predict``, with its largest error against ``predict`` measured and written into the profile.
+"""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+
+from appear_cli.errors import AppearError
+from appear_cli.iccmax.emit import clut as clutmod
+from appear_cli.iccmax.emit.common import check_format, finite_array, header_context, tail_context
+
+MODEL_FORMAT = "appear-spectral-model"
+MODEL_VERSIONS = (1,)
+
+#: CLUT points per input for function-kind estimators (17^3 nodes).
+DEFAULT_CLUT_POINTS = 17
+
+#: How many realisable colours check the CLUT against the estimator (fixed seed, reported).
+CHECK_POINTS = 2000
+CHECK_SEED = 20240801
+
+_TERM = re.compile(r"([XYZ])(?:\^?(\d+))?")
+_AXIS = {"X": 0, "Y": 1, "Z": 2}
+
+_CIE_NAMES = {"D50": ("Illuminant D50", 5000.0), "D65": ("Illuminant D65", 6500.0),
+              "A": ("Illuminant A", 2856.0), "FL11": ("Illuminant F11", 4000.0),
+              "F11": ("Illuminant F11", 4000.0), "E": ("Illuminant E", 5455.0)}
+_OBSERVER_NAMES = {"2": "CIE 1931 standard colorimetric observer",
+                   "10": "CIE 1964 standard colorimetric observer"}
+
+
+def parse_term(term: str) -> tuple[int, int, int]:
+    """Exponents of X, Y, Z in a polynomial term: ``"1"``, ``"X"``, ``"XY"``, ``"X2Y"``,
+    ``"X^2Y"``, ``"XXY"`` and ``"X*X*Y"`` are all understood.
+
+    >>> parse_term("X2Y"), parse_term("XXY"), parse_term("1")
+    ((2, 1, 0), (2, 1, 0), (0, 0, 0))
+    """
+    text = str(term).replace("*", "").replace(" ", "").upper()
+    if text in ("1", ""):
+        return (0, 0, 0)
+    exps = [0, 0, 0]
+    pos = 0
+    for match in _TERM.finditer(text):
+        if match.start() != pos:
+            break
+        exps[_AXIS[match.group(1)]] += int(match.group(2) or 1)
+        pos = match.end()
+    if pos != len(text):
+        raise AppearError(f"polynomial term {term!r}: expected a product of X, Y, Z powers, e.g. X2Y")
+    return tuple(exps)
+
+
+def term_code(exps: tuple[int, int, int]) -> str:
+    """Calculator code pushing one term from temporaries t0..t2 (products, no pow)."""
+    factors = [f"tget({axis},1)" for axis in range(3) for _ in range(exps[axis])]
+    if not factors:
+        return "1"
+    if len(factors) == 1:
+        return factors[0]
+    return " ".join(factors) + f" prod({len(factors)})"
+
+
+def polynomial_terms(xyz, terms) -> np.ndarray:
+    """The expansion ``(..., n_terms)`` of ``xyz (..., 3)`` (same scale as given)."""
+    xyz = np.asarray(xyz, dtype=float)
+    cols = []
+    for t in terms:
+        e = parse_term(t)
+        cols.append(xyz[..., 0] ** e[0] * xyz[..., 1] ** e[1] * xyz[..., 2] ** e[2])
+    return np.stack(cols, axis=-1)
+
+
+def b2a_context(export: dict, n_bands: int, white, predict=None,
+                clut_points: int = DEFAULT_CLUT_POINTS, where: str = "model",
+                grid=None, weights=None) -> dict:
+    """The B2A3 encoding of an estimator's ``export()`` (see the module docstring)."""
+    kind = export.get("kind") if isinstance(export, dict) else None
+    scale = float(export.get("xyz_scale", 100)) if isinstance(export, dict) else 100.0
+    if kind == "affine":
+        B = finite_array(export.get("matrix"), f"{where}: affine matrix", (n_bands, 3))
+        b = finite_array(export.get("offset", np.zeros(n_bands)), f"{where}: affine offset", (n_bands,))
+        return {"kind": "affine", "matrix": B * scale, "offset": b}
+    if kind == "polynomial":
+        terms = export.get("terms")
+        if not isinstance(terms, list) or not terms:
+            raise AppearError(f"{where}: polynomial export without its list of terms")
+        M = finite_array(export.get("matrix"), f"{where}: polynomial matrix", (n_bands, len(terms)))
+        exps = [parse_term(t) for t in terms]
+        degree = np.array([sum(e) for e in exps], dtype=float)
+        order = int(export.get("order", int(degree.max())))
+        return {"kind": "polynomial", "matrix": M * scale ** degree[None, :], "terms": list(terms),
+                "macro_name": f"Poly{order}Expansion",
+                "term_code": [(term_code(e), t) for e, t in zip(exps, terms)]}
+    if kind == "function":
+        if predict is None:
+            raise AppearError(f"{where}: a function-kind estimator needs its predict() to be sampled")
+        return clut_context(predict, n_bands, white, clut_points, grid, weights)
+    raise AppearError(f"{where}: estimator export of kind {kind!r}; expected affine, polynomial or function")
+
+
+def check_colours(grid, n: int = CHECK_POINTS, seed: int = CHECK_SEED) -> np.ndarray:
+    """Smooth, realisable test reflectances (random low-order cosine series through a
+    logistic), from a fixed seed: the colours the CLUT error is measured on."""
+    rng = np.random.default_rng(seed)
+    t = (grid.wavelengths - grid.start) / max(grid.stop - grid.start, 1e-9)
+    basis = np.stack([np.cos(np.pi * k * t) for k in range(5)], axis=0)
+    coef = rng.normal(0.0, 1.5, size=(n, 5))
+    return 1.0 / (1.0 + np.exp(-(coef @ basis)))
+
+
+def clut_context(predict, n_bands: int, white, points: int, grid=None, weights=None) -> dict:
+    """CLUT over ``XYZ / white`` in [0, 1]^3 sampled from ``predict(XYZ on Y = 100)``."""
+    white = np.asarray(white, dtype=float)
+    clutmod.check_grid(points, 3, n_bands)
+
+    def fn(unit):
+        return np.asarray(predict(100.0 * unit * white), dtype=float).reshape(len(unit), n_bands)
+
+    table = clutmod.sample(fn, points, 3, n_bands)
+    ctx = {"kind": "clut", "grid": [int(points)] * 3, "table": table,
+           "prescale": np.diag(1.0 / white), "max_error": float("nan"), "max_rmse": float("nan"),
+           "n_check": 0}
+    if grid is not None and weights is not None:
+        R = check_colours(grid)
+        xyz = R @ weights  # Y = 100
+        unit = xyz / (100.0 * white)
+        direct = np.asarray(predict(xyz), dtype=float)
+        via = clutmod.interpolate(table, points, unit)
+        err = np.abs(via - direct)
+        ctx.update(max_error=float(err.max()), max_rmse=float(np.sqrt((err ** 2).mean(axis=1)).max()),
+                   n_check=int(len(R)))
+    return ctx
+
+
+def svc_context(grid, illuminant, observer: str) -> dict:
+    """spectralViewingConditions values: CMFs and SPD on ``grid``, names, CCT, white (Y = 1)."""
+    import colour
+
+    from appear_cli.colorimetry import OBSERVERS, get_illuminant, observer_name, white_xyz
+
+    obs = observer_name(observer)
+    ill = get_illuminant(illuminant)
+    wl = grid.wavelengths
+    cmfs = colour.MSDS_CMFS[OBSERVERS[obs]]
+    cmf_rows = np.stack([np.interp(wl, cmfs.wavelengths, cmfs.values[:, i]) for i in range(3)])
+    spd = np.interp(wl, np.arange(360, 781, dtype=float), ill.values)
+    white = white_xyz(ill, obs, grid) / 100.0
+    key = str(ill.name).strip().upper().replace(" ", "")
+    if key in _CIE_NAMES:
+        name, cct = _CIE_NAMES[key]
+    else:
+        name = f"Custom illuminant {ill.name}"
+        cct = float(colour.temperature.xy_to_CCT(colour.XYZ_to_xy(white), method="McCamy 1992"))
+    return {"observer_name": _OBSERVER_NAMES[obs], "white": white, "start": grid.start,
+            "end": grid.stop, "steps": grid.n, "cmfs": cmf_rows, "spd": spd,
+            "illuminant_name": name, "cct": cct}
+
+
+def spectral_context(model: dict, options: dict, estimator=None) -> dict:
+    """The template context of a spectral profile for a model file (``appear fit-spectral``)."""
+    from appear_cli.iccmax.templates import sig_count
+
+    where = options.get("model_path") or "model"
+    check_format(model, (MODEL_FORMAT,), MODEL_VERSIONS, where)
+    for key in ("grid", "illuminant", "observer", "method", "data"):
+        if key not in model:
+            raise AppearError(f"{where}: missing '{key}'")
+    if estimator is None:
+        from appear_cli.spectral import load_estimator
+
+        try:
+            estimator = load_estimator(model)
+        except AppearError as exc:
+            raise AppearError(f"{where}: {exc.message}") from None
+    grid = estimator.grid
+    W = np.asarray(estimator.A, dtype=float)  # (n, 3) weighting matrix, Y = 100
+    white = W.sum(axis=0) / 100.0
+    export = estimator.export()
+    points = int(options.get("clut_points") or DEFAULT_CLUT_POINTS)
+    b2a = b2a_context(export, grid.n, white, estimator.predict, points, where, grid, W)
+    method = str(model["method"])
+    ill_label = str(model["illuminant"])
+    desc = options.get("description") or (
+        f"Spectral estimation ({method}, {b2a['kind']} encoding): XYZ to reflectance {grid} nm "
+        f"and back; illuminant {ill_label}, CIE {'1931 2' if estimator.observer == '2' else '1964 10'} "
+        "degree observer")
+    return {
+        "header": header_context("spac", sig_count("nc", grid.n), "XYZ ", white,
+                                 options["date"], intent="Absolute Colorimetric"),
+        "description": desc,
+        "n_bands": grid.n,
+        "method": method,
+        "illuminant_label": ill_label,
+        "observer_label": f"{estimator.observer} degree observer",
+        "a2b": {"matrix": W.T / 100.0},
+        "b2a": b2a,
+        "svc": svc_context(grid, estimator.illuminant, estimator.observer),
+        "tail": tail_context(white, options["copyright"]),
+        "report": _report(b2a, method),
+    }
+
+
+def _report(b2a: dict, method: str) -> dict:
+    rep = {"method": method, "encoding": b2a["kind"]}
+    if b2a["kind"] == "clut":
+        rep.update(clut_points=b2a["grid"][0], clut_max_error=b2a["max_error"],
+                   clut_max_rmse=b2a["max_rmse"], clut_check_points=b2a["n_check"])
+    return rep
