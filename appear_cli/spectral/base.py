@@ -26,14 +26,18 @@ class Estimator:
 
     name = ""
     kind = "function"
-    #: True for methods that reproduce the source XYZ exactly by construction (A^T M = I).
-    exact = True
+    #: Names of the options the method accepts (``fit_estimator(..., **options)``).
+    option_names: tuple = ()
 
     def __init__(self, grid: Grid = DEFAULT_GRID, illuminant="D50", observer="2", options=None):
         self.grid = grid
         self.illuminant = get_illuminant(illuminant)
         self.observer = observer_name(observer)
         self.options = dict(options or {})
+        unknown = sorted(set(self.options) - set(self.option_names))
+        if unknown:
+            allowed = ", ".join(self.option_names) or "none"
+            raise AppearError(f"method {self.name}: unknown option {', '.join(unknown)} (accepted: {allowed})")
         self.training = {"digest": "", "n": 0, "source": ""}
         self.A = weighting_matrix(grid, self.illuminant, self.observer)  # (n, 3), Y = 100
         self.white = self.A.sum(axis=0)

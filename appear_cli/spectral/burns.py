@@ -102,6 +102,7 @@ class Burns(Estimator):
     """
 
     name = "burns"
+    option_names = ("variant",)
 
     def _fit(self, R, T):
         self.variant = str(self.options.get("variant", "lhtss")).lower()

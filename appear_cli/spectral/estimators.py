@@ -125,7 +125,7 @@ class PCA(AffineEstimator):
     name = "pca"
 
     def _fit(self, R, T):
-        V0, V = pca_basis(R, self.options.get("components", 3))
+        V0, V = pca_basis(R, 3)
         self.V0, self.V = V0, V
         self.B, self.b = pca_affine(V0, V, self.A)
 

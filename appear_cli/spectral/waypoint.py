@@ -67,6 +67,7 @@ class Waypoint(Estimator):
     """Non-selective plus two hue-bracketing characteristic reflectances (module docstring)."""
 
     name = "waypoint"
+    option_names = ("planes",)
 
     def _fit(self, R, T):
         planes = int(self.options.get("planes", 36))

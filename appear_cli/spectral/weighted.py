@@ -69,6 +69,7 @@ def wpca_solve(xyz, A, R, w, k: int = 3, RR=None) -> np.ndarray:
 
 class _Weighted(Estimator):
     """Shared parts: the training set is kept (it is needed at run time), Lab precomputed."""
+    option_names = ("e",)
 
     def _fit(self, R, T):
         self.R = R

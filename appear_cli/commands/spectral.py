@@ -1,0 +1,115 @@
+"""Spectral estimation commands: fit-spectral, estimate-spectral, evaluate-spectral, metrics.
+
+Thin click layer over :mod:`appear_cli.spectral.jobs`; heavy imports happen inside the commands.
+"""
+
+from __future__ import annotations
+
+import click
+
+_METHODS_HELP = "pi, wiener, pca, wpca, wpi, poly2, poly3, waypoint, burns"
+
+
+def _grid(text):
+    from appear_cli.colorimetry import Grid
+
+    return Grid.parse(text)
+
+
+@click.command("fit-spectral")
+@click.argument("train")
+@click.option("--method", "-m", required=True, help=f"estimation method: {_METHODS_HELP}")
+@click.option("--illuminant", default="D50", show_default=True, help="source illuminant (name or SPD file)")
+@click.option("--observer", default="2", show_default=True, type=click.Choice(["2", "10"]))
+@click.option("--grid", "grid_text", default="380:730:10", show_default=True, help="working grid START:STOP:STEP nm")
+@click.option("--extrapolation", default="linear", show_default=True, type=click.Choice(["linear", "constant"]))
+@click.option("--option", "opts", multiple=True, metavar="NAME=VALUE",
+              help="method option, e.g. e=0.01 (wpi, wpca), variant=llss (burns), planes=36 (waypoint)")
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="model JSON to write")
+def fit_spectral_cmd(train, method, illuminant, observer, grid_text, extrapolation, opts, output):
+    """Train a spectral estimator on TRAIN (CGATS/CSV spectra, or `cie2017` for the CIE 2017 99 CES)."""
+    from appear_cli.spectral.jobs import fit_spectral, parse_options
+
+    model = fit_spectral(train, method.lower(), output, _grid(grid_text), illuminant, observer, extrapolation,
+                         parse_options(opts))
+    rd = model["training"].get("reading", {})
+    click.echo(f"{model['method']}: trained on {model['training']['n']} spectra ({model['training']['source']}), "
+               f"grid {model['grid']}, {model['illuminant']}/{model['observer']} deg; "
+               f"scale {rd.get('scale', '-')}, extrapolation {rd.get('extrapolation', '-')} -> {output}")
+
+
+@click.command("estimate-spectral")
+@click.argument("model", type=click.Path(dir_okay=False))
+@click.argument("input_path", metavar="INPUT")
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+              help="CGATS (or .csv) for table input, float32 .tif for TIFF input")
+@click.option("--xyz-scale", default="auto", show_default=True, type=click.Choice(["auto", "1", "100"]),
+              help="scale of the input XYZ (tables: auto detects Y = 1 vs 100; TIFF: auto means Y = 1)")
+@click.option("--quiet", "-q", is_flag=True, help="no progress on stderr")
+def estimate_spectral_cmd(model, input_path, output, xyz_scale, quiet):
+    """Estimate reflectances from XYZ (CGATS/CSV with XYZ_X, XYZ_Y, XYZ_Z, or a 3-channel TIFF)."""
+    from appear_cli.spectral.jobs import estimate_spectral
+
+    rep = estimate_spectral(model, input_path, output, xyz_scale, quiet)
+    n = rep.get("samples", rep.get("pixels"))
+    extra = "".join(f", {k} {v}" for k, v in sorted(rep.get("notes", {}).items()) if v)
+    click.echo(f"{rep['method']}: {n} estimates on {rep['grid']}{extra} -> {output}")
+
+
+@click.command("evaluate-spectral")
+@click.option("--train", required=True, help="training spectra (CGATS/CSV, or cie2017)")
+@click.option("--test", default=None, help="test spectra (Test 2); without it, k-fold within --train (Test 1)")
+@click.option("--kfold", default=5, show_default=True, type=int, help="k of Test 1")
+@click.option("--methods", default="all", show_default=True, help=f"all or a comma list of: {_METHODS_HELP}")
+@click.option("--illuminants", default="D50,D65,A,F11,LED-V1", show_default=True, help="evaluation illuminants")
+@click.option("--source", default="D50", show_default=True, help="source (estimation) illuminant")
+@click.option("--observer", default="2", show_default=True, type=click.Choice(["2", "10"]))
+@click.option("--grid", "grid_text", default="380:730:10", show_default=True)
+@click.option("--seed", default=0, show_default=True, type=int, help="shuffle seed of the k-fold split")
+@click.option("--json", "json_path", default=None, type=click.Path(dir_okay=False), help="write the results as JSON")
+@click.option("--plots", default=None, type=click.Path(file_okay=False), help="folder for PNG plots")
+@click.option("--markdown", is_flag=True, help="print the table as Markdown")
+@click.option("--no-timing", is_flag=True, help="write 0 for fit/predict seconds (byte-identical JSON)")
+@click.option("--quiet", "-q", is_flag=True, help="no progress on stderr")
+def evaluate_spectral_cmd(train, test, kfold, methods, illuminants, source, observer, grid_text, seed, json_path,
+                          plots, markdown, no_timing, quiet):
+    """Article II Test 1 (k-fold within --train) or Test 2 (--train -> --test): table, JSON, plots."""
+    from appear_cli.spectral.evaluation import format_table, parse_methods
+    from appear_cli.spectral.jobs import evaluate_spectral, parse_illuminants
+
+    ev = evaluate_spectral(train, test, kfold, parse_methods(methods), parse_illuminants(illuminants), seed,
+                           json_path, plots, _grid(grid_text), source, observer, quiet=quiet,
+                           timing=not no_timing)
+    click.echo(format_table(ev.summary, markdown=markdown))
+
+
+@click.command("metrics")
+@click.argument("reference")
+@click.argument("estimate")
+@click.option("--json", "json_path", default=None, type=click.Path(dir_okay=False), help="write all metrics as JSON")
+@click.option("--source", default="D50", show_default=True, help="source illuminant")
+@click.option("--illuminants", default="D50,D65,A,F11,LED-V1", show_default=True)
+@click.option("--observer", default="2", show_default=True, type=click.Choice(["2", "10"]))
+@click.option("--grid", "grid_text", default="380:730:10", show_default=True)
+@click.option("--ci-weights", default=None, help='JSON of CI weights, e.g. \'{"rmse": 10, "delta_si": 50}\'')
+def metrics_cmd(reference, estimate, json_path, source, illuminants, observer, grid_text, ci_weights):
+    """Compare two spectral sets sample by sample with every metric (RMSE ... CI)."""
+    import json
+
+    from appear_cli.errors import AppearError
+    from appear_cli.spectral.jobs import compare_spectra, format_metrics, parse_illuminants
+
+    weights = None
+    if ci_weights:
+        try:
+            weights = json.loads(ci_weights)
+        except json.JSONDecodeError as exc:
+            raise AppearError(f"--ci-weights is not JSON: {exc}") from None
+        if not isinstance(weights, dict):
+            raise AppearError("--ci-weights must be a JSON object")
+    res = compare_spectra(reference, estimate, json_path, _grid(grid_text), source, parse_illuminants(illuminants),
+                          observer, ci_weights=weights)
+    click.echo(format_metrics(res))
+
+
+COMMANDS = [fit_spectral_cmd, estimate_spectral_cmd, evaluate_spectral_cmd, metrics_cmd]

@@ -1,0 +1,248 @@
+"""The evaluation protocol of Article II (seed 3.1.1) and its report: table, JSON, plots.
+
+* Test 1 (``protocol="kfold"``): k-fold cross-validation within one data set (k = 5 by
+  default), the samples shuffled with ``numpy.random.default_rng(seed).permutation``; every
+  sample is estimated once, by the model fitted on the other folds.
+* Test 2 (``protocol="cross"``): fit on the training set, estimate the test set.
+
+The estimators take XYZ under the source illuminant (D50, CIE 1931 2 degree by default);
+the estimates are compared with the reference reflectances under every evaluation
+illuminant (GUIDE.md: mean and max RMSE; mean, 95th percentile and max dE*ab and dE00).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from appear_cli.colorimetry import EVALUATION_ILLUMINANTS, delta_e, weighting_matrix
+from appear_cli.errors import AppearError
+from appear_cli.io.spectra import SpectralSet
+from appear_cli.spectral import metrics as M
+from appear_cli.spectral.estimators import METHOD_ORDER, fit_estimator, get_estimator_class
+
+
+@dataclass
+class Evaluation:
+    """``summary``: the JSON document (issue #2 schema); ``estimates``: method -> ``(N, n)``;
+    ``reference``: the reference reflectances ``(N, n)`` in the same order; ``per_sample``:
+    method -> {metric key -> (N,) array} (keys of :func:`metrics.all_metrics`)."""
+
+    summary: dict
+    reference: np.ndarray
+    estimates: dict = field(default_factory=dict)
+    per_sample: dict = field(default_factory=dict)
+
+
+def parse_methods(text: str | None) -> list[str]:
+    """``"all"`` or a comma list of registry names (order kept, validated)."""
+    if not text or text.strip().lower() == "all":
+        return list(METHOD_ORDER)
+    out = []
+    for m in (p.strip().lower() for p in text.split(",")):
+        if m:
+            get_estimator_class(m)
+            if m not in out:
+                out.append(m)
+    if not out:
+        raise AppearError("no methods given")
+    return out
+
+
+def kfold_indices(n: int, k: int, seed: int) -> list[np.ndarray]:
+    """The ``k`` test folds of a shuffled ``range(n)`` (deterministic for ``seed``)."""
+    if k < 2 or k > n:
+        raise AppearError(f"k-fold needs 2 <= k <= number of samples ({n}), got {k}")
+    perm = np.random.default_rng(seed).permutation(n)
+    return [np.sort(f) for f in np.array_split(perm, k)]
+
+
+def evaluate(train: SpectralSet, test: SpectralSet | None = None, kfold: int = 5,
+             methods=None, illuminants=EVALUATION_ILLUMINANTS, source: str = "D50", observer: str = "2",
+             seed: int = 0, options: dict | None = None, ci_weights: dict | None = None,
+             progress=None, timing: bool = True) -> Evaluation:
+    """Run Test 1 (``test is None``: k-fold on ``train``) or Test 2 (fit ``train``, test ``test``).
+
+    ``options``: method -> dict of estimator options. ``progress``: a
+    :class:`~appear_cli.progress.Progress` (advanced once per fit). Returns an
+    :class:`Evaluation`; ``summary`` follows the ``--json`` schema of issue #2, with extra keys
+    (``de94``, ``delta_m``, ``nrmsd``, ``source_de00_max``, ``notes``).
+    """
+    methods = list(methods or METHOD_ORDER)
+    for m in methods:
+        get_estimator_class(m)
+    illuminants = list(illuminants)
+    options = options or {}
+    grid = train.grid
+    if test is not None and test.grid != grid:
+        raise AppearError("training and test sets are on different grids")
+    if test is None:
+        protocol = "kfold"
+        ref = train.reflectance
+        folds = kfold_indices(len(train), kfold, seed)
+        plan = [(np.setdiff1d(np.arange(len(train)), f), f) for f in folds]
+        train_R = ref
+    else:
+        protocol = "cross"
+        ref = test.reflectance
+        plan = [(np.arange(len(train)), np.arange(len(test)))]
+        train_R = train.reflectance
+    Wsrc = weighting_matrix(grid, source, observer)
+    xyz_ref = ref @ Wsrc
+    summary = {
+        "protocol": protocol, "seed": int(seed), "train": train.source, "test": (test.source if test is not None else train.source),
+        "illuminants": illuminants, "source_illuminant": source, "observer": str(observer), "grid": str(grid),
+        "n_train": len(train), "n_test": int(ref.shape[0]), "timing": bool(timing), "methods": {},
+    }
+    if protocol == "kfold":
+        summary["k"] = int(kfold)
+    ev = Evaluation(summary=summary, reference=ref)
+    for m in methods:
+        est_R = np.empty_like(ref)
+        fit_s = pred_s = 0.0
+        notes: dict = {}
+        for tr_idx, te_idx in plan:
+            t0 = time.perf_counter()
+            est = fit_estimator(m, train_R[tr_idx], grid, source, observer, source=train.source, **options.get(m, {}))
+            t1 = time.perf_counter()
+            est_R[te_idx] = est.predict(xyz_ref[te_idx])
+            t2 = time.perf_counter()
+            fit_s += t1 - t0
+            pred_s += t2 - t1
+            for k, v in est.last_report.items():
+                notes[k] = notes.get(k, 0) + v
+            if progress is not None:
+                progress.advance()
+        if not np.isfinite(est_R).all():
+            bad = int((~np.isfinite(est_R).all(axis=1)).sum())
+            notes["non_finite_estimates"] = bad
+            est_R = np.nan_to_num(est_R, nan=0.0, posinf=0.0, neginf=0.0)
+        per = M.all_metrics(ref, est_R, grid, source, illuminants, observer, ci_weights)
+        ev.estimates[m] = est_R
+        ev.per_sample[m] = per
+        src_lab = M.lab_of(ref, grid, source, observer)
+        src_de = delta_e(src_lab, M.lab_of(est_R, grid, source, observer), "de00")
+        entry = {
+            "rmse": {"mean": _f(per["rmse"].mean()), "max": _f(per["rmse"].max())},
+            "nrmsd": {"mean": _f(per["nrmsd"].mean())},
+            "gfc": {"mean": _f(per["gfc"].mean())},
+            "sci": {"mean": _f(per["sci"].mean())},
+            "ci": {"mean": _f(per["ci"].mean())},
+            "de00": {ill: _s(per[f"de00/{ill}"]) for ill in illuminants},
+            "deab": {ill: _s(per[f"deab/{ill}"]) for ill in illuminants},
+            "de94": {ill: _s(per[f"de94/{ill}"]) for ill in illuminants},
+            "delta_m": {ill: _s(per[f"delta_m/{ill}"]) for ill in illuminants if ill != source},
+            "source_de00_max": _f(src_de.max()),
+            "fit_seconds": _f(fit_s) if timing else 0.0,
+            "predict_seconds": _f(pred_s) if timing else 0.0,
+            "notes": {k: int(v) for k, v in sorted(notes.items())},
+        }
+        summary["methods"][m] = entry
+    return ev
+
+
+def _f(x) -> float:
+    return float(np.round(float(x), 10))
+
+
+def _s(v) -> dict:
+    return {k: _f(x) for k, x in M.summarise(v).items()}
+
+
+def format_table(summary: dict, markdown: bool = False, illuminants=None) -> str:
+    """The per-method table: RMSE mean/max, dE00 mean/p95/max per illuminant, GFC, SCI, CI, timings."""
+    ills = list(illuminants or summary["illuminants"])
+    head = ["method", "RMSE mean", "RMSE max"]
+    for ill in ills:
+        head += [f"dE00 {ill} mean", "p95", "max"]
+    head += ["GFC", "SCI", "CI", "fit s", "pred s"]
+    rows = []
+    for m, e in summary["methods"].items():
+        row = [m, f"{e['rmse']['mean']:.4f}", f"{e['rmse']['max']:.4f}"]
+        for ill in ills:
+            d = e["de00"][ill]
+            row += [f"{d['mean']:.3f}", f"{d['p95']:.3f}", f"{d['max']:.3f}"]
+        row += [f"{e['gfc']['mean']:.4f}", f"{e['sci']['mean']:.3f}", f"{e['ci']['mean']:.3f}",
+                f"{e['fit_seconds']:.3f}", f"{e['predict_seconds']:.3f}"]
+        rows.append(row)
+    if markdown:
+        lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        lines += ["| " + " | ".join(r) + " |" for r in rows]
+        return "\n".join(lines)
+    widths = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h) for i, h in enumerate(head)]
+    fmt = lambda r: "  ".join(c.rjust(w) if i else c.ljust(w) for i, (c, w) in enumerate(zip(r, widths)))  # noqa: E731
+    title = (f"{summary['protocol']}: train {summary['train']} ({summary['n_train']}), "
+             f"test {summary['test']} ({summary['n_test']}), source {summary['source_illuminant']}/"
+             f"{summary['observer']} deg, seed {summary['seed']}")
+    return "\n".join([title, fmt(head)] + [fmt(r) for r in rows])
+
+
+def write_plots(ev: Evaluation, folder, grid=None) -> list[str]:
+    """PNG plots into ``folder``: dE00 box plots per method and illuminant, mean spectral error.
+
+    Returns the file names written (deterministic content for the same evaluation).
+    """
+    from pathlib import Path
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from appear_cli.fileio import atomic_output
+
+    out = Path(folder)
+    out.mkdir(parents=True, exist_ok=True)
+    summary = ev.summary
+    methods = list(summary["methods"])
+    ills = summary["illuminants"]
+    written = []
+    fig, axes = plt.subplots(1, len(ills), figsize=(3.2 * len(ills) + 1, 4), sharey=True, squeeze=False)
+    for ax, ill in zip(axes[0], ills):
+        ax.boxplot([ev.per_sample[m][f"de00/{ill}"] for m in methods], showfliers=True, whis=(5, 95))
+        ax.set_xticks(range(1, len(methods) + 1), methods, rotation=60, fontsize=8)
+        ax.set_title(f"dE00 under {ill}")
+        ax.grid(axis="y", alpha=0.3)
+    axes[0][0].set_ylabel("dE00 (whiskers 5-95 %)")
+    fig.suptitle(f"{summary['protocol']}: {summary['train']} -> {summary['test']}")
+    fig.tight_layout()
+    written.append(_save(fig, out / "de00_boxplots.png", atomic_output))
+    plt.close(fig)
+
+    from appear_cli.colorimetry import Grid
+
+    g = Grid.parse(summary["grid"])
+    wl = g.wavelengths
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 4.5))
+    for m in methods:
+        err = ev.estimates[m] - ev.reference
+        ax1.plot(wl, np.abs(err).mean(axis=0), label=m)
+        ax2.plot(wl, err.mean(axis=0), label=m)
+    ax1.set_title("mean |estimate - reference|")
+    ax2.set_title("mean (estimate - reference)")
+    for ax in (ax1, ax2):
+        ax.set_xlabel("wavelength (nm)")
+        ax.grid(alpha=0.3)
+    ax1.legend(fontsize=8)
+    fig.tight_layout()
+    written.append(_save(fig, out / "spectral_error.png", atomic_output))
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.boxplot([ev.per_sample[m]["rmse"] for m in methods], whis=(5, 95))
+    ax.set_xticks(range(1, len(methods) + 1), methods, rotation=45)
+    ax.set_ylabel("RMSE")
+    ax.set_title("spectral RMSE per method")
+    ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    written.append(_save(fig, out / "rmse_boxplot.png", atomic_output))
+    plt.close(fig)
+    return written
+
+
+def _save(fig, path, atomic_output) -> str:
+    with atomic_output(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=100, metadata={"Software": None})
+    return path.name

@@ -1,0 +1,233 @@
+"""One library function per spectral command (a notebook calls these; the CLI only parses).
+
+* :func:`fit_spectral` -> ``appear fit-spectral``
+* :func:`estimate_spectral` -> ``appear estimate-spectral``
+* :func:`evaluate_spectral` -> ``appear evaluate-spectral``
+* :func:`compare_spectra` -> ``appear metrics``
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from appear_cli.colorimetry import DEFAULT_GRID, EVALUATION_ILLUMINANTS, Grid
+from appear_cli.errors import AppearError
+from appear_cli.fileio import write_json
+from appear_cli.io.cgats import format_number, write_cgats
+from appear_cli.io.spectra import read_spectra, read_xyz
+from appear_cli.progress import Progress
+from appear_cli.spectral.estimators import fit_estimator, load_estimator
+
+TIFF_SUFFIXES = (".tif", ".tiff")
+
+
+def load_training(path, grid: Grid = DEFAULT_GRID, extrapolation: str = "linear"):
+    """A training set: a spectral file, or ``"cie2017"`` / ``"demo"`` for the CIE 2017 99 CES."""
+    if str(path).lower() in ("cie2017", "demo"):
+        from appear_cli.spectral import demo_training_set
+
+        return demo_training_set(grid)
+    return read_spectra(path, grid, extrapolation)
+
+
+def fit_spectral(train, method: str, output=None, grid: Grid = DEFAULT_GRID, illuminant="D50", observer="2",
+                 extrapolation: str = "linear", options: dict | None = None) -> dict:
+    """Fit ``method`` on the spectra in ``train`` and (if ``output``) write the model JSON; returns the model."""
+    sset = load_training(train, grid, extrapolation)
+    est = fit_estimator(method, sset, grid, illuminant, observer, **(options or {}))
+    model = est.to_model()
+    model["training"]["reading"] = sset.report
+    if output is not None:
+        write_json(output, model, inputs=(train,))
+    return model
+
+
+def read_model(path):
+    p = Path(path)
+    if not p.is_file():
+        raise AppearError("model file not found", where=str(p))
+    try:
+        model = json.loads(p.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise AppearError(f"not a JSON model file: {exc}", where=str(p)) from None
+    try:
+        return load_estimator(model)
+    except AppearError as exc:
+        raise AppearError(str(exc), where=str(p)) from None
+
+
+def estimate_spectral(model_path, input_path, output_path, xyz_scale: str = "auto", quiet: bool = False) -> dict:
+    """Estimate reflectances for the XYZ in ``input_path`` with the model in ``model_path``.
+
+    Tables (CGATS / CSV with ``XYZ_X, XYZ_Y, XYZ_Z``) give a CGATS table (``.csv`` output: a
+    CSV, one row per sample) with the input's other columns kept and ``SPECTRAL_NM_xxx``
+    fields. A 3-channel TIFF (XYZ; float samples on the Y = 1 scale unless ``xyz_scale`` is
+    ``100``, 8/16-bit divided by 255/65535) gives a float32 TIFF with one sample per band,
+    streamed block by block. Returns a report dict.
+    """
+    est = read_model(model_path)
+    inp, out = Path(input_path), Path(output_path)
+    if inp.suffix.lower() in TIFF_SUFFIXES:
+        if out.suffix.lower() not in TIFF_SUFFIXES:
+            raise AppearError("a TIFF input needs a TIFF output (.tif)", where=str(out))
+        return _estimate_tiff(est, inp, out, xyz_scale, quiet)
+    if out.suffix.lower() in TIFF_SUFFIXES:
+        raise AppearError("a table input gives a table output (CGATS or .csv), not a TIFF", where=str(out))
+    xs = read_xyz(inp, xyz_scale)
+    R = est.predict(xs.xyz)
+    wl = est.grid.wavelengths
+    spec_fields = [f"SPECTRAL_NM_{_wl(w)}" for w in wl]
+    keep = [k for k in xs.columns]
+    if out.suffix.lower() == ".csv":
+        from appear_cli.fileio import write_text
+
+        head = (keep or ["SAMPLE_NAME"]) + ["XYZ_X", "XYZ_Y", "XYZ_Z"] + [str(_wl(w)) for w in wl]
+        lines = [",".join(_csv(h) for h in head)]
+        for i in range(len(xs.names)):
+            cells = [xs.columns[k][i] for k in keep] if keep else [xs.names[i]]
+            cells += [format_number(v, 4) for v in xs.xyz[i]] + [format_number(v, 8) for v in R[i]]
+            lines.append(",".join(_csv(c) for c in cells))
+        write_text(out, "\n".join(lines) + "\n", inputs=(inp, model_path))
+    else:
+        fields = keep + ["XYZ_X", "XYZ_Y", "XYZ_Z"] + spec_fields
+        rows = [[xs.columns[k][i] for k in keep] + [format_number(v, 4) for v in xs.xyz[i]]
+                + [format_number(v, 8) for v in R[i]] for i in range(len(xs.names))]
+        keywords = [("DESCRIPTOR", f"spectra estimated by appear ({est.name})"),
+                    ("ORIGINATOR", "appear estimate-spectral"),
+                    ("KEYWORD", "APPEAR_METHOD"), ("APPEAR_METHOD", est.name),
+                    ("KEYWORD", "APPEAR_TRAINING_DIGEST"), ("APPEAR_TRAINING_DIGEST", est.training["digest"]),
+                    ("ILLUMINATION_NAME", est.illuminant.name), ("OBSERVER_ANGLE", est.observer)]
+        write_cgats(out, fields, rows, keywords, inputs=(inp, model_path))
+    return {"samples": len(xs.names), "method": est.name, "grid": str(est.grid), "input": xs.report,
+            "negative_values": int((R < 0).any(axis=1).sum()), "notes": dict(est.last_report)}
+
+
+def _wl(w) -> str:
+    w = float(w)
+    return str(int(w)) if w.is_integer() else f"{w:g}"
+
+
+def _csv(s: str) -> str:
+    s = str(s)
+    return '"' + s.replace('"', '""') + '"' if any(c in s for c in ',"\n') else s
+
+
+def _estimate_tiff(est, inp: Path, out: Path, xyz_scale: str, quiet: bool) -> dict:
+    from appear_cli.io.tiff import TiffWriter, open_tiff, to_unit_float
+
+    if xyz_scale not in ("auto", "1", "100"):
+        raise AppearError(f"unknown XYZ scale {xyz_scale!r}; use auto, 1 or 100")
+    factor = 1.0 if xyz_scale == "100" else 100.0
+    with open_tiff(inp) as r:
+        if r.channels != 3:
+            raise AppearError(f"expected a 3-channel XYZ image, found {r.channels} channels", where=str(inp))
+        meta = {"format": "appear-spectral-image", "version": 1, "method": est.name, "grid": str(est.grid),
+                "channels": [f"SPECTRAL_NM_{_wl(w)}" for w in est.grid.wavelengths],
+                "illuminant": est.illuminant.name, "observer": est.observer,
+                "training_digest": est.training["digest"]}
+        prog = Progress("estimate-spectral", total=r.height, quiet=quiet)
+        with TiffWriter(out, r.width, r.height, est.grid.n, "float32", metadata=meta, inputs=(inp,)) as w:
+            for y0, block in r.blocks():
+                xyz = to_unit_float(block).astype(float) * factor
+                R = est.predict(xyz)
+                w.write(R.astype(np.float32))
+                prog.advance(block.shape[0])
+        prog.close()
+        return {"pixels": r.width * r.height, "width": r.width, "height": r.height, "method": est.name,
+                "grid": str(est.grid), "xyz_scale_in_file": "Y = 100" if factor == 1.0 else "Y = 1",
+                "notes": dict(est.last_report)}
+
+
+def evaluate_spectral(train, test=None, kfold: int = 5, methods=None, illuminants=EVALUATION_ILLUMINANTS,
+                      seed: int = 0, json_path=None, plots=None, grid: Grid = DEFAULT_GRID, source="D50",
+                      observer="2", extrapolation="linear", quiet: bool = False, timing: bool = True):
+    """Article II Test 1 (``test`` None: k-fold) or Test 2; writes JSON / plots; returns the Evaluation."""
+    from appear_cli.spectral.evaluation import evaluate, write_plots
+
+    tr = load_training(train, grid, extrapolation)
+    te = load_training(test, grid, extrapolation) if test is not None else None
+    methods = list(methods) if methods else None
+    from appear_cli.spectral.estimators import METHOD_ORDER
+
+    n_fits = len(methods or METHOD_ORDER) * (1 if te is not None else kfold)
+    prog = Progress("evaluate-spectral", total=n_fits, quiet=quiet)
+    ev = evaluate(tr, te, kfold, methods, illuminants, source, observer, seed, progress=prog, timing=timing)
+    prog.close()
+    inputs = tuple(p for p in (train, test) if p is not None)
+    if json_path is not None:
+        write_json(json_path, ev.summary, inputs=inputs)
+    if plots is not None:
+        write_plots(ev, plots)
+    return ev
+
+
+def compare_spectra(reference, estimate, json_path=None, grid: Grid = DEFAULT_GRID, source="D50",
+                    illuminants=EVALUATION_ILLUMINANTS, observer="2", extrapolation="linear",
+                    ci_weights: dict | None = None) -> dict:
+    """Every metric between two spectral files, sample by sample (matched by order)."""
+    from appear_cli.spectral import metrics as M
+
+    ref = read_spectra(reference, grid, extrapolation)
+    est = read_spectra(estimate, grid, extrapolation)
+    if len(ref) != len(est):
+        raise AppearError(f"the reference has {len(ref)} samples, the estimate {len(est)}: they are compared "
+                          "sample by sample", where=str(estimate))
+    ills = list(illuminants)
+    if source not in ills:
+        ills = [source] + ills
+    per = M.all_metrics(ref.reflectance, est.reflectance, grid, source, ills, observer, ci_weights)
+    keys = list(per)
+    result = {
+        "reference": ref.source, "estimate": est.source, "n": len(ref), "grid": str(grid),
+        "source_illuminant": source, "observer": str(observer), "illuminants": ills,
+        "ci_weights": ci_weights or M.CI_WEIGHTS,
+        "summary": {k: {s: float(np.round(v, 10)) for s, v in M.summarise(per[k]).items()} for k in keys},
+        "samples": [{"name": ref.names[i], **{k: float(np.round(per[k][i], 10)) for k in keys}}
+                    for i in range(len(ref))],
+    }
+    if json_path is not None:
+        write_json(json_path, result, inputs=(reference, estimate))
+    return result
+
+
+def format_metrics(result: dict) -> str:
+    """A text table of the metric summaries of :func:`compare_spectra`."""
+    lines = [f"{result['n']} samples: {result['reference']} vs {result['estimate']} "
+             f"(source {result['source_illuminant']}, {result['observer']} deg)",
+             f"{'metric':22s} {'mean':>10s} {'p95':>10s} {'max':>10s}"]
+    for k, s in result["summary"].items():
+        lines.append(f"{k:22s} {s['mean']:10.4f} {s['p95']:10.4f} {s['max']:10.4f}")
+    return "\n".join(lines)
+
+
+def parse_options(pairs) -> dict:
+    """``["e=0.02", "variant=llss"]`` -> ``{"e": 0.02, "variant": "llss"}`` (numbers parsed)."""
+    out = {}
+    for p in pairs or ():
+        if "=" not in p:
+            raise AppearError(f"option {p!r}: expected NAME=VALUE")
+        k, v = p.split("=", 1)
+        try:
+            val = int(v)
+        except ValueError:
+            try:
+                val = float(v)
+            except ValueError:
+                val = v
+        out[k.strip()] = val
+    return out
+
+
+def parse_illuminants(text: str | None):
+    from appear_cli.colorimetry import get_illuminant
+
+    if not text:
+        return list(EVALUATION_ILLUMINANTS)
+    ills = [p.strip() for p in text.split(",") if p.strip()]
+    for ill in ills:
+        get_illuminant(ill)
+    return ills
+

@@ -1,0 +1,217 @@
+"""Spectral and colorimetric comparison metrics (seed 2.5; Article IX eq. 1-3; GUIDE.md).
+
+All functions compare a reference ``ref (N, n)`` with an estimate ``est (N, n)`` sample by
+sample on a :class:`~appear_cli.colorimetry.Grid` and return arrays ``(N,)``. Colorimetry is
+on the Y = 100 scale with ASTM E308 weights (:mod:`appear_cli.colorimetry`).
+
+==========  ==================================================================================
+rmse        sqrt(mean (ref - est)^2)
+nrmsd       rmse / (max ref - min ref)  (normalised by the reference range)
+gfc         |sum ref est| / (||ref|| ||est||)  (goodness-of-fit coefficient)
+deab/de94/  CIELAB colour differences under an illuminant (colour-science)
+de00
+de_ipt      Euclidean distance in IPT, after CAT16 adaptation of the XYZ to D65 (IPT's white)
+delta_m     metameric difference sqrt(dE*ab_src^2 + dE*ab_test^2) (Article IX)
+cii         colour inconstancy: dE00 between CAT16(XYZ_src -> test white) and XYZ_test
+delta_cii   |cii(ref) - cii(est)|
+si          smoothness: median |second difference| of a spectrum; delta_si = |si(ref) - si(est)|
+sci         Viggiano: sum_lambda w(lambda) |ref - est|, w = ||d(L*, a*, b*) / dR(lambda)|| at ref (eq. 1-2)
+ci          10 RMSE + sum dM(D65, E, A, F12) + sum dCII(D65, E) + 100 dSI, source D50 (eq. 3)
+==========  ==================================================================================
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from appear_cli.colorimetry import DEFAULT_GRID, delta_e, get_illuminant, weighting_matrix, xyz_to_lab
+from appear_cli.errors import AppearError
+
+#: Article IX eq. 3 weights (source D50): CI = sum of weight * metric.
+CI_WEIGHTS = {
+    "rmse": 10.0,
+    "delta_m": {"D65": 1.0, "E": 1.0, "A": 1.0, "F12": 1.0},
+    "delta_cii": {"D65": 1.0, "E": 1.0},
+    "delta_si": 100.0,
+}
+
+
+def _pair(ref, est):
+    r = np.asarray(ref, float)
+    e = np.asarray(est, float)
+    if r.shape != e.shape:
+        raise AppearError(f"reference {r.shape} and estimate {e.shape} differ in shape")
+    return r, e
+
+
+def rmse(ref, est) -> np.ndarray:
+    r, e = _pair(ref, est)
+    return np.sqrt(np.mean((r - e) ** 2, axis=-1))
+
+
+def nrmsd(ref, est) -> np.ndarray:
+    r, e = _pair(ref, est)
+    rng = r.max(axis=-1) - r.min(axis=-1)
+    return rmse(r, e) / np.maximum(rng, 1e-12)
+
+
+def gfc(ref, est) -> np.ndarray:
+    r, e = _pair(ref, est)
+    den = np.linalg.norm(r, axis=-1) * np.linalg.norm(e, axis=-1)
+    return np.abs((r * e).sum(axis=-1)) / np.maximum(den, 1e-300)
+
+
+def lab_of(R, grid=DEFAULT_GRID, illuminant="D50", observer="2") -> np.ndarray:
+    W = weighting_matrix(grid, illuminant, observer)
+    return xyz_to_lab(np.asarray(R, float) @ W, W.sum(axis=0))
+
+
+def colour_difference(ref, est, grid=DEFAULT_GRID, illuminant="D50", observer="2", method="de00") -> np.ndarray:
+    """``deab`` | ``de94`` | ``de00`` | ``de_ipt`` between the spectra under ``illuminant``."""
+    r, e = _pair(ref, est)
+    if method == "de_ipt":
+        return de_ipt(r, e, grid, illuminant, observer)
+    return delta_e(lab_of(r, grid, illuminant, observer), lab_of(e, grid, illuminant, observer), method)
+
+
+@functools.lru_cache(maxsize=64)
+def _cat16(src_white: tuple, dst_white: tuple) -> np.ndarray:
+    from colour.adaptation import matrix_chromatic_adaptation_VonKries
+
+    return np.asarray(matrix_chromatic_adaptation_VonKries(np.array(src_white), np.array(dst_white),
+                                                          transform="CAT16"))
+
+
+def cat16(xyz, src_white, dst_white) -> np.ndarray:
+    """CAT16 with full adaptation (von Kries in the CAT16 space, eq. 2.13 with eq. 2.14)."""
+    M = _cat16(tuple(np.asarray(src_white, float).tolist()), tuple(np.asarray(dst_white, float).tolist()))
+    return np.asarray(xyz, float) @ M.T
+
+
+def de_ipt(ref, est, grid=DEFAULT_GRID, illuminant="D50", observer="2") -> np.ndarray:
+    """Euclidean IPT difference; XYZ adapted (CAT16) from the illuminant's white to D65 first."""
+    import colour
+
+    r, e = _pair(ref, est)
+    W = weighting_matrix(grid, illuminant, observer)
+    white = W.sum(axis=0)
+    d65 = colour.xy_to_XYZ(colour.CCS_ILLUMINANTS["CIE 1931 2 Degree Standard Observer"]["D65"]) * white[1]
+    ipt_r = colour.XYZ_to_IPT(cat16(r @ W, white, d65) / white[1])
+    ipt_e = colour.XYZ_to_IPT(cat16(e @ W, white, d65) / white[1])
+    return np.linalg.norm(ipt_r - ipt_e, axis=-1)
+
+
+def delta_m(ref, est, grid=DEFAULT_GRID, source="D50", test="D65", observer="2") -> np.ndarray:
+    """Metameric difference: ``sqrt(dE*ab_source^2 + dE*ab_test^2)`` (Article IX)."""
+    a = colour_difference(ref, est, grid, source, observer, "deab")
+    b = colour_difference(ref, est, grid, test, observer, "deab")
+    return np.sqrt(a * a + b * b)
+
+
+def cii(R, grid=DEFAULT_GRID, source="D50", test="D65", observer="2") -> np.ndarray:
+    """Colour inconstancy index: dE00 between the CAT16-adapted source colour and the test colour."""
+    Ws = weighting_matrix(grid, source, observer)
+    Wt = weighting_matrix(grid, test, observer)
+    R = np.asarray(R, float)
+    ws, wt = Ws.sum(axis=0), Wt.sum(axis=0)
+    corresponding = cat16(R @ Ws, ws, wt)
+    return delta_e(xyz_to_lab(corresponding, wt), xyz_to_lab(R @ Wt, wt), "de00")
+
+
+def delta_cii(ref, est, grid=DEFAULT_GRID, source="D50", test="D65", observer="2") -> np.ndarray:
+    r, e = _pair(ref, est)
+    return np.abs(cii(r, grid, source, test, observer) - cii(e, grid, source, test, observer))
+
+
+def si(R) -> np.ndarray:
+    """Smoothness index: the median absolute second difference of each spectrum (Green 2008)."""
+    R = np.asarray(R, float)
+    return np.median(np.abs(np.diff(R, n=2, axis=-1)), axis=-1)
+
+
+def delta_si(ref, est) -> np.ndarray:
+    r, e = _pair(ref, est)
+    return np.abs(si(r) - si(e))
+
+
+def sci_weights(ref, grid=DEFAULT_GRID, illuminant="D50", observer="2") -> np.ndarray:
+    """Eq. 2 of Article IX: ``w(lambda) = ||d(L*, a*, b*) / dR(lambda)||`` at ``ref``, ``(N, n)``.
+
+    Analytic: ``dLab/dR = J_f(XYZ) W^T``, with ``f`` the CIELAB function (cube root above
+    ``(6/29)^3``, linear below) of ``X/Xn, Y/Yn, Z/Zn``.
+    """
+    W = weighting_matrix(grid, illuminant, observer)
+    wn = W.sum(axis=0)
+    t = (np.asarray(ref, float) @ W) / wn  # (N, 3)
+    eps = (6.0 / 29.0) ** 3
+    fp = np.where(t > eps, np.cbrt(np.maximum(t, eps)) ** -2 / 3.0, 841.0 / 108.0) / wn  # df/dX etc.
+    gx, gy, gz = (fp[:, i:i + 1] * W[:, i][None, :] for i in range(3))  # (N, n) each
+    dL = 116.0 * gy
+    da = 500.0 * (gx - gy)
+    db = 200.0 * (gy - gz)
+    return np.sqrt(dL * dL + da * da + db * db)
+
+
+def sci(ref, est, grid=DEFAULT_GRID, illuminant="D50", observer="2") -> np.ndarray:
+    """Viggiano's spectral comparison index (Article IX eq. 1): ``sum w |ref - est|``."""
+    r, e = _pair(ref, est)
+    return (sci_weights(r, grid, illuminant, observer) * np.abs(r - e)).sum(axis=-1)
+
+
+def ci(ref, est, grid=DEFAULT_GRID, source="D50", observer="2", weights=None, parts=False):
+    """Combined index (Article IX eq. 3) with adjustable ``weights`` (default :data:`CI_WEIGHTS`).
+
+    ``weights`` has the shape of :data:`CI_WEIGHTS`; missing keys take the defaults, and an
+    illuminant dict replaces the default one. With ``parts=True`` returns ``(ci, components)``.
+    """
+    w = dict(CI_WEIGHTS)
+    if weights:
+        for k, v in weights.items():
+            if k not in CI_WEIGHTS:
+                raise AppearError(f"unknown CI component {k!r}; use {', '.join(CI_WEIGHTS)}")
+            w[k] = v
+    r, e = _pair(ref, est)
+    comp = {"rmse": rmse(r, e), "delta_si": delta_si(r, e)}
+    total = w["rmse"] * comp["rmse"] + w["delta_si"] * comp["delta_si"]
+    for ill, k in dict(w["delta_m"]).items():
+        comp[f"delta_m_{ill}"] = delta_m(r, e, grid, source, ill, observer)
+        total = total + float(k) * comp[f"delta_m_{ill}"]
+    for ill, k in dict(w["delta_cii"]).items():
+        comp[f"delta_cii_{ill}"] = delta_cii(r, e, grid, source, ill, observer)
+        total = total + float(k) * comp[f"delta_cii_{ill}"]
+    return (total, comp) if parts else total
+
+
+def all_metrics(ref, est, grid=DEFAULT_GRID, source="D50", illuminants=("D50", "D65", "A", "F11", "LED-V1"),
+                observer="2", ci_weights=None) -> dict:
+    """Every metric, per sample: ``{name: (N,) array}``; colour differences per illuminant.
+
+    Keys: ``rmse, nrmsd, gfc, si_ref, si_est, delta_si, sci, ci``, ``deab/<ILL>``,
+    ``de94/<ILL>``, ``de00/<ILL>``, ``de_ipt/<ILL>``, and for each illuminant other than the
+    source ``delta_m/<ILL>``, ``cii_ref/<ILL>``, ``cii_est/<ILL>``, ``delta_cii/<ILL>``.
+    """
+    r, e = _pair(ref, est)
+    out = {"rmse": rmse(r, e), "nrmsd": nrmsd(r, e), "gfc": gfc(r, e), "si_ref": si(r), "si_est": si(e)}
+    out["delta_si"] = np.abs(out["si_ref"] - out["si_est"])
+    out["sci"] = sci(r, e, grid, source, observer)
+    out["ci"] = ci(r, e, grid, source, observer, ci_weights)
+    for ill in illuminants:
+        get_illuminant(ill)
+        lr, le = lab_of(r, grid, ill, observer), lab_of(e, grid, ill, observer)
+        for m in ("deab", "de94", "de00"):
+            out[f"{m}/{ill}"] = delta_e(lr, le, m)
+        out[f"de_ipt/{ill}"] = de_ipt(r, e, grid, ill, observer)
+        if ill != source:
+            out[f"delta_m/{ill}"] = delta_m(r, e, grid, source, ill, observer)
+            out[f"cii_ref/{ill}"] = cii(r, grid, source, ill, observer)
+            out[f"cii_est/{ill}"] = cii(e, grid, source, ill, observer)
+            out[f"delta_cii/{ill}"] = np.abs(out[f"cii_ref/{ill}"] - out[f"cii_est/{ill}"])
+    return out
+
+
+def summarise(values) -> dict:
+    """``{"mean", "p95", "max"}`` of a metric array (floats)."""
+    v = np.asarray(values, float)
+    return {"mean": float(v.mean()), "p95": float(np.percentile(v, 95)), "max": float(v.max())}
