@@ -38,6 +38,8 @@ def f32(value, where: str = "value") -> str:
     x = float(value)
     if not math.isfinite(x):
         raise AppearError(f"{where}: {x!r} is not a finite number")
+    if abs(x) > float(np.finfo(np.float32).max):
+        raise AppearError(f"{where}: {x!r} does not fit a float32")
     y = np.float32(x)
     if not np.isfinite(y):
         raise AppearError(f"{where}: {x!r} does not fit a float32")

@@ -1,0 +1,90 @@
+"""``appear make-profile``: iccMAX XML profiles from model files (issue #8)."""
+
+from __future__ import annotations
+
+import click
+
+KIND_NAMES = ("spectral", "brdf-mid", "brdf-mvis", "brdf-mvis-normal", "brdf-interp")
+
+
+def read_model_arg(path: str, kind: str) -> tuple[dict, str]:
+    """The model dict of ``--model``: a JSON file, or for the MID/MVIS kinds the name of a
+    registered BRDF model (``ward``, ``ct5``, ...) when no such file exists."""
+    import json
+    from pathlib import Path
+
+    from appear_cli.errors import AppearError
+
+    p = Path(path)
+    if not p.is_file():
+        if kind in ("brdf-mid", "brdf-mvis", "brdf-mvis-normal"):
+            from appear_cli.brdf.models import MODELS
+
+            if path.strip().lower() in MODELS:
+                return {"model": path.strip().lower()}, path
+        raise AppearError("model file not found", where=path)
+    try:
+        return json.loads(p.read_text(encoding="utf-8")), str(p)
+    except UnicodeDecodeError:
+        raise AppearError("model file is not UTF-8 text", where=path) from None
+    except json.JSONDecodeError as exc:
+        raise AppearError(f"not valid JSON: {exc.msg}", where=f"{path}:{exc.lineno}") from None
+
+
+@click.command("make-profile")
+@click.argument("kind", type=click.Choice(KIND_NAMES))
+@click.option("--model", "model_path", required=True, metavar="MODEL.json",
+              help="Model file: appear fit-spectral (spectral) or appear fit-brdf (BRDF kinds; "
+                   "MID/MVIS also take a model name such as ward); brdf-interp: the PRIMARIES file.")
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="Profile XML to write.")
+@click.option("--clut-points", type=int, default=None,
+              help="CLUT grid points per input (spectral function estimators: 17; brdf-interp: 17).")
+@click.option("--form", type=click.Choice(["fit", "listing"]), default="fit", show_default=True,
+              help="MVIS output: cos(ti) x pi f_r with W on the specular term (fit), or Listing B.3 "
+                   "(cos(ti) x f_r x W on both terms).")
+@click.option("--normal", is_flag=True, help="brdf-mid: add the normal channels Nx, Ny, Nz.")
+@click.option("--encoding", type=click.Choice(["raw", "unit"]), default="raw", show_default=True,
+              help="brdf-mid: channels as they are, or device values in [0,1] mapped to each "
+                   "parameter's range.")
+@click.option("--slopes", "slopes_path", type=click.Path(dir_okay=False), default=None,
+              help="brdf-interp: slopes file (Article VIII) -> a 4th input channel, slope in degrees.")
+@click.option("--date", default=None, help="Header date YYYY-MM-DDTHH:MM:SS, or 'now' (default: fixed).")
+@click.option("--description", default=None, help="Profile description (default: what it encodes).")
+@click.option("--copyright", "copyright_", default=None, help="Copyright text.")
+@click.option("--report", "report_path", type=click.Path(dir_okay=False), default=None,
+              help="Also write what was encoded (JSON: encoding, CLUT errors, channels).")
+@click.option("--quiet", is_flag=True, help="No summary on stderr.")
+def make_profile_command(kind, model_path, output, clut_points, form, normal, encoding, slopes_path,
+                         date, description, copyright_, report_path, quiet):
+    """Write an iccMAX profile (reference XML format) of KIND for a model file.
+
+    KIND: spectral (Listings B.1/B.2: reflectance <-> XYZ), brdf-mid, brdf-mvis (Listing B.3,
+    env tI/tR), brdf-mvis-normal (normals, env lZ/lA/vZ/vA), brdf-interp (Article V, optional
+    Article VIII slope channel).
+    """
+    import json
+
+    from appear_cli.fileio import write_json
+    from appear_cli.iccmax.emit import write_profile
+    from appear_cli.progress import info
+
+    model, where = read_model_arg(model_path, kind)
+    options = {"model_path": where, "form": form, "normal": normal, "encoding": encoding,
+               "date": date, "description": description}
+    if copyright_ is not None:
+        options["copyright"] = copyright_
+    if clut_points is not None:
+        options["clut_points"] = clut_points
+    inputs = [model_path]
+    if slopes_path is not None:
+        slopes, _ = read_model_arg(slopes_path, "slopes")
+        options["slopes"] = slopes
+        options["slopes_path"] = slopes_path
+        inputs.append(slopes_path)
+    report = write_profile(kind, model, output, options, inputs=tuple(inputs))
+    if report_path is not None:
+        write_json(report_path, report, inputs=tuple(inputs) + (output,))
+    info(f"{output}: {kind} profile; " + json.dumps(report, sort_keys=True), quiet)
+
+
+COMMANDS = [make_profile_command]
