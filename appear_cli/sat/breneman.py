@@ -185,7 +185,7 @@ def read_corresponding(path, observer: str = "2", grid: Grid = DEFAULT_GRID) -> 
 
 
 def compare_corresponding(path, train=None, methods="all", observer: str = "2", waypoint=None,
-                          quiet: bool = True) -> dict:
+                          quiet: bool = True, grid: Grid | None = None) -> dict:
     """Delta E94 of each SAT on each experiment of a corresponding-colour file (seed Table 5.2).
 
     ``train`` (a :class:`~appear_cli.io.spectra.SpectralSet`) trains the ``se-*`` methods
@@ -200,7 +200,7 @@ def compare_corresponding(path, train=None, methods="all", observer: str = "2", 
     from appear_cli.sat.compare import DECIMALS, _missing_text, _stats
     from appear_cli.sat.registry import make_sat, parse_methods, resolve_waypoint
 
-    grid = train.grid if train is not None else DEFAULT_GRID
+    grid = train.grid if train is not None else (grid or DEFAULT_GRID)
     experiments, skipped_exp = read_corresponding(path, observer, grid)
     method_list = parse_methods(methods)
     table, why = resolve_waypoint(waypoint) if "waypoint" in method_list else (None, None)
