@@ -11,7 +11,7 @@ from appear_cli.colorimetry import DEFAULT_GRID, reflectance_to_xyz, white_xyz, 
 from appear_cli.errors import AppearError
 from appear_cli.io.spectra import SpectralSet
 from appear_cli.sat import compare_sat, kfold_indices, parse_pairs, sensor_adjust
-from tests.sat_helpers import linear_model_set, write_csv
+from tests.test_sat_helpers import linear_model_set, write_csv
 
 STATS = {"mean", "p95", "max"}
 

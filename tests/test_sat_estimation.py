@@ -8,7 +8,7 @@ from appear_cli.errors import AppearError
 from appear_cli.sat import make_sat, sensor_adjust, white_viewing
 from appear_cli.sat.burns import burns_cat, reconstruct_spd
 from tests.conftest import shared_path
-from tests.sat_helpers import linear_model_set
+from tests.test_sat_helpers import linear_model_set
 
 
 @pytest.mark.parametrize("method", ["se-pi", "se-wiener", "se-pca", "se-poly2", "se-poly3", "se-wpi"])

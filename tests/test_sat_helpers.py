@@ -1,4 +1,4 @@
-"""Data generated from known parameters for the SAT tests (no shared data needed)."""
+"""Data generated from known parameters for the SAT tests (helpers only; no tests here)."""
 
 from __future__ import annotations
 
