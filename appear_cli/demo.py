@@ -123,3 +123,280 @@ def demo_colour_map(relief: Relief, primaries_xyz: dict) -> np.ndarray:
         xyz[r0:r1, c0:c1] = ((1 - u) * (1 - v) * corners[0] + u * (1 - v) * corners[1]
                              + (1 - u) * v * corners[2] + u * v * corners[3])
     return xyz
+
+
+# --- simulated slope measurements (Article VIII inputs) -----------------------------------
+
+#: Known parameters of the demo's simulated slope measurements: on a slope of s degrees the
+#: printed white loses ``WHITE_LOSS * s/60`` of its XYZ (thinner varnish, more scattering
+#: out of the measured cone) and the black gains ``BLACK_GAIN * (s/60)^1.2`` of the
+#: white-black range (less ink lands on a steep slope). Illustrative, stated, not measured.
+WHITE_LOSS = 0.05
+BLACK_GAIN = 0.08
+SLOPES_DEG = (0.0, 15.0, 30.0, 45.0, 60.0)
+
+
+def simulated_slopes(white_flat_y100, black_flat_y100) -> dict:
+    """An ``appear-slopes`` file (INTERFACES.md) for the demo, Y = 100 scale."""
+    W = np.asarray(white_flat_y100, dtype=float)
+    K = np.asarray(black_flat_y100, dtype=float)
+    whites, blacks = [], []
+    for s in SLOPES_DEG:
+        t = s / 60.0
+        whites.append([float(v) for v in W * (1.0 - WHITE_LOSS * t)])
+        blacks.append([float(v) for v in K + (W - K) * BLACK_GAIN * t ** 1.2])
+    return {"format": "appear-slopes", "version": 1, "geometry": "0:45",
+            "slopes_deg": list(SLOPES_DEG), "white": whites, "black": blacks,
+            "note": "simulated for the demo: white loss %.2f, black gain %.2f at 60 degrees"
+                    % (WHITE_LOSS, BLACK_GAIN)}
+
+
+# --- the demo run -----------------------------------------------------------------------------
+
+#: Demo sizes: relief scale, BRDF fit restarts, light sweep.
+SIZES = {"small": {"scale": 0.5, "starts": 1, "sweep": "0:60:30"},
+         "normal": {"scale": 1.0, "starts": 3, "sweep": "0:60:15"}}
+MODEL = "ward"
+SPECTRAL_METHOD = "poly3"
+LIGHT_AZIMUTH = 180.0      # light from the -x side: it faces the rising (15 and 45 degree) faces
+VIEW = (0.0, 0.0)
+PITCH_MM = 0.05
+
+
+def _step_spectral(out, quiet, lines, report):
+    """Article II: fit poly3 on the CIE 2017 99 samples, emit its profile, report Delta E00."""
+    from appear_cli import colorimetry as cm
+    from appear_cli.fileio import write_json
+    from appear_cli.iccmax.emit import write_profile
+    from appear_cli.report import Section, plot_profiles
+    from appear_cli.spectral import demo_training_set, fit_estimator
+
+    train = demo_training_set()
+    est = fit_estimator(SPECTRAL_METHOD, train, illuminant="D50", observer="2")
+    model = est.to_model()
+    write_json(out / "spectral-model.json", model)
+    prof_report = write_profile("spectral", model, out / "spectral-poly3.xml", {})
+    grid = train.grid
+    xyz_d50 = cm.reflectance_to_xyz(train.reflectance, grid, "D50")
+    R_est = est.predict(xyz_d50)
+    rows = []
+    for ill in ("D50", "D65", "A", "F11"):
+        white = cm.white_xyz(ill, "2", grid)
+        de = cm.delta_e_xyz(cm.reflectance_to_xyz(train.reflectance, grid, ill),
+                            cm.reflectance_to_xyz(R_est, grid, ill), white, "de00")
+        rows.append([ill, float(de.mean()), float(np.percentile(de, 95)), float(de.max())])
+    rmse = np.sqrt(((R_est - train.reflectance) ** 2).mean(axis=1))
+    wl = grid.wavelengths
+    pick = [0, 24, 49, 74]
+    curves = []
+    for k in pick:
+        curves.append((f"{train.names[k]} measured", train.reflectance[k]))
+        curves.append((f"{train.names[k]} estimated", R_est[k]))
+    plot_profiles(out / "spectral-estimates.png", wl, curves,
+                  f"{SPECTRAL_METHOD} estimates from D50 XYZ (CIE 2017 samples)", "wavelength (nm)",
+                  "reflectance")
+    sec = Section("1. Spectral estimation (Article II)")
+    sec.add_text(f"Estimator {SPECTRAL_METHOD} fitted on {len(train.names)} reflectances ({train.source}), "
+                 f"source D50 / 2 degree, grid {grid}; emitted as an iccMAX profile "
+                 f"(spectral-poly3.xml, encoding {prof_report.get('encoding', '?')}). Training-set "
+                 f"RMSE mean {rmse.mean():.4f}, max {rmse.max():.4f}.")
+    sec.add_table(["illuminant", "mean dE00", "95th pct dE00", "max dE00"], rows,
+                  "Delta E00 between the measured and estimated reflectances under each illuminant "
+                  "(D50 is the source: 0 by construction).")
+    sec.add_figure("spectral-estimates.png", "Four of the 99 samples: measured and estimated.", 640)
+    report.append(sec)
+    lines.append(f"spectral: {SPECTRAL_METHOD} on {len(train.names)} samples, mean dE00 under D65 "
+                 f"{rows[1][1]:.3f}, A {rows[2][1]:.3f} -> spectral-poly3.xml")
+    return {"rows": rows, "rmse_mean": float(rmse.mean())}
+
+
+def _step_brdf(out, starts, quiet, lines, report):
+    """Article V: synthetic gonio data of the 8 primaries, Ward fits; Article VIII slope data."""
+    from appear_cli.brdf.fit import fit_table
+    from appear_cli.brdf.synthetic import generate, to_csv
+    from appear_cli.fileio import write_json, write_text
+    from appear_cli.io.gonio import read_gonio
+    from appear_cli.progress import Progress
+    from appear_cli.report import Section
+
+    ss = generate(MODEL, include_primaries=True, illuminant="D50", observer="2")
+    write_text(out / "gonio-primaries.csv", to_csv(ss, xyz_only=False))
+    table = read_gonio(out / "gonio-primaries.csv", illuminant="D50", observer="2")
+    with Progress("fitting BRDFs (primaries)", total=len(ss.names), quiet=quiet) as prog:
+        fit, _ = fit_table(table, model=MODEL, starts=starts, progress=prog)
+    write_json(out / "primaries.json", fit)
+    slopes = simulated_slopes(fit["samples"]["W"]["xyz_045"], fit["samples"]["K"]["xyz_045"])
+    write_json(out / "slopes.json", slopes)
+    truth = {n: ss.params[k] for k, n in enumerate(ss.names)}
+    rows = []
+    for name, s in fit["samples"].items():
+        err = np.abs(np.asarray(s["values"]) - truth[name]).max()
+        rows.append([name] + [float(v) for v in s["values"]] + [s["de00"]["all"]["mean"], float(err)])
+    sec = Section("2. BRDFs of the primaries (Article V) and slope data (Article VIII)")
+    sec.add_text(f"Synthetic gonio data of the 8 Neugebauer primaries of a glossy print "
+                 f"({len(ss.theta_i) // len(ss.names)} geometries each, noiseless, D50 / 2 degree), fitted with "
+                 f"the {MODEL} model ({starts} start(s), mean Delta E00 objective). Slope measurements "
+                 f"(0:45 white and black on slopes {', '.join(f'{s:g}' for s in SLOPES_DEG)} degrees) "
+                 f"are simulated: {slopes['note']}.")
+    sec.add_table(["primary"] + list(fit["parameters"]) + ["mean dE00 of fit", "max |param - truth|"], rows)
+    report.append(sec)
+    lines.append(f"brdf: {MODEL} fitted on {len(ss.names)} primaries, worst mean dE00 "
+                 f"{max(r[-2] for r in rows):.4f} -> primaries.json, slopes.json")
+    return fit, slopes
+
+
+def run_demo(out_dir="appear-demo", size: str = "normal", quiet: bool = True) -> dict:
+    """Run the whole demo into ``out_dir``; returns ``{"index": path, "lines": [...], ...}``."""
+    from pathlib import Path
+
+    from appear_cli.errors import AppearError
+    from appear_cli.fileio import write_json
+    from appear_cli.io.tiff import write_tiff
+    from appear_cli.report import Section, plot_map, plot_profiles, write_report
+    from appear_cli import softproof as sp
+    from appear_cli.normals import height_to_normals, slope_angle
+
+    if size not in SIZES:
+        raise AppearError(f"unknown demo size {size!r}; use {' or '.join(SIZES)}")
+    cfg = SIZES[size]
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise AppearError("demo output exists and is not a folder", where=str(out))
+    out.mkdir(parents=True, exist_ok=True)
+    lines, sections = [], []
+    spectral = _step_spectral(out, quiet, lines, sections)
+    fit, slopes = _step_brdf(out, cfg["starts"], quiet, lines, sections)
+
+    # 3. relief and colour map
+    relief = wedge_relief(cfg["scale"], PITCH_MM)
+    prim_xyz = {n: np.asarray(s["xyz_045"]) / 100.0 for n, s in fit["samples"].items()}
+    colour = demo_colour_map(relief, prim_xyz)
+    write_tiff(out / "height.tif", relief.height_mm.astype(np.float32),
+               metadata={"format": "appear-height", "unit": "mm", "pitch_mm": PITCH_MM})
+    write_tiff(out / "color-xyz.tif", colour.astype(np.float32),
+               metadata={"format": "appear-xyz", "xyz_scale": 1.0, "white": fit["white"],
+                         "illuminant": fit["illuminant"]})
+    normals = height_to_normals(relief.height_mm, 1.0 / PITCH_MM)
+    slope = slope_angle(normals)
+    plot_map(out / "height.png", relief.height_mm, "generated relief (Appendix C wedges + texture)",
+             "height (mm)", "viridis", PITCH_MM)
+    plot_map(out / "slope.png", slope, "slope angle from the height map", "slope (degrees)", "magma",
+             PITCH_MM)
+    rgb, _ = sp.preview_rgb8(colour, np.asarray(fit["white"]))
+    sp.write_png(out / "color.png", rgb)
+    sec = Section("3. Relief and colour map")
+    face_rows = [[f"{FACE_ANGLES[lab]:g} degree face", float(slope[relief.labels == lab].mean()),
+                  float(slope[relief.labels == lab].min()), float(slope[relief.labels == lab].max()),
+                  int((relief.labels == lab).sum())] for lab in FACE_ANGLES]
+    sec.add_text(f"{relief.labels.shape[1]} x {relief.labels.shape[0]} pixels at {PITCH_MM} mm pitch. "
+                 "Wedge pair A rises at 15 degrees to a 1 mm ridge and falls at 30 degrees; pair B rises "
+                 "at 45 degrees to a 2 mm ridge and falls at 60 degrees (Appendix C, scaled down); a "
+                 "patch of smooth bumps on the right. Normals: n = normalize(-s dh/dx, -s dh/dy, 1), "
+                 "s = height unit / pitch.")
+    sec.add_table(["region", "mean slope", "min", "max", "pixels"], face_rows,
+                  "Slope angles measured from the normals (edge pixels next to a kink excluded).")
+    sec.add_figures([("height.png", "height map"), ("slope.png", "slope angle"),
+                     ("color.png", "colour map (flat 0:45 colours, sRGB)")], 340)
+    sections.append(sec)
+
+    # 4.-5. the soft proof itself: appearance TIFF and light sweep through the profiles
+    summary = sp.softproof(out / "color-xyz.tif", out / "primaries.json", out / "proof.png",
+                           height=out / "height.tif", pitch=f"{PITCH_MM}mm", height_unit="1mm",
+                           slopes=out / "slopes.json", light=f"45,{LIGHT_AZIMUTH:g}",
+                           view=f"{VIEW[0]:g},{VIEW[1]:g}", sweep=cfg["sweep"],
+                           appearance_out=out / "appearance.tif", xyz_out=out / "proof-xyz.tif",
+                           engine="profiles", profile_dir=out, quiet=quiet)
+    write_json(out / "softproof-summary.json", summary)
+    lines.append(f"softproof: appearance.tif ({summary['appearance']['width']} x "
+                 f"{summary['appearance']['height']}), {len(summary['renders'])} renders -> "
+                 f"{Path(summary['contact_sheet']).name}")
+    sections.append(_proof_section(out, relief, summary, fit, slopes, sp))
+    write_json(out / "demo-summary.json", {"spectral": spectral, "size": size,
+                                           "softproof": summary})
+    index = out / "index.html"
+    write_report(index, "appear demo: 2.5D appearance reproduction",
+                 "Everything on this page was computed by `appear demo` from data shipped with the "
+                 "package (colour-science's CIE 2017 samples, synthetic gonio data of known parameters, "
+                 "a generated relief). Seed: sections 3.1.3, 3.1.4 (Fig. 3.1), 5.2, 5.3, Appendix C.",
+                 sections)
+    return {"index": str(index), "lines": lines, "summary": summary}
+
+
+def _proof_section(out, relief, summary, fit, slopes, sp):
+    """Section 4: the soft proof: contact sheet, per-face numbers, engine check, IB vs AIB."""
+    from pathlib import Path
+
+    from appear_cli import colorimetry as cm
+    from appear_cli.io.appearance import open_appearance
+    from appear_cli.io.tiff import open_tiff
+    from appear_cli.report import Section, plot_profiles
+
+    white = np.asarray(fit["white"])
+    sec = Section("4. Soft proof: appearance image and light sweep (Fig. 3.1)")
+    app = summary["appearance"]
+    sec.add_text(f"AIB: each pixel's flat XYZ is slope-adjusted for its slope angle, then its {fit['model']} "
+                 f"parameters are interpolated from the primaries (Article V); {app['distinct_colours']} "
+                 f"distinct (colour, slope) values were evaluated. appearance.tif holds "
+                 f"{', '.join(app['parameters'])}, N_x, N_y, N_z as float32. Rendering: the emitted "
+                 f"MID and MVIS profiles ({', '.join(Path(p).name for p in (summary['profiles'] or {}).values())}) "
+                 f"run by the project's engine, light azimuth {LIGHT_AZIMUTH:g} (from the left), view "
+                 f"{VIEW[0]:g},{VIEW[1]:g}.")
+    sheet = Path(summary["contact_sheet"]).name
+    sec.add_figure(sheet, "Contact sheet: one rendering per light zenith (sRGB, D65-adapted).", 900)
+    with open_appearance(out / "appearance.tif") as r:
+        params, normals = r.read()
+    rows, curves = [], []
+    band_row = int(relief.labels.shape[0] * 1.5 / 8)    # the middle of the C band
+    x_mm = (np.arange(relief.labels.shape[1]) + 0.5) * relief.pitch_mm
+    for rnd in summary["renders"]:
+        with open_tiff(rnd["xyz_path"]) as t:
+            xyz = t.read().astype(np.float64)
+        ref = sp.render_model(sp.get_model_of(fit), params, normals, rnd["light"], rnd["view"], white)
+        err = float(np.abs(xyz - ref).max())
+        row = [f"{rnd['light'][0]:g}", 100 * rnd["clipped_fraction"], err]
+        for lab in FACE_ANGLES:
+            m = relief.labels == lab
+            row.append(float(xyz[..., 1][m].mean()))
+        rows.append(row)
+        curves.append((f"light {rnd['light'][0]:g} deg", xyz[band_row, :, 1]))
+    sec.add_table(["light zenith", "clipped %", "max |profiles - model|"]
+                  + [f"mean Y, {a:g} deg face" for a in FACE_ANGLES.values()], rows,
+                  "Per light angle: the largest per-pixel difference between the rendering through the "
+                  "profiles and the direct model evaluation (Y = 1 scale), and the mean rendered Y per face.")
+    shade = [((c0 + 0.5) * relief.pitch_mm, (c1 + 0.5) * relief.pitch_mm, f"{FACE_ANGLES[lab]:g}°")
+             for lab, (c0, c1) in relief.faces.items()]
+    plot_profiles(out / "profile-Y.png", x_mm, curves,
+                  "rendered Y along one row (cyan band) for each light zenith", "x (mm)",
+                  "Y (1 = diffuser at normal incidence)", shade)
+    sec.add_figure("profile-Y.png", "Y across the wedges: faces turned to the light brighten as it "
+                   "moves down; the far faces darken and fall into shadow.", 720)
+    # IB (no slope adjustment) against AIB, one light angle
+    aib = sp.AIB.from_dicts(fit, slopes)
+    ib = sp.AIB.from_dicts(fit, None)
+    from appear_cli.normals import height_to_normals, slope_angle
+
+    flat = _read_xyz(out / "color-xyz.tif")
+    slope = slope_angle(height_to_normals(relief.height_mm, 1.0 / relief.pitch_mm)).reshape(-1)
+    p_aib = aib(flat.reshape(-1, 3), slope)
+    p_ib = ib(flat.reshape(-1, 3), slope)
+    light = (45.0, LIGHT_AZIMUTH)
+    y_aib = sp.render_model(aib.model, p_aib, normals.reshape(-1, 3), light, VIEW, white)
+    y_ib = sp.render_model(aib.model, p_ib, normals.reshape(-1, 3), light, VIEW, white)
+    lit = y_aib[:, 1] > 0
+    de = np.zeros(len(y_aib))
+    de[lit] = cm.delta_e_xyz(y_aib[lit] * 100, y_ib[lit] * 100, white * 100, "de00")
+    de = de.reshape(relief.labels.shape)
+    ib_rows = [[f"{a:g} degree face", float(de[relief.labels == lab].mean()),
+                float(de[relief.labels == lab].max())] for lab, a in FACE_ANGLES.items()]
+    ib_rows.append(["flat", float(de[relief.labels == FLAT].mean()), float(de[relief.labels == FLAT].max())])
+    sec.add_table(["region", "mean dE00 IB vs AIB", "max"], ib_rows,
+                  "What the slope adjustment changes (light 45 degrees): the rendering without it (IB) "
+                  "against the one with it (AIB). Flat regions are unchanged.")
+    return sec
+
+
+def _read_xyz(path):
+    from appear_cli.io.tiff import open_tiff
+
+    with open_tiff(path) as t:
+        return t.read().astype(np.float64)

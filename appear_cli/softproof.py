@@ -524,3 +524,276 @@ def contact_sheet(path, images, titles, heading: str = "", inputs: tuple = (),
     with atomic_output(path, inputs) as tmp:
         fig.savefig(tmp, format="png", dpi=100, metadata={"Software": None})
     plt.close(fig)
+
+
+# --- the whole soft proof ---------------------------------------------------------------------
+
+ENGINES = ("profiles", "model")
+
+
+def _sweep_name(base: Path, zenith: float) -> Path:
+    tag = f"{zenith:g}".replace(".", "p").replace("-", "m")
+    return base.with_name(f"{base.stem}_L{tag}{base.suffix}")
+
+
+def softproof(color, primaries, out_png, height=None, normal_map=None, normal_convention="opengl",
+              pitch=None, height_unit=None, slopes=None, color_profile=None, xyz_scale=None,
+              light="45,0", view="0,0", sweep=None, appearance_out=None, xyz_out=None,
+              engine: str = "profiles", profile_dir=None, rows: int = DEFAULT_ROWS,
+              quiet: bool = True) -> dict:
+    """The 2.5D soft proof end to end (seed 3.1.4, Fig. 3.1; 5.3, Fig. 5.2).
+
+    colour map + (height map with ``pitch`` and ``height_unit``, or a normal map) ->
+    normals and slope angles -> AIB (:class:`AIB`: slope-adjusted XYZ, interpolated BRDF
+    parameters of the ``primaries`` fit file) -> appearance TIFF -> rendering for the
+    ``light`` and ``view`` directions ("zenith,azimuth" in degrees) through the emitted MID and
+    MVIS profiles run by our engine (``engine="profiles"``) or by direct model evaluation
+    (``engine="model"``) -> sRGB PNG preview (D65) and optionally an XYZ TIFF (Y = 1).
+
+    ``sweep="0:60:15"`` renders one image per light zenith (azimuth of ``light``) named
+    ``<out>_L<zenith>.png`` and a contact sheet ``<out>_sheet.png``. Returns a summary
+    dict (also what the command prints).
+    """
+    import tempfile
+
+    from appear_cli.normals import height_scale
+
+    if engine not in ENGINES:
+        raise AppearError(f"unknown rendering engine {engine!r}; use {' or '.join(ENGINES)}")
+    out_png = Path(out_png)
+    light = parse_direction(light, "light")
+    view = parse_direction(view, "view")
+    zeniths = parse_sweep(sweep) if sweep else None
+    scale = None
+    if height is not None:
+        if pitch is None or height_unit is None:
+            raise AppearError("a height map needs --pitch and --height-unit (e.g. --pitch 0.1mm "
+                              "--height-unit 1um)", where=str(height))
+        scale = height_scale(pitch, height_unit)
+    inputs = path_list(color, height, normal_map, primaries, slopes, color_profile)
+    aib = AIB.from_files(primaries, slopes)
+    summary = {"inputs": {"color": str(color), "height": None if height is None else str(height),
+                          "normal_map": None if normal_map is None else str(normal_map),
+                          "primaries": str(primaries), "slopes": None if slopes is None else str(slopes)},
+               "model": aib.model.name, "engine": engine, "height_scale": scale}
+    with tempfile.TemporaryDirectory(prefix="appear-softproof-") as tmp:
+        app_path = Path(appearance_out) if appearance_out else Path(tmp) / "appearance.tif"
+        with ColourSource(color, aib.white, color_profile, xyz_scale) as colour, \
+                open_surface(height, normal_map, normal_convention) as surface:
+            summary["appearance"] = build_appearance(
+                colour, surface, app_path, aib, scale=scale, rows=rows, inputs=inputs,
+                quiet=quiet, extra_metadata={"pitch_mm": None if pitch is None else _mm(pitch),
+                                             "source": Path(str(color)).name}).to_dict()
+        if appearance_out is None:
+            summary["appearance"]["path"] = None
+        renderer = make_renderer(engine, aib, Path(profile_dir) if profile_dir else Path(tmp), inputs)
+        summary["profiles"] = getattr(renderer, "profiles", None)
+        if zeniths is None:
+            r = render_appearance(app_path, light, view, renderer, xyz_out=xyz_out, png_out=out_png,
+                                  rows=rows, quiet=quiet, inputs=inputs)
+            summary["renders"] = [r.to_dict()]
+        else:
+            renders, images = [], []
+            for z in zeniths:
+                png = _sweep_name(out_png, z)
+                xyz = _sweep_name(Path(xyz_out), z) if xyz_out else None
+                r = render_appearance(app_path, (z, light[1]), view, renderer, xyz_out=xyz,
+                                      png_out=png, rows=rows, quiet=quiet, inputs=inputs)
+                renders.append(r.to_dict())
+                images.append(_read_png_rgb(png))
+            sheet = out_png.with_name(f"{out_png.stem}_sheet.png")
+            contact_sheet(sheet, images,
+                          [f"light {z:g}°, azimuth {light[1]:g}°  (clipped {100 * r['clipped_fraction']:.1f}%)"
+                           for z, r in zip(zeniths, renders)],
+                          heading=f"{Path(str(color)).name}: light sweep, view {view[0]:g},{view[1]:g}",
+                          inputs=inputs)
+            summary["renders"] = renders
+            summary["contact_sheet"] = str(sheet)
+    return summary
+
+
+def _mm(value) -> float:
+    from appear_cli.normals import parse_length
+
+    return parse_length(value) if isinstance(value, str) else float(value)
+
+
+def _read_png_rgb(path) -> np.ndarray:
+    from PIL import Image
+
+    with Image.open(path) as im:
+        return np.asarray(im.convert("RGB"))
+
+
+def make_renderer(engine: str, aib, profile_dir: Path, inputs=()):
+    """The renderer of ``engine``: :class:`ProfileRenderer` (emits and loads MID + MVIS) or model."""
+    if engine == "model":
+        return ModelRenderer(aib.model, aib.white)
+    return ProfileRenderer.emit(aib.fit, profile_dir, inputs)
+
+
+# --- AIB: slope-adjusted XYZ, then interpolated BRDF parameters (Article VIII, Table 3.2) ---
+
+#: Quantum of the flat XYZ (Y = 100 scale) and of the slope angle (degrees) under which two
+#: pixels share their AIB parameters. 1e-4 in XYZ is far below a just-noticeable difference
+#: (Delta E00 ~ 1e-3); 0.01 degree of slope changes the slope-adjusted XYZ by < 1e-3.
+XYZ_QUANTUM = 1e-4
+SLOPE_QUANTUM = 0.01
+
+
+class AIB:
+    """Per-pixel BRDF parameters from flat XYZ and slope angle (seed 3.1.4, Fig. 3.1).
+
+    ``adjust(xyz100 (n, 3), slope_deg (n,)) -> xyz100`` is the slope adjustment (GUIDE.md
+    decision for Article VIII, in :mod:`appear_cli.brdf.slope`), ``interpolate(xyz100) ->
+    params (n, P)`` the Article V interpolation over the primaries
+    (:mod:`appear_cli.brdf.interpolate`). Without slopes (``adjust=None``) this is the IB path.
+
+    Pixels are grouped by value (flat XYZ to :data:`XYZ_QUANTUM`, slope to
+    :data:`SLOPE_QUANTUM`) and each distinct value is evaluated once; results are memoised by
+    value across blocks (``distinct_evaluated`` counts them).
+    """
+
+    def __init__(self, model, white, illuminant, interpolate, adjust=None, max_cache: int = 2_000_000,
+                 fit: dict | None = None):
+        self.model = model
+        self.fit = fit
+        self.white = np.asarray(white, dtype=float)
+        self.illuminant = str(illuminant)
+        self._interpolate = interpolate
+        self._adjust = adjust
+        self._cache: dict = {}
+        self._max_cache = int(max_cache)
+        self.distinct_evaluated = 0
+
+    @classmethod
+    def from_files(cls, primaries, slopes=None) -> "AIB":
+        """The AIB of a fit file of the primaries (``appear fit-brdf``) and a slopes file."""
+        import json
+
+        def load(path, what):
+            try:
+                with open(path, encoding="utf-8") as fh:
+                    return json.load(fh)
+            except FileNotFoundError:
+                raise AppearError(f"{what} file not found", where=str(path)) from None
+            except (OSError, ValueError) as exc:
+                raise AppearError(f"not a readable JSON {what} file ({exc})", where=str(path)) from None
+
+        prim = load(primaries, "primaries") if not isinstance(primaries, dict) else primaries
+        slo = None
+        if slopes is not None:
+            slo = load(slopes, "slopes") if not isinstance(slopes, dict) else slopes
+        return cls.from_dicts(prim, slo, where=None if isinstance(primaries, dict) else str(primaries),
+                              slopes_where=None if slopes is None or isinstance(slopes, dict) else str(slopes))
+
+    @classmethod
+    def from_dicts(cls, primaries: dict, slopes: dict | None = None, where=None, slopes_where=None) -> "AIB":
+        from appear_cli.brdf import interpolate as interp_mod
+        from appear_cli.brdf import slope as slope_mod
+        from appear_cli.brdf.models import get_model
+
+        if not isinstance(primaries, dict) or "model" not in primaries or "samples" not in primaries:
+            raise AppearError("not a BRDF fit file of the primaries (needs 'model' and 'samples')",
+                              where=where)
+        model = get_model(primaries["model"])
+        white = primaries.get("white", (0.9642, 1.0, 0.8249))
+        interpolator = interp_mod.Interpolator.from_fit(primaries, where=where)
+        adjust = None
+        if slopes is not None:
+            adjuster = slope_mod.SlopeAdjustment.from_dict(slopes, where=slopes_where)
+            adjust = adjuster.adjust
+        return cls(model, white, primaries.get("illuminant", "D50"), interpolator.interpolate, adjust,
+                   fit=primaries)
+
+    def __call__(self, xyz_y1, slope_deg) -> np.ndarray:
+        xyz100 = np.asarray(xyz_y1, dtype=np.float64) * 100.0
+        slope = np.asarray(slope_deg, dtype=np.float64)
+        qx = np.rint(xyz100 / XYZ_QUANTUM).astype(np.int64)
+        qs = np.rint(slope / SLOPE_QUANTUM).astype(np.int64) if self._adjust is not None else \
+            np.zeros(slope.shape, np.int64)
+        keys = np.concatenate([qx, qs[:, None]], axis=1)
+        uniq, inverse = np.unique(keys, axis=0, return_inverse=True)
+        inverse = inverse.reshape(-1)
+        out = np.empty((uniq.shape[0], self.model.n_parameters))
+        todo = []
+        for k, row in enumerate(map(tuple, uniq.tolist())):
+            hit = self._cache.get(row)
+            if hit is None:
+                todo.append(k)
+            else:
+                out[k] = hit
+        if todo:
+            sel = uniq[todo]
+            flat = sel[:, :3] * XYZ_QUANTUM
+            adjusted = flat if self._adjust is None else self._adjust(flat, sel[:, 3] * SLOPE_QUANTUM)
+            params = np.asarray(self._interpolate(adjusted), dtype=np.float64)
+            out[todo] = params
+            self.distinct_evaluated += len(todo)
+            if len(self._cache) + len(todo) <= self._max_cache:
+                for k, p in zip(todo, params):
+                    self._cache[tuple(uniq[k].tolist())] = p
+        return out[inverse]
+
+
+class ProfileRenderer:
+    """Render blocks through an emitted MID profile (A2M0: appearance channels -> MCS) and an
+    MVIS profile with per-pixel normals (M2B0: MCS -> XYZ, env ``lZ, lA, vZ, vA``), both run
+    by the project's engine (Article VI / VII workflow, seed Fig. 3.2 and 5.1).
+
+    MCS channels are matched by name (the profiles' ``mcta`` tags), as the iccMAX MCS does.
+    """
+
+    engine = "profiles"
+
+    def __init__(self, mid_path, mvis_path):
+        from appear_cli.iccmax.profile import load_profile
+
+        self.profiles = {"mid": str(mid_path), "mvis": str(mvis_path)}
+        mid, mvis = load_profile(mid_path), load_profile(mvis_path)
+        self._a2m = mid.transform("A2M0")
+        self._m2b = mvis.transform("M2B0")
+        out_names = mid.channel_names("mcta")
+        in_names = mvis.channel_names("mcta")
+        if out_names is None or in_names is None:
+            raise AppearError("MID and MVIS profiles need channel names (mcta) to connect",
+                              where=str(mvis_path))
+        missing = [n for n in in_names if n not in out_names]
+        if missing:
+            raise AppearError(f"MVIS channels {missing} are not provided by the MID profile "
+                              f"{mid_path}", where=str(mvis_path))
+        self._order = [list(out_names).index(n) for n in in_names]
+        self.n_in = self._a2m.n_in
+
+    @classmethod
+    def emit(cls, fit: dict, profile_dir: Path, inputs=()) -> "ProfileRenderer":
+        """Emit ``brdf-mid`` (with normals) and ``brdf-mvis-normal`` for ``fit`` and load them."""
+        from appear_cli.iccmax.emit import write_profile
+
+        profile_dir = Path(profile_dir)
+        if not profile_dir.is_dir():
+            profile_dir.mkdir(parents=True)
+        name = fit["model"]
+        mid_path = profile_dir / f"{name}-mid.xml"
+        mvis_path = profile_dir / f"{name}-mvis-normal.xml"
+        write_profile("brdf-mid", fit, mid_path, {"normal": True}, inputs=inputs)
+        write_profile("brdf-mvis-normal", fit, mvis_path, {}, inputs=inputs)
+        return cls(mid_path, mvis_path)
+
+    def __call__(self, params, normals, light, view):
+        h, w = params.shape[:2]
+        x = np.concatenate([params, normals], axis=-1).reshape(-1, params.shape[-1] + 3)
+        if x.shape[1] != self.n_in:
+            raise AppearError(f"the MID profile takes {self.n_in} channels, the appearance image "
+                              f"has {x.shape[1]}", where=self.profiles["mid"])
+        env = {"lZ": float(light[0]), "lA": float(light[1]), "vZ": float(view[0]), "vA": float(view[1])}
+        mcs = np.asarray(self._a2m.apply(x.astype(np.float32)))
+        xyz = np.asarray(self._m2b.apply(mcs[:, self._order], env=env), dtype=np.float64)
+        return xyz.reshape(h, w, 3)
+
+
+def get_model_of(fit: dict):
+    """The BRDF model named by a fit file."""
+    from appear_cli.brdf.models import get_model
+
+    return get_model(fit["model"])

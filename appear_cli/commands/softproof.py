@@ -1,0 +1,90 @@
+"""``appear softproof`` and ``appear demo`` (issue #6): thin click commands."""
+
+from __future__ import annotations
+
+import click
+
+
+def _echo_summary(summary: dict) -> None:
+    app = summary.get("appearance") or {}
+    if app:
+        click.echo(f"appearance: {app['width']} x {app['height']} pixels, model {app['model']}, "
+                   f"slope {app['slope_min']:.2f}..{app['slope_max']:.2f} deg "
+                   f"(mean {app['slope_mean']:.2f})" + (f" -> {app['path']}" if app.get("path") else ""))
+    for r in summary.get("renders", ()):
+        click.echo(f"light {r['light'][0]:g},{r['light'][1]:g} view {r['view'][0]:g},{r['view'][1]:g} "
+                   f"[{r['engine']}]: Y {r['y_min']:.4f}..{r['y_max']:.4f} (mean {r['y_mean']:.4f}), "
+                   f"clipped {100 * r['clipped_fraction']:.2f}% -> {r['png_path']}"
+                   + (f", {r['xyz_path']}" if r.get("xyz_path") else ""))
+    if summary.get("contact_sheet"):
+        click.echo(f"contact sheet -> {summary['contact_sheet']}")
+
+
+@click.command("softproof")
+@click.option("--color", "color", required=True, type=click.Path(dir_okay=False),
+              help="Colour map: float XYZ TIFF (0:45 XYZ), or an 8/16-bit RGB/CMYK TIFF or PNG with --color-profile.")
+@click.option("--color-profile", type=click.Path(dir_okay=False), default=None,
+              help="ICC profile (v2/v4) of an RGB or CMYK colour map.")
+@click.option("--xyz-scale", type=click.Choice(["1", "100"]), default=None,
+              help="Scale of a float XYZ colour map (Y of the perfect diffuser); default 1, or the file's own note.")
+@click.option("--height", type=click.Path(dir_okay=False), default=None,
+              help="Height map (TIFF or PNG, 8/16/32-bit, one channel), values in height units.")
+@click.option("--normal-map", type=click.Path(dir_okay=False), default=None,
+              help="Normal map instead of a height map (TIFF or PNG, three channels).")
+@click.option("--normal-convention", type=click.Choice(["opengl", "directx"]), default="opengl",
+              show_default=True, help="Y (green) direction of the normal map.")
+@click.option("--pitch", default=None, help="Pixel pitch, e.g. 0.1mm, 50um or 600dpi.")
+@click.option("--height-unit", default=None, help="Height of one stored unit, e.g. 1um or 0.01mm.")
+@click.option("--primaries", required=True, type=click.Path(dir_okay=False),
+              help="BRDF fit of the 8 primaries (appear fit-brdf output).")
+@click.option("--slopes", type=click.Path(dir_okay=False), default=None,
+              help="Slope measurements (appear-slopes JSON); without it no slope adjustment (IB instead of AIB).")
+@click.option("--light", default="45,0", show_default=True, help="Light direction ZENITH,AZIMUTH in degrees.")
+@click.option("--view", default="0,0", show_default=True, help="View direction ZENITH,AZIMUTH in degrees.")
+@click.option("--sweep", default=None, help="Light zeniths START:STOP:STEP (degrees): one image each and a contact sheet.")
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="sRGB PNG preview.")
+@click.option("--xyz-out", type=click.Path(dir_okay=False), default=None, help="Rendered XYZ as float32 TIFF (Y = 1).")
+@click.option("--appearance-out", type=click.Path(dir_okay=False), default=None,
+              help="Keep the appearance TIFF (BRDF parameters + normals).")
+@click.option("--engine", type=click.Choice(["profiles", "model"]), default="profiles", show_default=True,
+              help="Render through the emitted MID/MVIS profiles with our engine, or evaluate the model directly.")
+@click.option("--profile-dir", type=click.Path(file_okay=False), default=None,
+              help="Keep the emitted MID and MVIS profiles in this folder.")
+@click.option("--rows", type=click.IntRange(1, 65536), default=128, show_default=True, help="Rows per streamed block.")
+@click.option("--json", "json_out", type=click.Path(dir_okay=False), default=None, help="Write the summary as JSON.")
+@click.option("-q", "--quiet", is_flag=True, help="No progress on stderr.")
+def softproof_command(color, color_profile, xyz_scale, height, normal_map, normal_convention, pitch,
+                      height_unit, primaries, slopes, light, view, sweep, output, xyz_out, appearance_out,
+                      engine, profile_dir, rows, json_out, quiet):
+    """2.5D soft proof: colour map + relief -> appearance TIFF -> rendered preview (seed Fig. 3.1)."""
+    from appear_cli.fileio import write_json
+    from appear_cli.softproof import softproof
+
+    summary = softproof(color, primaries, output, height=height, normal_map=normal_map,
+                        normal_convention=normal_convention, pitch=pitch, height_unit=height_unit,
+                        slopes=slopes, color_profile=color_profile,
+                        xyz_scale=None if xyz_scale is None else float(xyz_scale), light=light, view=view,
+                        sweep=sweep, appearance_out=appearance_out, xyz_out=xyz_out, engine=engine,
+                        profile_dir=profile_dir, rows=rows, quiet=quiet)
+    _echo_summary(summary)
+    if json_out:
+        write_json(json_out, summary)
+
+
+@click.command("demo")
+@click.option("-o", "--output", "out_dir", default="appear-demo", show_default=True,
+              type=click.Path(file_okay=False), help="Output folder (created; files in it are replaced).")
+@click.option("--size", type=click.Choice(["small", "normal"]), default="normal", show_default=True,
+              help="small: a quick run (tests); normal: the full demo (about a minute).")
+@click.option("-q", "--quiet", is_flag=True, help="No progress on stderr.")
+def demo_command(out_dir, size, quiet):
+    """The whole framework end to end on data shipped with the package; writes DIR/index.html."""
+    from appear_cli.demo import run_demo
+
+    result = run_demo(out_dir, size=size, quiet=quiet)
+    for line in result["lines"]:
+        click.echo(line)
+    click.echo(f"open {result['index']}")
+
+
+COMMANDS = [softproof_command, demo_command]

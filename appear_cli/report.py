@@ -1,0 +1,177 @@
+"""A static HTML report (``index.html``) of images, tables and notes, and the demo's plots.
+
+The report is a list of sections; each section has a heading and blocks: paragraphs,
+tables (header + rows) and figures (an image path relative to the report, a caption).
+Everything is escaped; the output depends only on the content (no dates), so the same
+run gives the same bytes.
+"""
+
+from __future__ import annotations
+
+import html
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class Section:
+    """One section of the report: ``add_text``, ``add_table``, ``add_figure`` append blocks."""
+
+    title: str
+    blocks: list = field(default_factory=list)
+
+    def add_text(self, text: str) -> "Section":
+        self.blocks.append(("text", str(text)))
+        return self
+
+    def add_table(self, header, rows, caption: str = "") -> "Section":
+        self.blocks.append(("table", ([str(h) for h in header], [[_cell(c) for c in r] for r in rows],
+                                      str(caption))))
+        return self
+
+    def add_figure(self, src: str, caption: str = "", width: int | None = None) -> "Section":
+        self.blocks.append(("figure", (str(src), str(caption), width)))
+        return self
+
+    def add_figures(self, items, width: int | None = None) -> "Section":
+        """Several figures side by side: ``items`` of (src, caption)."""
+        self.blocks.append(("figures", ([(str(s), str(c)) for s, c in items], width)))
+        return self
+
+
+def _cell(value) -> str:
+    if isinstance(value, (float, np.floating)):
+        v = float(value)
+        if not np.isfinite(v):
+            return "-"
+        return f"{v:.4g}" if abs(v) >= 1e-3 or v == 0 else f"{v:.2e}"
+    return str(value)
+
+
+_STYLE = """
+body { font-family: sans-serif; max-width: 1100px; margin: 2em auto; padding: 0 1em; color: #222; }
+h1 { font-size: 1.6em; } h2 { font-size: 1.25em; border-bottom: 1px solid #ccc; padding-top: .6em; }
+table { border-collapse: collapse; margin: .6em 0 1em 0; font-size: .9em; }
+th, td { border: 1px solid #bbb; padding: .25em .6em; text-align: right; }
+th { background: #eee; } td:first-child, th:first-child { text-align: left; }
+figure { display: inline-block; margin: .4em 1em .8em 0; vertical-align: top; }
+figcaption { font-size: .85em; color: #444; max-width: 520px; }
+img { border: 1px solid #ccc; image-rendering: pixelated; }
+caption { caption-side: bottom; font-size: .85em; color: #555; text-align: left; }
+"""
+
+
+def render_html(title: str, intro: str, sections) -> str:
+    """The whole page as text."""
+    e = html.escape
+    out = ["<!DOCTYPE html>", '<html lang="en">', "<head>", '<meta charset="utf-8">',
+           f"<title>{e(title)}</title>", f"<style>{_STYLE}</style>", "</head>", "<body>",
+           f"<h1>{e(title)}</h1>", f"<p>{e(intro)}</p>"]
+    for sec in sections:
+        out.append(f"<h2>{e(sec.title)}</h2>")
+        for kind, data in sec.blocks:
+            if kind == "text":
+                out.append(f"<p>{e(data)}</p>")
+            elif kind == "table":
+                header, rows, caption = data
+                out.append("<table>")
+                if caption:
+                    out.append(f"<caption>{e(caption)}</caption>")
+                out.append("<tr>" + "".join(f"<th>{e(h)}</th>" for h in header) + "</tr>")
+                for r in rows:
+                    out.append("<tr>" + "".join(f"<td>{e(c)}</td>" for c in r) + "</tr>")
+                out.append("</table>")
+            elif kind == "figure":
+                src, caption, width = data
+                out.append(_figure(src, caption, width))
+            elif kind == "figures":
+                items, width = data
+                out.append("<div>" + "".join(_figure(s, c, width) for s, c in items) + "</div>")
+    out += ["</body>", "</html>", ""]
+    return "\n".join(out)
+
+
+def _figure(src, caption, width) -> str:
+    e = html.escape
+    w = f' width="{int(width)}"' if width else ""
+    return (f'<figure><a href="{e(src, quote=True)}"><img src="{e(src, quote=True)}"{w} '
+            f'alt="{e(caption, quote=True)}"></a><figcaption>{e(caption)}</figcaption></figure>')
+
+
+def write_report(path, title: str, intro: str, sections) -> None:
+    """Write ``index.html`` atomically."""
+    from appear_cli.fileio import write_text
+
+    write_text(path, render_html(title, intro, sections))
+
+
+# --- plots ----------------------------------------------------------------------------------
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, path) -> None:
+    from appear_cli.fileio import atomic_output
+
+    plt = _pyplot()
+    fig.tight_layout()
+    with atomic_output(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=100, metadata={"Software": None})
+    plt.close(fig)
+
+
+def plot_map(path, values, title: str, label: str, cmap: str = "viridis", pitch_mm: float | None = None) -> None:
+    """A scalar map (height, slope angle) with a colour bar; axes in mm when ``pitch_mm`` is given."""
+    plt = _pyplot()
+    h, w = values.shape
+    fig, ax = plt.subplots(figsize=(7.0, 7.0 * h / w + 0.8))
+    extent = None if pitch_mm is None else (0, w * pitch_mm, h * pitch_mm, 0)
+    im = ax.imshow(values, cmap=cmap, interpolation="nearest", extent=extent)
+    ax.set_title(title)
+    if pitch_mm is not None:
+        ax.set_xlabel("x (mm)")
+        ax.set_ylabel("y (mm)")
+    fig.colorbar(im, ax=ax, label=label, shrink=0.8)
+    _save(fig, path)
+
+
+def plot_profiles(path, x, curves, title: str, xlabel: str, ylabel: str, shade=None) -> None:
+    """Line plot of several curves ``[(label, y), ...]`` over ``x``; ``shade``: [(x0, x1, text)]."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(8.0, 4.2))
+    for x0, x1, text in shade or ():
+        ax.axvspan(x0, x1, color="0.92", zorder=0)
+        ax.text((x0 + x1) / 2, 1.0, text, transform=ax.get_xaxis_transform(), ha="center",
+                va="bottom", fontsize=8)
+    for label, y in curves:
+        ax.plot(x, y, label=label, lw=1.3)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, pad=16)
+    ax.legend(fontsize=8, ncol=2)
+    ax.grid(alpha=0.3)
+    _save(fig, path)
+
+
+def plot_bars(path, labels, series, title: str, ylabel: str) -> None:
+    """Grouped bars: ``series`` is ``[(name, values per label), ...]``."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(8.0, 4.0))
+    k = len(series)
+    x = np.arange(len(labels))
+    width = 0.8 / max(k, 1)
+    for i, (name, vals) in enumerate(series):
+        ax.bar(x + (i - (k - 1) / 2) * width, vals, width, label=name)
+    ax.set_xticks(x, labels)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3, axis="y")
+    _save(fig, path)
