@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from appear_cli.errors import AppearError, located
+from appear_cli.errors import AppearError
 from appear_cli.io.colordata import space_channels
 
 #: Tags whose type must be a multiProcessElementType to be used as a transform.
@@ -128,24 +128,6 @@ class Tag:
     type: str
     signature: str
     node: object = field(repr=False)
-
-
-def _xml_parser():
-    """The project's safe XML parser (no network, no DTD, no entity expansion)."""
-    try:
-        from appear_cli.iccmax import xmlsafe
-    except ImportError:  # the engine area provides it; until then the same settings here
-        xmlsafe = None
-    if xmlsafe is not None and hasattr(xmlsafe, "parse"):
-        return xmlsafe.parse
-    from lxml import etree
-
-    def parse(path):
-        parser = etree.XMLParser(resolve_entities=False, no_network=True, load_dtd=False,
-                                 huge_tree=False, remove_comments=True)
-        return etree.parse(str(path), parser)
-
-    return parse
 
 
 def _floats(text: str | None, where: str, limit: int = MAX_TAG_VALUES) -> np.ndarray:
@@ -412,15 +394,9 @@ def load_profile(path) -> Profile:
         raise AppearError("binary ICC profiles go through littleCMS "
                           "(appear_cli.iccmax.cmm.apply_icc); load_profile reads iccMAX XML",
                           where=where)
-    try:
-        tree = _xml_parser()(path)
-    except AppearError:
-        raise
-    except Exception as exc:  # lxml.etree.XMLSyntaxError and friends
-        line = getattr(exc, "lineno", None)
-        msg = getattr(exc, "msg", None) or str(exc)
-        raise AppearError(f"not a readable XML profile: {msg}", where=located(path, line)) from None
-    root = tree.getroot()
+    from appear_cli.iccmax.xmlsafe import parse_xml_file
+
+    root = parse_xml_file(path)
     if root.tag != "IccProfile":
         raise AppearError(f"root element is <{root.tag}>, <IccProfile> expected", where=where)
     header = _parse_header(root.find("Header"), where)

@@ -1,0 +1,698 @@
+"""Transform chains: device -> PCS -> device, PCS connections, MID -> MVIS through the MCS.
+
+A :class:`Chain` is built from a list of :class:`Link` (a profile, its rendering intent,
+its own CMM environment variables, optionally a 'pcc' profile whose connection conditions
+replace the profile's), following the ICC reference CMM (DemoIccMAX ``CIccNamedColorCmm``,
+``CIccXform::Create``, ``CIccPcsXform``) so that it computes what the reference computes:
+
+* which tag a profile contributes (A2Bx / B2Ax, D2Bx / B2Dx for a spectral PCS, A2M0 for a
+  MID profile, M2Bx / M2Sx for an MVIS profile) from its class, the intent and the
+  direction, with the reference's fall-backs;
+* between two profiles a PCS connection (:mod:`appear_cli.iccmax.pcs`): Lab <-> XYZ,
+  spectral resampling, reflectance -> XYZ under the connection conditions' illuminant and
+  observer, the custom-to-standard (c2sp) and standard-to-custom (s2cp) PCC conversions,
+  absolute-intent media white scaling; for MID -> MVIS the multiplex connection, whose
+  channels are matched by name (the ``mcta`` tags), missing ones taking the MVIS profile's
+  defaults (``mdv ``);
+* environment variables given to each profile alone (the seed's Article VI; the reference's
+  ``-ENV:`` arguments).
+
+The rendering of MVIS profiles (seed Listing B.3) and the MCS channel names are the
+seed's Article VI. :func:`apply_profiles` runs a chain over a TIFF image or a colour data
+file, streaming block by block.
+
+Values inside a chain are in the reference's internal encoding (see
+:func:`appear_cli.iccmax.pcs.to_internal`); :meth:`Chain.run` takes data as written in a
+data file (``input_encoding``) and returns it in ``output_encoding``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from appear_cli.errors import AppearError
+from appear_cli.iccmax import pcs
+from appear_cli.iccmax.pcs import ConnectionConditions, Steps, f32
+from appear_cli.io.colordata import space_channels
+
+#: Lookup-table kinds, numbered as the reference's intent argument (intent + 10 * kind).
+LUT_KINDS = {0: "color", 1: "color-only", 2: "colorimetric", 3: "spectral", 8: "mcs"}
+
+ABSOLUTE = 3
+RELATIVE = 1
+PERCEPTUAL = 0
+
+_DEVICE = {"XYZ ": "dXYZ", "Lab ": "dLab"}
+
+
+def _channels(space: str, profile=None) -> int:
+    if space in ("dXYZ", "dLab"):
+        return 3
+    return space_channels(space) if space else 0
+
+
+def _pcs_like(space: str) -> bool:
+    return pcs.is_pcs(space)
+
+
+def _compatible(a: str, b: str) -> bool:
+    """The reference's IsCompatSpace || IsNChannelCompat (plus device XYZ/Lab aliases)."""
+    a2 = {"dXYZ": "XYZ ", "dLab": "Lab "}.get(a, a)
+    b2 = {"dXYZ": "XYZ ", "dLab": "Lab "}.get(b, b)
+    if a2 == b2:
+        return True
+    if _pcs_like(a2) and _pcs_like(b2):
+        return True
+    if a2.startswith("mc") and b2.startswith("mc"):
+        return True
+    for x, y in ((a2, b2), (b2, a2)):
+        if x.startswith("nc") and space_channels(x) == _channels(y):
+            return True
+    return False
+
+
+@dataclass
+class Link:
+    """One profile of a chain: ``profile`` (path or Profile), ``intent`` as the reference
+    takes it (0-3, plus 10 x kind: 13 = intent 3 without D2B/B2D tags, 80 = MCS), ``env``
+    (name -> value, for this profile alone), ``pcc`` (path or Profile) replacing the
+    connection conditions."""
+
+    profile: object
+    intent: int | None = None
+    env: dict = field(default_factory=dict)
+    pcc: object = None
+
+
+def _load(p):
+    from appear_cli.iccmax.profile import Profile, load_profile
+
+    return p if isinstance(p, Profile) else load_profile(p)
+
+
+def _fixed(v) -> np.ndarray:
+    """s15Fixed16 representation (the reference compares white points as fixed numbers)."""
+    return np.floor(np.asarray(v, dtype=np.float64) * 65536.0 + 0.5)
+
+
+class Xform:
+    """One profile's transform in a chain (the reference's CIccXformMpe)."""
+
+    def __init__(self, profile, is_input: bool, intent: int, tag_intent: int, tag: str,
+                 use_spectral: bool, abs_to_rel: bool, mcs: str | None,
+                 cc: ConnectionConditions, env: dict):
+        self.profile = profile
+        self.is_input = is_input
+        self.intent = intent
+        self.tag_intent = tag_intent
+        self.tag = tag
+        self.use_spectral = use_spectral
+        self.abs_to_rel = abs_to_rel
+        self.mcs = mcs
+        self.cc = cc
+        self.env = dict(env)
+        self.chain = profile.transform(tag)
+        self.src_pcs_conversion = True
+        self.dst_pcs_conversion = True
+        self.adjust = False
+        self.pcs_scale = np.ones(3)
+        self.pcs_offset = np.zeros(3)
+
+    def __repr__(self) -> str:
+        return (f"Xform({self.profile.path.name} {self.tag}, input={self.is_input}, "
+                f"intent={self.intent}, {self.src_space()!r}->{self.dst_space()!r})")
+
+    @property
+    def header(self):
+        return self.profile.header
+
+    @property
+    def is_abstract(self) -> bool:
+        return self.header.device_class == "abst"
+
+    # spaces ---------------------------------------------------------------------------
+    def _device(self, space: str) -> str:
+        if self.header.device_class != "abst":
+            return _DEVICE.get(space, space)
+        return space
+
+    def src_space(self) -> str:
+        h = self.header
+        if self.is_input:
+            if self.mcs == "from":
+                return h.mcs
+            return self._device(h.colour_space)
+        if not self.use_spectral or not h.spectral_pcs:
+            return h.pcs
+        return h.spectral_pcs
+
+    def dst_space(self) -> str:
+        h = self.header
+        if self.mcs == "to":
+            return h.mcs
+        if self.is_input:
+            return h.spectral_pcs if (self.use_spectral and h.spectral_pcs) else h.pcs
+        return self._device(h.colour_space)
+
+    def n_src(self) -> int:
+        h = self.header
+        if self.mcs == "from":
+            return h.mcs_channels
+        if self.is_input:
+            return h.colour_channels
+        if not self.use_spectral or not h.spectral_pcs:
+            return h.pcs_channels
+        return h.spectral_channels
+
+    def n_dst(self) -> int:
+        h = self.header
+        if self.mcs == "to":
+            return h.mcs_channels
+        if not self.is_input:
+            return h.colour_channels
+        if not self.use_spectral or not h.spectral_pcs:
+            return h.pcs_channels
+        return h.spectral_channels
+
+    # begin ----------------------------------------------------------------------------
+    def begin(self) -> None:
+        """Absolute-intent media white scaling (CIccXform::Begin)."""
+        if self.intent != ABSOLUTE:
+            return
+        media, _ = self.cc.media_white_xyz()
+        illum = self.cc.norm_illuminant_xyz()
+        if np.array_equal(_fixed(media), _fixed(illum)):
+            return
+        if not pcs.is_pcs(self.header.pcs):
+            return
+        self.adjust = True
+        self.pcs_scale = f32(illum / media) if not self.is_input else f32(media / illum)
+        self.pcs_offset = np.zeros(3)
+
+    def _adjust_pcs(self, x: np.ndarray) -> np.ndarray:
+        """CIccXform::AdjustPCS on internal PCS values."""
+        lab = self.header.pcs == "Lab "
+        if lab:
+            xyz = pcs.lab_to_xyz(pcs.lab_from_internal(x), pcs.D50) * pcs.XYZ_TO_INTERNAL
+        else:
+            xyz = x
+        y = xyz * self.pcs_scale + self.pcs_offset
+        if lab:
+            return pcs.lab_to_internal(pcs.xyz_to_lab(y * pcs.XYZ_FROM_INTERNAL, pcs.D50))
+        return np.maximum(y, 0.0)
+
+    # apply ----------------------------------------------------------------------------
+    def apply(self, x: np.ndarray) -> np.ndarray:
+        """Internal-encoded (N, n_src) -> (N, n_dst) (CIccXformMpe::Apply)."""
+        skip_abs = self.intent == ABSOLUTE and self.intent == self.tag_intent
+        if not self.is_input:
+            if not skip_abs and self.src_pcs_conversion and self.adjust:
+                x = self._adjust_pcs(x)
+            space = self.src_space()
+            if space == "XYZ ":
+                x = f32(f32(x) * 65535.0 / 32768.0)
+            elif space == "Lab ":
+                x = pcs.lab_from_internal(x)
+        y = self.chain.apply(np.asarray(x, dtype=np.float32), env=self.env)
+        y = np.asarray(y, dtype=np.float64)
+        if self.is_input:
+            space = self.dst_space()
+            if space == "XYZ ":
+                y = f32(f32(y) * 32768.0 / 65535.0)
+            elif space == "Lab ":
+                y = pcs.lab_to_internal(y)
+            if not skip_abs and self.dst_pcs_conversion and self.adjust:
+                y = self._adjust_pcs(y)
+        return y
+
+
+# ----------------------------------------------------------------------------- tag choice
+
+
+def _find(profile, *sigs):
+    for s in sigs:
+        if profile.is_transform(s):
+            return s
+    return None
+
+
+def _select_colour_tag(profile, is_input: bool, intent: int, kind: str, use_d2b: bool):
+    """The reference's CIccXform::Create for colour lookups: (tag, tag_intent, spectral, abs_to_rel)."""
+    h = profile.header
+    tag_intent = intent
+    use_spectral = False
+    abs_to_rel = False
+    use_colorimetric = True
+    if kind == "spectral":
+        use_d2b, use_colorimetric = True, False
+    tag = None
+    if is_input:
+        if use_d2b:
+            if h.spectral_pcs and kind != "colorimetric":
+                tag = _find(profile, f"D2B{tag_intent}")
+                if tag is None and tag_intent == ABSOLUTE:
+                    tag = _find(profile, "D2B1")
+                    if tag:
+                        tag_intent = RELATIVE
+                elif tag is None and tag_intent == RELATIVE:
+                    tag = _find(profile, "D2B3")
+                    if tag:
+                        tag_intent, abs_to_rel = ABSOLUTE, True
+                if tag:
+                    use_spectral = True
+                if tag is None:
+                    tag = _find(profile, "D2B0", "D2B1")
+                if tag is None:
+                    tag = _find(profile, "D2B3")
+                    if tag:
+                        tag_intent, abs_to_rel = ABSOLUTE, True
+        if use_colorimetric:
+            if tag is None:
+                tag = _find(profile, f"A2B{tag_intent}")
+            if tag is None and tag_intent == ABSOLUTE:
+                tag = _find(profile, "A2B1")
+                if tag:
+                    tag_intent = RELATIVE
+            elif tag is None and tag_intent == RELATIVE:
+                tag = _find(profile, "A2B3")
+                if tag:
+                    tag_intent, abs_to_rel = ABSOLUTE, True
+            if tag is None:
+                tag = _find(profile, "A2B0", "A2B1")
+            if tag is None:
+                tag = _find(profile, "A2B3")
+                if tag:
+                    tag_intent, abs_to_rel = ABSOLUTE, True
+    else:
+        if kind == "colorimetric":
+            use_d2b = False
+        if use_d2b:
+            tag = _find(profile, f"B2D{tag_intent}")
+            if tag is None:
+                tag = _find(profile, "B2D0")
+            if tag is None:
+                tag = _find(profile, "B2D1")
+                if tag:
+                    tag_intent = RELATIVE
+            if tag is None:
+                tag = _find(profile, "B2D3")
+                if tag:
+                    tag_intent, abs_to_rel = ABSOLUTE, True
+            if tag:
+                use_spectral = True
+        if use_colorimetric:
+            if tag is None:
+                tag = _find(profile, f"B2A{tag_intent}")
+            if tag is None and tag_intent == ABSOLUTE:
+                tag = _find(profile, "B2A1")
+                if tag:
+                    tag_intent = RELATIVE
+            if tag is None:
+                tag = _find(profile, "B2A0")
+            if tag is None:
+                tag = _find(profile, "B2A1")
+                if tag:
+                    tag_intent = RELATIVE
+            if tag is None:
+                tag = _find(profile, "B2A3")
+                if tag:
+                    tag_intent, abs_to_rel = ABSOLUTE, True
+    return tag, tag_intent, use_spectral, abs_to_rel
+
+
+def _select_mcs_tag(profile, intent: int):
+    """MCS lookups: (tag, is_input, mcs, tag_intent, spectral, abs_to_rel)."""
+    h = profile.header
+    cls = h.device_class
+    tag_intent, use_spectral, abs_to_rel = intent, False, False
+    if cls in ("mid ", "scnr"):
+        return _find(profile, "A2M0"), True, "to", tag_intent, False, False
+    if cls == "mvis":
+        tag = None
+        for prefix, spectral in (("M2S", True), ("M2B", False)):
+            if tag is not None:
+                break
+            if spectral and not h.spectral_pcs:
+                continue
+            if not spectral and not h.pcs:
+                continue
+            tag = _find(profile, f"{prefix}{tag_intent}")
+            if tag is None and tag_intent == ABSOLUTE:
+                tag = _find(profile, f"{prefix}1")
+                if tag:
+                    tag_intent = RELATIVE
+            elif tag is None and tag_intent != ABSOLUTE:
+                tag = _find(profile, f"{prefix}3")
+                if tag:
+                    tag_intent, abs_to_rel = ABSOLUTE, True
+            if tag is None:
+                tag = _find(profile, f"{prefix}0", f"{prefix}1")
+            if tag is None:
+                tag = _find(profile, f"{prefix}3")
+                if tag:
+                    tag_intent, abs_to_rel = ABSOLUTE, True
+            if tag is not None:
+                use_spectral = spectral
+        return tag, True, "from", tag_intent, use_spectral, abs_to_rel
+    if cls == "mlnk":
+        return _find(profile, "M2A0"), False, "from", tag_intent, False, False
+    return None, True, None, tag_intent, False, False
+
+
+# ----------------------------------------------------------------------------- chain
+
+
+class Chain:
+    """A transform chain built like the reference's CIccNamedColorCmm (see module docstring).
+
+    ``src_space`` is the data's colour space signature ('' when unknown, e.g. TIFF input,
+    then the first profile's direction is ``first_input``). After construction the chain
+    is ready: ``dst_space``, ``n_in``, ``n_out`` tell its ends.
+    """
+
+    def __init__(self, links: list[Link], src_space: str = "", first_input: bool | None = None):
+        if not links:
+            raise AppearError("a chain needs at least one profile")
+        self.links = [l if isinstance(l, Link) else Link(l) for l in links]
+        profiles = [_load(l.profile) for l in self.links]
+        if first_input is None:
+            first_input = not pcs.is_pcs(src_space) if src_space else True
+            if not first_input and profiles[0].header.device_class != "abst" and \
+                    pcs.is_pcs(profiles[0].header.colour_space):
+                first_input = True
+        self.first_input = first_input
+        self.data_space = src_space
+        self.xforms: list[Xform] = []
+        last_input = not first_input
+        last_space = ""
+        src = src_space
+        last_intent = None
+        for link, prof in zip(self.links, profiles):
+            is_input = not last_input
+            intent_arg = link.intent
+            use_d2b = True
+            kind = "color"
+            if intent_arg is not None:
+                rest = abs(int(intent_arg)) % 1000
+                ktype = rest // 10
+                intent = rest % 10
+                if ktype == 1:
+                    use_d2b = False
+                elif ktype == 8:
+                    kind = "mcs"
+                elif ktype == 2:
+                    kind = "colorimetric"
+                elif ktype == 3:
+                    kind = "spectral"
+                elif ktype not in (0, 4):
+                    raise AppearError(f"intent {intent_arg}: lookup kind {ktype} is not supported",
+                                      where=prof.where)
+            else:
+                intent = None
+            h = prof.header
+            if h.device_class in ("mid ", "mlnk", "mvis"):
+                kind = "mcs"
+                if h.device_class != "mvis":
+                    intent = PERCEPTUAL
+            where = prof.where
+            cc = ConnectionConditions(_load(link.pcc)) if link.pcc is not None else \
+                ConnectionConditions(prof)
+            if kind == "mcs":
+                if h.device_class not in ("mid ", "scnr", "mvis", "mlnk"):
+                    raise AppearError(f"a {h.device_class!r} profile cannot connect through an "
+                                      "MCS", where=where)
+                if h.device_class == "mid ":
+                    nsrc, ndst = h.colour_space, h.mcs
+                elif h.device_class == "mvis":
+                    nsrc = h.mcs
+                    ndst = h.spectral_pcs if (use_d2b and h.spectral_pcs) else h.pcs
+                    is_input = True
+                else:
+                    nsrc, ndst = h.mcs, h.colour_space
+            else:
+                if is_input:
+                    nsrc = h.colour_space
+                    if (use_d2b or not h.pcs) and h.spectral_pcs and kind != "colorimetric":
+                        ndst = h.spectral_pcs
+                        use_d2b = True
+                    else:
+                        ndst = h.pcs
+                else:
+                    if h.device_class == "link":
+                        raise AppearError("a device link profile can only start a chain",
+                                          where=where)
+                    if h.device_class == "abst":
+                        is_input, intent = True, PERCEPTUAL
+                    if (use_d2b or not h.pcs) and h.spectral_pcs and kind != "colorimetric":
+                        nsrc = h.spectral_pcs
+                        use_d2b = True
+                    else:
+                        nsrc = h.pcs
+                    ndst = h.colour_space
+            if not self.xforms:
+                if src and not _compatible(src, nsrc):
+                    raise AppearError(f"the data's colour space {src!r} does not connect to "
+                                      f"the profile's input space {nsrc!r}", where=where)
+            elif not _compatible(last_space, nsrc):
+                raise AppearError(f"the chain does not connect: the previous profile gives "
+                                  f"{last_space!r}, this one takes {nsrc!r}", where=where)
+            if intent is None:
+                intent = h.rendering_intent if is_input else (last_intent or PERCEPTUAL)
+            x = self._create(prof, is_input, intent, kind, use_d2b, cc, link.env)
+            last_space = x.dst_space()
+            last_intent = intent
+            if h.device_class == "link":
+                is_input = False
+            last_input = is_input if h.device_class != "mvis" else True
+            self.xforms.append(x)
+        for x in self.xforms:
+            x.begin()
+        self.stages = self._connect()
+
+    # creation -------------------------------------------------------------------------
+    @staticmethod
+    def _create(prof, is_input, intent, kind, use_d2b, cc, env) -> Xform:
+        h = prof.header
+        if h.device_class == "link":
+            intent_used = PERCEPTUAL
+        else:
+            intent_used = intent
+        tag_intent = PERCEPTUAL if intent is None else intent
+        if kind == "mcs":
+            tag, is_input, mcs, tag_intent, spectral, abs_to_rel = _select_mcs_tag(prof, tag_intent)
+            if tag is None or not h.mcs:
+                raise AppearError("profile has no MCS transform tag (A2M0 / M2Bx / M2Sx)",
+                                  where=prof.where)
+            return Xform(prof, is_input, intent_used, tag_intent, tag, spectral, abs_to_rel, mcs,
+                         cc, env)
+        tag, tag_intent, spectral, abs_to_rel = _select_colour_tag(
+            prof, is_input, tag_intent, kind, use_d2b)
+        if tag is None:
+            want = "A2Bx / D2Bx" if is_input else "B2Ax / B2Dx"
+            raise AppearError(f"profile has no multiProcessElement {want} tag for intent "
+                              f"{intent}", where=prof.where)
+        return Xform(prof, is_input, intent_used, tag_intent, tag, spectral, abs_to_rel, None,
+                     cc, env)
+
+    # connections ----------------------------------------------------------------------
+    def _connect(self) -> list:
+        """CIccCmm::CheckPCSConnections: PCS steps between (and around) the transforms."""
+        xs = self.xforms
+        stages: list = []
+        first = xs[0]
+        if not first.is_input and pcs.is_colorimetric(first.src_space()) and \
+                self.data_space and self.data_space != first.src_space():
+            steps = self._connect_first(first, self.data_space)
+            if steps:
+                stages.append(steps)
+        stages.append(first)
+        for last, nxt in zip(xs, xs[1:]):
+            if (last.is_input and last.mcs and nxt.mcs) or \
+                    pcs.is_pcs(last.dst_space()) or pcs.is_pcs(nxt.src_space()):
+                last.dst_pcs_conversion = False
+                nxt.src_pcs_conversion = False
+                steps = self._connect_pair(last, nxt).optimise()
+                if steps:
+                    stages.append(steps)
+            stages.append(nxt)
+        last = xs[-1]
+        if last.is_input and pcs.is_colorimetric(last.dst_space()) and last.adjust and \
+                not last.dst_pcs_conversion:
+            steps = Steps()
+            space = last.dst_space()
+            if space == "Lab ":
+                steps.push(pcs.LabToXYZ(tuple(last.cc.norm_illuminant_xyz())))
+            steps.push(pcs.scale(last.pcs_scale))
+            steps.push(pcs.scale([pcs.XYZ_TO_INTERNAL] * 3))
+            stages.append(steps.optimise())
+        return stages
+
+    @staticmethod
+    def _connect_first(x: Xform, src: str) -> Steps:
+        steps = Steps()
+        white = tuple(x.cc.norm_illuminant_xyz())
+        if src == "XYZ " and x.src_space() == "Lab ":
+            steps.push(pcs.scale([pcs.XYZ_FROM_INTERNAL] * 3))
+            steps.push(pcs.XYZToLab(white))
+        elif src == "Lab " and x.src_space() == "XYZ ":
+            steps.push(pcs.LabToXYZ(white))
+            steps.push(pcs.scale([pcs.XYZ_TO_INTERNAL] * 3))
+        return steps.optimise()
+
+    def _connect_pair(self, a: Xform, b: Xform) -> Steps:
+        """CIccPcsXform::Connect."""
+        steps = Steps()
+        if a.mcs and b.mcs:
+            src_names = a.profile.channel_names("mcta")
+            dst_names = b.profile.channel_names("mcta")
+            if src_names is None or dst_names is None:
+                raise AppearError("an MCS connection needs the channel names of both "
+                                  "profiles (mcta tags)",
+                                  where=(b if dst_names is None else a).profile.where)
+            if len(src_names) != a.n_dst() or len(dst_names) != b.n_src():
+                raise AppearError("the mcta channel names do not match the MCS channel count",
+                                  where=b.profile.where)
+            for names, other, prof, flag in ((src_names, dst_names, a.profile,
+                                              a.header.mcs_needs_subset),
+                                             (dst_names, src_names, b.profile,
+                                              b.header.mcs_needs_subset)):
+                if flag:
+                    missing = [n for n in names if n not in other]
+                    if missing:
+                        raise AppearError(f"MCS channel {missing[0]!r} has no match in the "
+                                          "other profile", where=prof.where)
+            defaults = b.profile.numbers("mdv ")
+            d = np.zeros(len(dst_names))
+            if defaults is not None:
+                d[:min(d.size, defaults.size)] = defaults[:d.size]
+            index = np.array([src_names.index(n) if n in src_names else -1 for n in dst_names])
+            steps.push(pcs.RouteMcs(index, d))
+            return steps
+        if not a.is_input or (b.is_input and not b.is_abstract):
+            raise AppearError(f"the chain does not connect: {a.profile.path.name} ends in "
+                              f"device space, {b.profile.path.name} starts from device space",
+                              where=b.profile.where)
+        src = a.dst_space()
+        dst = b.src_space()
+        src_t = src[:2] if pcs.is_spectral(src) else src
+        dst_t = dst[:2] if pcs.is_spectral(dst) else dst
+        a_white = tuple(a.cc.norm_illuminant_xyz())
+        b_white = tuple(b.cc.norm_illuminant_xyz())
+
+        def to_dst():
+            if b.adjust and not b.src_pcs_conversion:
+                steps.push(pcs.scale(b.pcs_scale))
+            if dst_t == "Lab ":
+                steps.push(pcs.XYZToLab(b_white))
+            elif dst_t == "XYZ ":
+                steps.push(pcs.scale([pcs.XYZ_TO_INTERNAL] * 3))
+            else:
+                raise AppearError(f"no PCS connection from {src!r} to {dst!r}",
+                                  where=b.profile.where)
+
+        if src_t in ("Lab ", "XYZ "):
+            if src_t == "Lab ":
+                steps.push(pcs.LabToXYZ(a_white))
+            else:
+                steps.push(pcs.scale([pcs.XYZ_FROM_INTERNAL] * 3))
+            if a.adjust and not a.dst_pcs_conversion:
+                steps.push(pcs.scale(a.pcs_scale))
+            self._push_xyz_convert(steps, a, b)
+            to_dst()
+        elif src_t in ("rs", "ts"):
+            if dst_t in ("Lab ", "XYZ "):
+                pcs.push_ref_to_xyz(steps, a.header.spectral_range, a.cc)
+                self._push_xyz_convert(steps, a, b)
+                to_dst()
+            elif dst_t in ("rs", "ts"):
+                pcs.push_range(steps, a.header.spectral_range, b.header.spectral_range)
+            else:
+                raise AppearError(f"no PCS connection from {src!r} to {dst!r} is implemented",
+                                  where=b.profile.where)
+        elif src_t == "es" and dst_t == "es":
+            pcs.push_range(steps, a.header.spectral_range, b.header.spectral_range)
+        else:
+            raise AppearError(f"no PCS connection from {src!r} to {dst!r} is implemented",
+                              where=b.profile.where)
+        return steps
+
+    @staticmethod
+    def _push_xyz_convert(steps: Steps, a: Xform, b: Xform) -> None:
+        """CIccPcsXform::pushXYZConvert: custom PCC to standard and back."""
+        src, dst = a.cc, b.cc
+        if src.is_equivalent(dst):
+            return
+        if not src.is_standard():
+            chain = src.custom_to_standard()
+            if chain is None:
+                raise AppearError("non-standard connection conditions without a c2sp tag",
+                                  where=src.profile.where)
+            steps.push(pcs.ElementStep(chain, a.env))
+        if not dst.is_standard():
+            chain = dst.standard_to_custom()
+            if chain is None:
+                raise AppearError("non-standard connection conditions without an s2cp tag",
+                                  where=dst.profile.where)
+            steps.push(pcs.ElementStep(chain, b.env))
+
+    # running --------------------------------------------------------------------------
+    @property
+    def src_space(self) -> str:
+        return self.xforms[0].src_space()
+
+    @property
+    def dst_space(self) -> str:
+        return self.xforms[-1].dst_space()
+
+    @property
+    def n_in(self) -> int:
+        return self.xforms[0].n_src()
+
+    @property
+    def n_out(self) -> int:
+        return self.xforms[-1].n_dst()
+
+    def apply_internal(self, x: np.ndarray) -> np.ndarray:
+        """(N, n_in) internal encoding -> (N, n_out) internal encoding."""
+        x = np.asarray(x, dtype=np.float64)
+        for stage in self.stages:
+            x = stage.apply(x)
+        return x
+
+    def input_space_for_encoding(self) -> tuple[str, bool]:
+        """(space, device) the first transform reads: device=True for XYZ/Lab device data."""
+        s = self.src_space
+        if s in ("dXYZ", "dLab"):
+            return _DEVICE_INV[s], True
+        return s, False
+
+    def output_space_for_encoding(self) -> tuple[str, bool]:
+        s = self.dst_space
+        if s in ("dXYZ", "dLab"):
+            return _DEVICE_INV[s], True
+        return s, False
+
+    def run(self, values, input_encoding: str = "icEncodeFloat",
+            output_encoding: str = "icEncodeFloat", input_space: str | None = None) -> np.ndarray:
+        """Data values as written (N, n_in) -> output values in ``output_encoding``.
+
+        Device inputs are clipped to [0, 1] (unit float encodings); XYZ / Lab device data of
+        a profile whose data space is a PCS are passed through unchanged, as the reference
+        does with float data.
+        """
+        space, device = self.input_space_for_encoding()
+        if input_space and pcs.is_pcs(input_space) and not self.first_input:
+            space, device = input_space, False
+        clip = not (device and input_encoding == "icEncodeFloat")
+        x = pcs.to_internal(space if space else (input_space or space), input_encoding,
+                            values, clip=clip, device=device) \
+            if space else np.asarray(values, dtype=np.float64)
+        y = self.apply_internal(x)
+        out_space, out_device = self.output_space_for_encoding()
+        return pcs.from_internal(out_space, output_encoding, y, device=out_device)
+
+
+_DEVICE_INV = {"dXYZ": "XYZ ", "dLab": "Lab "}
