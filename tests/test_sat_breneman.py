@@ -51,7 +51,8 @@ def test_cat_predictions_equal_colour_science_corresponding_predictions(breneman
 
 def test_compare_corresponding_schema_and_applicability(breneman):
     res = compare_corresponding(breneman, methods="bradford,cat16,waypoint,oleari,burns-cat,burns")
-    assert set(res) == {"experiments", "overall", "missing", "skipped_experiments", "settings"}
+    assert set(res) == {"experiments", "overall", "common", "missing", "skipped_experiments", "settings"}
+    assert res["common"]["experiments"] == ["1", "4", "8", "9"]  # A -> D65: Waypoint covers only these
     assert res["settings"]["metric"] == "de94"
     e1 = res["experiments"]["1"]
     assert set(e1["methods"]) >= {"bradford", "cat16", "burns-cat", "burns"}

@@ -194,6 +194,8 @@ def compare_corresponding(path, train=None, methods="all", observer: str = "2", 
         {"experiments": {N: {"source": s, "destination": d, "n": n, "skipped_samples": [...],
                              "methods": {METHOD: {"mean": x, "p95": x, "max": x}}}},
          "overall": {METHOD: {"mean": x, "experiments": k}},  # mean of the experiment means
+         "common": {"experiments": [N, ...], "methods": {METHOD: x}},  # the same, on the experiments
+                                                                        # every method covers
          "missing": {METHOD: reason}, "skipped_experiments": {N: reason}, "settings": {...}}
     """
     from appear_cli.progress import Progress
@@ -228,11 +230,16 @@ def compare_corresponding(path, train=None, methods="all", observer: str = "2", 
                 overall[m] = {"mean": round(float(np.mean(means)), DECIMALS), "experiments": len(means)}
             if skipped:
                 missing[m] = _missing_text(skipped, len(experiments))
+    ran = [m for m in method_list if m in overall]
+    common = [e.number for e in experiments if all(m in out_exp[e.number]["methods"] for m in ran)]
+    common_out = {"experiments": common,
+                  "methods": {m: round(float(np.mean([out_exp[n]["methods"][m]["mean"] for n in common])), DECIMALS)
+                              for m in ran} if common else {}}
     settings = {"metric": "de94", "observer": observer, "file": Path(path).name,
                 "luminance_factors": breneman_luminance_factors(),
                 "train": None if train is None else {"source": str(getattr(train, "source", "")),
                                                      "n": int(train.reflectance.shape[0]),
                                                      "digest": train.digest},
                 "waypoint_table": None if table is None else str(table.path)}
-    return {"experiments": out_exp, "overall": overall, "missing": missing,
+    return {"experiments": out_exp, "overall": overall, "common": common_out, "missing": missing,
             "skipped_experiments": skipped_exp, "settings": settings}

@@ -26,8 +26,7 @@ from appear_cli.sat.viewing import Viewing
 def _need_spd(source: Viewing, destination: Viewing) -> str | None:
     lacking = [v.name for v in (source, destination) if v.illuminant is None]
     if lacking:
-        return (f"needs the spectral power distribution of both illuminants; "
-                f"{', '.join(dict.fromkeys(lacking))} is known only by its white point")
+        return f"no spectral power distribution for {', '.join(dict.fromkeys(lacking))} (only its white point)"
     if source.observer != destination.observer:
         return "source and destination observers differ"
     if source.grid != destination.grid:

@@ -51,7 +51,7 @@ def format_corresponding_table(result: dict) -> str:
               for e in exps]
     width = max([8] + [len(lbl) + 1 for lbl in labels])
     mw = max([12] + [len(m) + 1 for m in methods])
-    head = f"{'method':<{mw}}" + "".join(f"{lbl:>{width}}" for lbl in labels) + f"{'overall':>9}"
+    head = f"{'method':<{mw}}" + "".join(f"{lbl:>{width}}" for lbl in labels) + f"{'overall':>9}{'common':>8}"
     lines = ["Delta E94 mean per experiment (Breneman 1987 corresponding colours)", head, "-" * len(head)]
     for m in methods:
         cells = []
@@ -60,10 +60,15 @@ def format_corresponding_table(result: dict) -> str:
             cells.append(f"{s['mean']:.2f}" if s else "-")
         ov = result["overall"].get(m)
         overall = f"{ov['mean']:.2f}" if ov else "-"
-        lines.append(f"{m:<{mw}}" + "".join(f"{c:>{width}}" for c in cells) + f"{overall:>9}")
+        cm = result.get("common", {}).get("methods", {}).get(m)
+        common = f"{cm:.2f}" if cm is not None else "-"
+        lines.append(f"{m:<{mw}}" + "".join(f"{c:>{width}}" for c in cells) + f"{overall:>9}{common:>8}")
+    if result.get("common", {}).get("experiments"):
+        lines.append("common: mean over the experiments every method covers ("
+                     + ", ".join(result["common"]["experiments"]) + ")")
     for m, why in sorted(result.get("missing", {}).items()):
         lines.append(f"missing {m}: {why}")
-    for e, why in sorted(result.get("skipped_experiments", {}).items()):
+    for e, why in sorted(result.get("skipped_experiments", {}).items(), key=lambda kv: (len(kv[0]), kv[0])):
         lines.append(f"skipped experiment {e}: {why}")
     return "\n".join(lines) + "\n"
 
