@@ -38,7 +38,7 @@ def test_c2sp_and_s2cp_are_inverse_and_our_whites_land_close(table):
         np.testing.assert_allclose(e.c2sp @ e.s2cp, np.eye(3), atol=1e-6)
     # with our own ASTM whites (380-730 nm) the MAT lands within a small difference of the white
     out = sensor_adjust(white_xyz("A"), "A", "D65", "waypoint", waypoint=table)
-    assert float(delta_e_xyz(out, white_xyz("D65"), white_xyz("D65"))) < 0.3
+    assert float(delta_e_xyz(out, white_xyz("D65"), white_xyz("D65"))) < 0.05
 
 
 def test_missing_illuminants_and_oleari_are_reported_not_faked(table):
