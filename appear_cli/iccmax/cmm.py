@@ -569,6 +569,11 @@ class Chain:
             if defaults is not None:
                 d[:min(d.size, defaults.size)] = defaults[:d.size]
             index = np.array([src_names.index(n) if n in src_names else -1 for n in dst_names])
+            if defaults is None and (index < 0).any():
+                missing = dst_names[int(np.flatnonzero(index < 0)[0])]
+                raise AppearError(f"MCS channel {missing!r} is not provided by "
+                                  f"{a.profile.path.name} and the profile has no default "
+                                  "values (mdv tag)", where=b.profile.where)
             steps.push(pcs.RouteMcs(index, d))
             return steps
         if not a.is_input or (b.is_input and not b.is_abstract):
@@ -696,3 +701,196 @@ class Chain:
 
 
 _DEVICE_INV = {"dXYZ": "XYZ ", "dLab": "Lab "}
+
+
+# ----------------------------------------------------------------------------- apply
+
+#: Output encodings of :func:`apply_profiles`: name -> (TIFF dtype, data-file encoding).
+OUTPUT_ENCODINGS = {"float32": ("float32", "icEncodeFloat"), "16": ("uint16", "icEncode16Bit"),
+                    "8": ("uint8", "icEncode8Bit")}
+
+_TIFF_SUFFIXES = (".tif", ".tiff")
+
+
+def _is_tiff(path) -> bool:
+    return str(path).lower().endswith(_TIFF_SUFFIXES)
+
+
+def _links(profiles, intent) -> list[Link]:
+    links = []
+    for item in profiles:
+        if isinstance(item, Link):
+            links.append(item if item.intent is not None or intent is None
+                         else Link(item.profile, intent, item.env, item.pcc))
+        elif isinstance(item, (tuple, list)):
+            path, env = item[0], (item[1] if len(item) > 1 else {}) or {}
+            links.append(Link(path, intent, dict(env)))
+        else:
+            links.append(Link(item, intent, {}))
+    return links
+
+
+def _channel_labels(chain: Chain) -> list[str]:
+    space = chain.dst_space
+    last = chain.xforms[-1]
+    if space in ("XYZ ", "dXYZ"):
+        return ["X", "Y", "Z"]
+    if space in ("Lab ", "dLab"):
+        return ["L", "a", "b"]
+    if pcs.is_spectral(space) and last.header.spectral_range is not None:
+        return [f"{w:g}nm" for w in last.header.spectral_range.wavelengths]
+    if last.mcs == "to":
+        names = last.profile.channel_names("mcta")
+        if names:
+            return names
+    return [f"ch{i}" for i in range(chain.n_out)]
+
+
+def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
+                   direction: str | None = None, encoding: str | None = None,
+                   quiet: bool = True, block_rows: int | None = None) -> dict:
+    """Run a chain of iccMAX profiles over a TIFF image or a colour data file.
+
+    ``profiles``: ``[(path, env), ...]`` (env: name -> value for that profile alone) or
+    :class:`Link` objects. ``intent``: the reference's intent number for every profile
+    (None: each profile's header intent). ``direction``: 'forward' (device -> PCS first) or
+    'reverse' (PCS -> device first) for TIFF and CSV input; a reference-format data file
+    declares its colour space and decides the direction itself (a PCS space goes through
+    B2Ax). ``encoding``: output 'float32' (default for float input), '16' or '8' (TIFF:
+    unit values x 65535 or x 255, rounded and clipped; data files: the reference's 16- and
+    8-bit encodings); default: the input's.
+
+    TIFF pixels are read as unit values (8-bit / 255, 16-bit / 65535, float as is), run in
+    blocks of rows and written block by block to a temporary file renamed on success, so
+    memory does not grow with the image. Returns a summary dict (chain, spaces, pixels).
+    """
+    from appear_cli.progress import Progress
+
+    if direction not in (None, "forward", "reverse"):
+        raise ValueError(f"direction {direction!r}")
+    if encoding is not None and encoding not in OUTPUT_ENCODINGS:
+        raise AppearError(f"unknown output encoding {encoding!r}; one of "
+                          + ", ".join(OUTPUT_ENCODINGS))
+    links = _links(profiles, intent)
+    inputs = tuple(str(l.profile) for l in links if not hasattr(l.profile, "header"))
+    inputs = inputs + (str(input_path),)
+    for l in links:
+        p = str(getattr(l.profile, "path", l.profile))
+        if p.lower().endswith((".icc", ".icm")):
+            return apply_icc([str(getattr(x.profile, "path", x.profile)) for x in links],
+                             input_path, output_path, intent=intent, encoding=encoding,
+                             quiet=quiet)
+    first_input = None if direction is None else direction == "forward"
+    if _is_tiff(input_path):
+        from appear_cli.io.tiff import TiffWriter, from_unit_float, open_tiff, to_unit_float
+
+        chain = Chain(links, first_input=True if first_input is None else first_input)
+        with open_tiff(input_path) as reader:
+            if reader.channels != chain.n_in:
+                raise AppearError(f"the image has {reader.channels} channels, the chain "
+                                  f"takes {chain.n_in} ({chain.src_space.strip() or 'MCS'})",
+                                  where=str(input_path))
+            out_dtype = OUTPUT_ENCODINGS[encoding][0] if encoding else reader.dtype.name
+            if out_dtype == "float64":
+                out_dtype = "float32"
+            meta = {"format": "appear-apply", "version": 1,
+                    "profiles": [Path(getattr(l.profile, "path", l.profile)).name for l in links],
+                    "space": chain.dst_space.strip(), "channels": _channel_labels(chain),
+                    "encoding": out_dtype}
+            progress = Progress("apply", total=reader.height, quiet=quiet)
+            with TiffWriter(output_path, reader.width, reader.height, chain.n_out, out_dtype,
+                            metadata=meta, inputs=inputs) as writer:
+                for y0, block in reader.blocks(rows=block_rows):
+                    h = block.shape[0]
+                    x = to_unit_float(block).reshape(-1, reader.channels)
+                    y = chain.run(x, "icEncodeFloat", "icEncodeFloat")
+                    writer.write(from_unit_float(y.reshape(h, reader.width, chain.n_out),
+                                                 out_dtype))
+                    progress.advance(h)
+            progress.close()
+        return {"chain": [repr(x) for x in chain.xforms], "src": chain.src_space,
+                "dst": chain.dst_space, "pixels": reader.width * reader.height}
+    from appear_cli.io.colordata import ColorData, read_color_data, write_color_data
+
+    data = read_color_data(input_path)
+    if data.space is not None:
+        if data.space == "nmcl":
+            raise AppearError("named colour data is not supported by appear apply",
+                              where=str(input_path))
+        chain = Chain(links, src_space=data.space)
+        in_encoding = data.encoding
+    else:
+        chain = Chain(links, first_input=True if first_input is None else first_input)
+        in_encoding = "icEncodeFloat"
+    if data.values.shape[1] != chain.n_in:
+        raise AppearError(f"the data has {data.values.shape[1]} channels, the chain takes "
+                          f"{chain.n_in}", where=str(input_path))
+    out_encoding = OUTPUT_ENCODINGS[encoding][1] if encoding else "icEncodeFloat"
+    values = chain.run(data.values, in_encoding, out_encoding, input_space=data.space)
+    space, _ = chain.output_space_for_encoding()
+    out = ColorData(values, space=space, encoding=out_encoding,
+                    channels=_channel_labels(chain))
+    write_color_data(output_path, out, inputs=inputs)
+    return {"chain": [repr(x) for x in chain.xforms], "src": chain.src_space,
+            "dst": chain.dst_space, "colours": int(values.shape[0])}
+
+
+def apply_icc(profiles, input_path, output_path, intent: int | None = None,
+              encoding: str | None = None, quiet: bool = True) -> dict:
+    """ICC v2/v4 profiles (binary .icc) through littleCMS (Pillow's ImageCms).
+
+    Two or more profiles (input ... output) over an 8-bit RGB, CMYK or gray TIFF; the
+    transform is built once and applied block by block.
+    """
+    from PIL import Image, ImageCms
+
+    from appear_cli.io.tiff import TiffWriter, open_tiff
+
+    if len(profiles) < 2:
+        raise AppearError("ICC profiles need an input and an output profile")
+    if not _is_tiff(input_path):
+        raise AppearError("ICC v2/v4 profiles are applied to TIFF images only",
+                          where=str(input_path))
+    if encoding not in (None, "8"):
+        raise AppearError("ICC v2/v4 profiles through littleCMS write 8-bit output only")
+    icc = []
+    for p in profiles:
+        try:
+            icc.append(ImageCms.getOpenProfile(str(p)))
+        except (OSError, ImageCms.PyCMSError) as exc:
+            raise AppearError(f"not a readable ICC profile ({exc})", where=str(p)) from None
+    modes = {"RGB ": "RGB", "CMYK": "CMYK", "GRAY": "L"}
+    spaces = [prof.profile.xcolor_space for prof in icc]
+    if spaces[0] not in modes or spaces[-1] not in modes:
+        raise AppearError("littleCMS transforms here take RGB, CMYK or gray images",
+                          where=str(profiles[0]))
+    in_mode, out_mode = modes[spaces[0]], modes[spaces[-1]]
+    try:
+        if len(icc) == 2:
+            tr = ImageCms.buildTransform(icc[0], icc[1], in_mode, out_mode,
+                                         renderingIntent=intent or 0)
+        else:
+            tr = ImageCms.buildProofTransform(icc[0], icc[-1], icc[1], in_mode, out_mode,
+                                              renderingIntent=intent or 0)
+    except ImageCms.PyCMSError as exc:
+        raise AppearError(f"littleCMS cannot build the transform ({exc})",
+                          where=str(profiles[0])) from None
+    with open_tiff(input_path) as reader:
+        n_in = {"RGB": 3, "CMYK": 4, "L": 1}[in_mode]
+        n_out = {"RGB": 3, "CMYK": 4, "L": 1}[out_mode]
+        if reader.channels != n_in or reader.dtype.name != "uint8":
+            raise AppearError(f"littleCMS needs an 8-bit {in_mode} image ({n_in} channels); "
+                              f"this one has {reader.channels} channels of {reader.dtype.name}",
+                              where=str(input_path))
+        meta = {"format": "appear-apply", "version": 1,
+                "profiles": [Path(p).name for p in profiles], "space": spaces[-1].strip(),
+                "encoding": "uint8"}
+        with TiffWriter(output_path, reader.width, reader.height, n_out, "uint8",
+                        metadata=meta, inputs=tuple(map(str, profiles)) + (str(input_path),)) as w:
+            for _, block in reader.blocks():
+                img = Image.frombytes(in_mode, (reader.width, block.shape[0]),
+                                      np.ascontiguousarray(block).tobytes())
+                out = ImageCms.applyTransform(img, tr)
+                w.write(np.asarray(out).reshape(block.shape[0], reader.width, n_out))
+    return {"chain": [str(p) for p in profiles], "src": spaces[0], "dst": spaces[-1],
+            "pixels": reader.width * reader.height}

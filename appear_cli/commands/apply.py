@@ -1,0 +1,134 @@
+"""``appear apply``: run iccMAX profile chains over TIFF images and colour data files (issue #4)."""
+
+from __future__ import annotations
+
+import click
+
+USAGE = ("appear apply PROFILE [PROFILE ...] INPUT OUTPUT [--intent N] [-e NAME=VALUE ...] "
+         "[--forward|--reverse] [--encoding float32|16|8] [--quiet]")
+
+
+def parse_apply_args(args: list[str]) -> dict:
+    """Split the raw argument list of ``appear apply``.
+
+    ``-e NAME=VALUE`` (or ``--env``) applies to the next profile named after it, as the
+    reference's ``-ENV:`` does; the last two positional arguments are INPUT and OUTPUT.
+    Returns {"profiles": [(path, env), ...], "input", "output", "intent", "direction",
+    "encoding", "quiet", "block_rows"}.
+    """
+    from appear_cli.errors import AppearError
+
+    positional: list[tuple[str, dict]] = []
+    pending: dict[str, float] = {}
+    opts = {"intent": None, "direction": None, "encoding": None, "quiet": False,
+            "block_rows": None}
+    i = 0
+    while i < len(args):
+        a = args[i]
+
+        def value(name):
+            if i + 1 >= len(args):
+                raise AppearError(f"{name} needs a value (usage: {USAGE})")
+            return args[i + 1]
+
+        if a in ("-e", "--env"):
+            text = value(a)
+            name, sep, val = text.partition("=")
+            if not sep or not name.strip():
+                raise AppearError(f"-e takes NAME=VALUE, got {text!r}")
+            try:
+                pending[name.strip()] = float(val)
+            except ValueError:
+                raise AppearError(f"-e {text}: {val!r} is not a number") from None
+            i += 2
+        elif a.startswith("--intent"):
+            text = a.split("=", 1)[1] if "=" in a else value(a)
+            try:
+                opts["intent"] = int(text)
+            except ValueError:
+                raise AppearError(f"--intent takes an integer (0-3, or the reference's "
+                                  f"intent codes such as 13 or 80), got {text!r}") from None
+            i += 1 if "=" in a else 2
+        elif a.startswith("--encoding"):
+            text = a.split("=", 1)[1] if "=" in a else value(a)
+            if text not in ("float32", "16", "8"):
+                raise AppearError(f"--encoding is float32, 16 or 8, got {text!r}")
+            opts["encoding"] = text
+            i += 1 if "=" in a else 2
+        elif a.startswith("--block-rows"):
+            text = a.split("=", 1)[1] if "=" in a else value(a)
+            try:
+                opts["block_rows"] = int(text)
+            except ValueError:
+                raise AppearError(f"--block-rows takes an integer, got {text!r}") from None
+            i += 1 if "=" in a else 2
+        elif a in ("--forward", "--reverse"):
+            if opts["direction"] and opts["direction"] != a[2:]:
+                raise AppearError("--forward and --reverse exclude each other")
+            opts["direction"] = a[2:]
+            i += 1
+        elif a in ("-q", "--quiet"):
+            opts["quiet"] = True
+            i += 1
+        elif a.startswith("-") and len(a) > 1 and not _is_number(a):
+            raise AppearError(f"unknown option {a} (usage: {USAGE})")
+        else:
+            positional.append((a, pending))
+            pending = {}
+            i += 1
+    if len(positional) < 3:
+        raise AppearError(f"need at least one PROFILE, INPUT and OUTPUT (usage: {USAGE})")
+    if positional[-1][1] or positional[-2][1]:
+        raise AppearError("-e NAME=VALUE must come before the profile it applies to")
+    if pending:
+        raise AppearError("-e NAME=VALUE at the end applies to no profile")
+    opts["profiles"] = positional[:-2]
+    opts["input"] = positional[-2][0]
+    opts["output"] = positional[-1][0]
+    return opts
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+        return True
+    except ValueError:
+        return False
+
+
+@click.command("apply", context_settings={"ignore_unknown_options": True,
+                                          "allow_interspersed_args": False})
+@click.argument("args", nargs=-1, type=click.UNPROCESSED)
+def apply_command(args):
+    """Apply iccMAX profiles to a TIFF image or a colour data file.
+
+    \b
+    appear apply PROFILE [PROFILE ...] INPUT OUTPUT [options]
+      -e NAME=VALUE        CMM environment variable for the next profile named
+                           (e.g. appear apply mid.xml -e tI=30 -e tR=-10 mvis.xml in.tif out.tif)
+      --intent N           rendering intent 0-3 (the reference's codes: +10 no D2B/B2D tags,
+                           80 MCS); default: each profile's header intent
+      --forward/--reverse  direction of the first profile for TIFF and CSV input
+                           (default forward: device -> PCS); a reference-format data file
+                           declares its colour space ('XYZ ' goes PCS -> device)
+      --encoding E         output float32, 16 or 8 (TIFF: x 65535 / x 255, rounded, clipped)
+      --quiet              no progress on stderr
+
+    INPUT and OUTPUT: TIFF (8/16-bit or float32, any channels, strips or tiles), the
+    reference's text data format (.txt), or CSV (.csv). Binary ICC v2/v4 profiles (.icc)
+    go through littleCMS.
+    """
+    from appear_cli.iccmax.cmm import apply_profiles
+    from appear_cli.progress import info
+
+    opts = parse_apply_args(list(args))
+    result = apply_profiles(opts["profiles"], opts["input"], opts["output"],
+                            intent=opts["intent"], direction=opts["direction"],
+                            encoding=opts["encoding"], quiet=opts["quiet"],
+                            block_rows=opts["block_rows"])
+    count = result.get("pixels", result.get("colours"))
+    info(f"{opts['output']}: {count} {'pixels' if 'pixels' in result else 'colours'}, "
+         f"{result['src'].strip() or '?'} -> {result['dst'].strip() or '?'}", quiet=opts["quiet"])
+
+
+COMMANDS = [apply_command]
