@@ -6,7 +6,8 @@ measured reflectance under the destination (:func:`appear_cli.colorimetry.reflec
 The difference is CIEDE2000 relative to the destination white. SATs that learn from
 reflectances (``se-*``) are trained under the source illuminant; when the training and the
 test set are the same, by k-fold cross-validation (k = 5, shuffled with a fixed, reported
-seed), so that no sample is predicted by a model that saw it.
+seed; the same folds as the spectral area's Article II evaluation), so that no sample is
+predicted by a model that saw it.
 
 Result (JSON, deterministic; Delta E00 statistics over the test samples)::
 
@@ -31,6 +32,7 @@ from appear_cli.errors import AppearError
 from appear_cli.progress import Progress
 from appear_cli.sat.registry import make_sat, parse_methods, resolve_waypoint
 from appear_cli.sat.viewing import Viewing, standard_viewing
+from appear_cli.spectral.evaluation import kfold_indices  # the folds of the Article II protocol
 
 #: Decimal places kept in the JSON (Delta E to 1e-6 is far below any visible difference).
 DECIMALS = 6
@@ -69,14 +71,6 @@ def parse_pairs(text: str | Sequence, illuminants: Sequence[str]) -> list[tuple[
     if not pairs:
         raise AppearError("no pairs given")
     return pairs
-
-
-def kfold_indices(n: int, folds: int, seed: int) -> list[np.ndarray]:
-    """Test indices of each of ``folds`` folds of ``n`` samples, shuffled with ``seed``."""
-    if folds < 2 or folds > n:
-        raise AppearError(f"k-fold needs 2 <= k <= number of samples ({n}), got k = {folds}")
-    order = np.random.default_rng(seed).permutation(n)
-    return [np.sort(f) for f in np.array_split(order, folds)]
 
 
 def _stats(d: np.ndarray) -> dict:
