@@ -1,0 +1,253 @@
+"""Array kernels of the calculator operations, with the reference's float32 semantics.
+
+Every kernel works on float32 arrays of stack slots ``(n, pixels)``. Rules (see
+``IccMpeCalc.cpp``; the seed's Appendix A.3 describes each operation):
+
+- ``+ - * /``, ``sum``, ``prod``, ``sq``, ``cb``, ``smul`` ... are float32 arithmetic, in the
+  reference's order (``sum`` adds left to right).
+- ``pow``, ``gama``, ``exp``, ``log``, ``ln``, ``sin`` ... are computed in float64 and
+  rounded to float32: that is what glibc's correctly rounded ``powf``/``expf``/``sinf`` give.
+- Conversions to ``int`` (``trnc``, ``rond``, ``mod``, ``sel``) follow x86: NaN, infinities
+  and values outside the int32 range become INT_MIN.
+- ``min``/``max`` keep the reference's NaN behaviour (``a < b ? a : b`` for two operands, a
+  running comparison for more); ``eq``/``neq``/``rnum`` compare NaN by bit pattern against
+  the canonical quiet NaN as the reference's ``memcmp`` does.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+F32 = np.float32
+INT_MIN = np.float32(-2147483648.0)
+#: Bit pattern of std::numeric_limits<float>::quiet_NaN().
+QNAN_BITS = np.uint32(0x7FC00000)
+PI32 = np.float32(np.pi)
+
+
+def to_int(x: np.ndarray) -> np.ndarray:
+    """C ``(int)x`` on x86 for float arrays (truncation; invalid -> INT_MIN), as float64."""
+    x = np.asarray(x, dtype=np.float64)
+    with np.errstate(invalid="ignore"):
+        ok = np.isfinite(x) & (x > -2147483649.0) & (x < 2147483648.0)
+        out = np.where(ok, np.trunc(np.where(ok, x, 0.0)), -2147483648.0)
+    return out
+
+
+def via64(fn, x: np.ndarray) -> np.ndarray:
+    """Apply a float64 function and round to float32 (libm float functions)."""
+    with np.errstate(all="ignore"):
+        return fn(x.astype(np.float64)).astype(F32)
+
+
+def is_qnan(x: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(x, dtype=F32).view(np.uint32) == QNAN_BITS
+
+
+def same_bits(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return (np.ascontiguousarray(a, dtype=F32).view(np.uint32)
+            == np.ascontiguousarray(b, dtype=F32).view(np.uint32))
+
+
+def cube_root(x):
+    return via64(np.cbrt, x)
+
+
+def _log10(x):
+    return np.log10(x)
+
+
+def round_ref(a: np.ndarray) -> np.ndarray:
+    """``rond``: (int)(a - 0.5) for a < 0 else (int)(a + 0.5), in double."""
+    a64 = a.astype(np.float64)
+    with np.errstate(invalid="ignore"):
+        return np.where(a64 < 0.0, to_int(a64 - 0.5), to_int(a64 + 0.5)).astype(F32)
+
+
+def sign_ref(a):
+    return np.where(a < 0, F32(-1.0), np.where(a > 0, F32(1.0), F32(0.0))).astype(F32)
+
+
+def abs_ref(a):
+    return np.where(a < 0, -a, a)
+
+
+def rnum(a):
+    bad = np.isinf(a) | is_qnan(a)
+    return np.where(bad, F32(0.0), F32(1.0)).astype(F32)
+
+
+def cubeth(v: np.ndarray) -> np.ndarray:
+    """``icCubeth``: cbrtf above 0.008856, else the linear segment (double)."""
+    lin = (7.787037037037037037037037037037 * v.astype(np.float64) + 16.0 / 116.0).astype(F32)
+    with np.errstate(invalid="ignore"):
+        return np.where(v > 0.008856, cube_root(v), lin).astype(F32)
+
+
+def icubeth(v: np.ndarray) -> np.ndarray:
+    """``icICubeth`` with the reference's clipping: v^3, linear segment, or 0."""
+    cube = v * v * v
+    lin = ((v.astype(np.float64) - 16.0 / 116.0) / 7.787037037037037037037037037037).astype(F32)
+    with np.errstate(invalid="ignore"):
+        return np.where(v > F32(0.20689303448275862068965517241379), cube,
+                        np.where(v > F32(16.0 / 116.0), lin, F32(0.0))).astype(F32)
+
+
+def binary(sig: str, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Element-wise binary operations on float32 slots ``a`` (lower) and ``b`` (upper)."""
+    with np.errstate(all="ignore"):
+        if sig == "add":
+            return a + b
+        if sig == "sub":
+            return a - b
+        if sig == "mul":
+            return a * b
+        if sig == "div":
+            return a / b
+        if sig == "mod":
+            q = (a / b)
+            return (a - to_int(q).astype(F32) * b).astype(F32)
+        if sig == "pow":
+            return np.power(a.astype(np.float64), b.astype(np.float64)).astype(F32)
+        if sig == "atn2":
+            return np.arctan2(b.astype(np.float64), a.astype(np.float64)).astype(F32)
+        if sig == "lt":
+            return (a < b).astype(F32)
+        if sig == "le":
+            return (a <= b).astype(F32)
+        if sig == "gt":
+            return (a > b).astype(F32)
+        if sig == "ge":
+            return (a >= b).astype(F32)
+        if sig == "eq":
+            return ((a == b) | (is_qnan(a) & same_bits(a, b))).astype(F32)
+        if sig == "neq":
+            return ~((a == b) | (is_qnan(a) & same_bits(a, b))) * F32(1.0)
+        if sig == "near":
+            return (np.abs((a - b).astype(np.float64)) < 1.0e-5).astype(F32)
+        if sig == "vmin":
+            return np.where(a < b, a, b)
+        if sig == "vmax":
+            return np.where(a > b, a, b)
+        if sig == "vand":
+            return ((a >= 0.5) & (b >= 0.5)).astype(F32)
+        if sig == "vor":
+            return ((a >= 0.5) | (b >= 0.5)).astype(F32)
+    raise KeyError(sig)
+
+
+_UNARY64 = {
+    "sqrt": np.sqrt, "exp": np.exp, "log": _log10, "ln": np.log, "sin": np.sin,
+    "cos": np.cos, "tan": np.tan, "asin": np.arcsin, "acos": np.arccos, "atan": np.arctan,
+    "flor": np.floor, "ceil": np.ceil,
+}
+
+
+def unary(sig: str, a: np.ndarray) -> np.ndarray:
+    """Element-wise unary operations on float32 slots."""
+    with np.errstate(all="ignore"):
+        if sig in _UNARY64:
+            if sig == "sqrt":
+                return np.sqrt(a)
+            if sig in ("flor", "ceil"):
+                return _UNARY64[sig](a)
+            return via64(_UNARY64[sig], a)
+        if sig == "sq":
+            return a * a
+        if sig == "cb":
+            return a * a * a
+        if sig == "cbrt":
+            return cube_root(a)
+        if sig == "sign":
+            return sign_ref(a)
+        if sig == "abs":
+            return abs_ref(a)
+        if sig == "trnc":
+            return to_int(a).astype(F32)
+        if sig == "rond":
+            return round_ref(a)
+        if sig == "rnum":
+            return rnum(a)
+        if sig == "neg":
+            return -a
+        if sig == "not":
+            return np.where(a >= F32(0.5), F32(0.0), F32(1.0)).astype(F32)
+    raise KeyError(sig)
+
+
+def scalar(sig: str, a: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """``gama``/``sadd``/``ssub``/``smul``/``sdiv``: slots ``a`` with one operand ``p``."""
+    with np.errstate(all="ignore"):
+        if sig == "gama":
+            return np.power(a.astype(np.float64), p.astype(np.float64)).astype(F32)
+        if sig == "sadd":
+            return a + p
+        if sig == "ssub":
+            return a - p
+        if sig == "smul":
+            return a * p
+        if sig == "sdiv":
+            return a / p
+    raise KeyError(sig)
+
+
+def ctop(a1: np.ndarray, a2: np.ndarray):
+    """Cartesian to polar: radius sqrtf(a2*a2 + a1*a1), angle in degrees [0, 360)."""
+    with np.errstate(all="ignore"):
+        r = np.sqrt(a2 * a2 + a1 * a1)
+        h = np.arctan2(a2.astype(np.float64), a1.astype(np.float64)).astype(F32) * F32(180.0) / PI32
+        h = np.where(h < F32(0.0), h + F32(360.0), h).astype(F32)
+    return r, h
+
+
+def ptoc(a1: np.ndarray, a2: np.ndarray):
+    """Polar (radius, degrees) to Cartesian."""
+    with np.errstate(all="ignore"):
+        ang = a2 * PI32 / F32(180.0)
+        return (a1 * via64(np.cos, ang)).astype(F32), (a1 * via64(np.sin, ang)).astype(F32)
+
+
+def to_lab(x, y, z):
+    """``tLab``: XYZ (already divided by the white) to L*a*b* (reference formula)."""
+    a1, a2, a3 = cubeth(x), cubeth(y), cubeth(z)
+    with np.errstate(all="ignore"):
+        L = (116.0 * a2.astype(np.float64) - 16.0).astype(F32)
+        A = (500.0 * (a1 - a2).astype(np.float64)).astype(F32)
+        B = (200.0 * (a2 - a3).astype(np.float64)).astype(F32)
+    return L, A, B
+
+
+def to_xyz(L, a, b):
+    """``tXYZ``: L*a*b* to XYZ relative to the white (reference formula, clipped)."""
+    with np.errstate(all="ignore"):
+        fy = ((L + F32(16.0)) / F32(116.0)).astype(F32)
+        fx = (a.astype(np.float64) / 500.0 + fy).astype(F32)
+        fz = (fy.astype(np.float64) - b.astype(np.float64) / 200.0).astype(F32)
+    return icubeth(fx), icubeth(fy), icubeth(fz)
+
+
+def solve(mtx: np.ndarray, y: np.ndarray, r: int, c: int):
+    """``solv``: per pixel, x with M x = y (M r x c row-major); (x, ok flag).
+
+    3x3 systems are inverted (singular -> zeros, flag 0) as the reference does; other shapes
+    are solved in the least-squares sense.
+    """
+    n = mtx.shape[1]
+    M = mtx.T.reshape(n, r, c).astype(np.float64)
+    Y = y.T.astype(np.float64)
+    x = np.zeros((n, c))
+    ok = np.zeros(n, dtype=bool)
+    with np.errstate(all="ignore"):
+        if r == c:
+            det = np.linalg.det(M)
+            good = np.isfinite(det) & (np.abs(det) > 1e-30)
+            if good.any():
+                x[good] = np.linalg.solve(M[good], Y[good][..., None])[..., 0]
+                ok = good
+        else:
+            finite = np.isfinite(M).all(axis=(1, 2)) & np.isfinite(Y).all(axis=1)
+            if finite.any():
+                pinv = np.linalg.pinv(M[finite])
+                x[finite] = np.einsum("nij,nj->ni", pinv, Y[finite])
+                ok = finite
+    return x.T.astype(F32), ok.astype(F32)

@@ -1,0 +1,146 @@
+"""Parse a flat calculator function (``{ ... }``) into the reference's operation list.
+
+This is ``CIccCalculatorFunc::ParseFuncDef``: constants (a token starting with a digit,
+``.`` or ``-`` not followed by ``I``) are parsed as double and rounded to float32; an
+operation's signature is its first four characters; ``if {A} else {B}`` is laid out as
+``if(size=|A|) else(size=|B|) A B`` and ``sel case {A} case {B} dflt {C}`` as
+``sel case(|A|) case(|B|) dflt(|C|) A B C``. Errors raise :class:`AppearError` naming
+the element and the line of the function text.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from appear_cli.errors import AppearError
+from appear_cli.iccmax.calc.ops import VALID, Op, env_signature, form
+from appear_cli.iccmax.calc.tokenizer import Tokenizer
+
+
+def _is_number(tok: str) -> bool:
+    c = tok[:1]
+    return c.isdigit() or c == "." or (c == "-" and tok[1:2] != "I")
+
+
+def _strtod(tok: str) -> float:
+    """``strtod``: the longest leading part of ``tok`` that is a number (0 if none)."""
+    best = 0.0
+    for end in range(len(tok), 0, -1):
+        try:
+            best = float(tok[:end])
+            break
+        except ValueError:
+            continue
+    return best
+
+
+def _sig(tok: str) -> str:
+    return tok[:4]
+
+
+def parse_function(text: str, where: str) -> list[Op]:
+    """Parse a whole function ``{ ... }`` and return its flat operation list."""
+    scan = Tokenizer(text, refs=False)
+    first = scan.next()
+    if first != "{":
+        raise AppearError("calculator function must start with '{'", where=where)
+    ops: list[Op] = []
+    _block(scan, ops, where)
+    if scan.next() is not None:
+        raise AppearError(f"text after the end of the calculator function near line {scan.line()}: "
+                          f"{scan.token!r}", where=where)
+    if not ops:
+        raise AppearError("empty calculator function", where=where)
+    return ops
+
+
+def _block(scan: Tokenizer, out: list[Op], where: str) -> None:
+    """Parse operations up to the matching ``}`` (the opening ``{`` already read)."""
+    while True:
+        tok = scan.next()
+        if tok is None:
+            raise AppearError("calculator function ends before its closing '}'", where=where)
+        line = scan.line()
+        if tok == "}":
+            return
+        if tok == "{":
+            raise AppearError(f"unexpected '{{' at line {line}", where=where)
+        if _is_number(tok):
+            out.append(Op("data", num=float(np.float32(_strtod(tok))), line=line))
+            continue
+        if tok[:1] == "[":
+            raise AppearError(f"unexpected argument list {tok!r} at line {line}", where=where)
+        sig = _sig(tok)
+        if sig == "if":
+            body = _sub_block(scan, where, "if")
+            save = scan.pos
+            nxt = scan.next()
+            if nxt is not None and _sig(nxt) == "else":
+                other = _sub_block(scan, where, "else")
+                out.append(Op("if", size=len(body), line=line))
+                out.append(Op("else", size=len(other), line=line))
+                out.extend(body)
+                out.extend(other)
+            else:
+                scan.pos = save
+                out.append(Op("if", size=len(body), line=line))
+                out.extend(body)
+            continue
+        if sig == "sel":
+            out.append(Op("sel", line=line))
+            bodies = []
+            count = 0
+            while True:
+                save = scan.pos
+                nxt = scan.next()
+                s = _sig(nxt) if nxt is not None else ""
+                if s == "case":
+                    body = _sub_block(scan, where, "case")
+                    out.append(Op("case", size=len(body), line=scan.line()))
+                    bodies.append(body)
+                    count += 1
+                elif count and s == "dflt":
+                    body = _sub_block(scan, where, "dflt")
+                    out.append(Op("dflt", size=len(body), line=scan.line()))
+                    bodies.append(body)
+                    break
+                else:
+                    scan.pos = save
+                    break
+            for body in bodies:
+                out.extend(body)
+            continue
+        f = form(sig)
+        if f is None:
+            if sig in VALID:      # else / case / dflt out of place
+                raise AppearError(f"'{sig}' without its 'if' or 'sel' at line {line}", where=where)
+            raise AppearError(f"unknown operation {tok!r} at line {line}", where=where)
+        kind, i1, i2 = f
+        if kind == "env":
+            save = scan.pos
+            arg = scan.next(no_refs=True)
+            if arg is None or len(arg) < 2 or arg[0] not in "[(" or arg[-1] not in "])":
+                scan.pos = save
+                raise AppearError(f"env without a (name) argument at line {line}", where=where)
+            out.append(Op("env", size=env_signature(arg[1:-1]), line=line))
+            continue
+        if kind == "none":
+            out.append(Op(sig, line=line))
+            continue
+        idx = scan.index(i1, i2)
+        if idx is None:
+            raise AppearError(f"calculator function ends inside {tok!r} at line {line}", where=where)
+        v1, v2 = idx
+        if kind in ("pop", "red", "sub", "vec"):
+            v2 = 0
+        out.append(Op(sig, v1=v1, v2=v2, line=line))
+
+
+def _sub_block(scan: Tokenizer, where: str, what: str) -> list[Op]:
+    tok = scan.next()
+    if tok != "{":
+        raise AppearError(f"'{what}' must be followed by a {{ block }} (line {scan.line()})",
+                          where=where)
+    body: list[Op] = []
+    _block(scan, body, where)
+    return body

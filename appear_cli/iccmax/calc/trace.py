@@ -1,0 +1,75 @@
+"""Trace mode: the stack after every operation, in the reference's ``-debugcalc`` format.
+
+For each pixel and each calculator element applied (sub-calculators nest their own
+blocks)::
+
+    ; Begin Calc Apply
+    ;       in[0,3]     0 0 0.25
+    ;          data     0 0 0.25 2.19921875
+    ; Start:     if     0 0 0 1
+    ; End:       if     0 0 0
+    ;
+    ; End Calculator Apply
+    ;
+
+An operation line is ``;``, the operation right-aligned in 14 columns (``Start:`` /
+``End:`` prefixes for ``if`` and ``sel``), four spaces, then each stack value as `` %.9g``
+(float32 printed through double, so it round-trips).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from appear_cli.iccmax.mpe.base import env_table
+
+
+def fmt_value(v) -> str:
+    x = float(v)
+    if x != x:
+        return "-nan" if np.signbit(x) else "nan"
+    if x == float("inf"):
+        return "inf"
+    if x == float("-inf"):
+        return "-inf"
+    return f"{x:.9g}"
+
+
+class Tracer:
+    """Collects trace lines (``lines``), or writes them to ``stream`` as they come."""
+
+    def __init__(self, stream=None):
+        self.lines: list[str] = []
+        self.stream = stream
+
+    def _emit(self, line: str) -> None:
+        if self.stream is not None:
+            self.stream.write(line + "\n")
+        else:
+            self.lines.append(line)
+
+    def begin(self) -> None:
+        self._emit("; Begin Calc Apply")
+
+    def end(self) -> None:
+        self._emit("; End Calculator Apply")
+        self._emit("; ")
+
+    def blank(self) -> None:
+        self._emit("; ")
+
+    def op(self, prefix: str, desc: str, stack) -> None:
+        label = f"; {prefix}" if prefix else ";"
+        field = desc.rjust(15 - len(label))
+        values = "".join(" " + fmt_value(v) for v in stack)
+        self._emit(f"{label}{field}    {values}")
+
+
+def trace(element, x, env=None, stream=None) -> list[str]:
+    """Run ``element`` pixel by pixel on ``x`` (n, n_in) and return (or write) the trace."""
+    tracer = Tracer(stream)
+    table = env_table(env)
+    x = np.asarray(x, dtype=np.float32).reshape(-1, element.n_in)
+    for row in x:
+        element.apply_cf(np.ascontiguousarray(row[:, None]), table, tracer)
+    return tracer.lines

@@ -1,0 +1,104 @@
+"""The element interface shared by every multi-processing element.
+
+An element maps ``n_in`` channels to ``n_out`` channels. Internally elements work on
+channel-first float32 blocks ``(n_in, pixels)`` (:meth:`Element.apply_cf`, which calculator
+programs call on their stack slots); :meth:`Element.apply` is the public array API on
+``(..., n_in)`` arrays, run block by block.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from appear_cli.errors import AppearError
+from appear_cli.iccmax.calc.ops import env_signature
+
+F32 = np.float32
+#: Pixels per block of :meth:`Element.apply`.
+APPLY_BLOCK = 65536
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Caps checked against sizes stated in a file before anything is allocated."""
+
+    max_channels: int = 65535          # channels of an element (16-bit in the format)
+    max_clut_inputs: int = 16          # CLUT input channels (the format allows 16)
+    max_clut_values: int = 64 * 1024 * 1024   # grid points x outputs of one CLUT
+    max_samples: int = 16 * 1024 * 1024       # samples of one curve or tint array
+    max_nesting: int = 16              # calculators inside calculators
+
+
+DEFAULT_LIMITS = Limits()
+
+
+def env_table(env) -> dict:
+    """Environment mapping ``{"tI": 30.0, ...}`` to the reference's signature -> float32.
+
+    Names of 1 to 4 characters are padded with spaces (``tI`` is ``'tI  '``), 8 hex
+    digits give the signature itself; integer keys are taken as signatures.
+    """
+    if not env:
+        return {}
+    table = {}
+    for key, value in env.items():
+        sig = key if isinstance(key, (int, np.integer)) else env_signature(str(key))
+        table[int(sig)] = F32(value)
+    return table
+
+
+class Element:
+    """Base class: ``n_in``, ``n_out``, ``name`` and the apply methods."""
+
+    kind = "Element"
+
+    def __init__(self, n_in: int, n_out: int, name: str | None = None, where: str = ""):
+        self.n_in = int(n_in)
+        self.n_out = int(n_out)
+        self.name = name
+        self.where = where
+
+    def __repr__(self) -> str:
+        label = f" {self.name!r}" if self.name else ""
+        return f"<{self.kind}{label} {self.n_in}->{self.n_out}>"
+
+    def apply_cf(self, X: np.ndarray, env=None, tracer=None) -> np.ndarray:
+        """Channel-first block: ``X`` (n_in, n) float32 -> new (n_out, n) float32 array."""
+        raise NotImplementedError
+
+    def apply(self, x, env=None) -> np.ndarray:
+        """Apply to ``x`` of shape (..., n_in) (float32 or float64) -> (..., n_out) float32.
+
+        ``env`` maps CMM environment variable names to values (``{"tI": 30.0}``).
+        """
+        x = np.asarray(x)
+        if x.ndim == 0 or x.shape[-1] != self.n_in:
+            raise AppearError(f"{self.kind} expects {self.n_in} channels, got array of shape "
+                              f"{x.shape}", where=self.where or None)
+        lead = x.shape[:-1]
+        flat = x.reshape(-1, self.n_in)
+        table = env_table(env)
+        out = np.empty((flat.shape[0], self.n_out), dtype=F32)
+        for a in range(0, flat.shape[0], APPLY_BLOCK):
+            b = min(flat.shape[0], a + APPLY_BLOCK)
+            X = np.ascontiguousarray(flat[a:b].T, dtype=F32)
+            out[a:b] = self.apply_cf(X, table).T
+        return out.reshape(lead + (self.n_out,))
+
+
+def channels(node, where: str, limits: Limits) -> tuple[int, int]:
+    """``InputChannels`` / ``OutputChannels`` attributes, checked against the caps."""
+    try:
+        n_in = int(node.get("InputChannels", "0"))
+        n_out = int(node.get("OutputChannels", "0"))
+    except ValueError:
+        raise AppearError(f"{node.tag}: InputChannels / OutputChannels must be integers",
+                          where=where) from None
+    if n_in <= 0 or n_out <= 0:
+        raise AppearError(f"{node.tag}: InputChannels and OutputChannels must be positive "
+                          f"(got {n_in}, {n_out})", where=where)
+    if n_in > limits.max_channels or n_out > limits.max_channels:
+        raise AppearError(f"{node.tag}: more than {limits.max_channels} channels", where=where)
+    return n_in, n_out

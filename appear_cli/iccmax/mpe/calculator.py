@@ -1,0 +1,171 @@
+"""``CalculatorElement``: a calculator program with its sub-elements (seed, Appendix A.3).
+
+Reading follows ``CIccMpeXmlCalculator::ParseXml``: ``InputNames`` / ``OutputNames``,
+then ``<Imports>`` (``IccCalcImport`` files, each imported once, resolved relative to the
+importing file and never outside the profile's folder), ``<Variables>`` (``<Declare
+Name= Position= Size=>members</Declare>``), ``<Macros>`` (``<Macro Name= Local=>``),
+``<SubElements>`` (any element, nested calculators included), then ``<MainFunction>`` is
+flattened (:mod:`appear_cli.iccmax.calc.flatten`), parsed, validated and compiled once.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from appear_cli.errors import AppearError
+from appear_cli.iccmax.calc.flatten import Declared, Scope, channel_map, flatten, member_list, valid_name
+from appear_cli.iccmax.calc.parser import parse_function
+from appear_cli.iccmax.calc.runtime import compile_program
+from appear_cli.iccmax.mpe.base import DEFAULT_LIMITS, Element, Limits, channels
+from appear_cli.iccmax.xmlsafe import parse_xml_file, resolve_inside, where_of
+
+F32 = np.float32
+
+
+class CalculatorElement(Element):
+    kind = "CalculatorElement"
+
+    def __init__(self, program, subs, function: str, name=None, where=""):
+        super().__init__(program.n_in, program.n_out, name, where)
+        self.program = program
+        self.subs = subs
+        self.function = function      # the flattened function text
+
+    @property
+    def ops(self):
+        return self.program.ops
+
+    def apply_cf(self, X, env=None, tracer=None):
+        return self.program.run(X, env, tracer)
+
+
+def _read_decls(node, scope: Scope, imported: bool, base_dir, limits, parse_element) -> None:
+    vars_node = node.find("Variables")
+    if vars_node is not None:
+        for d in vars_node:
+            if not isinstance(d.tag, str):
+                continue
+            w = where_of(d)
+            if d.tag != "Declare":
+                raise AppearError(f"invalid variable declaration <{d.tag}>", where=w)
+            name = d.get("Name")
+            if name is None:
+                raise AppearError("Declare without a Name", where=w)
+            if not valid_name(name):
+                raise AppearError(f"invalid variable name {name!r}", where=w)
+            if name in scope.declared:
+                raise AppearError(f"variable {name!r} was declared before", where=w)
+            pos = -1
+            if d.get("Position") is not None:
+                try:
+                    pos = int(d.get("Position"))
+                except ValueError:
+                    raise AppearError("Position must be an integer", where=w) from None
+                if pos and imported:
+                    raise AppearError("Position cannot be given for imported variables", where=w)
+            try:
+                size = max(1, int(d.get("Size", "1")))
+            except ValueError:
+                raise AppearError("Size must be an integer", where=w) from None
+            members, total = member_list(d.text or "", scope, f"variable {name!r}")
+            scope.declared[name] = Declared(name, pos, max(size, total), members)
+    macros = node.find("Macros")
+    if macros is not None:
+        for m in macros:
+            if not isinstance(m.tag, str):
+                continue
+            w = where_of(m)
+            if m.tag != "Macro":
+                raise AppearError(f"invalid macro declaration <{m.tag}>", where=w)
+            name = m.get("Name")
+            if name is None:
+                raise AppearError("Macro without a Name", where=w)
+            if not valid_name(name):
+                raise AppearError(f"invalid macro name {name!r}", where=w)
+            text = m.text or ""
+            if not text.strip():
+                raise AppearError(f"macro {name!r} has no content", where=w)
+            if name in scope.macros:
+                if scope.macros[name] == text:
+                    continue
+                raise AppearError(f"macro {name!r} was defined differently before", where=w)
+            scope.macros[name] = text
+            if m.get("Local") is not None:
+                members, total = member_list(m.get("Local"), scope, f"locals of macro {name!r}")
+                scope.locals[name] = Declared(name, 0, total, members)
+    subs = node.find("SubElements")
+    if subs is not None:
+        for s in subs:
+            if not isinstance(s.tag, str):
+                continue
+            w = where_of(s)
+            name = s.get("Name")
+            if name is not None and not valid_name(name):
+                raise AppearError(f"invalid sub-element name {name!r}", where=w)
+            if not name and imported:
+                raise AppearError("imported sub-elements must be named", where=w)
+            if name and name in scope.named:
+                raise AppearError(f"duplicate sub-element {name!r}", where=w)
+            elem = parse_element(s, base_dir, limits)
+            if name:
+                scope.named[name] = elem
+            else:
+                scope.unnamed.append(elem)
+
+
+def _read_imports(node, scope: Scope, base_dir: Path, root_dir: Path, seen: set, limits,
+                  parse_element) -> None:
+    imports = node.find("Imports")
+    if imports is not None:
+        for imp in imports:
+            if not isinstance(imp.tag, str):
+                continue
+            w = where_of(imp)
+            if imp.tag != "Import":
+                raise AppearError(f"invalid import specifier <{imp.tag}>", where=w)
+            fname = imp.get("Filename")
+            if not fname:
+                raise AppearError("Import without a Filename", where=w)
+            path = resolve_inside(base_dir, fname, w)
+            try:
+                path.relative_to(root_dir)
+            except ValueError:
+                raise AppearError(f"import {fname!r} lies outside the profile's folder", where=w) from None
+            if path in seen:
+                continue
+            seen.add(path)
+            root = parse_xml_file(path)
+            if root.tag != "IccCalcImport":
+                raise AppearError(f"invalid calculator import file (root <{root.tag}>, "
+                                  f"IccCalcImport expected)", where=str(path))
+            _read_imports(root, scope, path.parent, root_dir, seen, limits, parse_element)
+            _read_decls(root, scope, True, path.parent, limits, parse_element)
+
+
+def parse_calculator(node, base_dir, limits: Limits = DEFAULT_LIMITS) -> CalculatorElement:
+    from appear_cli.iccmax.mpe import parse_element   # the registry (avoids an import cycle)
+
+    w = where_of(node)
+    n_in, n_out = channels(node, w, limits)
+    nesting = sum(1 for a in node.iterancestors() if a.tag == "CalculatorElement")
+    if nesting > limits.max_nesting:
+        raise AppearError(f"calculators nested more than {limits.max_nesting} deep", where=w)
+    label = f"{w} (CalculatorElement{' ' + repr(node.get('Name')) if node.get('Name') else ''})"
+    scope = Scope(where=label, n_in=n_in, n_out=n_out)
+    scope.inputs = channel_map(node.get("InputNames"), n_in, scope, "InputNames")
+    scope.outputs = channel_map(node.get("OutputNames"), n_out, scope, "OutputNames")
+    base = Path(base_dir).resolve()
+    _read_imports(node, scope, base, base, set(), limits, parse_element)
+    _read_decls(node, scope, False, base, limits, parse_element)
+    main = node.find("MainFunction")
+    if main is None or not (main.text or "").strip():
+        raise AppearError("CalculatorElement without a MainFunction", where=label)
+    scope.used = list(scope.unnamed)
+    flat = flatten(scope, main.text)
+    ops = parse_function(flat, label)
+    for op in ops:                       # lines of the original text are not those of `flat`
+        op.line = None
+    program = compile_program(ops, n_in, n_out, scope.used, label)
+    return CalculatorElement(program, scope.used, flat, node.get("Name"), w)

@@ -1,0 +1,161 @@
+"""``CLutElement`` and ``ExtCLutElement``: n-dimensional colour look-up tables.
+
+The grid (``GridPoints``, one count per input, or ``GridGranularity``) is checked against
+:class:`~appear_cli.iccmax.mpe.base.Limits` before the table is allocated. Inputs are
+clipped to [0, 1] (the reference's ``UnitClip``; NaN stays NaN and gives NaN, as the
+reference's arithmetic does). Interpolation is the reference's ``CIccCLUT``: n-linear
+(``Interp1d`` ... ``Interp6d``, ``InterpND``: corner weights multiplied in float32, corners
+summed in the reference's order, first input = least significant corner bit) or, for three
+inputs when asked, tetrahedral (``Interp3dTetra``). The first input varies slowest in the
+table. An ``ExtCLutElement`` with ``StorageType`` 1 / 2 / 3 holds its table as float16 /
+uint16 / uint8, as a binary profile would.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from appear_cli.errors import AppearError
+from appear_cli.iccmax.mpe.base import DEFAULT_LIMITS, Element, Limits, channels
+from appear_cli.iccmax.mpe.curves import quantise
+from appear_cli.iccmax.xmlsafe import node_numbers, read_data_file, resolve_inside, where_of
+
+F32 = np.float32
+INTERPOLATIONS = ("linear", "tetrahedral")
+
+
+class CLutElement(Element):
+    kind = "CLutElement"
+
+    def __init__(self, grid: tuple[int, ...], table: np.ndarray, n_out: int, name=None,
+                 where="", interpolation: str = "linear"):
+        super().__init__(len(grid), n_out, name, where)
+        self.grid = tuple(int(g) for g in grid)
+        self.table = table.astype(F32).reshape(-1, n_out)      # (points, n_out)
+        self.interpolation = interpolation
+        strides = []
+        s = 1
+        for g in reversed(self.grid):
+            strides.append(s)
+            s *= g
+        self.strides = np.array(list(reversed(strides)), dtype=np.int64)   # in points
+
+    def _cell(self, X):
+        """Base point index and fractions per input (reference rules)."""
+        n = X.shape[1]
+        base = np.zeros(n, dtype=np.int64)
+        fr = []
+        with np.errstate(invalid="ignore"):
+            for k, g in enumerate(self.grid):
+                m = F32(g - 1)
+                v = X[k]
+                v = np.where(v < 0, F32(0.0), np.where(v > 1, F32(1.0), v)).astype(F32)
+                x = (v * m).astype(F32)
+                i = np.where(np.isnan(x), 0, np.floor(np.where(np.isnan(x), 0, x))).astype(np.int64)
+                u = (x - i.astype(F32)).astype(F32)
+                top = i >= g - 1
+                i = np.where(top, g - 2, i)
+                u = np.where(top, F32(1.0), u).astype(F32)
+                base += i * self.strides[k]
+                fr.append(u)
+        return base, fr
+
+    def apply_cf(self, X, env=None, tracer=None):
+        base, fr = self._cell(X)
+        if self.n_in == 3 and self.interpolation == "tetrahedral":
+            return self._tetra(base, fr)
+        nd = self.n_in
+        out = np.zeros((self.n_out, X.shape[1]), dtype=F32)
+        for corner in range(1 << nd):
+            w = None
+            off = 0
+            for k in range(nd - 1, -1, -1):     # reference multiplies last input first
+                bit = (corner >> k) & 1
+                f = fr[k] if bit else (F32(1.0) - fr[k]).astype(F32)
+                w = f if w is None else (w * f).astype(F32)
+                off += bit * int(self.strides[k])
+            vals = self.table[base + off].T
+            out += vals * w
+        return out
+
+    def _tetra(self, base, fr):
+        v, u, t = fr      # first, second, third input fractions (reference names)
+        s0, s1, s2 = (int(s) for s in self.strides)
+        T = self.table
+        p = lambda a, b, c: T[base + a * s0 + b * s1 + c * s2].T   # noqa: E731
+        n000, n001, n010, n011 = p(0, 0, 0), p(1, 0, 0), p(0, 1, 0), p(1, 1, 0)
+        n100, n101, n110, n111 = p(0, 0, 1), p(1, 0, 1), p(0, 1, 1), p(1, 1, 1)
+        c1 = (t < u) & (t > v)
+        c2 = (t < u) & ~(t > v) & (u < v)
+        c3 = (t < u) & ~(t > v) & ~(u < v)
+        c4 = ~(t < u) & (t < v)
+        c5 = ~(t < u) & ~(t < v) & (u < v)
+        out = n000 + t * (n100 - n000) + u * (n110 - n100) + v * (n111 - n110)
+        out = np.where(c5, n000 + t * (n100 - n000) + u * (n111 - n101) + v * (n101 - n100), out)
+        out = np.where(c4, n000 + t * (n101 - n001) + u * (n111 - n101) + v * (n001 - n000), out)
+        out = np.where(c3, n000 + t * (n111 - n011) + u * (n010 - n000) + v * (n011 - n010), out)
+        out = np.where(c2, n000 + t * (n111 - n011) + u * (n011 - n001) + v * (n001 - n000), out)
+        out = np.where(c1, n000 + t * (n110 - n010) + u * (n010 - n000) + v * (n111 - n110), out)
+        return out.astype(F32)
+
+
+class ExtCLutElement(CLutElement):
+    kind = "ExtCLutElement"
+
+
+_FILE_ENC = {"int8": "uint8", "int16": "uint16", "float": "float32"}
+
+
+def parse_clut(node, base_dir, limits: Limits = DEFAULT_LIMITS):
+    w = where_of(node)
+    n_in, n_out = channels(node, w, limits)
+    if n_in > limits.max_clut_inputs:
+        raise AppearError(f"{node.tag} with {n_in} inputs (at most {limits.max_clut_inputs})",
+                          where=w)
+    gnode = node.find("GridPoints")
+    if gnode is not None:
+        grid = node_numbers(gnode, where_of(gnode), np.float64)
+        if grid.size != n_in:
+            raise AppearError(f"GridPoints lists {grid.size} sizes for {n_in} inputs",
+                              where=where_of(gnode))
+    elif node.get("GridGranularity") is not None:
+        try:
+            grid = np.full(n_in, float(int(node.get("GridGranularity"))))
+        except ValueError:
+            raise AppearError("GridGranularity must be an integer", where=w) from None
+    else:
+        raise AppearError(f"{node.tag} without GridPoints", where=w)
+    if np.any(grid != np.floor(grid)) or np.any(grid < 2) or np.any(grid > 255):
+        raise AppearError(f"grid sizes must be integers 2..255, got {grid.tolist()}", where=w)
+    points = 1
+    for g in grid:
+        points *= int(g)
+        if points * n_out > limits.max_clut_values:
+            raise AppearError(f"CLUT of {'x'.join(str(int(x)) for x in grid)} points x {n_out} "
+                              f"outputs exceeds the cap of {limits.max_clut_values} values",
+                              where=w)
+    table_node = node.find("TableData")
+    if table_node is None:
+        raise AppearError(f"{node.tag} without TableData", where=w)
+    tw = where_of(table_node)
+    fname = table_node.get("Filename") or table_node.get("File")
+    if fname:
+        path = resolve_inside(base_dir, fname, tw)
+        enc = _FILE_ENC.get(table_node.get("FileEncoding", "float"), None)
+        if enc is None:
+            raise AppearError(f"unknown FileEncoding {table_node.get('FileEncoding')!r}", where=tw)
+        values = read_data_file(path, table_node.get("Format", "text"), enc, tw,
+                                table_node.get("Endian", "big"))
+    else:
+        values = node_numbers(table_node, tw)
+    if values.size != points * n_out:
+        raise AppearError(f"TableData has {values.size} values, the grid needs {points * n_out}",
+                          where=tw)
+    cls = ExtCLutElement if node.tag == "ExtCLutElement" else CLutElement
+    if cls is ExtCLutElement:
+        try:
+            storage = int(node.get("StorageType", "0"))
+        except ValueError:
+            raise AppearError("StorageType must be an integer", where=w) from None
+        values = quantise(values, storage, w)
+    return cls(tuple(int(g) for g in grid), values, n_out, node.get("Name"), w)

@@ -1,0 +1,326 @@
+"""Curve sets: ``CurveSetElement`` with ``SegmentedCurve`` (formula and sampled segments)
+and ``SingleSampledCurve`` curves, one per channel (``DuplicateCurve`` reuses one).
+
+Semantics of the reference (``IccMpeBasic.cpp``): a segmented curve applies the first
+segment whose ``End`` is >= the input (``-inf`` / ``+inf`` ends are the float32 extremes,
+so NaN and +inf pass through unchanged); a sampled segment clips its input to its range and
+interpolates linearly, its first sample being the value of the previous segment at the
+segment's start (the first listed value is replaced, as the reference does); a single
+sampled curve clips or extends linearly outside its range. Sample storage types (uint8,
+uint16, float16) are quantised as the binary profile stores them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from appear_cli.errors import AppearError
+from appear_cli.iccmax.mpe.base import DEFAULT_LIMITS, Element, Limits, channels
+from appear_cli.iccmax.xmlsafe import node_numbers, read_data_file, resolve_inside, where_of
+
+F32 = np.float32
+F32_MAX = np.finfo(np.float32).max
+_NPARAMS = {0: 4, 1: 5, 2: 5, 3: 5, 4: 5, 5: 6, 6: 7, 7: 6}
+_ENCODING = {0: "float32", 1: "float16", 2: "uint16", 3: "uint8"}
+
+
+def quantise(values: np.ndarray, storage: int, where: str) -> np.ndarray:
+    """Round samples to a storage type as a binary profile would hold them."""
+    if storage == 0:
+        return values.astype(F32)
+    if storage == 1:
+        return values.astype(np.float16).astype(F32)
+    if storage == 2:
+        return (np.clip(np.floor(values.astype(np.float64) * 65535.0 + 0.5), 0, 65535)
+                / 65535.0).astype(F32)
+    if storage == 3:
+        return (np.clip(np.floor(values.astype(np.float64) * 255.0 + 0.5), 0, 255)
+                / 255.0).astype(F32)
+    raise AppearError(f"unknown StorageType {storage}", where=where)
+
+
+def _seg_pos(text: str | None, where: str) -> np.float32:
+    if text is None:
+        raise AppearError("curve segment without Start/End", where=where)
+    t = text.strip().lower()
+    if t.startswith("-inf"):
+        return F32(-F32_MAX)
+    if t.startswith("+inf") or t.startswith("inf"):
+        return F32(F32_MAX)
+    try:
+        return F32(float(text))
+    except ValueError:
+        raise AppearError(f"bad segment position {text!r}", where=where) from None
+
+
+def _powf(x, g):
+    with np.errstate(all="ignore"):
+        return np.power(np.asarray(x, dtype=np.float64), np.float64(g)).astype(F32)
+
+
+def _near(a, b) -> bool:
+    return abs(float(a) - float(b)) < 1.0e-8
+
+
+class FormulaSegment:
+    """``FormulaSegment`` of function type 0..7 (iccMAX parametric segment formulas)."""
+
+    def __init__(self, start, end, ftype: int, params: np.ndarray, where: str):
+        if ftype not in _NPARAMS:
+            raise AppearError(f"unsupported FunctionType {ftype} in FormulaSegment", where=where)
+        need = _NPARAMS[ftype]
+        if params.size < need:
+            raise AppearError(f"FormulaSegment type {ftype} needs {need} parameters, "
+                              f"got {params.size}", where=where)
+        self.start, self.end = start, end
+        self.type = ftype
+        self.p = params[:need].astype(F32)
+
+    def apply(self, v: np.ndarray) -> np.ndarray:
+        p = self.p
+        with np.errstate(all="ignore"):
+            if self.type == 0:
+                g, a, b, c = p
+                if _near(g, 1.0):
+                    if _near(b, 0.0) and _near(c, 0.0):
+                        return a * v
+                    if _near(b, 0.0):
+                        return a * v + c
+                    if _near(c, 0.0):
+                        return a * v + b
+                    return a * v + b + c
+                return _powf(a * v + b, g) + c
+            if self.type == 1:
+                g, a, b, c, d = p
+                inner = b * _powf(v, g) + c
+                return (a * np.log10(inner.astype(np.float64)).astype(F32) + d).astype(F32)
+            if self.type == 2:
+                a, b, c, d, e = p
+                return (a * _powf_base(b, c * v + d) + e).astype(F32)
+            if self.type == 3:
+                g, a, b, c, d = p
+                t = (b * v + c).astype(np.float64)
+                cp = np.where(t <= 0, 0.0, np.power(np.where(t <= 0, 1.0, t), float(g))).astype(F32)
+                return (a * cp + d).astype(F32)
+            if self.type == 4:
+                g, a, b, c, d = p
+                x = v if _near(g, 1.0) else _powf(v, g)
+                return (a * np.log((d * x - b).astype(np.float64)).astype(F32) + c).astype(F32)
+            if self.type == 5:
+                g, a, b, c, d, e = p
+                x = v if _near(g, 1.0) else _powf(v, g)
+                return (e * np.exp(((d * x - c) / a).astype(np.float64)).astype(F32) + b).astype(F32)
+            if self.type == 6:
+                w, g, a, b, c, d, e = p
+                x = v if _near(g, 1.0) else _powf(v, g)
+                num = np.maximum(e * x - a, F32(0.0))
+                return (d * _powf(num / (b - c * x), w)).astype(F32)
+            w, g, a, b, c, d = p
+            x = v if _near(g, 1.0) else _powf(v, g)
+            ratio = ((a + b * x).astype(np.float64) / (1.0 + (c * x).astype(np.float64)))
+            return (d * _powf(ratio, w)).astype(F32)
+
+
+def _powf_base(b, e):
+    with np.errstate(all="ignore"):
+        return np.power(np.float64(b), np.asarray(e, dtype=np.float64)).astype(F32)
+
+
+def _interp(samples: np.ndarray, pos: np.ndarray) -> np.ndarray:
+    """The reference's linear interpolation of ``samples`` at float32 positions."""
+    last = samples.size - 1
+    with np.errstate(invalid="ignore"):
+        idx = np.where(np.isfinite(pos), np.floor(pos), 0.0).astype(np.int64)
+    idx = np.clip(idx, 0, last)
+    rem = (pos - idx.astype(F32)).astype(F32)
+    lo_i = np.minimum(idx, last - 1)
+    rem_adj = np.where(idx > lo_i, rem + F32(1.0), rem)
+    lo = samples[lo_i].astype(np.float64)
+    hi = samples[lo_i + 1].astype(np.float64)
+    r = rem_adj.astype(np.float64)
+    val = ((1.0 - r) * lo + r * hi).astype(F32)
+    return np.where(rem == 0, samples[idx], val).astype(F32)
+
+
+class SampledSegment:
+    """``SampledSegment``: samples over [start, end], first sample from the previous segment."""
+
+    def __init__(self, start, end, samples: np.ndarray, where: str):
+        if samples.size < 2:
+            raise AppearError("SampledSegment needs at least 2 samples", where=where)
+        if float(end) - float(start) == 0.0:
+            raise AppearError("SampledSegment with an empty range", where=where)
+        self.start, self.end = start, end
+        self.samples = samples.astype(F32).copy()
+        self.range = F32(end - start)
+        self.last = F32(samples.size - 1)
+
+    def begin(self, prev) -> None:
+        self.samples[0] = prev.apply(np.array([self.start], dtype=F32))[0]
+
+    def apply(self, v: np.ndarray) -> np.ndarray:
+        with np.errstate(invalid="ignore"):
+            v = np.where(v < self.start, self.start, np.where(v > self.end, self.end, v)).astype(F32)
+            pos = ((v - self.start) / self.range * self.last).astype(F32)
+        return _interp(self.samples, pos)
+
+
+class SegmentedCurve:
+    """A curve made of segments; the first whose end is >= the input applies."""
+
+    def __init__(self, segments: list, where: str):
+        if not segments:
+            raise AppearError("SegmentedCurve without segments", where=where)
+        if isinstance(segments[0], SampledSegment):
+            raise AppearError("a SegmentedCurve cannot start with a SampledSegment", where=where)
+        for prev, seg in zip(segments, segments[1:]):
+            if isinstance(seg, SampledSegment):
+                seg.begin(prev)
+        self.segments = segments
+
+    def apply(self, v: np.ndarray) -> np.ndarray:
+        out = v.astype(F32).copy()
+        done = np.zeros(v.shape, dtype=bool)
+        for seg in self.segments:
+            with np.errstate(invalid="ignore"):
+                m = ~done & (v <= seg.end)
+            if m.any():
+                out[m] = seg.apply(v[m])
+                done |= m
+            if done.all():
+                break
+        return out
+
+
+class SingleSampledCurve:
+    """``SingleSampledCurve``: samples over [FirstEntry, LastEntry], clipped or extended."""
+
+    def __init__(self, first, last, samples: np.ndarray, extension: int, where: str):
+        if samples.size < 2:
+            raise AppearError("SingleSampledCurve needs at least 2 samples", where=where)
+        self.first, self.lastv = F32(first), F32(last)
+        self.range = F32(self.lastv - self.first)
+        if self.range == 0:
+            raise AppearError("SingleSampledCurve with FirstEntry == LastEntry", where=where)
+        self.samples = samples.astype(F32)
+        self.nlast = F32(samples.size - 1)
+        step = self.range / self.nlast
+        s = self.samples
+        if extension == 0:
+            self.lo = (F32(0.0), s[0])
+            self.hi = (F32(0.0), s[-1])
+        elif extension == 1:
+            ls = (s[1] - s[0]) / step
+            hs = (s[-1] - s[-2]) / step
+            self.lo = (F32(ls), F32(s[0] - ls * self.first))
+            self.hi = (F32(hs), F32(s[-1] - hs * self.lastv))
+        else:
+            raise AppearError(f"unknown ExtensionType {extension}", where=where)
+
+    def apply(self, v: np.ndarray) -> np.ndarray:
+        with np.errstate(all="ignore"):
+            inside = np.clip(v, self.first, self.lastv)
+            pos = ((inside - self.first) / self.range * self.nlast).astype(F32)
+            out = _interp(self.samples, pos)
+            out = np.where(v < self.first, self.lo[0] * v + self.lo[1], out)
+            out = np.where(v > self.lastv, self.hi[0] * v + self.hi[1], out)
+            out = np.where(np.isnan(v), np.nan, out)
+        return out.astype(F32)
+
+
+def _samples(node, base_dir, where: str, limits: Limits, storage: int) -> np.ndarray:
+    fname = node.get("Filename") or node.get("File")
+    if fname and fname.lower() not in ("true", "false"):
+        path = resolve_inside(base_dir, fname, where)
+        fmt = node.get("Format", "text")
+        enc = _ENCODING.get(storage, "float32")
+        values = read_data_file(path, fmt, enc if fmt == "binary" or storage in (2, 3) else "float32",
+                                where, node.get("Endian", "big"))
+    else:
+        values = node_numbers(node, where)
+    if values.size > limits.max_samples:
+        raise AppearError(f"more than {limits.max_samples} curve samples", where=where)
+    return values
+
+
+def _segmented(node, base_dir, limits: Limits) -> SegmentedCurve:
+    segs = []
+    for child in node:
+        if not isinstance(child.tag, str):
+            continue
+        w = where_of(child)
+        start = _seg_pos(child.get("Start"), w)
+        end = _seg_pos(child.get("End"), w)
+        if child.tag == "FormulaSegment":
+            try:
+                ftype = int(child.get("FunctionType", ""))
+            except ValueError:
+                raise AppearError("FormulaSegment needs an integer FunctionType", where=w) from None
+            segs.append(FormulaSegment(start, end, ftype, node_numbers(child, w), w))
+        elif child.tag == "SampledSegment":
+            segs.append(SampledSegment(start, end, _samples(child, base_dir, w, limits, 0), w))
+        else:
+            raise AppearError(f"unknown curve segment <{child.tag}>", where=w)
+    return SegmentedCurve(segs, where_of(node))
+
+
+def _single(node, base_dir, limits: Limits) -> SingleSampledCurve:
+    w = where_of(node)
+    try:
+        first = float(node.get("FirstEntry"))
+        last = float(node.get("LastEntry"))
+        storage = int(node.get("StorageType", "0"))
+        ext = int(node.get("ExtensionType", "0"))
+    except (TypeError, ValueError):
+        raise AppearError("SingleSampledCurve needs numeric FirstEntry, LastEntry, "
+                          "StorageType, ExtensionType", where=w) from None
+    values = _samples(node, base_dir, w, limits, storage)
+    values = quantise(values, storage, w)
+    return SingleSampledCurve(first, last, values, ext, w)
+
+
+class CurveSetElement(Element):
+    """One curve per channel (n_in == n_out)."""
+
+    kind = "CurveSetElement"
+
+    def __init__(self, curves: list, name=None, where=""):
+        super().__init__(len(curves), len(curves), name, where)
+        self.curves = curves
+
+    def apply_cf(self, X, env=None, tracer=None):
+        out = np.empty(X.shape, dtype=F32)
+        for i, c in enumerate(self.curves):
+            out[i] = c.apply(X[i])
+        return out
+
+
+def parse_curve_set(node, base_dir, limits: Limits = DEFAULT_LIMITS) -> CurveSetElement:
+    w = where_of(node)
+    n_in, n_out = channels(node, w, limits)
+    if n_in != n_out:
+        raise AppearError("CurveSetElement needs InputChannels == OutputChannels", where=w)
+    curves = []
+    for child in node:
+        if not isinstance(child.tag, str):
+            continue
+        if len(curves) >= n_in:
+            raise AppearError(f"CurveSetElement has more than {n_in} curves", where=where_of(child))
+        if child.tag == "SegmentedCurve":
+            curves.append(_segmented(child, base_dir, limits))
+        elif child.tag == "SingleSampledCurve":
+            curves.append(_single(child, base_dir, limits))
+        elif child.tag == "DuplicateCurve":
+            try:
+                k = int(child.get("Index", ""))
+            except ValueError:
+                raise AppearError("DuplicateCurve needs an Index", where=where_of(child)) from None
+            if not 0 <= k < len(curves):
+                raise AppearError(f"DuplicateCurve Index {k} does not name an earlier curve",
+                                  where=where_of(child))
+            curves.append(curves[k])
+        else:
+            raise AppearError(f"unknown curve <{child.tag}> in CurveSetElement", where=where_of(child))
+    if len(curves) != n_in:
+        raise AppearError(f"CurveSetElement has {len(curves)} curves for {n_in} channels", where=w)
+    return CurveSetElement(curves, node.get("Name"), w)
