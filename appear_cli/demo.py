@@ -90,7 +90,7 @@ def wedge_relief(scale: float = 1.0, pitch_mm: float = 0.05) -> Relief:
             cy, cx = rng.uniform(r0, r1), rng.uniform(c0, c1)
             sig = rng.uniform(6, 14) * scale
             bumps += rng.uniform(0.06, 0.24) * scale * np.exp(-((yy - cy) ** 2 + (xx - cx) ** 2) / (2 * sig * sig))
-        bumps += 0.03 * scale * np.sin(xx / (2.0 * scale)) * np.sin(yy / (3.0 * scale))
+        bumps += 0.03 * scale * np.sin(xx / (5.0 * scale)) * np.sin(yy / (6.0 * scale))
         # a smooth window takes the patch down to the substrate at its border (no cliff)
         wy = np.sin(np.pi * (yy - r0 + 0.5) / (r1 - r0)) ** 2
         wx = np.sin(np.pi * (xx - c0 + 0.5) / (c1 - c0)) ** 2

@@ -738,10 +738,12 @@ class AIB:
 
 class ProfileRenderer:
     """Render blocks through an emitted MID profile (A2M0: appearance channels -> MCS) and an
-    MVIS profile with per-pixel normals (M2B0: MCS -> XYZ, env ``lZ, lA, vZ, vA``), both run
-    by the project's engine (Article VI / VII workflow, seed Fig. 3.2 and 5.1).
+    MVIS profile with per-pixel normals (M2B0: MCS -> XYZ, env ``lZ, lA, vZ, vA``), linked by
+    the project's CMM (:class:`appear_cli.iccmax.cmm.Chain`: MCS channels matched by name)
+    and run by its engine (Article VI / VII workflow, seed Fig. 3.2 and 5.1).
 
-    MCS channels are matched by name (the profiles' ``mcta`` tags), as the iccMAX MCS does.
+    The appearance samples enter the MID profile as they are stored (float, unclipped: the
+    MID's ``raw`` encoding), and the chain's XYZ output is on the Y = 1 scale.
     """
 
     engine = "profiles"
@@ -750,20 +752,10 @@ class ProfileRenderer:
         from appear_cli.iccmax.profile import load_profile
 
         self.profiles = {"mid": str(mid_path), "mvis": str(mvis_path)}
-        mid, mvis = load_profile(mid_path), load_profile(mvis_path)
-        self._a2m = mid.transform("A2M0")
-        self._m2b = mvis.transform("M2B0")
-        out_names = mid.channel_names("mcta")
-        in_names = mvis.channel_names("mcta")
-        if out_names is None or in_names is None:
-            raise AppearError("MID and MVIS profiles need channel names (mcta) to connect",
-                              where=str(mvis_path))
-        missing = [n for n in in_names if n not in out_names]
-        if missing:
-            raise AppearError(f"MVIS channels {missing} are not provided by the MID profile "
-                              f"{mid_path}", where=str(mvis_path))
-        self._order = [list(out_names).index(n) for n in in_names]
-        self.n_in = self._a2m.n_in
+        self._mid, self._mvis = load_profile(mid_path), load_profile(mvis_path)
+        self._chain = None
+        self._geometry = None
+        self.n_in = self._chain_for((0.0, 180.0), (45.0, 0.0)).n_in
 
     @classmethod
     def emit(cls, fit: dict, profile_dir: Path, inputs=()) -> "ProfileRenderer":
@@ -780,15 +772,29 @@ class ProfileRenderer:
         write_profile("brdf-mvis-normal", fit, mvis_path, {}, inputs=inputs)
         return cls(mid_path, mvis_path)
 
+    def _chain_for(self, light, view):
+        from appear_cli.iccmax.cmm import Chain, Link
+
+        geometry = (tuple(light), tuple(view))
+        if self._geometry != geometry:
+            env = {"lZ": float(light[0]), "lA": float(light[1]),
+                   "vZ": float(view[0]), "vA": float(view[1])}
+            self._chain = Chain([Link(self._mid), Link(self._mvis, env=env)], first_input=True)
+            self._geometry = geometry
+        return self._chain
+
     def __call__(self, params, normals, light, view):
         h, w = params.shape[:2]
         x = np.concatenate([params, normals], axis=-1).reshape(-1, params.shape[-1] + 3)
-        if x.shape[1] != self.n_in:
-            raise AppearError(f"the MID profile takes {self.n_in} channels, the appearance image "
+        chain = self._chain_for(light, view)
+        if x.shape[1] != chain.n_in:
+            raise AppearError(f"the MID profile takes {chain.n_in} channels, the appearance image "
                               f"has {x.shape[1]}", where=self.profiles["mid"])
-        env = {"lZ": float(light[0]), "lA": float(light[1]), "vZ": float(view[0]), "vA": float(view[1])}
-        mcs = np.asarray(self._a2m.apply(x.astype(np.float32)))
-        xyz = np.asarray(self._m2b.apply(mcs[:, self._order], env=env), dtype=np.float64)
+        from appear_cli.iccmax import pcs
+
+        y = chain.apply_internal(x.astype(np.float64))      # device channels enter unclipped
+        space, device = chain.output_space_for_encoding()
+        xyz = np.asarray(pcs.from_internal(space, "icEncodeFloat", y, device=device), dtype=np.float64)
         return xyz.reshape(h, w, 3)
 
 

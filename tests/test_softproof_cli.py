@@ -1,0 +1,160 @@
+"""`appear softproof` end to end: flat = 2D workflow, profiles = model, bad inputs exit 2."""
+
+import json
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from appear_cli.cli import main
+from appear_cli.io.tiff import open_tiff, write_tiff
+
+
+def primaries_fit(model="ward"):
+    """A fit file of the 8 synthetic primaries with their true parameters (no fitting needed)."""
+    from appear_cli.brdf.geometry import inplane_vectors
+    from appear_cli.brdf.models import get_model
+    from appear_cli.brdf.synthetic import generate
+    from appear_cli.colorimetry import white_xyz
+
+    ss = generate(model, illuminant="D50", observer="2")
+    mdl = get_model(model)
+    white = white_xyz("D50", "2") / 100.0
+    L45, V45 = inplane_vectors(45.0, 0.0)
+    samples = {}
+    for k, name in enumerate(ss.names):
+        p = ss.params[k]
+        samples[name] = {"values": [float(v) for v in p],
+                         "xyz_045": [float(v) for v in 100 * mdl.evaluate(p, L45, V45, None, white)]}
+    return {"format": "appear-brdf-fit", "version": 1, "model": mdl.name,
+            "parameters": list(mdl.parameters), "convention": "guide", "illuminant": "D50",
+            "observer": "2", "white": [float(v) for v in white], "samples": samples}
+
+
+def slopes_file(fit):
+    W = np.asarray(fit["samples"]["W"]["xyz_045"])
+    K = np.asarray(fit["samples"]["K"]["xyz_045"])
+    ang = [0, 15, 30, 45, 60]
+    return {"format": "appear-slopes", "version": 1, "geometry": "0:45", "slopes_deg": ang,
+            "white": [list(W * (1 - 0.001 * a)) for a in ang],
+            "black": [list(K + (W - K) * 0.001 * a) for a in ang]}
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    d = tmp_path_factory.mktemp("sp")
+    fit = primaries_fit()
+    (d / "prim.json").write_text(json.dumps(fit))
+    (d / "slopes.json").write_text(json.dumps(slopes_file(fit)))
+    rng = np.random.default_rng(5)
+    names = list(fit["samples"])
+    xyz = np.array([fit["samples"][n]["xyz_045"] for n in names]) / 100.0
+    colour = xyz[rng.integers(0, 8, size=(12, 10))]
+    write_tiff(d / "c.tif", colour.astype(np.float32))
+    h = np.zeros((12, 10), np.float32)
+    h[:, 4:] = np.arange(6) * 0.3          # a ramp of atan(0.3 * s) after column 4
+    write_tiff(d / "h.tif", h)
+    write_tiff(d / "flat.tif", np.zeros((12, 10), np.float32))
+    return d
+
+
+def run(args):
+    return CliRunner().invoke(main, [str(a) for a in args], catch_exceptions=False)
+
+
+def test_bad_sizes_exit_2(files, tmp_path):
+    write_tiff(tmp_path / "h.tif", np.zeros((12, 11), np.float32))
+    r = run(["softproof", "--color", files / "c.tif", "--height", tmp_path / "h.tif", "--pitch", "0.1mm",
+             "--height-unit", "0.1mm", "--primaries", files / "prim.json", "-o", tmp_path / "p.png", "-q"])
+    assert r.exit_code == 2 and "same size" in r.output
+    assert not (tmp_path / "p.png").exists()
+
+
+def test_missing_pitch_exit_2(files, tmp_path):
+    r = run(["softproof", "--color", files / "c.tif", "--height", files / "h.tif", "--height-unit", "1mm",
+             "--primaries", files / "prim.json", "-o", tmp_path / "p.png", "-q"])
+    assert r.exit_code == 2 and "--pitch" in r.output and "Traceback" not in r.output
+
+
+def test_nan_height_exit_2(files, tmp_path):
+    h = np.zeros((12, 10), np.float32)
+    h[3, 7] = np.nan
+    write_tiff(tmp_path / "h.tif", h)
+    r = run(["softproof", "--color", files / "c.tif", "--height", tmp_path / "h.tif", "--pitch", "0.1mm",
+             "--height-unit", "1mm", "--primaries", files / "prim.json", "-o", tmp_path / "p.png", "-q"])
+    assert r.exit_code == 2 and "row 3, column 7" in r.output
+    assert not (tmp_path / "p.png").exists()
+
+
+@pytest.mark.parametrize("bad,match", [(["--pitch", "0.1"], "unit"), (["--light", "95,0"], "zenith"),
+                                       (["--sweep", "0:60"], "START:STOP:STEP")])
+def test_bad_options_exit_2(files, tmp_path, bad, match):
+    args = ["softproof", "--color", files / "c.tif", "--height", files / "h.tif", "--pitch", "0.1mm",
+            "--height-unit", "1mm", "--primaries", files / "prim.json", "-o", tmp_path / "p.png", "-q"]
+    i = args.index(bad[0]) if bad[0] in args else len(args)
+    if bad[0] in args:
+        args[i + 1] = bad[1]
+    else:
+        args += bad
+    r = run(args)
+    assert r.exit_code == 2 and match in r.output
+
+
+def _proof(files, tmp_path, height, engine, light="45,180", view="0,0", slopes=True, name="p"):
+    args = ["softproof", "--color", files / "c.tif", "--height", height, "--pitch", "0.1mm",
+            "--height-unit", "0.1mm", "--primaries", files / "prim.json", "--light", light, "--view", view,
+            "-o", tmp_path / f"{name}.png", "--xyz-out", tmp_path / f"{name}.tif",
+            "--appearance-out", tmp_path / f"{name}-app.tif", "--engine", engine, "-q",
+            "--profile-dir", tmp_path / "profiles"]
+    if slopes:
+        args += ["--slopes", files / "slopes.json"]
+    r = run(args)
+    assert r.exit_code == 0, r.output
+    with open_tiff(tmp_path / f"{name}.tif") as t:
+        return t.read().astype(np.float64)
+
+
+def test_profiles_equal_model_evaluation(files, tmp_path):
+    """The rendering through the emitted MID/MVIS profiles equals the Python model to 1e-5."""
+    a = _proof(files, tmp_path, files / "h.tif", "profiles", light="50,180", view="10,20", name="a")
+    b = _proof(files, tmp_path, files / "h.tif", "model", light="50,180", view="10,20", name="b")
+    assert np.abs(a - b).max() < 1e-5
+    assert a[..., 1].max() > 0.05
+
+
+def test_flat_height_map_equals_the_flat_2d_workflow(files, tmp_path):
+    """Flat relief: each pixel renders as the flat MID + MVIS (env tI, tR) profiles give it."""
+    from appear_cli.iccmax.emit import write_profile
+    from appear_cli.iccmax.profile import load_profile
+    from appear_cli.io.appearance import open_appearance
+
+    got = _proof(files, tmp_path, files / "flat.tif", "profiles", light="30,180", view="20,0", name="f")
+    fit = json.loads((files / "prim.json").read_text())
+    write_profile("brdf-mid", fit, tmp_path / "mid2d.xml", {})
+    write_profile("brdf-mvis", fit, tmp_path / "mvis2d.xml", {})
+    with open_appearance(tmp_path / "f-app.tif") as r:
+        params, normals = r.read()
+    np.testing.assert_array_equal(normals[..., 2], 1.0)
+    mid = load_profile(tmp_path / "mid2d.xml").transform("A2M0")
+    mvis = load_profile(tmp_path / "mvis2d.xml").transform("M2B0")
+    mcs = mid.apply(params.reshape(-1, 5))
+    ref = np.asarray(mvis.apply(mcs, env={"tI": 30.0, "tR": 20.0}), np.float64).reshape(got.shape)
+    assert np.abs(got - ref).max() < 1e-5
+
+
+def test_sweep_writes_images_and_contact_sheet(files, tmp_path):
+    r = run(["softproof", "--color", files / "c.tif", "--height", files / "h.tif", "--pitch", "0.1mm",
+             "--height-unit", "0.1mm", "--primaries", files / "prim.json", "--slopes", files / "slopes.json",
+             "--sweep", "0:60:30", "--engine", "model", "-o", tmp_path / "s.png", "-q"])
+    assert r.exit_code == 0, r.output
+    for z in (0, 30, 60):
+        assert (tmp_path / f"s_L{z}.png").is_file()
+    assert (tmp_path / "s_sheet.png").is_file()
+    assert "contact sheet" in r.output
+
+
+def test_same_input_same_bytes(files, tmp_path):
+    _proof(files, tmp_path, files / "h.tif", "model", name="d1")
+    _proof(files, tmp_path, files / "h.tif", "model", name="d2")
+    for suffix in (".png", ".tif", "-app.tif"):
+        assert (tmp_path / f"d1{suffix}").read_bytes() == (tmp_path / f"d2{suffix}").read_bytes()
