@@ -70,3 +70,27 @@ def test_bad_tables_are_user_errors(tmp_path):
     empty.write_text("{}")
     with pytest.raises(AppearError, match="no Waypoint MAT entries"):
         load_waypoint_table(empty)
+
+
+def test_mat_composition_through_d50_on_a_table_built_from_known_matrices(tmp_path):
+    # A table whose c2sp are Bradford matrices to D50 (known parameters): the MAT S -> T must be
+    # the Bradford matrix S -> T and map white S onto white T, without the shared data.
+    from appear_cli.sat import cat_matrix
+
+    d50 = white_xyz("D50")
+    entries = {}
+    for ill, tag in (("A", "IllumA"), ("D65", "D65"), ("F11", "F11")):
+        c2sp = cat_matrix(white_xyz(ill), d50, "bradford")
+        entries[f"PCC/Spec400_10_700-{tag}_2deg-MAT.xml"] = {
+            "c2sp": c2sp.tolist(), "s2cp": np.linalg.inv(c2sp).tolist(), "illuminantXYZ": white_xyz(ill).tolist()}
+    entries["PCC/Spec400_10_700-D50_2deg.xml"] = {"c2sp": np.eye(3).tolist(), "s2cp": np.eye(3).tolist(),
+                                                  "illuminantXYZ": d50.tolist()}
+    path = tmp_path / "wpt.json"
+    path.write_text(json.dumps(entries))
+    table = load_waypoint_table(path)
+    assert table.covered("2") == ["A", "D50", "D65", "F11"]
+    for s, d in itertools.permutations(["A", "D50", "D65", "F11"], 2):
+        np.testing.assert_allclose(table.matrix(s, d), cat_matrix(white_xyz(s), white_xyz(d), "bradford"),
+                                   atol=1e-12)
+        out = sensor_adjust(white_xyz(s), s, d, "waypoint", waypoint=path)
+        np.testing.assert_allclose(out, white_xyz(d), rtol=1e-10)
