@@ -27,7 +27,7 @@ from typing import Sequence
 
 import numpy as np
 
-from appear_cli.colorimetry import DEFAULT_GRID, EVALUATION_ILLUMINANTS, Grid, delta_e_xyz
+from appear_cli.colorimetry import EVALUATION_ILLUMINANTS, delta_e_xyz
 from appear_cli.errors import AppearError
 from appear_cli.progress import Progress
 from appear_cli.sat.registry import make_sat, parse_methods, resolve_waypoint
