@@ -177,3 +177,65 @@ def test_sweep():
         sp.parse_sweep("0:90:15")    # 90 degrees is grazing
     with pytest.raises(AppearError):
         sp.parse_sweep("60:0:15")
+
+
+def _fit_dict():
+    from appear_cli.brdf.models import get_model
+    m = get_model("ward")
+    return {"format": "appear-brdf-fit", "version": 1, "model": "ward", "parameters": list(m.parameters),
+            "white": list(WHITE), "illuminant": "D50", "samples": {}}
+
+
+def _relief_appearance(tmp_path, h):
+    rng = np.random.default_rng(11)
+    xyz = rng.uniform(0.03, 0.9, size=h.shape + (3,))
+    colour = sp.ColourSource(_xyz_tif(tmp_path / "c.tif", xyz), WHITE)
+    surface = sp.open_surface(height=_height_tif(tmp_path / "h.tif", h))
+    sp.build_appearance(colour, surface, tmp_path / "a.tif", ConstantAIB(), scale=1.0, rows=5)
+    return tmp_path / "a.tif"
+
+
+@pytest.mark.parametrize("light,view", [((50.0, 180.0), (10.0, 20.0)), ((20.0, 75.0), (35.0, 250.0))])
+def test_profiles_render_like_the_model(tmp_path, light, view):
+    """MID + MVIS-normal profiles through our CMM and engine = direct model, 1e-5 per pixel."""
+    x = np.arange(16)
+    h = 0.4 * np.sin(x[None, :] / 3.0) * np.cos(x[:12, None] / 2.0) + 0.3 * x[None, :]
+    app = _relief_appearance(tmp_path, h)
+    prof = sp.ProfileRenderer.emit(_fit_dict(), tmp_path / "profiles")
+    a = sp.render_appearance(app, light, view, prof, xyz_out=tmp_path / "p.tif", rows=4)
+    b = sp.render_appearance(app, light, view, sp.ModelRenderer(get_model("ward"), WHITE),
+                             xyz_out=tmp_path / "m.tif", rows=4)
+    with open_tiff(tmp_path / "p.tif") as r1, open_tiff(tmp_path / "m.tif") as r2:
+        p, m = r1.read().astype(float), r2.read().astype(float)
+    assert np.all(np.abs(p - m) <= 1e-5 * np.maximum(1.0, np.abs(m)))
+    assert m[..., 1].max() > 0.1 and (m[..., 1] == 0).sum() < m[..., 1].size   # something lit
+    assert a.engine == "profiles" and b.engine == "model"
+
+
+@pytest.mark.parametrize("ti,tr", [(0.0, 45.0), (30.0, 20.0), (45.0, 45.0)])
+def test_flat_relief_renders_as_the_2d_mid_mvis_workflow(tmp_path, ti, tr):
+    """Flat height map: the normal-map MVIS equals the flat MVIS with env tI, tR per pixel."""
+    from appear_cli.iccmax.cmm import Chain, Link
+    from appear_cli.iccmax.emit import write_profile
+    from appear_cli.iccmax import pcs
+    from appear_cli.io.appearance import open_appearance
+
+    app = _relief_appearance(tmp_path, np.zeros((7, 9)))
+    prof = sp.ProfileRenderer.emit(_fit_dict(), tmp_path / "profiles")
+    sp.render_appearance(app, (ti, 180.0), (tr, 0.0), prof, xyz_out=tmp_path / "p.tif")
+    with open_tiff(tmp_path / "p.tif") as r:
+        got = r.read().astype(float)
+    write_profile("brdf-mid", _fit_dict(), tmp_path / "mid2d.xml", {})
+    write_profile("brdf-mvis", _fit_dict(), tmp_path / "mvis2d.xml", {})
+    chain = Chain([Link(str(tmp_path / "mid2d.xml")),
+                   Link(str(tmp_path / "mvis2d.xml"), env={"tI": ti, "tR": tr})], first_input=True)
+    with open_appearance(app) as r:
+        params, normals = r.read()
+    np.testing.assert_array_equal(normals[..., :2], 0.0)
+    y = chain.apply_internal(params.reshape(-1, 5).astype(float))
+    space, device = chain.output_space_for_encoding()
+    ref = pcs.from_internal(space, "icEncodeFloat", y, device=device).reshape(got.shape)
+    assert np.all(np.abs(got - ref) <= 1e-5 * np.maximum(1.0, np.abs(ref)))
+    # and both equal the in-plane closed form
+    expect = np.cos(np.radians(ti)) * np.stack([ward_closed_form(p, ti, tr) for p in params.reshape(-1, 5)])
+    assert np.all(np.abs(got.reshape(-1, 3) - expect) <= 1e-5 * np.maximum(1.0, expect))
