@@ -63,6 +63,12 @@ def f32_rows(matrix, indent: str = "", where: str = "matrix") -> str:
     return "\n".join(indent + f32_list(row, f"{where}[{i}]") for i, row in enumerate(arr))
 
 
+def g3(values) -> str:
+    """Numbers for people (comments, descriptions): ``%.3g`` each, comma separated."""
+    arr = np.atleast_1d(np.asarray(values, dtype=float)).ravel()
+    return ", ".join(f"{v:.3g}" for v in arr)
+
+
 def xml_text(value) -> str:
     """Escape text for an XML element or attribute (``& < > "``)."""
     s = str(value)
@@ -97,6 +103,7 @@ def _environment(template_dir: str):
     env.filters["f32"] = f32
     env.filters["f32_list"] = f32_list
     env.filters["f32_rows"] = f32_rows
+    env.filters["g3"] = g3
     env.filters["xml"] = xml_text
     env.filters["cdata"] = cdata
     env.globals["sig_count"] = sig_count

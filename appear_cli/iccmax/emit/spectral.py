@@ -135,7 +135,7 @@ def clut_context(predict, n_bands: int, white, points: int, grid=None, weights=N
     table = clutmod.sample(fn, points, 3, n_bands)
     ctx = {"kind": "clut", "grid": [int(points)] * 3, "table": table,
            "prescale": np.diag(1.0 / white), "max_error": float("nan"), "max_rmse": float("nan"),
-           "n_check": 0}
+           "median_error": float("nan"), "p95_error": float("nan"), "n_check": 0}
     if grid is not None and weights is not None:
         R = check_colours(grid)
         xyz = R @ weights  # Y = 100
@@ -143,7 +143,9 @@ def clut_context(predict, n_bands: int, white, points: int, grid=None, weights=N
         direct = np.asarray(predict(xyz), dtype=float)
         via = clutmod.interpolate(table, points, unit)
         err = np.abs(via - direct)
+        per = err.max(axis=1)
         ctx.update(max_error=float(err.max()), max_rmse=float(np.sqrt((err ** 2).mean(axis=1)).max()),
+                   median_error=float(np.median(per)), p95_error=float(np.percentile(per, 95)),
                    n_check=int(len(R)))
     return ctx
 
@@ -220,5 +222,6 @@ def _report(b2a: dict, method: str) -> dict:
     rep = {"method": method, "encoding": b2a["kind"]}
     if b2a["kind"] == "clut":
         rep.update(clut_points=b2a["grid"][0], clut_max_error=b2a["max_error"],
+                   clut_median_error=b2a["median_error"], clut_p95_error=b2a["p95_error"],
                    clut_max_rmse=b2a["max_rmse"], clut_check_points=b2a["n_check"])
     return rep
