@@ -17,6 +17,22 @@ MODEL_VERSION = 1
 CHUNK = 4096
 
 
+def single_thread_blas():
+    """A context that runs BLAS/LAPACK on one thread.
+
+    Batched decompositions of many tiny matrices (3 x 3 solves, 36 x 36 eigen-decompositions)
+    are slowed down 5-15 times by OpenBLAS thread start-up on a loaded 2-core machine; the
+    large matrix products stay outside this context.
+    """
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # pragma: no cover - threadpoolctl is a dependency
+        import contextlib
+
+        return contextlib.nullcontext()
+    return threadpool_limits(limits=1, user_api="blas")
+
+
 class Estimator:
     """Base of all methods: colorimetric context, model file, blocked prediction.
 

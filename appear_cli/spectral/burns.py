@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from appear_cli.errors import AppearError
-from appear_cli.spectral.base import Estimator
+from appear_cli.spectral.base import Estimator, single_thread_blas
 
 VARIANTS = ("lhtss", "llss")
 
@@ -68,10 +68,11 @@ def smoothest_reflectance(xyz, A, variant: str = "lhtss", ftol: float = 1e-11, m
         Jb[:, idx, idx] += d2 * Al
         Jb[:, :n, n:] = d1[:, :, None] * A[None, :, :]
         Jb[:, n:, :n] = np.transpose(Jb[:, :n, n:], (0, 2, 1))
-        try:
-            step = np.linalg.solve(Jb, -F[:, :, None])[:, :, 0]
-        except np.linalg.LinAlgError:
-            step = np.stack([_safe_solve(Jb[i], -F[i]) for i in range(active.size)])
+        with single_thread_blas():
+            try:
+                step = np.linalg.solve(Jb, -F[:, :, None])[:, :, 0]
+            except np.linalg.LinAlgError:
+                step = np.stack([_safe_solve(Jb[i], -F[i]) for i in range(active.size)])
         z[active] = za + step[:, :n]
         lam[active] = la + step[:, n:]
     r, _, _ = _transform(z, variant)

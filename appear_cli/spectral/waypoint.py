@@ -27,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from appear_cli.errors import AppearError
-from appear_cli.spectral.base import Estimator, _array, _floats
+from appear_cli.spectral.base import Estimator, _array, _floats, single_thread_blas
 
 MIN_RANGE = 0.01
 
@@ -90,7 +90,8 @@ class Waypoint(Estimator):
         Msys[:, :, 0] = self.white
         Msys[:, :, 1] = self.T_rho[a]
         Msys[:, :, 2] = self.T_rho[b]
-        coef = np.linalg.solve(Msys, xyz[:, :, None])[:, :, 0]
+        with single_thread_blas():
+            coef = np.linalg.solve(Msys, xyz[:, :, None])[:, :, 0]
         R = coef[:, :1] + coef[:, 1:2] * self.rho[a] + coef[:, 2:3] * self.rho[b]
         self.last_report["negative"] = self.last_report.get("negative", 0) + int((R < 0).any(axis=1).sum())
         return R

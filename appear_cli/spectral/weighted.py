@@ -20,29 +20,48 @@ from __future__ import annotations
 import numpy as np
 
 from appear_cli.colorimetry import xyz_to_lab
-from appear_cli.spectral.base import Estimator, _array, _floats
+from appear_cli.spectral.base import Estimator, _array, _floats, single_thread_blas
 
 DEFAULT_E = 0.01
 
 
-def colorimetric_weights(lab_test, lab_train, e: float = DEFAULT_E) -> np.ndarray:
-    """Eq. 2.9 weights ``(B, N)``: ``1 / (dE*ab + e)`` between each test and training Lab."""
+def colorimetric_weights(lab_test, lab_train, e: float = DEFAULT_E, squared: bool = False) -> np.ndarray:
+    """Eq. 2.9 weights ``(B, N)``: ``1 / (dE*ab + e)`` between each test and training Lab.
+
+    The squared distances come from one matrix product of augmented vectors
+    ``[L, a, b, 1, |lab|^2] . [-2 L', -2 a', -2 b', |lab'|^2, 1]``; the rest is done in place.
+    ``squared=True`` returns the squared weights (what wpi and wpca use).
+    """
     lt = np.asarray(lab_test, float)
     lr = np.asarray(lab_train, float)
-    d2 = (lt * lt).sum(1)[:, None] + (lr * lr).sum(1)[None, :] - 2.0 * (lt @ lr.T)
-    return 1.0 / (np.sqrt(np.maximum(d2, 0.0)) + e)
+    ta = np.concatenate([lt, np.ones((lt.shape[0], 1)), (lt * lt).sum(1, keepdims=True)], axis=1)
+    ra = np.concatenate([-2.0 * lr, (lr * lr).sum(1, keepdims=True), np.ones((lr.shape[0], 1))], axis=1)
+    d = ta @ ra.T
+    np.maximum(d, 0.0, out=d)
+    np.sqrt(d, out=d)
+    d += e
+    np.reciprocal(d, out=d)
+    if squared:
+        np.square(d, out=d)
+    return d
 
 
-def wpi_solve(xyz, T, R, w) -> np.ndarray:
-    """Weighted pseudo-inverse estimates for test ``xyz (B, 3)`` with weights ``w (B, N)``.
+def wpi_solve(xyz, T, R, w=None, w2=None, TT=None) -> np.ndarray:
+    """Weighted pseudo-inverse estimates for test ``xyz (B, 3)`` with weights ``w (B, N)``
+    (or their squares ``w2``, which are overwritten).
 
-    ``T (N, 3)``, ``R (N, n)`` training XYZ and reflectances. Equal weights give ``pi``.
+    ``T (N, 3)``, ``R (N, n)`` training XYZ and reflectances; ``TT`` (optional) the
+    ``(N, 9)`` outer products of ``T``. Equal weights give ``pi``.
     """
-    w2 = np.asarray(w, float) ** 2
-    TT = (T[:, :, None] * T[:, None, :]).reshape(T.shape[0], 9)
+    if w2 is None:
+        w2 = np.asarray(w, float) ** 2
+    if TT is None:
+        TT = (T[:, :, None] * T[:, None, :]).reshape(T.shape[0], 9)
     G = (w2 @ TT).reshape(-1, 3, 3)
-    u = np.linalg.solve(G, xyz[:, :, None])[:, :, 0]
-    c = w2 * (u @ T.T)
+    with single_thread_blas():
+        u = np.linalg.solve(G, xyz[:, :, None])[:, :, 0]
+    c = u @ T.T
+    c *= w2
     return c @ R
 
 
@@ -59,11 +78,12 @@ def wpca_solve(xyz, A, R, w, k: int = 3, RR=None) -> np.ndarray:
         RR = (R[:, :, None] * R[:, None, :]).reshape(N, n * n)
     V0 = (w @ R) / N
     S = ((w * w) @ RR).reshape(-1, n, n) / N - V0[:, :, None] * V0[:, None, :]
-    _, vecs = np.linalg.eigh(S)
-    V = vecs[:, :, ::-1][:, :, :k]  # (B, n, k); the sign does not change the estimate
-    AV = np.einsum("nc,bnk->bck", A, V)
-    rhs = xyz - V0 @ A
-    C = np.linalg.solve(AV, rhs[:, :, None])[:, :, 0]
+    with single_thread_blas():
+        _, vecs = np.linalg.eigh(S)
+        V = vecs[:, :, ::-1][:, :, :k]  # (B, n, k); the sign does not change the estimate
+        AV = np.einsum("nc,bnk->bck", A, V)
+        rhs = xyz - V0 @ A
+        C = np.linalg.solve(AV, rhs[:, :, None])[:, :, 0]
     return V0 + np.einsum("bnk,bk->bn", V, C)
 
 
@@ -96,9 +116,19 @@ class WeightedPseudoInverse(_Weighted):
     """Babaei's weighted pseudo-inverse (eq. 2.4 with eq. 2.9 weights on T and r)."""
 
     name = "wpi"
+    block = 1024  # keeps the (B, N) weight array in cache-friendly sizes
+
+    def _prepare(self):
+        super()._prepare()
+        self.TT = (self.T[:, :, None] * self.T[:, None, :]).reshape(self.T.shape[0], 9)
 
     def _predict(self, xyz):
-        return wpi_solve(xyz, self.T, self.R, self.weights(xyz))
+        out = np.empty((xyz.shape[0], self.grid.n))
+        for i in range(0, xyz.shape[0], self.block):
+            x = xyz[i:i + self.block]
+            w2 = colorimetric_weights(xyz_to_lab(x, self.white), self.lab, self.e, squared=True)
+            out[i:i + self.block] = wpi_solve(x, self.T, self.R, w2=w2, TT=self.TT)
+        return out
 
 
 class WeightedPCA(_Weighted):
