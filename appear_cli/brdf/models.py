@@ -259,7 +259,12 @@ class BRDFModel:
         return out
 
     def _evaluate_block(self, p, L, V, N, W):
-        g = geometry(L, V, N)
+        return self.evaluate_geometry(p, geometry(L, V, N), W)
+
+    def evaluate_geometry(self, p, g: Geometry, W) -> np.ndarray:
+        """:meth:`evaluate` on a precomputed :func:`geometry` (fitting reuses it)."""
+        p = np.asarray(p, dtype=float)
+        W = np.asarray(W, dtype=float)
         params = tuple(p[..., k] for k in range(self.n_parameters))
         with np.errstate(over="ignore", under="ignore", invalid="ignore", divide="ignore"):
             rf = self._term(params, g, W)
