@@ -662,7 +662,8 @@ class AIB:
         self.illuminant = str(illuminant)
         self._interpolate = interpolate
         self._adjust = adjust
-        self._cache: dict = {}
+        self._keys = None      # memo: sorted 16-byte keys (quantised X, Y, Z, slope)
+        self._values = None    # and their parameters
         self._max_cache = int(max_cache)
         self.distinct_evaluated = 0
 
@@ -709,31 +710,39 @@ class AIB:
     def __call__(self, xyz_y1, slope_deg) -> np.ndarray:
         xyz100 = np.asarray(xyz_y1, dtype=np.float64) * 100.0
         slope = np.asarray(slope_deg, dtype=np.float64)
-        qx = np.rint(xyz100 / XYZ_QUANTUM).astype(np.int64)
-        qs = np.rint(slope / SLOPE_QUANTUM).astype(np.int64) if self._adjust is not None else \
-            np.zeros(slope.shape, np.int64)
-        keys = np.concatenate([qx, qs[:, None]], axis=1)
-        uniq, inverse = np.unique(keys, axis=0, return_inverse=True)
+        keys = np.empty((xyz100.shape[0], 4), dtype=np.int32)
+        keys[:, :3] = np.rint(np.clip(xyz100, -1e5, 1e5) / XYZ_QUANTUM)
+        keys[:, 3] = np.rint(slope / SLOPE_QUANTUM) if self._adjust is not None else 0
+        void = np.ascontiguousarray(keys).view(np.dtype((np.void, 16))).ravel()
+        uniq, inverse = np.unique(void, return_inverse=True)
         inverse = inverse.reshape(-1)
         out = np.empty((uniq.shape[0], self.model.n_parameters))
-        todo = []
-        for k, row in enumerate(map(tuple, uniq.tolist())):
-            hit = self._cache.get(row)
-            if hit is None:
-                todo.append(k)
-            else:
-                out[k] = hit
-        if todo:
-            sel = uniq[todo]
+        # memoised values: sorted keys and their parameters (searchsorted, no Python loop)
+        hit = np.zeros(uniq.shape[0], dtype=bool)
+        if self._keys is not None and len(self._keys):
+            pos = np.minimum(np.searchsorted(self._keys, uniq), len(self._keys) - 1)
+            hit = self._keys[pos] == uniq
+            out[hit] = self._values[pos[hit]]
+        todo = np.flatnonzero(~hit)
+        if len(todo):
+            sel = uniq[todo].view(np.int32).reshape(-1, 4)
             flat = sel[:, :3] * XYZ_QUANTUM
             adjusted = flat if self._adjust is None else self._adjust(flat, sel[:, 3] * SLOPE_QUANTUM)
             params = np.asarray(self._interpolate(adjusted), dtype=np.float64)
             out[todo] = params
             self.distinct_evaluated += len(todo)
-            if len(self._cache) + len(todo) <= self._max_cache:
-                for k, p in zip(todo, params):
-                    self._cache[tuple(uniq[k].tolist())] = p
+            self._remember(uniq[todo], params)
         return out[inverse]
+
+    def _remember(self, keys, values) -> None:
+        if self._keys is None:
+            self._keys, self._values = keys[:0], np.empty((0, values.shape[1]))
+        if len(self._keys) + len(keys) > self._max_cache:
+            return
+        k = np.concatenate([self._keys, keys])
+        v = np.concatenate([self._values, values])
+        order = np.argsort(k, kind="stable")
+        self._keys, self._values = k[order], v[order]
 
 
 class ProfileRenderer:
