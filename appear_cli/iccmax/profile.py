@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from appear_cli.errors import AppearError
+from appear_cli.errors import AppearError, located
 from appear_cli.io.colordata import space_channels
 
 #: Tags whose type must be a multiProcessElementType to be used as a transform.
@@ -212,9 +212,11 @@ class Profile:
         if tag.type != "multiProcessElementType":
             raise AppearError(f"tag {signature} is a {tag.type}, not a multiProcessElementType; "
                               "it cannot be run as an iccMAX transform", where=self.where)
-        from appear_cli.iccmax.mpe import parse_mpe
+        chain = _empty_chain(tag.node, f"{self.where} (tag {signature})")
+        if chain is None:
+            from appear_cli.iccmax.mpe import parse_mpe
 
-        chain = parse_mpe(tag.node, self.path.parent)
+            chain = parse_mpe(tag.node, self.path.parent)
         self._transforms[signature] = chain
         return chain
 
@@ -262,14 +264,15 @@ class Profile:
     def numbers(self, signature: str) -> np.ndarray | None:
         """Values of a numeric array tag (uInt16NumberType, float16NumberType, ...), else None."""
         tag = self.tags.get(signature)
-        if tag is None or not tag.type.endswith("NumberType"):
+        if tag is None or not tag.type.endswith(("NumberType", "ArrayType")) or \
+                tag.type in ("tagArrayType", "XYZArrayType"):
             return None
         return _floats(tag.node.findtext("Data"), f"{self.where} (tag {signature})")
 
     def xyz(self, signature: str) -> tuple | None:
         """First XYZ of an XYZType tag (``wtpt``), else None."""
         tag = self.tags.get(signature)
-        if tag is None or tag.type != "XYZType":
+        if tag is None or tag.type not in ("XYZType", "XYZArrayType"):
             return None
         return _xyz(tag.node.find("XYZNumber"), self.where)
 
@@ -336,6 +339,58 @@ class Profile:
 
             out[name] = NamedColour(name, values("pcs "), values("spec"))
         return out
+
+
+class IdentityTransform:
+    """A multiProcessElementType with no elements: the identity on ``n`` channels.
+
+    The reference accepts such tags (the PCC test profiles use them for D2B3 / B2D3 of a
+    reflectance data space that equals the spectral PCS).
+    """
+
+    def __init__(self, n: int):
+        self.n_in = self.n_out = n
+
+    def apply(self, x, env=None):
+        x = np.asarray(x, dtype=np.float32)
+        if x.shape[-1] != self.n_in:
+            raise AppearError(f"identity transform takes {self.n_in} channels, got {x.shape[-1]}")
+        return x.copy()
+
+
+def _empty_chain(node, where: str):
+    mpe = node.find("MultiProcessElements")
+    if mpe is None or any(isinstance(c.tag, str) for c in mpe):
+        return None
+    try:
+        n_in, n_out = int(mpe.get("InputChannels")), int(mpe.get("OutputChannels"))
+    except (TypeError, ValueError):
+        raise AppearError("MultiProcessElements needs InputChannels and OutputChannels",
+                          where=where) from None
+    if n_in != n_out or not 0 < n_in <= 65535:
+        raise AppearError(f"a tag without elements must map {n_in} channels to as many, "
+                          f"not {n_out}", where=where)
+    return IdentityTransform(n_in)
+
+
+_TAG_NAMES = {
+    "copyrightTag": "cprt", "profileDescriptionTag": "desc", "mediaWhitePointTag": "wtpt",
+    "customToStandardPccTag": "c2sp", "standardToCustomPccTag": "s2cp",
+    "spectralViewingConditionsTag": "svcn", "spectralWhitePointTag": "swpt",
+    "materialTypeArrayTag": "mcta", "materialDefaultValuesTag": "mdv ",
+    "namedColorV5Tag": "ncl2", "AToM0Tag": "A2M0", "MToA0Tag": "M2A0",
+    "luminanceTag": "lumi", "spectralDataInfoTag": "sdin",
+}
+
+
+def tag_signature(name: str) -> str | None:
+    """Signature of a tag written by name (``AToB1Tag`` -> 'A2B1'), else None."""
+    if name in _TAG_NAMES:
+        return _TAG_NAMES[name]
+    m = re.fullmatch(r"(A|B|D|M)To(A|B|D|S)([0-3])Tag", name)
+    if m:
+        return f"{m.group(1)}2{m.group(2)}{m.group(3)}"
+    return None
 
 
 def _parse_header(node, where: str) -> Header:
@@ -405,7 +460,17 @@ def load_profile(path) -> Profile:
     for node in (tags_node if tags_node is not None else []):
         if not isinstance(node.tag, str):
             continue
-        for sig_node in node.findall("TagSignature"):
+        sig_nodes = node.findall("TagSignature")
+        if not sig_nodes:
+            # the other spelling: <AToB1Tag><multiProcessElementType>...</...></AToB1Tag>
+            sig = tag_signature(node.tag)
+            inner = [c for c in node if isinstance(c.tag, str)]
+            if sig is None or len(inner) != 1:
+                raise AppearError(f"unknown tag <{node.tag}>",
+                                  where=located(where, getattr(node, "sourceline", None)))
+            tags[sig] = Tag(inner[0].tag, sig, inner[0])
+            continue
+        for sig_node in sig_nodes:
             sig = _signature(sig_node.text)
             if sig:
                 tags[sig] = Tag(node.tag, sig, node)
