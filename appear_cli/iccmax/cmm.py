@@ -213,7 +213,7 @@ class Xform:
                 x = self._adjust_pcs(x)
             space = self.src_space()
             if space == "XYZ ":
-                x = f32(f32(x) * 65535.0 / 32768.0)
+                x = pcs.xyz_from_internal(x)
             elif space == "Lab ":
                 x = pcs.lab_from_internal(x)
         y = self.chain.apply(np.asarray(x, dtype=np.float32), env=self.env)
@@ -221,7 +221,7 @@ class Xform:
         if self.is_input:
             space = self.dst_space()
             if space == "XYZ ":
-                y = f32(f32(y) * 32768.0 / 65535.0)
+                y = pcs.xyz_to_internal(y)
             elif space == "Lab ":
                 y = pcs.lab_to_internal(y)
             if not skip_abs and self.dst_pcs_conversion and self.adjust:

@@ -75,15 +75,27 @@ ENCODING_CODES = {"icEncodeValue": 0, "icEncodePercent": 1, "icEncodeUnitFloat":
 
 
 def lab_to_internal(lab):
-    lab = np.asarray(lab, dtype=np.float64)
-    return np.stack([lab[..., 0] / 100.0, (lab[..., 1] + 128.0) / 255.0,
-                     (lab[..., 2] + 128.0) / 255.0], axis=-1)
+    """icLabToPcs: L/100, (a+128)/255, (b+128)/255 (float32 results, as the reference)."""
+    lab = f32(lab)
+    return f32(np.stack([lab[..., 0] / 100.0, (lab[..., 1] + 128.0) / 255.0,
+                         (lab[..., 2] + 128.0) / 255.0], axis=-1))
 
 
 def lab_from_internal(v):
-    v = np.asarray(v, dtype=np.float64)
-    return np.stack([v[..., 0] * 100.0, v[..., 1] * 255.0 - 128.0, v[..., 2] * 255.0 - 128.0],
-                    axis=-1)
+    """icLabFromPcs (float32 results)."""
+    v = f32(v)
+    return f32(np.stack([v[..., 0] * 100.0, v[..., 1] * 255.0 - 128.0,
+                         v[..., 2] * 255.0 - 128.0], axis=-1))
+
+
+def xyz_to_internal(x):
+    """icXyzToPcs: x 32768/65535 in double, rounded to float32."""
+    return f32(f32(x) * 32768.0 / 65535.0)
+
+
+def xyz_from_internal(x):
+    """icXyzFromPcs: x 65535/32768 in double, rounded to float32."""
+    return f32(f32(x) * 65535.0 / 32768.0)
 
 
 def to_internal(space: str, encoding: str, values, clip: bool = True,
@@ -110,9 +122,9 @@ def to_internal(space: str, encoding: str, values, clip: bool = True,
         raise AppearError(f"encoding {encoding} is not available for Lab data")
     if space == "XYZ " and not device:
         if encoding in ("icEncodeValue", "icEncodeFloat"):
-            return x * XYZ_TO_INTERNAL
+            return xyz_to_internal(x)
         if encoding == "icEncodePercent":
-            return x / 100.0 * XYZ_TO_INTERNAL
+            return xyz_to_internal(f32(x / 100.0))
         if encoding in ("icEncode16Bit", "icEncode16BitV2"):
             return x / 32768.0
         raise AppearError(f"encoding {encoding} is not available for XYZ data")
@@ -154,7 +166,7 @@ def from_internal(space: str, encoding: str, values, clip: bool = False,
             return _round_offset(np.clip(x, 0, 1) * 65535.0)
         raise AppearError(f"encoding {encoding} is not available for Lab data")
     if space == "XYZ " and not device:
-        xyz = f32(f32(x) * np.float32(XYZ_FROM_INTERNAL))
+        xyz = xyz_from_internal(x)
         if encoding in ("icEncodeValue", "icEncodeFloat", "icEncodeUnitFloat"):
             return xyz
         if encoding == "icEncodePercent":
@@ -237,7 +249,7 @@ class Matrix(Step):
 
     def apply(self, x):
         y = x @ self.m.T
-        return y + self.offset if self.offset is not None else y
+        return f32(y + self.offset if self.offset is not None else y)
 
     def concat(self, nxt):
         if isinstance(nxt, Matrix):
@@ -272,7 +284,7 @@ class LabToXYZ(Step):
     white: tuple
 
     def apply(self, x):
-        return lab_to_xyz(lab_from_internal(x), self.white)
+        return f32(lab_to_xyz(lab_from_internal(x), self.white))
 
     def concat(self, nxt):
         if isinstance(nxt, XYZToLab) and tuple(nxt.white) == tuple(self.white):
