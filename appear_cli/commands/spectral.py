@@ -69,10 +69,11 @@ def estimate_spectral_cmd(model, input_path, output, xyz_scale, quiet):
 @click.option("--json", "json_path", default=None, type=click.Path(dir_okay=False), help="write the results as JSON")
 @click.option("--plots", default=None, type=click.Path(file_okay=False), help="folder for PNG plots")
 @click.option("--markdown", is_flag=True, help="print the table as Markdown")
+@click.option("--compact", is_flag=True, help="one mean / max dE00 cell per illuminant, no timings")
 @click.option("--no-timing", is_flag=True, help="write 0 for fit/predict seconds (byte-identical JSON)")
 @click.option("--quiet", "-q", is_flag=True, help="no progress on stderr")
 def evaluate_spectral_cmd(train, test, kfold, methods, illuminants, source, observer, grid_text, seed, json_path,
-                          plots, markdown, no_timing, quiet):
+                          plots, markdown, compact, no_timing, quiet):
     """Article II Test 1 (k-fold within --train) or Test 2 (--train -> --test): table, JSON, plots."""
     from appear_cli.spectral.evaluation import format_table, parse_methods
     from appear_cli.spectral.jobs import evaluate_spectral, parse_illuminants
@@ -80,7 +81,7 @@ def evaluate_spectral_cmd(train, test, kfold, methods, illuminants, source, obse
     ev = evaluate_spectral(train, test, kfold, parse_methods(methods), parse_illuminants(illuminants), seed,
                            json_path, plots, _grid(grid_text), source, observer, quiet=quiet,
                            timing=not no_timing)
-    click.echo(format_table(ev.summary, markdown=markdown))
+    click.echo(format_table(ev.summary, markdown=markdown, compact=compact))
 
 
 @click.command("metrics")

@@ -151,9 +151,14 @@ def _s(v) -> dict:
     return {k: _f(x) for k, x in M.summarise(v).items()}
 
 
-def format_table(summary: dict, markdown: bool = False, illuminants=None) -> str:
-    """The per-method table: RMSE mean/max, dE00 mean/p95/max per illuminant, GFC, SCI, CI, timings."""
+def format_table(summary: dict, markdown: bool = False, illuminants=None, compact: bool = False) -> str:
+    """The per-method table: RMSE mean/max, dE00 mean/p95/max per illuminant, GFC, SCI, CI, timings.
+
+    ``compact``: one ``mean / max`` dE00 cell per illuminant, no timings (for documents).
+    """
     ills = list(illuminants or summary["illuminants"])
+    if compact:
+        return _compact_table(summary, ills, markdown)
     head = ["method", "RMSE mean", "RMSE max"]
     for ill in ills:
         head += [f"dE00 {ill} mean", "p95", "max"]
@@ -177,6 +182,21 @@ def format_table(summary: dict, markdown: bool = False, illuminants=None) -> str
              f"test {summary['test']} ({summary['n_test']}), source {summary['source_illuminant']}/"
              f"{summary['observer']} deg, seed {summary['seed']}")
     return "\n".join([title, fmt(head)] + [fmt(r) for r in rows])
+
+
+def _compact_table(summary: dict, ills, markdown: bool) -> str:
+    head = ["method", "RMSE mean / max"] + [f"dE00 {ill} mean / max" for ill in ills] + ["GFC", "SCI", "CI"]
+    rows = []
+    for m, e in summary["methods"].items():
+        rows.append([m, f"{e['rmse']['mean']:.4f} / {e['rmse']['max']:.4f}"]
+                    + [f"{e['de00'][ill]['mean']:.2f} / {e['de00'][ill]['max']:.2f}" for ill in ills]
+                    + [f"{e['gfc']['mean']:.4f}", f"{e['sci']['mean']:.2f}", f"{e['ci']['mean']:.2f}"])
+    if markdown:
+        return "\n".join(["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+                         + ["| " + " | ".join(r) + " |" for r in rows])
+    widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(head)]
+    return "\n".join("  ".join(c.rjust(w) if i else c.ljust(w) for i, (c, w) in enumerate(zip(r, widths)))
+                     for r in [head] + rows)
 
 
 def write_plots(ev: Evaluation, folder, grid=None) -> list[str]:
