@@ -42,6 +42,8 @@ class Estimator:
 
     name = ""
     kind = "function"
+    #: Samples per block in :meth:`predict`.
+    chunk = CHUNK
     #: Names of the options the method accepts (``fit_estimator(..., **options)``).
     option_names: tuple = ()
 
@@ -83,8 +85,9 @@ class Estimator:
             raise AppearError(f"XYZ must have 3 values per sample, got shape {x.shape}")
         flat = x.reshape(-1, 3)
         out = np.empty((flat.shape[0], self.grid.n))
-        for i in range(0, flat.shape[0], CHUNK):
-            out[i:i + CHUNK] = self._predict(flat[i:i + CHUNK])
+        step = self.chunk
+        for i in range(0, flat.shape[0], step):
+            out[i:i + step] = self._predict(flat[i:i + step])
         return out.reshape(x.shape[:-1] + (self.grid.n,))
 
     def _predict(self, xyz):  # pragma: no cover - abstract

@@ -47,18 +47,17 @@ def polynomial_terms(xyz, order: int) -> np.ndarray:
     if order not in TERMS:
         raise AppearError(f"polynomial order {order} is not 2 or 3")
     t = np.asarray(xyz, dtype=float)
-    X, Y, Z = t[..., 0], t[..., 1], t[..., 2]
-    var = {"X": X, "Y": Y, "Z": Z}
-    cols = []
-    for term in TERMS[order]:
-        if term == "1":
-            cols.append(np.ones_like(X))
-        else:
-            v = var[term[0]]
-            for ch in term[1:]:
-                v = v * var[ch]
-            cols.append(v)
-    return np.stack(cols, axis=-1)
+    terms = TERMS[order]
+    P = np.empty(t.shape[:-1] + (len(terms),))
+    P[..., 0] = 1.0
+    P[..., 1:4] = t
+    index = {name: i for i, name in enumerate(terms)}
+    col = {"X": 1, "Y": 2, "Z": 3}
+    for i, name in enumerate(terms[4:], start=4):
+        # each term is a lower-degree term times one letter (Table 2.1 order lists them after it)
+        low = "".join(sorted(name[:-1], key="XYZ".index))
+        np.multiply(P[..., index[low]], P[..., col[name[-1]]], out=P[..., i])
+    return P
 
 
 def _term_degree(term: str) -> int:
@@ -72,6 +71,7 @@ class AffineEstimator(Estimator):
     """``R = xyz @ B^T + b``: the form of pi, wiener and pca, exported as ``affine``."""
 
     kind = "affine"
+    chunk = 65536
 
     def __init__(self, *a, **k):
         super().__init__(*a, **k)
@@ -139,6 +139,7 @@ class Polynomial(Estimator):
 
     kind = "polynomial"
     order = 2
+    chunk = 65536
 
     def _fit(self, R, T):
         P = polynomial_terms(T / 100.0, self.order)
