@@ -7,8 +7,9 @@ via ``appear_cli.colorimetry``, the BRDF area's ``model.evaluate``, scipy's mult
 interpolation for CLUTs, and numpy's ``interp`` for the slope adjustment.
 
 Tolerance: 1e-6 relative to max(1, |value|) (the engine computes in float32, as the reference
-CMM does); the polynomial B2A3 is compared relative to the size of its terms' sum, the float32
-error bound of the matrix product.
+CMM does), on the same float32 inputs; the polynomial B2A3 is compared relative to the size of
+its terms' sum, the float32 error bound of the matrix product. Lafortune's ``ratio^n`` near the
+lobe's peak loses about ``n x 6e-8`` in float32 (docs/profiles.md), so it is held to 1e-5.
 """
 
 from __future__ import annotations
@@ -24,6 +25,11 @@ if not hasattr(mpe, "parse_mpe"):
     pytest.skip("the engine (appear_cli.iccmax.mpe.parse_mpe) is not available yet", allow_module_level=True)
 
 TOL = 1e-6
+#: float32 limit of ratio^n near the Lafortune lobe's peak (n up to 60 here)
+TOL_MODEL = {"lafortune": 1e-5}
+#: the normal variant builds L and V from zenith/azimuth with float32 sin/cos and normalises N:
+#: about 1e-7 of direction error, which a narrow lobe amplifies by tan^2(delta)/m^2 (3e-6 seen)
+TOL_NORMAL = 5e-6
 
 
 def _transform(tmp_path, xml: str, sig: str, name: str = "p.xml"):
@@ -135,17 +141,18 @@ def test_mvis_flat_over_env_grid(tmp_path, model, form):
     xml = make_profile("brdf-mvis", golden.brdf_fit_file(model, white), {"form": form})
     chain = _transform(tmp_path, xml, "M2B0")
     brdf = get_model(model)
-    P = _params(model, 60, seed=11)
+    P = _params(model, 60, seed=11).astype(np.float32).astype(float)
+    tol = TOL_MODEL.get(model, TOL)
     n = 0
     for ti in (0.0, 15.0, 30.0, 45.0, 60.0, 75.0):
         for tr in np.arange(-60.0, 85.0, 10.0):
             got = chain.apply(P.astype(np.float32), env={"tI": ti, "tR": tr})
             ref = reference_mvis(brdf, P, white, form, theta_i=ti, theta_r=tr)
-            _close(got, ref)
+            _close(got, ref, tol)
             n += len(P)
     assert n >= 5000
     # unset variables take Listing B.3's defaults, tI = 0 and tR = 45
-    _close(chain.apply(P.astype(np.float32)), reference_mvis(brdf, P, white, form, theta_i=0.0, theta_r=45.0))
+    _close(chain.apply(P.astype(np.float32)), reference_mvis(brdf, P, white, form, theta_i=0.0, theta_r=45.0), tol)
 
 
 @pytest.mark.parametrize("model", sorted(RANGES))
@@ -159,6 +166,7 @@ def test_mvis_normal_over_env_grid(tmp_path, model):
     brdf = get_model(model)
     rng = np.random.default_rng(5)
     P = _params(model, 40, seed=12)
+    tol = TOL_MODEL.get(model, TOL_NORMAL)
     N = rng.normal(size=(40, 3))
     N[:, 2] = np.abs(N[:, 2]) + 0.3
     N /= np.linalg.norm(N, axis=1, keepdims=True)
@@ -174,12 +182,13 @@ def test_mvis_normal_over_env_grid(tmp_path, model):
                     got = chain.apply(x, env={"lZ": lz, "lA": la, "vZ": vz, "vA": va})
                     ref = reference_mvis(brdf, x[:, :-3].astype(float), golden.D50, "fit",
                                          L=np.broadcast_to(L, Nf.shape), V=np.broadcast_to(V, Nf.shape), N=Nf)
-                    _close(got, ref)
+                    _close(got, ref, tol)
                     n += len(x)
     assert n >= 3000
     # defaults: the flat in-plane geometry tI = 0, tR = 45 for an upright normal
     up = np.concatenate([P, np.tile([0.0, 0.0, 1.0], (len(P), 1))], axis=1).astype(np.float32)
-    _close(chain.apply(up), reference_mvis(brdf, P, golden.D50, "fit", theta_i=0.0, theta_r=45.0))
+    _close(chain.apply(up), reference_mvis(brdf, up[:, :-3].astype(float), golden.D50, "fit",
+                                           theta_i=0.0, theta_r=45.0), tol)
 
 
 def test_mid_raw_and_unit(tmp_path):

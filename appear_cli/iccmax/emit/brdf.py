@@ -148,7 +148,7 @@ def _mvis(model: dict, options: dict, normal: bool) -> dict:
         "header": header_context("mvis", "", "XYZ ", white, options["date"], mcs=sig_count("mc", n)),
         "description": desc, "n_in": n, "channels": channels, "form": form,
         "white": white, "light": light, "p": _param_index(brdf), "normal_channel": brdf.n_parameters,
-        "defaults": defaults,
+        "defaults": defaults, "rad": np.pi / 180.0, "half_rad": np.pi / 360.0,
         "geometry_template": "brdf/geometry-normal.calc.j2" if normal else "brdf/geometry-flat.calc.j2",
         "model_template": _check_template(brdf),
         "tail": tail_context(white, options["copyright"]),
