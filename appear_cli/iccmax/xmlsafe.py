@@ -37,7 +37,7 @@ def parse_xml_bytes(data: bytes, where: str) -> etree._Element:
     if len(data) > MAX_XML_BYTES:
         raise AppearError(f"XML larger than {MAX_XML_BYTES} bytes", where=where)
     try:
-        root = etree.fromstring(data, parser=_parser())
+        root = etree.fromstring(data, parser=_parser(), base_url=where)
     except etree.XMLSyntaxError as exc:
         line = getattr(exc, "lineno", None)
         raise AppearError(f"not well-formed XML: {exc.msg}", where=located(where, line)) from None

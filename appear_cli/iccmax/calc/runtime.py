@@ -332,8 +332,12 @@ class Program:
             is_and = s == "and"
 
             def f(st, d):
-                block = st.S[d - c:d] >= F32(0.5)
-                r = block.all(axis=0) if is_and else block.any(axis=0)
+                # the reference breaks on s < 0.5 (and) / s >= 0.5 (or): NaN counts as true
+                # for 'and' and as false for 'or'
+                if is_and:
+                    r = ~(st.S[d - c:d] < F32(0.5)).any(axis=0)
+                else:
+                    r = (st.S[d - c:d] >= F32(0.5)).any(axis=0)
                 st.S[d - c] = r.astype(F32)
                 return d - c + 1
             return f

@@ -21,6 +21,7 @@ from appear_cli.iccmax.mpe.clut import CLutElement, ExtCLutElement, parse_clut
 from appear_cli.iccmax.mpe.curves import CurveSetElement, parse_curve_set
 from appear_cli.iccmax.mpe.matrix import MatrixElement, parse_matrix
 from appear_cli.iccmax.mpe.tint import TintArrayElement, parse_tint
+from appear_cli.iccmax.mpe.tonemap import ToneMapElement, parse_tonemap
 from appear_cli.iccmax.xmlsafe import where_of
 
 #: Element name in the XML -> parser(node, base_dir, limits).
@@ -33,6 +34,7 @@ ELEMENTS = {
     "TintArrayElement": parse_tint,
     "JabToXYZElement": parse_cam,
     "XYZToJabElement": parse_cam,
+    "ToneMapElement": parse_tonemap,
 }
 
 
@@ -65,6 +67,6 @@ def parse_mpe(tag_node, base_dir, limits: Limits | None = None) -> ElementChain:
 
 __all__ = [
     "CLutElement", "CalculatorElement", "CurveSetElement", "ELEMENTS", "Element", "ElementChain",
-    "ExtCLutElement", "JabToXYZElement", "Limits", "MatrixElement", "TintArrayElement",
+    "ExtCLutElement", "JabToXYZElement", "Limits", "MatrixElement", "TintArrayElement", "ToneMapElement",
     "XYZToJabElement", "env_table", "parse_element", "parse_mpe",
 ]

@@ -17,113 +17,166 @@ from appear_cli.iccmax.xmlsafe import where_of
 
 F32 = np.float32
 _MFOR = np.array([[0.38970, 0.68898, -0.07868], [-0.22981, 1.18340, 0.04641], [0, 0, 1.0]],
-                 dtype=F32).astype(np.float64)
+                 dtype=F32)
 _MINV = np.array([[1.910197, -1.1121240, 0.201908], [0.370950, 0.6290540, 0.000008],
-                  [0, 0, 1.0]], dtype=F32).astype(np.float64)
-_ALFA = float(F32(0.2307))
-_EXP = float(F32(0.3169))
+                  [0, 0, 1.0]], dtype=F32)
+
+
+def _f32(x):
+    return np.asarray(x, dtype=np.float64).astype(F32)
+
+
+def _d(x):
+    return np.asarray(x).astype(np.float64)
+
+
+def _mat(m, v):
+    """Multiply_vect_by_mx in float32, left to right."""
+    m = m.astype(F32)
+    return np.stack([(m[i, 0] * v[0] + m[i, 1] * v[1]) + m[i, 2] * v[2] for i in range(3)]).astype(F32)
 
 
 class CamConverter:
-    """Viewing-condition coefficients (``CalcCoefficients``) and the two directions."""
+    """Viewing-condition coefficients (``CalcCoefficients``) and the two directions.
+
+    Variables the reference stores as ``icFloatNumber`` are rounded to float32 where it
+    rounds them; expressions it evaluates in double are evaluated in double.
+    """
 
     def __init__(self, white, La, Yb, c, Nc, F):
-        self.white = np.array(white, dtype=F32).astype(np.float64)
-        self.La, self.Yb, self.c, self.Nc, self.F = (float(F32(v)) for v in (La, Yb, c, Nc, F))
-        epow = 2.7182818 ** (-(self.La + 42.0) / 92.0)
-        self.D = self.F * (1.0 - epow / 3.6)
-        k = 1.0 / (5.0 * self.La + 1.0)
-        k = k ** 4
-        La5 = 5.0 * self.La
-        self.Fl = 0.2 * k * La5 + 0.1 * (1 - k) * (1 - k) * La5 ** 0.333333
-        self.n = self.Yb / self.white[1]
-        self.factor = (1.64 - 0.29 ** self.n) ** 0.73
-        self.Nbb = 0.725 / self.n ** 0.2
-        self.z = 1.48 + np.sqrt(self.n)
-        self.rgbw = _MFOR @ self.white
-        self.gain = self.D * self.white[1] / self.rgbw + 1.0 - self.D
-        self.x0 = self.Fl * 4.0 / 255.0
-        self.cc = ((1 + _ALFA) * self._h(self.x0) / self._h(self.Fl) - _ALFA) * self._f(self.Fl) / self.x0
-        rgbP = self._hyper(self.Fl * (self.gain * self.rgbw) / 100.0) + 0.1
-        self.Aw = (2.0 * rgbP[0] + rgbP[1] + rgbP[2] / 20.0 - 0.305) * self.Nbb
+        self.white = _f32(white)
+        self.La, self.Yb, self.c, self.Nc, self.F = (F32(v) for v in (La, Yb, c, Nc, F))
+        self.alfa, self.exp = F32(0.2307), F32(0.3169)
+        epow = 2.7182818 ** (-(float(self.La) + 42.0) / 92.0)
+        self.D = F32(float(self.F) * (1.0 - epow / 3.6))
+        k = F32(1.0) / (F32(5.0) * self.La + F32(1.0))
+        k = F32(float(k) ** 4.0)
+        La5 = F32(5.0) * self.La
+        self.Fl = F32(0.2 * float(k) * float(La5)
+                      + 0.1 * float(F32(1) - k) * float(F32(1) - k) * float(La5) ** 0.333333)
+        self.n = F32(self.Yb / self.white[1])
+        self.factor = F32((1.64 - 0.29 ** float(self.n)) ** 0.73)
+        self.Nbb = F32(0.725 / float(self.n) ** 0.2)
+        self.z = F32(1.48 + float(np.sqrt(self.n)))
+        self.rgbw = _mat(_MFOR, self.white)
+        self.x0 = F32(float(self.Fl) * 4.00 / 255.0)
+        self.cc = F32(((F32(1) + self.alfa) * self._h(self.x0) / self._h(self.Fl) - self.alfa)
+                      * self._f(self.Fl) / self.x0)
+        rgbC = self._ref(self.rgbw)
+        rgbP = (self._hyper(self.Fl * rgbC / F32(100)) + F32(0.1)).astype(F32)
+        self.Aw = F32((2.0 * float(rgbP[0]) + float(rgbP[1]) + float(rgbP[2]) / 20.0 - 0.305)
+                      * float(self.Nbb))
 
-    @staticmethod
-    def _f(x):
-        p = np.power(x, 0.42)
-        return 400.0 * p / (27.13 + p)
+    def _gain(self):
+        return (_d(self.D * self.white[1] / self.rgbw) + 1.0 - _d(self.D))
 
-    @staticmethod
-    def _h(x):
-        p = np.power(x, _EXP)
-        return 400.0 * p / (27.13 + p)
+    def _ref(self, rgb):
+        g = self._gain()
+        g = g.reshape((3,) + (1,) * (np.ndim(rgb) - 1))
+        return _f32(g * _d(rgb))
+
+    def _ref_inv(self, rgbC):
+        g = self._gain().reshape((3,) + (1,) * (np.ndim(rgbC) - 1))
+        return _f32(_d(rgbC) / g)
+
+    def _f(self, x):
+        p = np.power(_d(x), 0.42)
+        return _f32(400.0 * p / (27.13 + p))
+
+    def _h(self, x):
+        p = np.power(_d(x), float(self.exp))
+        return _f32(400.0 * p / (27.13 + p))
+
+    def _hinv(self, y):
+        y = _d(y)
+        return _f32(np.power(27.13 * y / (400.0 - y), 1.0 / float(self.exp)))
 
     def _hyper(self, x):
-        x = np.asarray(x, dtype=np.float64)
-        ax = np.abs(x)
-        big = ((1 + _ALFA) * self._h(np.maximum(ax, self.x0)) / self._h(self.Fl) - _ALFA) * self._f(self.Fl)
-        return np.where(ax <= self.x0, self.cc * x, np.sign(x) * big)
+        x = np.asarray(x, dtype=F32)
+        with np.errstate(all="ignore"):
+            ax = np.abs(x)
+            big = ((F32(1) + self.alfa) * self._h(ax) / self._h(self.Fl) - self.alfa) * self._f(self.Fl)
+            lin = self.cc * x
+            return np.where(ax <= self.x0, lin, np.where(x < 0, -big, big)).astype(F32)
 
     def _hyper_inv(self, y):
-        ay = np.abs(y)
-        hy = (ay / self._f(self.Fl) + _ALFA) / (1 + _ALFA) * self._h(self.Fl)
+        y = np.asarray(y, dtype=F32)
         with np.errstate(all="ignore"):
-            inv = np.power(27.13 * hy / (400.0 - hy), 1.0 / _EXP)
-        return np.where(ay <= self.cc * self.x0, y / self.cc, np.where(y < 0, -inv, inv))
+            ay = np.abs(y)
+            hy = ((ay / self._f(self.Fl) + self.alfa) / (F32(1) + self.alfa) * self._h(self.Fl)).astype(F32)
+            inv = self._hinv(hy)
+            lin = (y / self.cc).astype(F32)
+            return np.where(ay <= self.cc * self.x0, lin, np.where(y < 0, -inv, inv)).astype(F32)
+
+    @staticmethod
+    def _ch(a, b):
+        h = _f32(_d(np.arctan2(a * 0 + b, a)) * 180.0 / np.pi)
+        h = np.where(h < 0, _f32(_d(h) + 360.0), h).astype(F32)
+        return h
 
     def xyz_to_jab(self, X):
+        X = np.asarray(X, dtype=F32)
         with np.errstate(all="ignore"):
-            rgb = np.maximum(_MFOR @ X, 0.0)
-            rgbC = self.gain[:, None] * rgb
-            rgbP = self._hyper(self.Fl * rgbC / 100.0) + 0.1
-            la = rgbP[0] - 12.0 * rgbP[1] / 11.0 + rgbP[2] / 11.0
-            lb = (rgbP[0] + rgbP[1] - 2.0 * rgbP[2]) / 9.0
-            chroma = np.sqrt(la * la + lb * lb)
-            h = np.degrees(np.arctan2(lb, la))
-            h = np.where(h < 0, h + 360.0, h)
-            hr = h * np.pi / 180.0
-            A = (2.0 * rgbP[0] + rgbP[1] + rgbP[2] / 20.0 - 0.305) * self.Nbb
-            J = 100.0 * np.power(A / self.Aw, self.c * self.z)
-            et = (np.cos(hr + 2.0) + 3.8) / 4.0
-            t = (50.0 * chroma * 100 * et * 10.0 / 13.0 * self.Nc * self.Nbb
-                 / (rgbP[0] + rgbP[1] + 21.0 / 20.0 * rgbP[2]))
-            C = np.power(t, 0.9) * np.sqrt(J / 100.0) * self.factor
-            return np.stack([J, C * np.cos(hr), C * np.sin(hr)])
+            rgb = np.maximum(_mat(_MFOR, X), F32(0.0))
+            rgbC = self._ref(rgb)
+            rgbP = (self._hyper(self.Fl * rgbC / F32(100)) + F32(0.1)).astype(F32)
+            r0, r1, r2 = _d(rgbP[0]), _d(rgbP[1]), _d(rgbP[2])
+            la = _f32(r0 - 12.0 * r1 / 11.0 + r2 / 11.0)
+            lb = _f32((_d(rgbP[0] + rgbP[1]) - 2.0 * r2) / 9.0)
+            chroma = np.sqrt(la * la + lb * lb).astype(F32)
+            h = self._ch(la, lb)
+            hr = (h * F32(np.pi) / F32(180.0)).astype(F32)
+            A = _f32((2.0 * r0 + r1 + r2 / 20.0 - 0.305) * float(self.Nbb))
+            J = _f32(100.0 * _d(np.power(_d(A / self.Aw), float(self.c * self.z)).astype(F32)))
+            et = _f32((np.cos(_d(hr) + 2.0) + 3.8) / 4.0)
+            den = _d(rgbP[0] + rgbP[1]) + 21.0 / 20.0 * r2
+            t = _f32(50.0 * _d(chroma) * 100 * _d(et) * 10.0 / 13.0 * float(self.Nc)
+                     * float(self.Nbb) / den)
+            C = _f32(np.power(_d(t), 0.9) * np.sqrt(_d(J) / 100.0) * float(self.factor))
+            ac = _f32(C * _f32(np.cos(_d(hr))))
+            bc = _f32(C * _f32(np.sin(_d(hr))))
+            return np.stack([J, ac, bc]).astype(F32)
 
     def jab_to_xyz(self, jab):
-        J, a, b = jab[0], jab[1], jab[2]
+        jab = np.asarray(jab, dtype=F32)
+        J, ja, jb = jab[0], jab[1], jab[2]
         with np.errstate(all="ignore"):
-            C = np.sqrt(a * a + b * b)
-            t = np.power(C / (np.sqrt(J / 100.0) * self.factor), 1.0 / 0.9)
-            A = self.Aw * np.power(J / 100.0, 1.0 / (self.c * self.z))
-            p2 = (A / self.Nbb + 0.305) * 460.0 / 1403.0
-            h = np.degrees(np.arctan2(b, a))
-            h = np.where(h < 0, h + 360.0, h)
-            hr = h * np.pi / 180.0
-            et = (np.cos(hr + 2.0) + 3.8) / 4.0
-            p1 = (50000.0 / 13.0) * self.Nc * self.Nbb * et / t
-            p3 = 21.0 / 20.0
-            num = p2 * (2.0 + p3)
-            tanv = np.tan(hr)
+            C = _d(np.sqrt(ja * ja + jb * jb).astype(F32))
+            ratio = C / (np.sqrt(_d(J) / 100.0) * float(self.factor))
+            t = np.power(ratio, 1.0 / 0.9)
+            A = float(self.Aw) * np.power(_d(J) / 100.0, 1.0 / float(self.c * self.z))
+            p2 = _f32((A / float(self.Nbb) + float(F32(0.305))) * 460.0 / 1403.0)
+            h = self._ch(ja, jb)
+            hr = (h * F32(np.pi) / F32(180.0)).astype(F32)
+            et = _f32((np.cos(_d(hr) + 2.0) + 3.8) / 4.0)
+            p1 = _f32(_d(F32(50000.0) / F32(13.0) * self.Nc * self.Nbb * et) / t)
+            p3 = F32(21.0) / F32(20.0)
+            num = (p2 * (F32(2.0) + p3)).astype(F32)
+            k1 = (F32(2.0) + p3) * (F32(220.0) / F32(1403.0))
+            k2 = F32(27.0) / F32(1403.0)
+            k3 = p3 * (F32(6300.0) / F32(1403.0))
             use_a = (h <= 45) | (h >= 315) | ((h > 135) & (h < 225))
-            sa = np.where((h > 90) & (h < 270), -1.0, 1.0) * np.sqrt(1 + tanv * tanv)
-            a1 = num / (p1 * sa + (2.0 + p3) * (220.0 / 1403.0) - (27.0 / 1403.0 - p3 * (6300.0 / 1403.0)) * tanv)
-            b1 = a1 * tanv
-            cot = np.where((np.abs(h - 90) < 1e-5) | (np.abs(h - 270) < 1e-5), 0.0, 1.0 / tanv)
-            sb = np.where(h > 180, -1.0, 1.0) * np.sqrt(1 + cot * cot)
-            b2 = num / (p1 * sb + (2.0 + p3) * (220.0 / 1403.0) * cot - 27.0 / 1403.0 + p3 * (6300.0 / 1403.0))
-            a2 = b2 * cot
-            aa = np.where(use_a, a1, a2)
-            bb = np.where(use_a, b1, b2)
-            rgbP = np.stack([p2 + (451.0 * aa + 288.0 * bb) / 1403.0,
-                             p2 + (-891.0 * aa - 261.0 * bb) / 1403.0,
-                             p2 + (-220.0 * aa - 6300.0 * bb) / 1403.0])
-            flat = t < 1.0e-5
-            rgbP = np.where(flat, p2, rgbP)
-            rgbP = np.where(J < 1.0e-5, 0.1, rgbP)
-            rgbP = np.maximum(rgbP, 0.0)
-            rgbC = 100.0 * self._hyper_inv(rgbP - 0.1) / self.Fl
-            rgb = rgbC / self.gain[:, None]
-            return _MINV @ rgb
+            tanv = _f32(np.tan(_d(hr)))
+            sa = np.where((h > 90) & (h < 270), F32(-1), F32(1)) * _f32(np.sqrt(1 + _d(tanv) ** 2))
+            p5 = (p1 * sa).astype(F32)
+            a1 = (num / (p5 + k1 - (k2 - k3) * tanv)).astype(F32)
+            b1 = (a1 * tanv).astype(F32)
+            cot = np.where((np.abs(_d(h) - 90) < 1e-5) | (np.abs(_d(h) - 270) < 1e-5), F32(0.0),
+                           _f32(1 / np.tan(_d(hr)))).astype(F32)
+            sb = np.where(h > 180, F32(-1), F32(1)) * _f32(np.sqrt(1 + _d(cot) ** 2))
+            p4 = (p1 * sb).astype(F32)
+            b2 = (num / (p4 + k1 * cot - k2 + k3)).astype(F32)
+            a2 = (b2 * cot).astype(F32)
+            aa, bb = _d(np.where(use_a, a1, a2)), _d(np.where(use_a, b1, b2))
+            rgbP = np.stack([_f32(_d(p2) + (451.0 * aa + 288.0 * bb) / 1403.0),
+                             _f32(_d(p2) + (-891.0 * aa - 261.0 * bb) / 1403.0),
+                             _f32(_d(p2) + (-220.0 * aa - 6300.0 * bb) / 1403.0)])
+            rgbP = np.where(t < 1.0e-5, p2, rgbP)
+            rgbP = np.where(J < 1.0e-5, F32(0.1), rgbP).astype(F32)
+            rgbP = np.maximum(rgbP, F32(0.0))
+            rgbC = (F32(100) * self._hyper_inv(rgbP - F32(0.1)) / self.Fl).astype(F32)
+            rgb = self._ref_inv(rgbC)
+            return _mat(_MINV, rgb)
 
 
 def _params(node, where: str) -> CamConverter:
@@ -150,14 +203,14 @@ class XYZToJabElement(Element):
         self.cam = cam
 
     def apply_cf(self, X, env=None, tracer=None):
-        return self.cam.xyz_to_jab(X.astype(np.float64)).astype(F32)
+        return self.cam.xyz_to_jab(X)
 
 
 class JabToXYZElement(XYZToJabElement):
     kind = "JabToXYZElement"
 
     def apply_cf(self, X, env=None, tracer=None):
-        return self.cam.jab_to_xyz(X.astype(np.float64)).astype(F32)
+        return self.cam.jab_to_xyz(X)
 
 
 def parse_cam(node, base_dir, limits: Limits = DEFAULT_LIMITS):

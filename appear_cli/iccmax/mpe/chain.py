@@ -18,7 +18,13 @@ class ElementChain(Element):
     def __init__(self, elements: list[Element], n_in: int | None = None,
                  n_out: int | None = None, where: str = ""):
         if not elements:
-            raise AppearError("multiProcessElementType without elements", where=where or None)
+            # an empty tag passes its channels through (the reference applies no element)
+            if n_in is None or n_in != (n_out if n_out is not None else n_in):
+                raise AppearError("multiProcessElementType without elements and with different "
+                                  "input and output channel counts", where=where or None)
+            super().__init__(n_in, n_in, None, where)
+            self.elements = []
+            return
         n_in = elements[0].n_in if n_in is None else n_in
         n_out = elements[-1].n_out if n_out is None else n_out
         if elements[0].n_in != n_in:

@@ -279,6 +279,55 @@ def _single(node, base_dir, limits: Limits) -> SingleSampledCurve:
     return SingleSampledCurve(first, last, values, ext, w)
 
 
+#: The reference's ICC_MAXCALCCURVESIZE.
+MAX_CALC_CURVE = 16384
+
+
+def _sampled_calculator(node, base_dir, limits: Limits) -> SingleSampledCurve:
+    """``SampledCalculatorCurve``: a 1-in/1-out calculator sampled at DesiredSize points
+    over [FirstEntry, LastEntry] (float32 positions i / (n-1) * range + first), then used
+    as a clipped single sampled curve, as the reference's ``Begin`` does."""
+    from appear_cli.iccmax.mpe.calculator import parse_calculator
+
+    w = where_of(node)
+    try:
+        first = F32(float(node.get("FirstEntry")))
+        last = F32(float(node.get("LastEntry")))
+        size = int(node.get("DesiredSize"))
+    except (TypeError, ValueError):
+        raise AppearError("SampledCalculatorCurve needs FirstEntry, LastEntry, DesiredSize",
+                          where=w) from None
+    if size < 2:
+        raise AppearError("SampledCalculatorCurve DesiredSize must be at least 2", where=w)
+    size = min(size, MAX_CALC_CURVE)
+    calc_node = node.find("CalculatorElement")
+    if calc_node is None:
+        raise AppearError("SampledCalculatorCurve without a CalculatorElement", where=w)
+    calc = parse_calculator(calc_node, base_dir, limits)
+    if (calc.n_in, calc.n_out) != (1, 1):
+        raise AppearError("the calculator of a SampledCalculatorCurve must be 1 in, 1 out", where=w)
+    nl = F32(size - 1)
+    rng = F32(last - first)
+    src = (np.arange(size, dtype=F32) / nl * rng + first).astype(F32)
+    samples = calc.apply_cf(src[None, :])[0]
+    return SingleSampledCurve(first, last, samples, 0, w)
+
+
+#: Curve kinds of a curve set (or a tone map's luminance curve).
+CURVES = ("SegmentedCurve", "SingleSampledCurve", "SampledCalculatorCurve")
+
+
+def parse_curve(node, base_dir, limits: Limits = DEFAULT_LIMITS):
+    """One curve node: SegmentedCurve, SingleSampledCurve or SampledCalculatorCurve."""
+    if node.tag == "SegmentedCurve":
+        return _segmented(node, base_dir, limits)
+    if node.tag == "SingleSampledCurve":
+        return _single(node, base_dir, limits)
+    if node.tag == "SampledCalculatorCurve":
+        return _sampled_calculator(node, base_dir, limits)
+    raise AppearError(f"unknown curve <{node.tag}>", where=where_of(node))
+
+
 class CurveSetElement(Element):
     """One curve per channel (n_in == n_out)."""
 
@@ -306,10 +355,8 @@ def parse_curve_set(node, base_dir, limits: Limits = DEFAULT_LIMITS) -> CurveSet
             continue
         if len(curves) >= n_in:
             raise AppearError(f"CurveSetElement has more than {n_in} curves", where=where_of(child))
-        if child.tag == "SegmentedCurve":
-            curves.append(_segmented(child, base_dir, limits))
-        elif child.tag == "SingleSampledCurve":
-            curves.append(_single(child, base_dir, limits))
+        if child.tag in CURVES:
+            curves.append(parse_curve(child, base_dir, limits))
         elif child.tag == "DuplicateCurve":
             try:
                 k = int(child.get("Index", ""))

@@ -13,7 +13,7 @@ import numpy as np
 
 from appear_cli.errors import AppearError
 from appear_cli.iccmax.mpe.base import DEFAULT_LIMITS, Element, Limits, channels
-from appear_cli.iccmax.xmlsafe import node_numbers, where_of
+from appear_cli.iccmax.xmlsafe import node_numbers, read_data_file, resolve_inside, where_of
 
 F32 = np.float32
 _TYPES = {
@@ -71,7 +71,17 @@ def parse_tint(node, base_dir, limits: Limits = DEFAULT_LIMITS) -> TintArrayElem
     if key is None:
         raise AppearError(f"invalid data type <{arr.tag}> for a tint array", where=where_of(arr))
     data = arr.find("Data")
-    values = node_numbers(data if data is not None else arr, where_of(arr), np.float64)
+    if data is None:
+        data = arr.find("Array")
+    fname = data.get("Filename") or data.get("File") if data is not None else None
+    if fname:
+        dw = where_of(data)
+        fmt = data.get("Format", "text")
+        values = read_data_file(resolve_inside(base_dir, fname, dw), fmt,
+                                "float32" if key != "float16" or fmt == "text" else "float16", dw,
+                                data.get("Endian", "big")).astype(np.float64)
+    else:
+        values = node_numbers(data if data is not None else arr, where_of(arr), np.float64)
     if values.size > limits.max_samples:
         raise AppearError(f"more than {limits.max_samples} tint values", where=w)
     dtype, scale = _TYPES[key]
