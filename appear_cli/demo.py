@@ -155,7 +155,7 @@ def simulated_slopes(white_flat_y100, black_flat_y100) -> dict:
 
 #: Demo sizes: relief scale, BRDF fit restarts, light sweep.
 SIZES = {"small": {"scale": 0.5, "starts": 1, "sweep": "0:60:30"},
-         "normal": {"scale": 1.0, "starts": 3, "sweep": "0:60:15"}}
+         "normal": {"scale": 1.5, "starts": 3, "sweep": "0:60:15"}}
 MODEL = "ward"
 SPECTRAL_METHOD = "poly3"
 LIGHT_AZIMUTH = 180.0      # light from the -x side: it faces the rising (15 and 45 degree) faces
@@ -379,20 +379,54 @@ def _proof_section(out, relief, summary, fit, slopes, sp):
     slope = slope_angle(height_to_normals(relief.height_mm, 1.0 / relief.pitch_mm)).reshape(-1)
     p_aib = aib(flat.reshape(-1, 3), slope)
     p_ib = ib(flat.reshape(-1, 3), slope)
-    light = (45.0, LIGHT_AZIMUTH)
-    y_aib = sp.render_model(aib.model, p_aib, normals.reshape(-1, 3), light, VIEW, white)
-    y_ib = sp.render_model(aib.model, p_ib, normals.reshape(-1, 3), light, VIEW, white)
-    lit = y_aib[:, 1] > 0
-    de = np.zeros(len(y_aib))
-    de[lit] = cm.delta_e_xyz(y_aib[lit] * 100, y_ib[lit] * 100, white * 100, "de00")
-    de = de.reshape(relief.labels.shape)
+    # colours as a 45:0 instrument would measure each patch on its own slope (N = +z in the
+    # patch's frame): what the slope adjustment is for
+    up = np.broadcast_to(np.array([0.0, 0.0, 1.0]), (len(p_aib), 3))
+    y_aib = sp.render_model(aib.model, p_aib, up, (45.0, 180.0), (0.0, 0.0), white)
+    y_ib = sp.render_model(aib.model, p_ib, up, (45.0, 180.0), (0.0, 0.0), white)
+    de = cm.delta_e_xyz(y_aib * 100, y_ib * 100, white * 100, "de00").reshape(relief.labels.shape)
     ib_rows = [[f"{a:g} degree face", float(de[relief.labels == lab].mean()),
                 float(de[relief.labels == lab].max())] for lab, a in FACE_ANGLES.items()]
     ib_rows.append(["flat", float(de[relief.labels == FLAT].mean()), float(de[relief.labels == FLAT].max())])
     sec.add_table(["region", "mean dE00 IB vs AIB", "max"], ib_rows,
-                  "What the slope adjustment changes (light 45 degrees): the rendering without it (IB) "
-                  "against the one with it (AIB). Flat regions are unchanged.")
+                  "What the slope adjustment changes: the 45:0 colour of each pixel in its own frame "
+                  "with AIB parameters against IB (no slope adjustment) parameters. Flat regions are "
+                  "unchanged; the difference grows with the slope, as the simulated slope data say.")
+    _appearance_figure(out / "appearance-channels.png", params, normals, aib.model, white)
+    sec.add_figure("appearance-channels.png", "The appearance TIFF's channels: diffuse colour Rd "
+                   "(sRGB), the specular parameters, and the normals as an OpenGL normal map.", 900)
     return sec
+
+
+def _appearance_figure(path, params, normals, model, white):
+    """One panel per appearance channel group: Rd as sRGB, each specular parameter, normals."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from appear_cli import colorimetry as cm
+    from appear_cli.fileio import atomic_output
+    from appear_cli.normals import encode_normal_map
+
+    names = list(model.parameters)
+    spec = [k for k in range(len(names)) if k not in model.diffuse]
+    n = 2 + len(spec)
+    h, w = params.shape[:2]
+    fig, axes = plt.subplots(1, n, figsize=(3.2 * n, 3.2 * h / w + 0.9), squeeze=False)
+    rd, _ = cm.xyz_to_srgb(params[..., list(model.diffuse)].astype(float), white)
+    panels = [("Rd (sRGB)", rd, None)] + [(names[k], params[..., k], "viridis") for k in spec] + \
+        [("normal map (OpenGL)", encode_normal_map(normals, np.uint8), None)]
+    for ax, (title, img, cmap) in zip(axes[0], panels):
+        im = ax.imshow(img, cmap=cmap, interpolation="nearest")
+        ax.set_title(title, fontsize=9)
+        ax.set_axis_off()
+        if cmap:
+            fig.colorbar(im, ax=ax, shrink=0.6)
+    fig.tight_layout()
+    with atomic_output(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=100, metadata={"Software": None})
+    plt.close(fig)
 
 
 def _read_xyz(path):

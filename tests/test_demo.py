@@ -1,0 +1,67 @@
+"""`appear demo --size small`: runs end to end and writes index.html with its images."""
+
+import re
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from appear_cli.cli import main
+from appear_cli.demo import EDGE, FACE_ANGLES, FLAT, TEXTURE, simulated_slopes, wedge_relief
+from appear_cli.normals import height_to_normals, slope_angle
+
+
+@pytest.mark.parametrize("scale", [0.5, 1.0])
+def test_wedge_faces_have_their_appendix_c_angles(scale):
+    r = wedge_relief(scale)
+    s = slope_angle(height_to_normals(r.height_mm, 1.0 / r.pitch_mm))
+    for lab, angle in FACE_ANGLES.items():
+        m = r.labels == lab
+        assert m.sum() > 20
+        np.testing.assert_allclose(s[m], angle, atol=1e-4)
+    assert s[r.labels == FLAT].max() < 1e-9
+    assert 3 < s[r.labels == TEXTURE].max() < 45
+    # rising faces lean to -x, falling faces to +x
+    n = height_to_normals(r.height_mm, 1.0 / r.pitch_mm)
+    assert (n[r.labels == 1][:, 0] < 0).all() and (n[r.labels == 2][:, 0] > 0).all()
+
+
+def test_simulated_slopes_file():
+    s = simulated_slopes([90, 93, 77], [5, 5, 4])
+    assert s["format"] == "appear-slopes" and s["slopes_deg"] == [0, 15, 30, 45, 60]
+    assert s["white"][0] == [90, 93, 77] and s["black"][0] == [5, 5, 4]
+    assert s["white"][-1][1] < 93 and s["black"][-1][1] > 5
+
+
+@pytest.fixture(scope="module")
+def demo_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("demo") / "appear-demo"
+    r = CliRunner().invoke(main, ["demo", "-o", str(out), "--size", "small", "-q"], catch_exceptions=False)
+    assert r.exit_code == 0, r.output
+    assert "open " in r.output
+    return out
+
+
+def test_demo_writes_index_with_images(demo_dir):
+    html = (demo_dir / "index.html").read_text()
+    images = re.findall(r'<img src="([^"]+)"', html)
+    assert "proof_sheet.png" in images and "profile-Y.png" in images and "height.png" in images
+    for src in images:
+        data = (demo_dir / src).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n", src
+    for name in ("appearance.tif", "primaries.json", "slopes.json", "spectral-poly3.xml",
+                 "ward-mid.xml", "ward-mvis-normal.xml", "proof_L0.png", "proof_L60.png"):
+        assert (demo_dir / name).is_file(), name
+    assert "max |profiles - model|" in html
+
+
+def test_demo_profile_engine_matches_model(demo_dir):
+    import json
+    summary = json.loads((demo_dir / "demo-summary.json").read_text())
+    assert summary["softproof"]["engine"] == "profiles"
+    assert len(summary["softproof"]["renders"]) == 3
+    html = (demo_dir / "index.html").read_text()
+    # the table rows list the largest |profiles - model| per light angle: all tiny
+    table = html.split("max |profiles - model|")[1].split("</table>")[0]
+    diffs = [float(c) for c in re.findall(r"<tr><td>\d+</td><td>[^<]*</td><td>([^<]+)</td>", table)]
+    assert len(diffs) == 3 and max(diffs) < 1e-4
