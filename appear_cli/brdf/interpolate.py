@@ -1,0 +1,256 @@
+"""Article V: BRDF parameters for any 45:0 XYZ by interpolating the primaries' fits.
+
+The seed's algorithm ("Interpolation Method", Article V), step by step as implemented (the
+reading of each step is recorded in ``docs/brdf.md``):
+
+1. Inputs: the input tristimulus value ``I`` (45:0 geometry, Y = 100 scale), the primaries'
+   45:0 tristimulus values ``I_i`` and their fitted BRDF parameters ``B_i`` (i = 1..8).
+2. Chromaticity coordinates ``C = (x, y, z)`` of ``I`` and ``C_i`` of ``I_i``
+   (``x = X/(X+Y+Z)`` ...); distances ``d_i = ||C - C_i||_p`` (p = 2, Euclidean).
+3. ``S`` = the indices of the primaries sorted by ascending ``d_i`` (ties: the primaries' order).
+4. ``E = 1000`` once, then for ``n = 1 .. 8`` (the seed's steps b to f; the reset of E in step a
+   is read as happening once, before the loop, otherwise the loop would always end at n = 8):
+
+   * ``D_i = ||I - I_{S_i}||`` (Euclidean in XYZ) for ``i = 1..n``;
+   * ``T' = sum I_{S_i} D_i^-mu / sum D_i^-mu`` (mu = 1);
+   * ``E' = Delta E00(T', I)`` (CIELAB relative to the fit's diffuse white);
+   * if ``E' < E``: ``E = E'``, ``T = T'``, ``B = sum B_{S_i} D_i^-mu / sum D_i^-mu``.
+
+5. Diffuse scaling: ``a = I_x / T_x``, ``b = I_y / T_y``, ``c = I_z / T_z``; the diffuse
+   parameters of ``B`` become ``(a Rd_X, b Rd_Y, c Rd_Z)``; the specular ones stay as
+   interpolated.
+
+Edge cases (not in the seed): a zero distance ``D_i`` (the input equals a primary) takes the
+limit of inverse-distance weighting, i.e. that primary alone (distances are floored at 1e-12);
+a black input (``X+Y+Z = 0``) takes the white's chromaticity; a zero ``T_c`` leaves that scale at 1.
+
+Vectorised: all inputs at once, the growing groups as cumulative sums over the sorted primaries.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from appear_cli.errors import AppearError
+
+#: Neugebauer primary names in the seed's order (Article V weights).
+PRIMARY_NAMES = ("W", "C", "M", "Y", "B", "G", "R", "K")
+
+_BLOCK = 65536
+
+
+class Interpolator:
+    """The Article V interpolation over fitted primaries (a ``fit-brdf`` output)."""
+
+    def __init__(self, model, names, xyz_primaries, params, white, mu: float = 1.0, p: float = 2.0):
+        from appear_cli.brdf.models import get_model
+
+        self.model = get_model(model) if isinstance(model, str) else model
+        self.names = list(names)
+        self.xyz = np.asarray(xyz_primaries, dtype=float)          # (K, 3), Y = 100
+        self.params = np.asarray(params, dtype=float)              # (K, P)
+        self.white = np.asarray(white, dtype=float)                # (3,), Y = 100 (Lab reference)
+        self.mu = float(mu)
+        self.p = float(p)
+        if self.xyz.ndim != 2 or self.xyz.shape[1] != 3 or len(self.xyz) < 1:
+            raise AppearError("the primaries need 45:0 XYZ values (K x 3)")
+        if self.params.shape != (len(self.xyz), self.model.n_parameters):
+            raise AppearError(f"the primaries need {self.model.n_parameters} parameters each")
+        self._chroma = _chromaticity(self.xyz, self.white)
+
+    @classmethod
+    def from_fit(cls, fit: dict, where=None, xyz_source: str = "model", mu: float = 1.0,
+                 p: float = 2.0) -> "Interpolator":
+        """From a ``fit-brdf`` output dict: ``xyz_source`` ``"model"`` (``xyz_045``) or
+        ``"measured"`` (``xyz_045_measured``)."""
+        from appear_cli.brdf.models import get_model
+
+        if not isinstance(fit, dict) or "model" not in fit or not isinstance(fit.get("samples"), dict):
+            raise AppearError("not a BRDF fit file (needs 'model' and 'samples')", where=where)
+        model = get_model(fit["model"])
+        samples = fit["samples"]
+        names = [n for n in PRIMARY_NAMES if n in samples] + sorted(n for n in samples if n not in PRIMARY_NAMES)
+        if len(names) < 2:
+            raise AppearError("the primaries file needs at least two samples", where=where)
+        key = {"model": "xyz_045", "measured": "xyz_045_measured"}.get(xyz_source)
+        if key is None:
+            raise AppearError(f"xyz source must be 'model' or 'measured', not {xyz_source!r}")
+        xyz, par = [], []
+        for n in names:
+            s = samples[n]
+            if not isinstance(s, dict) or key not in s or "values" not in s:
+                raise AppearError(f"sample {n!r} lacks {key!r} or 'values'", where=where)
+            xyz.append(s[key])
+            par.append(s["values"])
+        try:
+            xyz = np.array(xyz, dtype=float)
+            par = np.array(par, dtype=float)
+        except ValueError:
+            raise AppearError("primaries' values are not numeric arrays of equal length", where=where)
+        if not (np.isfinite(xyz).all() and np.isfinite(par).all()):
+            raise AppearError("primaries' values must be finite numbers", where=where)
+        white = 100.0 * np.asarray(fit.get("white", (0.9642, 1.0, 0.8249)), dtype=float)
+        return cls(model, names, xyz, par, white, mu, p)
+
+    def interpolate(self, xyz) -> np.ndarray:
+        """Parameters ``(N, P)`` for input XYZ ``(N, 3)`` (Y = 100 scale, 45:0)."""
+        return self.interpolate_details(xyz)[0]
+
+    def interpolate_details(self, xyz):
+        """``(params (N, P), T (N, 3), n_used (N,), dE00 of T (N,))``, in blocks."""
+        X = np.asarray(xyz, dtype=float)
+        if X.ndim != 2 or X.shape[1] != 3:
+            raise AppearError(f"interpolation input must be N x 3 XYZ, got shape {X.shape}")
+        N = len(X)
+        P = self.model.n_parameters
+        out = np.empty((N, P))
+        T = np.empty((N, 3))
+        n_used = np.empty(N, dtype=int)
+        de = np.empty(N)
+        for a in range(0, N, _BLOCK):
+            b = min(a + _BLOCK, N)
+            out[a:b], T[a:b], n_used[a:b], de[a:b] = self._block(X[a:b])
+        return out, T, n_used, de
+
+    def _block(self, I):
+        from appear_cli.colorimetry import delta_e_xyz
+
+        K = len(self.xyz)
+        C = _chromaticity(I, self.white)                                        # (n, 3)
+        d = np.linalg.norm(C[:, None, :] - self._chroma[None, :, :], ord=None, axis=-1) \
+            if self.p == 2 else (np.abs(C[:, None, :] - self._chroma[None]) ** self.p).sum(-1) ** (1 / self.p)
+        S = np.argsort(d, axis=1, kind="stable")                                 # step 3
+        Is = self.xyz[S]                                                         # (n, K, 3)
+        Bs = self.params[S]                                                      # (n, K, P)
+        D = np.maximum(np.linalg.norm(I[:, None, :] - Is, axis=-1), 1e-12)      # (n, K)
+        w = D ** (-self.mu)
+        cw = np.cumsum(w, axis=1)                                                # groups n = 1..K
+        Tn = np.cumsum(Is * w[..., None], axis=1) / cw[..., None]                # (n, K, 3)
+        En = delta_e_xyz(Tn, np.broadcast_to(I[:, None, :], Tn.shape), self.white, "de00")
+        En = np.where(np.isfinite(En), En, np.inf)
+        # strict improvement from E = 1000: the first group reaching the minimum wins
+        best = np.argmin(np.where(En < 1000.0, En, np.inf), axis=1)
+        rows = np.arange(len(I))
+        T = Tn[rows, best]
+        B = (np.cumsum(Bs * w[..., None], axis=1) / cw[..., None])[rows, best].copy()
+        with np.errstate(divide="ignore", invalid="ignore"):
+            scale = np.where(np.abs(T) > 0, I / np.where(np.abs(T) > 0, T, 1.0), 1.0)    # step 5
+        idx = list(self.model.diffuse)
+        B[:, idx] = B[:, idx] * scale
+        return B, T, best + 1, En[rows, best]
+
+
+def _chromaticity(xyz, white):
+    s = xyz.sum(-1, keepdims=True)
+    wc = white / white.sum()
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(s > 0, xyz / np.where(s > 0, s, 1.0), wc)
+
+
+def interpolator(fit: dict, **kw):
+    """``f(xyz (N, 3), Y = 100) -> params (N, P)`` for a fit dict (used by profile emission)."""
+    return Interpolator.from_fit(fit, **kw).interpolate
+
+
+def interpolate_parameters(fit: dict, xyz, **kw) -> np.ndarray:
+    """Article V parameters for ``xyz (N, 3)`` (Y = 100) from a fit dict of the primaries."""
+    return Interpolator.from_fit(fit, **kw).interpolate(xyz)
+
+
+def load_fit(path) -> dict:
+    """A ``fit-brdf`` output file as a dict (errors name the file)."""
+    p = Path(path)
+    try:
+        with open(p, encoding="utf-8") as fh:
+            return json.load(fh)
+    except FileNotFoundError:
+        raise AppearError("file not found", where=str(p)) from None
+    except json.JSONDecodeError as e:
+        raise AppearError(f"not valid JSON: {e.msg}", where=f"{p}:{e.lineno}") from None
+
+
+# --- files --------------------------------------------------------------------------------
+
+def read_xyz_table(path):
+    """``(ids, xyz (N, 3))`` from a CSV with columns ``X, Y, Z`` (optional ``sample``/``id``)."""
+    import csv
+
+    p = Path(path)
+    rows = []
+    with open(p, encoding="utf-8", newline="") as fh:
+        lines = [(k, ln) for k, ln in enumerate(fh.read().splitlines(), 1) if ln.strip() and not ln.lstrip().startswith("#")]
+    if not lines:
+        raise AppearError("empty table", where=str(p))
+    reader = list(csv.reader([ln for _, ln in lines]))
+    header = [h.strip().lower() for h in reader[0]]
+    try:
+        cx, cy, cz = (header.index(c) for c in ("x", "y", "z"))
+    except ValueError:
+        raise AppearError(f"needs columns X, Y, Z (has {', '.join(reader[0])})", where=f"{p}:{lines[0][0]}")
+    cid = next((header.index(c) for c in ("sample", "sample_id", "id", "name") if c in header), None)
+    ids = []
+    for (lineno, _), cells in zip(lines[1:], reader[1:]):
+        try:
+            v = [float(cells[c]) for c in (cx, cy, cz)]
+        except (ValueError, IndexError):
+            raise AppearError("X, Y, Z must be numbers", where=f"{p}:{lineno}")
+        if not all(np.isfinite(v)) or min(v) < 0:
+            raise AppearError("X, Y, Z must be finite and non-negative", where=f"{p}:{lineno}")
+        rows.append(v)
+        ids.append(cells[cid].strip() if cid is not None and cid < len(cells) else str(len(ids) + 1))
+    if not rows:
+        raise AppearError("no data rows", where=str(p))
+    return ids, np.array(rows)
+
+
+def interpolate_file(primaries, input_path, output_path, xyz_scale: float | None = None,
+                     xyz_source: str = "model", rows: int = 256, quiet: bool = True) -> dict:
+    """``appear interpolate-brdf``: XYZ table (CSV) or 3-channel TIFF in, parameters out.
+
+    ``xyz_scale`` is the Y of the perfect diffuser in the input: default 100 for CSV (Y = 100
+    scale), 1 for TIFF (float samples on the Y = 1 scale; 8/16-bit samples are read with
+    ``to_unit_float``, so full scale is Y = 1).
+    CSV out: ``sample``, the parameters, ``T_X, T_Y, T_Z`` (the interpolated XYZ before scaling),
+    ``n_primaries`` and ``dE00_T``. TIFF out: float32 with one sample per parameter and JSON
+    metadata (model, channels, white), streamed block by block.
+    """
+    from appear_cli.fileio import write_text
+    from appear_cli.progress import Progress
+
+    fit = primaries if isinstance(primaries, dict) else load_fit(primaries)
+    where = None if isinstance(primaries, dict) else str(primaries)
+    itp = Interpolator.from_fit(fit, where=where, xyz_source=xyz_source)
+    inp = Path(input_path)
+    if not inp.is_file():
+        raise AppearError("input file not found", where=str(inp))
+    inputs = (inp,) if isinstance(primaries, dict) else (inp, Path(primaries))
+    if inp.suffix.lower() in (".tif", ".tiff"):
+        from appear_cli.io.tiff import TiffWriter, open_tiff, to_unit_float
+
+        with open_tiff(inp) as r:
+            if r.channels != 3:
+                raise AppearError(f"needs a 3-channel XYZ image, this one has {r.channels}", where=str(inp))
+            meta = {"format": "appear-brdf-parameters", "version": 1, "model": itp.model.name,
+                    "channels": list(itp.model.parameters), "white": [float(v) for v in itp.white / 100],
+                    "source": inp.name}
+            with Progress("interpolating", total=r.height, quiet=quiet) as prog, \
+                    TiffWriter(output_path, r.width, r.height, itp.model.n_parameters, np.float32,
+                               metadata=meta, inputs=inputs) as w:
+                for _, block in r.blocks(rows=rows):
+                    x = to_unit_float(block).astype(float).reshape(-1, 3) * (100.0 / (xyz_scale or 1.0))
+                    par = itp.interpolate(x).reshape(block.shape[0], block.shape[1], -1)
+                    w.write(par.astype(np.float32))
+                    prog.advance(block.shape[0])
+        return {"pixels": r.width * r.height, "model": itp.model.name}
+    ids, xyz = read_xyz_table(inp)
+    par, T, n_used, de = itp.interpolate_details(xyz * (100.0 / (xyz_scale or 100.0)))
+    head = ["sample"] + list(itp.model.parameters) + ["T_X", "T_Y", "T_Z", "n_primaries", "dE00_T"]
+    lines = [",".join(head)]
+    for k, name in enumerate(ids):
+        vals = [f"{v:.8g}" for v in par[k]] + [f"{v:.8g}" for v in T[k]] + [str(int(n_used[k])), f"{de[k]:.6g}"]
+        lines.append(",".join([name] + vals))
+    write_text(output_path, "\n".join(lines) + "\n", inputs=inputs)
+    return {"rows": len(ids), "model": itp.model.name, "mean_n_primaries": float(n_used.mean())}

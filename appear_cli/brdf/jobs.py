@@ -1,0 +1,147 @@
+"""One library function per BRDF command (the CLI in ``commands/brdf.py`` only parses options).
+
+Each function can be called from a notebook with the same arguments as the command.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from appear_cli.errors import AppearError
+
+
+def fit_brdf(data, output, model="ct5", objective="de00", starts: int = 3, plots=None,
+             convention=None, quantity=None, illuminant="D65", observer="10", radiance=False,
+             on_invalid="error", samples=None, quiet=True) -> dict:
+    """``appear fit-brdf``: read a gonio table, fit every sample, write the fit JSON (and plots)."""
+    from appear_cli.brdf.fit import fit_table
+    from appear_cli.fileio import write_json
+    from appear_cli.io.gonio import read_gonio
+    from appear_cli.progress import Progress
+
+    if starts < 1:
+        raise AppearError("--starts must be at least 1")
+    table = read_gonio(data, convention=convention, quantity=quantity, illuminant=illuminant,
+                       observer=observer, on_invalid=on_invalid)
+    names = table.samples if not samples else list(samples)
+    with Progress(f"fitting {model}", total=len(names), quiet=quiet) as prog:
+        result, fits = fit_table(table, model, objective, starts, radiance, names, prog)
+    if plots:
+        from appear_cli.brdf.plots import fit_plots
+
+        result["plots"] = fit_plots(plots, table, result, fits)
+    write_json(output, result, inputs=(data,))
+    return result
+
+
+def synth_gonio(output, model="ct5", mixtures=True, noise_rel=0.0, noise_abs=0.0, seed=0,
+                xyz_only=False, convention="guide", illuminant="D65", observer="10", truth=None) -> dict:
+    """``appear synth-gonio``: write synthetic gonio data (CSV) and optionally the true parameters."""
+    from appear_cli.brdf import synthetic
+    from appear_cli.fileio import write_json, write_text
+
+    ss = synthetic.generate(model, synthetic.TEST_MIXTURES if mixtures else None, True, noise_rel,
+                            noise_abs, seed, illuminant=illuminant, observer=observer)
+    write_text(output, synthetic.to_csv(ss, xyz_only=xyz_only, convention=convention))
+    t = ss.truth()
+    if truth:
+        write_json(truth, t)
+    return {"samples": len(ss.names), "geometries": int(len(ss.theta_i) // len(ss.names)),
+            "rows": int(len(ss.theta_i)), "truth": t}
+
+
+def estimate_brdf(train, output, test=None, training=("W", "C", "M", "Y"), predictions=None,
+                  plots=None, convention=None, quantity=None, illuminant="D65", observer="10",
+                  samples=None) -> dict:
+    """``appear estimate-brdf``: Article IV on a training table, predict the test samples."""
+    from appear_cli.brdf.estimate import estimate_table
+    from appear_cli.fileio import write_json, write_text
+    from appear_cli.io.gonio import format_gonio_csv, read_gonio
+
+    tr = read_gonio(train, convention=convention, quantity=quantity, illuminant=illuminant, observer=observer)
+    te = tr if test is None else read_gonio(test, convention=convention, quantity=quantity,
+                                           illuminant=illuminant, observer=observer)
+    report, preds = estimate_table(tr, te, tuple(training), samples)
+    inputs = (train,) if test is None else (train, test)
+    if predictions:
+        names, ti, trr, vals = [], [], [], []
+        for s, (geo, est, _) in preds.items():
+            names += [s] * len(geo)
+            ti.append(geo[:, 0])
+            trr.append(geo[:, 1])
+            vals.append(est)
+        if report["channels"] == "spectral":
+            cols = [f"nm{int(w) if float(w).is_integer() else w}" for w in te.grid.wavelengths]
+            v = np.concatenate(vals)
+        else:
+            cols = ["X", "Y", "Z"]
+            v = np.concatenate(vals) * 100.0
+        write_text(predictions, format_gonio_csv(names, np.concatenate(ti), np.concatenate(trr), v, cols,
+                                                 comments=["Article IV estimates (appear estimate-brdf)",
+                                                           "quantity = reflectance-factor"]),
+                   inputs=inputs)
+    if plots:
+        report["plots"] = _estimate_plots(plots, te, preds, report["channels"])
+    write_json(output, report, inputs=inputs)
+    return report
+
+
+def _estimate_plots(out_dir, table, preds, channels) -> list:
+    from appear_cli import colorimetry
+    from appear_cli.brdf.plots import plot_luminance, plot_patches
+
+    out = Path(out_dir)
+    if not out.is_dir():
+        out.mkdir(parents=True)
+    Wm = None if channels == "xyz" else colorimetry.weighting_matrix(table.grid, table.illuminant, table.observer)
+    written = []
+    for s, (geo, est, meas) in preds.items():
+        ok = np.isfinite(meas).all(1)
+        e = est[ok] @ Wm if Wm is not None else est[ok] * 100
+        m = meas[ok] @ Wm if Wm is not None else meas[ok] * 100
+        ti, tr = geo[ok, 0], geo[ok, 1]
+        curves = {}
+        for t in sorted(set(ti.tolist())):
+            k = np.flatnonzero(ti == t)
+            k = k[np.argsort(tr[k])]
+            curves[t] = (tr[k], e[k, 1])
+        safe = "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in str(s))
+        plot_luminance(out / f"{safe}_luminance.png", f"{s} (Article IV estimate)", ti, tr, m[:, 1], curves,
+                       labels=("measured", "estimated"))
+        plot_patches(out / f"{safe}_patches.png", f"{s}", ti, tr, m, np.maximum(e, 0), table.white,
+                     labels=("measured", "estimated"))
+        written += [f"{safe}_luminance.png", f"{safe}_patches.png"]
+    return written
+
+
+def interpolate_brdf(primaries, input_path, output, xyz_scale=None, xyz_source="model", slopes=None,
+                     slope_deg=None, quiet=True) -> dict:
+    """``appear interpolate-brdf``: Article V (optionally after the Article VIII slope adjustment)."""
+    from appear_cli.brdf.interpolate import interpolate_file, load_fit
+
+    fit = load_fit(primaries)
+    if slopes is not None:
+        if slope_deg is None:
+            raise AppearError("--slopes needs --slope (the slope angle in degrees)")
+        from appear_cli.brdf.slope import SlopeAdjustment
+        from appear_cli.brdf.interpolate import Interpolator, read_xyz_table
+        from appear_cli.fileio import write_text
+
+        if Path(input_path).suffix.lower() in (".tif", ".tiff"):
+            raise AppearError("--slopes works on XYZ tables; for images use appear softproof")
+        adj = SlopeAdjustment.from_file(slopes)
+        itp = Interpolator.from_fit(fit, where=str(primaries), xyz_source=xyz_source)
+        ids, xyz = read_xyz_table(input_path)
+        xyz = xyz * (100.0 / (xyz_scale or 100.0))
+        xs = adj.adjust(xyz, np.full(len(xyz), float(slope_deg)))
+        par, T, n_used, de = itp.interpolate_details(xs)
+        head = ["sample"] + list(itp.model.parameters) + ["Xs", "Ys", "Zs", "n_primaries", "dE00_T"]
+        lines = [",".join(head)]
+        for k, nm in enumerate(ids):
+            lines.append(",".join([nm] + [f"{v:.8g}" for v in par[k]] + [f"{v:.8g}" for v in xs[k]]
+                                  + [str(int(n_used[k])), f"{de[k]:.6g}"]))
+        write_text(output, "\n".join(lines) + "\n", inputs=(input_path, primaries, slopes))
+        return {"rows": len(ids), "model": itp.model.name, "slope_deg": float(slope_deg)}
+    return interpolate_file(primaries, input_path, output, xyz_scale, xyz_source, quiet=quiet)

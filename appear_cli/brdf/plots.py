@@ -1,0 +1,117 @@
+"""PNG plots of gonio data against models (matplotlib, Agg backend), like the seed's figures.
+
+* :func:`plot_luminance`: Y against reflection angle, one colour per incidence angle, measured
+  (markers) and predicted (lines) (Article IV Fig. 9-13, Article V Fig. 3).
+* :func:`plot_patches`: sRGB patch grids, incidence down and reflection across, measured above
+  predicted (Article IV Fig. 14, Article V Fig. 6-8); XYZ above the diffuse white clips to white.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, path):
+    from appear_cli.fileio import atomic_output
+
+    with atomic_output(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=100, metadata={"Software": None})
+
+
+def plot_luminance(path, title, theta_i, theta_r, y_measured, curves, labels=("measured", "model")):
+    """Y (Y = 100 scale) against ``theta_r`` per incidence; ``curves``: ``{theta_i: (tr, y)}``."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    incid = sorted(set(np.round(theta_i, 6).tolist()))
+    cmap = plt.get_cmap("viridis")
+    for k, ti in enumerate(incid):
+        col = cmap(k / max(1, len(incid) - 1))
+        m = np.abs(theta_i - ti) < 1e-6
+        order = np.argsort(theta_r[m])
+        ax.plot(theta_r[m][order], y_measured[m][order], "o", ms=3.5, color=col,
+                label=f"{labels[0]} {ti:g}°" if k == 0 else f"{ti:g}°")
+        if ti in curves:
+            tr, y = curves[ti]
+            ax.plot(tr, y, "-", lw=1.2, color=col)
+    ax.set_xlabel("reflection angle θr (degrees; mirror at θr = θi)")
+    ax.set_ylabel("Y (perfect diffuser = 100)")
+    ax.set_yscale("symlog", linthresh=100)
+    ax.set_title(f"{title}  (markers {labels[0]}, lines {labels[1]})", fontsize=9)
+    ax.legend(fontsize=7, ncol=2, title="θi", title_fontsize=7)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    _save(fig, path)
+    plt.close(fig)
+
+
+def plot_patches(path, title, theta_i, theta_r, xyz_measured, xyz_model, white,
+                 labels=("measured", "model")):
+    """Two sRGB patch grids (incidence rows x reflection columns): measured and predicted."""
+    from appear_cli.colorimetry import xyz_to_srgb
+
+    plt = _plt()
+    ti_vals = sorted(set(np.round(theta_i, 6).tolist()))
+    tr_vals = sorted(set(np.round(theta_r, 6).tolist()))
+    fig, axes = plt.subplots(2, 1, figsize=(max(4, 0.32 * len(tr_vals) + 1.5), 0.45 * 2 * len(ti_vals) + 1.6))
+    for ax, xyz, lab in zip(axes, (xyz_measured, xyz_model), labels):
+        img = np.full((len(ti_vals), len(tr_vals), 3), 0.5)
+        rgb, _ = xyz_to_srgb(np.asarray(xyz, float), np.asarray(white, float))
+        for k in range(len(theta_i)):
+            r = ti_vals.index(round(float(theta_i[k]), 6))
+            c = tr_vals.index(round(float(theta_r[k]), 6))
+            img[r, c] = rgb[k]
+        ax.imshow(img, interpolation="nearest", aspect="equal")
+        ax.set_yticks(range(len(ti_vals)), [f"{v:g}" for v in ti_vals], fontsize=6)
+        ax.set_xticks(range(len(tr_vals)), [f"{v:g}" for v in tr_vals], fontsize=6, rotation=90)
+        ax.set_ylabel("θi", fontsize=7)
+        ax.set_title(f"{title}: {lab} (sRGB, grey = not measured)", fontsize=8)
+    axes[-1].set_xlabel("θr", fontsize=7)
+    fig.tight_layout()
+    _save(fig, path)
+    plt.close(fig)
+
+
+def fit_plots(out_dir, table, fit: dict, fits: dict) -> list:
+    """Both plots for every fitted sample of ``table``; returns the file names written."""
+    from appear_cli.brdf.geometry import inplane_vectors
+    from appear_cli.brdf.models import get_model
+
+    out = Path(out_dir)
+    if not out.is_dir():
+        out.mkdir(parents=True)
+    model = get_model(fit["model"])
+    W = np.asarray(fit["white"], float)
+    written = []
+    for name, r in fits.items():
+        rows = table.rows_of(name)
+        rows = rows[table.inplane[rows]]
+        if len(rows) == 0:
+            continue
+        ti, tr = table.theta_i[rows], table.theta_r[rows]
+        curves = {}
+        for t in sorted(set(np.round(ti, 6).tolist())):
+            trd = np.linspace(-89.0, 89.0, 357)
+            L, V = inplane_vectors(t, trd)
+            scale = 100.0 * (np.cos(np.radians(t)) if fit.get("radiance_form") else 1.0)
+            curves[t] = (trd, scale * model.evaluate(r.values, L, V, None, W)[:, 1])
+        safe = "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in str(name))
+        f1 = f"{safe}_luminance.png"
+        plot_luminance(out / f1, f"{name} ({model.name})", ti, tr, table.xyz[rows, 1], curves)
+        full_rows = table.rows_of(name)
+        keep = np.isin(full_rows, rows)
+        f2 = f"{safe}_patches.png"
+        plot_patches(out / f2, f"{name} ({model.name})", ti, tr, table.xyz[rows], r.xyz_fit[keep],
+                     table.white)
+        written += [f1, f2]
+    return written

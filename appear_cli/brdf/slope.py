@@ -1,0 +1,137 @@
+"""Article VIII: slope adjustment of flat XYZ, and the AIB path (adjust, then interpolate).
+
+The seed gives the inputs (0:45 measurements of white and black printed on each slope) and the
+purpose (predict the XYZ of a colour on a slope from its flat XYZ); the mapping is the decision
+of GUIDE.md: per measured slope ``s``, channel-wise through the black and white points,
+
+    X_s = K_s + (X_f - K_f) (W_s - K_s) / (W_f - K_f)        (and likewise Y, Z)
+
+with ``K_f, W_f`` the flat (0 degree) black and white. Between measured slopes ``K_s`` and
+``W_s`` are interpolated linearly in angle, which is the same as interpolating the adjusted XYZ
+linearly (the mapping is affine in ``K_s, W_s``); outside the measured range the slope angle is
+clamped to it (no extrapolation). All XYZ on the Y = 100 scale.
+
+Slopes file (``docs/INTERFACES.md``)::
+
+    {"format": "appear-slopes", "version": 1, "geometry": "0:45", "slopes_deg": [0, 15, 30, 45, 60],
+     "white": [[X, Y, Z], ...], "black": [[X, Y, Z], ...]}
+
+The AIB path (Table 3.2): :func:`aib` = :func:`adjust_for_slope` then the Article V
+interpolation (:mod:`appear_cli.brdf.interpolate`).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from appear_cli.errors import AppearError
+
+SLOPES_FORMAT = "appear-slopes"
+MAX_SLOPES = 64
+
+
+class SlopeAdjustment:
+    """Channel-wise black/white mapping from the flat surface to a slope (GUIDE.md decision)."""
+
+    def __init__(self, slopes_deg, white, black):
+        self.slopes = np.asarray(slopes_deg, dtype=float)
+        self.white = np.asarray(white, dtype=float)
+        self.black = np.asarray(black, dtype=float)
+        J = len(self.slopes)
+        if not (2 <= J <= MAX_SLOPES) or self.slopes.ndim != 1:
+            raise AppearError(f"slopes_deg must list 2 to {MAX_SLOPES} angles")
+        if np.any(np.diff(self.slopes) <= 0):
+            raise AppearError("slopes_deg must be strictly increasing")
+        if self.white.shape != (J, 3) or self.black.shape != (J, 3):
+            raise AppearError(f"white and black need one [X, Y, Z] per slope ({J})")
+        if not (np.isfinite(self.white).all() and np.isfinite(self.black).all()):
+            raise AppearError("white and black must be finite numbers")
+        flat = np.flatnonzero(np.abs(self.slopes) < 1e-9)
+        if len(flat) != 1:
+            raise AppearError("slopes_deg must include 0 (the flat measurement)")
+        self.flat = int(flat[0])
+        span = self.white[self.flat] - self.black[self.flat]
+        if np.any(np.abs(span) < 1e-9):
+            raise AppearError("the flat white and black have equal X, Y or Z")
+        self._inv_span = 1.0 / span
+
+    @classmethod
+    def from_dict(cls, d: dict, where=None) -> "SlopeAdjustment":
+        if not isinstance(d, dict):
+            raise AppearError("a slopes file is a JSON object", where=where)
+        if d.get("format", SLOPES_FORMAT) != SLOPES_FORMAT:
+            raise AppearError(f"format {d.get('format')!r} is not {SLOPES_FORMAT!r}", where=where)
+        if d.get("version", 1) != 1:
+            raise AppearError(f"{SLOPES_FORMAT} version {d.get('version')!r} is not supported", where=where)
+        for k in ("slopes_deg", "white", "black"):
+            if k not in d:
+                raise AppearError(f"missing {k!r}", where=where)
+        try:
+            return cls(d["slopes_deg"], d["white"], d["black"])
+        except AppearError as e:
+            raise AppearError(e.message, where=where) from None
+        except (TypeError, ValueError):
+            raise AppearError("slopes_deg, white and black must be numeric arrays", where=where) from None
+
+    @classmethod
+    def from_file(cls, path) -> "SlopeAdjustment":
+        p = Path(path)
+        try:
+            with open(p, encoding="utf-8") as fh:
+                d = json.load(fh)
+        except FileNotFoundError:
+            raise AppearError("slopes file not found", where=str(p)) from None
+        except json.JSONDecodeError as e:
+            raise AppearError(f"not valid JSON: {e.msg}", where=f"{p}:{e.lineno}") from None
+        return cls.from_dict(d, where=str(p))
+
+    def to_dict(self) -> dict:
+        return {"format": SLOPES_FORMAT, "version": 1, "geometry": "0:45",
+                "slopes_deg": [float(s) for s in self.slopes],
+                "white": self.white.tolist(), "black": self.black.tolist()}
+
+    def points_at(self, slope_deg):
+        """Black and white ``(..., 3)`` at ``slope_deg`` (linear in angle, clamped)."""
+        s = np.clip(np.asarray(slope_deg, dtype=float), self.slopes[0], self.slopes[-1])
+        K = np.stack([np.interp(s, self.slopes, self.black[:, c]) for c in range(3)], axis=-1)
+        W = np.stack([np.interp(s, self.slopes, self.white[:, c]) for c in range(3)], axis=-1)
+        return K, W
+
+    def adjust(self, xyz_flat, slope_deg) -> np.ndarray:
+        """Slope XYZ ``(N, 3)`` for flat XYZ ``(N, 3)`` and slope angles ``(N,)`` (Y = 100)."""
+        xyz = np.asarray(xyz_flat, dtype=float)
+        K, W = self.points_at(slope_deg)
+        Kf = self.black[self.flat]
+        return K + (xyz - Kf) * (W - K) * self._inv_span
+
+
+def _as_adjustment(slopes) -> SlopeAdjustment:
+    if isinstance(slopes, SlopeAdjustment):
+        return slopes
+    if isinstance(slopes, dict):
+        return SlopeAdjustment.from_dict(slopes)
+    return SlopeAdjustment.from_file(slopes)
+
+
+def adjust_for_slope(xyz_flat, slope_deg, slopes) -> np.ndarray:
+    """Article VIII: XYZ on a slope from flat XYZ (``(N, 3)``, Y = 100) and ``slope_deg (N,)``.
+
+    ``slopes``: a slopes dict, file path or :class:`SlopeAdjustment`.
+    """
+    return _as_adjustment(slopes).adjust(xyz_flat, slope_deg)
+
+
+def aib(xyz_flat, slope_deg, slopes, primaries) -> np.ndarray:
+    """The AIB path: slope adjustment, then Article V interpolation -> parameters ``(N, P)``.
+
+    ``primaries``: a ``fit-brdf`` dict (or path) of the primaries, or an
+    :class:`appear_cli.brdf.interpolate.Interpolator`.
+    """
+    from appear_cli.brdf.interpolate import Interpolator, load_fit
+
+    itp = primaries if isinstance(primaries, Interpolator) else Interpolator.from_fit(
+        primaries if isinstance(primaries, dict) else load_fit(primaries))
+    return itp.interpolate(adjust_for_slope(xyz_flat, slope_deg, slopes))

@@ -1,0 +1,126 @@
+"""BRDF commands: synth-gonio, fit-brdf, estimate-brdf, interpolate-brdf.
+
+Thin click layer over :mod:`appear_cli.brdf.jobs`; heavy imports happen inside the commands.
+"""
+
+from __future__ import annotations
+
+import click
+
+_MODELS = ["ward", "ct5", "ct7", "ct9", "blinn-phong", "lafortune"]
+_READ_OPTIONS = [
+    click.option("--convention", type=click.Choice(["guide", "seed"]), default=None,
+                 help="sign convention of in-plane angles: guide (mirror at theta_r = theta_i, default) "
+                      "or seed (the seed's tables, mirror at theta_r = -theta_i)"),
+    click.option("--quantity", type=click.Choice(["reflectance-factor", "brdf"]), default=None,
+                 help="values are reflectance factors (default for CSV/CGATS) or BRDF in 1/sr "
+                      "(multiplied by pi; default for BiRD JSON)"),
+    click.option("--illuminant", default="D65", show_default=True, help="illuminant for XYZ from spectra"),
+    click.option("--observer", default="10", show_default=True, type=click.Choice(["2", "10"])),
+]
+
+
+def _read_options(f):
+    for opt in reversed(_READ_OPTIONS):
+        f = opt(f)
+    return f
+
+
+@click.command("synth-gonio")
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="CSV gonio table to write")
+@click.option("--model", "-m", default="ct5", show_default=True, type=click.Choice(_MODELS))
+@click.option("--primaries-only", is_flag=True, help="only the 8 Neugebauer primaries, no test mixtures")
+@click.option("--noise-rel", default=0.0, show_default=True, type=float, help="relative noise (sigma)")
+@click.option("--noise-abs", default=0.0, show_default=True, type=float, help="absolute noise (sigma)")
+@click.option("--seed", default=0, show_default=True, type=int, help="random seed of the noise")
+@click.option("--xyz", "xyz_only", is_flag=True, help="write X, Y, Z (Y = 100) instead of spectra")
+@click.option("--convention", type=click.Choice(["guide", "seed"]), default="guide", show_default=True)
+@click.option("--illuminant", default="D65", show_default=True)
+@click.option("--observer", default="10", show_default=True, type=click.Choice(["2", "10"]))
+@click.option("--truth", default=None, type=click.Path(dir_okay=False), help="also write the true parameters (JSON)")
+def synth_gonio_cmd(output, model, primaries_only, noise_rel, noise_abs, seed, xyz_only, convention,
+                    illuminant, observer, truth):
+    """Write synthetic gonio data of a glossy CMY print (known parameters; see docs/brdf.md)."""
+    from appear_cli.brdf.jobs import synth_gonio
+
+    r = synth_gonio(output, model, not primaries_only, noise_rel, noise_abs, seed, xyz_only, convention,
+                    illuminant, observer, truth)
+    click.echo(f"{r['samples']} samples x {r['geometries']} geometries ({model}) -> {output}")
+
+
+@click.command("fit-brdf")
+@click.argument("data", type=click.Path(dir_okay=False))
+@click.option("--model", "-m", default="ct5", show_default=True, type=click.Choice(_MODELS))
+@click.option("--objective", default="de00", show_default=True, type=click.Choice(["de00", "rmse", "log"]))
+@click.option("--starts", default=3, show_default=True, type=int, help="Nelder-Mead restarts (deterministic)")
+@click.option("--radiance", is_flag=True, help="the seed's radiance form: model times cos(theta_i)")
+@click.option("--exclude-invalid", is_flag=True,
+              help="drop rows with invalid values or angles (listed in the output) instead of failing")
+@click.option("--sample", "samples", multiple=True, help="fit only this sample (repeatable)")
+@click.option("--plots", default=None, type=click.Path(file_okay=False), help="folder for PNG plots")
+@_read_options
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="fit JSON to write")
+@click.option("--quiet", "-q", is_flag=True, help="no progress on stderr")
+def fit_brdf_cmd(data, model, objective, starts, radiance, exclude_invalid, samples, plots, convention,
+                 quantity, illuminant, observer, output, quiet):
+    """Fit a BRDF model to every sample of a gonio table (CSV, CGATS or BiRD JSON)."""
+    from appear_cli.brdf.jobs import fit_brdf
+
+    r = fit_brdf(data, output, model, objective, starts, plots, convention, quantity, illuminant, observer,
+                 radiance, "exclude" if exclude_invalid else "error", samples, quiet)
+    worst = max(s["de00"]["all"]["mean"] for s in r["samples"].values())
+    n_exc = len(r["source"]["excluded"])
+    click.echo(f"{model}: {len(r['samples'])} samples fitted ({objective}), worst mean dE00 {worst:.3f}"
+               + (f", {n_exc} rows excluded" if n_exc else "") + f" -> {output}")
+
+
+@click.command("estimate-brdf")
+@click.argument("train", type=click.Path(dir_okay=False))
+@click.option("--test", default=None, type=click.Path(dir_okay=False),
+              help="gonio table of the test samples (default: the non-training samples of TRAIN)")
+@click.option("--training", default="W,C,M,Y", show_default=True, help="substrate, C, M, Y sample names")
+@click.option("--sample", "samples", multiple=True, help="estimate only this test sample (repeatable)")
+@click.option("--predictions", default=None, type=click.Path(dir_okay=False), help="write the estimated table (CSV)")
+@click.option("--plots", default=None, type=click.Path(file_okay=False), help="folder for PNG plots")
+@_read_options
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="report JSON to write")
+def estimate_brdf_cmd(train, test, training, samples, predictions, plots, convention, quantity, illuminant,
+                      observer, output):
+    """Article IV: per-geometry poly3 in two base reflectances, trained on substrate, C, M, Y."""
+    from appear_cli.brdf.jobs import estimate_brdf
+
+    names = tuple(s.strip() for s in training.split(",") if s.strip())
+    r = estimate_brdf(train, output, test, names, predictions, plots, convention, quantity, illuminant,
+                      observer, samples or None)
+    s = r["summary"]
+    parts = [f"{reg} dE00 mean {s['de00'][reg]['mean']:.3f}" for reg in ("diffuse", "near_specular", "specular")
+             if s.get("de00", {}).get(reg)]
+    click.echo(f"{len(r['samples'])} samples estimated at {r['n_target_geometries']} geometries: "
+               + ", ".join(parts) + f" -> {output}")
+
+
+@click.command("interpolate-brdf")
+@click.argument("primaries", type=click.Path(dir_okay=False))
+@click.argument("input_path", metavar="INPUT", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+              help="CSV for a table input, float32 TIFF for a TIFF input")
+@click.option("--xyz-scale", default=None, type=click.Choice(["1", "100"]),
+              help="Y of the perfect diffuser in INPUT (default: 100 for tables, 1 for TIFF)")
+@click.option("--primaries-xyz", "xyz_source", default="model", show_default=True,
+              type=click.Choice(["model", "measured"]),
+              help="primaries' 45:0 XYZ: the fitted model's (xyz_045) or the measured one")
+@click.option("--slopes", default=None, type=click.Path(dir_okay=False),
+              help="slopes file (Article VIII): adjust the flat XYZ to --slope first (the AIB path)")
+@click.option("--slope", "slope_deg", default=None, type=float, help="slope angle in degrees (with --slopes)")
+@click.option("--quiet", "-q", is_flag=True, help="no progress on stderr")
+def interpolate_brdf_cmd(primaries, input_path, output, xyz_scale, xyz_source, slopes, slope_deg, quiet):
+    """Article V: BRDF parameters for 45:0 XYZ from the fitted primaries (PRIMARIES.json of fit-brdf)."""
+    from appear_cli.brdf.jobs import interpolate_brdf
+
+    r = interpolate_brdf(primaries, input_path, output, float(xyz_scale) if xyz_scale else None, xyz_source,
+                         slopes, slope_deg, quiet)
+    n = r.get("rows", r.get("pixels"))
+    click.echo(f"{r['model']}: parameters for {n} inputs -> {output}")
+
+
+COMMANDS = [synth_gonio_cmd, fit_brdf_cmd, estimate_brdf_cmd, interpolate_brdf_cmd]
