@@ -219,3 +219,24 @@ def test_predict_keeps_leading_shape(ces, test_xyz):
     img = test_xyz[:12].reshape(3, 4, 3)
     assert est.predict(img).shape == (3, 4, GRID.n)
     assert np.allclose(est.predict(img).reshape(12, -1), est.predict(test_xyz[:12]))
+
+
+def test_spd_file_illuminant_travels_in_the_model(ces, test_xyz, tmp_path):
+    from appear_cli.colorimetry import get_illuminant
+
+    d65 = get_illuminant("D65")
+    spd = tmp_path / "my_light.csv"
+    spd.write_text("nm,value\n" + "\n".join(f"{360 + i},{v:.6f}" for i, v in enumerate(d65.values)) + "\n")
+    est = fit_estimator("poly3", ces, illuminant=str(spd))
+    model = json.loads(json.dumps(est.to_model()))
+    spd.unlink()  # the model must not need the file any more
+    again = load_estimator(model)
+    assert np.allclose(again.A, weighting_matrix(GRID, "D65", "2"), atol=1e-5)
+    assert np.allclose(again.predict(test_xyz), est.predict(test_xyz))
+
+
+def test_burns_outside_the_spectral_locus_is_nan_and_counted(ces):
+    est = fit_estimator("burns", ces)
+    R = est.predict(np.array([[-1.0, 2.0, 3.0], [30.0, 30.0, 30.0]]))
+    assert np.isnan(R[0]).all() and np.isfinite(R[1]).all()
+    assert est.last_report["not_converged"] == 1

@@ -14,7 +14,9 @@ Jacobian ``[[D + diag(r''(z) * A lambda), diag(r'(z)) A], [A^T diag(r'(z)), 0]]`
 batched over samples (one ``(n+3) x (n+3)`` solve per sample per iteration, all at once).
 LHTSS cannot reach colours outside the object-colour solid (for example the perfect
 white, or Y > 100 with fluorescent paper): those samples fall back to LLSS, and the
-number of fallbacks and of non-converged samples is in ``last_report``.
+number of fallbacks and of non-converged samples is in ``last_report``; samples that do not
+converge either way (XYZ no positive reflectance reaches, e.g. outside the spectral locus)
+are returned as NaN.
 The seed treats this method as a training-free reference (section 2.3.1, Article III).
 """
 
@@ -121,6 +123,7 @@ class Burns(Estimator):
             R[miss] = R2
             ok[miss] = ok2
             fallback = int(miss.sum())
+        R[~ok] = np.nan  # no reflectance of this form reproduces the XYZ (outside the gamut)
         rep = self.last_report
         rep["llss_fallback"] = rep.get("llss_fallback", 0) + fallback
         rep["not_converged"] = rep.get("not_converged", 0) + int((~ok).sum())

@@ -18,7 +18,7 @@ from appear_cli.errors import AppearError
 from appear_cli.fileio import write_json
 from appear_cli.io.cgats import format_number, write_cgats
 from appear_cli.io.spectra import read_spectra, read_xyz
-from appear_cli.progress import Progress
+from appear_cli.progress import Progress, info
 from appear_cli.spectral.estimators import fit_estimator, load_estimator
 
 TIFF_SUFFIXES = (".tif", ".tiff")
@@ -31,6 +31,21 @@ def load_training(path, grid: Grid = DEFAULT_GRID, extrapolation: str = "linear"
 
         return demo_training_set(grid)
     return read_spectra(path, grid, extrapolation)
+
+
+def reading_note(sset) -> str:
+    """One line saying what reading did to a spectral set (scale, interpolation, extrapolation)."""
+    r = sset.report
+    lo, hi = r.get("source_range_nm", ["?", "?"])
+    text = (f"{sset.source}: {len(sset)} spectra, {lo}-{hi} nm step {r.get('source_step_nm', '?')} -> "
+            f"{r.get('grid', sset.grid)}; {r.get('scale', '')}")
+    if r.get("interpolated"):
+        text += "; interpolated (linear)"
+    if r.get("extrapolated_nm"):
+        text += f"; extrapolated ({r['extrapolation']}) at {len(r['extrapolated_nm'])} wavelengths"
+        if r.get("extrapolated_values_clipped_at_0"):
+            text += f", {r['extrapolated_values_clipped_at_0']} values clipped at 0"
+    return text
 
 
 def fit_spectral(train, method: str, output=None, grid: Grid = DEFAULT_GRID, illuminant="D50", observer="2",
@@ -78,6 +93,10 @@ def estimate_spectral(model_path, input_path, output_path, xyz_scale: str = "aut
         raise AppearError("a table input gives a table output (CGATS or .csv), not a TIFF", where=str(out))
     xs = read_xyz(inp, xyz_scale)
     R = est.predict(xs.xyz)
+    bad = ~np.isfinite(R).all(axis=1)
+    if bad.any():
+        R[bad] = 0.0
+        est.last_report["no_estimate_written_as_0"] = int(bad.sum())
     wl = est.grid.wavelengths
     spec_fields = [f"SPECTRAL_NM_{_wl(w)}" for w in wl]
     keep = [k for k in xs.columns]
@@ -133,6 +152,11 @@ def _estimate_tiff(est, inp: Path, out: Path, xyz_scale: str, quiet: bool) -> di
             for y0, block in r.blocks():
                 xyz = to_unit_float(block).astype(float) * factor
                 R = est.predict(xyz)
+                bad = ~np.isfinite(R)
+                if bad.any():
+                    R[bad] = 0.0
+                    est.last_report["no_estimate_written_as_0"] = est.last_report.get(
+                        "no_estimate_written_as_0", 0) + int(bad.any(axis=-1).sum())
                 w.write(R.astype(np.float32))
                 prog.advance(block.shape[0])
         prog.close()
@@ -154,8 +178,12 @@ def evaluate_spectral(train, test=None, kfold: int = 5, methods=None, illuminant
 
     n_fits = len(methods or METHOD_ORDER) * (1 if te is not None else kfold)
     prog = Progress("evaluate-spectral", total=n_fits, quiet=quiet)
+    info(reading_note(tr), quiet)
+    if te is not None:
+        info(reading_note(te), quiet)
     ev = evaluate(tr, te, kfold, methods, illuminants, source, observer, seed, progress=prog, timing=timing)
     prog.close()
+    ev.summary["reading"] = {"train": tr.report, "test": te.report if te is not None else tr.report}
     inputs = tuple(p for p in (train, test) if p is not None)
     if json_path is not None:
         write_json(json_path, ev.summary, inputs=inputs)
@@ -184,6 +212,7 @@ def compare_spectra(reference, estimate, json_path=None, grid: Grid = DEFAULT_GR
         "reference": ref.source, "estimate": est.source, "n": len(ref), "grid": str(grid),
         "source_illuminant": source, "observer": str(observer), "illuminants": ills,
         "ci_weights": ci_weights or M.CI_WEIGHTS,
+        "reading": {"reference": ref.report, "estimate": est.report},
         "summary": {k: {s: float(np.round(v, 10)) for s, v in M.summarise(per[k]).items()} for k in keys},
         "samples": [{"name": ref.names[i], **{k: float(np.round(per[k][i], 10)) for k in keys}}
                     for i in range(len(ref))],
