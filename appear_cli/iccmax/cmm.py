@@ -208,6 +208,13 @@ class Xform:
     def apply(self, x: np.ndarray) -> np.ndarray:
         """Internal-encoded (N, n_src) -> (N, n_dst) (CIccXformMpe::Apply)."""
         skip_abs = self.intent == ABSOLUTE and self.intent == self.tag_intent
+        if getattr(self.chain, "internal_pcs", False):  # lutAtoB / lutBtoA (CIccXform3DLut)
+            if not self.is_input and self.src_pcs_conversion and self.adjust:
+                x = self._adjust_pcs(x)
+            y = np.asarray(self.chain.apply(x), dtype=np.float64)
+            if self.is_input and self.dst_pcs_conversion and self.adjust:
+                y = self._adjust_pcs(y)
+            return y
         if not self.is_input:
             if not skip_abs and self.src_pcs_conversion and self.adjust:
                 x = self._adjust_pcs(x)

@@ -209,6 +209,10 @@ class Profile:
         tag = self.tags.get(signature)
         if tag is None:
             raise AppearError(f"profile has no {signature} tag", where=self.where)
+        if tag.type in ("lutAtoBType", "lutBtoAType"):
+            chain = LutTransform.parse(tag.node, f"{self.where} (tag {signature})")
+            self._transforms[signature] = chain
+            return chain
         if tag.type != "multiProcessElementType":
             raise AppearError(f"tag {signature} is a {tag.type}, not a multiProcessElementType; "
                               "it cannot be run as an iccMAX transform", where=self.where)
@@ -222,7 +226,8 @@ class Profile:
 
     def is_transform(self, signature: str) -> bool:
         tag = self.tags.get(signature)
-        return tag is not None and tag.type == "multiProcessElementType"
+        return tag is not None and tag.type in ("multiProcessElementType", "lutAtoBType",
+                                                "lutBtoAType")
 
     # -- plain tags --------------------------------------------------------------------
 
@@ -356,6 +361,68 @@ class IdentityTransform:
         if x.shape[-1] != self.n_in:
             raise AppearError(f"identity transform takes {self.n_in} channels, got {x.shape[-1]}")
         return x.copy()
+
+
+class LutTransform:
+    """A lutAtoBType / lutBtoAType tag made of curves (and a matrix), on the PCS's internal
+    (integer-style) encoding, as the reference's CIccXform3DLut applies it.
+
+    Curves of 0 entries or the 2-entry ramp 0..65535 are the identity and are skipped (as
+    the reference does, so their inputs are not clipped); other tabulated curves clip to
+    [0, 1] and interpolate linearly. A CLUT is not supported (no kit profile uses one here).
+    """
+
+    internal_pcs = True
+
+    def __init__(self, n_in: int, n_out: int, stages: list):
+        self.n_in, self.n_out, self.stages = n_in, n_out, stages
+
+    @classmethod
+    def parse(cls, node, where: str) -> "LutTransform":
+        ch = node.find("Channels")
+        try:
+            n_in, n_out = int(ch.get("InputChannels")), int(ch.get("OutputChannels"))
+        except (AttributeError, TypeError, ValueError):
+            raise AppearError("lut tag needs <Channels InputChannels= OutputChannels=>",
+                              where=where) from None
+        if node.find("CLUT") is not None:
+            raise AppearError("lutAtoB / lutBtoA tags with a CLUT are not supported",
+                              where=where)
+        # CIccXform3DLut: A2B applies A, (CLUT), M, matrix, B; B2A the reverse
+        order = (["ACurves", "MCurves", "Matrix", "BCurves"] if node.tag == "lutAtoBType"
+                 else ["BCurves", "Matrix", "MCurves", "ACurves"])
+        stages = []
+        for name in order:
+            sub = node.find(name)
+            if sub is None:
+                continue
+            if name == "Matrix":
+                vals = _floats(sub.text if sub.text and sub.text.strip() else
+                               " ".join(sub.itertext()), where, 12)
+                m = np.zeros(12)
+                m[:vals.size] = vals
+                stages.append(("matrix", m[:9].reshape(3, 3), m[9:12]))
+                continue
+            curves = []
+            for c in sub.iterfind("Curve"):
+                table = _floats(c.text, where)
+                curves.append(None if table.size == 0 or np.array_equal(table, [0, 65535])
+                              else table / 65535.0)
+            if any(c is not None for c in curves):
+                stages.append(("curves", curves))
+        return cls(n_in, n_out, stages)
+
+    def apply(self, x, env=None):
+        x = np.array(x, dtype=np.float64)
+        for stage in self.stages:
+            if stage[0] == "matrix":
+                x = x @ stage[1].T + stage[2]
+            else:
+                for i, table in enumerate(stage[1]):
+                    if table is not None:
+                        grid = np.linspace(0.0, 1.0, table.size)
+                        x[:, i] = np.interp(np.clip(x[:, i], 0, 1), grid, table)
+        return x.astype(np.float32)
 
 
 def _empty_chain(node, where: str):
