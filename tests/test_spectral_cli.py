@@ -42,10 +42,11 @@ def test_fit_estimate_metrics_round_trip(work):
     assert r.exit_code == 0, r.output
     text = (work / "est.txt").read_text()
     assert "SPECTRAL_NM_380" in text and "NUMBER_OF_SETS\t20" in text
-    r = run("metrics", work / "est.txt", work / "est.txt", "--json", work / "m0.json")
+    r = run("metrics", work / "est.txt", work / "est.txt", "--json", work / "m0.json", "--plots", work / "mplots")
     assert r.exit_code == 0, r.output
     res = json.loads((work / "m0.json").read_text())
     assert res["summary"]["rmse"]["max"] == 0.0 and res["n"] == 20
+    assert sorted(p.name for p in (work / "mplots").iterdir()) == ["de00_histograms.png", "spectra_best_median_worst.png"]
     # estimate reproduces the XYZ it was given (poly3 is exact under D50)
     from appear_cli.io.spectra import read_spectra, read_xyz
 

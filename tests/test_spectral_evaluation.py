@@ -8,7 +8,8 @@ import pytest
 from appear_cli.colorimetry import Grid
 from appear_cli.io.spectra import SpectralSet
 from appear_cli.spectral import read_spectra
-from appear_cli.spectral.evaluation import evaluate, format_table, kfold_indices, parse_methods, write_plots
+from appear_cli.spectral.evaluation import evaluate, format_table, kfold_indices, parse_methods
+from appear_cli.spectral.plots import write_plots
 from tests.conftest import shared_path
 
 GRID = Grid(380, 730, 10)

@@ -93,7 +93,8 @@ def evaluate_spectral_cmd(train, test, kfold, methods, illuminants, source, obse
 @click.option("--observer", default="2", show_default=True, type=click.Choice(["2", "10"]))
 @click.option("--grid", "grid_text", default="380:730:10", show_default=True)
 @click.option("--ci-weights", default=None, help='JSON of CI weights, e.g. \'{"rmse": 10, "delta_si": 50}\'')
-def metrics_cmd(reference, estimate, json_path, source, illuminants, observer, grid_text, ci_weights):
+@click.option("--plots", default=None, type=click.Path(file_okay=False), help="folder for PNG plots")
+def metrics_cmd(reference, estimate, json_path, source, illuminants, observer, grid_text, ci_weights, plots):
     """Compare two spectral sets sample by sample with every metric (RMSE ... CI)."""
     import json
 
@@ -109,7 +110,7 @@ def metrics_cmd(reference, estimate, json_path, source, illuminants, observer, g
         if not isinstance(weights, dict):
             raise AppearError("--ci-weights must be a JSON object")
     res = compare_spectra(reference, estimate, json_path, _grid(grid_text), source, parse_illuminants(illuminants),
-                          observer, ci_weights=weights)
+                          observer, ci_weights=weights, plots=plots)
     click.echo(format_metrics(res))
 
 

@@ -169,7 +169,8 @@ def evaluate_spectral(train, test=None, kfold: int = 5, methods=None, illuminant
                       seed: int = 0, json_path=None, plots=None, grid: Grid = DEFAULT_GRID, source="D50",
                       observer="2", extrapolation="linear", quiet: bool = False, timing: bool = True):
     """Article II Test 1 (``test`` None: k-fold) or Test 2; writes JSON / plots; returns the Evaluation."""
-    from appear_cli.spectral.evaluation import evaluate, write_plots
+    from appear_cli.spectral.evaluation import evaluate
+    from appear_cli.spectral.plots import write_plots
 
     tr = load_training(train, grid, extrapolation)
     te = load_training(test, grid, extrapolation) if test is not None else None
@@ -194,8 +195,8 @@ def evaluate_spectral(train, test=None, kfold: int = 5, methods=None, illuminant
 
 def compare_spectra(reference, estimate, json_path=None, grid: Grid = DEFAULT_GRID, source="D50",
                     illuminants=EVALUATION_ILLUMINANTS, observer="2", extrapolation="linear",
-                    ci_weights: dict | None = None) -> dict:
-    """Every metric between two spectral files, sample by sample (matched by order)."""
+                    ci_weights: dict | None = None, plots=None) -> dict:
+    """Every metric between two spectral files, sample by sample (matched by order); ``plots``: a folder."""
     from appear_cli.spectral import metrics as M
 
     ref = read_spectra(reference, grid, extrapolation)
@@ -219,6 +220,10 @@ def compare_spectra(reference, estimate, json_path=None, grid: Grid = DEFAULT_GR
     }
     if json_path is not None:
         write_json(json_path, result, inputs=(reference, estimate))
+    if plots is not None:
+        from appear_cli.spectral.plots import metrics_plots
+
+        metrics_plots(ref.reflectance, est.reflectance, per, grid.wavelengths, plots, ref.names, ills)
     return result
 
 
