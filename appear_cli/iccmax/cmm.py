@@ -475,6 +475,13 @@ class Chain:
                 is_input = False
             last_input = is_input if h.device_class != "mvis" else True
             self.xforms.append(x)
+        first = self.xforms[0]
+        if src_space and pcs.is_colorimetric(src_space) and not first.is_input and \
+                pcs.is_spectral(first.src_space()):
+            raise AppearError(f"{src_space.strip()} data cannot feed the spectral PCS "
+                              f"transform {first.tag} ({first.src_space()!r}); give spectral "
+                              "data or use the colorimetric B2Ax tags (intent + 10)",
+                              where=first.profile.where)
         for x in self.xforms:
             x.begin()
         self.stages = self._connect()

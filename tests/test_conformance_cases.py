@@ -1,0 +1,104 @@
+"""The iccMAX conformance kit, case by case: our CMM against the reference's recorded outputs.
+
+Every case must match within 1e-5 absolute (Lab in real units). The cases listed in
+:data:`KNOWN` do not, for the reason given; they are strict xfails, so a fix (here or in
+the engine) shows up as an XPASS failure and the entry must then be removed. README.md
+and docs/cmm.md explain each one.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from appear_cli.iccmax import conformance
+from tests.conftest import SHARED
+
+KIT = SHARED / "iccmax-conformance"
+
+_ENGINE_EMISSION = ("engine (#3): EmissionMatrixElement / InvEmissionMatrixElement are not "
+                    "implemented yet")
+_ENGINE_CURVE = ("engine (#3): SegmentedCurve does not extend its last segment beyond its End "
+                 "as the reference does (XYZ giving linear RGB > 1)")
+_ENGINE_SUM = ("engine (#3): MatrixElement sums in a different float32 order than the "
+               "reference; one row of 200 differs by 1.1e-5 on values near 11")
+_REF_SPECTRAL_PAD = ("reference quirk: the chain declares the spectral PCS as output but the "
+                     "tag used is the colorimetric A2B3, so the reference pads 3 XYZ values "
+                     "(in its internal encoding) with zeros to 33; we return the XYZ")
+_REF_XYZ_TO_SPECTRAL = ("reference quirk: XYZ data is fed to a B2Dx tag that takes the "
+                        "spectral PCS (36 or 33 channels), reading past the 3 values given; "
+                        "we refuse this chain with an error")
+_NAMED = ("the case file records the tints but not the colour names of its inputs, so the "
+          "case cannot be run")
+
+#: case name -> reason it does not match (strict xfail).
+KNOWN = {
+    "Calc/CameraModel/fwd_A2B3_i3": _REF_SPECTRAL_PAD,
+    "Calc/CameraModel/rev_B2D3_i3": _REF_XYZ_TO_SPECTRAL,
+    "SpecRef/SixChanCameraRef/rev_B2D3_i3": _REF_XYZ_TO_SPECTRAL,
+    "Display/LCDDisplay/fwd_A2B1_i1": _ENGINE_EMISSION,
+    "Display/LCDDisplay/rev_B2A1_i1": _ENGINE_EMISSION,
+    "Display/Rec2020rgbSpectral/fwd_A2B1_i1": _ENGINE_EMISSION,
+    "Display/Rec2020rgbSpectral/rev_B2A1_i1": _ENGINE_EMISSION,
+    "chains/Rec2020rgbSpectral_to_Rec2020rgbColorimetric/chain": _ENGINE_EMISSION,
+    "Display/sRGB_D65_MAT/rev_B2A1_i1": _ENGINE_CURVE,
+    "Display/sRGB_D65_MAT-500lx/rev_B2A1_i1": _ENGINE_CURVE,
+    "Display/sRGB_D65_colorimetric/rev_B2A1_i1": _ENGINE_CURVE,
+    "SpecRef/SixChanCameraRef/fwd_D2B3_i3": _ENGINE_SUM,
+    "SpecRef/SixChanInputRef/fwd_D2B3_i3": _ENGINE_SUM,
+    "Named/FluorescentNamedColor/named_i1": _NAMED,
+    "Named/FluorescentNamedColor/named_i3": _NAMED,
+    "Named/NamedColor/named_i1": _NAMED,
+    "Named/NamedColor/named_i3": _NAMED,
+    "chains/srgbCalcTest_to_sRGBv4/chain": ("the chain's second profile, "
+                                            "sRGB_v4_ICC_preference.xml, is absent from the kit"),
+    "chains/SixChanCameraRef_PCC-D93_to_LabFloatD50/chain": (
+        "XYZ from reflectance under the D93 PCC differs from the reference by about 3e-6 "
+        "relative (Lab 4e-4 near white, 2.9 on the kit's out-of-gamut Lab values near 2000); "
+        "cause not found yet (not float32 rounding: a float32 emulation differs as much)"),
+}
+
+
+def _cases():
+    if not (KIT / "cases").is_dir():
+        return [pytest.param(None, marks=pytest.mark.skip(reason=f"{KIT} is absent"))]
+    params = []
+    for path in conformance.case_files(KIT):
+        name = str(path.relative_to(KIT / "cases").with_suffix(""))
+        marks = []
+        if name in KNOWN:
+            marks.append(pytest.mark.xfail(strict=True, reason=KNOWN[name]))
+        params.append(pytest.param(path, id=name, marks=marks))
+    return params
+
+
+@pytest.mark.parametrize("path", _cases())
+def test_case_matches_reference(path):
+    result = conformance.run_case(path, KIT)
+    assert result.error is None, result.error
+    assert result.matched == result.total, (
+        f"{result.matched}/{result.total} rows match, max error {result.max_error:.3g}, "
+        f"first bad row {result.first_bad}")
+
+
+def test_known_list_names_real_cases():
+    if not (KIT / "cases").is_dir():
+        pytest.skip(f"{KIT} is absent")
+    names = {str(p.relative_to(KIT / "cases").with_suffix("")) for p in conformance.case_files(KIT)}
+    assert set(KNOWN) <= names
+    assert len(names) == 175
+
+
+def test_compare_rules():
+    import numpy as np
+
+    ours = np.array([[0.0, np.nan, np.inf, 1.0]])
+    ref = np.array([[5e-6, -np.nan, np.inf, 1.00002]])
+    rows, err = conformance.compare(ours, ref)
+    assert not rows[0] and err == pytest.approx(2e-5)
+    rows, _ = conformance.compare(ours[:, :3], ref[:, :3])
+    assert rows[0]
+    # Lab in the reference's internal form is compared in real units: 1e-7 internal on a*
+    # is 2.55e-5 in a*, a mismatch
+    rows, _ = conformance.compare(np.array([[0.5, 0.5, 0.5]]), np.array([[0.5, 0.5 + 1e-7, 0.5]]),
+                                  lab_internal=True)
+    assert not rows[0]
