@@ -14,6 +14,8 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parent.parent
 GOLDEN = ROOT / "fixtures" / "golden"
 MODELS = GOLDEN / "models"
@@ -42,6 +44,15 @@ BRDF_MODELS = {
     "brdf-lafortune-d50": ("lafortune", D50),
 }
 
+#: Slope measurements for the AIB cases (0:45 white and black on each slope, Y = 100).
+SLOPES = {"format": "appear-slopes", "version": 1, "geometry": "0:45", "slopes_deg": [0, 15, 30, 45, 60],
+          "white": [[88.0, 91.0, 76.0], [84.0, 86.0, 73.0], [79.0, 81.0, 68.0], [71.0, 73.0, 61.0],
+                    [60.0, 62.0, 52.0]],
+          "black": [[3.1, 3.2, 2.9], [3.6, 3.8, 3.4], [4.4, 4.6, 4.1], [5.5, 5.8, 5.1], [7.0, 7.3, 6.6]]}
+
+#: Primaries files (8 Neugebauer primaries with known parameters): name -> model.
+PRIMARIES_MODELS = {"brdf-primaries-ward": "ward", "brdf-primaries-ct5": "ct5"}
+
 #: case -> (kind, model file stem, options)
 CASES = {
     "spectral-pi-d50": ("spectral", "spectral-pi-d50", {}),
@@ -58,6 +69,8 @@ CASES = {
     "mvis-blinn-phong": ("brdf-mvis", "brdf-blinn-phong-d50", {}),
     "mvis-lafortune": ("brdf-mvis", "brdf-lafortune-d50", {}),
     "mvis-normal-ward": ("brdf-mvis-normal", "brdf-ward-d50", {}),
+    "interp-ward-clut5": ("brdf-interp", "brdf-primaries-ward", {"clut_points": 5}),
+    "interp-ct5-slopes-clut5": ("brdf-interp", "brdf-primaries-ct5", {"clut_points": 5, "slopes": "slopes"}),
     "mvis-normal-ct5": ("brdf-mvis-normal", "brdf-ct5-d50", {}),
     "mvis-normal-lafortune-listing": ("brdf-mvis-normal", "brdf-lafortune-d50", {"form": "listing"}),
 }
@@ -73,6 +86,26 @@ def brdf_fit_file(model: str, white) -> dict:
             "samples": {}}
 
 
+def primaries_file(model: str) -> dict:
+    """A primaries file: the BRDF area's synthetic print (substrate x double-pass inks, D50),
+    Rd = XYZ / 100 of each primary's reflectance, its specular parameters, and ``xyz_045`` the
+    model's XYZ at 45:0 (as ``appear fit-brdf`` writes it)."""
+    from appear_cli import colorimetry
+    from appear_cli.brdf.models import get_model
+    from appear_cli.brdf.synthetic import PRIMARIES, primary_reflectances, primary_specular
+
+    m = get_model(model)
+    Rd = colorimetry.reflectance_to_xyz(primary_reflectances(), illuminant="D50") / 100.0
+    params = np.concatenate([Rd, primary_specular(model)], axis=1)
+    xyz045 = 100.0 * m.evaluate_inplane(params, 45.0, 0.0, D50)
+    fit = brdf_fit_file(model, D50)
+    fit.update(format="appear-brdf-fit", version=1, illuminant="D50")
+    for k, name in enumerate(PRIMARIES):
+        fit["samples"][name] = {"values": [float(v) for v in params[k]],
+                                "xyz_045": [float(v) for v in xyz045[k]]}
+    return fit
+
+
 def write_models(force: bool = False) -> list[Path]:
     """Write the model files that are absent (all of them with ``force``)."""
     from appear_cli.fileio import write_json
@@ -84,6 +117,15 @@ def write_models(force: bool = False) -> list[Path]:
         if force or not path.exists():
             write_json(path, brdf_fit_file(model, white))
             written.append(path)
+    for name, model in PRIMARIES_MODELS.items():
+        path = MODELS / f"{name}.json"
+        if force or not path.exists():
+            write_json(path, primaries_file(model))
+            written.append(path)
+    path = MODELS / "slopes.json"
+    if force or not path.exists():
+        write_json(path, SLOPES)
+        written.append(path)
     missing = [n for n in SPECTRAL_MODELS if force or not (MODELS / f"{n}.json").exists()]
     if missing:
         from appear_cli.spectral import demo_training_set, fit_estimator
@@ -109,6 +151,9 @@ def render_case(case: str) -> str:
 
     kind, stem, options = CASES[case]
     opts = dict(options, model_path=f"fixtures/golden/models/{stem}.json")
+    if isinstance(opts.get("slopes"), str):
+        opts["slopes_path"] = f"fixtures/golden/models/{opts['slopes']}.json"
+        opts["slopes"] = load_model(opts["slopes"])
     return make_profile(kind, load_model(stem), opts)
 
 

@@ -261,3 +261,37 @@ def test_interp_clut_and_slope_adjustment(tmp_path, with_slope):
     else:
         got = chain.apply(xyz.astype(np.float32))
         _close(got, interp(np.clip(xyz / white, 0, 1)))
+
+
+@pytest.mark.parametrize("model", ["ward", "ct5"])
+def test_interp_with_the_article5_algorithm_and_slopes(tmp_path, model):
+    """The real Article V interpolation and Article VIII adjustment (the BRDF area's code) as
+    the reference: engine = scipy trilinear on the CLUT of the adjusted XYZ; the reported CLUT
+    error equals an independent recomputation against ``interpolate_parameters``."""
+    from scipy.interpolate import RegularGridInterpolator
+
+    from appear_cli.brdf.interpolate import interpolate_parameters
+    from appear_cli.brdf.slope import adjust_for_slope
+    from appear_cli.iccmax.emit.interp import mixtures
+
+    fit = golden.primaries_file(model)
+    g = 9
+    ctx = build_context("brdf-interp", fit, {"clut_points": g, "slopes": golden.SLOPES})
+    xml = make_profile("brdf-interp", fit, {"clut_points": g, "slopes": golden.SLOPES})
+    chain = _transform(tmp_path, xml, "A2M0")
+    axis = np.linspace(0, 1, g)
+    interp = RegularGridInterpolator((axis,) * 3, np.asarray(ctx["table"]).reshape(g, g, g, -1))
+    white = np.array(golden.D50)
+    xyz = mixtures(np.array([fit["samples"][n]["xyz_045"] for n in fit["samples"]]), 3000, 77)  # Y = 100
+    slope = np.random.default_rng(8).uniform(-10, 70, len(xyz))
+    adj = adjust_for_slope(xyz, slope, golden.SLOPES)
+    got = chain.apply(np.c_[xyz / 100.0, slope].astype(np.float32))
+    _close(got, interp(np.clip(adj / (100 * white), 0, 1)))
+    # the CLUT reproduces the algorithm at its nodes, and the stated error is the real one
+    node = np.array([[0.5, 0.25, 0.75]])
+    np.testing.assert_allclose(interp(node)[0], interpolate_parameters(fit, 100 * node * white)[0], atol=1e-12)
+    direct = interpolate_parameters(fit, adj)
+    stated = np.asarray(ctx["report"]["clut_max_error"])
+    assert stated.shape == (len(fit["parameters"]),) and np.all(stated >= 0)
+    seen = np.abs(interp(np.clip(adj / (100 * white), 0, 1)) - direct).max(axis=0)
+    assert np.all(seen <= 3 * stated + 1e-9)   # another sample of the same in-gamut distribution

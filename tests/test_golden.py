@@ -29,5 +29,6 @@ def test_golden_is_safe_xml_the_reader_accepts(case):
     expected = {"spectral": {"A2B3", "B2A3", "svcn", "wtpt", "desc", "cprt"},
                 "brdf-mid": {"A2M0", "mcta", "wtpt", "desc", "cprt"},
                 "brdf-mvis": {"M2B0", "mcta", "wtpt", "desc", "cprt"},
-                "brdf-mvis-normal": {"M2B0", "mcta", "wtpt", "desc", "cprt"}}[kind]
+                "brdf-mvis-normal": {"M2B0", "mcta", "wtpt", "desc", "cprt"},
+                "brdf-interp": {"A2M0", "mcta", "wtpt", "desc", "cprt"}}[kind]
     assert expected <= set(prof.tags)

@@ -33,59 +33,40 @@ SLOPES_FORMAT = "appear-slopes"
 SLOPES_VERSIONS = (1,)
 CHECK_POINTS = 2000
 CHECK_SEED = 20240805
+#: Measured slopes a profile can hold (calculator temporaries t8.. for their weights).
+MAX_KNOTS = 32
 
 
-def primaries(fit: dict, where: str) -> tuple[list[str], np.ndarray, np.ndarray]:
-    """``(names, xyz_045 (k, 3) on Y = 100, parameters (k, P))`` of the primaries file."""
-    samples = fit.get("samples")
-    if not isinstance(samples, dict) or len(samples) < 2:
+def primaries(fit: dict, where: str):
+    """The BRDF area's Article V :class:`~appear_cli.brdf.interpolate.Interpolator` of a
+    primaries (fit) file: ``.names``, ``.xyz`` (Y = 100), ``.params``, ``.interpolate``."""
+    from appear_cli.brdf.interpolate import Interpolator
+
+    if not isinstance(fit.get("samples"), dict) or len(fit["samples"]) < 2:
         raise AppearError(f"{where}: brdf-interp needs the fitted primaries in 'samples' "
-                          "(8 Neugebauer primaries W, C, M, Y, R, G, B, K)")
-    names = sorted(samples)
-    xyz, par = [], []
-    for n in names:
-        s = samples[n]
-        if not isinstance(s, dict) or "values" not in s or "xyz_045" not in s:
-            raise AppearError(f"{where}: sample {n!r} lacks 'values' or 'xyz_045'")
-        xyz.append(finite_array(s["xyz_045"], f"{where}: sample {n!r} xyz_045", (3,)))
-        par.append(finite_array(s["values"], f"{where}: sample {n!r} values", (None,)))
-    lengths = {len(p) for p in par}
-    if len(lengths) != 1:
-        raise AppearError(f"{where}: samples have different numbers of parameters {sorted(lengths)}")
-    return names, np.array(xyz), np.array(par)
-
-
-def default_interpolator(fit: dict):
-    """``f(xyz (k, 3), Y = 100) -> parameters (k, P)``: the BRDF area's Article V algorithm."""
+                          "(8 Neugebauer primaries W, C, M, Y, B, G, R, K, each with 'values' and 'xyz_045')")
     try:
-        from appear_cli.brdf import interpolate as interp_mod
-    except ImportError:
-        raise AppearError("brdf-interp needs appear_cli.brdf.interpolate (the Article V algorithm), "
-                          "which is not available") from None
-    for name in ("interpolator", "make_interpolator"):
-        if hasattr(interp_mod, name):
-            return getattr(interp_mod, name)(fit)
-    if hasattr(interp_mod, "interpolate_parameters"):
-        return lambda xyz: interp_mod.interpolate_parameters(fit, xyz)
-    raise AppearError("appear_cli.brdf.interpolate offers no interpolator for a primaries file")
+        return Interpolator.from_fit(fit, where=where)
+    except AppearError as exc:
+        if exc.where:
+            raise
+        raise AppearError(f"{where}: {exc.message}") from None
 
 
 def slope_context(slopes: dict, where: str) -> dict:
-    """Knots, black/white points (Y = 1) and per-knot calculator code of a slopes file."""
+    """Knots, black/white points (Y = 1) and per-knot calculator code of a slopes file,
+    validated by the BRDF area's :class:`appear_cli.brdf.slope.SlopeAdjustment`."""
+    from appear_cli.brdf.slope import SlopeAdjustment
+
     check_format(slopes, (SLOPES_FORMAT,), SLOPES_VERSIONS, where)
-    s = finite_array(slopes.get("slopes_deg"), f"{where}: slopes_deg", (None,))
+    adj = SlopeAdjustment.from_dict(slopes, where=where)
+    s = adj.slopes
     J = len(s)
-    if J < 2 or J > 32 or np.any(np.diff(s) <= 0):
-        raise AppearError(f"{where}: slopes_deg must hold 2 to 32 increasing angles")
-    K = finite_array(slopes.get("black"), f"{where}: black", (J, 3)) / 100.0
-    W = finite_array(slopes.get("white"), f"{where}: white", (J, 3)) / 100.0
-    flat = np.flatnonzero(np.abs(s) < 1e-9)
-    if len(flat) != 1:
-        raise AppearError(f"{where}: slopes_deg must include 0 (the flat measurement)")
-    f = int(flat[0])
-    span = W[f] - K[f]
-    if np.any(np.abs(span) < 1e-9):
-        raise AppearError(f"{where}: flat white and black have equal X, Y or Z")
+    if J > MAX_KNOTS:
+        raise AppearError(f"{where}: {J} slopes; a profile holds at most {MAX_KNOTS}")
+    K = finite_array(adj.black, f"{where}: black", (J, 3)) / 100.0
+    W = finite_array(adj.white, f"{where}: white", (J, 3)) / 100.0
+    f = adj.flat
     hats = []
     for j in range(J):
         if j == 0:
@@ -95,24 +76,14 @@ def slope_context(slopes: dict, where: str) -> dict:
         else:
             hats.append(f"tget(3,1) {_n(s[j - 1])} sub {_n(s[j] - s[j - 1])} div "
                         f"{_n(s[j + 1])} tget(3,1) sub {_n(s[j + 1] - s[j])} div min 0 max")
-    return {"slopes": s, "black": K, "white": W, "flat": f, "inv_span": 1.0 / span,
-            "hats": hats, "n": J}
+    return {"slopes": s, "black": K, "white": W, "flat": f, "inv_span": 1.0 / (W[f] - K[f]),
+            "hats": hats, "n": J, "adjust": adj.adjust}
 
 
 def _n(x) -> str:
     from appear_cli.iccmax.templates import f32
 
     return f32(x)
-
-
-def adjust_to_slope(xyz, slope_deg, sl: dict) -> np.ndarray:
-    """The slope adjustment the profile computes, in numpy (GUIDE.md, Article VIII)."""
-    xyz = np.asarray(xyz, dtype=float)
-    s = np.clip(np.asarray(slope_deg, dtype=float), sl["slopes"][0], sl["slopes"][-1])
-    Ks = np.stack([np.interp(s, sl["slopes"], sl["black"][:, c]) for c in range(3)], axis=-1)
-    Ws = np.stack([np.interp(s, sl["slopes"], sl["white"][:, c]) for c in range(3)], axis=-1)
-    f = sl["flat"]
-    return Ks + (xyz - sl["black"][f]) * (Ws - Ks) * sl["inv_span"]
 
 
 def mixtures(xyz_primaries: np.ndarray, n: int = CHECK_POINTS, seed: int = CHECK_SEED) -> np.ndarray:
@@ -128,11 +99,9 @@ def interp_context(model: dict, options: dict, interpolator=None) -> dict:
 
     where = options.get("model_path") or "model"
     brdf, white, fit = read_fit(model, where)
-    names, xyz_p, par_p = primaries(fit, where)
-    if par_p.shape[1] != brdf.n_parameters:
-        raise AppearError(f"{where}: samples have {par_p.shape[1]} values, model {brdf.name} has "
-                          f"{brdf.n_parameters} parameters")
-    fn = interpolator if interpolator is not None else default_interpolator(fit)
+    interp = primaries(fit, where)
+    names, xyz_p = interp.names, interp.xyz
+    fn = interpolator if interpolator is not None else interp.interpolate
     P = brdf.n_parameters
     points = int(options.get("clut_points") or DEFAULT_CLUT_POINTS)
     clutmod.check_grid(points, 3, P)
@@ -142,13 +111,16 @@ def interp_context(model: dict, options: dict, interpolator=None) -> dict:
         return out.reshape(len(unit), P)
 
     table = clutmod.sample(unit_fn, points, 3, P)
-    check = mixtures(xyz_p)  # Y = 100
+    slopes = options.get("slopes")
+    sl = slope_context(slopes, options.get("slopes_path") or "slopes") if slopes is not None else None
+    check = mixtures(xyz_p)  # Y = 100, in the primaries' gamut
+    if sl is not None:        # the AIB inputs: mixtures moved onto random measured-range slopes
+        rng = np.random.default_rng(CHECK_SEED + 1)
+        check = sl["adjust"](check, rng.uniform(sl["slopes"][0], sl["slopes"][-1], len(check)))
     direct = np.asarray(fn(check), dtype=float).reshape(len(check), P)
     via = clutmod.interpolate(table, points, check / (100.0 * white))
     err = np.abs(via - direct)
     scale = np.maximum(np.abs(direct).max(axis=0), 1e-12)
-    slopes = options.get("slopes")
-    sl = slope_context(slopes, options.get("slopes_path") or "slopes") if slopes is not None else None
     channels_in = ["X", "Y", "Z"] + (["slope"] if sl else [])
     desc = options.get("description") or (
         f"MID: XYZ at 0:45 (Y = 1){' and slope (degrees)' if sl else ''} to the {P} parameters of "
