@@ -240,3 +240,15 @@ def test_burns_outside_the_spectral_locus_is_nan_and_counted(ces):
     R = est.predict(np.array([[-1.0, 2.0, 3.0], [30.0, 30.0, 30.0]]))
     assert np.isnan(R[0]).all() and np.isfinite(R[1]).all()
     assert est.last_report["not_converged"] == 1
+
+
+@pytest.mark.parametrize("method", ["pi", "wiener", "pca", "poly2", "poly3"])
+def test_degenerate_training_sets_are_user_errors(method):
+    flat = np.full((25, GRID.n), 0.5)  # one colour repeated: rank 1
+    with pytest.raises(AppearError, match="degenerate|at least"):
+        fit_estimator(method, flat, GRID)
+
+
+def test_weighted_e_must_be_positive(ces):
+    with pytest.raises(AppearError, match="positive"):
+        fit_estimator("wpi", ces, e=0)

@@ -71,7 +71,11 @@ class Estimator:
         if not np.isfinite(R).all():
             raise AppearError("training reflectances contain non-finite values")
         self.training = {"digest": spectra_digest(R, self.grid), "n": int(R.shape[0]), "source": str(source)}
-        self._fit(R, R @ self.A)
+        try:
+            self._fit(R, R @ self.A)
+        except np.linalg.LinAlgError as exc:
+            raise AppearError(f"method {self.name}: the training set ({R.shape[0]} spectra) is degenerate "
+                              f"for this method ({exc}); use more, or more varied, spectra") from None
         return self
 
     def _fit(self, R, T):  # pragma: no cover - abstract
@@ -86,8 +90,11 @@ class Estimator:
         flat = x.reshape(-1, 3)
         out = np.empty((flat.shape[0], self.grid.n))
         step = self.chunk
-        for i in range(0, flat.shape[0], step):
-            out[i:i + step] = self._predict(flat[i:i + step])
+        try:
+            for i in range(0, flat.shape[0], step):
+                out[i:i + step] = self._predict(flat[i:i + step])
+        except np.linalg.LinAlgError as exc:
+            raise AppearError(f"method {self.name}: a singular system while estimating ({exc})") from None
         return out.reshape(x.shape[:-1] + (self.grid.n,))
 
     def _predict(self, xyz):  # pragma: no cover - abstract
@@ -138,9 +145,22 @@ def _array(data: dict, key: str, shape) -> np.ndarray:
 
 
 def pseudo_inverse_matrix(T, R) -> np.ndarray:
-    """``M (n, k) = r T^T (T T^T)^-1`` of eq. 2.4 for rows ``T (N, k)``, ``R (N, n)``."""
-    G = T.T @ T
-    return np.linalg.solve(G, T.T @ R).T
+    """``M (n, k) = r T^T (T T^T)^-1`` of eq. 2.4 for rows ``T (N, k)``, ``R (N, n)``.
+
+    Solved as least squares by SVD (the same solution, without squaring the condition
+    number); a rank-deficient ``T`` is a degenerate training set.
+    """
+    M, _, rank, _ = np.linalg.lstsq(T, R, rcond=None)
+    if rank < T.shape[1]:
+        raise np.linalg.LinAlgError(f"rank {rank} < {T.shape[1]}")
+    return M.T
+
+
+def solve_checked(G, B, limit: float = 1e12) -> np.ndarray:
+    """``G^-1 B`` for a small square ``G``; ill-conditioned (``cond > limit``) counts as singular."""
+    if not np.isfinite(G).all() or np.linalg.cond(G) > limit:
+        raise np.linalg.LinAlgError("ill-conditioned system")
+    return np.linalg.solve(G, B)
 
 
 def pca_basis(R, k: int = 3):
@@ -159,6 +179,6 @@ def pca_basis(R, k: int = 3):
 def pca_affine(V0, V, A):
     """Eq. 2.8 in affine form: ``B = V (A^T V)^-1``, ``b = V0 - B A^T V0``."""
     AV = A.T @ V
-    B = np.linalg.solve(AV.T, V.T).T
+    B = solve_checked(AV.T, V.T).T
     b = V0 - B @ (A.T @ V0)
     return B, b

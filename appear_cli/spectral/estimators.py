@@ -27,7 +27,7 @@ import numpy as np
 from appear_cli.colorimetry import DEFAULT_GRID, Grid
 from appear_cli.errors import AppearError
 from appear_cli.spectral.base import (MODEL_FORMAT, MODEL_VERSION, Estimator, _array, _floats, pca_affine,
-                                      pca_basis, pseudo_inverse_matrix)
+                                      pca_basis, pseudo_inverse_matrix, solve_checked)
 from appear_cli.spectral.burns import Burns
 from appear_cli.spectral.waypoint import Waypoint
 from appear_cli.spectral.weighted import WeightedPCA, WeightedPseudoInverse
@@ -110,7 +110,7 @@ class Wiener(AffineEstimator):
     def _fit(self, R, T):
         mu = R.T @ R / R.shape[0]
         muA = mu @ self.A
-        self.B = np.linalg.solve((self.A.T @ muA).T, muA.T).T
+        self.B = solve_checked((self.A.T @ muA).T, muA.T).T
         self.b = np.zeros(self.grid.n)
 
 
@@ -142,6 +142,9 @@ class Polynomial(Estimator):
     chunk = 65536
 
     def _fit(self, R, T):
+        if R.shape[0] < len(TERMS[self.order]):
+            raise AppearError(f"method {self.name}: {len(TERMS[self.order])} polynomial terms need at least as many "
+                              f"training spectra, got {R.shape[0]}")
         P = polynomial_terms(T / 100.0, self.order)
         M1 = pseudo_inverse_matrix(P, R)  # (n, terms) on Y = 1 terms
         scale = np.array([100.0 ** _term_degree(t) for t in TERMS[self.order]])

@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from appear_cli.colorimetry import xyz_to_lab
+from appear_cli.errors import AppearError
 from appear_cli.spectral.base import Estimator, _array, _floats, single_thread_blas
 
 DEFAULT_E = 0.01
@@ -99,6 +100,8 @@ class _Weighted(Estimator):
         self.T = self.R @ self.A
         self.lab = xyz_to_lab(self.T, self.white)
         self.e = float(self.options.get("e", DEFAULT_E))
+        if not self.e > 0:
+            raise AppearError(f"method {self.name}: e must be positive (eq. 2.9), got {self.e}")
 
     def weights(self, xyz) -> np.ndarray:
         return colorimetric_weights(xyz_to_lab(xyz, self.white), self.lab, self.e)
