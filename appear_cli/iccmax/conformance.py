@@ -72,7 +72,8 @@ def compare(ours: np.ndarray, ref: np.ndarray, lab_internal: bool = False):
         ours, ref = _lab_real(ours), _lab_real(ref)
     both_nan = np.isnan(ours) & np.isnan(ref)
     same_inf = np.isinf(ours) & np.isinf(ref) & (np.sign(ours) == np.sign(ref))
-    diff = np.abs(ours - ref)
+    with np.errstate(invalid="ignore"):
+        diff = np.abs(ours - ref)
     good = both_nan | same_inf | (diff <= TOLERANCE)
     finite = np.where(good, 0.0, np.nan_to_num(diff, nan=np.inf))
     return good.all(axis=1), float(finite.max()) if finite.size else 0.0
