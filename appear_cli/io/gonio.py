@@ -452,7 +452,14 @@ def _read_bird(p, text, quantity, illuminant, observer, on_invalid) -> GonioTabl
         ng = len(d["theta_i"])
         if len(wls_all) * ng > MAX_VALUES:
             raise AppearError("too many values", where=str(p))
-        vals = np.asarray(d["data"], dtype=float)
+        try:
+            vals = np.asarray(d["data"], dtype=float)
+        except ValueError:
+            raise AppearError("data.data must be a wavelengths x geometries array of numbers", where=str(p))
+        if vals.ndim == 2 and vals.shape == (len(wls_all), ng + 1) and np.all(vals[:, 0] == 0):
+            # the BiRD photometric examples carry one leading 0 per row before the geometries
+            vals = vals[:, 1:]
+            notes.append("each data row had one value more than geometries, a leading 0: dropped")
         if vals.shape != (len(wls_all), ng):
             raise AppearError(f"data is {vals.shape}, expected wavelengths x geometries "
                               f"({len(wls_all)} x {ng})", where=str(p))
@@ -473,6 +480,9 @@ def _read_bird(p, text, quantity, illuminant, observer, on_invalid) -> GonioTabl
         q = str(head.get("quantity", "brdf")).lower()
         if quantity is None and q not in ("brdf",):
             notes.append(f"head.quantity {q!r} read as BRDF")
+    order = np.argsort(np.asarray(wls, dtype=float), kind="stable")   # files may list 780 .. 380
+    wls = [wls[k] for k in order]
+    table = table[:, order]
     quantity = quantity or "brdf"
     factor = np.pi if quantity == "brdf" else 1.0
     G = np.array(geos, dtype=float)
@@ -502,11 +512,13 @@ def _read_bird(p, text, quantity, illuminant, observer, on_invalid) -> GonioTabl
     else:
         try:
             grid = colorimetry.Grid.from_wavelengths(wls)
+            spectra = rf
+            xyz = colorimetry.reflectance_to_xyz(spectra, grid, illuminant, obs)
+            white = colorimetry.white_xyz(illuminant, obs, grid)
         except AppearError as e:
-            raise AppearError(f"wavelengths: {e}", where=str(p))
-        spectra = rf
-        xyz = colorimetry.reflectance_to_xyz(spectra, grid, illuminant, obs)
-        white = colorimetry.white_xyz(illuminant, obs, grid)
+            raise AppearError(f"wavelengths {wls[0]:g}..{wls[-1]:g} nm ({len(wls)} values): XYZ needs "
+                              f"spectra on an even grid within 360-780 nm with a whole-nm step ({e.message})",
+                              where=str(p)) from None
     return GonioTable(
         source=str(p), samples=[name], sample_index=np.zeros(len(G), dtype=int), theta_i=ti,
         theta_r=tr, L=L, V=V, inplane=inpl, xyz=xyz, illuminant=str(illuminant), observer=obs,

@@ -1,0 +1,130 @@
+"""Fitting: recovery of known parameters, noise, output format, CLI, determinism."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from appear_cli import colorimetry
+from appear_cli.brdf import synthetic
+from appear_cli.brdf.fit import fit_sample, fit_table, region_stats
+from appear_cli.brdf.geometry import inplane_vectors
+from appear_cli.brdf.models import get_model
+from appear_cli.cli import main
+from appear_cli.io.gonio import read_gonio
+
+WHITE = colorimetry.white_xyz("D65", "10")
+
+
+def _sample(model, k, **kw):
+    ss = synthetic.generate(model, **kw)
+    rows = ss.sample_index == k
+    L, V = inplane_vectors(ss.theta_i[rows], ss.theta_r[rows])
+    return ss, L, V, ss.xyz[rows]
+
+
+@pytest.mark.parametrize("model,k", [("ward", 0), ("ward", 7), ("ct5", 1), ("blinn-phong", 2)])
+def test_recovers_known_parameters_noiseless(model, k):
+    ss, L, V, xyz = _sample(model, k)
+    r = fit_sample(model, L, V, xyz, WHITE, starts=2)
+    assert r.objective < 0.01                     # mean dE00 (the issue's criterion)
+    assert r.de00.max() < 0.01
+    np.testing.assert_allclose(r.values, ss.params[k], rtol=2e-3)
+    assert r.converged and r.iterations > 0
+
+
+def test_lafortune_recovers_lobe():
+    ss, L, V, xyz = _sample("lafortune", 3)
+    r = fit_sample("lafortune", L, V, xyz, WHITE, starts=1)
+    assert r.objective < 0.01
+    t = ss.params[3]
+    np.testing.assert_allclose(r.values[:4], t[:4], rtol=2e-3)
+    # the lobe depends on Cxy / max(|Cxy|, Cz) and n only (the normalisation removes the scale)
+    assert r.values[4] / max(abs(r.values[4]), r.values[5]) == pytest.approx(t[4] / max(abs(t[4]), t[5]), abs=2e-3)
+    assert r.values[6] == pytest.approx(t[6], rel=5e-3)
+
+
+def test_ct7_reproduces_data():
+    ss, L, V, xyz = _sample("ct7", 0)
+    r = fit_sample("ct7", L, V, xyz, WHITE, starts=1)
+    assert r.objective < 0.01
+    # ks and F0 trade off (only ks F matters where the data are); the diffuse colour (1 - ks) Rd
+    # is what the data determine
+    t = ss.params[0]
+    np.testing.assert_allclose((1 - r.values[3]) * r.values[:3], (1 - t[3]) * t[:3], rtol=2e-3)
+
+
+def test_noise_degrades_gracefully():
+    """Objective grows with the noise, parameters stay close (fixed noise seed)."""
+    errs, objs = [], []
+    for s in (0.0, 0.005, 0.02):
+        ss, L, V, xyz = _sample("ward", 1, noise_rel=s, seed=7)
+        r = fit_sample("ward", L, V, xyz, WHITE, starts=1)
+        objs.append(r.objective)
+        errs.append(np.abs(r.values - ss.params[1]) / ss.params[1])
+    assert objs[0] < objs[1] < objs[2]
+    assert objs[2] < 2.0
+    assert errs[1].max() < 0.05 and errs[2].max() < 0.15
+
+
+def test_radiance_form():
+    """With --radiance the model XYZ is cos(theta_i) times the reflectance factor (the seed's form)."""
+    ss, L, V, xyz = _sample("ward", 0)
+    xyz_rad = xyz * L[:, 2:3]
+    r = fit_sample("ward", L, V, xyz_rad, WHITE, starts=1, radiance=True)
+    assert r.objective < 0.01
+    np.testing.assert_allclose(r.values, ss.params[0], rtol=2e-3)
+
+
+def test_region_stats():
+    s = region_stats([1.0, 2.0, 3.0, 10.0], np.array(["diffuse", "diffuse", "near_specular", "specular"]))
+    assert s["diffuse"] == {"mean": 1.5, "median": 1.5, "max": 2.0}
+    assert s["specular"]["max"] == 10.0
+    assert s["all"]["mean"] == 4.0
+    assert region_stats([1.0], np.array(["diffuse"]))["specular"] is None
+
+
+def test_fit_output_format(tmp_path):
+    ss = synthetic.generate("ward")
+    p = tmp_path / "g.csv"
+    p.write_text(synthetic.to_csv(ss, xyz_only=True))
+    t = read_gonio(p)
+    res, fits = fit_table(t, "ward", starts=1, samples=["W", "K"])
+    assert res["model"] == "ward"
+    assert res["parameters"] == ["Rd_X", "Rd_Y", "Rd_Z", "ks", "m"]
+    assert res["convention"] == "guide" and res["illuminant"] == "D65" and res["observer"] == "10"
+    np.testing.assert_allclose(res["white"], WHITE / 100)
+    s = res["samples"]["W"]
+    assert set(s) >= {"values", "objective", "iterations", "converged", "de00", "xyz_045"}
+    assert set(s["de00"]) == {"all", "diffuse", "near_specular", "specular"}
+    assert set(s["de00"]["all"]) == {"mean", "median", "max"}
+    # xyz_045: the model at incidence 45, view 0, Y = 100; equals the measured 45:0 here
+    np.testing.assert_allclose(s["xyz_045"], s["xyz_045_measured"], rtol=1e-4)
+    mdl = get_model("ward")
+    np.testing.assert_allclose(s["xyz_045"], 100 * mdl.evaluate_inplane(np.array(s["values"]), 45, 0, WHITE / 100))
+
+
+def test_cli_fit_plots_and_determinism(tmp_path):
+    run = CliRunner()
+    g = tmp_path / "g.csv"
+    r = run.invoke(main, ["synth-gonio", "-o", str(g), "--model", "ct5", "--primaries-only", "--truth",
+                          str(tmp_path / "truth.json")])
+    assert r.exit_code == 0, r.output
+    outs = []
+    for k in range(2):
+        out = tmp_path / f"fit{k}.json"
+        args = ["fit-brdf", str(g), "-m", "ct5", "--starts", "1", "--sample", "C", "-o", str(out), "-q"]
+        if k == 0:
+            args += ["--plots", str(tmp_path / "plots")]
+        r = run.invoke(main, args)
+        assert r.exit_code == 0, r.output
+        outs.append(json.loads(out.read_text()))
+    assert (tmp_path / "plots" / "C_luminance.png").stat().st_size > 1000
+    assert (tmp_path / "plots" / "C_patches.png").stat().st_size > 1000
+    outs[0].pop("plots")
+    assert outs[0] == outs[1]
+    truth = json.loads((tmp_path / "truth.json").read_text())
+    np.testing.assert_allclose(outs[0]["samples"]["C"]["values"], truth["samples"]["C"]["values"], rtol=2e-3)
