@@ -224,7 +224,6 @@ class Xform:
             elif space == "Lab ":
                 x = pcs.lab_from_internal(x)
         y = self.chain.apply(np.asarray(x, dtype=np.float32), env=self.env)
-        y = np.asarray(y, dtype=np.float64)
         if self.is_input:
             space = self.dst_space()
             if space == "XYZ ":
@@ -675,8 +674,8 @@ class Chain:
         return self.xforms[-1].n_dst()
 
     def apply_internal(self, x: np.ndarray) -> np.ndarray:
-        """(N, n_in) internal encoding -> (N, n_out) internal encoding."""
-        x = np.asarray(x, dtype=np.float64)
+        """(N, n_in) internal encoding -> (N, n_out) internal encoding (float32 values)."""
+        x = np.asarray(x)
         for stage in self.stages:
             x = stage.apply(x)
         return x
@@ -724,6 +723,9 @@ OUTPUT_ENCODINGS = {"float32": ("float32", "icEncodeFloat"), "16": ("uint16", "i
                     "8": ("uint8", "icEncode8Bit")}
 
 _TIFF_SUFFIXES = (".tif", ".tiff")
+
+#: Pixels per block of :func:`apply_profiles` (rounded to whole strips or tiles).
+BLOCK_PIXELS = 1 << 16
 
 
 def _is_tiff(path) -> bool:
@@ -812,6 +814,8 @@ def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
                     "space": chain.dst_space.strip(), "channels": _channel_labels(chain),
                     "encoding": out_dtype}
             progress = Progress("apply", total=reader.height, quiet=quiet)
+            if block_rows is None:  # about BLOCK_PIXELS per block keeps arrays in cache
+                block_rows = max(1, BLOCK_PIXELS // reader.width)
             with TiffWriter(output_path, reader.width, reader.height, chain.n_out, out_dtype,
                             metadata=meta, inputs=inputs) as writer:
                 for y0, block in reader.blocks(rows=block_rows):

@@ -105,7 +105,9 @@ def to_internal(space: str, encoding: str, values, clip: bool = True,
     ``device=True`` treats 'XYZ ' / 'Lab ' data as device values (the data space of a
     profile whose colour space is a PCS), which are not PCS-encoded.
     """
-    x = np.array(values, dtype=np.float64, copy=True)
+    x = np.asarray(values)
+    if x.dtype not in (np.float32, np.float64):
+        x = x.astype(np.float64)
     n = space_channels(space)
     if x.shape[-1] != n:
         raise AppearError(f"{x.shape[-1]} channels given, {space!r} has {n}")
@@ -151,7 +153,7 @@ def _round_offset(x):
 def from_internal(space: str, encoding: str, values, clip: bool = False,
                   device: bool = False) -> np.ndarray:
     """Internal encoding -> colour data (reference FromInternalEncoding)."""
-    x = np.array(values, dtype=np.float64, copy=True)
+    x = np.asarray(values)
     if space == "Lab " and not device:
         if encoding == "icEncodeValue":
             return lab_from_internal(x)

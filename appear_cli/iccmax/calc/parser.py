@@ -127,6 +127,16 @@ def _block(scan: Tokenizer, out: list[Op], where: str) -> None:
         if kind == "none":
             out.append(Op(sig, line=line))
             continue
+        if sig in ("rotl", "rotr"):
+            save = scan.pos
+            arg = scan.next(no_refs=True)
+            scan.pos = save
+            if arg is None or arg[:1] not in "[(":
+                # The reference's own XML writer drops the argument of rotl/rotr
+                # (SIccCalcOp::Describe), so a bare rotl/rotr means an argument was lost; the
+                # ICC's binary originals of such functions are invalid. Refuse it.
+                raise AppearError(f"'{sig}' needs an explicit (n,positions) argument (line {line})",
+                                  where=where)
         idx = scan.index(i1, i2)
         if idx is None:
             raise AppearError(f"calculator function ends inside {tok!r} at line {line}", where=where)

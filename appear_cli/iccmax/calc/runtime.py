@@ -113,8 +113,16 @@ class Program:
         self.tbase, self.trows = _temp_map(info.temp_ranges)
         rows = self.depth + self.trows + n_in + n_out
         self.block = int(max(256, min(BLOCK, BLOCK_BYTES // (4 * rows))))
+        self.fuse = fuse
         self.code = self._compile(0, len(ops), fuse)
-        self.trace_code = self._compile(0, len(ops), False) if fuse else self.code
+        self._trace_code = None if fuse else self.code
+
+    @property
+    def trace_code(self) -> list:
+        """The program without fused kernels (one trace line per operation), built on use."""
+        if self._trace_code is None:
+            self._trace_code = self._compile(0, len(self.ops), False)
+        return self._trace_code
 
     # -- compilation ------------------------------------------------------------------
 

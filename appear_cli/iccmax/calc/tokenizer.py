@@ -25,10 +25,16 @@ class Tokenizer:
         self.pos = 0
         self.refs = refs
         self.token = ""
+        self._lpos = 0
+        self._lcount = 1
 
     def line(self) -> int:
         """1-based line number of the current position (for messages)."""
-        return self.text.count("\n", 0, self.pos) + 1
+        if self.pos < self._lpos:
+            self._lpos, self._lcount = 0, 1
+        self._lcount += self.text.count("\n", self._lpos, self.pos)
+        self._lpos = self.pos
+        return self._lcount
 
     def _skip_comment(self) -> None:
         t = self.text

@@ -169,3 +169,23 @@ def parse_calculator(node, base_dir, limits: Limits = DEFAULT_LIMITS) -> Calcula
         op.line = None
     program = compile_program(ops, n_in, n_out, scope.used, label)
     return CalculatorElement(program, scope.used, flat, node.get("Name"), w)
+
+
+def calculator_from_text(function: str, n_in: int, n_out: int, base_dir=".",
+                         limits: Limits = DEFAULT_LIMITS, name: str | None = None,
+                         sub_elements_xml: str = "") -> CalculatorElement:
+    """A calculator element from function text (``"{ in(0,3) ... out(0,3) }"``).
+
+    ``sub_elements_xml`` is optional XML of sub-elements (the content of
+    ``<SubElements>``). For notebooks and tests; profiles are read with
+    :func:`appear_cli.iccmax.mpe.parse_element`.
+    """
+    from xml.sax.saxutils import escape
+
+    from appear_cli.iccmax.xmlsafe import parse_xml_string
+
+    subs = f"<SubElements>{sub_elements_xml}</SubElements>" if sub_elements_xml else ""
+    label = f' Name="{escape(name)}"' if name else ""
+    xml = (f'<CalculatorElement InputChannels="{int(n_in)}" OutputChannels="{int(n_out)}"{label}>'
+           f"{subs}<MainFunction>{escape(function)}</MainFunction></CalculatorElement>")
+    return parse_calculator(parse_xml_string(xml, where=name or "<function>"), base_dir, limits)
