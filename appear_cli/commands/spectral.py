@@ -53,6 +53,9 @@ def estimate_spectral_cmd(model, input_path, output, xyz_scale, quiet):
     rep = estimate_spectral(model, input_path, output, xyz_scale, quiet)
     n = rep.get("samples", rep.get("pixels"))
     extra = "".join(f", {k} {v}" for k, v in sorted(rep.get("notes", {}).items()) if v)
+    scale = rep.get("input", {}).get("xyz_scale_in_file") or rep.get("xyz_scale_in_file")
+    if scale:
+        extra += f", input XYZ on the {scale} scale"
     click.echo(f"{rep['method']}: {n} estimates on {rep['grid']}{extra} -> {output}")
 
 
