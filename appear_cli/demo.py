@@ -335,7 +335,7 @@ def _proof_section(out, relief, summary, fit, slopes, sp):
     sec = Section("4. Soft proof: appearance image and light sweep (Fig. 3.1)")
     app = summary["appearance"]
     sec.add_text(f"AIB: each pixel's flat XYZ is slope-adjusted for its slope angle, then its {fit['model']} "
-                 f"parameters are interpolated from the primaries (Article V); {app['distinct_colours']} "
+                 f"parameters are interpolated from the primaries (Article V); {app['aib_evaluations']} "
                  f"distinct (colour, slope) values were evaluated. appearance.tif holds "
                  f"{', '.join(app['parameters'])}, N_x, N_y, N_z as float32. Rendering: the emitted "
                  f"MID and MVIS profiles ({', '.join(Path(p).name for p in (summary['profiles'] or {}).values())}) "

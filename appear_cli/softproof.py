@@ -263,7 +263,7 @@ class AppearanceSummary:
     slope_min: float
     slope_max: float
     slope_mean: float
-    distinct_colours: int
+    aib_evaluations: int
 
     def to_dict(self) -> dict:
         return {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.__dict__.items()}
@@ -529,6 +529,7 @@ def contact_sheet(path, images, titles, heading: str = "", inputs: tuple = (),
 # --- the whole soft proof ---------------------------------------------------------------------
 
 ENGINES = ("profiles", "model")
+AIB_METHODS = ("auto", "exact", "table")
 
 
 def _sweep_name(base: Path, zenith: float) -> Path:
@@ -540,7 +541,7 @@ def softproof(color, primaries, out_png, height=None, normal_map=None, normal_co
               pitch=None, height_unit=None, slopes=None, color_profile=None, xyz_scale=None,
               light="45,0", view="0,0", sweep=None, appearance_out=None, xyz_out=None,
               engine: str = "profiles", profile_dir=None, rows: int = DEFAULT_ROWS,
-              quiet: bool = True) -> dict:
+              aib_method: str = "auto", aib_points: int = 33, quiet: bool = True) -> dict:
     """The 2.5D soft proof end to end (seed 3.1.4, Fig. 3.1; 5.3, Fig. 5.2).
 
     colour map + (height map with ``pitch`` and ``height_unit``, or a normal map) ->
@@ -549,6 +550,12 @@ def softproof(color, primaries, out_png, height=None, normal_map=None, normal_co
     ``light`` and ``view`` directions ("zenith,azimuth" in degrees) through the emitted MID and
     MVIS profiles run by our engine (``engine="profiles"``) or by direct model evaluation
     (``engine="model"``) -> sRGB PNG preview (D65) and optionally an XYZ TIFF (Y = 1).
+
+    ``aib_method``: ``"exact"`` evaluates the AIB once per distinct (colour, slope) value,
+    ``"table"`` samples it on an :class:`AIBTable` of ``aib_points`` nodes a side, ``"auto"``
+    takes ``exact`` for colour maps of at most :data:`AUTO_MAX_COLOURS` colours (charts,
+    patches) and ``table`` otherwise (continuous-tone images); the table's agreement with the
+    exact path on a sample of pixels is reported.
 
     ``sweep="0:60:15"`` renders one image per light zenith (azimuth of ``light``) named
     ``<out>_L<zenith>.png`` and a contact sheet ``<out>_sheet.png``. Returns a summary
@@ -560,6 +567,8 @@ def softproof(color, primaries, out_png, height=None, normal_map=None, normal_co
 
     if engine not in ENGINES:
         raise AppearError(f"unknown rendering engine {engine!r}; use {' or '.join(ENGINES)}")
+    if aib_method not in AIB_METHODS:
+        raise AppearError(f"unknown AIB method {aib_method!r}; use {', '.join(AIB_METHODS)}")
     out_png = Path(out_png)
     light = parse_direction(light, "light")
     view = parse_direction(view, "view")
@@ -580,8 +589,18 @@ def softproof(color, primaries, out_png, height=None, normal_map=None, normal_co
         app_path = Path(appearance_out) if appearance_out else Path(tmp) / "appearance.tif"
         with ColourSource(color, aib.white, color_profile, xyz_scale) as colour, \
                 open_surface(height, normal_map, normal_convention) as surface:
+            check_same_size(colour, surface)
+            method, n_colours = aib_method, None
+            if method == "auto":
+                n_colours = count_colours(colour, AUTO_MAX_COLOURS, rows)
+                method = "exact" if n_colours <= AUTO_MAX_COLOURS else "table"
+            step = aib if method == "exact" else AIBTable(aib, aib_points)
+            summary["aib"] = {"method": method, "colours_counted": n_colours,
+                              "slope_adjusted": slopes is not None}
+            if method == "table":
+                summary["aib"]["check"] = step.check(*_sample_pixels(colour, surface, scale, rows))
             summary["appearance"] = build_appearance(
-                colour, surface, app_path, aib, scale=scale, rows=rows, inputs=inputs,
+                colour, surface, app_path, step, scale=scale, rows=rows, inputs=inputs,
                 quiet=quiet, extra_metadata={"pitch_mm": None if pitch is None else _mm(pitch),
                                              "source": Path(str(color)).name}).to_dict()
         if appearance_out is None:
@@ -636,9 +655,9 @@ def make_renderer(engine: str, aib, profile_dir: Path, inputs=()):
 
 #: Quantum of the flat XYZ (Y = 100 scale) and of the slope angle (degrees) under which two
 #: pixels share their AIB parameters. 1e-4 in XYZ is far below a just-noticeable difference
-#: (Delta E00 ~ 1e-3); 0.01 degree of slope changes the slope-adjusted XYZ by < 1e-3.
+#: (Delta E00 ~ 1e-3); 0.05 degree of slope changes the slope-adjusted XYZ by < 1e-3.
 XYZ_QUANTUM = 1e-4
-SLOPE_QUANTUM = 0.01
+SLOPE_QUANTUM = 0.05
 
 
 class AIB:
@@ -666,6 +685,9 @@ class AIB:
         self._values = None    # and their parameters
         self._max_cache = int(max_cache)
         self.distinct_evaluated = 0
+        self.method = "exact"
+        self.slope_range = None         # measured slopes (min, max), degrees, when adjusting
+        self.xyz_primaries = None       # (K, 3) 45:0 XYZ of the primaries, Y = 100
 
     @classmethod
     def from_files(cls, primaries, slopes=None) -> "AIB":
@@ -704,8 +726,11 @@ class AIB:
         if slopes is not None:
             adjuster = slope_mod.SlopeAdjustment.from_dict(slopes, where=slopes_where)
             adjust = adjuster.adjust
-        return cls(model, white, primaries.get("illuminant", "D50"), interpolator.interpolate, adjust,
-                   fit=primaries)
+        aib = cls(model, white, primaries.get("illuminant", "D50"), interpolator.interpolate, adjust,
+                  fit=primaries)
+        aib.slope_range = None if slopes is None else (float(adjuster.slopes[0]), float(adjuster.slopes[-1]))
+        aib.xyz_primaries = interpolator.xyz
+        return aib
 
     def __call__(self, xyz_y1, slope_deg) -> np.ndarray:
         xyz100 = np.asarray(xyz_y1, dtype=np.float64) * 100.0
@@ -743,6 +768,116 @@ class AIB:
         v = np.concatenate([self._values, values])
         order = np.argsort(k, kind="stable")
         self._keys, self._values = k[order], v[order]
+
+
+class AIBTable:
+    """The AIB sampled on a table, for images with many distinct colours (Article V suggests a
+    lookup table for the same purpose): flat X, Y, Z on nodes spaced by the cube root (as L*
+    is) up to 1.1 x the brightest primary, and the slope angle every ``slope_step`` degrees
+    over the measured slopes (the adjustment clamps beyond them); parameters in between by
+    quadrilinear interpolation. Beyond the table the flat XYZ is clamped. ``check`` compares
+    it with the exact path.
+    """
+
+    method = "table"
+
+    def __init__(self, aib: AIB, points: int = 33, slope_step: float = 5.0):
+        if not 2 <= int(points) <= 65:
+            raise AppearError(f"AIB table points must be 2..65, got {points}")
+        self.exact = aib
+        self.model, self.white, self.illuminant, self.fit = aib.model, aib.white, aib.illuminant, aib.fit
+        self.g = int(points)
+        prim = aib.xyz_primaries if aib.xyz_primaries is not None else 100.0 * aib.white[None, :]
+        self.xyz_max = 1.1 * np.max(np.asarray(prim, dtype=float), axis=0)
+        if aib._adjust is not None and aib.slope_range is not None:
+            lo, hi = aib.slope_range
+            n = max(2, int(np.ceil((hi - lo) / float(slope_step))) + 1)
+            self.slopes = np.linspace(lo, hi, n)
+        else:
+            self.slopes = np.zeros(1)
+        t = (np.arange(self.g) / (self.g - 1.0)) ** 3
+        nodes = t[:, None] * self.xyz_max[None, :]                       # (g, 3)
+        X, Y, Z, S = np.meshgrid(nodes[:, 0], nodes[:, 1], nodes[:, 2], self.slopes, indexing="ij")
+        flat = np.stack([X.ravel(), Y.ravel(), Z.ravel()], axis=-1)
+        adjusted = flat if aib._adjust is None else aib._adjust(flat, S.ravel())
+        self.table = np.asarray(aib._interpolate(adjusted), dtype=np.float64)   # (g^3 S, P)
+        self.distinct_evaluated = len(self.table)
+        self._pairs = None
+
+    def __call__(self, xyz_y1, slope_deg) -> np.ndarray:
+        g, ns = self.g, len(self.slopes)
+        P = self.table.shape[1]
+        if self._pairs is None:
+            # each row holds the parameters at two neighbouring slope nodes: 8 gathers, not 16
+            t = self.table.reshape(g * g * g, ns, P)
+            t2 = np.concatenate([t[:, :-1], t[:, 1:]], axis=2) if ns > 1 else np.concatenate([t, t], axis=2)
+            self._pairs = np.ascontiguousarray(t2.reshape(-1, 2 * P), dtype=np.float32)
+        nsp = max(ns - 1, 1)
+        u = np.cbrt(np.clip(np.asarray(xyz_y1, dtype=np.float64) * 100.0 / self.xyz_max, 0.0, 1.0)) * (g - 1)
+        i0 = np.minimum(u.astype(np.int64), g - 2)
+        f = (u - i0).astype(np.float32)
+        if ns > 1:
+            v = (np.clip(np.asarray(slope_deg, dtype=np.float64), self.slopes[0], self.slopes[-1])
+                 - self.slopes[0]) / (self.slopes[1] - self.slopes[0])
+            j0 = np.minimum(v.astype(np.int64), ns - 2)
+            fs = (v - j0).astype(np.float32)[:, None]
+        else:
+            j0 = np.zeros(u.shape[0], np.int64)
+            fs = np.zeros((u.shape[0], 1), np.float32)
+        origin = ((i0[:, 0] * g + i0[:, 1]) * g + i0[:, 2]) * nsp + j0
+        out = np.zeros((u.shape[0], P), dtype=np.float32)
+        g1 = 1.0 - f
+        for dx in (0, 1):
+            wx = f[:, 0] if dx else g1[:, 0]
+            for dy in (0, 1):
+                wxy = wx * (f[:, 1] if dy else g1[:, 1])
+                for dz in (0, 1):
+                    w = (wxy * (f[:, 2] if dz else g1[:, 2]))[:, None]
+                    pair = self._pairs[origin + ((dx * g + dy) * g + dz) * nsp]
+                    out += w * (pair[:, :P] + fs * (pair[:, P:] - pair[:, :P]))
+        return out.astype(np.float64)
+
+    def check(self, xyz_y1, slope_deg) -> dict:
+        """Table against the exact AIB on the given pixels: Delta E00 of the 45:0 colour."""
+        from appear_cli.colorimetry import delta_e_xyz
+
+        a = self(xyz_y1, slope_deg)
+        b = self.exact(xyz_y1, slope_deg)
+        up = np.array([0.0, 0.0, 1.0])
+        ya = render_model(self.model, a, up, (45.0, 180.0), (0.0, 0.0), self.white)
+        yb = render_model(self.model, b, up, (45.0, 180.0), (0.0, 0.0), self.white)
+        de = delta_e_xyz(ya * 100, yb * 100, self.white * 100, "de00")
+        return {"points": self.g, "slopes": [float(x) for x in self.slopes], "n": int(len(de)),
+                "de00_mean": float(np.mean(de)), "de00_p95": float(np.percentile(de, 95)),
+                "de00_max": float(np.max(de))}
+
+
+#: ``aib="auto"`` uses the exact path up to this many distinct colours in the colour map.
+AUTO_MAX_COLOURS = 4096
+
+
+def count_colours(colour: ColourSource, cap: int = AUTO_MAX_COLOURS, rows: int = DEFAULT_ROWS) -> int:
+    """Distinct pixel values of a colour map, counting stops above ``cap`` (returns cap + 1)."""
+    seen = None
+    for y0 in range(0, colour.height, rows):
+        raw = np.ascontiguousarray(colour.raw_rows(y0, min(y0 + rows, colour.height)))
+        v = raw.reshape(-1, raw.shape[-1]).view(np.dtype((np.void, raw.dtype.itemsize * raw.shape[-1]))).ravel()
+        u = np.unique(v)
+        seen = u if seen is None else np.union1d(seen, u)
+        if len(seen) > cap:
+            return cap + 1
+    return 0 if seen is None else int(len(seen))
+
+
+def _sample_pixels(colour: ColourSource, surface, scale, rows, n: int = 4096):
+    """A deterministic sample of (flat XYZ, slope) pairs from the first block (for checks)."""
+    from appear_cli.normals import slope_angle
+
+    y0, normals = next(iter(surface_normals(surface, scale, rows)))
+    xyz = colour.rows(y0, y0 + normals.shape[0]).reshape(-1, 3)
+    slope = slope_angle(normals).reshape(-1)
+    step = max(1, len(slope) // n)
+    return xyz[::step], slope[::step]
 
 
 class ProfileRenderer:

@@ -27,7 +27,7 @@ MAKE_INPUTS = textwrap.dedent("""
     sys.path.insert(0, {root!r})
     from tests.test_softproof_cli import primaries_fit, slopes_file
     from appear_cli.io.tiff import TiffWriter
-    n, d = {n}, {d!r}
+    n, d, kind = {n}, {d!r}, {kind!r}
     fit = primaries_fit("ward")
     open(d + "/prim.json", "w").write(json.dumps(fit))
     open(d + "/slopes.json", "w").write(json.dumps(slopes_file(fit)))
@@ -43,7 +43,13 @@ MAKE_INPUTS = textwrap.dedent("""
         for y0 in range(0, n, 256):
             y = np.arange(y0, min(y0 + 256, n))[:, None]
             pi = (y * side // n) * 6 + (x[None, :] * 6 // n) % 6
-            cw.write(patches[pi % 72].astype(np.float32))
+            if kind == "chart":
+                cw.write(patches[pi % 72].astype(np.float32))
+            else:  # continuous tone: smooth mixtures of the primaries, every pixel its own colour
+                a = (x[None, :] / n + 0 * y) % 1.0
+                b = (y / n + 0 * x[None, :]) % 1.0
+                wts = np.stack([(1 - a) * (1 - b), a * (1 - b), (1 - a) * b, a * b * 0.5, a * b * 0.5], -1)
+                cw.write((wts @ X[[0, 1, 2, 3, 7]]).astype(np.float32))
             period = max(n // 8, 8)
             u = (x[None, :] % period) / period
             ramp = np.where(u < 0.5, u, 1 - u) * period * np.tan(np.radians(35.0)) * 0.1
@@ -60,9 +66,11 @@ RUN_PROOF = textwrap.dedent("""
     s = softproof(d + "/c.tif", d + "/prim.json", d + "/out.png", height=d + "/h.tif", pitch="0.1mm",
                   height_unit="0.01mm", slopes=d + "/slopes.json", light="45,180", view="0,0",
                   xyz_out=d + "/out.tif", engine={engine!r}, rows={rows}, quiet=True)
+    aib = s["aib"]
     dt = time.perf_counter() - t
     print(json.dumps({{"seconds": dt, "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
-                      "distinct": s["appearance"]["distinct_colours"]}}))
+                      "distinct": s["appearance"]["aib_evaluations"], "aib": aib["method"],
+                      "check": aib.get("check")}}))
 """)
 
 BASELINE = textwrap.dedent("""
@@ -107,22 +115,33 @@ def main() -> None:
     ap.add_argument("--rows", type=int, default=128)
     a = ap.parse_args()
     n = a.size or (4000 if a.full else 1000)
-    engines = ["profiles", "model"] if a.engine == "both" else [a.engine]
-    with tempfile.TemporaryDirectory(prefix="bench-softproof-") as d:
-        subprocess.run([sys.executable, "-c", MAKE_INPUTS.format(root=str(ROOT), n=n, d=d)],
-                       check=True, cwd=ROOT)
-        base = _run(BASELINE.format(root=str(ROOT), d=d))
-        print(f"soft proof {n} x {n} ({n * n / 1e6:.1f} Mpx), 72-patch chart on wedges + bumps, rows {a.rows}")
-        print(f"  baseline (bare numpy, whole arrays, no AIB/profiles): {base['seconds']:.2f} s, "
-              f"peak RSS {base['rss_mb']:.0f} MB")
-        for eng in engines:
-            r = _run(RUN_PROOF.format(root=str(ROOT), d=d, engine=eng, rows=a.rows))
-            print(f"  appear softproof --engine {eng}: {r['seconds']:.2f} s "
-                  f"({n * n / 1e6 / r['seconds']:.2f} Mpx/s), peak RSS {r['rss_mb']:.0f} MB, "
-                  f"{r['distinct']} distinct AIB values; ratio to baseline: time x{r['seconds'] / base['seconds']:.1f}, "
-                  f"RSS x{r['rss_mb'] / base['rss_mb']:.2f}")
-        if a.full:
-            print("  targets (issue #6): under 60 s and under 1024 MB at 4000 x 4000")
+    configs = [("chart", "profiles"), ("chart", "model"), ("photo", "profiles")]
+    if a.engine != "both":
+        configs = [(k, e) for k, e in configs if e == a.engine]
+    print(f"soft proof {n} x {n} ({n * n / 1e6:.1f} Mpx) on wedges + bumps, light 45,180, rows {a.rows}")
+    for kind in ("chart", "photo"):
+        todo = [e for k, e in configs if k == kind]
+        if not todo:
+            continue
+        with tempfile.TemporaryDirectory(prefix="bench-softproof-") as d:
+            subprocess.run([sys.executable, "-c", MAKE_INPUTS.format(root=str(ROOT), n=n, d=d, kind=kind)],
+                           check=True, cwd=ROOT)
+            base = _run(BASELINE.format(root=str(ROOT), d=d))
+            label = "72-patch chart" if kind == "chart" else "continuous-tone colour map"
+            print(f"  {label}: baseline (bare numpy, whole arrays, no AIB/profiles): "
+                  f"{base['seconds']:.2f} s, peak RSS {base['rss_mb']:.0f} MB")
+            for eng in todo:
+                r = _run(RUN_PROOF.format(root=str(ROOT), d=d, engine=eng, rows=a.rows))
+                extra = ""
+                if r.get("check"):
+                    c = r["check"]
+                    extra = f" (table {c['points']}^3: dE00 vs exact mean {c['de00_mean']:.3f}, max {c['de00_max']:.3f})"
+                print(f"    appear softproof --engine {eng}: {r['seconds']:.2f} s "
+                      f"({n * n / 1e6 / r['seconds']:.2f} Mpx/s), peak RSS {r['rss_mb']:.0f} MB, "
+                      f"AIB {r['aib']} with {r['distinct']} evaluations{extra}; ratio to baseline: "
+                      f"time x{r['seconds'] / base['seconds']:.1f}, RSS x{r['rss_mb'] / base['rss_mb']:.2f}")
+    if a.full:
+        print("  targets (issue #6): under 60 s and under 1024 MB at 4000 x 4000")
 
 
 if __name__ == "__main__":

@@ -158,3 +158,35 @@ def test_same_input_same_bytes(files, tmp_path):
     _proof(files, tmp_path, files / "h.tif", "model", name="d2")
     for suffix in (".png", ".tif", "-app.tif"):
         assert (tmp_path / f"d1{suffix}").read_bytes() == (tmp_path / f"d2{suffix}").read_bytes()
+
+
+def test_aib_table_agrees_with_exact(files, tmp_path):
+    """The sampled AIB table against the exact AIB: the 45:0 colours within 1 Delta E00."""
+    from appear_cli import softproof as sp
+    fit = json.loads((files / "prim.json").read_text())
+    aib = sp.AIB.from_dicts(fit, slopes_file(fit))
+    table = sp.AIBTable(aib, points=33)
+    rng = np.random.default_rng(9)
+    names = list(fit["samples"])
+    X = np.array([fit["samples"][n]["xyz_045"] for n in names]) / 100.0
+    w = rng.dirichlet(np.ones(8) * 0.5, size=3000)
+    c = table.check(w @ X, rng.uniform(0, 60, 3000))
+    assert c["n"] == 3000 and c["de00_mean"] < 0.5 and c["de00_p95"] < 1.0
+    # at the nodes the table is exact
+    node = np.array([[table.xyz_max[0] * (10 / 32) ** 3, table.xyz_max[1] * (20 / 32) ** 3,
+                      table.xyz_max[2] * (5 / 32) ** 3]]) / 100.0
+    np.testing.assert_allclose(table(node, np.array([15.0])), aib(node, np.array([15.0])), rtol=1e-3, atol=1e-6)
+
+
+def test_auto_picks_table_for_continuous_tone(files, tmp_path):
+    g = np.linspace(0.05, 0.8, 12 * 70).reshape(12, 70)
+    xyz = np.stack([g, g * 1.02, g * 0.8], -1)[:, :10]
+    xyz = xyz + np.linspace(0, 0.01, 120).reshape(12, 10)[..., None]  # 120 distinct colours
+    write_tiff(tmp_path / "c.tif", xyz.astype(np.float32))
+    args = ["softproof", "--color", tmp_path / "c.tif", "--height", files / "h.tif", "--pitch", "0.1mm",
+            "--height-unit", "0.1mm", "--primaries", files / "prim.json", "--slopes", files / "slopes.json",
+            "--engine", "model", "-o", tmp_path / "p.png", "-q"]
+    r = run(args)
+    assert r.exit_code == 0 and "AIB: exact, colour map has 120 colours" in r.output
+    r = run(args + ["--aib", "table", "--aib-points", "17", "-o", tmp_path / "q.png"])
+    assert r.exit_code == 0 and "AIB: table" in r.output and "17^3 x" in r.output

@@ -6,6 +6,16 @@ import click
 
 
 def _echo_summary(summary: dict) -> None:
+    aib = summary.get("aib") or {}
+    if aib:
+        text = f"AIB: {aib['method']}" + ("" if aib.get("slope_adjusted") else " (no slopes: IB)")
+        if aib.get("colours_counted") is not None:
+            text += f", colour map has {'more than 4096' if aib['colours_counted'] > 4096 else aib['colours_counted']} colours"
+        if "check" in aib:
+            c = aib["check"]
+            text += (f"; table {c['points']}^3 x {len(c['slopes'])} slopes against exact on {c['n']} pixels: "
+                     f"dE00 mean {c['de00_mean']:.3f}, max {c['de00_max']:.3f}")
+        click.echo(text)
     app = summary.get("appearance") or {}
     if app:
         click.echo(f"appearance: {app['width']} x {app['height']} pixels, model {app['model']}, "
@@ -50,12 +60,17 @@ def _echo_summary(summary: dict) -> None:
               help="Render through the emitted MID/MVIS profiles with our engine, or evaluate the model directly.")
 @click.option("--profile-dir", type=click.Path(file_okay=False), default=None,
               help="Keep the emitted MID and MVIS profiles in this folder.")
+@click.option("--aib", "aib_method", type=click.Choice(["auto", "exact", "table"]), default="auto", show_default=True,
+              help="AIB per distinct colour and slope (exact), sampled on a table (for continuous-tone images), "
+                   "or auto: exact up to 4096 colours in the colour map.")
+@click.option("--aib-points", type=click.IntRange(2, 65), default=33, show_default=True,
+              help="Nodes per XYZ axis of the AIB table.")
 @click.option("--rows", type=click.IntRange(1, 65536), default=128, show_default=True, help="Rows per streamed block.")
 @click.option("--json", "json_out", type=click.Path(dir_okay=False), default=None, help="Write the summary as JSON.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress on stderr.")
 def softproof_command(color, color_profile, xyz_scale, height, normal_map, normal_convention, pitch,
                       height_unit, primaries, slopes, light, view, sweep, output, xyz_out, appearance_out,
-                      engine, profile_dir, rows, json_out, quiet):
+                      engine, profile_dir, aib_method, aib_points, rows, json_out, quiet):
     """2.5D soft proof: colour map + relief -> appearance TIFF -> rendered preview (seed Fig. 3.1)."""
     from appear_cli.fileio import write_json
     from appear_cli.softproof import softproof
@@ -65,7 +80,8 @@ def softproof_command(color, color_profile, xyz_scale, height, normal_map, norma
                         slopes=slopes, color_profile=color_profile,
                         xyz_scale=None if xyz_scale is None else float(xyz_scale), light=light, view=view,
                         sweep=sweep, appearance_out=appearance_out, xyz_out=xyz_out, engine=engine,
-                        profile_dir=profile_dir, rows=rows, quiet=quiet)
+                        profile_dir=profile_dir, rows=rows, aib_method=aib_method, aib_points=aib_points,
+                        quiet=quiet)
     _echo_summary(summary)
     if json_out:
         write_json(json_out, summary)
