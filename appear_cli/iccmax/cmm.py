@@ -774,7 +774,8 @@ def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
     declares its colour space and decides the direction itself (a PCS space goes through
     B2Ax). ``encoding``: output 'float32' (default for float input), '16' or '8' (TIFF:
     unit values x 65535 or x 255, rounded and clipped; data files: the reference's 16- and
-    8-bit encodings); default: the input's.
+    8-bit encodings); default for TIFF: float32 when the output is a PCS (XYZ, Lab,
+    spectral) or the input is float, else the input's bit depth; for data files icEncodeFloat.
 
     TIFF pixels are read as unit values (8-bit / 255, 16-bit / 65535, float as is), run in
     blocks of rows and written block by block to a temporary file renamed on success, so
@@ -806,9 +807,12 @@ def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
                 raise AppearError(f"the image has {reader.channels} channels, the chain "
                                   f"takes {chain.n_in} ({chain.src_space.strip() or 'MCS'})",
                                   where=str(input_path))
-            out_dtype = OUTPUT_ENCODINGS[encoding][0] if encoding else reader.dtype.name
-            if out_dtype == "float64":
-                out_dtype = "float32"
+            if encoding:
+                out_dtype = OUTPUT_ENCODINGS[encoding][0]
+            elif pcs.is_pcs(chain.dst_space) or reader.dtype.kind == "f":
+                out_dtype = "float32"  # XYZ / Lab / spectra exceed [0, 1]: keep them
+            else:
+                out_dtype = reader.dtype.name
             meta = {"format": "appear-apply", "version": 1,
                     "profiles": [Path(getattr(l.profile, "path", l.profile)).name for l in links],
                     "space": chain.dst_space.strip(), "channels": _channel_labels(chain),
