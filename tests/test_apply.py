@@ -241,3 +241,23 @@ def test_argument_parsing_assigns_env_to_next_profile():
     assert opts["profiles"] == [("mid.xml", {}), ("mvis.xml", {"tI": 30.0, "tR": -10.0})]
     assert (opts["input"], opts["output"], opts["intent"], opts["direction"]) == (
         "in.tif", "out.tif", 1, "reverse")
+
+
+def test_preview_png_of_xyz_output(tmp_path):
+    """The preview is an sRGB PNG of the XYZ result, decimated to at most 1024 a side; the
+    MVIS white paper (all channels 0) previews near white (D50 adapted to D65)."""
+    from PIL import Image
+
+    src = tmp_path / "in.tif"
+    tiff.write_tiff(src, np.zeros((30, 40, 18), np.float32))
+    out, png = tmp_path / "out.tif", tmp_path / "p.png"
+    result = _run([_kit("profiles", "mcs", "18ChanWithSpots-MVIS.xml"), src, out,
+                   "--preview", png])
+    assert result.exit_code == 0, result.output
+    img = np.asarray(Image.open(png))
+    assert img.shape == (30, 40, 3)
+    assert img.min() > 200  # paper white
+    first = png.read_bytes()
+    _run([_kit("profiles", "mcs", "18ChanWithSpots-MVIS.xml"), src, tmp_path / "o2.tif",
+          "--preview", png])
+    assert png.read_bytes() == first

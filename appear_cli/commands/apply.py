@@ -5,7 +5,7 @@ from __future__ import annotations
 import click
 
 USAGE = ("appear apply PROFILE [PROFILE ...] INPUT OUTPUT [--intent N] [-e NAME=VALUE ...] "
-         "[--forward|--reverse] [--encoding float32|16|8] [--quiet]")
+         "[--forward|--reverse] [--encoding float32|16|8] [--preview FILE.png] [--quiet]")
 
 
 def parse_apply_args(args: list[str]) -> dict:
@@ -21,7 +21,7 @@ def parse_apply_args(args: list[str]) -> dict:
     positional: list[tuple[str, dict]] = []
     pending: dict[str, float] = {}
     opts = {"intent": None, "direction": None, "encoding": None, "quiet": False,
-            "block_rows": None}
+            "block_rows": None, "preview": None}
     i = 0
     while i < len(args):
         a = args[i]
@@ -54,6 +54,9 @@ def parse_apply_args(args: list[str]) -> dict:
             if text not in ("float32", "16", "8"):
                 raise AppearError(f"--encoding is float32, 16 or 8, got {text!r}")
             opts["encoding"] = text
+            i += 1 if "=" in a else 2
+        elif a.startswith("--preview"):
+            opts["preview"] = a.split("=", 1)[1] if "=" in a else value(a)
             i += 1 if "=" in a else 2
         elif a.startswith("--block-rows"):
             text = a.split("=", 1)[1] if "=" in a else value(a)
@@ -111,7 +114,9 @@ def apply_command(args):
       --forward/--reverse  direction of the first profile for TIFF and CSV input
                            (default forward: device -> PCS); a reference-format data file
                            declares its colour space ('XYZ ' goes PCS -> device)
-      --encoding E         output float32, 16 or 8 (TIFF: x 65535 / x 255, rounded, clipped)
+      --encoding E         output float32, 16 or 8 (TIFF: x 65535 / x 255, rounded, clipped;
+                           default float32 for XYZ/Lab/spectral output or float input)
+      --preview FILE.png   also an sRGB preview of XYZ/Lab output (at most 1024 px a side)
       --quiet              no progress on stderr
 
     INPUT and OUTPUT: TIFF (8/16-bit or float32, any channels, strips or tiles), the
@@ -125,10 +130,13 @@ def apply_command(args):
     result = apply_profiles(opts["profiles"], opts["input"], opts["output"],
                             intent=opts["intent"], direction=opts["direction"],
                             encoding=opts["encoding"], quiet=opts["quiet"],
-                            block_rows=opts["block_rows"])
+                            block_rows=opts["block_rows"], preview=opts["preview"])
     count = result.get("pixels", result.get("colours"))
     info(f"{opts['output']}: {count} {'pixels' if 'pixels' in result else 'colours'}, "
          f"{result['src'].strip() or '?'} -> {result['dst'].strip() or '?'}", quiet=opts["quiet"])
+    if "preview_clipped" in result:
+        info(f"{opts['preview']}: sRGB preview, {100 * result['preview_clipped']:.1f}% of its "
+             "pixels clipped to the sRGB gamut", quiet=opts["quiet"])
 
 
 COMMANDS = [apply_command]

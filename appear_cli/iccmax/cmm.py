@@ -764,7 +764,8 @@ def _channel_labels(chain: Chain) -> list[str]:
 
 def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
                    direction: str | None = None, encoding: str | None = None,
-                   quiet: bool = True, block_rows: int | None = None) -> dict:
+                   quiet: bool = True, block_rows: int | None = None,
+                   preview=None) -> dict:
     """Run a chain of iccMAX profiles over a TIFF image or a colour data file.
 
     ``profiles``: ``[(path, env), ...]`` (env: name -> value for that profile alone) or
@@ -779,7 +780,10 @@ def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
 
     TIFF pixels are read as unit values (8-bit / 255, 16-bit / 65535, float as is), run in
     blocks of rows and written block by block to a temporary file renamed on success, so
-    memory does not grow with the image. Returns a summary dict (chain, spaces, pixels).
+    memory does not grow with the image. ``preview``: also write a PNG of an XYZ or Lab
+    result (sRGB, Bradford-adapted from the PCS white to D65, at most 1024 pixels a side,
+    every k-th pixel) for a look at the output. Returns a summary dict (chain, spaces,
+    pixels, preview clipped fraction).
     """
     from appear_cli.progress import Progress
 
@@ -820,18 +824,30 @@ def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
             progress = Progress("apply", total=reader.height, quiet=quiet)
             if block_rows is None:  # about BLOCK_PIXELS per block keeps arrays in cache
                 block_rows = max(1, BLOCK_PIXELS // reader.width)
+            step = max(1, -(-max(reader.width, reader.height) // 1024))
+            thumb = []
+            if preview is not None and chain.dst_space not in ("XYZ ", "Lab "):
+                raise AppearError("a preview needs XYZ or Lab output, the chain gives "
+                                  f"{chain.dst_space!r}", where=str(preview))
             with TiffWriter(output_path, reader.width, reader.height, chain.n_out, out_dtype,
                             metadata=meta, inputs=inputs) as writer:
                 for y0, block in reader.blocks(rows=block_rows):
                     h = block.shape[0]
                     x = to_unit_float(block).reshape(-1, reader.channels)
-                    y = chain.run(x, "icEncodeFloat", "icEncodeFloat")
-                    writer.write(from_unit_float(y.reshape(h, reader.width, chain.n_out),
-                                                 out_dtype))
+                    y = chain.run(x, "icEncodeFloat", "icEncodeFloat").reshape(
+                        h, reader.width, chain.n_out)
+                    writer.write(from_unit_float(y, out_dtype))
+                    if preview is not None:
+                        rows = np.arange(y0, y0 + h)
+                        thumb.append(y[(rows % step) == 0][:, ::step])
                     progress.advance(h)
             progress.close()
-        return {"chain": [repr(x) for x in chain.xforms], "src": chain.src_space,
-                "dst": chain.dst_space, "pixels": reader.width * reader.height}
+        summary = {"chain": [repr(x) for x in chain.xforms], "src": chain.src_space,
+                   "dst": chain.dst_space, "pixels": reader.width * reader.height}
+        if preview is not None:
+            summary["preview_clipped"] = _write_preview(
+                preview, np.concatenate(thumb), chain, inputs + (str(output_path),))
+        return summary
     from appear_cli.io.colordata import ColorData, read_color_data, write_color_data
 
     data = read_color_data(input_path)
@@ -855,6 +871,23 @@ def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
     write_color_data(output_path, out, inputs=inputs)
     return {"chain": [repr(x) for x in chain.xforms], "src": chain.src_space,
             "dst": chain.dst_space, "colours": int(values.shape[0])}
+
+
+def _write_preview(path, values: np.ndarray, chain: Chain, inputs: tuple) -> float:
+    """sRGB PNG of XYZ (Y = 1) or Lab values under the last profile's PCS white."""
+    from PIL import Image
+
+    from appear_cli.colorimetry import lab_to_xyz, xyz_to_srgb
+    from appear_cli.fileio import atomic_output
+
+    white = chain.xforms[-1].cc.norm_illuminant_xyz()
+    if chain.dst_space == "Lab ":
+        values = lab_to_xyz(values * [100.0, 255.0, 255.0] - [0.0, 128.0, 128.0], white * 100) / 100
+    rgb, clipped = xyz_to_srgb(np.nan_to_num(values), white)
+    img = Image.fromarray(np.round(rgb * 255).astype(np.uint8), "RGB")
+    with atomic_output(path, inputs=inputs) as tmp:
+        img.save(tmp, format="PNG", optimize=False)
+    return clipped
 
 
 def apply_icc(profiles, input_path, output_path, intent: int | None = None,
