@@ -85,15 +85,18 @@ def main() -> None:
               f"x{t / base:6.2f} {label}")
 
     evaluate(sset, None, 5, ["pi"], seed=0)  # warm caches
+    a, b = rng.random((N_tr, 3)), rng.random((3, nb))
+    t_mm = best(lambda: a @ b, 20)
     total = 0.0
-    print(f"Test 1 (5-fold, {N_tr} samples, 5 illuminants, all metrics):")
+    print(f"Test 1 (5-fold, {N_tr} samples, 5 illuminants, all metrics); baseline ({N_tr},3)@(3,{nb}) "
+          f"{t_mm * 1e6:.1f} us:")
     t_pi = None
     for m in METHOD_ORDER:
         t = best(lambda: evaluate(sset, None, 5, [m], seed=0), 1)
         total += t
         t_pi = t_pi or t
-        print(f"  {m:9s} {t:7.3f} s  {N_tr / t:10,.0f} samples/s  x{t / t_pi:6.2f} pi")
-    print(f"  all methods {total:.3f} s")
+        print(f"  {m:9s} {t:7.3f} s  {N_tr / t:10,.0f} samples/s  x{t / t_pi:6.2f} pi  x{t / t_mm:10,.0f} product")
+    print(f"  all methods {total:.3f} s  x{total / t_mm:,.0f} product")
 
 
 if __name__ == "__main__":

@@ -22,6 +22,8 @@ from appear_cli.progress import Progress, info
 from appear_cli.spectral.estimators import fit_estimator, load_estimator
 
 TIFF_SUFFIXES = (".tif", ".tiff")
+#: Rows of an XYZ table estimated between two progress reports.
+TABLE_BLOCK = 65536
 
 
 def load_training(path, grid: Grid = DEFAULT_GRID, extrapolation: str = "linear"):
@@ -92,7 +94,12 @@ def estimate_spectral(model_path, input_path, output_path, xyz_scale: str = "aut
     if out.suffix.lower() in TIFF_SUFFIXES:
         raise AppearError("a table input gives a table output (CGATS or .csv), not a TIFF", where=str(out))
     xs = read_xyz(inp, xyz_scale)
-    R = est.predict(xs.xyz)
+    R = np.empty((xs.xyz.shape[0], est.grid.n))
+    prog = Progress("estimate-spectral", total=xs.xyz.shape[0], quiet=quiet)
+    for i in range(0, xs.xyz.shape[0], TABLE_BLOCK):
+        R[i:i + TABLE_BLOCK] = est.predict(xs.xyz[i:i + TABLE_BLOCK])
+        prog.advance(min(TABLE_BLOCK, xs.xyz.shape[0] - i))
+    prog.close()
     bad = ~np.isfinite(R).all(axis=1)
     if bad.any():
         R[bad] = 0.0

@@ -47,23 +47,34 @@ def colorimetric_weights(lab_test, lab_train, e: float = DEFAULT_E, squared: boo
     return d
 
 
-def wpi_solve(xyz, T, R, w=None, w2=None, TT=None) -> np.ndarray:
-    """Weighted pseudo-inverse estimates for test ``xyz (B, 3)`` with weights ``w (B, N)``
-    (or their squares ``w2``, which are overwritten).
+def wpi_stack(T, R) -> np.ndarray:
+    """``(N, 9 + 3 n)``: the outer products ``T_j T_j^T`` and ``T_jk r_j`` that wpi weights."""
+    N = T.shape[0]
+    TT = (T[:, :, None] * T[:, None, :]).reshape(N, 9)
+    TR = (T[:, :, None] * R[:, None, :]).reshape(N, 3 * R.shape[1])
+    return np.concatenate([TT, TR], axis=1)
 
-    ``T (N, 3)``, ``R (N, n)`` training XYZ and reflectances; ``TT`` (optional) the
-    ``(N, 9)`` outer products of ``T``. Equal weights give ``pi``.
+
+def wpi_solve(xyz, T, R, w=None, w2=None, stack=None) -> np.ndarray:
+    """Weighted pseudo-inverse estimates for test ``xyz (B, 3)`` with weights ``w (B, N)``
+    (or their squares ``w2``).
+
+    ``T (N, 3)``, ``R (N, n)`` training XYZ and reflectances; ``stack`` (optional) is
+    :func:`wpi_stack`. One product ``w2 @ stack`` gives both ``G = T W^2 T^T`` (3 x 3) and
+    ``H_k = r W^2 T_k`` per test sample; then ``u = G^-1 t`` and ``r_hat = sum_k u_k H_k``.
+    Equal weights give ``pi``.
     """
     if w2 is None:
         w2 = np.asarray(w, float) ** 2
-    if TT is None:
-        TT = (T[:, :, None] * T[:, None, :]).reshape(T.shape[0], 9)
-    G = (w2 @ TT).reshape(-1, 3, 3)
+    if stack is None:
+        stack = wpi_stack(T, R)
+    n = R.shape[1]
+    GH = w2 @ stack
+    G = GH[:, :9].reshape(-1, 3, 3)
+    H = GH[:, 9:].reshape(-1, 3, n)
     with single_thread_blas():
         u = np.linalg.solve(G, xyz[:, :, None])[:, :, 0]
-    c = u @ T.T
-    c *= w2
-    return c @ R
+    return np.einsum("bk,bkn->bn", u, H)
 
 
 def wpca_solve(xyz, A, R, w, k: int = 3, RR=None) -> np.ndarray:
@@ -123,14 +134,14 @@ class WeightedPseudoInverse(_Weighted):
 
     def _prepare(self):
         super()._prepare()
-        self.TT = (self.T[:, :, None] * self.T[:, None, :]).reshape(self.T.shape[0], 9)
+        self.stack = wpi_stack(self.T, self.R)
 
     def _predict(self, xyz):
         out = np.empty((xyz.shape[0], self.grid.n))
         for i in range(0, xyz.shape[0], self.block):
             x = xyz[i:i + self.block]
             w2 = colorimetric_weights(xyz_to_lab(x, self.white), self.lab, self.e, squared=True)
-            out[i:i + self.block] = wpi_solve(x, self.T, self.R, w2=w2, TT=self.TT)
+            out[i:i + self.block] = wpi_solve(x, self.T, self.R, w2=w2, stack=self.stack)
         return out
 
 
