@@ -69,8 +69,11 @@ CASES = {
     "mvis-blinn-phong": ("brdf-mvis", "brdf-blinn-phong-d50", {}),
     "mvis-lafortune": ("brdf-mvis", "brdf-lafortune-d50", {}),
     "mvis-normal-ward": ("brdf-mvis-normal", "brdf-ward-d50", {}),
-    "interp-ward-clut5": ("brdf-interp", "brdf-primaries-ward", {"clut_points": 5}),
-    "interp-ct5-slopes-clut5": ("brdf-interp", "brdf-primaries-ct5", {"clut_points": 5, "slopes": "slopes"}),
+    "interp-ward": ("brdf-interp", "brdf-primaries-ward", {}),
+    "interp-ct5-slopes": ("brdf-interp", "brdf-primaries-ct5", {"slopes": "slopes"}),
+    "interp-ward-clut5": ("brdf-interp", "brdf-primaries-ward", {"clut_points": 5, "interp_encoding": "clut"}),
+    "interp-ct5-slopes-clut5": ("brdf-interp", "brdf-primaries-ct5",
+                                {"clut_points": 5, "slopes": "slopes", "interp_encoding": "clut"}),
     "mvis-normal-ct5": ("brdf-mvis-normal", "brdf-ct5-d50", {}),
     "mvis-normal-lafortune-listing": ("brdf-mvis-normal", "brdf-lafortune-d50", {"form": "listing"}),
 }

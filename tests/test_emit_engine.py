@@ -256,18 +256,47 @@ def test_interp_clut_and_slope_adjustment(tmp_path, with_slope):
         Ks = np.stack([np.interp(s, SLOPES["slopes_deg"], K[:, c]) for c in range(3)], 1)
         Ws = np.stack([np.interp(s, SLOPES["slopes_deg"], W[:, c]) for c in range(3)], 1)
         adj = Ks + (xyz - K[0]) * (Ws - Ks) / (W[0] - K[0])
-        got = chain.apply(np.c_[xyz, slope].astype(np.float32))
+        got = chain.apply(np.c_[xyz, slope / 90.0].astype(np.float32))
         _close(got, interp(np.clip(adj / white, 0, 1)))
     else:
         got = chain.apply(xyz.astype(np.float32))
         _close(got, interp(np.clip(xyz / white, 0, 1)))
 
 
+@pytest.mark.parametrize("with_slope", [False, True])
 @pytest.mark.parametrize("model", ["ward", "ct5"])
-def test_interp_with_the_article5_algorithm_and_slopes(tmp_path, model):
-    """The real Article V interpolation and Article VIII adjustment (the BRDF area's code) as
-    the reference: engine = scipy trilinear on the CLUT of the adjusted XYZ; the reported CLUT
-    error equals an independent recomputation against ``interpolate_parameters``."""
+def test_interp_calc_is_the_article5_algorithm(tmp_path, model, with_slope):
+    """The exact encoding: the BRDF area's Article V interpolation (and Article VIII slope
+    adjustment) as the reference, on in-gamut mixtures and on arbitrary XYZ."""
+    from appear_cli.brdf.interpolate import interpolate_parameters
+    from appear_cli.brdf.slope import adjust_for_slope
+    from appear_cli.iccmax.emit.interp import mixtures
+
+    fit = golden.primaries_file(model)
+    opts = {"slopes": golden.SLOPES} if with_slope else {}
+    xml = make_profile("brdf-interp", fit, opts)
+    assert "<CLutElement" not in xml
+    chain = _transform(tmp_path, xml, "A2M0")
+    rng = np.random.default_rng(21)
+    xyz = np.r_[mixtures(np.array([fit["samples"][n]["xyz_045"] for n in fit["samples"]]), 3000, 77),
+                rng.uniform(0.5, 95.0, (2000, 3))]                     # Y = 100
+    x32 = (xyz / 100.0).astype(np.float32)
+    if with_slope:
+        slope = rng.uniform(-10, 70, len(xyz))
+        s32 = (slope / 90.0).astype(np.float32)
+        got = chain.apply(np.c_[x32, s32])
+        ref = interpolate_parameters(fit, adjust_for_slope(100.0 * x32.astype(float), 90.0 * s32.astype(float),
+                                                           golden.SLOPES))
+    else:
+        got = chain.apply(x32)
+        ref = interpolate_parameters(fit, 100.0 * x32.astype(float))
+    _close(got, ref)
+
+
+@pytest.mark.parametrize("model", ["ward", "ct5"])
+def test_interp_clut_with_the_article5_algorithm_and_slopes(tmp_path, model):
+    """The CLUT encoding: engine = scipy trilinear on the CLUT of the adjusted XYZ; the CLUT
+    holds the algorithm at its nodes and the stated error is the real one."""
     from scipy.interpolate import RegularGridInterpolator
 
     from appear_cli.brdf.interpolate import interpolate_parameters
@@ -276,18 +305,17 @@ def test_interp_with_the_article5_algorithm_and_slopes(tmp_path, model):
 
     fit = golden.primaries_file(model)
     g = 9
-    ctx = build_context("brdf-interp", fit, {"clut_points": g, "slopes": golden.SLOPES})
-    xml = make_profile("brdf-interp", fit, {"clut_points": g, "slopes": golden.SLOPES})
-    chain = _transform(tmp_path, xml, "A2M0")
+    opts = {"clut_points": g, "slopes": golden.SLOPES, "interp_encoding": "clut"}
+    ctx = build_context("brdf-interp", fit, opts)
+    chain = _transform(tmp_path, make_profile("brdf-interp", fit, opts), "A2M0")
     axis = np.linspace(0, 1, g)
     interp = RegularGridInterpolator((axis,) * 3, np.asarray(ctx["table"]).reshape(g, g, g, -1))
     white = np.array(golden.D50)
     xyz = mixtures(np.array([fit["samples"][n]["xyz_045"] for n in fit["samples"]]), 3000, 77)  # Y = 100
     slope = np.random.default_rng(8).uniform(-10, 70, len(xyz))
     adj = adjust_for_slope(xyz, slope, golden.SLOPES)
-    got = chain.apply(np.c_[xyz / 100.0, slope].astype(np.float32))
+    got = chain.apply(np.c_[xyz / 100.0, slope / 90.0].astype(np.float32))
     _close(got, interp(np.clip(adj / (100 * white), 0, 1)))
-    # the CLUT reproduces the algorithm at its nodes, and the stated error is the real one
     node = np.array([[0.5, 0.25, 0.75]])
     np.testing.assert_allclose(interp(node)[0], interpolate_parameters(fit, 100 * node * white)[0], atol=1e-12)
     direct = interpolate_parameters(fit, adj)

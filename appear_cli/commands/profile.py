@@ -38,7 +38,7 @@ def read_model_arg(path: str, kind: str) -> tuple[dict, str]:
                    "MID/MVIS also take a model name such as ward); brdf-interp: the PRIMARIES file.")
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="Profile XML to write.")
 @click.option("--clut-points", type=int, default=None,
-              help="CLUT grid points per input (spectral function estimators: 17; brdf-interp: 17).")
+              help="CLUT grid points per input (spectral function estimators: 17; brdf-interp --clut: 17).")
 @click.option("--form", type=click.Choice(["fit", "listing"]), default="fit", show_default=True,
               help="MVIS output: cos(ti) x pi f_r with W on the specular term (fit), or Listing B.3 "
                    "(cos(ti) x f_r x W on both terms).")
@@ -46,15 +46,18 @@ def read_model_arg(path: str, kind: str) -> tuple[dict, str]:
 @click.option("--encoding", type=click.Choice(["raw", "unit"]), default="raw", show_default=True,
               help="brdf-mid: channels as they are, or device values in [0,1] mapped to each "
                    "parameter's range.")
+@click.option("--clut", "use_clut", is_flag=True,
+              help="brdf-interp: a CLUT sampled from the Article V algorithm (its error reported) "
+                   "instead of the algorithm itself in a calculator element.")
 @click.option("--slopes", "slopes_path", type=click.Path(dir_okay=False), default=None,
-              help="brdf-interp: slopes file (Article VIII) -> a 4th input channel, slope in degrees.")
+              help="brdf-interp: slopes file (Article VIII) -> a 4th input channel, the slope angle / 90 degrees.")
 @click.option("--date", default=None, help="Header date YYYY-MM-DDTHH:MM:SS, or 'now' (default: fixed).")
 @click.option("--description", default=None, help="Profile description (default: what it encodes).")
 @click.option("--copyright", "copyright_", default=None, help="Copyright text.")
 @click.option("--report", "report_path", type=click.Path(dir_okay=False), default=None,
               help="Also write what was encoded (JSON: encoding, CLUT errors, channels).")
 @click.option("--quiet", is_flag=True, help="No summary on stderr.")
-def make_profile_command(kind, model_path, output, clut_points, form, normal, encoding, slopes_path,
+def make_profile_command(kind, model_path, output, clut_points, form, normal, encoding, use_clut, slopes_path,
                          date, description, copyright_, report_path, quiet):
     """Write an iccMAX profile (reference XML format) of KIND for a model file.
 
@@ -70,7 +73,7 @@ def make_profile_command(kind, model_path, output, clut_points, form, normal, en
 
     model, where = read_model_arg(model_path, kind)
     options = {"model_path": where, "form": form, "normal": normal, "encoding": encoding,
-               "date": date, "description": description}
+               "date": date, "description": description, "interp_encoding": "clut" if use_clut else "calc"}
     if copyright_ is not None:
         options["copyright"] = copyright_
     if clut_points is not None:

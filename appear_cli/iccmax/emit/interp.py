@@ -33,6 +33,7 @@ SLOPES_FORMAT = "appear-slopes"
 SLOPES_VERSIONS = (1,)
 CHECK_POINTS = 2000
 CHECK_SEED = 20240805
+INTERP_ENCODINGS = ("calc", "clut")
 #: Measured slopes a profile can hold (calculator temporaries t8.. for their weights).
 MAX_KNOTS = 32
 
@@ -103,40 +104,58 @@ def interp_context(model: dict, options: dict, interpolator=None) -> dict:
     names, xyz_p = interp.names, interp.xyz
     fn = interpolator if interpolator is not None else interp.interpolate
     P = brdf.n_parameters
-    points = int(options.get("clut_points") or DEFAULT_CLUT_POINTS)
-    clutmod.check_grid(points, 3, P)
-
-    def unit_fn(unit):
-        out = np.asarray(fn(100.0 * unit * white), dtype=float)
-        return out.reshape(len(unit), P)
-
-    table = clutmod.sample(unit_fn, points, 3, P)
+    encoding = options.get("interp_encoding") or ("clut" if interpolator is not None else "calc")
+    if encoding not in INTERP_ENCODINGS:
+        raise AppearError(f"brdf-interp encoding {encoding!r}; use one of {', '.join(INTERP_ENCODINGS)}")
     slopes = options.get("slopes")
     sl = slope_context(slopes, options.get("slopes_path") or "slopes") if slopes is not None else None
-    check = mixtures(xyz_p)  # Y = 100, in the primaries' gamut
-    if sl is not None:        # the AIB inputs: mixtures moved onto random measured-range slopes
-        rng = np.random.default_rng(CHECK_SEED + 1)
-        check = sl["adjust"](check, rng.uniform(sl["slopes"][0], sl["slopes"][-1], len(check)))
-    direct = np.asarray(fn(check), dtype=float).reshape(len(check), P)
-    via = clutmod.interpolate(table, points, check / (100.0 * white))
-    err = np.abs(via - direct)
-    scale = np.maximum(np.abs(direct).max(axis=0), 1e-12)
     channels_in = ["X", "Y", "Z"] + (["slope"] if sl else [])
+    report = {"model": brdf.name, "primaries": list(names), "encoding": encoding,
+              "slope_channel": bool(sl), "channels": list(brdf.parameters)}
+    ctx = {"encoding": encoding, "slope": sl, "inv_white": 1.0 / white,
+           "prescale": np.diag(1.0 / white), "a5": _a5_context(interp)}
+    if encoding == "clut":
+        points = int(options.get("clut_points") or DEFAULT_CLUT_POINTS)
+        clutmod.check_grid(points, 3, P)
+
+        def unit_fn(unit):
+            out = np.asarray(fn(100.0 * unit * white), dtype=float)
+            return out.reshape(len(unit), P)
+
+        table = clutmod.sample(unit_fn, points, 3, P)
+        check = mixtures(xyz_p)  # Y = 100, in the primaries' gamut
+        if sl is not None:        # the AIB inputs: mixtures moved onto random measured-range slopes
+            rng = np.random.default_rng(CHECK_SEED + 1)
+            check = sl["adjust"](check, rng.uniform(sl["slopes"][0], sl["slopes"][-1], len(check)))
+        direct = np.asarray(fn(check), dtype=float).reshape(len(check), P)
+        via = clutmod.interpolate(table, points, check / (100.0 * white))
+        err = np.abs(via - direct)
+        scale = np.maximum(np.abs(direct).max(axis=0), 1e-12)
+        ctx.update(grid=[points] * 3, table=table, max_error=err.max(axis=0), n_check=len(check))
+        report.update(clut_points=points, clut_max_error=[float(e) for e in err.max(axis=0)],
+                      clut_max_relative_error=[float(e) for e in (err.max(axis=0) / scale)],
+                      clut_check_points=int(len(check)))
+        how = (f"CLUT {points}^3 sampled from it, max |error| per parameter "
+               f"{', '.join(f'{e:.3g}' for e in err.max(axis=0))}")
+    else:
+        how = "the algorithm itself in a calculator element (exact up to float32)"
     desc = options.get("description") or (
         f"MID: XYZ at 0:45 (Y = 1){' and slope (degrees)' if sl else ''} to the {P} parameters of "
         f"BRDF model {brdf.name} by the Article V interpolation of {len(names)} primaries "
-        f"({', '.join(names)}){'; slope-adjusted first (Article VIII, AIB)' if sl else ''}; "
-        f"CLUT {points}^3, max |error| per parameter {', '.join(f'{e:.3g}' for e in err.max(axis=0))}")
-    report = {"model": brdf.name, "primaries": names, "clut_points": points,
-              "clut_max_error": [float(e) for e in err.max(axis=0)],
-              "clut_max_relative_error": [float(e) for e in (err.max(axis=0) / scale)],
-              "clut_check_points": int(len(check)), "slope_channel": bool(sl),
-              "channels": list(brdf.parameters)}
+        f"({', '.join(names)}){'; slope-adjusted first (Article VIII, AIB)' if sl else ''}; {how}")
     return {
         "header": header_context("mid ", "XYZ " if not sl else sig_count("nc", 4), "", white,
                                  options["date"], mcs=sig_count("mc", P)),
         "description": desc, "n_in": len(channels_in), "n_out": P, "channels": list(brdf.parameters),
-        "inputs": channels_in, "prescale": np.diag(1.0 / white), "inv_white": 1.0 / white,
-        "grid": [points] * 3, "table": table, "max_error": err.max(axis=0), "n_check": len(check),
-        "slope": sl, "tail": tail_context(white, options["copyright"]), "report": report,
+        "inputs": channels_in, "tail": tail_context(white, options["copyright"]), "report": report,
+        **ctx,
     }
+
+
+def _a5_context(interp) -> dict:
+    """Constants of the Article V program: the primaries in the interpolator's order."""
+    white = np.asarray(interp.white, dtype=float)  # Y = 100, the Lab reference
+    return {"names": list(interp.names), "xyz": interp.xyz, "params": interp.params,
+            "chroma": interp._chroma, "white_chroma": white / white.sum(), "inv_white": 1.0 / white,
+            "p": float(interp.p), "mu": float(interp.mu), "P": int(interp.params.shape[1]),
+            "diffuse": list(interp.model.diffuse)}
