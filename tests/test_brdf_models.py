@@ -213,3 +213,118 @@ def test_bad_parameter_count():
         get_model("ward").evaluate_inplane(np.zeros(4), 0, 0)
     with pytest.raises(AppearError, match="unknown BRDF model"):
         get_model("nope")
+
+
+# --- Ngan, Durand & Matusik 2005 fits (BRDFLab 0.8.2 data) ----------------------------------
+#
+# Those fits were made for (BRDFLab's shader, ORIGIN.md of the data):
+#   Lambertian lobe f = rho_d (the scaling factor itself, in 1/sr: no 1/pi),
+#   Ward        f = rho_s exp(-tan^2 h / a^2) / (4 pi a^2 sqrt(cos i cos o))   (the paper's form;
+#               BRDFLab's analyticModels/Ward.xml has the 1/(4 pi a^2) inside exp(), a known bug),
+#   BlinnPhong  f = rho_s (n + 2)/(2 pi) cos^n h,
+#   Lafortune   f = rho_s (n + 2)/(2 pi) max(0, Cxy (ux vx + uy vy) + Cz uz vz)^n / max(|Cxy|, |Cz|)^n.
+# Our parameters: Rd_c = pi rho_d,c; Ward ks W_c = rho_s,c, m = a; Blinn-Phong ks W_c =
+# rho_s,c (n + 2)/(2 pi), alpha = n; Lafortune ks W_c = rho_s,c with the same Cxy, Cz, n.
+
+def _ngan_fits(path):
+    from appear_cli.iccmax.xmlsafe import parse_xml_file
+
+    root = parse_xml_file(path)
+    out = {}
+    for fit in root.findall("Fitting"):
+        name = fit.find("Material/Name").text.strip()
+        params = fit.find("Material/Parameters")
+        sf = [np.array([float(e.get(f"channel{c}")) for c in range(3)]) for e in params.findall("ScalingFactors")]
+        lobes = [(lobe.find("Model").text.strip(), {k: float(v) for k, v in lobe.find("Parameters").attrib.items()})
+                 for lobe in params.findall("Lobe")]
+        out[name] = (sf, lobes)
+    return out
+
+
+def _ours(name, sf, lobes):
+    """Our model and parameters (with W carrying the per-channel specular scale) for a Ngan fit."""
+    rd, rs = math.pi * sf[0], sf[1]
+    lp = lobes[1][1]
+    if name == "Ngan-Ward":
+        return "ward", np.r_[rd, 1.0, lp["ax"]], rs
+    if name == "Ngan-BlinnPhong":
+        n = lp["Exponent"]
+        return "blinn-phong", np.r_[rd, 1.0, n], rs * (n + 2) / (2 * math.pi)
+    n = lp["Exponent"]
+    return "lafortune", np.r_[rd, 1.0, lp["Cxy"], lp["Cz"], n], rs
+
+
+def _brdflab(name, sf, lobes, L, V):
+    """The formula of the fit, transcribed from BRDFLab's shader (per channel, 1/sr)."""
+    lp = lobes[1][1]
+    H = (L + V) / np.linalg.norm(L + V, axis=-1, keepdims=True)
+    ci, co, ch = L[..., 2], V[..., 2], H[..., 2]
+    if name == "Ngan-Ward":
+        a = lp["ax"]
+        tan2 = (1 - ch ** 2) / ch ** 2
+        lobe = np.exp(-tan2 / a ** 2) / (4 * math.pi * a ** 2 * np.sqrt(ci * co))
+    elif name == "Ngan-BlinnPhong":
+        n = lp["Exponent"]
+        lobe = ch ** n * (n + 2) * 0.159155 * 2 * math.pi / (2 * math.pi)  # shader: (n+2) * 1/(2 pi)
+        lobe = ch ** n * (n + 2) / (2 * math.pi)
+    else:
+        cxy, cz, n = lp["Cxy"], lp["Cz"], lp["Exponent"]
+        dotp = cxy * (L[..., 0] * V[..., 0] + L[..., 1] * V[..., 1]) + cz * L[..., 2] * V[..., 2]
+        # written (dotp / max|C|)^n: the same number, without the underflow of max|C|^n
+        lobe = (np.maximum(0, dotp) / max(abs(cxy), abs(cz))) ** n * (n + 2) / (2 * math.pi)
+    return sf[0] + sf[1] * lobe[..., None]
+
+
+NGAN = ("Ngan-Ward", "Ngan-BlinnPhong", "Ngan-Lafortune")
+
+
+@pytest.mark.parametrize("material", ["aluminium", "black-soft-plastic", "blue-metallic-paint", "green-plastic",
+                                      "maroon-plastic", "orange-paint", "pink-plastic", "white-diffuse-bball"])
+def test_ngan_fits_evaluate_as_published(material):
+    from tests.conftest import shared_path
+
+    fits = _ngan_fits(shared_path("data", "brdf", "brdflab_fits", "brdfs", f"MERL-{material}.xml"))
+    rng = np.random.default_rng(11)
+    ti, tr = rng.uniform(0, 80, 300), rng.uniform(0, 80, 300)
+    L, V = vectors_3d(ti, rng.uniform(0, 360, 300), tr, rng.uniform(0, 360, 300))
+    # and geometries at and near the mirror direction, where the sharp lobes live
+    Lm, Vm = inplane_vectors(np.repeat([10.0, 30.0, 60.0], 5), np.tile([-1.0, -0.3, 0.0, 0.3, 1.0], 3)
+                             + np.repeat([10.0, 30.0, 60.0], 5))
+    L, V = np.vstack([L, Lm]), np.vstack([V, Vm])
+    for name in NGAN:
+        sf, lobes = fits[name]
+        model, p, W = _ours(name, sf, lobes)
+        ours = get_model(model).evaluate(p, L, V, white=W) / math.pi   # f_r = rf / pi
+        np.testing.assert_allclose(ours, _brdflab(name, sf, lobes, L, V), rtol=1e-9, atol=1e-300)
+
+
+def test_ngan_fits_agree_with_each_other():
+    """Three models fitted to the same measured BRDF reflect about the same energy, read with the
+    normalisations above; reading them without (n + 2)/(2 pi) or max(|C|)^n breaks that."""
+    from tests.conftest import shared_path
+
+    fits = _ngan_fits(shared_path("data", "brdf", "brdflab_fits", "brdfs", "MERL-blue-metallic-paint.xml"))
+    spec = {}
+    for name in NGAN:
+        sf, lobes = fits[name]
+        model, p, W = _ours(name, sf, lobes)
+        p = p.copy()
+        p[:3] = 0.0
+        spec[name] = np.array([_albedo(get_model(model), p, ti) for ti in (0.0, 30.0)]) * W[1]
+    vals = np.array(list(spec.values()))
+    assert vals.max(0).max() / vals.min(0).min() < 2.5, spec
+    # the total (diffuse pi rho_d + specular) albedo agrees more closely: the models split a
+    # broad lobe differently between their diffuse and specular terms
+    total = vals + np.array([[math.pi * fits[n][0][0][1]] for n in NGAN])
+    assert (total.max(0) / total.min(0)).max() < 1.75, total
+    # Blinn-Phong read without its (n + 2)/(2 pi) falls far outside that band
+    n_bp = fits["Ngan-BlinnPhong"][1][1][1]["Exponent"]
+    wrong = vals[1] / ((n_bp + 2) / (2 * math.pi))
+    assert (vals[0] / wrong).min() > 4.0
+    # wrong readings are far off
+    sf, lobes = fits["Ngan-BlinnPhong"]
+    n = lobes[1][1]["Exponent"]
+    assert (n + 2) / (2 * math.pi) > 5
+    sf, lobes = fits["Ngan-Lafortune"]
+    lp = lobes[1][1]
+    assert max(abs(lp["Cxy"]), lp["Cz"]) ** lp["Exponent"] < 1e-2

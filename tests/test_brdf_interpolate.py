@@ -1,0 +1,208 @@
+"""Article V interpolation and Article VIII slope adjustment / AIB."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from appear_cli import colorimetry
+from appear_cli.brdf import synthetic
+from appear_cli.brdf.interpolate import Interpolator, interpolate_file, interpolate_parameters, interpolator
+from appear_cli.brdf.models import get_model
+from appear_cli.brdf.slope import SlopeAdjustment, adjust_for_slope, aib
+from appear_cli.cli import main
+from appear_cli.errors import AppearError
+
+WHITE1 = colorimetry.white_xyz("D65", "10") / 100
+
+
+def _fit_dict(names, xyz, params, model="ward", white=WHITE1):
+    return {"format": "appear-brdf-fit", "version": 1, "model": model,
+            "parameters": list(get_model(model).parameters), "white": list(map(float, white)),
+            "illuminant": "D65", "observer": "10",
+            "samples": {n: {"values": list(map(float, p)), "xyz_045": list(map(float, x))}
+                        for n, x, p in zip(names, xyz, params)}}
+
+
+def _literal(I, Ii, Bi, white, mu=1.0):
+    """The seed's Article V listing, one input at a time, in plain Python (E = 1000 set once)."""
+    def chroma(v):
+        s = sum(v)
+        return [c / s for c in v]
+
+    C = chroma(I)
+    d = [math.dist(C, chroma(v)) for v in Ii]
+    S = sorted(range(len(Ii)), key=lambda i: d[i])
+    E, T, B = 1000.0, None, None
+    for n in range(1, len(Ii) + 1):
+        D = [math.dist(I, Ii[S[i]]) for i in range(n)]
+        wsum = sum(Di ** -mu for Di in D)
+        Tp = [sum(Ii[S[i]][c] * D[i] ** -mu for i in range(n)) / wsum for c in range(3)]
+        Ep = float(colorimetry.delta_e_xyz(np.array(Tp), np.array(I), white, "de00"))
+        if Ep < E:
+            E, T = Ep, Tp
+            B = [sum(Bi[S[i]][k] * D[i] ** -mu for i in range(n)) / wsum for k in range(len(Bi[0]))]
+    a, b, c = I[0] / T[0], I[1] / T[1], I[2] / T[2]
+    B[0], B[1], B[2] = a * B[0], b * B[1], c * B[2]
+    return B, T
+
+
+def _primaries():
+    ss = synthetic.generate("ward", include_primaries=True)
+    xyz045 = 100 * get_model("ward").evaluate_inplane(ss.params, 45.0, 0.0, WHITE1)
+    return ss, xyz045
+
+
+def test_worked_example_two_primaries():
+    """By hand: input on the white's chromaticity, half its XYZ; the group {W, K} wins."""
+    W, K = (80.0, 84.0, 70.0), (2.0, 2.0, 1.8)
+    BW, BK = (0.8, 0.84, 0.7, 0.05, 0.1), (0.02, 0.02, 0.018, 0.03, 0.2)
+    I = np.array([40.0, 42.0, 35.0])
+    itp = Interpolator("ward", ["W", "K"], [W, K], [BW, BK], 100 * WHITE1)
+    params, T, n_used, de = itp.interpolate_details(I[None])
+    # n = 1: T' = W, far from I in lightness; n = 2: inverse-distance mix of W and K
+    dW, dK = np.linalg.norm(I - W), np.linalg.norm(I - K)
+    wW, wK = 1 / dW, 1 / dK
+    T2 = (np.array(W) * wW + np.array(K) * wK) / (wW + wK)
+    e1 = colorimetry.delta_e_xyz(np.array(W), I, 100 * WHITE1)
+    e2 = colorimetry.delta_e_xyz(T2, I, 100 * WHITE1)
+    assert e2 < e1
+    assert n_used[0] == 2
+    np.testing.assert_allclose(T[0], T2, rtol=1e-12)
+    B = (np.array(BW) * wW + np.array(BK) * wK) / (wW + wK)
+    B[:3] *= I / T2
+    np.testing.assert_allclose(params[0], B, rtol=1e-12)
+    assert de[0] == pytest.approx(e2)
+
+
+def test_vectorised_equals_literal_listing():
+    ss, xyz045 = _primaries()
+    itp = Interpolator("ward", ss.names, xyz045, ss.params, 100 * WHITE1)
+    rng = np.random.default_rng(5)
+    w = rng.dirichlet(np.ones(8), 40)
+    inputs = np.vstack([w @ xyz045, xyz045[[0, 3]] * 0.97, [[30.0, 20.0, 10.0]]])
+    got, T, _, _ = itp.interpolate_details(inputs)
+    for k, I in enumerate(inputs):
+        B, Tl = _literal(list(I), xyz045.tolist(), ss.params.tolist(), 100 * WHITE1)
+        np.testing.assert_allclose(got[k], B, rtol=1e-9)
+        np.testing.assert_allclose(T[k], Tl, rtol=1e-9)
+
+
+def test_input_equal_to_a_primary_returns_it():
+    ss, xyz045 = _primaries()
+    fit = _fit_dict(ss.names, xyz045, ss.params)
+    got = interpolate_parameters(fit, xyz045)
+    np.testing.assert_allclose(got, ss.params, rtol=1e-9)
+    f = interpolator(fit)
+    np.testing.assert_allclose(f(xyz045[:2]), ss.params[:2], rtol=1e-9)
+
+
+def test_interpolated_mixtures_preserve_the_diffuse_colour():
+    ss, xyz045 = _primaries()
+    itp = Interpolator.from_fit(_fit_dict(ss.names, xyz045, ss.params))
+    mix = synthetic.generate("ward", synthetic.TEST_MIXTURES, include_primaries=False)
+    I = 100 * get_model("ward").evaluate_inplane(mix.params, 45.0, 0.0, WHITE1)
+    B = itp.interpolate(I)
+    back = 100 * get_model("ward").evaluate_inplane(B, 45.0, 0.0, WHITE1)
+    # the scaling restores I up to the (small) specular part at 45:0
+    assert colorimetry.delta_e_xyz(back, I, 100 * WHITE1).max() < 0.5
+    lo, hi = ss.params[:, 3:].min(0), ss.params[:, 3:].max(0)
+    assert np.all(B[:, 3:] >= lo - 1e-12) and np.all(B[:, 3:] <= hi + 1e-12)
+
+
+def test_from_fit_errors():
+    with pytest.raises(AppearError, match="needs 'model'"):
+        Interpolator.from_fit({"samples": {}})
+    with pytest.raises(AppearError, match="lacks"):
+        Interpolator.from_fit({"model": "ward", "samples": {"W": {"values": [1, 1, 1, 0, 0.1]}, "K": {}}})
+
+
+def test_tiff_and_table_agree(tmp_path):
+    from appear_cli.io.tiff import open_tiff, write_tiff
+
+    ss, xyz045 = _primaries()
+    fit = _fit_dict(ss.names, xyz045, ss.params)
+    fp = tmp_path / "prim.json"
+    fp.write_text(json.dumps(fit))
+    rng = np.random.default_rng(2)
+    xyz = rng.dirichlet(np.ones(8), 12) @ xyz045
+    img = (xyz / 100).reshape(3, 4, 3).astype(np.float32)
+    write_tiff(tmp_path / "in.tif", img)
+    interpolate_file(fp, tmp_path / "in.tif", tmp_path / "out.tif")
+    with open_tiff(tmp_path / "out.tif") as r:
+        out = r.read().reshape(-1, 5)
+        assert r.metadata["channels"] == list(get_model("ward").parameters)
+    expect = Interpolator.from_fit(fit).interpolate(img.reshape(-1, 3).astype(float) * 100)
+    np.testing.assert_allclose(out, expect, rtol=1e-6)
+    # CSV path through the CLI
+    (tmp_path / "in.csv").write_text("sample,X,Y,Z\n" + "\n".join(f"p{k},{x[0]!r},{x[1]!r},{x[2]!r}" for k, x in enumerate(xyz)) + "\n")
+    r = CliRunner().invoke(main, ["interpolate-brdf", str(fp), str(tmp_path / "in.csv"), "-o", str(tmp_path / "o.csv")])
+    assert r.exit_code == 0, r.output
+    lines = (tmp_path / "o.csv").read_text().splitlines()
+    assert lines[0].startswith("sample,Rd_X,Rd_Y,Rd_Z,ks,m,T_X")
+    vals = np.array([[float(v) for v in ln.split(",")[1:6]] for ln in lines[1:]])
+    np.testing.assert_allclose(vals, Interpolator.from_fit(fit).interpolate(xyz), rtol=1e-6)
+
+
+def test_cli_interpolate_bad_input(tmp_path):
+    fp = tmp_path / "prim.json"
+    fp.write_text("{not json")
+    (tmp_path / "in.csv").write_text("sample,X,Y,Z\na,1,2,3\n")
+    r = CliRunner().invoke(main, ["interpolate-brdf", str(fp), str(tmp_path / "in.csv"), "-o", str(tmp_path / "o.csv")])
+    assert r.exit_code == 2 and "not valid JSON" in r.output
+    ss, xyz045 = _primaries()
+    fp.write_text(json.dumps(_fit_dict(ss.names, xyz045, ss.params)))
+    (tmp_path / "in.csv").write_text("sample,X,Y,Z\na,1,2,3\nb,1,-2,3\n")
+    r = CliRunner().invoke(main, ["interpolate-brdf", str(fp), str(tmp_path / "in.csv"), "-o", str(tmp_path / "o.csv")])
+    assert r.exit_code == 2 and "in.csv:3" in r.output
+    assert not (tmp_path / "o.csv").exists()
+
+
+# --- Article VIII -------------------------------------------------------------------------
+
+SLOPES = {"format": "appear-slopes", "version": 1, "geometry": "0:45", "slopes_deg": [0, 15, 30, 45, 60],
+          "white": [[85, 88, 75], [84, 87, 74], [80, 83, 70], [74, 77, 65], [66, 69, 58]],
+          "black": [[2.0, 2.1, 1.9], [2.2, 2.3, 2.1], [2.6, 2.7, 2.5], [3.2, 3.3, 3.0], [4.0, 4.1, 3.8]]}
+
+
+def test_slope_mapping_closed_form():
+    adj = SlopeAdjustment.from_dict(SLOPES)
+    W, K = np.array(SLOPES["white"]), np.array(SLOPES["black"])
+    # flat white and black map onto the slope's white and black at every measured slope
+    for j, s in enumerate(SLOPES["slopes_deg"]):
+        np.testing.assert_allclose(adj.adjust(W[:1], [s]), W[j:j + 1])
+        np.testing.assert_allclose(adj.adjust(K[:1], [s]), K[j:j + 1])
+    # a mid colour at 30 degrees, by hand, channel by channel
+    x = np.array([[40.0, 30.0, 20.0]])
+    expect = K[2] + (x - K[0]) * (W[2] - K[2]) / (W[0] - K[0])
+    np.testing.assert_allclose(adj.adjust(x, [30.0]), expect)
+    # linear in angle between 15 and 30; clamped beyond 60
+    mid = adjust_for_slope(x, [22.5], SLOPES)
+    np.testing.assert_allclose(mid, 0.5 * (adj.adjust(x, [15.0]) + adj.adjust(x, [30.0])))
+    np.testing.assert_allclose(adj.adjust(x, [75.0]), adj.adjust(x, [60.0]))
+    np.testing.assert_allclose(adj.adjust(x, [0.0]), x)
+
+
+def test_aib_is_adjust_then_interpolate():
+    ss, xyz045 = _primaries()
+    fit = _fit_dict(ss.names, xyz045, ss.params)
+    x = np.array([[40.0, 30.0, 20.0], [60.0, 65.0, 50.0]])
+    s = np.array([10.0, 50.0])
+    expect = Interpolator.from_fit(fit).interpolate(adjust_for_slope(x, s, SLOPES))
+    np.testing.assert_allclose(aib(x, s, SLOPES, fit), expect)
+
+
+@pytest.mark.parametrize("bad,match", [
+    ({"slopes_deg": [0, 30, 15]}, "increasing"),
+    ({"slopes_deg": [5, 15, 30, 45, 60]}, "include 0"),
+    ({"white": [[1, 2, 3]]}, "one \\[X, Y, Z\\] per slope"),
+    ({"format": "other"}, "format"),
+])
+def test_slopes_file_errors(bad, match):
+    d = dict(SLOPES, **bad)
+    with pytest.raises(AppearError, match=match):
+        SlopeAdjustment.from_dict(d, where="slopes.json")
