@@ -146,6 +146,7 @@ class ColourSource(_Source):
         super().__init__(path)
         self.white = np.asarray(white, dtype=float)
         self._transform = None
+        self.profile_source = None if profile is None else str(profile)
         try:
             if np.issubdtype(self.dtype, np.floating):
                 if self.channels != 3:
@@ -160,8 +161,11 @@ class ColourSource(_Source):
                 self._scale = float(scale)
             else:
                 if profile is None:
+                    profile = _embedded_profile(self.path)
+                    self.profile_source = "embedded"
+                if profile is None:
                     raise AppearError("an RGB or CMYK colour map needs its ICC profile "
-                                      "(--color-profile)", where=self.path)
+                                      "(--color-profile, or one embedded in the image)", where=self.path)
                 if self.channels not in (3, 4):
                     raise AppearError(f"an RGB colour map has 3 channels and a CMYK one 4; this "
                                       f"one has {self.channels}", where=self.path)
@@ -199,19 +203,41 @@ class ColourSource(_Source):
         return _adapt(xyz, D50_XYZ, self.white)
 
 
+def _embedded_profile(path) -> bytes | None:
+    """The ICC profile embedded in a TIFF (tag 34675) or PNG (iCCP chunk), else None."""
+    suffix = Path(path).suffix.lower()
+    try:
+        if suffix in (".tif", ".tiff"):
+            import tifffile
+
+            with tifffile.TiffFile(str(path)) as t:
+                tag = t.pages.first.tags.get(34675)
+                return None if tag is None else bytes(tag.value)
+        from PIL import Image
+
+        with Image.open(path) as im:
+            return im.info.get("icc_profile")
+    except Exception:
+        return None
+
+
 def _lab_transform(profile, mode):
+    import io
+
     from PIL import ImageCms
 
+    where = "embedded ICC profile" if isinstance(profile, bytes) else str(profile)
     try:
-        src = ImageCms.getOpenProfile(str(profile))
+        src = (ImageCms.ImageCmsProfile(io.BytesIO(profile)) if isinstance(profile, bytes)
+               else ImageCms.getOpenProfile(str(profile)))
     except Exception as exc:
-        raise AppearError(f"not a readable ICC profile ({exc})", where=str(profile)) from None
+        raise AppearError(f"not a readable ICC profile ({exc})", where=where) from None
     try:
         return ImageCms.buildTransform(src, ImageCms.createProfile("LAB", 5000), mode, "LAB",
                                        renderingIntent=ImageCms.Intent.RELATIVE_COLORIMETRIC)
     except Exception as exc:
         raise AppearError(f"cannot build a {mode} to Lab transform with this profile ({exc})",
-                          where=str(profile)) from None
+                          where=where) from None
 
 
 def _adapt(xyz, src_white, dst_white):
@@ -291,12 +317,15 @@ def surface_normals(surface, scale: float | None, rows: int = DEFAULT_ROWS):
 
 def build_appearance(colour: ColourSource, surface, out_path, aib, scale: float | None = None,
                      rows: int = DEFAULT_ROWS, inputs: tuple = (), quiet: bool = True,
-                     extra_metadata: dict | None = None) -> AppearanceSummary:
+                     extra_metadata: dict | None = None, normals_out=None,
+                     normals_convention: str = "opengl") -> AppearanceSummary:
     """Stream colour and relief maps into an appearance TIFF (seed 3.1.4, Fig. 3.1).
 
     Per pixel: the normal (from the height map, or the normal map), its slope angle
     ``acos(N_z)``, then ``aib(xyz_Y1 (n, 3), slope_deg (n,)) -> params (n, P)``: the AIB
     step (slope-adjusted XYZ, then interpolated BRDF parameters), see :class:`AIB`.
+    ``normals_out`` also writes the normals as a normal map (16-bit TIFF streamed, or 8-bit
+    PNG) in ``normals_convention``.
     """
     from appear_cli.io.appearance import AppearanceWriter, appearance_metadata
     from appear_cli.normals import slope_angle
@@ -306,14 +335,16 @@ def build_appearance(colour: ColourSource, surface, out_path, aib, scale: float 
     meta = appearance_metadata(aib.model.name, aib.model.parameters, aib.white, aib.illuminant,
                                **(extra_metadata or {}))
     s_min, s_max, s_sum, n = np.inf, -np.inf, 0.0, 0
+    nmap = _NormalMapOut(normals_out, colour.width, colour.height, normals_convention, inputs)
     with Progress("appearance image (rows)", total=colour.height, quiet=quiet) as prog, \
-            AppearanceWriter(out_path, colour.width, colour.height, meta, inputs=inputs) as out:
+            AppearanceWriter(out_path, colour.width, colour.height, meta, inputs=inputs) as out, nmap:
         for y0, normals in surface_normals(surface, scale, rows):
             h = normals.shape[0]
             xyz = colour.rows(y0, y0 + h)
             slope = slope_angle(normals)
             params = aib(xyz.reshape(-1, 3), slope.reshape(-1)).reshape(h, colour.width, -1)
             out.write(params, normals)
+            nmap.write(y0, normals)
             s_min, s_max = min(s_min, float(slope.min())), max(s_max, float(slope.max()))
             s_sum += float(slope.sum())
             n += slope.size
@@ -321,6 +352,49 @@ def build_appearance(colour: ColourSource, surface, out_path, aib, scale: float 
     return AppearanceSummary(str(out_path), colour.width, colour.height, aib.model.name,
                              tuple(aib.model.parameters), s_min, s_max, s_sum / n,
                              aib.distinct_evaluated)
+
+
+class _NormalMapOut:
+    """Optional normal-map output: 16-bit TIFF written block by block, or an 8-bit PNG."""
+
+    def __init__(self, path, width, height, convention, inputs):
+        from appear_cli.normals import _convention_sign
+
+        _convention_sign(convention)
+        self.path, self.convention, self.inputs = path, convention, inputs
+        self._tiff = self._png = None
+        if path is None:
+            return
+        suffix = Path(path).suffix.lower()
+        if suffix in (".tif", ".tiff"):
+            from appear_cli.io.tiff import TiffWriter
+
+            self._tiff = TiffWriter(path, width, height, 3, np.uint16, inputs=inputs,
+                                    metadata={"format": "appear-normal-map", "convention": convention})
+        elif suffix == ".png":
+            self._png = np.empty((height, width, 3), np.uint8)
+        else:
+            raise AppearError("a normal map is written as .tif (16-bit) or .png (8-bit)", where=str(path))
+
+    def __enter__(self):
+        if self._tiff is not None:
+            self._tiff.__enter__()
+        return self
+
+    def write(self, y0, normals):
+        from appear_cli.normals import encode_normal_map
+
+        if self._tiff is not None:
+            self._tiff.write(encode_normal_map(normals, np.uint16, self.convention))
+        elif self._png is not None:
+            self._png[y0:y0 + normals.shape[0]] = encode_normal_map(normals, np.uint8, self.convention)
+
+    def __exit__(self, *exc):
+        if self._tiff is not None:
+            return self._tiff.__exit__(*exc)
+        if self._png is not None and exc[0] is None:
+            write_png(self.path, self._png, self.inputs)
+        return False
 
 
 # --- rendering (Article VI / VII: MID -> MCS -> MVIS with light and view at run time) -------
@@ -541,7 +615,8 @@ def softproof(color, primaries, out_png, height=None, normal_map=None, normal_co
               pitch=None, height_unit=None, slopes=None, color_profile=None, xyz_scale=None,
               light="45,0", view="0,0", sweep=None, appearance_out=None, xyz_out=None,
               engine: str = "profiles", profile_dir=None, rows: int = DEFAULT_ROWS,
-              aib_method: str = "auto", aib_points: int = 33, quiet: bool = True) -> dict:
+              aib_method: str = "auto", aib_points: int = 33, normals_out=None,
+              quiet: bool = True) -> dict:
     """The 2.5D soft proof end to end (seed 3.1.4, Fig. 3.1; 5.3, Fig. 5.2).
 
     colour map + (height map with ``pitch`` and ``height_unit``, or a normal map) ->
@@ -602,7 +677,8 @@ def softproof(color, primaries, out_png, height=None, normal_map=None, normal_co
             summary["appearance"] = build_appearance(
                 colour, surface, app_path, step, scale=scale, rows=rows, inputs=inputs,
                 quiet=quiet, extra_metadata={"pitch_mm": None if pitch is None else _mm(pitch),
-                                             "source": Path(str(color)).name}).to_dict()
+                                             "source": Path(str(color)).name},
+                normals_out=normals_out, normals_convention=normal_convention).to_dict()
         if appearance_out is None:
             summary["appearance"]["path"] = None
         renderer = make_renderer(engine, aib, Path(profile_dir) if profile_dir else Path(tmp), inputs)

@@ -190,3 +190,29 @@ def test_auto_picks_table_for_continuous_tone(files, tmp_path):
     assert r.exit_code == 0 and "AIB: exact, colour map has 120 colours" in r.output
     r = run(args + ["--aib", "table", "--aib-points", "17", "-o", tmp_path / "q.png"])
     assert r.exit_code == 0 and "AIB: table" in r.output and "17^3 x" in r.output
+
+
+@pytest.mark.parametrize("name,convention,tol", [("n.tif", "directx", 5e-5), ("n.png", "opengl", 1e-2)])
+def test_normals_out_round_trips(files, tmp_path, name, convention, tol):
+    from appear_cli.io.appearance import open_appearance
+    from appear_cli.normals import decode_normal_map
+    from appear_cli.softproof import NormalSource
+    r = run(["softproof", "--color", files / "c.tif", "--height", files / "h.tif", "--pitch", "0.1mm",
+             "--height-unit", "0.1mm", "--primaries", files / "prim.json", "--engine", "model",
+             "--normal-convention", convention, "--normals-out", tmp_path / name,
+             "--appearance-out", tmp_path / "a.tif", "-o", tmp_path / "p.png", "-q"])
+    assert r.exit_code == 0, r.output
+    with open_appearance(tmp_path / "a.tif") as a:
+        _, n = a.read()
+    with NormalSource(tmp_path / name, convention) as src:
+        back = src.rows(0, src.height)
+    np.testing.assert_allclose(back, n, atol=tol)
+    assert n[..., 0].min() < -0.1            # the ramp leans to -x
+    # and the same map as a relief input gives the same appearance normals
+    r = run(["softproof", "--color", files / "c.tif", "--normal-map", tmp_path / name,
+             "--normal-convention", convention, "--primaries", files / "prim.json", "--engine", "model",
+             "--appearance-out", tmp_path / "b.tif", "-o", tmp_path / "q.png", "-q"])
+    assert r.exit_code == 0, r.output
+    with open_appearance(tmp_path / "b.tif") as b:
+        _, n2 = b.read()
+    np.testing.assert_allclose(n2, n, atol=tol)

@@ -239,3 +239,20 @@ def test_flat_relief_renders_as_the_2d_mid_mvis_workflow(tmp_path, ti, tr):
     # and both equal the in-plane closed form
     expect = np.cos(np.radians(ti)) * np.stack([ward_closed_form(p, ti, tr) for p in params.reshape(-1, 5)])
     assert np.all(np.abs(got.reshape(-1, 3) - expect) <= 1e-5 * np.maximum(1.0, expect))
+
+
+def test_embedded_icc_profile_is_used(tmp_path):
+    from PIL import Image, ImageCms
+    icc = ImageCms.ImageCmsProfile(ImageCms.createProfile("sRGB")).tobytes()
+    rgb = np.array([[[200, 30, 40], [20, 120, 220]]], np.uint8)
+    Image.fromarray(rgb).save(tmp_path / "e.png", icc_profile=icc)
+    Image.fromarray(rgb).save(tmp_path / "e.tif", icc_profile=icc)
+    (tmp_path / "p.icc").write_bytes(icc)
+    ref = sp.ColourSource(tmp_path / "e.png", sp.D50_XYZ, profile=tmp_path / "p.icc").rows(0, 1)
+    for name in ("e.png", "e.tif"):
+        src = sp.ColourSource(tmp_path / name, sp.D50_XYZ)
+        assert src.profile_source == "embedded"
+        np.testing.assert_array_equal(src.rows(0, 1), ref)
+    Image.fromarray(rgb).save(tmp_path / "bare.png")
+    with pytest.raises(AppearError, match="ICC profile"):
+        sp.ColourSource(tmp_path / "bare.png", sp.D50_XYZ)

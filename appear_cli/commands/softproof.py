@@ -56,6 +56,8 @@ def _echo_summary(summary: dict) -> None:
 @click.option("--xyz-out", type=click.Path(dir_okay=False), default=None, help="Rendered XYZ as float32 TIFF (Y = 1).")
 @click.option("--appearance-out", type=click.Path(dir_okay=False), default=None,
               help="Keep the appearance TIFF (BRDF parameters + normals).")
+@click.option("--normals-out", type=click.Path(dir_okay=False), default=None,
+              help="Write the normals as a normal map (.tif 16-bit or .png 8-bit, in --normal-convention).")
 @click.option("--engine", type=click.Choice(["profiles", "model"]), default="profiles", show_default=True,
               help="Render through the emitted MID/MVIS profiles with our engine, or evaluate the model directly.")
 @click.option("--profile-dir", type=click.Path(file_okay=False), default=None,
@@ -70,7 +72,7 @@ def _echo_summary(summary: dict) -> None:
 @click.option("-q", "--quiet", is_flag=True, help="No progress on stderr.")
 def softproof_command(color, color_profile, xyz_scale, height, normal_map, normal_convention, pitch,
                       height_unit, primaries, slopes, light, view, sweep, output, xyz_out, appearance_out,
-                      engine, profile_dir, aib_method, aib_points, rows, json_out, quiet):
+                      normals_out, engine, profile_dir, aib_method, aib_points, rows, json_out, quiet):
     """2.5D soft proof: colour map + relief -> appearance TIFF -> rendered preview (seed Fig. 3.1)."""
     from appear_cli.fileio import write_json
     from appear_cli.softproof import softproof
@@ -81,6 +83,7 @@ def softproof_command(color, color_profile, xyz_scale, height, normal_map, norma
                         xyz_scale=None if xyz_scale is None else float(xyz_scale), light=light, view=view,
                         sweep=sweep, appearance_out=appearance_out, xyz_out=xyz_out, engine=engine,
                         profile_dir=profile_dir, rows=rows, aib_method=aib_method, aib_points=aib_points,
+                        normals_out=normals_out,
                         quiet=quiet)
     _echo_summary(summary)
     if json_out:
