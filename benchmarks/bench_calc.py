@@ -94,7 +94,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--full", action="store_true", help="4 M pixels (default 1 M)")
     ap.add_argument("--pixels", type=int, default=None)
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=5)
     args = ap.parse_args(argv)
     n = args.pixels or (4_000_000 if args.full else 1_000_000)
     rng = np.random.default_rng(20240513)               # fixed, reported seed
@@ -104,8 +104,12 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     elem = parse_element(parse_xml_string(listing_b2(M)), ".")
     t_compile = time.perf_counter() - t0
-    t_engine, y_engine = timed(lambda: elem.apply(xyz), args.repeat)
-    t_floor, y_floor = timed(lambda: numpy_floor(xyz, M), args.repeat)
+    # interleaved runs, best of each: the machine is shared and noisy
+    t_engine = t_floor = float("inf")
+    for _ in range(args.repeat):
+        te, y_engine = timed(lambda: elem.apply(xyz), 1)
+        tf, y_floor = timed(lambda: numpy_floor(xyz, M), 1)
+        t_engine, t_floor = min(t_engine, te), min(t_floor, tf)
     diff = float(np.max(np.abs(y_engine - y_floor)))
 
     print(f"Listing B.2 polynomial, {n} pixels, 3 -> {N_OUT} channels, seed 20240513")

@@ -408,20 +408,22 @@ class Program:
         n = I.shape[1]
         out = np.empty((self.n_out, n), dtype=F32)
         code = self.trace_code if tracer is not None else self.code
+        width = min(n, self.block)
+        S = np.empty((self.depth, width), dtype=F32)        # reused by every block
+        T = np.empty((self.trows, width), dtype=F32)
         with np.errstate(all="ignore"):
             for a in range(0, n, self.block):
                 b = min(n, a + self.block)
                 m = b - a
-                st = State(np.empty((self.depth, m), dtype=F32),
-                           np.zeros((self.trows, m), dtype=F32),
-                           np.zeros((self.n_out, m), dtype=F32),
+                T[:, :m] = 0.0
+                st = State(S[:, :m], T[:, :m], out[:, a:b],
                            np.ascontiguousarray(I[:, a:b], dtype=F32), env, tracer, m)
+                st.O[...] = 0.0
                 if tracer is not None:
                     tracer.begin()
                 self._run_guarded([[code, 0, None]], st, 0)
                 if tracer is not None:
                     tracer.end()
-                out[:, a:b] = st.O
         return out
 
     def _run_guarded(self, frames, st: State, d: int) -> None:
