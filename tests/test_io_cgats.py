@@ -213,3 +213,11 @@ def test_aptec_lab_matches_published_paper_white():
     lab = xyz_to_lab(s.reflectance @ W, W.sum(0))
     white = lab[np.argmax(lab[:, 0])]
     assert white == pytest.approx([89.2, 1.3, -3.1], abs=0.1)
+
+
+def test_bom_and_crlf(tmp_path):
+    p = tmp_path / "bom.txt"
+    p.write_bytes(b"\xef\xbb\xbfCGATS.17\r\nBEGIN_DATA_FORMAT\r\nSAMPLE_ID nm380 nm390\r\nEND_DATA_FORMAT\r\n"
+                  b"BEGIN_DATA\r\n1 0.1 0.2\r\nEND_DATA\r\n")
+    t = read_cgats(p)
+    assert t.signature == "CGATS.17" and t.fields == ["SAMPLE_ID", "nm380", "nm390"] and t.rows == [["1", "0.1", "0.2"]]

@@ -151,7 +151,7 @@ def read_cgats(path: str | Path) -> CgatsTable:
     p = Path(path)
     if not p.is_file():
         raise AppearError("file not found", where=str(p))
-    text = p.read_text(encoding="utf-8", errors="replace")
+    text = p.read_text(encoding="utf-8-sig", errors="replace")
     lines = text.splitlines()
     table = CgatsTable(path=str(p), signature="")
     state = "header"
