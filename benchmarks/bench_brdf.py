@@ -1,0 +1,112 @@
+"""Benchmark of the BRDF area: fitting time per sample and model evaluation speed.
+
+1. Fitting: one synthetic sample (the cyan primary, noiseless) on the seed's geometry grid
+   (92 geometries after removing the shadowed ones) per model, ``--starts 1`` by default
+   (``--full``: 3 starts, as ``appear fit-brdf`` runs). Printed: seconds per sample, objective
+   evaluations, the reached mean dE00, and the ratio to the Ward fit measured in the same run.
+2. Evaluation: ``model.evaluate`` over N pixels with per-pixel parameters and normals and one
+   light/view pair, in Mpx/s, against a plain numpy formula of the same model (whole-array
+   expressions, no blocking) in the same run, and the largest difference between the two.
+   Default N = 500 000 (``--full``: the issue's 4 000 000).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+
+def _plain_ward(P, N, L, V, W):
+    ci = N @ L
+    cr = N @ V
+    H = (L + V) / np.linalg.norm(L + V)
+    ch = N @ H
+    tan2 = (1 - ch ** 2) / ch ** 2
+    m2 = P[:, 4] ** 2
+    spec = P[:, 3] * np.exp(-tan2 / m2) / (4 * m2 * np.sqrt(ci * cr))
+    rf = P[:, :3] + spec[:, None] * W
+    return np.where(((ci > 1e-6) & (cr > 1e-6))[:, None], rf, 0.0)
+
+
+def _plain_ct5(P, N, L, V, W):
+    ci = N @ L
+    cr = N @ V
+    H = (L + V) / np.linalg.norm(L + V)
+    ch = N @ H
+    vh = V @ H
+    tan2 = (1 - ch ** 2) / ch ** 2
+    m2 = P[:, 4] ** 2
+    D = np.exp(-tan2 / m2) / (m2 * ch ** 4)
+    G = np.minimum(1, np.minimum(2 * ch * cr / vh, 2 * ch * ci / vh))
+    ks = P[:, 3]
+    rf = (1 - ks)[:, None] * P[:, :3] + (ks * D * G / (ci * cr))[:, None] * W
+    return np.where(((ci > 1e-6) & (cr > 1e-6))[:, None], rf, 0.0)
+
+
+def bench_fit(full: bool) -> None:
+    from appear_cli import colorimetry
+    from appear_cli.brdf import synthetic
+    from appear_cli.brdf.fit import fit_sample
+    from appear_cli.brdf.geometry import inplane_vectors
+    from appear_cli.brdf.models import MODELS
+
+    white = colorimetry.white_xyz("D65", "10")
+    starts = 3 if full else 1
+    print(f"fitting one sample (C primary, 92 geometries, noiseless), starts={starts}")
+    print(f"{'model':<12} {'s/sample':>9} {'evals':>7} {'mean dE00':>10} {'x ward':>7}")
+    base = None
+    for name in MODELS:
+        ss = synthetic.generate(name, include_primaries=True)
+        rows = ss.sample_index == 1
+        L, V = inplane_vectors(ss.theta_i[rows], ss.theta_r[rows])
+        t0 = time.perf_counter()
+        r = fit_sample(name, L, V, ss.xyz[rows], white, starts=starts)
+        dt = time.perf_counter() - t0
+        base = dt if base is None else base
+        print(f"{name:<12} {dt:9.2f} {r.evaluations:7d} {r.objective:10.2e} {dt / base:7.2f}")
+
+
+def bench_eval(n: int) -> None:
+    from appear_cli.brdf.models import get_model
+
+    rng = np.random.default_rng(0)
+    P = np.column_stack([rng.uniform(0.1, 0.9, (n, 3)), rng.uniform(0.01, 0.1, n), rng.uniform(0.05, 0.3, n)])
+    N = rng.normal(0, 0.15, (n, 3))
+    N[:, 2] = 1.0
+    N /= np.linalg.norm(N, axis=1, keepdims=True)
+    L = np.array([-np.sin(0.6), 0.0, np.cos(0.6)])
+    V = np.array([0.0, 0.0, 1.0])
+    W = np.array([0.9504, 1.0, 1.0888])
+    print(f"model evaluation, {n} pixels (per-pixel parameters and normals)")
+    print(f"{'model':<8} {'ours Mpx/s':>11} {'numpy Mpx/s':>12} {'ratio':>6} {'max |diff|':>11}")
+    for name, plain in (("ward", _plain_ward), ("ct5", _plain_ct5)):
+        model = get_model(name)
+        best_o = best_p = np.inf
+        for _ in range(3):
+            t0 = time.perf_counter()
+            a = model.evaluate(P, L, V, N, W)
+            best_o = min(best_o, time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            b = plain(P, N, L, V, W)
+            best_p = min(best_p, time.perf_counter() - t0)
+        diff = float(np.abs(a - b).max())
+        print(f"{name:<8} {n / best_o / 1e6:11.2f} {n / best_p / 1e6:12.2f} {best_p / best_o:6.2f} {diff:11.2e}")
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--full", action="store_true", help="the issue's sizes (4M pixels, 3 starts)")
+    args = ap.parse_args(argv)
+    bench_eval(4_000_000 if args.full else 500_000)
+    bench_fit(args.full)
+
+
+if __name__ == "__main__":
+    main()
