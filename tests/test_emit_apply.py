@@ -89,3 +89,28 @@ def test_spectral_reverse_through_apply(tmp_path):
     ref = est.predict(100.0 * xyz.astype(float))
     assert got.shape == ref.shape
     assert np.abs(got - ref).max() <= 1e-5
+
+
+def test_xyz_to_brdf_to_rendering_through_apply(tmp_path):
+    """The seed's Fig. 5.1 workflow: a 0:45 XYZ image -> brdf-interp MID (Article V in the
+    profile) -> MVIS (Listing B.3 geometry) -> XYZ at the geometry given at run time."""
+    from appear_cli.brdf.interpolate import interpolate_parameters
+    from appear_cli.brdf.models import get_model
+    from appear_cli.iccmax.emit.brdf import reference_mvis
+    from appear_cli.iccmax.emit.interp import mixtures
+    from appear_cli.io.tiff import open_tiff, write_tiff
+
+    fit = golden.primaries_file("ct5")
+    xyz = mixtures(np.array([fit["samples"][n]["xyz_045"] for n in fit["samples"]]), 240, 3)
+    img = (xyz / 100.0).reshape(12, 20, 3).astype(np.float32)
+    write_tiff(tmp_path / "xyz.tif", img)
+    write_text(tmp_path / "aib.xml", make_profile("brdf-interp", fit, {}))
+    write_text(tmp_path / "mvis.xml", make_profile("brdf-mvis", fit, {}))
+    _apply(tmp_path / "aib.xml", "-e", "tI=30", "-e", "tR=25", tmp_path / "mvis.xml",
+           tmp_path / "xyz.tif", tmp_path / "out.tif")
+    with open_tiff(tmp_path / "out.tif") as r:
+        got = r.read().astype(float).reshape(-1, 3)
+    params = interpolate_parameters(fit, 100.0 * img.reshape(-1, 3).astype(float))
+    ref = reference_mvis(get_model("ct5"), params, golden.D50, "fit", theta_i=30.0, theta_r=25.0)
+    err = np.abs(got - ref) / np.maximum(1.0, np.abs(ref))
+    assert err.max() <= 1e-5, err.max()

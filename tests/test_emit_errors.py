@@ -113,3 +113,32 @@ def test_cli_writes_a_profile_and_report(tmp_path):
     assert res.exit_code == 0, res.output
     assert out.read_text().startswith('<?xml version="1.0" encoding="UTF-8"?>\n<IccProfile>')
     assert json.loads(rep.read_text())["model"] == "ct5"
+
+
+def test_interp_bad_inputs(tmp_path):
+    fit = golden.brdf_fit_file("ward", golden.D50)
+    res, out = _run(tmp_path, "brdf-interp", fit)
+    assert res.exit_code == 2 and "primaries" in res.output and not out.exists()
+    prim = golden.primaries_file("ward")
+    prim["samples"]["C"]["values"] = prim["samples"]["C"]["values"][:4]
+    res, out = _run(tmp_path, "brdf-interp", prim)
+    assert res.exit_code == 2 and not out.exists() and "Traceback" not in res.output
+    prim = golden.primaries_file("ward")
+    bad = dict(golden.SLOPES, format="appear-slope")
+    with pytest.raises(AppearError, match="appear-slopes"):
+        make_profile("brdf-interp", prim, {"slopes": bad})
+    bad = dict(golden.SLOPES, slopes_deg=[15, 30, 45, 60, 75])
+    with pytest.raises(AppearError, match="include 0"):
+        make_profile("brdf-interp", prim, {"slopes": bad})
+    bad = dict(golden.SLOPES, white=golden.SLOPES["white"][:4])
+    with pytest.raises(AppearError, match="per slope"):
+        make_profile("brdf-interp", prim, {"slopes": bad})
+
+
+def test_cli_interp_with_slopes(tmp_path):
+    m = golden.MODELS
+    out = tmp_path / "aib.xml"
+    res = CliRunner().invoke(main, ["make-profile", "brdf-interp", "--model", str(m / "brdf-primaries-ct5.json"),
+                                    "--slopes", str(m / "slopes.json"), "-o", str(out), "--quiet"])
+    assert res.exit_code == 0, res.output
+    assert out.read_bytes() == golden.golden_path("interp-ct5-slopes").read_bytes()
