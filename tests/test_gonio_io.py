@@ -191,3 +191,28 @@ def test_cli_bad_input_exit_2(tmp_path):
     assert not out.exists()
     r = CliRunner().invoke(main, ["fit-brdf", str(tmp_path / "nope.csv"), "-o", str(out)])
     assert r.exit_code == 2 and "not found" in r.output
+
+
+def test_cgats_table(tmp_path):
+    text = """CGATS.17
+ORIGINATOR "test"
+QUANTITY "brdf"
+CONVENTION "seed"
+NUMBER_OF_FIELDS 6
+BEGIN_DATA_FORMAT
+SAMPLE_ID theta_i theta_r XYZ_X XYZ_Y XYZ_Z
+END_DATA_FORMAT
+NUMBER_OF_SETS 2
+BEGIN_DATA
+a 45 -45 1 1 1
+a 45 0 0.2 0.25 0.3
+END_DATA
+"""
+    p = _write(tmp_path, text, "g.txt")
+    t = read_gonio(p)
+    np.testing.assert_array_equal(t.theta_r, [45, 0])
+    np.testing.assert_allclose(t.xyz[1], np.pi * np.array([0.2, 0.25, 0.3]))
+    p = _write(tmp_path, text.replace("a 45 0 0.2", "a 45 0 -0.2"), "bad.txt")
+    with pytest.raises(AppearError, match="negative") as e:
+        read_gonio(p)
+    assert f"{p}:12" in str(e.value)

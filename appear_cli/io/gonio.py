@@ -150,8 +150,7 @@ def read_gonio(path, convention: str | None = None, quantity: str | None = None,
     head = text.lstrip()[:1]
     if head in "{[":
         return _read_bird(p, text, quantity, illuminant, observer, on_invalid)
-    if text.lstrip().upper().startswith(("CGATS", "IT8", "ISO28178", "LGOROWLENGTH", "ORIGINATOR")) \
-            or "BEGIN_DATA_FORMAT" in text[:20000]:
+    if "BEGIN_DATA_FORMAT" in text[:65536].upper():
         return _read_cgats(p, convention, quantity, illuminant, observer, on_invalid, spectral_scale)
     return _read_csv(p, text, convention, quantity, illuminant, observer, on_invalid, spectral_scale)
 
@@ -210,7 +209,7 @@ def _cgats_rows(doc, p):
     rows = getattr(doc, "rows", None)
     if rows is None or not fields:
         raise AppearError("unexpected CGATS document structure", where=str(p))
-    lines = getattr(doc, "lines", None) or getattr(doc, "row_lines", None) or [None] * len(rows)
+    lines = getattr(doc, "row_lines", None) or [None] * len(rows)
     keywords = getattr(doc, "keywords", None) or {}
     meta = {str(k).lower(): str(v).strip('"') for k, v in dict(keywords).items()}
     return fields, [(ln, [str(c) for c in r]) for ln, r in zip(lines, rows)], meta
