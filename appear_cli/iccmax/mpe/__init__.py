@@ -20,6 +20,7 @@ from appear_cli.iccmax.mpe.chain import ElementChain
 from appear_cli.iccmax.mpe.clut import CLutElement, ExtCLutElement, parse_clut
 from appear_cli.iccmax.mpe.curves import CurveSetElement, parse_curve_set
 from appear_cli.iccmax.mpe.matrix import MatrixElement, parse_matrix
+from appear_cli.iccmax.mpe.spectral import EmissionMatrixElement, InvEmissionMatrixElement, parse_emission
 from appear_cli.iccmax.mpe.tint import TintArrayElement, parse_tint
 from appear_cli.iccmax.mpe.tonemap import ToneMapElement, parse_tonemap
 from appear_cli.iccmax.xmlsafe import where_of
@@ -35,6 +36,8 @@ ELEMENTS = {
     "JabToXYZElement": parse_cam,
     "XYZToJabElement": parse_cam,
     "ToneMapElement": parse_tonemap,
+    "EmissionMatrixElement": parse_emission,
+    "InvEmissionMatrixElement": parse_emission,
 }
 
 
@@ -67,6 +70,7 @@ def parse_mpe(tag_node, base_dir, limits: Limits | None = None) -> ElementChain:
 
 __all__ = [
     "CLutElement", "CalculatorElement", "CurveSetElement", "ELEMENTS", "Element", "ElementChain",
+    "EmissionMatrixElement", "InvEmissionMatrixElement",
     "ExtCLutElement", "JabToXYZElement", "Limits", "MatrixElement", "TintArrayElement", "ToneMapElement",
     "XYZToJabElement", "env_table", "parse_element", "parse_mpe",
 ]
