@@ -1,0 +1,93 @@
+"""Chain construction: tag choice, directions, MCS routing, littleCMS for ICC v2/v4."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from appear_cli.errors import AppearError
+from appear_cli.iccmax.cmm import Chain, Link, apply_profiles
+from appear_cli.io import tiff
+from tests.conftest import shared_path
+
+
+def _p(*parts):
+    return shared_path("iccmax-conformance", "profiles", *parts)
+
+
+@pytest.mark.parametrize("intent,tag", [(1, "D2B3"), (3, "D2B3"), (13, "A2B3"), (11, "A2B3"), (0, "D2B3")])
+def test_tag_choice_follows_the_reference(intent, tag):
+    chain = Chain([Link(_p("SpecRef", "SixChanCameraRef.xml"), intent)], src_space="6CLR")
+    assert chain.xforms[0].tag == tag
+
+
+def test_reverse_direction_picks_b2a():
+    chain = Chain([Link(_p("Calc", "argbCalc.xml"), 1)], src_space="XYZ ")
+    x = chain.xforms[0]
+    assert (x.tag, x.is_input, chain.n_in, chain.n_out) == ("B2A1", False, 3, 3)
+
+
+def test_mcs_route_by_name_with_defaults():
+    chain = Chain([Link(_p("mcs", "6ChanSelect-MID.xml")), Link(_p("mcs", "18ChanWithSpots-MVIS.xml"))])
+    route = chain.stages[1].steps[0]
+    mid = chain.xforms[0].profile.channel_names()
+    mvis = chain.xforms[1].profile.channel_names()
+    for i, j in enumerate(route.index):
+        if j >= 0:
+            assert mid[j] == mvis[i]
+        else:
+            assert mvis[i] not in mid
+    assert (route.index >= 0).sum() == len(set(mid) & set(mvis))
+    assert (chain.n_in, chain.n_out) == (6, 3)
+
+
+def test_env_is_per_link():
+    """The 18-channel MVIS profile reads bkgX/Y/Z; giving them changes only that profile."""
+    mvis = _p("mcs", "18ChanWithSpots-MVIS.xml")
+    x = np.full((1, 18), 0.3)
+    plain = Chain([Link(mvis)]).run(x)
+    d65 = Chain([Link(mvis, env={"bkgX": 0.9505, "bkgY": 1.0, "bkgZ": 1.089})]).run(x)
+    assert np.abs(plain - d65).max() > 1e-5
+    # the profile's own defaults (D50 background) equal giving them explicitly
+    d50 = Chain([Link(mvis, env={"bkgX": 0.964246, "bkgY": 1.0, "bkgZ": 0.824679})]).run(x)
+    np.testing.assert_allclose(d50, plain, atol=1e-6)
+
+
+def test_link_profile_cannot_follow(tmp_path):
+    with pytest.raises(AppearError, match="device link"):
+        Chain([Link(_p("Calc", "argbCalc.xml"), 1), Link(_p("Display", "GrayGSDF.xml"), 0)])
+
+
+def test_strip_and_tiled_inputs_give_the_same_pixels(tmp_path):
+    rng = np.random.default_rng(4)
+    img = rng.random((40, 50, 18)).astype(np.float32)
+    a, b = tmp_path / "a.tif", tmp_path / "b.tif"
+    tiff.write_tiff(a, img)
+    tiff.write_tiff(b, img, tile=(16, 32), compression="zlib")
+    mvis = _p("mcs", "18ChanWithSpots-MVIS.xml")
+    apply_profiles([(mvis, {})], a, tmp_path / "oa.tif", block_rows=7)
+    apply_profiles([(mvis, {})], b, tmp_path / "ob.tif")
+    with tiff.open_tiff(tmp_path / "oa.tif") as ra, tiff.open_tiff(tmp_path / "ob.tif") as rb:
+        np.testing.assert_array_equal(ra.read(), rb.read())
+        direct = Chain([Link(mvis)]).run(img.reshape(-1, 18)).reshape(40, 50, 3)
+        np.testing.assert_allclose(ra.read(), direct, rtol=0, atol=0)
+
+
+def test_icc_v4_through_littlecms(tmp_path):
+    """sRGB -> sRGB through littleCMS is the identity within one 8-bit step."""
+    from PIL import ImageCms
+
+    prof = tmp_path / "srgb.icc"
+    prof.write_bytes(ImageCms.ImageCmsProfile(ImageCms.createProfile("sRGB")).tobytes())
+    rng = np.random.default_rng(1)
+    img = rng.integers(0, 256, (20, 30, 3), dtype=np.uint8)
+    src, out = tmp_path / "in.tif", tmp_path / "out.tif"
+    tiff.write_tiff(src, img)
+    result = apply_profiles([(prof, {}), (prof, {})], src, out)
+    assert result["dst"] == "RGB "
+    with tiff.open_tiff(out) as r:
+        got = r.read()
+    assert np.abs(got.astype(int) - img.astype(int)).max() <= 1
+    with pytest.raises(AppearError, match="8-bit RGB"):
+        tiff.write_tiff(tmp_path / "f.tif", img.astype(np.float32))
+        apply_profiles([(prof, {}), (prof, {})], tmp_path / "f.tif", tmp_path / "o2.tif")
