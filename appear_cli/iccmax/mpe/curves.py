@@ -6,7 +6,9 @@ segment whose ``End`` is >= the input (``-inf`` / ``+inf`` ends are the float32 
 so NaN and +inf pass through unchanged); a sampled segment clips its input to its range and
 interpolates linearly, its first sample being the value of the previous segment at the
 segment's start (the first listed value is replaced, as the reference does); a single
-sampled curve clips or extends linearly outside its range. Sample storage types (uint8,
+sampled curve clips or extends linearly outside its range. As in a binary profile (which
+stores only the break points between segments), the first segment starts at -inf and a
+final formula segment ends at +inf whatever the XML's Start / End say. Sample storage types (uint8,
 uint16, float16) are quantised as the binary profile stores them.
 """
 
@@ -173,6 +175,12 @@ class SegmentedCurve:
             raise AppearError("SegmentedCurve without segments", where=where)
         if isinstance(segments[0], SampledSegment):
             raise AppearError("a SegmentedCurve cannot start with a SampledSegment", where=where)
+        # A binary profile stores only the break points between segments: the first segment
+        # starts at -inf and the last ends at +inf whatever the XML says (the reference's
+        # results are those of the binary profile). A sampled last segment keeps its range.
+        segments[0].start = F32(-F32_MAX)
+        if isinstance(segments[-1], FormulaSegment):
+            segments[-1].end = F32(F32_MAX)
         for prev, seg in zip(segments, segments[1:]):
             if isinstance(seg, SampledSegment):
                 seg.begin(prev)
