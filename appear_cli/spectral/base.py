@@ -72,7 +72,8 @@ class Estimator:
             raise AppearError("training reflectances contain non-finite values")
         self.training = {"digest": spectra_digest(R, self.grid), "n": int(R.shape[0]), "source": str(source)}
         try:
-            self._fit(R, R @ self.A)
+            with single_thread_blas():  # fits are small dense problems: thread start-up dominates
+                self._fit(R, R @ self.A)
         except np.linalg.LinAlgError as exc:
             raise AppearError(f"method {self.name}: the training set ({R.shape[0]} spectra) is degenerate "
                               f"for this method ({exc}); use more, or more varied, spectra") from None
@@ -150,7 +151,8 @@ def pseudo_inverse_matrix(T, R) -> np.ndarray:
     Solved as least squares by SVD (the same solution, without squaring the condition
     number); a rank-deficient ``T`` is a degenerate training set.
     """
-    M, _, rank, _ = np.linalg.lstsq(T, R, rcond=None)
+    with single_thread_blas():
+        M, _, rank, _ = np.linalg.lstsq(T, R, rcond=None)
     if rank < T.shape[1]:
         raise np.linalg.LinAlgError(f"rank {rank} < {T.shape[1]}")
     return M.T
