@@ -305,14 +305,14 @@ def run_demo(out_dir="appear-demo", size: str = "normal", quiet: bool = True) ->
                            slopes=out / "slopes.json", light=f"45,{LIGHT_AZIMUTH:g}",
                            view=f"{VIEW[0]:g},{VIEW[1]:g}", sweep=cfg["sweep"],
                            appearance_out=out / "appearance.tif", xyz_out=out / "proof-xyz.tif",
-                           engine="profiles", profile_dir=out, quiet=quiet)
-    write_json(out / "softproof-summary.json", summary)
+                           engine="profiles", profile_dir=out, aib_method="exact", quiet=quiet)
+    write_json(out / "softproof-summary.json", _relative(summary, out))
     lines.append(f"softproof: appearance.tif ({summary['appearance']['width']} x "
                  f"{summary['appearance']['height']}), {len(summary['renders'])} renders -> "
                  f"{Path(summary['contact_sheet']).name}")
     sections.append(_proof_section(out, relief, summary, fit, slopes, sp))
     write_json(out / "demo-summary.json", {"spectral": spectral, "size": size,
-                                           "softproof": summary})
+                                           "softproof": _relative(summary, out)})
     index = out / "index.html"
     write_report(index, "appear demo: 2.5D appearance reproduction",
                  "Everything on this page was computed by `appear demo` from data shipped with the "
@@ -427,6 +427,18 @@ def _appearance_figure(path, params, normals, model, white):
     with atomic_output(path) as tmp:
         fig.savefig(tmp, format="png", dpi=100, metadata={"Software": None})
     plt.close(fig)
+
+
+def _relative(obj, base):
+    """``obj`` with every path string below ``base`` made relative to it (portable summaries)."""
+    prefix = str(base).rstrip("/") + "/"
+    if isinstance(obj, dict):
+        return {k: _relative(v, base) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_relative(v, base) for v in obj]
+    if isinstance(obj, str) and obj.startswith(prefix):
+        return obj[len(prefix):]
+    return obj
 
 
 def _read_xyz(path):
