@@ -2,7 +2,9 @@
 
 As in the reference, fewer listed values than the matrix size leave zeros, more are an
 error; a missing ``MatrixData`` is an all-zero matrix; ``InvertMatrix="true"`` inverts a
-square matrix. Arithmetic is float32.
+square matrix. Arithmetic is float32 in the reference's order (products summed left to
+right; the constant first, or last for the 3x3 / 3x4 / 4x3 / 4x4 shapes) for up to eight
+inputs; wider matrices use float32 BLAS (same precision, another summation order).
 """
 
 from __future__ import annotations
@@ -25,11 +27,30 @@ class MatrixElement(Element):
         self.offset = offset.astype(F32)
         self._has_offset = bool(np.any(self.offset != 0))
 
+    #: Up to this many inputs the reference's float32 summation order is reproduced exactly;
+    #: wider matrices go to float32 BLAS (same rounding size, another summation order).
+    EXACT_INPUTS = 8
+
     def apply_cf(self, X, env=None, tracer=None):
-        Y = self.matrix @ X
-        if self._has_offset:
-            Y += self.offset[:, None]
-        return Y.astype(F32, copy=False)
+        M = self.matrix
+        if self.n_in > self.EXACT_INPUTS:
+            Y = M @ X
+            if self._has_offset:
+                Y += self.offset[:, None]
+            return Y
+        small = (self.n_in, self.n_out) in ((3, 3), (3, 4), (4, 3), (4, 4))
+        with np.errstate(all="ignore"):
+            if self._has_offset and not small:
+                Y = np.repeat(self.offset[:, None], X.shape[1], axis=1)   # c, then += terms
+                start = 0
+            else:
+                Y = M[:, 0:1] * X[0]
+                start = 1
+            for i in range(start, self.n_in):
+                Y += M[:, i:i + 1] * X[i]
+            if self._has_offset and small:
+                Y += self.offset[:, None]                                 # terms, then + c
+        return Y
 
 
 def _fill(values: np.ndarray, size: int, what: str, where: str) -> np.ndarray:
