@@ -77,21 +77,30 @@ def wpi_solve(xyz, T, R, w=None, w2=None, stack=None) -> np.ndarray:
     return np.einsum("bk,bkn->bn", u, H)
 
 
+def lower_products(R) -> np.ndarray:
+    """``(N, n(n+1)/2)``: the products ``r_i r_j`` (i >= j) of each spectrum, in ``tril`` order."""
+    i, j = np.tril_indices(R.shape[1])
+    return R[:, i] * R[:, j]
+
+
 def wpca_solve(xyz, A, R, w, k: int = 3, RR=None) -> np.ndarray:
     """Weighted PCA estimates for test ``xyz (B, 3)``; ``A (n, 3)`` weights, ``w (B, N)``.
 
-    ``RR`` (optional) is the precomputed ``(N, n*n)`` outer products of ``R``.
+    ``RR`` (optional) is :func:`lower_products` of ``R``: only the lower triangle of each
+    weighted covariance is formed (``eigh`` reads no more), which halves the main product.
     Equal weights give ``pca``.
     """
     N, n = R.shape
     w = np.asarray(w, float)
     w = w / w.mean(axis=1, keepdims=True)
     if RR is None:
-        RR = (R[:, :, None] * R[:, None, :]).reshape(N, n * n)
+        RR = lower_products(R)
     V0 = (w @ R) / N
-    S = ((w * w) @ RR).reshape(-1, n, n) / N - V0[:, :, None] * V0[:, None, :]
+    ii, jj = np.tril_indices(n)
+    S = np.zeros((w.shape[0], n, n))
+    S[:, ii, jj] = ((w * w) @ RR) / N - V0[:, ii] * V0[:, jj]
     with single_thread_blas():
-        _, vecs = np.linalg.eigh(S)
+        _, vecs = np.linalg.eigh(S, UPLO="L")
         V = vecs[:, :, ::-1][:, :, :k]  # (B, n, k); the sign does not change the estimate
         AV = np.einsum("nc,bnk->bck", A, V)
         rhs = xyz - V0 @ A
@@ -153,8 +162,7 @@ class WeightedPCA(_Weighted):
 
     def _prepare(self):
         super()._prepare()
-        N, n = self.R.shape
-        self.RR = (self.R[:, :, None] * self.R[:, None, :]).reshape(N, n * n)
+        self.RR = lower_products(self.R)
 
     def _predict(self, xyz):
         out = np.empty((xyz.shape[0], self.grid.n))
