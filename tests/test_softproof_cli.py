@@ -216,3 +216,61 @@ def test_normals_out_round_trips(files, tmp_path, name, convention, tol):
     with open_appearance(tmp_path / "b.tif") as b:
         _, n2 = b.read()
     np.testing.assert_allclose(n2, n, atol=tol)
+
+
+@pytest.mark.parametrize("light", [(50.0, 180.0), (25.0, 0.0)])
+def test_wedge_relief_faces_render_by_the_closed_form(files, tmp_path, light):
+    """Appendix C wedges as a height map, through the whole proof (profiles): each face pixel
+    equals Ward's closed form (Article VI eq. 1) at the face's own in-plane angles."""
+    from appear_cli.demo import FACE_ANGLES, wedge_relief
+    from appear_cli.io.appearance import open_appearance
+    relief = wedge_relief(0.5, 0.05)
+    h, w = relief.labels.shape
+    fit = json.loads((files / "prim.json").read_text())
+    X = np.array([fit["samples"][n]["xyz_045"] for n in fit["samples"]]) / 100.0
+    write_tiff(tmp_path / "c.tif", np.broadcast_to(X[1], (h, w, 3)).astype(np.float32))
+    write_tiff(tmp_path / "h.tif", relief.height_mm.astype(np.float32))
+    r = run(["softproof", "--color", tmp_path / "c.tif", "--height", tmp_path / "h.tif", "--pitch", "0.05mm",
+             "--height-unit", "1mm", "--primaries", files / "prim.json", "--slopes", files / "slopes.json",
+             "--light", f"{light[0]},{light[1]}", "--view", "0,0", "--xyz-out", tmp_path / "x.tif",
+             "--appearance-out", tmp_path / "a.tif", "-o", tmp_path / "p.png", "-q"])
+    assert r.exit_code == 0, r.output
+    with open_tiff(tmp_path / "x.tif") as t:
+        xyz = t.read().astype(np.float64)
+    with open_appearance(tmp_path / "a.tif") as a:
+        params, _ = a.read()
+    white = np.asarray(fit["white"])
+    phi_l = light[0] if light[1] == 180.0 else -light[0]     # signed, towards -x
+    for lab, angle in FACE_ANGLES.items():
+        phi_n = angle if lab in (1, 3) else -angle          # rising faces lean to -x
+        ti, tr = phi_l - phi_n, phi_n - 0.0
+        if ti < 0:
+            ti, tr = -ti, -tr
+        m = relief.labels == lab
+        p = params[m].astype(np.float64)
+        if ti >= 90 or abs(tr) >= 90:
+            np.testing.assert_array_equal(xyz[m], 0.0)
+            continue
+        t_i, t_r = np.radians(ti), np.radians(tr)
+        d = (t_r - t_i) / 2
+        spec = p[:, 3] * np.exp(-np.tan(d) ** 2 / p[:, 4] ** 2) / (4 * p[:, 4] ** 2 * np.sqrt(np.cos(t_i) * np.cos(t_r)))
+        expect = np.cos(t_i) * (p[:, :3] + spec[:, None] * white)
+        assert np.all(np.abs(xyz[m] - expect) <= 2e-5 * np.maximum(1.0, expect)), (lab, ti, tr)
+
+
+def test_png_height_maps_8_and_16_bit(files, tmp_path):
+    """A 16-bit and an 8-bit PNG height map give the normals of the same heights."""
+    from PIL import Image
+    from appear_cli.io.appearance import open_appearance
+    from appear_cli.normals import height_to_normals
+    h = (np.arange(10)[None, :] * 20 + np.arange(12)[:, None] * 3).astype(np.uint16)
+    Image.fromarray(h.astype(np.uint16)).save(tmp_path / "h16.png")
+    Image.fromarray(h.astype(np.uint8)).save(tmp_path / "h8.png")
+    for name in ("h16.png", "h8.png"):
+        r = run(["softproof", "--color", files / "c.tif", "--height", tmp_path / name, "--pitch", "0.1mm",
+                 "--height-unit", "2um", "--primaries", files / "prim.json", "--engine", "model",
+                 "--appearance-out", tmp_path / f"{name}.tif", "-o", tmp_path / f"{name}.png", "-q"])
+        assert r.exit_code == 0, r.output
+        with open_appearance(tmp_path / f"{name}.tif") as a:
+            _, n = a.read()
+        np.testing.assert_allclose(n, height_to_normals(h, 0.002 / 0.1), atol=1e-6)
