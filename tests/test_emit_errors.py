@@ -142,3 +142,20 @@ def test_cli_interp_with_slopes(tmp_path):
                                     "--slopes", str(m / "slopes.json"), "-o", str(out), "--quiet"])
     assert res.exit_code == 0, res.output
     assert out.read_bytes() == golden.golden_path("interp-ct5-slopes").read_bytes()
+
+
+@pytest.mark.parametrize("kind,model", [("brdf-mvis", "brdf-ward-d50"), ("spectral", "spectral-pi-d50"),
+                                        ("brdf-interp", "brdf-primaries-ward")])
+def test_cli_plot_check_sheet(tmp_path, kind, model):
+    out, png, rep = tmp_path / "p.xml", tmp_path / "p.png", tmp_path / "r.json"
+    res = CliRunner().invoke(main, ["make-profile", kind, "--model", str(golden.MODELS / f"{model}.json"),
+                                    "-o", str(out), "--plot", str(png), "--report", str(rep), "--quiet"])
+    assert res.exit_code == 0, res.output
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert json.loads(rep.read_text())["plot_max_abs_difference"] < 1e-4
+
+
+def test_cli_plot_refused_for_mid(tmp_path):
+    res = CliRunner().invoke(main, ["make-profile", "brdf-mid", "--model", "ward", "-o", str(tmp_path / "m.xml"),
+                                    "--plot", str(tmp_path / "m.png")])
+    assert res.exit_code == 2 and not (tmp_path / "m.xml").exists()

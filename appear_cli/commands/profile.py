@@ -56,9 +56,12 @@ def read_model_arg(path: str, kind: str) -> tuple[dict, str]:
 @click.option("--copyright", "copyright_", default=None, help="Copyright text.")
 @click.option("--report", "report_path", type=click.Path(dir_okay=False), default=None,
               help="Also write what was encoded (JSON: encoding, CLUT errors, channels).")
+@click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None,
+              help="Also draw a check sheet (PNG): the profile through the engine beside the "
+                   "Python math (spectral, brdf-mvis, brdf-mvis-normal, brdf-interp).")
 @click.option("--quiet", is_flag=True, help="No summary on stderr.")
 def make_profile_command(kind, model_path, output, clut_points, form, normal, encoding, use_clut, slopes_path,
-                         date, description, copyright_, report_path, quiet):
+                         date, description, copyright_, report_path, plot_path, quiet):
     """Write an iccMAX profile (reference XML format) of KIND for a model file.
 
     KIND: spectral (Listings B.1/B.2: reflectance <-> XYZ), brdf-mid, brdf-mvis (Listing B.3,
@@ -84,7 +87,15 @@ def make_profile_command(kind, model_path, output, clut_points, form, normal, en
         options["slopes"] = slopes
         options["slopes_path"] = slopes_path
         inputs.append(slopes_path)
+    if plot_path is not None and kind == "brdf-mid":
+        from appear_cli.errors import AppearError
+
+        raise AppearError("--plot: no check sheet for brdf-mid (it passes its channels unchanged)")
     report = write_profile(kind, model, output, options, inputs=tuple(inputs))
+    if plot_path is not None:
+        from appear_cli.iccmax.emit.plots import plot_profile
+
+        report.update(plot_profile(kind, output, model, options, plot_path, inputs=tuple(inputs) + (output,)))
     if report_path is not None:
         write_json(report_path, report, inputs=tuple(inputs) + (output,))
     info(f"{output}: {kind} profile; " + json.dumps(report, sort_keys=True), quiet)
