@@ -64,9 +64,11 @@ def make_profile(kind: str, model_dict: dict, options: dict | None = None) -> st
 
     ``options`` (all optional): ``date`` (header CreationDateTime, fixed by default, ``"now"``
     for the clock), ``description``, ``copyright``, ``model_path`` (named in errors), and per
-    kind: ``clut_points`` (spectral function estimators, brdf-interp), ``form`` (MVIS:
-    ``"fit"`` or ``"listing"``), ``normal`` (brdf-mid: add Nx, Ny, Nz), ``slopes`` (brdf-interp:
-    the slopes file as a dict).
+    kind: ``clut_points`` (spectral function estimators, brdf-interp CLUT), ``form`` (MVIS:
+    ``"fit"`` or ``"listing"``), ``normal`` and ``encoding`` (brdf-mid: add Nx, Ny, Nz;
+    ``"raw"`` or ``"unit"``), ``slopes`` / ``slopes_path`` (brdf-interp: the slopes file as a
+    dict, and its name for errors), ``interp_encoding`` (brdf-interp: ``"calc"``, the Article V
+    algorithm in the profile, or ``"clut"``). See docs/profiles.md.
     """
     return make_profile_report(kind, model_dict, options)[0]
 
