@@ -164,3 +164,17 @@ def test_unknown_method_is_a_user_error(work, tmp_path):
     assert r.exit_code == 2 and "magic" in r.output
     r = CliRunner().invoke(main, ["evaluate-spectral", "--train", "cie2017", "--methods", "pi,magic"])
     assert r.exit_code == 2 and "magic" in r.output
+
+
+def test_spectral_input_round_trip_and_builtin_reference(work):
+    assert run("fit-spectral", "cie2017", "-m", "poly3", "-o", work / "p3.json").exit_code == 0
+    r = run("estimate-spectral", work / "p3.json", "cie2017", "-o", work / "ces_est.txt")
+    assert r.exit_code == 0, r.output
+    r = run("estimate-spectral", work / "p3.json", work / "train.txt", "-o", work / "train_est.txt")
+    assert r.exit_code == 0, r.output
+    assert (work / "ces_est.txt").read_text().count("\n") == (work / "train_est.txt").read_text().count("\n")
+    r = run("metrics", "cie2017", work / "ces_est.txt", "--json", work / "ces_m.json")
+    assert r.exit_code == 0, r.output
+    res = json.loads((work / "ces_m.json").read_text())
+    assert res["n"] == 99 and res["summary"]["de00/D50"]["max"] < 1e-4  # poly3 reproduces D50 XYZ
+    assert 0 < res["summary"]["rmse"]["mean"] < 0.1

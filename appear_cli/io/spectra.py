@@ -358,6 +358,19 @@ def read_xyz(path, scale: str = "auto") -> XyzSet:
     return XyzSet(names=names, xyz=xyz, columns=columns, report=report, source=p.name)
 
 
+def has_xyz_fields(path) -> bool:
+    """True when the table (CGATS or CSV) names ``XYZ_X, XYZ_Y, XYZ_Z`` (or ``X, Y, Z``) fields."""
+    p = Path(path)
+    if not p.is_file():
+        return False
+    if is_cgats(p):
+        fields = read_cgats(p).fields
+    else:
+        fields = _read_csv_rows(p)[0][0]
+    up = {f.upper() for f in fields}
+    return any(all(n in up for n in names) for names in _XYZ_NAMES)
+
+
 def _find_xyz(fields, p, line) -> list[int]:
     up = [f.upper() for f in fields]
     for names in _XYZ_NAMES:

@@ -81,19 +81,21 @@ def estimate_spectral(model_path, input_path, output_path, xyz_scale: str = "aut
 
     Tables (CGATS / CSV with ``XYZ_X, XYZ_Y, XYZ_Z``) give a CGATS table (``.csv`` output: a
     CSV, one row per sample) with the input's other columns kept and ``SPECTRAL_NM_xxx``
-    fields. A 3-channel TIFF (XYZ; float samples on the Y = 1 scale unless ``xyz_scale`` is
+    fields. A spectral table without XYZ fields (or ``cie2017``) is taken as the measured
+    reference: its XYZ under the model's illuminant and observer are estimated (a round trip). A 3-channel TIFF (XYZ; float samples on the Y = 1 scale unless ``xyz_scale`` is
     ``100``, 8/16-bit divided by 255/65535) gives a float32 TIFF with one sample per band,
     streamed block by block. Returns a report dict.
     """
     est = read_model(model_path)
     inp, out = Path(input_path), Path(output_path)
+    inputs = (model_path,) + (() if str(input_path).lower() in ("cie2017", "demo") else (inp,))
     if inp.suffix.lower() in TIFF_SUFFIXES:
         if out.suffix.lower() not in TIFF_SUFFIXES:
             raise AppearError("a TIFF input needs a TIFF output (.tif)", where=str(out))
         return _estimate_tiff(est, inp, out, xyz_scale, quiet)
     if out.suffix.lower() in TIFF_SUFFIXES:
         raise AppearError("a table input gives a table output (CGATS or .csv), not a TIFF", where=str(out))
-    xs = read_xyz(inp, xyz_scale)
+    xs = _xyz_input(est, input_path, xyz_scale)
     R = np.empty((xs.xyz.shape[0], est.grid.n))
     prog = Progress("estimate-spectral", total=xs.xyz.shape[0], quiet=quiet)
     for i in range(0, xs.xyz.shape[0], TABLE_BLOCK):
@@ -116,7 +118,7 @@ def estimate_spectral(model_path, input_path, output_path, xyz_scale: str = "aut
             cells = [xs.columns[k][i] for k in keep] if keep else [xs.names[i]]
             cells += [format_number(v, 4) for v in xs.xyz[i]] + [format_number(v, 8) for v in R[i]]
             lines.append(",".join(_csv(c) for c in cells))
-        write_text(out, "\n".join(lines) + "\n", inputs=(inp, model_path))
+        write_text(out, "\n".join(lines) + "\n", inputs=inputs)
     else:
         fields = keep + ["XYZ_X", "XYZ_Y", "XYZ_Z"] + spec_fields
         rows = [[xs.columns[k][i] for k in keep] + [format_number(v, 4) for v in xs.xyz[i]]
@@ -126,9 +128,28 @@ def estimate_spectral(model_path, input_path, output_path, xyz_scale: str = "aut
                     ("KEYWORD", "APPEAR_METHOD"), ("APPEAR_METHOD", est.name),
                     ("KEYWORD", "APPEAR_TRAINING_DIGEST"), ("APPEAR_TRAINING_DIGEST", est.training["digest"]),
                     ("ILLUMINATION_NAME", est.illuminant.name), ("OBSERVER_ANGLE", est.observer)]
-        write_cgats(out, fields, rows, keywords, inputs=(inp, model_path))
+        write_cgats(out, fields, rows, keywords, inputs=inputs)
     return {"samples": len(xs.names), "method": est.name, "grid": str(est.grid), "input": xs.report,
             "negative_values": int((R < 0).any(axis=1).sum()), "notes": dict(est.last_report)}
+
+
+def _xyz_input(est, path, xyz_scale: str):
+    """XYZ to estimate: an XYZ table, or the XYZ (model illuminant/observer) of a spectral table."""
+    from appear_cli.io.spectra import XyzSet, has_xyz_fields
+
+    if str(path).lower() in ("cie2017", "demo") or not has_xyz_fields(path):
+        try:
+            sset = load_training(path, est.grid)
+        except AppearError:
+            if str(path).lower() in ("cie2017", "demo"):
+                raise
+            return read_xyz(path, xyz_scale)  # neither: report the missing XYZ fields
+        report = {"format": sset.report.get("format"), "samples": len(sset),
+                  "xyz_from_spectra": f"{est.illuminant.name}, {est.observer} deg (model's source colorimetry)",
+                  "xyz_scale_in_file": "Y = 100 (computed)", "reading": sset.report}
+        return XyzSet(names=sset.names, xyz=sset.reflectance @ est.A, columns=sset.columns, report=report,
+                      source=sset.source)
+    return read_xyz(path, xyz_scale)
 
 
 def _wl(w) -> str:
@@ -192,7 +213,7 @@ def evaluate_spectral(train, test=None, kfold: int = 5, methods=None, illuminant
     ev = evaluate(tr, te, kfold, methods, illuminants, source, observer, seed, progress=prog, timing=timing)
     prog.close()
     ev.summary["reading"] = {"train": tr.report, "test": te.report if te is not None else tr.report}
-    inputs = tuple(p for p in (train, test) if p is not None)
+    inputs = tuple(p for p in (train, test) if p is not None and str(p).lower() not in ("cie2017", "demo"))
     if json_path is not None:
         write_json(json_path, ev.summary, inputs=inputs)
     if plots is not None:
@@ -206,8 +227,8 @@ def compare_spectra(reference, estimate, json_path=None, grid: Grid = DEFAULT_GR
     """Every metric between two spectral files, sample by sample (matched by order); ``plots``: a folder."""
     from appear_cli.spectral import metrics as M
 
-    ref = read_spectra(reference, grid, extrapolation)
-    est = read_spectra(estimate, grid, extrapolation)
+    ref = load_training(reference, grid, extrapolation)
+    est = load_training(estimate, grid, extrapolation)
     if len(ref) != len(est):
         raise AppearError(f"the reference has {len(ref)} samples, the estimate {len(est)}: they are compared "
                           "sample by sample", where=str(estimate))
@@ -226,7 +247,8 @@ def compare_spectra(reference, estimate, json_path=None, grid: Grid = DEFAULT_GR
                     for i in range(len(ref))],
     }
     if json_path is not None:
-        write_json(json_path, result, inputs=(reference, estimate))
+        write_json(json_path, result, inputs=tuple(p for p in (reference, estimate)
+                                                   if str(p).lower() not in ("cie2017", "demo")))
     if plots is not None:
         from appear_cli.spectral.plots import metrics_plots
 
