@@ -16,7 +16,7 @@ import numpy as np
 from appear_cli.colorimetry import DEFAULT_GRID, EVALUATION_ILLUMINANTS, Grid
 from appear_cli.errors import AppearError
 from appear_cli.fileio import write_json
-from appear_cli.io.cgats import format_number, write_cgats
+from appear_cli.io.cgats import format_number, spectral_wavelength, write_cgats
 from appear_cli.io.spectra import read_spectra, read_xyz
 from appear_cli.progress import Progress, info
 from appear_cli.spectral.estimators import fit_estimator, load_estimator
@@ -108,7 +108,9 @@ def estimate_spectral(model_path, input_path, output_path, xyz_scale: str = "aut
         est.last_report["no_estimate_written_as_0"] = int(bad.sum())
     wl = est.grid.wavelengths
     spec_fields = [f"SPECTRAL_NM_{_wl(w)}" for w in wl]
-    keep = [k for k in xs.columns]
+    # the input's own spectral or XYZ columns are replaced by ours
+    keep = [k for k in xs.columns
+            if spectral_wavelength(k) is None and k.upper() not in ("XYZ_X", "XYZ_Y", "XYZ_Z")]
     if out.suffix.lower() == ".csv":
         from appear_cli.fileio import write_text
 
