@@ -451,7 +451,7 @@ class RenderSummary:
     view: tuple
     xyz_path: str | None
     png_path: str | None
-    clipped_fraction: float
+    clipped_fraction: float | None
     y_min: float
     y_max: float
     y_mean: float
@@ -496,9 +496,9 @@ def render_appearance(appearance_path, light, view, renderer=None, xyz_out=None,
                       rows: int = DEFAULT_ROWS, quiet: bool = True, inputs: tuple = ()) -> RenderSummary:
     """Render an appearance TIFF for one light and view direction, streamed by row blocks.
 
-    ``renderer(params, normals, light, view) -> XYZ (Y = 1)``: :class:`ProfileRenderer` (the
-    emitted MID and MVIS profiles run by our engine, the default when ``renderer`` is None
-    the caller must build one) or :class:`ModelRenderer`. Writes a float32 XYZ TIFF
+    ``renderer(params, normals, light, view) -> XYZ (Y = 1)``: a :class:`ProfileRenderer` (the
+    emitted MID and MVIS profiles run by our engine) or a :class:`ModelRenderer` (direct
+    model evaluation); see :func:`make_renderer`. Writes a float32 XYZ TIFF
     (``xyz_out``, Y = 1 scale, description ``{"format": "appear-xyz", ...}``) and an 8-bit sRGB
     PNG preview adapted to D65 (``png_out``); either may be None.
     """
@@ -548,7 +548,7 @@ def render_appearance(appearance_path, light, view, renderer=None, xyz_out=None,
         n = src.height * src.width
     return RenderSummary(light, view, None if xyz_out is None else str(xyz_out),
                          None if png_out is None else str(png_out),
-                         clipped / src.height if preview is not None else float("nan"),
+                         clipped / src.height if preview is not None else None,
                          y_min, y_max, y_sum / n, renderer.engine)
 
 
