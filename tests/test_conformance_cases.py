@@ -15,12 +15,6 @@ from tests.conftest import SHARED
 
 KIT = SHARED / "iccmax-conformance"
 
-_ENGINE_EMISSION = ("engine (#3): EmissionMatrixElement / InvEmissionMatrixElement are not "
-                    "implemented yet")
-_ENGINE_CURVE = ("engine (#3): SegmentedCurve does not extend its last segment beyond its End "
-                 "as the reference does (XYZ giving linear RGB > 1)")
-_ENGINE_SUM = ("engine (#3): MatrixElement sums in a different float32 order than the "
-               "reference; one row of 200 differs by 1.1e-5 on values near 11")
 _REF_SPECTRAL_PAD = ("reference quirk: the chain declares the spectral PCS as output but the "
                      "tag used is the colorimetric A2B3, so the reference pads 3 XYZ values "
                      "(in its internal encoding) with zeros to 33; we return the XYZ")
@@ -35,16 +29,6 @@ KNOWN = {
     "Calc/CameraModel/fwd_A2B3_i3": _REF_SPECTRAL_PAD,
     "Calc/CameraModel/rev_B2D3_i3": _REF_XYZ_TO_SPECTRAL,
     "SpecRef/SixChanCameraRef/rev_B2D3_i3": _REF_XYZ_TO_SPECTRAL,
-    "Display/LCDDisplay/fwd_A2B1_i1": _ENGINE_EMISSION,
-    "Display/LCDDisplay/rev_B2A1_i1": _ENGINE_EMISSION,
-    "Display/Rec2020rgbSpectral/fwd_A2B1_i1": _ENGINE_EMISSION,
-    "Display/Rec2020rgbSpectral/rev_B2A1_i1": _ENGINE_EMISSION,
-    "chains/Rec2020rgbSpectral_to_Rec2020rgbColorimetric/chain": _ENGINE_EMISSION,
-    "Display/sRGB_D65_MAT/rev_B2A1_i1": _ENGINE_CURVE,
-    "Display/sRGB_D65_MAT-500lx/rev_B2A1_i1": _ENGINE_CURVE,
-    "Display/sRGB_D65_colorimetric/rev_B2A1_i1": _ENGINE_CURVE,
-    "SpecRef/SixChanCameraRef/fwd_D2B3_i3": _ENGINE_SUM,
-    "SpecRef/SixChanInputRef/fwd_D2B3_i3": _ENGINE_SUM,
     "Named/FluorescentNamedColor/named_i1": _NAMED,
     "Named/FluorescentNamedColor/named_i3": _NAMED,
     "Named/NamedColor/named_i1": _NAMED,
@@ -52,9 +36,10 @@ KNOWN = {
     "chains/srgbCalcTest_to_sRGBv4/chain": ("the chain's second profile, "
                                             "sRGB_v4_ICC_preference.xml, is absent from the kit"),
     "chains/SixChanCameraRef_PCC-D93_to_LabFloatD50/chain": (
-        "XYZ from reflectance under the D93 PCC differs from the reference by about 3e-6 "
-        "relative (Lab 4e-4 near white, 2.9 on the kit's out-of-gamut Lab values near 2000); "
-        "cause not found yet (not float32 rounding: a float32 emulation differs as much)"),
+        "float32 resolution: 15 of 40 rows match; the others differ by 1 to 8 float32 steps "
+        "(up to 1.2e-4 on the case's out-of-gamut Lab values near 3900, whose float32 step "
+        "is 2.4e-4), below what the 1e-5 tolerance can tell apart from the reference's own "
+        "rounding; the step order of the reference's reflectance -> XYZ -> Lab is emulated"),
 }
 
 

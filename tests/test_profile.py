@@ -43,7 +43,10 @@ def test_mvis_header_defaults_and_white():
     assert prof.header.device_class == "mvis" and prof.header.pcs == "XYZ "
     assert prof.header.mcs_channels == 18
     np.testing.assert_array_equal(prof.numbers("mdv "), np.zeros(18))
-    assert prof.media_white == pytest.approx((0.841281646704631, 1.0, 0.963726140000727))
+    # as a binary profile holds it: s15Fixed16
+    assert prof.media_white == pytest.approx((0.841281646704631, 1.0, 0.963726140000727),
+                                             abs=1 / 65536)
+    assert all(v * 65536 == round(v * 65536) for v in prof.media_white)
     assert len(prof.channel_names()) == 18
 
 

@@ -371,6 +371,18 @@ def _select_mcs_tag(profile, intent: int):
 # ----------------------------------------------------------------------------- chain
 
 
+def _pcc_step(chain, env):
+    """A c2sp / s2cp chain as a PCS step: a lone matrix without offset becomes a matrix
+    step that concatenates with its neighbours (as the reference's pushXYZConvert does)."""
+    elements = list(chain) if hasattr(chain, "__iter__") else []
+    if len(elements) == 1 and getattr(elements[0], "kind", "") == "MatrixElement":
+        elem = elements[0]
+        if not np.any(elem.offset):
+            return pcs.Matrix(elem.matrix)
+    return pcs.ElementStep(chain, env)
+
+
+
 class Chain:
     """A transform chain built like the reference's CIccNamedColorCmm (see module docstring).
 
@@ -648,13 +660,13 @@ class Chain:
             if chain is None:
                 raise AppearError("non-standard connection conditions without a c2sp tag",
                                   where=src.profile.where)
-            steps.push(pcs.ElementStep(chain, a.env))
+            steps.push(_pcc_step(chain, a.env))
         if not dst.is_standard():
             chain = dst.standard_to_custom()
             if chain is None:
                 raise AppearError("non-standard connection conditions without an s2cp tag",
                                   where=dst.profile.where)
-            steps.push(pcs.ElementStep(chain, b.env))
+            steps.push(_pcc_step(chain, b.env))
 
     # running --------------------------------------------------------------------------
     @property

@@ -112,7 +112,9 @@ def run_case(path: Path, kit: Path = DEFAULT_KIT) -> CaseResult:
     if ours.shape != ref.shape:
         return CaseResult(name, folder, 0, total,
                           error=f"output shape {ours.shape}, reference {ref.shape}")
-    lab_internal = case["output_space"] == "Lab " and case["output_encoding"] == "icEncodeFloat"
+    # PCS Lab with encoding 3 is printed in the internal 0..1 form; device Lab (the data
+    # space of a Lab profile used as output) is printed as it is
+    lab_internal = chain.dst_space == "Lab " and case["output_encoding"] == "icEncodeFloat"
     rows, max_err = compare(ours, ref, lab_internal)
     bad = np.flatnonzero(~rows)
     return CaseResult(name, folder, int(rows.sum()), total, max_err,

@@ -242,32 +242,65 @@ class Step:
         return False
 
 
+def _f32_matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a @ b in float32, summing over the inner index in order (CIccMatrixMath::Mult)."""
+    a = np.asarray(a, dtype=np.float32)
+    b = np.asarray(b, dtype=np.float32)
+    out = np.zeros((a.shape[0], b.shape[1]), dtype=np.float32)
+    for k in range(a.shape[1]):
+        out += np.outer(a[:, k], b[k, :]).astype(np.float32)
+    return out
+
+
 @dataclass
 class Matrix(Step):
-    """y = x @ m.T + offset (m: rows x cols); a diagonal scale is a matrix too."""
+    """y = m x + offset (m: rows x cols, float32), a CIccPcsStepMatrix; a scale is diagonal.
+
+    Applied like CIccMatrixMath::VectorMult: a float32 sum over the columns in order, zero
+    entries skipped; concatenated like CIccPcsStepMatrix::Mult, in float32.
+    """
 
     m: np.ndarray
     offset: np.ndarray | None = None
 
+    def __post_init__(self):
+        self.m = np.asarray(self.m, dtype=np.float32)
+        if self.offset is not None:
+            self.offset = np.asarray(self.offset, dtype=np.float32)
+
     def apply(self, x):
-        y = x @ self.m.T
-        return f32(y + self.offset if self.offset is not None else y)
+        x = np.asarray(x, dtype=np.float32)
+        y = np.zeros((x.shape[0], self.m.shape[0]), dtype=np.float32)
+        for i in range(self.m.shape[1]):
+            col = self.m[:, i]
+            nz = col != 0
+            if nz.all():
+                y += x[:, i:i + 1] * col
+            elif nz.any():
+                y[:, nz] += x[:, i:i + 1] * col[nz]
+        if self.offset is not None:
+            y += self.offset
+        return y.astype(np.float64)
 
     def concat(self, nxt):
-        if isinstance(nxt, Matrix):
-            m = nxt.m @ self.m
-            off = None
-            if self.offset is not None:
-                off = nxt.m @ self.offset
-            if nxt.offset is not None:
-                off = nxt.offset if off is None else off + nxt.offset
-            return Matrix(m, off)
+        if isinstance(nxt, Matrix) and nxt.m.shape[1] == self.m.shape[0]:
+            if self.offset is not None or nxt.offset is not None:
+                return None  # offsets stay separate steps, as in the reference
+            return Matrix(_f32_matmul(nxt.m, self.m))
         return None
 
     def is_identity(self):
         n = self.m.shape[0]
-        return (self.m.shape == (n, n) and np.allclose(self.m, np.eye(n), rtol=0, atol=1e-7)
-                and (self.offset is None or np.allclose(self.offset, 0, atol=1e-9)))
+        return (self.m.shape == (n, n)
+                and bool(np.all(np.abs(self.m - np.eye(n, dtype=np.float32)) <= 1e-6))
+                and (self.offset is None or not np.any(self.offset)))
+
+    def reduce(self) -> "Matrix":
+        """Sparse storage drops entries of magnitude 1e-8 or less (CIccPcsStepMatrix::reduce)."""
+        nonzero = np.abs(self.m) > 1e-8
+        if nonzero.sum() < self.m.size * 3 // 4:
+            return Matrix(np.where(nonzero, self.m, 0).astype(np.float32), self.offset)
+        return self
 
 
 def scale(values) -> Matrix:
@@ -301,7 +334,19 @@ class XYZToLab(Step):
     white: tuple
 
     def apply(self, x):
-        return lab_to_internal(xyz_to_lab(x, self.white))
+        """icXYZtoLab then the step's own float32 encoding (float operands throughout)."""
+        x = np.asarray(x, dtype=np.float32)
+        w = np.asarray(self.white, dtype=np.float32)
+        v = (x / w).astype(np.float32)
+        lin = (7.787037037037037 * v.astype(np.float64) + 16.0 / 116.0).astype(np.float32)
+        f = np.where(v > np.float32(0.008856), np.cbrt(v), lin).astype(np.float32)
+        fx, fy, fz = f[..., 0], f[..., 1], f[..., 2]
+        L = (116.0 * fy.astype(np.float64) - 16.0).astype(np.float32)
+        a = (500.0 * (fx - fy).astype(np.float64)).astype(np.float32)
+        b = (200.0 * (fy - fz).astype(np.float64)).astype(np.float32)
+        f100, f128, f255 = np.float32(100), np.float32(128), np.float32(255)
+        return np.stack([L / f100, (a + f128) / f255, (b + f128) / f255],
+                        axis=-1).astype(np.float64)
 
     def concat(self, nxt):
         if isinstance(nxt, LabToXYZ) and tuple(nxt.white) == tuple(self.white):
@@ -378,7 +423,7 @@ class Steps:
             if not cur.is_identity():
                 out.append(cur)
             steps = out
-        self.steps = steps
+        self.steps = [s.reduce() if isinstance(s, Matrix) else s for s in steps]
         return self
 
     def __bool__(self) -> bool:
@@ -394,28 +439,33 @@ class Steps:
 
 
 def range_map(src, dst) -> np.ndarray | None:
-    """(dst.steps, src.steps) linear resampling matrix (CIccMatrixMath::SetRange), None if same."""
+    """(dst.steps, src.steps) linear resampling matrix, None if the ranges are equal.
+
+    CIccMatrixMath::SetRange, in its float32 arithmetic: constant beyond the source ends,
+    a weight within 1e-5 of 0 or 1 snaps to the sample.
+    """
     if src.steps == dst.steps and src.start == dst.start and src.end == dst.end:
         return None
-    s0, s1, d0, d1 = (float(np.float16(v)) for v in (src.start, src.end, dst.start, dst.end))
-    sscale = (s1 - s0) / (src.steps - 1)
-    dscale = (d1 - d0) / (dst.steps - 1)
-    m = np.zeros((dst.steps, src.steps))
+    F = np.float32
+    s0, s1, d0, d1 = (F(np.float16(v)) for v in (src.start, src.end, dst.start, dst.end))
+    sscale = F(F(s1 - s0) / F(src.steps - 1))
+    dscale = F(F(d1 - d0) / F(dst.steps - 1))
+    m = np.zeros((dst.steps, src.steps), dtype=np.float32)
     for d in range(dst.steps):
-        w = d0 + d * dscale
+        w = F(d0 + F(F(d) * dscale))
         if w < s0:
             m[d, 0] = 1.0
         elif w >= s1:
             m[d, -1] = 1.0
         else:
-            p = int((w - s0) / sscale)
-            p2 = (w - (s0 + p * sscale)) / sscale
+            p = int(F(w - s0) / sscale)
+            p2 = F(F(w - F(s0 + F(F(p) * sscale))) / sscale)
             if p2 < 0.00001:
                 m[d, p] = 1.0
             elif p2 > 0.99999:
                 m[d, p + 1] = 1.0
             else:
-                m[d, p] = 1.0 - p2
+                m[d, p] = F(1.0) - p2
                 m[d, p + 1] = p2
     return m
 
@@ -589,7 +639,7 @@ def push_ref_to_xyz(steps: Steps, spectral_range, cc: ConnectionConditions) -> N
     norm = Steps()
     push_range(norm, ill_range, obs_range)
     norm.push(Matrix(np.asarray(obs, dtype=np.float64)))
-    xyz = norm.apply(np.asarray(illum, dtype=np.float64)[None, :])[0]
-    normxyz = xyz / xyz[1]
-    pcc = cc.norm_illuminant_xyz()
-    steps.push(scale(pcc / (normxyz * xyz[1])))
+    xyz = norm.apply(np.asarray(illum, dtype=np.float64)[None, :])[0].astype(np.float32)
+    normxyz = (xyz / xyz[1]).astype(np.float32)  # float32 arithmetic, as the reference
+    pcc = cc.norm_illuminant_xyz().astype(np.float32)
+    steps.push(scale((pcc / (normxyz * xyz[1]).astype(np.float32)).astype(np.float32)))

@@ -172,13 +172,22 @@ def _signature(text: str | None) -> str:
     return text.ljust(4) if len(text) < 4 else text
 
 
-def _xyz(node, where: str):
+def s15fixed16(v: float) -> float:
+    """``v`` as a binary profile stores it: float32, then s15Fixed16 rounded half away from
+    zero (the reference's icDtoF), read back (icFtoD)."""
+    x = float(np.float32(min(max(v, -32768.0), 32767.0))) * 65536.0
+    return float(np.float32(int(x + 0.5 if x >= 0 else x - 0.5) / 65536.0))
+
+
+def _xyz(node, where: str, fixed: bool = False):
+    """XYZ attributes of a node; ``fixed``: s15Fixed16 like the header and XYZType tags."""
     if node is None:
         return None
     try:
-        return (float(node.get("X")), float(node.get("Y")), float(node.get("Z")))
+        xyz = (float(node.get("X")), float(node.get("Y")), float(node.get("Z")))
     except (TypeError, ValueError):
         raise AppearError("XYZ needs numbers X, Y and Z", where=where) from None
+    return tuple(s15fixed16(v) for v in xyz) if fixed else xyz
 
 
 class Profile:
@@ -279,7 +288,7 @@ class Profile:
         tag = self.tags.get(signature)
         if tag is None or tag.type not in ("XYZType", "XYZArrayType"):
             return None
-        return _xyz(tag.node.find("XYZNumber"), self.where)
+        return _xyz(tag.node.find("XYZNumber"), self.where, fixed=True)
 
     @property
     def media_white(self) -> tuple | None:
@@ -492,7 +501,7 @@ def _parse_header(node, where: str) -> Header:
     else:
         raise AppearError(f"unknown rendering intent {intent_text!r}", where=where)
     ill = node.find("PCSIlluminant/XYZNumber")
-    illuminant = _xyz(ill, where) if ill is not None else (0.9642, 1.0, 0.8249)
+    illuminant = _xyz(ill, where, fixed=True) if ill is not None else (0.9642, 1.0, 0.8249)
     flags = node.find("ProfileFlags")
     subset = flags is not None and (flags.get("MCSNeedsSubset") or "").lower() == "true"
     sr = node.find("SpectralRange/Wavelengths")
