@@ -8,8 +8,8 @@ interpolation for CLUTs, and numpy's ``interp`` for the slope adjustment.
 
 Tolerance: 1e-6 relative to max(1, |value|) (the engine computes in float32, as the reference
 CMM does), on the same float32 inputs; the polynomial B2A3 is compared relative to the size of
-its terms' sum, the float32 error bound of the matrix product. Lafortune's ``ratio^n`` near the
-lobe's peak loses about ``n x 6e-8`` in float32 (docs/profiles.md), so it is held to 1e-5.
+its terms' sum, the float32 error bound of the matrix product. The normal variant is held to
+1e-5 (float32 light and view directions from zenith/azimuth, see TOL_NORMAL).
 """
 
 from __future__ import annotations
@@ -25,11 +25,10 @@ if not hasattr(mpe, "parse_mpe"):
     pytest.skip("the engine (appear_cli.iccmax.mpe.parse_mpe) is not available yet", allow_module_level=True)
 
 TOL = 1e-6
-#: float32 limit of ratio^n near the Lafortune lobe's peak (n up to 60 here)
-TOL_MODEL = {"lafortune": 1e-5}
+TOL_MODEL: dict = {}
 #: the normal variant builds L and V from zenith/azimuth with float32 sin/cos and normalises N:
-#: about 1e-7 of direction error, which a narrow lobe amplifies by tan^2(delta)/m^2 (3e-6 seen)
-TOL_NORMAL = 5e-6
+#: about 1e-7 of direction error, which a narrow lobe amplifies by tan^2(delta)/m^2 (8e-6 seen at m = 0.01)
+TOL_NORMAL = 1e-5
 
 
 def _transform(tmp_path, xml: str, sig: str, name: str = "p.xml"):
@@ -113,14 +112,14 @@ def test_spectral_clut_kind(tmp_path):
 
 # --------------------------------------------------------------------------- BRDF
 
-#: Moderate parameter ranges per model (float32 limits ch^alpha for huge alpha, see docs).
+#: Parameter ranges per model: the fitting bounds' roughness down to 0.01, exponents to 5000.
 RANGES = {
-    "ward": [(0.02, 0.9)] * 3 + [(0.0, 0.5), (0.05, 0.5)],
-    "ct5": [(0.02, 0.9)] * 3 + [(0.0, 0.5), (0.05, 0.5)],
-    "ct7": [(0.02, 0.9)] * 3 + [(0.0, 0.5), (0.05, 0.5), (0.0, 1.0), (1.0, 8.0)],
-    "ct9": [(0.02, 0.9)] * 3 + [(0.0, 0.5), (0.05, 0.5), (0.0, 1.0), (1.0, 8.0), (0.0, 0.3), (0.2, 0.8)],
-    "blinn-phong": [(0.02, 0.9)] * 3 + [(0.0, 1.0), (1.0, 200.0)],
-    "lafortune": [(0.02, 0.9)] * 3 + [(0.0, 0.5), (-1.0, -0.5), (0.5, 1.0), (1.0, 60.0)],
+    "ward": [(0.02, 0.9)] * 3 + [(0.0, 0.5), (0.01, 0.5)],
+    "ct5": [(0.02, 0.9)] * 3 + [(0.0, 0.5), (0.01, 0.5)],
+    "ct7": [(0.02, 0.9)] * 3 + [(0.0, 0.5), (0.01, 0.5), (0.0, 1.0), (1.0, 8.0)],
+    "ct9": [(0.02, 0.9)] * 3 + [(0.0, 0.5), (0.01, 0.5), (0.0, 1.0), (1.0, 8.0), (0.0, 0.3), (0.01, 0.8)],
+    "blinn-phong": [(0.02, 0.9)] * 3 + [(0.0, 1.0), (1.0, 5000.0)],
+    "lafortune": [(0.02, 0.9)] * 3 + [(0.0, 0.5), (-1.0, -0.5), (0.5, 1.0), (1.0, 5000.0)],
 }
 
 
