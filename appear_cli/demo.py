@@ -186,6 +186,12 @@ def _step_spectral(out, quiet, lines, report):
                             cm.reflectance_to_xyz(R_est, grid, ill), white, "de00")
         rows.append([ill, float(de.mean()), float(np.percentile(de, 95)), float(de.max())])
     rmse = np.sqrt(((R_est - train.reflectance) ** 2).mean(axis=1))
+    # the emitted profile (B2A3: XYZ -> reflectance) run by the project's CMM and engine
+    from appear_cli.iccmax.cmm import Chain, Link
+
+    chain = Chain([Link(str(out / "spectral-poly3.xml"))], src_space="XYZ ")
+    R_prof = np.asarray(chain.run(xyz_d50 / 100.0), dtype=float)
+    prof_err = float(np.abs(R_prof - R_est).max())
     wl = grid.wavelengths
     pick = [0, 24, 49, 74]
     curves = []
@@ -199,7 +205,9 @@ def _step_spectral(out, quiet, lines, report):
     sec.add_text(f"Estimator {SPECTRAL_METHOD} fitted on {len(train.names)} reflectances ({train.source}), "
                  f"source D50 / 2 degree, grid {grid}; emitted as an iccMAX profile "
                  f"(spectral-poly3.xml, encoding {prof_report.get('encoding', '?')}). Training-set "
-                 f"RMSE mean {rmse.mean():.4f}, max {rmse.max():.4f}.")
+                 f"RMSE mean {rmse.mean():.4f}, max {rmse.max():.4f}. The profile run by the project's CMM "
+                 f"and engine (XYZ -> reflectance, {chain.n_out} bands) on the same 99 XYZ: largest difference "
+                 f"from the estimator {prof_err:.2e} in reflectance.")
     sec.add_table(["illuminant", "mean dE00", "95th pct dE00", "max dE00"], rows,
                   "Delta E00 between the measured and estimated reflectances under each illuminant "
                   "(D50 is the source: 0 by construction).")
@@ -207,7 +215,7 @@ def _step_spectral(out, quiet, lines, report):
     report.append(sec)
     lines.append(f"spectral: {SPECTRAL_METHOD} on {len(train.names)} samples, mean dE00 under D65 "
                  f"{rows[1][1]:.3f}, A {rows[2][1]:.3f} -> spectral-poly3.xml")
-    return {"rows": rows, "rmse_mean": float(rmse.mean())}
+    return {"rows": rows, "rmse_mean": float(rmse.mean()), "profile_vs_estimator_max": prof_err}
 
 
 def _step_brdf(out, starts, quiet, lines, report):
