@@ -10,7 +10,6 @@ beside the Python implementation of the same math (``appear make-profile --plot`
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 
