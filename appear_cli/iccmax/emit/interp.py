@@ -3,20 +3,21 @@
 A MID profile (Article VII: "a profile can be created that maps the device colours to the
 appropriate BRDF parameters using the interpolation-based ... algorithm ... described in
 Article V"): the data are XYZ (Y = 1 scale) measured at 0:45, optionally followed by a slope
-channel (degrees); A2M0 produces the model's parameters as named multiplex channels, ready
-for the brdf-mvis profiles.
+channel (the slope angle / 90 degrees); A2M0 produces the model's parameters as named
+multiplex channels, ready for the brdf-mvis profiles.
 
-* Without slopes: a MatrixElement scales XYZ by 1 / white into [0, 1]^3, then a CLutElement
-  sampled from the Article V interpolation of the 8 primaries (the BRDF area's
-  implementation, run on every node) gives the parameters.
-* With slopes (the AIB path of Article VIII, decision in GUIDE.md): a CalculatorElement first
-  adjusts the flat XYZ to the slope, channel-wise through the black and white points,
-  ``X_s = K_s + (X_f - K_f)(W_s - K_s)/(W_f - K_f)``, with ``K_s, W_s`` interpolated linearly in
-  the slope angle between the measured slopes (clamped to their range), exactly, in the
-  calculator; then the same CLUT.
-
-The CLUT's largest error against the direct interpolation is measured on colours inside the
-primaries' gamut (random mixtures of their XYZ, fixed seed) and written into the profile.
+* ``calc`` (default): one CalculatorElement runs the Article V algorithm itself
+  (``profiles_templates/brdf/article5.calc.j2``: chromaticity sort as stable ranks, growing
+  inverse-distance groups, CIEDE2000 per group, the least one, the diffuse scaling), with the
+  primaries' constants of the BRDF area's :class:`~appear_cli.brdf.interpolate.Interpolator`.
+* ``clut``: a MatrixElement scales XYZ by 1 / white into [0, 1]^3, then a CLutElement sampled
+  from the BRDF area's implementation; its largest error against the direct interpolation is
+  measured on colours inside the primaries' gamut (random mixtures of their XYZ, fixed seed)
+  and written into the profile and the report.
+* With slopes (the AIB path of Article VIII, decision in GUIDE.md), before either: calculator
+  code adjusting the flat XYZ to the slope, channel-wise through the black and white points,
+  ``X_s = K_s + (X_f - K_f)(W_s - K_s)/(W_f - K_f)``, with ``K_s, W_s`` linear in the slope
+  angle between the measured slopes (clamped to their range), exactly.
 """
 
 from __future__ import annotations
