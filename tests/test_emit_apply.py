@@ -114,3 +114,25 @@ def test_xyz_to_brdf_to_rendering_through_apply(tmp_path):
     ref = reference_mvis(get_model("ct5"), params, golden.D50, "fit", theta_i=30.0, theta_r=25.0)
     err = np.abs(got - ref) / np.maximum(1.0, np.abs(ref))
     assert err.max() <= 1e-5, err.max()
+
+
+def test_flat_mid_into_normal_mvis_takes_the_default_normal(tmp_path):
+    """The MVIS-normal profile's mdv tag gives Nx, Ny, Nz = 0, 0, 1 to a MID without normals."""
+    from appear_cli.brdf.models import get_model
+    from appear_cli.iccmax.emit.brdf import reference_mvis
+    from appear_cli.io.tiff import open_tiff, write_tiff
+
+    rng = np.random.default_rng(6)
+    P = np.concatenate([rng.uniform(0.05, 0.9, (6, 10, 3)), rng.uniform(0, 0.5, (6, 10, 1)),
+                        rng.uniform(0.05, 0.5, (6, 10, 1))], -1).astype(np.float32)
+    write_tiff(tmp_path / "p.tif", P)
+    fit = golden.brdf_fit_file("ct5", golden.D50)
+    write_text(tmp_path / "mid.xml", make_profile("brdf-mid", fit, {}))
+    write_text(tmp_path / "mvis.xml", make_profile("brdf-mvis-normal", fit, {}))
+    _apply(tmp_path / "mid.xml", "-e", "lZ=30", "-e", "lA=180", "-e", "vZ=20", "-e", "vA=0",
+           tmp_path / "mvis.xml", tmp_path / "p.tif", tmp_path / "out.tif")
+    with open_tiff(tmp_path / "out.tif") as r:
+        got = r.read().astype(float)
+    ref = reference_mvis(get_model("ct5"), P.astype(float), golden.D50, "fit", theta_i=30.0, theta_r=20.0)
+    err = np.abs(got - ref) / np.maximum(1.0, np.abs(ref))
+    assert err.max() <= 1e-5, err.max()

@@ -149,6 +149,7 @@ def _mvis(model: dict, options: dict, normal: bool) -> dict:
         "description": desc, "n_in": n, "channels": channels, "form": form,
         "white": white, "light": light, "p": _param_index(brdf), "normal_channel": brdf.n_parameters,
         "defaults": defaults, "rad": np.pi / 180.0, "half_rad": np.pi / 360.0,
+        "defaults_mdv": ([0.0] * brdf.n_parameters + [0.0, 0.0, 1.0]) if normal else None,
         "geometry_template": "brdf/geometry-normal.calc.j2" if normal else "brdf/geometry-flat.calc.j2",
         "model_template": _check_template(brdf),
         "tail": tail_context(white, options["copyright"]),
