@@ -443,21 +443,17 @@ class Chain:
                     raise AppearError(f"a {h.device_class!r} profile cannot connect through an "
                                       "MCS", where=where)
                 if h.device_class == "mid ":
-                    nsrc, ndst = h.colour_space, h.mcs
+                    nsrc = h.colour_space
                 elif h.device_class == "mvis":
                     nsrc = h.mcs
-                    ndst = h.spectral_pcs if (use_d2b and h.spectral_pcs) else h.pcs
                     is_input = True
                 else:
-                    nsrc, ndst = h.mcs, h.colour_space
+                    nsrc = h.mcs
             else:
                 if is_input:
                     nsrc = h.colour_space
                     if (use_d2b or not h.pcs) and h.spectral_pcs and kind != "colorimetric":
-                        ndst = h.spectral_pcs
                         use_d2b = True
-                    else:
-                        ndst = h.pcs
                 else:
                     if h.device_class == "link":
                         raise AppearError("a device link profile can only start a chain",
@@ -469,7 +465,6 @@ class Chain:
                         use_d2b = True
                     else:
                         nsrc = h.pcs
-                    ndst = h.colour_space
             if not self.xforms:
                 if src and not _compatible(src, nsrc):
                     raise AppearError(f"the data's colour space {src!r} does not connect to "

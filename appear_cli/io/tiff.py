@@ -17,7 +17,6 @@ integer range).
 from __future__ import annotations
 
 import json
-import os
 import queue
 import threading
 from pathlib import Path
