@@ -403,10 +403,16 @@ class Program:
 
     # -- running ----------------------------------------------------------------------
 
-    def run(self, I: np.ndarray, env: dict | None = None, tracer=None) -> np.ndarray:
-        """Run on inputs ``I`` of shape (n_in, n) float32; returns (n_out, n) float32."""
+    def run(self, I: np.ndarray, env: dict | None = None, tracer=None,
+            out: np.ndarray | None = None) -> np.ndarray:
+        """Run on inputs ``I`` of shape (n_in, n) float32; returns (n_out, n) float32.
+
+        ``out`` may be given, any (n_out, n) float32 view (for instance the transpose of a
+        pixel-major result array, so outputs land in place without a transposing copy).
+        """
         n = I.shape[1]
-        out = np.empty((self.n_out, n), dtype=F32)
+        if out is None:
+            out = np.empty((self.n_out, n), dtype=F32)
         code = self.trace_code if tracer is not None else self.code
         width = min(n, self.block)
         S = np.empty((self.depth, width), dtype=F32)        # reused by every block

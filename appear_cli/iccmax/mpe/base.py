@@ -84,8 +84,12 @@ class Element:
         for a in range(0, flat.shape[0], APPLY_BLOCK):
             b = min(flat.shape[0], a + APPLY_BLOCK)
             X = np.ascontiguousarray(flat[a:b].T, dtype=F32)
-            out[a:b] = self.apply_cf(X, table).T
+            self._apply_block(X, table, out[a:b])
         return out.reshape(lead + (self.n_out,))
+
+    def _apply_block(self, X, env, out) -> None:
+        """Write the result of block ``X`` (n_in, m) into ``out`` (m, n_out)."""
+        out[...] = self.apply_cf(X, env).T
 
 
 def channels(node, where: str, limits: Limits) -> tuple[int, int]:

@@ -40,6 +40,9 @@ class CalculatorElement(Element):
     def apply_cf(self, X, env=None, tracer=None):
         return self.program.run(X, env, tracer)
 
+    def _apply_block(self, X, env, out) -> None:
+        self.program.run(X, env, None, out=out.T)     # outputs land in place
+
 
 def _read_decls(node, scope: Scope, imported: bool, base_dir, limits, parse_element) -> None:
     vars_node = node.find("Variables")
