@@ -372,13 +372,14 @@ class _NormalMapOut:
             self._tiff = TiffWriter(path, width, height, 3, np.uint16, inputs=inputs,
                                     metadata={"format": "appear-normal-map", "convention": convention})
         elif suffix == ".png":
-            self._png = np.empty((height, width, 3), np.uint8)
+            self._png = PngWriter(path, width, height, inputs)
         else:
             raise AppearError("a normal map is written as .tif (16-bit) or .png (8-bit)", where=str(path))
 
     def __enter__(self):
-        if self._tiff is not None:
-            self._tiff.__enter__()
+        for w in (self._tiff, self._png):
+            if w is not None:
+                w.__enter__()
         return self
 
     def write(self, y0, normals):
@@ -387,13 +388,12 @@ class _NormalMapOut:
         if self._tiff is not None:
             self._tiff.write(encode_normal_map(normals, np.uint16, self.convention))
         elif self._png is not None:
-            self._png[y0:y0 + normals.shape[0]] = encode_normal_map(normals, np.uint8, self.convention)
+            self._png.write(encode_normal_map(normals, np.uint8, self.convention))
 
     def __exit__(self, *exc):
-        if self._tiff is not None:
-            return self._tiff.__exit__(*exc)
-        if self._png is not None and exc[0] is None:
-            write_png(self.path, self._png, self.inputs)
+        for w in (self._tiff, self._png):
+            if w is not None:
+                return w.__exit__(*exc)
         return False
 
 
@@ -458,7 +458,8 @@ class RenderSummary:
     engine: str
 
     def to_dict(self) -> dict:
-        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.__dict__.items()}
+        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.__dict__.items()
+                if k != "thumbnail"}
 
 
 def preview_rgb8(xyz, white) -> tuple:
@@ -469,14 +470,83 @@ def preview_rgb8(xyz, white) -> tuple:
     return np.rint(rgb * 255.0).astype(np.uint8), frac
 
 
+class PngWriter:
+    """Write an 8-bit RGB PNG row block by row block (no whole image in memory), atomically.
+
+    Rows are filtered with PNG's "Sub" filter and deflated as they come (zlib level 6); the
+    bytes depend only on the pixels. A thumbnail (every ``step``-th row and column, at most
+    ``thumb_side`` pixels a side) is kept for contact sheets.
+    """
+
+    def __init__(self, path, width: int, height: int, inputs: tuple = (), thumb_side: int = 960):
+        self.path, self.width, self.height, self.inputs = path, int(width), int(height), inputs
+        self.step = max(1, int(np.ceil(max(self.width, self.height) / thumb_side)))
+        self.thumb = np.zeros((-(-self.height // self.step), -(-self.width // self.step), 3), np.uint8)
+        self.rows_written = 0
+
+    def __enter__(self):
+        import zlib
+
+        from appear_cli.fileio import atomic_output
+
+        self._atomic = atomic_output(self.path, self.inputs)
+        tmp = self._atomic.__enter__()
+        self._fh = open(tmp, "wb")
+        self._z = zlib.compressobj(6)
+        self._fh.write(b"\x89PNG\r\n\x1a\n")
+        self._chunk(b"IHDR", self.width.to_bytes(4, "big") + self.height.to_bytes(4, "big") + bytes([8, 2, 0, 0, 0]))
+        return self
+
+    def _chunk(self, kind: bytes, data: bytes) -> None:
+        import zlib
+
+        self._fh.write(len(data).to_bytes(4, "big") + kind + data
+                       + (zlib.crc32(kind + data) & 0xFFFFFFFF).to_bytes(4, "big"))
+
+    def write(self, rgb8: np.ndarray) -> None:
+        """Append rows ``(h, width, 3)`` uint8."""
+        a = np.ascontiguousarray(rgb8, dtype=np.uint8)
+        if a.ndim != 3 or a.shape[1:] != (self.width, 3) or self.rows_written + a.shape[0] > self.height:
+            raise ValueError(f"block {a.shape} does not fit a {self.width} x {self.height} RGB image")
+        y0 = self.rows_written
+        sel = np.arange(-(-y0 // self.step) * self.step, y0 + a.shape[0], self.step)
+        self.thumb[sel // self.step] = a[sel - y0, ::self.step]
+        flat = a.reshape(a.shape[0], -1)
+        sub = flat.copy()
+        sub[:, 3:] -= flat[:, :-3]                       # Sub filter: byte minus the byte 3 left
+        lines = np.empty((a.shape[0], flat.shape[1] + 1), np.uint8)
+        lines[:, 0] = 1
+        lines[:, 1:] = sub
+        data = self._z.compress(lines.tobytes())
+        if data:
+            self._chunk(b"IDAT", data)
+        self.rows_written += a.shape[0]
+
+    def __exit__(self, exc_type, exc, tb):
+        failure = exc
+        if failure is None and self.rows_written != self.height:
+            failure = AppearError(f"only {self.rows_written} of {self.height} rows written", where=str(self.path))
+        try:
+            if failure is None:
+                self._chunk(b"IDAT", self._z.flush())
+                self._chunk(b"IEND", b"")
+        finally:
+            self._fh.close()
+        if failure is None:
+            self._atomic.__exit__(None, None, None)
+            return False
+        self._atomic.__exit__(type(failure), failure, None)
+        if exc is None:
+            raise failure
+        return False
+
+
 def write_png(path, rgb8: np.ndarray, inputs: tuple = ()) -> None:
-    """Write an 8-bit RGB array as PNG atomically (no timestamp: same pixels, same bytes)."""
-    from PIL import Image
-
-    from appear_cli.fileio import atomic_output
-
-    with atomic_output(path, inputs) as tmp:
-        Image.fromarray(np.ascontiguousarray(rgb8), "RGB").save(tmp, format="PNG", optimize=False)
+    """Write a whole 8-bit RGB array as PNG atomically (see :class:`PngWriter`)."""
+    rgb8 = np.asarray(rgb8)
+    with PngWriter(path, rgb8.shape[1], rgb8.shape[0], inputs) as w:
+        for y0 in range(0, rgb8.shape[0], 256):
+            w.write(rgb8[y0:y0 + 256])
 
 
 class ModelRenderer:
@@ -515,7 +585,7 @@ def render_appearance(appearance_path, light, view, renderer=None, xyz_out=None,
         meta = {"format": "appear-xyz", "version": 1, "xyz_scale": 1.0, "white": list(white),
                 "illuminant": src.info.illuminant, "model": src.info.model,
                 "light": list(light), "view": list(view), "engine": renderer.engine}
-        preview = np.empty((src.height, src.width, 3), np.uint8) if png_out is not None else None
+        preview = PngWriter(png_out, src.width, src.height, inputs) if png_out is not None else None
         clipped = 0.0
         y_min, y_max, y_sum = np.inf, -np.inf, 0.0
         writer = (TiffWriter(xyz_out, src.width, src.height, 3, np.float32, metadata=meta,
@@ -524,6 +594,8 @@ def render_appearance(appearance_path, light, view, renderer=None, xyz_out=None,
                       quiet=quiet) as prog:
             if writer is not None:
                 writer.__enter__()
+            if preview is not None:
+                preview.__enter__()
             try:
                 for y0, params, normals in src.blocks(rows=rows):
                     xyz = np.asarray(renderer(params, normals, light, view), dtype=np.float64)
@@ -531,7 +603,7 @@ def render_appearance(appearance_path, light, view, renderer=None, xyz_out=None,
                         writer.write(xyz.astype(np.float32))
                     if preview is not None:
                         rgb8, frac = preview_rgb8(xyz, white)
-                        preview[y0:y0 + xyz.shape[0]] = rgb8
+                        preview.write(rgb8)
                         clipped += frac * xyz.shape[0]
                     Y = xyz[..., 1]
                     y_min, y_max = min(y_min, float(Y.min())), max(y_max, float(Y.max()))
@@ -540,16 +612,20 @@ def render_appearance(appearance_path, light, view, renderer=None, xyz_out=None,
             except BaseException as exc:
                 if writer is not None:
                     writer.__exit__(type(exc), exc, None)
+                if preview is not None:
+                    preview.__exit__(type(exc), exc, None)
                 raise
             if writer is not None:
                 writer.__exit__(None, None, None)
-        if preview is not None:
-            write_png(png_out, preview, inputs)
+            if preview is not None:
+                preview.__exit__(None, None, None)
         n = src.height * src.width
-    return RenderSummary(light, view, None if xyz_out is None else str(xyz_out),
+    summary = RenderSummary(light, view, None if xyz_out is None else str(xyz_out),
                          None if png_out is None else str(png_out),
                          clipped / src.height if preview is not None else None,
                          y_min, y_max, y_sum / n, renderer.engine)
+    summary.thumbnail = None if preview is None else preview.thumb
+    return summary
 
 
 def parse_sweep(text) -> list:
@@ -695,7 +771,7 @@ def softproof(color, primaries, out_png, height=None, normal_map=None, normal_co
                 r = render_appearance(app_path, (z, light[1]), view, renderer, xyz_out=xyz,
                                       png_out=png, rows=rows, quiet=quiet, inputs=inputs)
                 renders.append(r.to_dict())
-                images.append(_read_png_rgb(png))
+                images.append(r.thumbnail)
             sheet = out_png.with_name(f"{out_png.stem}_sheet.png")
             contact_sheet(sheet, images,
                           [f"light {z:g}°, azimuth {light[1]:g}°  (clipped {100 * r['clipped_fraction']:.1f}%)"
@@ -711,13 +787,6 @@ def _mm(value) -> float:
     from appear_cli.normals import parse_length
 
     return parse_length(value) if isinstance(value, str) else float(value)
-
-
-def _read_png_rgb(path) -> np.ndarray:
-    from PIL import Image
-
-    with Image.open(path) as im:
-        return np.asarray(im.convert("RGB"))
 
 
 def make_renderer(engine: str, aib, profile_dir: Path, inputs=()):

@@ -256,3 +256,24 @@ def test_embedded_icc_profile_is_used(tmp_path):
     Image.fromarray(rgb).save(tmp_path / "bare.png")
     with pytest.raises(AppearError, match="ICC profile"):
         sp.ColourSource(tmp_path / "bare.png", sp.D50_XYZ)
+
+
+@pytest.mark.parametrize("shape,block", [((37, 53), 8), ((1, 5), 1), ((300, 2001), 64)])
+def test_streamed_png_reads_back_exactly(tmp_path, shape, block):
+    from PIL import Image
+    rng = np.random.default_rng(2)
+    img = rng.integers(0, 256, size=shape + (3,), dtype=np.uint8)
+    with sp.PngWriter(tmp_path / "x.png", shape[1], shape[0], thumb_side=16) as w:
+        for y in range(0, shape[0], block):
+            w.write(img[y:y + block])
+    with Image.open(tmp_path / "x.png") as im:
+        assert im.mode == "RGB"
+        np.testing.assert_array_equal(np.asarray(im), img)
+    np.testing.assert_array_equal(w.thumb, img[::w.step, ::w.step])
+
+
+def test_png_writer_incomplete_leaves_nothing(tmp_path):
+    with pytest.raises(AppearError, match="rows written"):
+        with sp.PngWriter(tmp_path / "x.png", 4, 4) as w:
+            w.write(np.zeros((2, 4, 3), np.uint8))
+    assert list(tmp_path.iterdir()) == []
