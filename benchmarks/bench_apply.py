@@ -115,10 +115,11 @@ def run_cli(args: list[str]) -> tuple[float, float]:
     """(seconds, peak RSS MB) of ``appear apply ARGS`` in a fresh process."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     t0 = time.perf_counter()
-    code = ("import resource,sys; from appear_cli.cli import main; "
+    code = ("import sys; from appear_cli.cli import main; "
             "sys.argv=['appear','apply']+sys.argv[1:];\n"
+            "from benchmarks.bench_apply import peak_rss_kb\n"
             "try:\n main(standalone_mode=False)\nfinally:\n"
-            " print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, file=sys.stderr)")
+            " print(peak_rss_kb(), file=sys.stderr)")
     proc = subprocess.run([sys.executable, "-c", code, *args, "--quiet"], cwd=ROOT,
                           capture_output=True, text=True)
     dt = time.perf_counter() - t0
@@ -127,6 +128,39 @@ def run_cli(args: list[str]) -> tuple[float, float]:
     rss_kb = int(proc.stderr.strip().splitlines()[-1])
     del before
     return dt, rss_kb / 1024.0
+
+
+def peak_rss_kb() -> int:
+    """Peak resident memory of this process image in kB: VmHWM (reset by exec, so a forked
+    child does not inherit its parent's size), else getrusage's ru_maxrss."""
+    try:
+        for line in open("/proc/self/status"):
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1])
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+
+
+COPY_CODE = """
+import sys, time
+from benchmarks.bench_apply import peak_rss_kb
+from appear_cli.io.tiff import TiffWriter, open_tiff
+t0 = time.perf_counter()
+with open_tiff(sys.argv[1]) as r, TiffWriter(sys.argv[2], r.width, r.height, r.channels,
+                                             r.dtype, tile=(256, 256)) as w:
+    for _, block in r.blocks(rows=64):
+        w.write(block)
+print(time.perf_counter() - t0, peak_rss_kb())
+"""
+
+
+def tiff_copy(src: Path, dst: Path) -> tuple[float, float]:
+    """(seconds, peak RSS MB) of reading ``src`` by blocks and writing it tiled (I/O only)."""
+    proc = subprocess.run([sys.executable, "-c", COPY_CODE, str(src), str(dst)], cwd=ROOT,
+                          capture_output=True, text=True, check=True)
+    secs, rss = proc.stdout.split()
+    return float(secs), int(rss) / 1024.0
 
 
 def engine_rate(links, first_input: bool, pixels: np.ndarray, block: int = 1 << 16) -> float:
@@ -148,6 +182,7 @@ def main() -> None:
     args = ap.parse_args()
     size = args.size or (4000 if args.full else 1000)
     from appear_cli.iccmax.cmm import Link
+    from appear_cli.io import tiff
 
     with tempfile.TemporaryDirectory(prefix="bench_apply_") as tmp:
         tmp = Path(tmp)
@@ -168,12 +203,26 @@ def main() -> None:
                               pixels=sample.astype(np.float64))
             rows.append((label, mpx, rss, eng, eng / mpx))
             os.remove(out)
+            if channels == 3:  # the TIFF module alone: one uncompressed strip per image
+                import tifffile
+
+                one = tmp / "one_strip.tif"
+                with tiff.open_tiff(src) as r:
+                    tifffile.imwrite(one, r.read() if size <= 2000 else
+                                     np.zeros((size, size, 3), np.float32))
+                secs_copy, rss_copy = tiff_copy(one, out)
+                copy_row = (size * size / secs_copy / 1e6, rss_copy,
+                            one.stat().st_size / 2 ** 20)
+                os.remove(one)
+                os.remove(out)
             os.remove(src)
     print(f"appear apply, {size} x {size} float32 TIFF, one process per run")
     print(f"{'chain':<20} {'end-to-end Mpx/s':>17} {'peak RSS MB':>12} {'engine Mpx/s':>13} "
           f"{'engine / e2e':>13}")
     for label, mpx, rss, eng, ratio in rows:
         print(f"{label:<20} {mpx:>17.2f} {rss:>12.0f} {eng:>13.2f} {ratio:>13.2f}")
+    print(f"{'TIFF copy, I/O only':<20} {copy_row[0]:>17.2f} {copy_row[1]:>12.0f}"
+          f"   (one-strip {copy_row[2]:.0f} MB file read by 64-row blocks, written tiled)")
     print("target: peak RSS < 500 MB at any size; engine / e2e is the I/O overhead factor")
 
 
