@@ -1,16 +1,27 @@
-"""Input images of the 2.5D soft proof, read by row ranges: colour maps, height maps, normal maps.
+"""The 2.5D soft proof (seed 3.1.4, Article VIII, Fig. 3.1; 5.3, Fig. 5.1 and 5.2).
 
-Every source has ``height``, ``width``, ``path`` and ``rows(y0, y1)``; TIFF files stream
-through :mod:`appear_cli.io.tiff`, PNG files are decoded whole by Pillow (after a size
-check against the TIFF reader's cap).
+colour map + relief -> normals and slope angles -> AIB (slope-adjusted XYZ, then the Article V
+interpolation of the primaries' BRDF parameters) -> appearance TIFF -> rendering through the
+emitted MID and MVIS profiles (Article VI / VII) -> XYZ TIFF and sRGB preview. The entry point
+is :func:`softproof`; the sections of this module, in pipeline order:
 
-* Colour map (seed 3.1.4: "a TIFF file containing XYZ values"): a float TIFF with three
-  samples holds XYZ (``xyz_scale`` 1 or 100); an 8/16-bit RGB or CMYK TIFF or PNG is
-  converted with its ICC profile by littleCMS (Pillow ImageCms) to CIELAB D50 (8 bits per
-  channel: Pillow's CMS works on 8-bit images), then to XYZ relative to D50, Bradford-adapted
-  to the white the primaries were fitted under. Rows come out as XYZ on the **Y = 1** scale.
-* Height map: one channel, 8/16/32-bit, values in "height units" (GUIDE.md).
-* Normal map: three channels, :func:`appear_cli.normals.decode_normal_map`.
+* **Input maps** (:class:`ColourSource`, :class:`HeightSource`, :class:`NormalSource`), read
+  by row ranges: TIFF through :mod:`appear_cli.io.tiff`, PNG decoded whole by Pillow after a
+  size check. A float TIFF with three samples is 0:45 XYZ (``xyz_scale`` 1 or 100); an 8/16-bit
+  RGB or CMYK image is converted with its ICC profile (given, or embedded) by littleCMS
+  (Pillow ImageCms) to CIELAB D50 in 8 bits, then to XYZ, Bradford-adapted to the white the
+  primaries were fitted under. Colour rows come out as XYZ on the **Y = 1** scale. Heights
+  are stored values in height units (GUIDE.md); normal maps per
+  :func:`appear_cli.normals.decode_normal_map`.
+* **Appearance build** (:func:`build_appearance`): streamed, normals with a one-row halo.
+* **AIB** (:class:`AIB` exact and memoised by value, :class:`AIBTable` sampled): the
+  BRDF area's slope adjustment (GUIDE.md decision for Article VIII) and interpolation.
+* **Rendering** (:func:`render_appearance` with a :class:`ProfileRenderer` or a
+  :class:`ModelRenderer`), previews (:class:`PngWriter`), sweeps and contact sheets.
+
+Conventions (``docs/softproof.md``): x right, y up, z out of the print (OpenGL); directions
+as (zenith, azimuth) degrees, azimuth from +x towards +y; rendered XYZ = cos(theta_i) x pi f_r
+on the Y = 1 scale (a perfect diffuser lit at normal incidence gives Y = 1).
 """
 
 from __future__ import annotations
