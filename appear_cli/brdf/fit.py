@@ -30,7 +30,7 @@ from appear_cli.brdf.models import BRDFModel, geometry, get_model
 from appear_cli.errors import AppearError
 
 OBJECTIVES = ("de00", "rmse", "log")
-_LOG_PARAMS = ("alpha", "n")
+_LOG_PARAMS = ("alpha", "n", "m", "m2")
 _POLISH = 4  # at most this many polishing restarts
 
 
@@ -198,11 +198,20 @@ def fit_sample(model, L, V, xyz, white, objective="de00", starts: int = 3, radia
         if best1 is None or r.fun < best1.fun:
             best1 = r
     u = space.to_unit(with_rd(best1.x)[0])
-    # stage 2: all parameters, restarted while that improves (Nelder-Mead stalls in valleys)
+    # stage 2: all parameters, restarted while that improves (Nelder-Mead stalls in valleys);
+    # for models with more than two specular parameters (ct7, ct9) a restart alternates with a
+    # projected run from the current specular parameters, which follows the Rd-ks valley
     full = lambda v: float(f(space.to_params(v)))  # noqa: E731
     best = None
     for k in range(_POLISH):
-        r = nm(full, u if best is None else best.x, 0.02 if k == 0 else 0.005)
+        start = u if best is None else best.x
+        if k > 0 and P > 5:
+            r1 = nm(lambda v: float(f(with_rd(v))[0]), best.x[3:], 0.005)
+            nfev += r1.nfev
+            nit += r1.nit
+            if r1.fun < best.fun:
+                start = space.to_unit(with_rd(r1.x)[0])
+        r = nm(full, start, 0.02 if k == 0 else 0.005)
         nfev += r.nfev
         nit += r.nit
         improved = best is None or r.fun < best.fun - max(tol, 1e-6 * abs(best.fun))
