@@ -54,8 +54,16 @@ def parse_function(text: str, where: str) -> list[Op]:
     return ops
 
 
-def _block(scan: Tokenizer, out: list[Op], where: str) -> None:
+#: Deepest nesting of if / sel blocks accepted (the stack of the reference's recursive
+#: parser is the limit there; here it keeps recursion far from Python's limit).
+MAX_NESTING = 100
+
+
+def _block(scan: Tokenizer, out: list[Op], where: str, level: int = 0) -> None:
     """Parse operations up to the matching ``}`` (the opening ``{`` already read)."""
+    if level > MAX_NESTING:
+        raise AppearError(f"if / sel blocks nested more than {MAX_NESTING} deep "
+                          f"(line {scan.line()})", where=where)
     while True:
         tok = scan.next()
         if tok is None:
@@ -72,11 +80,11 @@ def _block(scan: Tokenizer, out: list[Op], where: str) -> None:
             raise AppearError(f"unexpected argument list {tok!r} at line {line}", where=where)
         sig = _sig(tok)
         if sig == "if":
-            body = _sub_block(scan, where, "if")
+            body = _sub_block(scan, where, "if", level)
             save = scan.pos
             nxt = scan.next()
             if nxt is not None and _sig(nxt) == "else":
-                other = _sub_block(scan, where, "else")
+                other = _sub_block(scan, where, "else", level)
                 out.append(Op("if", size=len(body), line=line))
                 out.append(Op("else", size=len(other), line=line))
                 out.extend(body)
@@ -95,12 +103,12 @@ def _block(scan: Tokenizer, out: list[Op], where: str) -> None:
                 nxt = scan.next()
                 s = _sig(nxt) if nxt is not None else ""
                 if s == "case":
-                    body = _sub_block(scan, where, "case")
+                    body = _sub_block(scan, where, "case", level)
                     out.append(Op("case", size=len(body), line=scan.line()))
                     bodies.append(body)
                     count += 1
                 elif count and s == "dflt":
-                    body = _sub_block(scan, where, "dflt")
+                    body = _sub_block(scan, where, "dflt", level)
                     out.append(Op("dflt", size=len(body), line=scan.line()))
                     bodies.append(body)
                     break
@@ -146,11 +154,11 @@ def _block(scan: Tokenizer, out: list[Op], where: str) -> None:
         out.append(Op(sig, v1=v1, v2=v2, line=line))
 
 
-def _sub_block(scan: Tokenizer, where: str, what: str) -> list[Op]:
+def _sub_block(scan: Tokenizer, where: str, what: str, level: int) -> list[Op]:
     tok = scan.next()
     if tok != "{":
         raise AppearError(f"'{what}' must be followed by a {{ block }} (line {scan.line()})",
                           where=where)
     body: list[Op] = []
-    _block(scan, body, where)
+    _block(scan, body, where, level + 1)
     return body
