@@ -128,3 +128,49 @@ def test_cli_fit_plots_and_determinism(tmp_path):
     assert outs[0] == outs[1]
     truth = json.loads((tmp_path / "truth.json").read_text())
     np.testing.assert_allclose(outs[0]["samples"]["C"]["values"], truth["samples"]["C"]["values"], rtol=2e-3)
+
+
+def _abc_gonio(material):
+    """Gonio XYZ of a MERL material from its published Low et al. 2012 ABC fit (not one of our
+    models): rf = kd + F(ior, v.h) D G / (ci co), D = A / (1 + B (1 - cos h))^C, on the seed grid;
+    linear sRGB to XYZ with colour-science."""
+    import csv
+
+    import colour
+
+    from tests.conftest import shared_path
+
+    path = shared_path("data", "brdf", "djbrdf_sgd_abc_merl100", "abc_low2012_merl100.csv")
+    with open(path, newline="") as fh:
+        row = next(r for r in csv.DictReader(fh) if r["material"] == material)
+    kd = np.array([float(row[k]) for k in ("kd_r", "kd_g", "kd_b")])
+    A = np.array([float(row[k]) for k in ("A_r", "A_g", "A_b")])
+    B, C, eta = float(row["B"]), float(row["C"]), float(row["ior"])
+    ti, tr = synthetic.seed_geometries()
+    L, V = inplane_vectors(ti, tr)
+    H = (L + V) / np.linalg.norm(L + V, axis=1, keepdims=True)
+    ci, co, ch, vh = L[:, 2], V[:, 2], H[:, 2], (V * H).sum(1)
+    G = np.minimum(1, np.minimum(2 * ch * co / vh, 2 * ch * ci / vh))
+    g = np.sqrt(eta ** 2 - 1 + vh ** 2)
+    F = 0.5 * ((g - vh) / (g + vh)) ** 2 * (1 + ((vh * (g + vh) - 1) / (vh * (g - vh) + 1)) ** 2)
+    D = A[None] / (1 + B * (1 - ch[:, None])) ** C
+    rgb = kd[None] + (F * G / (ci * co))[:, None] * D
+    cs = colour.RGB_COLOURSPACES["sRGB"]
+    xyz = 100 * colour.RGB_to_XYZ(rgb, cs, illuminant=cs.whitepoint, apply_cctf_decoding=False)
+    white = 100 * colour.RGB_to_XYZ(np.ones(3), cs, illuminant=cs.whitepoint, apply_cctf_decoding=False)
+    return ti, tr, L, V, xyz, white
+
+
+@pytest.mark.parametrize("material", ["red-plastic", "yellow-plastic"])
+def test_fits_of_a_published_merl_model(material):
+    """The fitter on data it was not made from: the diffuse colour is held (mean dE00 < 1.6
+    at the diffuse geometries) and the Fresnel model ct7 fits better than Ward."""
+    from appear_cli.brdf.geometry import region_of
+
+    ti, tr, L, V, xyz, white = _abc_gonio(material)
+    reg = region_of(ti, tr)
+    res = {m: fit_sample(m, L, V, xyz, white, starts=1) for m in ("ward", "ct7")}
+    for m, r in res.items():
+        assert region_stats(r.de00, reg)["diffuse"]["mean"] < 1.6, (m, region_stats(r.de00, reg))
+    assert res["ct7"].objective < res["ward"].objective
+    assert res["ct7"].objective < 1.0
