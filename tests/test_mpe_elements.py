@@ -128,7 +128,9 @@ def test_clut_tetrahedral_on_linear_function():
     grid = (3, 3, 3)
     coef = np.array([[0.2, -1.0, 0.7]])
     e = elem(clut_xml(grid, linear_table(grid, coef).ravel(), 1))
-    e.interpolation = "tetrahedral"
+    e.set_interpolation("tetrahedral")
+    with pytest.raises(AppearError, match="unknown CLUT interpolation"):
+        e.set_interpolation("cubic")
     x = np.random.default_rng(2).uniform(0, 1, size=(100, 3))
     assert np.allclose(e.apply(x), x @ coef.T, atol=2e-6)
 
@@ -232,9 +234,10 @@ def test_calculator_imports_variables_macros(tmp_path):
            "tget{pair} out{y} }</MainFunction></CalculatorElement>")
     e = elem(xml, tmp_path)
     assert e.apply(np.array([[3.0, 5.0]])).tolist() == [[-6.0, 0.0, 5.0]]
-    bad = xml.replace("lib.xml", "../lib.xml")
-    with pytest.raises(AppearError, match="outside"):
-        elem(bad, tmp_path / "sub" if (tmp_path / "sub").mkdir() is None else tmp_path)
+    sub = tmp_path / "sub"
+    sub.mkdir()
+    with pytest.raises(AppearError, match="outside"):          # ../lib.xml from sub/
+        elem(xml.replace("lib.xml", "../lib.xml"), sub)
 
 
 def test_conformance_profiles_all_parse():

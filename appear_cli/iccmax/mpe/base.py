@@ -64,6 +64,11 @@ class Element:
         label = f" {self.name!r}" if self.name else ""
         return f"<{self.kind}{label} {self.n_in}->{self.n_out}>"
 
+    def set_interpolation(self, mode: str) -> None:
+        """CLUT interpolation for this element and everything inside it (``"linear"``, or
+        ``"tetrahedral"`` for 3-input CLUTs), as the reference's ``Begin(nInterp)`` passes
+        it down. Elements without a CLUT ignore it."""
+
     def apply_cf(self, X: np.ndarray, env=None, tracer=None) -> np.ndarray:
         """Channel-first block: ``X`` (n_in, n) float32 -> new (n_out, n) float32 array."""
         raise NotImplementedError

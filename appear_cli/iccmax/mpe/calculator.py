@@ -33,6 +33,10 @@ class CalculatorElement(Element):
         self.subs = subs
         self.function = function      # the flattened function text
 
+    def set_interpolation(self, mode: str) -> None:
+        for e in self.subs:
+            e.set_interpolation(mode)
+
     @property
     def ops(self):
         return self.program.ops

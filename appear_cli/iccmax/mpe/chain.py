@@ -49,6 +49,10 @@ class ElementChain(Element):
     def __getitem__(self, i):
         return self.elements[i]
 
+    def set_interpolation(self, mode: str) -> None:
+        for e in self.elements:
+            e.set_interpolation(mode)
+
     def apply_cf(self, X, env=None, tracer=None):
         Y = X
         for e in self.elements:

@@ -40,6 +40,12 @@ class CLutElement(Element):
             s *= g
         self.strides = np.array(list(reversed(strides)), dtype=np.int64)   # in points
 
+    def set_interpolation(self, mode: str) -> None:
+        if mode not in INTERPOLATIONS:
+            raise AppearError(f"unknown CLUT interpolation {mode!r} (one of {', '.join(INTERPOLATIONS)})",
+                              where=self.where or None)
+        self.interpolation = mode
+
     def _cell(self, X):
         """Base point index and fractions per input (reference rules)."""
         n = X.shape[1]
