@@ -99,12 +99,11 @@ def geometry(L, V, N=None) -> Geometry:
     S = L + V
     norm = np.sqrt((S * S).sum(-1))
     lit = (ci > EPS) & (cr > EPS) & (norm > 0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inv = np.where(norm > 0, 1.0 / np.where(norm > 0, norm, 1.0), 0.0)
-        ch = (ci + cr) * inv  # N.H = (N.L + N.V) / |L + V|
-        vh = 0.5 * norm       # V.H = |L + V| / 2 for unit L, V
-        ch_safe = np.where(lit, ch, 1.0)
-        tan2 = np.maximum(1.0 - ch_safe * ch_safe, 0.0) / (ch_safe * ch_safe)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        ch = (ci + cr) / norm  # N.H = (N.L + N.V) / |L + V|
+        vh = 0.5 * norm        # V.H = |L + V| / 2 for unit L, V
+        ch2 = ch * ch
+        tan2 = np.maximum(1.0 - ch2, 0.0) / ch2
     lv = (L * V).sum(-1)
     tang = lv - ci * cr  # L.V minus the normal components
     return Geometry(ci=ci, cr=cr, ch=ch, vh=vh, tan2=tan2, lx_vx_ly_vy=tang, lit=lit)
@@ -120,11 +119,8 @@ def _col(a):
 
 
 def _safe(g: Geometry):
-    ci = np.where(g.lit, g.ci, 1.0)
-    cr = np.where(g.lit, g.cr, 1.0)
-    ch = np.where(g.lit, g.ch, 1.0)
-    vh = np.where(g.lit, g.vh, 1.0)
-    return ci, cr, ch, vh
+    # shadowed entries may hold inf or NaN here: evaluate() replaces them by 0 (np.where on lit)
+    return g.ci, g.cr, g.ch, g.vh
 
 
 def _beckmann(tan2, ch, m):
