@@ -29,8 +29,9 @@ def _apply(*args):
 @pytest.mark.parametrize("encoding", ["raw", "unit"])
 def test_mid_to_mvis_normal_through_apply(tmp_path, encoding):
     """The CMM clips a MID's device values to [0, 1] (as the reference does): ``raw`` images
-    must hold values in [0, 1] (here: normals in the positive octant), ``unit`` images hold
-    ``(value - lo) / (hi - lo)`` and reach any parameter range and any normal."""
+    must hold values in [0, 1] (here: normals in the positive octant); ``unit`` images hold
+    ``(value - lo) / (hi - lo)`` (MID and MVIS both unit-encoded) and reach any parameter range
+    and any normal."""
     from appear_cli.brdf.geometry import vectors_3d
     from appear_cli.brdf.models import get_model
     from appear_cli.iccmax.emit.brdf import reference_mvis
@@ -56,7 +57,7 @@ def test_mid_to_mvis_normal_through_apply(tmp_path, encoding):
     write_tiff(tmp_path / "app.tif", stored)
     fit = golden.brdf_fit_file("ward", golden.D50)
     write_text(tmp_path / "mid.xml", make_profile("brdf-mid", fit, {"normal": True, "encoding": encoding}))
-    write_text(tmp_path / "mvis.xml", make_profile("brdf-mvis-normal", fit, {}))
+    write_text(tmp_path / "mvis.xml", make_profile("brdf-mvis-normal", fit, {"encoding": encoding}))
     for env in ({"lZ": 30, "lA": 180, "vZ": 20, "vA": 0}, {"lZ": 50, "lA": 90, "vZ": 10, "vA": 300}):
         flags = [x for k, v in env.items() for x in ("-e", f"{k}={v}")]
         _apply(tmp_path / "mid.xml", *flags, tmp_path / "mvis.xml", tmp_path / "app.tif", tmp_path / "out.tif")

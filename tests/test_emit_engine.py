@@ -190,17 +190,41 @@ def test_mvis_normal_over_env_grid(tmp_path, model):
                                            theta_i=0.0, theta_r=45.0), tol)
 
 
-def test_mid_raw_and_unit(tmp_path):
-    from appear_cli.brdf.models import get_model
+def test_mid_passes_channels_and_names_the_encoding(tmp_path):
+    from appear_cli.iccmax.profile import load_profile
 
     rng = np.random.default_rng(2)
     x = rng.uniform(-1, 3, (3000, 8)).astype(np.float32)
-    xml = make_profile("brdf-mid", golden.brdf_fit_file("ward", golden.D50), {"normal": True})
-    _close(_transform(tmp_path, xml, "A2M0").apply(x), x)
-    xml = make_profile("brdf-mid", golden.brdf_fit_file("ct5", golden.D50), {"normal": True, "encoding": "unit"})
-    d = rng.uniform(0, 1, (3000, 8)).astype(np.float32)
-    b = np.array(get_model("ct5").bounds + ((-1, 1),) * 3, float)
-    _close(_transform(tmp_path, xml, "A2M0", "u.xml").apply(d), b[:, 0] + d * (b[:, 1] - b[:, 0]))
+    for encoding, first in (("raw", "Rd_X"), ("unit", "Rd_X[0,2]")):
+        xml = make_profile("brdf-mid", golden.brdf_fit_file("ward", golden.D50),
+                           {"normal": True, "encoding": encoding})
+        _close(_transform(tmp_path, xml, "A2M0", f"{encoding}.xml").apply(x), x)
+        prof = load_profile(tmp_path / f"{encoding}.xml")
+        assert prof.channel_names()[0] == first and prof.header.mcs_needs_subset
+
+
+@pytest.mark.parametrize("model", ["ct7", "lafortune"])
+def test_mvis_unit_encoding_decodes(tmp_path, model):
+    """Unit-encoded MCS channels (value - lo) / (hi - lo) are decoded by the MVIS itself."""
+    from appear_cli.brdf.models import get_model
+    from appear_cli.iccmax.emit.brdf import channel_ranges, reference_mvis
+
+    brdf = get_model(model)
+    names, lo, hi = channel_ranges(brdf, True)
+    P = _params(model, 60, seed=13)
+    N = np.tile([0.1, -0.2, 0.97], (len(P), 1))
+    N /= np.linalg.norm(N, axis=1, keepdims=True)
+    d = ((np.c_[P, N] - lo) / (hi - lo)).astype(np.float32)
+    values = lo + d.astype(float) * (hi - lo)
+    xml = make_profile("brdf-mvis-normal", golden.brdf_fit_file(model, golden.D50), {"encoding": "unit"})
+    got = _transform(tmp_path, xml, "M2B0").apply(d, env={"lZ": 30.0, "lA": 180.0, "vZ": 20.0, "vA": 10.0})
+    from appear_cli.brdf.geometry import vectors_3d
+
+    L, V = vectors_3d(30.0, 180.0, 20.0, 10.0)
+    Nf = values[:, -3:] / np.linalg.norm(values[:, -3:], axis=1, keepdims=True)
+    ref = reference_mvis(brdf, values[:, :-3], golden.D50, "fit", L=np.broadcast_to(L, Nf.shape),
+                         V=np.broadcast_to(V, Nf.shape), N=Nf)
+    _close(got, ref, 1e-5)   # the decode lo + d (hi - lo) rounds in float32 (alpha, n up to 1e5)
 
 
 # --------------------------------------------------------------------------- brdf-interp

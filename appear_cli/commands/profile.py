@@ -44,8 +44,10 @@ def read_model_arg(path: str, kind: str) -> tuple[dict, str]:
                    "(cos(ti) x f_r x W on both terms).")
 @click.option("--normal", is_flag=True, help="brdf-mid: add the normal channels Nx, Ny, Nz.")
 @click.option("--encoding", type=click.Choice(["raw", "unit"]), default="raw", show_default=True,
-              help="brdf-mid: channels as they are, or device values in [0,1] mapped to each "
-                   "parameter's range.")
+              help="BRDF kinds: multiplex channels as they are (raw), or unit-encoded "
+                   "(value - lo)/(hi - lo) in [0,1] with the range in the channel names, for CMMs "
+                   "that clip device and MCS values to [0,1] such as the ICC reference; MID, "
+                   "MVIS and interp profiles must agree.")
 @click.option("--clut", "use_clut", is_flag=True,
               help="brdf-interp: a CLUT sampled from the Article V algorithm (its error reported) "
                    "instead of the algorithm itself in a calculator element.")

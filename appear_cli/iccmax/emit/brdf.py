@@ -76,8 +76,38 @@ def read_fit(model: dict, where: str = "model") -> tuple:
     return brdf, white, model
 
 
-def _param_index(brdf) -> dict:
-    return {name: i for i, name in enumerate(brdf.parameters)}
+def channel_ranges(brdf, normal: bool) -> tuple[list[str], np.ndarray, np.ndarray]:
+    """``(names, lo, hi)`` of the appearance channels: the model's parameters with their
+    fitting bounds, then ``Nx, Ny, Nz`` on [-1, 1] when ``normal``."""
+    names = list(brdf.parameters) + (list(NORMAL_CHANNELS) if normal else [])
+    lo = np.array([b[0] for b in brdf.bounds] + ([-1.0] * 3 if normal else []), dtype=float)
+    hi = np.array([b[1] for b in brdf.bounds] + ([1.0] * 3 if normal else []), dtype=float)
+    return names, lo, hi
+
+
+def mcs_names(names, lo, hi, encoding: str) -> list[str]:
+    """Multiplex channel names: the names themselves (raw), or with their range for the unit
+    encoding (``"ks[0,1]"``), so that raw and unit profiles never connect by mistake."""
+    if encoding not in MID_ENCODINGS:
+        raise AppearError(f"channel encoding {encoding!r}; use one of {', '.join(MID_ENCODINGS)}")
+    if encoding == "raw":
+        return list(names)
+    from appear_cli.iccmax.templates import f32
+
+    return [f"{n}[{f32(a)},{f32(b)}]" for n, a, b in zip(names, lo, hi)]
+
+
+def _param_code(brdf, encoding: str, normal: bool) -> dict:
+    """How the model templates read each parameter: ``in(k)`` (raw) or the decoded
+    temporaries ``tget(100 + k, 1)`` (unit); ``Rd`` the three diffuse values, ``N`` the normal."""
+    P = brdf.n_parameters
+    if encoding == "raw":
+        code = {name: f"in({i})" for i, name in enumerate(brdf.parameters)}
+        code.update(Rd="in(0,3)", N=f"in({P},3)")
+    else:
+        code = {name: f"tget({100 + i},1)" for i, name in enumerate(brdf.parameters)}
+        code.update(Rd="tget(100,3)", N=f"tget({100 + P},3)")
+    return code
 
 
 def _check_template(brdf) -> str:
@@ -98,21 +128,18 @@ def mid_context(model: dict, options: dict) -> dict:
     where = options.get("model_path") or "model"
     brdf, white, _ = read_fit(model, where)
     normal = bool(options.get("normal", False))
-    channels = list(brdf.parameters) + (list(NORMAL_CHANNELS) if normal else [])
-    n = len(channels)
     encoding = options.get("encoding") or "raw"
-    if encoding not in MID_ENCODINGS:
-        raise AppearError(f"MID encoding {encoding!r}; use one of {', '.join(MID_ENCODINGS)}")
-    lo = np.array([b[0] for b in brdf.bounds] + ([-1.0] * 3 if normal else []), dtype=float)
-    hi = np.array([b[1] for b in brdf.bounds] + ([1.0] * 3 if normal else []), dtype=float)
+    names, lo, hi = channel_ranges(brdf, normal)
+    channels = mcs_names(names, lo, hi, encoding)
+    n = len(channels)
     desc = options.get("description") or (
         f"MID: {n} appearance channels ({', '.join(channels)}) of BRDF model {brdf.name} into the "
-        f"multiplex connection space, {encoding} encoding")
+        f"multiplex connection space, {encoding} encoding"
+        + ("" if encoding == "raw" else " (each channel holds (value - lo) / (hi - lo))"))
+    header = header_context("mid ", sig_count("nc", n), "", white, options["date"], mcs=sig_count("mc", n),
+                            mcs_subset=True)
     return {
-        "header": header_context("mid ", sig_count("nc", n), "", white, options["date"],
-                                 mcs=sig_count("mc", n)),
-        "description": desc, "n": n, "channels": channels, "encoding": encoding,
-        "unit_matrix": np.diag(hi - lo), "unit_offset": lo,
+        "header": header, "description": desc, "n": n, "channels": channels, "encoding": encoding,
         "tail": tail_context(white, options["copyright"]),
         "report": {"model": brdf.name, "channels": channels, "encoding": encoding},
     }
@@ -126,7 +153,9 @@ def _mvis(model: dict, options: dict, normal: bool) -> dict:
     form = options.get("form") or "fit"
     if form not in FORMS:
         raise AppearError(f"MVIS form {form!r}; use one of {', '.join(FORMS)}")
-    channels = list(brdf.parameters) + (list(NORMAL_CHANNELS) if normal else [])
+    encoding = options.get("encoding") or "raw"
+    names, lo, hi = channel_ranges(brdf, normal)
+    channels = mcs_names(names, lo, hi, encoding)
     n = len(channels)
     defaults = dict(NORMAL_DEFAULTS if normal else FLAT_DEFAULTS)
     light = white if form == "fit" else np.ones(3)
@@ -147,15 +176,26 @@ def _mvis(model: dict, options: dict, normal: bool) -> dict:
     return {
         "header": header_context("mvis", "", "XYZ ", white, options["date"], mcs=sig_count("mc", n)),
         "description": desc, "n_in": n, "channels": channels, "form": form,
-        "white": white, "light": light, "p": _param_index(brdf), "normal_channel": brdf.n_parameters,
+        "white": white, "light": light, "p": _param_code(brdf, encoding, normal),
+        "encoding": encoding, "unit_lo": lo, "unit_span": hi - lo,
         "defaults": defaults, "rad": np.pi / 180.0, "half_rad": np.pi / 360.0,
-        "defaults_mdv": ([0.0] * brdf.n_parameters + [0.0, 0.0, 1.0]) if normal else None,
+        "defaults_mdv": _mdv(brdf, lo, hi, encoding) if normal else None,
         "geometry_template": "brdf/geometry-normal.calc.j2" if normal else "brdf/geometry-flat.calc.j2",
         "model_template": _check_template(brdf),
         "tail": tail_context(white, options["copyright"]),
-        "report": {"model": brdf.name, "channels": channels, "form": form,
+        "report": {"model": brdf.name, "channels": channels, "form": form, "encoding": encoding,
                    "environment": defaults, "white": [float(v) for v in white]},
     }
+
+
+def _mdv(brdf, lo, hi, encoding: str) -> list:
+    """Default MCS values of the normal variant: parameters 0 (their lower bound when unit
+    encoded), the normal (0, 0, 1)."""
+    raw = np.r_[np.zeros(brdf.n_parameters), 0.0, 0.0, 1.0]
+    if encoding == "unit":
+        raw[:brdf.n_parameters] = lo[:brdf.n_parameters]
+        return list((raw - lo) / (hi - lo))
+    return list(raw)
 
 
 def mvis_context(model: dict, options: dict) -> dict:

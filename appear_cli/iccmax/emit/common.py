@@ -101,13 +101,14 @@ def tail_context(white, copyright: str) -> dict:
 
 
 def header_context(device_class: str, data_space: str, pcs: str, white, date: str,
-                   mcs: str | None = None, intent: str = "Relative Colorimetric") -> dict:
+                   mcs: str | None = None, intent: str = "Relative Colorimetric",
+                   mcs_subset: bool = False) -> dict:
     """The Header values of a profile (the PCS illuminant is the profile's own white)."""
     for name, sig in (("device class", device_class), ("PCS", pcs)):
         if len(sig) not in (0, 4):
             raise AppearError(f"{name} signature {sig!r} must have 4 characters")
     return {"device_class": device_class, "data_space": data_space, "pcs": pcs,
-            "date": date, "mcs": mcs, "intent": intent,
+            "date": date, "mcs": mcs, "intent": intent, "mcs_subset": bool(mcs_subset),
             "illuminant": [float(v) for v in white]}
 
 

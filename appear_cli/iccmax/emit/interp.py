@@ -26,7 +26,7 @@ import numpy as np
 
 from appear_cli.errors import AppearError
 from appear_cli.iccmax.emit import clut as clutmod
-from appear_cli.iccmax.emit.brdf import read_fit
+from appear_cli.iccmax.emit.brdf import channel_ranges, mcs_names, read_fit
 from appear_cli.iccmax.emit.common import check_format, finite_array, header_context, tail_context
 
 DEFAULT_CLUT_POINTS = 17
@@ -111,10 +111,14 @@ def interp_context(model: dict, options: dict, interpolator=None) -> dict:
     slopes = options.get("slopes")
     sl = slope_context(slopes, options.get("slopes_path") or "slopes") if slopes is not None else None
     channels_in = ["X", "Y", "Z"] + (["slope"] if sl else [])
+    mcs_encoding = options.get("encoding") or "raw"
+    pnames, lo, hi = channel_ranges(brdf, False)
+    channels = mcs_names(pnames, lo, hi, mcs_encoding)
     report = {"model": brdf.name, "primaries": list(names), "encoding": encoding,
-              "slope_channel": bool(sl), "channels": list(brdf.parameters)}
+              "mcs_encoding": mcs_encoding, "slope_channel": bool(sl), "channels": channels}
     ctx = {"encoding": encoding, "slope": sl, "inv_white": 1.0 / white,
-           "prescale": np.diag(1.0 / white), "a5": _a5_context(interp)}
+           "prescale": np.diag(1.0 / white), "a5": _a5_context(interp),
+           "mcs_encoding": mcs_encoding, "unit_lo": lo, "unit_inv_span": 1.0 / (hi - lo)}
     if encoding == "clut":
         points = int(options.get("clut_points") or DEFAULT_CLUT_POINTS)
         clutmod.check_grid(points, 3, P)
@@ -132,6 +136,8 @@ def interp_context(model: dict, options: dict, interpolator=None) -> dict:
         via = clutmod.interpolate(table, points, check / (100.0 * white))
         err = np.abs(via - direct)
         scale = np.maximum(np.abs(direct).max(axis=0), 1e-12)
+        if mcs_encoding == "unit":
+            table = (table - lo) / (hi - lo)
         ctx.update(grid=[points] * 3, table=table, max_error=err.max(axis=0), n_check=len(check))
         report.update(clut_points=points, clut_max_error=[float(e) for e in err.max(axis=0)],
                       clut_max_relative_error=[float(e) for e in (err.max(axis=0) / scale)],
@@ -147,7 +153,7 @@ def interp_context(model: dict, options: dict, interpolator=None) -> dict:
     return {
         "header": header_context("mid ", "XYZ " if not sl else sig_count("nc", 4), "", white,
                                  options["date"], mcs=sig_count("mc", P)),
-        "description": desc, "n_in": len(channels_in), "n_out": P, "channels": list(brdf.parameters),
+        "description": desc, "n_in": len(channels_in), "n_out": P, "channels": channels,
         "inputs": channels_in, "tail": tail_context(white, options["copyright"]), "report": report,
         **ctx,
     }
