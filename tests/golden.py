@@ -69,6 +69,8 @@ CASES = {
     "mvis-blinn-phong": ("brdf-mvis", "brdf-blinn-phong-d50", {}),
     "mvis-lafortune": ("brdf-mvis", "brdf-lafortune-d50", {}),
     "mvis-normal-ward": ("brdf-mvis-normal", "brdf-ward-d50", {}),
+    "mvis-normal-ct7-unit": ("brdf-mvis-normal", "brdf-ct7-d50", {"encoding": "unit"}),
+    "interp-ward-unit": ("brdf-interp", "brdf-primaries-ward", {"encoding": "unit"}),
     "interp-ward": ("brdf-interp", "brdf-primaries-ward", {}),
     "interp-ct5-slopes": ("brdf-interp", "brdf-primaries-ct5", {"slopes": "slopes"}),
     "interp-ward-clut5": ("brdf-interp", "brdf-primaries-ward", {"clut_points": 5, "interp_encoding": "clut"}),
