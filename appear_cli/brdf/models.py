@@ -290,7 +290,7 @@ MODELS: dict[str, BRDFModel] = {
     "ward": BRDFModel(
         name="ward",
         parameters=_RD + ("ks", "m"),
-        bounds=_RD_BOUNDS + ((0.0, 1.0), (0.01, 1.0)),
+        bounds=_RD_BOUNDS + ((0.0, 1.0), (0.001, 1.0)),
         start=(0.5, 0.5, 0.5, 0.05, 0.15),
         formula="rf_c = Rd_c + ks*W_c*exp(-tan(delta)^2/m^2) / (4*m^2*sqrt(cos(ti)*cos(tr)))",
         description="isotropic Ward (seed eq. 2.19, Article VI eq. 1)",
@@ -298,7 +298,7 @@ MODELS: dict[str, BRDFModel] = {
     "ct5": BRDFModel(
         name="ct5",
         parameters=_RD + ("ks", "m"),
-        bounds=_RD_BOUNDS + ((0.0, 1.0), (0.01, 1.0)),
+        bounds=_RD_BOUNDS + ((0.0, 1.0), (0.001, 1.0)),
         start=(0.5, 0.5, 0.5, 0.05, 0.15),
         formula=("rf_c = (1-ks)*Rd_c + ks*W_c*F*D*G/(cos(ti)*cos(tr)); F = 1; "
                  "D = exp(-tan(delta)^2/m^2)/(m^2*cos(delta)^4); "
@@ -308,7 +308,7 @@ MODELS: dict[str, BRDFModel] = {
     "ct7": BRDFModel(
         name="ct7",
         parameters=_RD + ("ks", "m", "F0", "p"),
-        bounds=_RD_BOUNDS + ((0.0, 1.0), (0.01, 1.0), (0.0, 1.0), (0.5, 10.0)),
+        bounds=_RD_BOUNDS + ((0.0, 1.0), (0.001, 1.0), (0.0, 1.0), (0.5, 10.0)),
         start=(0.5, 0.5, 0.5, 0.05, 0.15, 0.5, 5.0),
         formula=("rf_c = (1-ks)*Rd_c + ks*W_c*F*D*G/(cos(ti)*cos(tr)); "
                  "F = F0 + (1-F0)*(1-(v.h))^p; D, G as ct5"),
@@ -317,7 +317,7 @@ MODELS: dict[str, BRDFModel] = {
     "ct9": BRDFModel(
         name="ct9",
         parameters=_RD + ("ks", "m", "F0", "p", "ks2", "m2"),
-        bounds=_RD_BOUNDS + ((0.0, 1.0), (0.01, 1.0), (0.0, 1.0), (0.5, 10.0), (0.0, 1.0), (0.01, 1.0)),
+        bounds=_RD_BOUNDS + ((0.0, 1.0), (0.001, 1.0), (0.0, 1.0), (0.5, 10.0), (0.0, 1.0), (0.001, 1.0)),
         start=(0.5, 0.5, 0.5, 0.05, 0.1, 0.5, 5.0, 0.02, 0.4),
         formula=("rf_c = (1-ks)*(1-ks2)*Rd_c + W_c*F*G*(ks*D(m) + ks2*D(m2))/(cos(ti)*cos(tr)); "
                  "F, G as ct7; D(m) = exp(-tan(delta)^2/m^2)/(m^2*cos(delta)^4)"),

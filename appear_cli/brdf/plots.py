@@ -101,7 +101,7 @@ def fit_plots(out_dir, table, fit: dict, fits: dict) -> list:
         ti, tr = table.theta_i[rows], table.theta_r[rows]
         curves = {}
         for t in sorted(set(np.round(ti, 6).tolist())):
-            trd = np.linspace(-89.0, 89.0, 357)
+            trd = np.union1d(np.linspace(-89.0, 89.0, 357), tr[np.abs(ti - t) < 1e-6])
             L, V = inplane_vectors(t, trd)
             scale = 100.0 * (np.cos(np.radians(t)) if fit.get("radiance_form") else 1.0)
             curves[t] = (trd, scale * model.evaluate(r.values, L, V, None, W)[:, 1])
