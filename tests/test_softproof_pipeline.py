@@ -195,14 +195,17 @@ def _relief_appearance(tmp_path, h):
     return tmp_path / "a.tif"
 
 
+@pytest.mark.parametrize("encoding", ["unit", "raw"])
 @pytest.mark.parametrize("light,view", [((50.0, 180.0), (10.0, 20.0)), ((20.0, 75.0), (35.0, 250.0))])
-def test_profiles_render_like_the_model(tmp_path, light, view):
+def test_profiles_render_like_the_model(tmp_path, light, view, encoding):
     """MID + MVIS-normal profiles through our CMM and engine = direct model, 1e-5 per pixel."""
     x = np.arange(16)
     h = 0.4 * np.sin(x[None, :] / 3.0) * np.cos(x[:12, None] / 2.0) + 0.3 * x[None, :]
     app = _relief_appearance(tmp_path, h)
-    prof = sp.ProfileRenderer.emit(_fit_dict(), tmp_path / "profiles")
+    prof = sp.ProfileRenderer.emit(_fit_dict(), tmp_path / "profiles", encoding=encoding)
+    assert prof.encoding == encoding
     a = sp.render_appearance(app, light, view, prof, xyz_out=tmp_path / "p.tif", rows=4)
+    assert prof.clipped_samples == 0
     b = sp.render_appearance(app, light, view, sp.ModelRenderer(get_model("ward"), WHITE),
                              xyz_out=tmp_path / "m.tif", rows=4)
     with open_tiff(tmp_path / "p.tif") as r1, open_tiff(tmp_path / "m.tif") as r2:
@@ -277,3 +280,18 @@ def test_png_writer_incomplete_leaves_nothing(tmp_path):
         with sp.PngWriter(tmp_path / "x.png", 4, 4) as w:
             w.write(np.zeros((2, 4, 3), np.uint8))
     assert list(tmp_path.iterdir()) == []
+
+
+def test_unit_encoding_clips_out_of_range_samples_like_the_reference(tmp_path):
+    """A parameter beyond the model's bounds is clipped at the MID (unit encoding) and counted."""
+    p = np.broadcast_to(WARD, (2, 3, 5)).astype(np.float32).copy()
+    p[0, 0, 3] = 1.5                        # ks beyond its bound of 1
+    n = np.zeros((2, 3, 3), np.float32)
+    n[..., 2] = 1
+    prof = sp.ProfileRenderer.emit(_fit_dict(), tmp_path / "profiles")
+    got = prof(p, n, (30.0, 180.0), (30.0, 0.0))
+    assert prof.clipped_samples == 1
+    clipped = p.copy()
+    clipped[0, 0, 3] = 1.0
+    ref = sp.render_model(get_model("ward"), clipped.astype(float), n.astype(float), (30.0, 180.0), (30.0, 0.0), WHITE)
+    assert np.all(np.abs(got - ref) <= 1e-5 * np.maximum(1.0, np.abs(ref)))

@@ -26,6 +26,9 @@ def _echo_summary(summary: dict) -> None:
                    f"[{r['engine']}]: Y {r['y_min']:.4f}..{r['y_max']:.4f} (mean {r['y_mean']:.4f}), "
                    f"clipped {100 * r['clipped_fraction']:.2f}% -> {r['png_path']}"
                    + (f", {r['xyz_path']}" if r.get("xyz_path") else ""))
+    if summary.get("mid_clipped_samples"):
+        click.echo(f"warning: {summary['mid_clipped_samples']} appearance samples were outside the MID "
+                   f"profile's channel ranges and were clipped (as a reference CMM does)", err=True)
     if summary.get("contact_sheet"):
         click.echo(f"contact sheet -> {summary['contact_sheet']}")
 
