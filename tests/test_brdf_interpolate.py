@@ -206,3 +206,22 @@ def test_slopes_file_errors(bad, match):
     d = dict(SLOPES, **bad)
     with pytest.raises(AppearError, match=match):
         SlopeAdjustment.from_dict(d, where="slopes.json")
+
+
+def test_cli_aib_path(tmp_path):
+    ss, xyz045 = _primaries()
+    fit = _fit_dict(ss.names, xyz045, ss.params)
+    fp, sp = tmp_path / "prim.json", tmp_path / "slopes.json"
+    fp.write_text(json.dumps(fit))
+    sp.write_text(json.dumps(SLOPES))
+    (tmp_path / "in.csv").write_text("sample,X,Y,Z\na,40,30,20\nb,60,65,50\n")
+    r = CliRunner().invoke(main, ["interpolate-brdf", str(fp), str(tmp_path / "in.csv"), "-o", str(tmp_path / "o.csv"),
+                                  "--slopes", str(sp), "--slope", "37.5"])
+    assert r.exit_code == 0, r.output
+    rows = [ln.split(",") for ln in (tmp_path / "o.csv").read_text().splitlines()[1:]]
+    got = np.array([[float(v) for v in row[1:6]] for row in rows])
+    x = np.array([[40.0, 30.0, 20.0], [60.0, 65.0, 50.0]])
+    np.testing.assert_allclose(got, aib(x, np.full(2, 37.5), SLOPES, fit), rtol=1e-7)
+    r = CliRunner().invoke(main, ["interpolate-brdf", str(fp), str(tmp_path / "in.csv"), "-o", str(tmp_path / "p.csv"),
+                                  "--slopes", str(sp)])
+    assert r.exit_code == 2 and "--slope" in r.output

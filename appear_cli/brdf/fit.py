@@ -13,7 +13,7 @@ Model XYZ (Y = 100) is ``100 * rf`` with the light white ``W = white / 100``; wi
 ``radiance=True`` it is ``100 * cos(theta_i) * rf``, the seed's form (Article V eq. 1 and 5 carry
 ``I_i cos theta_i``), offered to reproduce the seed's numbers.
 
-Search: parameters are mapped to [0, 1] within their bounds (log scale for the exponents
+Search: parameters are mapped to [0, 1] within their bounds (log scale for ``m``, ``m2``,
 ``alpha`` and ``n``); candidate starts are a Halton set over the specular parameters with the
 diffuse colour ``Rd`` solved by least squares on the diffuse geometries (the models are affine in
 ``Rd``); the best ``starts`` candidates (by the objective) start a bounded Nelder-Mead each, and
@@ -252,7 +252,7 @@ def region_stats(de, regions) -> dict:
 
 def fit_table(table, model="ct5", objective="de00", starts: int = 3, radiance=False,
               samples=None, progress=None) -> dict:
-    """Fit every sample of a :class:`appear_cli.io.gonio.GonioTable`; the fit-output dict.
+    """Fit every sample of a :class:`appear_cli.io.gonio.GonioTable`: ``(fit-output dict, {name: FitResult})``.
 
     The output follows issue #5 and ``docs/INTERFACES.md``: ``model``, ``parameters``,
     ``convention``, ``objective``, ``illuminant``, ``observer``, ``white`` (Y = 1), and per sample
@@ -274,7 +274,9 @@ def fit_table(table, model="ct5", objective="de00", starts: int = 3, radiance=Fa
         r = fit_sample(mdl, table.L[rows], table.V[rows], table.xyz[rows], white, objective, starts,
                        radiance)
         L45, V45 = inplane_vectors(45.0, 0.0)
-        xyz045 = 100.0 * mdl.evaluate(r.values, L45, V45, None, white / 100.0)
+        # the model's prediction of the 45:0 measurement (with --radiance: times cos 45)
+        xyz045 = 100.0 * mdl.evaluate(r.values, L45, V45, None, white / 100.0) * \
+            (np.cos(np.radians(45.0)) if radiance else 1.0)
         entry = {"values": [float(v) for v in r.values], "objective": r.objective,
                  "iterations": r.iterations, "evaluations": r.evaluations, "converged": r.converged,
                  "n_geometries": int(len(rows)), "de00": region_stats(r.de00, regions[rows]),
