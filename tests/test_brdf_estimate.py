@@ -96,3 +96,16 @@ def test_cli_estimate(tmp_path, table):
     assert list(rep["samples"]) == ["T4"]
     back = read_gonio(pred)
     assert back.samples == ["T4"] and back.n == 92
+
+
+def test_cli_bases_option(tmp_path, table):
+    out = tmp_path / "est.json"
+    r = CliRunner().invoke(main, ["estimate-brdf", table.source, "--sample", "T4", "--bases-diffuse", "45:0,60:60",
+                                  "-o", str(out)])
+    assert r.exit_code == 0, r.output
+    assert json.loads(out.read_text())["bases"]["diffuse"] == [[45.0, 0.0], [60.0, 60.0]]
+    r = CliRunner().invoke(main, ["estimate-brdf", table.source, "--bases-diffuse", "45:0", "-o", str(out)])
+    assert r.exit_code == 2 and "expected two geometries" in r.output
+    r = CliRunner().invoke(main, ["estimate-brdf", table.source, "--bases-diffuse", "45:1,60:60", "-o", str(tmp_path / "x.json")])
+    assert r.exit_code == 2 and "lacks the base geometry theta_i 45, theta_r 1" in r.output
+    assert not (tmp_path / "x.json").exists()

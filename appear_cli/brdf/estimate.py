@@ -153,7 +153,19 @@ def nrmsd(ref, est) -> np.ndarray:
     return rmsd / np.where(rng > 0, rng, 1.0)
 
 
-def estimate_table(train_table, test_table=None, training=TRAINING, samples=None) -> tuple:
+def parse_bases(text: str) -> tuple:
+    """``"45:0,60:65"`` -> ``((45.0, 0.0), (60.0, 65.0))`` (GUIDE.md convention)."""
+    try:
+        pairs = tuple(tuple(float(v) for v in part.split(":")) for part in str(text).split(","))
+    except ValueError:
+        pairs = ()
+    if len(pairs) != 2 or any(len(p) != 2 for p in pairs):
+        raise AppearError(f"bases {text!r}: expected two geometries THETA_I:THETA_R,THETA_I:THETA_R")
+    return pairs
+
+
+def estimate_table(train_table, test_table=None, training=TRAINING, samples=None,
+                   bases_diffuse=BASES_DIFFUSE, bases_specular=BASES_SPECULAR) -> tuple:
     """Train on ``train_table`` and predict every test sample; ``(report dict, predictions)``.
 
     ``predictions``: ``{sample: (geometries (G, 2), values (G, n), measured (G, n) or None)}``.
@@ -162,7 +174,7 @@ def estimate_table(train_table, test_table=None, training=TRAINING, samples=None
     from appear_cli.brdf.fit import region_stats
 
     test_table = train_table if test_table is None else test_table
-    model = train(train_table, training)
+    model = train(train_table, training, bases_diffuse, bases_specular)
     if test_table.spectra is None and model.channels == "spectral" or \
             test_table.spectra is not None and model.channels == "xyz":
         raise AppearError("training and test tables must both be spectral or both XYZ",

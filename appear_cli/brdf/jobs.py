@@ -54,16 +54,18 @@ def synth_gonio(output, model="ct5", mixtures=True, noise_rel=0.0, noise_abs=0.0
 
 def estimate_brdf(train, output, test=None, training=("W", "C", "M", "Y"), predictions=None,
                   plots=None, convention=None, quantity=None, illuminant="D65", observer="10",
-                  samples=None) -> dict:
+                  samples=None, bases_diffuse=None, bases_specular=None) -> dict:
     """``appear estimate-brdf``: Article IV on a training table, predict the test samples."""
-    from appear_cli.brdf.estimate import estimate_table
+    from appear_cli.brdf.estimate import BASES_DIFFUSE, BASES_SPECULAR, estimate_table, parse_bases
     from appear_cli.fileio import write_json, write_text
     from appear_cli.io.gonio import format_gonio_csv, read_gonio
 
     tr = read_gonio(train, convention=convention, quantity=quantity, illuminant=illuminant, observer=observer)
     te = tr if test is None else read_gonio(test, convention=convention, quantity=quantity,
                                            illuminant=illuminant, observer=observer)
-    report, preds = estimate_table(tr, te, tuple(training), samples)
+    bd = parse_bases(bases_diffuse) if bases_diffuse else BASES_DIFFUSE
+    bs = parse_bases(bases_specular) if bases_specular else BASES_SPECULAR
+    report, preds = estimate_table(tr, te, tuple(training), samples, bd, bs)
     inputs = (train,) if test is None else (train, test)
     if predictions:
         names, ti, trr, vals = [], [], [], []

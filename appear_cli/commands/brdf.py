@@ -80,18 +80,22 @@ def fit_brdf_cmd(data, model, objective, starts, radiance, exclude_invalid, samp
               help="gonio table of the test samples (default: the non-training samples of TRAIN)")
 @click.option("--training", default="W,C,M,Y", show_default=True, help="substrate, C, M, Y sample names")
 @click.option("--sample", "samples", multiple=True, help="estimate only this test sample (repeatable)")
+@click.option("--bases-diffuse", default=None, metavar="TI:TR,TI:TR",
+              help="base geometries for diffuse and near-specular targets (default 45:0,60:65)")
+@click.option("--bases-specular", default=None, metavar="TI:TR,TI:TR",
+              help="base geometries for specular targets (default 45:45,60:60)")
 @click.option("--predictions", default=None, type=click.Path(dir_okay=False), help="write the estimated table (CSV)")
 @click.option("--plots", default=None, type=click.Path(file_okay=False), help="folder for PNG plots")
 @_read_options
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="report JSON to write")
-def estimate_brdf_cmd(train, test, training, samples, predictions, plots, convention, quantity, illuminant,
-                      observer, output):
+def estimate_brdf_cmd(train, test, training, samples, bases_diffuse, bases_specular, predictions, plots,
+                      convention, quantity, illuminant, observer, output):
     """Article IV: per-geometry poly3 in two base reflectances, trained on substrate, C, M, Y."""
     from appear_cli.brdf.jobs import estimate_brdf
 
     names = tuple(s.strip() for s in training.split(",") if s.strip())
     r = estimate_brdf(train, output, test, names, predictions, plots, convention, quantity, illuminant,
-                      observer, samples or None)
+                      observer, samples or None, bases_diffuse, bases_specular)
     s = r["summary"]
     parts = [f"{reg} dE00 mean {s['de00'][reg]['mean']:.3f}" for reg in ("diffuse", "near_specular", "specular")
              if s.get("de00", {}).get(reg)]
