@@ -45,3 +45,8 @@ def test_trace_format_of_a_simple_program():
     assert lines[-2:] == ["; End Calculator Apply", "; "]
     blocks = parse_trace_lines(lines)
     assert len(blocks) == 1
+    two = trace(e, [[9.0, 9.0], [1.0, 0.5], [0.0, 0.0]], pixels=[1])
+    assert two == lines                                   # chosen pixels only
+    import io
+    buf = io.StringIO()
+    assert trace(e, [[1.0, 0.5]], stream=buf) == [] and buf.getvalue() == "\n".join(lines) + "\n"

@@ -65,11 +65,18 @@ class Tracer:
         self._emit(f"{label}{field}    {values}")
 
 
-def trace(element, x, env=None, stream=None) -> list[str]:
-    """Run ``element`` pixel by pixel on ``x`` (n, n_in) and return (or write) the trace."""
+def trace(element, x, env=None, stream=None, pixels=None) -> list[str]:
+    """Run ``element`` pixel by pixel on ``x`` (..., n_in) and return (or write) the trace.
+
+    ``pixels`` chooses the pixels to trace (indices into the flattened pixels of ``x``);
+    all are traced by default. With ``stream`` the lines are written as they come (and the
+    returned list is empty), so a long trace needs no memory.
+    """
     tracer = Tracer(stream)
     table = env_table(env)
     x = np.asarray(x, dtype=np.float32).reshape(-1, element.n_in)
+    if pixels is not None:
+        x = x[np.asarray(pixels, dtype=np.int64)]
     for row in x:
         element.apply_cf(np.ascontiguousarray(row[:, None]), table, tracer)
     return tracer.lines
