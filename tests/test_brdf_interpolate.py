@@ -225,3 +225,25 @@ def test_cli_aib_path(tmp_path):
     r = CliRunner().invoke(main, ["interpolate-brdf", str(fp), str(tmp_path / "in.csv"), "-o", str(tmp_path / "p.csv"),
                                   "--slopes", str(sp)])
     assert r.exit_code == 2 and "--slope" in r.output
+
+
+def test_article_v_evaluation_on_synthetic_mixtures(tmp_path):
+    """Article V's check: primaries' true parameters, mixtures' measured 45:0 XYZ -> interpolated
+    BRDFs rendered at all geometries against the mixtures' gonio data."""
+    from appear_cli.io.gonio import read_gonio
+
+    ss = synthetic.generate("ward", synthetic.TEST_MIXTURES)
+    g = tmp_path / "g.csv"
+    g.write_text(synthetic.to_csv(ss, xyz_only=True))
+    k = len(synthetic.PRIMARIES)
+    xyz045 = 100 * get_model("ward").evaluate_inplane(ss.params[:k], 45.0, 0.0, WHITE1)
+    fp = tmp_path / "prim.json"
+    fp.write_text(json.dumps(_fit_dict(ss.names[:k], xyz045, ss.params[:k])))
+    out = tmp_path / "check.json"
+    r = CliRunner().invoke(main, ["interpolate-brdf", str(fp), str(g), "--gonio", "-o", str(out)])
+    assert r.exit_code == 0, r.output
+    rep = json.loads(out.read_text())
+    assert sorted(rep["samples"]) == sorted(synthetic.TEST_MIXTURES)
+    assert rep["summary"]["de00"]["diffuse"]["max"] < 0.3      # the diffuse colour is preserved
+    assert rep["summary"]["de00"]["all"]["mean"] < 0.5
+    assert rep["summary"]["de00"]["specular"]["max"] < 3.0

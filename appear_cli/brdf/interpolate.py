@@ -254,3 +254,40 @@ def interpolate_file(primaries, input_path, output_path, xyz_scale: float | None
         lines.append(",".join([name] + vals))
     write_text(output_path, "\n".join(lines) + "\n", inputs=inputs)
     return {"rows": len(ids), "model": itp.model.name, "mean_n_primaries": float(n_used.mean())}
+
+
+def evaluate_on_gonio(fit: dict, table, samples=None, xyz_source: str = "model", where=None) -> dict:
+    """Article V's evaluation: interpolate each sample's measured 45:0 XYZ, render the model with
+    the interpolated parameters at all the sample's geometries and compare with the measurements
+    (dE00 per region, CIELAB relative to the table's diffuse white).
+
+    ``table``: a :class:`appear_cli.io.gonio.GonioTable` with a 45:0 measurement per sample.
+    """
+    from appear_cli.brdf.fit import region_stats
+
+    itp = Interpolator.from_fit(fit, where=where, xyz_source=xyz_source)
+    names = [s for s in table.samples if s not in itp.names] if samples is None else list(samples)
+    if not names:
+        raise AppearError("no samples to evaluate (all are primaries of the fit)", where=table.source)
+    regions = table.regions()
+    W = np.asarray(fit.get("white", table.white / 100.0), dtype=float)
+    from appear_cli.colorimetry import delta_e_xyz
+
+    out, all_de, all_reg = {}, [], []
+    for s in names:
+        rows = table.rows_of(s)
+        m45 = rows[(np.abs(table.theta_i[rows] - 45.0) < 1e-6) & (np.abs(table.theta_r[rows]) < 1e-6)
+                   & table.inplane[rows]]
+        if len(m45) == 0:
+            raise AppearError(f"sample {s!r} has no 45:0 measurement (theta_i 45, theta_r 0)", where=table.source)
+        params, T, n_used, de_t = itp.interpolate_details(table.xyz[m45[:1]])
+        pred = 100.0 * itp.model.evaluate(params[0], table.L[rows], table.V[rows], None, W)
+        de = delta_e_xyz(pred, table.xyz[rows], table.white, "de00")
+        out[s] = {"values": [float(v) for v in params[0]], "n_primaries": int(n_used[0]),
+                  "dE00_T": float(de_t[0]), "de00": region_stats(de, regions[rows])}
+        all_de.append(de)
+        all_reg.append(regions[rows])
+    return {"format": "appear-brdf-interpolation-check", "version": 1, "model": itp.model.name,
+            "parameters": list(itp.model.parameters), "primaries": itp.names, "xyz_source": xyz_source,
+            "summary": {"de00": region_stats(np.concatenate(all_de), np.concatenate(all_reg))},
+            "samples": out}

@@ -119,11 +119,25 @@ def _estimate_plots(out_dir, table, preds, channels) -> list:
 
 
 def interpolate_brdf(primaries, input_path, output, xyz_scale=None, xyz_source="model", slopes=None,
-                     slope_deg=None, quiet=True) -> dict:
-    """``appear interpolate-brdf``: Article V (optionally after the Article VIII slope adjustment)."""
-    from appear_cli.brdf.interpolate import interpolate_file, load_fit
+                     slope_deg=None, quiet=True, gonio=False, illuminant="D65", observer="10",
+                     convention=None, quantity=None) -> dict:
+    """``appear interpolate-brdf``: Article V (optionally after the Article VIII slope adjustment).
+
+    With ``gonio=True`` INPUT is a gonio table and the output a JSON report of Article V's
+    evaluation (:func:`appear_cli.brdf.interpolate.evaluate_on_gonio`).
+    """
+    from appear_cli.brdf.interpolate import evaluate_on_gonio, interpolate_file, load_fit
 
     fit = load_fit(primaries)
+    if gonio:
+        from appear_cli.fileio import write_json
+        from appear_cli.io.gonio import read_gonio
+
+        table = read_gonio(input_path, convention=convention, quantity=quantity, illuminant=illuminant,
+                           observer=observer)
+        rep = evaluate_on_gonio(fit, table, xyz_source=xyz_source, where=str(primaries))
+        write_json(output, rep, inputs=(input_path, primaries))
+        return {"rows": len(rep["samples"]), "model": rep["model"], "report": rep}
     if slopes is not None:
         if slope_deg is None:
             raise AppearError("--slopes needs --slope (the slope angle in degrees)")

@@ -116,15 +116,25 @@ def estimate_brdf_cmd(train, test, training, samples, bases_diffuse, bases_specu
 @click.option("--slopes", default=None, type=click.Path(dir_okay=False),
               help="slopes file (Article VIII): adjust the flat XYZ to --slope first (the AIB path)")
 @click.option("--slope", "slope_deg", default=None, type=float, help="slope angle in degrees (with --slopes)")
+@click.option("--gonio", is_flag=True,
+              help="INPUT is a gonio table: interpolate each sample's 45:0 XYZ and report dE00 per region "
+                   "against its measurements (Article V's evaluation; JSON output)")
+@_read_options
 @click.option("--quiet", "-q", is_flag=True, help="no progress on stderr")
-def interpolate_brdf_cmd(primaries, input_path, output, xyz_scale, xyz_source, slopes, slope_deg, quiet):
+def interpolate_brdf_cmd(primaries, input_path, output, xyz_scale, xyz_source, slopes, slope_deg, gonio,
+                         convention, quantity, illuminant, observer, quiet):
     """Article V: BRDF parameters for 45:0 XYZ from the fitted primaries (PRIMARIES.json of fit-brdf)."""
     from appear_cli.brdf.jobs import interpolate_brdf
 
     r = interpolate_brdf(primaries, input_path, output, float(xyz_scale) if xyz_scale else None, xyz_source,
-                         slopes, slope_deg, quiet)
+                         slopes, slope_deg, quiet, gonio, illuminant, observer, convention, quantity)
     n = r.get("rows", r.get("pixels"))
-    click.echo(f"{r['model']}: parameters for {n} inputs -> {output}")
+    if gonio:
+        s = r["report"]["summary"]["de00"]
+        parts = [f"{k} {s[k]['mean']:.3f}" for k in ("all", "diffuse", "near_specular", "specular") if s.get(k)]
+        click.echo(f"{r['model']}: {n} samples interpolated, mean dE00 " + ", ".join(parts) + f" -> {output}")
+    else:
+        click.echo(f"{r['model']}: parameters for {n} inputs -> {output}")
 
 
 COMMANDS = [synth_gonio_cmd, fit_brdf_cmd, estimate_brdf_cmd, interpolate_brdf_cmd]
