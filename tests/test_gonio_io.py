@@ -216,3 +216,20 @@ END_DATA
     with pytest.raises(AppearError, match="negative") as e:
         read_gonio(p)
     assert f"{p}:12" in str(e.value)
+
+
+def test_synthetic_table_round_trips_in_both_conventions(tmp_path):
+    from appear_cli.brdf import synthetic
+
+    ss = synthetic.generate("ward", include_primaries=True)
+    for conv in ("guide", "seed"):
+        p = tmp_path / f"{conv}.csv"
+        p.write_text(synthetic.to_csv(ss, convention=conv))
+        if conv == "seed":   # the file says so; the seed's mirror is at theta_r = -theta_i
+            assert "# convention = seed" in p.read_text()
+            first = p.read_text().splitlines()[4].split(",")
+            assert float(first[2]) == -ss.theta_r[0]
+        t = read_gonio(p)
+        np.testing.assert_array_equal(t.theta_i, ss.theta_i)
+        np.testing.assert_array_equal(t.theta_r, ss.theta_r)
+        np.testing.assert_allclose(t.xyz, ss.xyz, rtol=1e-7)
