@@ -346,3 +346,23 @@ def test_interp_clut_with_the_article5_algorithm_and_slopes(tmp_path, model):
     assert stated.shape == (len(fit["parameters"]),) and np.all(stated >= 0)
     seen = np.abs(interp(np.clip(adj / (100 * white), 0, 1)) - direct).max(axis=0)
     assert np.all(seen <= 3 * stated + 1e-9)   # another sample of the same in-gamut distribution
+
+
+def test_spectral_clut_fills_unreachable_nodes(tmp_path, training):
+    """Burns' log-space method has no answer at unrealisable corners (X = Y = 0 < Z): those
+    nodes are filled (counted) and the profile stays finite and equal to its table."""
+    from scipy.interpolate import RegularGridInterpolator
+
+    from appear_cli.spectral import fit_estimator
+
+    est = fit_estimator("burns", training)
+    ctx = build_context("spectral", est.to_model(), {"clut_points": 5})
+    assert ctx["report"]["clut_filled_nodes"] > 0
+    table = np.asarray(ctx["b2a"]["table"])
+    assert np.all(np.isfinite(table))
+    xml = make_profile("spectral", est.to_model(), {"clut_points": 5})
+    axis = np.linspace(0, 1, 5)
+    interp = RegularGridInterpolator((axis,) * 3, table.reshape(5, 5, 5, -1))
+    white = np.asarray(ctx["tail"]["white"])
+    xyz = np.random.default_rng(4).uniform(0, 1, (2000, 3)) * white
+    _close(_transform(tmp_path, xml, "B2A3").apply(xyz.astype(np.float32)), interp(xyz / white))

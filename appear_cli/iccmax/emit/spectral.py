@@ -124,29 +124,66 @@ def check_colours(grid, n: int = CHECK_POINTS, seed: int = CHECK_SEED) -> np.nda
     return 1.0 / (1.0 + np.exp(-(coef @ basis)))
 
 
+def _predict_filled(predict, xyz100, white100, steps: int = 12):
+    """``predict`` at XYZ (Y = 100) rows, with rows where it is not finite (colours no
+    reflectance reaches, such as X = Y = 0 < Z, where log-space methods fail) replaced by the
+    estimate at the nearest finite point on the line to the neutral of the same Y (bisection on
+    the mixing fraction, ``steps`` halvings), or, where even the neutral is not finite, by the
+    flat spectrum of that luminance. Returns ``(R, number of rows filled)``."""
+    R = np.asarray(predict(xyz100), dtype=float)
+    bad = ~np.all(np.isfinite(R), axis=1)
+    if not bad.any():
+        return R, 0
+    x = xyz100[bad]
+    neutral = np.maximum(x[:, 1:2], 1e-3 * white100[1]) / white100[1] * white100
+    lo = np.zeros(len(x))           # not finite at lo (t = 0 is the colour itself)
+    hi = np.ones(len(x))            # the neutral, assumed finite
+    for _ in range(steps):
+        mid = 0.5 * (lo + hi)
+        r = np.asarray(predict((1 - mid)[:, None] * x + mid[:, None] * neutral), dtype=float)
+        ok = np.all(np.isfinite(r), axis=1)
+        hi = np.where(ok, mid, hi)
+        lo = np.where(ok, lo, mid)
+    r = np.asarray(predict((1 - hi)[:, None] * x + hi[:, None] * neutral), dtype=float)
+    still = ~np.all(np.isfinite(r), axis=1)
+    if still.any():   # the neutral itself unreachable: the flat spectrum of that luminance
+        r[still] = (neutral[still, 1:2] / white100[1]) * np.ones((1, R.shape[1]))
+    R[bad] = r
+    return R, int(bad.sum())
+
+
 def clut_context(predict, n_bands: int, white, points: int, grid=None, weights=None) -> dict:
-    """CLUT over ``XYZ / white`` in [0, 1]^3 sampled from ``predict(XYZ on Y = 100)``."""
+    """CLUT over ``XYZ / white`` in [0, 1]^3 sampled from ``predict(XYZ on Y = 100)``.
+
+    Nodes the estimator cannot reach (not finite) take the estimate at the nearest finite
+    point towards the neutral of the same luminance; their count is reported.
+    """
     white = np.asarray(white, dtype=float)
     clutmod.check_grid(points, 3, n_bands)
+    filled = [0]
 
     def fn(unit):
-        return np.asarray(predict(100.0 * unit * white), dtype=float).reshape(len(unit), n_bands)
+        R, k = _predict_filled(predict, 100.0 * unit * white, 100.0 * white)
+        filled[0] += k
+        return R.reshape(len(unit), n_bands)
 
     table = clutmod.sample(fn, points, 3, n_bands)
     ctx = {"kind": "clut", "grid": [int(points)] * 3, "table": table,
            "prescale": np.diag(1.0 / white), "max_error": float("nan"), "max_rmse": float("nan"),
-           "median_error": float("nan"), "p95_error": float("nan"), "n_check": 0}
+           "median_error": float("nan"), "p95_error": float("nan"), "n_check": 0,
+           "filled": filled[0]}
     if grid is not None and weights is not None:
         R = check_colours(grid)
         xyz = R @ weights  # Y = 100
         unit = xyz / (100.0 * white)
         direct = np.asarray(predict(xyz), dtype=float)
-        via = clutmod.interpolate(table, points, unit)
-        err = np.abs(via - direct)
+        keep = np.all(np.isfinite(direct), axis=1)
+        via = clutmod.interpolate(table, points, unit[keep])
+        err = np.abs(via - direct[keep])
         per = err.max(axis=1)
         ctx.update(max_error=float(err.max()), max_rmse=float(np.sqrt((err ** 2).mean(axis=1)).max()),
                    median_error=float(np.median(per)), p95_error=float(np.percentile(per, 95)),
-                   n_check=int(len(R)))
+                   n_check=int(keep.sum()))
     return ctx
 
 
@@ -223,5 +260,6 @@ def _report(b2a: dict, method: str) -> dict:
     if b2a["kind"] == "clut":
         rep.update(clut_points=b2a["grid"][0], clut_max_error=b2a["max_error"],
                    clut_median_error=b2a["median_error"], clut_p95_error=b2a["p95_error"],
+                   clut_filled_nodes=b2a["filled"],
                    clut_max_rmse=b2a["max_rmse"], clut_check_points=b2a["n_check"])
     return rep
