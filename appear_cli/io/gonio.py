@@ -146,7 +146,7 @@ def read_gonio(path, convention: str | None = None, quantity: str | None = None,
         raise AppearError(f"on_invalid must be 'error' or 'exclude', not {on_invalid!r}")
     if quantity is not None and quantity not in QUANTITIES:
         raise AppearError(f"unknown quantity {quantity!r}; use {' or '.join(QUANTITIES)}")
-    text = p.read_text(encoding="utf-8", errors="replace")
+    text = p.read_text(encoding="utf-8-sig", errors="replace")
     head = text.lstrip()[:1]
     if head in "{[":
         return _read_bird(p, text, quantity, illuminant, observer, on_invalid)
