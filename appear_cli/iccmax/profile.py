@@ -85,7 +85,13 @@ class Header:
 
     @property
     def spectral_channels(self) -> int:
-        return self.spectral_range.steps if self.spectral_range else 0
+        """Samples of the spectral PCS: steps, times the bi-spectral steps for 'bs' / 'sm'."""
+        if not self.spectral_range:
+            return 0
+        n = self.spectral_range.steps
+        if self.spectral_pcs[:2] in ("bs", "sm") and self.bispectral_range:
+            n *= self.bispectral_range.steps
+        return n
 
     @property
     def mcs_channels(self) -> int:
@@ -114,11 +120,14 @@ class ViewingConditions:
 
 @dataclass
 class NamedColour:
-    """One named colour of an ``ncl2`` array: ``pcs`` and ``spectral`` values (None if absent)."""
+    """One named colour of an ``ncl2`` array: ``pcs`` and ``spectral`` values (one vector per
+    tint step, flattened; None if absent), ``tint`` the tint of each step (None: one step at
+    tint 1 over the array's tint-zero entry). float16 members hold float16 values."""
 
     name: str
     pcs: np.ndarray | None
     spectral: np.ndarray | None
+    tint: np.ndarray | None = None
 
 
 @dataclass
@@ -349,9 +358,14 @@ class Profile:
                 node = members.get(key)
                 if node is None:
                     return None
-                return _floats(node.findtext("Data"), f"{self.where} (ncl2 {name or sig})")
+                v = _floats(node.findtext("Data"), f"{self.where} (ncl2 {name or sig})")
+                if node.tag.startswith("float16"):
+                    v = v.astype(np.float16).astype(np.float64)
+                elif node.tag.startswith("float32"):
+                    v = v.astype(np.float32).astype(np.float64)
+                return v
 
-            out[name] = NamedColour(name, values("pcs "), values("spec"))
+            out[name] = NamedColour(name, values("pcs "), values("spec"), values("tint"))
         return out
 
 

@@ -113,11 +113,11 @@ def read_reference_text(path) -> ColorData:
     lines = text.splitlines()
     if len(lines) < 2:
         raise AppearError("expected a colour space line and an encoding line", where=where)
-    m = re.match(r"^\s*'([^']{1,6})'", lines[0])
+    m = re.match(r"""^\s*(['"])([^'"]{1,6})\1""", lines[0])  # the reference writes "..."
     if not m:
         raise AppearError("first line must give the colour space in quotes, e.g. 'RGB '",
                           where=located(path, 1))
-    space = m.group(1)
+    space = m.group(2)
     if len(space) < 4:
         space = space.ljust(4)
     try:
