@@ -363,6 +363,9 @@ def test_spectral_clut_fills_unreachable_nodes(tmp_path, training):
     xml = make_profile("spectral", est.to_model(), {"clut_points": 5})
     axis = np.linspace(0, 1, 5)
     interp = RegularGridInterpolator((axis,) * 3, table.reshape(5, 5, 5, -1))
+    magnitude = RegularGridInterpolator((axis,) * 3, np.abs(table).reshape(5, 5, 5, -1))
     white = np.asarray(ctx["tail"]["white"])
     xyz = np.random.default_rng(4).uniform(0, 1, (2000, 3)) * white
-    _close(_transform(tmp_path, xml, "B2A3").apply(xyz.astype(np.float32)), interp(xyz / white))
+    # relative to the interpolated corner magnitudes: the float32 bound of the weighted sum
+    _close(_transform(tmp_path, xml, "B2A3").apply(xyz.astype(np.float32)), interp(xyz / white),
+           TOL, magnitude(xyz / white))
