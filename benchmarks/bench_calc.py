@@ -106,17 +106,20 @@ def main(argv=None) -> int:
     t_compile = time.perf_counter() - t0
     # interleaved runs, best of each: the machine is shared and noisy
     t_engine = t_floor = float("inf")
+    paired = []
     for _ in range(args.repeat):
         te, y_engine = timed(lambda: elem.apply(xyz), 1)
         tf, y_floor = timed(lambda: numpy_floor(xyz, M), 1)
         t_engine, t_floor = min(t_engine, te), min(t_floor, tf)
+        paired.append(te / tf)
     diff = float(np.max(np.abs(y_engine - y_floor)))
 
     print(f"Listing B.2 polynomial, {n} pixels, 3 -> {N_OUT} channels, seed 20240513")
     print(f"  compile once           {1e3 * t_compile:8.1f} ms ({len(elem.ops)} operations)")
     print(f"  calculator engine      {n / t_engine / 1e6:8.2f} Mpx/s  ({t_engine:.3f} s)")
     print(f"  numpy floor (blocked)  {n / t_floor / 1e6:8.2f} Mpx/s  ({t_floor:.3f} s)")
-    print(f"  ratio engine/floor     {t_engine / t_floor:8.2f} x   (target <= 1.5)")
+    print(f"  ratio engine/floor     {t_engine / t_floor:8.2f} x   (best of each; target <= 1.5)")
+    print(f"  median paired ratio    {float(np.median(paired)):8.2f} x   ({len(paired)} interleaved pairs)")
     print(f"  max |engine - floor|   {diff:.2e}")
     return 0
 
