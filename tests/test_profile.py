@@ -71,7 +71,9 @@ def test_named_colours():
     named = prof.named_colours
     assert "" in named  # the tint-zero entry
     np.testing.assert_array_equal(named["Gray"].pcs, [50, 0, 0])
-    np.testing.assert_array_equal(named["Gray"].spectral, np.full(36, 0.2))
+    # float16 members hold float16 values, as the binary tag does
+    np.testing.assert_array_equal(named["Gray"].spectral, np.full(36, np.float16(0.2)))
+    np.testing.assert_array_equal(named["Black"].tint, [0.0, 1.0])
 
 
 @pytest.mark.parametrize("text,match", [
