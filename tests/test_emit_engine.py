@@ -366,6 +366,7 @@ def test_spectral_clut_fills_unreachable_nodes(tmp_path, training):
     magnitude = RegularGridInterpolator((axis,) * 3, np.abs(table).reshape(5, 5, 5, -1))
     white = np.asarray(ctx["tail"]["white"])
     xyz = np.random.default_rng(4).uniform(0, 1, (2000, 3)) * white
-    # relative to the interpolated corner magnitudes: the float32 bound of the weighted sum
+    # relative to the interpolated corner magnitudes; 1e-5: this table is steep (corner values
+    # up to about 950 next to 0.1), so the float32 rounding of the inputs themselves shows
     _close(_transform(tmp_path, xml, "B2A3").apply(xyz.astype(np.float32)), interp(xyz / white),
-           TOL, magnitude(xyz / white))
+           1e-5, magnitude(xyz / white))
