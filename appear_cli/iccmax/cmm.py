@@ -601,8 +601,8 @@ class Chain:
                     raise AppearError(f"a named colour profile takes named colour data, not "
                                       f"{src!r}", where=where)
                 spectral = bool(use_d2b and h.spectral_pcs and kind != "colorimetric")
-                x = NamedXform(prof, PERCEPTUAL if intent is None else intent, spectral, cc,
-                               link.env)
+                x = NamedXform(prof, h.rendering_intent if intent is None else intent,
+                               spectral, cc, link.env)
                 last_space, last_intent, last_input = x.dst_space(), x.intent, True
                 self.xforms.append(x)
                 continue
