@@ -136,3 +136,14 @@ def test_header_caps_checked_before_allocating(tmp_path, monkeypatch):
     monkeypatch.setattr(tiff, "MAX_SEGMENT_BYTES", 1024)
     with pytest.raises(AppearError, match="cap"):
         tiff.open_tiff(path)
+
+
+@pytest.mark.parametrize("options", [dict(byteorder=">"), dict(byteorder=">", rowsperstrip=8),
+                                     dict(compression="zlib", predictor=True, rowsperstrip=8),
+                                     dict(compression="lzw", predictor=True, tile=(32, 32))])
+def test_big_endian_and_predictors(tmp_path, options):
+    a = _image(70, 50, 4, "uint16", seed=9)
+    path = tmp_path / "x.tif"
+    tifffile.imwrite(path, a, photometric="minisblack", planarconfig="contig", **options)
+    with tiff.open_tiff(path) as r:
+        np.testing.assert_array_equal(np.concatenate([b for _, b in r.blocks(rows=10)]), a)
