@@ -52,6 +52,7 @@ class State:
     env: dict
     tracer: object = None
     n: int = 0
+    scratch: object = None   # (rows, n) buffer for sub-element results, reused per block
 
     def take(self, idx: np.ndarray, depth: int) -> "State":
         S = np.empty((self.S.shape[0], idx.size), dtype=F32)
@@ -113,6 +114,7 @@ class Program:
         self.tbase, self.trows = _temp_map(info.temp_ranges)
         rows = self.depth + self.trows + n_in + n_out
         self.block = int(max(256, min(BLOCK, BLOCK_BYTES // (4 * rows))))
+        self.scratch_rows = 0        # rows of the sub-element result buffer (set by _op)
         self.fuse = fuse
         self.code = self._compile(0, len(ops), fuse)
         self._trace_code = None if fuse else self.code
@@ -239,8 +241,15 @@ class Program:
             elem = self.subs[v1]
             ni, no = elem.n_in, elem.n_out
 
+            into = getattr(elem, "apply_into", None)
+            self.scratch_rows = max(self.scratch_rows, no if into else 0)
+
             def f(st, d):
-                y = elem.apply_cf(st.S[d - ni:d], st.env, st.tracer)
+                X = st.S[d - ni:d]
+                if into is not None and st.scratch is not None:
+                    y = into(X, st.scratch[:no])        # no fresh allocation per block
+                else:
+                    y = elem.apply_cf(X, st.env, st.tracer)
                 st.S[d - ni:d - ni + no] = y
                 return d - ni + no
             return f
@@ -417,13 +426,15 @@ class Program:
         width = min(n, self.block)
         S = np.empty((self.depth, width), dtype=F32)        # reused by every block
         T = np.empty((self.trows, width), dtype=F32)
+        W = np.empty((self.scratch_rows, width), dtype=F32) if self.scratch_rows else None
         with np.errstate(all="ignore"):
             for a in range(0, n, self.block):
                 b = min(n, a + self.block)
                 m = b - a
                 T[:, :m] = 0.0
                 st = State(S[:, :m], T[:, :m], out[:, a:b],
-                           np.ascontiguousarray(I[:, a:b], dtype=F32), env, tracer, m)
+                           np.ascontiguousarray(I[:, a:b], dtype=F32), env, tracer, m,
+                           W[:, :m] if W is not None else None)
                 st.O[...] = 0.0
                 if tracer is not None:
                     tracer.begin()

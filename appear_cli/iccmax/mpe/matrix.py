@@ -31,6 +31,15 @@ class MatrixElement(Element):
     #: wider matrices go to float32 BLAS (same rounding size, another summation order).
     EXACT_INPUTS = 8
 
+    def apply_into(self, X, out):
+        """``apply_cf`` writing into ``out`` (n_out, n) when BLAS is used; returns the result."""
+        if self.n_in <= self.EXACT_INPUTS:
+            return self.apply_cf(X)
+        np.matmul(self.matrix, X, out=out)
+        if self._has_offset:
+            out += self.offset[:, None]
+        return out
+
     def apply_cf(self, X, env=None, tracer=None):
         M = self.matrix
         if self.n_in > self.EXACT_INPUTS:
