@@ -991,16 +991,20 @@ def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
                                   f"{chain.dst_space!r}", where=str(preview))
             with TiffWriter(output_path, reader.width, reader.height, chain.n_out, out_dtype,
                             metadata=meta, inputs=inputs) as writer:
+                chunk = max(1, min(block_rows, BLOCK_PIXELS // reader.width or 1))
                 for y0, block in reader.blocks(rows=block_rows):
-                    h = block.shape[0]
-                    x = to_unit_float(block).reshape(-1, reader.channels)
-                    y = chain.run(x, "icEncodeFloat", "icEncodeFloat").reshape(
-                        h, reader.width, chain.n_out)
-                    writer.write(from_unit_float(y, out_dtype))
-                    if preview is not None:
-                        rows = np.arange(y0, y0 + h)
-                        thumb.append(y[(rows % step) == 0][:, ::step])
-                    progress.advance(h)
+                    # a block holds whole tiles; the chain runs on chunks of ~BLOCK_PIXELS
+                    for c0 in range(0, block.shape[0], chunk):
+                        part = block[c0:c0 + chunk]
+                        h = part.shape[0]
+                        x = to_unit_float(part).reshape(-1, reader.channels)
+                        y = chain.run(x, "icEncodeFloat", "icEncodeFloat").reshape(
+                            h, reader.width, chain.n_out)
+                        writer.write(from_unit_float(y, out_dtype))
+                        if preview is not None:
+                            rows = np.arange(y0 + c0, y0 + c0 + h)
+                            thumb.append(y[(rows % step) == 0][:, ::step])
+                        progress.advance(h)
             progress.close()
         summary = {"chain": [repr(x) for x in chain.xforms], "src": chain.src_space,
                    "dst": chain.dst_space, "pixels": reader.width * reader.height}
