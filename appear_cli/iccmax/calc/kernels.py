@@ -122,7 +122,7 @@ def binary(sig: str, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         if sig == "eq":
             return ((a == b) | (is_qnan(a) & same_bits(a, b))).astype(F32)
         if sig == "neq":
-            return ~((a == b) | (is_qnan(a) & same_bits(a, b))) * F32(1.0)
+            return (~((a == b) | (is_qnan(a) & same_bits(a, b)))).astype(F32)
         if sig == "near":
             return (np.abs((a - b).astype(np.float64)) < 1.0e-5).astype(F32)
         if sig == "vmin":

@@ -141,8 +141,7 @@ class Program:
                     j += 1
                 consts = np.array([ops[start + k].num for k in range(i, j)], dtype=F32)
                 nxt = ops[start + j] if j < n else None
-                if fuse and nxt is not None and nxt.sig in ("gama", "sadd", "ssub", "smul", "sdiv") \
-                        and nxt.v1 + 2 <= (j - i) + 10 ** 9:
+                if fuse and nxt is not None and nxt.sig in ("gama", "sadd", "ssub", "smul", "sdiv"):
                     # constant operand of a scalar operation: fold it into the kernel
                     if consts.size > 1:
                         out.append(Instr(_push(consts[:-1]), "data", 0))

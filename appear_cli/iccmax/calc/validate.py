@@ -84,9 +84,8 @@ def validate_ops(ops: list[Op], n_in: int, n_out: int, subs, where: str) -> Vali
                 raise AppearError(f"{op.describe()} accesses temporary memory past index "
                                   f"{MAX_TEMP}{_at(op)}", where=where)
             temps.append((op.v1, op.v2 + 1))
-    low = _check(ops, 0, len(ops), 0, True, subs, where)
-    high = _check(ops, 0, len(ops), 0, False, subs, where)
-    del low
+    _check(ops, 0, len(ops), 0, True, subs, where)            # underflow: minimum depths
+    high = _check(ops, 0, len(ops), 0, False, subs, where)    # overflow: maximum depths
     return Validated(max_depth=high[1], temp_ranges=tuple(sorted(set(temps))))
 
 
