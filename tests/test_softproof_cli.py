@@ -274,3 +274,28 @@ def test_png_height_maps_8_and_16_bit(files, tmp_path):
         with open_appearance(tmp_path / f"{name}.tif") as a:
             _, n = a.read()
         np.testing.assert_allclose(n, height_to_normals(h, 0.002 / 0.1), atol=1e-6)
+
+
+def test_output_onto_an_input_is_refused(files, tmp_path):
+    import shutil
+    shutil.copy(files / "c.tif", tmp_path / "c.tif")
+    before = (tmp_path / "c.tif").read_bytes()
+    r = run(["softproof", "--color", tmp_path / "c.tif", "--height", files / "h.tif", "--pitch", "0.1mm",
+             "--height-unit", "0.1mm", "--primaries", files / "prim.json", "--engine", "model",
+             "--appearance-out", tmp_path / "c.tif", "-o", tmp_path / "p.png", "-q"])
+    assert r.exit_code == 2 and "overwrite an input" in r.output
+    assert (tmp_path / "c.tif").read_bytes() == before
+    assert not (tmp_path / "p.png").exists()
+
+
+@pytest.mark.parametrize("bad,match", [({"format": "other"}, "format"), ({"slopes_deg": [15, 30]}, "include 0")])
+def test_bad_slopes_file_exit_2(files, tmp_path, bad, match):
+    fit = json.loads((files / "prim.json").read_text())
+    s = dict(slopes_file(fit), **bad)
+    if "slopes_deg" in bad:
+        s["white"], s["black"] = s["white"][:2], s["black"][:2]
+    (tmp_path / "s.json").write_text(json.dumps(s))
+    r = run(["softproof", "--color", files / "c.tif", "--height", files / "h.tif", "--pitch", "0.1mm",
+             "--height-unit", "0.1mm", "--primaries", files / "prim.json", "--slopes", tmp_path / "s.json",
+             "-o", tmp_path / "p.png", "-q"])
+    assert r.exit_code == 2 and match in r.output and "s.json" in r.output
