@@ -58,3 +58,15 @@ def test_case_within_1e5(case_path):
 def test_cases_present():
     shared_path("iccmax-conformance", "cases", "Calc")
     assert len(CASES) == 17
+
+
+def test_exercise_with_out_of_range_clut_inputs_is_safe():
+    """calcExercizeOps.xml feeds NaN, INF and +-1000.5 to a CLUT (out of bounds in the
+    reference): here the inputs are clipped, nothing crashes, and since those results are
+    popped the outputs equal those of the kit's -safeclut variant."""
+    kit = shared_path("iccmax-conformance", "profiles", "CalcTest")
+    x = np.array([[0, 0, 0], [0.2, 0.5, 1.0], [1, 1, 1]], dtype=np.float32)
+    full = _chain(kit / "calcExercizeOps.xml", "A2B1")
+    safe = _chain(kit / "calcExercizeOps-safeclut.xml", "A2B1")
+    assert len(full[0].ops) > len(safe[0].ops)
+    assert np.array_equal(full.apply(x), safe.apply(x))
