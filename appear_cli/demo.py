@@ -376,8 +376,10 @@ def _proof_section(out, relief, summary, fit, slopes, sp):
     plot_profiles(out / "profile-Y.png", x_mm, curves,
                   "rendered Y along one row (cyan band) for each light zenith", "x (mm)",
                   "Y (1 = diffuser at normal incidence)", shade)
-    sec.add_figure("profile-Y.png", "Y across the wedges: faces turned to the light brighten as it "
-                   "moves down; the far faces darken and fall into shadow.", 720)
+    sec.add_figure("profile-Y.png", "Y across the wedges: the faces turned towards the light (15 and "
+                   "45 degrees) are brightest when the light reaches their mirror or normal direction; "
+                   "the faces turned away (30 and 60 degrees) darken and go black once the light is "
+                   "90 degrees or more from their normal.", 720)
     # IB (no slope adjustment) against AIB, one light angle
     aib = sp.AIB.from_dicts(fit, slopes)
     ib = sp.AIB.from_dicts(fit, None)
