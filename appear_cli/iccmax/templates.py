@@ -23,8 +23,9 @@ import numpy as np
 
 from appear_cli.errors import AppearError
 
-#: The folder of the templates (next to the package in a checkout; shipped as package data).
-TEMPLATE_DIR = Path(__file__).resolve().parent.parent.parent / "profiles_templates"
+#: The folder of the templates: ``appear_cli/profiles_templates``, a symbolic link to the
+#: top-level ``profiles_templates/`` in a checkout, and the shipped copy in an installed wheel.
+TEMPLATE_DIR = Path(__file__).resolve().parent.parent / "profiles_templates"
 
 
 def f32(value, where: str = "value") -> str:

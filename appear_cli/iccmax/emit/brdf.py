@@ -25,6 +25,7 @@ import numpy as np
 
 from appear_cli.errors import AppearError
 from appear_cli.iccmax.emit.common import finite_array, header_context, tail_context
+from appear_cli.iccmax.templates import TEMPLATE_DIR
 
 #: Format name and versions of a BRDF fit file (``appear fit-brdf``). Files without a
 #: ``format`` key are read as the issue #5 layout (``model``, ``parameters``, ``samples``).
@@ -37,7 +38,7 @@ NORMAL_DEFAULTS = {"lZ": 0.0, "lA": 180.0, "vZ": 45.0, "vA": 0.0}
 FORMS = ("fit", "listing")
 MID_ENCODINGS = ("raw", "unit")
 
-_TEMPLATE_DIR = Path(__file__).resolve().parent.parent.parent.parent / "profiles_templates" / "brdf"
+_TEMPLATE_DIR = TEMPLATE_DIR / "brdf"
 
 
 def read_fit(model: dict, where: str = "model") -> tuple:
