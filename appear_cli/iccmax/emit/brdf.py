@@ -19,7 +19,6 @@ Output forms (GUIDE.md, iccMAX: radiance-like output = cos(theta_i) x BRDF x lig
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 
