@@ -35,11 +35,6 @@ KNOWN = {
     "Named/NamedColor/named_i3": _NAMED,
     "chains/srgbCalcTest_to_sRGBv4/chain": ("the chain's second profile, "
                                             "sRGB_v4_ICC_preference.xml, is absent from the kit"),
-    "chains/SixChanCameraRef_PCC-D93_to_LabFloatD50/chain": (
-        "float32 resolution: 15 of 40 rows match; the others differ by 1 to 8 float32 steps "
-        "(up to 1.2e-4 on the case's out-of-gamut Lab values near 3900, whose float32 step "
-        "is 2.4e-4), below what the 1e-5 tolerance can tell apart from the reference's own "
-        "rounding; the step order of the reference's reflectance -> XYZ -> Lab is emulated"),
 }
 
 
