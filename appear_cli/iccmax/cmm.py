@@ -504,9 +504,10 @@ def _pcc_step(chain, env):
     step that concatenates with its neighbours (as the reference's pushXYZConvert does)."""
     elements = list(chain) if hasattr(chain, "__iter__") else []
     if len(elements) == 1 and getattr(elements[0], "kind", "") == "MatrixElement":
-        elem = elements[0]
-        if not np.any(elem.offset):
-            return pcs.Matrix(elem.matrix)
+        matrix = getattr(elements[0], "matrix", None)
+        offset = getattr(elements[0], "offset", None)
+        if matrix is not None and (offset is None or not np.any(offset)):
+            return pcs.Matrix(matrix)
     return pcs.ElementStep(chain, env)
 
 
