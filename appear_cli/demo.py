@@ -156,7 +156,7 @@ def simulated_slopes(white_flat_y100, black_flat_y100) -> dict:
 #: Demo sizes: relief scale, BRDF fit restarts, light sweep.
 SIZES = {"small": {"scale": 0.5, "starts": 1, "sweep": "0:60:30"},
          "normal": {"scale": 1.5, "starts": 3, "sweep": "0:60:15"}}
-MODEL = "ward"
+MODEL = "ward"          # the default BRDF model of the demo (Article VI); any registered one works
 SPECTRAL_METHOD = "poly3"
 LIGHT_AZIMUTH = 180.0      # light from the -x side: it faces the rising (15 and 45 degree) faces
 VIEW = (0.0, 0.0)
@@ -218,7 +218,7 @@ def _step_spectral(out, quiet, lines, report):
     return {"rows": rows, "rmse_mean": float(rmse.mean()), "profile_vs_estimator_max": prof_err}
 
 
-def _step_brdf(out, starts, quiet, lines, report):
+def _step_brdf(out, starts, quiet, lines, report, model=MODEL):
     """Article V: synthetic gonio data of the 8 primaries, Ward fits; Article VIII slope data."""
     from appear_cli.brdf.fit import fit_table
     from appear_cli.brdf.synthetic import generate, to_csv
@@ -227,11 +227,11 @@ def _step_brdf(out, starts, quiet, lines, report):
     from appear_cli.progress import Progress
     from appear_cli.report import Section
 
-    ss = generate(MODEL, include_primaries=True, illuminant="D50", observer="2")
+    ss = generate(model, include_primaries=True, illuminant="D50", observer="2")
     write_text(out / "gonio-primaries.csv", to_csv(ss, xyz_only=False))
     table = read_gonio(out / "gonio-primaries.csv", illuminant="D50", observer="2")
     with Progress("fitting BRDFs (primaries)", total=len(ss.names), quiet=quiet) as prog:
-        fit, _ = fit_table(table, model=MODEL, starts=starts, progress=prog)
+        fit, _ = fit_table(table, model=model, starts=starts, progress=prog)
     write_json(out / "primaries.json", fit)
     slopes = simulated_slopes(fit["samples"]["W"]["xyz_045"], fit["samples"]["K"]["xyz_045"])
     write_json(out / "slopes.json", slopes)
@@ -243,18 +243,22 @@ def _step_brdf(out, starts, quiet, lines, report):
     sec = Section("2. BRDFs of the primaries (Article V) and slope data (Article VIII)")
     sec.add_text(f"Synthetic gonio data of the 8 Neugebauer primaries of a glossy print "
                  f"({len(ss.theta_i) // len(ss.names)} geometries each, noiseless, D50 / 2 degree), fitted with "
-                 f"the {MODEL} model ({starts} start(s), mean Delta E00 objective). Slope measurements "
+                 f"the {model} model ({starts} start(s), mean Delta E00 objective). Slope measurements "
                  f"(0:45 white and black on slopes {', '.join(f'{s:g}' for s in SLOPES_DEG)} degrees) "
                  f"are simulated: {slopes['note']}.")
     sec.add_table(["primary"] + list(fit["parameters"]) + ["mean dE00 of fit", "max |param - truth|"], rows)
     report.append(sec)
-    lines.append(f"brdf: {MODEL} fitted on {len(ss.names)} primaries, worst mean dE00 "
+    lines.append(f"brdf: {model} fitted on {len(ss.names)} primaries, worst mean dE00 "
                  f"{max(r[-2] for r in rows):.4f} -> primaries.json, slopes.json")
     return fit, slopes
 
 
-def run_demo(out_dir="appear-demo", size: str = "normal", quiet: bool = True) -> dict:
-    """Run the whole demo into ``out_dir``; returns ``{"index": path, "lines": [...], ...}``."""
+def run_demo(out_dir="appear-demo", size: str = "normal", quiet: bool = True, model: str = MODEL) -> dict:
+    """Run the whole demo into ``out_dir``; returns ``{"index": path, "lines": [...], ...}``.
+
+    ``model``: the BRDF model fitted to the primaries and encoded in the MVIS profile
+    (``ward`` by default; the seed's Article VIII used a 7-parameter Cook-Torrance, ``ct7``).
+    """
     from pathlib import Path
 
     from appear_cli.errors import AppearError
@@ -273,7 +277,10 @@ def run_demo(out_dir="appear-demo", size: str = "normal", quiet: bool = True) ->
     out.mkdir(parents=True, exist_ok=True)
     lines, sections = [], []
     spectral = _step_spectral(out, quiet, lines, sections)
-    fit, slopes = _step_brdf(out, cfg["starts"], quiet, lines, sections)
+    from appear_cli.brdf.models import get_model
+
+    model = get_model(model).name
+    fit, slopes = _step_brdf(out, cfg["starts"], quiet, lines, sections, model)
 
     # 3. relief and colour map
     relief = wedge_relief(cfg["scale"], PITCH_MM)

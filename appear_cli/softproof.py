@@ -673,12 +673,17 @@ def contact_sheet(path, images, titles, heading: str = "", inputs: tuple = (),
     step = max(1, int(np.ceil(max(h, w) / max_side)))
     aspect = h / w
     fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols, 3.6 * aspect * rows + 0.9),
-                             squeeze=False)
+                             squeeze=False, facecolor="#c8c8c8")   # grey: clipped white stays visible
     for k, ax in enumerate(axes.ravel()):
-        ax.set_axis_off()
         if k < n:
             ax.imshow(images[k][::step, ::step], interpolation="nearest")
             ax.set_title(titles[k], fontsize=9)
+            ax.set_xticks([])
+            ax.set_yticks([])
+            for spine in ax.spines.values():
+                spine.set_color("black")
+        else:
+            ax.set_axis_off()
     if heading:
         fig.suptitle(heading, fontsize=11)
     fig.tight_layout()

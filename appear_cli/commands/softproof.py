@@ -98,12 +98,14 @@ def softproof_command(color, color_profile, xyz_scale, height, normal_map, norma
               type=click.Path(file_okay=False), help="Output folder (created; files in it are replaced).")
 @click.option("--size", type=click.Choice(["small", "normal"]), default="normal", show_default=True,
               help="small: a quick run (tests); normal: the full demo (about a minute).")
+@click.option("--model", default="ward", show_default=True,
+              help="BRDF model of the primaries and the MVIS profile (ward, ct5, ct7, ct9, blinn-phong, lafortune).")
 @click.option("-q", "--quiet", is_flag=True, help="No progress on stderr.")
-def demo_command(out_dir, size, quiet):
+def demo_command(out_dir, size, model, quiet):
     """The whole framework end to end on data shipped with the package; writes DIR/index.html."""
     from appear_cli.demo import run_demo
 
-    result = run_demo(out_dir, size=size, quiet=quiet)
+    result = run_demo(out_dir, size=size, quiet=quiet, model=model)
     for line in result["lines"]:
         click.echo(line)
     click.echo(f"open {result['index']}")
