@@ -312,3 +312,19 @@ def test_mid_to_mvis_with_env_matches_the_reference_tool(tmp_path):
     assert result.exit_code == 0, result.output
     got = tifffile.imread(tmp_path / "out.tif").reshape(-1, 3)
     np.testing.assert_allclose(got, ref, rtol=0, atol=TOL)
+
+
+def test_tiled_compressed_output_holds_the_same_pixels(tmp_path):
+    case = _case("mcs/18ChanWithSpots-MVIS/mcs_i80")
+    src = tmp_path / "in.tif"
+    _image_from_inputs(src, _values(case["inputs"]))
+    mvis = _kit("profiles", "mcs", "18ChanWithSpots-MVIS.xml")
+    plain, packed = tmp_path / "a.tif", tmp_path / "b.tif"
+    assert _run([mvis, src, plain]).exit_code == 0
+    result = _run([mvis, src, packed, "--tile", "16", "--compress"])
+    assert result.exit_code == 0, result.output
+    with tiff.open_tiff(packed) as r:
+        assert r.tiled and r.segment_rows == 16
+    np.testing.assert_array_equal(tifffile.imread(plain), tifffile.imread(packed))
+    bad = _run([mvis, src, tmp_path / "c.tif", "--tile", "20"])
+    assert bad.exit_code == 2 and "multiple of 16" in bad.output

@@ -5,7 +5,8 @@ from __future__ import annotations
 import click
 
 USAGE = ("appear apply PROFILE [PROFILE ...] INPUT OUTPUT [--intent N] [-e NAME=VALUE ...] "
-         "[--forward|--reverse] [--encoding float32|16|8] [--preview FILE.png] [--quiet]")
+         "[--forward|--reverse] [--encoding float32|16|8] [--preview FILE.png] [--tile N] "
+         "[--compress] [--quiet]")
 
 
 def parse_apply_args(args: list[str]) -> dict:
@@ -21,7 +22,7 @@ def parse_apply_args(args: list[str]) -> dict:
     positional: list[tuple[str, dict]] = []
     pending: dict[str, float] = {}
     opts = {"intent": None, "direction": None, "encoding": None, "quiet": False,
-            "block_rows": None, "preview": None}
+            "block_rows": None, "preview": None, "tile": None, "compress": False}
     i = 0
     while i < len(args):
         a = args[i]
@@ -55,6 +56,16 @@ def parse_apply_args(args: list[str]) -> dict:
                 raise AppearError(f"--encoding is float32, 16 or 8, got {text!r}")
             opts["encoding"] = text
             i += 1 if "=" in a else 2
+        elif a.startswith("--tile"):
+            text = a.split("=", 1)[1] if "=" in a else value(a)
+            try:
+                opts["tile"] = int(text)
+            except ValueError:
+                raise AppearError(f"--tile takes a size in pixels, got {text!r}") from None
+            i += 1 if "=" in a else 2
+        elif a == "--compress":
+            opts["compress"] = True
+            i += 1
         elif a.startswith("--preview"):
             opts["preview"] = a.split("=", 1)[1] if "=" in a else value(a)
             i += 1 if "=" in a else 2
@@ -117,6 +128,7 @@ def apply_command(args):
       --encoding E         output float32, 16 or 8 (TIFF: x 65535 / x 255, rounded, clipped;
                            default float32 for XYZ/Lab/spectral output or float input)
       --preview FILE.png   also an sRGB preview of XYZ/Lab output (at most 1024 px a side)
+      --tile N, --compress TIFF output in N x N tiles (multiple of 16), zlib-compressed
       --quiet              no progress on stderr
 
     INPUT and OUTPUT: TIFF (8/16-bit or float32, any channels, strips or tiles), the
@@ -130,7 +142,8 @@ def apply_command(args):
     result = apply_profiles(opts["profiles"], opts["input"], opts["output"],
                             intent=opts["intent"], direction=opts["direction"],
                             encoding=opts["encoding"], quiet=opts["quiet"],
-                            block_rows=opts["block_rows"], preview=opts["preview"])
+                            block_rows=opts["block_rows"], preview=opts["preview"],
+                            tile=opts["tile"], compress=opts["compress"])
     count = result.get("pixels", result.get("colours"))
     info(f"{opts['output']}: {count} {'pixels' if 'pixels' in result else 'colours'}, "
          f"{result['src'].strip() or '?'} -> {result['dst'].strip() or '?'}", quiet=opts["quiet"])

@@ -926,7 +926,7 @@ def _channel_labels(chain: Chain) -> list[str]:
 def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
                    direction: str | None = None, encoding: str | None = None,
                    quiet: bool = True, block_rows: int | None = None,
-                   preview=None) -> dict:
+                   preview=None, tile: int | None = None, compress: bool = False) -> dict:
     """Run a chain of iccMAX profiles over a TIFF image or a colour data file.
 
     ``profiles``: ``[(path, env), ...]`` (env: name -> value for that profile alone) or
@@ -943,8 +943,10 @@ def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
     blocks of rows and written block by block to a temporary file renamed on success, so
     memory does not grow with the image. ``preview``: also write a PNG of an XYZ or Lab
     result (sRGB, Bradford-adapted from the PCS white to D65, at most 1024 pixels a side,
-    every k-th pixel) for a look at the output. Returns a summary dict (chain, spaces,
-    pixels, preview clipped fraction).
+    every k-th pixel) for a look at the output. ``tile``: write square tiles of that size
+    (a multiple of 16) instead of strips; ``compress``: zlib-compress the tiles (tiled output,
+    256 when no size is given). Returns a summary dict (chain, spaces, pixels, preview
+    clipped fraction).
     """
     from appear_cli.progress import Progress
 
@@ -990,8 +992,14 @@ def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
             if preview is not None and chain.dst_space not in ("XYZ ", "Lab "):
                 raise AppearError("a preview needs XYZ or Lab output, the chain gives "
                                   f"{chain.dst_space!r}", where=str(preview))
+            layout = {}
+            if tile or compress:
+                side = int(tile or 256)
+                if side <= 0 or side % 16:
+                    raise AppearError(f"tile size {side} is not a positive multiple of 16")
+                layout = {"tile": (side, side), "compression": "zlib" if compress else None}
             with TiffWriter(output_path, reader.width, reader.height, chain.n_out, out_dtype,
-                            metadata=meta, inputs=inputs) as writer:
+                            metadata=meta, inputs=inputs, **layout) as writer:
                 chunk = max(1, min(block_rows, BLOCK_PIXELS // reader.width or 1))
                 for y0, block in reader.blocks(rows=block_rows):
                     # a block holds whole tiles; the chain runs on chunks of ~BLOCK_PIXELS
