@@ -928,10 +928,10 @@ class AIB:
             self._keys, self._values = keys[:0], np.empty((0, values.shape[1]))
         if len(self._keys) + len(keys) > self._max_cache:
             return
-        k = np.concatenate([self._keys, keys])
-        v = np.concatenate([self._values, values])
-        order = np.argsort(k, kind="stable")
-        self._keys, self._values = k[order], v[order]
+        # ``keys`` come sorted (np.unique) and are new: insert them in order, no re-sort
+        pos = np.searchsorted(self._keys, keys)
+        self._keys = np.insert(self._keys, pos, keys)
+        self._values = np.insert(self._values, pos, values, axis=0)
 
 
 class AIBTable:
