@@ -299,3 +299,23 @@ def test_bad_slopes_file_exit_2(files, tmp_path, bad, match):
              "--height-unit", "0.1mm", "--primaries", files / "prim.json", "--slopes", tmp_path / "s.json",
              "-o", tmp_path / "p.png", "-q"])
     assert r.exit_code == 2 and match in r.output and "s.json" in r.output
+
+
+def test_exact_aib_equals_the_brdf_areas_aib_path(files):
+    """Memoised, value-grouped AIB = appear_cli.brdf.slope.aib on the same pixels (Article VIII)."""
+    from appear_cli import softproof as sp
+    from appear_cli.brdf.slope import aib as brdf_aib
+    fit = json.loads((files / "prim.json").read_text())
+    slopes = slopes_file(fit)
+    step = sp.AIB.from_dicts(fit, slopes)
+    rng = np.random.default_rng(4)
+    X = np.array([fit["samples"][n]["xyz_045"] for n in fit["samples"]]) / 100.0
+    pal = rng.dirichlet(np.ones(8), size=20) @ X
+    for block in range(3):                       # later blocks hit the memo
+        xyz = pal[rng.integers(0, 20, 4000)]
+        slope = rng.choice([0.0, 15.0, 22.5, 45.0, 60.0], 4000) + rng.integers(0, 3, 4000) * sp.SLOPE_QUANTUM
+        got = step(xyz, slope)
+        q = np.rint(xyz * 100 / sp.XYZ_QUANTUM) * sp.XYZ_QUANTUM
+        ref = brdf_aib(q, np.rint(slope / sp.SLOPE_QUANTUM) * sp.SLOPE_QUANTUM, slopes, fit)
+        np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12)
+    assert step.distinct_evaluated < 3 * 4000
