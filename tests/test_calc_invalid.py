@@ -8,21 +8,13 @@ import pytest
 from appear_cli.errors import AppearError
 from appear_cli.iccmax.mpe import parse_mpe
 from appear_cli.iccmax.mpe.calculator import calculator_from_text
-from appear_cli.iccmax.xmlsafe import parse_xml_file, parse_xml_string
+from appear_cli.iccmax.xmlsafe import parse_xml_string
 from tests.conftest import SHARED, shared_path
 
 INVALID = sorted((SHARED / "iccmax-conformance" / "profiles" / "CalcTest" / "invalid").glob("*.xml"))
 
 
-def _errors(path):
-    root = parse_xml_file(path)
-    msgs = []
-    for tag in root.iter("multiProcessElementType"):
-        try:
-            parse_mpe(tag, path.parent)
-        except AppearError as exc:
-            msgs.append(str(exc))
-    return msgs
+from appear_cli.iccmax.calc.replay import invalid_profile_errors as _errors
 
 
 def test_all_77_invalid_profiles_present():

@@ -1,4 +1,8 @@
-"""Helpers to replay the reference's ``-debugcalc`` traces with our engine (tests only).
+"""Replay the reference's ``-debugcalc`` traces with our engine, and check the invalid profiles.
+
+``python -m appear_cli.iccmax.calc.replay [KIT]`` prints, for the conformance kit (default
+``../shared/iccmax-conformance``): traces reproduced / total, operation lines matched / total,
+and invalid calculator profiles refused / total. ``make conformance`` runs it after the cases.
 
 A trace holds, per pixel, one block per calculator element applied, with nested blocks
 for sub-calculators. The input of a top-level block is read back from its own ``in``
@@ -171,3 +175,64 @@ def replay(trace_json: Path, profiles_dir: Path, rtol=1e-5, atol=1e-6):
         else:
             last = best[2]
     return matched, total, failures
+
+
+def invalid_profile_errors(path: Path) -> list[str]:
+    """The errors our reader gives for every multiProcessElementType tag of ``path`` (empty: accepted)."""
+    from appear_cli.errors import AppearError
+    from appear_cli.iccmax.mpe import parse_mpe
+    from appear_cli.iccmax.xmlsafe import parse_xml_file
+
+    root = parse_xml_file(path)
+    msgs = []
+    for tag in root.iter("multiProcessElementType"):
+        try:
+            parse_mpe(tag, path.parent)
+        except AppearError as exc:
+            msgs.append(str(exc))
+    return msgs
+
+
+def report(kit: Path, stream=None) -> bool:
+    """Print the trace and invalid-profile figures for ``kit``; True when everything matched."""
+    import sys
+
+    out = stream if stream is not None else sys.stdout
+    traces = sorted((kit / "traces").glob("*.json"))
+    ok_traces = ops_matched = ops_total = 0
+    for t in traces:
+        m, n, failures = replay(t, kit / "profiles")
+        ops_matched += m
+        ops_total += n
+        if not failures and m == n:
+            ok_traces += 1
+        else:
+            out.write(f"  trace mismatch {t.stem}: {failures[:1]}\n")
+    invalid = sorted((kit / "profiles" / "CalcTest" / "invalid").glob("*.xml"))
+    refused = 0
+    for p in invalid:
+        if invalid_profile_errors(p):
+            refused += 1
+        else:
+            out.write(f"  invalid profile accepted: {p.name}\n")
+    out.write(f"traces              {ok_traces}/{len(traces)} reproduced op by op "
+              f"({ops_matched}/{ops_total} operation lines)\n")
+    out.write(f"invalid profiles    {refused}/{len(invalid)} refused\n")
+    return ok_traces == len(traces) and refused == len(invalid) and ops_matched == ops_total
+
+
+def main(argv=None) -> int:
+    import sys
+
+    args = sys.argv[1:] if argv is None else argv
+    from appear_cli.iccmax.conformance import DEFAULT_KIT
+
+    kit = Path(args[0]) if args else DEFAULT_KIT
+    if not kit.is_dir():
+        sys.stderr.write(f"conformance kit not found: {kit}\n")
+        return 2
+    return 0 if report(kit) else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
