@@ -27,6 +27,7 @@ class Progress:
         self.min_interval = min_interval
         self._start = time.perf_counter()
         self._last = 0.0
+        self._written = None  # the ``done`` count of the last line written
         self._tty = hasattr(self.stream, "isatty") and self.stream.isatty()
 
     def advance(self, n: int = 1) -> None:
@@ -38,6 +39,9 @@ class Progress:
         self._write(final=False)
 
     def _write(self, final: bool) -> None:
+        if final and not self._tty and self._written == self.done:
+            return  # that line is already in the log
+        self._written = self.done
         elapsed = time.perf_counter() - self._start
         if self.total:
             text = f"{self.label}: {self.done}/{self.total} ({100.0 * self.done / self.total:.0f}%) {elapsed:.1f}s"
