@@ -263,45 +263,19 @@ def test_preview_png_of_xyz_output(tmp_path):
     assert png.read_bytes() == first
 
 
-def _ref_tools():
-    import shutil
-
-    folder = os.environ.get("APPEAR_ICC_TOOLS", "/work/iccref/bin")
-    tools = {t: shutil.which(t, path=folder) for t in ("iccFromXml", "iccApplyNamedCmm")}
-    return tools if all(tools.values()) else None
-
-
 def test_mid_to_mvis_with_env_matches_the_reference_tool(tmp_path):
     """MID -> MVIS with -e bkgX/Y/Z on the MVIS only, against the reference's
     iccApplyNamedCmm with -ENV: before the MVIS profile (the kit has no such case);
     skipped when the reference tools are absent."""
-    import subprocess
+    from tests import reftools
 
-    tools = _ref_tools()
-    if tools is None:
-        pytest.skip("reference tools not found (APPEAR_ICC_TOOLS or /work/iccref/bin)")
     folder = _kit("profiles", "mcs")
-    iccs = {}
-    for name in ("6ChanSelect-MID", "18ChanWithSpots-MVIS"):
-        iccs[name] = tmp_path / f"{name}.icc"
-        subprocess.run([tools["iccFromXml"], f"{name}.xml", str(iccs[name])], cwd=folder,
-                       check=True, capture_output=True)
+    iccs = {name: reftools.compile_xml(folder / f"{name}.xml", tmp_path / f"{name}.icc")
+            for name in ("6ChanSelect-MID", "18ChanWithSpots-MVIS")}
     x = _values(_case("mcs/6ChanSelect-MID/mcs_i80_to_18ChanWithSpots-MVIS")["inputs"])
-    data = tmp_path / "in.txt"
-    data.write_text("'nc0006'\t; Data Format\nicEncodeFloat\t; Encoding\n\n"
-                    + "\n".join(" ".join(f"{v:.9g}" for v in row) for row in x) + "\n")
     env = {"bkgX": "0.9505", "bkgY": "1.0", "bkgZ": "1.089"}
-    cmd = [tools["iccApplyNamedCmm"], str(data), "3:9", "0", str(iccs["6ChanSelect-MID"]), "80"]
-    for k, v in env.items():
-        cmd += [f"-ENV:{k}", v]
-    cmd += [str(iccs["18ChanWithSpots-MVIS"]), "80"]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
-    out = proc.stdout
-    assert proc.returncode == 0 and "Invalid" not in out, out + proc.stderr
-    ref = np.array([[float(v) for v in line.split(";")[0].split()]
-                    for line in out.splitlines()
-                    if line.split(";")[0].strip()[:1] in tuple("0123456789-")
-                    and line.split(";")[0].strip()])
+    ref = reftools.apply_named_cmm(tmp_path, "nc0006", x, [(iccs["6ChanSelect-MID"], 80, {}),
+                                                          (iccs["18ChanWithSpots-MVIS"], 80, env)], 3)
     src = tmp_path / "in.tif"
     _image_from_inputs(src, x)
     args = []

@@ -2,10 +2,7 @@
 
 from __future__ import annotations
 
-import os
-import shutil
 import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -47,28 +44,18 @@ def test_unknown_colour_is_an_error(tmp_path):
         chain.run_named(["Mauve"], [1.0])
 
 
-def _tool() -> Path | None:
-    for folder in (os.environ.get("APPEAR_ICC_TOOLS_NAMEDFIX"), "/work/iccref/bin-namedfix"):
-        if folder and (Path(folder) / "iccApplyNamedCmm").is_file():
-            return Path(folder)
-    return None
-
-
 @pytest.mark.parametrize("name", ["NamedColor", "FluorescentNamedColor"])
 def test_named_data_files_match_the_reference_tool(tmp_path, name):
-    """Cross-check with the reference's iccApplyNamedCmm (built with the named-colour fix)
-    on the kit's own named colour data files; skipped when the tools are absent."""
-    tools = _tool()
-    if tools is None:
-        pytest.skip("reference tools with the named-colour fix not found")
-    icc_from_xml = shutil.which("iccFromXml", path=str(tools)) or \
-        shutil.which("iccFromXml", path="/work/iccref/bin")
-    if icc_from_xml is None:
-        pytest.skip("iccFromXml not found")
+    """Cross-check with the reference's iccApplyNamedCmm (built with the named-colour fix,
+    ``$APPEAR_ICC_TOOLS_NAMEDFIX`` or /work/iccref/bin-namedfix) on the kit's own named colour
+    data files; skipped when the tools are absent."""
+    from tests import reftools
+
+    tools = reftools.tool_folder("APPEAR_ICC_TOOLS_NAMEDFIX", "/work/iccref/bin-namedfix")
+    apply_cmm = reftools.tool("iccApplyNamedCmm", tools)
     xml, data = _p("Named", f"{name}.xml"), _p("Named", f"{name}Test.txt")
-    icc = tmp_path / f"{name}.icc"
-    subprocess.run([icc_from_xml, str(xml), str(icc)], check=True, capture_output=True)
-    ref = subprocess.run([str(tools / "iccApplyNamedCmm"), str(data), "3:9", "0", str(icc), "3"],
+    icc = reftools.compile_xml(xml, tmp_path / f"{name}.icc", tools)
+    ref = subprocess.run([str(apply_cmm), str(data), "3:9", "0", str(icc), "3"],
                          check=True, capture_output=True, text=True).stdout
     ref_path = tmp_path / "ref.txt"
     ref_path.write_text(ref)

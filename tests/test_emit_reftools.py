@@ -20,20 +20,11 @@ import pytest
 
 from appear_cli.fileio import write_text
 from appear_cli.iccmax.emit import build_context, make_profile
-from tests import golden
-
-
-def _tool(name: str) -> Path:
-    folder = Path(os.environ.get("APPEAR_ICC_TOOLS") or "/work/iccref/bin")
-    path = folder / name
-    if not (path.is_file() and os.access(path, os.X_OK)):
-        pytest.skip(f"ICC reference tool {name} not found in {folder} (set APPEAR_ICC_TOOLS)")
-    return path
+from tests import golden, reftools
 
 
 def _from_xml(xml_path: Path, icc_path: Path) -> subprocess.CompletedProcess:
-    return subprocess.run([str(_tool("iccFromXml")), str(xml_path), str(icc_path)], capture_output=True,
-                          text=True, timeout=120)
+    return reftools.icc_from_xml(xml_path, icc_path)
 
 
 @pytest.mark.parametrize("case", sorted(golden.CASES))
@@ -53,31 +44,8 @@ def _icc(tmp_path, xml: str, name: str) -> Path:
 
 
 def _apply(tmp_path, space: str, rows, chain, n_out: int) -> np.ndarray:
-    """Run ``iccApplyNamedCmm`` on ``rows`` (float encoding) through ``chain``:
-    ``[(icc_path, intent, env), ...]``; returns the outputs (``len(rows)``, ``n_out``)."""
-    data = tmp_path / "in.txt"
-    lines = [f"'{space}'\t; Data Format", "icEncodeFloat\t; Encoding", ""]
-    lines += [" ".join(f"{v:.9g}" for v in row) for row in np.asarray(rows, dtype=float)]
-    data.write_text("\n".join(lines) + "\n")
-    cmd = [str(_tool("iccApplyNamedCmm")), str(data), "3:9", "0"]
-    for icc, intent, env in chain:
-        for k, v in (env or {}).items():
-            cmd += [f"-ENV:{k}", f"{v:.9g}"]
-        cmd += [str(icc), str(intent)]
-    res = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
-    assert res.returncode == 0, res.stdout + res.stderr
-    out = []
-    for line in res.stdout.splitlines():
-        if ";" not in line or line.lstrip().startswith(";"):
-            continue
-        try:
-            vals = [float(t) for t in line.split(";")[0].split()]
-        except ValueError:
-            continue
-        if len(vals) == n_out:
-            out.append(vals)
-    assert len(out) == len(rows), res.stdout[-2000:]
-    return np.array(out)
+    """``iccApplyNamedCmm`` on ``rows`` through ``chain`` = ``[(icc_path, intent, env), ...]``."""
+    return reftools.apply_named_cmm(tmp_path, space, rows, chain, n_out)
 
 
 def _close(got, ref, tol):
