@@ -230,7 +230,6 @@ def test_cli_aib_path(tmp_path):
 def test_article_v_evaluation_on_synthetic_mixtures(tmp_path):
     """Article V's check: primaries' true parameters, mixtures' measured 45:0 XYZ -> interpolated
     BRDFs rendered at all geometries against the mixtures' gonio data."""
-    from appear_cli.io.gonio import read_gonio
 
     ss = synthetic.generate("ward", synthetic.TEST_MIXTURES)
     g = tmp_path / "g.csv"

@@ -70,7 +70,7 @@ def test_single_sampled_curve_clip_and_extend():
     x = np.array([-1, 0, 0.25, 1.0, 1.9, 2, 3], dtype=F)[:, None]
     assert np.allclose(clip.apply(x)[:, 0], [0, 0, 0.125, 0.5, 0.95, 1, 1])
     assert np.allclose(ext.apply(x)[:, 0], [-0.5, 0, 0.125, 0.5, 0.95, 1, 1.5])
-    u16 = curve_set(f'<SingleSampledCurve FirstEntry="0" LastEntry="1" StorageType="2">0 0.3333333</SingleSampledCurve>')
+    u16 = curve_set('<SingleSampledCurve FirstEntry="0" LastEntry="1" StorageType="2">0 0.3333333</SingleSampledCurve>')
     assert u16.apply(np.array([[1.0]]))[0, 0] == F(round(0.3333333 * 65535) / 65535)
 
 

@@ -11,4 +11,6 @@ Submodules: :mod:`.models` (registry ``MODELS``), :mod:`.geometry`, :mod:`.fit`,
 :mod:`.slope` (Article VIII).
 """
 
-from appear_cli.brdf.models import MODELS, BRDFModel, evaluate, get_model  # noqa: F401
+from appear_cli.brdf.models import MODELS, BRDFModel, evaluate, get_model
+
+__all__ = ["MODELS", "BRDFModel", "evaluate", "get_model"]

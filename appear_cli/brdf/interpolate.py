@@ -118,7 +118,6 @@ class Interpolator:
     def _block(self, I):
         from appear_cli.colorimetry import delta_e_xyz
 
-        K = len(self.xyz)
         C = _chromaticity(I, self.white)                                        # (n, 3)
         d = np.linalg.norm(C[:, None, :] - self._chroma[None, :, :], ord=None, axis=-1) \
             if self.p == 2 else (np.abs(C[:, None, :] - self._chroma[None]) ** self.p).sum(-1) ** (1 / self.p)
