@@ -3,7 +3,8 @@
 Every case must match within 1e-5 absolute (Lab in real units). The cases listed in
 :data:`KNOWN` do not, for the reason given; they are strict xfails, so a fix (here or in
 the engine) shows up as an XPASS failure and the entry must then be removed. README.md
-and docs/cmm.md explain each one.
+and docs/cmm.md explain each one. The four Named cases run on inputs the runner rebuilds
+(the kit records no colour names; ``conformance.named_inputs``) and must match like the rest.
 """
 
 from __future__ import annotations
@@ -21,18 +22,12 @@ _REF_SPECTRAL_PAD = ("reference quirk: the chain declares the spectral PCS as ou
 _REF_XYZ_TO_SPECTRAL = ("reference quirk: XYZ data is fed to a B2Dx tag that takes the "
                         "spectral PCS (36 or 33 channels), reading past the 3 values given; "
                         "we refuse this chain with an error")
-_NAMED = ("the case file records the tints but not the colour names of its inputs, so the "
-          "case cannot be run")
 
 #: case name -> reason it does not match (strict xfail).
 KNOWN = {
     "Calc/CameraModel/fwd_A2B3_i3": _REF_SPECTRAL_PAD,
     "Calc/CameraModel/rev_B2D3_i3": _REF_XYZ_TO_SPECTRAL,
     "SpecRef/SixChanCameraRef/rev_B2D3_i3": _REF_XYZ_TO_SPECTRAL,
-    "Named/FluorescentNamedColor/named_i1": _NAMED,
-    "Named/FluorescentNamedColor/named_i3": _NAMED,
-    "Named/NamedColor/named_i1": _NAMED,
-    "Named/NamedColor/named_i3": _NAMED,
     "chains/srgbCalcTest_to_sRGBv4/chain": ("the chain's second profile, "
                                             "sRGB_v4_ICC_preference.xml, is absent from the kit"),
 }

@@ -6,8 +6,16 @@ is within :data:`TOLERANCE` (absolute) of the reference's; NaN matches NaN whate
 sign; Lab is compared in real L*a*b* units (the reference prints Lab with encoding 3 in
 its internal 0..1 form: L/100, (a+128)/255, (b+128)/255).
 
+The kit's named colour cases (``input_space`` ``nmcl``) record no ``names`` field and
+every input as 1.0. When a case has no names, :func:`named_inputs` rebuilds them as the
+reference runs were made: each colour of the case's named colour profile in the profile's
+XML order, at the tints :data:`NAMED_TINTS` (checked against all 80 recorded output rows
+of the kit). This is a documented reconstruction of a field missing from the kit
+(docs/cmm.md), and the report says which cases used it.
+
 ``python -m appear_cli.iccmax.conformance [KIT]`` (``make conformance``) prints matched /
-total per folder and lists each mismatch with its cause.
+total per folder, the cases whose inputs were reconstructed, and each mismatch with its
+cause.
 """
 
 from __future__ import annotations
@@ -23,6 +31,9 @@ from appear_cli.errors import AppearError
 
 TOLERANCE = 1e-5
 
+#: Tints of each colour in the kit's named colour runs (see :func:`named_inputs`).
+NAMED_TINTS = (0.0, 0.25, 0.5, 0.75, 1.0)
+
 #: Default kit location: ``../shared/iccmax-conformance`` beside the checkout.
 DEFAULT_KIT = Path(__file__).resolve().parents[3] / "shared" / "iccmax-conformance"
 
@@ -30,7 +41,8 @@ DEFAULT_KIT = Path(__file__).resolve().parents[3] / "shared" / "iccmax-conforman
 @dataclass
 class CaseResult:
     """Outcome of one case: ``matched`` / ``total`` output rows, the largest error, and
-    ``error`` (why it could not run) or ``first_bad`` (index of the first mismatching row)."""
+    ``error`` (why it could not run) or ``first_bad`` (index of the first mismatching row);
+    ``note`` says how the inputs were obtained when the case file does not record them."""
 
     name: str
     folder: str
@@ -39,6 +51,7 @@ class CaseResult:
     max_error: float = 0.0
     first_bad: int | None = None
     error: str | None = None
+    note: str | None = None
 
     @property
     def ok(self) -> bool:
@@ -79,6 +92,36 @@ def compare(ours: np.ndarray, ref: np.ndarray, lab_internal: bool = False):
     return good.all(axis=1), float(finite.max()) if finite.size else 0.0
 
 
+def named_inputs(case: dict, colour_names: list[str]) -> tuple[list[str], np.ndarray, str | None]:
+    """(names, tints, note) of a named colour case (``input_space`` ``nmcl``).
+
+    With a ``names`` field, its names and the recorded tints (``note`` None). Without one
+    (the kit's four Named cases, whose inputs are all 1.0) the inputs are rebuilt: every
+    colour of the profile (``colour_names``, in the profile's XML order, tint-zero entry
+    excluded) at each tint of :data:`NAMED_TINTS`, colour by colour. The reconstruction is
+    refused (AppearError) unless the case has exactly that many rows, all recorded as 1.0.
+    """
+    tints = _values(case["inputs"])
+    if tints.shape[1] != 1:
+        raise AppearError(f"named colour inputs have {tints.shape[1]} values a row, not one tint")
+    if "names" in case:
+        names = [str(n) for n in case["names"]]
+        if len(names) != len(tints):
+            raise AppearError(f"{len(names)} names for {len(tints)} input rows")
+        return names, tints[:, 0], None
+    steps = len(NAMED_TINTS)
+    if len(tints) != steps * len(colour_names) or not np.all(tints == 1.0):
+        raise AppearError(
+            f"the case file records no colour names and its {len(tints)} inputs are not the "
+            f"kit's placeholder of {steps} x {len(colour_names)} colours, all 1.0, so they "
+            "cannot be rebuilt")
+    names = [n for n in colour_names for _ in NAMED_TINTS]
+    rebuilt = np.array([t for _ in colour_names for t in NAMED_TINTS])
+    note = (f"inputs rebuilt (the kit records no names): {len(colour_names)} colours of the "
+            f"profile in XML order x tints {', '.join(f'{t:g}' for t in NAMED_TINTS)}")
+    return names, rebuilt, note
+
+
 def run_case(path: Path, kit: Path = DEFAULT_KIT) -> CaseResult:
     """Run one case file against our CMM."""
     from appear_cli.iccmax.cmm import Chain, Link
@@ -91,10 +134,8 @@ def run_case(path: Path, kit: Path = DEFAULT_KIT) -> CaseResult:
     ref = _values(case["outputs"])
     total = len(ref)
     profiles = Path(kit) / "profiles"
+    note = None
     try:
-        if case["input_space"] == "nmcl" and "names" not in case:
-            raise AppearError("the case file records tints but not the colour names, so its "
-                              "inputs are unknown")
         links = []
         for item in case["chain"]:
             prof = profiles / item["profile"]
@@ -104,13 +145,18 @@ def run_case(path: Path, kit: Path = DEFAULT_KIT) -> CaseResult:
             links.append(Link(prof, int(item["intent"]),
                               {k: float(v) for k, v in item.get("env", {}).items()}, pcc))
         chain = Chain(links, src_space=case["input_space"])
-        inputs = _values(case["inputs"])
-        ours = chain.run(inputs, case["input_encoding"], case["output_encoding"],
-                         input_space=case["input_space"])
+        if case["input_space"] == "nmcl":
+            colours = [n for n in (chain.xforms[0].colours or {}) if n]
+            names, tints, note = named_inputs(case, colours)
+            ours = chain.run_named(names, tints, case["output_encoding"])
+        else:
+            inputs = _values(case["inputs"])
+            ours = chain.run(inputs, case["input_encoding"], case["output_encoding"],
+                             input_space=case["input_space"])
     except AppearError as exc:
-        return CaseResult(name, folder, 0, total, error=str(exc))
+        return CaseResult(name, folder, 0, total, error=str(exc), note=note)
     if ours.shape != ref.shape:
-        return CaseResult(name, folder, 0, total,
+        return CaseResult(name, folder, 0, total, note=note,
                           error=f"output shape {ours.shape}, reference {ref.shape}")
     # PCS Lab with encoding 3 is printed in the internal 0..1 form; device Lab (the data
     # space of a Lab profile used as output) is printed as it is
@@ -118,7 +164,7 @@ def run_case(path: Path, kit: Path = DEFAULT_KIT) -> CaseResult:
     rows, max_err = compare(ours, ref, lab_internal)
     bad = np.flatnonzero(~rows)
     return CaseResult(name, folder, int(rows.sum()), total, max_err,
-                      int(bad[0]) if bad.size else None)
+                      int(bad[0]) if bad.size else None, note=note)
 
 
 def run_all(kit: Path = DEFAULT_KIT) -> list[CaseResult]:
@@ -144,6 +190,12 @@ def report(results: list[CaseResult]) -> str:
         lines.append(f"{folder:<10} {cm:>4} / {ct:<4} {pm:>6} / {pt:<6}")
         tot = [a + b for a, b in zip(tot, (cm, ct, pm, pt))]
     lines.append(f"{'total':<10} {tot[0]:>4} / {tot[1]:<4} {tot[2]:>6} / {tot[3]:<6}")
+    noted = [r for r in results if r.note]
+    if noted:
+        lines.append("")
+        lines.append("reconstructed inputs (documented in docs/cmm.md):")
+        for r in noted:
+            lines.append(f"  {r.name}: {r.note}")
     bad = [r for r in results if not r.ok]
     if bad:
         lines.append("")

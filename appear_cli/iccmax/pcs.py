@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from appear_cli.errors import AppearError
+from appear_cli.iccmax.float32 import cbrtf, cubeth  # noqa: F401 (cbrtf: public here too)
 from appear_cli.io.colordata import space_channels
 
 #: The reference's D50 white (icD50XYZ, float32 values).
@@ -199,36 +200,6 @@ def from_internal(space: str, encoding: str, values, clip: bool = False,
 # --------------------------------------------------------------------------- Lab / XYZ
 
 
-_CBRT2 = 1.2599210498948731648
-_SQR_CBRT2 = 1.5874010519681994748
-_CBRT_FACTOR = np.array([1.0 / _SQR_CBRT2, 1.0 / _CBRT2, 1.0, _CBRT2, _SQR_CBRT2])
-
-
-def cbrtf(x) -> np.ndarray:
-    """Float32 cube root computed as glibc's ``cbrtf`` does (the reference is linked with it).
-
-    glibc's cbrtf (sysdeps/ieee754/flt-32/s_cbrtf.c before 2.41) is not correctly rounded:
-    it differs from the rounded double cube root by one float32 step on about 10 % of
-    inputs, which shows in Lab at the 1e-5 level. Frexp, a quadratic first guess, one
-    Halley step in double, ldexp; bit-identical to it on 200k test values.
-    """
-    x = np.asarray(x, dtype=np.float32)
-    with np.errstate(all="ignore"):
-        xm, xe = np.frexp(np.abs(x))
-        xm = xm.astype(np.float32)
-        xmd = xm.astype(np.float64)
-        u = (0.492659620528969547 + (0.697570460207922770 - 0.191502161678719066 * xmd)
-             * xmd).astype(np.float32)
-        t2 = (u * u * u).astype(np.float32)
-        t2d, ud = t2.astype(np.float64), u.astype(np.float64)
-        rem = np.fmod(xe, 3).astype(np.int64)  # C's % truncates toward zero
-        ym = (ud * (t2d + 2.0 * xmd) / (2.0 * t2d + xmd) * _CBRT_FACTOR[2 + rem]).astype(
-            np.float32)
-        out = np.ldexp(np.where(x > 0, ym, -ym), np.trunc(xe / 3).astype(np.int64))
-        out = out.astype(np.float32)
-    return np.where((x == 0) | ~np.isfinite(x), x + x, out)
-
-
 def _cubeth(v):
     """icCubeth: cube root above 0.008856, the linear segment below."""
     return np.where(v > 0.008856, np.cbrt(v), 7.787037037037037 * v + 16.0 / 116.0)
@@ -367,9 +338,7 @@ class XYZToLab(Step):
         """icXYZtoLab then the step's own float32 encoding (float operands throughout)."""
         x = np.asarray(x, dtype=np.float32)
         w = np.asarray(self.white, dtype=np.float32)
-        v = (x / w).astype(np.float32)
-        lin = (7.787037037037037 * v.astype(np.float64) + 16.0 / 116.0).astype(np.float32)
-        f = np.where(v > np.float32(0.008856), cbrtf(v), lin).astype(np.float32)
+        f = cubeth((x / w).astype(np.float32))
         fx, fy, fz = f[..., 0], f[..., 1], f[..., 2]
         L = (116.0 * fy.astype(np.float64) - 16.0).astype(np.float32)
         a = (500.0 * (fx - fy).astype(np.float64)).astype(np.float32)

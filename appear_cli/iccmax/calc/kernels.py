@@ -7,6 +7,8 @@ Every kernel works on float32 arrays of stack slots ``(n, pixels)``. Rules (see
   reference's order (``sum`` adds left to right).
 - ``pow``, ``gama``, ``exp``, ``log``, ``ln``, ``sin`` ... are computed in float64 and
   rounded to float32: that is what glibc's correctly rounded ``powf``/``expf``/``sinf`` give.
+- ``cbrt`` and the cube root of ``tLab`` are glibc's (not correctly rounded) ``cbrtf``, the
+  one implementation shared with the PCS code (:mod:`appear_cli.iccmax.float32`).
 - Conversions to ``int`` (``trnc``, ``rond``, ``mod``, ``sel``) follow x86: NaN, infinities
   and values outside the int32 range become INT_MIN.
 - ``min``/``max`` keep the reference's NaN behaviour (``a < b ? a : b`` for two operands, a
@@ -17,6 +19,8 @@ Every kernel works on float32 arrays of stack slots ``(n, pixels)``. Rules (see
 from __future__ import annotations
 
 import numpy as np
+
+from appear_cli.iccmax.float32 import cbrtf, cubeth
 
 F32 = np.float32
 INT_MIN = np.float32(-2147483648.0)
@@ -49,10 +53,6 @@ def same_bits(a: np.ndarray, b: np.ndarray) -> np.ndarray:
             == np.ascontiguousarray(b, dtype=F32).view(np.uint32))
 
 
-def cube_root(x):
-    return via64(np.cbrt, x)
-
-
 def _log10(x):
     return np.log10(x)
 
@@ -75,13 +75,6 @@ def abs_ref(a):
 def rnum(a):
     bad = np.isinf(a) | is_qnan(a)
     return np.where(bad, F32(0.0), F32(1.0)).astype(F32)
-
-
-def cubeth(v: np.ndarray) -> np.ndarray:
-    """``icCubeth``: cbrtf above 0.008856, else the linear segment (double)."""
-    lin = (7.787037037037037037037037037037 * v.astype(np.float64) + 16.0 / 116.0).astype(F32)
-    with np.errstate(invalid="ignore"):
-        return np.where(v > 0.008856, cube_root(v), lin).astype(F32)
 
 
 def icubeth(v: np.ndarray) -> np.ndarray:
@@ -157,7 +150,7 @@ def unary(sig: str, a: np.ndarray) -> np.ndarray:
         if sig == "cb":
             return a * a * a
         if sig == "cbrt":
-            return cube_root(a)
+            return cbrtf(a)
         if sig == "sign":
             return sign_ref(a)
         if sig == "abs":
