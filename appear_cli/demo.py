@@ -264,7 +264,7 @@ def run_demo(out_dir="appear-demo", size: str = "normal", quiet: bool = True, mo
     from appear_cli.errors import AppearError
     from appear_cli.fileio import write_json
     from appear_cli.io.tiff import write_tiff
-    from appear_cli.report import Section, plot_map, plot_profiles, write_report
+    from appear_cli.report import Section, plot_map, write_report
     from appear_cli import softproof as sp
     from appear_cli.normals import height_to_normals, slope_angle
 

@@ -7,7 +7,7 @@ import pytest
 from click.testing import CliRunner
 
 from appear_cli.cli import main
-from appear_cli.demo import EDGE, FACE_ANGLES, FLAT, TEXTURE, simulated_slopes, wedge_relief
+from appear_cli.demo import FACE_ANGLES, FLAT, TEXTURE, simulated_slopes, wedge_relief
 from appear_cli.normals import height_to_normals, slope_angle
 
 

@@ -195,7 +195,6 @@ def test_auto_picks_table_for_continuous_tone(files, tmp_path):
 @pytest.mark.parametrize("name,convention,tol", [("n.tif", "directx", 5e-5), ("n.png", "opengl", 1e-2)])
 def test_normals_out_round_trips(files, tmp_path, name, convention, tol):
     from appear_cli.io.appearance import open_appearance
-    from appear_cli.normals import decode_normal_map
     from appear_cli.softproof import NormalSource
     r = run(["softproof", "--color", files / "c.tif", "--height", files / "h.tif", "--pitch", "0.1mm",
              "--height-unit", "0.1mm", "--primaries", files / "prim.json", "--engine", "model",

@@ -1,0 +1,137 @@
+"""The appearance image from colour + relief (AIB path, seed 3.1.4, Fig. 3.1).
+
+Streamed by row blocks: normals (a height map with a one-row halo, or a normal map), their
+slope angles ``acos(N_z)``, the AIB step per pixel, written to an appearance TIFF
+(:mod:`appear_cli.io.appearance`), and optionally the normals as a normal map.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from appear_cli.errors import AppearError
+from appear_cli.softproof.png import PngWriter
+from appear_cli.softproof.sources import DEFAULT_ROWS, ColourSource, HeightSource, check_same_size
+
+
+@dataclass(frozen=True)
+class AppearanceSummary:
+    """What :func:`build_appearance` did: sizes, slope statistics, the output path."""
+
+    path: str
+    width: int
+    height: int
+    model: str
+    parameters: tuple
+    slope_min: float
+    slope_max: float
+    slope_mean: float
+    aib_evaluations: int
+
+    def to_dict(self) -> dict:
+        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.__dict__.items()}
+
+
+def surface_normals(surface, scale: float | None, rows: int = DEFAULT_ROWS):
+    """Yield ``(y0, normals (h, w, 3) float32)`` from a height or normal source, streamed.
+
+    A height map needs ``scale = height_unit / pixel_pitch``; its normals are computed with a
+    one-row halo (:func:`appear_cli.normals.normals_from_blocks`).
+    """
+    from appear_cli.normals import normals_from_blocks
+
+    if isinstance(surface, HeightSource):
+        if scale is None:
+            raise AppearError("a height map needs the pixel pitch and the height unit "
+                              "(--pitch, --height-unit)", where=surface.path)
+        blocks = ((y0, surface.rows(y0, min(y0 + rows, surface.height)))
+                  for y0 in range(0, surface.height, rows))
+        yield from normals_from_blocks(blocks, scale, where=surface.path)
+    else:
+        for y0 in range(0, surface.height, rows):
+            yield y0, surface.rows(y0, min(y0 + rows, surface.height))
+
+
+def build_appearance(colour: ColourSource, surface, out_path, aib, scale: float | None = None,
+                     rows: int = DEFAULT_ROWS, inputs: tuple = (), quiet: bool = True,
+                     extra_metadata: dict | None = None, normals_out=None,
+                     normals_convention: str = "opengl") -> AppearanceSummary:
+    """Stream colour and relief maps into an appearance TIFF (seed 3.1.4, Fig. 3.1).
+
+    Per pixel: the normal (from the height map, or the normal map), its slope angle
+    ``acos(N_z)``, then ``aib(xyz_Y1 (n, 3), slope_deg (n,)) -> params (n, P)``: the AIB
+    step (slope-adjusted XYZ, then interpolated BRDF parameters), see :class:`AIB`.
+    ``normals_out`` also writes the normals as a normal map (16-bit TIFF streamed, or 8-bit
+    PNG) in ``normals_convention``.
+    """
+    from appear_cli.io.appearance import AppearanceWriter, appearance_metadata
+    from appear_cli.normals import slope_angle
+    from appear_cli.progress import Progress
+
+    check_same_size(colour, surface)
+    meta = appearance_metadata(aib.model.name, aib.model.parameters, aib.white, aib.illuminant,
+                               **(extra_metadata or {}))
+    s_min, s_max, s_sum, n = np.inf, -np.inf, 0.0, 0
+    nmap = _NormalMapOut(normals_out, colour.width, colour.height, normals_convention, inputs)
+    with Progress("appearance image (rows)", total=colour.height, quiet=quiet) as prog, \
+            AppearanceWriter(out_path, colour.width, colour.height, meta, inputs=inputs) as out, nmap:
+        for y0, normals in surface_normals(surface, scale, rows):
+            h = normals.shape[0]
+            xyz = colour.rows(y0, y0 + h)
+            slope = slope_angle(normals)
+            params = aib(xyz.reshape(-1, 3), slope.reshape(-1)).reshape(h, colour.width, -1)
+            out.write(params, normals)
+            nmap.write(y0, normals)
+            s_min, s_max = min(s_min, float(slope.min())), max(s_max, float(slope.max()))
+            s_sum += float(slope.sum())
+            n += slope.size
+            prog.advance(h)
+    return AppearanceSummary(str(out_path), colour.width, colour.height, aib.model.name,
+                             tuple(aib.model.parameters), s_min, s_max, s_sum / n,
+                             aib.distinct_evaluated)
+
+
+class _NormalMapOut:
+    """Optional normal-map output: 16-bit TIFF written block by block, or an 8-bit PNG."""
+
+    def __init__(self, path, width, height, convention, inputs):
+        from appear_cli.normals import _convention_sign
+
+        _convention_sign(convention)
+        self.path, self.convention, self.inputs = path, convention, inputs
+        self._tiff = self._png = None
+        if path is None:
+            return
+        suffix = Path(path).suffix.lower()
+        if suffix in (".tif", ".tiff"):
+            from appear_cli.io.tiff import TiffWriter
+
+            self._tiff = TiffWriter(path, width, height, 3, np.uint16, inputs=inputs,
+                                    metadata={"format": "appear-normal-map", "convention": convention})
+        elif suffix == ".png":
+            self._png = PngWriter(path, width, height, inputs)
+        else:
+            raise AppearError("a normal map is written as .tif (16-bit) or .png (8-bit)", where=str(path))
+
+    def __enter__(self):
+        for w in (self._tiff, self._png):
+            if w is not None:
+                w.__enter__()
+        return self
+
+    def write(self, y0, normals):
+        from appear_cli.normals import encode_normal_map
+
+        if self._tiff is not None:
+            self._tiff.write(encode_normal_map(normals, np.uint16, self.convention))
+        elif self._png is not None:
+            self._png.write(encode_normal_map(normals, np.uint8, self.convention))
+
+    def __exit__(self, *exc):
+        for w in (self._tiff, self._png):
+            if w is not None:
+                return w.__exit__(*exc)
+        return False

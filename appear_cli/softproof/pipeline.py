@@ -1,0 +1,163 @@
+"""The whole 2.5D soft proof (seed 3.1.4, Fig. 3.1; 5.3, Fig. 5.1 and 5.2): :func:`softproof`.
+
+Opens the maps, chooses the AIB method (``auto``: :func:`count_colours`), builds the
+appearance image, renders it once or per light zenith of a sweep, and makes the contact sheet.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from appear_cli.errors import AppearError
+from appear_cli.softproof.aib import AIB
+from appear_cli.softproof.aib_table import AIBTable
+from appear_cli.softproof.build import build_appearance, surface_normals
+from appear_cli.softproof.options import parse_direction, parse_sweep, path_list
+from appear_cli.softproof.render import make_renderer, render_appearance
+from appear_cli.softproof.sheet import contact_sheet
+from appear_cli.softproof.sources import (DEFAULT_ROWS, ColourSource, check_same_size,
+                                          open_surface)
+
+
+ENGINES = ("profiles", "model")
+AIB_METHODS = ("auto", "exact", "table")
+
+
+#: ``aib="auto"`` uses the exact path up to this many distinct colours in the colour map.
+AUTO_MAX_COLOURS = 4096
+
+
+def count_colours(colour: ColourSource, cap: int = AUTO_MAX_COLOURS, rows: int = DEFAULT_ROWS) -> int:
+    """Distinct pixel values of a colour map, counting stops above ``cap`` (returns cap + 1)."""
+    seen = None
+    for y0 in range(0, colour.height, rows):
+        raw = np.ascontiguousarray(colour.raw_rows(y0, min(y0 + rows, colour.height)))
+        v = raw.reshape(-1, raw.shape[-1]).view(np.dtype((np.void, raw.dtype.itemsize * raw.shape[-1]))).ravel()
+        u = np.unique(v)
+        seen = u if seen is None else np.union1d(seen, u)
+        if len(seen) > cap:
+            return cap + 1
+    return 0 if seen is None else int(len(seen))
+
+
+def _sample_pixels(colour: ColourSource, surface, scale, rows, n: int = 4096):
+    """A deterministic sample of (flat XYZ, slope) pairs from the first block (for checks)."""
+    from appear_cli.normals import slope_angle
+
+    y0, normals = next(iter(surface_normals(surface, scale, rows)))
+    xyz = colour.rows(y0, y0 + normals.shape[0]).reshape(-1, 3)
+    slope = slope_angle(normals).reshape(-1)
+    step = max(1, len(slope) // n)
+    return xyz[::step], slope[::step]
+
+
+def _sweep_name(base: Path, zenith: float) -> Path:
+    tag = f"{zenith:g}".replace(".", "p").replace("-", "m")
+    return base.with_name(f"{base.stem}_L{tag}{base.suffix}")
+
+
+def softproof(color, primaries, out_png, height=None, normal_map=None, normal_convention="opengl",
+              pitch=None, height_unit=None, slopes=None, color_profile=None, xyz_scale=None,
+              light="45,0", view="0,0", sweep=None, appearance_out=None, xyz_out=None,
+              engine: str = "profiles", profile_dir=None, rows: int = DEFAULT_ROWS,
+              aib_method: str = "auto", aib_points: int = 33, normals_out=None,
+              quiet: bool = True) -> dict:
+    """The 2.5D soft proof end to end (seed 3.1.4, Fig. 3.1; 5.3, Fig. 5.2).
+
+    colour map + (height map with ``pitch`` and ``height_unit``, or a normal map) ->
+    normals and slope angles -> AIB (:class:`AIB`: slope-adjusted XYZ, interpolated BRDF
+    parameters of the ``primaries`` fit file) -> appearance TIFF -> rendering for the
+    ``light`` and ``view`` directions ("zenith,azimuth" in degrees) through the emitted MID and
+    MVIS profiles run by our engine (``engine="profiles"``) or by direct model evaluation
+    (``engine="model"``) -> sRGB PNG preview (D65) and optionally an XYZ TIFF (Y = 1).
+
+    ``aib_method``: ``"exact"`` evaluates the AIB once per distinct (colour, slope) value,
+    ``"table"`` samples it on an :class:`AIBTable` of ``aib_points`` nodes a side, ``"auto"``
+    takes ``exact`` for colour maps of at most :data:`AUTO_MAX_COLOURS` colours (charts,
+    patches) and ``table`` otherwise (continuous-tone images); the table's agreement with the
+    exact path on a sample of pixels is reported.
+
+    ``sweep="0:60:15"`` renders one image per light zenith (azimuth of ``light``) named
+    ``<out>_L<zenith>.png`` and a contact sheet ``<out>_sheet.png``. Returns a summary
+    dict (also what the command prints).
+    """
+    import tempfile
+
+    from appear_cli.normals import height_scale
+
+    if engine not in ENGINES:
+        raise AppearError(f"unknown rendering engine {engine!r}; use {' or '.join(ENGINES)}")
+    if aib_method not in AIB_METHODS:
+        raise AppearError(f"unknown AIB method {aib_method!r}; use {', '.join(AIB_METHODS)}")
+    out_png = Path(out_png)
+    light = parse_direction(light, "light")
+    view = parse_direction(view, "view")
+    zeniths = parse_sweep(sweep) if sweep else None
+    scale = None
+    if height is not None:
+        if pitch is None or height_unit is None:
+            raise AppearError("a height map needs --pitch and --height-unit (e.g. --pitch 0.1mm "
+                              "--height-unit 1um)", where=str(height))
+        scale = height_scale(pitch, height_unit)
+    inputs = path_list(color, height, normal_map, primaries, slopes, color_profile)
+    aib = AIB.from_files(primaries, slopes)
+    summary = {"inputs": {"color": str(color), "height": None if height is None else str(height),
+                          "normal_map": None if normal_map is None else str(normal_map),
+                          "primaries": str(primaries), "slopes": None if slopes is None else str(slopes)},
+               "model": aib.model.name, "engine": engine, "height_scale": scale}
+    with tempfile.TemporaryDirectory(prefix="appear-softproof-") as tmp:
+        app_path = Path(appearance_out) if appearance_out else Path(tmp) / "appearance.tif"
+        with ColourSource(color, aib.white, color_profile, xyz_scale) as colour, \
+                open_surface(height, normal_map, normal_convention) as surface:
+            check_same_size(colour, surface)
+            method, n_colours = aib_method, None
+            if method == "auto":
+                n_colours = count_colours(colour, AUTO_MAX_COLOURS, rows)
+                method = "exact" if n_colours <= AUTO_MAX_COLOURS else "table"
+            step = aib if method == "exact" else AIBTable(aib, aib_points)
+            summary["aib"] = {"method": method, "colours_counted": n_colours,
+                              "slope_adjusted": slopes is not None}
+            if method == "table":
+                summary["aib"]["check"] = step.check(*_sample_pixels(colour, surface, scale, rows))
+            summary["appearance"] = build_appearance(
+                colour, surface, app_path, step, scale=scale, rows=rows, inputs=inputs,
+                quiet=quiet, extra_metadata={"pitch_mm": None if pitch is None else _mm(pitch),
+                                             "source": Path(str(color)).name},
+                normals_out=normals_out, normals_convention=normal_convention).to_dict()
+        if appearance_out is None:
+            summary["appearance"]["path"] = None
+        renderer = make_renderer(engine, aib, Path(profile_dir) if profile_dir else Path(tmp), inputs)
+        summary["profiles"] = getattr(renderer, "profiles", None)
+        if zeniths is None:
+            r = render_appearance(app_path, light, view, renderer, xyz_out=xyz_out, png_out=out_png,
+                                  rows=rows, quiet=quiet, inputs=inputs)
+            summary["renders"] = [r.to_dict()]
+        else:
+            renders, images = [], []
+            for z in zeniths:
+                png = _sweep_name(out_png, z)
+                xyz = _sweep_name(Path(xyz_out), z) if xyz_out else None
+                r = render_appearance(app_path, (z, light[1]), view, renderer, xyz_out=xyz,
+                                      png_out=png, rows=rows, quiet=quiet, inputs=inputs)
+                renders.append(r.to_dict())
+                images.append(r.thumbnail)
+            sheet = out_png.with_name(f"{out_png.stem}_sheet.png")
+            contact_sheet(sheet, images,
+                          [f"light {z:g}°, azimuth {light[1]:g}°  (clipped {100 * r['clipped_fraction']:.1f}%)"
+                           for z, r in zip(zeniths, renders)],
+                          heading=f"{Path(str(color)).name}: light sweep, view {view[0]:g},{view[1]:g}",
+                          inputs=inputs)
+            summary["renders"] = renders
+            summary["contact_sheet"] = str(sheet)
+        if engine == "profiles":
+            summary["mid_encoding"] = renderer.encoding
+            summary["mid_clipped_samples"] = renderer.clipped_samples
+    return summary
+
+
+def _mm(value) -> float:
+    from appear_cli.normals import parse_length
+
+    return parse_length(value) if isinstance(value, str) else float(value)

@@ -1,0 +1,119 @@
+"""Rendering an appearance TIFF for one light and view (Article VI / VII; seed 5.3, Fig. 5.2).
+
+MID -> MCS -> MVIS with light and view at run time: :func:`render_appearance` streams the
+appearance image through a renderer (:func:`make_renderer`: profiles or model) into a float32
+XYZ TIFF and an sRGB preview (:func:`preview_rgb8`, :class:`~appear_cli.softproof.png.PngWriter`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from appear_cli.softproof.model import ModelRenderer
+from appear_cli.softproof.options import parse_direction
+from appear_cli.softproof.png import PngWriter
+from appear_cli.softproof.profile_renderer import ProfileRenderer
+from appear_cli.softproof.sources import DEFAULT_ROWS
+
+
+@dataclass
+class RenderSummary:
+    """One rendered image: geometry, outputs, clipped fraction of the preview, Y range."""
+
+    light: tuple
+    view: tuple
+    xyz_path: str | None
+    png_path: str | None
+    clipped_fraction: float | None
+    y_min: float
+    y_max: float
+    y_mean: float
+    engine: str
+
+    def to_dict(self) -> dict:
+        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.__dict__.items()
+                if k != "thumbnail"}
+
+
+def preview_rgb8(xyz, white) -> tuple:
+    """8-bit sRGB preview (adapted from ``white`` to D65) and the clipped pixel count."""
+    from appear_cli.colorimetry import xyz_to_srgb
+
+    rgb, frac = xyz_to_srgb(xyz, white)
+    return np.rint(rgb * 255.0).astype(np.uint8), frac
+
+
+def render_appearance(appearance_path, light, view, renderer=None, xyz_out=None, png_out=None,
+                      rows: int = DEFAULT_ROWS, quiet: bool = True, inputs: tuple = ()) -> RenderSummary:
+    """Render an appearance TIFF for one light and view direction, streamed by row blocks.
+
+    ``renderer(params, normals, light, view) -> XYZ (Y = 1)``: a :class:`ProfileRenderer` (the
+    emitted MID and MVIS profiles run by our engine) or a :class:`ModelRenderer` (direct
+    model evaluation); see :func:`make_renderer`. Writes a float32 XYZ TIFF
+    (``xyz_out``, Y = 1 scale, description ``{"format": "appear-xyz", ...}``) and an 8-bit sRGB
+    PNG preview adapted to D65 (``png_out``); either may be None.
+    """
+    from appear_cli.io.appearance import open_appearance
+    from appear_cli.io.tiff import TiffWriter
+    from appear_cli.progress import Progress
+
+    light, view = parse_direction(light, "light"), parse_direction(view, "view")
+    inputs = tuple(inputs) + (str(appearance_path),)
+    with open_appearance(appearance_path) as src:
+        white = np.asarray(src.info.white)
+        if renderer is None:
+            raise ValueError("render_appearance needs a renderer")
+        meta = {"format": "appear-xyz", "version": 1, "xyz_scale": 1.0, "white": list(white),
+                "illuminant": src.info.illuminant, "model": src.info.model,
+                "light": list(light), "view": list(view), "engine": renderer.engine}
+        preview = PngWriter(png_out, src.width, src.height, inputs) if png_out is not None else None
+        clipped = 0.0
+        y_min, y_max, y_sum = np.inf, -np.inf, 0.0
+        writer = (TiffWriter(xyz_out, src.width, src.height, 3, np.float32, metadata=meta,
+                             inputs=inputs) if xyz_out is not None else None)
+        with Progress(f"rendering light {light[0]:g},{light[1]:g}", total=src.height,
+                      quiet=quiet) as prog:
+            if writer is not None:
+                writer.__enter__()
+            if preview is not None:
+                preview.__enter__()
+            try:
+                for y0, params, normals in src.blocks(rows=rows):
+                    xyz = np.asarray(renderer(params, normals, light, view), dtype=np.float64)
+                    if writer is not None:
+                        writer.write(xyz.astype(np.float32))
+                    if preview is not None:
+                        rgb8, frac = preview_rgb8(xyz, white)
+                        preview.write(rgb8)
+                        clipped += frac * xyz.shape[0]
+                    Y = xyz[..., 1]
+                    y_min, y_max = min(y_min, float(Y.min())), max(y_max, float(Y.max()))
+                    y_sum += float(Y.sum())
+                    prog.advance(xyz.shape[0])
+            except BaseException as exc:
+                if writer is not None:
+                    writer.__exit__(type(exc), exc, None)
+                if preview is not None:
+                    preview.__exit__(type(exc), exc, None)
+                raise
+            if writer is not None:
+                writer.__exit__(None, None, None)
+            if preview is not None:
+                preview.__exit__(None, None, None)
+        n = src.height * src.width
+    summary = RenderSummary(light, view, None if xyz_out is None else str(xyz_out),
+                         None if png_out is None else str(png_out),
+                         clipped / src.height if preview is not None else None,
+                         y_min, y_max, y_sum / n, renderer.engine)
+    summary.thumbnail = None if preview is None else preview.thumb
+    return summary
+
+
+def make_renderer(engine: str, aib, profile_dir: Path, inputs=()):
+    """The renderer of ``engine``: :class:`ProfileRenderer` (emits and loads MID + MVIS) or model."""
+    if engine == "model":
+        return ModelRenderer(aib.model, aib.white)
+    return ProfileRenderer.emit(aib.fit, profile_dir, inputs)

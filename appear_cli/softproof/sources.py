@@ -1,0 +1,265 @@
+"""Input maps of the soft proof, read by row ranges (seed 3.1.4, Fig. 3.1; 5.3).
+
+:class:`ColourSource`, :class:`HeightSource`, :class:`NormalSource`: TIFF through
+:mod:`appear_cli.io.tiff`, PNG decoded whole by Pillow after a size check. A float TIFF with
+three samples is 0:45 XYZ (``xyz_scale`` 1 or 100); an 8/16-bit RGB or CMYK image is converted
+with its ICC profile (given, or embedded) by littleCMS (Pillow ImageCms) to CIELAB D50 in 8
+bits, then to XYZ, Bradford-adapted to the white the primaries were fitted under. Colour rows
+come out as XYZ on the **Y = 1** scale. Heights are stored values in height units (GUIDE.md);
+normal maps per :func:`appear_cli.normals.decode_normal_map`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from appear_cli.errors import AppearError
+
+
+#: Largest PNG decoded whole (pixels).
+MAX_PNG_PIXELS = 64 << 20
+
+D50_XYZ = np.array([0.96422, 1.0, 0.82521])  # ICC PCS white (Y = 1)
+
+
+class _Source:
+    """Common part: a TIFF reader or a whole PNG array."""
+
+    def __init__(self, path):
+        self.path = str(path)
+        self._tiff = None
+        self._array = None
+        suffix = Path(path).suffix.lower()
+        if not Path(path).is_file():
+            raise AppearError("file not found", where=self.path)
+        if suffix in (".tif", ".tiff"):
+            from appear_cli.io.tiff import open_tiff
+
+            self._tiff = open_tiff(path)
+            self.height, self.width = self._tiff.height, self._tiff.width
+            self.channels, self.dtype = self._tiff.channels, np.dtype(self._tiff.dtype)
+            self.metadata = self._tiff.metadata
+        elif suffix == ".png":
+            self._array = _read_png(path)
+            self.height, self.width, self.channels = self._array.shape
+            self.dtype = self._array.dtype
+            self.metadata = {}
+        else:
+            raise AppearError(f"unsupported image type {suffix or '(none)'}; use TIFF or PNG",
+                              where=self.path)
+
+    def raw_rows(self, y0: int, y1: int) -> np.ndarray:
+        if self._tiff is not None:
+            return self._tiff.rows(y0, y1)
+        return self._array[y0:y1]
+
+    def close(self):
+        if self._tiff is not None:
+            self._tiff.close()
+            self._tiff = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+
+def _read_png(path) -> np.ndarray:
+    from PIL import Image
+
+    try:
+        with Image.open(path) as im:
+            if im.width * im.height > MAX_PNG_PIXELS:
+                raise AppearError(f"PNG of {im.width} x {im.height} pixels is above the cap of "
+                                  f"{MAX_PNG_PIXELS} pixels; use a TIFF", where=str(path))
+            mode = im.mode
+            if mode in ("I;16", "I;16B", "I;16L"):
+                a = np.asarray(im, dtype=np.uint16)
+            elif mode == "I":
+                a = np.asarray(im)
+                a = a.astype(np.uint16) if a.min() >= 0 and a.max() <= 65535 else a.astype(np.float32)
+            elif mode in ("L", "RGB", "RGBA", "CMYK", "F", "LA"):
+                a = np.asarray(im)
+            elif mode == "P":
+                a = np.asarray(im.convert("RGB"))
+            else:
+                raise AppearError(f"unsupported PNG mode {mode}", where=str(path))
+    except AppearError:
+        raise
+    except Exception as exc:
+        raise AppearError(f"not a readable PNG file ({exc})", where=str(path)) from None
+    if a.ndim == 2:
+        a = a[:, :, None]
+    if mode in ("RGBA", "LA"):
+        a = a[..., :-1]
+    return np.ascontiguousarray(a)
+
+
+class HeightSource(_Source):
+    """A height map: ``rows`` gives float64 heights ``(h, width)`` in stored units."""
+
+    def __init__(self, path):
+        super().__init__(path)
+        if self.channels != 1:
+            self.close()
+            raise AppearError(f"a height map has one channel, this image has {self.channels}",
+                              where=self.path)
+
+    def rows(self, y0, y1):
+        return self.raw_rows(y0, y1)[..., 0].astype(np.float64)
+
+
+class NormalSource(_Source):
+    """A normal map (8/16-bit encoded or float components), OpenGL or DirectX."""
+
+    def __init__(self, path, convention: str = "opengl"):
+        from appear_cli.normals import _convention_sign
+
+        super().__init__(path)
+        _convention_sign(convention)
+        self.convention = convention
+        if self.channels < 3:
+            self.close()
+            raise AppearError(f"a normal map has three channels, this image has {self.channels}",
+                              where=self.path)
+
+    def rows(self, y0, y1):
+        from appear_cli.normals import decode_normal_map
+
+        return decode_normal_map(self.raw_rows(y0, y1), self.convention,
+                                 where=f"{self.path} (rows {y0}-{y1 - 1})").astype(np.float32)
+
+
+class ColourSource(_Source):
+    """A colour map giving XYZ rows on the Y = 1 scale, relative to ``white`` (Y = 1)."""
+
+    def __init__(self, path, white, profile=None, xyz_scale: float | None = None):
+        super().__init__(path)
+        self.white = np.asarray(white, dtype=float)
+        self._transform = None
+        self.profile_source = None if profile is None else str(profile)
+        try:
+            if np.issubdtype(self.dtype, np.floating):
+                if self.channels != 3:
+                    raise AppearError(f"a float colour map holds XYZ in three channels; this one "
+                                      f"has {self.channels}", where=self.path)
+                if profile is not None:
+                    raise AppearError("a float colour map is XYZ already; --color-profile is for "
+                                      "RGB or CMYK images", where=self.path)
+                scale = xyz_scale if xyz_scale is not None else self.metadata.get("xyz_scale", 1.0)
+                if scale not in (1, 100, 1.0, 100.0):
+                    raise AppearError(f"XYZ scale must be 1 or 100, got {scale!r}", where=self.path)
+                self._scale = float(scale)
+            else:
+                if profile is None:
+                    profile = _embedded_profile(self.path)
+                    self.profile_source = "embedded"
+                if profile is None:
+                    raise AppearError("an RGB or CMYK colour map needs its ICC profile "
+                                      "(--color-profile, or one embedded in the image)", where=self.path)
+                if self.channels not in (3, 4):
+                    raise AppearError(f"an RGB colour map has 3 channels and a CMYK one 4; this "
+                                      f"one has {self.channels}", where=self.path)
+                self._transform = _lab_transform(profile, "RGB" if self.channels == 3 else "CMYK")
+        except BaseException:
+            self.close()
+            raise
+
+    def rows(self, y0, y1):
+        a = self.raw_rows(y0, y1)
+        if self._transform is None:
+            xyz = a.astype(np.float64) / self._scale
+            if not np.isfinite(xyz).all():
+                r, c = np.argwhere(~np.isfinite(xyz).all(axis=-1))[0]
+                raise AppearError(f"colour map has a non-finite value at row {y0 + r}, column {c}",
+                                  where=self.path)
+            return xyz
+        return self._icc_rows(a)
+
+    def _icc_rows(self, a):
+        from PIL import Image, ImageCms
+
+        from appear_cli.colorimetry import lab_to_xyz
+
+        if a.dtype == np.uint16:
+            a = (a.astype(np.uint32) * 255 + 32767) // 65535
+        a = np.ascontiguousarray(a.astype(np.uint8))
+        mode = "RGB" if a.shape[2] == 3 else "CMYK"
+        im = Image.frombuffer(mode, (a.shape[1], a.shape[0]), a.tobytes(), "raw", mode, 0, 1)
+        lab8 = np.asarray(ImageCms.applyTransform(im, self._transform))
+        lab = np.empty(lab8.shape, dtype=np.float64)
+        lab[..., 0] = lab8[..., 0] * (100.0 / 255.0)
+        lab[..., 1:] = lab8[..., 1:].view(np.int8)
+        xyz = lab_to_xyz(lab, D50_XYZ)
+        return _adapt(xyz, D50_XYZ, self.white)
+
+
+def _embedded_profile(path) -> bytes | None:
+    """The ICC profile embedded in a TIFF (tag 34675) or PNG (iCCP chunk), else None."""
+    suffix = Path(path).suffix.lower()
+    try:
+        if suffix in (".tif", ".tiff"):
+            import tifffile
+
+            with tifffile.TiffFile(str(path)) as t:
+                tag = t.pages.first.tags.get(34675)
+                return None if tag is None else bytes(tag.value)
+        from PIL import Image
+
+        with Image.open(path) as im:
+            return im.info.get("icc_profile")
+    except Exception:
+        return None
+
+
+def _lab_transform(profile, mode):
+    import io
+
+    from PIL import ImageCms
+
+    where = "embedded ICC profile" if isinstance(profile, bytes) else str(profile)
+    try:
+        src = (ImageCms.ImageCmsProfile(io.BytesIO(profile)) if isinstance(profile, bytes)
+               else ImageCms.getOpenProfile(str(profile)))
+    except Exception as exc:
+        raise AppearError(f"not a readable ICC profile ({exc})", where=where) from None
+    try:
+        return ImageCms.buildTransform(src, ImageCms.createProfile("LAB", 5000), mode, "LAB",
+                                       renderingIntent=ImageCms.Intent.RELATIVE_COLORIMETRIC)
+    except Exception as exc:
+        raise AppearError(f"cannot build a {mode} to Lab transform with this profile ({exc})",
+                          where=where) from None
+
+
+def _adapt(xyz, src_white, dst_white):
+    """Bradford adaptation of ``xyz`` from ``src_white`` to ``dst_white`` (identity if equal)."""
+    if np.allclose(src_white / src_white[1], dst_white / dst_white[1], atol=1e-4):
+        return xyz * (dst_white[1] / src_white[1])
+    import colour
+
+    return colour.chromatic_adaptation(xyz, src_white, dst_white, method="Von Kries",
+                                       transform="Bradford")
+
+
+def open_surface(height=None, normal_map=None, convention: str = "opengl"):
+    """The relief source: a :class:`HeightSource` or a :class:`NormalSource` (exactly one)."""
+    if (height is None) == (normal_map is None):
+        raise AppearError("give a height map or a normal map (one of them)")
+    if height is not None:
+        return HeightSource(height)
+    return NormalSource(normal_map, convention)
+
+
+def check_same_size(a, b) -> None:
+    """Colour and relief maps must have the same pixel size."""
+    if (a.width, a.height) != (b.width, b.height):
+        raise AppearError(f"colour map is {a.width} x {a.height} pixels but {b.path} is "
+                          f"{b.width} x {b.height}; the maps must have the same size", where=a.path)
+
+
+#: Rows per block when streaming (a 4000-pixel-wide block of 128 rows is about 0.5 M pixels).
+DEFAULT_ROWS = 128
