@@ -2,49 +2,18 @@
 MVIS-normal profiles, compiled by iccFromXml and run by iccApplyNamedCmm as one MID -> MVIS
 chain with the light and view as -ENV variables, give what our renderer gives."""
 
-import os
-import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from appear_cli import softproof as sp
+from tests import reftools
 from tests.test_softproof_cli import primaries_fit
 
 
-def _tool(name: str) -> Path:
-    folder = Path(os.environ.get("APPEAR_ICC_TOOLS") or "/work/iccref/bin")
-    path = folder / name
-    if not (path.is_file() and os.access(path, os.X_OK)):
-        pytest.skip(f"ICC reference tool {name} not found in {folder} (set APPEAR_ICC_TOOLS)")
-    return path
-
-
 def _reference(tmp_path, mid_icc, mvis_icc, unit_rows, light, view) -> np.ndarray:
-    data = tmp_path / "in.txt"
-    lines = ["'nc0008'\t; Data Format", "icEncodeFloat\t; Encoding", ""]
-    lines += [" ".join(f"{v:.9g}" for v in row) for row in unit_rows]
-    data.write_text("\n".join(lines) + "\n")
     env = {"lZ": light[0], "lA": light[1], "vZ": view[0], "vA": view[1]}
-    cmd = [str(_tool("iccApplyNamedCmm")), str(data), "3:9", "0", str(mid_icc), "80"]
-    for k, v in env.items():
-        cmd += [f"-ENV:{k}", f"{v:.9g}"]
-    cmd += [str(mvis_icc), "80"]
-    res = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
-    assert res.returncode == 0, res.stdout + res.stderr
-    out = []
-    for line in res.stdout.splitlines():
-        if ";" not in line or line.lstrip().startswith(";"):
-            continue
-        try:
-            vals = [float(t) for t in line.split(";")[0].split()]
-        except ValueError:
-            continue
-        if len(vals) == 3:
-            out.append(vals)
-    assert len(out) == len(unit_rows), res.stdout[-2000:]
-    return np.array(out)
+    return reftools.apply_named_cmm(tmp_path, "nc0008", unit_rows, [(mid_icc, 80, {}), (mvis_icc, 80, env)], 3)
 
 
 @pytest.mark.parametrize("light,view", [((50.0, 180.0), (10.0, 20.0)), ((30.0, 75.0), (40.0, 250.0))])
@@ -57,9 +26,7 @@ def test_reference_cmm_renders_like_our_chain(tmp_path, light, view):
     icc = {}
     for stem in ("ward-mid", "ward-mvis-normal"):
         icc[stem] = tmp_path / f"{stem}.icc"
-        res = subprocess.run([str(_tool("iccFromXml")), str(tmp_path / f"{stem}.xml"), str(icc[stem])],
-                             capture_output=True, text=True, timeout=120)
-        assert res.returncode == 0 and icc[stem].exists(), res.stdout + res.stderr
+        reftools.compile_xml(tmp_path / f"{stem}.xml", icc[stem])
     rng = np.random.default_rng(0)
     P = np.array([s["values"] for s in fit["samples"].values()])
     params = P[rng.integers(0, 8, size=(8, 9))]
