@@ -2,7 +2,6 @@
 MVIS-normal profiles, compiled by iccFromXml and run by iccApplyNamedCmm as one MID -> MVIS
 chain with the light and view as -ENV variables, give what our renderer gives."""
 
-
 import numpy as np
 import pytest
 
