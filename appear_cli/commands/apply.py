@@ -18,6 +18,7 @@ def parse_apply_args(args: list[str]) -> dict:
     "encoding", "quiet", "block_rows"}.
     """
     from appear_cli.errors import AppearError
+    from appear_cli.io.colordata import is_number
 
     positional: list[tuple[str, dict]] = []
     pending: dict[str, float] = {}
@@ -84,7 +85,7 @@ def parse_apply_args(args: list[str]) -> dict:
         elif a in ("-q", "--quiet"):
             opts["quiet"] = True
             i += 1
-        elif a.startswith("-") and len(a) > 1 and not _is_number(a):
+        elif a.startswith("-") and len(a) > 1 and not is_number(a):
             raise AppearError(f"unknown option {a} (usage: {USAGE})")
         else:
             positional.append((a, pending))
@@ -102,12 +103,6 @@ def parse_apply_args(args: list[str]) -> dict:
     return opts
 
 
-def _is_number(text: str) -> bool:
-    try:
-        float(text)
-        return True
-    except ValueError:
-        return False
 
 
 @click.command("apply", context_settings={"ignore_unknown_options": True,

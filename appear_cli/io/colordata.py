@@ -162,7 +162,8 @@ def read_reference_text(path) -> ColorData:
                      where_lines, where)
 
 
-def _is_number(text: str) -> bool:
+def is_number(text: str) -> bool:
+    """True when ``text`` parses as a float (``nan`` and ``inf`` included)."""
     try:
         float(text)
         return True
@@ -185,7 +186,7 @@ def read_csv(path) -> ColorData:
         row = [c.strip() for c in row]
         if not row or all(not c for c in row) or row[0].startswith("#"):
             continue
-        if n is None and channels is None and not all(_is_number(c) for c in row):
+        if n is None and channels is None and not all(is_number(c) for c in row):
             channels, n = row, len(row)
             continue
         if n is None:
@@ -195,7 +196,7 @@ def read_csv(path) -> ColorData:
         try:
             values.append([float(c) for c in row])
         except ValueError:
-            bad = next(i for i, c in enumerate(row) if not _is_number(c))
+            bad = next(i for i, c in enumerate(row) if not is_number(c))
             raise AppearError(f"bad number {row[bad]!r}",
                               where=located(path, number, channels[bad] if channels else str(bad + 1))) from None
         where_lines.append(number)
