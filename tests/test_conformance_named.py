@@ -95,3 +95,18 @@ def test_report_says_which_inputs_were_rebuilt():
     text = conformance.report(results)
     assert "Named         4 / 4        80 / 80" in text
     assert "reconstructed inputs" in text and text.count("inputs rebuilt") == 4
+
+
+def test_named_input_space_without_a_named_profile_is_reported(tmp_path):
+    """'nmcl' data through a profile without an ncl2 array: the case is not run, with a
+    reason, rather than crashing the runner."""
+    _need_kit()
+    case = json.loads((NAMED / "NamedColor" / "named_i3.json").read_text())
+    case["chain"] = [{"profile": "Calc/argbCalc.xml", "intent": 1, "env": {}}]
+    folder = tmp_path / "cases" / "Named"
+    folder.mkdir(parents=True)
+    (tmp_path / "profiles").symlink_to(KIT / "profiles")
+    path = folder / "not_named.json"
+    path.write_text(json.dumps(case))
+    r = conformance.run_case(path, tmp_path)
+    assert r.error and r.matched == 0 and not r.ok

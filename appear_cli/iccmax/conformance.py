@@ -146,7 +146,7 @@ def run_case(path: Path, kit: Path = DEFAULT_KIT) -> CaseResult:
                               {k: float(v) for k, v in item.get("env", {}).items()}, pcc))
         chain = Chain(links, src_space=case["input_space"])
         if case["input_space"] == "nmcl":
-            colours = [n for n in (chain.xforms[0].colours or {}) if n]
+            colours = [n for n in (getattr(chain.xforms[0], "colours", None) or {}) if n]
             names, tints, note = named_inputs(case, colours)
             ours = chain.run_named(names, tints, case["output_encoding"])
         else:
