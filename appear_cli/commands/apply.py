@@ -6,7 +6,30 @@ import click
 
 USAGE = ("appear apply PROFILE [PROFILE ...] INPUT OUTPUT [--intent N] [-e NAME=VALUE ...] "
          "[--forward|--reverse] [--encoding float32|16|8] [--preview FILE.png] [--tile N] "
-         "[--compress] [--quiet]")
+         "[--compress] [--planar] [--trace PIXELS [--trace-out FILE]] [--quiet]")
+
+
+def parse_pixels(text: str) -> list[int]:
+    """``--trace`` pixel list: indices and ranges ``0,17,100-103`` (reading order, from 0)
+    -> sorted distinct indices."""
+    from appear_cli.errors import AppearError
+
+    out: set[int] = set()
+    for part in text.split(","):
+        part = part.strip()
+        lo, sep, hi = part.partition("-")
+        try:
+            a = int(lo)
+            b = int(hi) if sep else a
+        except ValueError:
+            raise AppearError(f"--trace takes pixel indices such as 0,17,100-103, got "
+                              f"{text!r}") from None
+        if a < 0 or b < a:
+            raise AppearError(f"--trace: bad pixel range {part!r}")
+        if b - a >= 10000:
+            raise AppearError(f"--trace: range {part!r} holds more than 10000 pixels")
+        out.update(range(a, b + 1))
+    return sorted(out)
 
 
 def parse_apply_args(args: list[str]) -> dict:
@@ -15,7 +38,8 @@ def parse_apply_args(args: list[str]) -> dict:
     ``-e NAME=VALUE`` (or ``--env``) applies to the next profile named after it, as the
     reference's ``-ENV:`` does; the last two positional arguments are INPUT and OUTPUT.
     Returns {"profiles": [(path, env), ...], "input", "output", "intent", "direction",
-    "encoding", "quiet", "block_rows"}.
+    "encoding", "quiet", "block_rows", "preview", "tile", "compress", "planar", "trace",
+    "trace_out"}.
     """
     from appear_cli.errors import AppearError
     from appear_cli.io.colordata import is_number
@@ -23,7 +47,8 @@ def parse_apply_args(args: list[str]) -> dict:
     positional: list[tuple[str, dict]] = []
     pending: dict[str, float] = {}
     opts = {"intent": None, "direction": None, "encoding": None, "quiet": False,
-            "block_rows": None, "preview": None, "tile": None, "compress": False}
+            "block_rows": None, "preview": None, "tile": None, "compress": False,
+            "planar": False, "trace": None, "trace_out": None}
     i = 0
     while i < len(args):
         a = args[i]
@@ -67,6 +92,15 @@ def parse_apply_args(args: list[str]) -> dict:
         elif a == "--compress":
             opts["compress"] = True
             i += 1
+        elif a == "--planar":
+            opts["planar"] = True
+            i += 1
+        elif a.startswith("--trace-out"):
+            opts["trace_out"] = a.split("=", 1)[1] if "=" in a else value(a)
+            i += 1 if "=" in a else 2
+        elif a.startswith("--trace"):
+            opts["trace"] = parse_pixels(a.split("=", 1)[1] if "=" in a else value(a))
+            i += 1 if "=" in a else 2
         elif a.startswith("--preview"):
             opts["preview"] = a.split("=", 1)[1] if "=" in a else value(a)
             i += 1 if "=" in a else 2
@@ -97,6 +131,8 @@ def parse_apply_args(args: list[str]) -> dict:
         raise AppearError("-e NAME=VALUE must come before the profile it applies to")
     if pending:
         raise AppearError("-e NAME=VALUE at the end applies to no profile")
+    if opts["trace_out"] is not None and opts["trace"] is None:
+        raise AppearError("--trace-out needs --trace PIXELS")
     opts["profiles"] = positional[:-2]
     opts["input"] = positional[-2][0]
     opts["output"] = positional[-1][0]
@@ -124,6 +160,11 @@ def apply_command(args):
                            default float32 for XYZ/Lab/spectral output or float input)
       --preview FILE.png   also an sRGB preview of XYZ/Lab output (at most 1024 px a side)
       --tile N, --compress TIFF output in N x N tiles (multiple of 16), zlib-compressed
+      --planar             TIFF output with one plane per channel (uncompressed)
+      --trace PIXELS       print the calculator trace (the reference's -debugcalc
+                           format) of these pixels, e.g. 0,17,100-103: indices in reading
+                           order (TIFF row by row, y * width + x; data files line order)
+      --trace-out FILE     write the trace to FILE instead of stderr
       --quiet              no progress on stderr
 
     INPUT and OUTPUT: TIFF (8/16-bit or float32, any channels, strips or tiles), the
@@ -138,7 +179,9 @@ def apply_command(args):
                             intent=opts["intent"], direction=opts["direction"],
                             encoding=opts["encoding"], quiet=opts["quiet"],
                             block_rows=opts["block_rows"], preview=opts["preview"],
-                            tile=opts["tile"], compress=opts["compress"])
+                            tile=opts["tile"], compress=opts["compress"],
+                            planar=opts["planar"], trace=opts["trace"],
+                            trace_out=opts["trace_out"])
     count = result.get("pixels", result.get("colours"))
     info(f"{opts['output']}: {count} {'pixels' if 'pixels' in result else 'colours'}, "
          f"{result['src'].strip() or '?'} -> {result['dst'].strip() or '?'}", quiet=opts["quiet"])

@@ -28,6 +28,7 @@ data file (``input_encoding``) and returns it in ``output_encoding``.
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -205,8 +206,17 @@ class Xform:
         return np.maximum(y, 0.0)
 
     # apply ----------------------------------------------------------------------------
-    def apply(self, x: np.ndarray) -> np.ndarray:
-        """Internal-encoded (N, n_src) -> (N, n_dst) (CIccXformMpe::Apply)."""
+    @property
+    def label(self) -> str:
+        """``profile-file tag``, naming this transform in traces."""
+        return f"{self.profile.path.name} {self.tag}"
+
+    def apply(self, x: np.ndarray, tracer=None) -> np.ndarray:
+        """Internal-encoded (N, n_src) -> (N, n_dst) (CIccXformMpe::Apply).
+
+        ``tracer`` (a :class:`~appear_cli.iccmax.chaintrace.ChainTracer`, one pixel):
+        the element chain runs element by element, its calculators traced.
+        """
         skip_abs = self.intent == ABSOLUTE and self.intent == self.tag_intent
         if getattr(self.chain, "internal_pcs", False):  # lutAtoB / lutBtoA (CIccXform3DLut)
             if not self.is_input and self.src_pcs_conversion and self.adjust:
@@ -223,7 +233,11 @@ class Xform:
                 x = pcs.xyz_from_internal(x)
             elif space == "Lab ":
                 x = pcs.lab_from_internal(x)
-        y = self.chain.apply(np.asarray(x, dtype=np.float32), env=self.env)
+        x = np.asarray(x, dtype=np.float32)
+        if tracer is None:
+            y = self.chain.apply(x, env=self.env)
+        else:
+            y = tracer.run_elements(self.chain, x, self.env, self.label)
         if self.is_input:
             space = self.dst_space()
             if space == "XYZ ":
@@ -499,16 +513,36 @@ def _select_mcs_tag(profile, intent: int):
 # ----------------------------------------------------------------------------- chain
 
 
-def _pcc_step(chain, env):
+def _pcc_step(chain, env, label: str = "PCS connection"):
     """A c2sp / s2cp chain as a PCS step: a lone matrix without offset becomes a matrix
-    step that concatenates with its neighbours (as the reference's pushXYZConvert does)."""
+    step that concatenates with its neighbours (as the reference's pushXYZConvert does).
+    ``label`` names the chain in traces."""
     elements = list(chain) if hasattr(chain, "__iter__") else []
     if len(elements) == 1 and getattr(elements[0], "kind", "") == "MatrixElement":
         matrix = getattr(elements[0], "matrix", None)
         offset = getattr(elements[0], "offset", None)
         if matrix is not None and (offset is None or not np.any(offset)):
             return pcs.Matrix(matrix)
-    return pcs.ElementStep(chain, env)
+    step = pcs.ElementStep(chain, env)
+    step.label = label
+    return step
+
+
+def _apply_stage(stage, x: np.ndarray, tracer=None) -> np.ndarray:
+    """One stage of a chain (an Xform or PCS Steps); with ``tracer`` the element chains
+    inside it (the profile's tag, c2sp / s2cp steps) are traced."""
+    if tracer is None:
+        return stage.apply(x)
+    if isinstance(stage, Xform):
+        return stage.apply(x, tracer)
+    for step in stage.steps:
+        if isinstance(step, pcs.ElementStep):
+            y = tracer.run_elements(step.chain, x, step.env,
+                                    getattr(step, "label", "PCS connection"))
+            x = np.asarray(y, dtype=np.float64)
+        else:
+            x = step.apply(x)
+    return x
 
 
 
@@ -797,13 +831,13 @@ class Chain:
             if chain is None:
                 raise AppearError("non-standard connection conditions without a c2sp tag",
                                   where=src.profile.where)
-            steps.push(_pcc_step(chain, a.env))
+            steps.push(_pcc_step(chain, a.env, f"{src.profile.path.name} c2sp"))
         if not dst.is_standard():
             chain = dst.standard_to_custom()
             if chain is None:
                 raise AppearError("non-standard connection conditions without an s2cp tag",
                                   where=dst.profile.where)
-            steps.push(_pcc_step(chain, b.env))
+            steps.push(_pcc_step(chain, b.env, f"{dst.profile.path.name} s2cp"))
 
     # running --------------------------------------------------------------------------
     @property
@@ -854,6 +888,19 @@ class Chain:
         out_space, out_device = self.output_space_for_encoding()
         return pcs.from_internal(out_space, output_encoding, y, device=out_device)
 
+    def _encode_input(self, values, input_encoding: str, input_space: str | None):
+        space, device = self.input_space_for_encoding()
+        if input_space and pcs.is_pcs(input_space) and not self.first_input:
+            space, device = input_space, False
+        clip = not (device and input_encoding == "icEncodeFloat")
+        return pcs.to_internal(space if space else (input_space or space), input_encoding,
+                               values, clip=clip, device=device) \
+            if space else np.asarray(values, dtype=np.float64)
+
+    def _decode_output(self, y, output_encoding: str):
+        out_space, out_device = self.output_space_for_encoding()
+        return pcs.from_internal(out_space, output_encoding, y, device=out_device)
+
     def run(self, values, input_encoding: str = "icEncodeFloat",
             output_encoding: str = "icEncodeFloat", input_space: str | None = None) -> np.ndarray:
         """Data values as written (N, n_in) -> output values in ``output_encoding``.
@@ -862,16 +909,42 @@ class Chain:
         a profile whose data space is a PCS are passed through unchanged, as the reference
         does with float data.
         """
-        space, device = self.input_space_for_encoding()
-        if input_space and pcs.is_pcs(input_space) and not self.first_input:
-            space, device = input_space, False
-        clip = not (device and input_encoding == "icEncodeFloat")
-        x = pcs.to_internal(space if space else (input_space or space), input_encoding,
-                            values, clip=clip, device=device) \
-            if space else np.asarray(values, dtype=np.float64)
-        y = self.apply_internal(x)
-        out_space, out_device = self.output_space_for_encoding()
-        return pcs.from_internal(out_space, output_encoding, y, device=out_device)
+        x = self._encode_input(values, input_encoding, input_space)
+        return self._decode_output(self.apply_internal(x), output_encoding)
+
+    def trace(self, values, labels=None, input_encoding: str = "icEncodeFloat",
+              output_encoding: str = "icEncodeFloat", input_space: str | None = None,
+              stream=None, names=None) -> list[str]:
+        """Run ``values`` (k, n_in) as :meth:`run` does, one pixel at a time, and return
+        (or write to ``stream``) the reference's ``-debugcalc`` trace of every calculator
+        element each pixel passes through (:mod:`appear_cli.iccmax.chaintrace`).
+
+        Each pixel starts with ``; <label>: in ...`` (``labels``: one per row, default
+        ``pixel i``) and ends with ``; <label>: out ...`` in ``output_encoding``; each
+        calculator block is preceded by ``; <profile> <tag> element <k> (...)``. For a
+        named colour chain, ``names`` holds the colour names and ``values`` the tints.
+        """
+        from appear_cli.iccmax.calc.trace import fmt_value
+        from appear_cli.iccmax.chaintrace import ChainTracer
+
+        tracer = ChainTracer(stream)
+        values = np.asarray(values, dtype=np.float64)
+        values = values.reshape(values.shape[0] if values.ndim else 1, -1)
+        if labels is None:
+            labels = [f"pixel {i}" for i in range(values.shape[0])]
+        for i, (label, row) in enumerate(zip(labels, values)):
+            if names is not None:
+                tracer.comment(f"{label}: in {names[i]} {fmt_value(row[0])}")
+                x = self.xforms[0].apply_named([names[i]], row[:1])
+                stages = self.stages[1:]
+            else:
+                tracer.values(f"{label}: in", row)
+                x = self._encode_input(row[None, :], input_encoding, input_space)
+                stages = self.stages
+            for stage in stages:
+                x = _apply_stage(stage, x, tracer)
+            tracer.values(f"{label}: out", self._decode_output(x, output_encoding))
+        return tracer.lines
 
 
 _DEVICE_INV = {"dXYZ": "XYZ ", "dLab": "Lab "}
@@ -926,7 +999,8 @@ def _channel_labels(chain: Chain) -> list[str]:
 def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
                    direction: str | None = None, encoding: str | None = None,
                    quiet: bool = True, block_rows: int | None = None,
-                   preview=None, tile: int | None = None, compress: bool = False) -> dict:
+                   preview=None, tile: int | None = None, compress: bool = False,
+                   planar: bool = False, trace=None, trace_out=None) -> dict:
     """Run a chain of iccMAX profiles over a TIFF image or a colour data file.
 
     ``profiles``: ``[(path, env), ...]`` (env: name -> value for that profile alone) or
@@ -945,8 +1019,13 @@ def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
     result (sRGB, Bradford-adapted from the PCS white to D65, at most 1024 pixels a side,
     every k-th pixel) for a look at the output. ``tile``: write square tiles of that size
     (a multiple of 16) instead of strips; ``compress``: zlib-compress the tiles (tiled output,
-    256 when no size is given). Returns a summary dict (chain, spaces, pixels, preview
-    clipped fraction).
+    256 when no size is given); ``planar``: one plane per channel (uncompressed).
+
+    ``trace``: pixel indices in reading order (TIFF: ``y * width + x``; data files: the
+    colour's line, from 0) whose calculator trace (:meth:`Chain.trace`, the reference's
+    ``-debugcalc`` format) is written to ``trace_out`` (a path, written atomically, or a
+    text stream; default stderr) while the image is processed. Returns a summary dict
+    (chain, spaces, pixels, preview clipped fraction, pixels traced).
     """
     from appear_cli.progress import Progress
 
@@ -961,10 +1040,18 @@ def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
     for l in links:
         p = str(getattr(l.profile, "path", l.profile))
         if p.lower().endswith((".icc", ".icm")):
+            if trace:
+                raise AppearError("--trace follows iccMAX calculator elements; ICC v2/v4 "
+                                  "profiles (littleCMS) have none", where=p)
             return apply_icc([str(getattr(x.profile, "path", x.profile)) for x in links],
                              input_path, output_path, intent=intent, encoding=encoding,
-                             quiet=quiet)
+                             quiet=quiet, planar=planar)
     first_input = None if direction is None else direction == "forward"
+    pixels = None if trace is None else np.unique(np.asarray(list(trace), dtype=np.int64))
+    if trace_out is not None and not hasattr(trace_out, "write") and \
+            Path(trace_out).resolve() == Path(output_path).resolve():
+        raise AppearError("the trace and the output would be the same file",
+                          where=str(trace_out))
     if _is_tiff(input_path):
         from appear_cli.io.tiff import TiffWriter, from_unit_float, open_tiff, to_unit_float
 
@@ -992,23 +1079,37 @@ def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
             if preview is not None and chain.dst_space not in ("XYZ ", "Lab "):
                 raise AppearError("a preview needs XYZ or Lab output, the chain gives "
                                   f"{chain.dst_space!r}", where=str(preview))
-            layout = {}
+            layout = {"planar": planar}
+            if planar and compress:
+                raise AppearError("--planar output is uncompressed: a compressed planar "
+                                  "TIFF cannot be streamed; drop --compress or --planar",
+                                  where=str(output_path))
             if tile or compress:
                 side = int(tile or 256)
                 if side <= 0 or side % 16:
                     raise AppearError(f"tile size {side} is not a positive multiple of 16")
-                layout = {"tile": (side, side), "compression": "zlib" if compress else None}
-            with TiffWriter(output_path, reader.width, reader.height, chain.n_out, out_dtype,
-                            metadata=meta, inputs=inputs, **layout) as writer:
-                chunk = max(1, min(block_rows, BLOCK_PIXELS // reader.width or 1))
+                layout.update(tile=(side, side), compression="zlib" if compress else None)
+            width = reader.width
+            _check_trace_pixels(pixels, width * reader.height, "pixels", input_path)
+            with _trace_stream(trace_out, inputs) as stream, \
+                    TiffWriter(output_path, width, reader.height, chain.n_out, out_dtype,
+                               metadata=meta, inputs=inputs, **layout) as writer:
+                chunk = max(1, min(block_rows, BLOCK_PIXELS // width or 1))
                 for y0, block in reader.blocks(rows=block_rows):
                     # a block holds whole tiles; the chain runs on chunks of ~BLOCK_PIXELS
                     for c0 in range(0, block.shape[0], chunk):
                         part = block[c0:c0 + chunk]
                         h = part.shape[0]
                         x = to_unit_float(part).reshape(-1, reader.channels)
+                        if pixels is not None:
+                            p0 = (y0 + c0) * width
+                            sel = pixels[(pixels >= p0) & (pixels < p0 + h * width)]
+                            if sel.size:
+                                chain.trace(x[sel - p0], [f"pixel {i} (x {i % width}, y "
+                                                          f"{i // width})" for i in sel],
+                                            stream=stream)
                         y = chain.run(x, "icEncodeFloat", "icEncodeFloat").reshape(
-                            h, reader.width, chain.n_out)
+                            h, width, chain.n_out)
                         writer.write(from_unit_float(y, out_dtype))
                         if preview is not None:
                             rows = np.arange(y0 + c0, y0 + c0 + h)
@@ -1016,7 +1117,8 @@ def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
                         progress.advance(h)
             progress.close()
         summary = {"chain": [repr(x) for x in chain.xforms], "src": chain.src_space,
-                   "dst": chain.dst_space, "pixels": reader.width * reader.height}
+                   "dst": chain.dst_space, "pixels": reader.width * reader.height,
+                   "traced": 0 if pixels is None else int(pixels.size)}
         if preview is not None:
             summary["preview_clipped"] = _write_preview(
                 preview, np.concatenate(thumb), chain, inputs + (str(output_path),))
@@ -1030,25 +1132,64 @@ def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
     else:
         chain = Chain(links, first_input=True if first_input is None else first_input)
         in_encoding = "icEncodeFloat"
+    n_colours = int(data.values.shape[0])
+    _check_trace_pixels(pixels, n_colours, "colours", input_path)
+    labels = None if pixels is None else [f"pixel {i} (line {i + 1} of the data)"
+                                          for i in pixels]
     if data.space == "nmcl":
         out_encoding = OUTPUT_ENCODINGS[encoding][1] if encoding else "icEncodeFloat"
+        if pixels is not None:
+            with _trace_stream(trace_out, inputs) as stream:
+                chain.trace(data.values[pixels, :1], labels, output_encoding=out_encoding,
+                            stream=stream, names=[data.names[i] for i in pixels])
         values = chain.run_named(data.names, data.values[:, 0], out_encoding)
         space, _ = chain.output_space_for_encoding()
         write_color_data(output_path, ColorData(values, space=space, encoding=out_encoding,
                                                 channels=_channel_labels(chain)), inputs=inputs)
         return {"chain": [repr(x) for x in chain.xforms], "src": "nmcl",
-                "dst": chain.dst_space, "colours": int(values.shape[0])}
+                "dst": chain.dst_space, "colours": int(values.shape[0]),
+                "traced": 0 if pixels is None else int(pixels.size)}
     if data.values.shape[1] != chain.n_in:
         raise AppearError(f"the data has {data.values.shape[1]} channels, the chain takes "
                           f"{chain.n_in}", where=str(input_path))
     out_encoding = OUTPUT_ENCODINGS[encoding][1] if encoding else "icEncodeFloat"
+    if pixels is not None:
+        with _trace_stream(trace_out, inputs) as stream:
+            chain.trace(data.values[pixels], labels, in_encoding, out_encoding,
+                        input_space=data.space, stream=stream)
     values = chain.run(data.values, in_encoding, out_encoding, input_space=data.space)
     space, _ = chain.output_space_for_encoding()
     out = ColorData(values, space=space, encoding=out_encoding,
                     channels=_channel_labels(chain))
     write_color_data(output_path, out, inputs=inputs)
     return {"chain": [repr(x) for x in chain.xforms], "src": chain.src_space,
-            "dst": chain.dst_space, "colours": int(values.shape[0])}
+            "dst": chain.dst_space, "colours": int(values.shape[0]),
+            "traced": 0 if pixels is None else int(pixels.size)}
+
+
+def _check_trace_pixels(pixels, total: int, what: str, input_path) -> None:
+    if pixels is not None and pixels.size and (pixels[0] < 0 or pixels[-1] >= total):
+        bad = int(pixels[-1] if pixels[-1] >= total else pixels[0])
+        raise AppearError(f"--trace: pixel {bad} is outside the input's {total} {what} "
+                          f"(indices 0 to {total - 1})", where=str(input_path))
+
+
+@contextlib.contextmanager
+def _trace_stream(trace_out, inputs: tuple):
+    """The text stream a trace goes to: ``trace_out`` (a stream, or a path written
+    atomically: it appears only when the run succeeds), else stderr."""
+    import sys
+
+    from appear_cli.fileio import atomic_output
+
+    if trace_out is None:
+        yield sys.stderr
+    elif hasattr(trace_out, "write"):
+        yield trace_out
+    else:
+        with atomic_output(trace_out, inputs=inputs) as tmp, \
+                open(tmp, "w", encoding="utf-8", newline="\n") as fh:
+            yield fh
 
 
 def _write_preview(path, values: np.ndarray, chain: Chain, inputs: tuple) -> float:
@@ -1069,7 +1210,7 @@ def _write_preview(path, values: np.ndarray, chain: Chain, inputs: tuple) -> flo
 
 
 def apply_icc(profiles, input_path, output_path, intent: int | None = None,
-              encoding: str | None = None, quiet: bool = True) -> dict:
+              encoding: str | None = None, quiet: bool = True, planar: bool = False) -> dict:
     """ICC v2/v4 profiles (binary .icc) through littleCMS (Pillow's ImageCms).
 
     Two or more profiles (input ... output) over an 8-bit RGB, CMYK or gray TIFF; the
@@ -1119,7 +1260,8 @@ def apply_icc(profiles, input_path, output_path, intent: int | None = None,
                 "profiles": [Path(p).name for p in profiles], "space": spaces[-1].strip(),
                 "encoding": "uint8"}
         with TiffWriter(output_path, reader.width, reader.height, n_out, "uint8",
-                        metadata=meta, inputs=tuple(map(str, profiles)) + (str(input_path),)) as w:
+                        metadata=meta, inputs=tuple(map(str, profiles)) + (str(input_path),),
+                        planar=planar) as w:
             for _, block in reader.blocks():
                 img = Image.frombytes(in_mode, (reader.width, block.shape[0]),
                                       np.ascontiguousarray(block).tobytes())

@@ -282,21 +282,27 @@ _END = object()
 
 
 class TiffWriter:
-    """Write a contiguous TIFF from successive row blocks, atomically.
+    """Write a TIFF from successive row blocks, atomically.
 
     ``with TiffWriter(path, width, height, channels, dtype, metadata=None, inputs=()) as w:
     w.write(block)`` with blocks ``(h, width, channels)`` (or ``(h, width)`` for one
     channel) top to bottom; the file appears at ``path`` only when all ``height`` rows were
     written and the block exits without an exception. ``tile=(th, tw)`` (multiples of 16)
     writes tiles instead of strips; ``compression="zlib"`` compresses tiles.
+    ``planar=True`` writes one plane per channel (PLANARCONFIG_SEPARATE, uncompressed;
+    ignored for one channel).
 
-    tifffile pulls segments from an iterator; a worker thread runs it while ``write`` pushes
-    blocks through a bounded queue, so at most a few blocks are in memory.
+    Contiguous output: tifffile pulls segments from an iterator; a worker thread runs it
+    while ``write`` pushes blocks through a bounded queue, so at most a few blocks are in
+    memory. Planar output: tifffile first lays out the whole uncompressed file (header,
+    tags and a sparse data area), then each row block is written at its offsets in every
+    plane; the file is never mapped, so memory stays that of one block.
     """
 
     def __init__(self, path, width: int, height: int, channels: int, dtype,
                  metadata: dict | None = None, inputs: tuple = (), tile=None,
-                 compression: str | None = None, rows_per_strip: int | None = None):
+                 compression: str | None = None, rows_per_strip: int | None = None,
+                 planar: bool = False):
         self.path = Path(path)
         self.width, self.height, self.channels = int(width), int(height), int(channels)
         self.dtype = np.dtype(dtype)
@@ -315,6 +321,11 @@ class TiffWriter:
             raise ValueError("zlib compression is available for tiled output only")
         self.tile = tile
         self.compression = None if compression in (None, "none") else compression
+        self.planar = bool(planar) and self.channels > 1
+        if self.planar and self.compression:
+            raise AppearError("planar TIFF output is written uncompressed (a compressed "
+                              "planar file cannot be streamed top to bottom); drop the "
+                              "compression or the planar layout", where=str(path))
         row_bytes = self.width * self.channels * self.dtype.itemsize
         self.rows_per_strip = int(rows_per_strip or max(1, (256 << 10) // row_bytes))
         self.metadata = metadata
@@ -322,10 +333,14 @@ class TiffWriter:
         self.rows_written = 0
         self._pending: list[np.ndarray] = []
         self._pending_rows = 0
+        self._tile_rows_done = 0
         self._queue: queue.Queue = queue.Queue(maxsize=4)
         self._error: BaseException | None = None
         self._thread: threading.Thread | None = None
         self._atomic = None
+        self._fh = None
+        self._offsets: tuple = ()
+        self._file_dtype = self.dtype
 
     # -- the worker --------------------------------------------------------------------
 
@@ -338,24 +353,32 @@ class TiffWriter:
                 raise item
             yield item
 
+    def _tifffile_options(self) -> dict:
+        """tifffile.TiffWriter.write arguments of this image (without the data)."""
+        description = (json.dumps(self.metadata, sort_keys=True, allow_nan=False)
+                       if self.metadata is not None else None)
+        photometric = "rgb" if self.channels == 3 else "minisblack"
+        kwargs = dict(dtype=self.dtype, photometric=photometric,
+                      description=description, metadata=None, software=False)
+        if self.channels == 1:
+            kwargs.update(shape=(self.height, self.width))
+        elif self.planar:
+            kwargs.update(shape=(self.channels, self.height, self.width),
+                          planarconfig="separate")
+        else:
+            kwargs.update(shape=(self.height, self.width, self.channels),
+                          planarconfig="contig")
+        if self.tile:
+            kwargs.update(tile=self.tile, compression=self.compression)
+        else:
+            kwargs.update(rowsperstrip=self.rows_per_strip)
+        return kwargs
+
     def _run(self, tmp: Path) -> None:
         import tifffile
 
         try:
-            description = (json.dumps(self.metadata, sort_keys=True, allow_nan=False)
-                           if self.metadata is not None else None)
-            photometric = "rgb" if self.channels == 3 else "minisblack"
-            kwargs = dict(dtype=self.dtype, photometric=photometric,
-                          description=description, metadata=None, software=False)
-            if self.channels == 1:
-                kwargs.update(shape=(self.height, self.width))
-            else:
-                kwargs.update(shape=(self.height, self.width, self.channels),
-                              planarconfig="contig")
-            if self.tile:
-                kwargs.update(tile=self.tile, compression=self.compression)
-            else:
-                kwargs.update(rowsperstrip=self.rows_per_strip)
+            kwargs = self._tifffile_options()
             with tifffile.TiffWriter(str(tmp)) as tw:
                 tw.write(self._items(), **kwargs)
         except BaseException as exc:  # reported to the writing thread
@@ -381,9 +404,70 @@ class TiffWriter:
     def __enter__(self) -> "TiffWriter":
         self._atomic = atomic_output(self.path, inputs=self.inputs)
         tmp = self._atomic.__enter__()
+        if self.planar:
+            try:
+                self._lay_out(tmp)
+            except BaseException as exc:
+                self._close_fh()
+                self._atomic.__exit__(type(exc), exc, None)
+                raise
+            return self
         self._thread = threading.Thread(target=self._run, args=(tmp,), daemon=True)
         self._thread.start()
         return self
+
+    # -- planar output -----------------------------------------------------------------
+
+    def _lay_out(self, tmp: Path) -> None:
+        """Let tifffile write the whole planar file with an empty (sparse) data area, then
+        read back where each strip or tile lies and open the file for writing in place."""
+        import tifffile
+
+        with tifffile.TiffWriter(str(tmp)) as tw:
+            tw.write(None, **self._tifffile_options())
+        with tifffile.TiffFile(str(tmp)) as tif:
+            page = tif.pages.first
+            self._offsets = tuple(int(o) for o in page.dataoffsets)
+            self._file_dtype = self.dtype.newbyteorder(tif.byteorder)
+        down = -(-self.height // (self.tile[0] if self.tile else self.rows_per_strip))
+        across = -(-self.width // self.tile[1]) if self.tile else 1
+        if len(self._offsets) != self.channels * down * across:
+            raise RuntimeError(f"planar layout has {len(self._offsets)} segments, "
+                               f"{self.channels * down * across} expected")
+        self._segments_down, self._tiles_across = down, across
+        self._fh = open(tmp, "r+b")
+
+    def _close_fh(self) -> None:
+        if self._fh is not None:
+            self._fh.close()
+            self._fh = None
+
+    def _write_at(self, offset: int, array: np.ndarray) -> None:
+        self._fh.seek(offset)
+        self._fh.write(np.ascontiguousarray(array, dtype=self._file_dtype).tobytes())
+
+    def _write_planar_rows(self, block: np.ndarray, y0: int) -> None:
+        """Rows [y0, y0 + h) of every plane into their strips."""
+        rps = self.rows_per_strip
+        row_bytes = self.width * self.dtype.itemsize
+        y1 = y0 + block.shape[0]
+        for plane in range(self.channels):
+            y = y0
+            while y < y1:
+                strip = y // rps
+                end = min((strip + 1) * rps, y1)
+                offset = (self._offsets[plane * self._segments_down + strip]
+                          + (y - strip * rps) * row_bytes)
+                self._write_at(offset, block[y - y0:end - y0, :, plane])
+                y = end
+
+    def _write_planar_tiles(self, tiles: np.ndarray, row: int) -> None:
+        """One row of tiles ``(th, across * tw, channels)`` (padded) into every plane."""
+        tw = self.tile[1]
+        for plane in range(self.channels):
+            for tx in range(self._tiles_across):
+                index = (plane * self._segments_down + row) * self._tiles_across + tx
+                self._write_at(self._offsets[index], tiles[:, tx * tw:(tx + 1) * tw, plane])
 
     def write(self, block: np.ndarray) -> None:
         """Append rows ``(h, width, channels)``; converted to the file's dtype as is."""
@@ -396,7 +480,11 @@ class TiffWriter:
         if self.rows_written + block.shape[0] > self.height:
             raise ValueError("more rows written than the image height")
         block = np.ascontiguousarray(block, dtype=self.dtype)
+        y0 = self.rows_written
         self.rows_written += block.shape[0]
+        if self.tile is None and self.planar:
+            self._write_planar_rows(block, y0)
+            return
         if self.tile is None:
             # contiguous uncompressed strips: tifffile writes the bytes in order
             if block.size:
@@ -415,6 +503,12 @@ class TiffWriter:
         head, rest = buf[:rows], buf[rows:]
         self._pending = [rest] if rest.shape[0] else []
         self._pending_rows = rest.shape[0]
+        if self.planar:
+            padded = np.zeros((th, self._tiles_across * tw, self.channels), dtype=self.dtype)
+            padded[:rows, :self.width] = head
+            self._write_planar_tiles(padded, self._tile_rows_done)
+            self._tile_rows_done += 1
+            return
         for x0 in range(0, self.width, tw):
             t = np.zeros((th, tw, self.channels), dtype=self.dtype)
             part = head[:, x0:x0 + tw]
@@ -426,6 +520,12 @@ class TiffWriter:
         if failure is None and self.rows_written != self.height:
             failure = AppearError(f"only {self.rows_written} of {self.height} rows written",
                                   where=str(self.path))
+        if self.planar:
+            try:
+                self._close_fh()
+            except OSError as err:
+                failure = failure or err
+            return self._finish(failure, exc)
         try:
             if failure is None:
                 self._put(_END)
@@ -436,6 +536,10 @@ class TiffWriter:
         self._thread.join()
         if failure is None and self._error is not None:
             failure = RuntimeError(f"TIFF writer failed: {self._error}")
+        return self._finish(failure, exc)
+
+    def _finish(self, failure, exc) -> bool:
+        """Rename the temporary file into place, or remove it and raise ``failure``."""
         if failure is None:
             self._atomic.__exit__(None, None, None)
             return False
