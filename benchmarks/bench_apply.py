@@ -8,6 +8,9 @@ Two chains over a float32 TIFF:
 2. BRDF: MID -> MVIS with 8 channels per pixel (Ward parameters Rd_X Rd_Y Rd_Z ks m and the
    normal Nx Ny Nz), the #8 developer's brdf-mid / brdf-mvis-normal profiles.
 
+The spectral chain runs a second time with ``--planar`` (36 planes written in place): its
+peak RSS must stay that of the contiguous run, and its time is printed as a ratio to it.
+
 For each: Mpx/s end to end (the CLI in a subprocess), the subprocess's peak RSS, and the
 engine alone on an in-memory array of the same pixels per second; the ratio
 engine / end-to-end is the I/O and streaming overhead, measured in the same run.
@@ -203,6 +206,13 @@ def main() -> None:
                               pixels=sample.astype(np.float64))
             rows.append((label, mpx, rss, eng, eng / mpx))
             os.remove(out)
+            if channels == 3:  # the same chain writing 36 planes (--planar)
+                secs_p, rss_p = run_cli([*map(str, profiles), str(src), str(out), *extra,
+                                         "--planar"])
+                mpx_p = size * size / secs_p / 1e6
+                rows.append((label + " planar", mpx_p, rss_p, eng, eng / mpx_p))
+                planar_ratio = secs_p / secs
+                os.remove(out)
             if channels == 3:  # the TIFF module alone: one uncompressed strip per image
                 import tifffile
 
@@ -223,6 +233,7 @@ def main() -> None:
         print(f"{label:<20} {mpx:>17.2f} {rss:>12.0f} {eng:>13.2f} {ratio:>13.2f}")
     print(f"{'TIFF copy, I/O only':<20} {copy_row[0]:>17.2f} {copy_row[1]:>12.0f}"
           f"   (one-strip {copy_row[2]:.0f} MB file read by 64-row blocks, written tiled)")
+    print(f"planar / contiguous output time (spectral chain, 36 planes): {planar_ratio:.2f}")
     print("target: peak RSS < 500 MB at any size; engine / e2e is the I/O overhead factor")
 
 
