@@ -47,14 +47,53 @@ def test_lafortune_recovers_lobe():
     assert r.values[6] == pytest.approx(t[6], rel=5e-3)
 
 
-def test_ct7_reproduces_data():
-    ss, L, V, xyz = _sample("ct7", 0)
+@pytest.mark.parametrize("k", [0, 1, 7])
+def test_ct7_reproduces_data(k):
+    """ct7 (staged from ct5): the data to dE00 < 0.01 and what they determine firmly on the seed's
+    grid: the diffuse colour (1 - ks) Rd, the lobe width m and the specular amplitude ks F0; ks and
+    F0 alone are told apart only by the Fresnel rise at wide angles (docs/brdf.md), which noiseless
+    data resolve too."""
+    ss, L, V, xyz = _sample("ct7", k)
     r = fit_sample("ct7", L, V, xyz, WHITE, starts=1)
-    assert r.objective < 0.01
-    # ks and F0 trade off (only ks F matters where the data are); the diffuse colour (1 - ks) Rd
-    # is what the data determine
-    t = ss.params[0]
-    np.testing.assert_allclose((1 - r.values[3]) * r.values[:3], (1 - t[3]) * t[:3], rtol=2e-3)
+    assert r.objective < 0.01 and r.de00.max() < 0.01
+    t, v = ss.params[k], r.values
+    np.testing.assert_allclose((1 - v[3]) * v[:3], (1 - t[3]) * t[:3], rtol=2e-3)
+    assert v[4] == pytest.approx(t[4], rel=2e-3)
+    assert v[3] * v[5] == pytest.approx(t[3] * t[5], rel=2e-3)
+    assert v[3] == pytest.approx(t[3], rel=1e-2) and v[5] == pytest.approx(t[5], rel=1e-2)
+
+
+@pytest.mark.parametrize("k", [1, 5])
+def test_ct9_recovers_two_lobes(k):
+    """ct9 (staged from ct7, from ct5) with one start: the data to dE00 < 0.01, the diffuse colour
+    (1 - ks)(1 - ks2) Rd, both lobes' widths, the sharper first, and their amplitude ratio ks2 / ks
+    (F is shared, so the ratio is what the data fix)."""
+    ss, L, V, xyz = _sample("ct9", k)
+    r = fit_sample("ct9", L, V, xyz, WHITE, starts=1)
+    assert r.objective < 0.01 and r.de00.max() < 0.01
+    t, v = ss.params[k], r.values
+    assert v[4] < v[8]                                         # the sharper lobe first
+    np.testing.assert_allclose((1 - v[3]) * (1 - v[7]) * v[:3], (1 - t[3]) * (1 - t[7]) * t[:3], rtol=2e-3)
+    assert v[4] == pytest.approx(t[4], rel=5e-3)
+    assert v[8] == pytest.approx(t[8], rel=2e-2)
+    assert v[7] / v[3] == pytest.approx(t[7] / t[3], rel=2e-2)
+
+
+def test_staged_start_is_the_simpler_fit():
+    """The staged start of ct7 is ct5's projected fit with F0 = 1 (ct7 equals ct5 there), so on ct5
+    data it already reproduces the data; ct9's starts add a wider second lobe (m2 = 2 m, 4 m)."""
+    from appear_cli.brdf.fit import SampleObjective, _Count, _staged_starts
+
+    ss, L, V, xyz = _sample("ct5", 2)
+    f7 = SampleObjective(get_model("ct7"), L, V, xyz, WHITE)
+    s7 = _staged_starts(get_model("ct7"), f7, 4000, 1e-7, _Count())
+    assert [s[5] for s in s7] == [1.0, 0.04] and all(s[6] == 5.0 for s in s7)
+    np.testing.assert_allclose(s7[0][:5], ss.params[2], rtol=1e-3)
+    assert f7(s7[0]) < 0.01
+    f9 = SampleObjective(get_model("ct9"), L, V, xyz, WHITE)
+    s9 = _staged_starts(get_model("ct9"), f9, 4000, 1e-7, _Count())
+    assert len(s9) == 2
+    np.testing.assert_allclose([s[8] / s[4] for s in s9], [2.0, 4.0])
 
 
 def test_noise_degrades_gracefully():

@@ -1,7 +1,7 @@
 """Fitting BRDF models to gonio measurements (seed 2.4.3; Article V, "Method"; Article VI).
 
-Per sample: bounded Nelder-Mead (scipy) over the model's parameters, restarted from several
-deterministic starts, minimising one of
+Per sample: bounded Nelder-Mead (scipy) over the model's parameters, from deterministic starts,
+minimising one of
 
 * ``de00`` (default, Article V): mean CIEDE2000 between measured and model XYZ over all measured
   geometries, CIELAB relative to the diffuse white (the perfect diffuser under the table's
@@ -13,15 +13,31 @@ Model XYZ (Y = 100) is ``100 * rf`` with the light white ``W = white / 100``; wi
 ``radiance=True`` it is ``100 * cos(theta_i) * rf``, the seed's form (Article V eq. 1 and 5 carry
 ``I_i cos theta_i``), offered to reproduce the seed's numbers.
 
-Search: parameters are mapped to [0, 1] within their bounds (log scale for ``m``, ``m2``,
-``alpha`` and ``n``); candidate starts are a Halton set over the specular parameters with the
-diffuse colour ``Rd`` solved by least squares on the diffuse geometries (the models are affine in
-``Rd``); the best ``starts`` candidates (by the objective) start a bounded Nelder-Mead each, and
-the best result is polished by one more Nelder-Mead from its end point. All deterministic.
+Every model is affine in its diffuse colour and linear in its lobe amplitudes: with the *shape*
+parameters (``m``, ``F0``, ``p``, ``m2``, ``alpha``, ``Cxy``, ``Cz``, ``n``) fixed,
+``rf_c = d_c + sum_j a_j W_c S_j`` with the diffuse colour ``d_c = A(a) Rd_c`` (``A = 1`` for
+Ward, Blinn-Phong and Lafortune, ``1 - ks`` for ct5 and ct7, ``(1 - ks)(1 - ks2)`` for ct9) and
+the amplitudes ``a = (ks[, ks2])``. The search uses that:
+
+1. **Projected stage** (variable projection): Nelder-Mead over the shape parameters only; for
+   each, ``d`` and ``a`` are solved by weighted linear least squares (weights
+   ``1 / (1 + XYZ_measured)^2``, relative errors; amplitudes kept in their bounds by an active
+   set) and the weighted RMS residual is minimised. Starts: the model's start, a Halton set, and
+   for the richer models the simpler model's projected fit (*staged*: ct5 -> ct7 with
+   ``F0 = 1, p = 5``, which is ct5 exactly; ct7 -> ct9 with a second, wider lobe ``m2 = 2 m`` and
+   ``4 m``, its amplitude solved). The best ``starts`` candidates each start a Nelder-Mead.
+2. **Full stage**: bounded Nelder-Mead over all parameters on the asked objective, from the
+   best projected result, restarted while it improves. It runs in a scaled space: ``d`` instead
+   of ``Rd`` (so that changing ``ks`` does not move the diffuse colour: no ``Rd``-``ks`` valley),
+   ``sqrt`` of the amplitudes within their bounds (relative resolution near 0), log scale for
+   ``m``, ``m2``, ``alpha`` and ``n``, linear for the rest, all mapped to [0, 1].
+
+All deterministic.
 """
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,7 +47,12 @@ from appear_cli.errors import AppearError
 
 OBJECTIVES = ("de00", "rmse", "log")
 _LOG_PARAMS = ("alpha", "n", "m", "m2")
-_POLISH = 4  # at most this many polishing restarts
+#: Lobe amplitudes: the models are linear in these once Rd = 0.
+_AMPLITUDES = ("ks", "ks2")
+_POLISH = 4  # at most this many full-stage runs
+#: Staged starts: model -> (simpler model, values of its extra shape parameters; m2 as factors of m).
+_STAGES = {"ct7": ("ct5", {"F0": (1.0, 0.04), "p": (5.0,)}),
+           "ct9": ("ct7", {"m2": (2.0, 4.0)})}
 
 
 @dataclass
@@ -47,23 +68,80 @@ class FitResult:
     xyz_fit: np.ndarray       # (n, 3) model XYZ at the measured geometries (Y = 100)
 
 
-class _Space:
-    """Bounds <-> unit cube mapping (log scale for exponents)."""
+class _Layout:
+    """Indices of a model's diffuse colour, lobe amplitudes and shape parameters, and ``A(a)``."""
 
     def __init__(self, model: BRDFModel):
-        lo = np.array([b[0] for b in model.bounds], float)
-        hi = np.array([b[1] for b in model.bounds], float)
+        self.model = model
+        names = model.parameters
+        self.diffuse = np.array(model.diffuse)
+        self.amp = np.array([k for k, n in enumerate(names) if n in _AMPLITUDES], int)
+        self.shape = np.array([k for k in range(len(names))
+                               if k not in set(model.diffuse) and names[k] not in _AMPLITUDES], int)
+        self.lo = np.array([b[0] for b in model.bounds], float)
+        self.hi = np.array([b[1] for b in model.bounds], float)
+        # one lit geometry away from the mirror direction (0:60) to read the diffuse factor
+        from appear_cli.brdf.geometry import inplane_vectors
+
+        self._g_ref = geometry(*inplane_vectors(0.0, 60.0))
+
+    def diffuse_factor(self, params) -> np.ndarray:
+        """``A`` in ``d = A Rd`` (the model's weight of ``Rd``) for params ``(..., P)``, from the model."""
+        p = np.array([params, params], float)
+        p[0][..., self.diffuse] = 1.0
+        p[1][..., self.diffuse] = 0.0
+        e = self.model.evaluate_geometry(p, self._g_ref, np.ones(3))[..., 1]
+        return e[0] - e[1]
+
+    def rd_from_d(self, params, d):
+        """``(params with Rd = d / A within the Rd bounds, A)`` from the diffuse colour ``d``."""
+        p = np.array(params, float)
+        A = self.diffuse_factor(p)
+        Ac = A[..., None]
+        rd = np.where(Ac > 0, d / np.where(Ac > 0, Ac, 1.0), self.hi[self.diffuse])
+        p[..., self.diffuse] = np.clip(rd, self.lo[self.diffuse], self.hi[self.diffuse])
+        return p, A
+
+
+class _Space:
+    """Full-stage search space <-> parameters: ``d``, sqrt amplitudes, log exponents, in [0, 1]."""
+
+    def __init__(self, layout: _Layout):
+        self.layout = layout
+        model = layout.model
+        lo, hi = layout.lo, layout.hi
         self.log = np.array([n in _LOG_PARAMS and lo_ > 0 for n, lo_ in zip(model.parameters, lo)])
+        self.sqrt = np.zeros(len(lo), bool)
+        self.sqrt[layout.amp] = True
         self.lo = np.where(self.log, np.log(np.where(self.log, lo, 1.0)), lo)
         self.hi = np.where(self.log, np.log(np.where(self.log, hi, 1.0)), hi)
 
     def to_params(self, u):
-        v = self.lo + np.clip(u, 0.0, 1.0) * (self.hi - self.lo)
-        return np.where(self.log, np.exp(v), v)
+        u = np.clip(np.asarray(u, float), 0.0, 1.0)
+        t = np.where(self.sqrt, u * u, u)
+        v = self.lo + t * (self.hi - self.lo)
+        p = np.where(self.log, np.exp(v), v)
+        return self.layout.rd_from_d(p, p[..., self.layout.diffuse])[0]
 
     def to_unit(self, p):
+        p = np.array(p, float)
+        p[..., self.layout.diffuse] = p[..., self.layout.diffuse] * self.layout.diffuse_factor(p)[..., None]
         v = np.where(self.log, np.log(np.maximum(p, 1e-300)), p)
-        return np.clip((v - self.lo) / (self.hi - self.lo), 0.0, 1.0)
+        t = np.clip((v - self.lo) / (self.hi - self.lo), 0.0, 1.0)
+        return np.where(self.sqrt, np.sqrt(t), t)
+
+    def shape_values(self, u_shape):
+        """Shape parameters from their unit coordinates ``(..., S)``."""
+        k = self.layout.shape
+        v = self.lo[k] + np.clip(np.asarray(u_shape, float), 0.0, 1.0) * (self.hi[k] - self.lo[k])
+        return np.where(self.log[k], np.exp(v), v)
+
+    def shape_unit(self, p):
+        """Unit coordinates of the shape parameters of params ``(..., P)``."""
+        k = self.layout.shape
+        x = np.asarray(p, float)[..., k]
+        v = np.where(self.log[k], np.log(np.maximum(x, 1e-300)), x)
+        return np.clip((v - self.lo[k]) / (self.hi[k] - self.lo[k]), 0.0, 1.0)
 
 
 def _halton(n: int, d: int) -> np.ndarray:
@@ -81,6 +159,28 @@ def _halton(n: int, d: int) -> np.ndarray:
     return out
 
 
+def _bounded_lstsq(M, r, lo, hi) -> np.ndarray:
+    """Minimise ``x M x / 2 - r x`` (normal equations ``M x = r``) with ``lo <= x <= hi``.
+
+    A small active set: solve for the free unknowns, fix those outside their bounds at the
+    bound, repeat (at most ``len(r)`` times). Exact when no bound is active, which is the case at
+    a noiseless optimum inside the bounds.
+    """
+    n = len(r)
+    fixed = np.zeros(n, bool)
+    x = np.zeros(n)
+    for _ in range(n):
+        free = ~fixed
+        rhs = r[free] - M[np.ix_(free, fixed)] @ x[fixed]
+        x[free] = np.linalg.solve(M[np.ix_(free, free)], rhs)
+        bad = free & ((x < lo) | (x > hi))
+        if not bad.any():
+            break
+        x[bad] = np.clip(x[bad], lo[bad], hi[bad])
+        fixed |= bad
+    return np.clip(x, lo, hi)
+
+
 class SampleObjective:
     """The objective of one sample: model, geometry and measured XYZ fixed, vectorised over params."""
 
@@ -95,12 +195,18 @@ class SampleObjective:
         self.white = np.asarray(white, float)          # diffuse white, Y = 100
         self.W = self.white / 100.0                     # light white, Y = 1
         self.kind = objective
+        self.radiance = bool(radiance)
         self.scale = 100.0 * (self.L[:, 2] if radiance else np.ones(len(self.L)))
         self._geometry = geometry(self.L, self.V)
         self._wxy = colour.XYZ_to_xy(self.white)
         self._lab_ref = self._lab(self.xyz)
         self._log_ref = np.log1p(np.maximum(self.xyz, 0.0))
         self._rd_weight = 1.0 / (1.0 + np.maximum(self.xyz, 0.0)) ** 2
+        self.layout = _Layout(model)
+        q = np.array(model.start, float)
+        q[self.layout.amp] = 0.0
+        q[self.layout.diffuse] = 1.0
+        self._diffuse_basis = self.predict(q)                  # (n, 3): the model with Rd = 1, a = 0
 
     def _lab(self, xyz):
         import colour
@@ -127,101 +233,167 @@ class SampleObjective:
             return np.sqrt(((pred - self.xyz) ** 2).mean((-1, -2)))
         return np.sqrt(((np.log1p(np.maximum(pred, 0.0)) - self._log_ref) ** 2).mean((-1, -2)))
 
-    def solve_rd(self, params) -> np.ndarray:
-        """Weighted least-squares ``Rd`` for given other parameters (the models are affine in ``Rd``).
+    def project(self, params):
+        """Variable projection: ``(params, residual)`` for params ``(K, P)`` whose shape parameters are set.
 
-        Weights ``1 / (1 + XYZ_measured)^2`` per value: relative errors, so the specular peak
-        does not dominate.
+        The diffuse colour ``d = A Rd`` and the amplitudes ``a`` minimise the weighted squared XYZ
+        error (weights ``1 / (1 + XYZ_measured)^2``: relative errors, so that the specular peak does
+        not dominate) with ``d`` and ``a`` in their bounds; ``residual`` is the weighted RMS error.
+        The model with ``Rd = 0`` and one amplitude 1 gives each lobe's basis; the model is
+        ``D d + sum_j a_j B_j`` with ``D`` the model at ``Rd = 1, a = 0``.
         """
-        p = np.array(params, float)
-        p0 = p.copy()
-        p0[..., :3] = 0.0
-        b = self.predict(p0)                                     # specular part
-        p1 = p0.copy()
-        p1[..., :3] = 1.0
-        a = self.predict(p1) - b                                 # diffuse weight per geometry
-        w = self._rd_weight
-        num = (w * a * (self.xyz - b)).sum(-2)
-        den = (w * a * a).sum(-2)
-        rd = num / np.where(den > 0, den, 1.0)
-        lo = np.array([bd[0] for bd in self.model.bounds[:3]])
-        hi = np.array([bd[1] for bd in self.model.bounds[:3]])
-        return np.clip(rd, lo, hi)
+        lay = self.layout
+        p = np.array(params, float, ndmin=2)
+        K, J = len(p), len(lay.amp)
+        base = p.copy()
+        base[:, lay.diffuse] = 0.0
+        base[:, lay.amp] = 0.0
+        q = np.repeat(base[:, None, :], J, axis=1)               # (K, J, P)
+        q[:, range(J), lay.amp] = 1.0
+        B = self.predict(q)                                      # (K, J, n, 3)
+        D, w, y = self._diffuse_basis, self._rd_weight, self.xyz
+        n = 3 + J
+        M = np.zeros((K, n, n))
+        r = np.zeros((K, n))
+        M[:, range(3), range(3)] = (w * D * D).sum(0)
+        M[:, :3, 3:] = np.einsum("gc,kjgc->kcj", w * D, B)
+        M[:, 3:, :3] = np.swapaxes(M[:, :3, 3:], 1, 2)
+        M[:, 3:, 3:] = np.einsum("gc,kigc,kjgc->kij", w, B, B)
+        r[:, :3] = (w * D * y).sum(0)
+        r[:, 3:] = np.einsum("gc,kjgc->kj", w * y, B)
+        lo = np.concatenate([lay.lo[lay.diffuse], lay.lo[lay.amp]])
+        hi = np.concatenate([lay.hi[lay.diffuse], lay.hi[lay.amp]])
+        x = np.empty((K, n))
+        for k in range(K):
+            # Jacobi scaling: the lobe bases can be 1e6 times the diffuse one (small m)
+            s = 1.0 / np.sqrt(np.maximum(np.diag(M[k]), 1e-300))
+            Ms = M[k] * s[:, None] * s[None, :] + 1e-12 * np.eye(n)
+            x[k] = s * _bounded_lstsq(Ms, r[k] * s, lo / s, hi / s)
+        p[:, lay.amp] = x[:, 3:]
+        p, A = lay.rd_from_d(p, x[:, :3])
+        d = p[:, lay.diffuse] * A[:, None]                       # d after the Rd bounds
+        pred = D * d[:, None, :] + np.einsum("kj,kjgc->kgc", x[:, 3:], B)
+        return p, np.sqrt((w * (pred - y) ** 2).mean((-1, -2)))
+
+
+class _Count:
+    """Iterations and evaluations summed over all Nelder-Mead runs of a fit."""
+
+    def __init__(self):
+        self.nit = self.nfev = 0
+
+    def add(self, r):
+        self.nit += int(r.nit)
+        self.nfev += int(r.nfev)
+        return r
+
+
+def _nm(fun, u0, step_scale, maxiter, tol):
+    """Bounded Nelder-Mead in the unit cube from ``u0`` (initial simplex steps ``step_scale``,
+    halved towards a near bound, pointing inwards)."""
+    from scipy.optimize import minimize
+
+    n = len(u0)
+    near = np.minimum(u0, 1.0 - u0)
+    step = np.where(near < 2 * step_scale, np.maximum(0.5 * near, 1e-5), step_scale)
+    step = step * np.where(u0 > 0.5, -1.0, 1.0)
+    simplex = np.vstack([u0] + [u0 + step[k] * np.eye(n)[k] for k in range(n)])
+    return minimize(fun, u0, method="Nelder-Mead", bounds=[(0.0, 1.0)] * n,
+                    options={"initial_simplex": simplex, "xatol": tol, "fatol": tol,
+                             "maxiter": maxiter, "maxfev": 2 * maxiter})
+
+
+def _projected_stage(f: SampleObjective, starts: int, maxiter: int, tol: float, count: _Count,
+                     extra=()) -> list:
+    """Stage 1 for ``f.model``: ``[(residual, params)]`` of the Nelder-Mead runs, best first.
+
+    Candidates: the model's start, ``extra`` (staged starts, full parameter vectors) and a Halton
+    set over the shape parameters, ``max(16, 8 starts)`` in all. A Nelder-Mead over the shape
+    parameters starts from every staged start and from the best ``starts`` of the others by the
+    projected residual.
+    """
+    mdl, lay = f.model, f.layout
+    space = _Space(lay)
+    start = np.array(mdl.start, float)
+
+    def params(u):
+        p = np.tile(start, (len(u), 1))
+        p[:, lay.shape] = space.shape_values(u)
+        return p
+
+    first = [space.shape_unit(start)] + [space.shape_unit(e) for e in extra]
+    n_halton = max(16, 8 * starts) - len(first)
+    cands = np.vstack(first + ([_halton(n_halton, len(lay.shape))] if n_halton > 0 else []))
+    _, res = f.project(params(cands))
+    count.nfev += len(cands)
+    ends = []
+    staged = list(range(1, len(first)))
+    others = [k for k in np.argsort(res, kind="stable") if k not in staged][:max(1, starts)]
+    for k in staged + others:
+        r = count.add(_nm(lambda u: float(f.project(params(u[None]))[1][0]), cands[k], 0.05, maxiter, tol))
+        ends.append((float(r.fun), f.project(params(r.x[None]))[0][0]))
+    ends.sort(key=lambda e: e[0])
+    return ends
+
+
+def _staged_starts(mdl: BRDFModel, f: SampleObjective, maxiter: int, tol: float, count: _Count) -> list:
+    """Starts of ``mdl`` from the projected fit of the simpler model of ``_STAGES`` (recursively:
+    ct9 from ct7 from ct5); the simpler model's extra parameters from ``_STAGES`` (``m2`` as a
+    factor of ``m``). Empty for models without a stage."""
+    if mdl.name not in _STAGES:
+        return []
+    simple_name, extra = _STAGES[mdl.name]
+    simple = get_model(simple_name)
+    fs = SampleObjective(simple, f.L, f.V, f.xyz, f.white, f.kind, f.radiance)
+    prev = _staged_starts(simple, fs, maxiter, tol, count)
+    known = dict(zip(simple.parameters, _projected_stage(fs, 1, maxiter, tol, count, prev)[0][1]))
+    out = []
+    for combo in itertools.product(*extra.values()):
+        v = dict(zip(mdl.parameters, mdl.start))
+        v.update({k: x for k, x in known.items() if k in v})
+        for name, x in zip(extra, combo):
+            v[name] = x * known["m"] if name == "m2" else x
+        p = np.array([v[n] for n in mdl.parameters])
+        out.append(np.clip(p, f.layout.lo, f.layout.hi))
+    return out
 
 
 def fit_sample(model, L, V, xyz, white, objective="de00", starts: int = 3, radiance=False,
                maxiter: int | None = None, tol: float = 1e-7) -> FitResult:
     """Fit ``model`` to one sample's measurements (``xyz (n, 3)``, Y = 100; ``white`` Y = 100).
 
-    Stage 1 (variable projection): Nelder-Mead over the specular parameters only, ``Rd`` solved
-    for each by weighted least squares, from the best ``starts`` of a Halton candidate set.
-    Stage 2: bounded Nelder-Mead over all parameters from the stage-1 optimum, restarted while it
-    improves. The objective minimised in stage 2, and reported, is the one asked for.
+    Stage 1 (variable projection, see the module docstring): Nelder-Mead over the shape
+    parameters, diffuse colour and amplitudes solved by weighted least squares, from the best
+    ``starts`` candidates (staged starts for ct7 and ct9, the model's start, a Halton set).
+    Stage 2: bounded Nelder-Mead over all parameters in the scaled space, from the stage-1 result
+    best on the asked objective, restarted while it improves. The objective minimised in stage 2,
+    and reported, is the one asked for.
     """
-    from scipy.optimize import minimize
-
     mdl = get_model(model) if isinstance(model, str) else model
     P = mdl.n_parameters
     if len(L) < P + 1:
         raise AppearError(f"{len(L)} geometries are too few to fit {P} parameters of {mdl.name}")
     f = SampleObjective(mdl, L, V, xyz, white, objective, radiance)
-    space = _Space(mdl)
+    space = _Space(f.layout)
     maxiter = maxiter or 600 * P
-    nfev = nit = 0
-
-    def with_rd(u_spec):
-        u_spec = np.atleast_2d(u_spec)
-        p = space.to_params(np.hstack([np.full((len(u_spec), 3), 0.5), u_spec]))
-        p[:, :3] = f.solve_rd(p)
-        return p
-
-    def nm(fun, u0, step_scale):
-        n = len(u0)
-        near = np.minimum(u0, 1.0 - u0)
-        step = np.where(near < 2 * step_scale, np.maximum(0.5 * near, 1e-5), step_scale)
-        step = step * np.where(u0 > 0.5, -1.0, 1.0)
-        simplex = np.vstack([u0] + [u0 + step[k] * np.eye(n)[k] for k in range(n)])
-        return minimize(fun, u0, method="Nelder-Mead", bounds=[(0.0, 1.0)] * n,
-                        options={"initial_simplex": simplex, "xatol": tol, "fatol": tol,
-                                 "maxiter": maxiter, "maxfev": 2 * maxiter})
-
-    # stage 1: candidates over the specular parameters, Rd projected out
-    n_cand = max(16, 8 * starts)
-    u_spec = np.vstack([space.to_unit(np.array(mdl.start))[3:], _halton(n_cand - 1, P - 3)])
-    scores = f(with_rd(u_spec))
-    nfev += n_cand
-    best1 = None
-    for k in np.argsort(scores, kind="stable")[:max(1, starts)]:
-        r = nm(lambda u: float(f(with_rd(u))[0]), u_spec[k], 0.05)
-        nfev += r.nfev
-        nit += r.nit
-        if best1 is None or r.fun < best1.fun:
-            best1 = r
-    u = space.to_unit(with_rd(best1.x)[0])
-    # stage 2: all parameters, restarted while that improves (Nelder-Mead stalls in valleys);
-    # for models with more than two specular parameters (ct7, ct9) a restart alternates with a
-    # projected run from the current specular parameters, which follows the Rd-ks valley
+    count = _Count()
+    staged = _staged_starts(mdl, f, maxiter, tol, count)
+    ends = np.array([p for _, p in _projected_stage(f, starts, maxiter, tol, count, staged)])
+    scores = f(ends)
+    count.nfev += len(ends)
+    u = space.to_unit(ends[int(np.argmin(scores))])
     full = lambda v: float(f(space.to_params(v)))  # noqa: E731
     best = None
     for k in range(_POLISH):
-        start = u if best is None else best.x
-        if k > 0 and P > 5:
-            r1 = nm(lambda v: float(f(with_rd(v))[0]), best.x[3:], 0.005)
-            nfev += r1.nfev
-            nit += r1.nit
-            if r1.fun < best.fun:
-                start = space.to_unit(with_rd(r1.x)[0])
-        r = nm(full, start, 0.02 if k == 0 else 0.005)
-        nfev += r.nfev
-        nit += r.nit
+        r = count.add(_nm(full, u if best is None else best.x, 0.01 if k == 0 else 0.003, maxiter, tol))
         improved = best is None or r.fun < best.fun - max(tol, 1e-6 * abs(best.fun))
         if best is None or r.fun <= best.fun:
             best = r
         if not improved:
             break
     values = _canonical(mdl, space.to_params(best.x))
-    return FitResult(values=values, objective=float(best.fun), iterations=int(nit),
-                     evaluations=int(nfev), converged=bool(best.success),
+    return FitResult(values=values, objective=float(best.fun), iterations=count.nit,
+                     evaluations=count.nfev, converged=bool(best.success),
                      de00=f.per_geometry_de00(values), xyz_fit=f.predict(values))
 
 
