@@ -64,28 +64,42 @@ D50_WHITE = (0.9642, 1.0, 0.8249)
 #: Cosines at or below this count as shadowed / grazing (reflectance factor 0).
 EPS = 1e-6
 
-#: Pixels per block in :meth:`BRDFModel.evaluate` (keeps temporaries in cache).
-_BLOCK = 65536
+#: Pixels per block in :meth:`BRDFModel.evaluate` (keeps the temporaries in cache).
+_BLOCK = 16384
 
 
 @dataclass(frozen=True)
 class Geometry:
-    """Per-geometry cosines (arrays of any common shape, no channel axis)."""
+    """Per-geometry cosines (arrays of any common shape, or scalars; no channel axis)."""
 
     ci: np.ndarray
     cr: np.ndarray
     ch: np.ndarray
     vh: np.ndarray
     tan2: np.ndarray
-    lx_vx_ly_vy: np.ndarray  # tangential part of L.V in the frame of N (Lafortune)
-    lit: np.ndarray           # ci > 0 and cr > 0
+    lx_vx_ly_vy: np.ndarray | None  # tangential part of L.V in the frame of N (Lafortune)
+    lit: np.ndarray           # ci > EPS and cr > EPS
 
 
-def geometry(L, V, N=None) -> Geometry:
+def _dot(a, b):
+    """``a . b`` over the last axis, bit for bit ``(a * b).sum(-1)``: ``(a0 b0 + a1 b1) + a2 b2``.
+
+    Component by component: no ``(..., 3)`` product and no reduction over a length-3 axis (the
+    slow part of ``sum(-1)``). Two single vectors keep the reduction (a scalar, computed once).
+    """
+    if a.ndim <= 1 and b.ndim <= 1:
+        return (a * b).sum(-1)
+    return (a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]) + a[..., 2] * b[..., 2]
+
+
+def geometry(L, V, N=None, *, tangential: bool = True) -> Geometry:
     """Cosines of the model geometry from unit vectors ``L, V`` and normal ``N`` (default +z).
 
     ``L``, ``V``, ``N`` broadcast against each other (``(..., 3)``); they are used as given
-    (callers pass unit vectors). Shadowed geometries are flagged in ``lit``.
+    (callers pass unit vectors). Shadowed geometries are flagged in ``lit``. Single vectors
+    (shape ``(3,)``) give scalars, so a light/view pair over many normals costs one dot product
+    per pixel and per vector; ``N = None`` (+z) takes the cosines as the z components.
+    ``tangential=False`` skips ``lx_vx_ly_vy`` (only Lafortune uses it).
     """
     L = np.asarray(L, dtype=float)
     V = np.asarray(V, dtype=float)
@@ -94,33 +108,28 @@ def geometry(L, V, N=None) -> Geometry:
         cr = V[..., 2]
     else:
         N = np.asarray(N, dtype=float)
-        ci = np.einsum("...k,...k->...", L, N) if L.shape == N.shape else (L * N).sum(-1)
-        cr = (V * N).sum(-1)
+        ci = np.einsum("...k,...k->...", L, N) if L.shape == N.shape else _dot(L, N)
+        cr = _dot(V, N)
     S = L + V
-    norm = np.sqrt((S * S).sum(-1))
+    norm = np.sqrt(_dot(S, S))
     lit = (ci > EPS) & (cr > EPS) & (norm > 0)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         ch = (ci + cr) / norm  # N.H = (N.L + N.V) / |L + V|
         vh = 0.5 * norm        # V.H = |L + V| / 2 for unit L, V
         ch2 = ch * ch
         tan2 = np.maximum(1.0 - ch2, 0.0) / ch2
-    lv = (L * V).sum(-1)
-    tang = lv - ci * cr  # L.V minus the normal components
+    tang = _dot(L, V) - ci * cr if tangential else None  # L.V minus the normal components
     return Geometry(ci=ci, cr=cr, ch=ch, vh=vh, tan2=tan2, lx_vx_ly_vy=tang, lit=lit)
 
 
 # --- model terms ---------------------------------------------------------------------------
-# Each function takes (p, g, W): p is a tuple of parameter arrays (shape (...,) each, already
-# broadcast with the geometry), g a Geometry, W the white (..., 3). It returns rf (..., 3)
-# for lit geometries; evaluate() zeroes the shadowed ones.
+# Each function takes (p, g): p is a tuple of parameter arrays (shape (...,) each, broadcasting
+# with the geometry), g a Geometry. It returns (kd, spec): the weight of Rd (None for 1) and the
+# specular factor, so that rf_c = kd Rd_c + spec W_c for lit geometries; the callers combine
+# them channel by channel and zero the shadowed geometries.
 
 def _col(a):
     return np.asarray(a)[..., None]
-
-
-def _safe(g: Geometry):
-    # shadowed entries may hold inf or NaN here: evaluate() replaces them by 0 (np.where on lit)
-    return g.ci, g.cr, g.ch, g.vh
 
 
 def _beckmann(tan2, ch, m):
@@ -140,53 +149,57 @@ def _rd(p):
     return np.stack(np.broadcast_arrays(p[0], p[1], p[2]), axis=-1)
 
 
-def _ward(p, g, W):
-    Rd, ks, m = _rd(p), p[3], p[4]
-    ci, cr, _, _ = _safe(g)
+def _ward(p, g):
+    ks, m = p[3], p[4]
     m2 = m * m
-    spec = ks * np.exp(-g.tan2 / m2) / (4.0 * m2 * np.sqrt(ci * cr))
-    return Rd + _col(spec) * W
+    return None, ks * np.exp(-g.tan2 / m2) / (4.0 * m2 * np.sqrt(g.ci * g.cr))
 
 
-def _ct5(p, g, W):
-    Rd, ks, m = _rd(p), p[3], p[4]
-    ci, cr, ch, vh = _safe(g)
-    spec = ks * _beckmann(g.tan2, ch, m) * _shadowing(ci, cr, ch, vh) / (ci * cr)
-    return _col(1.0 - ks) * Rd + _col(spec) * W
+def _ct5(p, g):
+    ks, m = p[3], p[4]
+    spec = ks * _beckmann(g.tan2, g.ch, m) * _shadowing(g.ci, g.cr, g.ch, g.vh) / (g.ci * g.cr)
+    return 1.0 - ks, spec
 
 
-def _ct7(p, g, W):
-    Rd, ks, m, F0, pw = _rd(p), p[3], p[4], p[5], p[6]
-    ci, cr, ch, vh = _safe(g)
-    F = _schlick(vh, F0, pw)
-    spec = ks * F * _beckmann(g.tan2, ch, m) * _shadowing(ci, cr, ch, vh) / (ci * cr)
-    return _col(1.0 - ks) * Rd + _col(spec) * W
+def _ct7(p, g):
+    ks, m, F0, pw = p[3], p[4], p[5], p[6]
+    F = _schlick(g.vh, F0, pw)
+    spec = ks * F * _beckmann(g.tan2, g.ch, m) * _shadowing(g.ci, g.cr, g.ch, g.vh) / (g.ci * g.cr)
+    return 1.0 - ks, spec
 
 
-def _ct9(p, g, W):
-    Rd, ks, m, F0, pw, ks2, m2 = _rd(p), p[3], p[4], p[5], p[6], p[7], p[8]
-    ci, cr, ch, vh = _safe(g)
-    F = _schlick(vh, F0, pw)
-    lobes = ks * _beckmann(g.tan2, ch, m) + ks2 * _beckmann(g.tan2, ch, m2)
-    spec = F * _shadowing(ci, cr, ch, vh) * lobes / (ci * cr)
-    return _col((1.0 - ks) * (1.0 - ks2)) * Rd + _col(spec) * W
+def _ct9(p, g):
+    ks, m, F0, pw, ks2, m2 = p[3], p[4], p[5], p[6], p[7], p[8]
+    F = _schlick(g.vh, F0, pw)
+    lobes = ks * _beckmann(g.tan2, g.ch, m) + ks2 * _beckmann(g.tan2, g.ch, m2)
+    spec = F * _shadowing(g.ci, g.cr, g.ch, g.vh) * lobes / (g.ci * g.cr)
+    return (1.0 - ks) * (1.0 - ks2), spec
 
 
-def _blinn_phong(p, g, W):
-    Rd, ks, alpha = _rd(p), p[3], p[4]
-    _, _, ch, _ = _safe(g)
-    spec = np.pi * ks * ch ** alpha
-    return Rd + _col(spec) * W
+def _blinn_phong(p, g):
+    ks, alpha = p[3], p[4]
+    return None, np.pi * ks * g.ch ** alpha
 
 
-def _lafortune(p, g, W):
-    Rd, ks, cxy, cz, n = _rd(p), p[3], p[4], p[5], p[6]
+def _lafortune(p, g):
+    ks, cxy, cz, n = p[3], p[4], p[5], p[6]
     s = cxy * g.lx_vx_ly_vy + cz * g.ci * g.cr
     cmax = np.maximum(np.abs(cxy), np.abs(cz))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = np.where(cmax > 0, np.maximum(s, 0.0) / np.where(cmax > 0, cmax, 1.0), 0.0)
-    spec = ks * 0.5 * (n + 2.0) * ratio ** n
-    return Rd + _col(spec) * W
+    ratio = np.where(cmax > 0, np.maximum(s, 0.0) / np.where(cmax > 0, cmax, 1.0), 0.0)
+    return None, ks * 0.5 * (n + 2.0) * ratio ** n
+
+
+def _flat(a, shape, n):
+    """``a (..., k)`` as one row ``(k,)`` (a single vector) or as ``(n, k)`` rows (``a``
+    spans the whole broadcast ``shape``), else None (the caller broadcasts it as it is)."""
+    if a is None or a.ndim == 1:
+        return a
+    if a.shape[:-1] == shape:
+        return a.reshape(n, a.shape[-1])
+    return None
+
+
+_IGNORE = dict(over="ignore", under="ignore", invalid="ignore", divide="ignore")
 
 
 @dataclass(frozen=True)
@@ -195,6 +208,8 @@ class BRDFModel:
 
     ``evaluate`` and ``evaluate_inplane`` give the reflectance factor ``pi f_r`` per channel on
     the Y = 1 scale; ``diffuse`` lists the indices of ``Rd_X, Rd_Y, Rd_Z`` (Article V scales them).
+    ``tangential``: the formula uses ``Lx Vx + Ly Vy`` (Lafortune), which :func:`geometry`
+    then computes.
     """
 
     name: str
@@ -206,6 +221,7 @@ class BRDFModel:
     _term: Callable = field(repr=False, compare=False)
     diffuse: tuple = (0, 1, 2)
     reciprocal: bool = True
+    tangential: bool = False
 
     @property
     def n_parameters(self) -> int:
@@ -224,8 +240,13 @@ class BRDFModel:
 
         ``params (..., P)``, ``L, V, N (..., 3)`` unit vectors (``N`` defaults to +z) and
         ``white (3,)`` or ``(..., 3)`` broadcast against each other. Shadowed geometries
-        (``N.L <= EPS`` or ``N.V <= EPS``) give 0. Large inputs are evaluated in blocks along the
-        first axis of the broadcast shape.
+        (``N.L <= EPS`` or ``N.V <= EPS``) give 0.
+
+        Large inputs are evaluated in blocks of ``_BLOCK`` pixels written straight into the
+        output, so that the temporaries stay in cache. When every input is either one vector
+        (``(3,)`` / ``(P,)``) or spans the whole broadcast shape (per-pixel parameters, normals,
+        images) the blocks run over the flattened pixels and single ``L``, ``V`` reduce to
+        scalars (:func:`geometry`); other broadcasts are blocked along their first axis.
         """
         p = self.check_params(params)
         L = np.asarray(L, dtype=float)
@@ -235,7 +256,10 @@ class BRDFModel:
         arrays = [p[..., 0], L[..., 0], V[..., 0], W[..., 0]] + ([] if Nv is None else [Nv[..., 0]])
         shape = np.broadcast_shapes(*(a.shape for a in arrays))
         n_total = int(np.prod(shape)) if shape else 1
-        if not shape or n_total <= _BLOCK or shape[0] == 1:
+        flat = [_flat(a, shape, n_total) for a in (p, L, V, Nv, W)]
+        if all(f is not None or a is None for f, a in zip(flat, (p, L, V, Nv, W))):
+            return self._evaluate_flat(*flat, n_total).reshape(shape + (3,))
+        if n_total <= _BLOCK or shape[0] == 1:
             return self._evaluate_block(p, L, V, Nv, W)
         out = np.empty(shape + (3,), dtype=float)
         rows = max(1, _BLOCK // max(1, n_total // shape[0]))
@@ -254,19 +278,47 @@ class BRDFModel:
             out[s] = self._evaluate_block(part(p, s), part(L, s), part(V, s), part(Nv, s), part(W, s))
         return out
 
+    def _evaluate_flat(self, p, L, V, N, W, n):
+        """:meth:`evaluate` over ``n`` pixels; each input is ``(k,)`` or ``(n, k)``."""
+        out = np.empty((n, 3), dtype=float)
+        with np.errstate(**_IGNORE):
+            for i0 in range(0, n, _BLOCK):
+                s = slice(i0, min(i0 + _BLOCK, n))
+                pb, Lb, Vb, Nb, Wb = (a if a is None or a.ndim == 1 else a[s] for a in (p, L, V, N, W))
+                g = geometry(Lb, Vb, Nb, tangential=self.tangential)
+                ob = out[s]
+                self._combine(pb, g, Wb, ob)
+                lit = g.lit
+                if np.ndim(lit) == 0:
+                    if not lit:
+                        ob[...] = 0.0
+                elif not lit.all():
+                    ob[~lit] = 0.0
+        return out
+
+    def _combine(self, p, g: Geometry, W, out):
+        """``out[..., c] = kd Rd_c + spec W_c`` (shadowed geometries not yet zeroed)."""
+        params = tuple(p[..., k] for k in range(self.n_parameters))
+        kd, spec = self._term(params, g)
+        for c in range(3):
+            sw = spec * W[..., c]
+            np.add(params[c] if kd is None else kd * params[c], sw, out=out[..., c])
+
     def _evaluate_block(self, p, L, V, N, W):
-        return self.evaluate_geometry(p, geometry(L, V, N), W)
+        return self.evaluate_geometry(p, geometry(L, V, N, tangential=self.tangential), W)
 
     def evaluate_geometry(self, p, g: Geometry, W) -> np.ndarray:
         """:meth:`evaluate` on a precomputed :func:`geometry` (fitting reuses it)."""
         p = np.asarray(p, dtype=float)
         W = np.asarray(W, dtype=float)
         params = tuple(p[..., k] for k in range(self.n_parameters))
-        with np.errstate(over="ignore", under="ignore", invalid="ignore", divide="ignore"):
-            rf = self._term(params, g, W)
-        shape = np.broadcast_shapes(rf.shape, g.lit.shape + (3,))
+        with np.errstate(**_IGNORE):
+            kd, spec = self._term(params, g)
+            Rd = _rd(params)
+            rf = (Rd if kd is None else _col(kd) * Rd) + _col(spec) * W
+        shape = np.broadcast_shapes(rf.shape, np.shape(g.lit) + (3,))
         rf = np.broadcast_to(rf, shape)
-        return np.where(g.lit[..., None], rf, 0.0)
+        return np.where(np.asarray(g.lit)[..., None], rf, 0.0)
 
     def evaluate_inplane(self, params, theta_i, theta_r, white=D50_WHITE) -> np.ndarray:
         """:meth:`evaluate` for in-plane angles in degrees (GUIDE.md sign convention).
@@ -339,7 +391,7 @@ MODELS: dict[str, BRDFModel] = {
         formula=("rf_c = Rd_c + ks*W_c*(n+2)/2*(max(s,0)/max(|Cxy|,|Cz|))^n; "
                  "s = Cxy*(Lx*Vx + Ly*Vy) + Cz*Lz*Vz"),
         description="Lambert + one isotropic Lafortune lobe, normalised (n+2)/(2 pi) as BRDFLab",
-        _term=_lafortune),
+        _term=_lafortune, tangential=True),
 }
 
 
