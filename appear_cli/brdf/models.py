@@ -128,25 +128,19 @@ def geometry(L, V, N=None, *, tangential: bool = True) -> Geometry:
 # specular factor, so that rf_c = kd Rd_c + spec W_c for lit geometries; the callers combine
 # them channel by channel and zero the shadowed geometries.
 
-def _col(a):
-    return np.asarray(a)[..., None]
-
-
-def _beckmann(tan2, ch, m):
+def _beckmann(tan2, ch4, m):
+    """Beckmann ``D(m)`` from ``tan2`` and ``ch4 = ch ** 4`` (shared by ct9's two lobes)."""
     m2 = m * m
-    return np.exp(-tan2 / m2) / (m2 * ch ** 4)
+    return np.exp(-tan2 / m2) / (m2 * ch4)
 
 
 def _shadowing(ci, cr, ch, vh):
-    return np.minimum(1.0, np.minimum(2.0 * ch * cr / vh, 2.0 * ch * ci / vh))
+    ch2 = 2.0 * ch
+    return np.minimum(1.0, np.minimum(ch2 * cr / vh, ch2 * ci / vh))
 
 
 def _schlick(vh, F0, p):
     return F0 + (1.0 - F0) * np.maximum(1.0 - vh, 0.0) ** p
-
-
-def _rd(p):
-    return np.stack(np.broadcast_arrays(p[0], p[1], p[2]), axis=-1)
 
 
 def _ward(p, g):
@@ -157,21 +151,22 @@ def _ward(p, g):
 
 def _ct5(p, g):
     ks, m = p[3], p[4]
-    spec = ks * _beckmann(g.tan2, g.ch, m) * _shadowing(g.ci, g.cr, g.ch, g.vh) / (g.ci * g.cr)
+    spec = ks * _beckmann(g.tan2, g.ch ** 4, m) * _shadowing(g.ci, g.cr, g.ch, g.vh) / (g.ci * g.cr)
     return 1.0 - ks, spec
 
 
 def _ct7(p, g):
     ks, m, F0, pw = p[3], p[4], p[5], p[6]
     F = _schlick(g.vh, F0, pw)
-    spec = ks * F * _beckmann(g.tan2, g.ch, m) * _shadowing(g.ci, g.cr, g.ch, g.vh) / (g.ci * g.cr)
+    spec = ks * F * _beckmann(g.tan2, g.ch ** 4, m) * _shadowing(g.ci, g.cr, g.ch, g.vh) / (g.ci * g.cr)
     return 1.0 - ks, spec
 
 
 def _ct9(p, g):
     ks, m, F0, pw, ks2, m2 = p[3], p[4], p[5], p[6], p[7], p[8]
     F = _schlick(g.vh, F0, pw)
-    lobes = ks * _beckmann(g.tan2, g.ch, m) + ks2 * _beckmann(g.tan2, g.ch, m2)
+    ch4 = g.ch ** 4
+    lobes = ks * _beckmann(g.tan2, ch4, m) + ks2 * _beckmann(g.tan2, ch4, m2)
     spec = F * _shadowing(g.ci, g.cr, g.ch, g.vh) * lobes / (g.ci * g.cr)
     return (1.0 - ks) * (1.0 - ks2), spec
 
@@ -285,24 +280,21 @@ class BRDFModel:
             for i0 in range(0, n, _BLOCK):
                 s = slice(i0, min(i0 + _BLOCK, n))
                 pb, Lb, Vb, Nb, Wb = (a if a is None or a.ndim == 1 else a[s] for a in (p, L, V, N, W))
-                g = geometry(Lb, Vb, Nb, tangential=self.tangential)
-                ob = out[s]
-                self._combine(pb, g, Wb, ob)
-                lit = g.lit
-                if np.ndim(lit) == 0:
-                    if not lit:
-                        ob[...] = 0.0
-                elif not lit.all():
-                    ob[~lit] = 0.0
+                self._fill(pb, geometry(Lb, Vb, Nb, tangential=self.tangential), Wb, out[s])
         return out
 
-    def _combine(self, p, g: Geometry, W, out):
-        """``out[..., c] = kd Rd_c + spec W_c`` (shadowed geometries not yet zeroed)."""
+    def _fill(self, p, g: Geometry, W, out):
+        """``out[..., c] = kd Rd_c + spec W_c`` where lit, 0 where shadowed (``out`` has the
+        broadcast shape of ``p``, ``g`` and ``W``; call under ``np.errstate(**_IGNORE)``)."""
         params = tuple(p[..., k] for k in range(self.n_parameters))
         kd, spec = self._term(params, g)
         for c in range(3):
             sw = spec * W[..., c]
             np.add(params[c] if kd is None else kd * params[c], sw, out=out[..., c])
+        lit = np.asarray(g.lit)
+        if not lit.all():
+            np.copyto(out, 0.0, where=~lit[..., None])
+        return out
 
     def _evaluate_block(self, p, L, V, N, W):
         return self.evaluate_geometry(p, geometry(L, V, N, tangential=self.tangential), W)
@@ -311,14 +303,10 @@ class BRDFModel:
         """:meth:`evaluate` on a precomputed :func:`geometry` (fitting reuses it)."""
         p = np.asarray(p, dtype=float)
         W = np.asarray(W, dtype=float)
-        params = tuple(p[..., k] for k in range(self.n_parameters))
+        # every field of g broadcasts to the shape of g.lit
+        shape = np.broadcast_shapes(p.shape[:-1], np.shape(g.lit), W.shape[:-1])
         with np.errstate(**_IGNORE):
-            kd, spec = self._term(params, g)
-            Rd = _rd(params)
-            rf = (Rd if kd is None else _col(kd) * Rd) + _col(spec) * W
-        shape = np.broadcast_shapes(rf.shape, np.shape(g.lit) + (3,))
-        rf = np.broadcast_to(rf, shape)
-        return np.where(np.asarray(g.lit)[..., None], rf, 0.0)
+            return self._fill(p, g, W, np.empty(shape + (3,), dtype=float))
 
     def evaluate_inplane(self, params, theta_i, theta_r, white=D50_WHITE) -> np.ndarray:
         """:meth:`evaluate` for in-plane angles in degrees (GUIDE.md sign convention).
