@@ -1,0 +1,227 @@
+"""A chain over a TIFF image or a colour data file: :func:`apply_profiles` (``appear
+apply``), streaming block by block, with chosen pixels traced (:meth:`Chain.trace
+<appear_cli.iccmax.cmm.chain.Chain.trace>`)."""
+
+from __future__ import annotations
+
+import contextlib
+from pathlib import Path
+
+import numpy as np
+
+from appear_cli.errors import AppearError
+from appear_cli.iccmax import pcs
+from appear_cli.iccmax.cmm.chain import Chain, Link
+from appear_cli.iccmax.cmm.formats import BLOCK_PIXELS, OUTPUT_ENCODINGS, _is_tiff
+from appear_cli.iccmax.cmm.lcms import apply_icc
+from appear_cli.iccmax.cmm.output import _channel_labels, _write_preview
+
+
+def _links(profiles, intent) -> list[Link]:
+    links = []
+    for item in profiles:
+        if isinstance(item, Link):
+            links.append(item if item.intent is not None or intent is None
+                         else Link(item.profile, intent, item.env, item.pcc))
+        elif isinstance(item, (tuple, list)):
+            path, env = item[0], (item[1] if len(item) > 1 else {}) or {}
+            links.append(Link(path, intent, dict(env)))
+        else:
+            links.append(Link(item, intent, {}))
+    return links
+
+
+def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
+                   direction: str | None = None, encoding: str | None = None,
+                   quiet: bool = True, block_rows: int | None = None,
+                   preview=None, tile: int | None = None, compress: bool = False,
+                   planar: bool = False, trace=None, trace_out=None) -> dict:
+    """Run a chain of iccMAX profiles over a TIFF image or a colour data file.
+
+    ``profiles``: ``[(path, env), ...]`` (env: name -> value for that profile alone) or
+    :class:`Link` objects. ``intent``: the reference's intent number for every profile
+    (None: each profile's header intent). ``direction``: 'forward' (device -> PCS first) or
+    'reverse' (PCS -> device first) for TIFF and CSV input; a reference-format data file
+    declares its colour space and decides the direction itself (a PCS space goes through
+    B2Ax). ``encoding``: output 'float32' (default for float input), '16' or '8' (TIFF:
+    unit values x 65535 or x 255, rounded and clipped; data files: the reference's 16- and
+    8-bit encodings); default for TIFF: float32 when the output is a PCS (XYZ, Lab,
+    spectral) or the input is float, else the input's bit depth; for data files icEncodeFloat.
+
+    TIFF pixels are read as unit values (8-bit / 255, 16-bit / 65535, float as is), run in
+    blocks of rows and written block by block to a temporary file renamed on success, so
+    memory does not grow with the image. ``preview``: also write a PNG of an XYZ or Lab
+    result (sRGB, Bradford-adapted from the PCS white to D65, at most 1024 pixels a side,
+    every k-th pixel) for a look at the output. ``tile``: write square tiles of that size
+    (a multiple of 16) instead of strips; ``compress``: zlib-compress the tiles (tiled output,
+    256 when no size is given); ``planar``: one plane per channel (uncompressed).
+
+    ``trace``: pixel indices in reading order (TIFF: ``y * width + x``; data files: the
+    colour's line, from 0) whose calculator trace (:meth:`Chain.trace`, the reference's
+    ``-debugcalc`` format) is written to ``trace_out`` (a path, written atomically, or a
+    text stream; default stderr) while the image is processed. Returns a summary dict
+    (chain, spaces, pixels, preview clipped fraction, pixels traced).
+    """
+    from appear_cli.progress import Progress
+
+    if direction not in (None, "forward", "reverse"):
+        raise ValueError(f"direction {direction!r}")
+    if encoding is not None and encoding not in OUTPUT_ENCODINGS:
+        raise AppearError(f"unknown output encoding {encoding!r}; one of "
+                          + ", ".join(OUTPUT_ENCODINGS))
+    links = _links(profiles, intent)
+    inputs = tuple(str(l.profile) for l in links if not hasattr(l.profile, "header"))
+    inputs = inputs + (str(input_path),)
+    for l in links:
+        p = str(getattr(l.profile, "path", l.profile))
+        if p.lower().endswith((".icc", ".icm")):
+            if trace:
+                raise AppearError("--trace follows iccMAX calculator elements; ICC v2/v4 "
+                                  "profiles (littleCMS) have none", where=p)
+            return apply_icc([str(getattr(x.profile, "path", x.profile)) for x in links],
+                             input_path, output_path, intent=intent, encoding=encoding,
+                             quiet=quiet, planar=planar)
+    first_input = None if direction is None else direction == "forward"
+    pixels = None if trace is None else np.unique(np.asarray(list(trace), dtype=np.int64))
+    if trace_out is not None and not hasattr(trace_out, "write") and \
+            Path(trace_out).resolve() == Path(output_path).resolve():
+        raise AppearError("the trace and the output would be the same file",
+                          where=str(trace_out))
+    if _is_tiff(input_path):
+        from appear_cli.io.tiff import TiffWriter, from_unit_float, open_tiff, to_unit_float
+
+        chain = Chain(links, first_input=True if first_input is None else first_input)
+        with open_tiff(input_path) as reader:
+            if reader.channels != chain.n_in:
+                raise AppearError(f"the image has {reader.channels} channels, the chain "
+                                  f"takes {chain.n_in} ({chain.src_space.strip() or 'MCS'})",
+                                  where=str(input_path))
+            if encoding:
+                out_dtype = OUTPUT_ENCODINGS[encoding][0]
+            elif pcs.is_pcs(chain.dst_space) or reader.dtype.kind == "f":
+                out_dtype = "float32"  # XYZ / Lab / spectra exceed [0, 1]: keep them
+            else:
+                out_dtype = reader.dtype.name
+            meta = {"format": "appear-apply", "version": 1,
+                    "profiles": [Path(getattr(l.profile, "path", l.profile)).name for l in links],
+                    "space": chain.dst_space.strip(), "channels": _channel_labels(chain),
+                    "encoding": out_dtype}
+            progress = Progress("apply", total=reader.height, quiet=quiet)
+            if block_rows is None:  # about BLOCK_PIXELS per block keeps arrays in cache
+                block_rows = max(1, BLOCK_PIXELS // reader.width)
+            step = max(1, -(-max(reader.width, reader.height) // 1024))
+            thumb = []
+            if preview is not None and chain.dst_space not in ("XYZ ", "Lab "):
+                raise AppearError("a preview needs XYZ or Lab output, the chain gives "
+                                  f"{chain.dst_space!r}", where=str(preview))
+            layout = {"planar": planar}
+            if planar and compress:
+                raise AppearError("--planar output is uncompressed: a compressed planar "
+                                  "TIFF cannot be streamed; drop --compress or --planar",
+                                  where=str(output_path))
+            if tile or compress:
+                side = int(tile or 256)
+                if side <= 0 or side % 16:
+                    raise AppearError(f"tile size {side} is not a positive multiple of 16")
+                layout.update(tile=(side, side), compression="zlib" if compress else None)
+            width = reader.width
+            _check_trace_pixels(pixels, width * reader.height, "pixels", input_path)
+            with _trace_stream(trace_out, inputs) as stream, \
+                    TiffWriter(output_path, width, reader.height, chain.n_out, out_dtype,
+                               metadata=meta, inputs=inputs, **layout) as writer:
+                chunk = max(1, min(block_rows, BLOCK_PIXELS // width or 1))
+                for y0, block in reader.blocks(rows=block_rows):
+                    # a block holds whole tiles; the chain runs on chunks of ~BLOCK_PIXELS
+                    for c0 in range(0, block.shape[0], chunk):
+                        part = block[c0:c0 + chunk]
+                        h = part.shape[0]
+                        x = to_unit_float(part).reshape(-1, reader.channels)
+                        if pixels is not None:
+                            p0 = (y0 + c0) * width
+                            sel = pixels[(pixels >= p0) & (pixels < p0 + h * width)]
+                            if sel.size:
+                                chain.trace(x[sel - p0], [f"pixel {i} (x {i % width}, y "
+                                                          f"{i // width})" for i in sel],
+                                            stream=stream)
+                        y = chain.run(x, "icEncodeFloat", "icEncodeFloat").reshape(
+                            h, width, chain.n_out)
+                        writer.write(from_unit_float(y, out_dtype))
+                        if preview is not None:
+                            rows = np.arange(y0 + c0, y0 + c0 + h)
+                            thumb.append(y[(rows % step) == 0][:, ::step])
+                        progress.advance(h)
+            progress.close()
+        summary = {"chain": [repr(x) for x in chain.xforms], "src": chain.src_space,
+                   "dst": chain.dst_space, "pixels": reader.width * reader.height,
+                   "traced": 0 if pixels is None else int(pixels.size)}
+        if preview is not None:
+            summary["preview_clipped"] = _write_preview(
+                preview, np.concatenate(thumb), chain, inputs + (str(output_path),))
+        return summary
+    from appear_cli.io.colordata import ColorData, read_color_data, write_color_data
+
+    data = read_color_data(input_path)
+    if data.space is not None:
+        chain = Chain(links, src_space=data.space)
+        in_encoding = data.encoding
+    else:
+        chain = Chain(links, first_input=True if first_input is None else first_input)
+        in_encoding = "icEncodeFloat"
+    n_colours = int(data.values.shape[0])
+    _check_trace_pixels(pixels, n_colours, "colours", input_path)
+    labels = None if pixels is None else [f"pixel {i} (line {i + 1} of the data)"
+                                          for i in pixels]
+    if data.space == "nmcl":
+        out_encoding = OUTPUT_ENCODINGS[encoding][1] if encoding else "icEncodeFloat"
+        if pixels is not None:
+            with _trace_stream(trace_out, inputs) as stream:
+                chain.trace(data.values[pixels, :1], labels, output_encoding=out_encoding,
+                            stream=stream, names=[data.names[i] for i in pixels])
+        values = chain.run_named(data.names, data.values[:, 0], out_encoding)
+        space, _ = chain.output_space_for_encoding()
+        write_color_data(output_path, ColorData(values, space=space, encoding=out_encoding,
+                                                channels=_channel_labels(chain)), inputs=inputs)
+        return {"chain": [repr(x) for x in chain.xforms], "src": "nmcl",
+                "dst": chain.dst_space, "colours": int(values.shape[0]),
+                "traced": 0 if pixels is None else int(pixels.size)}
+    if data.values.shape[1] != chain.n_in:
+        raise AppearError(f"the data has {data.values.shape[1]} channels, the chain takes "
+                          f"{chain.n_in}", where=str(input_path))
+    out_encoding = OUTPUT_ENCODINGS[encoding][1] if encoding else "icEncodeFloat"
+    if pixels is not None:
+        with _trace_stream(trace_out, inputs) as stream:
+            chain.trace(data.values[pixels], labels, in_encoding, out_encoding,
+                        input_space=data.space, stream=stream)
+    values = chain.run(data.values, in_encoding, out_encoding, input_space=data.space)
+    space, _ = chain.output_space_for_encoding()
+    out = ColorData(values, space=space, encoding=out_encoding,
+                    channels=_channel_labels(chain))
+    write_color_data(output_path, out, inputs=inputs)
+    return {"chain": [repr(x) for x in chain.xforms], "src": chain.src_space,
+            "dst": chain.dst_space, "colours": int(values.shape[0]),
+            "traced": 0 if pixels is None else int(pixels.size)}
+
+
+def _check_trace_pixels(pixels, total: int, what: str, input_path) -> None:
+    if pixels is not None and pixels.size and (pixels[0] < 0 or pixels[-1] >= total):
+        bad = int(pixels[-1] if pixels[-1] >= total else pixels[0])
+        raise AppearError(f"--trace: pixel {bad} is outside the input's {total} {what} "
+                          f"(indices 0 to {total - 1})", where=str(input_path))
+
+
+@contextlib.contextmanager
+def _trace_stream(trace_out, inputs: tuple):
+    """The text stream a trace goes to: ``trace_out`` (a stream, or a path written
+    atomically: it appears only when the run succeeds), else stderr."""
+    import sys
+
+    from appear_cli.fileio import atomic_output
+
+    if trace_out is None:
+        yield sys.stderr
+    elif hasattr(trace_out, "write"):
+        yield trace_out
+    else:
+        with atomic_output(trace_out, inputs=inputs) as tmp, \
+                open(tmp, "w", encoding="utf-8", newline="\n") as fh:
+            yield fh

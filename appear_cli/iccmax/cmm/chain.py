@@ -1,0 +1,333 @@
+"""Transform chains: device -> PCS -> device, PCS connections, MID -> MVIS through the MCS.
+
+A :class:`Chain` is built from a list of :class:`Link` (a profile, its rendering intent,
+its own CMM environment variables, optionally a 'pcc' profile whose connection conditions
+replace the profile's), following the ICC reference CMM (DemoIccMAX ``CIccNamedColorCmm``,
+``CIccXform::Create``, ``CIccPcsXform``) so that it computes what the reference computes:
+
+* which tag a profile contributes (A2Bx / B2Ax, D2Bx / B2Dx for a spectral PCS, A2M0 for a
+  MID profile, M2Bx / M2Sx for an MVIS profile) from its class, the intent and the
+  direction, with the reference's fall-backs;
+* between two profiles a PCS connection (:mod:`appear_cli.iccmax.pcs`): Lab <-> XYZ,
+  spectral resampling, reflectance -> XYZ under the connection conditions' illuminant and
+  observer, the custom-to-standard (c2sp) and standard-to-custom (s2cp) PCC conversions,
+  absolute-intent media white scaling; for MID -> MVIS the multiplex connection, whose
+  channels are matched by name (the ``mcta`` tags), missing ones taking the MVIS profile's
+  defaults (``mdv ``);
+* environment variables given to each profile alone (the seed's Article VI; the reference's
+  ``-ENV:`` arguments).
+
+The rendering of MVIS profiles (seed Listing B.3) and the MCS channel names are the
+seed's Article VI. :func:`appear_cli.iccmax.cmm.apply.apply_profiles` runs a chain over a
+TIFF image or a colour data file, streaming block by block.
+
+Values inside a chain are in the reference's internal encoding (see
+:func:`appear_cli.iccmax.pcs.to_internal`); :meth:`Chain.run` takes data as written in a
+data file (``input_encoding``) and returns it in ``output_encoding``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from appear_cli.errors import AppearError
+from appear_cli.iccmax import pcs
+from appear_cli.iccmax.cmm.connect import Connections
+from appear_cli.iccmax.cmm.named import NamedXform
+from appear_cli.iccmax.cmm.spaces import _DEVICE_INV, PERCEPTUAL, _compatible
+from appear_cli.iccmax.cmm.tags import _select_colour_tag, _select_mcs_tag
+from appear_cli.iccmax.cmm.xform import Xform
+from appear_cli.iccmax.pcs import ConnectionConditions
+
+
+@dataclass
+class Link:
+    """One profile of a chain: ``profile`` (path or Profile), ``intent`` as the reference
+    takes it (0-3, plus 10 x kind: 13 = intent 3 without D2B/B2D tags, 80 = MCS), ``env``
+    (name -> value, for this profile alone), ``pcc`` (path or Profile) replacing the
+    connection conditions."""
+
+    profile: object
+    intent: int | None = None
+    env: dict = field(default_factory=dict)
+    pcc: object = None
+
+
+def _load(p):
+    from appear_cli.iccmax.profile import Profile, load_profile
+
+    return p if isinstance(p, Profile) else load_profile(p)
+
+
+def _apply_stage(stage, x: np.ndarray, tracer=None) -> np.ndarray:
+    """One stage of a chain (an Xform or PCS Steps); with ``tracer`` the element chains
+    inside it (the profile's tag, c2sp / s2cp steps) are traced."""
+    if tracer is None:
+        return stage.apply(x)
+    if isinstance(stage, Xform):
+        return stage.apply(x, tracer)
+    for step in stage.steps:
+        if isinstance(step, pcs.ElementStep):
+            y = tracer.run_elements(step.chain, x, step.env,
+                                    getattr(step, "label", "PCS connection"))
+            x = np.asarray(y, dtype=np.float64)
+        else:
+            x = step.apply(x)
+    return x
+
+
+class Chain(Connections):
+    """A transform chain built like the reference's CIccNamedColorCmm (see module docstring).
+
+    ``src_space`` is the data's colour space signature ('' when unknown, e.g. TIFF input,
+    then the first profile's direction is ``first_input``). After construction the chain
+    is ready: ``dst_space``, ``n_in``, ``n_out`` tell its ends.
+    """
+
+    def __init__(self, links: list[Link], src_space: str = "", first_input: bool | None = None):
+        if not links:
+            raise AppearError("a chain needs at least one profile")
+        self.links = [l if isinstance(l, Link) else Link(l) for l in links]
+        profiles = [_load(l.profile) for l in self.links]
+        if first_input is None:
+            first_input = not pcs.is_pcs(src_space) if src_space else True
+            if not first_input and profiles[0].header.device_class != "abst" and \
+                    pcs.is_pcs(profiles[0].header.colour_space):
+                first_input = True
+        self.first_input = first_input
+        self.data_space = src_space
+        self.xforms: list[Xform] = []
+        last_input = not first_input
+        last_space = ""
+        src = src_space
+        last_intent = None
+        for link, prof in zip(self.links, profiles):
+            is_input = not last_input
+            intent_arg = link.intent
+            use_d2b = True
+            kind = "color"
+            if intent_arg is not None:
+                rest = abs(int(intent_arg)) % 1000
+                ktype = rest // 10
+                intent = rest % 10
+                if ktype == 1:
+                    use_d2b = False
+                elif ktype == 8:
+                    kind = "mcs"
+                elif ktype == 2:
+                    kind = "colorimetric"
+                elif ktype == 3:
+                    kind = "spectral"
+                elif ktype not in (0, 4):
+                    raise AppearError(f"intent {intent_arg}: lookup kind {ktype} is not supported",
+                                      where=prof.where)
+            else:
+                intent = None
+            h = prof.header
+            if h.device_class in ("mid ", "mlnk", "mvis"):
+                kind = "mcs"
+                if h.device_class != "mvis":
+                    intent = PERCEPTUAL
+            where = prof.where
+            cc = ConnectionConditions(_load(link.pcc)) if link.pcc is not None else \
+                ConnectionConditions(prof)
+            if kind == "mcs":
+                if h.device_class not in ("mid ", "scnr", "mvis", "mlnk"):
+                    raise AppearError(f"a {h.device_class!r} profile cannot connect through an "
+                                      "MCS", where=where)
+                if h.device_class == "mid ":
+                    nsrc = h.colour_space
+                elif h.device_class == "mvis":
+                    nsrc = h.mcs
+                    is_input = True
+                else:
+                    nsrc = h.mcs
+            else:
+                if is_input:
+                    nsrc = h.colour_space
+                    if (use_d2b or not h.pcs) and h.spectral_pcs and kind != "colorimetric":
+                        use_d2b = True
+                else:
+                    if h.device_class == "link":
+                        raise AppearError("a device link profile can only start a chain",
+                                          where=where)
+                    if h.device_class == "abst":
+                        is_input, intent = True, PERCEPTUAL
+                    if (use_d2b or not h.pcs) and h.spectral_pcs and kind != "colorimetric":
+                        nsrc = h.spectral_pcs
+                        use_d2b = True
+                    else:
+                        nsrc = h.pcs
+            if h.device_class == "nmcl":
+                if self.xforms:
+                    raise AppearError("a named colour profile can only start a chain",
+                                      where=where)
+                if src and src != "nmcl":
+                    raise AppearError(f"a named colour profile takes named colour data, not "
+                                      f"{src!r}", where=where)
+                spectral = bool(use_d2b and h.spectral_pcs and kind != "colorimetric")
+                x = NamedXform(prof, h.rendering_intent if intent is None else intent,
+                               spectral, cc, link.env)
+                last_space, last_intent, last_input = x.dst_space(), x.intent, True
+                self.xforms.append(x)
+                continue
+            if not self.xforms:
+                if src and not _compatible(src, nsrc):
+                    raise AppearError(f"the data's colour space {src!r} does not connect to "
+                                      f"the profile's input space {nsrc!r}", where=where)
+            elif not _compatible(last_space, nsrc):
+                raise AppearError(f"the chain does not connect: the previous profile gives "
+                                  f"{last_space!r}, this one takes {nsrc!r}", where=where)
+            if intent is None:
+                intent = h.rendering_intent if is_input else (last_intent or PERCEPTUAL)
+            x = self._create(prof, is_input, intent, kind, use_d2b, cc, link.env)
+            last_space = x.dst_space()
+            last_intent = intent
+            if h.device_class == "link":
+                is_input = False
+            last_input = is_input if h.device_class != "mvis" else True
+            self.xforms.append(x)
+        first = self.xforms[0]
+        if src_space and pcs.is_colorimetric(src_space) and not first.is_input and \
+                pcs.is_spectral(first.src_space()):
+            raise AppearError(f"{src_space.strip()} data cannot feed the spectral PCS "
+                              f"transform {first.tag} ({first.src_space()!r}); give spectral "
+                              "data or use the colorimetric B2Ax tags (intent + 10)",
+                              where=first.profile.where)
+        for x in self.xforms:
+            x.begin()
+        self.stages = self._connect()
+
+    # creation -------------------------------------------------------------------------
+    @staticmethod
+    def _create(prof, is_input, intent, kind, use_d2b, cc, env) -> Xform:
+        h = prof.header
+        if h.device_class == "link":
+            intent_used = PERCEPTUAL
+        else:
+            intent_used = intent
+        tag_intent = PERCEPTUAL if intent is None else intent
+        if kind == "mcs":
+            tag, is_input, mcs, tag_intent, spectral, abs_to_rel = _select_mcs_tag(prof, tag_intent)
+            if tag is None or not h.mcs:
+                raise AppearError("profile has no MCS transform tag (A2M0 / M2Bx / M2Sx)",
+                                  where=prof.where)
+            return Xform(prof, is_input, intent_used, tag_intent, tag, spectral, abs_to_rel, mcs,
+                         cc, env)
+        tag, tag_intent, spectral, abs_to_rel = _select_colour_tag(
+            prof, is_input, tag_intent, kind, use_d2b)
+        if tag is None:
+            want = "A2Bx / D2Bx" if is_input else "B2Ax / B2Dx"
+            raise AppearError(f"profile has no multiProcessElement {want} tag for intent "
+                              f"{intent}", where=prof.where)
+        return Xform(prof, is_input, intent_used, tag_intent, tag, spectral, abs_to_rel, None,
+                     cc, env)
+
+    # running --------------------------------------------------------------------------
+    @property
+    def src_space(self) -> str:
+        return self.xforms[0].src_space()
+
+    @property
+    def dst_space(self) -> str:
+        return self.xforms[-1].dst_space()
+
+    @property
+    def n_in(self) -> int:
+        return self.xforms[0].n_src()
+
+    @property
+    def n_out(self) -> int:
+        return self.xforms[-1].n_dst()
+
+    def apply_internal(self, x: np.ndarray) -> np.ndarray:
+        """(N, n_in) internal encoding -> (N, n_out) internal encoding (float32 values)."""
+        x = np.asarray(x)
+        for stage in self.stages:
+            x = stage.apply(x)
+        return x
+
+    def input_space_for_encoding(self) -> tuple[str, bool]:
+        """(space, device) the first transform reads: device=True for XYZ/Lab device data."""
+        s = self.src_space
+        if s in ("dXYZ", "dLab"):
+            return _DEVICE_INV[s], True
+        return s, False
+
+    def output_space_for_encoding(self) -> tuple[str, bool]:
+        s = self.dst_space
+        if s in ("dXYZ", "dLab"):
+            return _DEVICE_INV[s], True
+        return s, False
+
+    def run_named(self, names: list[str], tints, output_encoding: str = "icEncodeFloat"):
+        """Named colours (names and tints) through the chain -> output values."""
+        first = self.xforms[0]
+        if not isinstance(first, NamedXform):
+            raise AppearError("the chain does not start with a named colour profile",
+                              where=first.profile.where)
+        y = first.apply_named(list(names), tints)
+        for stage in self.stages[1:]:
+            y = stage.apply(y)
+        out_space, out_device = self.output_space_for_encoding()
+        return pcs.from_internal(out_space, output_encoding, y, device=out_device)
+
+    def _encode_input(self, values, input_encoding: str, input_space: str | None):
+        space, device = self.input_space_for_encoding()
+        if input_space and pcs.is_pcs(input_space) and not self.first_input:
+            space, device = input_space, False
+        clip = not (device and input_encoding == "icEncodeFloat")
+        return pcs.to_internal(space if space else (input_space or space), input_encoding,
+                               values, clip=clip, device=device) \
+            if space else np.asarray(values, dtype=np.float64)
+
+    def _decode_output(self, y, output_encoding: str):
+        out_space, out_device = self.output_space_for_encoding()
+        return pcs.from_internal(out_space, output_encoding, y, device=out_device)
+
+    def run(self, values, input_encoding: str = "icEncodeFloat",
+            output_encoding: str = "icEncodeFloat", input_space: str | None = None) -> np.ndarray:
+        """Data values as written (N, n_in) -> output values in ``output_encoding``.
+
+        Device inputs are clipped to [0, 1] (unit float encodings); XYZ / Lab device data of
+        a profile whose data space is a PCS are passed through unchanged, as the reference
+        does with float data.
+        """
+        x = self._encode_input(values, input_encoding, input_space)
+        return self._decode_output(self.apply_internal(x), output_encoding)
+
+    def trace(self, values, labels=None, input_encoding: str = "icEncodeFloat",
+              output_encoding: str = "icEncodeFloat", input_space: str | None = None,
+              stream=None, names=None) -> list[str]:
+        """Run ``values`` (k, n_in) as :meth:`run` does, one pixel at a time, and return
+        (or write to ``stream``) the reference's ``-debugcalc`` trace of every calculator
+        element each pixel passes through (:mod:`appear_cli.iccmax.cmm.trace`).
+
+        Each pixel starts with ``; <label>: in ...`` (``labels``: one per row, default
+        ``pixel i``) and ends with ``; <label>: out ...`` in ``output_encoding``; each
+        calculator block is preceded by ``; <profile> <tag> element <k> (...)``. For a
+        named colour chain, ``names`` holds the colour names and ``values`` the tints.
+        """
+        from appear_cli.iccmax.calc.trace import fmt_value
+        from appear_cli.iccmax.cmm.trace import ChainTracer
+
+        tracer = ChainTracer(stream)
+        values = np.asarray(values, dtype=np.float64)
+        values = values.reshape(values.shape[0] if values.ndim else 1, -1)
+        if labels is None:
+            labels = [f"pixel {i}" for i in range(values.shape[0])]
+        for i, (label, row) in enumerate(zip(labels, values)):
+            if names is not None:
+                tracer.comment(f"{label}: in {names[i]} {fmt_value(row[0])}")
+                x = self.xforms[0].apply_named([names[i]], row[:1])
+                stages = self.stages[1:]
+            else:
+                tracer.values(f"{label}: in", row)
+                x = self._encode_input(row[None, :], input_encoding, input_space)
+                stages = self.stages
+            for stage in stages:
+                x = _apply_stage(stage, x, tracer)
+            tracer.values(f"{label}: out", self._decode_output(x, output_encoding))
+        return tracer.lines

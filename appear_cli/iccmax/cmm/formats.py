@@ -1,0 +1,17 @@
+"""What :func:`~appear_cli.iccmax.cmm.apply.apply_profiles` reads and writes: the output
+encodings, the block size, TIFF file names."""
+
+from __future__ import annotations
+
+#: Output encodings of :func:`apply_profiles`: name -> (TIFF dtype, data-file encoding).
+OUTPUT_ENCODINGS = {"float32": ("float32", "icEncodeFloat"), "16": ("uint16", "icEncode16Bit"),
+                    "8": ("uint8", "icEncode8Bit")}
+
+_TIFF_SUFFIXES = (".tif", ".tiff")
+
+#: Pixels per block of :func:`apply_profiles` (rounded to whole strips or tiles).
+BLOCK_PIXELS = 1 << 16
+
+
+def _is_tiff(path) -> bool:
+    return str(path).lower().endswith(_TIFF_SUFFIXES)

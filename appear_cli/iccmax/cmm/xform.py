@@ -1,0 +1,166 @@
+"""One profile's transform in a chain (the reference's ``CIccXformMpe``): the tag's element
+chain between the profile's source and destination spaces, with the absolute-intent media
+white scaling of ``CIccXform::Begin`` / ``AdjustPCS``."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from appear_cli.iccmax import pcs
+from appear_cli.iccmax.cmm.spaces import _DEVICE, ABSOLUTE
+from appear_cli.iccmax.pcs import ConnectionConditions, f32
+
+
+def _fixed(v) -> np.ndarray:
+    """s15Fixed16 representation (the reference compares white points as fixed numbers)."""
+    return np.floor(np.asarray(v, dtype=np.float64) * 65536.0 + 0.5)
+
+
+class Xform:
+    """One profile's transform in a chain (the reference's CIccXformMpe)."""
+
+    def __init__(self, profile, is_input: bool, intent: int, tag_intent: int, tag: str,
+                 use_spectral: bool, abs_to_rel: bool, mcs: str | None,
+                 cc: ConnectionConditions, env: dict):
+        self.profile = profile
+        self.is_input = is_input
+        self.intent = intent
+        self.tag_intent = tag_intent
+        self.tag = tag
+        self.use_spectral = use_spectral
+        self.abs_to_rel = abs_to_rel
+        self.mcs = mcs
+        self.cc = cc
+        self.env = dict(env)
+        self.chain = profile.transform(tag)
+        self.src_pcs_conversion = True
+        self.dst_pcs_conversion = True
+        self.adjust = False
+        self.pcs_scale = np.ones(3)
+        self.pcs_offset = np.zeros(3)
+
+    def __repr__(self) -> str:
+        return (f"Xform({self.profile.path.name} {self.tag}, input={self.is_input}, "
+                f"intent={self.intent}, {self.src_space()!r}->{self.dst_space()!r})")
+
+    @property
+    def header(self):
+        return self.profile.header
+
+    @property
+    def is_abstract(self) -> bool:
+        return self.header.device_class == "abst"
+
+    # spaces ---------------------------------------------------------------------------
+    def _device(self, space: str) -> str:
+        if self.header.device_class != "abst":
+            return _DEVICE.get(space, space)
+        return space
+
+    def src_space(self) -> str:
+        h = self.header
+        if self.is_input:
+            if self.mcs == "from":
+                return h.mcs
+            return self._device(h.colour_space)
+        if not self.use_spectral or not h.spectral_pcs:
+            return h.pcs
+        return h.spectral_pcs
+
+    def dst_space(self) -> str:
+        h = self.header
+        if self.mcs == "to":
+            return h.mcs
+        if self.is_input:
+            return h.spectral_pcs if (self.use_spectral and h.spectral_pcs) else h.pcs
+        return self._device(h.colour_space)
+
+    def n_src(self) -> int:
+        h = self.header
+        if self.mcs == "from":
+            return h.mcs_channels
+        if self.is_input:
+            return h.colour_channels
+        if not self.use_spectral or not h.spectral_pcs:
+            return h.pcs_channels
+        return h.spectral_channels
+
+    def n_dst(self) -> int:
+        h = self.header
+        if self.mcs == "to":
+            return h.mcs_channels
+        if not self.is_input:
+            return h.colour_channels
+        if not self.use_spectral or not h.spectral_pcs:
+            return h.pcs_channels
+        return h.spectral_channels
+
+    # begin ----------------------------------------------------------------------------
+    def begin(self) -> None:
+        """Absolute-intent media white scaling (CIccXform::Begin)."""
+        if self.intent != ABSOLUTE:
+            return
+        media, _ = self.cc.media_white_xyz()
+        illum = self.cc.norm_illuminant_xyz()
+        if np.array_equal(_fixed(media), _fixed(illum)):
+            return
+        if not pcs.is_pcs(self.header.pcs):
+            return
+        self.adjust = True
+        self.pcs_scale = f32(illum / media) if not self.is_input else f32(media / illum)
+        self.pcs_offset = np.zeros(3)
+
+    def _adjust_pcs(self, x: np.ndarray) -> np.ndarray:
+        """CIccXform::AdjustPCS on internal PCS values."""
+        lab = self.header.pcs == "Lab "
+        if lab:
+            xyz = pcs.lab_to_xyz(pcs.lab_from_internal(x), pcs.D50) * pcs.XYZ_TO_INTERNAL
+        else:
+            xyz = x
+        y = xyz * self.pcs_scale + self.pcs_offset
+        if lab:
+            return pcs.lab_to_internal(pcs.xyz_to_lab(y * pcs.XYZ_FROM_INTERNAL, pcs.D50))
+        return np.maximum(y, 0.0)
+
+    # apply ----------------------------------------------------------------------------
+    @property
+    def label(self) -> str:
+        """``profile-file tag``, naming this transform in traces."""
+        return f"{self.profile.path.name} {self.tag}"
+
+    def apply(self, x: np.ndarray, tracer=None) -> np.ndarray:
+        """Internal-encoded (N, n_src) -> (N, n_dst) (CIccXformMpe::Apply).
+
+        ``tracer`` (a :class:`~appear_cli.iccmax.cmm.trace.ChainTracer`, one pixel):
+        the element chain runs element by element, its calculators traced.
+        """
+        skip_abs = self.intent == ABSOLUTE and self.intent == self.tag_intent
+        if getattr(self.chain, "internal_pcs", False):  # lutAtoB / lutBtoA (CIccXform3DLut)
+            if not self.is_input and self.src_pcs_conversion and self.adjust:
+                x = self._adjust_pcs(x)
+            y = np.asarray(self.chain.apply(x), dtype=np.float64)
+            if self.is_input and self.dst_pcs_conversion and self.adjust:
+                y = self._adjust_pcs(y)
+            return y
+        if not self.is_input:
+            if not skip_abs and self.src_pcs_conversion and self.adjust:
+                x = self._adjust_pcs(x)
+            space = self.src_space()
+            if space == "XYZ ":
+                x = pcs.xyz_from_internal(x)
+            elif space == "Lab ":
+                x = pcs.lab_from_internal(x)
+        x = np.asarray(x, dtype=np.float32)
+        if tracer is None:
+            y = self.chain.apply(x, env=self.env)
+        else:
+            y = tracer.run_elements(self.chain, x, self.env, self.label)
+        if self.is_input:
+            space = self.dst_space()
+            if space == "XYZ ":
+                y = pcs.xyz_to_internal(y)
+            elif space == "Lab ":
+                y = pcs.lab_to_internal(y)
+            if not skip_abs and self.dst_pcs_conversion and self.adjust:
+                y = self._adjust_pcs(y)
+        return y
