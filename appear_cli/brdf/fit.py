@@ -50,6 +50,8 @@ _LOG_PARAMS = ("alpha", "n", "m", "m2")
 #: Lobe amplitudes: the models are linear in these once Rd = 0.
 _AMPLITUDES = ("ks", "ks2")
 _POLISH = 4  # at most this many full-stage runs
+#: Factors on the least-squares amplitudes tried for each projected-stage candidate.
+_AMP_FACTORS = (1.0, 0.5, 0.25, 2.0)
 #: Staged starts: model -> (simpler model, values of its extra shape parameters; m2 as factors of m).
 _STAGES = {"ct7": ("ct5", {"F0": (1.0, 0.04), "p": (5.0,)}),
            "ct9": ("ct7", {"m2": (2.0, 4.0)})}
@@ -116,11 +118,15 @@ class _Space:
         self.lo = np.where(self.log, np.log(np.where(self.log, lo, 1.0)), lo)
         self.hi = np.where(self.log, np.log(np.where(self.log, hi, 1.0)), hi)
 
-    def to_params(self, u):
+    def values(self, u):
+        """Parameters from unit coordinates, the diffuse coordinates read as ``d`` (not converted)."""
         u = np.clip(np.asarray(u, float), 0.0, 1.0)
         t = np.where(self.sqrt, u * u, u)
         v = self.lo + t * (self.hi - self.lo)
-        p = np.where(self.log, np.exp(v), v)
+        return np.where(self.log, np.exp(v), v)
+
+    def to_params(self, u):
+        p = self.values(u)
         return self.layout.rd_from_d(p, p[..., self.layout.diffuse])[0]
 
     def to_unit(self, p):
@@ -129,19 +135,6 @@ class _Space:
         v = np.where(self.log, np.log(np.maximum(p, 1e-300)), p)
         t = np.clip((v - self.lo) / (self.hi - self.lo), 0.0, 1.0)
         return np.where(self.sqrt, np.sqrt(t), t)
-
-    def shape_values(self, u_shape):
-        """Shape parameters from their unit coordinates ``(..., S)``."""
-        k = self.layout.shape
-        v = self.lo[k] + np.clip(np.asarray(u_shape, float), 0.0, 1.0) * (self.hi[k] - self.lo[k])
-        return np.where(self.log[k], np.exp(v), v)
-
-    def shape_unit(self, p):
-        """Unit coordinates of the shape parameters of params ``(..., P)``."""
-        k = self.layout.shape
-        x = np.asarray(p, float)[..., k]
-        v = np.where(self.log[k], np.log(np.maximum(x, 1e-300)), x)
-        return np.clip((v - self.lo[k]) / (self.hi[k] - self.lo[k]), 0.0, 1.0)
 
 
 def _halton(n: int, d: int) -> np.ndarray:
@@ -276,6 +269,20 @@ class SampleObjective:
         return p, np.sqrt((w * (pred - y) ** 2).mean((-1, -2)))
 
 
+    def project_diffuse(self, params) -> np.ndarray:
+        """Params ``(K, P)`` with ``Rd`` solved by weighted least squares for their other parameters
+        (the diffuse colour ``d = A Rd`` in its bounds, per channel, closed form)."""
+        lay = self.layout
+        p = np.array(params, float, ndmin=2)
+        p0 = p.copy()
+        p0[:, lay.diffuse] = 0.0
+        b = self.predict(p0)                                        # the lobes, (K, n, 3)
+        D, w = self._diffuse_basis, self._rd_weight
+        d = (w * D * (self.xyz - b)).sum(-2) / np.maximum((w * D * D).sum(0), 1e-300)
+        d = np.clip(d, lay.lo[lay.diffuse], lay.hi[lay.diffuse])
+        return lay.rd_from_d(p, d)[0]
+
+
 class _Count:
     """Iterations and evaluations summed over all Nelder-Mead runs of a fit."""
 
@@ -304,36 +311,63 @@ def _nm(fun, u0, step_scale, maxiter, tol):
 
 
 def _projected_stage(f: SampleObjective, starts: int, maxiter: int, tol: float, count: _Count,
-                     extra=()) -> list:
-    """Stage 1 for ``f.model``: ``[(residual, params)]`` of the Nelder-Mead runs, best first.
+                     extra=()):
+    """Stage 1 for ``f.model``: ``([(objective, params)] of the Nelder-Mead runs, best first,
+    (objective, params) of the best candidate with scaled amplitudes)``.
 
-    Candidates: the model's start, ``extra`` (staged starts, full parameter vectors) and a Halton
-    set over the shape parameters, ``max(16, 8 starts)`` in all. A Nelder-Mead over the shape
-    parameters starts from every staged start and from the best ``starts`` of the others by the
-    projected residual.
+    Nelder-Mead over the shape parameters, ``Rd`` and the amplitudes projected out
+    (:meth:`SampleObjective.project`), on the asked objective. Candidates: the model's start,
+    ``extra`` (staged starts, full parameter vectors) and a Halton set over the shape parameters,
+    ``max(16, 8 starts)`` in all. Runs start from every staged start and from the best ``starts``
+    other candidates. The least-squares amplitudes are not the best ones for dE00 where the model
+    does not fit the data, so each candidate is also scored with its amplitudes times each of
+    ``_AMP_FACTORS`` (``Rd`` re-solved); the best of those is returned as a further start.
     """
     mdl, lay = f.model, f.layout
     space = _Space(lay)
     start = np.array(mdl.start, float)
-
-    def params(u):
-        p = np.tile(start, (len(u), 1))
-        p[:, lay.shape] = space.shape_values(u)
-        return p
-
-    first = [space.shape_unit(start)] + [space.shape_unit(e) for e in extra]
+    first = [start] + [np.asarray(e, float) for e in extra]
     n_halton = max(16, 8 * starts) - len(first)
-    cands = np.vstack(first + ([_halton(n_halton, len(lay.shape))] if n_halton > 0 else []))
-    _, res = f.project(params(cands))
-    count.nfev += len(cands)
-    ends = []
+    shapes = np.tile(start, (len(first) + max(n_halton, 0), 1))
+    shapes[:len(first)] = first
+    if n_halton > 0:
+        u = np.tile(space.to_unit(start), (n_halton, 1))
+        u[:, lay.shape] = _halton(n_halton, len(lay.shape))
+        shapes[len(first):] = space.values(u)
+    ls = f.project(shapes)[0]
+    res = f(ls)
+    scaled = np.repeat(ls[:, None, :], len(_AMP_FACTORS), axis=1)          # (K, F, P)
+    scaled[..., lay.amp] = np.clip(scaled[..., lay.amp] * np.array(_AMP_FACTORS)[None, :, None],
+                                   lay.lo[lay.amp], lay.hi[lay.amp])
+    scaled = f.project_diffuse(scaled.reshape(-1, len(start)))
+    s_scores = f(scaled)
+    count.nfev += len(ls) + len(scaled)
+    best_scaled = (float(s_scores.min()), scaled[int(np.argmin(s_scores))])
+
+    def params(v):
+        p = shapes[:1].copy()
+        p[0, lay.shape] = _shape_values(space, lay, v)
+        return f.project(p)[0]
+
+    def projected(v):
+        return float(f(params(v))[0])
+
+    u_shape = space.to_unit(shapes)[:, lay.shape]
     staged = list(range(1, len(first)))
     others = [k for k in np.argsort(res, kind="stable") if k not in staged][:max(1, starts)]
+    ends = []
     for k in staged + others:
-        r = count.add(_nm(lambda u: float(f.project(params(u[None]))[1][0]), cands[k], 0.05, maxiter, tol))
-        ends.append((float(r.fun), f.project(params(r.x[None]))[0][0]))
+        r = count.add(_nm(projected, u_shape[k], 0.05, maxiter, tol))
+        ends.append((float(r.fun), params(r.x)[0]))
     ends.sort(key=lambda e: e[0])
-    return ends
+    return ends, best_scaled
+
+
+def _shape_values(space: _Space, lay: _Layout, v) -> np.ndarray:
+    """Shape parameters from their unit coordinates ``v``."""
+    u = np.zeros(len(lay.lo))
+    u[lay.shape] = v
+    return space.values(u)[lay.shape]
 
 
 def _staged_starts(mdl: BRDFModel, f: SampleObjective, maxiter: int, tol: float, count: _Count) -> list:
@@ -346,7 +380,7 @@ def _staged_starts(mdl: BRDFModel, f: SampleObjective, maxiter: int, tol: float,
     simple = get_model(simple_name)
     fs = SampleObjective(simple, f.L, f.V, f.xyz, f.white, f.kind, f.radiance)
     prev = _staged_starts(simple, fs, maxiter, tol, count)
-    known = dict(zip(simple.parameters, _projected_stage(fs, 1, maxiter, tol, count, prev)[0][1]))
+    known = dict(zip(simple.parameters, _projected_stage(fs, 1, maxiter, tol, count, prev)[0][0][1]))
     out = []
     for combo in itertools.product(*extra.values()):
         v = dict(zip(mdl.parameters, mdl.start))
@@ -378,19 +412,22 @@ def fit_sample(model, L, V, xyz, white, objective="de00", starts: int = 3, radia
     maxiter = maxiter or 600 * P
     count = _Count()
     staged = _staged_starts(mdl, f, maxiter, tol, count)
-    ends = np.array([p for _, p in _projected_stage(f, starts, maxiter, tol, count, staged)])
-    scores = f(ends)
-    count.nfev += len(ends)
-    u = space.to_unit(ends[int(np.argmin(scores))])
+    ends, (scaled_score, scaled) = _projected_stage(f, starts, maxiter, tol, count, staged)
+    starts_full = [ends[0][1]] + ([scaled] if scaled_score < ends[0][0] else [])
     full = lambda v: float(f(space.to_params(v)))  # noqa: E731
     best = None
-    for k in range(_POLISH):
-        r = count.add(_nm(full, u if best is None else best.x, 0.01 if k == 0 else 0.003, maxiter, tol))
-        improved = best is None or r.fun < best.fun - max(tol, 1e-6 * abs(best.fun))
-        if best is None or r.fun <= best.fun:
-            best = r
-        if not improved:
-            break
+    for p0 in starts_full:
+        run = None
+        for k in range(_POLISH):
+            r = count.add(_nm(full, space.to_unit(p0) if run is None else run.x,
+                              0.01 if k == 0 else 0.003, maxiter, tol))
+            improved = run is None or r.fun < run.fun - max(tol, 1e-6 * abs(run.fun))
+            if run is None or r.fun <= run.fun:
+                run = r
+            if not improved:
+                break
+        if best is None or run.fun < best.fun:
+            best = run
     values = _canonical(mdl, space.to_params(best.x))
     return FitResult(values=values, objective=float(best.fun), iterations=count.nit,
                      evaluations=count.nfev, converged=bool(best.success),
