@@ -128,6 +128,15 @@ def geometry(L, V, N=None, *, tangential: bool = True) -> Geometry:
 # specular factor, so that rf_c = kd Rd_c + spec W_c for lit geometries; the callers combine
 # them channel by channel and zero the shadowed geometries.
 
+def _power(x, y):
+    """``x ** y``; a base with fewer dimensions than the exponent (a single light/view pair
+    under per-pixel exponents) is spread to the full shape first: numpy's vectorised power
+    then runs (about twice as fast as with a broadcast scalar base, the same values)."""
+    if np.ndim(x) < np.ndim(y):
+        x = np.full(np.broadcast_shapes(np.shape(x), np.shape(y)), x)
+    return x ** y
+
+
 def _beckmann(tan2, ch4, m):
     """Beckmann ``D(m)`` from ``tan2`` and ``ch4 = ch ** 4`` (shared by ct9's two lobes)."""
     m2 = m * m
@@ -140,7 +149,7 @@ def _shadowing(ci, cr, ch, vh):
 
 
 def _schlick(vh, F0, p):
-    return F0 + (1.0 - F0) * np.maximum(1.0 - vh, 0.0) ** p
+    return F0 + (1.0 - F0) * _power(np.maximum(1.0 - vh, 0.0), p)
 
 
 def _ward(p, g):
@@ -173,7 +182,7 @@ def _ct9(p, g):
 
 def _blinn_phong(p, g):
     ks, alpha = p[3], p[4]
-    return None, np.pi * ks * g.ch ** alpha
+    return None, np.pi * ks * _power(g.ch, alpha)
 
 
 def _lafortune(p, g):
@@ -181,7 +190,7 @@ def _lafortune(p, g):
     s = cxy * g.lx_vx_ly_vy + cz * g.ci * g.cr
     cmax = np.maximum(np.abs(cxy), np.abs(cz))
     ratio = np.where(cmax > 0, np.maximum(s, 0.0) / np.where(cmax > 0, cmax, 1.0), 0.0)
-    return None, ks * 0.5 * (n + 2.0) * ratio ** n
+    return None, ks * 0.5 * (n + 2.0) * _power(ratio, n)
 
 
 def _flat(a, shape, n):
