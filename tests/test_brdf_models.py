@@ -328,3 +328,95 @@ def test_ngan_fits_agree_with_each_other():
     sf, lobes = fits["Ngan-Lafortune"]
     lp = lobes[1][1]
     assert max(abs(lp["Cxy"]), lp["Cz"]) ** lp["Exponent"] < 1e-2
+
+
+# --- the blocked fast path of evaluate against a plain formula and the general path ------
+
+def _plain_rf(name, P, L, V, N, Wt):
+    """The docs/brdf.md table written out per pixel with plain numpy (H normalised explicitly)."""
+    ci, cr = N @ L, N @ V
+    H = (L + V) / np.linalg.norm(L + V)
+    ch, vh = N @ H, V @ H
+    tan2 = (1 - ch ** 2) / ch ** 2
+    q = [P[:, k] for k in range(P.shape[1])]
+
+    def D(m):
+        return np.exp(-tan2 / m ** 2) / (m ** 2 * ch ** 4)
+
+    G = np.minimum(1, np.minimum(2 * ch * cr / vh, 2 * ch * ci / vh))
+    if name == "ward":
+        kd, spec = 1.0, q[3] * np.exp(-tan2 / q[4] ** 2) / (4 * q[4] ** 2 * np.sqrt(ci * cr))
+    elif name == "ct5":
+        kd, spec = 1 - q[3], q[3] * D(q[4]) * G / (ci * cr)
+    elif name in ("ct7", "ct9"):
+        F = q[5] + (1 - q[5]) * (1 - vh) ** q[6]
+        if name == "ct7":
+            kd, spec = 1 - q[3], q[3] * F * D(q[4]) * G / (ci * cr)
+        else:
+            kd, spec = (1 - q[3]) * (1 - q[7]), F * G * (q[3] * D(q[4]) + q[7] * D(q[8])) / (ci * cr)
+    elif name == "blinn-phong":
+        kd, spec = 1.0, math.pi * q[3] * ch ** q[4]
+    else:
+        s = q[4] * (L @ V - ci * cr) + q[5] * ci * cr
+        kd, spec = 1.0, q[3] * (q[6] + 2) / 2 * (np.maximum(s, 0) / np.maximum(abs(q[4]), abs(q[5]))) ** q[6]
+    rf = np.asarray(kd)[..., None] * P[:, :3] + spec[:, None] * Wt
+    return np.where(((ci > 1e-6) & (cr > 1e-6))[:, None], rf, 0.0)
+
+
+def _pixels(model, n, seed):
+    """Per-pixel parameters inside the bounds (glossy enough to matter) and tilted unit normals,
+    about a tenth of them turned away from the light or the viewer."""
+    rng = np.random.default_rng(seed)
+    lo = np.array([b[0] for b in model.bounds])
+    hi = np.array([b[1] for b in model.bounds])
+    hi = np.minimum(hi, np.where(np.isin(model.parameters, ("alpha", "n")), 300.0, hi))
+    lo = np.where(np.isin(model.parameters, ("m", "m2")), 0.05, lo)
+    P = lo + (hi - lo) * rng.random((n, model.n_parameters))
+    N = rng.normal(0.0, 0.8, (n, 3))
+    N[:, 2] = 1.0
+    return P, N / np.linalg.norm(N, axis=1, keepdims=True)
+
+
+@pytest.mark.parametrize("name", list(MODELS))
+def test_blocked_evaluation_matches_plain_formula(name):
+    """Per-pixel parameters and normals over several blocks (not a multiple of the block size)."""
+    from appear_cli.brdf import models
+
+    model = get_model(name)
+    n = 2 * models._BLOCK + 123
+    P, N = _pixels(model, n, 11)
+    L, V = vectors_3d(55.0, 180.0, 40.0, 30.0)
+    rf = model.evaluate(P, L, V, N, W)
+    with np.errstate(all="ignore"):
+        ref = _plain_rf(name, P, L, V, N, W)
+    shadowed = ~((N @ L > 1e-6) & (N @ V > 1e-6))
+    assert 0.03 < shadowed.mean() < 0.3
+    assert np.all(rf[shadowed] == 0.0) and np.all(rf[~shadowed, 1] > 0.0)
+    np.testing.assert_allclose(rf, ref, rtol=1e-10, atol=1e-300)
+
+
+@pytest.mark.parametrize("name", list(MODELS))
+def test_blocked_and_broadcast_paths_agree_bitwise(name):
+    """The flat blocks (single L, V as scalars, per-pixel N) give exactly what the general
+    broadcasting path gives ((1, 3) vectors), image-shaped inputs the same as flat ones."""
+    model = get_model(name)
+    P, N = _pixels(model, 20000, 12)
+    L, V = vectors_3d(50.0, 180.0, 10.0, 0.0)
+    flat = model.evaluate(P, L, V, N, W)
+    general = model.evaluate(P, L[None], V[None], N, W[None])
+    np.testing.assert_array_equal(flat, general)
+    img = model.evaluate(P.reshape(100, 200, -1), L, V, N.reshape(100, 200, 3), W)
+    np.testing.assert_array_equal(img.reshape(-1, 3), flat)
+    # one parameter set at a time over the same normals: the same values
+    one = np.stack([model.evaluate(P[k], L, V, N[k], W) for k in range(0, 20000, 997)])
+    np.testing.assert_allclose(one, flat[::997], rtol=1e-13, atol=1e-300)
+
+
+@pytest.mark.parametrize("name", list(MODELS))
+def test_default_normal_is_plus_z(name):
+    model = get_model(name)
+    P, _ = _pixels(model, 3000, 13)
+    L, V = vectors_3d(np.linspace(0, 85, 3000), 180.0, np.linspace(-80, 80, 3000) % 90, 25.0)
+    z = np.array([0.0, 0.0, 1.0])
+    np.testing.assert_array_equal(model.evaluate(P, L, V, None, W), model.evaluate(P, L, V, z, W))
+    np.testing.assert_array_equal(model.evaluate(P, L[7], V[7], None, W), model.evaluate(P, L[7], V[7], z, W))

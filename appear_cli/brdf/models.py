@@ -144,8 +144,8 @@ def _beckmann(tan2, ch4, m):
 
 
 def _shadowing(ci, cr, ch, vh):
-    ch2 = 2.0 * ch
-    return np.minimum(1.0, np.minimum(ch2 * cr / vh, ch2 * ci / vh))
+    two_ch = 2.0 * ch
+    return np.minimum(1.0, np.minimum(two_ch * cr / vh, two_ch * ci / vh))
 
 
 def _schlick(vh, F0, p):
