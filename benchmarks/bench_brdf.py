@@ -4,10 +4,11 @@
    (92 geometries after removing the shadowed ones) per model, ``--starts 1`` by default
    (``--full``: 3 starts, as ``appear fit-brdf`` runs). Printed: seconds per sample, objective
    evaluations, the reached mean dE00, and the ratio to the Ward fit measured in the same run.
-2. Evaluation: ``model.evaluate`` over N pixels with per-pixel parameters and normals and one
-   light/view pair, in Mpx/s, against a plain numpy formula of the same model (whole-array
-   expressions, no blocking) in the same run, and the largest difference between the two.
-   Default N = 500 000 (``--full``: the issue's 4 000 000).
+2. Evaluation: ``model.evaluate`` of each of the six models over N pixels with per-pixel
+   parameters and normals and one light/view pair, in Mpx/s, against a plain numpy formula of
+   the same model (whole-array expressions, no blocking) in the same run: best of 5 interleaved
+   runs each, the ratio numpy time / our time (above 1: ours is faster) and the largest
+   relative difference between the two. Default N = 500 000 (``--full``: the issue's 4 000 000).
 """
 
 from __future__ import annotations
@@ -50,6 +51,72 @@ def _plain_ct5(P, N, L, V, W):
     return np.where(((ci > 1e-6) & (cr > 1e-6))[:, None], rf, 0.0)
 
 
+def _plain_ct7(P, N, L, V, W):
+    ci = N @ L
+    cr = N @ V
+    H = (L + V) / np.linalg.norm(L + V)
+    ch = N @ H
+    vh = V @ H
+    tan2 = (1 - ch ** 2) / ch ** 2
+    m2 = P[:, 4] ** 2
+    D = np.exp(-tan2 / m2) / (m2 * ch ** 4)
+    G = np.minimum(1, np.minimum(2 * ch * cr / vh, 2 * ch * ci / vh))
+    F = P[:, 5] + (1 - P[:, 5]) * (1 - vh) ** P[:, 6]
+    ks = P[:, 3]
+    rf = (1 - ks)[:, None] * P[:, :3] + (ks * F * D * G / (ci * cr))[:, None] * W
+    return np.where(((ci > 1e-6) & (cr > 1e-6))[:, None], rf, 0.0)
+
+
+def _plain_ct9(P, N, L, V, W):
+    ci = N @ L
+    cr = N @ V
+    H = (L + V) / np.linalg.norm(L + V)
+    ch = N @ H
+    vh = V @ H
+    tan2 = (1 - ch ** 2) / ch ** 2
+    m2, mm2 = P[:, 4] ** 2, P[:, 8] ** 2
+    D = np.exp(-tan2 / m2) / (m2 * ch ** 4)
+    D2 = np.exp(-tan2 / mm2) / (mm2 * ch ** 4)
+    G = np.minimum(1, np.minimum(2 * ch * cr / vh, 2 * ch * ci / vh))
+    F = P[:, 5] + (1 - P[:, 5]) * (1 - vh) ** P[:, 6]
+    ks, ks2 = P[:, 3], P[:, 7]
+    rf = ((1 - ks) * (1 - ks2))[:, None] * P[:, :3] + (F * G * (ks * D + ks2 * D2) / (ci * cr))[:, None] * W
+    return np.where(((ci > 1e-6) & (cr > 1e-6))[:, None], rf, 0.0)
+
+
+def _plain_blinn_phong(P, N, L, V, W):
+    ci = N @ L
+    cr = N @ V
+    H = (L + V) / np.linalg.norm(L + V)
+    ch = N @ H
+    rf = P[:, :3] + (np.pi * P[:, 3] * ch ** P[:, 4])[:, None] * W
+    return np.where(((ci > 1e-6) & (cr > 1e-6))[:, None], rf, 0.0)
+
+
+def _plain_lafortune(P, N, L, V, W):
+    ci = N @ L
+    cr = N @ V
+    cxy, cz, n = P[:, 4], P[:, 5], P[:, 6]
+    s = cxy * (L @ V - ci * cr) + cz * ci * cr   # Cxy (Lx Vx + Ly Vy) + Cz Lz Vz in the frame of N
+    ratio = np.maximum(s, 0) / np.maximum(np.abs(cxy), np.abs(cz))
+    rf = P[:, :3] + (P[:, 3] * 0.5 * (n + 2) * ratio ** n)[:, None] * W
+    return np.where(((ci > 1e-6) & (cr > 1e-6))[:, None], rf, 0.0)
+
+
+#: Per-model parameters of the evaluation benchmark beyond Rd (uniform ranges; n, m on a log scale
+#: would not change the timing).
+_EVAL_EXTRA = {
+    "ward": ((0.01, 0.1), (0.05, 0.3)),
+    "ct5": ((0.01, 0.1), (0.05, 0.3)),
+    "ct7": ((0.01, 0.1), (0.05, 0.3), (0.02, 0.9), (2.0, 8.0)),
+    "ct9": ((0.01, 0.1), (0.05, 0.3), (0.02, 0.9), (2.0, 8.0), (0.005, 0.05), (0.3, 0.6)),
+    "blinn-phong": ((0.1, 5.0), (10.0, 500.0)),
+    "lafortune": ((0.01, 0.1), (-1.0, -0.7), (0.7, 1.0), (10.0, 500.0)),
+}
+_PLAIN = {"ward": _plain_ward, "ct5": _plain_ct5, "ct7": _plain_ct7, "ct9": _plain_ct9,
+          "blinn-phong": _plain_blinn_phong, "lafortune": _plain_lafortune}
+
+
 def bench_fit(full: bool) -> None:
     from appear_cli import colorimetry
     from appear_cli.brdf import synthetic
@@ -77,27 +144,29 @@ def bench_eval(n: int) -> None:
     from appear_cli.brdf.models import get_model
 
     rng = np.random.default_rng(0)
-    P = np.column_stack([rng.uniform(0.1, 0.9, (n, 3)), rng.uniform(0.01, 0.1, n), rng.uniform(0.05, 0.3, n)])
+    Rd = rng.uniform(0.1, 0.9, (n, 3))
     N = rng.normal(0, 0.15, (n, 3))
     N[:, 2] = 1.0
     N /= np.linalg.norm(N, axis=1, keepdims=True)
     L = np.array([-np.sin(0.6), 0.0, np.cos(0.6)])
     V = np.array([0.0, 0.0, 1.0])
     W = np.array([0.9504, 1.0, 1.0888])
-    print(f"model evaluation, {n} pixels (per-pixel parameters and normals)")
-    print(f"{'model':<8} {'ours Mpx/s':>11} {'numpy Mpx/s':>12} {'ratio':>6} {'max |diff|':>11}")
-    for name, plain in (("ward", _plain_ward), ("ct5", _plain_ct5)):
+    print(f"model evaluation, {n} pixels (per-pixel parameters and normals), best of 5; "
+          "ratio = numpy time / our time")
+    print(f"{'model':<12} {'ours Mpx/s':>11} {'numpy Mpx/s':>12} {'ratio':>6} {'max rel diff':>13}")
+    for name, plain in _PLAIN.items():
         model = get_model(name)
+        P = np.column_stack([Rd] + [rng.uniform(lo, hi, n) for lo, hi in _EVAL_EXTRA[name]])
         best_o = best_p = np.inf
-        for _ in range(3):
+        for _ in range(5):
             t0 = time.perf_counter()
             a = model.evaluate(P, L, V, N, W)
             best_o = min(best_o, time.perf_counter() - t0)
             t0 = time.perf_counter()
             b = plain(P, N, L, V, W)
             best_p = min(best_p, time.perf_counter() - t0)
-        diff = float(np.abs(a - b).max())
-        print(f"{name:<8} {n / best_o / 1e6:11.2f} {n / best_p / 1e6:12.2f} {best_p / best_o:6.2f} {diff:11.2e}")
+        diff = float((np.abs(a - b) / np.maximum(np.abs(b), 1e-300)).max())
+        print(f"{name:<12} {n / best_o / 1e6:11.2f} {n / best_p / 1e6:12.2f} {best_p / best_o:6.2f} {diff:13.2e}")
 
 
 def main(argv=None) -> None:
