@@ -1,9 +1,11 @@
 """Benchmark of the BRDF area: fitting time per sample and model evaluation speed.
 
-1. Fitting: one synthetic sample (the cyan primary, noiseless) on the seed's geometry grid
-   (92 geometries after removing the shadowed ones) per model, ``--starts 1`` by default
-   (``--full``: 3 starts, as ``appear fit-brdf`` runs). Printed: seconds per sample, objective
-   evaluations, the reached mean dE00, and the ratio to the Ward fit measured in the same run.
+1. Fitting: synthetic samples (noiseless) on the seed's geometry grid (92 geometries after
+   removing the shadowed ones) per model: the W, C and K primaries with ``--starts 1`` by default
+   (``--full``: all 8 primaries and the 9 test mixtures with 3 starts, as ``appear fit-brdf``
+   runs). Printed: mean and largest seconds per sample, mean evaluations (projected-stage
+   residuals and objective evaluations), the worst mean and worst largest dE00 reached, and the
+   ratio of the mean time to Ward's measured in the same run.
 2. Evaluation: ``model.evaluate`` of each of the six models over N pixels with per-pixel
    parameters and normals and one light/view pair, in Mpx/s, against a plain numpy formula of
    the same model (whole-array expressions, no blocking) in the same run: best of 5 interleaved
@@ -126,18 +128,29 @@ def bench_fit(full: bool) -> None:
 
     white = colorimetry.white_xyz("D65", "10")
     starts = 3 if full else 1
-    print(f"fitting one sample (C primary, 92 geometries, noiseless), starts={starts}")
-    print(f"{'model':<12} {'s/sample':>9} {'evals':>7} {'mean dE00':>10} {'x ward':>7}")
+    mixtures = synthetic.TEST_MIXTURES if full else None
+    names = None if full else ("W", "C", "K")
+    print(f"fitting synthetic samples (noiseless, 92 geometries), starts={starts}")
+    print(f"{'model':<12} {'n':>3} {'s/sample':>9} {'max s':>7} {'evals':>7} {'worst mean dE00':>16} "
+          f"{'worst max dE00':>15} {'x ward':>7}")
     base = None
     for name in MODELS:
-        ss = synthetic.generate(name, include_primaries=True)
-        rows = ss.sample_index == 1
-        L, V = inplane_vectors(ss.theta_i[rows], ss.theta_r[rows])
-        t0 = time.perf_counter()
-        r = fit_sample(name, L, V, ss.xyz[rows], white, starts=starts)
-        dt = time.perf_counter() - t0
+        ss = synthetic.generate(name, mixtures, include_primaries=True)
+        picks = [k for k, n in enumerate(ss.names) if names is None or n in names]
+        times, evals, objs, maxes = [], [], [], []
+        for k in picks:
+            rows = ss.sample_index == k
+            L, V = inplane_vectors(ss.theta_i[rows], ss.theta_r[rows])
+            t0 = time.perf_counter()
+            r = fit_sample(name, L, V, ss.xyz[rows], white, starts=starts)
+            times.append(time.perf_counter() - t0)
+            evals.append(r.evaluations)
+            objs.append(r.objective)
+            maxes.append(float(r.de00.max()))
+        dt = float(np.mean(times))
         base = dt if base is None else base
-        print(f"{name:<12} {dt:9.2f} {r.evaluations:7d} {r.objective:10.2e} {dt / base:7.2f}")
+        print(f"{name:<12} {len(picks):3d} {dt:9.2f} {max(times):7.2f} {int(np.mean(evals)):7d} "
+              f"{max(objs):16.2e} {max(maxes):15.2e} {dt / base:7.2f}")
 
 
 def bench_eval(n: int) -> None:
@@ -171,7 +184,7 @@ def bench_eval(n: int) -> None:
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--full", action="store_true", help="the issue's sizes (4M pixels, 3 starts)")
+    ap.add_argument("--full", action="store_true", help="the issue's sizes (4M pixels; 17 samples, 3 starts)")
     args = ap.parse_args(argv)
     bench_eval(4_000_000 if args.full else 500_000)
     bench_fit(args.full)
