@@ -19,18 +19,20 @@ parameters (``m``, ``F0``, ``p``, ``m2``, ``alpha``, ``Cxy``, ``Cz``, ``n``) fix
 Ward, Blinn-Phong and Lafortune, ``1 - ks`` for ct5 and ct7, ``(1 - ks)(1 - ks2)`` for ct9) and
 the amplitudes ``a = (ks[, ks2])``. The search uses that:
 
-1. **Projected stage** (variable projection): Nelder-Mead over the shape parameters only; for
-   each, ``d`` and ``a`` are solved by weighted linear least squares (weights
-   ``1 / (1 + XYZ_measured)^2``, relative errors; amplitudes kept in their bounds by an active
-   set) and the weighted RMS residual is minimised. Starts: the model's start, a Halton set, and
-   for the richer models the simpler model's projected fit (*staged*: ct5 -> ct7 with
-   ``F0 = 1, p = 5``, which is ct5 exactly; ct7 -> ct9 with a second, wider lobe ``m2 = 2 m`` and
-   ``4 m``, its amplitude solved). The best ``starts`` candidates each start a Nelder-Mead.
+1. **Projected stage** (variable projection): Nelder-Mead over the shape parameters only, on the
+   asked objective; for each, ``d`` and ``a`` are solved by weighted linear least squares
+   (weights ``1 / (1 + XYZ_measured)^2``, relative errors; amplitudes kept in their bounds by an
+   active set). Starts: the model's start, a Halton set, and for the richer models the simpler
+   model's projected fit (*staged*: ct5 -> ct7 with ``F0 = 1, p = 5``, which is ct5 exactly, and
+   ``F0 = 0.04``; ct7 -> ct9 with a second, wider lobe ``m2 = 2 m`` and ``4 m``, its amplitude
+   solved). Every candidate is also scored with its amplitudes scaled (``_AMP_FACTORS``): where
+   the model does not fit, the least-squares amplitudes are not the dE00-best ones.
 2. **Full stage**: bounded Nelder-Mead over all parameters on the asked objective, from the
-   best projected result, restarted while it improves. It runs in a scaled space: ``d`` instead
-   of ``Rd`` (so that changing ``ks`` does not move the diffuse colour: no ``Rd``-``ks`` valley),
-   ``sqrt`` of the amplitudes within their bounds (relative resolution near 0), log scale for
-   ``m``, ``m2``, ``alpha`` and ``n``, linear for the rest, all mapped to [0, 1].
+   projected optimum (and from the best scaled candidate if that is better), restarted while it
+   improves. It runs in a scaled space: ``d`` instead of ``Rd`` (so that changing ``ks`` does
+   not move the diffuse colour: no ``Rd``-``ks`` valley), ``sqrt`` of the amplitudes within
+   their bounds (relative resolution near 0), log scale for ``m``, ``m2``, ``alpha`` and ``n``,
+   linear for the rest, all mapped to [0, 1].
 
 All deterministic.
 """
@@ -397,11 +399,11 @@ def fit_sample(model, L, V, xyz, white, objective="de00", starts: int = 3, radia
     """Fit ``model`` to one sample's measurements (``xyz (n, 3)``, Y = 100; ``white`` Y = 100).
 
     Stage 1 (variable projection, see the module docstring): Nelder-Mead over the shape
-    parameters, diffuse colour and amplitudes solved by weighted least squares, from the best
-    ``starts`` candidates (staged starts for ct7 and ct9, the model's start, a Halton set).
-    Stage 2: bounded Nelder-Mead over all parameters in the scaled space, from the stage-1 result
-    best on the asked objective, restarted while it improves. The objective minimised in stage 2,
-    and reported, is the one asked for.
+    parameters, diffuse colour and amplitudes solved by weighted least squares, from the staged
+    starts (ct7, ct9) and the best ``starts`` other candidates (the model's start, a Halton set).
+    Stage 2: bounded Nelder-Mead over all parameters in the scaled space from the stage-1 optimum
+    (and the best candidate with scaled amplitudes, if better), restarted while it improves.
+    Both stages minimise the objective asked for, which is the one reported.
     """
     mdl = get_model(model) if isinstance(model, str) else model
     P = mdl.n_parameters
