@@ -213,3 +213,13 @@ def test_fits_of_a_published_merl_model(material):
         assert region_stats(r.de00, reg)["diffuse"]["mean"] < 1.6, (m, region_stats(r.de00, reg))
     assert res["ct7"].objective < res["ward"].objective
     assert res["ct7"].objective < 1.0
+
+
+def test_scaled_amplitude_start_finds_the_broad_lobe():
+    """On the MERL white-fabric ABC gonio Ward's dE00 optimum is the broad lobe at the bound m = 1
+    (mean dE00 0.1425); the least-squares amplitudes alone lead to the narrow-lobe basin (0.1749).
+    The candidates scored with scaled amplitudes give the full stage the broad-lobe start."""
+    ti, tr, L, V, xyz, white = _abc_gonio("white-fabric")
+    r = fit_sample("ward", L, V, xyz, white, starts=1)
+    assert r.objective < 0.145
+    assert r.values[4] > 0.9
