@@ -229,11 +229,11 @@ class SampleObjective:
         return np.sqrt(((np.log1p(np.maximum(pred, 0.0)) - self._log_ref) ** 2).mean((-1, -2)))
 
     def project(self, params):
-        """Variable projection: ``(params, residual)`` for params ``(K, P)`` whose shape parameters are set.
+        """Variable projection: params ``(K, P)`` whose shape parameters are set, completed.
 
         The diffuse colour ``d = A Rd`` and the amplitudes ``a`` minimise the weighted squared XYZ
         error (weights ``1 / (1 + XYZ_measured)^2``: relative errors, so that the specular peak does
-        not dominate) with ``d`` and ``a`` in their bounds; ``residual`` is the weighted RMS error.
+        not dominate) with ``d`` and ``a`` in their bounds.
         The model with ``Rd = 0`` and one amplitude 1 gives each lobe's basis; the model is
         ``D d + sum_j a_j B_j`` with ``D`` the model at ``Rd = 1, a = 0``.
         """
@@ -265,11 +265,7 @@ class SampleObjective:
             Ms = M[k] * s[:, None] * s[None, :] + 1e-12 * np.eye(n)
             x[k] = s * _bounded_lstsq(Ms, r[k] * s, lo / s, hi / s)
         p[:, lay.amp] = x[:, 3:]
-        p, A = lay.rd_from_d(p, x[:, :3])
-        d = p[:, lay.diffuse] * A[:, None]                       # d after the Rd bounds
-        pred = D * d[:, None, :] + np.einsum("kj,kjgc->kgc", x[:, 3:], B)
-        return p, np.sqrt((w * (pred - y) ** 2).mean((-1, -2)))
-
+        return lay.rd_from_d(p, x[:, :3])[0]
 
     def project_diffuse(self, params) -> np.ndarray:
         """Params ``(K, P)`` with ``Rd`` solved by weighted least squares for their other parameters
@@ -336,7 +332,7 @@ def _projected_stage(f: SampleObjective, starts: int, maxiter: int, tol: float, 
         u = np.tile(space.to_unit(start), (n_halton, 1))
         u[:, lay.shape] = _halton(n_halton, len(lay.shape))
         shapes[len(first):] = space.values(u)
-    ls = f.project(shapes)[0]
+    ls = f.project(shapes)
     res = f(ls)
     scaled = np.repeat(ls[:, None, :], len(_AMP_FACTORS), axis=1)          # (K, F, P)
     scaled[..., lay.amp] = np.clip(scaled[..., lay.amp] * np.array(_AMP_FACTORS)[None, :, None],
@@ -349,7 +345,7 @@ def _projected_stage(f: SampleObjective, starts: int, maxiter: int, tol: float, 
     def params(v):
         p = shapes[:1].copy()
         p[0, lay.shape] = _shape_values(space, lay, v)
-        return f.project(p)[0]
+        return f.project(p)
 
     def projected(v):
         return float(f(params(v))[0])
