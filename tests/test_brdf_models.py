@@ -407,6 +407,9 @@ def test_blocked_and_broadcast_paths_agree_bitwise(name):
     np.testing.assert_array_equal(flat, general)
     img = model.evaluate(P.reshape(100, 200, -1), L, V, N.reshape(100, 200, 3), W)
     np.testing.assert_array_equal(img.reshape(-1, 3), flat)
+    # a crop of the image (not contiguous: blocked along its rows, no copy of the whole input)
+    crop = model.evaluate(P.reshape(100, 200, -1)[:, 50:150], L, V, N.reshape(100, 200, 3)[:, 50:150], W)
+    np.testing.assert_array_equal(crop, img[:, 50:150])
     # one parameter set at a time over the same normals: the same values
     one = np.stack([model.evaluate(P[k], L, V, N[k], W) for k in range(0, 20000, 997)])
     np.testing.assert_allclose(one, flat[::997], rtol=1e-13, atol=1e-300)

@@ -194,12 +194,16 @@ def _lafortune(p, g):
 
 
 def _flat(a, shape, n):
-    """``a (..., k)`` as one row ``(k,)`` (a single vector) or as ``(n, k)`` rows (``a``
-    spans the whole broadcast ``shape``), else None (the caller broadcasts it as it is)."""
+    """``a (..., k)`` as one row ``(k,)`` (a single vector) or as an ``(n, k)`` view (``a``
+    spans the whole broadcast ``shape`` and flattens without a copy), else None (the caller
+    blocks along the first axis and broadcasts ``a`` as it is)."""
     if a is None or a.ndim == 1:
         return a
     if a.shape[:-1] == shape:
-        return a.reshape(n, a.shape[-1])
+        try:
+            return np.reshape(a, (n, a.shape[-1]), copy=False)
+        except ValueError:  # not contiguous: flattening would copy the whole input
+            return None
     return None
 
 
