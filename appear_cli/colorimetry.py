@@ -246,8 +246,10 @@ def _weighting_matrix_cached(grid: Grid, ill_key: str, observer: str, ill_bytes:
     if step in (1, 5, 10, 20):
         eye = np.eye(grid.n)
         wl = grid.wavelengths
-        W = np.array([colour.sd_to_XYZ(colour.SpectralDistribution(e, wl), cmfs, ill, method="ASTM E308")
-                      for e in eye])
+        # colour-science reports its (expected) trimming of the unit spectra to the CMFs' range
+        with colour.utilities.suppress_warnings(colour_runtime_warnings=True):
+            W = np.array([colour.sd_to_XYZ(colour.SpectralDistribution(e, wl), cmfs, ill, method="ASTM E308")
+                          for e in eye])
     else:
         lo = grid.start - step * int((grid.start - _ASTM_START) // step)
         hi = grid.stop + step * int((_ASTM_END - grid.stop) // step)
