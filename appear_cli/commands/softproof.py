@@ -97,7 +97,7 @@ def softproof_command(color, color_profile, xyz_scale, height, normal_map, norma
 @click.option("-o", "--output", "out_dir", default="appear-demo", show_default=True,
               type=click.Path(file_okay=False), help="Output folder (created; files in it are replaced).")
 @click.option("--size", type=click.Choice(["small", "normal"]), default="normal", show_default=True,
-              help="small: a quick run (tests); normal: the full demo (about a minute).")
+              help="small: a quick run (tests); normal: the full demo (about 10-30 s).")
 @click.option("--model", default="ward", show_default=True,
               help="BRDF model of the primaries and the MVIS profile (ward, ct5, ct7, ct9, blinn-phong, lafortune).")
 @click.option("-q", "--quiet", is_flag=True, help="No progress on stderr.")
