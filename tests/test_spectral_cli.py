@@ -178,3 +178,30 @@ def test_spectral_input_round_trip_and_builtin_reference(work):
     res = json.loads((work / "ces_m.json").read_text())
     assert res["n"] == 99 and res["summary"]["de00/D50"]["max"] < 1e-4  # poly3 reproduces D50 XYZ
     assert 0 < res["summary"]["rmse"]["mean"] < 0.1
+
+
+def test_non_numeric_method_option_is_a_user_error(tmp_path):
+    out = tmp_path / "m.json"
+    r = CliRunner().invoke(main, ["fit-spectral", "cie2017", "--method", "wpi", "--option", "e=abc",
+                                  "-o", str(out)])
+    assert r.exit_code == 2, r.output
+    assert "Error: method wpi: option e must be a number, got 'abc'" in r.output
+    assert "Traceback" not in r.output and not out.exists() and list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("command", ["fit-spectral", "metrics", "estimate-spectral"])
+def test_directory_given_as_spectra_file(tmp_path, command):
+    """A folder where a CGATS/CSV table is expected says so (it used to say "file not found")."""
+    folder = tmp_path / "folder"
+    folder.mkdir()
+    out = tmp_path / "out.txt"
+    args = {"fit-spectral": [folder, "-m", "poly3", "-o", out], "metrics": [folder, folder],
+            "estimate-spectral": ["cie2017-missing-model.json", folder, "-o", out]}[command]
+    if command == "estimate-spectral":
+        model = tmp_path / "m.json"
+        assert run("fit-spectral", "cie2017", "-m", "pi", "-o", model).exit_code == 0
+        args[0] = model
+    r = CliRunner().invoke(main, [command, *map(str, args)])
+    assert r.exit_code == 2, r.output
+    assert f"Error: {folder}: is a directory, not a file" in r.output and "Traceback" not in r.output
+    assert not out.exists() and not list(folder.iterdir())

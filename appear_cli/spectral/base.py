@@ -61,6 +61,16 @@ class Estimator:
         self.white = self.A.sum(axis=0)
         self.last_report: dict = {}
 
+    def number_option(self, name: str, default, kind=float):
+        """Option ``name`` as a ``kind`` number (``default`` when absent); a value that is not a
+        number is a user mistake naming the method and the option."""
+        value = self.options.get(name, default)
+        try:
+            return kind(value)
+        except (TypeError, ValueError):
+            raise AppearError(f"method {self.name}: option {name} must be "
+                              f"{'an integer' if kind is int else 'a number'}, got {value!r}") from None
+
     # -- fitting --------------------------------------------------------------------
     def fit(self, reflectances, source: str = "") -> "Estimator":
         from appear_cli.io.spectra import spectra_digest

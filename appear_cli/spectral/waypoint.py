@@ -70,7 +70,7 @@ class Waypoint(Estimator):
     option_names = ("planes",)
 
     def _fit(self, R, T):
-        planes = int(self.options.get("planes", 36))
+        planes = self.number_option("planes", 36, int)
         if not 2 <= planes <= 360:
             raise AppearError("waypoint: planes must be between 2 and 360")
         self.rho, self.hue = hue_planes(R, self.A, planes)

@@ -119,7 +119,7 @@ class _Weighted(Estimator):
     def _prepare(self):
         self.T = self.R @ self.A
         self.lab = xyz_to_lab(self.T, self.white)
-        self.e = float(self.options.get("e", DEFAULT_E))
+        self.e = self.number_option("e", DEFAULT_E)
         if not self.e > 0:
             raise AppearError(f"method {self.name}: e must be positive (eq. 2.9), got {self.e}")
 
