@@ -162,6 +162,31 @@ def test_cli_interpolate_bad_input(tmp_path):
     assert not (tmp_path / "o.csv").exists()
 
 
+
+def test_cli_interpolate_non_utf8_inputs(tmp_path):
+    """Binary or non-UTF-8 primaries, XYZ table and slopes file: exit 2 naming the file, no output."""
+    ss, xyz045 = _primaries()
+    good = tmp_path / "prim.json"
+    good.write_text(json.dumps(_fit_dict(ss.names, xyz045, ss.params)))
+    table = tmp_path / "in.csv"
+    table.write_text("sample,X,Y,Z\na,40,30,20\n")
+    binary = tmp_path / "garbage.bin"
+    binary.write_bytes(b"\x89PNG\r\n\x1a\n\x8d\xc3\xff" * 20)
+    latin = tmp_path / "latin.csv"
+    latin.write_bytes(b"sample,X,Y,Z\ncaf\xe9,40,30,20\n")
+    out = tmp_path / "o.csv"
+    cases = [([binary, table], f"{binary}: not a JSON fit file (not UTF-8 text)"),
+             ([good, binary], f"{binary}:1: not UTF-8 text"),
+             ([good, latin], f"{latin}:2: not UTF-8 text"),
+             ([good, table, "--slopes", binary, "--slope", "10"], f"{binary}: not a JSON slopes file")]
+    for args, message in cases:
+        before = {p: p.read_bytes() for p in tmp_path.iterdir()}
+        r = CliRunner().invoke(main, ["interpolate-brdf", *map(str, args), "-o", str(out)])
+        assert r.exit_code == 2, r.output
+        assert f"Error: {message}" in r.output and "Traceback" not in r.output
+        assert {p: p.read_bytes() for p in tmp_path.iterdir()} == before  # no output, inputs unchanged
+
+
 # --- Article VIII -------------------------------------------------------------------------
 
 SLOPES = {"format": "appear-slopes", "version": 1, "geometry": "0:45", "slopes_deg": [0, 15, 30, 45, 60],

@@ -169,9 +169,17 @@ def load_fit(path) -> dict:
         raise AppearError("file not found", where=str(p)) from None
     except json.JSONDecodeError as e:
         raise AppearError(f"not valid JSON: {e.msg}", where=f"{p}:{e.lineno}") from None
+    except UnicodeDecodeError:
+        raise AppearError("not a JSON fit file (not UTF-8 text)", where=str(p)) from None
 
 
 # --- files --------------------------------------------------------------------------------
+
+def text_line_of(path, offset: int) -> int:
+    """1-based line number of byte ``offset`` in the file at ``path``."""
+    with open(path, "rb") as fh:
+        return fh.read(offset).count(b"\n") + 1
+
 
 def read_xyz_table(path):
     """``(ids, xyz (N, 3))`` from a CSV with columns ``X, Y, Z`` (optional ``sample``/``id``)."""
@@ -179,8 +187,14 @@ def read_xyz_table(path):
 
     p = Path(path)
     rows = []
-    with open(p, encoding="utf-8", newline="") as fh:
-        lines = [(k, ln) for k, ln in enumerate(fh.read().splitlines(), 1) if ln.strip() and not ln.lstrip().startswith("#")]
+    try:
+        with open(p, encoding="utf-8", newline="") as fh:
+            text = fh.read()
+    except UnicodeDecodeError as e:
+        line = text_line_of(p, e.start)
+        raise AppearError("not UTF-8 text (expected a CSV table with columns X, Y, Z)",
+                          where=f"{p}:{line}") from None
+    lines = [(k, ln) for k, ln in enumerate(text.splitlines(), 1) if ln.strip() and not ln.lstrip().startswith("#")]
     if not lines:
         raise AppearError("empty table", where=str(p))
     reader = list(csv.reader([ln for _, ln in lines]))

@@ -86,6 +86,8 @@ class SlopeAdjustment:
             raise AppearError("slopes file not found", where=str(p)) from None
         except json.JSONDecodeError as e:
             raise AppearError(f"not valid JSON: {e.msg}", where=f"{p}:{e.lineno}") from None
+        except UnicodeDecodeError:
+            raise AppearError("not a JSON slopes file (not UTF-8 text)", where=str(p)) from None
         return cls.from_dict(d, where=str(p))
 
     def to_dict(self) -> dict:
