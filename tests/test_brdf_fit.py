@@ -169,6 +169,22 @@ def test_cli_fit_plots_and_determinism(tmp_path):
     np.testing.assert_allclose(outs[0]["samples"]["C"]["values"], truth["samples"]["C"]["values"], rtol=2e-3)
 
 
+
+@pytest.mark.parametrize("args, message", [
+    (["--truth", "{tmp}/missing/truth.json"], "missing: output folder does not exist"),
+    (["--truth", "{tmp}/g.csv"], "g.csv: --truth names the same file as --output"),
+    (["--noise-rel", "-0.1"], "--noise-rel: the noise sigma must be a finite number >= 0, got -0.1"),
+    (["--noise-abs", "nan"], "--noise-abs: the noise sigma must be a finite number >= 0, got nan"),
+])
+def test_cli_synth_gonio_bad_options_write_nothing(tmp_path, args, message):
+    """A bad --truth path or noise sigma: exit 2, no gonio table left behind (both files or neither)."""
+    r = CliRunner().invoke(main, ["synth-gonio", "-o", str(tmp_path / "g.csv"), "--primaries-only",
+                                  *[a.format(tmp=tmp_path) for a in args]])
+    assert r.exit_code == 2, r.output
+    assert message in r.output and r.output.startswith("Error: ") and "Traceback" not in r.output
+    assert list(tmp_path.iterdir()) == []
+
+
 def _abc_gonio(material):
     """Gonio XYZ of a MERL material from its published Low et al. 2012 ABC fit (not one of our
     models): rf = kd + F(ior, v.h) D G / (ci co), D = A / (1 + B (1 - cos h))^C, on the seed grid;

@@ -39,15 +39,23 @@ def fit_brdf(data, output, model="ct5", objective="de00", starts: int = 3, plots
 def synth_gonio(output, model="ct5", mixtures=True, noise_rel=0.0, noise_abs=0.0, seed=0,
                 xyz_only=False, convention="guide", illuminant="D65", observer="10", truth=None) -> dict:
     """``appear synth-gonio``: write synthetic gonio data (CSV) and optionally the true parameters."""
-    from appear_cli.brdf import synthetic
-    from appear_cli.fileio import write_json, write_text
+    import contextlib
 
+    from appear_cli.brdf import synthetic
+    from appear_cli.fileio import atomic_output, dumps_json
+
+    if truth and Path(truth).resolve() == Path(output).resolve():
+        raise AppearError("--truth names the same file as --output", where=str(truth))
     ss = synthetic.generate(model, synthetic.TEST_MIXTURES if mixtures else None, True, noise_rel,
                             noise_abs, seed, illuminant=illuminant, observer=observer)
-    write_text(output, synthetic.to_csv(ss, xyz_only=xyz_only, convention=convention))
     t = ss.truth()
-    if truth:
-        write_json(truth, t)
+    # Both files or neither: the output's folder and the truth's are checked before either is written.
+    with atomic_output(output) as tmp_out, \
+            (atomic_output(truth) if truth else contextlib.nullcontext()) as tmp_truth:
+        tmp_out.write_text(synthetic.to_csv(ss, xyz_only=xyz_only, convention=convention),
+                           encoding="utf-8", newline="\n")
+        if truth:
+            tmp_truth.write_text(dumps_json(t), encoding="utf-8", newline="\n")
     return {"samples": len(ss.names), "geometries": int(len(ss.theta_i) // len(ss.names)),
             "rows": int(len(ss.theta_i)), "truth": t}
 

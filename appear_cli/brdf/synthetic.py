@@ -31,6 +31,7 @@ import numpy as np
 
 from appear_cli import colorimetry
 from appear_cli.brdf.models import get_model
+from appear_cli.errors import AppearError
 
 SEED_INCIDENCE = (0.0, 15.0, 30.0, 45.0, 60.0)
 SEED_REFLECTION = tuple(float(a) for a in range(-30, 70, 5))
@@ -165,6 +166,9 @@ def generate(model: str = "ct5", mixtures: dict | None = None, include_primaries
     cov = np.array(cov, dtype=float)
     if cov.size == 0:
         raise ValueError("nothing to generate")
+    for option, sigma in (("--noise-rel", noise_rel), ("--noise-abs", noise_abs)):
+        if not (np.isfinite(sigma) and sigma >= 0):
+            raise AppearError(f"{option}: the noise sigma must be a finite number >= 0, got {sigma}")
     w = neugebauer_weights(cov)                       # (S, 8)
     R = w @ primary_reflectances(grid)                # (S, bands) spectral Neugebauer
     spec = w @ primary_specular(mdl.name)             # (S, P-3)
