@@ -46,6 +46,17 @@ def atomic_output(path: str | os.PathLike, inputs: tuple = ()) -> Iterator[Path]
         raise
 
 
+def require_file(path: str | os.PathLike, what: str = "file") -> Path:
+    """``path`` as a :class:`Path` if it is an existing regular file; otherwise an
+    :class:`AppearError` naming it that says whether it is missing or a directory."""
+    p = Path(path)
+    if p.is_dir():
+        raise AppearError(f"is a directory, not a {what}", where=str(p))
+    if not p.is_file():
+        raise AppearError(f"{what} not found", where=str(p))
+    return p
+
+
 def _umask() -> int:
     mask = os.umask(0o022)
     os.umask(mask)

@@ -302,3 +302,19 @@ def test_tiled_compressed_output_holds_the_same_pixels(tmp_path):
     np.testing.assert_array_equal(tifffile.imread(plain), tifffile.imread(packed))
     bad = _run([mvis, src, tmp_path / "c.tif", "--tile", "20"])
     assert bad.exit_code == 2 and "multiple of 16" in bad.output
+
+
+def test_directory_given_as_input_or_profile(tmp_path):
+    """A folder where a data file or a profile is expected: exit 2 saying so, no traceback, no output."""
+    profile = os.path.join(os.path.dirname(__file__), "..", "fixtures", "golden", "spectral-poly3-d50.xml")
+    data = tmp_path / "xyz.csv"
+    data.write_text("X,Y,Z\n0.4,0.4,0.3\n")
+    folder = tmp_path / "folder"
+    folder.mkdir()
+    out = tmp_path / "out.txt"
+    for args, message in [([profile, folder], f"{folder}: is a directory, not a file"),
+                          ([folder, data], f"{folder}: is a directory, not a profile")]:
+        r = CliRunner().invoke(main, ["apply", *map(str, args), str(out)])
+        assert r.exit_code == 2, r.output
+        assert f"Error: {message}" in r.output and "Traceback" not in r.output
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["folder", "xyz.csv"]

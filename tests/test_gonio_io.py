@@ -193,6 +193,19 @@ def test_cli_bad_input_exit_2(tmp_path):
     assert r.exit_code == 2 and "not found" in r.output
 
 
+
+def test_cli_empty_gonio_file_is_named_empty(tmp_path):
+    """An empty .csv is not read as BiRD JSON ("not valid JSON" was misleading)."""
+    p = tmp_path / "gonio.csv"
+    p.write_text("")
+    out = tmp_path / "fit.json"
+    r = CliRunner().invoke(main, ["fit-brdf", str(p), "-o", str(out), "-q"])
+    assert r.exit_code == 2 and f"Error: {p}: the file is empty" in r.output
+    assert "JSON" not in r.output and "Traceback" not in r.output and not out.exists()
+    with pytest.raises(AppearError, match="is a directory, not a gonio file"):
+        read_gonio(tmp_path)
+
+
 def test_cgats_table(tmp_path):
     text = """CGATS.17
 ORIGINATOR "test"

@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from appear_cli.errors import AppearError, located
+from appear_cli.fileio import require_file
 from appear_cli.io.colordata import space_channels
 
 #: Tags whose type must be a multiProcessElementType to be used as a transform.
@@ -533,8 +534,7 @@ def load_profile(path) -> Profile:
     """Read an iccMAX XML profile (the reference's format); errors name the file."""
     path = Path(path)
     where = str(path)
-    if not path.is_file():
-        raise AppearError("profile not found", where=where)
+    require_file(path, "profile")
     if path.suffix.lower() in (".icc", ".icm"):
         raise AppearError("binary ICC profiles go through littleCMS "
                           "(appear_cli.iccmax.cmm.apply_icc); load_profile reads iccMAX XML",

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from appear_cli.errors import AppearError, located
+from appear_cli.fileio import require_file
 
 #: Upper bound on the number of data rows accepted (a cap before building arrays).
 MAX_ROWS = 5_000_000
@@ -148,9 +149,7 @@ def read_cgats(path: str | Path) -> CgatsTable:
     values as there are fields, ``NUMBER_OF_FIELDS`` and ``NUMBER_OF_SETS`` agree with
     what was read.
     """
-    p = Path(path)
-    if not p.is_file():
-        raise AppearError("file not found", where=str(p))
+    p = require_file(path)
     text = p.read_text(encoding="utf-8-sig", errors="replace")
     lines = text.splitlines()
     table = CgatsTable(path=str(p), signature="")

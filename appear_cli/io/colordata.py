@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from appear_cli.errors import AppearError, located
-from appear_cli.fileio import write_text
+from appear_cli.fileio import require_file, write_text
 
 ENCODINGS = ("icEncodeValue", "icEncodePercent", "icEncodeUnitFloat", "icEncodeFloat",
              "icEncode8Bit", "icEncode16Bit", "icEncode16BitV2")
@@ -104,6 +104,7 @@ def read_reference_text(path) -> ColorData:
     """Read the reference's text data format (see module docstring)."""
     path = Path(path)
     where = str(path)
+    require_file(path)
     try:
         text = path.read_text(encoding="utf-8", errors="strict")
     except FileNotFoundError:
@@ -175,6 +176,7 @@ def read_csv(path) -> ColorData:
     """Read a CSV of colours (optional header line of channel names)."""
     path = Path(path)
     where = str(path)
+    require_file(path)
     try:
         text = path.read_text(encoding="utf-8-sig")
     except FileNotFoundError:

@@ -39,11 +39,11 @@ import io
 import json
 import re
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
 from appear_cli.errors import AppearError, located
+from appear_cli.fileio import require_file
 
 #: Caps checked before allocating (rows times bands).
 MAX_ROWS = 2_000_000
@@ -139,15 +139,15 @@ def read_gonio(path, convention: str | None = None, quantity: str | None = None,
     ``on_invalid``: ``"error"`` or ``"exclude"``; ``spectral_scale``: 1 (default) or 100 when
     spectral values are in percent.
     """
-    p = Path(path)
-    if not p.is_file():
-        raise AppearError("gonio file not found", where=str(p))
+    p = require_file(path, "gonio file")
     if on_invalid not in ("error", "exclude"):
         raise AppearError(f"on_invalid must be 'error' or 'exclude', not {on_invalid!r}")
     if quantity is not None and quantity not in QUANTITIES:
         raise AppearError(f"unknown quantity {quantity!r}; use {' or '.join(QUANTITIES)}")
     text = p.read_text(encoding="utf-8-sig", errors="replace")
     head = text.lstrip()[:1]
+    if not head:
+        raise AppearError("the file is empty", where=str(p))
     if head in "{[":
         return _read_bird(p, text, quantity, illuminant, observer, on_invalid)
     if "BEGIN_DATA_FORMAT" in text[:65536].upper():

@@ -29,6 +29,7 @@ import numpy as np
 
 from appear_cli.colorimetry import DEFAULT_GRID, Grid
 from appear_cli.errors import AppearError, located
+from appear_cli.fileio import require_file
 from appear_cli.io.cgats import is_cgats, read_cgats, spectral_wavelength
 
 #: Reflectance above this maximum is taken to be in percent.
@@ -92,9 +93,7 @@ def read_spectra(path, grid: Grid = DEFAULT_GRID, extrapolation: str = "linear")
     """Read reflectance spectra (CGATS or CSV) and align them to ``grid``; see the module docstring."""
     if extrapolation not in EXTRAPOLATIONS:
         raise AppearError(f"unknown extrapolation {extrapolation!r}; use linear or constant")
-    p = Path(path)
-    if not p.is_file():
-        raise AppearError("file not found", where=str(p))
+    p = require_file(path)
     if is_cgats(p):
         names, wl, values, columns, lines, header_line, fmt = _spectra_from_cgats(p)
     else:
@@ -309,9 +308,7 @@ def read_xyz(path, scale: str = "auto") -> XyzSet:
     ``scale``: ``"100"`` (values as given), ``"1"`` (multiplied by 100) or ``"auto"``
     (Y = 1 scale assumed when every Y is at most 1.5); the choice is in ``report``.
     """
-    p = Path(path)
-    if not p.is_file():
-        raise AppearError("file not found", where=str(p))
+    p = require_file(path)
     if is_cgats(p):
         t = read_cgats(p)
         idx = _find_xyz(t.fields, p, t.format_line)

@@ -25,7 +25,7 @@ from typing import Iterator
 import numpy as np
 
 from appear_cli.errors import AppearError
-from appear_cli.fileio import atomic_output
+from appear_cli.fileio import atomic_output, require_file
 
 #: Largest width or height accepted (pixels).
 MAX_DIMENSION = 1 << 20
@@ -92,7 +92,7 @@ class TiffReader:
     def __init__(self, path):
         import tifffile
 
-        self.path = Path(path)
+        self.path = require_file(path)
         try:
             self._tif = tifffile.TiffFile(str(self.path))
         except FileNotFoundError:
