@@ -23,15 +23,7 @@ def atomic_output(path: str | os.PathLike, inputs: tuple = ()) -> Iterator[Path]
     an input is never modified.
     """
     target = Path(path)
-    for src in inputs:
-        try:
-            if Path(src).resolve() == target.resolve():
-                raise AppearError("output would overwrite an input file", where=str(target))
-        except OSError:
-            pass
-    parent = target.parent if str(target.parent) else Path(".")
-    if not parent.is_dir():
-        raise AppearError("output folder does not exist", where=str(parent))
+    parent = check_output(target, inputs)
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=parent)
     os.close(fd)
     tmp_path = Path(tmp)
@@ -55,6 +47,23 @@ def require_file(path: str | os.PathLike, what: str = "file") -> Path:
     if not p.is_file():
         raise AppearError(f"{what} not found", where=str(p))
     return p
+
+
+def check_output(path: str | os.PathLike, inputs: tuple = ()) -> Path:
+    """Refuse ``path`` as an output (AppearError) if it is one of ``inputs`` or its folder is
+    missing; returns the folder. Commands with several outputs check them all before writing
+    the first, so that a bad second output leaves no first one behind."""
+    target = Path(path)
+    for src in inputs:
+        try:
+            if Path(src).resolve() == target.resolve():
+                raise AppearError("output would overwrite an input file", where=str(target))
+        except OSError:
+            pass
+    parent = target.parent if str(target.parent) else Path(".")
+    if not parent.is_dir():
+        raise AppearError("output folder does not exist", where=str(parent))
+    return parent
 
 
 def _umask() -> int:

@@ -287,6 +287,20 @@ def test_output_onto_an_input_is_refused(files, tmp_path):
     assert not (tmp_path / "p.png").exists()
 
 
+
+@pytest.mark.parametrize("option", ["--json", "--xyz-out", "--appearance-out", "--normals-out"])
+def test_a_bad_secondary_output_leaves_no_preview(files, tmp_path, option):
+    """Every output is checked before the first is written: a missing --json folder (checked only
+    after the render before) leaves no PNG behind."""
+    r = CliRunner().invoke(main, [str(a) for a in [
+        "softproof", "--color", files / "c.tif", "--height", files / "h.tif", "--pitch", "0.1mm",
+        "--height-unit", "0.1mm", "--primaries", files / "prim.json", "-o", tmp_path / "p.png",
+        option, tmp_path / "missing" / "x.tif", "-q"]])
+    assert r.exit_code == 2, r.output
+    assert f"Error: {tmp_path / 'missing'}: output folder does not exist" in r.output
+    assert "Traceback" not in r.output and list(tmp_path.iterdir()) == []
+
+
 @pytest.mark.parametrize("bad,match", [({"format": "other"}, "format"), ({"slopes_deg": [15, 30]}, "include 0")])
 def test_bad_slopes_file_exit_2(files, tmp_path, bad, match):
     fit = json.loads((files / "prim.json").read_text())

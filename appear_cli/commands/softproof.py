@@ -77,7 +77,6 @@ def softproof_command(color, color_profile, xyz_scale, height, normal_map, norma
                       height_unit, primaries, slopes, light, view, sweep, output, xyz_out, appearance_out,
                       normals_out, engine, profile_dir, aib_method, aib_points, rows, json_out, quiet):
     """2.5D soft proof: colour map + relief -> appearance TIFF -> rendered preview (seed Fig. 3.1)."""
-    from appear_cli.fileio import write_json
     from appear_cli.softproof import softproof
 
     summary = softproof(color, primaries, output, height=height, normal_map=normal_map,
@@ -86,11 +85,9 @@ def softproof_command(color, color_profile, xyz_scale, height, normal_map, norma
                         xyz_scale=None if xyz_scale is None else float(xyz_scale), light=light, view=view,
                         sweep=sweep, appearance_out=appearance_out, xyz_out=xyz_out, engine=engine,
                         profile_dir=profile_dir, rows=rows, aib_method=aib_method, aib_points=aib_points,
-                        normals_out=normals_out,
+                        normals_out=normals_out, json_out=json_out,
                         quiet=quiet)
     _echo_summary(summary)
-    if json_out:
-        write_json(json_out, summary)
 
 
 @click.command("demo")

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from appear_cli.errors import AppearError
+from appear_cli.fileio import check_output, write_json
 from appear_cli.softproof.aib import AIB
 from appear_cli.softproof.aib_table import AIBTable
 from appear_cli.softproof.build import build_appearance, surface_normals
@@ -63,7 +64,7 @@ def softproof(color, primaries, out_png, height=None, normal_map=None, normal_co
               light="45,0", view="0,0", sweep=None, appearance_out=None, xyz_out=None,
               engine: str = "profiles", profile_dir=None, rows: int = DEFAULT_ROWS,
               aib_method: str = "auto", aib_points: int = 33, normals_out=None,
-              quiet: bool = True) -> dict:
+              json_out=None, quiet: bool = True) -> dict:
     """The 2.5D soft proof end to end (seed 3.1.4, Fig. 3.1; 5.3, Fig. 5.2).
 
     colour map + (height map with ``pitch`` and ``height_unit``, or a normal map) ->
@@ -102,6 +103,9 @@ def softproof(color, primaries, out_png, height=None, normal_map=None, normal_co
                               "--height-unit 1um)", where=str(height))
         scale = height_scale(pitch, height_unit)
     inputs = path_list(color, height, normal_map, primaries, slopes, color_profile)
+    for out in (out_png, xyz_out, appearance_out, normals_out, json_out):
+        if out is not None:  # all before the first is written: a bad last one leaves nothing behind
+            check_output(out, inputs)
     aib = AIB.from_files(primaries, slopes)
     summary = {"inputs": {"color": str(color), "height": None if height is None else str(height),
                           "normal_map": None if normal_map is None else str(normal_map),
@@ -154,6 +158,8 @@ def softproof(color, primaries, out_png, height=None, normal_map=None, normal_co
         if engine == "profiles":
             summary["mid_encoding"] = renderer.encoding
             summary["mid_clipped_samples"] = renderer.clipped_samples
+    if json_out is not None:
+        write_json(json_out, summary, inputs)
     return summary
 
 
