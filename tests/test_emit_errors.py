@@ -115,6 +115,20 @@ def test_cli_writes_a_profile_and_report(tmp_path):
     assert json.loads(rep.read_text())["model"] == "ct5"
 
 
+
+@pytest.mark.parametrize("option, name", [("--report", "r.json"), ("--plot", "r.png")])
+def test_cli_bad_report_or_plot_path_writes_no_profile(tmp_path, option, name):
+    """--report/--plot into a missing folder or onto -o: exit 2 before the profile is written."""
+    out = tmp_path / "p.xml"
+    for target, message in [(tmp_path / "missing" / name, f"{tmp_path / 'missing'}: output folder does not exist"),
+                            (out, f"{out}: output would overwrite an input file")]:
+        res = CliRunner().invoke(main, ["make-profile", "brdf-mvis", "--model", "ct5", "-o", str(out),
+                                        option, str(target), "--quiet"])
+        assert res.exit_code == 2, res.output
+        assert f"Error: {message}" in res.output and "Traceback" not in res.output
+        assert list(tmp_path.iterdir()) == []
+
+
 def test_interp_bad_inputs(tmp_path):
     fit = golden.brdf_fit_file("ward", golden.D50)
     res, out = _run(tmp_path, "brdf-interp", fit)

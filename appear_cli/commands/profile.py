@@ -72,7 +72,7 @@ def make_profile_command(kind, model_path, output, clut_points, form, normal, en
     """
     import json
 
-    from appear_cli.fileio import write_json
+    from appear_cli.fileio import check_output, write_json
     from appear_cli.iccmax.emit import write_profile
     from appear_cli.progress import info
 
@@ -93,6 +93,9 @@ def make_profile_command(kind, model_path, output, clut_points, form, normal, en
         from appear_cli.errors import AppearError
 
         raise AppearError("--plot: no check sheet for brdf-mid (it passes its channels unchanged)")
+    for extra in (plot_path, report_path):  # checked before the profile is written: all or nothing
+        if extra is not None:
+            check_output(extra, tuple(inputs) + (output,))
     report = write_profile(kind, model, output, options, inputs=tuple(inputs))
     if plot_path is not None:
         from appear_cli.iccmax.emit.plots import plot_profile
