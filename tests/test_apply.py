@@ -318,3 +318,16 @@ def test_directory_given_as_input_or_profile(tmp_path):
         assert r.exit_code == 2, r.output
         assert f"Error: {message}" in r.output and "Traceback" not in r.output
         assert sorted(p.name for p in tmp_path.iterdir()) == ["folder", "xyz.csv"]
+
+
+@pytest.mark.parametrize("value", ["nan", "inf", "-inf"])
+def test_non_finite_environment_value_is_refused(tmp_path, value):
+    """-e tI=nan used to run the chain with NaN angles and write an output of NaNs."""
+    profile = os.path.join(os.path.dirname(__file__), "..", "fixtures", "golden", "mvis-ward.xml")
+    data = tmp_path / "in.csv"
+    data.write_text("Rd_X,Rd_Y,Rd_Z,ks,m\n0.4,0.4,0.3,0.05,0.2\n")
+    out = tmp_path / "out.csv"
+    r = CliRunner().invoke(main, ["apply", "-e", f"tI={value}", profile, str(data), str(out)])
+    assert r.exit_code == 2, r.output
+    assert f"Error: -e tI={value}: '{value}' is not a finite number" in r.output
+    assert "Traceback" not in r.output and not out.exists() and [p.name for p in tmp_path.iterdir()] == ["in.csv"]

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import click
 
 USAGE = ("appear apply PROFILE [PROFILE ...] INPUT OUTPUT [--intent N] [-e NAME=VALUE ...] "
@@ -64,9 +66,12 @@ def parse_apply_args(args: list[str]) -> dict:
             if not sep or not name.strip():
                 raise AppearError(f"-e takes NAME=VALUE, got {text!r}")
             try:
-                pending[name.strip()] = float(val)
+                number = float(val)
             except ValueError:
                 raise AppearError(f"-e {text}: {val!r} is not a number") from None
+            if not math.isfinite(number):
+                raise AppearError(f"-e {text}: {val!r} is not a finite number")
+            pending[name.strip()] = number
             i += 2
         elif a.startswith("--intent"):
             text = a.split("=", 1)[1] if "=" in a else value(a)
