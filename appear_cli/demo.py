@@ -271,15 +271,15 @@ def run_demo(out_dir="appear-demo", size: str = "normal", quiet: bool = True, mo
     if size not in SIZES:
         raise AppearError(f"unknown demo size {size!r}; use {' or '.join(SIZES)}")
     cfg = SIZES[size]
+    from appear_cli.brdf.models import get_model
+
+    model = get_model(model).name  # before anything is written: a bad name leaves no partial demo
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise AppearError("demo output exists and is not a folder", where=str(out))
     out.mkdir(parents=True, exist_ok=True)
     lines, sections = [], []
     spectral = _step_spectral(out, quiet, lines, sections)
-    from appear_cli.brdf.models import get_model
-
-    model = get_model(model).name
     fit, slopes = _step_brdf(out, cfg["starts"], quiet, lines, sections, model)
 
     # 3. relief and colour map

@@ -65,3 +65,13 @@ def test_demo_profile_engine_matches_model(demo_dir):
     table = html.split("max |profiles - model|")[1].split("</table>")[0]
     diffs = [float(c) for c in re.findall(r"<tr><td>\d+</td><td>[^<]*</td><td>([^<]+)</td>", table)]
     assert len(diffs) == 3 and max(diffs) < 1e-4
+
+
+def test_unknown_model_writes_nothing(tmp_path):
+    """An unknown --model is refused before the output folder is made (it used to leave the
+    spectral step's files behind)."""
+    out = tmp_path / "demo"
+    r = CliRunner().invoke(main, ["demo", "-o", str(out), "--size", "small", "--model", "nosuch", "-q"])
+    assert r.exit_code == 2, r.output
+    assert "Error: unknown BRDF model 'nosuch'" in r.output and "Traceback" not in r.output
+    assert not out.exists()
