@@ -187,6 +187,24 @@ def test_cli_interpolate_non_utf8_inputs(tmp_path):
         assert {p: p.read_bytes() for p in tmp_path.iterdir()} == before  # no output, inputs unchanged
 
 
+
+def test_cli_interpolate_nan_pixel_in_tiff(tmp_path):
+    from appear_cli.io.tiff import write_tiff
+
+    ss, xyz045 = _primaries()
+    fp = tmp_path / "prim.json"
+    fp.write_text(json.dumps(_fit_dict(ss.names, xyz045, ss.params)))
+    img = np.full((5, 4, 3), 0.3, np.float32)
+    img[3, 1, 2] = np.inf
+    write_tiff(tmp_path / "xyz.tif", img)
+    out = tmp_path / "p.tif"
+    r = CliRunner().invoke(main, ["interpolate-brdf", str(fp), str(tmp_path / "xyz.tif"), "-o", str(out), "-q"])
+    assert r.exit_code == 2, r.output
+    assert f"Error: {tmp_path / 'xyz.tif'}: non-finite value inf at row 3, column 1, channel 2" in r.output
+    assert "Traceback" not in r.output and not out.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["prim.json", "xyz.tif"]
+
+
 # --- Article VIII -------------------------------------------------------------------------
 
 SLOPES = {"format": "appear-slopes", "version": 1, "geometry": "0:45", "slopes_deg": [0, 15, 30, 45, 60],

@@ -205,3 +205,21 @@ def test_directory_given_as_spectra_file(tmp_path, command):
     assert r.exit_code == 2, r.output
     assert f"Error: {folder}: is a directory, not a file" in r.output and "Traceback" not in r.output
     assert not out.exists() and not list(folder.iterdir())
+
+
+def test_nan_pixel_in_xyz_tiff_is_refused(tmp_path):
+    """A table with NaN XYZ was refused but a TIFF with a NaN pixel gave a silent output."""
+    from appear_cli.io.tiff import write_tiff
+
+    model = tmp_path / "m.json"
+    assert run("fit-spectral", "cie2017", "-m", "pi", "-o", model).exit_code == 0
+    img = np.full((6, 5, 3), 0.4, np.float32)
+    img[4, 2, 1] = np.nan
+    write_tiff(tmp_path / "xyz.tif", img)
+    before = (tmp_path / "xyz.tif").read_bytes()
+    out = tmp_path / "r.tif"
+    r = CliRunner().invoke(main, ["estimate-spectral", str(model), str(tmp_path / "xyz.tif"), "-o", str(out)])
+    assert r.exit_code == 2, r.output
+    assert f"Error: {tmp_path / 'xyz.tif'}: non-finite value nan at row 4, column 2, channel 1" in r.output
+    assert "Traceback" not in r.output and sorted(p.name for p in tmp_path.iterdir()) == ["m.json", "xyz.tif"]
+    assert (tmp_path / "xyz.tif").read_bytes() == before

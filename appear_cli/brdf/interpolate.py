@@ -241,7 +241,7 @@ def interpolate_file(primaries, input_path, output_path, xyz_scale: float | None
         raise AppearError("input file not found", where=str(inp))
     inputs = (inp,) if isinstance(primaries, dict) else (inp, Path(primaries))
     if inp.suffix.lower() in (".tif", ".tiff"):
-        from appear_cli.io.tiff import TiffWriter, open_tiff, to_unit_float
+        from appear_cli.io.tiff import TiffWriter, open_tiff, require_finite, to_unit_float
 
         with open_tiff(inp) as r:
             if r.channels != 3:
@@ -252,7 +252,8 @@ def interpolate_file(primaries, input_path, output_path, xyz_scale: float | None
             with Progress("interpolating", total=r.height, quiet=quiet) as prog, \
                     TiffWriter(output_path, r.width, r.height, itp.model.n_parameters, np.float32,
                                metadata=meta, inputs=inputs) as w:
-                for _, block in r.blocks(rows=rows):
+                for y0, block in r.blocks(rows=rows):
+                    require_finite(block, y0, inp)
                     x = to_unit_float(block).astype(float).reshape(-1, 3) * (100.0 / (xyz_scale or 1.0))
                     par = itp.interpolate(x).reshape(block.shape[0], block.shape[1], -1)
                     w.write(par.astype(np.float32))

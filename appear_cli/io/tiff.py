@@ -53,6 +53,15 @@ def to_unit_float(block: np.ndarray) -> np.ndarray:
     return np.asarray(block, dtype=np.float32)
 
 
+def require_finite(block: np.ndarray, y0: int, path) -> None:
+    """AppearError naming ``path`` and the first pixel (row, column, channel) of the row block
+    ``block (h, width, channels)`` starting at row ``y0`` that is NaN or infinite."""
+    if block.dtype.kind == "f" and not np.isfinite(block).all():
+        r, c, k = np.argwhere(~np.isfinite(block))[0]
+        raise AppearError(f"non-finite value {block[r, c, k]} at row {y0 + r}, column {c}, channel {k}",
+                          where=str(path))
+
+
 def from_unit_float(block: np.ndarray, dtype) -> np.ndarray:
     """Encode unit floats as ``dtype``: round(x * 255) or round(x * 65535) clipped, floats as is.
 

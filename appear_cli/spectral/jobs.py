@@ -165,7 +165,7 @@ def _csv(s: str) -> str:
 
 
 def _estimate_tiff(est, inp: Path, out: Path, xyz_scale: str, quiet: bool) -> dict:
-    from appear_cli.io.tiff import TiffWriter, open_tiff, to_unit_float
+    from appear_cli.io.tiff import TiffWriter, open_tiff, require_finite, to_unit_float
 
     if xyz_scale not in ("auto", "1", "100"):
         raise AppearError(f"unknown XYZ scale {xyz_scale!r}; use auto, 1 or 100")
@@ -180,6 +180,7 @@ def _estimate_tiff(est, inp: Path, out: Path, xyz_scale: str, quiet: bool) -> di
         prog = Progress("estimate-spectral", total=r.height, quiet=quiet)
         with TiffWriter(out, r.width, r.height, est.grid.n, "float32", metadata=meta, inputs=(inp,)) as w:
             for y0, block in r.blocks():
+                require_finite(block, y0, inp)
                 xyz = to_unit_float(block).astype(float) * factor
                 R = est.predict(xyz)
                 bad = ~np.isfinite(R)
