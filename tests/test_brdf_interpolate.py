@@ -289,3 +289,19 @@ def test_article_v_evaluation_on_synthetic_mixtures(tmp_path):
     assert rep["summary"]["de00"]["diffuse"]["max"] < 0.3      # the diffuse colour is preserved
     assert rep["summary"]["de00"]["all"]["mean"] < 0.5
     assert rep["summary"]["de00"]["specular"]["max"] < 3.0
+
+
+@pytest.mark.parametrize("slope", ["nan", "200", "-5"])
+def test_cli_slope_angle_out_of_range(tmp_path, slope):
+    """--slope nan wrote NaN parameters and --slope 200 was silently clamped to the file's last slope."""
+    ss, xyz045 = _primaries()
+    fp, sp = tmp_path / "prim.json", tmp_path / "slopes.json"
+    fp.write_text(json.dumps(_fit_dict(ss.names, xyz045, ss.params)))
+    sp.write_text(json.dumps(SLOPES))
+    (tmp_path / "in.csv").write_text("sample,X,Y,Z\na,40,30,20\n")
+    out = tmp_path / "o.csv"
+    r = CliRunner().invoke(main, ["interpolate-brdf", str(fp), str(tmp_path / "in.csv"), "-o", str(out),
+                                  "--slopes", str(sp), "--slope", slope])
+    assert r.exit_code == 2, r.output
+    assert "a slope angle is between 0 and 90 degrees" in r.output and r.output.startswith("Error: --slope ")
+    assert "Traceback" not in r.output and not out.exists()

@@ -149,6 +149,8 @@ def interpolate_brdf(primaries, input_path, output, xyz_scale=None, xyz_source="
     if slopes is not None:
         if slope_deg is None:
             raise AppearError("--slopes needs --slope (the slope angle in degrees)")
+        if not 0.0 <= float(slope_deg) <= 90.0:  # also refuses NaN
+            raise AppearError(f"--slope {slope_deg}: a slope angle is between 0 and 90 degrees")
         from appear_cli.brdf.slope import SlopeAdjustment
         from appear_cli.brdf.interpolate import Interpolator, read_xyz_table
         from appear_cli.fileio import write_text
