@@ -140,7 +140,7 @@ def get_illuminant(name_or_path: str | Illuminant) -> Illuminant:
         return name_or_path
     text = str(name_or_path)
     path = Path(text)
-    if path.suffix.lower() in (".csv", ".txt", ".spd") or path.is_file():
+    if path.suffix.lower() in (".csv", ".txt", ".spd") or path.is_file() or path.is_dir():
         return _illuminant_from_file(path)
     return _illuminant_by_name(_canonical_illuminant_name(text), text)
 
@@ -160,8 +160,9 @@ def _illuminant_by_name(canonical: str, given: str) -> Illuminant:
 
 
 def _illuminant_from_file(path: Path) -> Illuminant:
-    if not path.is_file():
-        raise AppearError("illuminant SPD file not found", where=str(path))
+    from appear_cli.fileio import require_file
+
+    require_file(path, "illuminant SPD file")
     rows = []
     for lineno, line in enumerate(path.read_text(encoding="utf-8", errors="replace").splitlines(), 1):
         parts = [p for p in line.replace(",", " ").replace(";", " ").split()]

@@ -43,7 +43,8 @@ def require_file(path: str | os.PathLike, what: str = "file") -> Path:
     :class:`AppearError` naming it that says whether it is missing or a directory."""
     p = Path(path)
     if p.is_dir():
-        raise AppearError(f"is a directory, not a {what}", where=str(p))
+        article = "an" if what[:1].lower() in "aeiou" else "a"
+        raise AppearError(f"is a directory, not {article} {what}", where=str(p))
     if not p.is_file():
         raise AppearError(f"{what} not found", where=str(p))
     return p

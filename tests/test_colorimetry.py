@@ -54,3 +54,18 @@ def test_grid_parse_errors():
     with pytest.raises(AppearError):
         Grid.parse("380:735:10")
     assert Grid.parse("380:730:10").n == 36
+
+
+def test_illuminant_path_that_is_a_directory(tmp_path):
+    """A folder given as --illuminant was reported as an unknown illuminant name."""
+    from click.testing import CliRunner
+
+    from appear_cli.cli import main
+
+    out = tmp_path / "m.json"
+    r = CliRunner().invoke(main, ["fit-spectral", "cie2017", "-m", "pi", "--illuminant", str(tmp_path), "-o", str(out)])
+    assert r.exit_code == 2, r.output
+    assert f"Error: {tmp_path}: is a directory, not an illuminant SPD file" in r.output
+    assert "Traceback" not in r.output and list(tmp_path.iterdir()) == []
+    with pytest.raises(AppearError, match="illuminant SPD file not found"):
+        get_illuminant(tmp_path / "missing.csv")
