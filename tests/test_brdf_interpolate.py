@@ -305,3 +305,17 @@ def test_cli_slope_angle_out_of_range(tmp_path, slope):
     assert r.exit_code == 2, r.output
     assert "a slope angle is between 0 and 90 degrees" in r.output and r.output.startswith("Error: --slope ")
     assert "Traceback" not in r.output and not out.exists()
+
+
+def test_cli_unknown_model_in_primaries_names_the_file(tmp_path):
+    ss, xyz045 = _primaries()
+    fit = _fit_dict(ss.names, xyz045, ss.params)
+    fit["model"] = "zzz"
+    fp = tmp_path / "prim.json"
+    fp.write_text(json.dumps(fit))
+    (tmp_path / "in.csv").write_text("sample,X,Y,Z\na,40,30,20\n")
+    out = tmp_path / "o.csv"
+    r = CliRunner().invoke(main, ["interpolate-brdf", str(fp), str(tmp_path / "in.csv"), "-o", str(out)])
+    assert r.exit_code == 2, r.output
+    assert f"Error: {fp}: unknown BRDF model 'zzz'" in r.output and "Traceback" not in r.output
+    assert not out.exists()

@@ -332,3 +332,15 @@ def test_exact_aib_equals_the_brdf_areas_aib_path(files):
         ref = brdf_aib(q, np.rint(slope / sp.SLOPE_QUANTUM) * sp.SLOPE_QUANTUM, slopes, fit)
         np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12)
     assert step.distinct_evaluated < 3 * 4000
+
+
+def test_unknown_model_in_primaries_names_the_file(files, tmp_path):
+    fit = json.loads((files / "prim.json").read_text())
+    fit["model"] = "zzz"
+    (tmp_path / "prim.json").write_text(json.dumps(fit))
+    r = CliRunner().invoke(main, [str(a) for a in [
+        "softproof", "--color", files / "c.tif", "--height", files / "h.tif", "--pitch", "0.1mm",
+        "--height-unit", "0.1mm", "--primaries", tmp_path / "prim.json", "-o", tmp_path / "p.png", "-q"]])
+    assert r.exit_code == 2, r.output
+    assert f"Error: {tmp_path / 'prim.json'}: unknown BRDF model 'zzz'" in r.output and "Traceback" not in r.output
+    assert [p.name for p in tmp_path.iterdir()] == ["prim.json"]

@@ -70,7 +70,10 @@ class Interpolator:
 
         if not isinstance(fit, dict) or "model" not in fit or not isinstance(fit.get("samples"), dict):
             raise AppearError("not a BRDF fit file (needs 'model' and 'samples')", where=where)
-        model = get_model(fit["model"])
+        try:
+            model = get_model(fit["model"])
+        except AppearError as e:  # name the file the model name came from
+            raise AppearError(e.message, where=where) from None
         samples = fit["samples"]
         names = [n for n in PRIMARY_NAMES if n in samples] + sorted(n for n in samples if n not in PRIMARY_NAMES)
         if len(names) < 2:

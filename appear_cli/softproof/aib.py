@@ -79,9 +79,9 @@ class AIB:
         if not isinstance(primaries, dict) or "model" not in primaries or "samples" not in primaries:
             raise AppearError("not a BRDF fit file of the primaries (needs 'model' and 'samples')",
                               where=where)
+        interpolator = interp_mod.Interpolator.from_fit(primaries, where=where)  # errors name the file
         model = get_model(primaries["model"])
         white = primaries.get("white", (0.9642, 1.0, 0.8249))
-        interpolator = interp_mod.Interpolator.from_fit(primaries, where=where)
         adjust = None
         if slopes is not None:
             adjuster = slope_mod.SlopeAdjustment.from_dict(slopes, where=slopes_where)
