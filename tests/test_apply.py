@@ -331,3 +331,18 @@ def test_non_finite_environment_value_is_refused(tmp_path, value):
     assert r.exit_code == 2, r.output
     assert f"Error: -e tI={value}: '{value}' is not a finite number" in r.output
     assert "Traceback" not in r.output and not out.exists() and [p.name for p in tmp_path.iterdir()] == ["in.csv"]
+
+
+@pytest.mark.parametrize("extra, named", [(["--preview", "p.png"], "--preview"), (["--tile", "16"], "--tile"),
+                                          (["--compress"], "--compress"), (["--planar"], "--planar")])
+def test_tiff_only_options_with_a_data_file_are_refused(tmp_path, extra, named):
+    """--preview (and the TIFF layout options) were silently ignored for a colour data file."""
+    profile = os.path.join(os.path.dirname(__file__), "..", "fixtures", "golden", "mvis-ward.xml")
+    data = tmp_path / "in.csv"
+    data.write_text("Rd_X,Rd_Y,Rd_Z,ks,m\n0.4,0.4,0.3,0.05,0.2\n")
+    out = tmp_path / "out.csv"
+    args = [a if a != "p.png" else str(tmp_path / a) for a in extra]
+    r = CliRunner().invoke(main, ["apply", profile, str(data), str(out), *args])
+    assert r.exit_code == 2, r.output
+    assert f"Error: {data}: {named}: only for TIFF images; this input is a colour data file" in r.output
+    assert "Traceback" not in r.output and [p.name for p in tmp_path.iterdir()] == ["in.csv"]

@@ -160,6 +160,11 @@ def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
         return summary
     from appear_cli.io.colordata import ColorData, read_color_data, write_color_data
 
+    tiff_only = [name for name, given in (("--preview", preview is not None), ("--tile", tile is not None),
+                                          ("--compress", compress), ("--planar", planar)) if given]
+    if tiff_only:  # they were silently ignored for a data file
+        raise AppearError(f"{', '.join(tiff_only)}: only for TIFF images; this input is a colour data file",
+                          where=str(input_path))
     data = read_color_data(input_path)
     if data.space is not None:
         chain = Chain(links, src_space=data.space)
