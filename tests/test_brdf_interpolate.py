@@ -319,3 +319,15 @@ def test_cli_unknown_model_in_primaries_names_the_file(tmp_path):
     assert r.exit_code == 2, r.output
     assert f"Error: {fp}: unknown BRDF model 'zzz'" in r.output and "Traceback" not in r.output
     assert not out.exists()
+
+
+def test_cli_png_input_is_named_as_an_image(tmp_path):
+    ss, xyz045 = _primaries()
+    fp = tmp_path / "prim.json"
+    fp.write_text(json.dumps(_fit_dict(ss.names, xyz045, ss.params)))
+    png = tmp_path / "xyz.png"
+    png.write_bytes(b"\x89PNG\r\n\x1a\n" + bytes(64))
+    out = tmp_path / "p.tif"
+    r = CliRunner().invoke(main, ["interpolate-brdf", str(fp), str(png), "-o", str(out)])
+    assert r.exit_code == 2, r.output
+    assert f"Error: {png}: a PNG image" in r.output and "Traceback" not in r.output and not out.exists()

@@ -223,3 +223,16 @@ def test_nan_pixel_in_xyz_tiff_is_refused(tmp_path):
     assert f"Error: {tmp_path / 'xyz.tif'}: non-finite value nan at row 4, column 2, channel 1" in r.output
     assert "Traceback" not in r.output and sorted(p.name for p in tmp_path.iterdir()) == ["m.json", "xyz.tif"]
     assert (tmp_path / "xyz.tif").read_bytes() == before
+
+
+def test_png_input_is_named_as_an_image(tmp_path):
+    """A PNG was read as a text table ("a table input gives a table output")."""
+    model = tmp_path / "m.json"
+    assert run("fit-spectral", "cie2017", "-m", "pi", "-o", model).exit_code == 0
+    png = tmp_path / "xyz.png"
+    png.write_bytes(b"\x89PNG\r\n\x1a\n" + bytes(64))
+    out = tmp_path / "r.tif"
+    r = CliRunner().invoke(main, ["estimate-spectral", str(model), str(png), "-o", str(out)])
+    assert r.exit_code == 2, r.output
+    assert f"Error: {png}: a PNG image: XYZ images are read as float or 8/16-bit TIFF (.tif)" in r.output
+    assert "Traceback" not in r.output and not out.exists()

@@ -243,6 +243,9 @@ def interpolate_file(primaries, input_path, output_path, xyz_scale: float | None
     if not inp.is_file():
         raise AppearError("input file not found", where=str(inp))
     inputs = (inp,) if isinstance(primaries, dict) else (inp, Path(primaries))
+    from appear_cli.io.tiff import refuse_other_image
+
+    refuse_other_image(inp)
     if inp.suffix.lower() in (".tif", ".tiff"):
         from appear_cli.io.tiff import TiffWriter, open_tiff, require_finite, to_unit_float
 

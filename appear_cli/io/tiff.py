@@ -53,6 +53,18 @@ def to_unit_float(block: np.ndarray) -> np.ndarray:
     return np.asarray(block, dtype=np.float32)
 
 
+#: Image formats that are not TIFF: named in the error instead of being read as a text table.
+OTHER_IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".gif", ".webp")
+
+
+def refuse_other_image(path) -> None:
+    """AppearError for a PNG/JPEG/... where an XYZ TIFF image or a table is read."""
+    suffix = Path(path).suffix.lower()
+    if suffix in OTHER_IMAGE_SUFFIXES:
+        raise AppearError(f"a {suffix[1:].upper()} image: XYZ images are read as float or 8/16-bit "
+                          "TIFF (.tif)", where=str(path))
+
+
 def require_finite(block: np.ndarray, y0: int, path) -> None:
     """AppearError naming ``path`` and the first pixel (row, column, channel) of the row block
     ``block (h, width, channels)`` starting at row ``y0`` that is NaN or infinite."""

@@ -89,6 +89,9 @@ def estimate_spectral(model_path, input_path, output_path, xyz_scale: str = "aut
     est = read_model(model_path)
     inp, out = Path(input_path), Path(output_path)
     inputs = (model_path,) + (() if str(input_path).lower() in ("cie2017", "demo") else (inp,))
+    from appear_cli.io.tiff import refuse_other_image
+
+    refuse_other_image(inp)
     if inp.suffix.lower() in TIFF_SUFFIXES:
         if out.suffix.lower() not in TIFF_SUFFIXES:
             raise AppearError("a TIFF input needs a TIFF output (.tif)", where=str(out))
