@@ -9,10 +9,14 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from appear_cli.fileio import atomic_output
+
+if TYPE_CHECKING:  # annotations only
+    from appear_cli.spectral.evaluation import Evaluation
 
 
 def _plt():
