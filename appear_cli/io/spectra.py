@@ -164,6 +164,21 @@ def _num(s: str):
         return None
 
 
+
+def _numeric_columns(data, lines, header, cols, path) -> np.ndarray:
+    """The columns ``cols`` of CSV rows as numbers; a ragged row or a non-number is an error
+    naming the file, line and column."""
+    out = np.empty((len(data), len(cols)))
+    for r, (row, line) in enumerate(zip(data, lines)):
+        if len(row) != len(header):
+            raise AppearError(f"ragged row: {len(row)} values for {len(header)} columns", where=located(path, line))
+        for c, i in enumerate(cols):
+            v = _num(row[i])
+            if v is None:
+                raise AppearError(f"expected a number, found {row[i]!r}", where=located(path, line, header[i]))
+            out[r, c] = v
+    return out
+
 def _header_wavelength(s: str):
     v = spectral_wavelength(s)
     if v is None:
@@ -186,15 +201,7 @@ def _spectra_from_csv(p: Path):
         lines = linenos[1:]
         if not data:
             raise AppearError("no data rows below the header", where=located(p, linenos[0]))
-        values = np.empty((len(data), len(wl_cols)))
-        for r, (row, line) in enumerate(zip(data, lines)):
-            if len(row) != len(header):
-                raise AppearError(f"ragged row: {len(row)} values for {len(header)} columns", where=located(p, line))
-            for c, i in enumerate(wl_cols):
-                v = _num(row[i])
-                if v is None:
-                    raise AppearError(f"expected a number, found {row[i]!r}", where=located(p, line, header[i]))
-                values[r, c] = v
+        values = _numeric_columns(data, lines, header, wl_cols, p)
         columns = {header[i]: [row[i] for row in data] for i in other}
         names = [row[other[0]] for row in data] if other else [str(i + 1) for i in range(len(data))]
         wl = np.array([hw[i] for i in wl_cols])
@@ -325,15 +332,7 @@ def read_xyz(path, scale: str = "auto") -> XyzSet:
         data, lines = rows[1:], linenos[1:]
         if not data:
             raise AppearError("no data rows below the header", where=located(p, linenos[0]))
-        xyz = np.empty((len(data), 3))
-        for r, (row, line) in enumerate(zip(data, lines)):
-            if len(row) != len(header):
-                raise AppearError(f"ragged row: {len(row)} values for {len(header)} columns", where=located(p, line))
-            for c, i in enumerate(idx):
-                v = _num(row[i])
-                if v is None:
-                    raise AppearError(f"expected a number, found {row[i]!r}", where=located(p, line, header[i]))
-                xyz[r, c] = v
+        xyz = _numeric_columns(data, lines, header, idx, p)
         other = [i for i in range(len(header)) if i not in set(idx)]
         columns = {header[i]: [row[i] for row in data] for i in other}
         names = _names_from_columns(columns, len(data))
