@@ -60,6 +60,10 @@ def parse_apply_args(args: list[str]) -> dict:
                 raise AppearError(f"{name} needs a value (usage: {USAGE})")
             return args[i + 1]
 
+        def take(name):
+            """(the option's value, from ``--name=V`` or ``--name V``; arguments it used)."""
+            return (name.split("=", 1)[1], 1) if "=" in name else (value(name), 2)
+
         if a in ("-e", "--env"):
             text = value(a)
             name, sep, val = text.partition("=")
@@ -74,26 +78,26 @@ def parse_apply_args(args: list[str]) -> dict:
             pending[name.strip()] = number
             i += 2
         elif a.startswith("--intent"):
-            text = a.split("=", 1)[1] if "=" in a else value(a)
+            text, step = take(a)
             try:
                 opts["intent"] = int(text)
             except ValueError:
                 raise AppearError(f"--intent takes an integer (0-3, or the reference's "
                                   f"intent codes such as 13 or 80), got {text!r}") from None
-            i += 1 if "=" in a else 2
+            i += step
         elif a.startswith("--encoding"):
-            text = a.split("=", 1)[1] if "=" in a else value(a)
+            text, step = take(a)
             if text not in ("float32", "16", "8"):
                 raise AppearError(f"--encoding is float32, 16 or 8, got {text!r}")
             opts["encoding"] = text
-            i += 1 if "=" in a else 2
+            i += step
         elif a.startswith("--tile"):
-            text = a.split("=", 1)[1] if "=" in a else value(a)
+            text, step = take(a)
             try:
                 opts["tile"] = int(text)
             except ValueError:
                 raise AppearError(f"--tile takes a size in pixels, got {text!r}") from None
-            i += 1 if "=" in a else 2
+            i += step
         elif a == "--compress":
             opts["compress"] = True
             i += 1
@@ -101,21 +105,22 @@ def parse_apply_args(args: list[str]) -> dict:
             opts["planar"] = True
             i += 1
         elif a.startswith("--trace-out"):
-            opts["trace_out"] = a.split("=", 1)[1] if "=" in a else value(a)
-            i += 1 if "=" in a else 2
+            opts["trace_out"], step = take(a)
+            i += step
         elif a.startswith("--trace"):
-            opts["trace"] = parse_pixels(a.split("=", 1)[1] if "=" in a else value(a))
-            i += 1 if "=" in a else 2
+            text, step = take(a)
+            opts["trace"] = parse_pixels(text)
+            i += step
         elif a.startswith("--preview"):
-            opts["preview"] = a.split("=", 1)[1] if "=" in a else value(a)
-            i += 1 if "=" in a else 2
+            opts["preview"], step = take(a)
+            i += step
         elif a.startswith("--block-rows"):
-            text = a.split("=", 1)[1] if "=" in a else value(a)
+            text, step = take(a)
             try:
                 opts["block_rows"] = int(text)
             except ValueError:
                 raise AppearError(f"--block-rows takes an integer, got {text!r}") from None
-            i += 1 if "=" in a else 2
+            i += step
         elif a in ("--forward", "--reverse"):
             if opts["direction"] and opts["direction"] != a[2:]:
                 raise AppearError("--forward and --reverse exclude each other")
