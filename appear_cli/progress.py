@@ -1,7 +1,8 @@
 """Progress on stderr for long work; silent when ``quiet``.
 
 Lines are only written when stderr is a terminal or at coarse steps otherwise, so logs
-of CI runs stay short.
+of CI runs stay short. While work is under way a line ends with an estimate of the time
+left (the mean rate so far); the final line gives the elapsed time only.
 """
 
 from __future__ import annotations
@@ -45,11 +46,25 @@ class Progress:
         elapsed = time.perf_counter() - self._start
         if self.total:
             text = f"{self.label}: {self.done}/{self.total} ({100.0 * self.done / self.total:.0f}%) {elapsed:.1f}s"
+            eta = self.eta(elapsed)
+            if eta is not None and not final:
+                text += f", about {format_duration(eta)} left"
         else:
             text = f"{self.label}: {self.done} {elapsed:.1f}s"
         end = "\n" if (final or not self._tty) else "\r"
         self.stream.write(text + end)
         self.stream.flush()
+
+    def eta(self, elapsed: float) -> float | None:
+        """Seconds left at the mean rate so far (None before the first step or once done).
+
+        >>> p = Progress("x", total=4, quiet=True); p.done = 1
+        >>> p.eta(2.0)
+        6.0
+        """
+        if not self.total or self.done <= 0 or self.done >= self.total:
+            return None
+        return elapsed * (self.total - self.done) / self.done
 
     def close(self) -> None:
         if not self.quiet:
@@ -62,6 +77,20 @@ class Progress:
         if exc[0] is None:
             self.close()
         return False
+
+
+def format_duration(seconds: float) -> str:
+    """A short human duration: ``'42s'``, ``'3m05s'``, ``'1h02m'``.
+
+    >>> format_duration(42.4), format_duration(185), format_duration(3725)
+    ('42s', '3m05s', '1h02m')
+    """
+    s = int(round(max(seconds, 0.0)))
+    if s < 60:
+        return f"{s}s"
+    if s < 3600:
+        return f"{s // 60}m{s % 60:02d}s"
+    return f"{s // 3600}h{(s % 3600) // 60:02d}m"
 
 
 def info(message: str, quiet: bool = False) -> None:

@@ -31,3 +31,26 @@ def test_final_line_written_when_last_step_was_throttled():
     p.close()
     lines = buf.getvalue().splitlines()
     assert len(lines) == 1 and lines[0].startswith("fit: 10/10 (100%)")
+
+
+def test_intermediate_lines_give_the_time_left_at_the_mean_rate():
+    buf = io.StringIO()
+    p = Progress("fit", total=4, stream=buf, min_interval=0.0)
+    p._start -= 10.0  # as if the first step took 10 s
+    p.advance(1)
+    p.advance(3)
+    p.close()
+    first, last = buf.getvalue().splitlines()
+    # 10 s for 1 of 4 steps: 30 s left at that rate (a little more, the clock moved on)
+    left = first.split("about ")[1].split(" left")[0]
+    assert left in ("30s", "31s")
+    assert "left" not in last
+
+
+def test_format_duration():
+    from appear_cli.progress import format_duration
+
+    assert format_duration(0.4) == "0s"
+    assert format_duration(59.6) == "1m00s"
+    assert format_duration(185) == "3m05s"
+    assert format_duration(3725) == "1h02m"
