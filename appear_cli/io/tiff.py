@@ -256,6 +256,34 @@ class TiffReader:
                 out[a - y0:b - y0, :, cs] = seg[a - s0:b - s0]
         return out
 
+    def window(self, y0: int, y1: int, x0: int, x1: int) -> np.ndarray:
+        """Pixels ``[y0, y1) x [x0, x1)`` as ``(y1 - y0, x1 - x0, channels)``, native dtype.
+
+        Tiled files decode only the tiles the window overlaps; striped files read the
+        window's rows (uncompressed strips straight from the file) and keep its columns.
+        A task of a distributed run reads its tile this way.
+        """
+        if not (0 <= y0 <= y1 <= self.height and 0 <= x0 <= x1 <= self.width):
+            raise ValueError(f"window {y0}:{y1}, {x0}:{x1} outside {self.height} x {self.width}")
+        if not self.tiled:
+            return np.ascontiguousarray(self.rows(y0, y1)[:, x0:x1])
+        th, tw = self.segment_rows, self._tile_width
+        out = np.zeros((y1 - y0, x1 - x0, self.channels), dtype=self.dtype)
+        for plane in range(self._separate):
+            cs = slice(plane * self._contig, (plane + 1) * self._contig)
+            for ty in range(y0 // th, -(-y1 // th)):
+                for tx in range(x0 // tw, -(-x1 // tw)):
+                    seg = self._segment((plane * self._segments_down + ty)
+                                        * self._tiles_across + tx)
+                    if seg is None:
+                        continue
+                    seg = seg.reshape(seg.shape[-3:])
+                    a, b = max(y0, ty * th), min(y1, (ty + 1) * th)
+                    c, d = max(x0, tx * tw), min(x1, (tx + 1) * tw)
+                    out[a - y0:b - y0, c - x0:d - x0, cs] = \
+                        seg[a - ty * th:b - ty * th, c - tx * tw:d - tx * tw]
+        return out
+
     def block_rows(self, rows: int | None = None) -> int:
         """Rows per block: ``rows`` (default: about BLOCK_BYTES) rounded up to whole segments."""
         row_bytes = self.width * self.channels * self.dtype.itemsize
