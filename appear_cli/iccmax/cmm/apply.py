@@ -14,7 +14,8 @@ from appear_cli.iccmax import pcs
 from appear_cli.iccmax.cmm.chain import Chain, Link
 from appear_cli.iccmax.cmm.formats import BLOCK_PIXELS, OUTPUT_ENCODINGS, _is_tiff
 from appear_cli.iccmax.cmm.lcms import apply_icc
-from appear_cli.iccmax.cmm.output import _channel_labels, _write_preview
+from appear_cli.iccmax.cmm.output import (_channel_labels, _write_preview, tiff_layout,
+                                          tiff_metadata, tiff_output_dtype)
 
 
 def _links(profiles, intent) -> list[Link]:
@@ -96,16 +97,8 @@ def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
                 raise AppearError(f"the image has {reader.channels} channels, the chain "
                                   f"takes {chain.n_in} ({chain.src_space.strip() or 'MCS'})",
                                   where=str(input_path))
-            if encoding:
-                out_dtype = OUTPUT_ENCODINGS[encoding][0]
-            elif pcs.is_pcs(chain.dst_space) or reader.dtype.kind == "f":
-                out_dtype = "float32"  # XYZ / Lab / spectra exceed [0, 1]: keep them
-            else:
-                out_dtype = reader.dtype.name
-            meta = {"format": "appear-apply", "version": 1,
-                    "profiles": [Path(getattr(l.profile, "path", l.profile)).name for l in links],
-                    "space": chain.dst_space.strip(), "channels": _channel_labels(chain),
-                    "encoding": out_dtype}
+            out_dtype = tiff_output_dtype(chain, reader.dtype, encoding)
+            meta = tiff_metadata(links, chain, out_dtype)
             progress = Progress("apply", total=reader.height, quiet=quiet)
             if block_rows is None:  # about BLOCK_PIXELS per block keeps arrays in cache
                 block_rows = max(1, BLOCK_PIXELS // reader.width)
@@ -114,16 +107,7 @@ def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
             if preview is not None and chain.dst_space not in ("XYZ ", "Lab "):
                 raise AppearError("a preview needs XYZ or Lab output, the chain gives "
                                   f"{chain.dst_space!r}", where=str(preview))
-            layout = {"planar": planar}
-            if planar and compress:
-                raise AppearError("--planar output is uncompressed: a compressed planar "
-                                  "TIFF cannot be streamed; drop --compress or --planar",
-                                  where=str(output_path))
-            if tile or compress:
-                side = int(tile or 256)
-                if side <= 0 or side % 16:
-                    raise AppearError(f"tile size {side} is not a positive multiple of 16")
-                layout.update(tile=(side, side), compression="zlib" if compress else None)
+            layout = tiff_layout(tile, compress, planar, output_path)
             width = reader.width
             _check_trace_pixels(pixels, width * reader.height, "pixels", input_path)
             with _trace_stream(trace_out, inputs) as stream, \

@@ -1,12 +1,15 @@
 """What an applied chain's output carries besides its values: the channel labels (XYZ, Lab,
-wavelengths, MCS names) and the sRGB PNG preview of XYZ or Lab results."""
+wavelengths, MCS names), the TIFF's sample type, description and layout, and the sRGB PNG
+preview of XYZ or Lab results (shared by the local and the distributed apply)."""
 
 from __future__ import annotations
 
 import numpy as np
 
+from appear_cli.errors import AppearError
 from appear_cli.iccmax import pcs
 from appear_cli.iccmax.cmm.chain import Chain
+from appear_cli.iccmax.cmm.formats import OUTPUT_ENCODINGS
 
 
 def _channel_labels(chain: Chain) -> list[str]:
@@ -23,6 +26,41 @@ def _channel_labels(chain: Chain) -> list[str]:
         if names:
             return names
     return [f"ch{i}" for i in range(chain.n_out)]
+
+
+def tiff_output_dtype(chain: Chain, input_dtype, encoding: str | None) -> str:
+    """The output TIFF's sample type: ``encoding``'s, else float32 for a PCS result (XYZ, Lab
+    and spectra exceed [0, 1]) or float input, else the input's."""
+    if encoding:
+        return OUTPUT_ENCODINGS[encoding][0]
+    if pcs.is_pcs(chain.dst_space) or np.dtype(input_dtype).kind == "f":
+        return "float32"
+    return np.dtype(input_dtype).name
+
+
+def tiff_metadata(links, chain: Chain, out_dtype: str) -> dict:
+    """The output TIFF's JSON description (format appear-apply)."""
+    from pathlib import Path
+
+    return {"format": "appear-apply", "version": 1,
+            "profiles": [Path(getattr(l.profile, "path", l.profile)).name for l in links],
+            "space": chain.dst_space.strip(), "channels": _channel_labels(chain),
+            "encoding": out_dtype}
+
+
+def tiff_layout(tile, compress: bool, planar: bool, output_path) -> dict:
+    """TiffWriter layout options of ``--tile``, ``--compress``, ``--planar`` (checked)."""
+    layout = {"planar": planar}
+    if planar and compress:
+        raise AppearError("--planar output is uncompressed: a compressed planar "
+                          "TIFF cannot be streamed; drop --compress or --planar",
+                          where=str(output_path))
+    if tile or compress:
+        side = int(tile or 256)
+        if side <= 0 or side % 16:
+            raise AppearError(f"tile size {side} is not a positive multiple of 16")
+        layout.update(tile=(side, side), compression="zlib" if compress else None)
+    return layout
 
 
 def _write_preview(path, values: np.ndarray, chain: Chain, inputs: tuple) -> float:
