@@ -236,3 +236,22 @@ def test_png_input_is_named_as_an_image(tmp_path):
     assert r.exit_code == 2, r.output
     assert f"Error: {png}: a PNG image: XYZ images are read as float or 8/16-bit TIFF (.tif)" in r.output
     assert "Traceback" not in r.output and not out.exists()
+
+
+def test_evaluate_option_selects_the_wpca_weight_form(tmp_path):
+    """--option wpca:weights=mean1 reaches the estimator (recorded in the JSON, the RMSE differs);
+    an option no evaluated method accepts is a user mistake."""
+    out = {}
+    for tag, extra in (("seed", []), ("mean1", ["--option", "wpca:weights=mean1"])):
+        js = tmp_path / f"{tag}.json"
+        r = run("evaluate-spectral", "--train", "cie2017", "--methods", "pca,wpca", "--kfold", "3", "--no-timing",
+                "-q", "--json", js, *extra)
+        assert r.exit_code == 0, r.output
+        out[tag] = json.loads(js.read_text())["methods"]
+    assert "options" not in out["seed"]["wpca"] and out["mean1"]["wpca"]["options"] == {"weights": "mean1"}
+    assert out["seed"]["pca"] == out["mean1"]["pca"]
+    assert out["seed"]["wpca"]["rmse"]["mean"] != out["mean1"]["wpca"]["rmse"]["mean"]
+    for bad, words in ((["--option", "weights=mean1", "--methods", "pi"], "no evaluated method accepts"),
+                       (["--option", "wpi:weights=mean1", "--methods", "pi"], "not among the evaluated")):
+        r = CliRunner().invoke(main, ["evaluate-spectral", "--train", "cie2017", "-q", *bad])
+        assert r.exit_code == 2 and words in r.output and "Traceback" not in r.output

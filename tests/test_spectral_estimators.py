@@ -102,7 +102,11 @@ def test_weighted_methods_reduce_to_unweighted(ces, test_xyz):
     pi = fit_estimator("pi", ces).predict(test_xyz)
     pca = fit_estimator("pca", ces).predict(test_xyz)
     assert np.allclose(wpi_solve(test_xyz, T, R, ones), pi, atol=1e-10)
-    assert np.allclose(wpca_solve(test_xyz, A, R, ones), pca, atol=1e-9)
+    # the seed's r' = r W: weights all 1 give pca; a common scale c moves the mean to c V0
+    assert np.allclose(wpca_solve(test_xyz, A, R, np.ones_like(ones)), pca, atol=1e-9)
+    assert not np.allclose(wpca_solve(test_xyz, A, R, ones), pca, atol=1e-3)
+    # weights=mean1: any equal weights give pca
+    assert np.allclose(wpca_solve(test_xyz, A, R, ones, weights="mean1"), pca, atol=1e-9)
 
 
 def test_wpi_batched_equals_eq_2_4_per_sample(ces, test_xyz):
@@ -119,17 +123,35 @@ def test_wpi_batched_equals_eq_2_4_per_sample(ces, test_xyz):
         assert np.allclose(batched[i], M @ test_xyz[i], atol=1e-10)
 
 
-def test_wpca_batched_equals_per_sample(ces, test_xyz):
-    est = fit_estimator("wpca", ces)
+@pytest.mark.parametrize("form", ["seed", "mean1"])
+def test_wpca_batched_equals_per_sample(ces, test_xyz, form):
+    est = fit_estimator("wpca", ces, **({} if form == "seed" else {"weights": form}))
     R, A = ces.reflectance, est.A
     lab_T = xyz_to_lab(R @ A, A.sum(0))
     batched = est.predict(test_xyz[:4])
     for i in range(4):
-        w = 1.0 / (np.linalg.norm(lab_T - xyz_to_lab(test_xyz[i], A.sum(0)), axis=1) + 0.01)
-        rw = R * (w / w.mean())[:, None]  # r' = r W, weights normalised to mean 1
+        w = 1.0 / (np.linalg.norm(lab_T - xyz_to_lab(test_xyz[i], A.sum(0)), axis=1) + 0.01)  # eq. 2.9
+        if form == "mean1":
+            w = w / w.mean()
+        rw = (R.T @ np.diag(w)).T  # r' = r W (column convention), then eq. 2.6-2.8 on r'
         V0, V = pca_basis(rw, 3)
         B, b = pca_affine(V0, V, A)
         assert np.allclose(batched[i], B @ test_xyz[i] + b, atol=1e-9)
+
+
+def test_wpca_weights_option_and_old_model_files(ces, test_xyz):
+    seed = fit_estimator("wpca", ces)
+    mean1 = fit_estimator("wpca", ces, weights="mean1")
+    assert seed.to_model()["data"]["weights"] == "seed" and mean1.to_model()["data"]["weights"] == "mean1"
+    a, b = seed.predict(test_xyz[:6]), mean1.predict(test_xyz[:6])
+    assert np.abs(a - b).max() > 1e-3  # the two forms differ (the mean enters the estimate)
+    assert np.allclose(load_estimator(seed.to_model()).predict(test_xyz[:6]), a, atol=1e-12)
+    old = mean1.to_model()
+    del old["data"]["weights"]
+    old["options"] = {}  # a model file written before the option existed: fitted as mean1
+    assert np.allclose(load_estimator(old).predict(test_xyz[:6]), b, atol=1e-12)
+    with pytest.raises(AppearError, match="weights must be one of seed, mean1"):
+        fit_estimator("wpca", ces, weights="mean2")
 
 
 def test_colorimetric_weights_eq_2_9():

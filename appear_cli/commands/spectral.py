@@ -24,7 +24,8 @@ def _grid(text):
 @click.option("--grid", "grid_text", default="380:730:10", show_default=True, help="working grid START:STOP:STEP nm")
 @click.option("--extrapolation", default="linear", show_default=True, type=click.Choice(["linear", "constant"]))
 @click.option("--option", "opts", multiple=True, metavar="NAME=VALUE",
-              help="method option, e.g. e=0.01 (wpi, wpca), variant=llss (burns), planes=36 (waypoint)")
+              help="method option, e.g. e=0.01 (wpi, wpca), weights=mean1 (wpca), variant=llss (burns), "
+                   "planes=36 (waypoint)")
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="model JSON to write")
 def fit_spectral_cmd(train, method, illuminant, observer, grid_text, extrapolation, opts, output):
     """Train a spectral estimator on TRAIN (CGATS/CSV spectra, or `cie2017` for the CIE 2017 99 CES)."""
@@ -69,21 +70,24 @@ def estimate_spectral_cmd(model, input_path, output, xyz_scale, quiet):
 @click.option("--observer", default="2", show_default=True, type=click.Choice(["2", "10"]))
 @click.option("--grid", "grid_text", default="380:730:10", show_default=True)
 @click.option("--seed", default=0, show_default=True, type=int, help="shuffle seed of the k-fold split")
+@click.option("--option", "opts", multiple=True, metavar="[METHOD:]NAME=VALUE",
+              help="method option, e.g. wpca:weights=mean1 (without METHOD: every method accepting NAME)")
 @click.option("--json", "json_path", default=None, type=click.Path(dir_okay=False), help="write the results as JSON")
 @click.option("--plots", default=None, type=click.Path(file_okay=False), help="folder for PNG plots")
 @click.option("--markdown", is_flag=True, help="print the table as Markdown")
 @click.option("--compact", is_flag=True, help="one mean / max dE00 cell per illuminant, no timings")
 @click.option("--no-timing", is_flag=True, help="write 0 for fit/predict seconds (byte-identical JSON)")
 @click.option("--quiet", "-q", is_flag=True, help="no progress on stderr")
-def evaluate_spectral_cmd(train, test, kfold, methods, illuminants, source, observer, grid_text, seed, json_path,
-                          plots, markdown, compact, no_timing, quiet):
+def evaluate_spectral_cmd(train, test, kfold, methods, illuminants, source, observer, grid_text, seed, opts,
+                          json_path, plots, markdown, compact, no_timing, quiet):
     """Article II Test 1 (k-fold within --train) or Test 2 (--train -> --test): table, JSON, plots."""
     from appear_cli.spectral.evaluation import format_table, parse_methods
-    from appear_cli.spectral.jobs import evaluate_spectral, parse_illuminants
+    from appear_cli.spectral.jobs import evaluate_spectral, method_options, parse_illuminants
 
-    ev = evaluate_spectral(train, test, kfold, parse_methods(methods), parse_illuminants(illuminants), seed,
+    chosen = parse_methods(methods)
+    ev = evaluate_spectral(train, test, kfold, chosen, parse_illuminants(illuminants), seed,
                            json_path, plots, _grid(grid_text), source, observer, quiet=quiet,
-                           timing=not no_timing)
+                           timing=not no_timing, options=method_options(opts, chosen))
     click.echo(format_table(ev.summary, markdown=markdown, compact=compact))
 
 

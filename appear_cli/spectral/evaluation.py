@@ -139,6 +139,8 @@ def evaluate(train: SpectralSet, test: SpectralSet | None = None, kfold: int = 5
             "predict_seconds": _f(pred_s) if timing else 0.0,
             "notes": {k: int(v) for k, v in sorted(notes.items())},
         }
+        if options.get(m):
+            entry["options"] = {k: options[m][k] for k in sorted(options[m])}
         summary["methods"][m] = entry
     return ev
 

@@ -201,8 +201,11 @@ def _estimate_tiff(est, inp: Path, out: Path, xyz_scale: str, quiet: bool) -> di
 
 def evaluate_spectral(train, test=None, kfold: int = 5, methods=None, illuminants=EVALUATION_ILLUMINANTS,
                       seed: int = 0, json_path=None, plots=None, grid: Grid = DEFAULT_GRID, source="D50",
-                      observer="2", extrapolation="linear", quiet: bool = False, timing: bool = True):
-    """Article II Test 1 (``test`` None: k-fold) or Test 2; writes JSON / plots; returns the Evaluation."""
+                      observer="2", extrapolation="linear", quiet: bool = False, timing: bool = True,
+                      options: dict | None = None):
+    """Article II Test 1 (``test`` None: k-fold) or Test 2; writes JSON / plots; returns the Evaluation.
+
+    ``options``: method -> estimator options (:func:`method_options`)."""
     from appear_cli.spectral.evaluation import evaluate
     from appear_cli.spectral.plots import write_plots
 
@@ -216,7 +219,8 @@ def evaluate_spectral(train, test=None, kfold: int = 5, methods=None, illuminant
     info(reading_note(tr), quiet)
     if te is not None:
         info(reading_note(te), quiet)
-    ev = evaluate(tr, te, kfold, methods, illuminants, source, observer, seed, progress=prog, timing=timing)
+    ev = evaluate(tr, te, kfold, methods, illuminants, source, observer, seed, options=options, progress=prog,
+                  timing=timing)
     prog.close()
     ev.summary["reading"] = {"train": tr.report, "test": te.report if te is not None else tr.report}
     inputs = tuple(p for p in (train, test) if p is not None and str(p).lower() not in ("cie2017", "demo"))
@@ -287,6 +291,29 @@ def parse_options(pairs) -> dict:
             except ValueError:
                 val = v
         out[k.strip()] = val
+    return out
+
+
+def method_options(pairs, methods) -> dict:
+    """``--option`` values of evaluate-spectral: ``[METHOD:]NAME=VALUE`` -> ``{method: {name: value}}``.
+
+    Without ``METHOD:`` the option goes to every method in ``methods`` that accepts ``NAME``
+    (``e`` to wpi and wpca); an option that no selected method accepts is a user mistake.
+    """
+    from appear_cli.spectral.estimators import get_estimator_class
+
+    out: dict = {}
+    for p in pairs or ():
+        target, _, rest = p.partition(":") if ":" in p.split("=", 1)[0] else ("", "", p)
+        (name, value), = parse_options([rest]).items()
+        targets = [target.strip().lower()] if target else list(methods)
+        if target and targets[0] not in methods:
+            raise AppearError(f"option {p!r}: method {targets[0]!r} is not among the evaluated methods")
+        takers = [m for m in targets if name in get_estimator_class(m).option_names]
+        if not takers:
+            raise AppearError(f"option {p!r}: no evaluated method accepts {name!r}")
+        for m in takers:
+            out.setdefault(m, {})[name] = value
     return out
 
 

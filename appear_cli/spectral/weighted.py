@@ -9,10 +9,13 @@ batched 3 x 3 solve (wpi) or one batched ``n x n`` eigen-decomposition (wpca).
 wpi:  eq. 2.4 with ``T' = T W`` and ``r' = r W``:
       ``M = r W^2 T^T (T W^2 T^T)^-1``, so ``r_hat = sum_j c_j r_j`` with
       ``c_j = w_j^2 T_j . u``, ``u = (T W^2 T^T)^-1 t``. Scale-free in ``w``.
-wpca: eq. 2.6-2.8 on the weighted reflectances ``r' = r W`` with the weights normalised to
-      mean 1 (so that equal weights give exactly ``pca``; the normalisation is our choice,
-      the seed leaves the scale open): ``V0' = mean(w_j r_j)``, ``V'`` the first three
-      eigenvectors of the covariance of ``w_j r_j``, then eq. 2.8.
+wpca: eq. 2.6-2.8 on the weighted reflectances ``r' = r W`` (seed 2.2.2: "computing the
+      principal components V and the mean reflectance V_0 from r'"): ``V0' = mean(w_j r_j)``,
+      ``V'`` the first three eigenvectors of the covariance of ``w_j r_j``, then eq. 2.8 with
+      ``V0'`` and ``V'``. This is the default (option ``weights=seed``). The scale of ``W``
+      enters the estimate through ``V0'``; option ``weights=mean1`` rescales each test
+      sample's weights to mean 1 first (equal weights then give exactly ``pca``), the form
+      this module used before issue #16. ``weights=seed`` with all weights 1 also gives ``pca``.
 """
 
 from __future__ import annotations
@@ -24,6 +27,8 @@ from appear_cli.errors import AppearError
 from appear_cli.spectral.base import Estimator, _array, _floats, single_thread_blas
 
 DEFAULT_E = 0.01
+#: wpca's weight forms (option ``weights``): the seed's ``r' = r W`` first (the default).
+WPCA_WEIGHTS = ("seed", "mean1")
 
 
 def colorimetric_weights(lab_test, lab_train, e: float = DEFAULT_E, squared: bool = False) -> np.ndarray:
@@ -83,16 +88,21 @@ def lower_products(R) -> np.ndarray:
     return R[:, i] * R[:, j]
 
 
-def wpca_solve(xyz, A, R, w, k: int = 3, RR=None) -> np.ndarray:
+def wpca_solve(xyz, A, R, w, k: int = 3, RR=None, weights: str = "seed") -> np.ndarray:
     """Weighted PCA estimates for test ``xyz (B, 3)``; ``A (n, 3)`` weights, ``w (B, N)``.
 
-    ``RR`` (optional) is :func:`lower_products` of ``R``: only the lower triangle of each
-    weighted covariance is formed (``eigh`` reads no more), which halves the main product.
-    Equal weights give ``pca``.
+    ``weights="seed"``: ``r' = r W`` with ``W = diag(w)`` as given (seed eq. 2.9, 2.6-2.8);
+    ``"mean1"``: each row of ``w`` rescaled to mean 1 first. ``RR`` (optional) is
+    :func:`lower_products` of ``R``: only the lower triangle of each weighted covariance is
+    formed (``eigh`` reads no more), which halves the main product. Weights all 1 (any equal
+    weights with ``mean1``) give ``pca``.
     """
     N, n = R.shape
     w = np.asarray(w, float)
-    w = w / w.mean(axis=1, keepdims=True)
+    if weights == "mean1":
+        w = w / w.mean(axis=1, keepdims=True)
+    elif weights != "seed":
+        raise AppearError(f"method wpca: option weights must be one of {', '.join(WPCA_WEIGHTS)}, got {weights!r}")
     if RR is None:
         RR = lower_products(R)
     V0 = (w @ R) / N
@@ -159,14 +169,31 @@ class WeightedPCA(_Weighted):
 
     name = "wpca"
     block = 256  # the (B, n, n) covariances bound the block size
+    option_names = ("e", "weights")
 
     def _prepare(self):
         super()._prepare()
+        self.form = str(self.options.get("weights", WPCA_WEIGHTS[0])).strip().lower()
+        if self.form not in WPCA_WEIGHTS:
+            raise AppearError(f"method wpca: option weights must be one of {', '.join(WPCA_WEIGHTS)} "
+                              f"(seed: r' = r W as eq. 2.9 gives W; mean1: W rescaled to mean 1), "
+                              f"got {self.options.get('weights')!r}")
         self.RR = lower_products(self.R)
 
     def _predict(self, xyz):
         out = np.empty((xyz.shape[0], self.grid.n))
         for i in range(0, xyz.shape[0], self.block):
             x = xyz[i:i + self.block]
-            out[i:i + self.block] = wpca_solve(x, self.A, self.R, self.weights(x), RR=self.RR)
+            out[i:i + self.block] = wpca_solve(x, self.A, self.R, self.weights(x), RR=self.RR,
+                                                   weights=self.form)
         return out
+
+    def _data(self):
+        return {**super()._data(), "weights": self.form}
+
+    def _load(self, data):
+        # A model file written before issue #16 has no data.weights: it was fitted with the
+        # weights rescaled to mean 1, and keeps predicting what it predicted then.
+        if "weights" not in self.options:
+            self.options["weights"] = str(data.get("weights", "mean1"))
+        super()._load(data)
