@@ -1,0 +1,164 @@
+"""Number encodings of binary profiles, rounded exactly as the ICC reference rounds them.
+
+- s15Fixed16 / u16Fixed16 / u8Fixed8: the value is first a float32 (``icFloatNumber``), then
+  scaled in double and rounded half away from zero (``icDtoF``, ``icDtoUF``, ``icDtoUCF``,
+  ``icRoundOffset``), clipped to the type's range; read back as ``(float)(n / 65536.0)``.
+- float16: ``icFtoF16`` rounds the mantissa half up on bit 12 (not to even as IEEE and numpy
+  do), flushes float32 subnormals to a signed zero and writes every NaN as 0xFE00.
+- Text: numbers in XML are parsed as the C library's ``atof`` (:func:`atof`), then cast.
+- :func:`fmt_float` prints a float32 with the fewest digits that read back to the same
+  float32, so XML written by :func:`appear_cli.iccmax.binary.decode` converts back to the same
+  bytes.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+
+
+def _round_offset(v: float) -> int:
+    return int(v - 0.5) if v < 0 else int(v + 0.5)
+
+
+def f32(v: float) -> float:
+    """``v`` rounded to float32 (as a Python float)."""
+    return float(np.float32(v))
+
+
+def to_s15f16(v: float) -> int:
+    """``icDtoF((icFloatNumber)v)`` as an unsigned 32-bit pattern."""
+    x = f32(v)
+    if math.isnan(x):
+        x = 0.0
+    x = min(max(x, -32768.0), 32767.0)
+    return _round_offset(x * 65536.0) & 0xFFFFFFFF
+
+
+def from_s15f16(n: int) -> float:
+    if n >= 1 << 31:
+        n -= 1 << 32
+    return f32(n / 65536.0)
+
+
+def to_u16f16(v: float) -> int:
+    x = f32(v)
+    if math.isnan(x):
+        x = 0.0
+    x = min(max(x, 0.0), 65535.0)
+    return _round_offset(x * 65536.0) & 0xFFFFFFFF
+
+
+def from_u16f16(n: int) -> float:
+    return f32(n / 65536.0)
+
+
+def to_u8f8(v: float) -> int:
+    x = f32(v)
+    if math.isnan(x):
+        x = 0.0
+    x = min(max(x, 0.0), 255.0)
+    return _round_offset(f32(x * 256.0)) & 0xFFFF
+
+
+def from_u8f8(n: int) -> float:
+    return f32(n / 256.0)
+
+
+def float_to_f16(values) -> np.ndarray:
+    """float32 values -> uint16 half-float patterns the way ``icFtoF16`` makes them."""
+    v = np.ascontiguousarray(values, dtype=np.float32)
+    flt = v.view(np.uint32).astype(np.int64)
+    sgn = (flt >> 16) & 0x8000
+    fexp = flt & 0x7F800000
+    mnt = flt & 0x007FFFFF
+    exp = (fexp >> 23) - 127 + 15
+    out = np.zeros(v.shape, dtype=np.int64)
+    # normalized results
+    norm = (exp > 0) & (exp < 0x1F)
+    normal = sgn | (np.clip(exp, 0, 31) << 10) | (mnt >> 13)
+    normal = normal + ((mnt & 0x1000) != 0)
+    out = np.where(norm, normal, out)
+    # overflow to a signed infinity
+    out = np.where(exp >= 0x1F, sgn | 0x7C00, out)
+    # underflow to a half subnormal
+    sh = np.clip(14 - exp, 0, 40)
+    full = mnt | 0x00800000
+    sub = np.where(14 - exp > 24, 0, (full >> np.clip(sh, 0, 31)) +
+                   ((full >> np.clip(13 - exp, 0, 31)) & 1))
+    out = np.where(exp <= 0, sgn | sub, out)
+    # float32 zero / subnormal -> signed zero; inf; NaN
+    out = np.where(fexp == 0, sgn, out)
+    out = np.where((fexp == 0x7F800000) & (mnt == 0), sgn | 0x7C00, out)
+    out = np.where((fexp == 0x7F800000) & (mnt != 0), 0xFE00, out)
+    out = np.where((flt & 0x7FFFFFFF) == 0, flt >> 16, out)
+    return (out & 0xFFFF).astype(np.uint16)
+
+
+def f16_to_float(bits) -> np.ndarray:
+    """uint16 half-float patterns -> float32 (``icF16toF``: exact; NaN stays NaN)."""
+    return np.asarray(bits, dtype=np.uint16).view(np.float16).astype(np.float32)
+
+
+_ATOF = re.compile(r"\s*([-+]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|inf(?:inity)?|nan))",
+                   re.IGNORECASE)
+
+
+def atof(text: str | None) -> float:
+    """The number C's ``atof`` reads at the start of ``text`` (0.0 when there is none)."""
+    m = _ATOF.match(text or "")
+    return float(m.group(1)) if m else 0.0
+
+
+def atoi(text: str | None) -> int:
+    """The integer C's ``atoi`` reads at the start of ``text`` (0 when there is none)."""
+    m = re.match(r"\s*([-+]?\d+)", text or "")
+    return int(m.group(1)) if m else 0
+
+
+def fmt_float(v: float) -> str:
+    """A float32 printed with the fewest digits that read back to the same float32."""
+    v = float(v)
+    if math.isnan(v):
+        return "nan"
+    if math.isinf(v):
+        return "inf" if v > 0 else "-inf"
+    if v == int(v) and abs(v) < 1e15:
+        return str(int(v)) if not (v == 0 and math.copysign(1, v) < 0) else "-0"
+    return np.format_float_positional(np.float32(v), unique=True, trim="-") \
+        if 1e-5 <= abs(v) < 1e16 else np.format_float_scientific(np.float32(v), unique=True,
+                                                                  trim="-")
+
+
+def fmt_floats(values) -> str:
+    return " ".join(fmt_float(x) for x in np.asarray(values, dtype=np.float32).ravel())
+
+
+_TOKEN = re.compile(r"[0-9.+\-ena]+")
+_PREFIX = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
+
+
+def _token_value(tok: str) -> float:
+    if tok.startswith(("nan", "-nan")):
+        return float("nan")
+    m = _PREFIX.match(tok)
+    return float(m.group(0)) if m else 0.0
+
+
+def parse_numbers(text: str | None, cap: int | None = None) -> np.ndarray:
+    """Numbers of an XML text as ``CIccXmlArrayType::ParseText`` reads them (float64).
+
+    A number is a run of the characters ``0-9 . + - e n a``; anything else separates
+    numbers; each run is read by ``atof`` (``nan`` / ``-nan`` give NaN). ``cap``: refuse
+    (ValueError) more numbers than that.
+    """
+    text = (text or "").replace("#QNAN", "")
+    tokens = _TOKEN.findall(text)
+    if cap is not None and len(tokens) > cap:
+        raise ValueError(f"{len(tokens)} numbers exceed the cap of {cap}")
+    try:
+        return np.array(tokens, dtype=np.float64) if tokens else np.zeros(0)
+    except ValueError:
+        return np.array([_token_value(t) for t in tokens], dtype=np.float64)
