@@ -1,0 +1,108 @@
+"""Checks of ``appear validate`` on a loaded :class:`~appear_cli.iccmax.profile.Profile` (both
+forms): tag types per signature, required and excluded tags per class, channel counts of each
+transform against the header's spaces, the transforms themselves (the engine parses and
+validates every element; calculators through the stack checks of
+:mod:`appear_cli.iccmax.calc.validate`), and the plain tags a CMM reads."""
+
+from __future__ import annotations
+
+from appear_cli.errors import AppearError
+from appear_cli.iccmax.validate.rules import (TRANSFORM_SPACES, allowed_types, excluded,
+                                              missing_required)
+
+
+def _message(exc: AppearError, path: str) -> str:
+    """The error text without the file name (the report names the file once; a line
+    number stays: ``line 26 (CalculatorElement): ...``)."""
+    text = exc.message
+    if text.startswith(path):
+        text = text[len(path):]
+        text = f"line {text[1:]}" if text[:1] == ":" and text[1:2].isdigit() else \
+            text.lstrip(": ")
+    return text
+
+
+def check_tags(profile, report) -> None:
+    """Tag types, required and excluded tags."""
+    h = profile.header
+    for sig in sorted(profile.tags):
+        tag = profile.tags[sig]
+        allowed = allowed_types(sig, h.version)
+        if allowed is None:
+            continue
+        if not allowed:
+            report.error("tags.type", f"tag {sig.strip()} does not exist in version "
+                                      f"{h.version:.2f}", tag=sig)
+        elif tag.type not in allowed:
+            report.error("tags.type", f"{tag.type} is not allowed here (allowed: "
+                                      f"{', '.join(allowed)})", tag=sig)
+    for severity, message in missing_required(h.device_class, h.colour_space, h.pcs,
+                                              h.version, set(profile.tags)):
+        report.add(severity, "tags.required", message)
+    for sig in excluded(h.device_class, set(profile.tags)):
+        report.warning("tags.excluded", f"has no meaning in a {h.device_class.strip()!r} "
+                                        "profile", tag=sig)
+
+
+def _channels(h, what) -> int | None:
+    """Channels of a header space ('colour', 'pcs', ...); None when unset."""
+    if isinstance(what, int):
+        return what
+    n = {"colour": h.colour_channels, "pcs": h.pcs_channels, "spectral": h.spectral_channels,
+         "mcs": h.mcs_channels}[what]
+    return n or None
+
+
+def expected_channels(profile, sig: str) -> tuple[int | None, int | None]:
+    """(inputs, outputs) the header implies for transform tag ``sig`` (None: not implied)."""
+    spaces = TRANSFORM_SPACES.get(sig[:3])
+    if spaces is None or sig in ("c2sp", "s2cp"):
+        return None, None
+    return _channels(profile.header, spaces[0]), _channels(profile.header, spaces[1])
+
+
+def check_transforms(profile, report) -> None:
+    """Parse every transform tag; report parse errors and channel counts."""
+    for sig in sorted(profile.tags):
+        tag = profile.tags[sig]
+        if not profile.is_transform(sig):
+            continue
+        try:
+            chain = profile.transform(sig)
+        except AppearError as exc:
+            report.error("transform", _message(exc, report.path), tag=sig)
+            continue
+        if tag.type == "multiProcessElementType" and not getattr(chain, "elements", None):
+            report.warning("transform.empty", "no processing elements", tag=sig)
+        n_in, n_out = expected_channels(profile, sig)
+        if n_in is not None and chain.n_in != n_in:
+            report.error("transform.channels", f"takes {chain.n_in} channels, the header's "
+                                               f"space has {n_in}", tag=sig)
+        if n_out is not None and chain.n_out != n_out:
+            report.error("transform.channels", f"gives {chain.n_out} channels, the header's "
+                                               f"space has {n_out}", tag=sig)
+
+
+def check_values(profile, report) -> None:
+    """The plain tags a chain reads: svcn, ncl2, mcta, wtpt."""
+    h = profile.header
+    for check, read in (("tags.svcn", lambda: profile.viewing_conditions),
+                        ("tags.ncl2", lambda: profile.named_colours),
+                        ("tags.mcta", lambda: profile.channel_names()),
+                        ("tags.wtpt", lambda: profile.media_white)):
+        try:
+            value = read()
+        except AppearError as exc:
+            report.error(check, _message(exc, report.path), tag=check.split(".")[1].ljust(4))
+            continue
+        if check == "tags.svcn" and value is not None and value.illuminant_xyz is not None:
+            if value.illuminant_xyz[1] <= 1.0:
+                report.warning("tags.svcn", "illuminant XYZ looks normalised (Y = "
+                                            f"{value.illuminant_xyz[1]:g}); it should be the "
+                                            "absolute luminance in cd/m2", tag="svcn")
+        if check == "tags.mcta" and value is not None and h.mcs_channels and \
+                len(value) != h.mcs_channels:
+            report.error("tags.mcta", f"names {len(value)} channels, the MCS {h.mcs!r} has "
+                                      f"{h.mcs_channels}", tag="mcta")
+        if check == "tags.wtpt" and value is not None and not value[1] > 0:
+            report.error("tags.wtpt", f"media white {value} has no positive Y", tag="wtpt")

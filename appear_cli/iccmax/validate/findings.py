@@ -1,0 +1,91 @@
+"""Findings of ``appear validate`` and the report that collects them.
+
+A finding has a severity (:data:`ERROR` makes the profile invalid, :data:`WARNING` and
+:data:`INFO` do not), the check that made it (``header.version``, ``tags.required``...),
+the tag it is about (signature, or None for the whole profile) and a message.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+ERROR = "error"
+WARNING = "warning"
+INFO = "info"
+SEVERITIES = (ERROR, WARNING, INFO)
+
+#: Exit codes of ``appear validate``: valid (warnings allowed), invalid, unreadable.
+EXIT_VALID, EXIT_INVALID, EXIT_UNREADABLE = 0, 1, 2
+
+
+@dataclass(frozen=True)
+class Finding:
+    severity: str
+    check: str
+    message: str
+    tag: str | None = None
+
+    def line(self, path: str) -> str:
+        """One line of text: ``path: severity: [tag] message (check)``."""
+        where = f"{path}: {self.severity}: "
+        tag = f"tag {self.tag.strip() or repr(self.tag)}: " if self.tag is not None else ""
+        return f"{where}{tag}{self.message} [{self.check}]"
+
+    def as_dict(self) -> dict:
+        return {"severity": self.severity, "check": self.check, "tag": self.tag,
+                "message": self.message}
+
+
+@dataclass
+class Report:
+    """What validating one file found. ``form``: 'xml', 'icc' or None (unreadable)."""
+
+    path: str
+    form: str | None = None
+    version: str | None = None
+    findings: list[Finding] = field(default_factory=list)
+    unreadable: str | None = None
+
+    def add(self, severity: str, check: str, message: str, tag: str | None = None) -> None:
+        self.findings.append(Finding(severity, check, message, tag))
+
+    def error(self, check: str, message: str, tag: str | None = None) -> None:
+        self.add(ERROR, check, message, tag)
+
+    def warning(self, check: str, message: str, tag: str | None = None) -> None:
+        self.add(WARNING, check, message, tag)
+
+    def info(self, check: str, message: str, tag: str | None = None) -> None:
+        self.add(INFO, check, message, tag)
+
+    def count(self, severity: str) -> int:
+        return sum(f.severity == severity for f in self.findings)
+
+    @property
+    def verdict(self) -> str:
+        """'unreadable', 'invalid', 'warnings' or 'valid'."""
+        if self.unreadable is not None:
+            return "unreadable"
+        if self.count(ERROR):
+            return "invalid"
+        return "warnings" if self.count(WARNING) else "valid"
+
+    @property
+    def exit_code(self) -> int:
+        return {"unreadable": EXIT_UNREADABLE, "invalid": EXIT_INVALID}.get(self.verdict,
+                                                                           EXIT_VALID)
+
+    def lines(self) -> list[str]:
+        """The report as text: one finding a line, then the verdict."""
+        if self.unreadable is not None:
+            return [f"{self.path}: unreadable: {self.unreadable}"]
+        out = [f.line(self.path) for f in self.findings]
+        n_err, n_warn = self.count(ERROR), self.count(WARNING)
+        out.append(f"{self.path}: {self.verdict} ({self.form}, version {self.version}; "
+                   f"{n_err} error{'s' * (n_err != 1)}, {n_warn} warning{'s' * (n_warn != 1)})")
+        return out
+
+    def as_dict(self) -> dict:
+        return {"path": self.path, "form": self.form, "version": self.version,
+                "verdict": self.verdict, "unreadable": self.unreadable,
+                "findings": [f.as_dict() for f in self.findings]}

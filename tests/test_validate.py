@@ -1,0 +1,235 @@
+"""``appear validate``: agreement with the reference validator's verdicts on the conformance
+kit, the invalid calculator profiles refused, structural findings on mutated binaries (made
+from the reference's own binaries), the command's output and exit codes."""
+
+from __future__ import annotations
+
+import json
+import re
+import struct
+
+import pytest
+from click.testing import CliRunner
+
+from appear_cli.cli import main
+from appear_cli.iccmax.profile import tag_signature
+from appear_cli.iccmax.validate import (ERROR, WARNING, Report, check_structure, profile_id,
+                                        validate_file)
+from tests.conftest import shared_path
+
+KIT = "iccmax-conformance"
+#: The one kit XML our reader refuses although the reference accepts it: its
+#: ColorAppearanceParams has the luminance '%f' (the reference's atof reads 0; the binary
+#: iccFromXml wrote from it holds 0.0 and is checked in its binary form).
+XML_DIVERGES = {"PCC/Spec400_10_700-B_2deg-CAM.icc"}
+
+
+def _manifest():
+    path = shared_path(KIT, "binary", "manifest.json")
+    return json.loads(path.read_text())
+
+
+def _source(entry) -> str:
+    src = entry["source"]
+    if src.startswith("fixtures/"):
+        from pathlib import Path
+
+        return str(Path(__file__).resolve().parent.parent / src.replace(" (project)", ""))
+    return str(shared_path(KIT, src))
+
+
+def _reference(entry) -> tuple[str, str | None]:
+    """The reference's verdict ('valid' or 'warnings') and the tag its first warning names."""
+    text = entry["iccDumpProfile_v"]
+    text = text if isinstance(text, str) else " ".join(text)
+    verdict = "warnings" if "has warning(s)" in text else "valid" if "is valid" in text \
+        else "invalid"
+    m = re.search(r"Warning! - (\w+?)(?:Tag)?(?::|::)", text)
+    tag = None
+    if m:
+        name = m.group(1) + "Tag"
+        tag = tag_signature(name) or name
+    return verdict, tag
+
+
+def test_xml_sources_agree_with_reference_verdicts():
+    """Every kit / golden XML gets the reference's verdict on its binary (valid or with
+    warnings), and the warning the reference names first is among ours."""
+    manifest = _manifest()
+    assert len(manifest) == 141
+    checked = 0
+    for name, entry in sorted(manifest.items()):
+        if name in XML_DIVERGES:
+            continue
+        report = validate_file(_source(entry))
+        verdict, tag = _reference(entry)
+        assert report.verdict == verdict, (name, report.lines())
+        if tag is not None:
+            tags = {f.tag for f in report.findings if f.severity == WARNING}
+            assert tag in tags, (name, tag, report.lines())
+        checked += 1
+    assert checked == 140
+
+
+def test_reference_binaries_are_structurally_sound():
+    """The reference's binaries: size fields, tag tables, alignment and profile IDs check."""
+    for name in sorted(_manifest()):
+        data = shared_path(KIT, "binary", name).read_bytes()
+        report = Report(name)
+        entries = check_structure(data, report)
+        assert [f for f in report.findings if f.severity != "info"] == [], report.lines()
+        assert entries and data[84:100] == profile_id(data)
+
+
+def test_invalid_calculator_profiles_are_refused():
+    files = sorted(shared_path(KIT, "profiles", "CalcTest", "invalid").glob("*.xml"))
+    assert len(files) == 77
+    for f in files:
+        report = validate_file(f)
+        assert report.verdict == "invalid" and report.exit_code == 1, f
+        errors = [x for x in report.findings if x.severity == ERROR]
+        assert errors and all(x.check == "transform" for x in errors), report.lines()
+        kind = f.stem.split("_")[0]
+        expected = ("temporary memory",) if kind == "calcOverMem" else \
+            ("underflow", "unknown operation")   # fLab, tLab: not iccMAX operations
+        assert any(e in x.message for x in errors for e in expected), report.lines()
+
+
+# -- structural checks on mutated reference binaries ---------------------------------------
+
+def _binary(name="Display/sRGB_D65_MAT.icc") -> bytearray:
+    return bytearray(shared_path(KIT, "binary", name).read_bytes())
+
+
+def _table(data):
+    (count,) = struct.unpack_from(">I", data, 128)
+    return [struct.unpack_from(">4sII", data, 132 + 12 * i) for i in range(count)]
+
+
+def _findings(data, check=None):
+    report = Report("x.icc")
+    check_structure(bytes(data), report)
+    return [f for f in report.findings if check is None or f.check == check]
+
+
+def test_size_field_disagreeing_with_the_file():
+    data = _binary()
+    assert _findings(data[:-8], "header.size")[0].severity == ERROR      # truncated
+    longer = data + bytes(8)
+    assert [f.severity for f in _findings(longer, "header.size")] == [WARNING]
+    data[0:4] = struct.pack(">I", len(data) + 2)
+    assert any(f.severity == ERROR for f in _findings(data, "header.size"))
+
+
+def test_tag_offsets_outside_misaligned_and_overlapping():
+    data = _binary()
+    entries = _table(data)
+    # entry 0 beyond the file
+    bad = bytearray(data)
+    struct.pack_into(">4sII", bad, 132, entries[0][0], len(data) - 4, 64)
+    assert [f.tag for f in _findings(bad, "tags.bounds")] == [entries[0][0].decode()]
+    # entry 0 inside the tag table
+    bad = bytearray(data)
+    struct.pack_into(">4sII", bad, 132, entries[0][0], 132, 12)
+    assert _findings(bad, "tags.bounds")
+    # entry 1 moved 2 bytes on: misaligned
+    sig, off, size = entries[1]
+    bad = bytearray(data)
+    struct.pack_into(">4sII", bad, 132 + 12, sig, off + 2, size - 2)
+    assert [f.tag for f in _findings(bad, "tags.alignment")] == [sig.decode()]
+    # entry 1 starting inside entry 0's data
+    bad = bytearray(data)
+    struct.pack_into(">4sII", bad, 132 + 12, sig, entries[0][1] + 4, 8)
+    assert _findings(bad, "tags.overlap")
+    # two entries sharing one tag's data whole is allowed
+    bad = bytearray(data)
+    struct.pack_into(">4sII", bad, 132 + 12, sig, entries[0][1], entries[0][2])
+    assert not _findings(bad, "tags.overlap")
+
+
+def test_tag_count_beyond_the_file_and_empty_table():
+    data = _binary()
+    bad = bytearray(data)
+    struct.pack_into(">I", bad, 128, 10 ** 8)
+    assert _findings(bad, "tags.table")[0].severity == ERROR
+    bad = bytearray(data)
+    struct.pack_into(">I", bad, 128, 0)
+    assert "empty" in _findings(bad, "tags.table")[0].message
+
+
+def test_profile_id_mismatch_and_absent_id():
+    data = _binary()
+    bad = bytearray(data)
+    bad[-1] ^= 0xFF
+    assert _findings(bad, "header.id")[0].severity == ERROR
+    zero = bytearray(data)
+    zero[84:100] = bytes(16)
+    assert [f.severity for f in _findings(zero, "header.id")] == ["info"]
+    # flags, intent and the ID itself are outside the digest
+    flags = bytearray(data)
+    flags[44:48] = b"\x00\x00\x00\x03"
+    flags[64:68] = b"\x00\x00\x00\x02"
+    assert not _findings(flags, "header.id")
+
+
+def test_reserved_header_bytes():
+    data = _binary()
+    data[126] = 1
+    assert _findings(data, "header.reserved")
+
+
+# -- the command -------------------------------------------------------------------------
+
+def _run(*args):
+    return CliRunner().invoke(main, ["validate", *map(str, args)])
+
+
+def test_command_exit_codes_and_lines(tmp_path):
+    good = shared_path(KIT, "profiles", "Display", "sRGB_D65_MAT-300lx.xml")
+    warn = shared_path(KIT, "profiles", "PCC", "Spec400_10_700-D50_2deg.xml")
+    bad = shared_path(KIT, "profiles", "CalcTest", "invalid", "calcUnderStack_add.xml")
+    res = _run(good)
+    assert res.exit_code == 0 and res.output.strip().endswith("0 errors, 0 warnings)")
+    res = _run(warn)
+    assert res.exit_code == 0 and ": warning: tag D2B3: no processing elements" in res.output
+    res = _run(good, bad)
+    assert res.exit_code == 1
+    assert re.search(r"calcUnderStack_add.xml: error: tag A2B1: line \d+ .*underflow",
+                     res.output)
+    text = tmp_path / "notes.txt"
+    text.write_text("hello\n")
+    res = _run(good, bad, text, tmp_path / "missing.icc")
+    assert res.exit_code == 2
+    assert "notes.txt: unreadable: neither an ICC profile" in res.output
+    assert "missing.icc: unreadable: profile not found" in res.output
+    assert "Traceback" not in res.output
+
+
+def test_command_json(tmp_path):
+    bad = shared_path(KIT, "profiles", "CalcTest", "invalid", "calcOverMem_tget.xml")
+    out = tmp_path / "v.json"
+    res = _run(bad, "--json", out)
+    assert res.exit_code == 1
+    doc = json.loads(out.read_text())
+    (prof,) = doc["profiles"]
+    assert prof["verdict"] == "invalid" and prof["form"] == "xml"
+    assert {f["tag"] for f in prof["findings"] if f["severity"] == "error"} == {"A2B1", "B2A1"}
+    res = _run(bad, "--json", "-")
+    assert json.loads(res.output)["profiles"][0]["findings"] == prof["findings"]
+    first = out.read_bytes()
+    _run(bad, "--json", out)
+    assert out.read_bytes() == first
+
+
+def test_xml_header_problems(tmp_path):
+    src = shared_path(KIT, "profiles", "Display", "sRGB_D65_MAT-300lx.xml").read_text()
+    bad = src.replace("<RenderingIntent>Relative Colorimetric</RenderingIntent>",
+                      "<RenderingIntent>7</RenderingIntent>")
+    bad = bad.replace("<ProfileVersion>5.00</ProfileVersion>",
+                      "<ProfileVersion>4.30</ProfileVersion>")
+    p = tmp_path / "bad.xml"
+    p.write_text(bad)
+    report = validate_file(p)
+    checks = {f.check for f in report.findings if f.severity == ERROR}
+    # intent 7; a v4 profile with multiProcessElementType tags and a non-D50 illuminant
+    assert {"header.intent", "tags.type", "header.illuminant"} <= checks, report.lines()
