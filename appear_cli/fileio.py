@@ -1,70 +1,288 @@
-"""Safe output files: written to a temporary file beside the target, renamed on success.
+"""Safe output files: every output checked before anything is written, written to a
+temporary file in the target's folder, linked into place only on success.
 
-No command leaves a partial output file behind, and no input is ever modified.
+No command leaves a partial output file behind, and no input is ever modified:
+
+- :func:`check_output` refuses, before any work, an output path that is an input, a folder
+  (``.``, ``out/``), a device, FIFO or socket (or a symlink to one), a read-only file, a
+  folder that is missing or not writable, a name the file system cannot hold, or a name
+  whose extension says another format than the one written (``suffixes=``).
+- :func:`atomic_output` writes into an *unnamed* file on Linux (``O_TMPFILE``), linked into
+  place with ``linkat`` through ``/proc/self/fd`` when the work succeeded: a run that is
+  killed (even ``SIGKILL``) leaves nothing. Where ``O_TMPFILE`` is not available (other
+  systems, some file systems) a named ``.NAME.xxxx.tmp`` beside the target is used and
+  removed on any exception, ``KeyboardInterrupt`` (SIGINT) included; only a ``SIGKILL``
+  can leave that one behind. On success an existing target is replaced by ``rename``, so
+  readers never see a half-written file; a symlink target is written through (the file
+  it points to is replaced, the link kept).
+- Write faults (no space left, read-only file system, quota, I/O error) while writing
+  become an :class:`AppearError` naming the output; the previous file is kept.
 """
 
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
+import math
 import os
+import stat
 import tempfile
 from pathlib import Path
 from typing import Iterator
 
 from appear_cli.errors import AppearError
 
+#: errno values of write faults reported as user errors (the output is not replaced).
+_WRITE_FAULTS = {errno.ENOSPC, errno.EROFS, errno.EDQUOT, errno.EIO, errno.EFBIG,
+                 errno.EACCES, errno.EPERM, errno.ENAMETOOLONG, errno.ELOOP}
+
 
 @contextlib.contextmanager
-def atomic_output(path: str | os.PathLike, inputs: tuple = ()) -> Iterator[Path]:
-    """Yield a temporary path next to ``path``; rename it onto ``path`` only on success.
+def atomic_output(path: str | os.PathLike, inputs: tuple = (),
+                  suffixes: tuple[str, ...] | None = None) -> Iterator[Path]:
+    """Yield a temporary path to write; it becomes ``path`` only on success.
 
-    ``inputs`` are paths the command reads: writing onto one of them is refused, so that
-    an input is never modified.
+    ``inputs`` are paths the command reads: writing onto one of them is refused.
+    ``suffixes`` (``(".tif", ".tiff")``) are the extensions the written format may have;
+    another is refused. The yielded path may be opened, truncated and reopened by name
+    any number of times (on Linux it is ``/proc/self/fd/N`` of an unnamed file).
     """
+    parent = check_output(path, inputs, suffixes)
     target = Path(path)
-    parent = check_output(target, inputs)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=parent)
-    os.close(fd)
-    tmp_path = Path(tmp)
-    # mkstemp creates the file 0600; give it the permissions an ordinary new file gets.
-    os.chmod(tmp_path, 0o666 & ~_umask())
+    final = _final_target(target)
+    where = str(target)
+    tmp = _TempFile(final.parent if final != target else parent, final.name, where)
     try:
-        yield tmp_path
-        os.replace(tmp_path, target)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            tmp_path.unlink()
+        yield tmp.path
+        tmp.commit(final)
+    except BaseException as exc:
+        tmp.discard()
+        fault = _write_fault(exc)
+        if fault is not None:
+            raise AppearError(f"cannot write the output: {fault}", where=where) from None
         raise
+
+
+class _TempFile:
+    """An unnamed (``O_TMPFILE``) or named temporary file in ``folder``."""
+
+    def __init__(self, folder: Path, name: str, where: str):
+        self.folder, self.name, self.where = folder, name, where
+        self.fd: int | None = None
+        self.named: Path | None = None
+        mode = 0o666                      # the umask applies, as for any new file
+        flag = getattr(os, "O_TMPFILE", 0)
+        if flag and Path("/proc/self/fd").is_dir():
+            try:
+                self.fd = os.open(folder, flag | os.O_WRONLY | getattr(os, "O_CLOEXEC", 0), mode)
+                self.path = Path(f"/proc/self/fd/{self.fd}")
+                return
+            except OSError as exc:
+                if exc.errno not in (errno.EOPNOTSUPP, errno.EISDIR, errno.EINVAL, errno.ENOENT):
+                    raise _open_error(exc, where) from None
+        self.named = self._mkstemp()
+        self.path = self.named
+
+    def _mkstemp(self) -> Path:
+        try:
+            fd, tmp = tempfile.mkstemp(prefix=f".{self.name[:64]}.", suffix=".tmp",
+                                       dir=self.folder)
+        except OSError as exc:
+            raise _open_error(exc, self.where) from None
+        os.close(fd)
+        os.chmod(tmp, 0o666 & ~_umask())   # mkstemp makes it 0600
+        return Path(tmp)
+
+    def commit(self, final: Path) -> None:
+        if self.fd is not None:
+            os.fsync(self.fd)
+            src = f"/proc/self/fd/{self.fd}"
+            try:
+                _linkat(src, final)
+            except FileExistsError:
+                # replacing an existing file: link under a fresh temporary name, then rename
+                # (only between these two calls does a named temporary file exist)
+                for attempt in range(100):
+                    name = Path(tempfile.mktemp(prefix=f".{self.name[:64]}.", suffix=".tmp",
+                                                dir=self.folder))
+                    try:
+                        _linkat(src, name)
+                    except FileExistsError:
+                        continue
+                    self.named = name
+                    break
+                else:
+                    raise FileExistsError(errno.EEXIST, "no free temporary name", str(final))
+                os.replace(self.named, final)
+                self.named = None
+            os.close(self.fd)
+            self.fd = None
+            return
+        os.replace(self.named, final)
+        self.named = None
+
+    def discard(self) -> None:
+        if self.fd is not None:
+            with contextlib.suppress(OSError):
+                os.close(self.fd)
+            self.fd = None
+        if self.named is not None:
+            with contextlib.suppress(OSError):
+                self.named.unlink()
+            self.named = None
+
+
+def _linkat(src: str, dst: Path) -> None:
+    """``linkat(AT_FDCWD, src, dirfd, name, AT_SYMLINK_FOLLOW)``: give the unnamed file
+    behind ``/proc/self/fd/N`` a name. A directory fd is passed because CPython calls plain
+    ``link()`` (which does not follow the magic link: EXDEV) without one."""
+    folder = os.open(dst.parent if str(dst.parent) else ".", os.O_RDONLY | os.O_DIRECTORY)
+    try:
+        os.link(src, dst.name, dst_dir_fd=folder, follow_symlinks=True)
+    finally:
+        os.close(folder)
+
+
+def _open_error(exc: OSError, where: str) -> AppearError:
+    return AppearError(f"cannot write the output: {exc.strerror or exc}", where=where)
+
+
+def _write_fault(exc: BaseException) -> str | None:
+    """The strerror of a write fault (ENOSPC, EROFS...) behind ``exc``, else None."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        seen.add(id(exc))
+        if isinstance(exc, AppearError):
+            return None
+        if isinstance(exc, OSError) and exc.errno in _WRITE_FAULTS:
+            return exc.strerror or str(exc)
+        exc = exc.__cause__ or exc.__context__
+    return None
+
+
+def _final_target(target: Path) -> Path:
+    """Where the file is linked: a symlink's target (written through), else ``target``."""
+    if target.is_symlink():
+        return Path(os.path.realpath(target))
+    return target
 
 
 def require_file(path: str | os.PathLike, what: str = "file") -> Path:
     """``path`` as a :class:`Path` if it is an existing regular file; otherwise an
-    :class:`AppearError` naming it that says whether it is missing or a directory."""
+    :class:`AppearError` naming it that says whether it is missing, a directory, a
+    device, a symlink loop or a name too long."""
     p = Path(path)
-    if p.is_dir():
+    try:
+        st = p.stat()
+    except OSError as exc:
+        if exc.errno in (errno.ENOENT, errno.ENOTDIR):
+            raise AppearError(f"{what} not found", where=str(p)) from None
+        if exc.errno == errno.ELOOP:
+            raise AppearError(f"{what} is a symlink loop", where=_short(p)) from None
+        if exc.errno == errno.ENAMETOOLONG:
+            raise AppearError(f"{what} name is too long for the file system", where=_short(p)) from None
+        raise AppearError(f"cannot read the {what}: {exc.strerror}", where=_short(p)) from None
+    if stat.S_ISDIR(st.st_mode):
         article = "an" if what[:1].lower() in "aeiou" else "a"
         raise AppearError(f"is a directory, not {article} {what}", where=str(p))
-    if not p.is_file():
-        raise AppearError(f"{what} not found", where=str(p))
+    if not stat.S_ISREG(st.st_mode):
+        raise AppearError(f"is a {_kind(st.st_mode)}, not a regular file ({what})", where=str(p))
     return p
 
 
-def check_output(path: str | os.PathLike, inputs: tuple = ()) -> Path:
-    """Refuse ``path`` as an output (AppearError) if it is one of ``inputs`` or its folder is
-    missing; returns the folder. Commands with several outputs check them all before writing
-    the first, so that a bad second output leaves no first one behind."""
-    target = Path(path)
+def _short(p) -> str:
+    """A path for messages: very long names are shortened (a 5,000-character name)."""
+    s = str(p)
+    return s if len(s) <= 240 else f"{s[:120]}...{s[-100:]} ({len(s)} characters)"
+
+
+def _kind(mode: int) -> str:
+    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
+        return "device"
+    if stat.S_ISFIFO(mode):
+        return "FIFO (named pipe)"
+    if stat.S_ISSOCK(mode):
+        return "socket"
+    if stat.S_ISDIR(mode):
+        return "directory"
+    return "special file"
+
+
+def check_output(path: str | os.PathLike, inputs: tuple = (),
+                 suffixes: tuple[str, ...] | None = None) -> Path:
+    """Refuse ``path`` as an output (AppearError) before anything is written; returns the
+    folder. Commands with several outputs check them all before writing the first, so
+    that a bad second output leaves no first one behind.
+
+    Refused: an input (``inputs``), a folder or a name ending in ``/``, a device, FIFO or
+    socket (or a symlink to one), a symlink loop, an existing read-only file, a missing or
+    non-writable folder, a name too long for the file system, and, with ``suffixes``, an
+    extension naming another format.
+    """
+    raw = os.fspath(path)
+    target = Path(raw)
+    where = _short(target)
+    if not raw or raw.endswith(("/", os.sep)) or target.name in ("", ".", ".."):
+        raise AppearError("names a folder, not an output file", where=where or "''")
+    if suffixes is not None and target.suffix.lower() not in suffixes:
+        raise AppearError(f"the output is written as {_format_name(suffixes)}: give a name "
+                          f"ending in {' or '.join(suffixes)} (got {target.suffix or 'no extension'!r})",
+                          where=where)
     for src in inputs:
         try:
             if Path(src).resolve() == target.resolve():
-                raise AppearError("output would overwrite an input file", where=str(target))
-        except OSError:
+                raise AppearError("output would overwrite an input file", where=where)
+        except (OSError, RuntimeError):
             pass
-    parent = target.parent if str(target.parent) else Path(".")
-    if not parent.is_dir():
-        raise AppearError("output folder does not exist", where=str(parent))
-    return parent
+    try:
+        st = target.stat()
+    except FileNotFoundError:
+        st = None
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            raise AppearError("output is a symlink loop", where=where) from None
+        if exc.errno == errno.ENAMETOOLONG:
+            raise AppearError("output name is too long for the file system", where=where) from None
+        if exc.errno == errno.ENOTDIR:
+            raise AppearError("output folder does not exist (a part of it is a file)",
+                              where=where) from None
+        raise AppearError(f"cannot use the output: {exc.strerror}", where=where) from None
+    final = target
+    if st is not None:
+        if stat.S_ISDIR(st.st_mode):
+            raise AppearError("is a directory, not an output file", where=where)
+        if not stat.S_ISREG(st.st_mode):
+            raise AppearError(f"is a {_kind(st.st_mode)}: refusing to replace it with a "
+                              f"regular file", where=where)
+        if not st.st_mode & 0o222 or not os.access(target, os.W_OK):
+            # a file without write permission is kept even for root, as it was protected
+            raise AppearError("output file is read-only", where=where)
+        final = _final_target(target)
+    elif target.is_symlink():
+        final = _final_target(target)      # a dangling link: written where it points
+    parent = final.parent if str(final.parent) else Path(".")
+    try:
+        if not parent.is_dir():
+            raise AppearError("output folder does not exist", where=_short(parent))
+    except OSError as exc:
+        raise AppearError(f"output folder cannot be used: {exc.strerror}", where=_short(parent)) from None
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise AppearError("output folder is not writable", where=_short(parent))
+    try:
+        name_max = os.pathconf(parent, "PC_NAME_MAX")
+    except (OSError, ValueError):
+        name_max = 255
+    if len(os.fsencode(final.name)) > name_max:
+        raise AppearError(f"output name is too long for the file system (more than {name_max} "
+                          f"bytes)", where=where)
+    return Path(target.parent) if str(target.parent) else Path(".")
+
+
+def _format_name(suffixes: tuple[str, ...]) -> str:
+    names = {".tif": "TIFF", ".tiff": "TIFF", ".png": "PNG", ".json": "JSON", ".csv": "CSV",
+             ".txt": "CGATS / text", ".xml": "XML", ".icc": "an ICC profile"}
+    return names.get(suffixes[0], suffixes[0])
 
 
 def _umask() -> int:
@@ -79,11 +297,42 @@ def write_text(path: str | os.PathLike, text: str, inputs: tuple = ()) -> None:
         tmp.write_text(text, encoding="utf-8", newline="\n")
 
 
-def dumps_json(obj) -> str:
-    """Deterministic JSON: sorted keys, 2-space indent, floats as repr (round-trip)."""
-    return json.dumps(obj, indent=2, sort_keys=True, allow_nan=False) + "\n"
+def dumps_json(obj, where: str | None = None) -> str:
+    """Deterministic JSON: sorted keys, 2-space indent, floats as repr (round-trip).
+
+    NaN and infinities are never written (JSON has no such numbers): a value that is one
+    raises an :class:`AppearError` naming its key path (``results.patch 3.dE00``), so a
+    computation that overflowed is reported instead of written as invalid JSON.
+    """
+    try:
+        return json.dumps(obj, indent=2, sort_keys=True, allow_nan=False) + "\n"
+    except ValueError:
+        bad = _non_finite(obj, "")
+        if bad is None:
+            raise
+        raise AppearError(f"the result holds a non-finite number ({bad[1]}) at {bad[0] or 'top level'}: "
+                          f"not written (an input value overflowed?)", where=where) from None
+
+
+def _non_finite(obj, key: str):
+    """``(key path, value)`` of the first NaN / infinity in ``obj`` (sorted order)."""
+    if isinstance(obj, float):
+        return None if math.isfinite(obj) else (key, obj)
+    if isinstance(obj, dict):
+        for k in sorted(obj, key=str):
+            hit = _non_finite(obj[k], f"{key}.{k}" if key else str(k))
+            if hit:
+                return hit
+    elif isinstance(obj, (list, tuple)):
+        for i, v in enumerate(obj):
+            hit = _non_finite(v, f"{key}[{i}]")
+            if hit:
+                return hit
+    return None
 
 
 def write_json(path: str | os.PathLike, obj, inputs: tuple = ()) -> None:
-    """Write ``obj`` as deterministic JSON to ``path`` atomically."""
-    write_text(path, dumps_json(obj), inputs)
+    """Write ``obj`` as deterministic JSON to ``path`` atomically (NaN / inf refused
+    before the output is touched)."""
+    text = dumps_json(obj, where=str(path))
+    write_text(path, text, inputs)

@@ -53,6 +53,9 @@ def to_unit_float(block: np.ndarray) -> np.ndarray:
     return np.asarray(block, dtype=np.float32)
 
 
+#: Names a TIFF output may have (another extension is refused: the format follows the name).
+TIFF_SUFFIXES = (".tif", ".tiff")
+
 #: Image formats that are not TIFF: named in the error instead of being read as a text table.
 OTHER_IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".gif", ".webp")
 
@@ -428,7 +431,9 @@ class TiffWriter:
 
         try:
             kwargs = self._tifffile_options()
-            with tifffile.TiffWriter(str(tmp)) as tw:
+            # an open handle: tifffile would resolve the name of fileio's unnamed
+            # temporary file (/proc/self/fd/N) to a new file "#inode (deleted)"
+            with open(tmp, "wb") as fh, tifffile.TiffWriter(fh) as tw:
                 tw.write(self._items(), **kwargs)
         except BaseException as exc:  # reported to the writing thread
             self._error = exc
@@ -451,7 +456,7 @@ class TiffWriter:
                     raise RuntimeError(f"TIFF writer failed: {self._error}")
 
     def __enter__(self) -> "TiffWriter":
-        self._atomic = atomic_output(self.path, inputs=self.inputs)
+        self._atomic = atomic_output(self.path, inputs=self.inputs, suffixes=TIFF_SUFFIXES)
         tmp = self._atomic.__enter__()
         if self.planar:
             try:
@@ -472,9 +477,9 @@ class TiffWriter:
         read back where each strip or tile lies and open the file for writing in place."""
         import tifffile
 
-        with tifffile.TiffWriter(str(tmp)) as tw:
+        with open(tmp, "wb") as fh, tifffile.TiffWriter(fh) as tw:    # a handle: see _run
             tw.write(None, **self._tifffile_options())
-        with tifffile.TiffFile(str(tmp)) as tif:
+        with open(tmp, "rb") as fh, tifffile.TiffFile(fh) as tif:
             page = tif.pages.first
             self._offsets = tuple(int(o) for o in page.dataoffsets)
             self._file_dtype = self.dtype.newbyteorder(tif.byteorder)
