@@ -34,6 +34,7 @@ class Relief:
     pitch_mm: float
     faces: dict             # label -> (first column, last column) of that face
     texture_box: tuple      # (row0, row1, col0, col1) of the textured patch
+    ridges_mm: tuple = ()   # nominal ridge height (mm) of each wedge pair, in order
 
 
 def _prism(x, x0, rise_deg, fall_deg, peak_mm):
@@ -50,7 +51,8 @@ def wedge_relief(scale: float = 1.0, pitch_mm: float = 0.05) -> Relief:
 
     At ``scale = 1`` the image is 160 x 352 pixels at 0.05 mm: wedge pair A (15 degree face
     rising to a 1 mm ridge, 30 degree face falling), wedge pair B (45 and 60 degree faces,
-    2 mm ridge), then a patch of smooth bumps. Pixels whose finite differences straddle a
+    2 mm ridge), then a patch of smooth bumps; every length, the ridges included, grows with
+    ``scale`` (``ridges_mm`` holds the nominal ridge heights). Pixels whose finite differences straddle a
     kink (foot or ridge) are labelled ``EDGE``; every other pixel of a face has exactly the
     face's slope.
     """
@@ -60,11 +62,13 @@ def wedge_relief(scale: float = 1.0, pitch_mm: float = 0.05) -> Relief:
     x_mm = (np.arange(m(352)) + 0.5) * pitch_mm
     height = np.zeros(x_mm.shape)
     faces = {}
+    ridges = []
     labels_x = np.full(x_mm.shape, FLAT, np.uint8)
     x0 = margin * pitch_mm
     for rise, fall, peak, lr, lf in ((15.0, 30.0, 1.0 * scale, FACE15, FACE30),
                                      (45.0, 60.0, 2.0 * scale, FACE45, FACE60)):
         h, x_peak, x_end = _prism(x_mm, x0, rise, fall, peak)
+        ridges.append(float(peak))
         inside = (x_mm > x0) & (x_mm < x_end)
         height = np.where(inside, h, height)
         labels_x[(x_mm > x0) & (x_mm < x_peak)] = lr
@@ -97,7 +101,7 @@ def wedge_relief(scale: float = 1.0, pitch_mm: float = 0.05) -> Relief:
         bumps *= wx * wy
         H[r0:r1, c0:c1] = bumps
         labels[r0:r1, c0:c1] = TEXTURE
-    return Relief(H, labels, pitch_mm, faces, (r0, r1, c0, c1))
+    return Relief(H, labels, pitch_mm, faces, (r0, r1, c0, c1), tuple(ridges))
 
 
 #: Colour bands of the demo colour map, top to bottom: Neugebauer primaries by name.
@@ -107,7 +111,7 @@ BANDS = ("W", "C", "M", "Y", "R", "G", "B", "K")
 def demo_colour_map(relief: Relief, primaries_xyz: dict) -> np.ndarray:
     """XYZ colour map (Y = 1 scale) for ``relief``: bands of the primaries across the wedges.
 
-    ``primaries_xyz`` maps a primary name to its flat 0:45 XYZ (Y = 1). Each of the eight
+    ``primaries_xyz`` maps a primary name to its flat 45:0 XYZ (Y = 1). Each of the eight
     bands spans ``1/8`` of the rows; the textured patch is a smooth mix of C, M, Y and the
     substrate (a bilinear blend, like a vignette).
     """
@@ -145,7 +149,7 @@ def simulated_slopes(white_flat_y100, black_flat_y100) -> dict:
         t = s / 60.0
         whites.append([float(v) for v in W * (1.0 - WHITE_LOSS * t)])
         blacks.append([float(v) for v in K + (W - K) * BLACK_GAIN * t ** 1.2])
-    return {"format": "appear-slopes", "version": 1, "geometry": "0:45",
+    return {"format": "appear-slopes", "version": 1, "geometry": "45:0",
             "slopes_deg": list(SLOPES_DEG), "white": whites, "black": blacks,
             "note": "simulated for the demo: white loss %.2f, black gain %.2f at 60 degrees"
                     % (WHITE_LOSS, BLACK_GAIN)}
@@ -211,7 +215,7 @@ def _step_spectral(out, quiet, lines, report):
     sec.add_table(["illuminant", "mean dE00", "95th pct dE00", "max dE00"], rows,
                   "Delta E00 between the measured and estimated reflectances under each illuminant "
                   "(D50 is the source: 0 by construction).")
-    sec.add_figure("spectral-estimates.png", "Four of the 99 samples: measured and estimated.", 640)
+    sec.add_figure("spectral-estimates.png", "Four of the 99 samples: measured and estimated.")
     report.append(sec)
     lines.append(f"spectral: {SPECTRAL_METHOD} on {len(train.names)} samples, mean dE00 under D65 "
                  f"{rows[1][1]:.3f}, A {rows[2][1]:.3f} -> spectral-poly3.xml")
@@ -231,8 +235,9 @@ def _step_brdf(out, starts, quiet, lines, report, model=MODEL):
     write_text(out / "gonio-primaries.csv", to_csv(ss, xyz_only=False))
     table = read_gonio(out / "gonio-primaries.csv", illuminant="D50", observer="2")
     with Progress("fitting BRDFs (primaries)", total=len(ss.names), quiet=quiet) as prog:
-        fit, _ = fit_table(table, model=model, starts=starts, progress=prog)
+        fit, fits = fit_table(table, model=model, starts=starts, progress=prog)
     write_json(out / "primaries.json", fit)
+    _brdf_figure(out / "brdf-primaries.png", table, fit, fits)
     slopes = simulated_slopes(fit["samples"]["W"]["xyz_045"], fit["samples"]["K"]["xyz_045"])
     write_json(out / "slopes.json", slopes)
     truth = {n: ss.params[k] for k, n in enumerate(ss.names)}
@@ -244,13 +249,36 @@ def _step_brdf(out, starts, quiet, lines, report, model=MODEL):
     sec.add_text(f"Synthetic gonio data of the 8 Neugebauer primaries of a glossy print "
                  f"({len(ss.theta_i) // len(ss.names)} geometries each, noiseless, D50 / 2 degree), fitted with "
                  f"the {model} model ({starts} start(s), mean Delta E00 objective). Slope measurements "
-                 f"(0:45 white and black on slopes {', '.join(f'{s:g}' for s in SLOPES_DEG)} degrees) "
-                 f"are simulated: {slopes['note']}.")
+                 f"(45:0 white and black on slopes {', '.join(f'{s:g}' for s in SLOPES_DEG)} degrees) "
+                 f"are simulated for the demo, not measured: on a 60 degree slope the white loses "
+                 f"{100 * WHITE_LOSS:g} % of its XYZ and the black gains {100 * BLACK_GAIN:g} % of the "
+                 f"white-black range (proportionally less on gentler slopes).")
     sec.add_table(["primary"] + list(fit["parameters"]) + ["mean dE00 of fit", "max |param - truth|"], rows)
+    sec.add_figure("brdf-primaries.png", f"Y against the reflection angle for each primary, one colour per "
+                   f"incidence angle: the gonio data (markers) and the fitted {model} model (lines). The "
+                   "peaks are the gloss at the mirror direction; the axis is linear up to the diffuse "
+                   "white (100) and logarithmic above it.")
     report.append(sec)
     lines.append(f"brdf: {model} fitted on {len(ss.names)} primaries, worst mean dE00 "
                  f"{max(r[-2] for r in rows):.4f} -> primaries.json, slopes.json")
     return fit, slopes
+
+
+def _brdf_figure(path, table, fit, fits):
+    """Measured against fitted Y per primary (the fit-brdf luminance plot, one panel each)."""
+    from appear_cli.brdf.models import get_model
+    from appear_cli.brdf.plots import model_curves, plot_luminance_grid
+
+    mdl = get_model(fit["model"])
+    panels = []
+    for name, r in fits.items():
+        rows = table.rows_of(name)
+        rows = rows[table.inplane[rows]]
+        ti, tr = table.theta_i[rows], table.theta_r[rows]
+        panels.append((name, ti, tr, table.xyz[rows, 1],
+                       model_curves(mdl, r.values, ti, fit["white"], False, tr)))
+    plot_luminance_grid(path, f"primaries: gonio data and {mdl.name} fits", panels,
+                        labels=("measured", "fitted"))
 
 
 def run_demo(out_dir="appear-demo", size: str = "normal", quiet: bool = True, model: str = MODEL) -> dict:
@@ -303,15 +331,19 @@ def run_demo(out_dir="appear-demo", size: str = "normal", quiet: bool = True, mo
     face_rows = [[f"{FACE_ANGLES[lab]:g} degree face", float(slope[relief.labels == lab].mean()),
                   float(slope[relief.labels == lab].min()), float(slope[relief.labels == lab].max()),
                   int((relief.labels == lab).sum())] for lab in FACE_ANGLES]
+    peak_a = float(relief.height_mm[:, relief.faces[FACE15][0]:relief.faces[FACE30][1] + 1].max())
+    peak_b = float(relief.height_mm[:, relief.faces[FACE45][0]:relief.faces[FACE60][1] + 1].max())
+    ridge_a, ridge_b = relief.ridges_mm
     sec.add_text(f"{relief.labels.shape[1]} x {relief.labels.shape[0]} pixels at {PITCH_MM} mm pitch. "
-                 "Wedge pair A rises at 15 degrees to a 1 mm ridge and falls at 30 degrees; pair B rises "
-                 "at 45 degrees to a 2 mm ridge and falls at 60 degrees (Appendix C, scaled down); a "
-                 "patch of smooth bumps on the right. Normals: n = normalize(-s dh/dx, -s dh/dy, 1), "
-                 "s = height unit / pitch.")
+                 f"Wedge pair A rises at 15 degrees to a ridge {ridge_a:g} mm high and falls at 30 degrees; "
+                 f"pair B rises at 45 degrees to a ridge {ridge_b:g} mm high and falls at 60 degrees "
+                 f"(Appendix C, scaled down; the highest pixel centres hold {peak_a:.2f} and {peak_b:.2f} mm, "
+                 "the ridge lines fall between pixel centres); a patch of smooth bumps on the right. "
+                 "Normals: n = normalize(-s dh/dx, -s dh/dy, 1), s = height unit / pitch.")
     sec.add_table(["region", "mean slope", "min", "max", "pixels"], face_rows,
                   "Slope angles measured from the normals (edge pixels next to a kink excluded).")
-    sec.add_figures([("height.png", "height map"), ("slope.png", "slope angle"),
-                     ("color.png", "colour map (flat 0:45 colours, sRGB)")], 340)
+    sec.add_figures([("height.png", "height map"), ("slope.png", "slope angle")])
+    sec.add_figure("color.png", "colour map (flat 45:0 colours, sRGB), one pixel per pixel", kind="map")
     sections.append(sec)
 
     # 4.-5. the soft proof itself: appearance TIFF and light sweep through the profiles
@@ -330,7 +362,7 @@ def run_demo(out_dir="appear-demo", size: str = "normal", quiet: bool = True, mo
                                            "softproof": _relative(summary, out)})
     index = out / "index.html"
     write_report(index, "appear demo: 2.5D appearance reproduction",
-                 "Everything on this page was computed by `appear demo` from data shipped with the "
+                 "Everything on this page was computed by the command appear demo from data shipped with the "
                  "package (colour-science's CIE 2017 samples, synthetic gonio data of known parameters, "
                  "a generated relief). Seed: sections 3.1.3, 3.1.4 (Fig. 3.1), 5.2, 5.3, Appendix C.",
                  sections)
@@ -357,7 +389,10 @@ def _proof_section(out, relief, summary, fit, slopes, sp):
                  f"run by the project's engine, light azimuth {LIGHT_AZIMUTH:g} (from the left), view "
                  f"{VIEW[0]:g},{VIEW[1]:g}.")
     sheet = Path(summary["contact_sheet"]).name
-    sec.add_figure(sheet, "Contact sheet: one rendering per light zenith (sRGB, D65-adapted).", 900)
+    sec.add_figure(sheet, "Contact sheet: one rendering per light zenith (sRGB, D65-adapted). "
+                   "'clipped' is the share of pixels whose colour lies outside the sRGB display range and "
+                   "is shown clipped: mostly the gloss highlights, brighter than the diffuse white, where "
+                   "the light's mirror direction meets the view.")
     with open_appearance(out / "appearance.tif") as r:
         params, normals = r.read()
     rows, curves = [], []
@@ -376,8 +411,10 @@ def _proof_section(out, relief, summary, fit, slopes, sp):
         curves.append((f"light {rnd['light'][0]:g} deg", xyz[band_row, :, 1]))
     sec.add_table(["light zenith", "clipped %", "max |profiles - model|"]
                   + [f"mean Y, {a:g} deg face" for a in FACE_ANGLES.values()], rows,
-                  "Per light angle: the largest per-pixel difference between the rendering through the "
-                  "profiles and the direct model evaluation (Y = 1 scale), and the mean rendered Y per face.")
+                  "Per light angle: the share of pixels outside the sRGB range (clipped in the previews: "
+                  "highlights brighter than the diffuse white, or colours beyond the sRGB gamut), the "
+                  "largest per-pixel difference between the rendering through the profiles and the "
+                  "direct model evaluation (Y = 1 scale), and the mean rendered Y per face.")
     shade = [((c0 + 0.5) * relief.pitch_mm, (c1 + 0.5) * relief.pitch_mm, f"{FACE_ANGLES[lab]:g}°")
              for lab, (c0, c1) in relief.faces.items()]
     plot_profiles(out / "profile-Y.png", x_mm, curves,
@@ -386,7 +423,7 @@ def _proof_section(out, relief, summary, fit, slopes, sp):
     sec.add_figure("profile-Y.png", "Y across the wedges: the faces turned towards the light (15 and "
                    "45 degrees) are brightest when the light reaches their mirror or normal direction; "
                    "the faces turned away (30 and 60 degrees) darken and go black once the light is "
-                   "90 degrees or more from their normal.", 720)
+                   "90 degrees or more from their normal.")
     # IB (no slope adjustment) against AIB, one light angle
     aib = sp.AIB.from_dicts(fit, slopes)
     ib = sp.AIB.from_dicts(fit, None)
@@ -411,7 +448,7 @@ def _proof_section(out, relief, summary, fit, slopes, sp):
                   "unchanged; the difference grows with the slope, as the simulated slope data say.")
     _appearance_figure(out / "appearance-channels.png", params, normals, aib.model, white)
     sec.add_figure("appearance-channels.png", "The appearance TIFF's channels: diffuse colour Rd "
-                   "(sRGB), the specular parameters, and the normals as an OpenGL normal map.", 900)
+                   "(sRGB), the specular parameters, and the normals as an OpenGL normal map.")
     return sec
 
 

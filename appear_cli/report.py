@@ -2,6 +2,9 @@
 
 The report is a list of sections; each section has a heading and blocks: paragraphs,
 tables (header + rows) and figures (an image path relative to the report, a caption).
+A figure is a ``plot`` (a chart with axes and labels: shown at its own size, never
+enlarged, shrunk only to fit the page) or a ``map`` (an image whose pixels are data:
+scaled without smoothing, so each pixel stays visible).
 Everything is escaped; the output depends only on the content (no dates), so the same
 run gives the same bytes.
 """
@@ -30,14 +33,26 @@ class Section:
                                       str(caption))))
         return self
 
-    def add_figure(self, src: str, caption: str = "", width: int | None = None) -> "Section":
-        self.blocks.append(("figure", (str(src), str(caption), width)))
+    def add_figure(self, src: str, caption: str = "", width: int | None = None,
+                   kind: str = "plot") -> "Section":
+        """One figure; ``kind`` ``"plot"`` (natural size) or ``"map"`` (pixels kept sharp, ``width``)."""
+        self.blocks.append(("figure", (str(src), str(caption), width, _kind(kind))))
         return self
 
-    def add_figures(self, items, width: int | None = None) -> "Section":
+    def add_figures(self, items, width: int | None = None, kind: str = "plot") -> "Section":
         """Several figures side by side: ``items`` of (src, caption)."""
-        self.blocks.append(("figures", ([(str(s), str(c)) for s, c in items], width)))
+        self.blocks.append(("figures", ([(str(s), str(c)) for s, c in items], width, _kind(kind))))
         return self
+
+
+def _kind(kind: str) -> str:
+    if kind not in FIGURE_KINDS:
+        raise ValueError(f"figure kind {kind!r}: use one of {', '.join(FIGURE_KINDS)}")
+    return kind
+
+
+#: Figure kinds and their CSS class.
+FIGURE_KINDS = ("plot", "map")
 
 
 def _cell(value) -> str:
@@ -57,7 +72,8 @@ th, td { border: 1px solid #bbb; padding: .25em .6em; text-align: right; }
 th { background: #eee; } td:first-child, th:first-child { text-align: left; }
 figure { display: inline-block; margin: .4em 1em .8em 0; vertical-align: top; }
 figcaption { font-size: .85em; color: #444; max-width: 520px; }
-img { border: 1px solid #ccc; image-rendering: pixelated; }
+img { border: 1px solid #ccc; max-width: 100%; height: auto; }
+img.map { image-rendering: pixelated; }
 caption { caption-side: bottom; font-size: .85em; color: #555; text-align: left; }
 """
 
@@ -83,19 +99,21 @@ def render_html(title: str, intro: str, sections) -> str:
                     out.append("<tr>" + "".join(f"<td>{e(c)}</td>" for c in r) + "</tr>")
                 out.append("</table>")
             elif kind == "figure":
-                src, caption, width = data
-                out.append(_figure(src, caption, width))
+                src, caption, width, fkind = data
+                out.append(_figure(src, caption, width, fkind))
             elif kind == "figures":
-                items, width = data
-                out.append("<div>" + "".join(_figure(s, c, width) for s, c in items) + "</div>")
+                items, width, fkind = data
+                out.append("<div>" + "".join(_figure(s, c, width, fkind) for s, c in items) + "</div>")
     out += ["</body>", "</html>", ""]
     return "\n".join(out)
 
 
-def _figure(src, caption, width) -> str:
+def _figure(src, caption, width, kind="plot") -> str:
+    """A plot is shown at its own pixel size (``width`` ignored: shrinking makes labels unreadable);
+    a map at ``width`` with sharp pixels."""
     e = html.escape
-    w = f' width="{int(width)}"' if width else ""
-    return (f'<figure><a href="{e(src, quote=True)}"><img src="{e(src, quote=True)}"{w} '
+    w = f' width="{int(width)}"' if (width and kind == "map") else ""
+    return (f'<figure><a href="{e(src, quote=True)}"><img class="{kind}" src="{e(src, quote=True)}"{w} '
             f'alt="{e(caption, quote=True)}"></a><figcaption>{e(caption)}</figcaption></figure>')
 
 
@@ -157,21 +175,4 @@ def plot_profiles(path, x, curves, title: str, xlabel: str, ylabel: str, shade=N
     ax.set_title(title, pad=16)
     ax.legend(fontsize=8, ncol=2)
     ax.grid(alpha=0.3)
-    _save(fig, path)
-
-
-def plot_bars(path, labels, series, title: str, ylabel: str) -> None:
-    """Grouped bars: ``series`` is ``[(name, values per label), ...]``."""
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(8.0, 4.0))
-    k = len(series)
-    x = np.arange(len(labels))
-    width = 0.8 / max(k, 1)
-    for i, (name, vals) in enumerate(series):
-        ax.bar(x + (i - (k - 1) / 2) * width, vals, width, label=name)
-    ax.set_xticks(x, labels)
-    ax.set_ylabel(ylabel)
-    ax.set_title(title)
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3, axis="y")
     _save(fig, path)

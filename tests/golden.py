@@ -44,7 +44,7 @@ BRDF_MODELS = {
     "brdf-lafortune-d50": ("lafortune", D50),
 }
 
-#: Slope measurements for the AIB cases (0:45 white and black on each slope, Y = 100).
+#: Slope measurements for the AIB cases (45:0 white and black on each slope, Y = 100).
 SLOPES = {"format": "appear-slopes", "version": 1, "geometry": "0:45", "slopes_deg": [0, 15, 30, 45, 60],
           "white": [[88.0, 91.0, 76.0], [84.0, 86.0, 73.0], [79.0, 81.0, 68.0], [71.0, 73.0, 61.0],
                     [60.0, 62.0, 52.0]],

@@ -44,7 +44,7 @@ def demo_dir(tmp_path_factory):
 
 def test_demo_writes_index_with_images(demo_dir):
     html = (demo_dir / "index.html").read_text()
-    images = re.findall(r'<img src="([^"]+)"', html)
+    images = re.findall(r'<img class="(?:plot|map)" src="([^"]+)"', html)
     assert "proof_sheet.png" in images and "profile-Y.png" in images and "height.png" in images
     for src in images:
         data = (demo_dir / src).read_bytes()
@@ -75,3 +75,53 @@ def test_unknown_model_writes_nothing(tmp_path):
     assert r.exit_code == 2, r.output
     assert "Error: unknown BRDF model 'nosuch'" in r.output and "Traceback" not in r.output
     assert not out.exists()
+
+
+def test_report_shows_plots_at_their_size_and_maps_sharp(demo_dir):
+    """Plots carry no width (shrinking made their labels unreadable); only maps are pixelated."""
+    html = (demo_dir / "index.html").read_text()
+    plots = re.findall(r'<img class="plot" src="([^"]+)"([^>]*)>', html)
+    maps = re.findall(r'<img class="map" src="([^"]+)"', html)
+    assert {"spectral-estimates.png", "height.png", "profile-Y.png", "brdf-primaries.png"} <= {p for p, _ in plots}
+    assert all("width=" not in rest for _, rest in plots)
+    assert "color.png" in maps
+    assert "img.map { image-rendering: pixelated; }" in html
+    assert "image-rendering" not in html.split("img.map")[0]
+    assert "`" not in html and "simulated: simulated" not in html
+    assert "clipped" in html and "outside the sRGB display range" in html
+
+
+def test_report_states_the_ridge_heights_of_the_relief_it_drew(demo_dir):
+    """The text's ridge heights and highest pixels come from the relief (small demo: scale 0.5)."""
+    import tifffile
+
+    from appear_cli.demo import FACE15, FACE30, FACE45, FACE60, SIZES, wedge_relief
+
+    html = (demo_dir / "index.html").read_text()
+    relief = wedge_relief(SIZES["small"]["scale"])
+    assert relief.ridges_mm == (0.5, 1.0)
+    assert "ridge 0.5 mm high" in html and "ridge 1 mm high" in html
+    h = tifffile.imread(demo_dir / "height.tif")
+    a = h[:, relief.faces[FACE15][0]:relief.faces[FACE30][1] + 1].max()
+    b = h[:, relief.faces[FACE45][0]:relief.faces[FACE60][1] + 1].max()
+    assert f"hold {a:.2f} and {b:.2f} mm" in html
+    assert 0.45 < a <= 0.5 and 0.95 < b <= 1.0
+
+
+def test_luminance_plot_labels_several_ticks(tmp_path):
+    """The symlog axis of the fit plots had one tick label; now linear ticks to 100, then 1-2-5."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from appear_cli.brdf.plots import _draw_luminance
+
+    fig, ax = plt.subplots()
+    ti = np.array([45.0, 45.0, 45.0])
+    tr = np.array([0.0, 45.0, 60.0])
+    _draw_luminance(ax, ti, tr, np.array([20.0, 900.0, 40.0]), {45.0: (tr, np.array([20.0, 950.0, 40.0]))})
+    labels = [t.get_text() for t in ax.get_yticklabels()]
+    plt.close(fig)
+    assert labels == ["0", "25", "50", "75", "100", "200", "500", "1000"]

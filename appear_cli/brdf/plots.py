@@ -1,7 +1,8 @@
 """PNG plots of gonio data against models (matplotlib, Agg backend), like the seed's figures.
 
 * :func:`plot_luminance`: Y against reflection angle, one colour per incidence angle, measured
-  (markers) and predicted (lines) (Article IV Fig. 9-13, Article V Fig. 3).
+  (markers) and predicted (lines) (Article IV Fig. 9-13, Article V Fig. 3);
+  :func:`plot_luminance_grid` the same for several samples in one figure.
 * :func:`plot_patches`: sRGB patch grids, incidence down and reflection across, measured above
   predicted (Article IV Fig. 14, Article V Fig. 6-8); XYZ above the diffuse white clips to white.
 """
@@ -29,10 +30,15 @@ def _save(fig, path):
         fig.savefig(tmp, format="png", dpi=100, metadata={"Software": None})
 
 
-def plot_luminance(path, title, theta_i, theta_r, y_measured, curves, labels=("measured", "model")):
-    """Y (Y = 100 scale) against ``theta_r`` per incidence; ``curves``: ``{theta_i: (tr, y)}``."""
+#: Y ticks of the luminance plots (Y = 100 scale): linear up to the diffuse white, then a
+#: 1-2-5 sequence on the logarithmic part of the symlog axis.
+_Y_TICKS = (0, 25, 50, 75, 100, 200, 500, 1000, 2000, 5000, 10000, 20000, 50000, 100000)
+
+
+def _draw_luminance(ax, theta_i, theta_r, y_measured, curves, labels=("measured", "model"),
+                    legend=True):
+    """Markers (measured) and lines (model) of Y against theta_r, one colour per incidence."""
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(7, 4.2))
     incid = sorted(set(np.round(theta_i, 6).tolist()))
     cmap = plt.get_cmap("viridis")
     for k, ti in enumerate(incid):
@@ -44,15 +50,71 @@ def plot_luminance(path, title, theta_i, theta_r, y_measured, curves, labels=("m
         if ti in curves:
             tr, y = curves[ti]
             ax.plot(tr, y, "-", lw=1.2, color=col)
+    ax.set_yscale("symlog", linthresh=100, linscale=1.0)
+    top = max([float(np.nanmax(y_measured))] + [float(np.nanmax(c[1])) for c in curves.values()] + [100.0])
+    ticks = [t for t in _Y_TICKS if t <= top * 1.05] or [0, 100]
+    if ticks[-1] < top:  # the next tick above the data, so the highest value has a label beside it
+        ticks += [t for t in _Y_TICKS if t >= top][:1]
+    ax.set_yticks(ticks, [f"{t:g}" for t in ticks])
+    ax.set_ylim(min(0.0, float(np.nanmin(y_measured))), ticks[-1] * 1.05)
+    if legend:
+        ax.legend(fontsize=7, ncol=2, title="θi", title_fontsize=7)
+    ax.grid(alpha=0.3)
+
+
+def plot_luminance(path, title, theta_i, theta_r, y_measured, curves, labels=("measured", "model")):
+    """Y (Y = 100 scale) against ``theta_r`` per incidence; ``curves``: ``{theta_i: (tr, y)}``."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    _draw_luminance(ax, theta_i, theta_r, y_measured, curves, labels)
     ax.set_xlabel("reflection angle θr (degrees; mirror at θr = θi)")
     ax.set_ylabel("Y (perfect diffuser = 100)")
-    ax.set_yscale("symlog", linthresh=100)
     ax.set_title(f"{title}  (markers {labels[0]}, lines {labels[1]})", fontsize=9)
-    ax.legend(fontsize=7, ncol=2, title="θi", title_fontsize=7)
-    ax.grid(alpha=0.3)
     fig.tight_layout()
     _save(fig, path)
     plt.close(fig)
+
+
+def plot_luminance_grid(path, title, panels, labels=("measured", "model"), columns=4):
+    """Several samples' luminance plots in one figure: ``panels`` of
+    ``(name, theta_i, theta_r, y_measured, curves)`` as :func:`plot_luminance` takes them."""
+    plt = _plt()
+    rows = -(-len(panels) // columns)
+    fig, axes = plt.subplots(rows, columns, figsize=(3.1 * columns, 2.5 * rows + 0.6), squeeze=False)
+    for k, ax in enumerate(axes.flat):
+        if k >= len(panels):
+            ax.set_axis_off()
+            continue
+        name, ti, tr, y, curves = panels[k]
+        _draw_luminance(ax, ti, tr, y, curves, labels, legend=(k == 0))
+        ax.set_title(str(name), fontsize=9)
+        ax.tick_params(labelsize=7)
+        if k % columns == 0:
+            ax.set_ylabel("Y (diffuser = 100)", fontsize=8)
+        if k // columns == rows - 1:
+            ax.set_xlabel("θr (degrees)", fontsize=8)
+    fig.suptitle(f"{title}  (markers {labels[0]}, lines {labels[1]})", fontsize=10)
+    fig.tight_layout()
+    _save(fig, path)
+    plt.close(fig)
+
+
+def model_curves(model, values, theta_i, white, radiance=False, theta_r=None) -> dict:
+    """``{theta_i: (theta_r, Y)}``: the model's Y (Y = 100 scale) along a fine theta_r sweep for
+    each incidence angle of ``theta_i`` (measured angles included, so lines pass the markers)."""
+    from appear_cli.brdf.geometry import inplane_vectors
+
+    W = np.asarray(white, float)
+    curves = {}
+    theta_i = np.asarray(theta_i, float)
+    for t in sorted(set(np.round(theta_i, 6).tolist())):
+        trd = np.linspace(-89.0, 89.0, 357)
+        if theta_r is not None:
+            trd = np.union1d(trd, np.asarray(theta_r, float)[np.abs(theta_i - t) < 1e-6])
+        L, V = inplane_vectors(t, trd)
+        scale = 100.0 * (np.cos(np.radians(t)) if radiance else 1.0)
+        curves[t] = (trd, scale * model.evaluate(values, L, V, None, W)[:, 1])
+    return curves
 
 
 def plot_patches(path, title, theta_i, theta_r, xyz_measured, xyz_model, white,
@@ -84,7 +146,6 @@ def plot_patches(path, title, theta_i, theta_r, xyz_measured, xyz_model, white,
 
 def fit_plots(out_dir, table, fit: dict, fits: dict) -> list:
     """Both plots for every fitted sample of ``table``; returns the file names written."""
-    from appear_cli.brdf.geometry import inplane_vectors
     from appear_cli.brdf.models import get_model
 
     out = Path(out_dir)
@@ -99,12 +160,7 @@ def fit_plots(out_dir, table, fit: dict, fits: dict) -> list:
         if len(rows) == 0:
             continue
         ti, tr = table.theta_i[rows], table.theta_r[rows]
-        curves = {}
-        for t in sorted(set(np.round(ti, 6).tolist())):
-            trd = np.union1d(np.linspace(-89.0, 89.0, 357), tr[np.abs(ti - t) < 1e-6])
-            L, V = inplane_vectors(t, trd)
-            scale = 100.0 * (np.cos(np.radians(t)) if fit.get("radiance_form") else 1.0)
-            curves[t] = (trd, scale * model.evaluate(r.values, L, V, None, W)[:, 1])
+        curves = model_curves(model, r.values, ti, W, bool(fit.get("radiance_form")), tr)
         safe = "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in str(name))
         f1 = f"{safe}_luminance.png"
         plot_luminance(out / f1, f"{name} ({model.name})", ti, tr, table.xyz[rows, 1], curves)

@@ -1,6 +1,6 @@
 """Article VIII: slope adjustment of flat XYZ, and the AIB path (adjust, then interpolate).
 
-The seed gives the inputs (0:45 measurements of white and black printed on each slope) and the
+The seed gives the inputs (45:0 measurements of white and black printed on each slope) and the
 purpose (predict the XYZ of a colour on a slope from its flat XYZ); the mapping is the decision
 of GUIDE.md: per measured slope ``s``, channel-wise through the black and white points,
 
@@ -13,7 +13,7 @@ clamped to it (no extrapolation). All XYZ on the Y = 100 scale.
 
 Slopes file (``docs/INTERFACES.md``)::
 
-    {"format": "appear-slopes", "version": 1, "geometry": "0:45", "slopes_deg": [0, 15, 30, 45, 60],
+    {"format": "appear-slopes", "version": 1, "geometry": "45:0", "slopes_deg": [0, 15, 30, 45, 60],
      "white": [[X, Y, Z], ...], "black": [[X, Y, Z], ...]}
 
 The AIB path (Table 3.2): :func:`aib` = :func:`adjust_for_slope` then the Article V
@@ -91,7 +91,7 @@ class SlopeAdjustment:
         return cls.from_dict(d, where=str(p))
 
     def to_dict(self) -> dict:
-        return {"format": SLOPES_FORMAT, "version": 1, "geometry": "0:45",
+        return {"format": SLOPES_FORMAT, "version": 1, "geometry": "45:0",
                 "slopes_deg": [float(s) for s in self.slopes],
                 "white": self.white.tolist(), "black": self.black.tolist()}
 

@@ -2,7 +2,7 @@
 
 :class:`ColourSource`, :class:`HeightSource`, :class:`NormalSource`: TIFF through
 :mod:`appear_cli.io.tiff`, PNG decoded whole by Pillow after a size check. A float TIFF with
-three samples is 0:45 XYZ (``xyz_scale`` 1 or 100); an 8/16-bit RGB or CMYK image is converted
+three samples is 45:0 XYZ (``xyz_scale`` 1 or 100); an 8/16-bit RGB or CMYK image is converted
 with its ICC profile (given, or embedded) by littleCMS (Pillow ImageCms) to CIELAB D50 in 8
 bits, then to XYZ, Bradford-adapted to the white the primaries were fitted under. Colour rows
 come out as XYZ on the **Y = 1** scale. Heights are stored values in height units (GUIDE.md);

@@ -1,8 +1,8 @@
-"""Context of the ``brdf-interp`` kind: XYZ at 0:45 -> BRDF parameters (Articles V and VIII).
+"""Context of the ``brdf-interp`` kind: XYZ at 45:0 -> BRDF parameters (Articles V and VIII).
 
 A MID profile (Article VII: "a profile can be created that maps the device colours to the
 appropriate BRDF parameters using the interpolation-based ... algorithm ... described in
-Article V"): the data are XYZ (Y = 1 scale) measured at 0:45, optionally followed by a slope
+Article V"): the data are XYZ (Y = 1 scale) measured at 45:0, optionally followed by a slope
 channel (the slope angle / 90 degrees); A2M0 produces the model's parameters as named
 multiplex channels, ready for the brdf-mvis profiles.
 
