@@ -143,7 +143,7 @@ def test_tiff_and_table_agree(tmp_path):
     r = CliRunner().invoke(main, ["interpolate-brdf", str(fp), str(tmp_path / "in.csv"), "-o", str(tmp_path / "o.csv")])
     assert r.exit_code == 0, r.output
     lines = (tmp_path / "o.csv").read_text().splitlines()
-    assert lines[0].startswith("sample,Rd_X,Rd_Y,Rd_Z,ks,m,T_X")
+    assert lines[0] == "sample,Rd_X,Rd_Y,Rd_Z,ks,m,I_X,I_Y,I_Z,T_X,T_Y,T_Z,n_primaries,dE00_T"
     vals = np.array([[float(v) for v in ln.split(",")[1:6]] for ln in lines[1:]])
     np.testing.assert_allclose(vals, Interpolator.from_fit(fit).interpolate(xyz), rtol=1e-6)
 
@@ -265,6 +265,11 @@ def test_cli_aib_path(tmp_path):
     got = np.array([[float(v) for v in row[1:6]] for row in rows])
     x = np.array([[40.0, 30.0, 20.0], [60.0, 65.0, 50.0]])
     np.testing.assert_allclose(got, aib(x, np.full(2, 37.5), SLOPES, fit), rtol=1e-7)
+    # the same columns as without --slopes; I is the slope-adjusted input
+    lines = (tmp_path / "o.csv").read_text().splitlines()
+    assert lines[0] == "sample,Rd_X,Rd_Y,Rd_Z,ks,m,I_X,I_Y,I_Z,T_X,T_Y,T_Z,n_primaries,dE00_T"
+    got_i = np.array([[float(v) for v in row[6:9]] for row in rows])
+    np.testing.assert_allclose(got_i, adjust_for_slope(x, np.full(2, 37.5), SLOPES), rtol=1e-7)
     r = CliRunner().invoke(main, ["interpolate-brdf", str(fp), str(tmp_path / "in.csv"), "-o", str(tmp_path / "p.csv"),
                                   "--slopes", str(sp)])
     assert r.exit_code == 2 and "--slope" in r.output

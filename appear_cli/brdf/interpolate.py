@@ -229,11 +229,9 @@ def interpolate_file(primaries, input_path, output_path, xyz_scale: float | None
     ``xyz_scale`` is the Y of the perfect diffuser in the input: default 100 for CSV (Y = 100
     scale), 1 for TIFF (float samples on the Y = 1 scale; 8/16-bit samples are read with
     ``to_unit_float``, so full scale is Y = 1).
-    CSV out: ``sample``, the parameters, ``T_X, T_Y, T_Z`` (the interpolated XYZ before scaling),
-    ``n_primaries`` and ``dE00_T``. TIFF out: float32 with one sample per parameter and JSON
-    metadata (model, channels, white), streamed block by block.
+    CSV out: the columns of :func:`write_parameter_table`. TIFF out: float32 with one sample
+    per parameter and JSON metadata (model, channels, white), streamed block by block.
     """
-    from appear_cli.fileio import write_text
     from appear_cli.progress import Progress
 
     fit = primaries if isinstance(primaries, dict) else load_fit(primaries)
@@ -266,14 +264,34 @@ def interpolate_file(primaries, input_path, output_path, xyz_scale: float | None
                     prog.advance(block.shape[0])
         return {"pixels": r.width * r.height, "model": itp.model.name}
     ids, xyz = read_xyz_table(inp)
-    par, T, n_used, de = itp.interpolate_details(xyz * (100.0 / (xyz_scale or 100.0)))
-    head = ["sample"] + list(itp.model.parameters) + ["T_X", "T_Y", "T_Z", "n_primaries", "dE00_T"]
+    xyz = xyz * (100.0 / (xyz_scale or 100.0))
+    n_used = write_parameter_table(output_path, itp, ids, xyz, inputs)
+    return {"rows": len(ids), "model": itp.model.name, "mean_n_primaries": float(n_used.mean())}
+
+
+def write_parameter_table(path, itp: "Interpolator", ids, xyz, inputs=()) -> np.ndarray:
+    """Interpolate ``xyz`` (N x 3, Y = 100, 45:0) and write one CSV row per input; returns the
+    number of primaries mixed per row.
+
+    Columns: ``sample``, the model's parameters, ``I_X, I_Y, I_Z`` (the XYZ interpolated: the
+    input, slope-adjusted on the AIB path), ``T_X, T_Y, T_Z`` (the weighted mean of the chosen
+    primaries' XYZ, step 4 of Article V, before the diffuse scaling of step 5), ``n_primaries``
+    and ``dE00_T`` (Delta E00 between T and I). The scaling makes the parameters reproduce I,
+    so ``dE00_T`` measures how far the input is from the primaries' mixtures, not an error of
+    the result. ``appear interpolate-brdf --help`` says the same to users.
+    """
+    from appear_cli.fileio import write_text
+
+    par, T, n_used, de = itp.interpolate_details(xyz)
+    head = (["sample"] + list(itp.model.parameters)
+            + ["I_X", "I_Y", "I_Z", "T_X", "T_Y", "T_Z", "n_primaries", "dE00_T"])
     lines = [",".join(head)]
     for k, name in enumerate(ids):
-        vals = [f"{v:.8g}" for v in par[k]] + [f"{v:.8g}" for v in T[k]] + [str(int(n_used[k])), f"{de[k]:.6g}"]
+        vals = ([f"{v:.8g}" for v in par[k]] + [f"{v:.8g}" for v in xyz[k]] + [f"{v:.8g}" for v in T[k]]
+                + [str(int(n_used[k])), f"{de[k]:.6g}"])
         lines.append(",".join([name] + vals))
-    write_text(output_path, "\n".join(lines) + "\n", inputs=inputs)
-    return {"rows": len(ids), "model": itp.model.name, "mean_n_primaries": float(n_used.mean())}
+    write_text(path, "\n".join(lines) + "\n", inputs=inputs)
+    return n_used
 
 
 def evaluate_on_gonio(fit: dict, table, samples=None, xyz_source: str = "model", where=None) -> dict:

@@ -152,8 +152,7 @@ def interpolate_brdf(primaries, input_path, output, xyz_scale=None, xyz_source="
         if not 0.0 <= float(slope_deg) <= 90.0:  # also refuses NaN
             raise AppearError(f"--slope {slope_deg}: a slope angle is between 0 and 90 degrees")
         from appear_cli.brdf.slope import SlopeAdjustment
-        from appear_cli.brdf.interpolate import Interpolator, read_xyz_table
-        from appear_cli.fileio import write_text
+        from appear_cli.brdf.interpolate import Interpolator, read_xyz_table, write_parameter_table
 
         if Path(input_path).suffix.lower() in (".tif", ".tiff"):
             raise AppearError("--slopes works on XYZ tables; for images use appear softproof")
@@ -162,12 +161,6 @@ def interpolate_brdf(primaries, input_path, output, xyz_scale=None, xyz_source="
         ids, xyz = read_xyz_table(input_path)
         xyz = xyz * (100.0 / (xyz_scale or 100.0))
         xs = adj.adjust(xyz, np.full(len(xyz), float(slope_deg)))
-        par, T, n_used, de = itp.interpolate_details(xs)
-        head = ["sample"] + list(itp.model.parameters) + ["Xs", "Ys", "Zs", "n_primaries", "dE00_T"]
-        lines = [",".join(head)]
-        for k, nm in enumerate(ids):
-            lines.append(",".join([nm] + [f"{v:.8g}" for v in par[k]] + [f"{v:.8g}" for v in xs[k]]
-                                  + [str(int(n_used[k])), f"{de[k]:.6g}"]))
-        write_text(output, "\n".join(lines) + "\n", inputs=(input_path, primaries, slopes))
+        write_parameter_table(output, itp, ids, xs, inputs=(input_path, primaries, slopes))
         return {"rows": len(ids), "model": itp.model.name, "slope_deg": float(slope_deg)}
     return interpolate_file(primaries, input_path, output, xyz_scale, xyz_source, quiet=quiet)

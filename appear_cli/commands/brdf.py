@@ -123,7 +123,20 @@ def estimate_brdf_cmd(train, test, training, samples, bases_diffuse, bases_specu
 @click.option("--quiet", "-q", is_flag=True, help="no progress on stderr")
 def interpolate_brdf_cmd(primaries, input_path, output, xyz_scale, xyz_source, slopes, slope_deg, gonio,
                          convention, quantity, illuminant, observer, quiet):
-    """Article V: BRDF parameters for 45:0 XYZ from the fitted primaries (PRIMARIES.json of fit-brdf)."""
+    """Article V: BRDF parameters for 45:0 XYZ from the fitted primaries (PRIMARIES.json of fit-brdf).
+
+    \b
+    A table input gives a CSV with the columns
+      sample, the model's parameters,
+      I_X I_Y I_Z   the XYZ interpolated (Y = 100): the input, slope-adjusted with --slopes,
+      T_X T_Y T_Z   the weighted mean of the chosen primaries' XYZ (Article V step 4),
+                    before the diffuse scaling of step 5,
+      n_primaries   how many primaries were mixed,
+      dE00_T        Delta E00 between T and I.
+    The scaling makes the parameters reproduce I, so a large dE00_T says the input is far
+    from any mixture of the primaries, not that the result failed.
+    A TIFF input gives a float32 TIFF of the parameters.
+    """
     from appear_cli.brdf.jobs import interpolate_brdf
 
     r = interpolate_brdf(primaries, input_path, output, float(xyz_scale) if xyz_scale else None, xyz_source,

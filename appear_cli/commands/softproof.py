@@ -35,7 +35,7 @@ def _echo_summary(summary: dict) -> None:
 
 @click.command("softproof")
 @click.option("--color", "color", required=True, type=click.Path(dir_okay=False),
-              help="Colour map: float XYZ TIFF (0:45 XYZ), or an 8/16-bit RGB/CMYK TIFF or PNG with --color-profile.")
+              help="Colour map: float XYZ TIFF (45:0 XYZ), or an 8/16-bit RGB/CMYK TIFF or PNG with --color-profile.")
 @click.option("--color-profile", type=click.Path(dir_okay=False), default=None,
               help="ICC profile (v2/v4) of an RGB or CMYK colour map.")
 @click.option("--xyz-scale", type=click.Choice(["1", "100"]), default=None,
