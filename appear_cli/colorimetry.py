@@ -30,6 +30,12 @@ OBSERVERS = {
     "10": "CIE 1964 10 Degree Standard Observer",
 }
 
+#: The CIE 1964 standard deviate observer (CIE 80:1989): the 10 degree functions plus the
+#: deviation functions of ``appear_cli/spectral/cie80_deviate_observer.csv``. Accepted by
+#: ``weighting_matrix`` (the special metamerism index for a change of observer), not offered
+#: as an ``--observer`` choice.
+DEVIATE_OBSERVER = "10-deviate"
+
 #: The evaluation illuminants of the seed (Article II) and GUIDE.md.
 EVALUATION_ILLUMINANTS = ("D50", "D65", "A", "F11", "LED-V1")
 
@@ -194,6 +200,8 @@ def _to_1nm(wl: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 def observer_name(observer: str | int) -> str:
     key = str(observer).strip().lower().replace("deg", "").replace("°", "").strip()
+    if key == DEVIATE_OBSERVER:
+        return key
     if key not in OBSERVERS:
         raise AppearError(f"unknown observer {observer!r}; use 2 (CIE 1931) or 10 (CIE 1964)")
     return key
@@ -203,8 +211,13 @@ def observer_name(observer: str | int) -> str:
 def _cmfs_1nm(observer: str) -> np.ndarray:
     import colour
 
-    cmfs = colour.MSDS_CMFS[OBSERVERS[observer]]
     grid = np.arange(_ASTM_START, _ASTM_END + 1, dtype=float)
+    if observer == DEVIATE_OBSERVER:
+        from appear_cli.spectral.deviate import deviation_functions
+
+        wl, dev = deviation_functions()
+        return _cmfs_1nm("10") + np.stack([np.interp(grid, wl, dev[:, i], 0.0, 0.0) for i in range(3)], axis=1)
+    cmfs = colour.MSDS_CMFS[OBSERVERS[observer]]
     return np.stack([np.interp(grid, cmfs.wavelengths, cmfs.values[:, i]) for i in range(3)], axis=1)
 
 

@@ -250,6 +250,9 @@ def test_evaluate_option_selects_the_wpca_weight_form(tmp_path):
         out[tag] = json.loads(js.read_text())["methods"]
     assert "options" not in out["seed"]["wpca"] and out["mean1"]["wpca"]["options"] == {"weights": "mean1"}
     assert out["seed"]["pca"] == out["mean1"]["pca"]
+    e = out["seed"]["wpca"]  # issue #16's metrics in the JSON
+    assert set(e["mi"]) == {"D65", "A", "F11", "LED-V1"} and set(e["mi_obs"]) == {"mean", "p95", "max"}
+    assert 0 < e["delta_r"]["mean"] <= e["delta_r"]["max"] and e["mi"]["A"]["mean"] > 0
     assert out["seed"]["wpca"]["rmse"]["mean"] != out["mean1"]["wpca"]["rmse"]["mean"]
     for bad, words in ((["--option", "weights=mean1", "--methods", "pi"], "no evaluated method accepts"),
                        (["--option", "wpi:weights=mean1", "--methods", "pi"], "not among the evaluated")):

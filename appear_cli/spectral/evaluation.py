@@ -134,6 +134,9 @@ def evaluate(train: SpectralSet, test: SpectralSet | None = None, kfold: int = 5
             "deab": {ill: _s(per[f"deab/{ill}"]) for ill in illuminants},
             "de94": {ill: _s(per[f"de94/{ill}"]) for ill in illuminants},
             "delta_m": {ill: _s(per[f"delta_m/{ill}"]) for ill in illuminants if ill != source},
+            "delta_r": {"mean": _f(per["delta_r"].mean()), "max": _f(per["delta_r"].max())},
+            "mi": {ill: _s(per[f"mi/{ill}"]) for ill in illuminants if ill != source},
+            "mi_obs": _s(per["mi_obs"]),
             "source_de00_max": _f(src_de.max()),
             "fit_seconds": _f(fit_s) if timing else 0.0,
             "predict_seconds": _f(pred_s) if timing else 0.0,
@@ -154,7 +157,9 @@ def _s(v) -> dict:
 
 
 def format_table(summary: dict, markdown: bool = False, illuminants=None, compact: bool = False) -> str:
-    """The per-method table: RMSE mean/max, dE00 mean/p95/max per illuminant, GFC, SCI, CI, timings.
+    """The per-method table: RMSE mean/max, dE00 mean/p95/max per illuminant, GFC, SCI, CI, mean
+    Delta R, mean metamerism index per non-source illuminant (ISO 18314-4) and for the change
+    of observer (CIE 80), timings.
 
     ``compact``: one ``mean / max`` dE00 cell per illuminant, no timings (for documents).
     """
@@ -164,15 +169,22 @@ def format_table(summary: dict, markdown: bool = False, illuminants=None, compac
     head = ["method", "RMSE mean", "RMSE max"]
     for ill in ills:
         head += [f"dE00 {ill} mean", "p95", "max"]
-    head += ["GFC", "SCI", "CI", "fit s", "pred s"]
+    src = summary.get("source_illuminant")
+    mi_ills = [ill for ill in ills if ill != src]
+    head += ["GFC", "SCI", "CI", "dR"] + [f"MI {ill}" for ill in mi_ills] + ["MI obs", "fit s", "pred s"]
     rows = []
     for m, e in summary["methods"].items():
         row = [m, f"{e['rmse']['mean']:.4f}", f"{e['rmse']['max']:.4f}"]
         for ill in ills:
             d = e["de00"][ill]
             row += [f"{d['mean']:.3f}", f"{d['p95']:.3f}", f"{d['max']:.3f}"]
-        row += [f"{e['gfc']['mean']:.4f}", f"{e['sci']['mean']:.3f}", f"{e['ci']['mean']:.3f}",
-                f"{e['fit_seconds']:.3f}", f"{e['predict_seconds']:.3f}"]
+        row += [f"{e['gfc']['mean']:.4f}", f"{e['sci']['mean']:.3f}", f"{e['ci']['mean']:.3f}"]
+        if "delta_r" in e:  # summaries written before issue #16 have no Delta R / metamerism indices
+            row += [f"{e['delta_r']['mean']:.4f}"] + [f"{e['mi'][ill]['mean']:.3f}" for ill in mi_ills]
+            row += [f"{e['mi_obs']['mean']:.3f}"]
+        else:
+            row += ["-"] * (2 + len(mi_ills))
+        row += [f"{e['fit_seconds']:.3f}", f"{e['predict_seconds']:.3f}"]
         rows.append(row)
     if markdown:
         lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]

@@ -17,6 +17,13 @@ delta_cii   |cii(ref) - cii(est)|
 si          smoothness: median |second difference| of a spectrum; delta_si = |si(ref) - si(est)|
 sci         Viggiano: sum_lambda w(lambda) |ref - est|, w = ||d(L*, a*, b*) / dR(lambda)|| at ref (eq. 1-2)
 ci          10 RMSE + sum dM(D65, E, A, F12) + sum dCII(D65, E) + 100 dSI, source D50 (eq. 3)
+delta_r     mean |ref - est| over the wavelengths (mean absolute spectral difference, seed 2.5)
+mi          metamerism index for a change of illuminant (ISO 18314-4): colour-science's
+            ``XYZ_to_metamerism_index``, reference = source illuminant, multiplicative XYZ
+            correction, dE00 under the test illuminant
+mi_obs      special metamerism index for a change of observer (CIE 80): the CIE 1964 10 degree
+            observer as reference, the CIE 1964 standard deviate observer as test, under the
+            source illuminant; multiplicative XYZ correction, dE*ab (CIE 80's CIELAB)
 ==========  ==================================================================================
 """
 
@@ -26,7 +33,8 @@ import functools
 
 import numpy as np
 
-from appear_cli.colorimetry import DEFAULT_GRID, delta_e, get_illuminant, weighting_matrix, xyz_to_lab
+from appear_cli.colorimetry import (DEFAULT_GRID, DEVIATE_OBSERVER, delta_e, get_illuminant, weighting_matrix,
+                                    xyz_to_lab)
 from appear_cli.errors import AppearError
 
 #: Article IX eq. 3 weights (source D50): CI = sum of weight * metric.
@@ -61,6 +69,58 @@ def gfc(ref, est) -> np.ndarray:
     r, e = _pair(ref, est)
     den = np.linalg.norm(r, axis=-1) * np.linalg.norm(e, axis=-1)
     return np.abs((r * e).sum(axis=-1)) / np.maximum(den, 1e-300)
+
+
+def delta_r(ref, est) -> np.ndarray:
+    """Mean absolute spectral difference ``mean_lambda |ref - est|`` (Delta R, seed 2.5)."""
+    r, e = _pair(ref, est)
+    return np.mean(np.abs(r - e), axis=-1)
+
+
+#: ISO 18314-4's correction of the sample by its difference from the standard under the
+#: reference condition, and the colour difference of the metamerism indices (colour-science names).
+MI_CORRECTION = "Multiplicative"
+MI_METHOD = "CIE 2000"
+MI_OBS_METHOD = "CIE 1976"  # CIE 80 (1989) states the index in CIELAB dE*ab
+
+
+def _metamerism_index(std_r, spl_r, std_t, spl_t, white_t, correction, method) -> np.ndarray:
+    """colour-science's ``XYZ_to_metamerism_index`` on Y = 100 XYZ ``(N, 3)`` (it takes Y = 1 and
+    the test white's chromaticity for CIELAB)."""
+    import colour
+    from colour.difference import XYZ_to_metamerism_index
+
+    wt = np.asarray(white_t, float)
+    s = 1.0 / wt[1]
+    with colour.utilities.suppress_warnings(colour_runtime_warnings=True):
+        mi = XYZ_to_metamerism_index(spl_t * s, std_t * s, spl_r * s, std_r * s, correction=correction,
+                                     method=method, illuminant=colour.XYZ_to_xy(wt))
+    return np.asarray(mi, float)
+
+
+def metamerism_index(ref, est, grid=DEFAULT_GRID, reference="D50", test="D65", observer="2",
+                     correction: str = MI_CORRECTION, method: str = MI_METHOD) -> np.ndarray:
+    """Metamerism index for a change of illuminant (ISO 18314-4:2024) of each pair: the
+    reference spectrum is the standard, the estimate the sample, ``reference`` the reference
+    illuminant and ``test`` the test one. Computed by colour-science 0.4.7's
+    ``colour.difference.XYZ_to_metamerism_index`` (multiplicative correction in XYZ, dE00)."""
+    r, e = _pair(ref, est)
+    Wr = weighting_matrix(grid, reference, observer)
+    Wt = weighting_matrix(grid, test, observer)
+    return _metamerism_index(r @ Wr, e @ Wr, r @ Wt, e @ Wt, Wt.sum(axis=0), correction, method)
+
+
+def observer_metamerism_index(ref, est, grid=DEFAULT_GRID, illuminant="D50", correction: str = MI_CORRECTION,
+                              method: str = MI_OBS_METHOD) -> np.ndarray:
+    """Special metamerism index for a change of observer (CIE 80:1989): the pair under
+    ``illuminant`` seen by the CIE 1964 10 degree observer (reference) and by the CIE 1964
+    standard deviate observer (test: the 10 degree functions plus CIE 80's deviations,
+    :mod:`appear_cli.spectral.deviate`). A pair that does not match for the reference observer
+    is corrected as ISO 18314-4 does for illuminants (the same colour-science function)."""
+    r, e = _pair(ref, est)
+    Wr = weighting_matrix(grid, illuminant, "10")
+    Wt = weighting_matrix(grid, illuminant, DEVIATE_OBSERVER)
+    return _metamerism_index(r @ Wr, e @ Wr, r @ Wt, e @ Wt, Wt.sum(axis=0), correction, method)
 
 
 def lab_of(R, grid=DEFAULT_GRID, illuminant="D50", observer="2") -> np.ndarray:
@@ -188,15 +248,18 @@ def all_metrics(ref, est, grid=DEFAULT_GRID, source="D50", illuminants=("D50", "
                 observer="2", ci_weights=None) -> dict:
     """Every metric, per sample: ``{name: (N,) array}``; colour differences per illuminant.
 
-    Keys: ``rmse, nrmsd, gfc, si_ref, si_est, delta_si, sci, ci``, ``deab/<ILL>``,
-    ``de94/<ILL>``, ``de00/<ILL>``, ``de_ipt/<ILL>``, and for each illuminant other than the
-    source ``delta_m/<ILL>``, ``cii_ref/<ILL>``, ``cii_est/<ILL>``, ``delta_cii/<ILL>``.
+    Keys: ``rmse, nrmsd, gfc, delta_r, si_ref, si_est, delta_si, sci, ci, mi_obs``,
+    ``deab/<ILL>``, ``de94/<ILL>``, ``de00/<ILL>``, ``de_ipt/<ILL>``, and for each illuminant
+    other than the source ``delta_m/<ILL>``, ``mi/<ILL>``, ``cii_ref/<ILL>``, ``cii_est/<ILL>``,
+    ``delta_cii/<ILL>``.
     """
     r, e = _pair(ref, est)
-    out = {"rmse": rmse(r, e), "nrmsd": nrmsd(r, e), "gfc": gfc(r, e), "si_ref": si(r), "si_est": si(e)}
+    out = {"rmse": rmse(r, e), "nrmsd": nrmsd(r, e), "gfc": gfc(r, e), "delta_r": delta_r(r, e),
+           "si_ref": si(r), "si_est": si(e)}
     out["delta_si"] = np.abs(out["si_ref"] - out["si_est"])
     out["sci"] = sci(r, e, grid, source, observer)
     out["ci"] = ci(r, e, grid, source, observer, ci_weights)
+    out["mi_obs"] = observer_metamerism_index(r, e, grid, source)
     for ill in illuminants:
         get_illuminant(ill)
         lr, le = lab_of(r, grid, ill, observer), lab_of(e, grid, ill, observer)
@@ -205,6 +268,7 @@ def all_metrics(ref, est, grid=DEFAULT_GRID, source="D50", illuminants=("D50", "
         out[f"de_ipt/{ill}"] = de_ipt(r, e, grid, ill, observer)
         if ill != source:
             out[f"delta_m/{ill}"] = delta_m(r, e, grid, source, ill, observer)
+            out[f"mi/{ill}"] = metamerism_index(r, e, grid, source, ill, observer)
             out[f"cii_ref/{ill}"] = cii(r, grid, source, ill, observer)
             out[f"cii_est/{ill}"] = cii(e, grid, source, ill, observer)
             out[f"delta_cii/{ill}"] = np.abs(out[f"cii_ref/{ill}"] - out[f"cii_est/{ill}"])
