@@ -21,7 +21,8 @@ from appear_cli.iccmax.binary.registry import (ELEMENTS, TAG_TYPES, Codec, Conte
                                                register_element, register_tag_type)
 
 # codec modules register themselves on import (order does not matter)
-from appear_cli.iccmax.binary import types_basic  # noqa: F401,E402
+from appear_cli.iccmax.binary import (calc, mpe, types_basic, types_composite,  # noqa: F401,E402
+                                      types_spectral)
 
 try:  # developer binary-B's ICC.1 LUT types
     from appear_cli.iccmax.binary import legacy_luts  # noqa: F401

@@ -1,0 +1,150 @@
+"""``tagArrayType`` ('tary') and ``tagStructType`` ('tstr') (ICC.2 10.29, 10.30).
+
+XML (the form the kit and ``appear make-profile`` write): ``<ArraySignature>`` then
+``<ArrayTags>`` with one type element per entry; ``<StructureSignature>`` then
+``<MemberTags>`` with type elements carrying ``<TagSignature>`` (several signatures share
+one member) or ``<PrivateSubTag TagSignature= [SameAs=...]>``. Members and entries are whole
+tags written by :func:`~.profile.write_tag`, each padded to 4 bytes, at offsets from the
+array / structure's start. The reference records a repeated array entry's size as its
+offset (``tagPos[i].size = tagPos[j].offset``); it cannot arise from XML.
+"""
+
+from __future__ import annotations
+
+from appear_cli.iccmax.binary.caps import MAX_TAGS
+from appear_cli.iccmax.binary.registry import Codec, register_tag_type
+from appear_cli.iccmax.binary.xmlutil import elements, new, sig_text, sig_value, sub
+
+
+def _write_array(w, node, ctx, start):
+    from appear_cli.iccmax.binary.profile import write_tag
+
+    sig_node = node.find("ArraySignature")
+    if sig_node is None:
+        ctx.fail("tagArrayType without ArraySignature")
+    tags_node = node.find("ArrayTags")
+    if tags_node is None:
+        ctx.fail("tagArrayType without ArrayTags")
+    items = elements(tags_node)
+    w.u32(sig_value(sig_node.text))
+    w.u32(len(items))
+    table = w.tell()
+    w.zeros(8 * len(items))
+    ictx = ctx.nested("tag array")
+    for i, item in enumerate(items):
+        s = w.tell()
+        write_tag(w, item, ictx)
+        w.put_u32(table + 8 * i, s - start)
+        w.put_u32(table + 8 * i + 4, w.tell() - s)
+        w.align4()
+
+
+def _read_array(r, ctx):
+    from appear_cli.iccmax.binary.profile import read_tag
+
+    node = new("tagArrayType")
+    sub(node, "ArraySignature", sig_text(r.u32("array signature")))
+    count = r.u32("array count")
+    r.check_count(count, 8, "tag array positions", MAX_TAGS * 64)
+    positions = [(r.u32(), r.u32()) for _ in range(count)]
+    tags = sub(node, "ArrayTags")
+    ictx = ctx.nested("tag array")
+    for i, (off, size) in enumerate(positions):
+        tags.append(read_tag(r.sub(off, size, f"array entry {i}"), ictx))
+    return node
+
+
+register_tag_type(Codec("tary", "tagArrayType", _read_array, _write_array))
+
+
+def _members(node, ctx) -> tuple[list, list]:
+    """(entries [(sig, member index)], member nodes) in the reference's attach order."""
+    mt = node.find("MemberTags")
+    if mt is None:
+        ctx.fail("tagStructType without MemberTags")
+    entries: list = []
+    nodes: list = []
+    by_sig: dict = {}
+
+    def attach(sig, idx):
+        if all(s != sig for s, _ in entries):
+            entries.append((sig, idx))
+        by_sig.setdefault(sig, idx)
+
+    for m in elements(mt):
+        if m.tag == "PrivateSubTag":
+            sig = sig_value(m.get("TagSignature") or "")
+            if not sig:
+                ctx.fail("PrivateSubTag without TagSignature")
+            same = m.get("SameAsSignature") or ""
+            if m.get("SameAs"):
+                psig = sig_value(same)
+                if psig not in by_sig:
+                    ctx.fail(f"SameAs member {m.get('SameAs')} does not exist")
+                attach(sig, by_sig[psig])
+                continue
+            inner = elements(m)
+            if not inner:
+                ctx.fail("PrivateSubTag without a type element")
+            nodes.append(inner[0])
+            attach(sig, len(nodes) - 1)
+            continue
+        nodes.append(m)
+        sigs = m.findall("TagSignature")
+        if not sigs:
+            ctx.fail(f"structure member <{m.tag}> without TagSignature (members by name are "
+                     "not supported)")
+        for s in sigs:
+            attach(sig_value(s.text), len(nodes) - 1)
+    return entries, nodes
+
+
+def _write_struct(w, node, ctx, start):
+    from appear_cli.iccmax.binary.profile import write_tag
+
+    sig_node = node.find("StructureSignature")
+    if sig_node is None:
+        ctx.fail("tagStructType without StructureSignature")
+    entries, nodes = _members(node, ctx)
+    w.u32(sig_value(sig_node.text))
+    w.u32(len(entries))
+    table = w.tell()
+    w.zeros(12 * len(entries))
+    placed: dict = {}
+    mctx = ctx.nested("tag structure")
+    for i, (sig, idx) in enumerate(entries):
+        if idx not in placed:
+            s = w.tell()
+            write_tag(w, nodes[idx], mctx)
+            placed[idx] = (s - start, w.tell() - s)
+            w.align4()
+        w.put_u32(table + 12 * i, sig)
+        w.put_u32(table + 12 * i + 4, placed[idx][0])
+        w.put_u32(table + 12 * i + 8, placed[idx][1])
+
+
+def _read_struct(r, ctx):
+    from appear_cli.iccmax.binary.profile import read_tag
+
+    node = new("tagStructureType")
+    sub(node, "StructureSignature", sig_text(r.u32("structure signature")))
+    count = r.u32("member count")
+    r.check_count(count, 12, "structure members", MAX_TAGS * 64)
+    entries = [(r.u32(), r.u32(), r.u32()) for _ in range(count)]
+    members = sub(node, "MemberTags")
+    mctx = ctx.nested("tag structure")
+    seen: dict = {}
+    for sig, off, size in entries:
+        if (off, size) in seen:
+            m = seen[(off, size)]
+            m.findall("TagSignature")[-1].addnext(new("TagSignature", sig_text(sig)))
+            continue
+        m = read_tag(r.sub(off, size, f"member {sig_text(sig)}"), mctx)
+        m.insert(0, new("TagSignature", sig_text(sig)))
+        members.append(m)
+        seen[(off, size)] = m
+    return node
+
+
+register_tag_type(Codec("tstr", "tagStructureType", _read_struct, _write_struct,
+                        ("tagStructType",)))
