@@ -7,6 +7,9 @@ from __future__ import annotations
 
 import click
 
+from appear_cli.commands._options import gonio_conditions, quiet_option
+from appear_cli.defaults import describe
+
 _MODELS = ["ward", "ct5", "ct7", "ct9", "blinn-phong", "lafortune"]
 _READ_OPTIONS = [
     click.option("--convention", type=click.Choice(["guide", "seed"]), default=None,
@@ -15,8 +18,7 @@ _READ_OPTIONS = [
     click.option("--quantity", type=click.Choice(["reflectance-factor", "brdf"]), default=None,
                  help="values are reflectance factors (default for CSV/CGATS) or BRDF in 1/sr "
                       "(multiplied by pi; default for BiRD JSON)"),
-    click.option("--illuminant", default="D65", show_default=True, help="illuminant for XYZ from spectra"),
-    click.option("--observer", default="10", show_default=True, type=click.Choice(["2", "10"])),
+    gonio_conditions(),
 ]
 
 
@@ -35,17 +37,18 @@ def _read_options(f):
 @click.option("--seed", default=0, show_default=True, type=int, help="random seed of the noise")
 @click.option("--xyz", "xyz_only", is_flag=True, help="write X, Y, Z (Y = 100) instead of spectra")
 @click.option("--convention", type=click.Choice(["guide", "seed"]), default="guide", show_default=True)
-@click.option("--illuminant", default="D65", show_default=True)
-@click.option("--observer", default="10", show_default=True, type=click.Choice(["2", "10"]))
+@gonio_conditions("illuminant of the XYZ written")
 @click.option("--truth", default=None, type=click.Path(dir_okay=False), help="also write the true parameters (JSON)")
+@quiet_option
 def synth_gonio_cmd(output, model, primaries_only, noise_rel, noise_abs, seed, xyz_only, convention,
-                    illuminant, observer, truth):
+                    illuminant, observer, truth, quiet):
     """Write synthetic gonio data of a glossy CMY print (known parameters; see docs/brdf.md)."""
     from appear_cli.brdf.jobs import synth_gonio
 
     r = synth_gonio(output, model, not primaries_only, noise_rel, noise_abs, seed, xyz_only, convention,
                     illuminant, observer, truth)
-    click.echo(f"{r['samples']} samples x {r['geometries']} geometries ({model}) -> {output}")
+    click.echo(f"{r['samples']} samples x {r['geometries']} geometries ({model}, "
+               f"{describe(illuminant, observer)}) -> {output}")
 
 
 @click.command("fit-brdf")
@@ -60,7 +63,7 @@ def synth_gonio_cmd(output, model, primaries_only, noise_rel, noise_abs, seed, x
 @click.option("--plots", default=None, type=click.Path(file_okay=False), help="folder for PNG plots")
 @_read_options
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="fit JSON to write")
-@click.option("--quiet", "-q", is_flag=True, help="no progress on stderr")
+@quiet_option
 def fit_brdf_cmd(data, model, objective, starts, radiance, exclude_invalid, samples, plots, convention,
                  quantity, illuminant, observer, output, quiet):
     """Fit a BRDF model to every sample of a gonio table (CSV, CGATS or BiRD JSON)."""
@@ -70,7 +73,8 @@ def fit_brdf_cmd(data, model, objective, starts, radiance, exclude_invalid, samp
                  radiance, "exclude" if exclude_invalid else "error", samples, quiet)
     worst = max(s["de00"]["all"]["mean"] for s in r["samples"].values())
     n_exc = len(r["source"]["excluded"])
-    click.echo(f"{model}: {len(r['samples'])} samples fitted ({objective}), worst mean dE00 {worst:.3f}"
+    click.echo(f"{model}: {len(r['samples'])} samples fitted ({objective}, {describe(r['illuminant'], r['observer'])}), "
+               f"worst mean dE00 {worst:.3f}"
                + (f", {n_exc} rows excluded" if n_exc else "") + f" -> {output}")
 
 
@@ -88,8 +92,9 @@ def fit_brdf_cmd(data, model, objective, starts, radiance, exclude_invalid, samp
 @click.option("--plots", default=None, type=click.Path(file_okay=False), help="folder for PNG plots")
 @_read_options
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="report JSON to write")
+@quiet_option
 def estimate_brdf_cmd(train, test, training, samples, bases_diffuse, bases_specular, predictions, plots,
-                      convention, quantity, illuminant, observer, output):
+                      convention, quantity, illuminant, observer, output, quiet):
     """Article IV: per-geometry poly3 in two base reflectances, trained on substrate, C, M, Y."""
     from appear_cli.brdf.jobs import estimate_brdf
 
@@ -99,7 +104,8 @@ def estimate_brdf_cmd(train, test, training, samples, bases_diffuse, bases_specu
     s = r["summary"]
     parts = [f"{reg} dE00 mean {s['de00'][reg]['mean']:.3f}" for reg in ("diffuse", "near_specular", "specular")
              if s.get("de00", {}).get(reg)]
-    click.echo(f"{len(r['samples'])} samples estimated at {r['n_target_geometries']} geometries: "
+    click.echo(f"{len(r['samples'])} samples estimated at {r['n_target_geometries']} geometries "
+               f"({describe(illuminant, observer)}): "
                + ", ".join(parts) + f" -> {output}")
 
 
@@ -120,7 +126,7 @@ def estimate_brdf_cmd(train, test, training, samples, bases_diffuse, bases_specu
               help="INPUT is a gonio table: interpolate each sample's 45:0 XYZ and report dE00 per region "
                    "against its measurements (Article V's evaluation; JSON output)")
 @_read_options
-@click.option("--quiet", "-q", is_flag=True, help="no progress on stderr")
+@quiet_option
 def interpolate_brdf_cmd(primaries, input_path, output, xyz_scale, xyz_source, slopes, slope_deg, gonio,
                          convention, quantity, illuminant, observer, quiet):
     """Article V: BRDF parameters for 45:0 XYZ from the fitted primaries (PRIMARIES.json of fit-brdf).

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import click
 
+from appear_cli.commands._options import quiet_option
+
 KIND_NAMES = ("spectral", "brdf-mid", "brdf-mvis", "brdf-mvis-normal", "brdf-interp")
 
 
@@ -61,7 +63,7 @@ def read_model_arg(path: str, kind: str) -> tuple[dict, str]:
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None,
               help="Also draw a check sheet (PNG): the profile through the engine beside the "
                    "Python math (spectral, brdf-mvis, brdf-mvis-normal, brdf-interp).")
-@click.option("--quiet", is_flag=True, help="No summary on stderr.")
+@quiet_option
 def make_profile_command(kind, model_path, output, clut_points, form, normal, encoding, use_clut, slopes_path,
                          date, description, copyright_, report_path, plot_path, quiet):
     """Write an iccMAX profile (reference XML format) of KIND for a model file.

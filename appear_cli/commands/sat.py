@@ -6,6 +6,8 @@ from pathlib import Path
 
 import click
 
+from appear_cli.commands._options import quiet_option
+
 
 def _plots_dir(path: str) -> Path:
     from appear_cli.errors import AppearError
@@ -40,7 +42,7 @@ def _plots_dir(path: str) -> Path:
               help="wpt_mat_summary.json (default: ../shared/data/sat/ when present).")
 @click.option("--json", "json_path", type=click.Path(dir_okay=False), help="Write the result as JSON.")
 @click.option("--plots", "plots_dir", type=click.Path(file_okay=False), help="Write heatmap PNGs here.")
-@click.option("--quiet", is_flag=True, help="No progress on stderr.")
+@quiet_option
 def compare_sat_command(test_path, train_path, illuminants, pairs, methods, observer, grid_text, folds, seed,
                         waypoint_path, json_path, plots_dir, quiet):
     """Compare SATs (CATs, MATs, spectral estimation) in predicting XYZ under other illuminants.
@@ -80,7 +82,7 @@ def compare_sat_command(test_path, train_path, illuminants, pairs, methods, obse
               help="wpt_mat_summary.json (default: ../shared/data/sat/ when present).")
 @click.option("--json", "json_path", type=click.Path(dir_okay=False), help="Write the result as JSON.")
 @click.option("--plots", "plots_dir", type=click.Path(file_okay=False), help="Write a heatmap PNG here.")
-@click.option("--quiet", is_flag=True, help="No progress on stderr.")
+@quiet_option
 def compare_sat_corresponding_command(data_path, train_path, methods, observer, grid_text, waypoint_path,
                                       json_path, plots_dir, quiet):
     """SATs against corresponding-colour data in Delta E94 (the seed's Table 5.2)."""

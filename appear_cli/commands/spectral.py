@@ -7,6 +7,9 @@ from __future__ import annotations
 
 import click
 
+from appear_cli.commands._options import pcs_conditions, quiet_option
+from appear_cli.defaults import describe
+
 _METHODS_HELP = "pi, wiener, pca, wpca, wpi, poly2, poly3, waypoint, burns"
 
 
@@ -19,15 +22,15 @@ def _grid(text):
 @click.command("fit-spectral")
 @click.argument("train")
 @click.option("--method", "-m", required=True, help=f"estimation method: {_METHODS_HELP}")
-@click.option("--illuminant", default="D50", show_default=True, help="source illuminant (name or SPD file)")
-@click.option("--observer", default="2", show_default=True, type=click.Choice(["2", "10"]))
+@pcs_conditions("illuminant", "source illuminant")
 @click.option("--grid", "grid_text", default="380:730:10", show_default=True, help="working grid START:STOP:STEP nm")
 @click.option("--extrapolation", default="linear", show_default=True, type=click.Choice(["linear", "constant"]))
 @click.option("--option", "opts", multiple=True, metavar="NAME=VALUE",
               help="method option, e.g. e=0.01 (wpi, wpca), weights=mean1 (wpca), variant=llss (burns), "
                    "planes=36 (waypoint)")
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="model JSON to write")
-def fit_spectral_cmd(train, method, illuminant, observer, grid_text, extrapolation, opts, output):
+@quiet_option
+def fit_spectral_cmd(train, method, illuminant, observer, grid_text, extrapolation, opts, output, quiet):
     """Train a spectral estimator on TRAIN (CGATS/CSV spectra, or `cie2017` for the CIE 2017 99 CES)."""
     from appear_cli.spectral.jobs import fit_spectral, parse_options
 
@@ -35,7 +38,7 @@ def fit_spectral_cmd(train, method, illuminant, observer, grid_text, extrapolati
                          parse_options(opts))
     rd = model["training"].get("reading", {})
     click.echo(f"{model['method']}: trained on {model['training']['n']} spectra ({model['training']['source']}), "
-               f"grid {model['grid']}, {model['illuminant']}/{model['observer']} deg; "
+               f"grid {model['grid']}, {describe(model['illuminant'], model['observer'])}; "
                f"scale {rd.get('scale', '-')}, extrapolation {rd.get('extrapolation', '-')} -> {output}")
 
 
@@ -46,7 +49,7 @@ def fit_spectral_cmd(train, method, illuminant, observer, grid_text, extrapolati
               help="CGATS (or .csv) for table input, float32 .tif for TIFF input")
 @click.option("--xyz-scale", default="auto", show_default=True, type=click.Choice(["auto", "1", "100"]),
               help="scale of the input XYZ (tables: auto detects Y = 1 vs 100; TIFF: auto means Y = 1)")
-@click.option("--quiet", "-q", is_flag=True, help="no progress on stderr")
+@quiet_option
 def estimate_spectral_cmd(model, input_path, output, xyz_scale, quiet):
     """Estimate reflectances from XYZ (CGATS/CSV with XYZ_X, XYZ_Y, XYZ_Z, or a 3-channel TIFF)."""
     from appear_cli.spectral.jobs import estimate_spectral
@@ -57,7 +60,8 @@ def estimate_spectral_cmd(model, input_path, output, xyz_scale, quiet):
     scale = rep.get("input", {}).get("xyz_scale_in_file") or rep.get("xyz_scale_in_file")
     if scale:
         extra += f", input XYZ on the {scale} scale"
-    click.echo(f"{rep['method']}: {n} estimates on {rep['grid']}{extra} -> {output}")
+    click.echo(f"{rep['method']}: {n} estimates on {rep['grid']} "
+               f"({describe(rep['illuminant'], rep['observer'])}, the model's){extra} -> {output}")
 
 
 @click.command("evaluate-spectral")
@@ -66,8 +70,7 @@ def estimate_spectral_cmd(model, input_path, output, xyz_scale, quiet):
 @click.option("--kfold", default=5, show_default=True, type=int, help="k of Test 1")
 @click.option("--methods", default="all", show_default=True, help=f"all or a comma list of: {_METHODS_HELP}")
 @click.option("--illuminants", default="D50,D65,A,F11,LED-V1", show_default=True, help="evaluation illuminants")
-@click.option("--source", default="D50", show_default=True, help="source (estimation) illuminant")
-@click.option("--observer", default="2", show_default=True, type=click.Choice(["2", "10"]))
+@pcs_conditions("source", "source (estimation) illuminant")
 @click.option("--grid", "grid_text", default="380:730:10", show_default=True)
 @click.option("--seed", default=0, show_default=True, type=int, help="shuffle seed of the k-fold split")
 @click.option("--option", "opts", multiple=True, metavar="[METHOD:]NAME=VALUE",
@@ -77,7 +80,7 @@ def estimate_spectral_cmd(model, input_path, output, xyz_scale, quiet):
 @click.option("--markdown", is_flag=True, help="print the table as Markdown")
 @click.option("--compact", is_flag=True, help="one mean / max dE00 cell per illuminant, no timings")
 @click.option("--no-timing", is_flag=True, help="write 0 for fit/predict seconds (byte-identical JSON)")
-@click.option("--quiet", "-q", is_flag=True, help="no progress on stderr")
+@quiet_option
 def evaluate_spectral_cmd(train, test, kfold, methods, illuminants, source, observer, grid_text, seed, opts,
                           json_path, plots, markdown, compact, no_timing, quiet):
     """Article II Test 1 (k-fold within --train) or Test 2 (--train -> --test): table, JSON, plots."""
@@ -95,13 +98,14 @@ def evaluate_spectral_cmd(train, test, kfold, methods, illuminants, source, obse
 @click.argument("reference")
 @click.argument("estimate")
 @click.option("--json", "json_path", default=None, type=click.Path(dir_okay=False), help="write all metrics as JSON")
-@click.option("--source", default="D50", show_default=True, help="source illuminant")
+@pcs_conditions("source", "source illuminant")
 @click.option("--illuminants", default="D50,D65,A,F11,LED-V1", show_default=True)
-@click.option("--observer", default="2", show_default=True, type=click.Choice(["2", "10"]))
 @click.option("--grid", "grid_text", default="380:730:10", show_default=True)
 @click.option("--ci-weights", default=None, help='JSON of CI weights, e.g. \'{"rmse": 10, "delta_si": 50}\'')
 @click.option("--plots", default=None, type=click.Path(file_okay=False), help="folder for PNG plots")
-def metrics_cmd(reference, estimate, json_path, source, illuminants, observer, grid_text, ci_weights, plots):
+@quiet_option
+def metrics_cmd(reference, estimate, json_path, source, illuminants, observer, grid_text, ci_weights, plots,
+                quiet):
     """Compare two spectral sets sample by sample with every metric (RMSE ... CI)."""
     import json
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import click
 
+from appear_cli.commands._options import quiet_option
+
 
 @click.command("validate")
 @click.argument("profiles", nargs=-1, required=True, type=click.Path(dir_okay=True))
@@ -11,7 +13,8 @@ import click
               help="Also write the findings as JSON to this file ('-': standard output, "
                    "instead of the text).")
 @click.option("--errors-only", is_flag=True, help="Print only errors (and the verdicts).")
-def validate_command(profiles, json_path, errors_only):
+@quiet_option
+def validate_command(profiles, json_path, errors_only, quiet):
     """Check ICC profiles (v2/v4 and iccMAX v5; XML or binary, told by their first bytes).
 
     Prints one finding a line, 'FILE: SEVERITY: [tag SIG:] message [check]', then the
@@ -27,7 +30,13 @@ def validate_command(profiles, json_path, errors_only):
     from appear_cli.fileio import write_json
     from appear_cli.iccmax.validate import ERROR, validate_file
 
-    reports = [validate_file(p) for p in profiles]
+    from appear_cli.progress import Progress
+
+    reports = []
+    with Progress("validating", total=len(profiles), quiet=quiet or len(profiles) < 2) as prog:
+        for p in profiles:
+            reports.append(validate_file(p))
+            prog.advance()
     doc = {"format": "appear-validate", "version": 1,
            "profiles": [r.as_dict() for r in reports]}
     if json_path is not None and json_path != "-":

@@ -134,7 +134,7 @@ def estimate_spectral(model_path, input_path, output_path, xyz_scale: str = "aut
                     ("KEYWORD", "APPEAR_TRAINING_DIGEST"), ("APPEAR_TRAINING_DIGEST", est.training["digest"]),
                     ("ILLUMINATION_NAME", est.illuminant.name), ("OBSERVER_ANGLE", est.observer)]
         write_cgats(out, fields, rows, keywords, inputs=inputs)
-    return {"samples": len(xs.names), "method": est.name, "grid": str(est.grid), "input": xs.report,
+    return {"samples": len(xs.names), "method": est.name, "grid": str(est.grid), "illuminant": est.illuminant.name, "observer": est.observer, "input": xs.report,
             "negative_values": int((R < 0).any(axis=1).sum()), "notes": dict(est.last_report)}
 
 
@@ -194,7 +194,7 @@ def _estimate_tiff(est, inp: Path, out: Path, xyz_scale: str, quiet: bool) -> di
                 w.write(R.astype(np.float32))
                 prog.advance(block.shape[0])
         prog.close()
-        return {"pixels": r.width * r.height, "width": r.width, "height": r.height, "method": est.name,
+        return {"pixels": r.width * r.height, "width": r.width, "height": r.height, "method": est.name, "illuminant": est.illuminant.name, "observer": est.observer,
                 "grid": str(est.grid), "xyz_scale_in_file": "Y = 100" if factor == 1.0 else "Y = 1",
                 "notes": dict(est.last_report)}
 

@@ -1,0 +1,38 @@
+"""Options shared by several commands (this module defines no commands: ``COMMANDS`` is absent)."""
+
+from __future__ import annotations
+
+import click
+
+from appear_cli.defaults import GONIO_CONDITIONS, PCS_CONDITIONS
+
+#: ``-q/--quiet``: every command takes it.
+QUIET_HELP = "No progress or notes on stderr."
+
+
+def quiet_option(f):
+    """``-q/--quiet`` (a flag named ``quiet``)."""
+    return click.option("-q", "--quiet", is_flag=True, help=QUIET_HELP)(f)
+
+
+def _conditions(kind: str, illuminant_param: str, illuminant_help: str):
+    ill, obs = PCS_CONDITIONS if kind == "pcs" else GONIO_CONDITIONS
+    why = ("the ICC PCS conditions" if kind == "pcs" else "the seed's gonio conditions (Article V)")
+
+    def deco(f):
+        f = click.option("--observer", default=obs, show_default=True, type=click.Choice(["2", "10"]),
+                         help=f"CIE 1931 2 or CIE 1964 10 degree observer (default: {why})")(f)
+        f = click.option(f"--{illuminant_param}", default=ill, show_default=True,
+                         help=f"{illuminant_help} (name or SPD file; default: {why})")(f)
+        return f
+    return deco
+
+
+def pcs_conditions(illuminant_param: str = "illuminant", illuminant_help: str = "illuminant"):
+    """``--illuminant``/``--observer`` defaulting to D50, 2 degrees (``appear_cli.defaults``)."""
+    return _conditions("pcs", illuminant_param, illuminant_help)
+
+
+def gonio_conditions(illuminant_help: str = "illuminant for XYZ from spectra"):
+    """``--illuminant``/``--observer`` defaulting to D65, 10 degrees (``appear_cli.defaults``)."""
+    return _conditions("gonio", "illuminant", illuminant_help)

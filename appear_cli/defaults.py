@@ -1,0 +1,27 @@
+"""Default viewing conditions: one rule for every command (no imports: the CLI reads it at start).
+
+* Colorimetry of prints, spectral estimation and everything that ends up in an ICC profile uses
+  the ICC profile connection conditions: illuminant **D50** and the **CIE 1931 2 degree**
+  observer (ICC.1 and ICC.2 define the PCS for D50, 2 degrees; seed Articles II and IX use D50
+  as the source illuminant).
+* Goniometric (BRDF) data default to illuminant **D65** and the **CIE 1964 10 degree** observer,
+  the conditions under which the seed's gonio measurements were reduced to XYZ (Article V).
+
+Every command that computes XYZ takes ``--illuminant`` / ``--observer`` to override these, and
+prints the conditions it used in its summary line.
+"""
+
+#: (illuminant, observer) for colorimetry, spectral estimation and profiles.
+PCS_CONDITIONS = ("D50", "2")
+
+#: (illuminant, observer) for goniometric data: fit-brdf, estimate-brdf, synth-gonio, interpolate-brdf.
+GONIO_CONDITIONS = ("D65", "10")
+
+
+def describe(illuminant, observer) -> str:
+    """``'D50/2 deg'``: how summary lines name the conditions used.
+
+    >>> describe("D65", "10")
+    'D65/10 deg'
+    """
+    return f"{illuminant}/{observer} deg"

@@ -1,0 +1,72 @@
+"""Options every command shares: -q/--quiet everywhere, one rule for default viewing conditions."""
+
+import click
+import pytest
+from click.testing import CliRunner
+
+from appear_cli.cli import main
+from appear_cli.defaults import GONIO_CONDITIONS, PCS_CONDITIONS
+
+COMMANDS = sorted(main.commands)
+
+#: Commands that parse their own arguments (``appear apply``: profiles, inputs and options mixed).
+SELF_PARSING = {"apply"}
+
+
+def _option_strings(cmd):
+    return {o for p in cmd.params if isinstance(p, click.Option) for o in p.opts}
+
+
+@pytest.mark.parametrize("name", COMMANDS)
+def test_every_command_takes_q_and_quiet(name):
+    cmd = main.commands[name]
+    if name in SELF_PARSING:
+        text = CliRunner().invoke(main, [name, "--help"]).output
+        assert "-q" in text and "--quiet" in text, text
+        return
+    assert {"-q", "--quiet"} <= _option_strings(cmd), f"{name} lacks -q/--quiet"
+
+
+def test_apply_accepts_q_and_quiet(tmp_path):
+    """``apply`` parses its own options: -q and --quiet are both taken (not 'unknown option')."""
+    for flag in ("-q", "--quiet"):
+        r = CliRunner().invoke(main, ["apply", flag, str(tmp_path / "none.xml"), "in.tif", "out.tif"])
+        assert r.exit_code == 2
+        assert "unknown" not in r.output.lower() and "no such option" not in r.output.lower(), r.output
+
+
+def _default(cmd, name):
+    for p in cmd.params:
+        if p.name == name:
+            return p.default
+    return None
+
+
+@pytest.mark.parametrize("name", COMMANDS)
+def test_default_viewing_conditions_follow_one_rule(name):
+    """D50 / 2 degrees (the ICC PCS) for colorimetry and spectra; D65 / 10 degrees for gonio data."""
+    cmd = main.commands[name]
+    if name in SELF_PARSING:
+        return
+    gonio = name in {"synth-gonio", "fit-brdf", "estimate-brdf", "interpolate-brdf"}
+    ill, obs = GONIO_CONDITIONS if gonio else PCS_CONDITIONS
+    for param in ("illuminant", "source"):
+        d = _default(cmd, param)
+        if d is not None and param in {p.name for p in cmd.params}:
+            if param == "illuminant" and not gonio and name not in {"fit-spectral"}:
+                continue  # other commands' --illuminant means something else (e.g. a profile's)
+            assert d == ill, f"{name} --{param} defaults to {d}, the rule says {ill}"
+    d = _default(cmd, "observer")
+    if d is not None:
+        assert str(d) == obs, f"{name} --observer defaults to {d}, the rule says {obs}"
+
+
+def test_summary_lines_name_the_conditions(tmp_path):
+    g = tmp_path / "g.csv"
+    r = CliRunner().invoke(main, ["synth-gonio", "-o", str(g), "--primaries-only", "--xyz", "-q"])
+    assert r.exit_code == 0, r.output
+    assert "D65/10 deg" in r.output
+    m = tmp_path / "m.json"
+    r = CliRunner().invoke(main, ["fit-spectral", "cie2017", "-m", "pi", "-o", str(m), "-q"])
+    assert r.exit_code == 0, r.output
+    assert "D50/2 deg" in r.output
