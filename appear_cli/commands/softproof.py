@@ -52,10 +52,17 @@ def _echo_summary(summary: dict) -> None:
               help="BRDF fit of the 8 primaries (appear fit-brdf output).")
 @click.option("--slopes", type=click.Path(dir_okay=False), default=None,
               help="Slope measurements (appear-slopes JSON); without it no slope adjustment (IB instead of AIB).")
-@click.option("--light", default="45,0", show_default=True, help="Light direction ZENITH,AZIMUTH in degrees.")
+@click.option("--light", default="45,0", show_default=True,
+              help="Light direction ZENITH,AZIMUTH in degrees (azimuth from +x towards +y). With --sweep "
+                   "only its azimuth is used.")
 @click.option("--view", default="0,0", show_default=True, help="View direction ZENITH,AZIMUTH in degrees.")
-@click.option("--sweep", default=None, help="Light zeniths START:STOP:STEP (degrees): one image each and a contact sheet.")
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="sRGB PNG preview.")
+@click.option("--sweep", default=None,
+              help="Light zeniths START:STOP:STEP (degrees) at the azimuth of --light (its zenith is not "
+                   "used): one preview per zenith, OUTPUT's name with _L<zenith> (proof.png -> "
+                   "proof_L0.png, proof_L15.png, ...), and the contact sheet OUTPUT_sheet.png, instead of "
+                   "OUTPUT itself.")
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+              help="sRGB PNG preview (with --sweep: the stem of the previews' names).")
 @click.option("--xyz-out", type=click.Path(dir_okay=False), default=None, help="Rendered XYZ as float32 TIFF (Y = 1).")
 @click.option("--appearance-out", type=click.Path(dir_okay=False), default=None,
               help="Keep the appearance TIFF (BRDF parameters + normals).")
