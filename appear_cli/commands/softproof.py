@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 import click
 
 
@@ -79,13 +81,19 @@ def _echo_summary(summary: dict) -> None:
               help="Nodes per XYZ axis of the AIB table.")
 @click.option("--rows", type=click.IntRange(1, 65536), default=128, show_default=True, help="Rows per streamed block.")
 @click.option("--json", "json_out", type=click.Path(dir_okay=False), default=None, help="Write the summary as JSON.")
+@click.option("--viewer", type=click.Path(dir_okay=False), default=None,
+              help="Also write the interactive viewer: one self-contained HTML file (WebGL2) to relight the proof.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress on stderr.")
 def softproof_command(color, color_profile, xyz_scale, height, normal_map, normal_convention, pitch,
                       height_unit, primaries, slopes, light, view, sweep, output, xyz_out, appearance_out,
-                      normals_out, engine, profile_dir, aib_method, aib_points, rows, json_out, quiet):
+                      normals_out, engine, profile_dir, aib_method, aib_points, rows, json_out, viewer, quiet):
     """2.5D soft proof: colour map + relief -> appearance TIFF -> rendered preview (seed Fig. 3.1)."""
     from appear_cli.softproof import softproof
 
+    if viewer is not None:
+        from appear_cli.softproof.viewer import softproof_with_viewer
+
+        softproof = functools.partial(softproof_with_viewer, viewer)
     summary = softproof(color, primaries, output, height=height, normal_map=normal_map,
                         normal_convention=normal_convention, pitch=pitch, height_unit=height_unit,
                         slopes=slopes, color_profile=color_profile,
@@ -95,6 +103,39 @@ def softproof_command(color, color_profile, xyz_scale, height, normal_map, norma
                         normals_out=normals_out, json_out=json_out,
                         quiet=quiet)
     _echo_summary(summary)
+    if summary.get("viewer"):
+        _echo_viewer(summary["viewer"])
+
+
+@click.command("view")
+@click.argument("appearance", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="The viewer page (.html).")
+@click.option("--ib", "ib", type=click.Path(dir_okay=False), default=None,
+              help="Appearance TIFF of the same relief without slope adjustment (IB), for the page's IB/AIB toggle.")
+@click.option("--light", default="45,180", show_default=True, help="Starting light direction ZENITH,AZIMUTH (degrees).")
+@click.option("--view", default="0,0", show_default=True, help="Starting view direction ZENITH,AZIMUTH (degrees).")
+@click.option("--max-pixels", type=click.IntRange(1, 16_000_000), default=None,
+              help="Size limit of the page in pixels (default 2,250,000); larger maps are subsampled.")
+@click.option("-q", "--quiet", is_flag=True, help="No progress on stderr.")
+def view_command(appearance, output, ib, light, view, max_pixels, quiet):
+    """Interactive soft proof of an appearance TIFF: one self-contained HTML file (WebGL2)."""
+    from appear_cli.fileio import require_file
+    from appear_cli.softproof.viewer import MAX_VIEWER_PIXELS, write_viewer
+
+    require_file(appearance, "appearance TIFF")
+    if ib is not None:
+        require_file(ib, "IB appearance TIFF")
+    r = write_viewer(appearance, output, ib=ib, light=light, view=view, quiet=quiet,
+                     max_pixels=MAX_VIEWER_PIXELS if max_pixels is None else max_pixels)
+    _echo_viewer(r)
+
+
+def _echo_viewer(r: dict) -> None:
+    from appear_cli.softproof.viewer import ordinal
+
+    click.echo(f"viewer: {r['width']} x {r['height']} pixels"
+               + (f" (every {ordinal(r['stride'])} of {r['full_size'][0]} x {r['full_size'][1]})" if r["stride"] > 1 else "")
+               + f", {' and '.join(r['sets'])} parameters, {r['bytes'] / 1e6:.2f} MB -> {r['path']}")
 
 
 @click.command("demo")
@@ -115,4 +156,4 @@ def demo_command(out_dir, size, model, quiet):
     click.echo(f"open {result['index']}")
 
 
-COMMANDS = [softproof_command, demo_command]
+COMMANDS = [softproof_command, view_command, demo_command]

@@ -1,0 +1,170 @@
+"""The viewer page in a real headless Chromium (issue #14): its WebGL2 rendering against
+``appear softproof``'s PNG previews, its cursor readout against the model evaluated in
+Python, and the interactive page (controls, no errors, a screenshot that is not blank).
+
+Skips when no Chromium is installed (``.ci/run`` installs Debian's). Each browser launch costs
+a few seconds, so one page load renders several geometries (check mode takes lists).
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+from appear_cli.io.tiff import write_tiff
+from tests import viewer_browser as vb
+from tests.test_softproof_cli import primaries_fit, slopes_file
+
+pytestmark = pytest.mark.skipif(vb.chromium() is None, reason="no chromium for the browser tests")
+
+H, W = 40, 64
+PITCH = 0.1   # mm
+
+
+def relief():
+    """A wedge (30 degree face rising to +x, 60 degree face falling) and a round bump."""
+    x = np.arange(W) * PITCH
+    h = np.zeros((H, W))
+    up, top = np.tan(np.radians(30)), 16 * PITCH * np.tan(np.radians(30))
+    for c in range(W):
+        if 6 <= c < 22:
+            h[:, c] = (c - 6) * PITCH * up
+        elif c >= 22:
+            h[:, c] = max(0.0, top - (c - 22) * PITCH * np.tan(np.radians(60)))
+    yy, xx = np.mgrid[0:H, 0:W]
+    h += 0.35 * np.exp(-((xx - 48) ** 2 + (yy - 20) ** 2) / 50.0)
+    return h, x
+
+
+def make_inputs(d, model):
+    fit = primaries_fit(model)
+    (d / "prim.json").write_text(json.dumps(fit))
+    (d / "slopes.json").write_text(json.dumps(slopes_file(fit)))
+    xyz = np.array([s["xyz_045"] for s in fit["samples"].values()]) / 100.0
+    colour = xyz[np.arange(H) * 8 // H][:, None, :].repeat(W, 1)
+    write_tiff(d / "c.tif", colour.astype(np.float32))
+    write_tiff(d / "h.tif", relief()[0].astype(np.float32))
+    return fit
+
+
+def softproof(d, out, light, view="0,0", sweep=None, viewer=None, slopes=True):
+    from appear_cli import softproof as sp
+    from appear_cli.softproof.viewer import softproof_with_viewer
+
+    args = dict(height=d / "h.tif", pitch=f"{PITCH}mm", height_unit="1mm",
+                slopes=d / "slopes.json" if slopes else None, light=light, view=view, sweep=sweep,
+                appearance_out=d / f"{out}.tif", quiet=True)
+    if viewer:
+        return softproof_with_viewer(d / viewer, d / "c.tif", d / "prim.json", d / f"{out}.png", **args)
+    return sp.softproof(d / "c.tif", d / "prim.json", d / f"{out}.png", **args)
+
+
+def read_png(path):
+    from PIL import Image
+
+    return np.asarray(Image.open(path).convert("RGB")).astype(int)
+
+
+def check_renders(page, tmp, fragment, n):
+    dom, err = vb.dump_dom(page, fragment, tmp)
+    assert vb.pre_text(dom, "appear-errors") == "", vb.pre_text(dom, "appear-errors")
+    assert vb.console_errors(err) == []
+    urls = vb.pre_text(dom, "appear-check").splitlines()
+    assert len(urls) == n, dom[-2000:]
+    return [vb.decode_png_data_url(u).astype(int) for u in urls], dom
+
+
+def assert_close(img, ref, what):
+    assert img.shape == ref.shape, what
+    d = np.abs(img - ref)
+    p99 = np.percentile(d, 99, axis=(0, 1))
+    assert (p99 <= 3).all(), f"{what}: 99th percentile |difference| per channel {p99}, max {d.max()}"
+    return d
+
+
+# sweep of light zeniths at azimuth 180 (from -x): 0 overhead, 40 is behind the 60 degree face
+# (its normal leans 60 degrees to +x), 80 grazing on the flat parts
+SWEEP = (0, 40, 80)
+
+
+@pytest.mark.parametrize("model", ["ward", "ct5", "ct7", "ct9", "blinn-phong", "lafortune"])
+def test_webgl_rendering_matches_softproof_png(model, tmp_path):
+    """The check-mode canvas against ``appear softproof``'s PNG (profiles engine): p99 <= 3/255.
+
+    ward and ct5 also at an oblique light and view out of the plane, and through the page's IB
+    set (against a proof without slopes)."""
+    fit = make_inputs(tmp_path, model)
+    full = model in ("ward", "ct5")
+    softproof(tmp_path, "p", "45,180", sweep="0:80:40", viewer="v.html" if full else None)
+    refs = [read_png(tmp_path / f"p_L{z}.png") for z in SWEEP]
+    lights, views, sets = [f"{z},180" for z in SWEEP], ["0,0"] * 3, ["AIB" if full else "appearance"] * 3
+    if full:
+        softproof(tmp_path, "q", "60,30", view="30,250")
+        softproof(tmp_path, "r", "50,160", view="10,20", slopes=False)
+        refs += [read_png(tmp_path / "q.png"), read_png(tmp_path / "r.png")]
+        lights += ["60,30", "50,160"]
+        views += ["30,250", "10,20"]
+        sets += ["AIB", "IB"]
+    else:
+        from appear_cli.softproof.viewer import write_viewer
+
+        write_viewer(tmp_path / "p.tif", tmp_path / "v.html")
+    # the reference images show what they should: shadowed face black, sloped faces differ
+    assert refs[1][:, 23:27].max() == 0 and refs[0][:, 8:20].mean() != refs[0][:, 1:5].mean()
+    imgs, _ = check_renders(tmp_path / "v.html", tmp_path,
+                            f"light={';'.join(lights)}&view={';'.join(views)}&set={';'.join(sets)}&check",
+                            len(refs))
+    for img, ref, l, v, s in zip(imgs, refs, lights, views, sets):
+        assert_close(img, ref, f"{model} light {l} view {v} {s}")
+
+
+def test_probe_readout_and_plot_match_the_model(tmp_path):
+    """The cursor readout (XYZ, Lab) and the Y-against-zenith curve, computed by the page's
+    shader, against the model evaluated in Python and colour-science's Lab."""
+    import colour
+
+    from appear_cli.brdf.models import get_model
+    from appear_cli.io.appearance import open_appearance
+    from appear_cli.softproof import render_model
+    from appear_cli.softproof.viewer import write_viewer
+
+    fit = make_inputs(tmp_path, "ct7")
+    softproof(tmp_path, "p", "45,180")
+    write_viewer(tmp_path / "p.tif", tmp_path / "v.html")
+    with open_appearance(tmp_path / "p.tif") as src:
+        params, normals = src.read()
+    white = np.asarray(fit["white"])
+    for (x, y), light, view in (((14, 11), (35.0, 200.0), (20.0, 10.0)),):
+        dom, _ = vb.dump_dom(tmp_path / "v.html",
+                             f"light={light[0]},{light[1]}&view={view[0]},{view[1]}&check&probe={x},{y}", tmp_path)
+        probe = json.loads(vb.pre_text(dom, "appear-probe"))
+        p, n = params[y, x].astype(float), normals[y, x].astype(float)
+        ref = render_model(get_model("ct7"), p, n, light, view, white)
+        np.testing.assert_allclose(probe["xyz"], ref, rtol=2e-3, atol=1e-5)
+        lab_ref = colour.XYZ_to_Lab(np.asarray(probe["xyz"]), colour.XYZ_to_xy(white))
+        np.testing.assert_allclose(probe["lab"], lab_ref, atol=1e-3)
+        zen = np.linspace(0, 89, 90)
+        curve = [render_model(get_model("ct7"), p, n, (z, light[1]), view, white)[1] for z in zen]
+        np.testing.assert_allclose(probe["curve_y"], curve, rtol=2e-3, atol=1e-5)
+        assert max(curve) > 2 * min(curve)         # the curve has a shape to compare
+
+
+def test_interactive_page_controls_and_screenshot(tmp_path):
+    """The interactive page: its controls are in the DOM, it starts without errors, and its
+    screenshot shows a rendered image (not blank) beside the panel."""
+    make_inputs(tmp_path, "ward")
+    softproof(tmp_path, "p", "45,180", viewer="v.html")
+    dom, err = vb.dump_dom(tmp_path / "v.html", "probe=30,12", tmp_path, budget_ms=5000)
+    assert 'data-ready="interactive"' in dom
+    assert vb.pre_text(dom, "appear-errors") == "" and vb.console_errors(err) == []
+    for ident in ("lz", "la", "vz", "va", "ev", "clip", "set-AIB", "set-IB", "dial-light", "dial-view", "plot"):
+        assert f'id="{ident}"' in dom, ident
+    readout = vb.pre_text(dom, "readout")
+    assert "XYZ (Y = 100)" in readout and "Lab (D50)" in readout and "pixel 30, 12" in readout
+    shot = tmp_path / "shot.png"
+    err = vb.screenshot(tmp_path / "v.html", shot, tmp_path)
+    assert vb.console_errors(err) == []
+    img = read_png(shot)
+    assert img.shape[:2] == (900, 1400)
+    left = img[60:500, 20:900]                 # the stage with the rendered map
+    assert left.std() > 20 and len(np.unique(left.reshape(-1, 3), axis=0)) > 50
