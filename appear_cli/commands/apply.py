@@ -8,7 +8,9 @@ import click
 
 USAGE = ("appear apply PROFILE [PROFILE ...] INPUT OUTPUT [--intent N] [-e NAME=VALUE ...] "
          "[--forward|--reverse] [--encoding float32|16|8] [--preview FILE.png] [--tile N] "
-         "[--compress] [--planar] [--trace PIXELS [--trace-out FILE]] [--quiet]")
+         "[--compress] [--planar] [--trace PIXELS [--trace-out FILE]] [--scheduler ADDRESS "
+         "[--task-size N]] [--quiet]; or appear apply PROFILE [PROFILE ...] --batch 'in/*.tif' "
+         "--out-dir DIR [options]")
 
 
 def parse_pixels(text: str) -> list[int]:
@@ -41,7 +43,7 @@ def parse_apply_args(args: list[str]) -> dict:
     reference's ``-ENV:`` does; the last two positional arguments are INPUT and OUTPUT.
     Returns {"profiles": [(path, env), ...], "input", "output", "intent", "direction",
     "encoding", "quiet", "block_rows", "preview", "tile", "compress", "planar", "trace",
-    "trace_out"}.
+    "trace_out", "threads"}.
     """
     from appear_cli.errors import AppearError
     from appear_cli.io.colordata import is_number
@@ -50,7 +52,8 @@ def parse_apply_args(args: list[str]) -> dict:
     pending: dict[str, float] = {}
     opts = {"intent": None, "direction": None, "encoding": None, "quiet": False,
             "block_rows": None, "preview": None, "tile": None, "compress": False,
-            "planar": False, "trace": None, "trace_out": None}
+            "planar": False, "trace": None, "trace_out": None, "scheduler": None,
+            "batch": None, "out_dir": None, "task_size": None, "threads": None}
     i = 0
     while i < len(args):
         a = args[i]
@@ -114,6 +117,28 @@ def parse_apply_args(args: list[str]) -> dict:
         elif a.startswith("--preview"):
             opts["preview"], step = take(a)
             i += step
+        elif a.startswith(("--scheduler", "--batch", "--out-dir")):
+            key = a.split("=", 1)[0][2:].replace("-", "_")
+            if key not in ("scheduler", "batch", "out_dir"):
+                raise AppearError(f"unknown option {a} (usage: {USAGE})")
+            opts[key], step = take(a)
+            i += step
+        elif a.startswith("--task-size"):
+            text, step = take(a)
+            try:
+                opts["task_size"] = int(text)
+            except ValueError:
+                raise AppearError(f"--task-size takes a size in pixels, got {text!r}") from None
+            i += step
+        elif a.startswith("--threads"):
+            text, step = take(a)
+            try:
+                opts["threads"] = int(text)
+            except ValueError:
+                opts["threads"] = 0
+            if opts["threads"] < 1:
+                raise AppearError(f"--threads takes a positive number of threads, got {text!r}")
+            i += step
         elif a.startswith("--block-rows"):
             text, step = take(a)
             try:
@@ -135,6 +160,14 @@ def parse_apply_args(args: list[str]) -> dict:
             positional.append((a, pending))
             pending = {}
             i += 1
+    _check_cluster_options(opts)
+    if opts["batch"] is not None:
+        if not positional:
+            raise AppearError(f"--batch needs at least one PROFILE (usage: {USAGE})")
+        if pending:
+            raise AppearError("-e NAME=VALUE at the end applies to no profile")
+        opts.update(profiles=positional, input=None, output=None)
+        return opts
     if len(positional) < 3:
         raise AppearError(f"need at least one PROFILE, INPUT and OUTPUT (usage: {USAGE})")
     if positional[-1][1] or positional[-2][1]:
@@ -147,6 +180,24 @@ def parse_apply_args(args: list[str]) -> dict:
     opts["input"] = positional[-2][0]
     opts["output"] = positional[-1][0]
     return opts
+
+
+def _check_cluster_options(opts: dict) -> None:
+    """--scheduler / --batch / --out-dir / --task-size: what goes with what."""
+    from appear_cli.errors import AppearError
+
+    if (opts["batch"] is None) != (opts["out_dir"] is None):
+        raise AppearError("--batch PATTERN and --out-dir DIR go together")
+    if opts["task_size"] is not None and opts["scheduler"] is None:
+        raise AppearError("--task-size sets the tiles of --scheduler tasks; give --scheduler")
+    cluster = "--batch" if opts["batch"] is not None else "--scheduler"
+    if opts["scheduler"] is not None or opts["batch"] is not None:
+        for name, given in (("--trace", opts["trace"] is not None),
+                            ("--block-rows", opts["block_rows"] is not None),
+                            ("--preview", opts["batch"] is not None and opts["preview"] is not None)):
+            if given:
+                raise AppearError(f"{name} is not available with {cluster}; run the image alone "
+                                  "and locally for it")
 
 
 
@@ -175,6 +226,15 @@ def apply_command(args):
                            format) of these pixels, e.g. 0,17,100-103: indices in reading
                            order (TIFF row by row, y * width + x; data files line order)
       --trace-out FILE     write the trace to FILE instead of stderr
+      --threads N          TIFF input: run on N threads (default: every core; the output
+                           is the same bytes whatever N)
+      --scheduler ADDRESS  run the image's tiles as tasks on a Dask cluster:
+                           tcp://host:port, or local / local:N (N worker processes
+                           on this machine); workers must see the same paths
+      --task-size N        tiles of N x N pixels per task (default 512)
+      --batch 'in/*.tif' --out-dir DIR
+                           PROFILE... only: every matching TIFF into DIR under its
+                           name (locally, or with --scheduler), a line each
       --quiet              no progress on stderr
 
     INPUT and OUTPUT: TIFF (8/16-bit or float32, any channels, strips or tiles), the
@@ -185,13 +245,35 @@ def apply_command(args):
     from appear_cli.progress import info
 
     opts = parse_apply_args(list(args))
-    result = apply_profiles(opts["profiles"], opts["input"], opts["output"],
-                            intent=opts["intent"], direction=opts["direction"],
-                            encoding=opts["encoding"], quiet=opts["quiet"],
-                            block_rows=opts["block_rows"], preview=opts["preview"],
-                            tile=opts["tile"], compress=opts["compress"],
-                            planar=opts["planar"], trace=opts["trace"],
-                            trace_out=opts["trace_out"])
+    if opts["batch"] is not None:
+        from appear_cli.iccmax.cmm.batch import apply_batch
+
+        results = apply_batch(opts["profiles"], opts["batch"], opts["out_dir"],
+                              scheduler=opts["scheduler"], intent=opts["intent"],
+                              direction=opts["direction"], encoding=opts["encoding"],
+                              quiet=opts["quiet"], echo=click.echo, tile=opts["tile"],
+                              compress=opts["compress"], planar=opts["planar"],
+                              task_size=opts["task_size"])
+        click.echo(f"{len(results)} images, {sum(r['pixels'] for r in results)} pixels, "
+                   f"{sum(r['seconds'] for r in results):.1f} s")
+        return
+    if opts["scheduler"] is not None:
+        from appear_cli.iccmax.cmm.distributed import apply_distributed
+
+        result = apply_distributed(opts["profiles"], opts["input"], opts["output"],
+                                   opts["scheduler"], intent=opts["intent"],
+                                   direction=opts["direction"], encoding=opts["encoding"],
+                                   quiet=opts["quiet"], preview=opts["preview"],
+                                   tile=opts["tile"], compress=opts["compress"],
+                                   planar=opts["planar"], task_size=opts["task_size"])
+    else:
+        result = apply_profiles(opts["profiles"], opts["input"], opts["output"],
+                                intent=opts["intent"], direction=opts["direction"],
+                                encoding=opts["encoding"], quiet=opts["quiet"],
+                                block_rows=opts["block_rows"], preview=opts["preview"],
+                                tile=opts["tile"], compress=opts["compress"],
+                                planar=opts["planar"], trace=opts["trace"],
+                                trace_out=opts["trace_out"], threads=opts["threads"])
     count = result.get("pixels", result.get("colours"))
     info(f"{opts['output']}: {count} {'pixels' if 'pixels' in result else 'colours'}, "
          f"{result['src'].strip() or '?'} -> {result['dst'].strip() or '?'}", quiet=opts["quiet"])

@@ -1,0 +1,410 @@
+"""``appear apply --scheduler``: a chain over a TIFF image's tiles as tasks on a Dask cluster.
+
+The client (this process) opens the input's header, builds the chain once to check it and to
+know its output, and cuts the image into task tiles (:func:`task_tiles`). The chain reaches
+every worker ONCE, as a :class:`ChainPlugin` (a ``distributed.WorkerPlugin``): it carries a
+:class:`ChainSpec` (the profiles' absolute paths, each file's SHA-256, its environment and
+intent) and builds the :class:`~appear_cli.iccmax.cmm.chain.Chain` when the worker starts it,
+also on workers that join later (a restarted one). Chains hold parsed XML and do not pickle;
+the spec does, and the plugin's name is the spec's digest, so a second image with the same
+chain (``--batch``) reuses the built chain.
+
+Each task (:func:`run_tile`) reads its tile window from the input (``TiffReader.window``:
+the workers must see the input and the profiles under the same paths), runs the chain and
+returns the encoded block (and its share of the preview thumbnail). The client submits tasks
+in reading order, at most one band of tiles across the image plus a look-ahead of two per
+worker thread in flight, and writes each band of tiles to the output TIFF when all of it has
+arrived: memory stays that of about one band whatever the image size, and the output is
+byte-identical to the local ``apply_profiles``' (same values, same writer).
+
+Fault tolerance is Dask's: a task whose worker dies is rerun on another worker (the
+scheduler's ``allowed-failures``); a task that kills workers that often is reported as an
+error. Progress on stderr counts the tiles written, the workers and the tasks the scheduler
+reports running.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import logging
+import os
+import time
+import uuid
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from distributed import Client, LocalCluster, WorkerPlugin, as_completed, get_worker
+
+from appear_cli.errors import AppearError
+from appear_cli.iccmax.cmm.chain import Chain, Link
+from appear_cli.iccmax.cmm.formats import BLOCK_PIXELS, OUTPUT_ENCODINGS
+
+#: Side of a task's tile in pixels (rounded up to whole tiles of a tiled input).
+TASK_SIDE = 512
+#: Largest band (one row of task tiles across the image, output samples) the client holds.
+BAND_BYTES = 64 << 20
+#: Tasks in flight per worker thread beyond one band.
+LOOKAHEAD_PER_THREAD = 2
+#: Seconds to reach a scheduler and to wait for its first worker.
+CONNECT_TIMEOUT = 30
+#: Largest N of ``local:N``.
+MAX_LOCAL_WORKERS = 256
+
+
+def parse_scheduler(address: str) -> tuple[str, int | None]:
+    """``--scheduler`` -> ("local", N) or (address, None).
+
+    ``local`` starts as many worker processes as this process may use cores; ``local:N``
+    starts N; anything else must be a scheduler address ``tcp://host:port`` (or another
+    Dask protocol, ``tls://...``).
+    """
+    text = str(address).strip()
+    if text == "local" or text.startswith("local:"):
+        n = text.partition(":")[2]
+        if not n:
+            return "local", len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") \
+                else (os.cpu_count() or 1)
+        try:
+            count = int(n)
+        except ValueError:
+            count = 0
+        if not 1 <= count <= MAX_LOCAL_WORKERS:
+            raise AppearError(f"--scheduler {text}: local:N takes a number of worker processes "
+                              f"from 1 to {MAX_LOCAL_WORKERS}")
+        return "local", count
+    scheme, sep, rest = text.partition("://")
+    host, colon, port = rest.rpartition(":")
+    if not sep or not scheme or not colon or not host or not port.isdigit():
+        raise AppearError(f"--scheduler {text!r}: give a Dask scheduler address such as "
+                          "tcp://10.0.0.5:8786, or local / local:N for a cluster on this machine")
+    return text, None
+
+
+@contextlib.contextmanager
+def connect(address: str, quiet: bool = True):
+    """A ``distributed.Client`` for ``--scheduler address`` (see :func:`parse_scheduler`).
+
+    ``local[:N]``: a ``LocalCluster`` of N worker processes of one thread each, scheduler and
+    workers listening on 127.0.0.1 only, no dashboard, closed on exit. An address: the
+    scheduler there, which must have a worker within :data:`CONNECT_TIMEOUT` seconds.
+    """
+    target, n = parse_scheduler(address)
+    level = logging.ERROR if quiet else logging.WARNING
+    if n is not None:
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                               host="127.0.0.1", scheduler_port=0, dashboard_address=None,
+                               silence_logs=level)
+        try:
+            with Client(cluster, timeout=CONNECT_TIMEOUT) as client:
+                yield client
+        finally:
+            cluster.close()
+        return
+    logging.getLogger("distributed").setLevel(level)
+    try:
+        client = Client(target, timeout=CONNECT_TIMEOUT)
+    except (OSError, TimeoutError) as exc:
+        raise AppearError(f"cannot reach the Dask scheduler at {target} ({exc})") from None
+    try:
+        try:
+            client.wait_for_workers(1, timeout=CONNECT_TIMEOUT)
+        except TimeoutError:
+            raise AppearError(f"the Dask scheduler at {target} has no worker "
+                              f"(waited {CONNECT_TIMEOUT} s)") from None
+        yield client
+    finally:
+        client.close()
+
+
+def _sha256(path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+@dataclass(frozen=True)
+class ChainSpec:
+    """What a worker needs to build a chain: per profile ``(absolute path, SHA-256 of the
+    file, env items, intent, pcc path or None, pcc SHA-256 or None)`` and the first
+    profile's direction. Pickles (a :class:`Chain` holds parsed XML and does not)."""
+
+    profiles: tuple
+    first_input: bool
+
+    @classmethod
+    def from_links(cls, links: list[Link], first_input: bool) -> "ChainSpec":
+        items = []
+        for link in links:
+            path = Path(str(getattr(link.profile, "path", link.profile))).resolve()
+            pcc = None if link.pcc is None else \
+                Path(str(getattr(link.pcc, "path", link.pcc))).resolve()
+            items.append((str(path), _sha256(path), tuple(sorted(link.env.items())),
+                          link.intent, None if pcc is None else str(pcc),
+                          None if pcc is None else _sha256(pcc)))
+        return cls(tuple(items), bool(first_input))
+
+    @property
+    def digest(self) -> str:
+        return hashlib.sha256(repr((self.profiles, self.first_input)).encode()).hexdigest()
+
+    def build(self) -> Chain:
+        """The chain, after checking that every profile file here has the client's bytes."""
+        links = []
+        for path, digest, env, intent, pcc, pcc_digest in self.profiles:
+            for p, d in ((path, digest), (pcc, pcc_digest)):
+                if p is not None and _sha256(p) != d:
+                    raise AppearError("this worker sees another file under the profile's "
+                                      "path than the client (workers must share the paths)",
+                                      where=p)
+            links.append(Link(path, intent, dict(env), pcc))
+        return Chain(links, first_input=self.first_input)
+
+
+class ChainPlugin(WorkerPlugin):
+    """Builds a :class:`ChainSpec`'s chain once per worker (``setup``); tasks find it by
+    name in ``get_worker().plugins``. Idempotent: registering the same chain again is a no-op."""
+
+    idempotent = True
+
+    def __init__(self, spec: ChainSpec):
+        self.spec = spec
+        self.name = f"appear-chain-{spec.digest[:20]}"
+        self.chain = None
+
+    def setup(self, worker):
+        self.chain = self.spec.build()
+
+
+def run_tile(plugin_name: str, input_path: str, input_size: int, window: tuple,
+             out_dtype: str, step: int | None):
+    """One task: the chain over the input's pixels ``window = (y0, y1, x0, x1)``.
+
+    Returns ``(block, thumb)``: the tile in ``out_dtype`` and, with a preview step, the
+    float result at the pixels whose row and column are multiples of ``step`` (else None).
+    The chain runs on chunks of about BLOCK_PIXELS pixels, as the local path does.
+    """
+    from appear_cli.io.tiff import from_unit_float, open_tiff, to_unit_float
+
+    plugin = get_worker().plugins.get(plugin_name)
+    if plugin is None or plugin.chain is None:
+        raise RuntimeError(f"worker has no chain {plugin_name}")
+    chain = plugin.chain
+    y0, y1, x0, x1 = window
+    if _file_size(input_path) != input_size:
+        raise AppearError("this worker sees another file under the input's path than the "
+                          "client (workers must share the paths)", where=input_path)
+    with open_tiff(input_path) as reader:
+        block = reader.window(y0, y1, x0, x1)
+    h, w, c = block.shape
+    out = np.empty((h, w, chain.n_out), dtype=out_dtype)
+    thumbs = []
+    chunk = max(1, BLOCK_PIXELS // w)
+    cols = (np.arange(x0, x1) % step == 0) if step else None
+    for c0 in range(0, h, chunk):
+        part = block[c0:c0 + chunk]
+        y = chain.run(to_unit_float(part).reshape(-1, c), "icEncodeFloat",
+                      "icEncodeFloat").reshape(part.shape[0], w, chain.n_out)
+        out[c0:c0 + part.shape[0]] = from_unit_float(y, out_dtype)
+        if step:
+            rows = (np.arange(y0 + c0, y0 + c0 + part.shape[0]) % step) == 0
+            thumbs.append(y[rows][:, cols])
+    return out, (np.concatenate(thumbs) if step else None)
+
+
+def _file_size(path) -> int:
+    """The input's size: each task compares it with the client's (same file everywhere)."""
+    return os.stat(path).st_size
+
+
+def task_tiles(reader, n_out: int, out_dtype: str, side: int | None = None) -> tuple[int, int]:
+    """(rows, columns) of a task's tile: ``side`` (default :data:`TASK_SIDE`) rounded up
+    to whole tiles of a tiled input; rows reduced (to whole input tiles, at least 16) so
+    that one band across the image stays under :data:`BAND_BYTES`."""
+    side = int(side or TASK_SIDE)
+    if side < 16:
+        raise AppearError(f"--task-size {side}: a task tile is at least 16 pixels a side")
+    th, tw = side, side
+    if reader.tiled:
+        ih, iw = reader.segment_rows, reader._tile_width
+        th, tw = -(-th // ih) * ih, -(-tw // iw) * iw
+    row_bytes = reader.width * n_out * np.dtype(out_dtype).itemsize
+    cap = max(16, BAND_BYTES // max(row_bytes, 1))
+    if th > cap:
+        unit = reader.segment_rows if reader.tiled else 16
+        th = max(unit, cap // unit * unit)
+    return min(th, reader.height), min(tw, reader.width)
+
+
+def _worker_threads(client) -> tuple[int, int]:
+    """(workers, threads) the scheduler knows now."""
+    nthreads = client.nthreads()
+    return len(nthreads), sum(int(n) for n in nthreads.values())
+
+
+class ClusterApply:
+    """A chain on a Dask cluster, for one or many images (``--batch``).
+
+    ``profiles``: as :func:`~appear_cli.iccmax.cmm.apply.apply_profiles` takes them. The chain
+    is built here (to check it and to know its output) and registered once as a
+    :class:`ChainPlugin`; :meth:`image` runs it over one TIFF.
+    """
+
+    def __init__(self, client, profiles, intent=None, direction=None, encoding=None):
+        from appear_cli.iccmax.cmm.apply import _links
+
+        if direction not in (None, "forward", "reverse"):
+            raise ValueError(f"direction {direction!r}")
+        if encoding is not None and encoding not in OUTPUT_ENCODINGS:
+            raise AppearError(f"unknown output encoding {encoding!r}; one of "
+                              + ", ".join(OUTPUT_ENCODINGS))
+        self.client = client
+        self.links = _links(profiles, intent)
+        for l in self.links:
+            p = str(getattr(l.profile, "path", l.profile))
+            if p.lower().endswith((".icc", ".icm")):
+                raise AppearError("--scheduler runs iccMAX XML profiles; ICC v2/v4 profiles "
+                                  "(littleCMS) run locally", where=p)
+        first_input = True if direction is None else direction == "forward"
+        self.chain = Chain(self.links, first_input=first_input)
+        self.encoding = encoding
+        self.plugin = ChainPlugin(ChainSpec.from_links(self.links, first_input))
+        try:
+            client.register_plugin(self.plugin, name=self.plugin.name)
+        except AppearError:
+            raise
+        except Exception as exc:  # a worker could not build the chain
+            raise AppearError(f"a Dask worker could not build the chain ({exc})") from None
+
+    def image(self, input_path, output_path, quiet: bool = True, preview=None, tile=None,
+              compress: bool = False, planar: bool = False, task_size: int | None = None) -> dict:
+        """The chain over one TIFF on the cluster; the same output file as the local path.
+        Returns the summary dict of ``apply_profiles`` plus ``tasks`` and ``workers``."""
+        from appear_cli.iccmax.cmm.formats import _is_tiff
+        from appear_cli.iccmax.cmm.output import (_write_preview, tiff_layout, tiff_metadata,
+                                                  tiff_output_dtype)
+        from appear_cli.io.tiff import TiffWriter, open_tiff
+        from appear_cli.progress import Progress
+
+        chain = self.chain
+        if not _is_tiff(input_path):
+            raise AppearError("--scheduler runs over TIFF images; colour data files run "
+                              "locally", where=str(input_path))
+        if not _is_tiff(output_path):
+            raise AppearError("the output of a TIFF input is a TIFF (.tif)",
+                              where=str(output_path))
+        inputs = tuple(str(l.profile) for l in self.links) + (str(input_path),)
+        with open_tiff(input_path) as reader:
+            if reader.channels != chain.n_in:
+                raise AppearError(f"the image has {reader.channels} channels, the chain "
+                                  f"takes {chain.n_in} ({chain.src_space.strip() or 'MCS'})",
+                                  where=str(input_path))
+            width, height = reader.width, reader.height
+            out_dtype = tiff_output_dtype(chain, reader.dtype, self.encoding)
+            th, tw = task_tiles(reader, chain.n_out, out_dtype, task_size)
+        if preview is not None and chain.dst_space not in ("XYZ ", "Lab "):
+            raise AppearError("a preview needs XYZ or Lab output, the chain gives "
+                              f"{chain.dst_space!r}", where=str(preview))
+        meta = tiff_metadata(self.links, chain, out_dtype)
+        layout = tiff_layout(tile, compress, planar, output_path)
+        step = max(1, -(-max(width, height) // 1024)) if preview is not None else None
+        windows = [(y0, min(y0 + th, height), x0, min(x0 + tw, width))
+                   for y0 in range(0, height, th) for x0 in range(0, width, tw)]
+        across = -(-width // tw)
+        path = str(Path(input_path).resolve())
+        size = _file_size(path)
+        n_workers, threads = _worker_threads(self.client)
+        in_flight = across + LOOKAHEAD_PER_THREAD * max(1, threads)
+        prefix = f"appear-tile-{uuid.uuid4().hex[:12]}"
+        progress = Progress(f"apply on {n_workers} Dask workers: tiles", total=len(windows),
+                            quiet=quiet)
+        thumb_rows = []
+        pending: dict = {}
+        done: dict[int, tuple] = {}
+        queue = as_completed()
+        submitted = written = 0
+
+        def submit():
+            nonlocal submitted
+            f = self.client.submit(run_tile, self.plugin.name, path, size, windows[submitted],
+                                   out_dtype, step, key=f"{prefix}-{submitted}", pure=False)
+            pending[f] = submitted
+            queue.add(f)
+            submitted += 1
+
+        last_status = 0.0
+        try:
+            with TiffWriter(output_path, width, height, chain.n_out, out_dtype, metadata=meta,
+                            inputs=inputs, **layout) as writer:
+                while submitted < min(in_flight, len(windows)):
+                    submit()
+                for future in queue:
+                    index = pending.pop(future)
+                    done[index] = _result(future, windows[index], input_path)
+                    future.release()
+                    while written < len(windows) and all(
+                            i in done for i in range(written, min(written + across, len(windows)))):
+                        band = [done.pop(i) for i in range(written, written + across)]
+                        writer.write(np.concatenate([b for b, _ in band], axis=1))
+                        if step:
+                            thumb_rows.append(np.concatenate([t for _, t in band], axis=1))
+                        written += across
+                    while submitted < len(windows) and submitted - written < in_flight:
+                        submit()
+                    now = time.perf_counter()
+                    if not quiet and now - last_status >= progress.min_interval:
+                        last_status = now
+                        progress.label = _status_label(self.client, prefix)
+                    progress.advance(1)
+        except BaseException:
+            if pending:
+                self.client.cancel(list(pending))
+            raise
+        progress.close()
+        summary = {"chain": [repr(x) for x in chain.xforms], "src": chain.src_space,
+                   "dst": chain.dst_space, "pixels": width * height, "traced": 0,
+                   "tasks": len(windows), "task_tile": [th, tw], "workers": n_workers}
+        if preview is not None:
+            summary["preview_clipped"] = _write_preview(
+                preview, np.concatenate(thumb_rows), chain, inputs + (str(output_path),))
+        return summary
+
+
+def _result(future, window, input_path):
+    """A task's result; a worker death it caused too often becomes an AppearError."""
+    from distributed import KilledWorker
+
+    try:
+        return future.result()
+    except KilledWorker as exc:
+        y0, y1, x0, x1 = window
+        raise AppearError(f"the task of tile rows {y0}-{y1 - 1}, columns {x0}-{x1 - 1} was "
+                          f"running on every worker that died ({exc})",
+                          where=str(input_path)) from None
+
+
+def _status_label(client, prefix: str) -> str:
+    """The progress label from the scheduler's counts: workers and our tasks running."""
+    try:
+        processing = client.processing()
+    except Exception:  # a status line is not worth failing the run
+        return "apply on Dask: tiles"
+    running = sum(1 for keys in processing.values() for k in keys if str(k).startswith(prefix))
+    return f"apply on {len(processing)} Dask workers ({running} running): tiles"
+
+
+def apply_distributed(profiles, input_path, output_path, scheduler: str,
+                      intent: int | None = None, direction: str | None = None,
+                      encoding: str | None = None, quiet: bool = True, preview=None,
+                      tile: int | None = None, compress: bool = False, planar: bool = False,
+                      task_size: int | None = None) -> dict:
+    """:func:`~appear_cli.iccmax.cmm.apply.apply_profiles` over a TIFF image, its tiles as
+    tasks on the Dask cluster ``scheduler`` (``tcp://host:port``, ``local`` or ``local:N``:
+    see :func:`connect`). The output file is the same as the local path's."""
+    with connect(scheduler, quiet) as client:
+        run = ClusterApply(client, profiles, intent, direction, encoding)
+        return run.image(input_path, output_path, quiet=quiet, preview=preview, tile=tile,
+                         compress=compress, planar=planar, task_size=task_size)
