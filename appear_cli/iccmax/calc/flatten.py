@@ -22,7 +22,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from appear_cli.errors import AppearError
-from appear_cli.iccmax.calc.tokenizer import Tokenizer
+from appear_cli.iccmax.calc.tokenizer import MAX_TOKENS, Tokenizer
 
 MAX_TEMP_END = 65536
 _SUB_OPS = ("elem{", "curv{", "clut{", "mtx{", "fJab{", "tJab{", "calc{", "tint{")
@@ -130,9 +130,12 @@ def flatten(scope: Scope, text: str) -> str:
 
 
 def _flatten(scope: Scope, out: list, macro: str, text: str, local_off: int, stack: tuple) -> None:
-    scan = Tokenizer(text, refs=True)
+    scan = Tokenizer(text, refs=True, where=scope.where)
     while scan.next() is not None:
         tok = scan.token
+        if len(out) >= MAX_TOKENS:     # macros expanded while counting (a macro bomb stops here)
+            raise scope.err(f"calculator function of more than {MAX_TOKENS:,} tokens once its "
+                            f"macros are expanded")
         if tok.startswith("call{") or tok.startswith("#"):
             ref = tok[1:] if tok.startswith("#") else scan.reference()
             name = ""

@@ -10,6 +10,8 @@ the element and the line of the function text.
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 
 from appear_cli.errors import AppearError
@@ -22,16 +24,40 @@ def _is_number(tok: str) -> bool:
     return c.isdigit() or c == "." or (c == "-" and tok[1:2] != "I")
 
 
+#: C99 ``strtod``'s forms: hexadecimal (``0x1F``, ``0x1.8p3``), inf / infinity / nan[(...)],
+#: decimal with an optional exponent (only when digits follow the ``e``).
+_HEX = re.compile(r"[+-]?0[xX](?:[0-9a-fA-F]+\.?[0-9a-fA-F]*|\.[0-9a-fA-F]+)(?:[pP][+-]?[0-9]+)?")
+_SPECIAL = re.compile(r"[+-]?(?:infinity|inf|nan(?:\([0-9A-Za-z_]*\))?)", re.IGNORECASE)
+_DECIMAL = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+
+
 def _strtod(tok: str) -> float:
-    """``strtod``: the longest leading part of ``tok`` that is a number (0 if none)."""
-    best = 0.0
-    for end in range(len(tok), 0, -1):
+    """C ``strtod`` (``CIccFuncTokenizer::GetValue``): the value of the longest leading part
+    of ``tok`` that is a number, 0 if none. So ``1.2.3`` is 1.2, ``1e`` is 1, ``0x1F`` is
+    31, ``1_0`` is 1 (Python's ``float`` would take the underscore), ``.`` and ``-`` are 0."""
+    m = _HEX.match(tok)
+    if m:
+        text = m.group(0)
+        sign = -1.0 if text[0] == "-" else 1.0
+        body = text.lstrip("+-")
+        if "p" not in body.lower():
+            body += "p0"
         try:
-            best = float(tok[:end])
-            break
-        except ValueError:
-            continue
-    return best
+            return sign * float.fromhex(body)
+        except OverflowError:
+            return sign * float("inf")
+    m = _SPECIAL.match(tok)
+    if m:
+        text = m.group(0).lower()
+        sign = -1.0 if text[0] == "-" else 1.0
+        return float("nan") if "nan" in text else sign * float("inf")
+    m = _DECIMAL.match(tok)
+    return float(m.group(0)) if m else 0.0
+
+
+#: Most operations of one function (if / else / sel / case / dflt included); 3 times those
+#: of the largest ICC test profile, so that any function parses in a few seconds.
+MAX_OPS = 1 << 17
 
 
 def _sig(tok: str) -> str:
@@ -40,7 +66,7 @@ def _sig(tok: str) -> str:
 
 def parse_function(text: str, where: str) -> list[Op]:
     """Parse a whole function ``{ ... }`` and return its flat operation list."""
-    scan = Tokenizer(text, refs=False)
+    scan = Tokenizer(text, refs=False, where=where)
     first = scan.next()
     if first != "{":
         raise AppearError("calculator function must start with '{'", where=where)
@@ -71,10 +97,16 @@ def _block(scan: Tokenizer, out: list[Op], where: str, level: int = 0) -> None:
         line = scan.line()
         if tok == "}":
             return
+        if len(out) >= MAX_OPS or scan.ops >= MAX_OPS:
+            raise AppearError(f"calculator function of more than {MAX_OPS:,} operations "
+                              f"(line {line})", where=where)
+        scan.ops += 1
         if tok == "{":
             raise AppearError(f"unexpected '{{' at line {line}", where=where)
         if _is_number(tok):
-            out.append(Op("data", num=float(np.float32(_strtod(tok))), line=line))
+            with np.errstate(over="ignore"):        # 1e39 becomes inf, as float32 in C
+                value = float(np.float32(_strtod(tok)))
+            out.append(Op("data", num=value, line=line))
             continue
         if tok[:1] == "[":
             raise AppearError(f"unexpected argument list {tok!r} at line {line}", where=where)

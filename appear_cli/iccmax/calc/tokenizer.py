@@ -13,15 +13,43 @@ reference.
 
 from __future__ import annotations
 
+import re
+
+from appear_cli.errors import AppearError
+
 _WHITE = " \n\r\t"
 _COMMENT = "%;/"
+_SPACE = re.compile(r"[ \n\r\t]*")
+_TO_EOL = re.compile(r"[^\n\r]*")
+_PLAIN = re.compile(r"[^ \n\r\t{\[(}%;/]*")      # a token in plain mode
+_REF = re.compile(r"[^ \n\r\t%;/]*")              # a token in reference mode
+
+#: Longest calculator function text read (characters), before and after flattening. The
+#: largest function of the ICC's test profiles is 210 KB (calcExercizeOps, 40,670
+#: operations); a 6 MB text is refused at once instead of being parsed for a minute.
+MAX_FUNCTION_CHARS = 2 * 1024 * 1024
+#: Longest token (an operation, a reference, a number literal): real ones are < 100;
+#: with MAX_TOKENS it bounds a flattened function to 64 MB before it is refused.
+MAX_TOKEN_CHARS = 256
+#: Most tokens of one function, macros expanded (a macro called 10 times by a macro
+#: called 10 times... is refused while it is being expanded).
+MAX_TOKENS = 1 << 18
 
 
 class Tokenizer:
-    """Walk a function text token by token (``next()`` returns the token or ``None``)."""
+    """Walk a function text token by token (``next()`` returns the token or ``None``).
 
-    def __init__(self, text: str, refs: bool = False):
+    The text length and every token's length are checked against
+    :data:`MAX_FUNCTION_CHARS` / :data:`MAX_TOKEN_CHARS` (AppearError naming ``where``).
+    """
+
+    def __init__(self, text: str, refs: bool = False, where: str | None = None):
+        if len(text) > MAX_FUNCTION_CHARS:
+            raise AppearError(f"calculator function of {len(text):,} characters: more than the "
+                              f"{MAX_FUNCTION_CHARS:,} read", where=where)
+        self.where = where
         self.text = text
+        self.ops = 0              # operations read (counted by the parser)
         self.pos = 0
         self.refs = refs
         self.token = ""
@@ -37,15 +65,12 @@ class Tokenizer:
         return self._lcount
 
     def _skip_comment(self) -> None:
-        t = self.text
-        while self.pos < len(t) and t[self.pos] not in "\n\r":
-            self.pos += 1
+        self.pos = _TO_EOL.match(self.text, self.pos).end()
 
     def next(self, no_refs: bool = False) -> str | None:
         t, n = self.text, len(self.text)
         while True:
-            while self.pos < n and t[self.pos] in _WHITE:
-                self.pos += 1
+            self.pos = _SPACE.match(t, self.pos).end()
             if self.pos >= n:
                 self.token = ""
                 return None
@@ -59,7 +84,15 @@ class Tokenizer:
                     return c
                 if c in "[(":
                     close = "]" if c == "[" else ")"
-                    end = t.find(close, self.pos)
+                    end = t.find(close, self.pos, self.pos + MAX_TOKEN_CHARS + 1)
+                    if end < 0 and t.find(close, self.pos) >= 0:
+                        raise AppearError(f"an argument list longer than {MAX_TOKEN_CHARS} "
+                                          f"characters near line {self.line()}", where=self.where)
+                    if end < 0 and n - self.pos > MAX_TOKEN_CHARS:
+                        raise AppearError(f"an argument list without its closing {close!r} "
+                                          f"near line {self.line()}", where=self.where)
+                    if end < 0:
+                        end = t.find(close, self.pos)
                     if end < 0:
                         if c == "(":
                             self.token = ""
@@ -75,14 +108,12 @@ class Tokenizer:
                 self._skip_comment()
                 continue
             start = self.pos
-            if plain:
-                while self.pos < n and t[self.pos] not in _WHITE and t[self.pos] not in "{[(}" \
-                        and t[self.pos] not in _COMMENT:
-                    self.pos += 1
-            else:
-                while self.pos < n and t[self.pos] not in _WHITE and t[self.pos] not in _COMMENT:
-                    self.pos += 1
+            self.pos = (_PLAIN if plain else _REF).match(t, self.pos).end()
             tok += t[start:self.pos]
+            if len(tok) > MAX_TOKEN_CHARS:
+                raise AppearError(f"a token of {len(tok):,} characters near line {self.line()} "
+                                  f"(at most {MAX_TOKEN_CHARS} are read): {tok[:40]!r}...",
+                                  where=self.where)
             self.token = tok
             return tok
 
