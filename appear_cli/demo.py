@@ -347,7 +347,10 @@ def run_demo(out_dir="appear-demo", size: str = "normal", quiet: bool = True, mo
     sections.append(sec)
 
     # 4.-5. the soft proof itself: appearance TIFF and light sweep through the profiles
-    summary = sp.softproof(out / "color-xyz.tif", out / "primaries.json", out / "proof.png",
+    from appear_cli.softproof.viewer import softproof_with_viewer
+
+    summary = softproof_with_viewer(out / "viewer.html",  # also the interactive page (issue #14)
+                           out / "color-xyz.tif", out / "primaries.json", out / "proof.png",
                            height=out / "height.tif", pitch=f"{PITCH_MM}mm", height_unit="1mm",
                            slopes=out / "slopes.json", light=f"45,{LIGHT_AZIMUTH:g}",
                            view=f"{VIEW[0]:g},{VIEW[1]:g}", sweep=cfg["sweep"],
@@ -358,6 +361,10 @@ def run_demo(out_dir="appear-demo", size: str = "normal", quiet: bool = True, mo
                  f"{summary['appearance']['height']}), {len(summary['renders'])} renders -> "
                  f"{Path(summary['contact_sheet']).name}")
     sections.append(_proof_section(out, relief, summary, fit, slopes, sp))
+    sections[-1].add_link("viewer.html", "Interactive soft proof (viewer.html)",
+                          "relight the proof in the browser: drag the light, move the view, IB/AIB, "
+                          "XYZ/Lab and Y against light zenith under the cursor (one self-contained "
+                          "file, WebGL2).")
     write_json(out / "demo-summary.json", {"spectral": spectral, "size": size,
                                            "softproof": _relative(summary, out)})
     index = out / "index.html"

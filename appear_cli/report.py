@@ -39,6 +39,11 @@ class Section:
         self.blocks.append(("figure", (str(src), str(caption), width, _kind(kind))))
         return self
 
+    def add_link(self, href: str, text: str, note: str = "") -> "Section":
+        """A paragraph with a link to another page of the report (``viewer.html``) and a note."""
+        self.blocks.append(("link", (str(href), str(text), str(note))))
+        return self
+
     def add_figures(self, items, width: int | None = None, kind: str = "plot") -> "Section":
         """Several figures side by side: ``items`` of (src, caption)."""
         self.blocks.append(("figures", ([(str(s), str(c)) for s, c in items], width, _kind(kind))))
@@ -101,6 +106,10 @@ def render_html(title: str, intro: str, sections) -> str:
             elif kind == "figure":
                 src, caption, width, fkind = data
                 out.append(_figure(src, caption, width, fkind))
+            elif kind == "link":
+                href, text, note = data
+                out.append(f'<p><a href="{e(href, quote=True)}"><strong>{e(text)}</strong></a>'
+                           + (f" {e(note)}" if note else "") + "</p>")
             elif kind == "figures":
                 items, width, fkind = data
                 out.append("<div>" + "".join(_figure(s, c, width, fkind) for s, c in items) + "</div>")
