@@ -354,8 +354,12 @@ class TiffWriter:
     def __init__(self, path, width: int, height: int, channels: int, dtype,
                  metadata: dict | None = None, inputs: tuple = (), tile=None,
                  compression: str | None = None, rows_per_strip: int | None = None,
-                 planar: bool = False):
+                 planar: bool = False, photometric: str | None = None, dpi: float | None = None):
         self.path = Path(path)
+        #: ``photometric="separated"`` marks 4-channel data as CMYK (the default is RGB for
+        #: three channels, else min-is-black); ``dpi`` writes resolution tags (pixels per inch).
+        self.photometric = photometric
+        self.dpi = dpi
         self.width, self.height, self.channels = int(width), int(height), int(channels)
         self.dtype = np.dtype(dtype)
         if self.dtype.name not in SUPPORTED_DTYPES:
@@ -409,9 +413,11 @@ class TiffWriter:
         """tifffile.TiffWriter.write arguments of this image (without the data)."""
         description = (json.dumps(self.metadata, sort_keys=True, allow_nan=False)
                        if self.metadata is not None else None)
-        photometric = "rgb" if self.channels == 3 else "minisblack"
+        photometric = self.photometric or ("rgb" if self.channels == 3 else "minisblack")
         kwargs = dict(dtype=self.dtype, photometric=photometric,
                       description=description, metadata=None, software=False)
+        if self.dpi:
+            kwargs.update(resolution=(float(self.dpi), float(self.dpi)), resolutionunit="INCH")
         if self.channels == 1:
             kwargs.update(shape=(self.height, self.width))
         elif self.planar:
@@ -523,8 +529,11 @@ class TiffWriter:
                 index = (plane * self._segments_down + row) * self._tiles_across + tx
                 self._write_at(self._offsets[index], tiles[:, tx * tw:(tx + 1) * tw, plane])
 
-    def write(self, block: np.ndarray) -> None:
-        """Append rows ``(h, width, channels)``; converted to the file's dtype as is."""
+    def write(self, block: np.ndarray, handover: bool = False) -> None:
+        """Append rows ``(h, width, channels)``; converted to the file's dtype as is.
+
+        ``handover=True``: the caller will not touch ``block`` again, so a contiguous
+        strip block is queued as it is instead of as a copy."""
         block = np.asarray(block)
         if block.ndim == 2 and self.channels == 1:
             block = block[:, :, None]
@@ -542,7 +551,7 @@ class TiffWriter:
         if self.tile is None:
             # contiguous uncompressed strips: tifffile writes the bytes in order
             if block.size:
-                self._put(block.tobytes())
+                self._put(block if handover else block.copy())
             return
         self._pending.append(block)
         self._pending_rows += block.shape[0]
