@@ -12,7 +12,10 @@ Numbers are read the reference's way: as text parsed to double, then rounded to 
 
 from __future__ import annotations
 
+import errno
 import os
+import re
+import stat
 from pathlib import Path
 
 import numpy as np
@@ -71,23 +74,67 @@ def where_of(node, base: str | None = None) -> str:
     return located(base, getattr(node, "sourceline", None))
 
 
+def _shown(name: str) -> str:
+    """A file name for messages (a 5,000-character name is shortened)."""
+    return repr(name) if len(name) <= 200 else f"{name[:80]!r}...({len(name)} characters)"
+
+
 def resolve_inside(base_dir: str | os.PathLike, name: str, where: str) -> Path:
-    """Resolve a file named by a profile relative to ``base_dir``, never outside it."""
+    """Resolve a file named by a profile relative to ``base_dir``, never outside it.
+
+    A symlink loop, a name too long for the file system, a folder, a device or FIFO are
+    refused naming the file (AppearError), as are files outside the folder.
+    """
     if not name:
         raise AppearError("empty file name", where=where)
-    base = Path(base_dir).resolve()
-    target = (base / name).resolve()
+    if "\0" in name:
+        raise AppearError(f"file name {_shown(name)} holds a NUL character", where=where)
+    try:
+        base = Path(base_dir).resolve()
+        target = (base / name).resolve(strict=False)
+    except RuntimeError:                     # Python < 3.13: "Symlink loop from ..."
+        raise AppearError(f"file {_shown(name)} is a symlink loop", where=where) from None
+    except OSError as exc:
+        raise AppearError(f"file {_shown(name)}: {_why(exc)}", where=where) from None
     if target != base and base not in target.parents:
-        raise AppearError(f"file {name!r} lies outside the profile's folder {base}", where=where)
-    if not target.is_file():
-        raise AppearError(f"file {name!r} not found in {base}", where=where)
+        raise AppearError(f"file {_shown(name)} lies outside the profile's folder {base}", where=where)
+    try:
+        st = target.stat()
+    except OSError as exc:
+        if exc.errno in (errno.ENOENT, errno.ENOTDIR):
+            raise AppearError(f"file {_shown(name)} not found in {base}", where=where) from None
+        raise AppearError(f"file {_shown(name)}: {_why(exc)}", where=where) from None
+    if stat.S_ISDIR(st.st_mode):
+        raise AppearError(f"file {_shown(name)} is a directory", where=where)
+    if not stat.S_ISREG(st.st_mode):
+        raise AppearError(f"file {_shown(name)} is not a regular file (a device, FIFO or socket)",
+                          where=where)
     return target
 
 
-def text_numbers(text: str | None, where: str, dtype=np.float32) -> np.ndarray:
-    """Whitespace-separated numbers of an element's text, parsed as double then cast."""
+def _why(exc: OSError) -> str:
+    if exc.errno == errno.ELOOP:
+        return "is a symlink loop"
+    if exc.errno == errno.ENAMETOOLONG:
+        return "name too long for the file system"
+    return f"cannot be read ({exc.strerror})"
+
+
+_TOKEN = re.compile(r"\S+")
+
+
+def text_numbers(text: str | None, where: str, dtype=np.float32, limit: int | None = None,
+                 what: str = "the element") -> np.ndarray:
+    """Whitespace-separated numbers of an element's text, parsed as double then cast.
+
+    With ``limit`` (what ``what`` declares), a text holding more numbers is refused as soon
+    as number ``limit + 1`` is seen, before any is parsed: a 3 x 3 matrix holding 100 M
+    numbers costs no more than one holding 10.
+    """
     if text is None:
         return np.zeros(0, dtype=dtype)
+    if limit is not None:
+        _check_count(text, limit, where, what)
     tokens = text.split()
     if not tokens:
         return np.zeros(0, dtype=dtype)
@@ -96,6 +143,16 @@ def text_numbers(text: str | None, where: str, dtype=np.float32) -> np.ndarray:
     except ValueError as exc:
         raise AppearError(f"bad number {exc}", where=where) from None
     return values.astype(dtype)
+
+
+def _check_count(text: str, limit: int, where: str, what: str) -> None:
+    """AppearError if ``text`` holds more than ``limit`` white-space separated tokens
+    (counted lazily: stops at token ``limit + 1``)."""
+    if len(text) <= 2 * limit:            # cannot hold more than ``limit`` tokens
+        return
+    for count, _ in enumerate(_TOKEN.finditer(text), 1):
+        if count > limit:
+            raise AppearError(f"more numbers than {what} declares: at most {limit:,}", where=where)
 
 
 def _number(token: str) -> float:
@@ -112,11 +169,13 @@ def _number(token: str) -> float:
         raise ValueError(repr(token)) from None
 
 
-def node_numbers(node, where: str, dtype=np.float32) -> np.ndarray:
-    """Numbers in the text content of ``node`` (all text below it)."""
+def node_numbers(node, where: str, dtype=np.float32, limit: int | None = None,
+                 what: str = "the element") -> np.ndarray:
+    """Numbers in the text content of ``node`` (all text below it); at most ``limit``
+    (see :func:`text_numbers`)."""
     if node is None:
         return np.zeros(0, dtype=dtype)
-    return text_numbers("".join(node.itertext()), where, dtype)
+    return text_numbers("".join(node.itertext()), where, dtype, limit, what)
 
 
 #: Storage encodings of data files: name -> (numpy dtype, scale to unit range).
@@ -128,29 +187,85 @@ _BINARY = {
 }
 
 
+#: Bytes of a text data file read at a time (numbers are counted as they are read).
+_TEXT_CHUNK = 1 << 20
+
+
 def read_data_file(path: Path, fmt: str, encoding: str, where: str,
-                   endian: str = "big") -> np.ndarray:
+                   endian: str = "big", limit: int | None = None,
+                   what: str = "the element") -> np.ndarray:
     """Numbers of a data file named by a profile, as float32.
 
     ``fmt`` is ``"text"`` or ``"binary"``; ``encoding`` one of uint8, uint16 (scaled to
     [0, 1] by 255 / 65535 as the reference does), float16, float32. Binary files are
     big-endian unless ``endian == "little"``.
+
+    Read only up to what is needed: with ``limit`` (the values ``what`` declares) a binary
+    file larger than ``limit`` elements is refused from its size, before it is read, and
+    a text file is read a megabyte at a time and refused at number ``limit + 1``. A binary
+    file whose size is not a whole number of elements is refused.
     """
-    size = path.stat().st_size
-    if size > MAX_DATA_BYTES:
-        raise AppearError(f"data file larger than {MAX_DATA_BYTES} bytes", where=where)
+    where_file = f"{where} ({path.name})" if len(path.name) <= 200 else where
+    try:
+        size = path.stat().st_size
+    except OSError as exc:
+        raise AppearError(f"data file {_shown(path.name)}: {_why(exc)}", where=where) from None
     if encoding not in _BINARY:
         raise AppearError(f"unknown data encoding {encoding!r}", where=where)
-    dtype, scale = _BINARY[encoding]
-    if fmt == "text":
-        values = text_numbers(path.read_text(encoding="utf-8", errors="replace"), where,
-                              np.float64)
-    elif fmt == "binary":
-        order = "<" if endian == "little" else ">"
-        raw = np.frombuffer(path.read_bytes(), dtype=np.dtype(dtype).newbyteorder(order))
-        values = raw.astype(np.float64)
-    else:
+    if fmt not in ("text", "binary"):
         raise AppearError(f"unknown data file format {fmt!r} (text or binary)", where=where)
+    if size > MAX_DATA_BYTES:
+        raise AppearError(f"data file larger than {MAX_DATA_BYTES} bytes", where=where_file)
+    dtype, scale = _BINARY[encoding]
+    try:
+        if fmt == "text":
+            values = _read_text_numbers(path, where_file, limit, what)
+        else:
+            item = np.dtype(dtype).itemsize
+            if size % item:
+                raise AppearError(f"binary {encoding} data file of {size} bytes: not a whole "
+                                  f"number of {item}-byte values", where=where_file)
+            if limit is not None and size // item > limit:
+                raise AppearError(f"binary data file holds {size // item:,} {encoding} values, "
+                                  f"more than {what} declares: at most {limit:,}", where=where_file)
+            order = "<" if endian == "little" else ">"
+            with open(path, "rb") as fh:
+                data = fh.read(size)
+            raw = np.frombuffer(data, dtype=np.dtype(dtype).newbyteorder(order))
+            values = raw.astype(np.float64)
+    except OSError as exc:
+        raise AppearError(f"data file {_shown(path.name)}: {_why(exc)}", where=where) from None
     if scale is not None:
         values = values / scale
     return values.astype(np.float32)
+
+
+def _read_text_numbers(path: Path, where: str, limit: int | None, what: str) -> np.ndarray:
+    """Numbers of a text data file, read in chunks; refused at number ``limit + 1``."""
+    parts: list[np.ndarray] = []
+    count = 0
+    tail = ""
+    with open(path, "r", encoding="utf-8", errors="replace") as fh:
+        while True:
+            chunk = fh.read(_TEXT_CHUNK)
+            text = tail + chunk
+            if chunk:
+                # keep a number cut at the chunk's end for the next round
+                cut = len(text)
+                while cut > 0 and not text[cut - 1].isspace():
+                    cut -= 1
+                text, tail = text[:cut], text[cut:]
+                if len(tail) > _TEXT_CHUNK:
+                    raise AppearError("a number longer than a megabyte in the data file", where=where)
+            else:
+                tail = ""
+            if text.strip():
+                values = text_numbers(text, where, np.float64)
+                count += values.size
+                if limit is not None and count > limit:
+                    raise AppearError(f"data file holds more numbers than {what} declares: at "
+                                      f"most {limit:,}", where=where)
+                parts.append(values)
+            if not chunk:
+                break
+    return np.concatenate(parts) if parts else np.zeros(0)

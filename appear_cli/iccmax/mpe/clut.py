@@ -120,7 +120,8 @@ def parse_clut(node, base_dir, limits: Limits = DEFAULT_LIMITS):
                           where=w)
     gnode = node.find("GridPoints")
     if gnode is not None:
-        grid = node_numbers(gnode, where_of(gnode), np.float64)
+        grid = node_numbers(gnode, where_of(gnode), np.float64, limit=n_in,
+                            what=f"GridPoints of {n_in} inputs")
         if grid.size != n_in:
             raise AppearError(f"GridPoints lists {grid.size} sizes for {n_in} inputs",
                               where=where_of(gnode))
@@ -151,9 +152,11 @@ def parse_clut(node, base_dir, limits: Limits = DEFAULT_LIMITS):
         if enc is None:
             raise AppearError(f"unknown FileEncoding {table_node.get('FileEncoding')!r}", where=tw)
         values = read_data_file(path, table_node.get("Format", "text"), enc, tw,
-                                table_node.get("Endian", "big"))
+                                table_node.get("Endian", "big"), limit=points * n_out,
+                                what=f"the {points} x {n_out} CLUT")
     else:
-        values = node_numbers(table_node, tw)
+        values = node_numbers(table_node, tw, limit=points * n_out,
+                              what=f"the {points} x {n_out} CLUT")
     if values.size != points * n_out:
         raise AppearError(f"TableData has {values.size} values, the grid needs {points * n_out}",
                           where=tw)

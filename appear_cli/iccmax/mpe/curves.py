@@ -24,6 +24,9 @@ F32 = np.float32
 F32_MAX = np.finfo(np.float32).max
 _NPARAMS = {0: 4, 1: 5, 2: 5, 3: 5, 4: 5, 5: 6, 6: 7, 7: 6}
 _ENCODING = {0: "float32", 1: "float16", 2: "uint16", 3: "uint8"}
+#: Most parameters read for a FormulaSegment (types 0-7 use at most 7; the rest are ignored
+#: as by the reference, but a segment holding millions is refused while it is counted).
+MAX_FORMULA_PARAMS = 16
 
 
 def quantise(values: np.ndarray, storage: int, where: str) -> np.ndarray:
@@ -243,9 +246,10 @@ def _samples(node, base_dir, where: str, limits: Limits, storage: int) -> np.nda
         fmt = node.get("Format", "text")
         enc = _ENCODING.get(storage, "float32")
         values = read_data_file(path, fmt, enc if fmt == "binary" or storage in (2, 3) else "float32",
-                                where, node.get("Endian", "big"))
+                                where, node.get("Endian", "big"), limit=limits.max_samples,
+                                what="the cap on curve samples")
     else:
-        values = node_numbers(node, where)
+        values = node_numbers(node, where, limit=limits.max_samples, what="the cap on curve samples")
     if values.size > limits.max_samples:
         raise AppearError(f"more than {limits.max_samples} curve samples", where=where)
     return values
@@ -264,7 +268,9 @@ def _segmented(node, base_dir, limits: Limits) -> SegmentedCurve:
                 ftype = int(child.get("FunctionType", ""))
             except ValueError:
                 raise AppearError("FormulaSegment needs an integer FunctionType", where=w) from None
-            segs.append(FormulaSegment(start, end, ftype, node_numbers(child, w), w))
+            segs.append(FormulaSegment(start, end, ftype,
+                                       node_numbers(child, w, limit=MAX_FORMULA_PARAMS,
+                                                    what="a FormulaSegment"), w))
         elif child.tag == "SampledSegment":
             segs.append(SampledSegment(start, end, _samples(child, base_dir, w, limits, 0), w))
         else:

@@ -77,7 +77,9 @@ def parse_matrix(node, base_dir, limits: Limits = DEFAULT_LIMITS) -> MatrixEleme
         raise AppearError(f"matrix larger than {limits.max_samples} values", where=w)
     data = node.find("MatrixData")
     if data is not None:
-        m = _fill(node_numbers(data, where_of(data)), n_in * n_out, "MatrixData", where_of(data))
+        m = _fill(node_numbers(data, where_of(data), limit=n_in * n_out,
+                               what=f"a {n_out} x {n_in} MatrixData"),
+                  n_in * n_out, "MatrixData", where_of(data))
         m = m.reshape(n_out, n_in)
         if str(data.get("InvertMatrix", "false")).lower() == "true":
             if n_in != n_out:
@@ -91,5 +93,7 @@ def parse_matrix(node, base_dir, limits: Limits = DEFAULT_LIMITS) -> MatrixEleme
     cdata = node.find("ConstantData")
     c = np.zeros(n_out, dtype=F32)
     if cdata is not None:
-        c = _fill(node_numbers(cdata, where_of(cdata)), n_out, "ConstantData", where_of(cdata))
+        c = _fill(node_numbers(cdata, where_of(cdata), limit=n_out,
+                               what=f"ConstantData of {n_out} outputs"),
+                  n_out, "ConstantData", where_of(cdata))
     return MatrixElement(m, c, node.get("Name"), w)

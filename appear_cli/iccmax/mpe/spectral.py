@@ -65,7 +65,8 @@ def observer_of(svcn, where: str):
         rng = (float(obs.get("start")), float(obs.get("end")), int(obs.get("steps")))
     except (TypeError, ValueError):
         raise AppearError("ObserverFuncs needs start, end, steps", where=where_of(obs)) from None
-    values = node_numbers(obs, where_of(obs)).astype(np.float64)
+    values = node_numbers(obs, where_of(obs), limit=3 * max(rng[2], 0),
+                          what=f"ObserverFuncs of 3 x {rng[2]}").astype(np.float64)
     if values.size != 3 * rng[2]:
         raise AppearError(f"ObserverFuncs has {values.size} values for 3 x {rng[2]}", where=where_of(obs))
     return values.reshape(3, rng[2]), rng
@@ -146,7 +147,7 @@ def parse_emission(node, base_dir, limits: Limits = DEFAULT_LIMITS):
             if required:
                 raise AppearError(f"{node.tag} without {tag}", where=w)
             return np.zeros(size)
-        v = node_numbers(sub, where_of(sub)).astype(np.float64)
+        v = node_numbers(sub, where_of(sub), limit=size, what=tag).astype(np.float64)
         if v.size > size:
             raise AppearError(f"{tag} has {v.size} values, at most {size}", where=where_of(sub))
         out = np.zeros(size)

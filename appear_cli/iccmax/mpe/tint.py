@@ -79,9 +79,11 @@ def parse_tint(node, base_dir, limits: Limits = DEFAULT_LIMITS) -> TintArrayElem
         fmt = data.get("Format", "text")
         values = read_data_file(resolve_inside(base_dir, fname, dw), fmt,
                                 "float32" if key != "float16" or fmt == "text" else "float16", dw,
-                                data.get("Endian", "big")).astype(np.float64)
+                                data.get("Endian", "big"), limit=limits.max_samples,
+                                what="the cap on tint values").astype(np.float64)
     else:
-        values = node_numbers(data if data is not None else arr, where_of(arr), np.float64)
+        values = node_numbers(data if data is not None else arr, where_of(arr), np.float64,
+                              limit=limits.max_samples, what="the cap on tint values")
     if values.size > limits.max_samples:
         raise AppearError(f"more than {limits.max_samples} tint values", where=w)
     dtype, scale = _TYPES[key]

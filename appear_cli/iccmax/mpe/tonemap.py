@@ -64,7 +64,7 @@ def parse_tonemap(node, base_dir, limits: Limits = DEFAULT_LIMITS) -> ToneMapEle
         elif f.tag == "ToneMapFunction":
             if f.get("FunctionType", "") != "0":
                 raise AppearError("unsupported tone map FunctionType (0 is defined)", where=fw)
-            p = node_numbers(f, fw)
+            p = node_numbers(f, fw, limit=3, what="a tone map function")
             if p.size < 3:
                 raise AppearError("tone map function needs 3 parameters", where=fw)
             params.append(p[:3])
