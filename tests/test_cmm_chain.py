@@ -29,7 +29,7 @@ def test_reverse_direction_picks_b2a():
 
 def test_mcs_route_by_name_with_defaults():
     chain = Chain([Link(_p("mcs", "6ChanSelect-MID.xml")), Link(_p("mcs", "18ChanWithSpots-MVIS.xml"))])
-    route = chain.stages[1].steps[0]
+    route = next(s.step for s in chain.stages if s.kind == "pcs")
     mid = chain.xforms[0].profile.channel_names()
     mvis = chain.xforms[1].profile.channel_names()
     for i, j in enumerate(route.index):

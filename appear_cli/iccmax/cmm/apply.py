@@ -12,9 +12,9 @@ import numpy as np
 from appear_cli.errors import AppearError
 from appear_cli.iccmax import pcs
 from appear_cli.iccmax.cmm.chain import Chain, Link
-from appear_cli.iccmax.cmm.formats import BLOCK_PIXELS, OUTPUT_ENCODINGS, _is_tiff
+from appear_cli.iccmax.cmm.formats import OUTPUT_ENCODINGS, is_tiff
 from appear_cli.iccmax.cmm.lcms import apply_icc
-from appear_cli.iccmax.cmm.output import (_channel_labels, _write_preview, tiff_layout,
+from appear_cli.iccmax.cmm.output import (channel_labels, write_preview, tiff_layout,
                                           tiff_metadata, tiff_output_dtype)
 
 
@@ -36,7 +36,8 @@ def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
                    direction: str | None = None, encoding: str | None = None,
                    quiet: bool = True, block_rows: int | None = None,
                    preview=None, tile: int | None = None, compress: bool = False,
-                   planar: bool = False, trace=None, trace_out=None) -> dict:
+                   planar: bool = False, trace=None, trace_out=None,
+                   threads: int | None = None) -> dict:
     """Run a chain of iccMAX profiles over a TIFF image or a colour data file.
 
     ``profiles``: ``[(path, env), ...]`` (env: name -> value for that profile alone) or
@@ -60,8 +61,11 @@ def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
     ``trace``: pixel indices in reading order (TIFF: ``y * width + x``; data files: the
     colour's line, from 0) whose calculator trace (:meth:`Chain.trace`, the reference's
     ``-debugcalc`` format) is written to ``trace_out`` (a path, written atomically, or a
-    text stream; default stderr) while the image is processed. Returns a summary dict
-    (chain, spaces, pixels, preview clipped fraction, pixels traced).
+    text stream; default stderr) while the image is processed. ``threads``: TIFF chunks
+    run on this many threads (None: every core; the output is the same bytes whatever
+    the number, :mod:`~appear_cli.iccmax.cmm.stream`); ``block_rows``: rows per chunk
+    (default about :data:`~appear_cli.iccmax.cmm.stream.CHUNK_PIXELS`). Returns a summary
+    dict (chain, spaces, pixels, preview clipped fraction, pixels traced).
     """
     from appear_cli.progress import Progress
 
@@ -88,8 +92,9 @@ def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
             Path(trace_out).resolve() == Path(output_path).resolve():
         raise AppearError("the trace and the output would be the same file",
                           where=str(trace_out))
-    if _is_tiff(input_path):
-        from appear_cli.io.tiff import TiffWriter, from_unit_float, open_tiff, to_unit_float
+    if is_tiff(input_path):
+        from appear_cli.iccmax.cmm.stream import run_tiff
+        from appear_cli.io.tiff import TiffWriter, open_tiff
 
         chain = Chain(links, first_input=True if first_input is None else first_input)
         with open_tiff(input_path) as reader:
@@ -100,8 +105,6 @@ def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
             out_dtype = tiff_output_dtype(chain, reader.dtype, encoding)
             meta = tiff_metadata(links, chain, out_dtype)
             progress = Progress("apply", total=reader.height, quiet=quiet)
-            if block_rows is None:  # about BLOCK_PIXELS per block keeps arrays in cache
-                block_rows = max(1, BLOCK_PIXELS // reader.width)
             step = max(1, -(-max(reader.width, reader.height) // 1024))
             thumb = []
             if preview is not None and chain.dst_space not in ("XYZ ", "Lab "):
@@ -113,33 +116,27 @@ def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
             with _trace_stream(trace_out, inputs) as stream, \
                     TiffWriter(output_path, width, reader.height, chain.n_out, out_dtype,
                                metadata=meta, inputs=inputs, **layout) as writer:
-                chunk = max(1, min(block_rows, BLOCK_PIXELS // width or 1))
-                for y0, block in reader.blocks(rows=block_rows):
-                    # a block holds whole tiles; the chain runs on chunks of ~BLOCK_PIXELS
-                    for c0 in range(0, block.shape[0], chunk):
-                        part = block[c0:c0 + chunk]
-                        h = part.shape[0]
-                        x = to_unit_float(part).reshape(-1, reader.channels)
-                        if pixels is not None:
-                            p0 = (y0 + c0) * width
-                            sel = pixels[(pixels >= p0) & (pixels < p0 + h * width)]
-                            if sel.size:
-                                chain.trace(x[sel - p0], [f"pixel {i} (x {i % width}, y "
-                                                          f"{i // width})" for i in sel],
-                                            stream=stream)
-                        y = chain.run(x, "icEncodeFloat", "icEncodeFloat").reshape(
-                            h, width, chain.n_out)
-                        writer.write(from_unit_float(y, out_dtype))
-                        if preview is not None:
-                            rows = np.arange(y0 + c0, y0 + c0 + h)
-                            thumb.append(y[(rows % step) == 0][:, ::step])
-                        progress.advance(h)
+
+                def before(y0, x):
+                    p0 = y0 * width
+                    sel = pixels[(pixels >= p0) & (pixels < p0 + x.shape[0])]
+                    if sel.size:
+                        chain.trace(x[sel - p0], [f"pixel {i} (x {i % width}, y {i // width})"
+                                                  for i in sel], stream=stream)
+
+                def keep(y0, y):
+                    rows = np.arange(y0, y0 + y.shape[0])
+                    thumb.append(y[(rows % step) == 0][:, ::step])
+
+                run_tiff(chain, reader, writer, out_dtype, threads=threads,
+                         block_rows=block_rows, before=None if pixels is None else before,
+                         keep=None if preview is None else keep, progress=progress)
             progress.close()
         summary = {"chain": [repr(x) for x in chain.xforms], "src": chain.src_space,
                    "dst": chain.dst_space, "pixels": reader.width * reader.height,
                    "traced": 0 if pixels is None else int(pixels.size)}
         if preview is not None:
-            summary["preview_clipped"] = _write_preview(
+            summary["preview_clipped"] = write_preview(
                 preview, np.concatenate(thumb), chain, inputs + (str(output_path),))
         return summary
     from appear_cli.io.colordata import ColorData, read_color_data, write_color_data
@@ -169,7 +166,7 @@ def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
         values = chain.run_named(data.names, data.values[:, 0], out_encoding)
         space, _ = chain.output_space_for_encoding()
         write_color_data(output_path, ColorData(values, space=space, encoding=out_encoding,
-                                                channels=_channel_labels(chain)), inputs=inputs)
+                                                channels=channel_labels(chain)), inputs=inputs)
         return {"chain": [repr(x) for x in chain.xforms], "src": "nmcl",
                 "dst": chain.dst_space, "colours": int(values.shape[0]),
                 "traced": 0 if pixels is None else int(pixels.size)}
@@ -184,7 +181,7 @@ def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
     values = chain.run(data.values, in_encoding, out_encoding, input_space=data.space)
     space, _ = chain.output_space_for_encoding()
     out = ColorData(values, space=space, encoding=out_encoding,
-                    channels=_channel_labels(chain))
+                    channels=channel_labels(chain))
     write_color_data(output_path, out, inputs=inputs)
     return {"chain": [repr(x) for x in chain.xforms], "src": chain.src_space,
             "dst": chain.dst_space, "colours": int(values.shape[0]),

@@ -34,10 +34,11 @@ import numpy as np
 
 from appear_cli.errors import AppearError
 from appear_cli.iccmax import pcs
-from appear_cli.iccmax.cmm.connect import Connections
+from appear_cli.iccmax.cmm.connect import connect
 from appear_cli.iccmax.cmm.named import NamedXform
-from appear_cli.iccmax.cmm.spaces import _DEVICE_INV, PERCEPTUAL, _compatible
-from appear_cli.iccmax.cmm.tags import _select_colour_tag, _select_mcs_tag
+from appear_cli.iccmax.cmm.pipeline import Pipeline, optimise
+from appear_cli.iccmax.cmm.spaces import DEVICE_INV, PERCEPTUAL, compatible
+from appear_cli.iccmax.cmm.tags import select_colour_tag, select_mcs_tag
 from appear_cli.iccmax.cmm.xform import Xform
 from appear_cli.iccmax.pcs import ConnectionConditions
 
@@ -61,29 +62,15 @@ def _load(p):
     return p if isinstance(p, Profile) else load_profile(p)
 
 
-def _apply_stage(stage, x: np.ndarray, tracer=None) -> np.ndarray:
-    """One stage of a chain (an Xform or PCS Steps); with ``tracer`` the element chains
-    inside it (the profile's tag, c2sp / s2cp steps) are traced."""
-    if tracer is None:
-        return stage.apply(x)
-    if isinstance(stage, Xform):
-        return stage.apply(x, tracer)
-    for step in stage.steps:
-        if isinstance(step, pcs.ElementStep):
-            y = tracer.run_elements(step.chain, x, step.env,
-                                    getattr(step, "label", "PCS connection"))
-            x = np.asarray(y, dtype=np.float64)
-        else:
-            x = step.apply(x)
-    return x
-
-
-class Chain(Connections):
+class Chain:
     """A transform chain built like the reference's CIccNamedColorCmm (see module docstring).
 
     ``src_space`` is the data's colour space signature ('' when unknown, e.g. TIFF input,
     then the first profile's direction is ``first_input``). After construction the chain
-    is ready: ``dst_space``, ``n_in``, ``n_out`` tell its ends.
+    is ready: ``dst_space``, ``n_in``, ``n_out`` tell its ends; ``pipeline`` holds the
+    whole chain as one optimised list of stages
+    (:class:`~appear_cli.iccmax.cmm.pipeline.Pipeline`, channel-first blocks), which
+    :meth:`run`, :meth:`apply_internal`, :meth:`run_named` and :meth:`trace` all use.
     """
 
     def __init__(self, links: list[Link], src_space: str = "", first_input: bool | None = None):
@@ -174,10 +161,10 @@ class Chain(Connections):
                 self.xforms.append(x)
                 continue
             if not self.xforms:
-                if src and not _compatible(src, nsrc):
+                if src and not compatible(src, nsrc):
                     raise AppearError(f"the data's colour space {src!r} does not connect to "
                                       f"the profile's input space {nsrc!r}", where=where)
-            elif not _compatible(last_space, nsrc):
+            elif not compatible(last_space, nsrc):
                 raise AppearError(f"the chain does not connect: the previous profile gives "
                                   f"{last_space!r}, this one takes {nsrc!r}", where=where)
             if intent is None:
@@ -198,7 +185,11 @@ class Chain(Connections):
                               where=first.profile.where)
         for x in self.xforms:
             x.begin()
-        self.stages = self._connect()
+        raw = connect(self.xforms, self.data_space)
+        first = self.xforms[0]
+        n_in = 1 if isinstance(first, NamedXform) else first.n_src()
+        self.pipeline = Pipeline(optimise(raw), n_in, self.xforms[-1].n_dst())
+        self.unoptimised = len(raw)
 
     # creation -------------------------------------------------------------------------
     @staticmethod
@@ -210,13 +201,13 @@ class Chain(Connections):
             intent_used = intent
         tag_intent = PERCEPTUAL if intent is None else intent
         if kind == "mcs":
-            tag, is_input, mcs, tag_intent, spectral, abs_to_rel = _select_mcs_tag(prof, tag_intent)
+            tag, is_input, mcs, tag_intent, spectral, abs_to_rel = select_mcs_tag(prof, tag_intent)
             if tag is None or not h.mcs:
                 raise AppearError("profile has no MCS transform tag (A2M0 / M2Bx / M2Sx)",
                                   where=prof.where)
             return Xform(prof, is_input, intent_used, tag_intent, tag, spectral, abs_to_rel, mcs,
                          cc, env)
-        tag, tag_intent, spectral, abs_to_rel = _select_colour_tag(
+        tag, tag_intent, spectral, abs_to_rel = select_colour_tag(
             prof, is_input, tag_intent, kind, use_d2b)
         if tag is None:
             want = "A2Bx / D2Bx" if is_input else "B2Ax / B2Dx"
@@ -242,24 +233,32 @@ class Chain(Connections):
     def n_out(self) -> int:
         return self.xforms[-1].n_dst()
 
+    @property
+    def stages(self) -> list:
+        """The optimised pipeline's stages."""
+        return self.pipeline.stages
+
     def apply_internal(self, x: np.ndarray) -> np.ndarray:
         """(N, n_in) internal encoding -> (N, n_out) internal encoding (float32 values)."""
-        x = np.asarray(x)
-        for stage in self.stages:
-            x = stage.apply(x)
-        return x
+        self._refuse_named()
+        return self.pipeline.run(x)
+
+    def _refuse_named(self) -> None:
+        first = self.xforms[0]
+        if isinstance(first, NamedXform):
+            first.apply(None)  # raises: a named colour profile takes colour names
 
     def input_space_for_encoding(self) -> tuple[str, bool]:
         """(space, device) the first transform reads: device=True for XYZ/Lab device data."""
         s = self.src_space
         if s in ("dXYZ", "dLab"):
-            return _DEVICE_INV[s], True
+            return DEVICE_INV[s], True
         return s, False
 
     def output_space_for_encoding(self) -> tuple[str, bool]:
         s = self.dst_space
         if s in ("dXYZ", "dLab"):
-            return _DEVICE_INV[s], True
+            return DEVICE_INV[s], True
         return s, False
 
     def run_named(self, names: list[str], tints, output_encoding: str = "icEncodeFloat"):
@@ -268,9 +267,7 @@ class Chain(Connections):
         if not isinstance(first, NamedXform):
             raise AppearError("the chain does not start with a named colour profile",
                               where=first.profile.where)
-        y = first.apply_named(list(names), tints)
-        for stage in self.stages[1:]:
-            y = stage.apply(y)
+        y = self.pipeline.run(first.apply_named(list(names), tints))
         out_space, out_device = self.output_space_for_encoding()
         return pcs.from_internal(out_space, output_encoding, y, device=out_device)
 
@@ -322,12 +319,10 @@ class Chain(Connections):
             if names is not None:
                 tracer.comment(f"{label}: in {names[i]} {fmt_value(row[0])}")
                 x = self.xforms[0].apply_named([names[i]], row[:1])
-                stages = self.stages[1:]
             else:
+                self._refuse_named()
                 tracer.values(f"{label}: in", row)
                 x = self._encode_input(row[None, :], input_encoding, input_space)
-                stages = self.stages
-            for stage in stages:
-                x = _apply_stage(stage, x, tracer)
+            x = self.pipeline.trace(np.asarray(x).T, tracer).T
             tracer.values(f"{label}: out", self._decode_output(x, output_encoding))
         return tracer.lines

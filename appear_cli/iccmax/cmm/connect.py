@@ -1,7 +1,10 @@
 """The PCS and MCS connections between a chain's transforms (the reference's
 ``CIccCmm::CheckPCSConnections``, ``CIccPcsXform::Connect`` and ``pushXYZConvert``):
 Lab <-> XYZ, absolute-intent scaling, c2sp / s2cp, spectral resampling, reflectance -> XYZ,
-MCS channels matched by name (:mod:`appear_cli.iccmax.pcs` holds the steps)."""
+MCS channels matched by name (:mod:`appear_cli.iccmax.pcs` holds the steps).
+
+:func:`connect` ``(xforms, data_space) -> stages`` returns the whole chain as one list of
+:mod:`~appear_cli.iccmax.cmm.pipeline` stages, which the chain optimises once."""
 
 from __future__ import annotations
 
@@ -9,6 +12,7 @@ import numpy as np
 
 from appear_cli.errors import AppearError
 from appear_cli.iccmax import pcs
+from appear_cli.iccmax.cmm.pipeline import step_stages
 from appear_cli.iccmax.cmm.xform import Xform
 from appear_cli.iccmax.pcs import Steps
 
@@ -28,153 +32,153 @@ def _pcc_step(chain, env, label: str = "PCS connection"):
     return step
 
 
-class Connections:
-    """The connection steps of a :class:`~appear_cli.iccmax.cmm.chain.Chain` (mixed into
-    it): built from ``self.xforms`` and ``self.data_space``, they become the chain's
-    ``stages``."""
-
-    # connections ----------------------------------------------------------------------
-    def _connect(self) -> list:
-        """CIccCmm::CheckPCSConnections: PCS steps between (and around) the transforms."""
-        xs = self.xforms
-        stages: list = []
-        first = xs[0]
-        if not first.is_input and pcs.is_colorimetric(first.src_space()) and \
-                self.data_space and self.data_space != first.src_space():
-            steps = self._connect_first(first, self.data_space)
-            if steps:
-                stages.append(steps)
-        stages.append(first)
-        for last, nxt in zip(xs, xs[1:]):
-            if (last.is_input and last.mcs and nxt.mcs) or \
-                    pcs.is_pcs(last.dst_space()) or pcs.is_pcs(nxt.src_space()):
-                last.dst_pcs_conversion = False
-                nxt.src_pcs_conversion = False
-                steps = self._connect_pair(last, nxt).optimise()
-                if steps:
-                    stages.append(steps)
-            stages.append(nxt)
-        last = xs[-1]
-        if last.is_input and pcs.is_colorimetric(last.dst_space()) and last.adjust and \
-                not last.dst_pcs_conversion:
-            steps = Steps()
-            space = last.dst_space()
-            if space == "Lab ":
-                steps.push(pcs.LabToXYZ(tuple(last.cc.norm_illuminant_xyz())))
-            steps.push(pcs.scale(last.pcs_scale))
-            steps.push(pcs.scale([pcs.XYZ_TO_INTERNAL] * 3))
-            stages.append(steps.optimise())
-        return stages
-
-    @staticmethod
-    def _connect_first(x: Xform, src: str) -> Steps:
+def connect(xforms: list[Xform], data_space: str = "") -> list:
+    """The whole chain as one list of pipeline stages (CIccCmm::CheckPCSConnections):
+    every transform's stages with the PCS / MCS connection steps between (and around)
+    them; ``data_space`` is the data's colour space ('' when unknown). Sets the
+    transforms' ``src_pcs_conversion`` / ``dst_pcs_conversion`` flags as the reference's
+    connection does, so each transform's stages are taken after all connections are made.
+    """
+    xs = xforms
+    before: list = []
+    first = xs[0]
+    if not first.is_input and pcs.is_colorimetric(first.src_space()) and \
+            data_space and data_space != first.src_space():
+        before = step_stages(_connect_first(first, data_space), first.n_src())
+    between: list[list] = []
+    for last, nxt in zip(xs, xs[1:]):
+        if (last.is_input and last.mcs and nxt.mcs) or \
+                pcs.is_pcs(last.dst_space()) or pcs.is_pcs(nxt.src_space()):
+            last.dst_pcs_conversion = False
+            nxt.src_pcs_conversion = False
+            between.append(step_stages(_connect_pair(last, nxt).optimise(), last.n_dst()))
+        else:
+            between.append([])
+    after: list = []
+    last = xs[-1]
+    if last.is_input and pcs.is_colorimetric(last.dst_space()) and last.adjust and \
+            not last.dst_pcs_conversion:
         steps = Steps()
-        white = tuple(x.cc.norm_illuminant_xyz())
-        if src == "XYZ " and x.src_space() == "Lab ":
-            steps.push(pcs.scale([pcs.XYZ_FROM_INTERNAL] * 3))
-            steps.push(pcs.XYZToLab(white))
-        elif src == "Lab " and x.src_space() == "XYZ ":
-            steps.push(pcs.LabToXYZ(white))
-            steps.push(pcs.scale([pcs.XYZ_TO_INTERNAL] * 3))
-        return steps.optimise()
+        if last.dst_space() == "Lab ":
+            steps.push(pcs.LabToXYZ(tuple(last.cc.norm_illuminant_xyz())))
+        steps.push(pcs.scale(last.pcs_scale))
+        steps.push(pcs.scale([pcs.XYZ_TO_INTERNAL] * 3))
+        after = step_stages(steps.optimise(), last.n_dst())
+    stages = before + xs[0].stages()
+    for steps, x in zip(between, xs[1:]):
+        stages += steps + x.stages()
+    return stages + after
 
-    def _connect_pair(self, a: Xform, b: Xform) -> Steps:
-        """CIccPcsXform::Connect."""
-        steps = Steps()
-        if a.mcs and b.mcs:
-            src_names = a.profile.channel_names("mcta")
-            dst_names = b.profile.channel_names("mcta")
-            if src_names is None or dst_names is None:
-                raise AppearError("an MCS connection needs the channel names of both "
-                                  "profiles (mcta tags)",
-                                  where=(b if dst_names is None else a).profile.where)
-            if len(src_names) != a.n_dst() or len(dst_names) != b.n_src():
-                raise AppearError("the mcta channel names do not match the MCS channel count",
-                                  where=b.profile.where)
-            for names, other, prof, flag in ((src_names, dst_names, a.profile,
-                                              a.header.mcs_needs_subset),
-                                             (dst_names, src_names, b.profile,
-                                              b.header.mcs_needs_subset)):
-                if flag:
-                    missing = [n for n in names if n not in other]
-                    if missing:
-                        raise AppearError(f"MCS channel {missing[0]!r} has no match in the "
-                                          "other profile", where=prof.where)
-            defaults = b.profile.numbers("mdv ")
-            d = np.zeros(len(dst_names))
-            if defaults is not None:
-                d[:min(d.size, defaults.size)] = defaults[:d.size]
-            index = np.array([src_names.index(n) if n in src_names else -1 for n in dst_names])
-            if defaults is None and (index < 0).any():
-                missing = dst_names[int(np.flatnonzero(index < 0)[0])]
-                raise AppearError(f"MCS channel {missing!r} is not provided by "
-                                  f"{a.profile.path.name} and the profile has no default "
-                                  "values (mdv tag)", where=b.profile.where)
-            steps.push(pcs.RouteMcs(index, d))
-            return steps
-        if not a.is_input or (b.is_input and not b.is_abstract):
-            raise AppearError(f"the chain does not connect: {a.profile.path.name} ends in "
-                              f"device space, {b.profile.path.name} starts from device space",
+
+def _connect_first(x: Xform, src: str) -> Steps:
+    steps = Steps()
+    white = tuple(x.cc.norm_illuminant_xyz())
+    if src == "XYZ " and x.src_space() == "Lab ":
+        steps.push(pcs.scale([pcs.XYZ_FROM_INTERNAL] * 3))
+        steps.push(pcs.XYZToLab(white))
+    elif src == "Lab " and x.src_space() == "XYZ ":
+        steps.push(pcs.LabToXYZ(white))
+        steps.push(pcs.scale([pcs.XYZ_TO_INTERNAL] * 3))
+    return steps.optimise()
+
+
+def _connect_pair(a: Xform, b: Xform) -> Steps:
+    """CIccPcsXform::Connect."""
+    steps = Steps()
+    if a.mcs and b.mcs:
+        src_names = a.profile.channel_names("mcta")
+        dst_names = b.profile.channel_names("mcta")
+        if src_names is None or dst_names is None:
+            raise AppearError("an MCS connection needs the channel names of both "
+                              "profiles (mcta tags)",
+                              where=(b if dst_names is None else a).profile.where)
+        if len(src_names) != a.n_dst() or len(dst_names) != b.n_src():
+            raise AppearError("the mcta channel names do not match the MCS channel count",
                               where=b.profile.where)
-        src = a.dst_space()
-        dst = b.src_space()
-        src_t = src[:2] if pcs.is_spectral(src) else src
-        dst_t = dst[:2] if pcs.is_spectral(dst) else dst
-        a_white = tuple(a.cc.norm_illuminant_xyz())
-        b_white = tuple(b.cc.norm_illuminant_xyz())
+        for names, other, prof, flag in ((src_names, dst_names, a.profile,
+                                          a.header.mcs_needs_subset),
+                                         (dst_names, src_names, b.profile,
+                                          b.header.mcs_needs_subset)):
+            if flag:
+                missing = [n for n in names if n not in other]
+                if missing:
+                    raise AppearError(f"MCS channel {missing[0]!r} has no match in the "
+                                      "other profile", where=prof.where)
+        defaults = b.profile.numbers("mdv ")
+        d = np.zeros(len(dst_names))
+        if defaults is not None:
+            d[:min(d.size, defaults.size)] = defaults[:d.size]
+        index = np.array([src_names.index(n) if n in src_names else -1 for n in dst_names])
+        if defaults is None and (index < 0).any():
+            missing = dst_names[int(np.flatnonzero(index < 0)[0])]
+            raise AppearError(f"MCS channel {missing!r} is not provided by "
+                              f"{a.profile.path.name} and the profile has no default "
+                              "values (mdv tag)", where=b.profile.where)
+        steps.push(pcs.RouteMcs(index, d))
+        return steps
+    if not a.is_input or (b.is_input and not b.is_abstract):
+        raise AppearError(f"the chain does not connect: {a.profile.path.name} ends in "
+                          f"device space, {b.profile.path.name} starts from device space",
+                          where=b.profile.where)
+    src = a.dst_space()
+    dst = b.src_space()
+    src_t = src[:2] if pcs.is_spectral(src) else src
+    dst_t = dst[:2] if pcs.is_spectral(dst) else dst
+    a_white = tuple(a.cc.norm_illuminant_xyz())
+    b_white = tuple(b.cc.norm_illuminant_xyz())
 
-        def to_dst():
-            if b.adjust and not b.src_pcs_conversion:
-                steps.push(pcs.scale(b.pcs_scale))
-            if dst_t == "Lab ":
-                steps.push(pcs.XYZToLab(b_white))
-            elif dst_t == "XYZ ":
-                steps.push(pcs.scale([pcs.XYZ_TO_INTERNAL] * 3))
-            else:
-                raise AppearError(f"no PCS connection from {src!r} to {dst!r}",
-                                  where=b.profile.where)
+    def to_dst():
+        if b.adjust and not b.src_pcs_conversion:
+            steps.push(pcs.scale(b.pcs_scale))
+        if dst_t == "Lab ":
+            steps.push(pcs.XYZToLab(b_white))
+        elif dst_t == "XYZ ":
+            steps.push(pcs.scale([pcs.XYZ_TO_INTERNAL] * 3))
+        else:
+            raise AppearError(f"no PCS connection from {src!r} to {dst!r}",
+                              where=b.profile.where)
 
-        if src_t in ("Lab ", "XYZ "):
-            if src_t == "Lab ":
-                steps.push(pcs.LabToXYZ(a_white))
-            else:
-                steps.push(pcs.scale([pcs.XYZ_FROM_INTERNAL] * 3))
-            if a.adjust and not a.dst_pcs_conversion:
-                steps.push(pcs.scale(a.pcs_scale))
-            self._push_xyz_convert(steps, a, b)
+    if src_t in ("Lab ", "XYZ "):
+        if src_t == "Lab ":
+            steps.push(pcs.LabToXYZ(a_white))
+        else:
+            steps.push(pcs.scale([pcs.XYZ_FROM_INTERNAL] * 3))
+        if a.adjust and not a.dst_pcs_conversion:
+            steps.push(pcs.scale(a.pcs_scale))
+        _push_xyz_convert(steps, a, b)
+        to_dst()
+    elif src_t in ("rs", "ts"):
+        if dst_t in ("Lab ", "XYZ "):
+            pcs.push_ref_to_xyz(steps, a.header.spectral_range, a.cc)
+            _push_xyz_convert(steps, a, b)
             to_dst()
-        elif src_t in ("rs", "ts"):
-            if dst_t in ("Lab ", "XYZ "):
-                pcs.push_ref_to_xyz(steps, a.header.spectral_range, a.cc)
-                self._push_xyz_convert(steps, a, b)
-                to_dst()
-            elif dst_t in ("rs", "ts"):
-                pcs.push_range(steps, a.header.spectral_range, b.header.spectral_range)
-            else:
-                raise AppearError(f"no PCS connection from {src!r} to {dst!r} is implemented",
-                                  where=b.profile.where)
-        elif src_t == "es" and dst_t == "es":
+        elif dst_t in ("rs", "ts"):
             pcs.push_range(steps, a.header.spectral_range, b.header.spectral_range)
         else:
             raise AppearError(f"no PCS connection from {src!r} to {dst!r} is implemented",
                               where=b.profile.where)
-        return steps
+    elif src_t == "es" and dst_t == "es":
+        pcs.push_range(steps, a.header.spectral_range, b.header.spectral_range)
+    else:
+        raise AppearError(f"no PCS connection from {src!r} to {dst!r} is implemented",
+                          where=b.profile.where)
+    return steps
 
-    @staticmethod
-    def _push_xyz_convert(steps: Steps, a: Xform, b: Xform) -> None:
-        """CIccPcsXform::pushXYZConvert: custom PCC to standard and back."""
-        src, dst = a.cc, b.cc
-        if src.is_equivalent(dst):
-            return
-        if not src.is_standard():
-            chain = src.custom_to_standard()
-            if chain is None:
-                raise AppearError("non-standard connection conditions without a c2sp tag",
-                                  where=src.profile.where)
-            steps.push(_pcc_step(chain, a.env, f"{src.profile.path.name} c2sp"))
-        if not dst.is_standard():
-            chain = dst.standard_to_custom()
-            if chain is None:
-                raise AppearError("non-standard connection conditions without an s2cp tag",
-                                  where=dst.profile.where)
-            steps.push(_pcc_step(chain, b.env, f"{dst.profile.path.name} s2cp"))
+
+def _push_xyz_convert(steps: Steps, a: Xform, b: Xform) -> None:
+    """CIccPcsXform::pushXYZConvert: custom PCC to standard and back."""
+    src, dst = a.cc, b.cc
+    if src.is_equivalent(dst):
+        return
+    if not src.is_standard():
+        chain = src.custom_to_standard()
+        if chain is None:
+            raise AppearError("non-standard connection conditions without a c2sp tag",
+                              where=src.profile.where)
+        steps.push(_pcc_step(chain, a.env, f"{src.profile.path.name} c2sp"))
+    if not dst.is_standard():
+        chain = dst.standard_to_custom()
+        if chain is None:
+            raise AppearError("non-standard connection conditions without an s2cp tag",
+                              where=dst.profile.where)
+        steps.push(_pcc_step(chain, b.env, f"{dst.profile.path.name} s2cp"))

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from appear_cli.errors import AppearError
-from appear_cli.iccmax.cmm.formats import _is_tiff
+from appear_cli.iccmax.cmm.formats import is_tiff
 
 
 def apply_icc(profiles, input_path, output_path, intent: int | None = None,
@@ -24,7 +24,7 @@ def apply_icc(profiles, input_path, output_path, intent: int | None = None,
 
     if len(profiles) < 2:
         raise AppearError("ICC profiles need an input and an output profile")
-    if not _is_tiff(input_path):
+    if not is_tiff(input_path):
         raise AppearError("ICC v2/v4 profiles are applied to TIFF images only",
                           where=str(input_path))
     if encoding not in (None, "8"):

@@ -136,6 +136,11 @@ class NamedXform(Xform):
                 out = self._adjust_pcs(out)
         return out
 
+    def stages(self) -> list:
+        """None: the named colours enter through :meth:`apply_named`, the pipeline starts
+        after them."""
+        return []
+
     def apply(self, x):
         raise AppearError("a named colour profile takes colour names; give a named colour "
                           "data file ('nmcl')", where=self.profile.where)

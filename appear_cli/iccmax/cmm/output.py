@@ -12,7 +12,7 @@ from appear_cli.iccmax.cmm.chain import Chain
 from appear_cli.iccmax.cmm.formats import OUTPUT_ENCODINGS
 
 
-def _channel_labels(chain: Chain) -> list[str]:
+def channel_labels(chain: Chain) -> list[str]:
     space = chain.dst_space
     last = chain.xforms[-1]
     if space in ("XYZ ", "dXYZ"):
@@ -44,7 +44,7 @@ def tiff_metadata(links, chain: Chain, out_dtype: str) -> dict:
 
     return {"format": "appear-apply", "version": 1,
             "profiles": [Path(getattr(l.profile, "path", l.profile)).name for l in links],
-            "space": chain.dst_space.strip(), "channels": _channel_labels(chain),
+            "space": chain.dst_space.strip(), "channels": channel_labels(chain),
             "encoding": out_dtype}
 
 
@@ -63,7 +63,7 @@ def tiff_layout(tile, compress: bool, planar: bool, output_path) -> dict:
     return layout
 
 
-def _write_preview(path, values: np.ndarray, chain: Chain, inputs: tuple) -> float:
+def write_preview(path, values: np.ndarray, chain: Chain, inputs: tuple) -> float:
     """sRGB PNG of XYZ (Y = 1) or Lab values under the last profile's PCS white."""
     from PIL import Image
 
@@ -78,3 +78,6 @@ def _write_preview(path, values: np.ndarray, chain: Chain, inputs: tuple) -> flo
     with atomic_output(path, inputs=inputs) as tmp:
         img.save(tmp, format="PNG", optimize=False)
     return clipped
+
+
+_write_preview = write_preview  # the former name, still imported by the distributed apply

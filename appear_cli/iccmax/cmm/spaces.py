@@ -14,7 +14,7 @@ ABSOLUTE = 3
 RELATIVE = 1
 PERCEPTUAL = 0
 
-_DEVICE = {"XYZ ": "dXYZ", "Lab ": "dLab"}
+DEVICE = {"XYZ ": "dXYZ", "Lab ": "dLab"}
 
 
 def _channels(space: str, profile=None) -> int:
@@ -27,10 +27,10 @@ def _pcs_like(space: str) -> bool:
     return pcs.is_pcs(space)
 
 
-def _compatible(a: str, b: str) -> bool:
+def compatible(a: str, b: str) -> bool:
     """The reference's IsCompatSpace || IsNChannelCompat (plus device XYZ/Lab aliases)."""
-    a2 = {"dXYZ": "XYZ ", "dLab": "Lab "}.get(a, a)
-    b2 = {"dXYZ": "XYZ ", "dLab": "Lab "}.get(b, b)
+    a2 = DEVICE_INV.get(a, a)
+    b2 = DEVICE_INV.get(b, b)
     if a2 == b2:
         return True
     if _pcs_like(a2) and _pcs_like(b2):
@@ -43,4 +43,4 @@ def _compatible(a: str, b: str) -> bool:
     return False
 
 
-_DEVICE_INV = {"dXYZ": "XYZ ", "dLab": "Lab "}
+DEVICE_INV = {v: k for k, v in DEVICE.items()}

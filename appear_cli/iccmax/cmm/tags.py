@@ -14,7 +14,7 @@ def _find(profile, *sigs):
     return None
 
 
-def _select_colour_tag(profile, is_input: bool, intent: int, kind: str, use_d2b: bool):
+def select_colour_tag(profile, is_input: bool, intent: int, kind: str, use_d2b: bool):
     """The reference's CIccXform::Create for colour lookups: (tag, tag_intent, spectral, abs_to_rel)."""
     h = profile.header
     tag_intent = intent
@@ -98,7 +98,7 @@ def _select_colour_tag(profile, is_input: bool, intent: int, kind: str, use_d2b:
     return tag, tag_intent, use_spectral, abs_to_rel
 
 
-def _select_mcs_tag(profile, intent: int):
+def select_mcs_tag(profile, intent: int):
     """MCS lookups: (tag, is_input, mcs, tag_intent, spectral, abs_to_rel)."""
     h = profile.header
     cls = h.device_class

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from appear_cli.iccmax import pcs
-from appear_cli.iccmax.cmm.spaces import _DEVICE, ABSOLUTE
+from appear_cli.iccmax.cmm.spaces import DEVICE, ABSOLUTE
 from appear_cli.iccmax.pcs import ConnectionConditions, f32
 
 
@@ -54,7 +54,7 @@ class Xform:
     # spaces ---------------------------------------------------------------------------
     def _device(self, space: str) -> str:
         if self.header.device_class != "abst":
-            return _DEVICE.get(space, space)
+            return DEVICE.get(space, space)
         return space
 
     def src_space(self) -> str:
@@ -128,39 +128,52 @@ class Xform:
         """``profile-file tag``, naming this transform in traces."""
         return f"{self.profile.path.name} {self.tag}"
 
+    def stages(self) -> list:
+        """This transform as pipeline stages (CIccXformMpe::Apply): AdjustPCS and the PCS
+        decoding on the PCS side of an output transform, one stage per element of the
+        tag (run with this profile's ``env``), the PCS encoding and AdjustPCS on the PCS
+        side of an input transform. Taken after the chain's connections set the
+        ``*_pcs_conversion`` flags."""
+        from appear_cli.iccmax.cmm.pipeline import ChainStage, FunctionStage, element_stages
+
+        label = self.label
+        n_src, n_dst = self.n_src(), self.n_dst()
+        adjust_src = [FunctionStage(self._adjust_pcs, n_src, f"{label} AdjustPCS")]
+        adjust_dst = [FunctionStage(self._adjust_pcs, n_dst, f"{label} AdjustPCS")]
+        if getattr(self.chain, "internal_pcs", False):  # lutAtoB / lutBtoA (CIccXform3DLut)
+            return ((adjust_src if not self.is_input and self.src_pcs_conversion
+                     and self.adjust else [])
+                    + [ChainStage(self.chain, label)]
+                    + (adjust_dst if self.is_input and self.dst_pcs_conversion
+                       and self.adjust else []))
+        skip_abs = self.intent == ABSOLUTE and self.intent == self.tag_intent
+        out = []
+        if not self.is_input:
+            if not skip_abs and self.src_pcs_conversion and self.adjust:
+                out += adjust_src
+            space = self.src_space()
+            if space == "XYZ ":
+                out.append(FunctionStage(pcs.xyz_from_internal, 3, f"{label} icXyzFromPcs"))
+            elif space == "Lab ":
+                out.append(FunctionStage(pcs.lab_from_internal, 3, f"{label} icLabFromPcs"))
+        out += element_stages(self.chain, self.env, label)
+        if self.is_input:
+            space = self.dst_space()
+            if space == "XYZ ":
+                out.append(FunctionStage(pcs.xyz_to_internal, 3, f"{label} icXyzToPcs"))
+            elif space == "Lab ":
+                out.append(FunctionStage(pcs.lab_to_internal, 3, f"{label} icLabToPcs"))
+            if not skip_abs and self.dst_pcs_conversion and self.adjust:
+                out += adjust_dst
+        return out
+
     def apply(self, x: np.ndarray, tracer=None) -> np.ndarray:
-        """Internal-encoded (N, n_src) -> (N, n_dst) (CIccXformMpe::Apply).
+        """Internal-encoded (N, n_src) -> (N, n_dst) through :meth:`stages`.
 
         ``tracer`` (a :class:`~appear_cli.iccmax.cmm.trace.ChainTracer`, one pixel):
         the element chain runs element by element, its calculators traced.
         """
-        skip_abs = self.intent == ABSOLUTE and self.intent == self.tag_intent
-        if getattr(self.chain, "internal_pcs", False):  # lutAtoB / lutBtoA (CIccXform3DLut)
-            if not self.is_input and self.src_pcs_conversion and self.adjust:
-                x = self._adjust_pcs(x)
-            y = np.asarray(self.chain.apply(x), dtype=np.float64)
-            if self.is_input and self.dst_pcs_conversion and self.adjust:
-                y = self._adjust_pcs(y)
-            return y
-        if not self.is_input:
-            if not skip_abs and self.src_pcs_conversion and self.adjust:
-                x = self._adjust_pcs(x)
-            space = self.src_space()
-            if space == "XYZ ":
-                x = pcs.xyz_from_internal(x)
-            elif space == "Lab ":
-                x = pcs.lab_from_internal(x)
-        x = np.asarray(x, dtype=np.float32)
-        if tracer is None:
-            y = self.chain.apply(x, env=self.env)
-        else:
-            y = tracer.run_elements(self.chain, x, self.env, self.label)
-        if self.is_input:
-            space = self.dst_space()
-            if space == "XYZ ":
-                y = pcs.xyz_to_internal(y)
-            elif space == "Lab ":
-                y = pcs.lab_to_internal(y)
-            if not skip_abs and self.dst_pcs_conversion and self.adjust:
-                y = self._adjust_pcs(y)
-        return y
+        X = np.asarray(x).T
+        for stage in self.stages():
+            X = stage.run(X) if tracer is None else stage.trace(X, tracer)
+        return X.T

@@ -1,0 +1,103 @@
+"""A chain over a TIFF image, chunk by chunk on threads (issue #12).
+
+The image is read by blocks of rows (whole strips or tiles) in the calling thread, cut into
+chunks of about :data:`CHUNK_PIXELS` pixels (a few rows: small enough that a chunk and the
+pipeline's intermediate blocks stay in the L2 cache), and the chunks run through the chain
+on a pool of threads: numpy releases the GIL in its loops, so the cores compute different
+chunks at once. Results are encoded in the worker (one transposing copy from the chain's
+channel-first blocks straight into the output chunk) and handed to the
+:class:`~appear_cli.io.tiff.TiffWriter` in image order; its own thread writes them, so
+reading, computing and writing overlap. At most ``2 * threads + 2`` chunks are in flight:
+memory does not grow with the image.
+
+Each chunk's values are what :meth:`~appear_cli.iccmax.cmm.chain.Chain.run` gives for those
+pixels alone (every stage is pixel-wise), so the output is byte-identical whatever the
+number of threads or the chunk size.
+"""
+
+from __future__ import annotations
+
+import os
+from collections import deque
+
+import numpy as np
+
+#: Pixels per chunk a thread runs through the chain (measured: docs/cmm.md).
+CHUNK_PIXELS = 1 << 14
+
+#: Pixels per block read from the input (rounded up to whole strips or tiles).
+READ_PIXELS = 1 << 18
+
+
+def default_threads() -> int:
+    """The cores this process may run on."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return max(1, os.cpu_count() or 1)
+
+
+def run_tiff(chain, reader, writer, out_dtype, *, threads: int | None = None,
+             block_rows: int | None = None, chunk_pixels: int = CHUNK_PIXELS,
+             before=None, keep=None, progress=None) -> None:
+    """Run ``chain`` over every pixel of ``reader`` into ``writer`` (``out_dtype``).
+
+    ``threads``: worker threads (None: :func:`default_threads`; 1 runs the chain in the
+    calling thread). ``block_rows``: rows per chunk (default about ``chunk_pixels``).
+    ``before(y0, x)``: called in order in the calling thread with each chunk's first row
+    and its unit-float pixels ``(h * width, channels)`` before it runs (the trace);
+    ``keep(y0, y)``: called in order with each chunk's float result ``(h, width, n_out)``
+    (the preview); ``progress``: advanced by the rows written.
+    """
+    from appear_cli.io.tiff import from_unit_float, to_unit_float
+
+    threads = default_threads() if threads is None else max(1, int(threads))
+    width, channels, n_out = reader.width, reader.channels, chain.n_out
+    rows = max(1, int(block_rows) if block_rows else chunk_pixels // width)
+    read_rows = max(rows, READ_PIXELS // width)
+
+    def work(part: np.ndarray):
+        h = part.shape[0]
+        x = to_unit_float(part).reshape(-1, channels)
+        y = chain.run(x, "icEncodeFloat", "icEncodeFloat").reshape(h, width, n_out)
+        out = np.ascontiguousarray(from_unit_float(y, out_dtype))
+        return out, (y if keep is not None else None)
+
+    def finish(y0: int, result) -> None:
+        out, y = result
+        writer.write(out, handover=True)
+        if keep is not None:
+            keep(y0, y)
+        if progress is not None:
+            progress.advance(out.shape[0])
+
+    def chunks():
+        for y0, block in reader.blocks(rows=read_rows):
+            for c0 in range(0, block.shape[0], rows):
+                part = block[c0:c0 + rows]
+                if before is not None:
+                    before(y0 + c0, to_unit_float(part).reshape(-1, channels))
+                yield y0 + c0, part
+
+    if threads == 1:
+        for y0, part in chunks():
+            finish(y0, work(part))
+        return
+    from concurrent.futures import ThreadPoolExecutor
+
+    pending: deque = deque()
+    limit = 2 * threads + 2
+    with ThreadPoolExecutor(max_workers=threads, thread_name_prefix="appear-apply") as pool:
+        try:
+            for y0, part in chunks():
+                pending.append((y0, pool.submit(work, part)))
+                while len(pending) >= limit:
+                    y, fut = pending.popleft()
+                    finish(y, fut.result())
+            while pending:
+                y, fut = pending.popleft()
+                finish(y, fut.result())
+        except BaseException:
+            for _, fut in pending:
+                fut.cancel()
+            raise
