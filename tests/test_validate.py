@@ -5,6 +5,7 @@ from the reference's own binaries), the command's output and exit codes."""
 from __future__ import annotations
 
 import json
+import os
 import re
 import struct
 
@@ -22,6 +23,12 @@ KIT = "iccmax-conformance"
 #: ColorAppearanceParams has the luminance '%f' (the reference's atof reads 0; the binary
 #: iccFromXml wrote from it holds 0.0 and is checked in its binary form).
 XML_DIVERGES = {"PCC/Spec400_10_700-B_2deg-CAM.icc"}
+#: The kit's largest calculators and MCS tables take most of a minute each to compile:
+#: checked (both forms) only with APPEAR_SLOW_TESTS=1; their tag tables and IDs are checked
+#: by test_reference_binaries_are_structurally_sound in any case.
+HEAVY = set() if os.environ.get("APPEAR_SLOW_TESTS") else {
+    "CalcTest/calcExercizeOps.icc", "CalcTest/calcExercizeOps-safeclut.icc",
+    "mcs/18ChanWithSpots-MVIS.icc", "mcs/17ChanWithSpots-MVIS.icc"}
 
 
 def _manifest():
@@ -59,7 +66,7 @@ def test_xml_sources_agree_with_reference_verdicts():
     assert len(manifest) == 141
     checked = 0
     for name, entry in sorted(manifest.items()):
-        if name in XML_DIVERGES:
+        if name in XML_DIVERGES or name in HEAVY:
             continue
         report = validate_file(_source(entry))
         verdict, tag = _reference(entry)
@@ -68,7 +75,7 @@ def test_xml_sources_agree_with_reference_verdicts():
             tags = {f.tag for f in report.findings if f.severity == WARNING}
             assert tag in tags, (name, tag, report.lines())
         checked += 1
-    assert checked == 140
+    assert checked == 140 - len(HEAVY)
 
 
 def test_reference_binaries_are_structurally_sound():
@@ -81,18 +88,66 @@ def test_reference_binaries_are_structurally_sound():
         assert entries and data[84:100] == profile_id(data)
 
 
-def test_invalid_calculator_profiles_are_refused():
+def test_binaries_agree_with_reference_verdicts():
+    """The reference's own binaries of the 141 (decoded by our reader): the same verdict as
+    its validator, and the warning it names first among ours."""
+    manifest = _manifest()
+    for name, entry in sorted(manifest.items()):
+        if name in HEAVY:
+            continue
+        report = validate_file(shared_path(KIT, "binary", name))
+        verdict, tag = _reference(entry)
+        assert report.form == "icc" and report.verdict == verdict, (name, report.lines())
+        if tag is not None:
+            assert tag in {f.tag for f in report.findings if f.severity == WARNING}, name
+
+
+def _invalid_calculators():
     files = sorted(shared_path(KIT, "profiles", "CalcTest", "invalid").glob("*.xml"))
     assert len(files) == 77
-    for f in files:
-        report = validate_file(f)
-        assert report.verdict == "invalid" and report.exit_code == 1, f
-        errors = [x for x in report.findings if x.severity == ERROR]
-        assert errors and all(x.check == "transform" for x in errors), report.lines()
-        kind = f.stem.split("_")[0]
-        expected = ("temporary memory",) if kind == "calcOverMem" else \
-            ("underflow", "unknown operation")   # fLab, tLab: not iccMAX operations
-        assert any(e in x.message for x in errors for e in expected), report.lines()
+    return files
+
+
+def _assert_refused(report, kind):
+    assert report.verdict == "invalid" and report.exit_code == 1, report.path
+    errors = [x for x in report.findings if x.severity == ERROR]
+    assert errors and all(x.check == "transform" for x in errors), report.lines()
+    assert any(e in x.message for x in errors for e in _CAUSES[kind]), report.lines()
+
+
+#: what the engine names: the stack checks of calc.validate; fLab / tLab are not iccMAX
+#: operations; rotl / rotr without their (n,positions) argument
+_CAUSES = {"calcOverMem": ("temporary memory",),
+           "calcUnderStack": ("underflow", "unknown operation", "needs an explicit")}
+
+
+def test_invalid_calculator_profiles_are_refused():
+    for f in _invalid_calculators():
+        _assert_refused(validate_file(f), f.stem.split("_")[0])
+
+
+def test_invalid_calculator_profiles_are_refused_in_binary_form(tmp_path):
+    """The 77 encoded by our writer: 74 become binaries validate refuses; the encoder itself
+    refuses the 3 whose calculator text does not compile (fLab; rotl / rotr without
+    arguments, which iccFromXml compiles with a default argument into a valid binary)."""
+    from appear_cli.errors import AppearError
+    from appear_cli.iccmax import binary
+
+    refused_by_encoder = []
+    for f in _invalid_calculators():
+        try:
+            data = binary.encode_file(f, now=(2026, 1, 1, 0, 0, 0))
+        except AppearError as exc:
+            assert any(e in exc.message for e in _CAUSES["calcUnderStack"]), exc.message
+            refused_by_encoder.append(f.stem)
+            continue
+        out = tmp_path / f"{f.stem}.icc"
+        out.write_bytes(data)
+        report = validate_file(out)
+        assert report.form == "icc"
+        _assert_refused(report, f.stem.split("_")[0])
+    assert refused_by_encoder == ["calcUnderStack_fLab", "calcUnderStack_rotl",
+                                  "calcUnderStack_rotr"]
 
 
 # -- structural checks on mutated reference binaries ---------------------------------------

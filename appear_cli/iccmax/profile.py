@@ -531,17 +531,26 @@ def _parse_header(node, where: str) -> Header:
 
 
 def load_profile(path) -> Profile:
-    """Read an iccMAX XML profile (the reference's format); errors name the file."""
+    """Read a profile: the reference's XML, or a binary ICC profile (recognised by its first
+    bytes, not its name, and decoded by :mod:`appear_cli.iccmax.binary` into the same XML
+    tree); errors name the file."""
     path = Path(path)
-    where = str(path)
     require_file(path, "profile")
-    if path.suffix.lower() in (".icc", ".icm"):
-        raise AppearError("binary ICC profiles go through littleCMS "
-                          "(appear_cli.iccmax.cmm.apply_icc); load_profile reads iccMAX XML",
-                          where=where)
+    from appear_cli.iccmax import binary
+
+    if binary.sniff_file(path):
+        return profile_from_tree(binary.decode_file(path), path)
     from appear_cli.iccmax.xmlsafe import parse_xml_file
 
-    root = parse_xml_file(path)
+    return profile_from_tree(parse_xml_file(path), path)
+
+
+def profile_from_tree(root, path) -> Profile:
+    """The :class:`Profile` of an ``<IccProfile>`` tree (parsed XML, or the tree
+    :func:`appear_cli.iccmax.binary.decode` makes of a binary); ``path`` names it in errors
+    and is the folder imports resolve in."""
+    path = Path(path)
+    where = str(path)
     if root.tag != "IccProfile":
         raise AppearError(f"root element is <{root.tag}>, <IccProfile> expected", where=where)
     header = _parse_header(root.find("Header"), where)

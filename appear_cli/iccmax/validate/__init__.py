@@ -62,6 +62,8 @@ def validate_file(path) -> Report:
         report.form = "icc"
         report.version = f"{version_of(data):.2f}"
         check_structure(data, report)
+        _check_loaded(path, report, data)
+        return report
     elif _looks_like_xml(data):
         report.form = "xml"
         from appear_cli.iccmax.xmlsafe import parse_xml_file
@@ -81,12 +83,23 @@ def validate_file(path) -> Report:
     return report
 
 
-def _check_loaded(path: Path, report: Report) -> None:
-    from appear_cli.iccmax.profile import load_profile
+def _load(path: Path, data: bytes | None):
+    """The loaded profile: XML through :func:`load_profile`, a binary (``data``) decoded by
+    :func:`appear_cli.iccmax.binary.decode` into the same tree."""
+    from appear_cli.iccmax.profile import load_profile, profile_from_tree
+
+    if data is None:
+        return load_profile(path)
+    from appear_cli.iccmax import binary
+
+    return profile_from_tree(binary.decode(data, str(path)), path)
+
+
+def _check_loaded(path: Path, report: Report, data: bytes | None = None) -> None:
     from appear_cli.iccmax.validate.checks import _message
 
     try:
-        profile = load_profile(path)
+        profile = _load(path, data)
     except AppearError as exc:
         report.error("read", _message(exc, report.path))
         return

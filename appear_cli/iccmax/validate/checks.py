@@ -7,6 +7,7 @@ validates every element; calculators through the stack checks of
 from __future__ import annotations
 
 from appear_cli.errors import AppearError
+from appear_cli.iccmax.binary.profile import UNKNOWN_TYPE_XML as UNDECODED
 from appear_cli.iccmax.validate.rules import (TRANSFORM_SPACES, allowed_types, excluded,
                                               missing_required)
 
@@ -29,6 +30,12 @@ def check_tags(profile, report) -> None:
         tag = profile.tags[sig]
         allowed = allowed_types(sig, h.version)
         if allowed is None:
+            continue
+        if tag.type == UNDECODED:
+            # a binary tag whose type the reader keeps as raw bytes: its contents are not
+            # checked (the reference's CIccTagUnknown)
+            report.info("tags.undecoded", f"type '{tag.node.get('type', '?')}' is kept as "
+                                          "raw bytes; its contents are not checked", tag=sig)
             continue
         if not allowed:
             report.error("tags.type", f"tag {sig.strip()} does not exist in version "
@@ -71,6 +78,11 @@ def check_transforms(profile, report) -> None:
             chain = profile.transform(sig)
         except AppearError as exc:
             report.error("transform", _message(exc, report.path), tag=sig)
+            continue
+        except ArithmeticError as exc:
+            # well-formed but numerically degenerate parameters (a CAM with luminance 0):
+            # valid to the reference, which checks structure, but it cannot be run
+            report.warning("transform.numeric", f"cannot be evaluated: {exc}", tag=sig)
             continue
         if tag.type == "multiProcessElementType" and not getattr(chain, "elements", None):
             report.warning("transform.empty", "no processing elements", tag=sig)
