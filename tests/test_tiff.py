@@ -117,7 +117,7 @@ def test_bad_files(tmp_path, monkeypatch):
         tiff.open_tiff(tmp_path / "missing.tif")
     path = tmp_path / "i32.tif"
     tifffile.imwrite(path, np.zeros((4, 4), np.int32))
-    with pytest.raises(AppearError, match="unsupported sample type"):
+    with pytest.raises(AppearError, match="32-bit signed samples are not supported"):
         tiff.open_tiff(path)
     big = tmp_path / "big.tif"
     tifffile.imwrite(big, np.zeros((64, 64, 3), np.uint8))

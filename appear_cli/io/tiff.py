@@ -35,6 +35,10 @@ MAX_SAMPLES = 1 << 36
 MAX_CHANNELS = 4096
 #: Largest decoded segment (strip or tile) in bytes.
 MAX_SEGMENT_BYTES = 256 << 20
+#: Largest row block a read needs at least (one strip or row of tiles, all channels;
+#: one image row for uncompressed strips), in bytes: a small file whose tile rows imply
+#: gigabytes is refused when it is opened.
+MAX_ROW_BLOCK_BYTES = 512 << 20
 #: Largest image :meth:`TiffReader.read` loads whole (bytes, native dtype).
 MAX_READ_BYTES = 512 << 20
 #: Target size of one block yielded by :meth:`TiffReader.blocks` (bytes, native dtype).
@@ -138,16 +142,26 @@ class TiffReader:
         separate, depth, height, width, contig = page.shaped
         if depth != 1:
             raise AppearError("volumetric TIFF images are not supported", where=where)
+        bits = int(page.bitspersample)
+        if page.dtype is not None and page.dtype.name in SUPPORTED_DTYPES \
+                and bits != 8 * page.dtype.itemsize:
+            # tifffile widens 12-bit samples to uint16 and 7-bit to uint8: their unit scale
+            # (4095, 127) is not the container's and packed rows are not whole bytes
+            raise AppearError(f"{bits}-bit samples are not supported; use 8 or 16-bit "
+                              f"unsigned, or 32 or 64-bit float", where=where)
         if page.dtype is None or page.dtype.name not in SUPPORTED_DTYPES:
-            raise AppearError(
-                f"unsupported sample type (bits per sample {page.bitspersample}, "
-                f"sample format {int(page.sampleformat)}); use 8 or 16-bit unsigned or float32",
-                where=where)
+            kind = {1: "unsigned", 2: "signed", 3: "float"}.get(int(page.sampleformat),
+                                                                 f"sample format {int(page.sampleformat)}")
+            raise AppearError(f"{bits}-bit {kind} samples are not supported; use 8 or 16-bit "
+                              f"unsigned, or 32 or 64-bit float", where=where)
         self.width = int(width)
         self.height = int(height)
         self.channels = int(separate * contig)
         self.dtype = np.dtype(page.dtype.name)
-        if not (0 < self.width <= MAX_DIMENSION and 0 < self.height <= MAX_DIMENSION):
+        if self.width <= 0 or self.height <= 0:
+            raise AppearError(f"image has zero {'width' if self.width <= 0 else 'height'} "
+                              f"({self.width} x {self.height} pixels)", where=where)
+        if not (self.width <= MAX_DIMENSION and self.height <= MAX_DIMENSION):
             raise AppearError(f"image size {self.width} x {self.height} exceeds the cap "
                               f"of {MAX_DIMENSION} pixels a side", where=where)
         if not 0 < self.channels <= MAX_CHANNELS:
@@ -176,6 +190,16 @@ class TiffReader:
             raise AppearError(f"one {'tile' if self.tiled else 'strip'} would decode to "
                               f"{seg_bytes} bytes, above the cap of {MAX_SEGMENT_BYTES}",
                               where=where)
+        # the least a row-block read allocates: one image row (uncompressed strips) or one
+        # whole strip / row of tiles, all channels; checked here, before any read
+        least_rows = 1 if self._raw_rows else self.segment_rows
+        row_block = least_rows * self.width * self.channels * self.dtype.itemsize
+        if row_block > MAX_ROW_BLOCK_BYTES:
+            what = "one image row" if self._raw_rows else \
+                ("one row of tiles" if self.tiled else "one strip")
+            raise AppearError(f"{what} ({least_rows} x {self.width} pixels x {self.channels} "
+                              f"channels) would take {row_block:,} bytes, above the cap of "
+                              f"{MAX_ROW_BLOCK_BYTES:,}", where=where)
         expected = self._separate * self._segments_down * self._tiles_across
         if len(page.dataoffsets) < expected:
             raise AppearError(f"TIFF lists {len(page.dataoffsets)} segments, "
