@@ -83,12 +83,12 @@ def parse_scheduler(address: str) -> tuple[str, int | None]:
 
 
 @contextlib.contextmanager
-def connect(address: str, quiet: bool = True):
+def connect(address: str, quiet: bool = True, timeout: float = CONNECT_TIMEOUT):
     """A ``distributed.Client`` for ``--scheduler address`` (see :func:`parse_scheduler`).
 
     ``local[:N]``: a ``LocalCluster`` of N worker processes of one thread each, scheduler and
     workers listening on 127.0.0.1 only, no dashboard, closed on exit. An address: the
-    scheduler there, which must have a worker within :data:`CONNECT_TIMEOUT` seconds.
+    scheduler there, reached and with a worker within ``timeout`` seconds.
     """
     target, n = parse_scheduler(address)
     level = logging.ERROR if quiet else logging.WARNING
@@ -97,22 +97,22 @@ def connect(address: str, quiet: bool = True):
                                host="127.0.0.1", scheduler_port=0, dashboard_address=None,
                                silence_logs=level)
         try:
-            with Client(cluster, timeout=CONNECT_TIMEOUT) as client:
+            with Client(cluster, timeout=timeout) as client:
                 yield client
         finally:
             cluster.close()
         return
     logging.getLogger("distributed").setLevel(level)
     try:
-        client = Client(target, timeout=CONNECT_TIMEOUT)
+        client = Client(target, timeout=timeout)
     except (OSError, TimeoutError) as exc:
         raise AppearError(f"cannot reach the Dask scheduler at {target} ({exc})") from None
     try:
         try:
-            client.wait_for_workers(1, timeout=CONNECT_TIMEOUT)
+            client.wait_for_workers(1, timeout=timeout)
         except TimeoutError:
             raise AppearError(f"the Dask scheduler at {target} has no worker "
-                              f"(waited {CONNECT_TIMEOUT} s)") from None
+                              f"(waited {timeout:g} s)") from None
         yield client
     finally:
         client.close()
@@ -283,19 +283,13 @@ class ClusterApply:
               compress: bool = False, planar: bool = False, task_size: int | None = None) -> dict:
         """The chain over one TIFF on the cluster; the same output file as the local path.
         Returns the summary dict of ``apply_profiles`` plus ``tasks`` and ``workers``."""
-        from appear_cli.iccmax.cmm.formats import _is_tiff
         from appear_cli.iccmax.cmm.output import (_write_preview, tiff_layout, tiff_metadata,
                                                   tiff_output_dtype)
         from appear_cli.io.tiff import TiffWriter, open_tiff
         from appear_cli.progress import Progress
 
         chain = self.chain
-        if not _is_tiff(input_path):
-            raise AppearError("--scheduler runs over TIFF images; colour data files run "
-                              "locally", where=str(input_path))
-        if not _is_tiff(output_path):
-            raise AppearError("the output of a TIFF input is a TIFF (.tif)",
-                              where=str(output_path))
+        check_names(input_path, output_path)
         inputs = tuple(str(l.profile) for l in self.links) + (str(input_path),)
         with open_tiff(input_path) as reader:
             if reader.channels != chain.n_in:
@@ -373,6 +367,18 @@ class ClusterApply:
         return summary
 
 
+def check_names(input_path, output_path) -> None:
+    """A TIFF in and a TIFF out (checked before a cluster is reached)."""
+    from appear_cli.iccmax.cmm.formats import _is_tiff
+
+    if not _is_tiff(input_path):
+        raise AppearError("--scheduler runs over TIFF images; colour data files run "
+                          "locally", where=str(input_path))
+    if not _is_tiff(output_path):
+        raise AppearError("the output of a TIFF input is a TIFF (.tif)",
+                          where=str(output_path))
+
+
 def _result(future, window, input_path):
     """A task's result; a worker death it caused too often becomes an AppearError."""
     from distributed import KilledWorker
@@ -404,6 +410,14 @@ def apply_distributed(profiles, input_path, output_path, scheduler: str,
     """:func:`~appear_cli.iccmax.cmm.apply.apply_profiles` over a TIFF image, its tiles as
     tasks on the Dask cluster ``scheduler`` (``tcp://host:port``, ``local`` or ``local:N``:
     see :func:`connect`). The output file is the same as the local path's."""
+    from appear_cli.fileio import check_output, require_file
+
+    check_names(input_path, output_path)   # the cheap mistakes before a cluster starts
+    require_file(input_path, "image")
+    for out in (output_path, preview):
+        if out is not None:
+            check_output(out, (str(input_path),))
+    parse_scheduler(scheduler)
     with connect(scheduler, quiet) as client:
         run = ClusterApply(client, profiles, intent, direction, encoding)
         return run.image(input_path, output_path, quiet=quiet, preview=preview, tile=tile,
