@@ -423,3 +423,27 @@ def test_default_normal_is_plus_z(name):
     z = np.array([0.0, 0.0, 1.0])
     np.testing.assert_array_equal(model.evaluate(P, L, V, None, W), model.evaluate(P, L, V, z, W))
     np.testing.assert_array_equal(model.evaluate(P, L[7], V[7], None, W), model.evaluate(P, L[7], V[7], z, W))
+
+
+def test_every_model_carries_its_example_specular_parameters():
+    """A new model is one registry entry: the synthetic data read its substrate from the model."""
+    from appear_cli.brdf.models import MODELS
+    from appear_cli.brdf.synthetic import primary_specular
+
+    for name, m in MODELS.items():
+        assert len(m.example_specular) == m.n_parameters - 3, name
+        lo = np.array([b[0] for b in m.bounds[3:]])
+        hi = np.array([b[1] for b in m.bounds[3:]])
+        spec = primary_specular(name)
+        assert spec.shape == (8, m.n_parameters - 3)
+        assert np.all(spec >= lo) and np.all(spec <= hi), name
+
+
+def test_cli_model_choices_are_the_registry():
+    """The click choices of the BRDF commands are read from MODELS, not copied."""
+    from appear_cli.brdf.models import MODELS
+    from appear_cli.cli import main
+
+    for cmd in ("synth-gonio", "fit-brdf"):
+        opt = next(p for p in main.commands[cmd].params if p.name == "model")
+        assert tuple(opt.type.choices) == tuple(MODELS)

@@ -1,6 +1,7 @@
 """One library function per BRDF command (the CLI in ``commands/brdf.py`` only parses options).
 
-Each function can be called from a notebook with the same arguments as the command.
+Each function can be called from a notebook with the same arguments as the command: the
+inputs and outputs positionally, every option by keyword.
 """
 
 from __future__ import annotations
@@ -9,12 +10,13 @@ from pathlib import Path
 
 import numpy as np
 
+from appear_cli.defaults import GONIO_CONDITIONS
 from appear_cli.errors import AppearError
 
 
-def fit_brdf(data, output, model="ct5", objective="de00", starts: int = 3, plots=None,
-             convention=None, quantity=None, illuminant="D65", observer="10", radiance=False,
-             on_invalid="error", samples=None, quiet=True) -> dict:
+def fit_brdf(data, output, *, model="ct5", objective="de00", starts: int = 3, plots=None,
+             convention=None, quantity=None, illuminant=GONIO_CONDITIONS[0], observer=GONIO_CONDITIONS[1],
+             radiance=False, on_invalid="error", samples=None, quiet=True) -> dict:
     """``appear fit-brdf``: read a gonio table, fit every sample, write the fit JSON (and plots)."""
     from appear_cli.brdf.fit import fit_table
     from appear_cli.fileio import write_json
@@ -36,8 +38,9 @@ def fit_brdf(data, output, model="ct5", objective="de00", starts: int = 3, plots
     return result
 
 
-def synth_gonio(output, model="ct5", mixtures=True, noise_rel=0.0, noise_abs=0.0, seed=0,
-                xyz_only=False, convention="guide", illuminant="D65", observer="10", truth=None) -> dict:
+def synth_gonio(output, *, model="ct5", mixtures=True, noise_rel=0.0, noise_abs=0.0, seed=0,
+                xyz_only=False, convention="guide", illuminant=GONIO_CONDITIONS[0],
+                observer=GONIO_CONDITIONS[1], truth=None) -> dict:
     """``appear synth-gonio``: write synthetic gonio data (CSV) and optionally the true parameters."""
     import contextlib
 
@@ -60,9 +63,9 @@ def synth_gonio(output, model="ct5", mixtures=True, noise_rel=0.0, noise_abs=0.0
             "rows": int(len(ss.theta_i)), "truth": t}
 
 
-def estimate_brdf(train, output, test=None, training=("W", "C", "M", "Y"), predictions=None,
-                  plots=None, convention=None, quantity=None, illuminant="D65", observer="10",
-                  samples=None, bases_diffuse=None, bases_specular=None) -> dict:
+def estimate_brdf(train, output, *, test=None, training=("W", "C", "M", "Y"), predictions=None,
+                  plots=None, convention=None, quantity=None, illuminant=GONIO_CONDITIONS[0],
+                  observer=GONIO_CONDITIONS[1], samples=None, bases_diffuse=None, bases_specular=None) -> dict:
     """``appear estimate-brdf``: Article IV on a training table, predict the test samples."""
     from appear_cli.brdf.estimate import BASES_DIFFUSE, BASES_SPECULAR, estimate_table, parse_bases
     from appear_cli.fileio import write_json, write_text
@@ -126,9 +129,9 @@ def _estimate_plots(out_dir, table, preds, channels) -> list:
     return written
 
 
-def interpolate_brdf(primaries, input_path, output, xyz_scale=None, xyz_source="model", slopes=None,
-                     slope_deg=None, quiet=True, gonio=False, illuminant="D65", observer="10",
-                     convention=None, quantity=None) -> dict:
+def interpolate_brdf(primaries, input_path, output, *, xyz_scale=None, xyz_source="model", slopes=None,
+                     slope_deg=None, quiet=True, gonio=False, illuminant=GONIO_CONDITIONS[0],
+                     observer=GONIO_CONDITIONS[1], convention=None, quantity=None) -> dict:
     """``appear interpolate-brdf``: Article V (optionally after the Article VIII slope adjustment).
 
     With ``gonio=True`` INPUT is a gonio table and the output a JSON report of Article V's

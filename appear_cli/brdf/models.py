@@ -230,6 +230,9 @@ class BRDFModel:
     diffuse: tuple = (0, 1, 2)
     reciprocal: bool = True
     tangential: bool = False
+    #: The specular parameters (those after Rd_X, Rd_Y, Rd_Z) of a typical glossy print's
+    #: substrate: the synthetic gonio data (``brdf.synthetic``) and the demo start from them.
+    example_specular: tuple = ()
 
     @property
     def n_parameters(self) -> int:
@@ -347,7 +350,7 @@ MODELS: dict[str, BRDFModel] = {
         start=(0.5, 0.5, 0.5, 0.05, 0.15),
         formula="rf_c = Rd_c + ks*W_c*exp(-tan(delta)^2/m^2) / (4*m^2*sqrt(cos(ti)*cos(tr)))",
         description="isotropic Ward (seed eq. 2.19, Article VI eq. 1)",
-        _term=_ward),
+        _term=_ward, example_specular=(0.05, 0.12)),
     "ct5": BRDFModel(
         name="ct5",
         parameters=_RD + ("ks", "m"),
@@ -357,7 +360,7 @@ MODELS: dict[str, BRDFModel] = {
                  "D = exp(-tan(delta)^2/m^2)/(m^2*cos(delta)^4); "
                  "G = min(1, 2*(n.h)*(n.v)/(v.h), 2*(n.h)*(n.l)/(v.h))"),
         description="Cook-Torrance, 5 parameters (seed eq. 2.20, 2.22; Article V eq. 2-5, F = 1)",
-        _term=_ct5),
+        _term=_ct5, example_specular=(0.04, 0.15)),
     "ct7": BRDFModel(
         name="ct7",
         parameters=_RD + ("ks", "m", "F0", "p"),
@@ -366,7 +369,7 @@ MODELS: dict[str, BRDFModel] = {
         formula=("rf_c = (1-ks)*Rd_c + ks*W_c*F*D*G/(cos(ti)*cos(tr)); "
                  "F = F0 + (1-F0)*(1-(v.h))^p; D, G as ct5"),
         description="Cook-Torrance, 7 parameters: ct5 with Schlick Fresnel (seed eq. 2.21) of free exponent p",
-        _term=_ct7),
+        _term=_ct7, example_specular=(0.40, 0.15, 0.10, 5.0)),
     "ct9": BRDFModel(
         name="ct9",
         parameters=_RD + ("ks", "m", "F0", "p", "ks2", "m2"),
@@ -375,7 +378,7 @@ MODELS: dict[str, BRDFModel] = {
         formula=("rf_c = (1-ks)*(1-ks2)*Rd_c + W_c*F*G*(ks*D(m) + ks2*D(m2))/(cos(ti)*cos(tr)); "
                  "F, G as ct7; D(m) = exp(-tan(delta)^2/m^2)/(m^2*cos(delta)^4)"),
         description="Cook-Torrance, 9 parameters: ct7 plus a second Beckmann lobe (haze) ks2, m2",
-        _term=_ct9),
+        _term=_ct9, example_specular=(0.40, 0.12, 0.10, 5.0, 0.05, 0.35)),
     "blinn-phong": BRDFModel(
         name="blinn-phong",
         parameters=_RD + ("ks", "alpha"),
@@ -383,7 +386,7 @@ MODELS: dict[str, BRDFModel] = {
         start=(0.5, 0.5, 0.5, 1.0, 100.0),
         formula="rf_c = Rd_c + pi*ks*W_c*cos(delta)^alpha",
         description="Blinn-Phong (seed eq. 2.18: f_r = kd/pi + ks cos^alpha theta_h), unnormalised",
-        _term=_blinn_phong),
+        _term=_blinn_phong, example_specular=(1.5, 300.0)),
     "lafortune": BRDFModel(
         name="lafortune",
         parameters=_RD + ("ks", "Cxy", "Cz", "n"),
@@ -392,7 +395,7 @@ MODELS: dict[str, BRDFModel] = {
         formula=("rf_c = Rd_c + ks*W_c*(n+2)/2*(max(s,0)/max(|Cxy|,|Cz|))^n; "
                  "s = Cxy*(Lx*Vx + Ly*Vy) + Cz*Lz*Vz"),
         description="Lambert + one isotropic Lafortune lobe, normalised (n+2)/(2 pi) as BRDFLab",
-        _term=_lafortune, tangential=True),
+        _term=_lafortune, tangential=True, example_specular=(0.05, -1.0, 1.0, 300.0)),
 }
 
 

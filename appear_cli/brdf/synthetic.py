@@ -48,15 +48,6 @@ TEST_MIXTURES = {
     "T7": (0.4, 0.4, 0.4), "T8": (0.7, 0.2, 0.1), "T9": (0.2, 0.8, 0.3),
 }
 
-#: Specular parameters (everything after Rd_X, Rd_Y, Rd_Z) of the substrate, per model.
-_SPECULAR = {
-    "ward": (0.05, 0.12),
-    "ct5": (0.04, 0.15),
-    "ct7": (0.40, 0.15, 0.10, 5.0),
-    "ct9": (0.40, 0.12, 0.10, 5.0, 0.05, 0.35),
-    "blinn-phong": (1.5, 300.0),
-    "lafortune": (0.05, -1.0, 1.0, 300.0),
-}
 #: Per primary: (gloss factor on ks/ks2, roughness factor on m/m2 and 1/exponent).
 _INK_GLOSS = {"W": (1.00, 1.00), "C": (0.90, 1.05), "M": (0.92, 1.08), "Y": (0.95, 1.03),
               "B": (0.85, 1.12), "G": (0.87, 1.10), "R": (0.88, 1.11), "K": (0.80, 1.18)}
@@ -101,7 +92,7 @@ def primary_reflectances(grid=colorimetry.DEFAULT_GRID) -> np.ndarray:
 def primary_specular(model: str) -> np.ndarray:
     """Specular parameters ``(8, P - 3)`` of the primaries for ``model``."""
     mdl = get_model(model)
-    base = np.array(_SPECULAR[mdl.name], dtype=float)
+    base = np.array(mdl.example_specular, dtype=float)  # the substrate's, on the model
     names = mdl.parameters[3:]
     out = []
     for p in PRIMARIES:

@@ -36,3 +36,32 @@ def pcs_conditions(illuminant_param: str = "illuminant", illuminant_help: str = 
 def gonio_conditions(illuminant_help: str = "illuminant for XYZ from spectra"):
     """``--illuminant``/``--observer`` defaulting to D65, 10 degrees (``appear_cli.defaults``)."""
     return _conditions("gonio", "illuminant", illuminant_help)
+
+
+class RegistryChoice(click.Choice):
+    """A ``click.Choice`` whose names are a library registry's keys, read when first needed.
+
+    ``RegistryChoice("appear_cli.brdf.models", "MODELS")``: the CLI lists and checks exactly
+    the registry's names without copying them, and without importing the (heavy) library
+    module until a value is checked or ``--help`` shows the choices, so ``appear --help``
+    stays quick. ``names`` may instead name a function returning the names.
+    """
+
+    def __init__(self, module: str, names: str, case_sensitive: bool = True):
+        self._source = (module, names)
+        self._loaded = None
+        self.case_sensitive = case_sensitive
+
+    @property
+    def choices(self):
+        if self._loaded is None:
+            import importlib
+
+            module, names = self._source
+            obj = getattr(importlib.import_module(module), names)
+            self._loaded = tuple(obj() if callable(obj) else obj)
+        return self._loaded
+
+    @choices.setter
+    def choices(self, value):  # click's __init__ assigns it; the registry is the source
+        pass

@@ -7,10 +7,10 @@ from __future__ import annotations
 
 import click
 
-from appear_cli.commands._options import gonio_conditions, quiet_option
+from appear_cli.commands._options import RegistryChoice, gonio_conditions, quiet_option
 from appear_cli.defaults import describe
 
-_MODELS = ["ward", "ct5", "ct7", "ct9", "blinn-phong", "lafortune"]
+_MODELS = RegistryChoice("appear_cli.brdf.models", "MODELS")
 _READ_OPTIONS = [
     click.option("--convention", type=click.Choice(["guide", "seed"]), default=None,
                  help="sign convention of in-plane angles: guide (mirror at theta_r = theta_i, default) "
@@ -30,7 +30,7 @@ def _read_options(f):
 
 @click.command("synth-gonio")
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="CSV gonio table to write")
-@click.option("--model", "-m", default="ct5", show_default=True, type=click.Choice(_MODELS))
+@click.option("--model", "-m", default="ct5", show_default=True, type=_MODELS)
 @click.option("--primaries-only", is_flag=True, help="only the 8 Neugebauer primaries, no test mixtures")
 @click.option("--noise-rel", default=0.0, show_default=True, type=float, help="relative noise (sigma)")
 @click.option("--noise-abs", default=0.0, show_default=True, type=float, help="absolute noise (sigma)")
@@ -45,15 +45,16 @@ def synth_gonio_cmd(output, model, primaries_only, noise_rel, noise_abs, seed, x
     """Write synthetic gonio data of a glossy CMY print (known parameters; see docs/brdf.md)."""
     from appear_cli.brdf.jobs import synth_gonio
 
-    r = synth_gonio(output, model, not primaries_only, noise_rel, noise_abs, seed, xyz_only, convention,
-                    illuminant, observer, truth)
+    r = synth_gonio(output, model=model, mixtures=not primaries_only, noise_rel=noise_rel, noise_abs=noise_abs,
+                    seed=seed, xyz_only=xyz_only, convention=convention, illuminant=illuminant,
+                    observer=observer, truth=truth)
     click.echo(f"{r['samples']} samples x {r['geometries']} geometries ({model}, "
                f"{describe(illuminant, observer)}) -> {output}")
 
 
 @click.command("fit-brdf")
 @click.argument("data", type=click.Path(dir_okay=False))
-@click.option("--model", "-m", default="ct5", show_default=True, type=click.Choice(_MODELS))
+@click.option("--model", "-m", default="ct5", show_default=True, type=_MODELS)
 @click.option("--objective", default="de00", show_default=True, type=click.Choice(["de00", "rmse", "log"]))
 @click.option("--starts", default=3, show_default=True, type=int, help="Nelder-Mead restarts (deterministic)")
 @click.option("--radiance", is_flag=True, help="the seed's radiance form: model times cos(theta_i)")
@@ -69,8 +70,10 @@ def fit_brdf_cmd(data, model, objective, starts, radiance, exclude_invalid, samp
     """Fit a BRDF model to every sample of a gonio table (CSV, CGATS or BiRD JSON)."""
     from appear_cli.brdf.jobs import fit_brdf
 
-    r = fit_brdf(data, output, model, objective, starts, plots, convention, quantity, illuminant, observer,
-                 radiance, "exclude" if exclude_invalid else "error", samples, quiet)
+    r = fit_brdf(data, output, model=model, objective=objective, starts=starts, plots=plots,
+                 convention=convention, quantity=quantity, illuminant=illuminant, observer=observer,
+                 radiance=radiance, on_invalid="exclude" if exclude_invalid else "error", samples=samples,
+                 quiet=quiet)
     worst = max(s["de00"]["all"]["mean"] for s in r["samples"].values())
     n_exc = len(r["source"]["excluded"])
     click.echo(f"{model}: {len(r['samples'])} samples fitted ({objective}, {describe(r['illuminant'], r['observer'])}), "
@@ -99,8 +102,9 @@ def estimate_brdf_cmd(train, test, training, samples, bases_diffuse, bases_specu
     from appear_cli.brdf.jobs import estimate_brdf
 
     names = tuple(s.strip() for s in training.split(",") if s.strip())
-    r = estimate_brdf(train, output, test, names, predictions, plots, convention, quantity, illuminant,
-                      observer, samples or None, bases_diffuse, bases_specular)
+    r = estimate_brdf(train, output, test=test, training=names, predictions=predictions, plots=plots,
+                      convention=convention, quantity=quantity, illuminant=illuminant, observer=observer,
+                      samples=samples or None, bases_diffuse=bases_diffuse, bases_specular=bases_specular)
     s = r["summary"]
     parts = [f"{reg} dE00 mean {s['de00'][reg]['mean']:.3f}" for reg in ("diffuse", "near_specular", "specular")
              if s.get("de00", {}).get(reg)]
@@ -145,8 +149,9 @@ def interpolate_brdf_cmd(primaries, input_path, output, xyz_scale, xyz_source, s
     """
     from appear_cli.brdf.jobs import interpolate_brdf
 
-    r = interpolate_brdf(primaries, input_path, output, float(xyz_scale) if xyz_scale else None, xyz_source,
-                         slopes, slope_deg, quiet, gonio, illuminant, observer, convention, quantity)
+    r = interpolate_brdf(primaries, input_path, output, xyz_scale=float(xyz_scale) if xyz_scale else None,
+                         xyz_source=xyz_source, slopes=slopes, slope_deg=slope_deg, quiet=quiet, gonio=gonio,
+                         illuminant=illuminant, observer=observer, convention=convention, quantity=quantity)
     n = r.get("rows", r.get("pixels"))
     if gonio:
         s = r["report"]["summary"]["de00"]
