@@ -15,7 +15,25 @@ import click
 from appear_cli import __version__, commands
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+class _UserError(click.ClickException):
+    """How the CLI shows an :class:`~appear_cli.errors.AppearError`: ``Error: ...``, exit 2."""
+
+    exit_code = 2
+
+
+class AppearGroup(click.Group):
+    """The command group: maps the library's :class:`AppearError` to a click error (exit 2)."""
+
+    def invoke(self, ctx):
+        from appear_cli.errors import AppearError
+
+        try:
+            return super().invoke(ctx)
+        except AppearError as exc:
+            raise _UserError(exc.message) from None
+
+
+@click.group(cls=AppearGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="appear")
 def main() -> None:
     """Spectral and material-appearance reproduction through iccMAX colour management."""

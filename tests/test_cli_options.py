@@ -70,3 +70,22 @@ def test_summary_lines_name_the_conditions(tmp_path):
     r = CliRunner().invoke(main, ["fit-spectral", "cie2017", "-m", "pi", "-o", str(m), "-q"])
     assert r.exit_code == 0, r.output
     assert "D50/2 deg" in r.output
+
+
+def test_library_error_does_not_depend_on_click_and_the_cli_maps_it(tmp_path):
+    """AppearError is the library's own exception; the CLI prints 'Error: file: ...' and exits 2."""
+    import subprocess
+    import sys
+
+    from appear_cli.errors import AppearError
+
+    assert not issubclass(AppearError, click.ClickException)
+    e = AppearError("bad value", where="f.csv:3")
+    assert str(e) == e.message == "f.csv:3: bad value" and e.exit_code == 2
+    code = ("import sys; sys.modules['click'] = None\n"
+            "from appear_cli.errors import AppearError\nprint(AppearError('x').message)")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert res.returncode == 0 and res.stdout.strip() == "x", res.stderr
+    r = CliRunner().invoke(main, ["metrics", str(tmp_path / "none.csv"), str(tmp_path / "none2.csv")])
+    assert r.exit_code == 2
+    assert r.output.startswith("Error: ") and "none.csv" in r.output and "Traceback" not in r.output
