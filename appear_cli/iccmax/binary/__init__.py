@@ -32,7 +32,7 @@ except ImportError as _exc:  # pragma: no cover - only while that module does no
 
 __all__ = ["decode", "encode", "is_binary", "read_tag", "write_tag", "read_tag_table",
            "TAG_TYPES", "ELEMENTS", "Codec", "Context", "register_tag_type",
-           "register_element", "decode_file", "encode_file", "sniff_file"]
+           "register_element", "decode_file", "encode_file", "sniff_file", "legacy_binary"]
 
 
 def sniff_file(path) -> bool:
@@ -60,3 +60,14 @@ def encode_file(path, now: tuple | None = None) -> bytes:
     p = Path(path)
     root = parse_xml_file(p)
     return encode(root, base_dir=p.parent, where=str(p), now=now)
+
+
+def legacy_binary(path) -> bool:
+    """True when ``path`` is a binary ICC.1 profile (version 2 or 4, 'acsp' at byte 36);
+    False for iccMAX (v5) binaries, XML and unreadable files."""
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(40)
+    except OSError:
+        return False
+    return is_binary(head) and head[8] < 5

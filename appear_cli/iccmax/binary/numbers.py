@@ -133,7 +133,20 @@ def fmt_float(v: float) -> str:
 
 
 def fmt_floats(values) -> str:
-    return " ".join(fmt_float(x) for x in np.asarray(values, dtype=np.float32).ravel())
+    """float32 values, space separated, each with the fewest of 7-9 significant digits
+    that read back to the same float32 (vectorised; NaN / inf as ``nan`` / ``inf``)."""
+    v = np.asarray(values, dtype=np.float32).ravel()
+    if v.size == 0:
+        return ""
+    d = v.astype(np.float64).tolist()
+    out = ["%.7g" % x for x in d]
+    with np.errstate(all="ignore"):
+        back = np.array(out, dtype=np.float64).astype(np.float32)
+    bad = np.flatnonzero((back != v) & ~np.isnan(v))
+    for i in bad:
+        t = "%.8g" % d[i]
+        out[i] = t if np.float32(float(t)) == v[i] else "%.9g" % d[i]
+    return " ".join(out)
 
 
 _TOKEN = re.compile(r"[0-9.+\-ena]+")

@@ -13,6 +13,7 @@ from appear_cli.errors import AppearError
 from appear_cli.iccmax import pcs
 from appear_cli.iccmax.cmm.chain import Chain, Link
 from appear_cli.iccmax.cmm.formats import OUTPUT_ENCODINGS, is_tiff
+from appear_cli.iccmax.binary import legacy_binary
 from appear_cli.iccmax.cmm.lcms import apply_icc
 from appear_cli.iccmax.cmm.output import (channel_labels, write_preview, tiff_layout,
                                           tiff_metadata, tiff_output_dtype)
@@ -79,7 +80,7 @@ def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
     inputs = inputs + (str(input_path),)
     for l in links:
         p = str(getattr(l.profile, "path", l.profile))
-        if p.lower().endswith((".icc", ".icm")):
+        if legacy_binary(p):   # binary ICC.1 (v2/v4): littleCMS; v5 binaries run here
             if trace:
                 raise AppearError("--trace follows iccMAX calculator elements; ICC v2/v4 "
                                   "profiles (littleCMS) have none", where=p)
