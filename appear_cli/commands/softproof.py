@@ -83,13 +83,21 @@ def _echo_summary(summary: dict) -> None:
 @click.option("--json", "json_out", type=click.Path(dir_okay=False), default=None, help="Write the summary as JSON.")
 @click.option("--viewer", type=click.Path(dir_okay=False), default=None,
               help="Also write the interactive viewer: one self-contained HTML file (WebGL2) to relight the proof.")
+@click.option("--scheduler", default=None, metavar="ADDRESS",
+              help="Render on a Dask cluster: tcp://host:port, or local / local:N worker processes "
+                   "here (the workers read the inputs and the output folder under the same paths).")
 @click.option("-q", "--quiet", is_flag=True, help="No progress on stderr.")
 def softproof_command(color, color_profile, xyz_scale, height, normal_map, normal_convention, pitch,
                       height_unit, primaries, slopes, light, view, sweep, output, xyz_out, appearance_out,
-                      normals_out, engine, profile_dir, aib_method, aib_points, rows, json_out, viewer, quiet):
+                      normals_out, engine, profile_dir, aib_method, aib_points, rows, json_out, viewer, scheduler,
+                      quiet):
     """2.5D soft proof: colour map + relief -> appearance TIFF -> rendered preview (seed Fig. 3.1)."""
     from appear_cli.softproof import softproof
 
+    if scheduler is not None:  # a bad address is refused before any work
+        from appear_cli.iccmax.cmm.distributed import parse_scheduler
+
+        parse_scheduler(scheduler)
     if viewer is not None:
         from appear_cli.softproof.viewer import softproof_with_viewer
 
@@ -101,7 +109,7 @@ def softproof_command(color, color_profile, xyz_scale, height, normal_map, norma
                         sweep=sweep, appearance_out=appearance_out, xyz_out=xyz_out, engine=engine,
                         profile_dir=profile_dir, rows=rows, aib_method=aib_method, aib_points=aib_points,
                         normals_out=normals_out, json_out=json_out,
-                        quiet=quiet)
+                        quiet=quiet, **({} if scheduler is None else {"scheduler": scheduler}))
     _echo_summary(summary)
     if summary.get("viewer"):
         _echo_viewer(summary["viewer"])

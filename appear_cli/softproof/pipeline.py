@@ -64,7 +64,7 @@ def softproof(color, primaries, out_png, height=None, normal_map=None, normal_co
               light="45,0", view="0,0", sweep=None, appearance_out=None, xyz_out=None,
               engine: str = "profiles", profile_dir=None, rows: int = DEFAULT_ROWS,
               aib_method: str = "auto", aib_points: int = 33, normals_out=None,
-              json_out=None, quiet: bool = True) -> dict:
+              json_out=None, quiet: bool = True, scheduler: str | None = None) -> dict:
     """The 2.5D soft proof end to end (seed 3.1.4, Fig. 3.1; 5.3, Fig. 5.2).
 
     colour map + (height map with ``pitch`` and ``height_unit``, or a normal map) ->
@@ -83,7 +83,12 @@ def softproof(color, primaries, out_png, height=None, normal_map=None, normal_co
     ``sweep="0:60:15"`` renders one image per light zenith (azimuth of ``light``) named
     ``<out>_L<zenith>.png`` and a contact sheet ``<out>_sheet.png``. Returns a summary
     dict (also what the command prints).
+
+    ``scheduler``: render on a Dask cluster (``tcp://host:port``, ``local``, ``local:N``;
+    :mod:`appear_cli.softproof.distributed`), the same outputs; the temporary appearance image
+    is then kept beside ``out_png``, where the workers read it.
     """
+    import contextlib
     import tempfile
 
     from appear_cli.normals import height_scale
@@ -111,7 +116,9 @@ def softproof(color, primaries, out_png, height=None, normal_map=None, normal_co
                           "normal_map": None if normal_map is None else str(normal_map),
                           "primaries": str(primaries), "slopes": None if slopes is None else str(slopes)},
                "model": aib.model.name, "engine": engine, "height_scale": scale}
-    with tempfile.TemporaryDirectory(prefix="appear-softproof-") as tmp:
+    tmp_dir = {} if scheduler is None else {"dir": out_png.parent, "prefix": ".appear-softproof-"}
+    with tempfile.TemporaryDirectory(**({"prefix": "appear-softproof-"} | tmp_dir)) as tmp, \
+            contextlib.ExitStack() as stack:
         app_path = Path(appearance_out) if appearance_out else Path(tmp) / "appearance.tif"
         with ColourSource(color, aib.white, color_profile, xyz_scale) as colour, \
                 open_surface(height, normal_map, normal_convention) as surface:
@@ -134,8 +141,13 @@ def softproof(color, primaries, out_png, height=None, normal_map=None, normal_co
             summary["appearance"]["path"] = None
         renderer = make_renderer(engine, aib, Path(profile_dir) if profile_dir else Path(tmp), inputs)
         summary["profiles"] = getattr(renderer, "profiles", None)
+        render = render_appearance
+        if scheduler is not None:  # Dask only when asked for
+            from appear_cli.softproof.distributed import cluster_render
+
+            render = stack.enter_context(cluster_render(scheduler, engine, aib, renderer, quiet))
         if zeniths is None:
-            r = render_appearance(app_path, light, view, renderer, xyz_out=xyz_out, png_out=out_png,
+            r = render(app_path, light, view, renderer, xyz_out=xyz_out, png_out=out_png,
                                   rows=rows, quiet=quiet, inputs=inputs)
             summary["renders"] = [r.to_dict()]
         else:
@@ -143,7 +155,7 @@ def softproof(color, primaries, out_png, height=None, normal_map=None, normal_co
             for z in zeniths:
                 png = _sweep_name(out_png, z)
                 xyz = _sweep_name(Path(xyz_out), z) if xyz_out else None
-                r = render_appearance(app_path, (z, light[1]), view, renderer, xyz_out=xyz,
+                r = render(app_path, (z, light[1]), view, renderer, xyz_out=xyz,
                                       png_out=png, rows=rows, quiet=quiet, inputs=inputs)
                 renders.append(r.to_dict())
                 images.append(r.thumbnail)
