@@ -37,6 +37,15 @@ def default_threads() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+def one_blas_thread():
+    """A context running BLAS on one thread: the chunks are the parallelism. OpenBLAS's own
+    threads on top of them (or beside other processes' work) made a 36 x 20 float32 matrix
+    product on 8192 pixels 30 times slower (1.6 ms -> 46 ms at load 9, docs/cmm.md)."""
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=1, user_api="blas")
+
+
 def run_tiff(chain, reader, writer, out_dtype, *, threads: int | None = None,
              block_rows: int | None = None, chunk_pixels: int = CHUNK_PIXELS,
              before=None, keep=None, progress=None) -> None:
@@ -79,17 +88,23 @@ def run_tiff(chain, reader, writer, out_dtype, *, threads: int | None = None,
                     before(y0 + c0, to_unit_float(part).reshape(-1, channels))
                 yield y0 + c0, part
 
-    if threads == 1:
-        for y0, part in chunks():
-            finish(y0, work(part))
-        return
+    with one_blas_thread():
+        if threads == 1:
+            for y0, part in chunks():
+                finish(y0, work(part))
+        else:
+            _run_threads(work, finish, chunks(), threads)
+
+
+def _run_threads(work, finish, chunks, threads: int) -> None:
+    """``work`` on a pool of ``threads``, ``finish`` on the results in order."""
     from concurrent.futures import ThreadPoolExecutor
 
     pending: deque = deque()
     limit = 2 * threads + 2
     with ThreadPoolExecutor(max_workers=threads, thread_name_prefix="appear-apply") as pool:
         try:
-            for y0, part in chunks():
+            for y0, part in chunks:
                 pending.append((y0, pool.submit(work, part)))
                 while len(pending) >= limit:
                     y, fut = pending.popleft()
