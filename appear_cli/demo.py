@@ -12,6 +12,9 @@ Steps (seed 3.1.4, Fig. 3.1 and 5.2; Appendix C for the relief):
 4. The appearance TIFF (AIB: slope-adjusted XYZ, interpolated BRDF parameters, normals).
 5. A light sweep rendered through the emitted MID and MVIS profiles with our engine, a
    contact sheet, plots and an ``index.html``.
+6. The printed target of Appendix C (``appear make-target``'s relief, a colour map through the
+   print model of :mod:`appear_cli.target.printmodel`) under a light sweep
+   (:func:`appear_cli.target.demo.target_step`).
 """
 
 from __future__ import annotations
@@ -365,7 +368,10 @@ def run_demo(out_dir="appear-demo", size: str = "normal", quiet: bool = True, mo
                           "relight the proof in the browser: drag the light, move the view, IB/AIB, "
                           "XYZ/Lab and Y against light zenith under the cursor (one self-contained "
                           "file, WebGL2).")
-    write_json(out / "demo-summary.json", {"spectral": spectral, "size": size,
+    from appear_cli.target.demo import target_step  # 5. the Appendix C target (issue #16)
+
+    target = target_step(out, fit, size, cfg["sweep"], quiet, lines, sections)
+    write_json(out / "demo-summary.json", {"spectral": spectral, "size": size, "target": target,
                                            "softproof": _relative(summary, out)})
     index = out / "index.html"
     write_report(index, "appear demo: 2.5D appearance reproduction",

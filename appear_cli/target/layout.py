@@ -125,14 +125,19 @@ def parse_slopes(text) -> tuple:
     return tuple(sorted(out))
 
 
-def build_layout(layout: str = "both", slopes=SLOPES) -> Layout:
+def build_layout(layout: str = "both", slopes=SLOPES, wedges: int = WEDGES_PER_SLOPE) -> Layout:
     """The target's patches and relief for ``layout`` (wedges, gloss or both) and ``slopes``.
 
     Top to bottom: the flat chart (slope 0), the 15/30 prisms, the 45/60 prisms (or single
     wedges), then the gloss chart. Sample ids run in that order, patch by patch along x.
+    ``wedges`` (1-6) keeps the first ``12 wedges`` patches of the chart only (the demo's
+    smaller target: the same geometry, fewer rows); the printed target has all 6.
     """
     if layout not in LAYOUTS:
         raise AppearError(f"unknown layout {layout!r}; use {', '.join(LAYOUTS)}")
+    if not 1 <= int(wedges) <= WEDGES_PER_SLOPE:
+        raise AppearError(f"wedges per slope must be 1-{WEDGES_PER_SLOPE}, got {wedges}")
+    wedges = int(wedges)
     slopes = parse_slopes(slopes)
     out = Layout(0.0, 0.0, layout=layout, slopes=slopes)
     y = MARGIN_MM
@@ -162,18 +167,18 @@ def build_layout(layout: str = "both", slopes=SLOPES) -> Layout:
             y += GAP_MM
         if kind in ("flat", "gloss"):
             pw, ph = FLAT_PATCH_MM if kind == "flat" else GLOSS_PATCH_MM
-            for row in range(WEDGES_PER_SLOPE):
+            for row in range(wedges):
                 for col in range(PATCHES_PER_WEDGE):
                     i = row * PATCHES_PER_WEDGE + col
                     add(i, 0.0, kind, x0 + col * pw, x0 + (col + 1) * pw, y + row * ph, y + (row + 1) * ph)
-            y += WEDGES_PER_SLOPE * ph
+            y += wedges * ph
             continue
         # wedges: faces[0] rises from the front, faces[-1] falls to the back (a single face
         # rises, with a vertical back)
         rise = faces[0]
         fall = faces[1] if len(faces) == 2 else 90.0
         d_rise, d_fall = depth_mm(rise), depth_mm(fall)
-        for w in range(WEDGES_PER_SLOPE):
+        for w in range(wedges):
             if w:
                 y += GAP_MM
             prism = Prism(x0, x0 + WEDGE_LENGTH_MM, y, y + d_rise, y + d_rise + d_fall)
