@@ -30,10 +30,15 @@ def channel_labels(chain: Chain) -> list[str]:
 
 def tiff_output_dtype(chain: Chain, input_dtype, encoding: str | None) -> str:
     """The output TIFF's sample type: ``encoding``'s, else float32 for a PCS result (XYZ, Lab
-    and spectra exceed [0, 1]) or float input, else the input's."""
+    and spectra exceed [0, 1]), for the data of a ColorSpace-class profile (``spac``: colour
+    values such as the reflectances of a spectral estimation profile, not device drive values,
+    and reflectance exceeds 1 near fluorescence or gloss), or for float input; else the input's."""
     if encoding:
         return OUTPUT_ENCODINGS[encoding][0]
-    if pcs.is_pcs(chain.dst_space) or np.dtype(input_dtype).kind == "f":
+    last = chain.xforms[-1]
+    colour_data = getattr(getattr(last, "header", None), "device_class", None) == "spac" and \
+        chain.dst_space == last.header.colour_space
+    if pcs.is_pcs(chain.dst_space) or colour_data or np.dtype(input_dtype).kind == "f":
         return "float32"
     return np.dtype(input_dtype).name
 
