@@ -226,8 +226,18 @@ class Profile:
         if signature in self._transforms:
             return self._transforms[signature]
         tag = self.tags.get(signature)
+        from appear_cli.iccmax.cmm import icc1   # ICC.1 v2 / v4 transforms (issue #11)
+
+        if tag is None and self._matrix_trc(signature):
+            chain = icc1.matrix_trc(self, signature.startswith("A2B"))
+            self._transforms[signature] = chain
+            return chain
         if tag is None:
             raise AppearError(f"profile has no {signature} tag", where=self.where)
+        if icc1.is_icc1_lut(tag):
+            chain = icc1.profile_lut(self, signature)
+            self._transforms[signature] = chain
+            return chain
         if tag.type in ("lutAtoBType", "lutBtoAType"):
             chain = LutTransform.parse(tag.node, f"{self.where} (tag {signature})")
             self._transforms[signature] = chain
@@ -245,8 +255,22 @@ class Profile:
 
     def is_transform(self, signature: str) -> bool:
         tag = self.tags.get(signature)
-        return tag is not None and tag.type in ("multiProcessElementType", "lutAtoBType",
-                                                "lutBtoAType")
+        if tag is None:
+            return self._matrix_trc(signature)
+        return tag.type in ("multiProcessElementType", "lutAtoBType", "lutBtoAType",
+                            "lut8Type", "lut16Type")
+
+    def _matrix_trc(self, signature: str) -> bool:
+        """A2B0 / B2A0 of a matrix/TRC or gray TRC profile without lut tags of that
+        direction (the reference's CIccXformMatrixTRC fall-back)."""
+        if signature not in ("A2B0", "B2A0") or self.header.device_class in ("link", "abst"):
+            return False
+        prefix = signature[:3]
+        if any(f"{prefix}{i}" in self.tags for i in range(4)):
+            return False
+        from appear_cli.iccmax.cmm.icc1 import has_matrix_trc
+
+        return has_matrix_trc(self)
 
     # -- plain tags --------------------------------------------------------------------
 
