@@ -1,31 +1,43 @@
 """The ICC reference tools, for optional cross-checks (DEVELOPERS.md).
 
-They are looked for in ``$APPEAR_ICC_TOOLS``, else ``/work/iccref/bin``; a test that needs one
-skips, saying so, when it is absent. Nothing in the project depends on them.
+They are looked for in the folder named by ``$APPEAR_ICC_TOOLS``, else on ``PATH`` (no
+machine-specific default); a test that needs one skips, saying so, when it is absent.
+Nothing in the project depends on them.
 """
 
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-DEFAULT_FOLDER = "/work/iccref/bin"
+
+def tool_folder(env_var: str = "APPEAR_ICC_TOOLS") -> Path | None:
+    """The folder named by ``env_var``, or None (then tools are looked for on PATH)."""
+    value = os.environ.get(env_var)
+    return Path(value) if value else None
 
 
-def tool_folder(env_var: str = "APPEAR_ICC_TOOLS", default: str = DEFAULT_FOLDER) -> Path:
-    return Path(os.environ.get(env_var) or default)
+def find_tool(name: str, folder: Path | None = None) -> Path | None:
+    """Path of reference tool ``name`` in ``folder`` (default: ``$APPEAR_ICC_TOOLS``, else PATH)."""
+    folder = Path(folder) if folder is not None else tool_folder()
+    if folder is not None:
+        path = folder / name
+        return path if (path.is_file() and os.access(path, os.X_OK)) else None
+    found = shutil.which(name)
+    return Path(found) if found else None
 
 
 def tool(name: str, folder: Path | None = None) -> Path:
     """Path of reference tool ``name``; skips the calling test when it is not there."""
-    folder = Path(folder) if folder is not None else tool_folder()
-    path = folder / name
-    if not (path.is_file() and os.access(path, os.X_OK)):
-        pytest.skip(f"ICC reference tool {name} not found in {folder} (set APPEAR_ICC_TOOLS)")
+    path = find_tool(name, folder)
+    if path is None:
+        where = folder or tool_folder() or "PATH"
+        pytest.skip(f"ICC reference tool {name} not found in {where} (set APPEAR_ICC_TOOLS)")
     return path
 
 

@@ -47,11 +47,13 @@ def test_unknown_colour_is_an_error(tmp_path):
 @pytest.mark.parametrize("name", ["NamedColor", "FluorescentNamedColor"])
 def test_named_data_files_match_the_reference_tool(tmp_path, name):
     """Cross-check with the reference's iccApplyNamedCmm (built with the named-colour fix,
-    ``$APPEAR_ICC_TOOLS_NAMEDFIX`` or /work/iccref/bin-namedfix) on the kit's own named colour
+    in the folder ``$APPEAR_ICC_TOOLS_NAMEDFIX``) on the kit's own named colour
     data files; skipped when the tools are absent."""
     from tests import reftools
 
-    tools = reftools.tool_folder("APPEAR_ICC_TOOLS_NAMEDFIX", "/work/iccref/bin-namedfix")
+    tools = reftools.tool_folder("APPEAR_ICC_TOOLS_NAMEDFIX")
+    if tools is None:
+        pytest.skip("APPEAR_ICC_TOOLS_NAMEDFIX (reference tools built with the named-colour fix) is not set")
     apply_cmm = reftools.tool("iccApplyNamedCmm", tools)
     xml, data = _p("Named", f"{name}.xml"), _p("Named", f"{name}Test.txt")
     icc = reftools.compile_xml(xml, tmp_path / f"{name}.icc", tools)

@@ -5,7 +5,7 @@ float32 like our engine) must give what the Python math gives: spectral A2B3 and
 polynomial calculator, CLUT), every MVIS model in both forms over environment values, the
 normal variant, and the brdf-interp MID (the Article V program, with and without slopes, and
 its CLUT form) chained into an MVIS profile through the multiplex connection space.
-The tools are looked for in ``$APPEAR_ICC_TOOLS``, else ``/work/iccref/bin``; the tests skip
+The tools are looked for in ``$APPEAR_ICC_TOOLS``, else on ``PATH``; the tests skip
 when they are absent (nothing in the project depends on them).
 """
 
