@@ -23,6 +23,7 @@ bench: $(STAMP)
 
 conformance: $(STAMP)
 	$(BIN)/python -m appear_cli.iccmax.conformance
+	$(BIN)/python -m appear_cli.iccmax.binary.conformance
 	$(BIN)/python -m appear_cli.iccmax.calc.replay
 
 golden: $(STAMP)

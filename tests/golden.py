@@ -1,4 +1,5 @@
-"""Golden iccMAX profiles: ``fixtures/golden/<case>.xml``, compared byte for byte by the tests.
+"""Golden iccMAX profiles: ``fixtures/golden/<case>.xml`` and their binary form
+``<case>.icc`` beside them, compared byte for byte by the tests.
 
 ``python -m tests.golden regenerate`` (``make golden``) rewrites them on purpose; ``check``
 lists the cases that differ. The model files the cases are made from live in
@@ -59,6 +60,8 @@ CASES = {
     "spectral-pca-d65-10deg": ("spectral", "spectral-pca-d65", {}),
     "spectral-poly3-d50": ("spectral", "spectral-poly3-d50", {}),
     "spectral-wpi-d50-clut5": ("spectral", "spectral-wpi-d50", {"clut_points": 5}),
+    "spectral-pcs-poly3-d50": ("spectral-pcs", "spectral-poly3-d50", {}),
+    "spectral-pcs-wpi-d50-clut5": ("spectral-pcs", "spectral-wpi-d50", {"clut_points": 5}),
     "mid-ward": ("brdf-mid", "brdf-ward-d50", {}),
     "mid-ct5-normal-unit": ("brdf-mid", "brdf-ct5-d50", {"normal": True, "encoding": "unit"}),
     "mvis-ward": ("brdf-mvis", "brdf-ward-d50", {}),
@@ -166,15 +169,32 @@ def golden_path(case: str) -> Path:
     return GOLDEN / f"{case}.xml"
 
 
+def binary_path(case: str) -> Path:
+    """The binary golden beside the XML one (``fixtures/golden/<case>.icc``)."""
+    return GOLDEN / f"{case}.icc"
+
+
+def render_binary(case: str, text: str | None = None) -> bytes:
+    """The binary form (what ``iccFromXml`` writes) of a golden case's XML, made now."""
+    from appear_cli.iccmax.binary import encode
+    from appear_cli.iccmax.xmlsafe import parse_xml_string
+
+    text = render_case(case) if text is None else text
+    return encode(parse_xml_string(text, str(golden_path(case))), where=str(golden_path(case)))
+
+
 def regenerate() -> list[Path]:
-    """Rewrite every golden profile (and write missing model files)."""
-    from appear_cli.fileio import write_text
+    """Rewrite every golden profile, XML and binary (and write missing model files)."""
+    from appear_cli.fileio import atomic_output, write_text
 
     write_models()
     out = []
     for case in CASES:
-        write_text(golden_path(case), render_case(case))
-        out.append(golden_path(case))
+        text = render_case(case)
+        write_text(golden_path(case), text)
+        with atomic_output(binary_path(case)) as tmp:
+            tmp.write_bytes(render_binary(case, text))
+        out += [golden_path(case), binary_path(case)]
     return out
 
 
@@ -183,8 +203,12 @@ def check() -> list[str]:
     bad = []
     for case in CASES:
         path = golden_path(case)
-        if not path.exists() or path.read_bytes() != render_case(case).encode("utf-8"):
+        text = render_case(case)
+        if not path.exists() or path.read_bytes() != text.encode("utf-8"):
             bad.append(case)
+        elif not binary_path(case).exists() or \
+                binary_path(case).read_bytes() != render_binary(case, text):
+            bad.append(f"{case} (binary)")
     return bad
 
 

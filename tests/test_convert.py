@@ -110,3 +110,26 @@ def test_apply_runs_binary_mid_mvis_chain_like_xml(tmp_path):
             outs.append(r.read())
     np.testing.assert_array_equal(outs[0], outs[1])
     assert not np.array_equal(outs[0], 0 * outs[0])
+
+
+@pytest.mark.parametrize("suffix", [".icc", ".icm", ".xml"])
+def test_make_profile_writes_binary_by_extension(tmp_path, suffix):
+    out = tmp_path / f"mid{suffix}"
+    res = CliRunner().invoke(main, ["make-profile", "brdf-mid", "--model", "ward", "-o",
+                                    str(out), "-q"])
+    assert res.exit_code == 0, res.output
+    data = out.read_bytes()
+    golden = ROOT / "fixtures" / "golden"
+    if suffix == ".xml":
+        assert data.startswith(b"<?xml")
+    else:   # the binary golden of the same profile (its date is fixed, 2000-01-01)
+        assert data == (golden / "mid-ward.icc").read_bytes()
+
+
+@pytest.mark.parametrize("name", ["mid.json", "mid", "mid.icc.txt"])
+def test_make_profile_refuses_other_extensions(tmp_path, name):
+    out = tmp_path / name
+    res = CliRunner().invoke(main, ["make-profile", "brdf-mid", "--model", "ward", "-o",
+                                    str(out), "-q"])
+    assert res.exit_code == 2 and "neither XML" in res.output
+    assert not out.exists() and list(tmp_path.iterdir()) == []

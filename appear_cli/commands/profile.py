@@ -6,7 +6,7 @@ import click
 
 from appear_cli.commands._options import quiet_option
 
-KIND_NAMES = ("spectral", "brdf-mid", "brdf-mvis", "brdf-mvis-normal", "brdf-interp")
+KIND_NAMES = ("spectral", "spectral-pcs", "brdf-mid", "brdf-mvis", "brdf-mvis-normal", "brdf-interp")
 
 
 def read_model_arg(path: str, kind: str) -> tuple[dict, str]:
@@ -38,7 +38,8 @@ def read_model_arg(path: str, kind: str) -> tuple[dict, str]:
 @click.option("--model", "model_path", required=True, metavar="MODEL.json",
               help="Model file: appear fit-spectral (spectral) or appear fit-brdf (BRDF kinds; "
                    "MID/MVIS also take a model name such as ward); brdf-interp: the PRIMARIES file.")
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="Profile XML to write.")
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+              help="Profile to write: X.xml (reference XML) or X.icc / X.icm (binary ICC.2).")
 @click.option("--clut-points", type=int, default=None,
               help="CLUT grid points per input (spectral function estimators: 17; brdf-interp --clut: 17).")
 @click.option("--form", type=click.Choice(["fit", "listing"]), default="fit", show_default=True,
@@ -66,9 +67,11 @@ def read_model_arg(path: str, kind: str) -> tuple[dict, str]:
 @quiet_option
 def make_profile_command(kind, model_path, output, clut_points, form, normal, encoding, use_clut, slopes_path,
                          date, description, copyright_, report_path, plot_path, quiet):
-    """Write an iccMAX profile (reference XML format) of KIND for a model file.
+    """Write an iccMAX profile of KIND for a model file: -o X.xml writes the reference XML
+    format, -o X.icc or X.icm the binary form (what iccFromXml makes of that XML).
 
-    KIND: spectral (Listings B.1/B.2: reflectance <-> XYZ), brdf-mid, brdf-mvis (Listing B.3,
+    KIND: spectral (Listings B.1/B.2: reflectance <-> XYZ), spectral-pcs (XYZ data -> a reflectance
+    spectral PCS in D2B0, back in B2D0; the fit-spectral model), brdf-mid, brdf-mvis (Listing B.3,
     env tI/tR), brdf-mvis-normal (normals, env lZ/lA/vZ/vA), brdf-interp (Article V, optional
     Article VIII slope channel).
     """
@@ -78,6 +81,9 @@ def make_profile_command(kind, model_path, output, clut_points, form, normal, en
     from appear_cli.iccmax.emit import write_profile
     from appear_cli.progress import info
 
+    from appear_cli.iccmax.binary.convert import output_format
+
+    binary_out = output_format(output, hint="") == "icc"   # .xml, or .icc / .icm; others refused
     model, where = read_model_arg(model_path, kind)
     options = {"model_path": where, "form": form, "normal": normal, "encoding": encoding,
                "date": date, "description": description, "interp_encoding": "clut" if use_clut else "calc"}
@@ -98,7 +104,14 @@ def make_profile_command(kind, model_path, output, clut_points, form, normal, en
     for extra in (plot_path, report_path):  # checked before the profile is written: all or nothing
         if extra is not None:
             check_output(extra, tuple(inputs) + (output,))
-    report = write_profile(kind, model, output, options, inputs=tuple(inputs))
+    if binary_out:
+        from appear_cli.iccmax.binary.convert import write_binary_from_xml
+        from appear_cli.iccmax.emit import make_profile_report
+
+        text, report = make_profile_report(kind, model, options)
+        write_binary_from_xml(text, output, inputs=tuple(inputs))
+    else:
+        report = write_profile(kind, model, output, options, inputs=tuple(inputs))
     if plot_path is not None:
         from appear_cli.iccmax.emit.plots import plot_profile
 

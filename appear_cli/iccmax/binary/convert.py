@@ -21,8 +21,10 @@ from appear_cli.errors import AppearError
 EXTENSIONS = {".xml": "xml", ".icc": "icc", ".icm": "icc"}
 
 
-def output_format(path, to: str | None = None) -> str:
-    """``"xml"`` or ``"icc"`` for an output path (``to`` overrides the extension)."""
+def output_format(path, to: str | None = None, hint: str = "; name it so or give --to xml|icc"
+                  ) -> str:
+    """``"xml"`` or ``"icc"`` for an output path (``to`` overrides the extension); any
+    other extension is refused (``hint`` ends the message)."""
     if to is not None:
         if to not in ("xml", "icc"):
             raise AppearError(f"unknown output format {to!r} (xml or icc)", where=str(path))
@@ -30,7 +32,7 @@ def output_format(path, to: str | None = None) -> str:
     fmt = EXTENSIONS.get(Path(path).suffix.lower())
     if fmt is None:
         raise AppearError("the output's extension says neither XML (.xml) nor binary "
-                          "(.icc, .icm); name it so or give --to xml|icc", where=str(path))
+                          f"(.icc, .icm){hint}", where=str(path))
     return fmt
 
 
@@ -97,3 +99,20 @@ def convert_file(src, dst, to: str | None = None, now: tuple | None = None) -> d
     with atomic_output(dst, (src,)) as tmp:
         tmp.write_bytes(data)
     return {"input": kind, "output": fmt, "bytes": len(data)}
+
+
+def write_binary_from_xml(text: str, output, inputs: tuple = (), where: str | None = None,
+                          base_dir=None) -> int:
+    """Encode profile XML text and write the binary to ``output`` atomically; returns its
+    length. ``CreationDateTime`` "now" becomes the current UTC time (the writer asked for
+    it); any other date is written as the XML says."""
+    from appear_cli.fileio import atomic_output
+    from appear_cli.iccmax.binary import encode
+    from appear_cli.iccmax.xmlsafe import parse_xml_string
+
+    where = where or str(output)
+    root = parse_xml_string(text, where)
+    data = encode(root, base_dir=base_dir, where=where, now=parse_date("now"))
+    with atomic_output(output, inputs) as tmp:
+        tmp.write_bytes(data)
+    return len(data)
