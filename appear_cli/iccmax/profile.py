@@ -197,6 +197,8 @@ def _xyz(node, where: str, fixed: bool = False):
         xyz = (float(node.get("X")), float(node.get("Y")), float(node.get("Z")))
     except (TypeError, ValueError):
         raise AppearError("XYZ needs numbers X, Y and Z", where=where) from None
+    if not all(np.isfinite(xyz)):
+        raise AppearError(f"XYZ {xyz} is not finite", where=where)
     return tuple(s15fixed16(v) for v in xyz) if fixed else xyz
 
 
