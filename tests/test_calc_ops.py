@@ -218,7 +218,43 @@ def test_blocks_and_pixels_agree():
     f = ("{ in(0,3) tput(0,3) tget(0) 0.5 gt if { tget(1) sin tget(2) } else { tget(2) 2 gama tget(1) } "
          "mul tget(0) sel case { 1 } case { 2 } dflt { 3 } out(0,2) }")
     e = calculator_from_text(f, 3, 2)
-    assert e.program.block < len(x) or True
+    assert e.program.block < len(x)                      # several blocks
     whole = e.apply(x)
     single = np.concatenate([e.apply(x[i:i + 1]) for i in range(0, 70000, 997)])
     assert same(whole[::997], single)
+
+
+def test_one_op_table_entry_adds_an_operation(monkeypatch):
+    """The parser, validator, runtime and tracer all read the op table: one entry is a new
+    operation (here 'twic', x -> 2x on n values)."""
+    from appear_cli.iccmax.calc import kernels as K
+    from appear_cli.iccmax.calc.ops import OPS, OpDef
+    from appear_cli.iccmax.calc.trace import trace
+
+    def k_twice(op, ctx):
+        c = op.v1 + 1
+
+        def f(st, d):
+            st.S[d - c:d] *= F(2.0)
+            return d
+        return f
+
+    base = OPS["neg"]
+    monkeypatch.setitem(OPS, "twic", OpDef("twic", "unary", base.form, base.used, base.pushed,
+                                           base.describe, k_twice))
+    e = calculator_from_text("{ in(0,2) twic[2] out(0,2) }", 2, 2)
+    assert e.apply(np.array([[1.5, -4.0]], dtype=F)).tolist() == [[3.0, -8.0]]
+    assert trace(e, [[1.5, -4.0]])[2] == ";       twic[2]     3 -8"
+    with pytest.raises(Exception, match="underflow"):
+        calculator_from_text("{ in(0) twic[2] out(0,2) }", 1, 2)
+    assert "twic" not in K.UNARY_FUNCS
+
+
+def test_op_table_is_complete():
+    from appear_cli.iccmax.calc.ops import CONTROL, OPS, Op
+    for name, d in OPS.items():
+        assert d.name == name
+        op = Op(name, v1=1, v2=1)
+        assert isinstance(d.describe(op), str) and d.used(op, []) >= 0 and d.pushed(op, []) >= 0
+        if name not in CONTROL and name != "data":
+            assert d.kernel is not None and d.form is not None, name

@@ -35,7 +35,7 @@ def to_int(x: np.ndarray) -> np.ndarray:
     with np.errstate(invalid="ignore"):
         ok = np.isfinite(x) & (x > -2147483649.0) & (x < 2147483648.0)
         out = np.where(ok, np.trunc(np.where(ok, x, 0.0)), -2147483648.0)
-    return out
+    return out + 0.0          # an int has no negative zero: (int)-0.3 is 0, read back as +0
 
 
 def via64(fn, x: np.ndarray) -> np.ndarray:
@@ -244,3 +244,345 @@ def solve(mtx: np.ndarray, y: np.ndarray, r: int, c: int):
                 x[finite] = np.einsum("nij,nj->ni", pinv, Y[finite])
                 ok = finite
     return x.T.astype(F32), ok.astype(F32)
+
+
+# -- names of the element-wise families (the op table's entries) ----------------------
+
+UNARY_FUNCS = ("sq", "sqrt", "cb", "cbrt", "sign", "abs", "trnc", "flor", "ceil", "rond",
+               "rnum", "neg", "exp", "log", "ln", "sin", "cos", "tan", "asin", "acos",
+               "atan", "not")
+BINARY_FUNCS = ("add", "sub", "mul", "div", "mod", "pow", "atn2", "lt", "le", "eq", "neq",
+                "near", "ge", "gt", "vmin", "vmax", "vand", "vor")
+SCALAR_FUNCS = ("gama", "sadd", "ssub", "smul", "sdiv")
+#: In-place float32 ufuncs of the four arithmetic operations.
+ARITH = {"add": np.add, "sub": np.subtract, "mul": np.multiply, "div": np.divide}
+#: The canonical quiet NaN (``std::numeric_limits<float>::quiet_NaN()``).
+QNAN = np.array([QNAN_BITS], dtype=np.uint32).view(F32)[0]
+CONSTANTS = {"pi": PI32, "+INF": F32(np.inf), "-INF": F32(-np.inf), "NaN": QNAN}
+
+
+# -- kernel builders -------------------------------------------------------------------
+
+def k_const(op, ctx):
+    v = CONSTANTS[op.sig]
+
+    def f(st, d):
+        st.S[d] = v
+        return d + 1
+    return f
+
+
+def env_value(sig: int, env) -> tuple:
+    """``CIccOpDefEnvVar``: (value, 1) when set, (0, 0) otherwise; true -> (1, 1)."""
+    from appear_cli.iccmax.calc.ops import ENV_NDEF, ENV_TRUE
+    if sig == ENV_TRUE:
+        return F32(1.0), F32(1.0)
+    if sig == ENV_NDEF:
+        return F32(0.0), F32(0.0)
+    if env is not None and sig in env:
+        return F32(env[sig]), F32(1.0)
+    return F32(0.0), F32(0.0)
+
+
+def k_env(op, ctx):
+    sig = op.size
+
+    def f(st, d):
+        v, ok = env_value(sig, st.env)
+        st.S[d] = v
+        st.S[d + 1] = ok
+        return d + 2
+    return f
+
+
+def k_in(op, ctx):
+    a, c = op.v1, op.v2 + 1
+
+    def f(st, d):
+        st.S[d:d + c] = st.I[a:a + c]
+        return d + c
+    return f
+
+
+def k_out(op, ctx):
+    a, c = op.v1, op.v2 + 1
+
+    def f(st, d):
+        st.O[a:a + c] = st.S[d - c:d]
+        return d - c
+    return f
+
+
+def k_tget(op, ctx):
+    a, c = ctx.tbase[op.v1], op.v2 + 1
+
+    def f(st, d):
+        st.S[d:d + c] = st.T[a:a + c]
+        return d + c
+    return f
+
+
+def k_tput(op, ctx):
+    a, c = ctx.tbase[op.v1], op.v2 + 1
+
+    def f(st, d):
+        st.T[a:a + c] = st.S[d - c:d]
+        return d - c
+    return f
+
+
+def k_tsav(op, ctx):
+    a, c = ctx.tbase[op.v1], op.v2 + 1
+
+    def f(st, d):
+        st.T[a:a + c] = st.S[d - c:d]
+        return d
+    return f
+
+
+def k_sub(op, ctx):
+    elem = ctx.subs[op.v1]
+    ni, no = elem.n_in, elem.n_out
+    into = getattr(elem, "apply_into", None)
+    if into is not None:
+        ctx.need_scratch(no)
+
+    def f(st, d):
+        X = st.S[d - ni:d]
+        if into is not None and st.scratch is not None:
+            y = into(X, st.scratch[:no, :st.n])        # no fresh allocation per block
+        else:
+            y = elem.apply_cf(np.ascontiguousarray(X), st.env, st.tracer)
+        st.S[d - ni:d - ni + no] = y
+        return d - ni + no
+    return f
+
+
+def k_pop(op, ctx):
+    c = op.v1 + 1
+    return lambda st, d: d - c
+
+
+def k_copy(op, ctx):
+    c, t = op.v1 + 1, op.v2 + 1
+
+    def f(st, d):
+        src = st.S[d - c:d]
+        for k in range(t):
+            st.S[d + k * c:d + (k + 1) * c] = src
+        return d + c * t
+    return f
+
+
+def k_posd(op, ctx):
+    c, t = op.v1 + 1, op.v2 + 1
+
+    def f(st, d):
+        st.S[d:d + t] = st.S[d - c]
+        return d + t
+    return f
+
+
+def k_flip(op, ctx):
+    c = op.v1 + 2
+
+    def f(st, d):
+        st.S[d - c:d] = st.S[d - c:d][::-1].copy()
+        return d
+    return f
+
+
+def k_rot(op, ctx):
+    c = op.v1 + 1
+    pos = op.v2 + 1
+    nxt = pos % c if op.sig == "rotl" else (c - pos % c) % c
+    order = [(j + nxt) % c for j in range(c)]
+
+    def f(st, d):
+        st.S[d - c:d] = st.S[d - c:d][order]
+        return d
+    return f
+
+
+def k_tran(op, ctx):
+    r, c = op.v1 + 1, op.v2 + 1
+    perm = [j * c + k for k in range(c) for j in range(r)]
+
+    def f(st, d):
+        if r > 1 and c > 1:
+            st.S[d - r * c:d] = st.S[d - r * c:d][perm]
+        return d
+    return f
+
+
+def k_solv(op, ctx):
+    r, c = op.v1 + 1, op.v2 + 1
+    used = r * c + r
+
+    def f(st, d):
+        base = d - used
+        x, ok = solve(st.S[base:base + r * c], st.S[base + r * c:d], r, c)
+        st.S[base:base + c] = x
+        st.S[base + c] = ok
+        return base + c + 1
+    return f
+
+
+def k_sum(op, ctx):
+    c = op.v1 + 2
+    ufunc = np.add if op.sig == "sum" else np.multiply
+
+    def f(st, d):
+        acc = st.S[d - c]
+        for j in range(1, c):
+            ufunc(acc, st.S[d - c + j], out=acc)
+        return d - c + 1
+    return f
+
+
+def k_minmax(op, ctx):
+    c = op.v1 + 2
+    lt = op.sig == "min"
+
+    def f(st, d):
+        S = st.S
+        if c == 2:
+            a, b = S[d - 2], S[d - 1]
+            S[d - 2] = np.where(a < b, a, b) if lt else np.where(a > b, a, b)
+        else:
+            mv = S[d - c].copy()
+            for j in range(1, c):
+                x = S[d - c + j]
+                mv = np.where(x < mv, x, mv) if lt else np.where(x > mv, x, mv)
+            S[d - c] = mv
+        return d - c + 1
+    return f
+
+
+def k_andor(op, ctx):
+    c = op.v1 + 2
+    is_and = op.sig == "and"
+
+    def f(st, d):
+        # the reference breaks on s < 0.5 (and) / s >= 0.5 (or): NaN counts as true
+        # for 'and' and as false for 'or'
+        if is_and:
+            r = ~(st.S[d - c:d] < F32(0.5)).any(axis=0)
+        else:
+            r = (st.S[d - c:d] >= F32(0.5)).any(axis=0)
+        st.S[d - c] = r.astype(F32)
+        return d - c + 1
+    return f
+
+
+def k_binary(op, ctx):
+    c = op.v1 + 1
+    s = op.sig
+    ufunc = ARITH.get(s)
+    if ufunc is not None:
+        def f(st, d):
+            lo = st.S[d - 2 * c:d - c]
+            ufunc(lo, st.S[d - c:d], out=lo)
+            return d - c
+        return f
+
+    def f(st, d):
+        st.S[d - 2 * c:d - c] = binary(s, st.S[d - 2 * c:d - c], st.S[d - c:d])
+        return d - c
+    return f
+
+
+def k_polar(op, ctx):
+    c = op.v1 + 1
+    fn = ctop if op.sig == "ctop" else ptoc
+
+    def f(st, d):
+        a, b = fn(st.S[d - 2 * c:d - c], st.S[d - c:d])
+        st.S[d - 2 * c:d - c] = a
+        st.S[d - c:d] = b
+        return d
+    return f
+
+
+def k_scalar(op, ctx):
+    c = op.v1 + 1
+    s = op.sig
+
+    def f(st, d):
+        st.S[d - c - 1:d - 1] = scalar(s, st.S[d - c - 1:d - 1], st.S[d - 1])
+        return d - 1
+    return f
+
+
+def k_unary(op, ctx):
+    c = op.v1 + 1
+    s = op.sig
+
+    def f(st, d):
+        st.S[d - c:d] = unary(s, st.S[d - c:d])
+        return d
+    return f
+
+
+def k_triple(op, ctx):
+    c = op.v1 + 1
+    fn = to_lab if op.sig == "tLab" else to_xyz
+
+    def f(st, d):
+        S = st.S
+        x, y, z = fn(S[d - 3 * c:d - 2 * c], S[d - 2 * c:d - c], S[d - c:d])
+        S[d - 3 * c:d - 2 * c], S[d - 2 * c:d - c], S[d - c:d] = x, y, z
+        return d
+    return f
+
+
+# -- kernels with a constant operand (built by the compiler's constant folding) ---------
+
+def k_scalar_const(sig: str, c: int, p) -> object:
+    """``<p> gama(c)`` and friends with the constant folded in (x^2, x^3 as products,
+    exact in float32 / double). The slot of ``p`` is not read (it need not be written);
+    the function leaves ``c`` values (depth - 1)."""
+    p = F32(p)
+
+    def f(st, d):
+        lo = st.S[d - c - 1:d - 1]
+        if sig == "gama":
+            if p == F32(2.0):
+                np.multiply(lo, lo, out=lo)
+            elif p == F32(1.0):
+                pass
+            elif p == F32(3.0):
+                x = lo.astype(np.float64)
+                lo[...] = (x * x * x).astype(F32)
+            else:
+                lo[...] = np.power(lo.astype(np.float64), float(p)).astype(F32)
+        elif sig == "sadd":
+            np.add(lo, p, out=lo)
+        elif sig == "ssub":
+            np.subtract(lo, p, out=lo)
+        elif sig == "smul":
+            np.multiply(lo, p, out=lo)
+        else:
+            np.divide(lo, p, out=lo)
+        return d - 1
+    return f
+
+
+def k_arith_const(sig: str, c: int, consts, const_first: bool):
+    """``add``/``sub``/``mul``/``div`` of ``c`` values where one operand's ``c`` values are
+    known constants (``consts``): the constant rows are never written. With
+    ``const_first`` the constants are the lower operand (``2 x sub`` is 2 - x)."""
+    ufunc = ARITH[sig]
+    col = np.asarray(consts, dtype=F32)[:, None]
+
+    if const_first:
+        def f(st, d):
+            lo = st.S[d - 2 * c:d - c]
+            ufunc(col, st.S[d - c:d], out=lo)
+            return d - c
+    else:
+        def f(st, d):
+            lo = st.S[d - 2 * c:d - c]
+            ufunc(lo, col, out=lo)
+            return d - c
+    return f

@@ -1,52 +1,119 @@
-"""Calculator operations: the op table, argument forms, stack use, and descriptions.
+"""Calculator operations: the op table read by the parser, validator, tracer and runtime.
 
 Each operation is stored as the reference stores it (``SIccCalcOp``): a signature and two
 16-bit fields ``v1``, ``v2`` holding *count minus an offset* (``in(0,3)`` is v1 = 0,
 v2 = 2; ``sum(3)`` is v1 = 1), a float32 for constants, and a ``size`` for the bodies of
-``if``/``else``/``case``/``dflt`` and the signature of ``env``. ``args_used`` /
-``args_pushed`` are the reference's ``ArgsUsed`` / ``ArgsPushed``; ``describe`` is
-``SIccCalcOp::Describe`` (the text of the trace format). The operation set is the one of
-the seed's Appendix A.3 (and the iccMAX specification's Annex F).
+``if``/``else``/``case``/``dflt`` and the signature of ``env``.
+
+:data:`OPS` maps every signature to one :class:`OpDef` (what the reference's
+``CIccCalcOpMgr`` map of ``IIccOpDef`` objects does): its argument form for the parser
+(``ParseFuncDef``), ``used`` / ``pushed`` (``ArgsUsed`` / ``ArgsPushed``) for the validator,
+``describe`` (``SIccCalcOp::Describe``, the text of the trace format) and the ``kernel``
+builder of the runtime (:mod:`.kernels`). Adding an operation is one entry here. The
+operation set is the one of the seed's Appendix A.3 (and the iccMAX specification's
+Annex F).
 """
 
 from __future__ import annotations
 
 import re
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
-#: Argument forms of ``ParseFuncDef``: name -> (kind, init1, init2).
-#:  chan: ``(first,count)``; copy: ``(n,t)``; pop: ``(n)``; red: ``(n)`` with n >= 2;
-#:  sub: sub-element index; vec: ``[n]``; none: no argument; env: ``(sig)``.
-_FORMS: dict[str, tuple[str, int, int]] = {}
-for _n in ("in", "out", "tget", "tput", "tsav"):
-    _FORMS[_n] = ("chan", 0, 1)
-for _n in ("copy", "rotl", "rotr", "posd", "solv", "tran"):
-    _FORMS[_n] = ("copy", 1, 1)
-_FORMS["pop"] = ("pop", 1, 0)
-for _n in ("flip", "sum", "prod", "min", "max", "and", "or"):
-    _FORMS[_n] = ("red", 2, 0)
-for _n in ("curv", "mtx", "clut", "tint", "tJab", "fJab", "calc", "elem"):
-    _FORMS[_n] = ("sub", 0, 0)
-#: Vector operations: ``op[n]`` acts on n values (or n pairs / triples).
-UNARY = ("sq", "sqrt", "cb", "cbrt", "sign", "abs", "trnc", "flor", "ceil", "rond",
-         "rnum", "neg", "exp", "log", "ln", "sin", "cos", "tan", "asin", "acos", "atan",
-         "not")
-BINARY = ("add", "sub", "mul", "div", "mod", "pow", "atn2", "lt", "le", "eq", "neq",
-          "near", "ge", "gt", "vmin", "vmax", "vand", "vor", "ctop", "ptoc")
-SCALAR = ("gama", "sadd", "ssub", "smul", "sdiv")
-TRIPLE = ("tLab", "tXYZ")
-for _n in UNARY + BINARY + SCALAR + TRIPLE:
-    _FORMS[_n] = ("vec", 1, 0)
-_FORMS["env"] = ("env", 0, 0)
-for _n in ("pi", "+INF", "-INF", "NaN"):
-    _FORMS[_n] = ("none", 0, 0)
+from appear_cli.iccmax.calc import kernels as K
 
-#: Structure operations (handled by the parser).
-CONTROL = ("if", "else", "sel", "case", "dflt")
-#: Every valid signature (the reference's ``SIccCalcOp::IsValidOp``).
-VALID = frozenset(list(_FORMS) + list(CONTROL) + ["data"])
+
+@dataclass(frozen=True)
+class OpDef:
+    """One operation of the table.
+
+    ``form`` is ``ParseFuncDef``'s argument form ``(kind, init1, init2)``:
+    chan ``(first,count)``; copy ``(n,t)``; pop ``(n)``; red ``(n)`` with n >= 2; sub: a
+    sub-element index; vec ``[n]``; none: no argument; env ``(sig)``; control and data are
+    laid out by the parser itself. ``used(op, subs)`` / ``pushed(op, subs)`` are the stack
+    values taken and left; ``kernel(op, ctx)`` builds the runtime function
+    ``f(state, depth) -> depth`` (None for control and constants, which the runtime lays
+    out itself); ``fold`` says whether an operation whose inputs are all known constants
+    may be computed once at compile time (pure stack arithmetic: not channels, memory,
+    environment or sub-elements, which the compiler handles by their own rules).
+    """
+
+    name: str
+    family: str
+    form: tuple | None
+    used: Callable
+    pushed: Callable
+    describe: Callable
+    kernel: Callable | None = None
+    fold: bool = True
+
+
+OPS: dict[str, OpDef] = {}
+
+
+def _sub(subs, index):
+    if subs is None or index >= len(subs):
+        return None
+    return subs[index]
+
+
+def _n(k: int) -> Callable:
+    return lambda op, subs: k
+
+
+def _add(name, family, form, used, pushed, describe, kernel=None, fold=True):
+    OPS[name] = OpDef(name, family, form, used, pushed, describe, kernel, fold)
+
+
+# -- describe helpers (SIccCalcOp::Describe) -------------------------------------------
+
+def _d_plain(op):
+    return op.sig
+
+
+def _d_chan(op):
+    return f"{op.sig}[{op.v1}]" if not op.v2 else f"{op.sig}[{op.v1},{op.v2 + 1}]"
+
+
+def _d_sub(op):
+    return f"{op.sig}({op.v1})"
+
+
+def _d_copy(op):
+    if not op.v2:
+        return f"{op.sig}({op.v1 + 1})" if op.v1 else op.sig
+    return f"{op.sig}({op.v1 + 1},{op.v2 + 1})"
+
+
+def _d_two(op):
+    return f"{op.sig}({op.v1 + 1},{op.v2 + 1})"
+
+
+def _d_red(op):
+    return f"{op.sig}({op.v1 + 2})" if op.v1 else op.sig
+
+
+def _d_vec(op):
+    return f"{op.sig}[{op.v1 + 1}]" if op.v1 else op.sig
+
+
+# -- the table -------------------------------------------------------------------------
+
+_add("data", "constant", None, _n(0), _n(1), lambda op: _g(op.num, 8))
+for _name in ("pi", "+INF", "-INF", "NaN"):
+    _add(_name, "constant", ("none", 0, 0), _n(0), _n(1), _d_plain, K.k_const)
+_add("env", "environment", ("env", 0, 0), _n(0), _n(2),
+     lambda op: f"env({env_name(op.size)})", K.k_env, fold=False)
+
+_add("in", "channel", ("chan", 0, 1), _n(0), lambda op, s: op.v2 + 1, _d_chan, K.k_in, False)
+_add("out", "channel", ("chan", 0, 1), lambda op, s: op.v2 + 1, _n(0), _d_chan, K.k_out, False)
+_add("tget", "memory", ("chan", 0, 1), _n(0), lambda op, s: op.v2 + 1, _d_chan, K.k_tget, False)
+_add("tput", "memory", ("chan", 0, 1), lambda op, s: op.v2 + 1, _n(0), _d_chan, K.k_tput, False)
+_add("tsav", "memory", ("chan", 0, 1), lambda op, s: op.v2 + 1, lambda op, s: op.v2 + 1,
+     _d_chan, K.k_tsav, False)
+
 #: Sub-element operation -> the element types it accepts (``CIccMpeCalculator::GetElem``).
 SUB_TYPES = {
     "curv": ("CurveSetElement",),
@@ -60,8 +127,74 @@ SUB_TYPES = {
 }
 
 
+def _sub_in(op, subs):
+    e = _sub(subs, op.v1)
+    return e.n_in if e is not None else 0
+
+
+def _sub_out(op, subs):
+    e = _sub(subs, op.v1)
+    return e.n_out if e is not None else 0
+
+
+for _name in SUB_TYPES:
+    _add(_name, "sub-element", ("sub", 0, 0), _sub_in, _sub_out, _d_sub, K.k_sub, False)
+
+_add("pop", "stack", ("pop", 1, 0), lambda op, s: op.v1 + 1, _n(0),
+     lambda op: f"pop({op.v1 + 1})", K.k_pop)
+_add("copy", "stack", ("copy", 1, 1), lambda op, s: op.v1 + 1,
+     lambda op, s: (op.v1 + 1) * (op.v2 + 2), _d_copy, K.k_copy)
+_add("posd", "stack", ("copy", 1, 1), lambda op, s: op.v1 + 1,
+     lambda op, s: op.v1 + 2 + op.v2, _d_copy, K.k_posd)
+for _name in ("rotl", "rotr"):
+    # the reference's Describe prints no argument for rotl / rotr
+    _add(_name, "stack", ("copy", 1, 1), lambda op, s: op.v1 + 1, lambda op, s: op.v1 + 1,
+         _d_plain, K.k_rot)
+_add("flip", "stack", ("red", 2, 0), lambda op, s: op.v1 + 2, lambda op, s: op.v1 + 2,
+     _d_red, K.k_flip)
+_add("solv", "matrix", ("copy", 1, 1), lambda op, s: (op.v1 + 1) * (op.v2 + 1) + (op.v1 + 1),
+     lambda op, s: (op.v2 + 1) + 1, _d_two, K.k_solv)
+_add("tran", "matrix", ("copy", 1, 1), lambda op, s: (op.v1 + 1) * (op.v2 + 1),
+     lambda op, s: (op.v1 + 1) * (op.v2 + 1), _d_two, K.k_tran)
+for _name, _k in (("sum", K.k_sum), ("prod", K.k_sum), ("min", K.k_minmax),
+                  ("max", K.k_minmax), ("and", K.k_andor), ("or", K.k_andor)):
+    _add(_name, "sequence", ("red", 2, 0), lambda op, s: op.v1 + 2, _n(1), _d_red, _k)
+
+for _name in K.UNARY_FUNCS:
+    _add(_name, "unary", ("vec", 1, 0), lambda op, s: op.v1 + 1, lambda op, s: op.v1 + 1,
+         _d_vec, K.k_unary)
+for _name in K.BINARY_FUNCS:
+    _add(_name, "binary", ("vec", 1, 0), lambda op, s: (op.v1 + 1) * 2,
+         lambda op, s: op.v1 + 1, _d_vec, K.k_binary)
+for _name in ("ctop", "ptoc"):
+    _add(_name, "binary", ("vec", 1, 0), lambda op, s: (op.v1 + 1) * 2,
+         lambda op, s: (op.v1 + 1) * 2, _d_vec, K.k_polar)
+for _name in K.SCALAR_FUNCS:
+    _add(_name, "scalar", ("vec", 1, 0), lambda op, s: op.v1 + 2, lambda op, s: op.v1 + 1,
+         _d_vec, K.k_scalar)
+for _name in ("tLab", "tXYZ"):
+    _add(_name, "triple", ("vec", 1, 0), lambda op, s: (op.v1 + 1) * 3,
+         lambda op, s: (op.v1 + 1) * 3, _d_vec, K.k_triple)
+
+#: Structure operations (laid out by the parser, run by the runtime's branch logic).
+CONTROL = ("if", "else", "sel", "case", "dflt")
+for _name in CONTROL:
+    _add(_name, "control", None, _n(1) if _name in ("if", "sel") else _n(0), _n(0), _d_plain,
+         fold=False)
+
+#: Families, derived from the table (for tests and documentation).
+UNARY = tuple(n for n, d in OPS.items() if d.family == "unary")
+BINARY = tuple(n for n, d in OPS.items() if d.family == "binary")
+SCALAR = tuple(n for n, d in OPS.items() if d.family == "scalar")
+TRIPLE = tuple(n for n, d in OPS.items() if d.family == "triple")
+#: Every valid signature (the reference's ``SIccCalcOp::IsValidOp``).
+VALID = frozenset(OPS)
+
+
 def form(name: str) -> tuple[str, int, int] | None:
-    return _FORMS.get(name)
+    """The parser's argument form of an operation (None for unknown, control and data)."""
+    d = OPS.get(name)
+    return d.form if d is not None else None
 
 
 @dataclass
@@ -76,104 +209,20 @@ class Op:
     extra: int = 0            # select layout (InitSelectOp)
     line: int | None = None   # line in the function text, for messages
 
-    # -- stack use: SIccCalcOp::ArgsUsed / ArgsPushed ---------------------------------
-
     def args_used(self, subs) -> int:
-        s, v1, v2 = self.sig, self.v1, self.v2
-        if s in ("data", "pi", "+INF", "-INF", "NaN", "in", "tget", "env"):
-            return 0
-        if s in SUB_TYPES:
-            e = _sub(subs, v1)
-            return e.n_in if e is not None else 0
-        if s in ("out", "tput", "tsav"):
-            return v2 + 1
-        if s in ("copy", "rotl", "rotr", "posd", "pop"):
-            return v1 + 1
-        if s == "solv":
-            return (v1 + 1) * (v2 + 1) + (v1 + 1)
-        if s == "tran":
-            return (v1 + 1) * (v2 + 1)
-        if s in ("flip", "sum", "prod", "min", "max", "and", "or"):
-            return v1 + 2
-        if s in SCALAR:
-            return v1 + 2
-        if s in BINARY:
-            return (v1 + 1) * 2
-        if s in UNARY:
-            return v1 + 1
-        if s in TRIPLE:
-            return (v1 + 1) * 3
-        if s in ("if", "sel"):
-            return 1
-        return 0
+        """``SIccCalcOp::ArgsUsed``."""
+        d = OPS.get(self.sig)
+        return d.used(self, subs) if d is not None else 0
 
     def args_pushed(self, subs) -> int:
-        s, v1, v2 = self.sig, self.v1, self.v2
-        if s in ("out", "tput", "pop", "if", "sel"):
-            return 0
-        if s in ("data", "pi", "+INF", "-INF", "NaN"):
-            return 1
-        if s == "env":
-            return 2
-        if s in ("in", "tget", "tsav"):
-            return v2 + 1
-        if s in SUB_TYPES:
-            e = _sub(subs, v1)
-            return e.n_out if e is not None else 0
-        if s == "copy":
-            return (v1 + 1) * (v2 + 2)
-        if s in ("rotl", "rotr"):
-            return v1 + 1
-        if s == "flip":
-            return v1 + 2
-        if s == "posd":
-            return v1 + 2 + v2
-        if s == "solv":
-            return (v2 + 1) + 1
-        if s == "tran":
-            return (v1 + 1) * (v2 + 1)
-        if s in ("sum", "prod", "min", "max", "and", "or"):
-            return 1
-        if s in ("ctop", "ptoc"):
-            return (v1 + 1) * 2
-        if s in BINARY or s in SCALAR or s in UNARY:
-            return v1 + 1
-        if s in TRIPLE:
-            return (v1 + 1) * 3
-        return 0
-
-    # -- text ------------------------------------------------------------------------
+        """``SIccCalcOp::ArgsPushed``."""
+        d = OPS.get(self.sig)
+        return d.pushed(self, subs) if d is not None else 0
 
     def describe(self) -> str:
         """``SIccCalcOp::Describe`` (the operation column of the trace format)."""
-        s, v1, v2 = self.sig, self.v1, self.v2
-        if s == "data":
-            return _g(self.num, 8)
-        if s in ("in", "out", "tget", "tput", "tsav"):
-            return f"{s}[{v1}]" if not v2 else f"{s}[{v1},{v2 + 1}]"
-        if s == "env":
-            return f"env({env_name(self.size)})"
-        if s in SUB_TYPES:
-            return f"{s}({v1})"
-        if s == "pop":
-            return f"pop({v1 + 1})"
-        if s in ("solv", "tran"):
-            return f"{s}({v1 + 1},{v2 + 1})"
-        if s in ("copy", "posd"):
-            if not v2:
-                return f"{s}({v1 + 1})" if v1 else s
-            return f"{s}({v1 + 1},{v2 + 1})"
-        if s in ("flip", "sum", "prod", "min", "max", "and", "or"):
-            return f"{s}({v1 + 2})" if v1 else s
-        if s in UNARY or s in BINARY or s in SCALAR or s in TRIPLE:
-            return f"{s}[{v1 + 1}]" if v1 else s
-        return s
-
-
-def _sub(subs, index):
-    if subs is None or index >= len(subs):
-        return None
-    return subs[index]
+        d = OPS.get(self.sig)
+        return d.describe(self) if d is not None else self.sig
 
 
 def _g(value: float, digits: int) -> str:
@@ -200,3 +249,8 @@ def env_name(sig: int) -> str:
     if all(32 <= b < 127 for b in raw):
         return raw.decode("ascii").rstrip(" ")
     return f"{sig:08x}"
+
+
+#: Signatures of ``env(true)`` and ``env(ndef)``.
+ENV_TRUE = env_signature("true")
+ENV_NDEF = env_signature("ndef")

@@ -14,7 +14,10 @@ The checks of ``CIccCalculatorFunc::Begin`` / ``Validate``:
    overflow pass, so branches may leave different depths; later operations must work with
    the smallest.
 
-The result is the maximum stack depth (for allocation) and the largest temporary index.
+The result is the maximum stack depth and the temporary ranges used. The runtime
+allocates ``capacity`` slots: the maximum depth over *every* path, including the one the
+reference's overflow pass leaves out (a ``sel`` without ``dflt`` whose selector matches no
+case runs no body and keeps its depth), so that every accepted program runs.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from appear_cli.errors import AppearError
-from appear_cli.iccmax.calc.ops import SUB_TYPES, VALID, Op
+from appear_cli.iccmax.calc.ops import OPS, SUB_TYPES, Op
 
 #: The reference's icMaxDataStackSize.
 MAX_STACK = 65535
@@ -34,6 +37,7 @@ MAX_TEMP = 65535
 class Validated:
     max_depth: int
     temp_ranges: tuple[tuple[int, int], ...]   # (first, count) of every tget/tput/tsav
+    capacity: int = 0                          # deepest stack on any path (allocation)
 
 
 def _context(ops: list[Op], i: int) -> str:
@@ -48,7 +52,7 @@ def _at(op: Op) -> str:
 def validate_ops(ops: list[Op], n_in: int, n_out: int, subs, where: str) -> Validated:
     """Validate ``ops`` for an element with ``n_in`` / ``n_out`` channels and ``subs``."""
     for i, op in enumerate(ops):
-        if op.sig not in VALID:
+        if op.sig not in OPS:
             raise AppearError(f"invalid operation {op.describe()!r}{_at(op)}", where=where)
         if op.sig in SUB_TYPES:
             if op.v1 >= len(subs):
@@ -86,11 +90,18 @@ def validate_ops(ops: list[Op], n_in: int, n_out: int, subs, where: str) -> Vali
             temps.append((op.v1, op.v2 + 1))
     _check(ops, 0, len(ops), 0, True, subs, where)            # underflow: minimum depths
     high = _check(ops, 0, len(ops), 0, False, subs, where)    # overflow: maximum depths
-    return Validated(max_depth=high[1], temp_ranges=tuple(sorted(set(temps))))
+    cap = _check(ops, 0, len(ops), 0, False, subs, where, every_path=True)
+    return Validated(max_depth=high[1], temp_ranges=tuple(sorted(set(temps))),
+                     capacity=max(cap[1], high[1]))
 
 
-def _check(ops: list[Op], start: int, n: int, depth: int, under: bool, subs, where: str):
-    """``CheckUnderflowOverflow`` over ``ops[start:start+n]``; returns (depth, max depth)."""
+def _check(ops: list[Op], start: int, n: int, depth: int, under: bool, subs, where: str,
+           every_path: bool = False):
+    """``CheckUnderflowOverflow`` over ``ops[start:start+n]``; returns (depth, max depth).
+
+    ``every_path`` (with ``under`` False) also counts the path of a ``sel`` without
+    ``dflt`` that runs no case, and raises no overflow error: the runtime's capacity.
+    """
     i = 0
     peak = depth
     while i < n:
@@ -101,7 +112,7 @@ def _check(ops: list[Op], start: int, n: int, depth: int, under: bool, subs, whe
                               f"\"{_context(ops, start + i)}\"{_at(op)}: it needs {used} "
                               f"values, {depth} are on the stack on some path", where=where)
         depth = depth - used + op.args_pushed(subs)
-        if depth > MAX_STACK:
+        if depth > MAX_STACK and not every_path:
             raise AppearError(f"stack overflow at operation {op.describe()!r}{_at(op)}: more "
                               f"than {MAX_STACK} values", where=where)
         peak = max(peak, depth)
@@ -109,16 +120,19 @@ def _check(ops: list[Op], start: int, n: int, depth: int, under: bool, subs, whe
             if i + 1 < n and ops[start + i + 1].sig == "else":
                 p = i + 2
                 len_if = min(n - p, op.size)
-                d_if, pk1 = _check(ops, start + p, len_if, depth, under, subs, where)
+                d_if, pk1 = _check(ops, start + p, len_if, depth, under, subs, where,
+                                   every_path)
                 p2 = i + 2 + op.size
                 len_else = min(max(n - p2, 0), ops[start + i + 1].size)
-                d_else, pk2 = _check(ops, start + p2, len_else, depth, under, subs, where)
+                d_else, pk2 = _check(ops, start + p2, len_else, depth, under, subs, where,
+                                     every_path)
                 depth = min(d_if, d_else) if under else max(d_if, d_else)
                 peak = max(peak, pk1, pk2)
                 i += 1 + op.size + ops[start + i + 1].size
             else:
                 p = i + 1
-                d_if, pk1 = _check(ops, start + p, min(n - p, op.size), depth, under, subs, where)
+                d_if, pk1 = _check(ops, start + p, min(n - p, op.size), depth, under, subs,
+                                   where, every_path)
                 depth = min(depth, d_if) if under else max(depth, d_if)
                 peak = max(peak, pk1)
                 i += op.size
@@ -144,13 +158,15 @@ def _check(ops: list[Op], start: int, n: int, depth: int, under: bool, subs, whe
                     raise AppearError(f"sel/case bodies run past the end of the function{_at(op)}",
                                       where=where)
                 d_c, pk = _check(ops, start + pos, min(n - pos, body.size), depth, under,
-                                 subs, where)
+                                 subs, where, every_path)
                 peak = max(peak, pk)
                 if result is None:
                     result = d_c
                 else:
                     result = min(result, d_c) if under else max(result, d_c)
                 pos += body.size
+            if every_path and ops[start + i + k].sig != "dflt":
+                result = max(result, depth)        # no case matches: no body runs
             depth = result
             i = pos - 1
         i += 1
