@@ -18,7 +18,7 @@ import tifffile
 
 pytest.importorskip("distributed")
 
-from distributed import Client, LocalCluster  # noqa: E402
+from distributed import LocalCluster  # noqa: E402
 
 from appear_cli.errors import AppearError  # noqa: E402
 from appear_cli.iccmax.cmm import Link, apply_profiles  # noqa: E402
@@ -51,17 +51,17 @@ def deadline():
 
 @pytest.fixture(scope="module")
 def client():
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           scheduler_port=0, dashboard_address=None)
-    try:
-        with Client(cluster, timeout=60) as c:
-            c.wait_for_workers(2, timeout=60)
-            assert c.scheduler.address.startswith("tcp://127.0.0.1:")
-            assert all(w.startswith("tcp://127.0.0.1:") for w in c.nthreads())
-            assert set(c.nthreads().values()) == {1}
-            yield c
-    finally:
-        cluster.close(timeout=30)
+    """The library's ``local:2``: a LocalCluster of 2 worker processes, 1 thread each."""
+    with connect("local:2", timeout=60) as c:
+        c.wait_for_workers(2, timeout=60)
+        assert isinstance(c.cluster, LocalCluster) and len(c.cluster.workers) == 2
+        assert c.scheduler.address.startswith("tcp://127.0.0.1:")
+        assert all(w.startswith("tcp://127.0.0.1:") for w in c.nthreads())
+        assert set(c.nthreads().values()) == {1}
+        assert c.run(lambda: os.environ.get("MALLOC_TRIM_THRESHOLD_")) == dict.fromkeys(c.nthreads())
+        yield c
+        cluster = c.cluster
+    assert cluster.status.name == "closed"
 
 
 def _mid_image(path, side=SIDE, tile=256):

@@ -51,6 +51,11 @@ LOOKAHEAD_PER_THREAD = 2
 CONNECT_TIMEOUT = 30
 #: Largest N of ``local:N``.
 MAX_LOCAL_WORKERS = 256
+#: Dask's nanny sets MALLOC_TRIM_THRESHOLD_=65536 in its workers' environment; an explicit
+#: malloc tuning switches off glibc's dynamic mmap threshold, so every array above 128 kB
+#: is mmap'ed and unmapped anew and the chain ran 3-4 times slower in a worker than here
+#: (measured on one 512 x 512 MID -> MVIS tile). Our local clusters unset it (None).
+LOCAL_WORKER_CONFIG = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
 
 
 def parse_scheduler(address: str) -> tuple[str, int | None]:
@@ -93,9 +98,12 @@ def connect(address: str, quiet: bool = True, timeout: float = CONNECT_TIMEOUT):
     target, n = parse_scheduler(address)
     level = logging.ERROR if quiet else logging.WARNING
     if n is not None:
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               host="127.0.0.1", scheduler_port=0, dashboard_address=None,
-                               silence_logs=level)
+        import dask
+
+        with dask.config.set(LOCAL_WORKER_CONFIG):
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                   host="127.0.0.1", scheduler_port=0, dashboard_address=None,
+                                   silence_logs=level)
         try:
             with Client(cluster, timeout=timeout) as client:
                 yield client
