@@ -74,7 +74,8 @@ def test_strip_and_tiled_inputs_give_the_same_pixels(tmp_path):
 
 
 def test_icc_v4_through_littlecms(tmp_path):
-    """sRGB -> sRGB through littleCMS is the identity within one 8-bit step."""
+    """sRGB -> sRGB through littleCMS (cmm='lcms'; the native CMM is the default, see
+    tests/test_icc1.py) is the identity within one 8-bit step."""
     from PIL import ImageCms
 
     prof = tmp_path / "srgb.icc"
@@ -83,11 +84,12 @@ def test_icc_v4_through_littlecms(tmp_path):
     img = rng.integers(0, 256, (20, 30, 3), dtype=np.uint8)
     src, out = tmp_path / "in.tif", tmp_path / "out.tif"
     tiff.write_tiff(src, img)
-    result = apply_profiles([(prof, {}), (prof, {})], src, out)
+    result = apply_profiles([(prof, {}), (prof, {})], src, out, cmm="lcms")
     assert result["dst"] == "RGB "
     with tiff.open_tiff(out) as r:
         got = r.read()
     assert np.abs(got.astype(int) - img.astype(int)).max() <= 1
     with pytest.raises(AppearError, match="8-bit RGB"):
         tiff.write_tiff(tmp_path / "f.tif", img.astype(np.float32))
-        apply_profiles([(prof, {}), (prof, {})], tmp_path / "f.tif", tmp_path / "o2.tif")
+        apply_profiles([(prof, {}), (prof, {})], tmp_path / "f.tif", tmp_path / "o2.tif",
+                       cmm="lcms")

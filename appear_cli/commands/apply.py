@@ -8,7 +8,8 @@ import click
 
 USAGE = ("appear apply PROFILE [PROFILE ...] INPUT OUTPUT [--intent N] [-e NAME=VALUE ...] "
          "[--forward|--reverse] [--encoding float32|16|8] [--preview FILE.png] [--tile N] "
-         "[--compress] [--planar] [--trace PIXELS [--trace-out FILE]] [--scheduler ADDRESS "
+         "[--compress] [--planar] [--embed] [--use-embedded] [--cmm native|lcms] "
+         "[--trace PIXELS [--trace-out FILE]] [--scheduler ADDRESS "
          "[--task-size N]] [--quiet]; or appear apply PROFILE [PROFILE ...] --batch 'in/*.tif' "
          "--out-dir DIR [options]")
 
@@ -53,7 +54,8 @@ def parse_apply_args(args: list[str]) -> dict:
     opts = {"intent": None, "direction": None, "encoding": None, "quiet": False,
             "block_rows": None, "preview": None, "tile": None, "compress": False,
             "planar": False, "trace": None, "trace_out": None, "scheduler": None,
-            "batch": None, "out_dir": None, "task_size": None, "threads": None}
+            "batch": None, "out_dir": None, "task_size": None, "threads": None,
+            "embed": False, "use_embedded": False, "cmm": "native"}
     i = 0
     while i < len(args):
         a = args[i]
@@ -107,6 +109,14 @@ def parse_apply_args(args: list[str]) -> dict:
         elif a == "--planar":
             opts["planar"] = True
             i += 1
+        elif a in ("--embed", "--use-embedded"):
+            opts[a[2:].replace("-", "_")] = True
+            i += 1
+        elif a.startswith("--cmm"):
+            opts["cmm"], step = take(a)
+            if opts["cmm"] not in ("native", "lcms"):
+                raise AppearError(f"--cmm is native or lcms, got {opts['cmm']!r}")
+            i += step
         elif a.startswith("--trace-out"):
             opts["trace_out"], step = take(a)
             i += step
@@ -168,7 +178,7 @@ def parse_apply_args(args: list[str]) -> dict:
             raise AppearError("-e NAME=VALUE at the end applies to no profile")
         opts.update(profiles=positional, input=None, output=None)
         return opts
-    if len(positional) < 3:
+    if len(positional) < (2 if opts["use_embedded"] else 3):
         raise AppearError(f"need at least one PROFILE, INPUT and OUTPUT (usage: {USAGE})")
     if positional[-1][1] or positional[-2][1]:
         raise AppearError("-e NAME=VALUE must come before the profile it applies to")
@@ -194,6 +204,7 @@ def _check_cluster_options(opts: dict) -> None:
     if opts["scheduler"] is not None or opts["batch"] is not None:
         for name, given in (("--trace", opts["trace"] is not None),
                             ("--block-rows", opts["block_rows"] is not None),
+                            ("--embed", opts["embed"]), ("--use-embedded", opts["use_embedded"]),
                             ("--preview", opts["batch"] is not None and opts["preview"] is not None)):
             if given:
                 raise AppearError(f"{name} is not available with {cluster}; run the image alone "
@@ -222,6 +233,11 @@ def apply_command(args):
       --preview FILE.png   also an sRGB preview of XYZ/Lab output (at most 1024 px a side)
       --tile N, --compress TIFF output in N x N tiles (multiple of 16), zlib-compressed
       --planar             TIFF output with one plane per channel (uncompressed)
+      --embed              write the chain's last profile into the output TIFF (binary ICC,
+                           tag 34675)
+      --use-embedded       the input TIFF's embedded ICC profile is the chain's first
+                           profile (then PROFILE... may be only the destination)
+      --cmm native|lcms    ICC v2/v4 binaries: native float CMM (default) or littleCMS
       --trace PIXELS       print the calculator trace (the reference's -debugcalc
                            format) of these pixels, e.g. 0,17,100-103: indices in reading
                            order (TIFF row by row, y * width + x; data files line order)
@@ -238,13 +254,17 @@ def apply_command(args):
       --quiet              no progress on stderr
 
     INPUT and OUTPUT: TIFF (8/16-bit or float32, any channels, strips or tiles), the
-    reference's text data format (.txt), or CSV (.csv). Binary ICC v2/v4 profiles (.icc)
-    go through littleCMS.
+    reference's text data format (.txt), or CSV (.csv). Profiles: iccMAX XML or binary, ICC
+    v2/v4 binaries (matrix/TRC, lut8/16, lutAtoB/BtoA) run in float like the others.
     """
     from appear_cli.iccmax.cmm import apply_profiles
     from appear_cli.progress import info
 
     opts = parse_apply_args(list(args))
+    if opts["use_embedded"]:
+        from appear_cli.iccmax.cmm.embed import embedded_profile
+
+        opts["profiles"] = [(embedded_profile(opts["input"]), {})] + opts["profiles"]
     if opts["batch"] is not None:
         from appear_cli.iccmax.cmm.batch import apply_batch
 
@@ -273,7 +293,8 @@ def apply_command(args):
                                 block_rows=opts["block_rows"], preview=opts["preview"],
                                 tile=opts["tile"], compress=opts["compress"],
                                 planar=opts["planar"], trace=opts["trace"],
-                                trace_out=opts["trace_out"], threads=opts["threads"])
+                                trace_out=opts["trace_out"], threads=opts["threads"],
+                                embed=opts["embed"], cmm=opts["cmm"])
     count = result.get("pixels", result.get("colours"))
     info(f"{opts['output']}: {count} {'pixels' if 'pixels' in result else 'colours'}, "
          f"{result['src'].strip() or '?'} -> {result['dst'].strip() or '?'}", quiet=opts["quiet"])

@@ -41,6 +41,10 @@ MAX_SEGMENT_BYTES = 256 << 20
 MAX_ROW_BLOCK_BYTES = 512 << 20
 #: Largest image :meth:`TiffReader.read` loads whole (bytes, native dtype).
 MAX_READ_BYTES = 512 << 20
+#: TIFF tag of an embedded ICC profile (InterColorProfile, TIFF/EP; ICC.1 Annex B.4) and
+#: the largest one read.
+ICC_PROFILE_TAG = 34675
+MAX_ICC_BYTES = 64 << 20
 #: Target size of one block yielded by :meth:`TiffReader.blocks` (bytes, native dtype).
 BLOCK_BYTES = 32 << 20
 
@@ -206,6 +210,24 @@ class TiffReader:
                               f"{expected} expected", where=where)
         self._file_dtype = np.dtype(self.dtype).newbyteorder(self._tif.byteorder)
         self.metadata = _parse_metadata(page.description)
+
+    @property
+    def icc_profile(self) -> bytes | None:
+        """The embedded ICC profile (tag 34675, InterColorProfile) as bytes, else None.
+        Its size is checked against :data:`MAX_ICC_BYTES` before it is read."""
+        tag = self._page.tags.get(ICC_PROFILE_TAG)
+        if tag is None:
+            return None
+        if tag.count > MAX_ICC_BYTES:
+            raise AppearError(f"embedded ICC profile of {tag.count} bytes exceeds the cap of "
+                              f"{MAX_ICC_BYTES}", where=str(self.path))
+        value = tag.value
+        if isinstance(value, (tuple, list)):
+            value = bytes(value)
+        if not isinstance(value, (bytes, bytearray)):
+            raise AppearError("embedded ICC profile tag does not hold bytes",
+                              where=str(self.path))
+        return bytes(value)
 
     # -- reading -----------------------------------------------------------------------
 
@@ -378,8 +400,11 @@ class TiffWriter:
     def __init__(self, path, width: int, height: int, channels: int, dtype,
                  metadata: dict | None = None, inputs: tuple = (), tile=None,
                  compression: str | None = None, rows_per_strip: int | None = None,
-                 planar: bool = False, photometric: str | None = None, dpi: float | None = None):
+                 planar: bool = False, photometric: str | None = None, dpi: float | None = None,
+                 icc_profile: bytes | None = None):
         self.path = Path(path)
+        #: ``icc_profile``: bytes of a binary ICC profile embedded as tag 34675.
+        self.icc_profile = None if icc_profile is None else bytes(icc_profile)
         #: ``photometric="separated"`` marks 4-channel data as CMYK (the default is RGB for
         #: three channels, else min-is-black); ``dpi`` writes resolution tags (pixels per inch).
         self.photometric = photometric
@@ -442,6 +467,8 @@ class TiffWriter:
                       description=description, metadata=None, software=False)
         if self.dpi:
             kwargs.update(resolution=(float(self.dpi), float(self.dpi)), resolutionunit="INCH")
+        if self.icc_profile is not None:
+            kwargs.update(iccprofile=self.icc_profile)
         if self.channels == 1:
             kwargs.update(shape=(self.height, self.width))
         elif self.planar:

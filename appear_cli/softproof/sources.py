@@ -3,8 +3,9 @@
 :class:`ColourSource`, :class:`HeightSource`, :class:`NormalSource`: TIFF through
 :mod:`appear_cli.io.tiff`, PNG decoded whole by Pillow after a size check. A float TIFF with
 three samples is 45:0 XYZ (``xyz_scale`` 1 or 100); an 8/16-bit RGB or CMYK image is converted
-with its ICC profile (given, or embedded) by littleCMS (Pillow ImageCms) to CIELAB D50 in 8
-bits, then to XYZ, Bradford-adapted to the white the primaries were fitted under. Colour rows
+with its ICC profile (given, or embedded; v2 / v4 / v5, binary or XML) by the native CMM in
+float (:func:`appear_cli.iccmax.cmm.embed.image_to_xyz`, relative colorimetric) to PCS XYZ
+D50, Bradford-adapted to the white the primaries were fitted under. Colour rows
 come out as XYZ on the **Y = 1** scale. Heights are stored values in height units (GUIDE.md);
 normal maps per :func:`appear_cli.normals.decode_normal_map`.
 """
@@ -15,13 +16,14 @@ from pathlib import Path
 
 import numpy as np
 
+from appear_cli.defaults import PCS_WHITE
 from appear_cli.errors import AppearError
 
 
 #: Largest PNG decoded whole (pixels).
 MAX_PNG_PIXELS = 64 << 20
 
-D50_XYZ = np.array([0.96422, 1.0, 0.82521])  # ICC PCS white (Y = 1)
+D50_XYZ = np.array(PCS_WHITE)  # the ICC PCS white (Y = 1)
 
 
 class _Source:
@@ -181,20 +183,10 @@ class ColourSource(_Source):
         return self._icc_rows(a)
 
     def _icc_rows(self, a):
-        from PIL import Image, ImageCms
+        from appear_cli.io.tiff import to_unit_float
 
-        from appear_cli.colorimetry import lab_to_xyz
-
-        if a.dtype == np.uint16:
-            a = (a.astype(np.uint32) * 255 + 32767) // 65535
-        a = np.ascontiguousarray(a.astype(np.uint8))
-        mode = "RGB" if a.shape[2] == 3 else "CMYK"
-        im = Image.frombuffer(mode, (a.shape[1], a.shape[0]), a.tobytes(), "raw", mode, 0, 1)
-        lab8 = np.asarray(ImageCms.applyTransform(im, self._transform))
-        lab = np.empty(lab8.shape, dtype=np.float64)
-        lab[..., 0] = lab8[..., 0] * (100.0 / 255.0)
-        lab[..., 1:] = lab8[..., 1:].view(np.int8)
-        xyz = lab_to_xyz(lab, D50_XYZ)
+        unit = to_unit_float(a).reshape(-1, a.shape[-1])
+        xyz = self._transform(unit).reshape(a.shape[:-1] + (3,))
         return _adapt(xyz, D50_XYZ, self.white)
 
 
@@ -217,32 +209,20 @@ def _embedded_profile(path) -> bytes | None:
 
 
 def _lab_transform(profile, mode):
-    import io
-
-    from PIL import ImageCms
+    """Unit device values -> XYZ D50 through the profile (native CMM, float)."""
+    from appear_cli.iccmax.cmm.embed import image_to_xyz
 
     where = "embedded ICC profile" if isinstance(profile, bytes) else str(profile)
-    try:
-        src = (ImageCms.ImageCmsProfile(io.BytesIO(profile)) if isinstance(profile, bytes)
-               else ImageCms.getOpenProfile(str(profile)))
-    except Exception as exc:
-        raise AppearError(f"not a readable ICC profile ({exc})", where=where) from None
-    try:
-        return ImageCms.buildTransform(src, ImageCms.createProfile("LAB", 5000), mode, "LAB",
-                                       renderingIntent=ImageCms.Intent.RELATIVE_COLORIMETRIC)
-    except Exception as exc:
-        raise AppearError(f"cannot build a {mode} to Lab transform with this profile ({exc})",
-                          where=where) from None
+    return image_to_xyz(profile, 3 if mode == "RGB" else 4, where)
 
 
 def _adapt(xyz, src_white, dst_white):
     """Bradford adaptation of ``xyz`` from ``src_white`` to ``dst_white`` (identity if equal)."""
     if np.allclose(src_white / src_white[1], dst_white / dst_white[1], atol=1e-4):
         return xyz * (dst_white[1] / src_white[1])
-    import colour
+    from appear_cli.colorimetry import adapt_bradford
 
-    return colour.chromatic_adaptation(xyz, src_white, dst_white, method="Von Kries",
-                                       transform="Bradford")
+    return adapt_bradford(xyz, src_white, dst_white)
 
 
 def open_surface(height=None, normal_map=None, convention: str = "opengl"):

@@ -38,8 +38,14 @@ def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
                    quiet: bool = True, block_rows: int | None = None,
                    preview=None, tile: int | None = None, compress: bool = False,
                    planar: bool = False, trace=None, trace_out=None,
-                   threads: int | None = None) -> dict:
+                   threads: int | None = None, embed: bool = False,
+                   cmm: str = "native") -> dict:
     """Run a chain of iccMAX profiles over a TIFF image or a colour data file.
+
+    ICC.1 v2 / v4 profiles run natively in float (:mod:`~appear_cli.iccmax.cmm.icc1`);
+    ``cmm="lcms"`` sends a chain holding a binary v2 / v4 profile to littleCMS instead
+    (8-bit images). ``embed``: write the chain's last profile into the output TIFF (binary,
+    tag 34675; :mod:`~appear_cli.iccmax.cmm.embed`).
 
     ``profiles``: ``[(path, env), ...]`` (env: name -> value for that profile alone) or
     :class:`Link` objects. ``intent``: the reference's intent number for every profile
@@ -80,7 +86,11 @@ def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
     inputs = inputs + (str(input_path),)
     for l in links:
         p = str(getattr(l.profile, "path", l.profile))
-        if legacy_binary(p):   # binary ICC.1 (v2/v4): littleCMS; v5 binaries run here
+        if cmm not in ("native", "lcms"):
+            raise AppearError(f"unknown CMM {cmm!r} (native or lcms)")
+        if cmm == "lcms" and legacy_binary(p):   # binary ICC.1 (v2/v4) through littleCMS
+            if embed:
+                raise AppearError("--embed is available with the native CMM only", where=p)
             if trace:
                 raise AppearError("--trace follows iccMAX calculator elements; ICC v2/v4 "
                                   "profiles (littleCMS) have none", where=p)
@@ -112,6 +122,13 @@ def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
                 raise AppearError("a preview needs XYZ or Lab output, the chain gives "
                                   f"{chain.dst_space!r}", where=str(preview))
             layout = tiff_layout(tile, compress, planar, output_path)
+            if embed:
+                from appear_cli.iccmax.cmm.embed import profile_bytes
+
+                last = chain.xforms[-1].profile
+                layout["icc_profile"] = profile_bytes(last)
+                if last.header.colour_space == "CMYK" and chain.n_out == 4:
+                    layout["photometric"] = "separated"     # as the profile says
             width = reader.width
             _check_trace_pixels(pixels, width * reader.height, "pixels", input_path)
             with _trace_stream(trace_out, inputs) as stream, \
@@ -140,6 +157,9 @@ def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
             summary["preview_clipped"] = write_preview(
                 preview, np.concatenate(thumb), chain, inputs + (str(output_path),))
         return summary
+    if embed:
+        raise AppearError("--embed writes the profile into a TIFF output; the input is a "
+                          "colour data file", where=str(input_path))
     from appear_cli.io.colordata import ColorData, read_color_data, write_color_data
 
     tiff_only = [name for name, given in (("--preview", preview is not None), ("--tile", tile is not None),
