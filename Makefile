@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test bench conformance golden clean
+.PHONY: demo test bench conformance golden fuzz clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -25,6 +25,10 @@ conformance: $(STAMP)
 	$(BIN)/python -m appear_cli.iccmax.conformance
 	$(BIN)/python -m appear_cli.iccmax.binary.conformance
 	$(BIN)/python -m appear_cli.iccmax.calc.replay
+
+# 10^5 seeded fuzz cases over the readers (25,000 per group); CI runs a small share in `make test`
+fuzz: $(STAMP)
+	APPEAR_FUZZ_CASES=25000 $(BIN)/python -m pytest -q -s -p no:cacheprovider tests/test_fuzz_readers.py
 
 golden: $(STAMP)
 	$(BIN)/python -m tests.golden regenerate

@@ -26,6 +26,7 @@ import errno
 import json
 import math
 import os
+import re
 import stat
 import tempfile
 from pathlib import Path
@@ -329,6 +330,63 @@ def _non_finite(obj, key: str):
             if hit:
                 return hit
     return None
+
+
+#: Deepest nesting of arrays / objects read from a JSON input file.
+MAX_JSON_DEPTH = 256
+#: Most digits of an integer (Python's own limit for int conversion is 4300).
+MAX_JSON_DIGITS = 4000
+
+_JSON_STRUCT = re.compile(r'"(?:[^"\\]|\\.)*"|[\[\]{}]')
+
+
+def parse_json(text: str, where: str):
+    """Parse JSON from an input file safely: every problem is an :class:`AppearError`
+    ``where:line: ...`` (never a traceback): syntax errors, nesting deeper than
+    :data:`MAX_JSON_DEPTH` (100,000 brackets), integers of more than
+    :data:`MAX_JSON_DIGITS` digits, numbers that overflow to infinity and the non-JSON
+    constants ``NaN`` / ``Infinity``."""
+    from appear_cli.errors import located
+
+    if text.count("[") + text.count("{") > MAX_JSON_DEPTH:
+        depth = 0
+        for m in _JSON_STRUCT.finditer(text):
+            c = m.group(0)
+            if c in "[{":
+                depth += 1
+                if depth > MAX_JSON_DEPTH:
+                    line = text.count("\n", 0, m.start()) + 1
+                    raise AppearError(f"JSON nested more than {MAX_JSON_DEPTH} levels deep",
+                                      where=located(where, line))
+            elif c in "]}":
+                depth -= 1
+
+    def big_int(s: str):
+        if len(s.lstrip("-")) > MAX_JSON_DIGITS:
+            raise _JsonValue(f"an integer of {len(s.lstrip('-')):,} digits")
+        return int(s)
+
+    def finite(s: str):
+        v = float(s)
+        if not math.isfinite(v):
+            raise _JsonValue(f"a number that overflows ({s[:30]}{'...' if len(s) > 30 else ''})")
+        return v
+
+    def constant(s: str):
+        raise _JsonValue(f"{s} is not a JSON number")
+
+    try:
+        return json.loads(text, parse_int=big_int, parse_float=finite, parse_constant=constant)
+    except json.JSONDecodeError as exc:
+        raise AppearError(f"not valid JSON: {exc.msg}", where=located(where, exc.lineno)) from None
+    except _JsonValue as exc:
+        raise AppearError(f"not accepted in JSON: {exc}", where=where) from None
+    except RecursionError:
+        raise AppearError("JSON nested too deeply", where=where) from None
+
+
+class _JsonValue(ValueError):
+    """A JSON value refused by :func:`parse_json`."""
 
 
 def write_json(path: str | os.PathLike, obj, inputs: tuple = ()) -> None:

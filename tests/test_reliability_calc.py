@@ -115,3 +115,8 @@ def test_macro_expansion_under_the_cap_still_works(monkeypatch):
     monkeypatch.setattr(calc_flatten, "MAX_TOKENS", 5000)
     e = parse_element(parse_xml_string(_macro_bomb(3), "m.xml"), ".")           # 200 tokens
     assert e.apply(np.array([[0.25]], np.float32))[0, 0] == np.float32(0.25)
+
+
+def test_empty_index_part_is_its_default():
+    # in(0,) : sscanf("(%u,%u)") reads 0 and leaves the count at its default (1 channel)
+    assert list(_run("{ in(0,) out(0) }")) == [0.0]

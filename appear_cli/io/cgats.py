@@ -23,6 +23,28 @@ from appear_cli.fileio import require_file
 
 #: Upper bound on the number of data rows accepted (a cap before building arrays).
 MAX_ROWS = 5_000_000
+#: Longest line of a text table read (characters); a longer one (a 50 MB field) is refused
+#: naming its line, without being read whole.
+MAX_LINE_CHARS = 1 << 20
+
+
+def iter_lines(path, encoding: str = "utf-8-sig", errors: str = "replace"):
+    """Yield ``(line number, line without its end)`` of a text table, streaming.
+
+    Lines longer than :data:`MAX_LINE_CHARS` are refused (AppearError ``file:line``) after
+    reading at most that many characters of them. Lines end at ``\n``, ``\r\n`` or ``\r``.
+    """
+    with open(path, "r", encoding=encoding, errors=errors, newline=None) as fh:
+        lineno = 0
+        while True:
+            line = fh.readline(MAX_LINE_CHARS + 1)
+            if not line:
+                return
+            lineno += 1
+            if len(line) > MAX_LINE_CHARS and not line.endswith("\n"):
+                raise AppearError(f"a line longer than {MAX_LINE_CHARS:,} characters",
+                                  where=located(path, lineno))
+            yield lineno, line.rstrip("\r\n")
 
 _SPECTRAL_RE = re.compile(r"^(?:SPECTRAL_NM_?|NM_?|SPECTRAL_)(\d+(?:\.\d+)?)$", re.IGNORECASE)
 
@@ -137,28 +159,28 @@ def is_cgats(path: str | Path) -> bool:
     try:
         with open(path, "r", encoding="utf-8", errors="replace") as fh:
             head = fh.read(65536)
-    except OSError:
+    except (OSError, ValueError):
         return False
     return "BEGIN_DATA_FORMAT" in head.upper()
 
 
-def read_cgats(path: str | Path) -> CgatsTable:
+def read_cgats(path: str | Path, header_only: bool = False) -> CgatsTable:
     """Parse the first table of a CGATS file; errors name the file and line.
 
     Checks: the data format and data blocks exist and are closed, every row has as many
     values as there are fields, ``NUMBER_OF_FIELDS`` and ``NUMBER_OF_SETS`` agree with
-    what was read.
+    what was read. The file is read line by line; with ``header_only`` reading stops at
+    ``END_DATA_FORMAT`` (keywords and fields, no rows): a 200 MB table's fields are known
+    after its first lines.
     """
     p = require_file(path)
-    text = p.read_text(encoding="utf-8-sig", errors="replace")
-    lines = text.splitlines()
     table = CgatsTable(path=str(p), signature="")
     state = "header"
     n_fields_decl = n_sets_decl = None
     n_fields_line = n_sets_line = None
     format_start = None
     data_start = None
-    for lineno, raw in enumerate(lines, 1):
+    for lineno, raw in iter_lines(p):
         where = located(p, lineno)
         toks = tokenize(raw, where)
         if not toks:
@@ -188,6 +210,8 @@ def read_cgats(path: str | Path) -> CgatsTable:
                 state = "header"
                 if not table.fields:
                     raise AppearError("empty data format", where=where)
+                if header_only:
+                    return table
                 continue
             if head in ("BEGIN_DATA", "BEGIN_DATA_FORMAT"):
                 raise AppearError("END_DATA_FORMAT missing before this line", where=where)

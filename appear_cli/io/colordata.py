@@ -23,7 +23,6 @@ names; lines starting with ``#`` are comments. CSV carries no colour space.
 from __future__ import annotations
 
 import csv
-import io
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -177,14 +176,23 @@ def read_csv(path) -> ColorData:
     path = Path(path)
     where = str(path)
     require_file(path)
+    from appear_cli.io.cgats import iter_lines
+
+    current = [0]
+
+    def text_lines():
+        for i, line in iter_lines(path, encoding="utf-8-sig", errors="strict"):
+            current[0] = i
+            yield line
+
     try:
-        text = path.read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise AppearError("file not found", where=where) from None
+        yield_rows = list(_csv_rows(text_lines(), current))
     except UnicodeDecodeError:
-        raise AppearError("not a text file", where=where) from None
+        raise AppearError("not a text file", where=located(path, current[0] + 1)) from None
+    except csv.Error as exc:
+        raise AppearError(f"not a readable CSV row ({exc})", where=located(path, current[0])) from None
     values, where_lines, channels, n = [], [], None, None
-    for number, row in enumerate(csv.reader(io.StringIO(text)), start=1):
+    for number, row in yield_rows:
         row = [c.strip() for c in row]
         if not row or all(not c for c in row) or row[0].startswith("#"):
             continue
@@ -202,10 +210,17 @@ def read_csv(path) -> ColorData:
             raise AppearError(f"bad number {row[bad]!r}",
                               where=located(path, number, channels[bad] if channels else str(bad + 1))) from None
         where_lines.append(number)
-    if n is None:
-        raise AppearError("no colours in file", where=where)
+    if n is None or not values:     # a header without rows is refused as an empty file is
+        raise AppearError("no colours in file" if n is None else
+                          "no colours below the header line", where=where)
     return ColorData(np.asarray(values, dtype=np.float64).reshape(-1, n), None, None, None,
                      channels, where_lines, where)
+
+
+def _csv_rows(lines, current):
+    """``(line number, row)`` of CSV ``lines``; ``current[0]`` is the line being read."""
+    for row in csv.reader(lines):
+        yield current[0], row
 
 
 def read_color_data(path) -> ColorData:

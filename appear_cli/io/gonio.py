@@ -36,14 +36,13 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import re
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from appear_cli.errors import AppearError, located
-from appear_cli.fileio import require_file
+from appear_cli.fileio import parse_json, require_file
 
 #: Caps checked before allocating (rows times bands).
 MAX_ROWS = 2_000_000
@@ -178,7 +177,10 @@ def _read_csv(p, text, convention, quantity, illuminant, observer, on_invalid, s
     dialect = csv.excel_tab if "\t" in body_lines[0][1] and "," not in body_lines[0][1] else csv.excel
     if ";" in body_lines[0][1] and "," not in body_lines[0][1]:
         dialect = _Semicolon
-    rows = list(csv.reader(io.StringIO("\n".join(l for _, l in body_lines)), dialect))
+    try:
+        rows = list(csv.reader(io.StringIO("\n".join(l for _, l in body_lines)), dialect))
+    except csv.Error as exc:            # a field over csv's limit (131,072 characters)
+        raise AppearError(f"not a readable CSV table ({exc})", where=str(p)) from None
     header = [h.strip() for h in rows[0]]
     records = [(ln, r) for (ln, _), r in zip(body_lines[1:], rows[1:])]
     return _build(p, header, records, meta, convention, quantity, illuminant, observer, on_invalid,
@@ -401,10 +403,7 @@ def _read_bird(p, text, quantity, illuminant, observer, on_invalid) -> GonioTabl
     from appear_cli import colorimetry
     from appear_cli.brdf.geometry import vectors_3d
 
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise AppearError(f"not valid JSON: {e.msg}", where=located(p, e.lineno))
+    doc = parse_json(text, str(p))
     if not isinstance(doc, dict) or "data" not in doc or not isinstance(doc["data"], dict):
         raise AppearError("not a BiRD BRDF file (no 'data' object)", where=str(p))
     d = doc["data"]
@@ -417,7 +416,17 @@ def _read_bird(p, text, quantity, illuminant, observer, on_invalid) -> GonioTabl
                 return default
             v = d[key]
             unit = v.get("unit", "deg") if isinstance(v, dict) else "deg"
-            arr = np.asarray(v["values"] if isinstance(v, dict) else v, dtype=float)
+            raw = v.get("values") if isinstance(v, dict) else v
+            if not isinstance(raw, list):
+                raise AppearError(f"data.{key} must hold a 'values' list", where=str(p))
+            if len(raw) > MAX_VALUES:
+                raise AppearError("too many values", where=str(p))
+            try:
+                arr = np.asarray(raw, dtype=float)
+            except (TypeError, ValueError):
+                raise AppearError(f"data.{key} values must be numbers", where=str(p)) from None
+            if arr.ndim != 1:
+                raise AppearError(f"data.{key} values must be a flat list of numbers", where=str(p))
             if key.startswith(("theta", "phi")) and unit == "rad":
                 arr = np.degrees(arr)
             return arr
@@ -426,8 +435,19 @@ def _read_bird(p, text, quantity, illuminant, observer, on_invalid) -> GonioTabl
         if n > MAX_VALUES:
             raise AppearError("too many values", where=str(p))
         ti, pi_, tr, pr = (vals(k) for k in ("theta_i", "phi_i", "theta_r", "phi_r"))
-        wl = vals("wavelength_i", np.full(n, np.nan)) if "wavelength_i" in d else \
-            vals("wavelength_r", np.full(n, np.nan)) if "wavelength_r" in d else np.full(n, np.nan)
+        for key, arr in zip(("theta_i", "phi_i", "theta_r", "phi_r"), (ti, pi_, tr, pr)):
+            if arr.size != n:
+                raise AppearError(f"data.{key} has {arr.size} values, data.BRDF {n}", where=str(p))
+        # no wavelength: photometric data, one "wavelength" 0 outside the visible (a NaN here
+        # made one table column per geometry, as NaN != NaN)
+        wl = vals("wavelength_i") if "wavelength_i" in d else \
+            vals("wavelength_r") if "wavelength_r" in d else np.zeros(n)
+        for key, arr in (("angles", np.concatenate([ti, pi_, tr, pr])), ("wavelengths", wl)):
+            if not np.isfinite(arr).all():
+                raise AppearError(f"data {key} must be finite numbers (null or NaN found)",
+                                  where=str(p))
+        if wl.size != n:
+            raise AppearError(f"data.wavelength_i has {wl.size} values, data.BRDF {n}", where=str(p))
         pol = d.get("polarization_i", {}).get("values") if isinstance(d.get("polarization_i"), dict) else None
         geo = np.stack([ti, pi_, tr, pr], 1)
         value_of = {}
@@ -440,9 +460,21 @@ def _read_bird(p, text, quantity, illuminant, observer, on_invalid) -> GonioTabl
         table = np.full((len(geos), len(wls)), np.nan)
         for (g, w), v in value_of.items():
             table[geos.index(g), wls.index(w)] = float(np.mean(v))
-        name = str(doc.get("metadata", {}).get("sample", {}).get("name", p.stem)) \
-            if isinstance(doc.get("metadata", {}).get("sample"), dict) else p.stem
+        meta = doc.get("metadata")
+        sample = meta.get("sample") if isinstance(meta, dict) else None
+        name = str(sample.get("name", p.stem)) if isinstance(sample, dict) else p.stem
     else:  # older layout
+        try:
+            name, wls, geos, table = _bird_older(p, d, doc, quantity, notes)
+        except (TypeError, ValueError):
+            raise AppearError("data.wavelengths, theta_i, phi_i, theta_v, phi_v must be lists of "
+                              "numbers and data.data a wavelengths x geometries array", where=str(p)) from None
+    return _bird_table(p, name, wls, geos, table, notes, quantity, illuminant, observer, on_invalid)
+
+
+def _bird_older(p, d, doc, quantity, notes):
+    """The older BiRD layout (``head`` / ``data``): name, wavelengths, geometries, table."""
+    if True:
         need = ("wavelengths", "theta_i", "phi_i", "theta_v", "phi_v", "data")
         for k in need:
             if k not in d:
@@ -479,6 +511,16 @@ def _read_bird(p, text, quantity, illuminant, observer, on_invalid) -> GonioTabl
         q = str(head.get("quantity", "brdf")).lower()
         if quantity is None and q not in ("brdf",):
             notes.append(f"head.quantity {q!r} read as BRDF")
+    return name, wls, geos, table
+
+
+def _bird_table(p, name, wls, geos, table, notes, quantity, illuminant, observer, on_invalid):
+    """The :class:`GonioTable` of BiRD geometries x wavelengths ``table`` (BRDF values)."""
+    from appear_cli import colorimetry
+    from appear_cli.brdf.geometry import vectors_3d
+
+    if not all(np.isfinite(w) for w in wls):
+        raise AppearError("a wavelength is not a finite number", where=str(p))
     order = np.argsort(np.asarray(wls, dtype=float), kind="stable")   # files may list 780 .. 380
     wls = [wls[k] for k in order]
     table = table[:, order]

@@ -30,7 +30,7 @@ import numpy as np
 from appear_cli.colorimetry import DEFAULT_GRID, Grid
 from appear_cli.errors import AppearError, located
 from appear_cli.fileio import require_file
-from appear_cli.io.cgats import is_cgats, read_cgats, spectral_wavelength
+from appear_cli.io.cgats import is_cgats, iter_lines, read_cgats, spectral_wavelength
 
 #: Reflectance above this maximum is taken to be in percent.
 PERCENT_THRESHOLD = 2.0
@@ -130,28 +130,55 @@ def _names_from_columns(columns: dict, n: int) -> list:
     return [str(i + 1) for i in range(n)]
 
 
-def _read_csv_rows(p: Path):
-    text = p.read_text(encoding="utf-8-sig", errors="replace")
-    lines = text.splitlines()
-    sample = "\n".join(lines[:20])
+def _read_csv_rows(p: Path, first_only: bool = False):
+    """Rows of a CSV / whitespace table (comments and blank lines skipped) and their line
+    numbers, read line by line (lines over ``cgats.MAX_LINE_CHARS`` are refused). With
+    ``first_only`` only the first row (the header) is read."""
+    from itertools import chain, islice
+
+    lines = iter_lines(p)
+    if first_only:         # the delimiter from the first row only: nothing below it is read
+        head = []
+        for i, line in lines:
+            head.append((i, line))
+            if line.strip() and not line.lstrip().startswith("#"):
+                break
+    else:
+        head = list(islice(lines, 20))
+    sample = "\n".join(line for _, line in head)
     counts = {d: sample.count(d) for d in (",", ";", "\t")}
     delim = max(counts, key=counts.get)
     if counts[delim] == 0:
         delim = None
+    numbered = chain(head, lines)
     rows, linenos = [], []
     if delim is None:
-        for i, line in enumerate(lines, 1):
+        for i, line in numbered:
             if line.strip() and not line.lstrip().startswith("#"):
                 rows.append(line.split())
                 linenos.append(i)
+                if first_only:
+                    break
     else:
-        reader = csv.reader(lines, delimiter=delim)
-        for i, row in enumerate(reader, 1):
-            if row and any(c.strip() for c in row) and not row[0].lstrip().startswith("#"):
-                while row and row[-1].strip() == "":
-                    row = row[:-1]
-                rows.append([c.strip() for c in row])
-                linenos.append(i)
+        current = [0]
+
+        def text_lines():
+            for i, line in numbered:
+                current[0] = i
+                yield line
+
+        reader = csv.reader(text_lines(), delimiter=delim)
+        try:
+            for row in reader:
+                if row and any(c.strip() for c in row) and not row[0].lstrip().startswith("#"):
+                    while row and row[-1].strip() == "":
+                        row = row[:-1]
+                    rows.append([c.strip() for c in row])
+                    linenos.append(current[0])
+                    if first_only:
+                        break
+        except csv.Error as exc:
+            raise AppearError(f"not a readable CSV row ({exc})", where=located(p, current[0])) from None
     if not rows:
         raise AppearError("the file is empty", where=str(p))
     return rows, linenos
@@ -210,6 +237,8 @@ def _spectra_from_csv(p: Path):
     has_header = _num(header[0]) is None
     data = rows[1:] if has_header else rows
     lines = linenos[1:] if has_header else linenos
+    if not data:        # a header and no rows is refused as an empty file is
+        raise AppearError("no data rows below the header", where=located(p, linenos[0]))
     ncol = len(header)
     if ncol < 2:
         raise AppearError("expected a wavelength column and at least one sample column, "
@@ -229,6 +258,11 @@ def _spectra_from_csv(p: Path):
     return list(names), wl, table[:, 1:].T.copy(), {}, [lines[0]] * (ncol - 1), linenos[0], "csv-columns"
 
 
+#: Largest reflectance (in size) read, percent included: fluorescent samples reach a few
+#: hundred percent; 1e308 is a mistake that would overflow later.
+MAX_REFLECTANCE = 1e4
+
+
 def align_spectra(wl, values, grid: Grid, extrapolation: str = "linear", where: str | None = None):
     """Scale, interpolate and extrapolate spectra ``values (N, len(wl))`` onto ``grid``.
 
@@ -237,6 +271,12 @@ def align_spectra(wl, values, grid: Grid, extrapolation: str = "linear", where: 
     """
     wl = np.asarray(wl, dtype=float)
     values = np.asarray(values, dtype=float)
+    if not np.isfinite(wl).all():
+        raise AppearError(f"wavelength {wl[~np.isfinite(wl)][0]} is not a finite number", where=where)
+    big = np.abs(values) > MAX_REFLECTANCE
+    if big.any():       # 1e308 would overflow the colorimetry into inf / NaN results
+        raise AppearError(f"reflectance {values[big][0]:g} is not plausible (more than "
+                          f"{MAX_REFLECTANCE:g} in size, even in percent)", where=where)
     if wl.size < 2 or np.any(np.diff(wl) <= 0):
         raise AppearError("the wavelengths must increase strictly (cannot align them to the grid)", where=where)
     target = grid.wavelengths
@@ -357,12 +397,15 @@ def read_xyz(path, scale: str = "auto") -> XyzSet:
 def has_xyz_fields(path) -> bool:
     """True when the table (CGATS or CSV) names ``XYZ_X, XYZ_Y, XYZ_Z`` (or ``X, Y, Z``) fields."""
     p = Path(path)
-    if not p.is_file():
+    try:
+        if not p.is_file():
+            return False
+    except OSError:
         return False
     if is_cgats(p):
-        fields = read_cgats(p).fields
+        fields = read_cgats(p, header_only=True).fields
     else:
-        fields = _read_csv_rows(p)[0][0]
+        fields = _read_csv_rows(p, first_only=True)[0][0]
     up = {f.upper() for f in fields}
     return any(all(n in up for n in names) for names in _XYZ_NAMES)
 

@@ -106,7 +106,7 @@ def _parse_metadata(description: str | None) -> dict:
         return {}
     try:
         value = json.loads(description)
-    except (ValueError, TypeError):
+    except (ValueError, TypeError, RecursionError):    # deep nesting: not our metadata
         return {}
     if not isinstance(value, dict) or set(value) <= {"shape", "axes"}:
         return {}
@@ -133,6 +133,14 @@ class TiffReader:
             raise AppearError(f"not a readable TIFF file ({exc})", where=str(path)) from None
         try:
             self._setup()
+        except AppearError:
+            self._tif.close()
+            raise
+        except (TypeError, ValueError, ZeroDivisionError, IndexError, KeyError) as exc:
+            # a header value of a damaged file that tifffile passed on as it found it
+            self._tif.close()
+            raise AppearError(f"damaged TIFF header ({type(exc).__name__}: {exc})",
+                              where=str(path)) from None
         except BaseException:
             self._tif.close()
             raise
@@ -146,7 +154,13 @@ class TiffReader:
         separate, depth, height, width, contig = page.shaped
         if depth != 1:
             raise AppearError("volumetric TIFF images are not supported", where=where)
-        bits = int(page.bitspersample)
+        bits = page.bitspersample
+        if isinstance(bits, tuple):
+            if len(set(bits)) != 1:
+                raise AppearError(f"samples of different bit depths {bits} are not supported",
+                                  where=where)
+            bits = bits[0]
+        bits = int(bits)
         if page.dtype is not None and page.dtype.name in SUPPORTED_DTYPES \
                 and bits != 8 * page.dtype.itemsize:
             # tifffile widens 12-bit samples to uint16 and 7-bit to uint8: their unit scale
@@ -180,6 +194,9 @@ class TiffReader:
         if self.tiled:
             self.segment_rows = int(page.tilelength)
             self._tile_width = int(page.tilewidth)
+            if self.segment_rows <= 0 or self._tile_width <= 0:
+                raise AppearError(f"tile size {self._tile_width} x {self.segment_rows} is not "
+                                  f"positive", where=where)
             self._tiles_across = -(-self.width // self._tile_width)
             seg_bytes = self.segment_rows * self._tile_width * self._contig * self.dtype.itemsize
         else:
@@ -205,9 +222,10 @@ class TiffReader:
                               f"channels) would take {row_block:,} bytes, above the cap of "
                               f"{MAX_ROW_BLOCK_BYTES:,}", where=where)
         expected = self._separate * self._segments_down * self._tiles_across
-        if len(page.dataoffsets) < expected:
-            raise AppearError(f"TIFF lists {len(page.dataoffsets)} segments, "
-                              f"{expected} expected", where=where)
+        if min(len(page.dataoffsets), len(page.databytecounts)) < expected:
+            raise AppearError(f"TIFF lists {len(page.dataoffsets)} segments and "
+                              f"{len(page.databytecounts)} byte counts, {expected} expected",
+                              where=where)
         self._file_dtype = np.dtype(self.dtype).newbyteorder(self._tif.byteorder)
         self.metadata = _parse_metadata(page.description)
 

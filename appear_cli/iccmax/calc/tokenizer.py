@@ -164,7 +164,7 @@ def _scan_uint(text: str, default: int) -> int:
     """``sscanf("%u")``: leading white space, optional sign, digits; else ``default``."""
     s = text.strip()
     neg = False
-    if s[:1] in "+-":
+    if s and s[0] in "+-":          # ("" in "+-" is True: an empty part, "(0,)")
         neg = s[0] == "-"
         s = s[1:]
     digits = ""
