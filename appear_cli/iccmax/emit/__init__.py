@@ -5,7 +5,8 @@ One entry point, :func:`make_profile`, dispatches on the kind (registry :data:`K
 fit-spectral`` or ``appear fit-brdf``) and options into a template context; the template
 renders it (:mod:`appear_cli.iccmax.templates`). Same input, same bytes.
 
-Kinds: ``spectral`` (Listings B.1, B.2), ``brdf-mid`` and ``brdf-mvis`` (Article VI, Listing
+Kinds: ``spectral`` (Listings B.1, B.2), ``spectral-pcs`` (an XYZ input profile whose D2B0
+estimates reflectance into a spectral PCS, issue #16), ``brdf-mid`` and ``brdf-mvis`` (Article VI, Listing
 B.3), ``brdf-mvis-normal`` (Article VII: per-pixel normals), ``brdf-interp`` (Article V
 interpolation, optionally slope-adjusted as in Article VIII).
 """
@@ -19,6 +20,7 @@ from appear_cli.errors import AppearError
 #: kind -> (module:function building the context, template file)
 KINDS = {
     "spectral": ("appear_cli.iccmax.emit.spectral:spectral_context", "spectral.xml.j2"),
+    "spectral-pcs": ("appear_cli.iccmax.emit.spectral_pcs:spectral_pcs_context", "spectral-pcs.xml.j2"),
     "brdf-mid": ("appear_cli.iccmax.emit.brdf:mid_context", "brdf-mid.xml.j2"),
     "brdf-mvis": ("appear_cli.iccmax.emit.brdf:mvis_context", "brdf-mvis.xml.j2"),
     "brdf-mvis-normal": ("appear_cli.iccmax.emit.brdf:mvis_normal_context", "brdf-mvis.xml.j2"),

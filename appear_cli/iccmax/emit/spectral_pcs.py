@@ -1,0 +1,77 @@
+"""Context of the ``spectral-pcs`` profile kind: an input profile whose PCS is spectral (issue #16).
+
+iccMAX's spectral workflow (seed Articles I and VI) connects profiles through a spectral PCS:
+the header names a reflectance spectral PCS (``rsNNNN``) and its range, and the D2Bx / B2Dx
+tags map the data to and from it. For colorimetric images (XYZ data, Y = 1, relative to the
+estimation illuminant's white):
+
+* ``D2B0`` XYZ (Y = 1) -> reflectance on the model's grid: the estimator, in the encodings of
+  the ``spectral`` kind's B2A3 (:func:`appear_cli.iccmax.emit.spectral.b2a_context`: affine,
+  polynomial calculator, or a CLUT sampled from ``predict``);
+* ``B2D0`` reflectance -> XYZ (Y = 1): the ASTM E308 weighting matrix / 100 (as the
+  ``spectral`` kind's A2B3);
+* ``A2B0`` / ``B2A0``: identity matrices, the colorimetric connection (XYZ data is already PCS
+  XYZ) a CMM uses when it does not take the spectral PCS;
+* ``svcn``: the estimation illuminant and observer (spectralViewingConditions).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from appear_cli.iccmax.emit.common import check_format, header_context, tail_context
+from appear_cli.iccmax.emit.spectral import (DEFAULT_CLUT_POINTS, MODEL_FORMAT, MODEL_VERSIONS, _report,
+                                             b2a_context, svc_context)
+
+
+def spectral_pcs_context(model: dict, options: dict, estimator=None) -> dict:
+    """The template context of a spectral-PCS input profile for a model file (``appear fit-spectral``)."""
+    from appear_cli.errors import AppearError
+    from appear_cli.iccmax.templates import sig_count
+
+    where = options.get("model_path") or "model"
+    check_format(model, (MODEL_FORMAT,), MODEL_VERSIONS, where)
+    for key in ("grid", "illuminant", "observer", "method", "data"):
+        if key not in model:
+            raise AppearError(f"{where}: missing '{key}'")
+    if estimator is None:
+        from appear_cli.spectral import load_estimator
+
+        try:
+            estimator = load_estimator(model)
+        except AppearError as exc:
+            raise AppearError(f"{where}: {exc.message}") from None
+    grid = estimator.grid
+    if float(grid.step) != int(grid.step):
+        raise AppearError(f"{where}: a spectral PCS range needs whole-nm steps, the grid is {grid}")
+    W = np.asarray(estimator.A, dtype=float)  # (n, 3), Y = 100
+    white = W.sum(axis=0) / 100.0
+    points = int(options.get("clut_points") or DEFAULT_CLUT_POINTS)
+    d2b = b2a_context(estimator.export(), grid.n, white, estimator.predict, points, where, grid, W)
+    method = str(model["method"])
+    ill_label = str(model["illuminant"])
+    obs = "1931 2" if estimator.observer == "2" else "1964 10"
+    desc = options.get("description") or (
+        f"Spectral PCS input profile ({method}, {d2b['kind']} encoding): XYZ to a reflectance spectral "
+        f"PCS {grid} nm and back; illuminant {ill_label}, CIE {obs} degree observer")
+    header = header_context("scnr", "XYZ ", "XYZ ", white, options["date"], intent="Perceptual")
+    header.update(spectral_pcs=sig_count("rs", grid.n), start=_nm(grid.start), end=_nm(grid.stop), steps=grid.n)
+    return {
+        "header": header,
+        "description": desc,
+        "n_bands": grid.n,
+        "method": method,
+        "illuminant_label": ill_label,
+        "observer_label": f"{estimator.observer} degree observer",
+        "identity": np.eye(3),
+        "b2d": {"matrix": W.T / 100.0},
+        "d2b": d2b,
+        "svc": svc_context(grid, estimator.illuminant, estimator.observer),
+        "tail": tail_context(white, options["copyright"]),
+        "report": dict(_report(d2b, method), spectral_pcs=header["spectral_pcs"], range=str(grid)),
+    }
+
+
+def _nm(v) -> str:
+    v = float(v)
+    return str(int(v)) if v.is_integer() else f"{v:g}"
