@@ -258,3 +258,12 @@ def test_evaluate_option_selects_the_wpca_weight_form(tmp_path):
                        (["--option", "wpi:weights=mean1", "--methods", "pi"], "not among the evaluated")):
         r = CliRunner().invoke(main, ["evaluate-spectral", "--train", "cie2017", "-q", *bad])
         assert r.exit_code == 2 and words in r.output and "Traceback" not in r.output
+
+
+def test_declared_gaps_are_listed_in_compare_sat_help():
+    """Issue #16 part 5: Oleari's MAT and Article II's Test 3 stay listed as missing."""
+    r = CliRunner().invoke(main, ["compare-sat", "--help"])
+    assert r.exit_code == 0
+    text = " ".join(r.output.split())
+    assert "Declared gaps (listed as missing" in text
+    assert "oleari Oleari's MAT" in text and "Test 3 Article II's Test 3 (display radiance" in text

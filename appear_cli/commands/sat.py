@@ -50,6 +50,13 @@ def compare_sat_command(test_path, train_path, illuminants, pairs, methods, obse
     For each ordered pair of illuminants, every method predicts the destination XYZ of the
     test samples from their source XYZ; the reference is the measured reflectance's XYZ under
     the destination. Prints mean/p95 Delta E00 per pair and method and the grand means.
+
+    \b
+    Declared gaps (listed as missing, never given numbers):
+      oleari   Oleari's MAT: its matrices are published only in its article, not
+               available to this project (docs/sat.md).
+      Test 3   Article II's Test 3 (display radiance spectra from XYZ): the seed itself
+               drops it ("no practical spectral reproduction use cases"); no data.
     """
     from appear_cli.colorimetry import Grid
     from appear_cli.fileio import write_json
