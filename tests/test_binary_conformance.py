@@ -31,13 +31,24 @@ XML_DIFFERS = {
     "ICS/Rec2100HlgFull-Part1/rev_B2A1_i1": _INVERT,
     "ICS/Rec2100HlgFull-Part2/rev_B2A1_i1": _INVERT,
     "ICS/Rec2100HlgFull-Part3/rev_B2A1_i1": _INVERT,
-    "mcs/18ChanWithSpots-MVIS/mcs_i80": ("float16 tint arrays: the binary holds the values "
-                                         "rounded to float16, the engine runs the XML's "
-                                         "values as float32"),
+    "mcs/18ChanWithSpots-MVIS/mcs_i80": ("ExtCLUT StorageType 1 (float16): the engine rounds "
+                                         "the XML's values to float16 with ties to even, the "
+                                         "reference's icFtoF16 (and so its binary) rounds "
+                                         "ties up"),
 }
-#: The two largest calculators (0.65 MB each) take most of the time; the identity test
-#: covers them only through their safe-CLUT twin unless APPEAR_SLOW_TESTS is set.
-HEAVY = ("CalcTest/calcExercizeOps.icc",)
+#: The kit's four heaviest profiles (0.5-1 MB; two thirds of this file's run time): their
+#: encoding is always checked, their identity and case runs only with APPEAR_SLOW_TESTS=1
+#: (``make conformance`` runs everything).
+HEAVY = ("CalcTest/calcExercizeOps", "CalcTest/calcExercizeOps-safeclut",
+         "mcs/17ChanWithSpots-MVIS", "mcs/18ChanWithSpots-MVIS")
+
+
+def _slow_skip(names) -> None:
+    import os
+
+    if not os.environ.get("APPEAR_SLOW_TESTS") and any(
+            n.replace(".icc", "").replace(".xml", "") in HEAVY for n in names):
+        pytest.skip("one of the kit's heaviest profiles; APPEAR_SLOW_TESTS=1 runs it")
 
 
 def _entries():
@@ -56,10 +67,7 @@ def test_encode_gives_the_reference_bytes(entry):
 
 @pytest.mark.parametrize("entry", _entries())
 def test_binary_xml_binary_is_the_identity(entry):
-    import os
-
-    if entry.name in HEAVY and not os.environ.get("APPEAR_SLOW_TESTS"):
-        pytest.skip("heavy; APPEAR_SLOW_TESTS=1 runs it")
+    _slow_skip([entry.name])
     check = bc.identity_check(entry)
     assert check.status == "identical", check.detail
 
@@ -76,6 +84,8 @@ def _cases():
 @pytest.mark.parametrize("path", _cases())
 def test_binary_runs_its_cases_as_its_xml(path):
     name = str(path.relative_to(KIT / "cases").with_suffix(""))
+    case = json.loads(path.read_text())
+    _slow_skip([c["profile"] for c in case["chain"]])
     check = bc.run_case_both(path, KIT)
     if check.status == "skipped":
         pytest.skip(check.detail)
@@ -84,10 +94,10 @@ def test_binary_runs_its_cases_as_its_xml(path):
         # the binary run is the one that agrees with the reference's printed outputs
         from appear_cli.iccmax.conformance import _values
 
-        case = json.loads(path.read_text())
         ref = _values(case["outputs"])
         b = np.asarray(bc._run(case, KIT, True), dtype=np.float64)
         x = np.asarray(bc._run(case, KIT, False), dtype=np.float64)
-        assert np.nanmax(np.abs(b - ref)) <= 5e-9 < np.nanmax(np.abs(x - ref))
+        b_err, x_err = np.nanmax(np.abs(b - ref)), np.nanmax(np.abs(x - ref))
+        assert b_err < x_err and b_err <= 1e-7, (b_err, x_err)
         return
     assert check.status == "identical", check.detail

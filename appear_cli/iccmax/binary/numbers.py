@@ -138,7 +138,8 @@ def fmt_floats(values) -> str:
     v = np.asarray(values, dtype=np.float32).ravel()
     if v.size == 0:
         return ""
-    d = v.astype(np.float64).tolist()
+    with np.errstate(all="ignore"):
+        d = v.astype(np.float64).tolist()
     out = ["%.7g" % x for x in d]
     with np.errstate(all="ignore"):
         back = np.array(out, dtype=np.float64).astype(np.float32)

@@ -24,7 +24,7 @@ from appear_cli.iccmax.binary.header import (CLASS_CENC, HEADER_BYTES, MAGIC, VE
                                              decode_header, encode_header, header_info,
                                              profile_id, read_header_fields)
 from appear_cli.iccmax.binary.registry import (TAG_TYPES, TAG_TYPES_BY_XML, Codec, Context,
-                                               sig_str)
+                                               KeepRaw, sig_str)
 from appear_cli.iccmax.binary.stream import ByteReader, ByteWriter
 from appear_cli.iccmax.binary.tagnames import TAG_NAMES
 from appear_cli.iccmax.binary.xmlutil import elements, hex_data, new, sig_text, sig_value, sub
@@ -42,6 +42,8 @@ def is_binary(data: bytes) -> bool:
 
 
 def _type_codec(node, ctx: Context) -> tuple[Codec | None, int]:
+    if node.tag == UNKNOWN_TYPE_XML:
+        return None, sig_value(node.get("type") or "")
     codec = TAG_TYPES_BY_XML.get(node.tag)
     if codec is not None:
         return codec, codec.sig
@@ -70,12 +72,17 @@ def read_tag(r: ByteReader, ctx: Context):
     r.need(8, "tag type signature and reserved field")
     sig = r.sig("tag type signature")
     codec = TAG_TYPES.get(sig_str(sig))
-    if codec is None:
+    if codec is not None:
+        reserved = r.u32("reserved field")
+        try:
+            node = codec.read(r, ctx)
+        except KeepRaw:
+            node = None
+    if codec is None or node is None:
+        r.seek(4, "tag data")
         node = new(UNKNOWN_TYPE_XML, type=sig_text(sig) or "00000000h")
         sub(node, "UnknownData", r.raw(r.remaining, "unknown tag data").hex().upper())
         return node
-    reserved = r.u32("reserved field")
-    node = codec.read(r, ctx)
     if reserved:
         node.set("reserved", str(reserved))
     return node

@@ -36,6 +36,11 @@ def sig_str(value: int) -> str:
     return value.to_bytes(4, "big").decode("latin-1")
 
 
+class KeepRaw(Exception):
+    """Raised by a reader whose tag cannot be written as the reference's XML (a text
+    XML cannot hold): the tag is then kept as raw bytes, as for an unknown type."""
+
+
 @dataclass(frozen=True)
 class Codec:
     """One binary type: ``signature`` (4 characters), the XML element name decode writes,

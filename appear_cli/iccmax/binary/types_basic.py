@@ -12,7 +12,7 @@ import numpy as np
 
 from appear_cli.iccmax.binary.numbers import (atof, f16_to_float, fmt_floats, parse_numbers,
                                                to_s15f16, to_u16f16)
-from appear_cli.iccmax.binary.registry import Codec, register_tag_type
+from appear_cli.iccmax.binary.registry import Codec, KeepRaw, register_tag_type
 from appear_cli.iccmax.binary.xmlutil import (cdata, elements, hex_data, new, sig_text,
                                               sig_value, sub, xyz_attrs)
 
@@ -110,11 +110,10 @@ def _read_mluc(r, ctx):
         r.pos = rec + rec_size
         text = r.sub(offset, length, f"mluc string {i}").raw(length - length % 2)
         s = text.decode("utf-16-be", errors="surrogatepass")
+        if not _xml_safe(s):
+            raise KeepRaw(f"mluc string {i}")
         el = sub(node, "LocalizedText", LanguageCountry=sig_text((lang << 16) | country))
-        try:
-            el.text = cdata(s)
-        except ValueError:
-            el.text = s
+        el.text = cdata(s)
     return node
 
 
