@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 
 import click
 
@@ -70,17 +69,10 @@ def parse_apply_args(args: list[str]) -> dict:
             return (name.split("=", 1)[1], 1) if "=" in name else (value(name), 2)
 
         if a in ("-e", "--env"):
-            text = value(a)
-            name, sep, val = text.partition("=")
-            if not sep or not name.strip():
-                raise AppearError(f"-e takes NAME=VALUE, got {text!r}")
-            try:
-                number = float(val)
-            except ValueError:
-                raise AppearError(f"-e {text}: {val!r} is not a number") from None
-            if not math.isfinite(number):
-                raise AppearError(f"-e {text}: {val!r} is not a finite number")
-            pending[name.strip()] = number
+            from appear_cli.iccmax.mpe.base import env_assignment
+
+            name, number = env_assignment(value(a))
+            pending[name] = number
             i += 2
         elif a.startswith("--intent"):
             text, step = take(a)

@@ -8,6 +8,7 @@ programs call on their stack slots); :meth:`Element.apply` is the public array A
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,6 +33,37 @@ class Limits:
 
 
 DEFAULT_LIMITS = Limits()
+
+
+#: Names an environment variable can have: 1-4 printable ASCII characters (padded with
+#: spaces to a signature, ``tI``) or 8 hex digits (the signature itself). Others (``é``,
+#: five letters, nine hex digits) can match no variable.
+_ENV_NAME = re.compile(r"[!-~]{1,4}|[0-9A-Fa-f]{8}")
+#: A plain ASCII decimal number (Python's float() also takes ``1_0`` and Arabic-Indic digits).
+_ENV_NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+
+
+def env_assignment(text: str) -> tuple[str, float]:
+    """``NAME=VALUE`` of a ``-e`` option as ``(name, value)``, or an :class:`AppearError`:
+    a name that can match no variable, a value that is not a plain ASCII decimal number
+    (``١``, ``1_0``), not finite, or that overflows float32 (``1e39``, the calculator's
+    type)."""
+    name, sep, val = text.partition("=")
+    name, val = name.strip(), val.strip()
+    if not sep or not name:
+        raise AppearError(f"-e takes NAME=VALUE, got {text!r}")
+    if not _ENV_NAME.fullmatch(name):
+        raise AppearError(f"-e {text}: the name {name!r} can match no environment variable "
+                          f"(1 to 4 ASCII characters such as tI or bkgX, or 8 hex digits)")
+    if val.lower().lstrip("+-") in ("nan", "inf", "infinity"):
+        raise AppearError(f"-e {text}: {val!r} is not a finite number")
+    if not _ENV_NUMBER.fullmatch(val):
+        raise AppearError(f"-e {text}: {val!r} is not a number (plain ASCII digits, as 30 or -1.5e2)")
+    number = float(val)
+    if not np.isfinite(number) or abs(number) > float(np.finfo(F32).max):
+        raise AppearError(f"-e {text}: {val!r} overflows float32 (the calculator's numbers "
+                          f"reach {float(np.finfo(F32).max):.4g})")
+    return name, number
 
 
 def env_table(env) -> dict:
