@@ -158,3 +158,27 @@ def test_spectral_matrix_chain_equals_its_element():
     X = pcs.xyz_from_internal(internal).astype(np.float32)
     want = element.apply(X)
     assert np.array_equal(got, want)
+
+
+def test_soft_proof_render_on_threads_writes_the_same_bytes(tmp_path):
+    """render_appearance runs blocks on threads through the same ordered runner: the XYZ
+    TIFF and the PNG are the bytes of the one-thread run, and match the direct model."""
+    from appear_cli import softproof as sp
+    from appear_cli.brdf import get_model
+    from tests.test_softproof_pipeline import WHITE, _fit_dict, _relief_appearance
+
+    x = np.arange(24)
+    h = 0.4 * np.sin(x[None, :] / 3.0) * np.cos(x[:18, None] / 2.0) + 0.3 * x[None, :]
+    app = _relief_appearance(tmp_path, h)
+    prof = sp.ProfileRenderer.emit(_fit_dict(), tmp_path / "profiles")
+    outs = []
+    for threads in (1, 3):
+        xyz, png = tmp_path / f"x{threads}.tif", tmp_path / f"x{threads}.png"
+        sp.render_appearance(app, (40.0, 180.0), (10.0, 0.0), prof, xyz_out=xyz, png_out=png,
+                             rows=2, threads=threads)
+        outs.append((xyz.read_bytes(), png.read_bytes()))
+    assert outs[0] == outs[1]
+    sp.render_appearance(app, (40.0, 180.0), (10.0, 0.0), sp.ModelRenderer(get_model("ward"), WHITE),
+                         xyz_out=tmp_path / "m.tif", rows=5, threads=1)
+    p, m = tifffile.imread(tmp_path / "x3.tif").astype(float), tifffile.imread(tmp_path / "m.tif")
+    assert np.all(np.abs(p - m) <= 1e-5 * np.maximum(1.0, np.abs(m)))

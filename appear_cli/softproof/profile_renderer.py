@@ -6,6 +6,7 @@ per-pixel normals, MCS -> XYZ, env ``lZ, lA, vZ, vA``) by :class:`appear_cli.icc
 
 from __future__ import annotations
 
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -38,6 +39,7 @@ class ProfileRenderer:
         self._span = None if hi is None else np.asarray(hi, dtype=np.float64) - self._lo
         self.encoding = "raw" if lo is None else "unit"
         self.clipped_samples = 0
+        self._lock = threading.Lock()
         self._chain = None
         self._geometry = None
         self.n_in = self._chain_for((0.0, 180.0), (45.0, 0.0)).n_in
@@ -87,7 +89,9 @@ class ProfileRenderer:
                               f"has {x.shape[1]}", where=self.profiles["mid"])
         if self.encoding == "unit":
             u = (x - self._lo) / self._span
-            self.clipped_samples += int(((u < 0.0) | (u > 1.0)).sum())
+            clipped = int(((u < 0.0) | (u > 1.0)).sum())
+            with self._lock:                      # blocks may render on several threads
+                self.clipped_samples += clipped
             xyz = chain.run(u, "icEncodeFloat", "icEncodeFloat")      # clips device data as the reference
         else:
             y = chain.apply_internal(x)                              # raw floats, unclipped

@@ -47,21 +47,26 @@ def preview_rgb8(xyz, white) -> tuple:
 
 
 def render_appearance(appearance_path, light, view, renderer=None, xyz_out=None, png_out=None,
-                      rows: int = DEFAULT_ROWS, quiet: bool = True, inputs: tuple = ()) -> RenderSummary:
+                      rows: int = DEFAULT_ROWS, quiet: bool = True, inputs: tuple = (),
+                      threads: int | None = None) -> RenderSummary:
     """Render an appearance TIFF for one light and view direction, streamed by row blocks.
 
     ``renderer(params, normals, light, view) -> XYZ (Y = 1)``: a :class:`ProfileRenderer` (the
     emitted MID and MVIS profiles run by our engine) or a :class:`ModelRenderer` (direct
     model evaluation); see :func:`make_renderer`. Writes a float32 XYZ TIFF
     (``xyz_out``, Y = 1 scale, description ``{"format": "appear-xyz", ...}``) and an 8-bit sRGB
-    PNG preview adapted to D65 (``png_out``); either may be None.
+    PNG preview adapted to D65 (``png_out``); either may be None. Blocks render on
+    ``threads`` threads (None: every core), the outputs written in order (the same bytes
+    whatever the number).
     """
+    from appear_cli.iccmax.cmm.stream import default_threads, one_blas_thread, run_ordered
     from appear_cli.io.appearance import open_appearance
     from appear_cli.io.tiff import TiffWriter
     from appear_cli.progress import Progress
 
     light, view = parse_direction(light, "light"), parse_direction(view, "view")
     inputs = tuple(inputs) + (str(appearance_path),)
+    threads = default_threads() if threads is None else max(1, int(threads))
     with open_appearance(appearance_path) as src:
         white = np.asarray(src.info.white)
         if renderer is None:
@@ -81,18 +86,28 @@ def render_appearance(appearance_path, light, view, renderer=None, xyz_out=None,
             if preview is not None:
                 preview.__enter__()
             try:
-                for y0, params, normals in src.blocks(rows=rows):
-                    xyz = np.asarray(renderer(params, normals, light, view), dtype=np.float64)
+                def work(block):
+                    xyz = np.asarray(renderer(*block, light, view), dtype=np.float64)
+                    return xyz, None if preview is None else preview_rgb8(xyz, white)
+
+                def finish(y0, result):
+                    nonlocal clipped, y_min, y_max, y_sum
+                    xyz, rgb = result
                     if writer is not None:
                         writer.write(xyz.astype(np.float32))
                     if preview is not None:
-                        rgb8, frac = preview_rgb8(xyz, white)
+                        rgb8, frac = rgb
                         preview.write(rgb8)
                         clipped += frac * xyz.shape[0]
                     Y = xyz[..., 1]
                     y_min, y_max = min(y_min, float(Y.min())), max(y_max, float(Y.max()))
                     y_sum += float(Y.sum())
                     prog.advance(xyz.shape[0])
+
+                # blocks render on threads (numpy releases the GIL), written in order
+                with one_blas_thread():
+                    run_ordered(work, finish, ((y0, (params, normals)) for y0, params, normals
+                                               in src.blocks(rows=rows)), threads)
             except BaseException as exc:
                 if writer is not None:
                     writer.__exit__(type(exc), exc, None)

@@ -89,22 +89,24 @@ def run_tiff(chain, reader, writer, out_dtype, *, threads: int | None = None,
                 yield y0 + c0, part
 
     with one_blas_thread():
-        if threads == 1:
-            for y0, part in chunks():
-                finish(y0, work(part))
-        else:
-            _run_threads(work, finish, chunks(), threads)
+        run_ordered(work, finish, chunks(), threads)
 
 
-def _run_threads(work, finish, chunks, threads: int) -> None:
-    """``work`` on a pool of ``threads``, ``finish`` on the results in order."""
+def run_ordered(work, finish, items, threads: int) -> None:
+    """``work(item)`` for ``(key, item)`` pairs of ``items`` on a pool of ``threads``, and
+    ``finish(key, result)`` in the calling thread in the items' order (at most
+    ``2 * threads + 2`` results waiting), so outputs are written in order."""
+    if threads <= 1:
+        for key, item in items:
+            finish(key, work(item))
+        return
     from concurrent.futures import ThreadPoolExecutor
 
     pending: deque = deque()
     limit = 2 * threads + 2
     with ThreadPoolExecutor(max_workers=threads, thread_name_prefix="appear-apply") as pool:
         try:
-            for y0, part in chunks:
+            for y0, part in items:
                 pending.append((y0, pool.submit(work, part)))
                 while len(pending) >= limit:
                     y, fut = pending.popleft()
