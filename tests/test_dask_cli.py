@@ -80,9 +80,14 @@ def test_dask_scheduler_and_worker_processes(tmp_path):
                                          "--no-dashboard"], stdout=log, stderr=log)
     worker = None
     try:
+        (tmp_path / "dask-config").mkdir()   # as docs/cmm.md advises for your own workers
+        (tmp_path / "dask-config" / "appear.yaml").write_text(
+            "distributed:\n  nanny:\n    pre-spawn-environ:\n      MALLOC_TRIM_THRESHOLD_: null\n")
+        env = dict(os.environ, DASK_CONFIG=str(tmp_path / "dask-config"))
+        env.pop("MALLOC_TRIM_THRESHOLD_", None)
         worker = subprocess.Popen(dask + ["worker", address, "--host", "127.0.0.1",
                                           "--nworkers", "1", "--nthreads", "1", "--no-dashboard"],
-                                  stdout=log, stderr=log)
+                                  stdout=log, stderr=log, env=env)
         src = _image(tmp_path / "in.tif", 200, seed=1)
         local = _appear(*CHAIN, src, tmp_path / "local.tif", "--quiet")
         assert local.returncode == 0, local.stderr
@@ -91,6 +96,10 @@ def test_dask_scheduler_and_worker_processes(tmp_path):
         assert dist.returncode == 0, dist.stderr + (tmp_path / "dask.log").read_text()
         assert (tmp_path / "dask.tif").read_bytes() == (tmp_path / "local.tif").read_bytes()
         assert "apply on 1 Dask workers" in dist.stderr
+        from distributed import Client
+
+        with Client(address, timeout=30) as client:   # the worker runs without Dask's malloc tuning
+            assert list(client.run(lambda: os.environ.get("MALLOC_TRIM_THRESHOLD_")).values()) == [None]
         # the batch over the same cluster: one line per image, the same files
         (tmp_path / "in2.tif").write_bytes(src.read_bytes())
         batch = _appear(*CHAIN, "--batch", tmp_path / "in*.tif", "--out-dir", tmp_path / "out",
