@@ -98,13 +98,19 @@ def test_webgl_rendering_matches_softproof_png(model, tmp_path):
     softproof(tmp_path, "p", "45,180", sweep="0:80:40", viewer="v.html" if full else None)
     refs = [read_png(tmp_path / f"p_L{z}.png") for z in SWEEP]
     lights, views, sets = [f"{z},180" for z in SWEEP], ["0,0"] * 3, ["AIB" if full else "appearance"] * 3
+    steps = [1] * len(lights)
     if full:
         softproof(tmp_path, "q", "60,30", view="30,250")
         softproof(tmp_path, "r", "50,160", view="10,20", slopes=False)
         refs += [read_png(tmp_path / "q.png"), read_png(tmp_path / "r.png")]
-        lights += ["60,30", "50,160"]
-        views += ["30,250", "10,20"]
-        sets += ["AIB", "IB"]
+        lights += ["60,30", "50,160", "0,180"]
+        views += ["30,250", "10,20", "0,0"]
+        sets += ["AIB", "IB", "AIB"]
+        steps += [1, 1, 3]
+        # the draft shown while dragging (every 3rd pixel, blown up): canvas row R shows map row
+        # H-1-3*floor((H-1-R)/3) (blocks counted from the bottom, as WebGL's rows), column c 3*floor(c/3)
+        rows = H - 1 - 3 * ((H - 1 - np.arange(H)) // 3)
+        refs.append(refs[0][rows][:, 3 * (np.arange(W) // 3)])
     else:
         from appear_cli.softproof.viewer import write_viewer
 
@@ -112,10 +118,11 @@ def test_webgl_rendering_matches_softproof_png(model, tmp_path):
     # the reference images show what they should: shadowed face black, sloped faces differ
     assert refs[1][:, 23:27].max() == 0 and refs[0][:, 8:20].mean() != refs[0][:, 1:5].mean()
     imgs, _ = check_renders(tmp_path / "v.html", tmp_path,
-                            f"light={';'.join(lights)}&view={';'.join(views)}&set={';'.join(sets)}&check",
+                            f"light={';'.join(lights)}&view={';'.join(views)}&set={';'.join(sets)}"
+                            f"&step={';'.join(map(str, steps))}&check",
                             len(refs))
-    for img, ref, l, v, s in zip(imgs, refs, lights, views, sets):
-        assert_close(img, ref, f"{model} light {l} view {v} {s}")
+    for img, ref, l, v, s, k in zip(imgs, refs, lights, views, sets, steps):
+        assert_close(img, ref, f"{model} light {l} view {v} {s} step {k}")
 
 
 def test_probe_readout_and_plot_match_the_model(tmp_path):
@@ -162,7 +169,7 @@ def test_interactive_page_controls_and_screenshot(tmp_path):
     readout = vb.pre_text(dom, "readout")
     assert "XYZ (Y = 100)" in readout and "Lab (D50)" in readout and "pixel 30, 12" in readout
     shot = tmp_path / "shot.png"
-    err = vb.screenshot(tmp_path / "v.html", shot, tmp_path)
+    err = vb.screenshot(tmp_path / "v.html", shot, tmp_path, budget_ms=5000)
     assert vb.console_errors(err) == []
     img = read_png(shot)
     assert img.shape[:2] == (900, 1400)

@@ -55,9 +55,9 @@ def dump_dom(page: Path, fragment: str, tmp: Path, budget_ms: int = 30000, timeo
 
 
 def screenshot(page: Path, out_png: Path, tmp: Path, size=(1400, 900), budget_ms: int = 20000,
-               timeout: float = 120) -> str:
-    """Screenshot of the page into ``out_png``; returns Chromium's stderr."""
-    url = Path(page).resolve().as_uri()
+               timeout: float = 120, fragment: str = "") -> str:
+    """Screenshot of ``file://page#fragment`` into ``out_png``; returns Chromium's stderr."""
+    url = Path(page).resolve().as_uri() + ("#" + fragment if fragment else "")
     r = _run([f"--screenshot={out_png}", f"--window-size={size[0]},{size[1]}", "--hide-scrollbars",
               f"--virtual-time-budget={budget_ms}", "--enable-logging=stderr", "--v=0", url], tmp, timeout)
     return r.stderr
