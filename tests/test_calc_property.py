@@ -24,6 +24,7 @@ from __future__ import annotations
 import functools
 import math
 import os
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -583,3 +584,36 @@ def test_divergent_depths_per_pixel_in_one_block():
     want = np.array([Pixel(e.program.ops, e.subs, row, {}).run() for row in x[:300]], dtype=F)
     assert np.array_equal(got[:300], want)
     assert len({tuple(r) for r in got.tolist()}) > 50          # many different depths
+
+
+GOLDEN = sorted((Path(__file__).resolve().parent.parent / "fixtures" / "golden").glob("*.xml"))
+
+
+@pytest.mark.parametrize("path", GOLDEN, ids=[p.stem for p in GOLDEN])
+def test_folded_code_equals_the_traced_code(path):
+    """The code specialised for an environment binding (constant folding, fused pairs) gives
+    the bits of the unspecialised code the trace mode runs, operation by operation as the
+    reference: every calculator of the project's golden profiles, on edge and random
+    pixels, with and without tI / tR."""
+    from appear_cli.iccmax.calc.runtime import Program
+    from appear_cli.iccmax.calc.validate import validate_ops
+    from appear_cli.iccmax.mpe import parse_element
+    from appear_cli.iccmax.xmlsafe import parse_xml_file
+
+    nodes = [n for n in parse_xml_file(path).iter("CalculatorElement")
+             if not any(a.tag == "CalculatorElement" for a in n.iterancestors())]
+    if not nodes:
+        pytest.skip("no calculator in this profile")
+    rng = np.random.default_rng(3)
+    for node in nodes:
+        e = parse_element(node, path.parent)
+        p = e.program
+        plain = Program(p.ops, p.n_in, p.n_out, p.subs,
+                        validate_ops(p.ops, p.n_in, p.n_out, p.subs, ""), "", fuse=False)
+        X = np.concatenate([EDGE[rng.integers(0, EDGE.size, size=(p.n_in, 200))],
+                            rng.uniform(-0.2, 1.2, size=(p.n_in, 1800)).astype(F)], axis=1)
+        X = np.ascontiguousarray(X, dtype=F)
+        for env in ({}, {"tI": 30.0, "tR": 10.0}, {"tI": 75.0}):
+            table = env_table(env)
+            a, b = p.run(X, table), plain.run(X, table)
+            assert np.array_equal(a.view(np.uint32), b.view(np.uint32)), (path.name, env)

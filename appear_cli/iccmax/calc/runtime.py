@@ -100,7 +100,7 @@ class Instr:
     """One instruction: an operation (``fn``) or a branch point (``kind`` if / sel)."""
 
     __slots__ = ("fn", "desc", "used", "net", "span", "pre", "kind", "branches",
-                 "reach_after", "reach_in", "t_r", "t_w", "o_w", "i_r")
+                 "reach_after", "reach_in", "t_r", "t_w", "o_w", "i_r", "tag")
 
     def __init__(self, fn, desc, used, net, span=None, kind="op", branches=(), rows=None):
         self.fn = fn
@@ -115,6 +115,7 @@ class Instr:
         self.reach_in = []
         t_r, t_w, o_w, i_r = rows if rows is not None else ((), (), (), ())
         self.t_r, self.t_w, self.o_w, self.i_r = t_r, t_w, o_w, i_r
+        self.tag = ()              # what the peephole fusion of the folder matches
 
 
 def _temp_map(ranges) -> tuple[dict, int]:
@@ -529,6 +530,30 @@ def _fill(entries):
     return f
 
 
+def _temp_product(ra: int, rb: int):
+    """``tget(a) tget(b) mul``: T[a] * T[b] (float32) pushed in one pass."""
+    def f(st, d):
+        np.multiply(st.T[ra], st.T[rb], out=st.S[d])
+        return d + 1
+    return f
+
+
+def _temp_power(r: int, k: int):
+    """``tget(a) 2 gama`` / ``tget(a) 3 gama``: x*x in float32 (exact as pow rounded), or
+    x*x*x in double rounded to float32 (as :func:`.kernels.k_scalar_const`)."""
+    if k == 2:
+        def f(st, d):
+            np.multiply(st.T[r], st.T[r], out=st.S[d])
+            return d + 1
+        return f
+
+    def f(st, d):
+        x = st.T[r].astype(np.float64)
+        st.S[d] = (x * x * x).astype(F32)
+        return d + 1
+    return f
+
+
 def _fill_temps(entries):
     def f(st, d):
         for row, v in entries:
@@ -564,7 +589,23 @@ class _Folder:
     def _emit(self, seq: Seq, ins: Instr) -> None:
         ins.pre = self.pending
         self.pending = 0
-        seq.code.append(ins)
+        code = seq.code
+        # peephole: tget(a) tget(b) mul / prod(2), tget(a) 2 gama, tget(a) 3 gama become
+        # one pass reading the temporary rows (the same float32 / double arithmetic)
+        if ins.tag == ("mul2",) and ins.pre == 0 and len(code) >= 2 and code[-1].pre == 0 \
+                and code[-1].tag[:1] == ("tget1",) and code[-2].tag[:1] == ("tget1",):
+            ra, rb = code[-2].tag[1], code[-1].tag[1]
+            fused = Instr(_temp_product(ra, rb), ins.desc, 0, 1, rows=((ra, rb), (), (), ()))
+            fused.pre = code[-2].pre
+            code[-2:] = [fused]
+            return
+        if ins.tag[:1] == ("power",) and ins.pre == 1 and code and code[-1].tag[:1] == ("tget1",):
+            r = code[-1].tag[1]
+            fused = Instr(_temp_power(r, ins.tag[1]), ins.desc, 0, 1, rows=((r,), (), (), ()))
+            fused.pre = code[-1].pre
+            code[-1] = fused
+            return
+        code.append(ins)
 
     def _close(self, seq: Seq) -> None:
         seq.post = self.pending
@@ -669,7 +710,12 @@ class _Folder:
             if self._fused(seq, op, used):
                 return
         self._write(seq, used)
-        self._emit(seq, p._instr(op))
+        ins = p._instr(op)
+        if s == "tget" and op.v2 == 0:
+            ins.tag = ("tget1", p.tbase[op.v1])
+        elif s in ("prod", "mul") and op.v1 == 0:
+            ins.tag = ("mul2",)
+        self._emit(seq, ins)
         self._pop(used)
         self.stack.extend([None] * pushed)
 
@@ -678,12 +724,15 @@ class _Folder:
         constant as a scalar (its slots are never written)."""
         s = op.sig
         c = op.v1 + 1
+        tag = ()
         if s in K.SCALAR_FUNCS:
             known = self._known(1)
             if known is None:
                 return False
             self._write(seq, c, skip=1)          # the operand's own slot stays unwritten
             fn = K.k_scalar_const(s, c, known[0])
+            if s == "gama" and c == 1 and known[0] in (F32(2.0), F32(3.0)):
+                tag = ("power", int(known[0]))
         elif s in K.ARITH:
             upper, lower = self._known(c), None
             if upper is None:
@@ -700,7 +749,9 @@ class _Folder:
                 fn = K.k_arith_const(s, c, upper, False)
         else:
             return False
-        self._emit(seq, Instr(fn, op.describe(), used, OPS[s].pushed(op, self.p.subs) - used))
+        ins = Instr(fn, op.describe(), used, OPS[s].pushed(op, self.p.subs) - used)
+        ins.tag = tag
+        self._emit(seq, ins)
         self._pop(used)
         self.stack.extend([None] * c)
         return True
