@@ -1,8 +1,9 @@
 """Binary profile codec: framework checks against the reference's binaries.
 
 The reference's binary form of 141 profiles (``binary/`` of the conformance kit) is the
-independent truth: decoding then encoding gives the same bytes; the profile ID the
-reference wrote is the MD5 of ICC.1 7.2.18 we compute; damaged files are clear errors.
+independent truth: the profile ID the reference wrote is the MD5 of ICC.1 7.2.18 we compute;
+number encodings round as the reference's; truncated files are clear errors. (Encoding and
+the decode -> encode identity on all 141: tests/test_binary_conformance.py.)
 """
 
 from __future__ import annotations
@@ -12,13 +13,11 @@ import json
 
 import numpy as np
 import pytest
-from lxml import etree
 
 from appear_cli.errors import AppearError
 from appear_cli.iccmax import binary
 from appear_cli.iccmax.binary.header import profile_id
 from appear_cli.iccmax.binary.numbers import float_to_f16, parse_numbers, to_s15f16
-from appear_cli.iccmax.xmlsafe import parse_xml_bytes
 from tests.conftest import shared_path
 
 
@@ -34,16 +33,6 @@ def test_manifest_bytes_and_profile_ids():
         data = (root / name).read_bytes()
         assert hashlib.sha256(data).hexdigest() == entry["sha256"]
         assert profile_id(data) == data[84:100], name
-
-
-def test_decode_encode_identity_all():
-    root, manifest = _manifest()
-    for name in sorted(manifest):
-        data = (root / name).read_bytes()
-        tree = binary.decode(data, name)
-        text = etree.tostring(tree, encoding="UTF-8", xml_declaration=True)
-        again = binary.encode(parse_xml_bytes(text, name), where=name)
-        assert again == data, name
 
 
 def test_s15fixed16_and_float16_rounding():

@@ -59,6 +59,8 @@ def _entries():
 
 @pytest.mark.parametrize("entry", _entries())
 def test_encode_gives_the_reference_bytes(entry):
+    if entry.name == "CalcTest/calcExercizeOps.icc":   # its -safeclut twin runs always
+        _slow_skip([entry.name])
     check = bc.encode_check(entry)
     if check.status == "source changed":
         pytest.skip(check.detail)

@@ -133,21 +133,18 @@ def fmt_float(v: float) -> str:
 
 
 def fmt_floats(values) -> str:
-    """float32 values, space separated, each with the fewest of 7-9 significant digits
-    that read back to the same float32 (vectorised; NaN / inf as ``nan`` / ``inf``)."""
+    """float32 values, space separated, each with 9 significant digits (``%.9g``: always
+    enough to read back the same float32; trailing zeros dropped). NaN is ``nan``;
+    infinities are ``1e39`` / ``-1e39``, which overflow to them. One C-level format per
+    value: this is the hot loop of :func:`~appear_cli.iccmax.binary.decode`."""
     v = np.asarray(values, dtype=np.float32).ravel()
-    if v.size == 0:
-        return ""
     with np.errstate(all="ignore"):
         d = v.astype(np.float64).tolist()
-    out = ["%.7g" % x for x in d]
-    with np.errstate(all="ignore"):
-        back = np.array(out, dtype=np.float64).astype(np.float32)
-    bad = np.flatnonzero((back != v) & ~np.isnan(v))
-    for i in bad:
-        t = "%.8g" % d[i]
-        out[i] = t if np.float32(float(t)) == v[i] else "%.9g" % d[i]
-    return " ".join(out)
+    text = " ".join(["%.9g" % x for x in d])
+    if "inf" in text:   # the reference's array parser reads no "inf"; 1e39 overflows to it
+        text = " ".join("1e39" if t == "inf" else "-1e39" if t == "-inf" else t
+                        for t in text.split(" "))
+    return text
 
 
 _TOKEN = re.compile(r"[0-9.+\-ena]+")
