@@ -279,3 +279,40 @@ def test_sigint_cleans_up(tmp_path, fallback):
     proc.wait(10)
     assert proc.returncode != 0 and b"KeyboardInterrupt" in proc.stderr.read()
     assert os.listdir(tmp_path) == ["out.bin"] and target.read_bytes() == b"previous"
+
+
+@pytest.mark.parametrize("preview, needle", [("missing/p.png", "output folder does not exist"),
+                                             ("p.jpg", "written as PNG"), (".", "folder")])
+def test_apply_checks_the_preview_before_writing_the_image(tmp_path, preview, needle):
+    import numpy as np
+    from click.testing import CliRunner
+
+    from appear_cli.cli import main
+    from appear_cli.io import tiff
+
+    profile = Path(__file__).resolve().parents[1] / "fixtures" / "golden" / "mvis-ward.xml"
+    src = tmp_path / "in.tif"
+    tiff.write_tiff(src, np.full((4, 4, 5), 0.3, np.float32))
+    out = tmp_path / "out.tif"
+    out.write_bytes(b"previous result")
+    target = preview if preview == "." else str(tmp_path / preview)
+    r = CliRunner().invoke(main, ["apply", str(profile), str(src), str(out), "--preview", target])
+    assert r.exit_code == 2 and needle in r.output, r.output
+    assert out.read_bytes() == b"previous result"
+    assert sorted(os.listdir(tmp_path)) == ["in.tif", "out.tif"]
+
+
+def test_apply_refuses_a_tiff_result_under_another_format_name(tmp_path):
+    import numpy as np
+    from click.testing import CliRunner
+
+    from appear_cli.cli import main
+    from appear_cli.io import tiff
+
+    profile = Path(__file__).resolve().parents[1] / "fixtures" / "golden" / "mvis-ward.xml"
+    src = tmp_path / "in.tif"
+    tiff.write_tiff(src, np.full((4, 4, 5), 0.3, np.float32))
+    for name in ("o.png", "o.csv"):
+        r = CliRunner().invoke(main, ["apply", str(profile), str(src), str(tmp_path / name)])
+        assert r.exit_code == 2 and "written as TIFF" in r.output, r.output
+    assert sorted(os.listdir(tmp_path)) == ["in.tif"]

@@ -104,8 +104,16 @@ def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
         raise AppearError("the trace and the output would be the same file",
                           where=str(trace_out))
     if is_tiff(input_path):
+        from appear_cli.fileio import check_output
         from appear_cli.iccmax.cmm.stream import run_tiff
-        from appear_cli.io.tiff import TiffWriter, open_tiff
+        from appear_cli.io.tiff import TIFF_SUFFIXES, TiffWriter, open_tiff
+
+        # every output checked before any is written (a bad --preview replaced the image)
+        check_output(output_path, inputs, suffixes=TIFF_SUFFIXES)
+        if preview is not None:
+            check_output(preview, inputs + (str(output_path),), suffixes=(".png",))
+        if trace_out is not None and not hasattr(trace_out, "write"):
+            check_output(trace_out, inputs)
 
         chain = Chain(links, first_input=True if first_input is None else first_input)
         with open_tiff(input_path) as reader:
