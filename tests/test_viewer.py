@@ -79,6 +79,27 @@ def test_pack_refuses_values_beyond_float16():
         vw.pack_planes({"AIB": np.full((2, 2, 5), 1e5)}, np.zeros((2, 2, 3)))
 
 
+def test_pixel_limit_counts_the_bytes():
+    assert vw.pixel_limit(5) == vw.MAX_VIEWER_PIXELS                     # ward: 16 B/px, 36 MB
+    assert vw.pixel_limit(9, 2) == vw.MAX_VIEWER_BYTES // 42             # ct9 with IB: 42 B/px
+    assert vw.pixel_limit(9, 2) >= 1_000_000                             # a 1000 x 1000 map fits
+    assert vw.pixel_limit(9, 2, max_pixels=5_000_000) == 5_000_000       # an explicit limit wins
+
+
+def test_non_finite_parameter_names_the_file(tmp_path):
+    from appear_cli.brdf.models import get_model
+
+    m = get_model("ward")
+    p = np.full((3, 4, 5), 0.2, np.float32)
+    p[1, 2, 4] = np.nan
+    n = np.zeros((3, 4, 3), np.float32)
+    n[..., 2] = 1
+    write_appearance(tmp_path / "a.tif", p, n, appearance_metadata("ward", m.parameters, WHITE, "D50"))
+    r = run(["view", tmp_path / "a.tif", "-o", tmp_path / "v.html"])
+    assert r.exit_code == 2 and "a.tif" in r.output and "not finite" in r.output
+    assert not (tmp_path / "v.html").exists()
+
+
 @pytest.mark.parametrize("w, h, limit, k", [(10, 10, 100, 1), (10, 10, 99, 2), (1000, 1000, 2_250_000, 1),
                                             (3000, 2000, 2_250_000, 2), (4000, 4000, 2_250_000, 3),
                                             (7, 1, 1, 7)])

@@ -123,18 +123,18 @@ def softproof_command(color, color_profile, xyz_scale, height, normal_map, norma
 @click.option("--light", default="45,180", show_default=True, help="Starting light direction ZENITH,AZIMUTH (degrees).")
 @click.option("--view", default="0,0", show_default=True, help="Starting view direction ZENITH,AZIMUTH (degrees).")
 @click.option("--max-pixels", type=click.IntRange(1, 16_000_000), default=None,
-              help="Size limit of the page in pixels (default 2,250,000); larger maps are subsampled.")
+              help="Size limit of the page in pixels (default 2,250,000 and 48 MB of data); larger maps are subsampled.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress on stderr.")
 def view_command(appearance, output, ib, light, view, max_pixels, quiet):
     """Interactive soft proof of an appearance TIFF: one self-contained HTML file (WebGL2)."""
     from appear_cli.fileio import require_file
-    from appear_cli.softproof.viewer import MAX_VIEWER_PIXELS, write_viewer
+    from appear_cli.softproof.viewer import write_viewer
 
     require_file(appearance, "appearance TIFF")
     if ib is not None:
         require_file(ib, "IB appearance TIFF")
     r = write_viewer(appearance, output, ib=ib, light=light, view=view, quiet=quiet,
-                     max_pixels=MAX_VIEWER_PIXELS if max_pixels is None else max_pixels)
+                     max_pixels=max_pixels)
     _echo_viewer(r)
 
 

@@ -12,7 +12,7 @@ Packing (``docs/softproof.md``): the BRDF parameters as float16 planes, the norm
 planes over [-1, 1] (step 3e-5), all planes one after the other, deflated (zlib, level 9,
 deterministic) and base64url-encoded (no ``/`` in the page, so that it holds no ``//``);
 the page inflates them with the browser's own ``DecompressionStream``. Maps above
-:data:`MAX_VIEWER_PIXELS` are subsampled by the smallest integer stride that fits (every
+:func:`pixel_limit` (2.25 Mpx, and 48 MB of planes) are subsampled by the smallest integer stride that fits (every
 k-th row and column: the pixels shown are exact pixels of the map, not averages), and the
 page and stderr say so.
 """
@@ -30,8 +30,20 @@ import numpy as np
 from appear_cli.errors import AppearError
 
 #: Largest map the page holds (pixels); above it the map is subsampled by an integer stride.
-#: 1500 x 1500: about 16 MB of planes for a 5-parameter model before deflate.
+#: 1500 x 1500: about 36 MB of planes for a 5-parameter model before deflate.
 MAX_VIEWER_PIXELS = 2_250_000
+
+#: Largest size of the packed planes (bytes, before deflate) under the default limit: a model
+#: with more parameters, or AIB and IB sets, holds fewer pixels (ct9 with IB: 1.1 Mpx).
+MAX_VIEWER_BYTES = 48_000_000
+
+
+def pixel_limit(n_parameters: int, n_sets: int = 1, max_pixels: int | None = None) -> int:
+    """The page's pixel limit: ``max_pixels`` when given, else :data:`MAX_VIEWER_PIXELS` and at
+    most :data:`MAX_VIEWER_BYTES` of planes (2 bytes per parameter per set, 6 for the normal)."""
+    if max_pixels is not None:
+        return int(max_pixels)
+    return min(MAX_VIEWER_PIXELS, MAX_VIEWER_BYTES // (2 * n_parameters * n_sets + 6))
 
 #: Light zeniths of the page's "Y against light zenith" plot (degrees).
 PLOT_ZENITHS = (0.0, 89.0, 90)
@@ -152,14 +164,15 @@ def build_page(config: dict, data_text: str) -> str:
 
 
 def write_viewer(appearance, out_html, ib=None, light=(45.0, 180.0), view=(0.0, 0.0),
-                 max_pixels: int = MAX_VIEWER_PIXELS, title: str | None = None, inputs: tuple = (),
+                 max_pixels: int | None = None, title: str | None = None, inputs: tuple = (),
                  quiet: bool = True, rows: int = 256, name: str | None = None) -> dict:
     """Write the interactive viewer page of an appearance TIFF (and optionally its IB twin).
 
     ``appearance``: the appearance TIFF (AIB parameters when the proof had slopes), or a
     ``(info, params, normals)`` triple at the viewer's size; ``ib``: an appearance TIFF (or
     a params array of that size) of the same relief without slope adjustment, for the page's
-    IB/AIB toggle. ``light``/``view``: the page's starting directions; ``name``: what the
+    IB/AIB toggle. ``max_pixels``: the size limit (default :func:`pixel_limit`); above it
+    the map is subsampled. ``light``/``view``: the page's starting directions; ``name``: what the
     page and messages call the map (default: the file's name). Returns a summary dict (size,
     stride, bytes, sets).
     """
@@ -175,14 +188,19 @@ def write_viewer(appearance, out_html, ib=None, light=(45.0, 180.0), view=(0.0, 
     if isinstance(appearance, (str, Path)):
         from appear_cli.io.appearance import open_appearance
 
+        from appear_cli.brdf.models import get_model as _model
+
         with open_appearance(appearance) as src:
             full = (src.width, src.height)
+            n_par = _model(src.info.model).n_parameters
+        max_pixels = pixel_limit(n_par, 2 if ib is not None else 1, max_pixels)
         stride = stride_for(*full, max_pixels)
         info, params, normals = read_strided(appearance, stride, rows)
         source_name = name or Path(appearance).name
     else:
         info, params, normals = appearance
         full, stride, source_name = (params.shape[1], params.shape[0]), 1, title or "appearance"
+        max_pixels = pixel_limit(params.shape[-1], 2 if ib is not None else 1, max_pixels)
     model = get_model(info.model)
     if tuple(info.parameters) != tuple(model.parameters):
         raise AppearError(f"appearance channels {list(info.parameters)} are not the {model.name} "
@@ -205,7 +223,12 @@ def write_viewer(appearance, out_html, ib=None, light=(45.0, 180.0), view=(0.0, 
                 raise ValueError(f"IB parameters {ib_params.shape} do not match {params.shape}")
         sets["IB"] = ib_params
     h, w = params.shape[:2]
-    layout, text = pack_planes(sets, normals)
+    try:
+        layout, text = pack_planes(sets, normals)
+    except AppearError as exc:
+        if exc.where is not None or not isinstance(appearance, (str, Path)):
+            raise
+        raise AppearError(exc.message, where=str(appearance)) from None
     note = ""
     if stride > 1:
         note = (f"{source_name} is {full[0]} x {full[1]} pixels, above the viewer's limit of "
@@ -248,7 +271,7 @@ def ib_parameters(color, primaries, stride: int = 1, color_profile=None, xyz_sca
     return out
 
 
-def softproof_with_viewer(viewer, color, primaries, out_png, max_pixels: int = MAX_VIEWER_PIXELS,
+def softproof_with_viewer(viewer, color, primaries, out_png, max_pixels: int | None = None,
                           **options) -> dict:
     """:func:`appear_cli.softproof.softproof` and its viewer page ``viewer`` (``--viewer``).
 
@@ -276,7 +299,11 @@ def softproof_with_viewer(viewer, color, primaries, out_png, max_pixels: int = M
             summary["appearance"]["path"] = None
         from appear_cli.io.appearance import open_appearance
 
+        from appear_cli.brdf.models import get_model
+
         with open_appearance(app) as src:
+            max_pixels = pixel_limit(get_model(src.info.model).n_parameters,
+                                     2 if options.get("slopes") is not None else 1, max_pixels)
             stride = stride_for(src.width, src.height, max_pixels)
         ib = None
         if options.get("slopes") is not None:
