@@ -270,3 +270,42 @@ def test_parse_scheduler_and_task_tiles(tmp_path):
         assert task_tiles(r, 36, "float32") == (16, 512)   # at least 16 rows
     with pytest.raises(AppearError):
         connect("tcp://nowhere").__enter__()
+
+
+def test_zarr_store_written_by_the_workers(client, tmp_path, deadline):
+    """``OUT.zarr``: an OME-Zarr store (NGFF 0.5, c/y/x, one chunk per task tile) whose array
+    equals the local TIFF's pixels; a second run replaces it; a failing run leaves nothing."""
+    zarr = pytest.importorskip("zarr")
+    deadline(240)
+    src = _mid_image(tmp_path / "mid.tif", 700, tile=64)
+    ref = tmp_path / "local.tif"
+    apply_profiles(MID, src, ref, quiet=True, encoding="16")
+    run = ClusterApply(client, MID, encoding="16")
+    out = tmp_path / "out.zarr"
+    for _ in range(2):
+        summary = run.image(src, out, quiet=True, task_size=192)
+        assert summary["tasks"] == 16 and summary["task_tile"] == [192, 192]
+    group = zarr.open_group(str(out), mode="r")
+    ome = group.attrs["ome"]
+    assert ome["version"] == "0.5"
+    assert [a["name"] for a in ome["multiscales"][0]["axes"]] == ["c", "y", "x"]
+    assert ome["multiscales"][0]["datasets"][0]["path"] == "0"
+    with open_tiff(ref) as r:
+        assert group.attrs["appear"] == r.metadata
+        local = r.read()
+    array = group["0"]
+    assert array.shape == (3, 700, 700) and array.chunks == (3, 192, 192)
+    assert array.dtype == np.uint16
+    assert np.array_equal(np.moveaxis(array[:], 0, -1), local)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["local.tif", "mid.tif", "out.zarr"]
+    real = distributed._file_size
+    with pytest.MonkeyPatch.context() as mp:   # every task fails: the old store stays as it was
+        mp.setattr(distributed, "_file_size", lambda p: real(p) + 1)
+        with pytest.raises(AppearError, match="another file under the input's path"):
+            run.image(src, tmp_path / "new.zarr", quiet=True, task_size=192)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["local.tif", "mid.tif", "out.zarr"]
+    (tmp_path / "plain.zarr").write_text("not a store")
+    with pytest.raises(AppearError, match="is not a Zarr store"):
+        run.image(src, tmp_path / "plain.zarr", quiet=True)
+    with pytest.raises(AppearError, match="TIFF layouts"):
+        run.image(src, tmp_path / "t.zarr", tile=64)

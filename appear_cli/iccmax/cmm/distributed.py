@@ -40,6 +40,7 @@ from distributed import Client, LocalCluster, WorkerPlugin, as_completed, get_wo
 from appear_cli.errors import AppearError
 from appear_cli.iccmax.cmm.chain import Chain, Link
 from appear_cli.iccmax.cmm.formats import BLOCK_PIXELS, OUTPUT_ENCODINGS
+from appear_cli.iccmax.cmm.zarr_output import check_store_path, is_zarr
 
 #: Side of a task's tile in pixels (rounded up to whole tiles of a tiled input).
 TASK_SIDE = 512
@@ -188,12 +189,13 @@ class ChainPlugin(WorkerPlugin):
 
 
 def run_tile(plugin_name: str, input_path: str, input_size: int, window: tuple,
-             out_dtype: str, step: int | None):
+             out_dtype: str, step: int | None, store: str | None = None):
     """One task: the chain over the input's pixels ``window = (y0, y1, x0, x1)``.
 
-    Returns ``(block, thumb)``: the tile in ``out_dtype`` and, with a preview step, the
-    float result at the pixels whose row and column are multiples of ``step`` (else None).
-    The chain runs on chunks of about BLOCK_PIXELS pixels, as the local path does.
+    Returns ``(block, thumb)``: the tile in ``out_dtype`` (None when it was written into the
+    Zarr array ``store`` here) and, with a preview step, the float result at the pixels
+    whose row and column are multiples of ``step`` (else None). The chain runs on chunks of
+    about BLOCK_PIXELS pixels, as the local path does.
     """
     from appear_cli.io.tiff import from_unit_float, open_tiff, to_unit_float
 
@@ -220,7 +222,13 @@ def run_tile(plugin_name: str, input_path: str, input_size: int, window: tuple,
         if step:
             rows = (np.arange(y0 + c0, y0 + c0 + part.shape[0]) % step) == 0
             thumbs.append(y[rows][:, cols])
-    return out, (np.concatenate(thumbs) if step else None)
+    thumb = np.concatenate(thumbs) if step else None
+    if store is not None:
+        from appear_cli.iccmax.cmm.zarr_output import write_block
+
+        write_block(store, window, out)
+        return None, thumb
+    return out, thumb
 
 
 def _file_size(path) -> int:
@@ -289,9 +297,11 @@ class ClusterApply:
 
     def image(self, input_path, output_path, quiet: bool = True, preview=None, tile=None,
               compress: bool = False, planar: bool = False, task_size: int | None = None) -> dict:
-        """The chain over one TIFF on the cluster; the same output file as the local path.
-        Returns the summary dict of ``apply_profiles`` plus ``tasks`` and ``workers``."""
-        from appear_cli.iccmax.cmm.output import (_write_preview, tiff_layout, tiff_metadata,
+        """The chain over one TIFF on the cluster; the same output file as the local path,
+        or an OME-Zarr store written by the workers when ``output_path`` ends in ``.zarr``
+        (:mod:`~appear_cli.iccmax.cmm.zarr_output`). Returns the summary dict of
+        ``apply_profiles`` plus ``tasks``, ``task_tile``, ``workers``."""
+        from appear_cli.iccmax.cmm.output import (tiff_layout, tiff_metadata, write_preview,
                                                   tiff_output_dtype)
         from appear_cli.io.tiff import TiffWriter, open_tiff
         from appear_cli.progress import Progress
@@ -311,6 +321,13 @@ class ClusterApply:
             raise AppearError("a preview needs XYZ or Lab output, the chain gives "
                               f"{chain.dst_space!r}", where=str(preview))
         meta = tiff_metadata(self.links, chain, out_dtype)
+        zarr_out = is_zarr(output_path)
+        if zarr_out:
+            given = [n for n, v in (("--tile", tile), ("--compress", compress),
+                                    ("--planar", planar)) if v]
+            if given:
+                raise AppearError(f"{', '.join(given)}: TIFF layouts; a Zarr store is chunked "
+                                  "by task tile (--task-size)", where=str(output_path))
         layout = tiff_layout(tile, compress, planar, output_path)
         step = max(1, -(-max(width, height) // 1024)) if preview is not None else None
         windows = [(y0, min(y0 + th, height), x0, min(x0 + tw, width))
@@ -332,15 +349,24 @@ class ClusterApply:
         def submit():
             nonlocal submitted
             f = self.client.submit(run_tile, self.plugin.name, path, size, windows[submitted],
-                                   out_dtype, step, key=f"{prefix}-{submitted}", pure=False)
+                                   out_dtype, step, store, key=f"{prefix}-{submitted}",
+                                   pure=False)
             pending[f] = submitted
             queue.add(f)
             submitted += 1
 
         last_status = 0.0
         try:
-            with TiffWriter(output_path, width, height, chain.n_out, out_dtype, metadata=meta,
-                            inputs=inputs, **layout) as writer:
+            if zarr_out:
+                from appear_cli.iccmax.cmm.zarr_output import ZarrStore
+
+                sink = ZarrStore(output_path, chain.n_out, height, width, (th, tw), out_dtype,
+                                 meta, inputs)
+            else:
+                sink = TiffWriter(output_path, width, height, chain.n_out, out_dtype,
+                                  metadata=meta, inputs=inputs, **layout)
+            with sink as writer:
+                store = writer.array_path if zarr_out else None
                 while submitted < min(in_flight, len(windows)):
                     submit()
                 for future in queue:
@@ -350,7 +376,8 @@ class ClusterApply:
                     while written < len(windows) and all(
                             i in done for i in range(written, min(written + across, len(windows)))):
                         band = [done.pop(i) for i in range(written, written + across)]
-                        writer.write(np.concatenate([b for b, _ in band], axis=1))
+                        if not zarr_out:   # a store's tiles are written by the workers
+                            writer.write(np.concatenate([b for b, _ in band], axis=1))
                         if step:
                             thumb_rows.append(np.concatenate([t for _, t in band], axis=1))
                         written += across
@@ -370,21 +397,21 @@ class ClusterApply:
                    "dst": chain.dst_space, "pixels": width * height, "traced": 0,
                    "tasks": len(windows), "task_tile": [th, tw], "workers": n_workers}
         if preview is not None:
-            summary["preview_clipped"] = _write_preview(
+            summary["preview_clipped"] = write_preview(
                 preview, np.concatenate(thumb_rows), chain, inputs + (str(output_path),))
         return summary
 
 
 def check_names(input_path, output_path) -> None:
-    """A TIFF in and a TIFF out (checked before a cluster is reached)."""
+    """A TIFF in and a TIFF or Zarr store out (checked before a cluster is reached)."""
     from appear_cli.iccmax.cmm.formats import _is_tiff
 
     if not _is_tiff(input_path):
         raise AppearError("--scheduler runs over TIFF images; colour data files run "
                           "locally", where=str(input_path))
-    if not _is_tiff(output_path):
-        raise AppearError("the output of a TIFF input is a TIFF (.tif)",
-                          where=str(output_path))
+    if not (_is_tiff(output_path) or is_zarr(output_path)):
+        raise AppearError("the output of a TIFF input is a TIFF (.tif) or, with --scheduler, "
+                          "a Zarr store (.zarr)", where=str(output_path))
 
 
 def _result(future, window, input_path):
@@ -423,7 +450,9 @@ def apply_distributed(profiles, input_path, output_path, scheduler: str,
     check_names(input_path, output_path)   # the cheap mistakes before a cluster starts
     require_file(input_path, "image")
     for out in (output_path, preview):
-        if out is not None:
+        if out is not None and is_zarr(out):
+            check_store_path(out, (str(input_path),))
+        elif out is not None:
             check_output(out, (str(input_path),))
     parse_scheduler(scheduler)
     with connect(scheduler, quiet) as client:
