@@ -279,6 +279,11 @@ def apply_command(args):
                                    tile=opts["tile"], compress=opts["compress"],
                                    planar=opts["planar"], task_size=opts["task_size"])
     else:
+        if str(opts["output"]).lower().rstrip("/").endswith(".zarr"):
+            from appear_cli.errors import AppearError
+
+            raise AppearError("a Zarr store is written by Dask workers: add --scheduler local "
+                              "(or a scheduler's address)", where=str(opts["output"]))
         result = apply_profiles(opts["profiles"], opts["input"], opts["output"],
                                 intent=opts["intent"], direction=opts["direction"],
                                 encoding=opts["encoding"], quiet=opts["quiet"],
