@@ -38,6 +38,19 @@ class Xform:
         self.adjust = False
         self.pcs_scale = np.ones(3)
         self.pcs_offset = np.zeros(3)
+        self._check_channels()
+
+    def _check_channels(self) -> None:
+        """The tag's input channels against the header's source space (a damaged or
+        mismatched profile would otherwise fail deep inside its first element). The output
+        side is not checked: the reference runs spectral tags chosen for a colorimetric
+        request (SixChanCameraRef's D2B3) with the tag's own count."""
+        got, want = getattr(self.chain, "n_in", None), self.n_src()
+        if got is not None and want and got != want:
+            from appear_cli.errors import AppearError
+
+            raise AppearError(f"tag {self.tag} takes {got} channels, the header's space has "
+                              f"{want}", where=self.profile.where)
 
     def __repr__(self) -> str:
         return (f"Xform({self.profile.path.name} {self.tag}, input={self.is_input}, "
