@@ -26,9 +26,11 @@ conformance: $(STAMP)
 	$(BIN)/python -m appear_cli.iccmax.binary.conformance
 	$(BIN)/python -m appear_cli.iccmax.calc.replay
 
-# 10^5 seeded fuzz cases over the readers (25,000 per group); CI runs a small share in `make test`
+# 10^5 seeded fuzz cases over the readers (25,000 per group); CI runs a small share in `make test`;
+# and 25,000 mutated binary profiles (tests/test_fuzz_binary.py; APPEAR_FUZZ_DUMP=DIR keeps failing cases)
 fuzz: $(STAMP)
-	APPEAR_FUZZ_CASES=25000 $(BIN)/python -m pytest -q -s -p no:cacheprovider tests/test_fuzz_readers.py
+	APPEAR_FUZZ_CASES=25000 $(BIN)/python -m pytest -q -s -p no:cacheprovider tests/test_fuzz_readers.py \
+		tests/test_fuzz_binary.py
 
 golden: $(STAMP)
 	$(BIN)/python -m tests.golden regenerate

@@ -48,61 +48,63 @@ def _looks_like_xml(data: bytes) -> bool:
 def validate_file(path) -> Report:
     """Validate one profile file (XML or binary, recognised by its first bytes)."""
     path = Path(path)
-    report = Report(str(path))
     try:
         data = _read(path)
     except (AppearError, OSError) as exc:
+        report = Report(str(path))
         text = getattr(exc, "message", None) or str(exc)
         report.unreadable = text[len(str(path)) + 2:] if text.startswith(f"{path}: ") else text
         return report
+    return validate_bytes(data, path)
+
+
+def validate_bytes(data: bytes, path) -> Report:
+    """Validate the profile ``data`` (XML or binary); ``path`` names it in the findings and
+    is where an XML profile's imports resolve. Never raises for a bad profile: every
+    problem is a finding (``report.unreadable`` when it is not a profile at all). The
+    loaded profile is ``report.profile`` (None when it could not be loaded)."""
+    path = Path(path)
+    report = Report(str(path))
     if is_binary_profile(data):
         if len(data) < 128:
             report.unreadable = f"{len(data)} bytes cannot hold the 128-byte header"
             return report
+        from appear_cli.iccmax import binary
+
         report.form = "icc"
         report.version = f"{version_of(data):.2f}"
         check_structure(data, report)
-        _check_loaded(path, report, data)
+        _check_loaded(path, report, lambda: binary.decode(data, str(path)))
         return report
-    elif _looks_like_xml(data):
-        report.form = "xml"
-        from appear_cli.iccmax.xmlsafe import parse_xml_file
-
-        try:
-            root = parse_xml_file(path)
-        except AppearError as exc:
-            report.unreadable = exc.message
-            return report
-        if root.tag != "IccProfile":
-            report.unreadable = f"root element is <{root.tag}>, <IccProfile> expected"
-            return report
-    else:
+    if not _looks_like_xml(data):
         report.unreadable = "neither an ICC profile (no 'acsp' at byte 36) nor XML"
         return report
-    _check_loaded(path, report)
+    from appear_cli.iccmax.xmlsafe import parse_xml_bytes
+
+    report.form = "xml"
+    try:
+        root = parse_xml_bytes(data, str(path))
+    except AppearError as exc:
+        report.unreadable = exc.message
+        return report
+    if root.tag != "IccProfile":
+        report.unreadable = f"root element is <{root.tag}>, <IccProfile> expected"
+        return report
+    _check_loaded(path, report, lambda: root)
     return report
 
 
-def _load(path: Path, data: bytes | None):
-    """The loaded profile: XML through :func:`load_profile`, a binary (``data``) decoded by
-    :func:`appear_cli.iccmax.binary.decode` into the same tree."""
-    from appear_cli.iccmax.profile import load_profile, profile_from_tree
-
-    if data is None:
-        return load_profile(path)
-    from appear_cli.iccmax import binary
-
-    return profile_from_tree(binary.decode(data, str(path)), path)
-
-
-def _check_loaded(path: Path, report: Report, data: bytes | None = None) -> None:
+def _check_loaded(path: Path, report: Report, tree) -> None:
+    """Load the profile from ``tree()`` (its <IccProfile> tree) and check it."""
+    from appear_cli.iccmax.profile import profile_from_tree
     from appear_cli.iccmax.validate.checks import _message
 
     try:
-        profile = _load(path, data)
+        profile = profile_from_tree(tree(), path)
     except AppearError as exc:
         report.error("read", _message(exc, report.path))
         return
+    report.profile = profile
     if report.version is None:
         report.version = f"{profile.header.version:.2f}"
     check_header(profile.header, report)
@@ -113,4 +115,4 @@ def _check_loaded(path: Path, report: Report, data: bytes | None = None) -> None
 
 __all__ = ["ERROR", "EXIT_INVALID", "EXIT_UNREADABLE", "EXIT_VALID", "INFO", "SEVERITIES",
            "WARNING", "Finding", "Report", "check_structure", "is_binary_profile", "profile_id",
-           "validate_file"]
+           "validate_bytes", "validate_file"]

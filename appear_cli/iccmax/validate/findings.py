@@ -45,6 +45,8 @@ class Report:
     version: str | None = None
     findings: list[Finding] = field(default_factory=list)
     unreadable: str | None = None
+    #: the loaded Profile (not part of the findings; None when it could not be loaded)
+    profile: object = field(default=None, repr=False, compare=False)
 
     def add(self, severity: str, check: str, message: str, tag: str | None = None) -> None:
         self.findings.append(Finding(severity, check, message, tag))
