@@ -62,6 +62,7 @@ CASES = {
     "spectral-wpi-d50-clut5": ("spectral", "spectral-wpi-d50", {"clut_points": 5}),
     "spectral-pcs-poly3-d50": ("spectral-pcs", "spectral-poly3-d50", {}),
     "spectral-pcs-wpi-d50-clut5": ("spectral-pcs", "spectral-wpi-d50", {"clut_points": 5}),
+    "spectral-pcs-lab-poly3-d50": ("spectral-pcs-lab", "spectral-poly3-d50", {}),
     "mid-ward": ("brdf-mid", "brdf-ward-d50", {}),
     "mid-ct5-normal-unit": ("brdf-mid", "brdf-ct5-d50", {"normal": True, "encoding": "unit"}),
     "mvis-ward": ("brdf-mvis", "brdf-ward-d50", {}),

@@ -131,8 +131,8 @@ def test_chain_agrees_with_the_icc_reference_tools(emitted, tmp_path):
 def test_make_profile_cli_and_golden_registered(tmp_path):
     from tests.golden import CASES
 
-    assert {c for c, (kind, _, _) in CASES.items() if kind == "spectral-pcs"} == {
-        "spectral-pcs-poly3-d50", "spectral-pcs-wpi-d50-clut5"}
+    assert {c for c, (kind, _, _) in CASES.items() if kind.startswith("spectral-pcs")} == {
+        "spectral-pcs-poly3-d50", "spectral-pcs-wpi-d50-clut5", "spectral-pcs-lab-poly3-d50"}
     model = tmp_path / "poly3.json"
     r = CliRunner().invoke(main, ["fit-spectral", "cie2017", "-m", "poly3", "-o", str(model)])
     assert r.exit_code == 0, r.output
@@ -140,7 +140,72 @@ def test_make_profile_cli_and_golden_registered(tmp_path):
     r = CliRunner().invoke(main, ["make-profile", "spectral-pcs", "--model", str(model), "-o", str(out)])
     assert r.exit_code == 0, r.output
     assert "<SpectralPCS>rs0024</SpectralPCS>" in out.read_text()
+    r = CliRunner().invoke(main, ["make-profile", "spectral-pcs-lab", "--model", str(model), "-o", str(out)])
+    assert r.exit_code == 0, r.output
+    assert "<DataColourSpace>Lab </DataColourSpace>" in out.read_text()
     bad = tmp_path / "brdf.json"
     bad.write_text('{"format": "appear-brdf-fit", "version": 1}')
     r = CliRunner().invoke(main, ["make-profile", "spectral-pcs", "--model", str(bad), "-o", str(tmp_path / "q.xml")])
     assert r.exit_code == 2 and "appear-spectral-model" in r.output and not (tmp_path / "q.xml").exists()
+
+
+@pytest.fixture(scope="module")
+def emitted_lab(tmp_path_factory):
+    est = fit_estimator("poly3", demo_training_set())
+    text, report = make_profile_report("spectral-pcs-lab", est.to_model(), {})
+    path = tmp_path_factory.mktemp("spcs-lab") / "spectral-pcs-lab.xml"
+    path.write_text(text, encoding="utf-8")
+    return path, est, report
+
+
+def _lab(xyz, white):
+    """CIELAB written out (CIE 15), independent of the profile's calculators."""
+    t = xyz / white
+    f = np.where(t > (6 / 29) ** 3, np.cbrt(t), t / (3 * (6 / 29) ** 2) + 4 / 29)
+    return np.stack([116 * f[:, 1] - 16, 500 * (f[:, 0] - f[:, 1]), 200 * (f[:, 1] - f[:, 2])], axis=1)
+
+
+def test_lab_data(emitted_lab, tmp_path):
+    """Lab data (real units, the estimation white): D2B0 = the estimator of the XYZ, dark colours
+    (the linear branch) included; B2D0 = the Lab of the spectrum's XYZ; the SpecRef chain both
+    ways through appear apply."""
+    path, est, report = emitted_lab
+    prof = load_profile(path)
+    assert (prof.header.colour_space, prof.header.pcs, prof.header.spectral_pcs) == ("Lab ", "Lab ", "rs0024")
+    white = est.A.sum(axis=0) / 100
+    lab = _lab(XYZ, white)
+    R = np.asarray(Chain([Link(str(path), 0)], src_space="Lab ").run(lab), float)
+    assert np.abs(R - est.predict(XYZ * 100)).max() < 1e-4
+    spectra = demo_training_set().reflectance[[3, 40, 77]]
+    got = np.asarray(prof.transform("B2D0").apply(spectra), float)
+    assert np.allclose(got, _lab(spectra @ est.A / 100, white), atol=2e-3)
+    src = tmp_path / "lab.csv"
+    src.write_text("L,a,b\n" + "\n".join(",".join(f"{v:.9g}" for v in row) for row in lab) + "\n")
+    out = tmp_path / "six.csv"
+    r = CliRunner().invoke(main, ["apply", str(path), str(_kit_profile()), str(src), str(out), "--quiet"])
+    assert r.exit_code == 0, r.output
+    assert np.allclose(np.loadtxt(out, delimiter=",", skiprows=1), R @ _kit_matrix("B2D3").T, atol=2e-5)
+    dev = tmp_path / "dev.csv"
+    dev.write_text("a,b,c,d,e,f\n" + "\n".join(",".join(f"{v:.9g}" for v in row) for row in DEVICE) + "\n")
+    back = tmp_path / "back.csv"
+    r = CliRunner().invoke(main, ["apply", str(_kit_profile()), str(path), str(dev), str(back), "--quiet"])
+    assert r.exit_code == 0, r.output
+    want = _lab((DEVICE @ _kit_matrix("D2B3").T) @ est.A / 100, white)
+    assert np.allclose(np.loadtxt(back, delimiter=",", skiprows=1), want, atol=2e-3)
+
+
+def test_lab_chain_agrees_with_the_icc_reference_tools(emitted_lab, tmp_path):
+    """Lab data needs no scaling either way: the reference and ours agree forward and back."""
+    from tests import reftools
+
+    reftools.tool("iccFromXml")
+    path, est, _ = emitted_lab
+    icc = reftools.compile_xml(path, tmp_path / "spectral-pcs-lab.icc")
+    kit = shared_path("iccmax-conformance", "binary", "SpecRef", "SixChanCameraRef.icc")
+    lab = _lab(XYZ, est.A.sum(axis=0) / 100)
+    ours = np.asarray(Chain([Link(str(path), 0), Link(str(_kit_profile()), 3)], src_space="Lab ").run(lab), float)
+    assert np.allclose(reftools.apply_named_cmm(tmp_path, "Lab ", lab, [(icc, 0, {}), (kit, 3, {})], 6), ours,
+                       atol=2e-5)
+    back = np.asarray(Chain([Link(str(_kit_profile()), 3), Link(str(path), 0)], src_space="6CLR").run(DEVICE), float)
+    assert np.allclose(reftools.apply_named_cmm(tmp_path, "6CLR", DEVICE, [(kit, 3, {}), (icc, 0, {})], 3), back,
+                       atol=5e-4)

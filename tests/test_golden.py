@@ -28,6 +28,7 @@ def test_golden_is_safe_xml_the_reader_accepts(case):
     kind = golden.CASES[case][0]
     expected = {"spectral": {"A2B3", "B2A3", "svcn", "wtpt", "desc", "cprt"},
                 "spectral-pcs": {"D2B0", "B2D0", "A2B0", "B2A0", "svcn", "wtpt", "desc", "cprt"},
+                "spectral-pcs-lab": {"D2B0", "B2D0", "A2B0", "B2A0", "svcn", "wtpt", "desc", "cprt"},
                 "brdf-mid": {"A2M0", "mcta", "wtpt", "desc", "cprt"},
                 "brdf-mvis": {"M2B0", "mcta", "wtpt", "desc", "cprt"},
                 "brdf-mvis-normal": {"M2B0", "mcta", "wtpt", "desc", "cprt"},

@@ -6,7 +6,7 @@ import click
 
 from appear_cli.commands._options import quiet_option
 
-KIND_NAMES = ("spectral", "spectral-pcs", "brdf-mid", "brdf-mvis", "brdf-mvis-normal", "brdf-interp")
+KIND_NAMES = ("spectral", "spectral-pcs", "spectral-pcs-lab", "brdf-mid", "brdf-mvis", "brdf-mvis-normal", "brdf-interp")
 
 
 def read_model_arg(path: str, kind: str) -> tuple[dict, str]:
@@ -71,7 +71,8 @@ def make_profile_command(kind, model_path, output, clut_points, form, normal, en
     format, -o X.icc or X.icm the binary form (what iccFromXml makes of that XML).
 
     KIND: spectral (Listings B.1/B.2: reflectance <-> XYZ), spectral-pcs (XYZ data -> a reflectance
-    spectral PCS in D2B0, back in B2D0; the fit-spectral model), brdf-mid, brdf-mvis (Listing B.3,
+    spectral PCS in D2B0, back in B2D0; the fit-spectral model), spectral-pcs-lab (the same for
+    CIELAB data), brdf-mid, brdf-mvis (Listing B.3,
     env tI/tR), brdf-mvis-normal (normals, env lZ/lA/vZ/vA), brdf-interp (Article V, optional
     Article VIII slope channel).
     """

@@ -5,8 +5,8 @@ One entry point, :func:`make_profile`, dispatches on the kind (registry :data:`K
 fit-spectral`` or ``appear fit-brdf``) and options into a template context; the template
 renders it (:mod:`appear_cli.iccmax.templates`). Same input, same bytes.
 
-Kinds: ``spectral`` (Listings B.1, B.2), ``spectral-pcs`` (an XYZ input profile whose D2B0
-estimates reflectance into a spectral PCS, issue #16), ``brdf-mid`` and ``brdf-mvis`` (Article VI, Listing
+Kinds: ``spectral`` (Listings B.1, B.2), ``spectral-pcs`` / ``spectral-pcs-lab`` (an XYZ or
+Lab input profile whose D2B0 estimates reflectance into a spectral PCS, issue #16), ``brdf-mid`` and ``brdf-mvis`` (Article VI, Listing
 B.3), ``brdf-mvis-normal`` (Article VII: per-pixel normals), ``brdf-interp`` (Article V
 interpolation, optionally slope-adjusted as in Article VIII).
 """
@@ -21,6 +21,7 @@ from appear_cli.errors import AppearError
 KINDS = {
     "spectral": ("appear_cli.iccmax.emit.spectral:spectral_context", "spectral.xml.j2"),
     "spectral-pcs": ("appear_cli.iccmax.emit.spectral_pcs:spectral_pcs_context", "spectral-pcs.xml.j2"),
+    "spectral-pcs-lab": ("appear_cli.iccmax.emit.spectral_pcs:spectral_pcs_lab_context", "spectral-pcs.xml.j2"),
     "brdf-mid": ("appear_cli.iccmax.emit.brdf:mid_context", "brdf-mid.xml.j2"),
     "brdf-mvis": ("appear_cli.iccmax.emit.brdf:mvis_context", "brdf-mvis.xml.j2"),
     "brdf-mvis-normal": ("appear_cli.iccmax.emit.brdf:mvis_normal_context", "brdf-mvis.xml.j2"),

@@ -24,8 +24,23 @@ from appear_cli.iccmax.emit.spectral import (DEFAULT_CLUT_POINTS, MODEL_FORMAT, 
                                              b2a_context, svc_context)
 
 
+#: Data colour spaces of the kind: the option ``data_space`` (kind ``spectral-pcs-lab`` sets ``lab``).
+DATA_SPACES = {"xyz": "XYZ ", "lab": "Lab "}
+
+
+def spectral_pcs_lab_context(model: dict, options: dict, estimator=None) -> dict:
+    """``spectral-pcs`` for Lab data (CIELAB in real units relative to the estimation white)."""
+    return spectral_pcs_context(model, dict(options, data_space="lab"), estimator)
+
+
 def spectral_pcs_context(model: dict, options: dict, estimator=None) -> dict:
-    """The template context of a spectral-PCS input profile for a model file (``appear fit-spectral``)."""
+    """The template context of a spectral-PCS input profile for a model file (``appear fit-spectral``).
+
+    ``options["data_space"]``: ``"xyz"`` (default; XYZ, Y = 1) or ``"lab"`` (CIELAB, L* 0-100,
+    relative to the estimation illuminant's white). With Lab data the PCS is Lab, D2B0 starts
+    with a calculator taking Lab to XYZ (CIE 15's inverse, linear below 6/29) and B2D0 ends with
+    one taking XYZ to Lab (cube root, linear below (6/29)^3).
+    """
     from appear_cli.errors import AppearError
     from appear_cli.iccmax.templates import sig_count
 
@@ -48,13 +63,17 @@ def spectral_pcs_context(model: dict, options: dict, estimator=None) -> dict:
     white = W.sum(axis=0) / 100.0
     points = int(options.get("clut_points") or DEFAULT_CLUT_POINTS)
     d2b = b2a_context(estimator.export(), grid.n, white, estimator.predict, points, where, grid, W)
+    data_key = str(options.get("data_space") or "xyz").lower()
+    if data_key not in DATA_SPACES:
+        raise AppearError(f"spectral-pcs: data space {data_key!r}; use {' or '.join(DATA_SPACES)}")
+    space = DATA_SPACES[data_key]
     method = str(model["method"])
     ill_label = str(model["illuminant"])
     obs = "1931 2" if estimator.observer == "2" else "1964 10"
     desc = options.get("description") or (
-        f"Spectral PCS input profile ({method}, {d2b['kind']} encoding): XYZ to a reflectance spectral "
+        f"Spectral PCS input profile ({method}, {d2b['kind']} encoding): {space.strip()} to a reflectance spectral "
         f"PCS {grid} nm and back; illuminant {ill_label}, CIE {obs} degree observer")
-    header = header_context("scnr", "XYZ ", "XYZ ", white, options["date"], intent="Perceptual")
+    header = header_context("scnr", space, space, white, options["date"], intent="Perceptual")
     header.update(spectral_pcs=sig_count("rs", grid.n), start=_nm(grid.start), end=_nm(grid.stop), steps=grid.n)
     return {
         "header": header,
@@ -64,11 +83,13 @@ def spectral_pcs_context(model: dict, options: dict, estimator=None) -> dict:
         "illuminant_label": ill_label,
         "observer_label": f"{estimator.observer} degree observer",
         "identity": np.eye(3),
+        "lab": space == "Lab ",
+        "white": [float(v) for v in white],
         "b2d": {"matrix": W.T / 100.0},
         "d2b": d2b,
         "svc": svc_context(grid, estimator.illuminant, estimator.observer),
         "tail": tail_context(white, options["copyright"]),
-        "report": dict(_report(d2b, method), spectral_pcs=header["spectral_pcs"], range=str(grid)),
+        "report": dict(_report(d2b, method), spectral_pcs=header["spectral_pcs"], range=str(grid), data_space=space.strip()),
     }
 
 
