@@ -3,7 +3,8 @@
 Python, and the interactive page (controls, no errors, a screenshot that is not blank).
 
 Skips when no Chromium is installed (``.ci/run`` installs Debian's). Each browser launch costs
-a few seconds, so one page load renders several geometries (check mode takes lists).
+a few seconds, so one page load renders several geometries (check mode takes lists) and one
+launch checks every model's page (frames of a batch page, ``viewer_browser.check_pages``).
 """
 
 import json
@@ -65,15 +66,6 @@ def read_png(path):
     return np.asarray(Image.open(path).convert("RGB")).astype(int)
 
 
-def check_renders(page, tmp, fragment, n):
-    dom, err = vb.dump_dom(page, fragment, tmp)
-    assert vb.pre_text(dom, "appear-errors") == "", vb.pre_text(dom, "appear-errors")
-    assert vb.console_errors(err) == []
-    urls = vb.pre_text(dom, "appear-check").splitlines()
-    assert len(urls) == n, dom[-2000:]
-    return [vb.decode_png_data_url(u).astype(int) for u in urls], dom
-
-
 def assert_close(img, ref, what):
     assert img.shape == ref.shape, what
     d = np.abs(img - ref)
@@ -87,45 +79,84 @@ def assert_close(img, ref, what):
 SWEEP = (0, 40, 80)
 
 
-@pytest.mark.parametrize("model", ["ward", "ct5", "ct7", "ct9", "blinn-phong", "lafortune"])
-def test_webgl_rendering_matches_softproof_png(model, tmp_path):
-    """The check-mode canvas against ``appear softproof``'s PNG (profiles engine): p99 <= 3/255.
+MODELS = ("ward", "ct5", "ct7", "ct9", "blinn-phong", "lafortune")
 
-    ward and ct5 also at an oblique light and view out of the plane, and through the page's IB
-    set (against a proof without slopes)."""
-    fit = make_inputs(tmp_path, model)
+
+def model_case(d, model):
+    """Inputs, ``appear softproof`` PNGs (profiles engine) and the page of one model, and the
+    check-mode fragment rendering the same geometries. ward and ct5 also at an oblique light
+    and view out of the plane, through the page's IB set (against a proof without slopes) and
+    as the draft shown while dragging."""
+    from appear_cli.softproof.viewer import write_viewer
+
+    make_inputs(d, model)
     full = model in ("ward", "ct5")
-    softproof(tmp_path, "p", "45,180", sweep="0:80:40", viewer="v.html" if full else None)
-    refs = [read_png(tmp_path / f"p_L{z}.png") for z in SWEEP]
+    softproof(d, "p", "45,180", sweep="0:80:40", viewer="v.html" if full else None)
+    refs = [read_png(d / f"p_L{z}.png") for z in SWEEP]
     lights, views, sets = [f"{z},180" for z in SWEEP], ["0,0"] * 3, ["AIB" if full else "appearance"] * 3
     steps = [1] * len(lights)
     if full:
-        softproof(tmp_path, "q", "60,30", view="30,250")
-        softproof(tmp_path, "r", "50,160", view="10,20", slopes=False)
-        refs += [read_png(tmp_path / "q.png"), read_png(tmp_path / "r.png")]
+        softproof(d, "q", "60,30", view="30,250")
+        softproof(d, "r", "50,160", view="10,20", slopes=False)
+        refs += [read_png(d / "q.png"), read_png(d / "r.png")]
         lights += ["60,30", "50,160", "0,180"]
         views += ["30,250", "10,20", "0,0"]
         sets += ["AIB", "IB", "AIB"]
         steps += [1, 1, 3]
-        # the draft shown while dragging (every 3rd pixel, blown up): canvas row R shows map row
+        # the draft (every 3rd pixel, blown up): canvas row R shows map row
         # H-1-3*floor((H-1-R)/3) (blocks counted from the bottom, as WebGL's rows), column c 3*floor(c/3)
         rows = H - 1 - 3 * ((H - 1 - np.arange(H)) // 3)
         refs.append(refs[0][rows][:, 3 * (np.arange(W) // 3)])
     else:
-        from appear_cli.softproof.viewer import write_viewer
+        write_viewer(d / "p.tif", d / "v.html")
+    fragment = (f"light={';'.join(lights)}&view={';'.join(views)}&set={';'.join(sets)}"
+                f"&step={';'.join(map(str, steps))}&check")
+    labels = [f"{model} light {l} view {v} {s} step {k}" for l, v, s, k in zip(lights, views, sets, steps)]
+    return refs, labels, fragment
 
-        write_viewer(tmp_path / "p.tif", tmp_path / "v.html")
+
+PROBE = ((14, 11), (35.0, 200.0), (20.0, 10.0))      # pixel, light, view of the readout check
+
+
+@pytest.fixture(scope="module")
+def checked(tmp_path_factory):
+    """Every model's page and the readout page, checked in one browser launch."""
+    cases, pages = {}, []
+    for model in MODELS:
+        d = tmp_path_factory.mktemp(model)
+        cases[model] = model_case(d, model)
+        pages.append((d / "v.html", cases[model][2]))
+    d = tmp_path_factory.mktemp("probe")
+    fit = make_inputs(d, "ct7")
+    softproof(d, "p", "45,180")
+    from appear_cli.softproof.viewer import write_viewer
+
+    write_viewer(d / "p.tif", d / "v.html")
+    (x, y), light, view = PROBE
+    pages.append((d / "v.html", f"light={light[0]},{light[1]}&view={view[0]},{view[1]}&check&probe={x},{y}"))
+    results, err = vb.check_pages(pages, d)
+    assert vb.console_errors(err) == []
+    return cases, results, (d, fit)
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_webgl_rendering_matches_softproof_png(model, checked):
+    """The check-mode canvas against ``appear softproof``'s PNG (profiles engine): p99 <= 3/255
+    per channel, at light zeniths 0, 40 (behind the 60 degree face) and 80 (grazing)."""
+    cases, results, _ = checked
+    refs, labels, _ = cases[model]
+    res = results[MODELS.index(model)]
+    assert res is not None, "the page did not answer"
+    assert res["errors"] == "", res["errors"]
+    urls = res["check"].splitlines()
+    assert len(urls) == len(refs)
     # the reference images show what they should: shadowed face black, sloped faces differ
     assert refs[1][:, 23:27].max() == 0 and refs[0][:, 8:20].mean() != refs[0][:, 1:5].mean()
-    imgs, _ = check_renders(tmp_path / "v.html", tmp_path,
-                            f"light={';'.join(lights)}&view={';'.join(views)}&set={';'.join(sets)}"
-                            f"&step={';'.join(map(str, steps))}&check",
-                            len(refs))
-    for img, ref, l, v, s, k in zip(imgs, refs, lights, views, sets, steps):
-        assert_close(img, ref, f"{model} light {l} view {v} {s} step {k}")
+    for url, ref, what in zip(urls, refs, labels):
+        assert_close(vb.decode_png_data_url(url).astype(int), ref, what)
 
 
-def test_probe_readout_and_plot_match_the_model(tmp_path):
+def test_probe_readout_and_plot_match_the_model(checked):
     """The cursor readout (XYZ, Lab) and the Y-against-zenith curve, computed by the page's
     shader, against the model evaluated in Python and colour-science's Lab."""
     import colour
@@ -133,27 +164,25 @@ def test_probe_readout_and_plot_match_the_model(tmp_path):
     from appear_cli.brdf.models import get_model
     from appear_cli.io.appearance import open_appearance
     from appear_cli.softproof import render_model
-    from appear_cli.softproof.viewer import write_viewer
 
-    fit = make_inputs(tmp_path, "ct7")
-    softproof(tmp_path, "p", "45,180")
-    write_viewer(tmp_path / "p.tif", tmp_path / "v.html")
-    with open_appearance(tmp_path / "p.tif") as src:
+    _, results, (d, fit) = checked
+    res = results[-1]
+    assert res is not None and res["errors"] == ""
+    probe = json.loads(res["probe"])
+    with open_appearance(d / "p.tif") as src:
         params, normals = src.read()
     white = np.asarray(fit["white"])
-    for (x, y), light, view in (((14, 11), (35.0, 200.0), (20.0, 10.0)),):
-        dom, _ = vb.dump_dom(tmp_path / "v.html",
-                             f"light={light[0]},{light[1]}&view={view[0]},{view[1]}&check&probe={x},{y}", tmp_path)
-        probe = json.loads(vb.pre_text(dom, "appear-probe"))
-        p, n = params[y, x].astype(float), normals[y, x].astype(float)
-        ref = render_model(get_model("ct7"), p, n, light, view, white)
-        np.testing.assert_allclose(probe["xyz"], ref, rtol=2e-3, atol=1e-5)
-        lab_ref = colour.XYZ_to_Lab(np.asarray(probe["xyz"]), colour.XYZ_to_xy(white))
-        np.testing.assert_allclose(probe["lab"], lab_ref, atol=1e-3)
-        zen = np.linspace(0, 89, 90)
-        curve = [render_model(get_model("ct7"), p, n, (z, light[1]), view, white)[1] for z in zen]
-        np.testing.assert_allclose(probe["curve_y"], curve, rtol=2e-3, atol=1e-5)
-        assert max(curve) > 2 * min(curve)         # the curve has a shape to compare
+    (x, y), light, view = PROBE
+    assert probe["pixel"] == [x, y] and probe["light"] == list(light) and probe["view"] == list(view)
+    p, n = params[y, x].astype(float), normals[y, x].astype(float)
+    ref = render_model(get_model("ct7"), p, n, light, view, white)
+    np.testing.assert_allclose(probe["xyz"], ref, rtol=2e-3, atol=1e-5)
+    lab_ref = colour.XYZ_to_Lab(np.asarray(probe["xyz"]), colour.XYZ_to_xy(white))
+    np.testing.assert_allclose(probe["lab"], lab_ref, atol=1e-3)
+    zen = np.linspace(0, 89, 90)
+    curve = [render_model(get_model("ct7"), p, n, (z, light[1]), view, white)[1] for z in zen]
+    np.testing.assert_allclose(probe["curve_y"], curve, rtol=2e-3, atol=1e-5)
+    assert max(curve) > 2 * min(curve)         # the curve has a shape to compare
 
 
 def test_interactive_page_controls_and_screenshot(tmp_path):

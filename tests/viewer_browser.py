@@ -63,6 +63,31 @@ def screenshot(page: Path, out_png: Path, tmp: Path, size=(1400, 900), budget_ms
     return r.stderr
 
 
+def check_pages(pages, tmp: Path, budget_ms: int = 60000, timeout: float = 300):
+    """Check mode of several pages in one browser launch: ``pages`` is a list of ``(page,
+    fragment)``; each is loaded in a frame of a batch page and posts its results (the page's
+    ``postResults``). Returns ``(results, stderr)``: per page a dict with ``check`` (the data
+    URLs, one a line), ``probe`` and ``errors`` (None when the page never answered)."""
+    import json
+
+    frames = "".join(f'<iframe width="64" height="64" src="{Path(p).resolve().as_uri()}#{frag}"></iframe>'
+                     for p, frag in pages)
+    batch = tmp / "batch.html"
+    batch.write_text(
+        "<!DOCTYPE html><html><body>" + frames + '<pre id="batch"></pre><script>\n'
+        "const got = {};\n"
+        "window.addEventListener('message', (e) => {\n"
+        "  const i = Array.from(window.frames).indexOf(e.source);\n"
+        "  if (i < 0 || !e.data || e.data.appear !== 'check') return;\n"
+        "  got[i] = e.data;\n"
+        "  document.getElementById('batch').textContent = JSON.stringify(got);\n"
+        "});\n</script></body></html>", encoding="utf-8")
+    dom, err = dump_dom(batch, "", tmp, budget_ms, timeout)
+    text = pre_text(dom, "batch")
+    got = json.loads(text) if text else {}
+    return [got.get(str(i)) for i in range(len(pages))], err
+
+
 def pre_text(dom: str, ident: str) -> str:
     """Text of ``<pre id="ident">`` in a dumped DOM ('' when empty or absent)."""
     m = re.search(r'<pre id="%s"[^>]*>(.*?)</pre>' % re.escape(ident), dom, re.S)
