@@ -18,9 +18,10 @@ comment line before it::
 
 Comment lines sit outside the Begin / End blocks, so a reader of the reference's traces
 (:func:`appear_cli.iccmax.calc.replay.parse_trace_lines`) sees exactly the blocks the
-reference prints. Elements run one pixel at a time on channel-first float32 blocks
-through the same ``apply_cf`` the untraced chain uses, so the traced values are the ones
-the image gets.
+reference prints. The chain's pipeline runs the pixel through the same stages the untraced
+chain uses (:meth:`~appear_cli.iccmax.cmm.pipeline.Pipeline.trace`: each element on a
+one-pixel channel-first float32 block through ``apply_cf``, calculators with this tracer),
+so the traced values are the ones the image gets.
 """
 
 from __future__ import annotations
@@ -28,36 +29,16 @@ from __future__ import annotations
 import numpy as np
 
 from appear_cli.iccmax.calc.trace import Tracer, fmt_value
-from appear_cli.iccmax.mpe.base import env_table
 
-F32 = np.float32
 
 
 class ChainTracer(Tracer):
-    """A :class:`~appear_cli.iccmax.calc.trace.Tracer` that also names the elements it
-    traces; ``lines`` collects the text unless ``stream`` takes it as it comes."""
+    """A :class:`~appear_cli.iccmax.calc.trace.Tracer` that also writes comment lines (the
+    pipeline's stages name each calculator block with :meth:`comment`); ``lines`` collects
+    the text unless ``stream`` takes it as it comes."""
 
     def comment(self, text: str) -> None:
         self._emit(f"; {text}")
 
     def values(self, label: str, values) -> None:
         self.comment(label + " " + " ".join(fmt_value(v) for v in np.ravel(values)))
-
-    def run_elements(self, chain, x, env, label: str) -> np.ndarray:
-        """One pixel ``x`` (n_in,) or (1, n_in) through an element chain -> (1, n_out)
-        float32, each calculator element traced after a comment ``label element k``."""
-        from appear_cli.iccmax.mpe import CalculatorElement
-
-        elements = getattr(chain, "elements", None)
-        if elements is None:  # not an element chain (legacy lut tags): nothing to trace
-            return np.asarray(chain.apply(x, env=env))
-        table = env_table(env)
-        X = np.ascontiguousarray(np.asarray(x, dtype=F32).reshape(-1, chain.n_in).T)
-        for k, element in enumerate(elements):
-            if isinstance(element, CalculatorElement):
-                name = f" {element.name!r}" if element.name else ""
-                self.comment(f"{label} element {k} ({element.kind}{name})")
-                X = element.apply_cf(X, table, self)
-            else:
-                X = element.apply_cf(X, table, None)
-        return np.ascontiguousarray(X.T, dtype=F32)
