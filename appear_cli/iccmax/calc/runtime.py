@@ -187,14 +187,14 @@ def _choice(kind: str, v: np.ndarray, ncase: int) -> np.ndarray:
 
 
 def _groups(kind: str, v: np.ndarray, ncase: int) -> list:
-    """``[(branch, pixel indices)]`` of the branches taken (indices None when one branch
-    takes every pixel)."""
+    """``[(branch, pixels)]`` of the branches taken: pixel indices, or a boolean mask
+    (``if``), or None when one branch takes every pixel."""
     if kind == "if":
         mask = v >= F32(0.5)
         k = int(np.count_nonzero(mask))
         if k == v.size or k == 0:
             return [(0 if k else 1, None)]
-        return [(0, np.flatnonzero(mask)), (1, np.flatnonzero(~mask))]
+        return [(0, mask), (1, ~mask)]
     choice = _choice(kind, v, ncase)
     counts = np.bincount(choice, minlength=ncase + 1)
     present = np.flatnonzero(counts)
@@ -391,12 +391,14 @@ class Program:
             if not br.code and not br.post:
                 groups.append((idx, br, None, d))          # pixels stay where they are
                 continue
+            if idx.dtype == bool:
+                idx = np.flatnonzero(idx)
             sub = _take(st, idx, d, ins.reach_in[k], br)
             groups.append((idx, br, sub, self._exec(br, sub, d)))
         live = [g for g in groups if g[3] is not None]
         for idx, _, _, dk in groups:
             if dk is None:
-                st.fail(_mask(st.n, idx))
+                st.fail(idx if idx.dtype == bool else _mask(st.n, idx))
         if not live:
             return None
         D = max(g[3] for g in live)
@@ -407,6 +409,8 @@ class Program:
             shift = D - dk
             if sub is None:
                 if shift and m:
+                    if idx.dtype == bool:
+                        idx = np.flatnonzero(idx)
                     S[D - m:D, idx] = S[dk - m:dk][:, idx]
             else:
                 if m:
@@ -421,18 +425,29 @@ class Program:
                     if st.failed is None:
                         st.failed = np.zeros(st.n, dtype=bool)
                     st.failed[idx] |= sub.failed
-        if st.lack is not None or any(
-                g[3] != D or (g[2] is not None and g[2].lack is not None) for g in live):
-            if st.lack is None:
-                st.lack = np.zeros(st.n, dtype=np.int64)
-            for idx, _, sub, dk in live:
+        # per-pixel lack: only where a pixel's own depth is below the reach (a later
+        # operation may then need slots it does not have); elsewhere it cannot matter
+        parts = []
+        for idx, _, sub, dk in live:
+            if sub is None:
+                worst = st.maxlack
+            else:
+                worst = sub.maxlack if sub.lack is not None else 0
+            if dk - worst < r and (D != dk or worst):
+                parts.append((idx, sub, D - dk))
+        if parts:
+            lack = np.zeros(st.n, dtype=np.int64)
+            for idx, sub, shift in parts:
                 if sub is None:
-                    st.lack[idx] += D - dk
+                    own = st.lack[idx] if st.lack is not None else 0
                 else:
-                    st.lack[idx] = (sub.lack if sub.lack is not None else 0) + (D - dk)
+                    own = sub.lack if sub.lack is not None else 0
+                lack[idx] = own + shift
             if st.failed is not None:
-                st.lack[st.failed] = 0
-            st.maxlack = int(st.lack.max())
+                lack[st.failed] = 0
+            st.lack, st.maxlack = lack, int(lack.max())
+        else:
+            st.lack, st.maxlack = None, 0
         return D
 
 
