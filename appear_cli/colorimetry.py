@@ -323,6 +323,25 @@ def delta_e_xyz(xyz1, xyz2, white, method: str = "de00") -> np.ndarray:
     return delta_e(xyz_to_lab(xyz1, white), xyz_to_lab(xyz2, white), method)
 
 
+def bradford_matrix(src_white, dst_white) -> np.ndarray:
+    """The linear Bradford chromatic adaptation matrix taking XYZ under ``src_white`` to
+    ``dst_white`` (von Kries scaling in the Bradford cone space, ICC.1 Annex E):
+    ``M = B^-1 diag(B w_dst / B w_src) B``, so that ``M @ src_white == dst_white``.
+
+    colour-science's ``matrix_chromatic_adaptation_VonKries(..., transform="Bradford")``; the
+    one Bradford adaptation of the project (profiles' c2sp/s2cp, the soft proof's colour maps).
+    """
+    from colour.adaptation import matrix_chromatic_adaptation_VonKries
+
+    return np.asarray(matrix_chromatic_adaptation_VonKries(np.asarray(src_white, float), np.asarray(dst_white, float),
+                                                           transform="Bradford"), dtype=float)
+
+
+def adapt_bradford(xyz, src_white, dst_white) -> np.ndarray:
+    """``xyz (..., 3)`` Bradford-adapted from ``src_white`` to ``dst_white`` (:func:`bradford_matrix`)."""
+    return np.asarray(xyz, float) @ bradford_matrix(src_white, dst_white).T
+
+
 def xyz_to_srgb(xyz, white, clip: bool = True):
     """Encoded sRGB in [0, 1] of ``xyz`` (scale of ``white``), Bradford-adapted from ``white`` to D65.
 

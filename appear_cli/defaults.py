@@ -11,6 +11,11 @@ Every command that computes XYZ takes ``--illuminant`` / ``--observer`` to overr
 prints the conditions it used in its summary line.
 """
 
+#: The ICC PCS illuminant (D50) as the ICC specifications fix it, on the Y = 1 scale
+#: (ICC.1 7.2.16 and ICC.2: nCIEXYZ X = 0.9642, Y = 1.0, Z = 0.8249). The one definition:
+#: profiles, the CMM, the BRDF light white and the soft proof all read it from here.
+PCS_WHITE = (0.9642, 1.0, 0.8249)
+
 #: (illuminant, observer) for colorimetry, spectral estimation and profiles.
 PCS_CONDITIONS = ("D50", "2")
 

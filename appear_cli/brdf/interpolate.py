@@ -34,6 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
+from appear_cli.defaults import PCS_WHITE
 from appear_cli.errors import AppearError
 
 #: Neugebauer primary names in the seed's order (Article V weights).
@@ -95,7 +96,7 @@ class Interpolator:
             raise AppearError("primaries' values are not numeric arrays of equal length", where=where)
         if not (np.isfinite(xyz).all() and np.isfinite(par).all()):
             raise AppearError("primaries' values must be finite numbers", where=where)
-        white = 100.0 * np.asarray(fit.get("white", (0.9642, 1.0, 0.8249)), dtype=float)
+        white = 100.0 * np.asarray(fit.get("white", PCS_WHITE), dtype=float)
         return cls(model, names, xyz, par, white, mu, p)
 
     def interpolate(self, xyz) -> np.ndarray:

@@ -56,10 +56,11 @@ from typing import Callable
 
 import numpy as np
 
+from appear_cli.defaults import PCS_WHITE
 from appear_cli.errors import AppearError
 
 #: D50, CIE 1931 2 degree white on the Y = 1 scale (the default light white W).
-D50_WHITE = (0.9642, 1.0, 0.8249)
+D50_WHITE = PCS_WHITE
 
 #: Cosines at or below this count as shadowed / grazing (reflectance factor 0).
 EPS = 1e-6

@@ -29,12 +29,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from appear_cli.defaults import PCS_WHITE
 from appear_cli.errors import AppearError
 from appear_cli.iccmax.float32 import cbrtf, cubeth  # noqa: F401 (cbrtf: public here too)
 from appear_cli.io.colordata import space_channels
 
 #: The reference's D50 white (icD50XYZ, float32 values).
-D50 = np.array([0.9642, 1.0, 0.8249], dtype=np.float32).astype(np.float64)
+D50 = np.array(PCS_WHITE, dtype=np.float32).astype(np.float64)
 
 XYZ_TO_INTERNAL = 32768.0 / 65535.0
 XYZ_FROM_INTERNAL = 65535.0 / 32768.0
@@ -613,7 +614,7 @@ class ConnectionConditions:
 def _is_d50(xyz) -> bool:
     """icIsIllumD50: the header illuminant equals D50 to the s15Fixed16 precision."""
     a = np.round(np.asarray(xyz, dtype=np.float64) * 65536.0)
-    b = np.round(np.array([0.9642, 1.0, 0.8249]) * 65536.0)
+    b = np.round(np.array(PCS_WHITE) * 65536.0)
     return bool(np.all(np.abs(a - b) <= 1))
 
 

@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from appear_cli.defaults import PCS_WHITE
 from appear_cli.errors import AppearError, located
 from appear_cli.fileio import require_file
 from appear_cli.io.colordata import space_channels
@@ -68,7 +69,7 @@ class Header:
     version: float = 5.0
     sub_class: str = ""
     rendering_intent: int = 0
-    illuminant: tuple = (0.9642, 1.0, 0.8249)
+    illuminant: tuple = PCS_WHITE
     spectral_pcs: str = ""
     spectral_range: SpectralRange | None = None
     bispectral_range: SpectralRange | None = None
@@ -542,7 +543,7 @@ def _parse_header(node, where: str) -> Header:
     else:
         raise AppearError(f"unknown rendering intent {intent_text!r}", where=where)
     ill = node.find("PCSIlluminant/XYZNumber")
-    illuminant = _xyz(ill, where, fixed=True) if ill is not None else (0.9642, 1.0, 0.8249)
+    illuminant = _xyz(ill, where, fixed=True) if ill is not None else PCS_WHITE
     flags = node.find("ProfileFlags")
     subset = flags is not None and (flags.get("MCSNeedsSubset") or "").lower() == "true"
     sr = node.find("SpectralRange/Wavelengths")

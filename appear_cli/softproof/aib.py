@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from appear_cli.defaults import PCS_WHITE
 from appear_cli.errors import AppearError
 
 
@@ -81,7 +82,7 @@ class AIB:
                               where=where)
         interpolator = interp_mod.Interpolator.from_fit(primaries, where=where)  # errors name the file
         model = get_model(primaries["model"])
-        white = primaries.get("white", (0.9642, 1.0, 0.8249))
+        white = primaries.get("white", PCS_WHITE)
         adjust = None
         if slopes is not None:
             adjuster = slope_mod.SlopeAdjustment.from_dict(slopes, where=slopes_where)

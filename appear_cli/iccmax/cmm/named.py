@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from appear_cli.defaults import PCS_WHITE
 from appear_cli.errors import AppearError
 from appear_cli.iccmax import pcs
 from appear_cli.iccmax.cmm.spaces import PERCEPTUAL
@@ -14,7 +15,7 @@ from appear_cli.iccmax.pcs import ConnectionConditions, f32
 
 
 _REF_BLACK = np.array([0.00336, 0.0034731, 0.00287])
-_REF_WHITE = np.array([0.9642, 1.0, 0.8249])
+_REF_WHITE = np.array(PCS_WHITE)
 
 
 class NamedXform(Xform):

@@ -9,22 +9,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from appear_cli.defaults import PCS_WHITE as D50_PCS  # the iccMAX PCS illuminant (Y = 1)
 from appear_cli.errors import AppearError
-
-#: The iccMAX PCS illuminant, D50 on the Y = 1 scale (ICC.1 / ICC.2 header value).
-D50_PCS = (0.9642, 1.0, 0.8249)
 
 #: Default header date: fixed, so that the same input gives the same bytes.
 DEFAULT_DATE = "2000-01-01T00:00:00"
 
 #: Whites closer to D50 than this (each of X, Y, Z on the Y = 1 scale) need no custom PCC.
 D50_TOLERANCE = 5e-4
-
-#: The linear Bradford cone response matrix (Lam 1985; ICC.1 Annex E).
-BRADFORD = np.array([[0.8951, 0.2664, -0.1614],
-                     [-0.7502, 1.7135, 0.0367],
-                     [0.0389, -0.0685, 1.0296]])
-
 
 def header_date(value: str | None) -> str:
     """The header CreationDateTime: fixed by default; ``now`` gives the current UTC time."""
@@ -68,17 +60,17 @@ def finite_array(value, what: str, shape: tuple | None = None) -> np.ndarray:
 
 
 def bradford_matrix(src_white, dst_white=D50_PCS) -> np.ndarray:
-    """Linear Bradford adaptation matrix taking XYZ under ``src_white`` to ``dst_white``.
+    """Linear Bradford adaptation matrix taking XYZ under ``src_white`` to ``dst_white``
+    (:func:`appear_cli.colorimetry.bradford_matrix`), after checking the whites are usable."""
+    from colour.adaptation import CAT_BRADFORD
 
-    ``M = B^-1 diag(B w_dst / B w_src) B`` (von Kries scaling in the Bradford cone space),
-    so that ``M @ src_white == dst_white``.
-    """
+    from appear_cli.colorimetry import bradford_matrix as bradford
+
     src = finite_array(src_white, "white", (3,))
     dst = finite_array(dst_white, "destination white", (3,))
-    if src[1] <= 0 or np.any(BRADFORD @ src == 0):
+    if src[1] <= 0 or np.any(CAT_BRADFORD @ src == 0):
         raise AppearError(f"white {list(src)}: not a usable white point")
-    gain = (BRADFORD @ dst) / (BRADFORD @ src)
-    return np.linalg.inv(BRADFORD) @ np.diag(gain) @ BRADFORD
+    return bradford(src, dst)
 
 
 def is_d50(white, tol: float = D50_TOLERANCE) -> bool:
