@@ -29,7 +29,7 @@ def test_readme_workflow_runs_and_matches(tmp_path):
     assert res.returncode == 0, res.stderr[-2000:]
     expected = [[float(v) for v in m.split(",")] for m in re.findall(r"`([0-9.]+,[0-9.]+,[0-9.]+)`", prose)]
     assert len(expected) == 2
-    lines = (tmp_path / "out.csv").read_text().splitlines()
+    lines = (tmp_path / "out" / "chain-out.csv").read_text().splitlines()
     assert lines[0] == "X,Y,Z"
     got = np.array([[float(v) for v in line.split(",")] for line in lines[1:]])
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-8)
