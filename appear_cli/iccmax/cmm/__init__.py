@@ -7,9 +7,15 @@ The package's modules, one job each:
 * :mod:`~appear_cli.iccmax.cmm.xform`: :class:`Xform`, one profile's transform;
 * :mod:`~appear_cli.iccmax.cmm.named`: :class:`NamedXform`, a named colour profile's;
 * :mod:`~appear_cli.iccmax.cmm.tags`: which tag a profile contributes;
-* :mod:`~appear_cli.iccmax.cmm.connect`: PCS and MCS connections between transforms;
+* :mod:`~appear_cli.iccmax.cmm.connect`: ``connect(xforms) -> stages``, PCS and MCS
+  connections between transforms, the whole chain as one stage list;
+* :mod:`~appear_cli.iccmax.cmm.pipeline`: :class:`~appear_cli.iccmax.cmm.pipeline.Stage`,
+  :class:`~appear_cli.iccmax.cmm.pipeline.Pipeline`, ``optimise``: one pipeline per chain
+  on channel-first blocks, optimised once;
 * :mod:`~appear_cli.iccmax.cmm.chain`: :class:`Link` and :class:`Chain` (build, run,
-  run_named, trace);
+  run_named, trace, all through ``chain.pipeline``);
+* :mod:`~appear_cli.iccmax.cmm.stream`: ``run_tiff``, a chain over a TIFF by chunks on
+  threads, written in order;
 * :mod:`~appear_cli.iccmax.cmm.trace`: :class:`~appear_cli.iccmax.cmm.trace.ChainTracer`,
   the calculator trace of one pixel;
 * :mod:`~appear_cli.iccmax.cmm.formats`: output encodings, block size, TIFF names;
