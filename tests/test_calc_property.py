@@ -376,8 +376,12 @@ class Pixel:
                     r2.append(h + F(360.0) if h < F(0.0) else h)
                 else:
                     ang = a2 * PI / F(180.0)
-                    r1.append(a1 * f64(np.cos, ang))
-                    r2.append(a1 * f64(np.sin, ang))
+                    cs, sn = f64(np.cos, ang), f64(np.sin, ang)
+                    # cos / sin of an infinite angle make a NaN of their own
+                    self.undetermined |= bool(np.isnan(a1) and np.isnan(cs)
+                                              and bits(a1) != bits(cs))
+                    r1.append(a1 * cs)
+                    r2.append(a1 * sn)
             push(r1 + r2)
         elif s in ("tLab", "tXYZ"):
             c = v1 + 1
