@@ -118,7 +118,11 @@ def main() -> None:
     configs = [("chart", "profiles"), ("chart", "model"), ("photo", "profiles")]
     if a.engine != "both":
         configs = [(k, e) for k, e in configs if e == a.engine]
-    print(f"soft proof {n} x {n} ({n * n / 1e6:.1f} Mpx) on wedges + bumps, light 45,180, rows {a.rows}")
+    import os
+
+    load = lambda: " ".join(f"{v:.2f}" for v in os.getloadavg())  # noqa: E731
+    print(f"soft proof {n} x {n} ({n * n / 1e6:.1f} Mpx) on wedges + bumps, light 45,180, "
+          f"rows {a.rows}; load {load()}")
     for kind in ("chart", "photo"):
         todo = [e for k, e in configs if k == kind]
         if not todo:
@@ -140,8 +144,10 @@ def main() -> None:
                       f"({n * n / 1e6 / r['seconds']:.2f} Mpx/s), peak RSS {r['rss_mb']:.0f} MB, "
                       f"AIB {r['aib']} with {r['distinct']} evaluations{extra}; ratio to baseline: "
                       f"time x{r['seconds'] / base['seconds']:.1f}, RSS x{r['rss_mb'] / base['rss_mb']:.2f}")
+    print(f"  load after: {load()}")
     if a.full:
-        print("  targets (issue #6): under 60 s and under 1024 MB at 4000 x 4000")
+        print("  targets: under 60 s and under 1024 MB at 4000 x 4000 (issue #6); the chart "
+              "at most 0.5x the baseline's time (issue #12)")
 
 
 if __name__ == "__main__":
