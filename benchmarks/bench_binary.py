@@ -7,8 +7,9 @@ For each profile:
 - ``encode``: that tree -> the bytes ``iccFromXml`` writes (``binary.encode``);
 - ``xml parse``: the XML file -> its tree (lxml through ``xmlsafe.parse_xml_file``), the
   step a binary read replaces;
-- ``load bin`` / ``load xml``: ``load_profile`` of the binary and of the XML (tree plus
-  header and tag table), the ratio a user of ``appear apply`` sees.
+- ``ready bin`` / ``ready xml``: ``load_profile`` of the binary and of the XML, then every
+  transform tag parsed (calculators compiled, CLUT data read: data files for the XML), the
+  work ``appear apply`` does before the first pixel; ``bin/xml`` their ratio.
 
     python benchmarks/bench_binary.py [--repeat 3]
 """
@@ -26,6 +27,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from appear_cli.iccmax import binary                     # noqa: E402
 from appear_cli.iccmax.profile import load_profile       # noqa: E402
 from appear_cli.iccmax.xmlsafe import parse_xml_file     # noqa: E402
+
+
+def ready(path) -> None:
+    """load_profile and parse every transform (what apply does before the first pixel)."""
+    prof = load_profile(path)
+    for sig in prof.tags:
+        if prof.is_transform(sig):
+            prof.transform(sig)
 
 KIT = Path(__file__).resolve().parents[2] / "shared" / "iccmax-conformance"
 #: The kit's largest binaries (and their sources).
@@ -52,7 +61,7 @@ def main() -> int:
     print(f"load average {os.getloadavg()[0]:.2f} (2 shared cores); best of {args.repeat}, "
           "interleaved")
     print(f"{'profile':<36} {'MB':>5} {'decode':>9} {'encode':>9} {'xml parse':>10} "
-          f"{'load bin':>9} {'load xml':>9} {'bin/xml':>8}")
+          f"{'ready bin':>10} {'ready xml':>10} {'bin/xml':>8}")
     for name in LARGEST:
         icc, xml = KIT / "binary" / f"{name}.icc", KIT / "profiles" / f"{name}.xml"
         data = icc.read_bytes()
@@ -63,14 +72,14 @@ def main() -> int:
             res["decode"].append(best(lambda: binary.decode(data, str(icc)), 1))
             res["encode"].append(best(lambda: binary.encode(tree, where=str(icc)), 1))
             res["xml"].append(best(lambda: parse_xml_file(xml), 1))
-            res["load_bin"].append(best(lambda: load_profile(icc), 1))
-            res["load_xml"].append(best(lambda: load_profile(xml), 1))
+            res["load_bin"].append(best(lambda: ready(icc), 1))
+            res["load_xml"].append(best(lambda: ready(xml), 1))
         t = {k: min(v) for k, v in res.items()}
         print(f"{name:<36} {mb:5.2f} {mb / t['decode']:6.1f}MB/s {mb / t['encode']:6.1f}MB/s "
-              f"{mb / t['xml']:7.1f}MB/s {mb / t['load_bin']:6.1f}MB/s "
-              f"{mb / t['load_xml']:6.1f}MB/s {t['load_xml'] / t['load_bin']:7.2f}x")
-    print("MB/s are megabytes of binary profile per second; bin/xml: load_profile of the XML "
-          "over load_profile of the binary (above 1: the binary loads faster)")
+              f"{mb / t['xml']:7.1f}MB/s {mb / t['load_bin']:7.2f}MB/s "
+              f"{mb / t['load_xml']:7.2f}MB/s {t['load_xml'] / t['load_bin']:7.2f}x")
+    print("MB/s are megabytes of binary profile per second; bin/xml: ready time of the XML "
+          "over that of the binary (above 1: the binary is ready sooner)")
     print(f"load average {os.getloadavg()[0]:.2f} at the end")
     return 0
 

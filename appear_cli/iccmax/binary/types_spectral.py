@@ -13,7 +13,7 @@ import numpy as np
 
 from appear_cli.iccmax.binary.numbers import (atof, atoi, f16_to_float, f32, float_to_f16,
                                                fmt_float, fmt_floats, parse_numbers)
-from appear_cli.iccmax.binary.registry import Codec, register_tag_type
+from appear_cli.iccmax.binary.registry import Codec, KeepRaw, register_tag_type
 from appear_cli.iccmax.binary.xmlutil import new, sig_text, sig_value, sub
 
 OBSERVERS = {"Unknown observer": 0, "CIE 1931 (two degree) standard observer": 1,
@@ -118,7 +118,7 @@ def _read_svcn(r, ctx):
     illum = r.array("f32", ill_rng[2], "illuminant")
     xyz = r.array("f32", 6, "illuminant and surround XYZ")
     if std_obs not in _OBSERVER_NAMES or std_ill not in _ILLUMINANT_NAMES:
-        r.fail(f"standard observer {std_obs} / illuminant {std_ill} has no XML name")
+        raise KeepRaw(f"standard observer {std_obs} / illuminant {std_ill} has no XML name")
     sub(node, "StdObserver", _OBSERVER_NAMES[std_obs])
     sub(node, "IlluminantXYZ", X=fmt_float(xyz[0]), Y=fmt_float(xyz[1]), Z=fmt_float(xyz[2]))
     if any(obs_rng) or res2:
