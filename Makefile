@@ -31,6 +31,7 @@ conformance: $(STAMP)
 fuzz: $(STAMP)
 	APPEAR_FUZZ_CASES=25000 $(BIN)/python -m pytest -q -s -p no:cacheprovider tests/test_fuzz_readers.py \
 		tests/test_fuzz_binary.py
+	APPEAR_PROPERTY_EXAMPLES=100000 $(BIN)/python -m pytest -q -s -p no:cacheprovider tests/test_calc_property.py
 
 golden: $(STAMP)
 	$(BIN)/python -m tests.golden regenerate
