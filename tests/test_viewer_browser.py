@@ -48,13 +48,13 @@ def make_inputs(d, model):
     return fit
 
 
-def softproof(d, out, light, view="0,0", sweep=None, viewer=None, slopes=True):
+def softproof(d, out, light, view="0,0", sweep=None, viewer=None, slopes=True, xyz_out=None):
     from appear_cli import softproof as sp
     from appear_cli.softproof.viewer import softproof_with_viewer
 
     args = dict(height=d / "h.tif", pitch=f"{PITCH}mm", height_unit="1mm",
                 slopes=d / "slopes.json" if slopes else None, light=light, view=view, sweep=sweep,
-                appearance_out=d / f"{out}.tif", quiet=True)
+                appearance_out=d / f"{out}.tif", xyz_out=xyz_out, quiet=True)
     if viewer:
         return softproof_with_viewer(d / viewer, d / "c.tif", d / "prim.json", d / f"{out}.png", **args)
     return sp.softproof(d / "c.tif", d / "prim.json", d / f"{out}.png", **args)
@@ -89,14 +89,14 @@ def model_case(d, model):
     as the draft shown while dragging."""
     from appear_cli.softproof.viewer import write_viewer
 
-    make_inputs(d, model)
+    fit = make_inputs(d, model)
     full = model in ("ward", "ct5")
     softproof(d, "p", "45,180", sweep="0:80:40", viewer="v.html" if full else None)
     refs = [read_png(d / f"p_L{z}.png") for z in SWEEP]
     lights, views, sets = [f"{z},180" for z in SWEEP], ["0,0"] * 3, ["AIB" if full else "appearance"] * 3
-    steps = [1] * len(lights)
+    steps, evs = [1] * len(lights), [0.0] * len(lights)
     if full:
-        softproof(d, "q", "60,30", view="30,250")
+        softproof(d, "q", "60,30", view="30,250", xyz_out=d / "q-xyz.tif")
         softproof(d, "r", "50,160", view="10,20", slopes=False)
         refs += [read_png(d / "q.png"), read_png(d / "r.png")]
         lights += ["60,30", "50,160", "0,180"]
@@ -107,11 +107,25 @@ def model_case(d, model):
         # H-1-3*floor((H-1-R)/3) (blocks counted from the bottom, as WebGL's rows), column c 3*floor(c/3)
         rows = H - 1 - 3 * ((H - 1 - np.arange(H)) // 3)
         refs.append(refs[0][rows][:, 3 * (np.arange(W) // 3)])
+        # exposure: the PNG encoding of 2^EV times the rendered XYZ
+        from appear_cli.io.tiff import open_tiff
+        from appear_cli.softproof import preview_rgb8
+
+        with open_tiff(d / "q-xyz.tif") as t:
+            xyz = t.read().astype(float)
+        for ev in (1.5, -2.0):
+            refs.append(preview_rgb8(xyz * 2.0 ** ev, np.asarray(fit["white"]))[0].astype(int))
+            lights.append("60,30")
+            views.append("30,250")
+            sets.append("AIB")
+            steps.append(1)
+        evs += [0.0, 0.0, 0.0, 1.5, -2.0]
     else:
         write_viewer(d / "p.tif", d / "v.html")
     fragment = (f"light={';'.join(lights)}&view={';'.join(views)}&set={';'.join(sets)}"
-                f"&step={';'.join(map(str, steps))}&check")
-    labels = [f"{model} light {l} view {v} {s} step {k}" for l, v, s, k in zip(lights, views, sets, steps)]
+                f"&step={';'.join(map(str, steps))}&exposure={';'.join(map(str, evs))}&check")
+    labels = [f"{model} light {l} view {v} {s} step {k} exposure {e}"
+              for l, v, s, k, e in zip(lights, views, sets, steps, evs)]
     return refs, labels, fragment
 
 
