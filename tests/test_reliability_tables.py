@@ -130,3 +130,14 @@ def test_cgats_streams_a_large_table_with_flat_memory(tmp_path):
     assert peak < 1 << 20 and took < 1.0          # the 2 MB table is not read
     x = read_xyz(p)
     assert x.xyz.shape == (60_000, 3) and np.isclose(x.xyz[-1, 2], 18000.0)
+
+
+def test_other_json_inputs_refuse_deep_nesting(tmp_path):
+    from appear_cli.brdf.slope import SlopeAdjustment
+    from appear_cli.sat.waypoint import load_waypoint_table
+    from appear_cli.spectral.jobs import read_model
+
+    deep = _w(tmp_path, "deep.json", "[" * 100_000 + "]" * 100_000)
+    for load in (SlopeAdjustment.from_file, load_waypoint_table, read_model):
+        with pytest.raises(AppearError, match="deep.json:1: JSON nested more than 256"):
+            load(deep)

@@ -22,7 +22,6 @@ interpolation (:mod:`appear_cli.brdf.interpolate`).
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -79,15 +78,16 @@ class SlopeAdjustment:
     @classmethod
     def from_file(cls, path) -> "SlopeAdjustment":
         p = Path(path)
+        from appear_cli.fileio import parse_json
+
         try:
             with open(p, encoding="utf-8") as fh:
-                d = json.load(fh)
+                text = fh.read()
         except FileNotFoundError:
             raise AppearError("slopes file not found", where=str(p)) from None
-        except json.JSONDecodeError as e:
-            raise AppearError(f"not valid JSON: {e.msg}", where=f"{p}:{e.lineno}") from None
         except UnicodeDecodeError:
             raise AppearError("not a JSON slopes file (not UTF-8 text)", where=str(p)) from None
+        d = parse_json(text, str(p))         # nesting, digits, NaN: file:line errors
         return cls.from_dict(d, where=str(p))
 
     def to_dict(self) -> dict:

@@ -14,7 +14,6 @@ CIE 2006 age-dependent observers are left out (see ``docs/sat.md``).
 
 from __future__ import annotations
 
-import json
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -93,11 +92,13 @@ def load_waypoint_table(path: str | Path) -> WaypointTable:
         raise AppearError("Waypoint matrix table not found", where=str(p))
     if p.stat().st_size > MAX_TABLE_BYTES:
         raise AppearError(f"file larger than {MAX_TABLE_BYTES} bytes; not a Waypoint summary", where=str(p))
+    from appear_cli.fileio import parse_json
+
     try:
-        data = json.loads(p.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        line = getattr(exc, "lineno", None)
-        raise AppearError(f"not valid JSON: {exc}", where=f"{p}:{line}" if line else str(p))
+        text = p.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise AppearError(f"not valid JSON: {exc}", where=str(p)) from None
+    data = parse_json(text, str(p))         # nesting, digits, NaN: file:line errors
     if not isinstance(data, dict):
         raise AppearError("expected a JSON object of profile entries", where=str(p))
     entries: dict = {}

@@ -8,7 +8,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -66,10 +65,13 @@ def read_model(path):
     p = Path(path)
     if not p.is_file():
         raise AppearError("model file not found", where=str(p))
+    from appear_cli.fileio import parse_json
+
     try:
-        model = json.loads(p.read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        text = p.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
         raise AppearError(f"not a JSON model file: {exc}", where=str(p)) from None
+    model = parse_json(text, str(p))        # nesting, digits, NaN: file:line errors
     try:
         return load_estimator(model)
     except AppearError as exc:
