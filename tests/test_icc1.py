@@ -82,11 +82,24 @@ def cmyk_profile_xml(kind: str = "lut16Type", version: str = "4.30") -> str:
 </Tags></IccProfile>"""
 
 
-def cmyk_profile_bytes(kind: str = "lut16Type", version: str = "4.30") -> bytes:
+def complete_profile_xml(kind: str = "lut16Type", version: str = "4.30") -> str:
+    """:func:`cmyk_profile_xml` with what ICC.1 clause 8 requires of an output profile:
+    A2B1 / A2B2 / B2A1 / B2A2 sharing the intent-0 tags, and a gamt (lut16, Lab -> 0)."""
+    x = cmyk_profile_xml(kind, version)
+    for d in ("A2B", "B2A"):
+        x = x.replace(f"<TagSignature>{d}0</TagSignature>", "".join(
+            f"<TagSignature>{d}{i}</TagSignature>" for i in range(3)))
+    gamt = _lut("lut16Type", np.zeros((1, 3)), np.zeros(1), 3, 1, None)
+    return x.replace("</Tags>", f"<lut16Type><TagSignature>gamt</TagSignature>{gamt}"
+                                "</lut16Type></Tags>")
+
+
+def cmyk_profile_bytes(kind: str = "lut16Type", version: str = "4.30",
+                       complete: bool = False) -> bytes:
     from appear_cli.iccmax.xmlsafe import parse_xml_string
 
-    return binary.encode(parse_xml_string(cmyk_profile_xml(kind, version)), ".", "test",
-                         now=(2026, 1, 1, 0, 0, 0))
+    xml = (complete_profile_xml if complete else cmyk_profile_xml)(kind, version)
+    return binary.encode(parse_xml_string(xml), ".", "test", now=(2026, 1, 1, 0, 0, 0))
 
 
 def _profile(data: bytes, name: str = "p.icc"):
@@ -304,3 +317,29 @@ def test_v4_lut_profiles_validate():
             errors = [f for f in report.findings if f.severity == ERROR]
             assert [f.check for f in errors] == ["tags.required"] * 2, report.lines()
             assert "A2B1" in errors[0].message and "gamt" in errors[1].message
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.uint16])
+def test_appear_apply_runs_a_v2_lut16_on_float_and_16_bit_tiffs(tmp_path, dtype):
+    """``appear apply`` with a binary v2 lut16 profile on a float32 / 16-bit CMYK TIFF:
+    float Lab output (the unit form L/100, (a+128)/255) equals the closed form."""
+    import tifffile
+    from click.testing import CliRunner
+
+    from appear_cli.cli import main
+
+    prof = tmp_path / "cmyk-v2.icc"
+    prof.write_bytes(cmyk_profile_bytes("lut16Type", "2.40"))
+    cmyk = RNG.random((5, 6, 4))
+    data = cmyk.astype(np.float32) if dtype == np.float32 else \
+        np.floor(cmyk * 65535 + 0.5).astype(np.uint16)
+    tifffile.imwrite(tmp_path / "in.tif", data, photometric="separated")
+    res = CliRunner().invoke(main, ["apply", str(prof), str(tmp_path / "in.tif"),
+                                    str(tmp_path / "out.tif"), "-q"])
+    assert res.exit_code == 0, res.output
+    out = tifffile.imread(tmp_path / "out.tif").reshape(-1, 3).astype(np.float64)
+    unit = cmyk.reshape(-1, 4) if dtype == np.float32 else \
+        np.floor(cmyk.reshape(-1, 4) * 65535 + 0.5) / 65535
+    lab = closed_form_lab(unit, "lut16Type")
+    want = np.stack([lab[:, 0] / 100, (lab[:, 1] + 128) / 255, (lab[:, 2] + 128) / 255], 1)
+    assert np.abs(out - want).max() < 2e-5

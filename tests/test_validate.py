@@ -288,3 +288,52 @@ def test_xml_header_problems(tmp_path):
     checks = {f.check for f in report.findings if f.severity == ERROR}
     # intent 7; a v4 profile with multiProcessElementType tags and a non-D50 illuminant
     assert {"header.intent", "tags.type", "header.illuminant"} <= checks, report.lines()
+
+
+# -- ICC.1 (v2 / v4) profiles ---------------------------------------------------------------
+
+def _icc1_profiles():
+    from tests.test_icc1 import cmyk_profile_bytes
+
+    ImageCms = pytest.importorskip("PIL.ImageCms")
+    out = {n: ImageCms.ImageCmsProfile(ImageCms.createProfile(n)).tobytes()
+           for n in ("sRGB", "LAB", "XYZ")}
+    out["cmyk-lut16-incomplete"] = cmyk_profile_bytes("lut16Type")
+    out["cmyk-lut16"] = cmyk_profile_bytes("lut16Type", complete=True)
+    out["cmyk-lut8"] = cmyk_profile_bytes("lut8Type", complete=True)
+    out["cmyk-lut8-v2-mluc"] = cmyk_profile_bytes("lut8Type", "2.40", complete=True)
+    out["cmyk-lutAtoB"] = cmyk_profile_bytes("lutAtoBType", complete=True)
+    return out
+
+
+#: The reference validator's verdicts (iccDumpProfile -v) on these, as recorded; checked
+#: again against the tool itself when it is on PATH / APPEAR_ICC_TOOLS.
+ICC1_VERDICTS = {"sRGB": "valid", "LAB": "valid", "XYZ": "valid",
+                 "cmyk-lut16-incomplete": "invalid", "cmyk-lut16": "valid",
+                 "cmyk-lut8": "valid", "cmyk-lutAtoB": "valid",
+                 "cmyk-lut8-v2-mluc": "invalid"}   # v2 desc / cprt are not mluc
+
+
+def test_icc1_profiles_agree_with_the_reference(tmp_path):
+    """Pillow's v4 sRGB / XYZ and v2 Lab profiles and our CMYK lut profiles: the verdicts of
+    the reference's validator (an output profile without A2B1/B2A1/gamt is invalid, so is a
+    v2 one with v4's multiLocalizedUnicodeType texts)."""
+    import subprocess
+
+    from appear_cli.iccmax.validate import validate_bytes
+    from tests.reftools import find_tool
+
+    dump = find_tool("iccDumpProfile")
+    for name, data in _icc1_profiles().items():
+        report = validate_bytes(data, f"{name}.icc")
+        assert report.verdict == ICC1_VERDICTS[name], report.lines()
+        if dump is not None:
+            path = tmp_path / f"{name}.icc"
+            path.write_bytes(data)
+            text = subprocess.run([str(dump), "-v", str(path)], capture_output=True,
+                                  text=True, timeout=60).stdout
+            verdict, _ = _reference({"iccDumpProfile_v": text})
+            assert verdict == report.verdict, (name, text[-400:])
+    missing = validate_bytes(_icc1_profiles()["cmyk-lut16-incomplete"], "x.icc")
+    assert {f.check for f in missing.findings if f.severity == ERROR} == {"tags.required"}
+

@@ -23,6 +23,19 @@ def _message(exc: AppearError, path: str) -> str:
     return text
 
 
+def _type_names(name: str) -> set[str]:
+    """``name`` and the other XML names of the same binary type (the binary registry's
+    aliases: a decoded 'sf32' is ``s15Fixed16NumberType``, iccToXml writes
+    ``s15Fixed16ArrayType``)."""
+    from appear_cli.iccmax.binary import TAG_TYPES
+
+    for codec in TAG_TYPES.values():
+        names = {codec.xml_name, *codec.xml_aliases}
+        if name in names:
+            return names
+    return {name}
+
+
 def check_tags(profile, report) -> None:
     """Tag types, required and excluded tags."""
     h = profile.header
@@ -40,7 +53,7 @@ def check_tags(profile, report) -> None:
         if not allowed:
             report.error("tags.type", f"tag {sig.strip()} does not exist in version "
                                       f"{h.version:.2f}", tag=sig)
-        elif tag.type not in allowed:
+        elif not _type_names(tag.type) & set(allowed):
             report.error("tags.type", f"{tag.type} is not allowed here (allowed: "
                                       f"{', '.join(allowed)})", tag=sig)
     for severity, message in missing_required(h.device_class, h.colour_space, h.pcs,
