@@ -57,6 +57,7 @@ def atomic_output(path: str | os.PathLike, inputs: tuple = (),
     try:
         yield tmp.path
         tmp.commit(final)
+        _remove_stale_temporaries(final)
     except BaseException as exc:
         tmp.discard()
         fault = _write_fault(exc)
@@ -132,6 +133,31 @@ class _TempFile:
             with contextlib.suppress(OSError):
                 self.named.unlink()
             self.named = None
+
+
+#: Age after which a named temporary file of an earlier run (killed before this version
+#: wrote unnamed files, or on a system without O_TMPFILE) is removed by the next success.
+STALE_TEMPORARY_S = 3600
+
+
+def _remove_stale_temporaries(final: Path) -> None:
+    """Remove ``.NAME.xxxxxxxx.tmp`` files beside ``final`` older than an hour: what killed
+    runs of the named fallback left (no run still writing keeps one that long untouched)."""
+    import re as _re
+    import time
+
+    pattern = _re.compile(_re.escape(f".{final.name[:64]}.") + r"[A-Za-z0-9_]{8}\.tmp")
+    now = time.time()
+    try:
+        with os.scandir(final.parent if str(final.parent) else ".") as it:
+            for entry in it:
+                if pattern.fullmatch(entry.name):
+                    with contextlib.suppress(OSError):
+                        if entry.is_file(follow_symlinks=False) and \
+                                now - entry.stat(follow_symlinks=False).st_mtime > STALE_TEMPORARY_S:
+                            os.unlink(entry.path)
+    except OSError:
+        pass
 
 
 def _linkat(src: str, dst: Path) -> None:

@@ -316,3 +316,42 @@ def test_apply_refuses_a_tiff_result_under_another_format_name(tmp_path):
         r = CliRunner().invoke(main, ["apply", str(profile), str(src), str(tmp_path / name)])
         assert r.exit_code == 2 and "written as TIFF" in r.output, r.output
     assert sorted(os.listdir(tmp_path)) == ["in.tif"]
+
+
+def test_stale_temporaries_of_killed_runs_are_removed(tmp_path):
+    old = tmp_path / ".out.txt.abcd1234.tmp"          # as mkstemp names them
+    old.write_bytes(b"x" * 1000)
+    os.utime(old, (time.time() - 7200, time.time() - 7200))
+    fresh = tmp_path / ".out.txt.efgh5678.tmp"        # maybe a run writing right now: kept
+    fresh.write_bytes(b"y")
+    other = tmp_path / ".other.txt.abcd1234.tmp"      # another output's: kept
+    other.write_bytes(b"z")
+    os.utime(other, (time.time() - 7200, time.time() - 7200))
+    write_json(tmp_path / "out.txt", {"a": 1})
+    assert sorted(os.listdir(tmp_path)) == [".other.txt.abcd1234.tmp", ".out.txt.efgh5678.tmp",
+                                            "out.txt"]
+
+
+@pytest.mark.parametrize("delay", [0.3, 1.0, 2.5])
+def test_sigint_to_apply_at_any_moment_leaves_the_old_output_or_a_whole_new_one(tmp_path, delay):
+    """The issue's case: SIGINT near the last block left hundreds of MB of .NAME.xxxx.tmp."""
+    import numpy as np
+    import tifffile
+
+    from appear_cli.io import tiff
+
+    profile = Path(__file__).resolve().parents[1] / "fixtures" / "golden" / "mvis-ward.xml"
+    src = tmp_path / "in.tif"
+    tiff.write_tiff(src, np.full((600, 400, 5), 0.3, np.float32))
+    out = tmp_path / "out.tif"
+    out.write_bytes(b"previous result")
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1]))
+    proc = subprocess.Popen([sys.executable, "-m", "appear_cli", "apply", str(profile), str(src),
+                             str(out), "--block-rows", "16"], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    time.sleep(delay)
+    proc.send_signal(signal.SIGINT)
+    proc.wait(120)
+    assert sorted(os.listdir(tmp_path)) == ["in.tif", "out.tif"]
+    if out.read_bytes() != b"previous result":      # it had finished: a whole image
+        assert tifffile.imread(out).shape[:2] == (600, 400)
