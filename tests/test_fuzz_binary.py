@@ -217,3 +217,33 @@ def test_fuzz_binary_profiles():
         f"--- case {k}: {head!r}\n{tb}" for k, tb, head in failures[:3])
     # the mutations reach every stage
     assert outcomes.get("refused", 0) > CASES // 20 and outcomes.get("ran", 0) > CASES // 20
+
+
+def test_every_truncation_of_a_small_profile():
+    """The kit's smallest binary cut at every length: validate reports it (unreadable, or
+    invalid with the header's size field named), apply refuses it with an AppearError."""
+    from appear_cli.iccmax.profile import load_profile
+    from appear_cli.iccmax.validate import validate_bytes
+
+    folder = shared_path("iccmax-conformance", "binary")
+    small = min(folder.rglob("*.icc"), key=lambda p: p.stat().st_size)
+    data = small.read_bytes()
+    assert validate_bytes(data, small.name).verdict in ("valid", "warnings")
+    for n in range(len(data)):
+        report = validate_bytes(data[:n], "cut.icc")
+        assert report.verdict in ("unreadable", "invalid"), n
+        if n >= 128:
+            assert any(f.check == "header.size" for f in report.findings), n
+    import tempfile
+    from pathlib import Path
+
+    with tempfile.TemporaryDirectory() as d:
+        for n in (0, 40, 127, 128, 131, 140, len(data) // 2, len(data) - 1):
+            path = Path(d) / "cut.icc"
+            path.write_bytes(data[:n])
+            try:
+                load_profile(path)
+            except AppearError as exc:
+                assert str(path) in str(exc)
+            else:
+                raise AssertionError(f"a profile cut to {n} bytes loaded")
