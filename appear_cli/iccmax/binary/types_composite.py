@@ -3,9 +3,11 @@
 XML (the form the kit and ``appear make-profile`` write): ``<ArraySignature>`` then
 ``<ArrayTags>`` with one type element per entry; ``<StructureSignature>`` then
 ``<MemberTags>`` with type elements carrying ``<TagSignature>`` (several signatures share
-one member) or ``<PrivateSubTag TagSignature= [SameAs=...]>``. Members and entries are whole
-tags written by :func:`~.profile.write_tag`, each padded to 4 bytes, at offsets from the
-array / structure's start. The reference records a repeated array entry's size as its
+one member) or ``<PrivateSubTag TagSignature= [SameAs=...]>``; ``iccToXml``'s by-name
+forms are read too: ``<namedColorArray><ArrayTags>``, ``<namedColorStructure><MemberTags>``
+with members ``<nmclPcsDataMbr><float16ArrayType>`` (:mod:`.structnames`). Members and
+entries are whole tags written by :func:`~.profile.write_tag`, each padded to 4 bytes, at
+offsets from the array / structure's start. The reference records a repeated array entry's size as its
 offset (``tagPos[i].size = tagPos[j].offset``); it cannot arise from XML.
 """
 
@@ -13,20 +15,33 @@ from __future__ import annotations
 
 from appear_cli.iccmax.binary.caps import MAX_TAGS
 from appear_cli.iccmax.binary.registry import Codec, register_tag_type
+from appear_cli.iccmax.binary.structnames import ARRAY_NAMES, MEMBER_NAMES, STRUCT_NAMES
 from appear_cli.iccmax.binary.xmlutil import elements, new, sig_text, sig_value, sub
+
+
+def _named_container(node, names: dict, sig_name: str, what: str, ctx):
+    """(signature, node holding the entries): ``<ArraySignature>`` / ``<StructureSignature>``
+    beside the entries, or ``iccToXml``'s by-name wrapper (``<namedColorArray>``)."""
+    sig_node = node.find(sig_name)
+    if sig_node is not None:
+        return sig_value(sig_node.text), node
+    for el in elements(node):
+        if el.tag in names:
+            return sig_value(names[el.tag]), el
+        if el.tag in ("privateArray", "privateStruct"):
+            return sig_value(el.get("StructSignature") or el.get("ArraySignature") or ""), el
+    ctx.fail(f"{what} without {sig_name}")
 
 
 def _write_array(w, node, ctx, start):
     from appear_cli.iccmax.binary.profile import write_tag
 
-    sig_node = node.find("ArraySignature")
-    if sig_node is None:
-        ctx.fail("tagArrayType without ArraySignature")
-    tags_node = node.find("ArrayTags")
+    sig, holder = _named_container(node, ARRAY_NAMES, "ArraySignature", "tagArrayType", ctx)
+    tags_node = holder.find("ArrayTags")
     if tags_node is None:
         ctx.fail("tagArrayType without ArrayTags")
     items = elements(tags_node)
-    w.u32(sig_value(sig_node.text))
+    w.u32(sig)
     w.u32(len(items))
     table = w.tell()
     w.zeros(8 * len(items))
@@ -61,6 +76,10 @@ def _members(node, ctx) -> tuple[list, list]:
     """(entries [(sig, member index)], member nodes) in the reference's attach order."""
     mt = node.find("MemberTags")
     if mt is None:
+        _, holder = _named_container(node, STRUCT_NAMES, "StructureSignature",
+                                     "tagStructType", ctx)
+        mt = holder.find("MemberTags")
+    if mt is None:
         ctx.fail("tagStructType without MemberTags")
     entries: list = []
     nodes: list = []
@@ -72,13 +91,15 @@ def _members(node, ctx) -> tuple[list, list]:
         by_sig.setdefault(sig, idx)
 
     for m in elements(mt):
-        if m.tag == "PrivateSubTag":
-            sig = sig_value(m.get("TagSignature") or "")
+        if m.tag == "PrivateSubTag" or m.tag in MEMBER_NAMES:
+            sig = sig_value(m.get("TagSignature") or "") if m.tag == "PrivateSubTag" \
+                else sig_value(MEMBER_NAMES[m.tag])
             if not sig:
                 ctx.fail("PrivateSubTag without TagSignature")
-            same = m.get("SameAsSignature") or ""
-            if m.get("SameAs"):
-                psig = sig_value(same)
+            same = m.get("SameAs")
+            if same:
+                psig = sig_value(MEMBER_NAMES[same]) if same in MEMBER_NAMES else \
+                    sig_value(m.get("SameAsSignature") or "")
                 if psig not in by_sig:
                     ctx.fail(f"SameAs member {m.get('SameAs')} does not exist")
                 attach(sig, by_sig[psig])
@@ -102,11 +123,9 @@ def _members(node, ctx) -> tuple[list, list]:
 def _write_struct(w, node, ctx, start):
     from appear_cli.iccmax.binary.profile import write_tag
 
-    sig_node = node.find("StructureSignature")
-    if sig_node is None:
-        ctx.fail("tagStructType without StructureSignature")
+    sig, _ = _named_container(node, STRUCT_NAMES, "StructureSignature", "tagStructType", ctx)
     entries, nodes = _members(node, ctx)
-    w.u32(sig_value(sig_node.text))
+    w.u32(sig)
     w.u32(len(entries))
     table = w.tell()
     w.zeros(12 * len(entries))
