@@ -14,6 +14,7 @@ read. Every error names the file and line.
 
 from __future__ import annotations
 
+import csv
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,7 +38,10 @@ def iter_lines(path, encoding: str = "utf-8-sig", errors: str = "replace"):
     with open(path, "r", encoding=encoding, errors=errors, newline=None) as fh:
         lineno = 0
         while True:
-            line = fh.readline(MAX_LINE_CHARS + 1)
+            try:
+                line = fh.readline(MAX_LINE_CHARS + 1)
+            except UnicodeDecodeError:
+                raise AppearError("not UTF-8 text", where=located(path, lineno + 1)) from None
             if not line:
                 return
             lineno += 1
@@ -116,6 +120,27 @@ def spectral_wavelength(name: str) -> float | None:
         return None
     wl = float(m.group(1))
     return int(wl) if wl.is_integer() else wl
+
+
+def iter_csv_rows(path, delimiter: str = ",", encoding: str = "utf-8-sig",
+                  errors: str = "replace", lines=None):
+    """Yield ``(line number, row)`` of a CSV file streamed by :func:`iter_lines` (or of
+    ``lines``, ``(number, text)`` pairs); a row csv cannot read (a field over its 131,072
+    character limit) is an AppearError naming the file and line."""
+    current = [0]
+    source = iter_lines(path, encoding, errors) if lines is None else lines
+
+    def text():
+        for number, line in source:
+            current[0] = number
+            yield line
+
+    reader = csv.reader(text(), delimiter=delimiter)
+    try:
+        for row in reader:
+            yield current[0], row
+    except csv.Error as exc:
+        raise AppearError(f"not a readable CSV row ({exc})", where=located(path, current[0])) from None
 
 
 def tokenize(line: str, where: str) -> list[str]:

@@ -22,7 +22,6 @@ names; lines starting with ``#`` are comments. CSV carries no colour space.
 
 from __future__ import annotations
 
-import csv
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -176,23 +175,10 @@ def read_csv(path) -> ColorData:
     path = Path(path)
     where = str(path)
     require_file(path)
-    from appear_cli.io.cgats import iter_lines
+    from appear_cli.io.cgats import iter_csv_rows
 
-    current = [0]
-
-    def text_lines():
-        for i, line in iter_lines(path, encoding="utf-8-sig", errors="strict"):
-            current[0] = i
-            yield line
-
-    try:
-        yield_rows = list(_csv_rows(text_lines(), current))
-    except UnicodeDecodeError:
-        raise AppearError("not a text file", where=located(path, current[0] + 1)) from None
-    except csv.Error as exc:
-        raise AppearError(f"not a readable CSV row ({exc})", where=located(path, current[0])) from None
     values, where_lines, channels, n = [], [], None, None
-    for number, row in yield_rows:
+    for number, row in iter_csv_rows(path, encoding="utf-8-sig", errors="strict"):
         row = [c.strip() for c in row]
         if not row or all(not c for c in row) or row[0].startswith("#"):
             continue
@@ -215,12 +201,6 @@ def read_csv(path) -> ColorData:
                           "no colours below the header line", where=where)
     return ColorData(np.asarray(values, dtype=np.float64).reshape(-1, n), None, None, None,
                      channels, where_lines, where)
-
-
-def _csv_rows(lines, current):
-    """``(line number, row)`` of CSV ``lines``; ``current[0]`` is the line being read."""
-    for row in csv.reader(lines):
-        yield current[0], row
 
 
 def read_color_data(path) -> ColorData:

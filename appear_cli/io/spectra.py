@@ -20,7 +20,6 @@ the two end samples, the CIE-recommended practice the seed cites in 2.2.1, or
 
 from __future__ import annotations
 
-import csv
 import hashlib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -30,7 +29,7 @@ import numpy as np
 from appear_cli.colorimetry import DEFAULT_GRID, Grid
 from appear_cli.errors import AppearError, located
 from appear_cli.fileio import require_file
-from appear_cli.io.cgats import is_cgats, iter_lines, read_cgats, spectral_wavelength
+from appear_cli.io.cgats import is_cgats, iter_csv_rows, iter_lines, read_cgats, spectral_wavelength
 
 #: Reflectance above this maximum is taken to be in percent.
 PERCENT_THRESHOLD = 2.0
@@ -160,25 +159,14 @@ def _read_csv_rows(p: Path, first_only: bool = False):
                 if first_only:
                     break
     else:
-        current = [0]
-
-        def text_lines():
-            for i, line in numbered:
-                current[0] = i
-                yield line
-
-        reader = csv.reader(text_lines(), delimiter=delim)
-        try:
-            for row in reader:
-                if row and any(c.strip() for c in row) and not row[0].lstrip().startswith("#"):
-                    while row and row[-1].strip() == "":
-                        row = row[:-1]
-                    rows.append([c.strip() for c in row])
-                    linenos.append(current[0])
-                    if first_only:
-                        break
-        except csv.Error as exc:
-            raise AppearError(f"not a readable CSV row ({exc})", where=located(p, current[0])) from None
+        for i, row in iter_csv_rows(p, delim, lines=numbered):
+            if row and any(c.strip() for c in row) and not row[0].lstrip().startswith("#"):
+                while row and row[-1].strip() == "":
+                    row = row[:-1]
+                rows.append([c.strip() for c in row])
+                linenos.append(i)
+                if first_only:
+                    break
     if not rows:
         raise AppearError("the file is empty", where=str(p))
     return rows, linenos
