@@ -89,3 +89,20 @@ def test_library_error_does_not_depend_on_click_and_the_cli_maps_it(tmp_path):
     r = CliRunner().invoke(main, ["metrics", str(tmp_path / "none.csv"), str(tmp_path / "none2.csv")])
     assert r.exit_code == 2
     assert r.output.startswith("Error: ") and "none.csv" in r.output and "Traceback" not in r.output
+
+
+def test_metrics_shows_progress_unless_quiet(tmp_path):
+    """appear metrics takes seconds on a large set: progress by step on stderr, -q silences it."""
+    from appear_cli.spectral.jobs import compare_spectra
+
+    import contextlib
+    import io
+
+    buf = io.StringIO()
+    with contextlib.redirect_stderr(buf):
+        compare_spectra("cie2017", "cie2017", quiet=False)
+    assert "metrics: 3/3 (100%)" in buf.getvalue()
+    buf = io.StringIO()
+    with contextlib.redirect_stderr(buf):
+        compare_spectra("cie2017", "cie2017", quiet=True)
+    assert buf.getvalue() == ""

@@ -121,7 +121,7 @@ def metrics_cmd(reference, estimate, json_path, source, illuminants, observer, g
         if not isinstance(weights, dict):
             raise AppearError("--ci-weights must be a JSON object")
     res = compare_spectra(reference, estimate, json_path, _grid(grid_text), source, parse_illuminants(illuminants),
-                          observer, ci_weights=weights, plots=plots)
+                          observer, ci_weights=weights, plots=plots, quiet=quiet)
     click.echo(format_metrics(res))
 
 

@@ -235,12 +235,19 @@ def evaluate_spectral(train, test=None, kfold: int = 5, methods=None, illuminant
 
 def compare_spectra(reference, estimate, json_path=None, grid: Grid = DEFAULT_GRID, source="D50",
                     illuminants=EVALUATION_ILLUMINANTS, observer="2", extrapolation="linear",
-                    ci_weights: dict | None = None, plots=None) -> dict:
-    """Every metric between two spectral files, sample by sample (matched by order); ``plots``: a folder."""
+                    ci_weights: dict | None = None, plots=None, quiet: bool = True) -> dict:
+    """Every metric between two spectral files, sample by sample (matched by order); ``plots``: a folder.
+
+    Progress on stderr by step (reading, metrics, JSON, plots) unless ``quiet``.
+    """
+    from appear_cli.progress import Progress
     from appear_cli.spectral import metrics as M
 
+    prog = Progress("metrics", total=3 + (json_path is not None) + (plots is not None), quiet=quiet)
     ref = load_training(reference, grid, extrapolation)
+    prog.advance()
     est = load_training(estimate, grid, extrapolation)
+    prog.advance()
     if len(ref) != len(est):
         raise AppearError(f"the reference has {len(ref)} samples, the estimate {len(est)}: they are compared "
                           "sample by sample", where=str(estimate))
@@ -248,6 +255,7 @@ def compare_spectra(reference, estimate, json_path=None, grid: Grid = DEFAULT_GR
     if source not in ills:
         ills = [source] + ills
     per = M.all_metrics(ref.reflectance, est.reflectance, grid, source, ills, observer, ci_weights)
+    prog.advance()
     keys = list(per)
     result = {
         "reference": ref.source, "estimate": est.source, "n": len(ref), "grid": str(grid),
@@ -261,10 +269,13 @@ def compare_spectra(reference, estimate, json_path=None, grid: Grid = DEFAULT_GR
     if json_path is not None:
         write_json(json_path, result, inputs=tuple(p for p in (reference, estimate)
                                                    if str(p).lower() not in ("cie2017", "demo")))
+        prog.advance()
     if plots is not None:
         from appear_cli.spectral.plots import metrics_plots
 
         metrics_plots(ref.reflectance, est.reflectance, per, grid.wavelengths, plots, ref.names, ills)
+        prog.advance()
+    prog.close()
     return result
 
 
