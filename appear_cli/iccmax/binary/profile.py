@@ -3,7 +3,9 @@
 Writing follows ``CIccProfile::Write``: the header, the tag count, the tag table in the
 order the tags were attached, then each distinct tag at the next position, each followed by
 zero padding to a multiple of 4 bytes; the size field is the whole length (the last tag's
-padding included); version 4 and later (except the 'cenc' class) get the MD5 profile ID.
+padding included); the MD5 profile ID is written when the XML gives a non-zero
+``ProfileID`` (``iccFromXml``'s ``icAlwaysWriteID``) and otherwise for version 4 and later,
+except the 'cenc' class.
 
 Tags are attached as ``CIccProfileXml::ParseTag`` attaches them: in document order; a
 type element may carry several ``TagSignature`` children (one tag shared by several
@@ -181,7 +183,9 @@ def encode(root, base_dir=None, where: str = "<xml>", now: tuple | None = None) 
         w.put_u32(dirpos + 12 * i + 4, off)
         w.put_u32(dirpos + 12 * i + 8, size)
     w.put_u32(0, w.tell())
-    if fields["version"] >= VERSION_V4 and fields["class"] != CLASS_CENC:
+    # iccFromXml: an XML that gives a profile ID always gets the computed one; otherwise
+    # version 4 and later do, except the colour-encoding class
+    if any(fields["id"]) or (fields["version"] >= VERSION_V4 and fields["class"] != CLASS_CENC):
         w.buf[84:100] = profile_id(w.buf)
     return w.getvalue()
 
