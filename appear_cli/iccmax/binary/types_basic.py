@@ -279,3 +279,40 @@ for _sig, _xml, _aliases, _code in (
         ("sf32", "s15Fixed16NumberType", ("s15Fixed16ArrayType",), "s15"),
         ("uf32", "u16Fixed16NumberType", ("u16Fixed16ArrayType",), "u16f")):
     _array_codec(_sig, _xml, _aliases, _code)
+
+# -- chromaticityType (ICC.1 10.2) ---------------------------------------------------------
+
+COLORANTS = {"ITU-R BT.709": 1, "SMPTE RP145-1994": 2, "EBU Tech.3213-E": 3, "P22": 4}
+_COLORANT_NAMES = {v: k for k, v in COLORANTS.items()}
+
+
+def _write_chrm(w, node, ctx, start):
+    col = node.find("Colorant")
+    if col is None:
+        ctx.fail("chromaticityType without <Colorant>")
+    chans = [el for el in elements(node) if el.tag == "Channel"]
+    if not chans:
+        ctx.fail("chromaticityType without <Channel>")
+    w.u16(len(chans))
+    w.u16(COLORANTS.get(col.text or "", 0))
+    for el in chans:
+        if el.get("x") is None or el.get("y") is None:
+            ctx.fail("Channel needs x and y")
+        w.u16f16(atof(el.get("x")))
+        w.u16f16(atof(el.get("y")))
+
+
+def _read_chrm(r, ctx):
+    n, kind = r.u16("channel count"), r.u16("colorant type")
+    raw = r.array("u32", 2 * n, "chromaticities")
+    if kind not in _COLORANT_NAMES and kind != 0:
+        raise KeepRaw(f"colorant type {kind}")
+    node = new("chromaticityType")
+    sub(node, "Colorant", _COLORANT_NAMES.get(kind, "Unknown"))
+    for i in range(n):
+        sub(node, "Channel", x=_fixed(int(raw[2 * i]) / 65536.0),
+            y=_fixed(int(raw[2 * i + 1]) / 65536.0))
+    return node
+
+
+register_tag_type(Codec("chrm", "chromaticityType", _read_chrm, _write_chrm))
