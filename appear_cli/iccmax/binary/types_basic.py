@@ -316,3 +316,72 @@ def _read_chrm(r, ctx):
 
 
 register_tag_type(Codec("chrm", "chromaticityType", _read_chrm, _write_chrm))
+
+# -- textDescriptionType (ICC.1:2001 6.5.17, v2 'desc') -------------------------------------
+
+
+def _write_desc(w, node, ctx, start):
+    first = node.find("TextData")
+    if first is None:
+        ctx.fail("textDescriptionType without <TextData>")
+    if first.get("File"):
+        ctx.fail("textDescriptionType TextData File= is not supported")
+    siblings = [el for el in elements(node)]
+    text = parse_text(node, ctx, "latin-1") if siblings else b""
+    w.u32(len(text) + 1)
+    w.raw(text + b"\0")
+    w.u32(0)                       # the reference's XML reader leaves the language code 0
+    uni = node.find("Unicode")
+    units = b""
+    if uni is not None and uni.text:
+        units = uni.text.encode("utf-16-be", errors="surrogatepass")
+    if units:
+        w.u32(len(units) // 2 + 1)
+        w.raw(units + b"\0\0")
+    else:
+        w.u32(0)
+    script = node.find("MacScript")
+    code, data = 0, b""
+    if script is not None and script.get("ScriptCode"):
+        from appear_cli.iccmax.binary.xmlutil import _hex_prefix
+
+        code = _hex_prefix(script.get("ScriptCode")) & 0xFFFF
+        data = hex_data(script.text, 67) if script.text else b""
+    w.u16(code)
+    w.u8(len(data))
+    w.raw(data.ljust(67, b"\0"))
+
+
+def _read_desc(r, ctx):
+    from appear_cli.iccmax.binary.stream import ByteWriter
+
+    body_start = r.pos
+    n = r.u32("ASCII count")
+    ascii_ = r.raw(n, "ASCII text")
+    r.u32("Unicode language code")
+    m = r.u32("Unicode count")
+    r.check_count(m, 2, "Unicode text")
+    units = r.raw(2 * m, "Unicode text")
+    code, size = r.u16("script code"), r.u8("script size")
+    script = r.raw(67, "Mac script text")
+    node = new("textDescriptionType")
+    text = ascii_.split(b"\0", 1)[0].decode("latin-1")
+    if not _xml_safe(text):
+        raise KeepRaw("ASCII text")
+    sub(node, "TextData").text = cdata(text)
+    if m > 1:
+        u = units.decode("utf-16-be", errors="surrogatepass").split("\0", 1)[0]
+        if not _xml_safe(u):
+            raise KeepRaw("Unicode text")
+        sub(node, "Unicode", LanguageCode="").text = cdata(u)
+    if size:
+        sub(node, "MacScript", script[:min(size, 67)].hex().upper(), ScriptCode=f"{code:04x}")
+    # the XML above must give back these bytes; anything it cannot carry keeps them raw
+    w = ByteWriter()
+    _write_desc(w, node, ctx, 0)
+    if w.getvalue() != bytes(r.data[body_start:r.end]):
+        raise KeepRaw("text description")
+    return node
+
+
+register_tag_type(Codec("desc", "textDescriptionType", _read_desc, _write_desc))
