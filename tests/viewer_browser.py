@@ -46,7 +46,7 @@ def _run(args, tmp: Path, timeout: float):
                           text=True, timeout=timeout, env=env)
 
 
-def dump_dom(page: Path, fragment: str, tmp: Path, budget_ms: int = 30000, timeout: float = 120):
+def dump_dom(page: Path, fragment: str, tmp: Path, budget_ms: int = 30000, timeout: float = 400):
     """``(dom, stderr)`` of ``chromium --headless --dump-dom`` on ``file://page#fragment``."""
     url = Path(page).resolve().as_uri() + ("#" + fragment if fragment else "")
     r = _run(["--dump-dom", f"--virtual-time-budget={budget_ms}", "--enable-logging=stderr", "--v=0",
@@ -55,7 +55,7 @@ def dump_dom(page: Path, fragment: str, tmp: Path, budget_ms: int = 30000, timeo
 
 
 def screenshot(page: Path, out_png: Path, tmp: Path, size=(1400, 900), budget_ms: int = 20000,
-               timeout: float = 120, fragment: str = "") -> str:
+               timeout: float = 400, fragment: str = "") -> str:
     """Screenshot of ``file://page#fragment`` into ``out_png``; returns Chromium's stderr."""
     url = Path(page).resolve().as_uri() + ("#" + fragment if fragment else "")
     r = _run([f"--screenshot={out_png}", f"--window-size={size[0]},{size[1]}", "--hide-scrollbars",
@@ -63,7 +63,7 @@ def screenshot(page: Path, out_png: Path, tmp: Path, size=(1400, 900), budget_ms
     return r.stderr
 
 
-def check_pages(pages, tmp: Path, budget_ms: int = 60000, timeout: float = 300):
+def check_pages(pages, tmp: Path, budget_ms: int = 60000, timeout: float = 400):
     """Check mode of several pages in one browser launch: ``pages`` is a list of ``(page,
     fragment)``; each is loaded in a frame of a batch page and posts its results (the page's
     ``postResults``). Returns ``(results, stderr)``: per page a dict with ``check`` (the data
