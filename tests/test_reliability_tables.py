@@ -141,3 +141,9 @@ def test_other_json_inputs_refuse_deep_nesting(tmp_path):
     for load in (SlopeAdjustment.from_file, load_waypoint_table, read_model):
         with pytest.raises(AppearError, match="deep.json:1: JSON nested more than 256"):
             load(deep)
+
+
+def test_gonio_csv_is_streamed_with_the_line_cap(tmp_path):
+    p = _w(tmp_path, "g.csv", "sample,theta_i,theta_r,X,Y,Z\ns1,45,0,1,1,1\n" + "2," * 1_000_000 + "\n")
+    with pytest.raises(AppearError, match=r"g.csv:3: a line longer than 1,048,576 characters"):
+        read_gonio(p)

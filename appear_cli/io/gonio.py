@@ -43,10 +43,13 @@ import numpy as np
 
 from appear_cli.errors import AppearError, located
 from appear_cli.fileio import parse_json, require_file
+from appear_cli.io.cgats import iter_lines
 
 #: Caps checked before allocating (rows times bands).
 MAX_ROWS = 2_000_000
 MAX_VALUES = 50_000_000
+#: Largest BiRD JSON file read (it is parsed whole).
+MAX_JSON_BYTES = 512 << 20
 
 QUANTITIES = ("reflectance-factor", "brdf")
 
@@ -143,24 +146,30 @@ def read_gonio(path, convention: str | None = None, quantity: str | None = None,
         raise AppearError(f"on_invalid must be 'error' or 'exclude', not {on_invalid!r}")
     if quantity is not None and quantity not in QUANTITIES:
         raise AppearError(f"unknown quantity {quantity!r}; use {' or '.join(QUANTITIES)}")
-    text = p.read_text(encoding="utf-8-sig", errors="replace")
-    head = text.lstrip()[:1]
+    with open(p, encoding="utf-8-sig", errors="replace") as fh:
+        start = fh.read(65536)
+    head = start.lstrip()[:1]
     if not head:
         raise AppearError("the file is empty", where=str(p))
     if head in "{[":
+        if p.stat().st_size > MAX_JSON_BYTES:
+            raise AppearError(f"BiRD file larger than {MAX_JSON_BYTES:,} bytes", where=str(p))
+        text = p.read_text(encoding="utf-8-sig", errors="replace")
         return _read_bird(p, text, quantity, illuminant, observer, on_invalid)
-    if "BEGIN_DATA_FORMAT" in text[:65536].upper():
+    if "BEGIN_DATA_FORMAT" in start.upper():
         return _read_cgats(p, convention, quantity, illuminant, observer, on_invalid, spectral_scale)
-    return _read_csv(p, text, convention, quantity, illuminant, observer, on_invalid, spectral_scale)
+    return _read_csv(p, iter_lines(p), convention, quantity, illuminant, observer, on_invalid,
+                     spectral_scale)
 
 
 # --- CSV ----------------------------------------------------------------------------------
 
-def _read_csv(p, text, convention, quantity, illuminant, observer, on_invalid, spectral_scale):
+def _read_csv(p, lines, convention, quantity, illuminant, observer, on_invalid, spectral_scale):
+    """A gonio CSV from ``lines`` (``(number, text)`` pairs, streamed by ``iter_lines``)."""
     meta = {}
     body_lines = []
     first_data_line = None
-    for lineno, line in enumerate(text.splitlines(), 1):
+    for lineno, line in lines:
         s = line.strip()
         if not s:
             continue
