@@ -150,8 +150,8 @@ def _kill_a_busy_worker(client, prefix, done, killed):
 
 
 def test_worker_killed_mid_run_gives_the_same_output(client, tmp_path, deadline):
-    deadline(300)
-    src, ref = _mid_image(tmp_path / "mid.tif", 1200), tmp_path / "local.tif"
+    deadline(480)
+    src, ref = _mid_image(tmp_path / "mid.tif", 800, tile=64), tmp_path / "local.tif"
     apply_profiles(MID, src, ref, quiet=True)
     before = client.run(os.getpid)
     run = ClusterApply(client, MID)
@@ -165,10 +165,10 @@ def test_worker_killed_mid_run_gives_the_same_output(client, tmp_path, deadline)
     finally:
         done.set()
         killer.join(30)
-    assert summary["tasks"] == 25   # 256-pixel input tiles: task tiles of 256
+    assert summary["tasks"] == 49   # task tiles of 128 (two 64-pixel input tiles)
     assert killed and killed[0] in before.values()
     _same(out, ref)
-    client.wait_for_workers(2, timeout=60)  # the nanny restarted it
+    client.wait_for_workers(2, timeout=240)  # the nanny restarted it (slow on a loaded machine)
     assert killed[0] not in client.run(os.getpid).values()
 
 

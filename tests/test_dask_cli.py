@@ -89,8 +89,8 @@ def test_dask_scheduler_and_worker_processes(tmp_path):
                                           "--nworkers", "1", "--nthreads", "1", "--no-dashboard"],
                                   stdout=log, stderr=log, env=env)
         src = _image(tmp_path / "in.tif", 200, seed=1)
-        local = _appear(*CHAIN, src, tmp_path / "local.tif", "--quiet")
-        assert local.returncode == 0, local.stderr
+        local = _cli(*CHAIN, src, tmp_path / "local.tif", "--quiet")
+        assert local.exit_code == 0, local.output
         dist = _appear(*CHAIN, src, tmp_path / "dask.tif", "--scheduler", address,
                        "--task-size", "64")
         assert dist.returncode == 0, dist.stderr + (tmp_path / "dask.log").read_text()
@@ -168,6 +168,8 @@ def test_local_batch_does_not_import_dask(tmp_path):
     (["--batch", "none*.tif", "--out-dir", "o"], "matches no file"),
     (["--batch", "*.tif", "--out-dir", "."], "would overwrite an input"),
     (["--batch", "*", "--out-dir", "o"], "--batch runs over TIFF images"),
+    (["in.tif", "o.zarr"], "a Zarr store is written by Dask workers: add --scheduler"),
+    (["in.tif", "nofolder/o.zarr", "--scheduler", "local"], "the output's folder does not exist"),
 ])
 def test_option_errors_exit_2_and_write_nothing(tmp_path, monkeypatch, args, message):
     monkeypatch.chdir(tmp_path)

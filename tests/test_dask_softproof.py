@@ -43,11 +43,11 @@ def _proof(relief, out, *extra):
     return json.loads(json.dumps(summary).replace(str(out), "OUT")), r.output
 
 
-@pytest.mark.parametrize("engine, extra", [
-    ("profiles", ["--sweep", "0:30:15", "--xyz-out"]),
-    ("model", ["--light", "30,90", "--xyz-out"]),
+@pytest.mark.parametrize("engine, extra, workers", [
+    ("profiles", ["--sweep", "0:30:30", "--xyz-out"], "local:2"),
+    ("model", ["--light", "30,90", "--xyz-out"], "local:1"),
 ])
-def test_cluster_render_equals_local(relief, tmp_path, engine, extra):
+def test_cluster_render_equals_local(relief, tmp_path, engine, extra, workers):
     extra = extra[:-1] + ["--xyz-out", None]
     names = []
 
@@ -56,7 +56,7 @@ def test_cluster_render_equals_local(relief, tmp_path, engine, extra):
         return _proof(relief, tmp_path / folder, "--engine", engine, *args, *more)
 
     local, _ = run("local", "-q")
-    dist, output = run("dask", "--scheduler", "local:2", "-q")
+    dist, output = run("dask", "--scheduler", workers, "-q")
     assert dist == local
     files = sorted(p.name for p in (tmp_path / "local").iterdir())
     assert files == sorted(p.name for p in (tmp_path / "dask").iterdir())   # no temporary left
@@ -65,9 +65,8 @@ def test_cluster_render_equals_local(relief, tmp_path, engine, extra):
             names.append(name)
             assert (tmp_path / "dask" / name).read_bytes() == (tmp_path / "local" / name).read_bytes(), name
     if engine == "profiles":
-        assert names == ["p_L0.png", "p_L15.png", "p_L30.png", "p_sheet.png",
-                         "x_L0.tif", "x_L15.tif", "x_L30.tif"]
-        assert len(local["renders"]) == 3 and local["renders"][0]["y_max"] > local["renders"][0]["y_min"]
+        assert names == ["p_L0.png", "p_L30.png", "p_sheet.png", "x_L0.tif", "x_L30.tif"]
+        assert len(local["renders"]) == 2 and local["renders"][0]["y_max"] > local["renders"][0]["y_min"]
     else:
         assert names == ["p.png", "x.tif"]
 

@@ -111,10 +111,13 @@ def connect(address: str, quiet: bool = True, timeout: float = CONNECT_TIMEOUT):
         finally:
             cluster.close()
         return
-    logging.getLogger("distributed").setLevel(level)
+    logger = logging.getLogger("distributed")
+    old_level = logger.level
+    logger.setLevel(level)
     try:
         client = Client(target, timeout=timeout)
     except (OSError, TimeoutError) as exc:
+        logger.setLevel(old_level)
         raise AppearError(f"cannot reach the Dask scheduler at {target} ({exc})") from None
     try:
         try:
@@ -125,6 +128,7 @@ def connect(address: str, quiet: bool = True, timeout: float = CONNECT_TIMEOUT):
         yield client
     finally:
         client.close()
+        logger.setLevel(old_level)
 
 
 def _sha256(path) -> str:
@@ -308,7 +312,8 @@ class ClusterApply:
 
         chain = self.chain
         check_names(input_path, output_path)
-        inputs = tuple(str(l.profile) for l in self.links) + (str(input_path),)
+        inputs = tuple(str(getattr(l.profile, "path", l.profile)) for l in self.links) + \
+            (str(input_path),)
         with open_tiff(input_path) as reader:
             if reader.channels != chain.n_in:
                 raise AppearError(f"the image has {reader.channels} channels, the chain "
