@@ -355,3 +355,17 @@ def test_sigint_to_apply_at_any_moment_leaves_the_old_output_or_a_whole_new_one(
     assert sorted(os.listdir(tmp_path)) == ["in.tif", "out.tif"]
     if out.read_bytes() != b"previous result":      # it had finished: a whole image
         assert tifffile.imread(out).shape[:2] == (600, 400)
+
+
+@pytest.mark.parametrize("name", ["o.tif", "o.png", "o.json"])
+def test_apply_refuses_a_colour_data_result_under_another_format_name(tmp_path, name):
+    from click.testing import CliRunner
+
+    from appear_cli.cli import main
+
+    profile = Path(__file__).resolve().parents[1] / "fixtures" / "golden" / "mvis-ward.xml"
+    data = tmp_path / "in.csv"
+    data.write_text("Rd_X,Rd_Y,Rd_Z,ks,m\n0.4,0.4,0.3,0.05,0.2\n")
+    r = CliRunner().invoke(main, ["apply", str(profile), str(data), str(tmp_path / name)])
+    assert r.exit_code == 2 and "written as CSV (.csv) or the reference's text format" in r.output
+    assert os.listdir(tmp_path) == ["in.csv"]

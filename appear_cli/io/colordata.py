@@ -245,8 +245,27 @@ def format_csv(data: ColorData, precision: int = 9) -> str:
     return "\n".join(out) + "\n"
 
 
+#: Extensions of other formats: a colour data result under such a name is refused (it would
+#: be text in a file called ``o.tif``).
+NOT_COLOR_DATA_SUFFIXES = (".tif", ".tiff", ".png", ".jpg", ".jpeg", ".json", ".xml", ".icc",
+                           ".icm", ".zarr")
+
+
+def check_color_data_output(path, inputs: tuple = ()) -> None:
+    """Refuse ``path`` as a colour data output before any work: what
+    :func:`appear_cli.fileio.check_output` refuses, and a name of another format."""
+    from appear_cli.fileio import check_output
+
+    suffix = Path(path).suffix.lower()
+    if suffix in NOT_COLOR_DATA_SUFFIXES:
+        raise AppearError(f"a colour data result is written as CSV (.csv) or the reference's "
+                          f"text format (.txt), not under a {suffix} name", where=str(path))
+    check_output(path, inputs)
+
+
 def write_color_data(path, data: ColorData, inputs: tuple = (), precision: int = 9) -> None:
     """Write ``data`` atomically: CSV for ``*.csv``, else the reference text format."""
+    check_color_data_output(path, inputs)
     text = (format_csv(data, precision) if str(path).lower().endswith(".csv")
             else format_reference_text(data, precision))
     write_text(path, text, inputs=inputs)

@@ -154,13 +154,14 @@ def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
                     rows = np.arange(y0, y0 + y.shape[0])
                     thumb.append(y[(rows % step) == 0][:, ::step])
 
-                run_tiff(chain, reader, writer, out_dtype, threads=threads,
+                stats = run_tiff(chain, reader, writer, out_dtype, threads=threads,
                          block_rows=block_rows, before=None if pixels is None else before,
                          keep=None if preview is None else keep, progress=progress)
             progress.close()
         summary = {"chain": [repr(x) for x in chain.xforms], "src": chain.src_space,
                    "dst": chain.dst_space, "pixels": reader.width * reader.height,
-                   "traced": 0 if pixels is None else int(pixels.size)}
+                   "traced": 0 if pixels is None else int(pixels.size),
+                   "encoding": out_dtype, "clipped_samples": stats["clipped_samples"]}
         if preview is not None:
             summary["preview_clipped"] = write_preview(
                 preview, np.concatenate(thumb), chain, inputs + (str(output_path),))
@@ -168,13 +169,15 @@ def apply_profiles(profiles, input_path, output_path, intent: int | None = None,
     if embed:
         raise AppearError("--embed writes the profile into a TIFF output; the input is a "
                           "colour data file", where=str(input_path))
-    from appear_cli.io.colordata import ColorData, read_color_data, write_color_data
+    from appear_cli.io.colordata import (ColorData, check_color_data_output, read_color_data,
+                                         write_color_data)
 
     tiff_only = [name for name, given in (("--preview", preview is not None), ("--tile", tile is not None),
                                           ("--compress", compress), ("--planar", planar)) if given]
     if tiff_only:  # they were silently ignored for a data file
         raise AppearError(f"{', '.join(tiff_only)}: only for TIFF images; this input is a colour data file",
                           where=str(input_path))
+    check_color_data_output(output_path, inputs)      # before reading: o.tif, '.', a device...
     data = read_color_data(input_path)
     if data.space is not None:
         chain = Chain(links, src_space=data.space)
