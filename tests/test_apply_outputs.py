@@ -38,10 +38,26 @@ def test_spectral_result_of_integer_input_is_float32_not_clipped(tmp_path):
     assert out.max() > 1.0  # what a 16-bit output would have clipped
 
 
-def test_explicit_integer_encoding_still_taken(tmp_path):
+def test_explicit_integer_encoding_reports_the_samples_it_clipped(tmp_path):
+    """--encoding 16 is taken; the samples outside [0, 1] are counted on stderr and in the summary."""
+    from appear_cli.iccmax.cmm import apply_profiles
+
     prof = GOLDEN / "spectral-poly3-d50.xml"
     _xyz16(tmp_path / "xyz16.tif")
     r = CliRunner().invoke(main, ["apply", str(prof), str(tmp_path / "xyz16.tif"),
-                                  str(tmp_path / "refl16.tif"), "--reverse", "--encoding", "16", "-q"])
+                                  str(tmp_path / "refl16.tif"), "--reverse", "--encoding", "16"])
     assert r.exit_code == 0, r.output
     assert tifffile.imread(tmp_path / "refl16.tif").dtype == np.uint16
+    r2 = CliRunner().invoke(main, ["apply", str(prof), str(tmp_path / "xyz16.tif"),
+                                   str(tmp_path / "refl.tif"), "--reverse", "-q"])
+    assert r2.exit_code == 0, r2.output
+    f = tifffile.imread(tmp_path / "refl.tif")
+    expect = int(np.count_nonzero((f < 0) | (f > 1)))
+    assert expect > 0
+    assert f"{expect} samples outside [0, 1] clipped to the uint16 range" in r.output
+    s = apply_profiles([(str(prof), {})], tmp_path / "xyz16.tif", tmp_path / "refl16b.tif",
+                       direction="reverse", encoding="16", quiet=True)
+    assert s["clipped_samples"] == expect
+    q = CliRunner().invoke(main, ["apply", str(prof), str(tmp_path / "xyz16.tif"),
+                                  str(tmp_path / "refl16c.tif"), "--reverse", "--encoding", "16", "-q"])
+    assert "clipped" not in q.output

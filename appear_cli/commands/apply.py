@@ -295,6 +295,9 @@ def apply_command(args):
     count = result.get("pixels", result.get("colours"))
     info(f"{opts['output']}: {count} {'pixels' if 'pixels' in result else 'colours'}, "
          f"{result['src'].strip() or '?'} -> {result['dst'].strip() or '?'}", quiet=opts["quiet"])
+    if result.get("clipped_samples"):
+        info(f"{opts['output']}: {result['clipped_samples']} samples outside [0, 1] clipped to the "
+             f"{result.get('encoding', 'integer')} range (--encoding float32 keeps them)", quiet=opts["quiet"])
     if "preview_clipped" in result:
         info(f"{opts['preview']}: sRGB preview, {100 * result['preview_clipped']:.1f}% of its "
              "pixels clipped to the sRGB gamut", quiet=opts["quiet"])

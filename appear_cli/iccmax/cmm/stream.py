@@ -48,8 +48,11 @@ def one_blas_thread():
 
 def run_tiff(chain, reader, writer, out_dtype, *, threads: int | None = None,
              block_rows: int | None = None, chunk_pixels: int = CHUNK_PIXELS,
-             before=None, keep=None, progress=None) -> None:
+             before=None, keep=None, progress=None) -> dict:
     """Run ``chain`` over every pixel of ``reader`` into ``writer`` (``out_dtype``).
+
+    Returns ``{"clipped_samples": n}``: for an integer ``out_dtype``, how many output samples
+    lay outside [0, 1] (or were NaN) and were clipped to the encoding's range.
 
     ``threads``: worker threads (None: :func:`default_threads`; 1 runs the chain in the
     calling thread). ``block_rows``: rows per chunk (default about ``chunk_pixels``).
@@ -65,15 +68,20 @@ def run_tiff(chain, reader, writer, out_dtype, *, threads: int | None = None,
     rows = max(1, int(block_rows) if block_rows else chunk_pixels // width)
     read_rows = max(rows, READ_PIXELS // width)
 
+    integer = np.dtype(out_dtype).kind in "ui"
+    clipped = [0]
+
     def work(part: np.ndarray):
         h = part.shape[0]
         x = to_unit_float(part).reshape(-1, channels)
         y = chain.run(x, "icEncodeFloat", "icEncodeFloat").reshape(h, width, n_out)
+        n_clip = int(np.count_nonzero(~((y >= 0.0) & (y <= 1.0)))) if integer else 0
         out = np.ascontiguousarray(from_unit_float(y, out_dtype))
-        return out, (y if keep is not None else None)
+        return out, (y if keep is not None else None), n_clip
 
     def finish(y0: int, result) -> None:
-        out, y = result
+        out, y, n_clip = result
+        clipped[0] += n_clip
         writer.write(out, handover=True)
         if keep is not None:
             keep(y0, y)
@@ -90,6 +98,7 @@ def run_tiff(chain, reader, writer, out_dtype, *, threads: int | None = None,
 
     with one_blas_thread():
         run_ordered(work, finish, chunks(), threads)
+    return {"clipped_samples": clipped[0]}
 
 
 def run_ordered(work, finish, items, threads: int) -> None:
