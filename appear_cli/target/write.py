@@ -97,25 +97,42 @@ def make_target(out_dir, layout: str = "both", dpi: float = 300.0, slopes=SLOPES
             "max_height_mm": WEDGE_HEIGHT_MM if lay.prisms else 0.0}
 
 
-def preview_rgb(layout, dpi: float) -> np.ndarray:
-    """8-bit sRGB preview: the CMYK through the shipped print model (:mod:`.printmodel`, D50),
-    shaded by the relief (35 % ambient plus Lambert, light from the top at 45 degrees)."""
+def preview_blocks(layout, dpi: float):
+    """``(y0, rgb8 block)`` of the preview, top to bottom: the CMYK through the shipped print model
+    (:mod:`.printmodel`, D50; evaluated once per distinct colour of the block), shaded by the
+    relief (35 % ambient plus Lambert, light from the top at 45 degrees). Streamed in blocks of
+    :data:`BLOCK_ROWS` rows (the normals keep one row of halo), so memory stays that of a block."""
     from appear_cli.colorimetry import white_xyz
-    from appear_cli.normals import height_to_normals
+    from appear_cli.normals import normals_from_blocks
     from appear_cli.softproof.render import preview_rgb8
     from appear_cli.target.printmodel import cmyk_to_xyz, default_primaries
 
     _, H = pixel_size(layout, dpi)
-    cmyk, height = render_rows(layout, dpi, 0, H)
-    xyz = cmyk_to_xyz(cmyk.astype(float) / 2.55, default_primaries())
-    n = height_to_normals(height.astype(float), dpi / 25.4)
+    primaries = default_primaries()
+    white = white_xyz("D50") / 100.0
     light = np.array([0.0, math.sin(math.radians(45.0)), math.cos(math.radians(45.0))])  # from the top (+y up)
-    shade = 0.35 + 0.65 * np.clip(n @ light, 0.0, None) / light[2]  # some ambient: faces turned away stay visible
-    rgb, _ = preview_rgb8(xyz * shade[..., None], white_xyz("D50") / 100.0)
-    return rgb
+    pending = {}
+
+    def heights():
+        for r0 in range(0, H, BLOCK_ROWS):
+            cmyk, height = render_rows(layout, dpi, r0, min(H, r0 + BLOCK_ROWS))
+            pending[r0] = cmyk
+            yield r0, height.astype(np.float64)
+
+    for y0, n in normals_from_blocks(heights(), dpi / 25.4):
+        cmyk = pending.pop(y0)
+        colours, index = np.unique(cmyk.reshape(-1, 4), axis=0, return_inverse=True)
+        xyz = cmyk_to_xyz(colours.astype(float) / 2.55, primaries)[index.reshape(-1)].reshape(cmyk.shape[:2] + (3,))
+        shade = 0.35 + 0.65 * np.clip(n @ light, 0.0, None) / light[2]  # some ambient: faces turned away stay visible
+        rgb, _ = preview_rgb8(xyz * shade[..., None], white)
+        yield y0, rgb
 
 
 def write_preview(path, layout, dpi: float) -> None:
-    from appear_cli.softproof import write_png
+    """The preview PNG (:func:`preview_blocks`), written block by block."""
+    from appear_cli.softproof.png import PngWriter
 
-    write_png(path, preview_rgb(layout, dpi))
+    W, H = pixel_size(layout, dpi)
+    with PngWriter(path, W, H) as w:
+        for _, rgb in preview_blocks(layout, dpi):
+            w.write(rgb)
