@@ -103,3 +103,10 @@ def test_bad_external_files_are_named(tmp_path):
         with pytest.raises(AppearError, match=needle) as info:
             elem(clut_file_xml(name), tmp_path)
         assert str(info.value).startswith("e.xml:1: ") and len(str(info.value)) < 700
+
+
+def test_unicode_separators_are_counted_too():
+    numbers = "1\u2003" * 100                 # EM SPACE: str.split() splits on it
+    xml = f'<MatrixElement InputChannels="3" OutputChannels="3"><MatrixData>{numbers}</MatrixData></MatrixElement>'
+    with pytest.raises(AppearError, match="declares: at most 9"):
+        elem(xml)

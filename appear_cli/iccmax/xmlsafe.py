@@ -150,6 +150,8 @@ def _check_count(text: str, limit: int, where: str, what: str) -> None:
     (counted lazily: stops at token ``limit + 1``)."""
     if len(text) <= 2 * limit:            # cannot hold more than ``limit`` tokens
         return
+    if text.isascii() and sum(text.count(c) for c in " \t\n\r\f\v") < limit:   # fewer separators
+        return
     for count, _ in enumerate(_TOKEN.finditer(text), 1):
         if count > limit:
             raise AppearError(f"more numbers than {what} declares: at most {limit:,}", where=where)
