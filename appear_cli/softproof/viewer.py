@@ -89,12 +89,14 @@ def srgb_matrix(white) -> np.ndarray:
     return np.asarray(rgb, dtype=float).T  # column j is the image of the j-th unit XYZ
 
 
-def read_strided(path, stride: int = 1, rows: int = 256):
+def read_strided(path, stride: int = 1, rows: int = 256, quiet: bool = True):
     """``(info, params (h, w, P), normals (h, w, 3))`` of an appearance TIFF, every ``stride``-th
     row and column, streamed by row blocks (memory grows with the output only)."""
     from appear_cli.io.appearance import open_appearance
+    from appear_cli.progress import Progress
 
-    with open_appearance(path) as src:
+    with open_appearance(path) as src, Progress("viewer: reading the appearance (rows)", total=src.height,
+                                                quiet=quiet) as prog:
         h, w = -(-src.height // stride), -(-src.width // stride)
         P = len(src.info.parameters)
         params = np.empty((h, w, P), np.float32)
@@ -103,6 +105,7 @@ def read_strided(path, stride: int = 1, rows: int = 256):
             sel = np.arange(-(-y0 // stride) * stride, y0 + p.shape[0], stride)
             params[sel // stride] = p[sel - y0, ::stride]
             normals[sel // stride] = n[sel - y0, ::stride]
+            prog.advance(p.shape[0])
         return src.info, params, normals
 
 
@@ -195,7 +198,7 @@ def write_viewer(appearance, out_html, ib=None, light=(45.0, 180.0), view=(0.0, 
             n_par = _model(src.info.model).n_parameters
         max_pixels = pixel_limit(n_par, 2 if ib is not None else 1, max_pixels)
         stride = stride_for(*full, max_pixels)
-        info, params, normals = read_strided(appearance, stride, rows)
+        info, params, normals = read_strided(appearance, stride, rows, quiet)
         source_name = name or Path(appearance).name
     else:
         info, params, normals = appearance
@@ -209,7 +212,7 @@ def write_viewer(appearance, out_html, ib=None, light=(45.0, 180.0), view=(0.0, 
     sets = {"AIB" if ib is not None else "appearance": params}
     if ib is not None:
         if isinstance(ib, (str, Path)):
-            ib_info, ib_params, ib_normals = read_strided(ib, stride, rows)
+            ib_info, ib_params, ib_normals = read_strided(ib, stride, rows, quiet)
             if ib_info.model != info.model or ib_params.shape != params.shape:
                 raise AppearError(f"IB appearance ({ib_info.model}, {ib_params.shape[1]} x "
                                   f"{ib_params.shape[0]}) does not match {source_name} "
@@ -223,6 +226,7 @@ def write_viewer(appearance, out_html, ib=None, light=(45.0, 180.0), view=(0.0, 
                 raise ValueError(f"IB parameters {ib_params.shape} do not match {params.shape}")
         sets["IB"] = ib_params
     h, w = params.shape[:2]
+    say(f"viewer: packing {w} x {h} pixels ({', '.join(sets)} and normals)", quiet=quiet)
     try:
         layout, text = pack_planes(sets, normals)
     except AppearError as exc:
