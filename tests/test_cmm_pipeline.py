@@ -182,3 +182,31 @@ def test_soft_proof_render_on_threads_writes_the_same_bytes(tmp_path):
                          xyz_out=tmp_path / "m.tif", rows=5, threads=1)
     p, m = tifffile.imread(tmp_path / "x3.tif").astype(float), tifffile.imread(tmp_path / "m.tif")
     assert np.all(np.abs(p - m) <= 1e-5 * np.maximum(1.0, np.abs(m)))
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_a_failing_chunk_leaves_no_output(tmp_path, monkeypatch, threads):
+    """An error in a worker reaches the caller; the output never appears, no temporary
+    file stays behind, and an existing output is not touched."""
+    from appear_cli.errors import AppearError
+
+    width = 16
+    src = tmp_path / "in.tif"
+    _write(src, _ward_inputs(width * 40), width)
+    out = tmp_path / "out.tif"
+    out.write_bytes(b"old")
+    calls = {"n": 0}
+    real = Chain.run
+
+    def failing(self, *args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise AppearError("chunk failed")
+        return real(self, *args, **kwargs)
+
+    monkeypatch.setattr(Chain, "run", failing)
+    profiles = [(GOLDEN / "mid-ward.xml", {}), (GOLDEN / "mvis-ward.xml", {"tI": 30, "tR": 10})]
+    with pytest.raises(AppearError, match="chunk failed"):
+        apply_profiles(profiles, src, out, threads=threads, block_rows=4)
+    assert out.read_bytes() == b"old"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["in.tif", "out.tif"]
