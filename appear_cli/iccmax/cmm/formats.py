@@ -9,7 +9,8 @@ OUTPUT_ENCODINGS = {"float32": ("float32", "icEncodeFloat"), "16": ("uint16", "i
 
 _TIFF_SUFFIXES = (".tif", ".tiff")
 
-#: Pixels per block of :func:`apply_profiles` (rounded to whole strips or tiles).
+#: Pixels per chunk a distributed task runs through its chain (the local
+#: :func:`apply_profiles` chunks by :data:`appear_cli.iccmax.cmm.stream.CHUNK_PIXELS`).
 BLOCK_PIXELS = 1 << 16
 
 
