@@ -106,3 +106,10 @@ def test_metrics_shows_progress_unless_quiet(tmp_path):
     with contextlib.redirect_stderr(buf):
         compare_spectra("cie2017", "cie2017", quiet=True)
     assert buf.getvalue() == ""
+
+
+def test_make_profile_kinds_are_the_emission_registry():
+    from appear_cli.iccmax.emit import KINDS
+
+    opt = next(p for p in main.commands["make-profile"].params if p.name == "kind")
+    assert tuple(opt.type.choices) == tuple(KINDS)

@@ -4,37 +4,14 @@ from __future__ import annotations
 
 import click
 
-from appear_cli.commands._options import quiet_option
+from appear_cli.commands._options import RegistryChoice, quiet_option
 
-KIND_NAMES = ("spectral", "spectral-pcs", "spectral-pcs-lab", "brdf-mid", "brdf-mvis", "brdf-mvis-normal", "brdf-interp")
-
-
-def read_model_arg(path: str, kind: str) -> tuple[dict, str]:
-    """The model dict of ``--model``: a JSON file, or for the MID/MVIS kinds the name of a
-    registered BRDF model (``ward``, ``ct5``, ...) when no such file exists."""
-    import json
-    from pathlib import Path
-
-    from appear_cli.errors import AppearError
-
-    p = Path(path)
-    if not p.is_file():
-        if kind in ("brdf-mid", "brdf-mvis", "brdf-mvis-normal"):
-            from appear_cli.brdf.models import MODELS
-
-            if path.strip().lower() in MODELS:
-                return {"model": path.strip().lower()}, path
-        raise AppearError("model file not found", where=path)
-    try:
-        return json.loads(p.read_text(encoding="utf-8")), str(p)
-    except UnicodeDecodeError:
-        raise AppearError("model file is not UTF-8 text", where=path) from None
-    except json.JSONDecodeError as exc:
-        raise AppearError(f"not valid JSON: {exc.msg}", where=f"{path}:{exc.lineno}") from None
+#: The kinds are the emission registry's (``appear_cli.iccmax.emit.KINDS``), read when needed.
+KIND_CHOICE = RegistryChoice("appear_cli.iccmax.emit", "KINDS")
 
 
 @click.command("make-profile")
-@click.argument("kind", type=click.Choice(KIND_NAMES))
+@click.argument("kind", type=KIND_CHOICE)
 @click.option("--model", "model_path", required=True, metavar="MODEL.json",
               help="Model file: appear fit-spectral (spectral) or appear fit-brdf (BRDF kinds; "
                    "MID/MVIS also take a model name such as ward); brdf-interp: the PRIMARIES file.")
@@ -78,47 +55,13 @@ def make_profile_command(kind, model_path, output, clut_points, form, normal, en
     """
     import json
 
-    from appear_cli.fileio import check_output, write_json
-    from appear_cli.iccmax.emit import write_profile
+    from appear_cli.iccmax.emit.jobs import make_profile_file
     from appear_cli.progress import info
 
-    from appear_cli.iccmax.binary.convert import output_format
-
-    binary_out = output_format(output, hint="") == "icc"   # .xml, or .icc / .icm; others refused
-    model, where = read_model_arg(model_path, kind)
-    options = {"model_path": where, "form": form, "normal": normal, "encoding": encoding,
-               "date": date, "description": description, "interp_encoding": "clut" if use_clut else "calc"}
-    if copyright_ is not None:
-        options["copyright"] = copyright_
-    if clut_points is not None:
-        options["clut_points"] = clut_points
-    inputs = [model_path]
-    if slopes_path is not None:
-        slopes, _ = read_model_arg(slopes_path, "slopes")
-        options["slopes"] = slopes
-        options["slopes_path"] = slopes_path
-        inputs.append(slopes_path)
-    if plot_path is not None and kind == "brdf-mid":
-        from appear_cli.errors import AppearError
-
-        raise AppearError("--plot: no check sheet for brdf-mid (it passes its channels unchanged)")
-    for extra in (plot_path, report_path):  # checked before the profile is written: all or nothing
-        if extra is not None:
-            check_output(extra, tuple(inputs) + (output,))
-    if binary_out:
-        from appear_cli.iccmax.binary.convert import write_binary_from_xml
-        from appear_cli.iccmax.emit import make_profile_report
-
-        text, report = make_profile_report(kind, model, options)
-        write_binary_from_xml(text, output, inputs=tuple(inputs))
-    else:
-        report = write_profile(kind, model, output, options, inputs=tuple(inputs))
-    if plot_path is not None:
-        from appear_cli.iccmax.emit.plots import plot_profile
-
-        report.update(plot_profile(kind, output, model, options, plot_path, inputs=tuple(inputs) + (output,)))
-    if report_path is not None:
-        write_json(report_path, report, inputs=tuple(inputs) + (output,))
+    report = make_profile_file(kind, model_path, output, clut_points=clut_points, form=form, normal=normal,
+                               encoding=encoding, use_clut=use_clut, slopes_path=slopes_path, date=date,
+                               description=description, copyright=copyright_, report_path=report_path,
+                               plot_path=plot_path, quiet=quiet)
     info(f"{output}: {kind} profile; " + json.dumps(report, sort_keys=True), quiet)
 
 
