@@ -205,9 +205,10 @@ def test_softproof_viewer_holds_aib_and_ib(proof_files, tmp_path):
     r = run(["softproof", "--color", d / "c.tif", "--height", d / "h.tif", "--pitch", "0.1mm",
              "--height-unit", "1mm", "--primaries", d / "prim.json", "--slopes", d / "slopes.json",
              "--light", "40,180", "-o", tmp_path / "p.png", "--appearance-out", tmp_path / "a.tif",
-             "--viewer", tmp_path / "v.html", "--engine", "model", "-q"])
+             "--viewer", tmp_path / "v.html", "--engine", "model", "--json", tmp_path / "s.json", "-q"])
     assert r.exit_code == 0, r.output
     assert "viewer: 6 x 8 pixels, AIB and IB parameters" in r.output
+    assert json.loads((tmp_path / "s.json").read_text())["viewer"]["sets"] == ["AIB", "IB"]
     text = (tmp_path / "v.html").read_text()
     cfg = page_config(text)
     assert cfg["sets"] == ["AIB", "IB"] and cfg["light"] == [40.0, 180.0] and cfg["source"] == "c.tif"

@@ -318,4 +318,8 @@ def softproof_with_viewer(viewer, color, primaries, out_png, max_pixels: int | N
         summary["viewer"] = write_viewer(app, viewer, ib=ib, light=light, view=view,
                                          max_pixels=max_pixels, inputs=inputs,
                                          name=Path(str(color)).name, quiet=options.get("quiet", True))
+    if options.get("json_out") is not None:     # the summary again, now with the viewer
+        from appear_cli.fileio import write_json
+
+        write_json(options["json_out"], summary, inputs)
     return summary
