@@ -16,7 +16,7 @@ test_conformance_cbrt.py) and the sub-elements (tested in test_mpe_elements.py) 
 from the library.
 
 CI runs a seeded 10^4 programs; ``APPEAR_PROPERTY_EXAMPLES=100000`` (``make fuzz``) runs
-the full size.
+the full size; ``APPEAR_PROPERTY_SEED=N`` runs another seeded share (shards in parallel).
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, given, seed, settings
 from hypothesis import strategies as st
 
 from appear_cli.errors import AppearError
@@ -42,6 +42,9 @@ F = np.float32
 D = np.float64
 N_IN, N_OUT = 4, 3
 EXAMPLES = int(os.environ.get("APPEAR_PROPERTY_EXAMPLES", "10000"))
+#: A seed runs another share of programs (shards of a long run in parallel); none: the
+#: derandomized CI sequence.
+SEED = os.environ.get("APPEAR_PROPERTY_SEED")
 QNAN_BITS = 0x7FC00000
 QNAN = np.array([QNAN_BITS], dtype=np.uint32).view(F)[0]
 PI = F(math.pi)
@@ -547,11 +550,14 @@ def check(program: str, x: np.ndarray, counts: dict) -> None:
 def test_generated_programs_run_as_the_interpreter_says():
     counts = {"programs": 0, "accepted": 0, "failed_pixels": 0, "undetermined_pixels": 0}
 
-    @settings(max_examples=EXAMPLES, derandomize=True, deadline=None, database=None,
+    @settings(max_examples=EXAMPLES, derandomize=SEED is None, deadline=None, database=None,
               suppress_health_check=list(HealthCheck))
     @given(programs(), pixels())
     def prop(program, x):
         check(program, x, counts)
+
+    if SEED is not None:
+        prop = seed(int(SEED))(prop)
 
     prop()
     print(f"\nproperty test: {counts['programs']} programs, {counts['accepted']} accepted, "
