@@ -110,3 +110,17 @@ def test_unicode_separators_are_counted_too():
     xml = f'<MatrixElement InputChannels="3" OutputChannels="3"><MatrixData>{numbers}</MatrixData></MatrixElement>'
     with pytest.raises(AppearError, match="declares: at most 9"):
         elem(xml)
+
+
+def test_xml_larger_than_the_cap_refused_from_its_size(tmp_path):
+    from appear_cli.iccmax.profile import load_profile
+    from appear_cli.iccmax.xmlsafe import MAX_XML_BYTES
+
+    p = tmp_path / "huge.xml"
+    with open(p, "wb") as fh:                  # sparse: never read
+        fh.write(b"<IccProfile>")
+        fh.truncate(MAX_XML_BYTES + 1)
+    t0 = time.perf_counter()
+    with pytest.raises(AppearError, match="huge.xml: XML larger than 67108864 bytes"):
+        load_profile(p)
+    assert time.perf_counter() - t0 < 1.0

@@ -23,8 +23,9 @@ from lxml import etree
 
 from appear_cli.errors import AppearError, located
 
-#: Largest XML file read (bytes); iccMAX test profiles are at most a few MB.
-MAX_XML_BYTES = 256 * 1024 * 1024
+#: Largest XML file read (bytes): the ICC's test profiles are at most 1.4 MB; parsing 64 MB
+#: takes about 200 MB (larger tables belong in data files, read against their element).
+MAX_XML_BYTES = 64 * 1024 * 1024
 #: Largest data file (curve samples, CLUT tables) read (bytes).
 MAX_DATA_BYTES = 512 * 1024 * 1024
 
