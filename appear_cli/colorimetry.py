@@ -128,13 +128,6 @@ def _canonical_illuminant_name(name: str) -> str:
     return n
 
 
-def illuminant_names() -> list[str]:
-    """CIE illuminant names colour-science ships (D50, D65, A, C, E, FL1..FL12, LED-*, ...)."""
-    import colour
-
-    return sorted(colour.SDS_ILLUMINANTS)
-
-
 def get_illuminant(name_or_path: str | Illuminant) -> Illuminant:
     """An :class:`Illuminant` by CIE name (``D50``, ``F11`` = ``FL11``, ``LED-V1``, ...) or SPD file.
 

@@ -59,22 +59,12 @@ def is_spectral(space: str) -> bool:
     return len(space) == 6 and space[:2] in _SPECTRAL_PREFIXES
 
 
-def spectral_kind(space: str) -> str:
-    """'rs' reflectance, 'ts' transmission, 'es' emission (radiant), 'bs', 'sm'."""
-    return space[:2]
-
-
 def f32(x):
     """Round to float32 and back (the reference computes in float32)."""
     return np.asarray(x, dtype=np.float32).astype(np.float64)
 
 
 # --------------------------------------------------------------------------- encodings
-
-ENCODING_CODES = {"icEncodeValue": 0, "icEncodePercent": 1, "icEncodeUnitFloat": 2,
-                  "icEncodeFloat": 3, "icEncode8Bit": 4, "icEncode16Bit": 5,
-                  "icEncode16BitV2": 6}
-
 
 def lab_to_internal(lab):
     """icLabToPcs: L/100, (a+128)/255, (b+128)/255 (float32 results, as the reference)."""

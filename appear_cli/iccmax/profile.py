@@ -30,10 +30,6 @@ from appear_cli.errors import AppearError, located
 from appear_cli.fileio import require_file
 from appear_cli.io.colordata import space_channels
 
-#: Tags whose type must be a multiProcessElementType to be used as a transform.
-TRANSFORM_TAG_RE = re.compile(r"^(A2B[0-3]|B2A[0-3]|D2B[0-3]|B2D[0-3]|A2M0|M2B[0-3]|M2S[0-3]|"
-                              r"M2A0|c2sp|s2cp)$")
-
 INTENTS = {
     "perceptual": 0, "relative": 1, "relative colorimetric": 1, "saturation": 2,
     "absolute": 3, "absolute colorimetric": 3,

@@ -25,22 +25,9 @@ class NamedXform(Xform):
 
     def __init__(self, profile, intent: int, use_spectral: bool, cc: ConnectionConditions,
                  env: dict):
-        self.profile = profile
-        self.is_input = True
-        self.intent = intent
-        self.tag_intent = intent
-        self.tag = "ncl2"
-        self.use_spectral = use_spectral
-        self.abs_to_rel = False
-        self.mcs = None
-        self.cc = cc
-        self.env = dict(env)
-        self.chain = None
-        self.src_pcs_conversion = True
-        self.dst_pcs_conversion = True
-        self.adjust = False
-        self.pcs_scale = np.ones(3)
-        self.pcs_offset = np.zeros(3)
+        super().__init__(profile, is_input=True, intent=intent, tag_intent=intent, tag="ncl2",
+                         use_spectral=use_spectral, abs_to_rel=False, mcs=None, cc=cc, env=env,
+                         load_chain=False)
         colours = profile.named_colours
         if not colours:
             raise AppearError("named colour profile has no ncl2 colours", where=profile.where)

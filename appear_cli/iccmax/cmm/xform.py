@@ -21,7 +21,8 @@ class Xform:
 
     def __init__(self, profile, is_input: bool, intent: int, tag_intent: int, tag: str,
                  use_spectral: bool, abs_to_rel: bool, mcs: str | None,
-                 cc: ConnectionConditions, env: dict):
+                 cc: ConnectionConditions, env: dict, load_chain: bool = True):
+        """``load_chain=False``: a transform that is not a tag's element chain (named colours)."""
         self.profile = profile
         self.is_input = is_input
         self.intent = intent
@@ -32,13 +33,14 @@ class Xform:
         self.mcs = mcs
         self.cc = cc
         self.env = dict(env)
-        self.chain = profile.transform(tag)
+        self.chain = profile.transform(tag) if load_chain else None
         self.src_pcs_conversion = True
         self.dst_pcs_conversion = True
         self.adjust = False
         self.pcs_scale = np.ones(3)
         self.pcs_offset = np.zeros(3)
-        self._check_channels()
+        if self.chain is not None:
+            self._check_channels()
 
     def _check_channels(self) -> None:
         """The tag's input channels against the header's source space (a damaged or
