@@ -174,6 +174,8 @@ def test_view_errors_exit_2_and_write_nothing(tmp_path):
     synthetic_appearance(tmp_path / "c.tif", seed=9)
     r = run(["view", tmp_path / "a.tif", "--ib", tmp_path / "c.tif", "-o", tmp_path / "v.html"])
     assert r.exit_code == 2 and "other normals" in r.output
+    r = run(["view", tmp_path / "a.tif", "-o", tmp_path / "v.png"])
+    assert r.exit_code == 2 and "ending in .html" in r.output
     r = run(["view", tmp_path / "a.tif", "--light", "95,0", "-o", tmp_path / "v.html"])
     assert r.exit_code == 2 and "zenith" in r.output
     assert not (tmp_path / "v.html").exists()

@@ -52,6 +52,7 @@ PLOT_ZENITHS = (0.0, 89.0, 90)
 SHADER_MODELS = {"ward": 0, "ct5": 1, "ct7": 2, "ct9": 3, "blinn-phong": 4, "lafortune": 5}
 
 _TEMPLATE = "viewer_page.html"
+_SUFFIXES = (".html", ".htm")
 _CONFIG_MARK = "/*APPEAR_CONFIG*/null"
 _DATA_MARK = "APPEAR_DATA"
 
@@ -180,14 +181,14 @@ def write_viewer(appearance, out_html, ib=None, light=(45.0, 180.0), view=(0.0, 
     stride, bytes, sets).
     """
     from appear_cli.brdf.models import get_model
-    from appear_cli.fileio import check_output, write_text
+    from appear_cli.fileio import write_text
     from appear_cli.progress import info as say
     from appear_cli.softproof.options import parse_direction
 
     light, view = parse_direction(light, "light"), parse_direction(view, "view")
     inputs = tuple(str(p) for p in inputs) + tuple(str(p) for p in (appearance, ib)
                                                   if isinstance(p, (str, Path)))
-    check_output(out_html, inputs)
+    check_viewer_output(out_html, inputs)
     if isinstance(appearance, (str, Path)):
         from appear_cli.io.appearance import open_appearance
 
@@ -275,6 +276,16 @@ def ib_parameters(color, primaries, stride: int = 1, color_profile=None, xyz_sca
     return out
 
 
+def check_viewer_output(path, inputs: tuple = ()) -> None:
+    """Refuse a viewer output that is not an ``.html`` name, is an input, or has no folder."""
+    from appear_cli.fileio import check_output
+
+    check_output(path, inputs)
+    if Path(path).suffix.lower() not in _SUFFIXES:
+        raise AppearError(f"the viewer is an HTML page: give a name ending in .html "
+                          f"(got {Path(path).suffix or 'no extension'!r})", where=str(path))
+
+
 def softproof_with_viewer(viewer, color, primaries, out_png, max_pixels: int | None = None,
                           **options) -> dict:
     """:func:`appear_cli.softproof.softproof` and its viewer page ``viewer`` (``--viewer``).
@@ -286,13 +297,12 @@ def softproof_with_viewer(viewer, color, primaries, out_png, max_pixels: int | N
     """
     import tempfile
 
-    from appear_cli.fileio import check_output
     from appear_cli.softproof.options import path_list
     from appear_cli.softproof.pipeline import softproof
 
     inputs = path_list(color, options.get("height"), options.get("normal_map"), primaries,
                        options.get("slopes"), options.get("color_profile"))
-    check_output(viewer, inputs + tuple(str(p) for p in (out_png, options.get("appearance_out"),
+    check_viewer_output(viewer, inputs + tuple(str(p) for p in (out_png, options.get("appearance_out"),
                                                          options.get("xyz_out"), options.get("json_out"))
                                         if p is not None))
     with tempfile.TemporaryDirectory(prefix="appear-viewer-") as tmp:
