@@ -113,3 +113,36 @@ def test_make_profile_kinds_are_the_emission_registry():
 
     opt = next(p for p in main.commands["make-profile"].params if p.name == "kind")
     assert tuple(opt.type.choices) == tuple(KINDS)
+
+
+@pytest.mark.parametrize("command, param, module, name", [
+    ("fit-spectral", "method", "appear_cli.spectral.estimators", "ESTIMATORS"),
+    ("softproof", "engine", "appear_cli.softproof.pipeline", "ENGINES"),
+    ("softproof", "aib_method", "appear_cli.softproof.pipeline", "AIB_METHODS"),
+])
+def test_cli_choices_are_the_library_registries(command, param, module, name):
+    """The CLI lists exactly the library's names (read from it, so adding one is one entry)."""
+    import importlib
+
+    opt = next(p for p in main.commands[command].params if p.name == param)
+    assert tuple(opt.type.choices) == tuple(getattr(importlib.import_module(module), name))
+
+
+def test_method_order_is_the_registry_order():
+    from appear_cli.spectral.estimators import ESTIMATORS, METHOD_ORDER
+
+    assert METHOD_ORDER == tuple(ESTIMATORS) == ("pi", "wiener", "pca", "wpca", "wpi", "poly2", "poly3",
+                                                  "waypoint", "burns")
+
+
+def test_help_does_not_import_the_library():
+    """``appear --help`` stays quick: no numpy, colour-science, scipy or matplotlib on that path."""
+    import subprocess
+    import sys
+
+    code = ("import sys; from appear_cli.cli import main\n"
+            "try:\n    main(['--help'])\nexcept SystemExit:\n    pass\n"
+            "heavy = [m for m in ('numpy', 'colour', 'scipy', 'matplotlib', 'dask', 'jinja2') if m in sys.modules]\n"
+            "print('HEAVY', heavy)")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert "HEAVY []" in res.stdout, res.stdout[-500:] + res.stderr[-500:]

@@ -6,6 +6,8 @@ import functools
 
 import click
 
+from appear_cli.commands._options import RegistryChoice
+
 
 def _echo_summary(summary: dict) -> None:
     aib = summary.get("aib") or {}
@@ -70,11 +72,11 @@ def _echo_summary(summary: dict) -> None:
               help="Keep the appearance TIFF (BRDF parameters + normals).")
 @click.option("--normals-out", type=click.Path(dir_okay=False), default=None,
               help="Write the normals as a normal map (.tif 16-bit or .png 8-bit, in --normal-convention).")
-@click.option("--engine", type=click.Choice(["profiles", "model"]), default="profiles", show_default=True,
+@click.option("--engine", type=RegistryChoice("appear_cli.softproof.pipeline", "ENGINES"), default="profiles", show_default=True,
               help="Render through the emitted MID/MVIS profiles with our engine, or evaluate the model directly.")
 @click.option("--profile-dir", type=click.Path(file_okay=False), default=None,
               help="Keep the emitted MID and MVIS profiles in this folder.")
-@click.option("--aib", "aib_method", type=click.Choice(["auto", "exact", "table"]), default="auto", show_default=True,
+@click.option("--aib", "aib_method", type=RegistryChoice("appear_cli.softproof.pipeline", "AIB_METHODS"), default="auto", show_default=True,
               help="AIB per distinct colour and slope (exact), sampled on a table (for continuous-tone images), "
                    "or auto: exact up to 4096 colours in the colour map.")
 @click.option("--aib-points", type=click.IntRange(2, 65), default=33, show_default=True,

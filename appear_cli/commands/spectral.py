@@ -7,10 +7,11 @@ from __future__ import annotations
 
 import click
 
-from appear_cli.commands._options import pcs_conditions, quiet_option
+from appear_cli.commands._options import RegistryChoice, pcs_conditions, quiet_option
 from appear_cli.defaults import describe
 
-_METHODS_HELP = "pi, wiener, pca, wpca, wpi, poly2, poly3, waypoint, burns"
+#: The estimation methods: the library's registry, read when a value is checked or listed.
+METHOD_CHOICE = RegistryChoice("appear_cli.spectral.estimators", "ESTIMATORS", case_sensitive=False)
 
 
 def _grid(text):
@@ -21,7 +22,7 @@ def _grid(text):
 
 @click.command("fit-spectral")
 @click.argument("train")
-@click.option("--method", "-m", required=True, help=f"estimation method: {_METHODS_HELP}")
+@click.option("--method", "-m", required=True, type=METHOD_CHOICE, help="estimation method")
 @pcs_conditions("illuminant", "source illuminant")
 @click.option("--grid", "grid_text", default="380:730:10", show_default=True, help="working grid START:STOP:STEP nm")
 @click.option("--extrapolation", default="linear", show_default=True, type=click.Choice(["linear", "constant"]))
@@ -68,7 +69,7 @@ def estimate_spectral_cmd(model, input_path, output, xyz_scale, quiet):
 @click.option("--train", required=True, help="training spectra (CGATS/CSV, or cie2017)")
 @click.option("--test", default=None, help="test spectra (Test 2); without it, k-fold within --train (Test 1)")
 @click.option("--kfold", default=5, show_default=True, type=int, help="k of Test 1")
-@click.option("--methods", default="all", show_default=True, help=f"all or a comma list of: {_METHODS_HELP}")
+@click.option("--methods", default="all", show_default=True, help="all, or a comma list of fit-spectral's --method names")
 @click.option("--illuminants", default="D50,D65,A,F11,LED-V1", show_default=True, help="evaluation illuminants")
 @pcs_conditions("source", "source (estimation) illuminant")
 @click.option("--grid", "grid_text", default="380:730:10", show_default=True)

@@ -184,7 +184,8 @@ ESTIMATORS = {
     "waypoint": Waypoint, "burns": Burns,
 }
 
-METHOD_ORDER = ("pi", "wiener", "pca", "wpca", "wpi", "poly2", "poly3", "waypoint", "burns")
+#: The method names in the seed's order: the registry's own order, not a copy.
+METHOD_ORDER = tuple(ESTIMATORS)
 
 
 def get_estimator_class(method: str):
