@@ -2,6 +2,8 @@
 
 The package's modules, one job each:
 
+* :mod:`~appear_cli.iccmax.cmm.profile`: ``load_profile``, XML profiles (``Profile``);
+* :mod:`~appear_cli.iccmax.cmm.pcs`: encodings, connection conditions, PCS steps;
 * :mod:`~appear_cli.iccmax.cmm.spaces`: intent / lookup-kind numbers, device XYZ / Lab
   aliases, space compatibility;
 * :mod:`~appear_cli.iccmax.cmm.xform`: :class:`Xform`, one profile's transform;
@@ -24,16 +26,43 @@ The package's modules, one job each:
 * :mod:`~appear_cli.iccmax.cmm.lcms`: :func:`apply_icc`, ICC v2/v4 through littleCMS.
 
 The public names are re-exported here (``from appear_cli.iccmax.cmm import Chain, Link,
-apply_profiles, apply_icc``).
+apply_profiles, apply_icc``), each imported on first use. ``appear_cli.iccmax.pcs`` and
+``appear_cli.iccmax.profile`` are the former homes of ``cmm.pcs`` and ``cmm.profile``: the
+same module objects under both names.
 """
 
-from appear_cli.iccmax.cmm.apply import apply_profiles
-from appear_cli.iccmax.cmm.chain import Chain, Link
-from appear_cli.iccmax.cmm.formats import BLOCK_PIXELS, OUTPUT_ENCODINGS
-from appear_cli.iccmax.cmm.lcms import apply_icc
-from appear_cli.iccmax.cmm.named import NamedXform
-from appear_cli.iccmax.cmm.spaces import ABSOLUTE, LUT_KINDS, PERCEPTUAL, RELATIVE
-from appear_cli.iccmax.cmm.xform import Xform
+import importlib
+
+#: Public name -> the module defining it: imported on first use (PEP 562), so that importing
+#: one module of the package (``cmm.pcs``, ``cmm.profile``) does not import all of them.
+_EXPORTS = {
+    "apply_profiles": "apply",
+    "Chain": "chain",
+    "Link": "chain",
+    "BLOCK_PIXELS": "formats",
+    "OUTPUT_ENCODINGS": "formats",
+    "apply_icc": "lcms",
+    "NamedXform": "named",
+    "ABSOLUTE": "spaces",
+    "LUT_KINDS": "spaces",
+    "PERCEPTUAL": "spaces",
+    "RELATIVE": "spaces",
+    "Xform": "xform",
+}
+
+
+def __getattr__(name: str):
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{module}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(list(globals()) + list(_EXPORTS))
+
 
 __all__ = ["ABSOLUTE", "BLOCK_PIXELS", "LUT_KINDS", "OUTPUT_ENCODINGS", "PERCEPTUAL",
            "RELATIVE", "Chain", "Link", "NamedXform", "Xform", "apply_icc", "apply_profiles"]

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from appear_cli.errors import AppearError
-from appear_cli.iccmax import pcs
+from appear_cli.iccmax.cmm import pcs
 from appear_cli.iccmax.cmm.chain import Chain, Link
 from appear_cli.iccmax.cmm.formats import OUTPUT_ENCODINGS, is_tiff
 from appear_cli.iccmax.binary import legacy_binary

@@ -33,14 +33,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from appear_cli.errors import AppearError
-from appear_cli.iccmax import pcs
+from appear_cli.iccmax.cmm import pcs
 from appear_cli.iccmax.cmm.connect import connect
 from appear_cli.iccmax.cmm.named import NamedXform
 from appear_cli.iccmax.cmm.pipeline import Pipeline, optimise
 from appear_cli.iccmax.cmm.spaces import DEVICE_INV, PERCEPTUAL, compatible
 from appear_cli.iccmax.cmm.tags import select_colour_tag, select_mcs_tag
 from appear_cli.iccmax.cmm.xform import Xform
-from appear_cli.iccmax.pcs import ConnectionConditions
+from appear_cli.iccmax.cmm.pcs import ConnectionConditions
 
 
 @dataclass
@@ -57,7 +57,7 @@ class Link:
 
 
 def _load(p):
-    from appear_cli.iccmax.profile import Profile, load_profile
+    from appear_cli.iccmax.cmm.profile import Profile, load_profile
 
     return p if isinstance(p, Profile) else load_profile(p)
 

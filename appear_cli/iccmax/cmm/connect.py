@@ -11,10 +11,10 @@ from __future__ import annotations
 import numpy as np
 
 from appear_cli.errors import AppearError
-from appear_cli.iccmax import pcs
+from appear_cli.iccmax.cmm import pcs
 from appear_cli.iccmax.cmm.pipeline import step_stages
 from appear_cli.iccmax.cmm.xform import Xform
-from appear_cli.iccmax.pcs import Steps
+from appear_cli.iccmax.cmm.pcs import Steps
 
 
 def _pcc_step(chain, env, label: str = "PCS connection"):

@@ -8,10 +8,10 @@ import numpy as np
 
 from appear_cli.defaults import PCS_WHITE
 from appear_cli.errors import AppearError
-from appear_cli.iccmax import pcs
+from appear_cli.iccmax.cmm import pcs
 from appear_cli.iccmax.cmm.spaces import PERCEPTUAL
 from appear_cli.iccmax.cmm.xform import Xform
-from appear_cli.iccmax.pcs import ConnectionConditions, f32
+from appear_cli.iccmax.cmm.pcs import ConnectionConditions, f32
 
 
 _REF_BLACK = np.array([0.00336, 0.0034731, 0.00287])

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from appear_cli.errors import AppearError
-from appear_cli.iccmax import pcs
+from appear_cli.iccmax.cmm import pcs
 from appear_cli.iccmax.cmm.chain import Chain
 from appear_cli.iccmax.cmm.formats import OUTPUT_ENCODINGS
 

@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from appear_cli.iccmax import pcs
+from appear_cli.iccmax.cmm import pcs
 from appear_cli.iccmax.mpe.base import env_table
 
 F32 = np.float32

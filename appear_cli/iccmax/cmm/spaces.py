@@ -4,7 +4,7 @@ aliases (``dXYZ``, ``dLab``), channel counts and the reference's space compatibi
 
 from __future__ import annotations
 
-from appear_cli.iccmax import pcs
+from appear_cli.iccmax.cmm import pcs
 from appear_cli.io.colordata import space_channels
 
 #: Lookup-table kinds, numbered as the reference's intent argument (intent + 10 * kind).

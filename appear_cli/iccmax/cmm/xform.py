@@ -6,9 +6,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from appear_cli.iccmax import pcs
+from appear_cli.iccmax.cmm import pcs
 from appear_cli.iccmax.cmm.spaces import DEVICE, ABSOLUTE
-from appear_cli.iccmax.pcs import ConnectionConditions, f32
+from appear_cli.iccmax.cmm.pcs import ConnectionConditions, f32
 
 
 def _fixed(v) -> np.ndarray:

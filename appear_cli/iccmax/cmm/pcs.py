@@ -1,0 +1,635 @@
+"""Profile connection space: encodings, connection conditions and PCS conversion steps.
+
+This module holds what happens *between* the profiles of a chain, following the ICC
+reference CMM (DemoIccMAX IccCmm.cpp, IccPcc.cpp) so that chains compute what the
+reference computes:
+
+* value encodings of colour data (:func:`to_internal`, :func:`from_internal`): the CMM
+  works on an internal encoding where Lab is L/100, (a+128)/255, (b+128)/255 and XYZ is
+  scaled by 32768/65535 (the "XYZ PCS encoding step"); device values are unit floats and
+  are clipped to [0, 1] on the way in;
+* profile connection conditions (:class:`ConnectionConditions`): the illuminant and
+  observer of a profile's ``svcn`` tag (the seed's Article VI spectralViewingConditions),
+  its custom PCC conversions ``c2sp`` / ``s2cp`` (to and from the standard D50 / 2 degree
+  PCS), the normalised illuminant white used for Lab, and the media white;
+* PCS steps (:class:`Steps`): scale, offset, matrix, Lab <-> XYZ, spectral resampling,
+  reflectance to XYZ, MCS channel routing, custom-PCC element chains; simplified the way
+  the reference does (a Lab -> XYZ -> Lab round trip with the same white disappears).
+
+The Lab <-> XYZ formulas are the reference's own (``icLabtoXYZ`` clips f(Y) below 16/116 to
+zero, which colour-science does not), so they are written out here rather than taken from
+:mod:`appear_cli.colorimetry`; elsewhere use that module.
+
+All arrays are ``(N, channels)`` float64.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from appear_cli.defaults import PCS_WHITE
+from appear_cli.errors import AppearError
+from appear_cli.iccmax.float32 import cbrtf, cubeth  # noqa: F401 (cbrtf: public here too)
+from appear_cli.io.colordata import space_channels
+
+#: The reference's D50 white (icD50XYZ, float32 values).
+D50 = np.array(PCS_WHITE, dtype=np.float32).astype(np.float64)
+
+XYZ_TO_INTERNAL = 32768.0 / 65535.0
+XYZ_FROM_INTERNAL = 65535.0 / 32768.0
+
+_SPECTRAL_PREFIXES = ("rs", "ts", "es", "bs", "sm")
+
+
+# --------------------------------------------------------------------------- spaces
+
+
+def is_pcs(space: str) -> bool:
+    """'XYZ ' or 'Lab ' (colorimetric PCS) or a spectral PCS signature."""
+    return space in ("XYZ ", "Lab ") or is_spectral(space)
+
+
+def is_colorimetric(space: str) -> bool:
+    return space in ("XYZ ", "Lab ")
+
+
+def is_spectral(space: str) -> bool:
+    return len(space) == 6 and space[:2] in _SPECTRAL_PREFIXES
+
+
+def f32(x):
+    """Round to float32 and back (the reference computes in float32)."""
+    return np.asarray(x, dtype=np.float32).astype(np.float64)
+
+
+# --------------------------------------------------------------------------- encodings
+
+def lab_to_internal(lab):
+    """icLabToPcs: L/100, (a+128)/255, (b+128)/255 (float32 results, as the reference)."""
+    lab = f32(lab)
+    return f32(np.stack([lab[..., 0] / 100.0, (lab[..., 1] + 128.0) / 255.0,
+                         (lab[..., 2] + 128.0) / 255.0], axis=-1))
+
+
+def lab_from_internal(v):
+    """icLabFromPcs (float32 results)."""
+    v = f32(v)
+    return f32(np.stack([v[..., 0] * 100.0, v[..., 1] * 255.0 - 128.0,
+                         v[..., 2] * 255.0 - 128.0], axis=-1))
+
+
+def xyz_to_internal(x):
+    """icXyzToPcs: x 32768/65535 in double, rounded to float32."""
+    return f32(f32(x) * 32768.0 / 65535.0)
+
+
+def xyz_from_internal(x):
+    """icXyzFromPcs: x 65535/32768 in double, rounded to float32."""
+    return f32(f32(x) * 65535.0 / 32768.0)
+
+
+def to_internal(space: str, encoding: str, values, clip: bool = True,
+                device: bool = False) -> np.ndarray:
+    """Colour data as written -> the CMM's internal encoding (reference ToInternalEncoding).
+
+    ``device=True`` treats 'XYZ ' / 'Lab ' data as device values (the data space of a
+    profile whose colour space is a PCS), which are not PCS-encoded.
+    """
+    x = np.asarray(values)
+    if x.dtype not in (np.float32, np.float64):
+        x = x.astype(np.float64)
+    n = space_channels(space)
+    if x.shape[-1] != n:
+        raise AppearError(f"{x.shape[-1]} channels given, {space!r} has {n}")
+    if space == "Lab " and not device:
+        if encoding == "icEncodeValue":
+            return lab_to_internal(x)
+        if encoding == "icEncodeFloat":
+            return x
+        if encoding == "icEncode8Bit":
+            return lab_to_internal(np.stack([x[..., 0] / 255.0 * 100.0, x[..., 1] - 128.0,
+                                             x[..., 2] - 128.0], axis=-1))
+        if encoding == "icEncode16Bit":
+            return x / 65535.0
+        raise AppearError(f"encoding {encoding} is not available for Lab data")
+    if space == "XYZ " and not device:
+        if encoding in ("icEncodeValue", "icEncodeFloat"):
+            return xyz_to_internal(x)
+        if encoding == "icEncodePercent":
+            return xyz_to_internal(f32(x / 100.0))
+        if encoding in ("icEncode16Bit", "icEncode16BitV2"):
+            return x / 32768.0
+        raise AppearError(f"encoding {encoding} is not available for XYZ data")
+    if encoding == "icEncodeValue":
+        if n == 3:
+            return lab_to_internal(x)
+        return x
+    if encoding == "icEncodePercent":
+        x = x / 100.0
+        return np.clip(x, 0.0, 1.0) if clip else x
+    if encoding in ("icEncodeFloat", "icEncodeUnitFloat"):
+        return np.clip(x, 0.0, 1.0) if clip else x
+    if encoding == "icEncode8Bit":
+        return np.clip(np.floor(x), 0, 255) / 255.0
+    if encoding in ("icEncode16Bit", "icEncode16BitV2"):
+        return np.clip(np.floor(x), 0, 65535) / 65535.0
+    raise AppearError(f"unknown encoding {encoding}")
+
+
+def _round_offset(x):
+    return np.floor(x + 0.5)
+
+
+def from_internal(space: str, encoding: str, values, clip: bool = False,
+                  device: bool = False) -> np.ndarray:
+    """Internal encoding -> colour data (reference FromInternalEncoding)."""
+    x = np.asarray(values)
+    if space == "Lab " and not device:
+        if encoding == "icEncodeValue":
+            return lab_from_internal(x)
+        if encoding in ("icEncodeFloat", "icEncodeUnitFloat"):
+            return x
+        if encoding == "icEncode8Bit":
+            lab = lab_from_internal(x)
+            return np.stack([np.floor(lab[..., 0] / 100.0 * 255.0 + 0.5),
+                             np.floor(np.clip(lab[..., 1] + 128.0, 0, 255) + 0.5),
+                             np.floor(np.clip(lab[..., 2] + 128.0, 0, 255) + 0.5)], axis=-1)
+        if encoding == "icEncode16Bit":
+            return _round_offset(np.clip(x, 0, 1) * 65535.0)
+        raise AppearError(f"encoding {encoding} is not available for Lab data")
+    if space == "XYZ " and not device:
+        xyz = xyz_from_internal(x)
+        if encoding in ("icEncodeValue", "icEncodeFloat", "icEncodeUnitFloat"):
+            return xyz
+        if encoding == "icEncodePercent":
+            return xyz * 100.0
+        if encoding in ("icEncode16Bit", "icEncode16BitV2"):
+            return _round_offset(np.clip(xyz, 0, 65535.0 / 32768.0) * 32768.0)
+        raise AppearError(f"encoding {encoding} is not available for XYZ data")
+    n = x.shape[-1]
+    if encoding == "icEncodeValue":
+        if space == "XYZ ":
+            return x * XYZ_FROM_INTERNAL
+        if n >= 3 and (space.endswith("CLR") or space.startswith("nc") or space == "Lab "):
+            return lab_from_internal(x) if n == 3 else x
+        return x
+    if encoding == "icEncodePercent":
+        return (np.clip(x, 0, 1) if clip else x) * 100.0
+    if encoding == "icEncodeFloat":
+        return x
+    if encoding == "icEncodeUnitFloat":
+        return np.clip(x, 0, 1) if clip else x
+    if encoding == "icEncode8Bit":
+        return _round_offset(np.clip(x, 0, 1) * 255.0)
+    if encoding in ("icEncode16Bit", "icEncode16BitV2"):
+        return _round_offset(np.clip(x, 0, 1) * 65535.0)
+    raise AppearError(f"unknown encoding {encoding}")
+
+
+# --------------------------------------------------------------------------- Lab / XYZ
+
+
+def _cubeth(v):
+    """icCubeth: cube root above 0.008856, the linear segment below."""
+    return np.where(v > 0.008856, np.cbrt(v), 7.787037037037037 * v + 16.0 / 116.0)
+
+
+def _icubeth(v):
+    """icICubeth: inverse, clipping to 0 below 16/116 as the reference does."""
+    lin = (v - 16.0 / 116.0) / 7.787037037037037
+    return np.where(v > 0.20689303448275862, v * v * v, np.where(v > 16.0 / 116.0, lin, 0.0))
+
+
+def lab_to_xyz(lab, white):
+    """CIELAB (real units) -> XYZ relative to ``white`` (reference icLabtoXYZ)."""
+    lab = np.asarray(lab, dtype=np.float64)
+    fy = (lab[..., 0] + 16.0) / 116.0
+    return np.stack([_icubeth(lab[..., 1] / 500.0 + fy) * white[0], _icubeth(fy) * white[1],
+                     _icubeth(fy - lab[..., 2] / 200.0) * white[2]], axis=-1)
+
+
+def xyz_to_lab(xyz, white):
+    """XYZ -> CIELAB relative to ``white`` (reference icXYZtoLab)."""
+    xyz = np.asarray(xyz, dtype=np.float64)
+    fx, fy, fz = (_cubeth(xyz[..., i] / white[i]) for i in range(3))
+    return np.stack([116.0 * fy - 16.0, 500.0 * (fx - fy), 200.0 * (fy - fz)], axis=-1)
+
+
+# --------------------------------------------------------------------------- steps
+
+
+class Step:
+    """One PCS step: ``apply(x)`` on (N, n_in) -> (N, n_out)."""
+
+    def apply(self, x: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def concat(self, nxt: "Step") -> "Step | None":
+        """A single step equal to self then ``nxt``, or None."""
+        return None
+
+    def is_identity(self) -> bool:
+        return False
+
+
+def _f32_matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a @ b in float32, summing over the inner index in order (CIccMatrixMath::Mult)."""
+    a = np.asarray(a, dtype=np.float32)
+    b = np.asarray(b, dtype=np.float32)
+    out = np.zeros((a.shape[0], b.shape[1]), dtype=np.float32)
+    for k in range(a.shape[1]):
+        out += np.outer(a[:, k], b[k, :]).astype(np.float32)
+    return out
+
+
+@dataclass
+class Matrix(Step):
+    """y = m x + offset (m: rows x cols, float32), a CIccPcsStepMatrix; a scale is diagonal.
+
+    Applied like CIccMatrixMath::VectorMult: a float32 sum over the columns in order, zero
+    entries skipped; concatenated like CIccPcsStepMatrix::Mult, in float32.
+    """
+
+    m: np.ndarray
+    offset: np.ndarray | None = None
+
+    def __post_init__(self):
+        self.m = np.asarray(self.m, dtype=np.float32)
+        if self.offset is not None:
+            self.offset = np.asarray(self.offset, dtype=np.float32)
+
+    def apply(self, x):
+        x = np.asarray(x, dtype=np.float32)
+        y = np.zeros((x.shape[0], self.m.shape[0]), dtype=np.float32)
+        for i in range(self.m.shape[1]):
+            col = self.m[:, i]
+            nz = col != 0
+            if nz.all():
+                y += x[:, i:i + 1] * col
+            elif nz.any():
+                y[:, nz] += x[:, i:i + 1] * col[nz]
+        if self.offset is not None:
+            y += self.offset
+        return y.astype(np.float64)
+
+    def concat(self, nxt):
+        if isinstance(nxt, Matrix) and nxt.m.shape[1] == self.m.shape[0]:
+            if self.offset is not None or nxt.offset is not None:
+                return None  # offsets stay separate steps, as in the reference
+            return Matrix(_f32_matmul(nxt.m, self.m))
+        return None
+
+    def is_identity(self):
+        n = self.m.shape[0]
+        return (self.m.shape == (n, n)
+                and bool(np.all(np.abs(self.m - np.eye(n, dtype=np.float32)) <= 1e-6))
+                and (self.offset is None or not np.any(self.offset)))
+
+    def reduce(self) -> "Matrix":
+        """Sparse storage drops entries of magnitude 1e-8 or less (CIccPcsStepMatrix::reduce)."""
+        nonzero = np.abs(self.m) > 1e-8
+        if nonzero.sum() < self.m.size * 3 // 4:
+            return Matrix(np.where(nonzero, self.m, 0).astype(np.float32), self.offset)
+        return self
+
+
+def scale(values) -> Matrix:
+    return Matrix(np.diag(np.asarray(values, dtype=np.float64)))
+
+
+def offset(values) -> Matrix:
+    v = np.asarray(values, dtype=np.float64)
+    return Matrix(np.eye(v.size), v)
+
+
+@dataclass
+class LabToXYZ(Step):
+    """Internal Lab -> actual XYZ under ``white`` (CIccPcsStepLabToXYZ)."""
+
+    white: tuple
+
+    def apply(self, x):
+        return f32(lab_to_xyz(lab_from_internal(x), self.white))
+
+    def concat(self, nxt):
+        if isinstance(nxt, XYZToLab) and tuple(nxt.white) == tuple(self.white):
+            return Identity()
+        return None
+
+
+@dataclass
+class XYZToLab(Step):
+    """Actual XYZ -> internal Lab under ``white`` (CIccPcsStepXYZToLab)."""
+
+    white: tuple
+
+    def apply(self, x):
+        """icXYZtoLab then the step's own float32 encoding (float operands throughout)."""
+        x = np.asarray(x, dtype=np.float32)
+        w = np.asarray(self.white, dtype=np.float32)
+        f = cubeth((x / w).astype(np.float32))
+        fx, fy, fz = f[..., 0], f[..., 1], f[..., 2]
+        L = (116.0 * fy.astype(np.float64) - 16.0).astype(np.float32)
+        a = (500.0 * (fx - fy).astype(np.float64)).astype(np.float32)
+        b = (200.0 * (fy - fz).astype(np.float64)).astype(np.float32)
+        f100, f128, f255 = np.float32(100), np.float32(128), np.float32(255)
+        return np.stack([L / f100, (a + f128) / f255, (b + f128) / f255],
+                        axis=-1).astype(np.float64)
+
+    def concat(self, nxt):
+        if isinstance(nxt, LabToXYZ) and tuple(nxt.white) == tuple(self.white):
+            return Identity()
+        return None
+
+
+class Identity(Step):
+    def apply(self, x):
+        return x
+
+    def concat(self, nxt):
+        return nxt
+
+    def is_identity(self):
+        return True
+
+
+@dataclass
+class ElementStep(Step):
+    """An element chain (c2sp / s2cp) inside the PCS connection; real XYZ in and out."""
+
+    chain: object
+    env: dict = field(default_factory=dict)
+
+    def apply(self, x):
+        return np.asarray(self.chain.apply(x, env=self.env), dtype=np.float64)
+
+
+@dataclass
+class RouteMcs(Step):
+    """Multiplex connection: destination channel i takes the source channel of the same name,
+    else the destination profile's default (CIccPcsStepRouteMcs)."""
+
+    index: np.ndarray
+    defaults: np.ndarray
+
+    def apply(self, x):
+        out = np.empty((x.shape[0], self.index.size), dtype=np.float64)
+        for i, j in enumerate(self.index):
+            out[:, i] = x[:, j] if j >= 0 else self.defaults[i]
+        return out
+
+    def is_identity(self):
+        return bool(np.array_equal(self.index, np.arange(self.index.size)))
+
+
+class Steps:
+    """A list of PCS steps, simplified like the reference's CIccPcsXform::Optimize."""
+
+    def __init__(self):
+        self.steps: list[Step] = []
+
+    def push(self, step: Step | None) -> None:
+        if step is not None:
+            self.steps.append(step)
+
+    def optimise(self) -> "Steps":
+        steps = list(self.steps)
+        changed = True
+        while changed and steps:
+            changed = False
+            out: list[Step] = []
+            cur = steps[0]
+            for nxt in steps[1:]:
+                merged = cur.concat(nxt)
+                if merged is not None:
+                    cur = merged
+                    changed = True
+                else:
+                    if not cur.is_identity():
+                        out.append(cur)
+                    cur = nxt
+            if not cur.is_identity():
+                out.append(cur)
+            steps = out
+        self.steps = [s.reduce() if isinstance(s, Matrix) else s for s in steps]
+        return self
+
+    def __bool__(self) -> bool:
+        return bool(self.steps)
+
+    def apply(self, x: np.ndarray) -> np.ndarray:
+        for s in self.steps:
+            x = s.apply(x)
+        return x
+
+
+# --------------------------------------------------------------------------- spectra
+
+
+def range_map(src, dst) -> np.ndarray | None:
+    """(dst.steps, src.steps) linear resampling matrix, None if the ranges are equal.
+
+    CIccMatrixMath::SetRange, in its float32 arithmetic: constant beyond the source ends,
+    a weight within 1e-5 of 0 or 1 snaps to the sample.
+    """
+    if src.steps == dst.steps and src.start == dst.start and src.end == dst.end:
+        return None
+    F = np.float32
+    s0, s1, d0, d1 = (F(np.float16(v)) for v in (src.start, src.end, dst.start, dst.end))
+    sscale = F(F(s1 - s0) / F(src.steps - 1))
+    dscale = F(F(d1 - d0) / F(dst.steps - 1))
+    m = np.zeros((dst.steps, src.steps), dtype=np.float32)
+    for d in range(dst.steps):
+        w = F(d0 + F(F(d) * dscale))
+        if w < s0:
+            m[d, 0] = 1.0
+        elif w >= s1:
+            m[d, -1] = 1.0
+        else:
+            p = int(F(w - s0) / sscale)
+            p2 = F(F(w - F(s0 + F(F(p) * sscale))) / sscale)
+            if p2 < 0.00001:
+                m[d, p] = 1.0
+            elif p2 > 0.99999:
+                m[d, p + 1] = 1.0
+            else:
+                m[d, p] = F(1.0) - p2
+                m[d, p + 1] = p2
+    return m
+
+
+def push_range(steps: Steps, src, dst) -> None:
+    m = range_map(src, dst)
+    if m is not None:
+        steps.push(Matrix(m))
+
+
+# --------------------------------------------------------------------------- PCC
+
+_ILLUMINANTS = {
+    "Illuminant Unknown": "unknown", "Illuminant D50": "D50", "D50": "D50",
+    "Illuminant D65": "D65", "D65": "D65", "Illuminant D93": "D93", "D93": "D93",
+    "Illuminant F2": "F2", "F2": "F2", "Illuminant D55": "D55", "D55": "D55",
+    "Illuminant A": "A", "A": "A", "Illuminant EquiPowerE": "E", "Illuminant E": "E", "E": "E",
+    "Illuminant F8": "F8", "F8": "F8", "Illuminant Black Body": "blackbody",
+    "Black Body": "blackbody", "Illuminant Daylight": "daylight", "Daylight": "daylight",
+    "Illuminant B": "B", "B": "B", "Illuminant C": "C", "C": "C",
+    **{f"Illuminant F{i}": f"F{i}" for i in (1, 3, 4, 5, 6, 7, 9, 10, 11, 12)},
+    **{f"F{i}": f"F{i}" for i in (1, 3, 4, 5, 6, 7, 9, 10, 11, 12)},
+}
+_OBSERVERS = {"Unknown observer": "unknown", "CIE 1931 (two degree) standard observer": "2",
+              "CIE 1964 (ten degree) standard observer": "10"}
+
+
+def std_illuminant(name: str | None) -> str:
+    """The reference's reading of a StdIlluminant text ('custom' when not one it knows)."""
+    if name is None:
+        return "unknown"
+    return _ILLUMINANTS.get(name, "custom")
+
+
+def std_observer(name: str | None) -> str:
+    """The reference's reading of a StdObserver text. Note: it only knows the exact names
+    'CIE 1931 (two degree) standard observer' and '... 1964 (ten degree) ...'; anything
+    else (including 'CIE 1931 standard colorimetric observer') reads as a custom observer."""
+    if name is None:
+        return "unknown"
+    return _OBSERVERS.get(name, "custom")
+
+
+class ConnectionConditions:
+    """Profile connection conditions of a profile (its own, or a 'pcc' profile's).
+
+    Mirrors the reference's CIccProfile as IIccProfileConnectionConditions.
+    """
+
+    def __init__(self, profile):
+        self.profile = profile
+        self.view = profile.viewing_conditions
+        self.v5 = profile.header.version >= 5.0
+
+    # identification
+    @property
+    def illuminant(self) -> str:
+        if not self.v5:
+            return "D50"
+        if self.view is None:
+            return "D50" if _is_d50(self.profile.header.illuminant) else "unknown"
+        return std_illuminant(self.view.std_illuminant)
+
+    @property
+    def observer(self) -> str:
+        if not self.v5:
+            return "2"
+        if self.view is None:
+            return "2" if _is_d50(self.profile.header.illuminant) else "unknown"
+        return std_observer(self.view.std_observer)
+
+    @property
+    def cct(self) -> float:
+        if not self.v5:
+            return 5000.0
+        if self.view is None:
+            return 5000.0 if _is_d50(self.profile.header.illuminant) else 0.0
+        return float(self.view.colour_temperature or 0.0)
+
+    def is_standard(self) -> bool:
+        """D50 and the CIE 1931 observer (IIccProfileConnectionConditions::isStandardPcc)."""
+        return self.illuminant == "D50" and self.observer == "2"
+
+    def has_illuminant_spd(self) -> bool:
+        return self.view is not None and self.view.illuminant is not None
+
+    def is_equivalent(self, other: "ConnectionConditions") -> bool:
+        ill, obs = self.illuminant, self.observer
+        if ill != other.illuminant or obs != other.observer:
+            return False
+        if ill in ("daylight", "blackbody") and self.cct != other.cct:
+            return False
+        if ill == "unknown":
+            return False
+        if obs == "custom":
+            if not self.has_illuminant_spd() and not other.has_illuminant_spd():
+                return tuple(self.norm_illuminant_xyz()) == tuple(other.norm_illuminant_xyz())
+            return False
+        return True
+
+    # values
+    def norm_illuminant_xyz(self) -> np.ndarray:
+        """White of the PCS Lab (CIccProfile::getNormIlluminantXYZ), Y = 1."""
+        v = self.view
+        if v is None:
+            if not self.v5:
+                return D50.copy()
+            return f32(self.profile.header.illuminant)
+        obs = std_observer(v.std_observer)
+        ill = std_illuminant(v.std_illuminant)
+        if obs == "2" or ill == "D50":  # the svcn tag's own (looser) isStandardPcc
+            return D50.copy()
+        xyz = v.illuminant_xyz or (0.0, 0.0, 0.0)
+        return f32([np.float32(xyz[0]) / np.float32(xyz[1]), 1.0,
+                    np.float32(xyz[2]) / np.float32(xyz[1])])
+
+    def lum_illuminant_xyz(self) -> np.ndarray:
+        if self.view is None:
+            return f32(self.profile.header.illuminant) * 160.0
+        return f32(self.view.illuminant_xyz)
+
+    def media_white_xyz(self) -> tuple[np.ndarray, bool]:
+        w = self.profile.media_white
+        if w is not None:
+            return f32(w), True
+        return f32(self.profile.header.illuminant), False
+
+    def custom_to_standard(self):
+        return self.profile.transform("c2sp") if self.profile.is_transform("c2sp") else None
+
+    def standard_to_custom(self):
+        return self.profile.transform("s2cp") if self.profile.is_transform("s2cp") else None
+
+    def illuminant_spd(self):
+        """(spd, range) of the viewing conditions; None when absent."""
+        if self.view is None or self.view.illuminant is None:
+            return None
+        return self.view.illuminant, self.view.illuminant_range
+
+    def observer_cmf(self):
+        if self.view is None or self.view.observer is None:
+            return None
+        return self.view.observer, self.view.observer_range
+
+
+def _is_d50(xyz) -> bool:
+    """icIsIllumD50: the header illuminant equals D50 to the s15Fixed16 precision."""
+    a = np.round(np.asarray(xyz, dtype=np.float64) * 65536.0)
+    b = np.round(np.array(PCS_WHITE) * 65536.0)
+    return bool(np.all(np.abs(a - b) <= 1))
+
+
+def push_ref_to_xyz(steps: Steps, spectral_range, cc: ConnectionConditions) -> None:
+    """Reflectance (or transmittance) -> XYZ under the PCC's illuminant and observer,
+    normalised to the PCC's illuminant white (CIccPcsXform::pushRef2Xyz + pushXYZNormalize)."""
+    spd = cc.illuminant_spd()
+    cmf = cc.observer_cmf()
+    if spd is None or cmf is None:
+        raise AppearError("the profile connection conditions have no illuminant and observer "
+                          "to turn reflectance into XYZ", where=cc.profile.where)
+    illum, ill_range = spd
+    obs, obs_range = cmf
+    local = Steps()
+    push_range(local, spectral_range, ill_range)
+    local.push(scale(illum))
+    push_range(local, ill_range, obs_range)
+    local.push(Matrix(np.asarray(obs, dtype=np.float64)))
+    for s in local.steps:
+        steps.push(s)
+    # pushXYZNormalize(pcc, illuminantRange, illuminantRange)
+    norm = Steps()
+    push_range(norm, ill_range, obs_range)
+    norm.push(Matrix(np.asarray(obs, dtype=np.float64)))
+    xyz = norm.apply(np.asarray(illum, dtype=np.float64)[None, :])[0].astype(np.float32)
+    normxyz = (xyz / xyz[1]).astype(np.float32)  # float32 arithmetic, as the reference
+    pcc = cc.norm_illuminant_xyz().astype(np.float32)
+    steps.push(scale((pcc / (normxyz * xyz[1]).astype(np.float32)).astype(np.float32)))
