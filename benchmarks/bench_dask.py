@@ -101,7 +101,8 @@ def main() -> None:
     from distributed import Client, LocalCluster
 
     from appear_cli.iccmax.cmm import apply_profiles
-    from appear_cli.iccmax.cmm.distributed import LOCAL_WORKER_CONFIG, ClusterApply
+    from appear_cli.iccmax.cmm.distributed import (LOCAL_SCHEDULER_KWARGS, LOCAL_WORKER_CONFIG,
+                                                   ClusterApply)
 
     side = 3000 if args.full else 1500
     print(f"{side} x {side} MID -> MVIS (Ward, 5 channels float32, 256-pixel tiles); {load()}")
@@ -115,7 +116,8 @@ def main() -> None:
                 with dask.config.set(LOCAL_WORKER_CONFIG):   # as `--scheduler local:N`
                     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                            host="127.0.0.1", scheduler_port=0,
-                                           dashboard_address=None)
+                                           dashboard_address=None,
+                                           scheduler_kwargs=LOCAL_SCHEDULER_KWARGS)
                 client = Client(cluster)
                 client.wait_for_workers(n)
                 starts[n] = time.perf_counter() - t0

@@ -57,6 +57,9 @@ MAX_LOCAL_WORKERS = 256
 #: is mmap'ed and unmapped anew and the chain ran 3-4 times slower in a worker than here
 #: (measured on one 512 x 512 MID -> MVIS tile). Our local clusters unset it (None).
 LOCAL_WORKER_CONFIG = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
+#: Without a dashboard the scheduler still serves its health and metrics routes, by default
+#: on port 8787 (a second cluster then warns on stderr): a free port on 127.0.0.1 instead.
+LOCAL_SCHEDULER_KWARGS = {"dashboard_address": "127.0.0.1:0"}
 
 
 def parse_scheduler(address: str) -> tuple[str, int | None]:
@@ -104,7 +107,7 @@ def connect(address: str, quiet: bool = True, timeout: float = CONNECT_TIMEOUT):
         with dask.config.set(LOCAL_WORKER_CONFIG):
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                    host="127.0.0.1", scheduler_port=0, dashboard_address=None,
-                                   silence_logs=level)
+                                   silence_logs=level, scheduler_kwargs=LOCAL_SCHEDULER_KWARGS)
         try:
             with Client(cluster, timeout=timeout) as client:
                 yield client
