@@ -211,10 +211,9 @@ def svc_context(grid, illuminant, observer: str) -> dict:
             "illuminant_name": name, "cct": cct}
 
 
-def spectral_context(model: dict, options: dict, estimator=None) -> dict:
-    """The template context of a spectral profile for a model file (``appear fit-spectral``)."""
-    from appear_cli.iccmax.templates import sig_count
-
+def model_estimator(model: dict, options: dict, estimator=None):
+    """``(where, estimator)`` of a spectral model file (``appear fit-spectral``), checked: its
+    format and keys, and the estimator it loads (or the one given); errors name the file."""
     where = options.get("model_path") or "model"
     check_format(model, (MODEL_FORMAT,), MODEL_VERSIONS, where)
     for key in ("grid", "illuminant", "observer", "method", "data"):
@@ -227,6 +226,14 @@ def spectral_context(model: dict, options: dict, estimator=None) -> dict:
             estimator = load_estimator(model)
         except AppearError as exc:
             raise AppearError(f"{where}: {exc.message}") from None
+    return where, estimator
+
+
+def spectral_context(model: dict, options: dict, estimator=None) -> dict:
+    """The template context of a spectral profile for a model file (``appear fit-spectral``)."""
+    from appear_cli.iccmax.templates import sig_count
+
+    where, estimator = model_estimator(model, options, estimator)
     grid = estimator.grid
     W = np.asarray(estimator.A, dtype=float)  # (n, 3) weighting matrix, Y = 100
     white = W.sum(axis=0) / 100.0

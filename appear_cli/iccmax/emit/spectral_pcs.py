@@ -19,9 +19,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from appear_cli.iccmax.emit.common import check_format, header_context, tail_context
-from appear_cli.iccmax.emit.spectral import (DEFAULT_CLUT_POINTS, MODEL_FORMAT, MODEL_VERSIONS, _report,
-                                             b2a_context, svc_context)
+from appear_cli.iccmax.emit.common import header_context, tail_context
+from appear_cli.iccmax.emit.spectral import (DEFAULT_CLUT_POINTS, _report, b2a_context, model_estimator,
+                                             svc_context)
 
 
 #: Data colour spaces of the kind: the option ``data_space`` (kind ``spectral-pcs-lab`` sets ``lab``).
@@ -44,18 +44,7 @@ def spectral_pcs_context(model: dict, options: dict, estimator=None) -> dict:
     from appear_cli.errors import AppearError
     from appear_cli.iccmax.templates import sig_count
 
-    where = options.get("model_path") or "model"
-    check_format(model, (MODEL_FORMAT,), MODEL_VERSIONS, where)
-    for key in ("grid", "illuminant", "observer", "method", "data"):
-        if key not in model:
-            raise AppearError(f"{where}: missing '{key}'")
-    if estimator is None:
-        from appear_cli.spectral import load_estimator
-
-        try:
-            estimator = load_estimator(model)
-        except AppearError as exc:
-            raise AppearError(f"{where}: {exc.message}") from None
+    where, estimator = model_estimator(model, options, estimator)
     grid = estimator.grid
     if float(grid.step) != int(grid.step):
         raise AppearError(f"{where}: a spectral PCS range needs whole-nm steps, the grid is {grid}")
