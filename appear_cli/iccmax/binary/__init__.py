@@ -22,7 +22,7 @@ from appear_cli.iccmax.binary.registry import (ELEMENTS, TAG_TYPES, Codec, Conte
 
 # codec modules register themselves on import (order does not matter)
 from appear_cli.iccmax.binary import (calc, mpe, types_basic, types_composite,  # noqa: F401,E402
-                                      types_gamut, types_lut, types_spectral)
+                                      types_gamut, types_icc1, types_lut, types_spectral)
 
 try:  # developer binary-B's ICC.1 LUT types
     from appear_cli.iccmax.binary import legacy_luts  # noqa: F401
