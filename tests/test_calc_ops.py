@@ -258,3 +258,15 @@ def test_op_table_is_complete():
         assert isinstance(d.describe(op), str) and d.used(op, []) >= 0 and d.pushed(op, []) >= 0
         if name not in CONTROL and name != "data":
             assert d.kernel is not None and d.form is not None, name
+
+
+@pytest.mark.parametrize("function", ["{ in(0) 0.5 gama out(0) }", "{ in(0) 0.5 pow out(0) }",
+                                      "{ in(0) in(0) in(0) 0.5 gama(3) out(0) }"])
+def test_power_of_minus_infinity_and_minus_zero_as_c(function):
+    # C's pow: pow(-inf, 0.5) = +inf, pow(-0, 0.5) = +0 (numpy's scalar-exponent power takes
+    # sqrt: NaN and -0), the same for one pixel and for a block
+    x = np.array([[-np.inf], [-0.0], [4.0]], dtype=F)
+    e = calculator_from_text(function, 1, 1)
+    want = np.array([np.inf, 0.0, 2.0], dtype=F)
+    for got in (e.apply(x)[:, 0], np.concatenate([e.apply(x[i:i + 1])[:, 0] for i in range(3)])):
+        assert got.view(np.uint32).tolist() == want.view(np.uint32).tolist()

@@ -109,6 +109,14 @@ def f64(fn, a):
         return F(fn(D(a)))
 
 
+def c_pow(a, b):
+    """C's pow in double, rounded to float32. numpy's float64 *scalar* power takes sqrt for
+    the exponent 0.5 (pow(-inf, 0.5) would be NaN, not +inf): one-element arrays take
+    the libm path."""
+    with np.errstate(all="ignore"):
+        return F(np.power(np.array([D(a)]), np.array([D(b)]))[0])
+
+
 def cubeth(v):
     if D(v) > 0.008856:
         return F(cbrtf(np.array([v], dtype=F))[0])
@@ -169,8 +177,7 @@ def binary(s, a, b):
     if s == "mod":
         return a - F(c_int(a / b)) * b
     if s == "pow":
-        with np.errstate(all="ignore"):
-            return F(np.power(D(a), D(b)))
+        return c_pow(a, b)
     if s == "atn2":
         return F(np.arctan2(D(b), D(a)))
     if s == "near":
@@ -192,8 +199,7 @@ def binary(s, a, b):
 
 def scalar(s, a, p):
     if s == "gama":
-        with np.errstate(all="ignore"):
-            return F(np.power(D(a), D(p)))
+        return c_pow(a, p)
     return {"sadd": lambda: a + p, "ssub": lambda: a - p, "smul": lambda: a * p,
             "sdiv": lambda: a / p}[s]()
 

@@ -44,6 +44,26 @@ def via64(fn, x: np.ndarray) -> np.ndarray:
         return fn(x.astype(np.float64)).astype(F32)
 
 
+def pow_ref(a, b) -> np.ndarray:
+    """C's ``pow`` on doubles (glibc's ``powf`` gives the same after rounding to float32).
+
+    numpy's ``power`` takes shortcuts when the exponent is a single scalar broadcast over
+    the base (stride 0: a constant exponent, or the one operand of ``gama`` on a single
+    pixel): for 0.5 it takes ``sqrt``, so pow(-inf, 0.5) would be NaN instead of +inf and
+    pow(-0, 0.5) -0 instead of +0. Both operands are therefore given at full shape.
+    """
+    a = np.asarray(a, dtype=np.float64)
+    b = np.asarray(b, dtype=np.float64)
+    shape = np.broadcast_shapes(a.shape, b.shape)
+    if a.shape != shape:
+        a = np.broadcast_to(a, shape)
+    if b.shape != shape or b.strides != a.strides:
+        b = np.ascontiguousarray(np.broadcast_to(b, shape))
+        a = np.ascontiguousarray(a)
+    with np.errstate(all="ignore"):
+        return np.power(a, b)
+
+
 def is_qnan(x: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(x, dtype=F32).view(np.uint32) == QNAN_BITS
 
@@ -101,7 +121,7 @@ def binary(sig: str, a: np.ndarray, b: np.ndarray) -> np.ndarray:
             q = (a / b)
             return (a - to_int(q).astype(F32) * b).astype(F32)
         if sig == "pow":
-            return np.power(a.astype(np.float64), b.astype(np.float64)).astype(F32)
+            return pow_ref(a, b).astype(F32)
         if sig == "atn2":
             return np.arctan2(b.astype(np.float64), a.astype(np.float64)).astype(F32)
         if sig == "lt":
@@ -172,7 +192,7 @@ def scalar(sig: str, a: np.ndarray, p: np.ndarray) -> np.ndarray:
     """``gama``/``sadd``/``ssub``/``smul``/``sdiv``: slots ``a`` with one operand ``p``."""
     with np.errstate(all="ignore"):
         if sig == "gama":
-            return np.power(a.astype(np.float64), p.astype(np.float64)).astype(F32)
+            return pow_ref(a, p).astype(F32)
         if sig == "sadd":
             return a + p
         if sig == "ssub":
@@ -555,7 +575,7 @@ def k_scalar_const(sig: str, c: int, p) -> object:
                 x = lo.astype(np.float64)
                 lo[...] = (x * x * x).astype(F32)
             else:
-                lo[...] = np.power(lo.astype(np.float64), float(p)).astype(F32)
+                lo[...] = pow_ref(lo, np.float64(p)).astype(F32)
         elif sig == "sadd":
             np.add(lo, p, out=lo)
         elif sig == "ssub":
