@@ -531,6 +531,8 @@ def pixels(draw):
 
 def check(program: str, x: np.ndarray, counts: dict) -> None:
     counts["programs"] += 1
+    if EXAMPLES > 10000 and counts["programs"] % 2500 == 0:      # progress of long runs
+        print(f"  {counts}", flush=True)
     subs = sub_elements()
     try:
         ops = parse_function(program, "<generated>")
