@@ -207,10 +207,10 @@ def _step_spectral(out, quiet, lines, report):
         curves.append((f"{train.names[k]} estimated", R_est[k]))
     plot_profiles(out / "spectral-estimates.png", wl, curves,
                   f"{SPECTRAL_METHOD} estimates from D50 XYZ (CIE 2017 samples)", "wavelength (nm)",
-                  "reflectance")
+                  "reflectance", pairs=True)
     sec = Section("1. Spectral estimation (Article II)")
-    sec.add_text(f"Estimator {SPECTRAL_METHOD} fitted on {len(train.names)} reflectances ({train.source}), "
-                 f"source D50 / 2 degree, grid {grid}; emitted as an iccMAX profile "
+    sec.add_text(f"Estimator {SPECTRAL_METHOD} fitted on {len(train.names)} reflectances, the {train.source}; "
+                 f"source illuminant D50, 2 degree observer, grid {grid}; emitted as an iccMAX profile "
                  f"(spectral-poly3.xml, encoding {prof_report.get('encoding', '?')}). Training-set "
                  f"RMSE mean {rmse.mean():.4f}, max {rmse.max():.4f}. The profile run by the project's CMM "
                  f"and engine (XYZ -> reflectance, {chain.n_out} bands) on the same 99 XYZ: largest difference "
@@ -218,7 +218,8 @@ def _step_spectral(out, quiet, lines, report):
     sec.add_table(["illuminant", "mean dE00", "95th pct dE00", "max dE00"], rows,
                   "Delta E00 between the measured and estimated reflectances under each illuminant "
                   "(D50 is the source: 0 by construction).")
-    sec.add_figure("spectral-estimates.png", "Four of the 99 samples: measured and estimated.")
+    sec.add_figure("spectral-estimates.png", "Four of the 99 samples: measured (solid) and estimated "
+                   "(dashed, same colour).")
     report.append(sec)
     lines.append(f"spectral: {SPECTRAL_METHOD} on {len(train.names)} samples, mean dE00 under D65 "
                  f"{rows[1][1]:.3f}, A {rows[2][1]:.3f} -> spectral-poly3.xml")
@@ -249,14 +250,18 @@ def _step_brdf(out, starts, quiet, lines, report, model=MODEL):
         err = np.abs(np.asarray(s["values"]) - truth[name]).max()
         rows.append([name] + [float(v) for v in s["values"]] + [s["de00"]["all"]["mean"], float(err)])
     sec = Section("2. BRDFs of the primaries (Article V) and slope data (Article VIII)")
+    n_geo = len(ss.theta_i) // len(ss.names)
     sec.add_text(f"Synthetic gonio data of the 8 Neugebauer primaries of a glossy print "
-                 f"({len(ss.theta_i) // len(ss.names)} geometries each, noiseless, D50 / 2 degree), fitted with "
-                 f"the {model} model ({starts} start(s), mean Delta E00 objective). Slope measurements "
+                 f"({n_geo} geometries each, noiseless, D50 / 2 degree), fitted with the {model} model "
+                 f"({starts} start{'s' if starts != 1 else ''}, mean Delta E00 objective). Slope measurements "
                  f"(45:0 white and black on slopes {', '.join(f'{s:g}' for s in SLOPES_DEG)} degrees) "
                  f"are simulated for the demo, not measured: on a 60 degree slope the white loses "
                  f"{100 * WHITE_LOSS:g} % of its XYZ and the black gains {100 * BLACK_GAIN:g} % of the "
                  f"white-black range (proportionally less on gentler slopes).")
-    sec.add_table(["primary"] + list(fit["parameters"]) + ["mean dE00 of fit", "max |param - truth|"], rows)
+    sec.add_table(["primary"] + list(fit["parameters"]) + ["mean dE00 of fit", "max |param - truth|"], rows,
+                  f"The fitted {model} parameters (Rd_X, Rd_Y, Rd_Z: the diffuse colour on the Y = 1 scale; "
+                  f"the others: docs/brdf.md), the fit's mean Delta E00 over the {n_geo} geometries, and "
+                  "the largest difference from the parameters the synthetic data were generated with.")
     sec.add_figure("brdf-primaries.png", f"Y against the reflection angle for each primary, one colour per "
                    f"incidence angle: the gonio data (markers) and the fitted {model} model (lines). The "
                    "peaks are the gloss at the mirror direction; the axis is linear up to the diffuse "

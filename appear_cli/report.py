@@ -155,30 +155,38 @@ def _save(fig, path) -> None:
 
 
 def plot_map(path, values, title: str, label: str, cmap: str = "viridis", pitch_mm: float | None = None) -> None:
-    """A scalar map (height, slope angle) with a colour bar; axes in mm when ``pitch_mm`` is given."""
+    """A scalar map (height, slope angle) with a colour bar; axes in mm when ``pitch_mm`` is given.
+
+    Row 0 is drawn at the top and the y axis runs up the image, as the project's image axes do
+    (``appear_cli.normals``: y towards row 0; the light's azimuth 90 is the top of the image)."""
     plt = _pyplot()
     h, w = values.shape
     fig, ax = plt.subplots(figsize=(7.0, 7.0 * h / w + 0.8))
-    extent = None if pitch_mm is None else (0, w * pitch_mm, h * pitch_mm, 0)
+    extent = None if pitch_mm is None else (0, w * pitch_mm, 0, h * pitch_mm)
     im = ax.imshow(values, cmap=cmap, interpolation="nearest", extent=extent)
     ax.set_title(title)
     if pitch_mm is not None:
         ax.set_xlabel("x (mm)")
-        ax.set_ylabel("y (mm)")
+        ax.set_ylabel("y (mm, up the image)")
     fig.colorbar(im, ax=ax, label=label, shrink=0.8)
     _save(fig, path)
 
 
-def plot_profiles(path, x, curves, title: str, xlabel: str, ylabel: str, shade=None) -> None:
-    """Line plot of several curves ``[(label, y), ...]`` over ``x``; ``shade``: [(x0, x1, text)]."""
+def plot_profiles(path, x, curves, title: str, xlabel: str, ylabel: str, shade=None,
+                  pairs: bool = False) -> None:
+    """Line plot of several curves ``[(label, y), ...]`` over ``x``; ``shade``: [(x0, x1, text)].
+
+    ``pairs``: the curves come in pairs (measured, estimated): each pair shares a colour, the
+    second of it dashed."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(8.0, 4.2))
     for x0, x1, text in shade or ():
         ax.axvspan(x0, x1, color="0.92", zorder=0)
         ax.text((x0 + x1) / 2, 1.0, text, transform=ax.get_xaxis_transform(), ha="center",
                 va="bottom", fontsize=8)
-    for label, y in curves:
-        ax.plot(x, y, label=label, lw=1.3)
+    for k, (label, y) in enumerate(curves):
+        style = {"color": f"C{k // 2}", "ls": "--" if k % 2 else "-"} if pairs else {}
+        ax.plot(x, y, label=label, lw=1.3, **style)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_title(title, pad=16)

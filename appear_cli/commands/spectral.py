@@ -25,14 +25,16 @@ def _grid(text):
 @click.option("--method", "-m", required=True, type=METHOD_CHOICE, help="estimation method")
 @pcs_conditions("illuminant", "source illuminant")
 @click.option("--grid", "grid_text", default="380:730:10", show_default=True, help="working grid START:STOP:STEP nm")
-@click.option("--extrapolation", default="linear", show_default=True, type=click.Choice(["linear", "constant"]))
+@click.option("--extrapolation", default="linear", show_default=True, type=click.Choice(["linear", "constant"]),
+              help="how spectra narrower than --grid are extended (the summary says which was needed)")
 @click.option("--option", "opts", multiple=True, metavar="NAME=VALUE",
               help="method option, e.g. e=0.01 (wpi, wpca), weights=mean1 (wpca), variant=llss (burns), "
                    "planes=36 (waypoint)")
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="model JSON to write")
 @quiet_option
 def fit_spectral_cmd(train, method, illuminant, observer, grid_text, extrapolation, opts, output, quiet):
-    """Train a spectral estimator on TRAIN (CGATS/CSV spectra, or `cie2017` for the CIE 2017 99 CES)."""
+    """Train a spectral estimator on TRAIN (CGATS/CSV spectra, or cie2017 for the CIE 2017 colour fidelity
+    index's 99 colour evaluation samples)."""
     from appear_cli.spectral.jobs import fit_spectral, parse_options
 
     model = fit_spectral(train, method.lower(), output, _grid(grid_text), illuminant, observer, extrapolation,
