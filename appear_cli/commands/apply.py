@@ -220,7 +220,8 @@ def apply_command(args):
       --forward/--reverse  direction of the first profile for TIFF and CSV input
                            (default forward: device -> PCS); a reference-format data file
                            declares its colour space ('XYZ ' goes PCS -> device)
-      --encoding E         output float32, 16 or 8 (TIFF: x 65535 / x 255, rounded, clipped;
+      --encoding E         output float32, 16 or 8 (TIFF: x 65535 / x 255, rounded, clipped,
+                           the number of clipped samples said on stderr;
                            default float32 for XYZ/Lab/spectral output or float input)
       --preview FILE.png   also an sRGB preview of XYZ/Lab output (at most 1024 px a side)
       --tile N, --compress TIFF output in N x N tiles (multiple of 16), zlib-compressed
@@ -243,7 +244,7 @@ def apply_command(args):
       --batch 'in/*.tif' --out-dir DIR
                            PROFILE... only: every matching TIFF into DIR under its
                            name (locally, or with --scheduler), a line each
-      --quiet              no progress on stderr
+      -q, --quiet          no progress on stderr
 
     INPUT and OUTPUT: TIFF (8/16-bit or float32, any channels, strips or tiles), the
     reference's text data format (.txt), or CSV (.csv). Profiles: iccMAX XML or binary, ICC
