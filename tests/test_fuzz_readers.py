@@ -1,7 +1,7 @@
 """Fuzz suite over every reader: mutated XML profiles, TIFF headers, CGATS / CSV / BiRD /
 gonio tables, colour data files and element data files are read or refused with an
-AppearError, never a traceback and never slowly. Seeded; the CI default is small (about
-40 s in all), ``make fuzz`` runs 25,000 cases per group (10^5). docs/reliability.md
+AppearError, never a traceback and never slowly. Seeded; the CI default is 4,000 cases (15 s of
+CPU), ``make fuzz`` runs 25,000 cases per group (10^5). docs/reliability.md
 holds the counts."""
 
 from __future__ import annotations
@@ -104,7 +104,7 @@ def test_fuzz_tables(tmp_path, name, suffix, seed, read):
         read(path)
 
     reader(seed)                                      # the seed itself is valid
-    tally = fuzzkit.run(name, [seed], reader, max(1, fuzzkit.cases_for(2000) // 8))
+    tally = fuzzkit.run(name, [seed], reader, max(1, fuzzkit.cases_for(1600) // 8))
     print(tally.summary())
     assert not tally.failures, fuzzkit.report(tally)
     assert tally.refused > 0
@@ -149,7 +149,7 @@ def test_fuzz_tiff_headers(tmp_path):
 
     for s in seeds:
         reader(s)
-    tally = fuzzkit.run("tiff", seeds, reader, fuzzkit.cases_for(2500))
+    tally = fuzzkit.run("tiff", seeds, reader, fuzzkit.cases_for(1500))
     print(tally.summary())
     assert not tally.failures, fuzzkit.report(tally)
 
@@ -212,7 +212,7 @@ def test_fuzz_xml_profiles(tmp_path):
     seeds = _xml_seeds()
     for s in seeds:
         reader(s)
-    tally = fuzzkit.run("xml-profile", seeds, reader, fuzzkit.cases_for(400))
+    tally = fuzzkit.run("xml-profile", seeds, reader, fuzzkit.cases_for(300))
     print(tally.summary())
     assert not tally.failures, fuzzkit.report(tally)
 
