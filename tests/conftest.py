@@ -31,3 +31,18 @@ def shared_dir() -> Path:
 @pytest.fixture
 def fixtures_dir() -> Path:
     return FIXTURES
+
+
+@pytest.fixture(scope="session")
+def small_demo(tmp_path_factory) -> Path:
+    """``appear demo --size small`` run once per test session (several test files read it;
+    none may write into it)."""
+    from click.testing import CliRunner
+
+    from appear_cli.cli import main
+
+    out = tmp_path_factory.mktemp("demo") / "appear-demo"
+    r = CliRunner().invoke(main, ["demo", "-o", str(out), "--size", "small", "-q"], catch_exceptions=False)
+    assert r.exit_code == 0, r.output
+    assert "open " in r.output
+    return out

@@ -33,13 +33,9 @@ def test_simulated_slopes_file():
     assert s["white"][-1][1] < 93 and s["black"][-1][1] > 5
 
 
-@pytest.fixture(scope="module")
-def demo_dir(tmp_path_factory):
-    out = tmp_path_factory.mktemp("demo") / "appear-demo"
-    r = CliRunner().invoke(main, ["demo", "-o", str(out), "--size", "small", "-q"], catch_exceptions=False)
-    assert r.exit_code == 0, r.output
-    assert "open " in r.output
-    return out
+@pytest.fixture
+def demo_dir(small_demo):
+    return small_demo  # the session's small demo (tests/conftest.py)
 
 
 def test_demo_writes_index_with_images(demo_dir):

@@ -64,15 +64,14 @@ def test_readme_names_are_under_out():
 
 
 @pytest.mark.slow
-def test_readme_examples_run_in_order_without_collisions(tmp_path):
+def test_readme_examples_run_in_order_without_collisions(tmp_path, small_demo):
     shared = shared_path()
     work = tmp_path / "checkout"
     work.mkdir()
     (work / "fixtures").symlink_to(ROOT / "fixtures")
+    (work / "appear-demo").symlink_to(small_demo)   # the session's small demo, read only here
     (tmp_path / "shared").symlink_to(Path(shared).resolve())
     env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}")
-    subprocess.run([str(Path(sys.executable).parent / "appear"), "demo", "-o", "appear-demo", "--size",
-                    "small", "-q"], cwd=work, env=env, check=True, capture_output=True, timeout=600)
     seen: dict[str, tuple[int, int]] = {}
     before = set(_snapshot(work))
     for line, script in readme_blocks():

@@ -12,12 +12,9 @@ from appear_cli.cli import main
 from tests import viewer_browser as vb
 
 
-@pytest.fixture(scope="module")
-def demo_out(tmp_path_factory):
-    out = tmp_path_factory.mktemp("vdemo") / "d"
-    r = CliRunner().invoke(main, ["demo", "-o", str(out), "--size", "small", "-q"], catch_exceptions=False)
-    assert r.exit_code == 0, r.output
-    return out
+@pytest.fixture
+def demo_out(small_demo):
+    return small_demo  # the session's small demo (tests/conftest.py)
 
 
 def test_demo_links_the_viewer(demo_out):
