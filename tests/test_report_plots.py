@@ -32,3 +32,23 @@ def test_paired_curves_share_a_colour_the_second_dashed(tmp_path, monkeypatch):
     assert [ln.get_color() for ln in paired] == ["C0", "C0", "C1", "C1"]
     assert [ln.get_linestyle() for ln in paired] == ["-", "--", "-", "--"]
     assert len({ln.get_color() for ln in plain}) == 4
+
+
+def test_luminance_legend_names_the_incidences_only():
+    """The legend of the fit plots lists the incidences (its title: theta_i); "measured" is in
+    the plot's title, not glued to the first entry."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from appear_cli.brdf.plots import _draw_luminance
+
+    fig, ax = plt.subplots()
+    ti = np.array([0.0, 0.0, 45.0, 45.0])
+    tr = np.array([0.0, 10.0, 45.0, 60.0])
+    _draw_luminance(ax, ti, tr, np.array([50.0, 20.0, 80.0, 30.0]), {})
+    texts = [t.get_text() for t in ax.get_legend().get_texts()]
+    title = ax.get_legend().get_title().get_text()
+    plt.close(fig)
+    assert texts == ["0°", "45°"] and title == "θi"

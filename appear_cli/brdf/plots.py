@@ -45,8 +45,9 @@ def _draw_luminance(ax, theta_i, theta_r, y_measured, curves, labels=("measured"
         col = cmap(k / max(1, len(incid) - 1))
         m = np.abs(theta_i - ti) < 1e-6
         order = np.argsort(theta_r[m])
-        ax.plot(theta_r[m][order], y_measured[m][order], "o", ms=3.5, color=col,
-                label=f"{labels[0]} {ti:g}°" if k == 0 else f"{ti:g}°")
+        # the legend names the incidences only: its title says theta_i, the plot's title which
+        # are markers and which lines (a first entry "measured 0°" read as "only 0° measured")
+        ax.plot(theta_r[m][order], y_measured[m][order], "o", ms=3.5, color=col, label=f"{ti:g}°")
         if ti in curves:
             tr, y = curves[ti]
             ax.plot(tr, y, "-", lw=1.2, color=col)
