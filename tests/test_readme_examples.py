@@ -77,8 +77,10 @@ def test_readme_examples_run_in_order_without_collisions(tmp_path, small_demo):
     for line, script in readme_blocks():
         if not _runnable(script):
             continue
+        # a guard against a hang, not a speed limit: on the loaded shared machine the apply
+        # block took 320 s and the make-profile block 280 s at a load average of 17
         res = subprocess.run(["bash", "-euo", "pipefail", "-c", script], cwd=work, env=env,
-                             capture_output=True, text=True, timeout=600)
+                             capture_output=True, text=True, timeout=1800)
         assert res.returncode == 0, f"README block at line {line} failed:\n{script}\n{res.stderr[-3000:]}"
         now = _snapshot(work)
         for name, mtime in now.items():

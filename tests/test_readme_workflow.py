@@ -25,7 +25,7 @@ def test_readme_workflow_runs_and_matches(tmp_path):
     script, prose = _workflow_block()
     env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}")
     res = subprocess.run(["bash", "-euo", "pipefail", "-c", script], cwd=tmp_path, env=env,
-                         capture_output=True, text=True, timeout=300)
+                         capture_output=True, text=True, timeout=1200)  # 250 s at a load average of 20
     assert res.returncode == 0, res.stderr[-2000:]
     expected = [[float(v) for v in m.split(",")] for m in re.findall(r"`([0-9.]+,[0-9.]+,[0-9.]+)`", prose)]
     assert len(expected) == 2
