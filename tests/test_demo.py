@@ -121,3 +121,13 @@ def test_luminance_plot_labels_several_ticks(tmp_path):
     labels = [t.get_text() for t in ax.get_yticklabels()]
     plt.close(fig)
     assert labels == ["0", "25", "50", "75", "100", "200", "500", "1000"]
+
+
+def test_report_text_of_the_small_demo(demo_dir):
+    """Plain wording (issue #18): one start (not "start(s)"), no nested brackets, the BRDF
+    table and the paired spectral curves explained."""
+    html = (demo_dir / "index.html").read_text()
+    assert "(1 start, mean Delta E00 objective)" in html and "start(s)" not in html
+    assert "(colour-science))" not in html
+    assert "the largest difference from the parameters the synthetic data were generated with" in html
+    assert "measured (solid) and estimated (dashed, same colour)" in html
