@@ -415,6 +415,30 @@ class _JsonValue(ValueError):
     """A JSON value refused by :func:`parse_json`."""
 
 
+#: Largest JSON input file read (model, fit, slopes and primaries files are kilobytes).
+MAX_JSON_FILE_BYTES = 256 * 1024 * 1024
+
+
+def read_json(path: str | os.PathLike, what: str = "JSON file"):
+    """The JSON value of an input file: :func:`require_file`, a size cap, UTF-8, then
+    :func:`parse_json` (depth, digits, NaN refused). Every problem is an :class:`AppearError`
+    naming the file (and line): the one JSON loader of the project."""
+    p = require_file(path, what)
+    size = p.stat().st_size
+    if size > MAX_JSON_FILE_BYTES:
+        raise AppearError(f"{what} of {size:,} bytes, more than the {MAX_JSON_FILE_BYTES:,} read",
+                          where=str(p))
+    try:
+        text = p.read_bytes().decode("utf-8")
+    except UnicodeDecodeError:
+        raise AppearError(f"not a {what} (not UTF-8 text)", where=str(p)) from None
+    except OSError as exc:
+        raise AppearError(f"cannot read the {what}: {exc.strerror or exc}", where=str(p)) from None
+    if not text.strip():
+        raise AppearError(f"the {what} is empty", where=str(p))
+    return parse_json(text, str(p))
+
+
 def write_json(path: str | os.PathLike, obj, inputs: tuple = ()) -> None:
     """Write ``obj`` as deterministic JSON to ``path`` atomically (NaN / inf refused
     before the output is touched)."""

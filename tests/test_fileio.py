@@ -369,3 +369,28 @@ def test_apply_refuses_a_colour_data_result_under_another_format_name(tmp_path, 
     r = CliRunner().invoke(main, ["apply", str(profile), str(data), str(tmp_path / name)])
     assert r.exit_code == 2 and "written as CSV (.csv) or the reference's text format" in r.output
     assert os.listdir(tmp_path) == ["in.csv"]
+
+
+def test_read_json_is_the_one_careful_loader(tmp_path):
+    """read_json: missing, folder, not UTF-8, empty, deep nesting, NaN: errors naming the file."""
+    import pytest
+
+    from appear_cli.errors import AppearError
+    from appear_cli.fileio import read_json
+
+    good = tmp_path / "a.json"
+    good.write_text('{"x": [1, 2.5]}')
+    assert read_json(good) == {"x": [1, 2.5]}
+    cases = [(tmp_path / "missing.json", None, "not found"),
+             (tmp_path, None, "is a directory"),
+             (tmp_path / "latin.json", "\u00e9".encode("latin-1"), "not UTF-8"),
+             (tmp_path / "empty.json", b"  \n", "is empty"),
+             (tmp_path / "deep.json", b"[" * 100_000 + b"]" * 100_000, "nested more than"),
+             (tmp_path / "nan.json", b'{"x": NaN}', "NaN is not a JSON number"),
+             (tmp_path / "bad.json", b'{"x": 1,\n}', "bad.json:2: not valid JSON")]
+    for path, data, needle in cases:
+        if data is not None:
+            path.write_bytes(data)
+        with pytest.raises(AppearError, match=needle) as e:
+            read_json(path, "fit file")
+        assert str(path) in str(e.value) or path == tmp_path

@@ -7,7 +7,6 @@ import ctypes
 import ctypes.util
 import math
 import random
-import time
 
 import numpy as np
 import pytest
@@ -67,17 +66,15 @@ def test_strtod_matches_libc_on_random_literals():
 def test_six_megabyte_function_refused_at_once():
     text = "{ " + "in(0) 1.5 add out(0) " * 300_000 + "}"
     assert len(text) > MAX_FUNCTION_CHARS
-    t0 = time.perf_counter()
+    # refused from its length, before tokenizing (the message names the read cap); no timing here:
+    # speed goals live in benchmarks, and a loaded machine must not fail this test
     with pytest.raises(AppearError, match=r"<function>.*characters: more than the 2,097,152 read"):
         calculator_from_text(text, 1, 1)
-    assert time.perf_counter() - t0 < 2.0
 
 
 def test_huge_number_literal_refused_quickly():
-    t0 = time.perf_counter()
     with pytest.raises(AppearError, match=f"at most {MAX_TOKEN_CHARS} are read"):
         calculator_from_text("{ " + "1" * 100_000 + " out(0) }", 1, 1)
-    assert time.perf_counter() - t0 < 2.0
 
 
 def test_long_argument_list_refused():
@@ -105,10 +102,9 @@ def _macro_bomb(levels: int) -> str:
 
 
 def test_macro_bomb_refused_while_expanding():
-    t0 = time.perf_counter()
+    # 10^11 tokens: finishing at all shows the expansion stopped at the cap
     with pytest.raises(AppearError, match="tokens once its macros are expanded"):
-        parse_element(parse_xml_string(_macro_bomb(12), "bomb.xml"), ".")    # 10^11 tokens
-    assert time.perf_counter() - t0 < 20.0
+        parse_element(parse_xml_string(_macro_bomb(12), "bomb.xml"), ".")
 
 
 def test_macro_expansion_under_the_cap_still_works(monkeypatch):

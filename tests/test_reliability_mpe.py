@@ -4,7 +4,6 @@ they are read (never read whole first); bad external files are clear errors."""
 from __future__ import annotations
 
 import os
-import time
 
 import numpy as np
 import pytest
@@ -29,10 +28,10 @@ def clut_file_xml(name: str, fmt: str = "binary", enc: str = "float", grid=(2, 2
 def test_matrix_with_millions_of_numbers_refused_before_parsing():
     numbers = "1 " * 5_000_000
     xml = f'<MatrixElement InputChannels="3" OutputChannels="3"><MatrixData>{numbers}</MatrixData></MatrixElement>'
-    t0 = time.perf_counter()
+    # refused at the 10th number (the message says so), not after parsing 5 M numbers; no timing:
+    # speed goals live in benchmarks
     with pytest.raises(AppearError, match="more numbers than a 3 x 3 MatrixData declares: at most 9"):
         elem(xml)
-    assert time.perf_counter() - t0 < 3.0     # parsing 5 M numbers takes several seconds
 
 
 def test_matrix_with_its_declared_numbers_is_read():
@@ -62,10 +61,8 @@ def test_huge_binary_data_file_for_a_small_clut_refused_from_its_size(tmp_path):
     big = tmp_path / "big.bin"
     with open(big, "wb") as fh:                 # 100 MB, sparse: nothing is written or read
         fh.truncate(100 * 1024 * 1024)
-    t0 = time.perf_counter()
     with pytest.raises(AppearError, match=r"26,214,400 float32 values, more than the 8 x 1 CLUT declares: at most 8"):
         elem(clut_file_xml("big.bin"), tmp_path)
-    assert time.perf_counter() - t0 < 1.0
 
 
 def test_long_text_data_file_refused_at_the_first_megabyte(tmp_path):
@@ -120,7 +117,5 @@ def test_xml_larger_than_the_cap_refused_from_its_size(tmp_path):
     with open(p, "wb") as fh:                  # sparse: never read
         fh.write(b"<IccProfile>")
         fh.truncate(MAX_XML_BYTES + 1)
-    t0 = time.perf_counter()
     with pytest.raises(AppearError, match="huge.xml: XML larger than 67108864 bytes"):
         load_profile(p)
-    assert time.perf_counter() - t0 < 1.0

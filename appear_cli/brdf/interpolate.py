@@ -29,7 +29,6 @@ Vectorised: all inputs at once, the growing groups as cumulative sums over the s
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -165,16 +164,9 @@ def interpolate_parameters(fit: dict, xyz, **kw) -> np.ndarray:
 
 def load_fit(path) -> dict:
     """A ``fit-brdf`` output file as a dict (errors name the file)."""
-    p = Path(path)
-    try:
-        with open(p, encoding="utf-8") as fh:
-            return json.load(fh)
-    except FileNotFoundError:
-        raise AppearError("file not found", where=str(p)) from None
-    except json.JSONDecodeError as e:
-        raise AppearError(f"not valid JSON: {e.msg}", where=f"{p}:{e.lineno}") from None
-    except UnicodeDecodeError:
-        raise AppearError("not a JSON fit file (not UTF-8 text)", where=str(p)) from None
+    from appear_cli.fileio import read_json
+
+    return read_json(path, "JSON fit file")
 
 
 # --- files --------------------------------------------------------------------------------

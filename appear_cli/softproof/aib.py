@@ -53,16 +53,10 @@ class AIB:
     @classmethod
     def from_files(cls, primaries, slopes=None) -> "AIB":
         """The AIB of a fit file of the primaries (``appear fit-brdf``) and a slopes file."""
-        import json
+        from appear_cli.fileio import read_json
 
         def load(path, what):
-            try:
-                with open(path, encoding="utf-8") as fh:
-                    return json.load(fh)
-            except FileNotFoundError:
-                raise AppearError(f"{what} file not found", where=str(path)) from None
-            except (OSError, ValueError) as exc:
-                raise AppearError(f"not a readable JSON {what} file ({exc})", where=str(path)) from None
+            return read_json(path, f"{what} file")
 
         prim = load(primaries, "primaries") if not isinstance(primaries, dict) else primaries
         slo = None

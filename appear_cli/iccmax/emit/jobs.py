@@ -8,7 +8,6 @@ checked before anything is written.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 from appear_cli.errors import AppearError
@@ -28,12 +27,9 @@ def read_model_arg(path: str, kind: str) -> tuple[dict, str]:
             if path.strip().lower() in MODELS:
                 return {"model": path.strip().lower()}, path
         raise AppearError("model file not found", where=path)
-    try:
-        return json.loads(p.read_text(encoding="utf-8")), str(p)
-    except UnicodeDecodeError:
-        raise AppearError("model file is not UTF-8 text", where=path) from None
-    except json.JSONDecodeError as exc:
-        raise AppearError(f"not valid JSON: {exc.msg}", where=f"{path}:{exc.lineno}") from None
+    from appear_cli.fileio import read_json
+
+    return read_json(p, "model file"), str(p)
 
 
 def make_profile_file(kind: str, model_path, output, *, clut_points=None, form="fit", normal=False,
