@@ -97,6 +97,13 @@ class _TempFile:
         return Path(tmp)
 
     def commit(self, final: Path) -> None:
+        """Link or rename into place with SIGINT/SIGTERM held back, so that an interrupt leaves
+        the old file or the whole new one and no named temporary file (a signal that came meanwhile
+        is delivered when this returns)."""
+        with _signals_held():
+            self._commit(final)
+
+    def _commit(self, final: Path) -> None:
         if self.fd is not None:
             os.fsync(self.fd)
             src = f"/proc/self/fd/{self.fd}"
@@ -108,11 +115,12 @@ class _TempFile:
                 for attempt in range(100):
                     name = Path(tempfile.mktemp(prefix=f".{self.name[:64]}.", suffix=".tmp",
                                                 dir=self.folder))
+                    self.named = name      # before linking: discard() removes it whatever happens
                     try:
                         _linkat(src, name)
                     except FileExistsError:
+                        self.named = None
                         continue
-                    self.named = name
                     break
                 else:
                     raise FileExistsError(errno.EEXIST, "no free temporary name", str(final))
@@ -133,6 +141,23 @@ class _TempFile:
             with contextlib.suppress(OSError):
                 self.named.unlink()
             self.named = None
+
+
+@contextlib.contextmanager
+def _signals_held():
+    """Block SIGINT and SIGTERM in this thread for the duration (pending ones arrive after)."""
+    import signal
+
+    held = {signal.SIGINT, signal.SIGTERM}
+    try:
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    except (AttributeError, OSError, ValueError):   # no pthread_sigmask here
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 #: Age after which a named temporary file of an earlier run (killed before this version
