@@ -1,5 +1,5 @@
 """Fuzz of the binary profile path (issue #11 part B): mutated binaries of the conformance
-kit (``/work/shared/iccmax-conformance/binary/**/*.icc``, those up to 40 KB) and the ICC.1
+kit (``../shared/iccmax-conformance/binary/**/*.icc`` beside the checkout, those up to 40 KB) and the ICC.1
 profiles of tests.test_icc1 go through decode, ``validate`` and a few pixels of ``apply``.
 Allowed outcomes: decoded, refused with an AppearError, findings; never another exception,
 a case slower than ``SLOW_S``, or a traced allocation above ``MAX_PEAK_BYTES``.
