@@ -61,3 +61,90 @@ def test_explicit_integer_encoding_reports_the_samples_it_clipped(tmp_path):
     q = CliRunner().invoke(main, ["apply", str(prof), str(tmp_path / "xyz16.tif"),
                                   str(tmp_path / "refl16c.tif"), "--reverse", "--encoding", "16", "-q"])
     assert "clipped" not in q.output
+
+
+# --- channel names of spectral outputs (issue #18) ---------------------------------------
+
+def _xyz_float(path):
+    d50 = np.array([0.9642, 1.0, 0.8249])
+    tifffile.imwrite(path, (np.array([d50 * 0.2, d50 * 0.6])[:, None, :]
+                            .repeat(2, axis=1)).astype(np.float32))
+
+
+def _channels(path):
+    from appear_cli.io.tiff import open_tiff
+
+    with open_tiff(path) as t:
+        return t.metadata["channels"]
+
+
+def _nm(start, step, n):
+    return [f"{start + step * i:g}nm" for i in range(n)]
+
+
+def test_spectral_estimation_output_names_its_wavelengths_from_the_stated_grid(tmp_path):
+    """A ColorSpace-class estimation profile (data space nc0024, no spectral range in its
+    header) states 380:730:10 nm in its description: the 36 channels are named 380nm..730nm,
+    in the TIFF's description and in a CSV output's header."""
+    for name in ("spectral-poly3-d50.xml", "spectral-pca-d65-10deg.xml",
+                 "spectral-wpi-d50-clut5.icc"):
+        _xyz_float(tmp_path / "xyz.tif")
+        out = tmp_path / f"{name}.tif"
+        r = CliRunner().invoke(main, ["apply", str(GOLDEN / name), str(tmp_path / "xyz.tif"),
+                                      str(out), "--reverse", "-q"])
+        assert r.exit_code == 0, r.output
+        assert _channels(out) == _nm(380, 10, 36)
+    (tmp_path / "xyz.csv").write_text("X,Y,Z\n0.2,0.21,0.17\n", encoding="utf-8")
+    r = CliRunner().invoke(main, ["apply", str(GOLDEN / "spectral-poly3-d50.xml"),
+                                  str(tmp_path / "xyz.csv"), str(tmp_path / "refl.csv"),
+                                  "--reverse", "-q"])
+    assert r.exit_code == 0, r.output
+    header = (tmp_path / "refl.csv").read_text(encoding="utf-8").splitlines()[0]
+    assert header.split(",")[-36:] == _nm(380, 10, 36)
+
+
+def test_spectral_pcs_output_names_the_header_range(tmp_path):
+    """A spectral PCS profile's header range names its spectral output."""
+    from appear_cli.iccmax.cmm.profile import load_profile
+
+    prof = GOLDEN / "spectral-pcs-poly3-d50.xml"
+    rng = load_profile(prof).header.spectral_range
+    _xyz_float(tmp_path / "xyz.tif")
+    r = CliRunner().invoke(main, ["apply", str(prof), str(tmp_path / "xyz.tif"),
+                                  str(tmp_path / "rs.tif"), "-q"])
+    assert r.exit_code == 0, r.output
+    assert _channels(tmp_path / "rs.tif") == _nm(rng.start, (rng.end - rng.start) / (rng.steps - 1),
+                                                 rng.steps)
+
+
+def _edited(tmp_path, old, new):
+    src = (GOLDEN / "spectral-poly3-d50.xml").read_text(encoding="utf-8")
+    assert old in src
+    path = tmp_path / "edited.xml"
+    path.write_text(src.replace(old, new), encoding="utf-8")
+    return path
+
+
+def test_stated_grid_is_matched_strictly_and_counted(tmp_path):
+    """Other wording, or a stated grid whose count is not the output's, names nothing:
+    the channels stay ch0..ch35."""
+    from appear_cli.iccmax.cmm.output import stated_grid
+
+    assert str(stated_grid("Spectral estimation (poly3, polynomial encoding): XYZ to "
+                           "reflectance 400:700:20 nm and back; illuminant D65, CIE 1964 10 "
+                           "degree observer")) == "400:700:20"
+    for text in (None, "", "reflectance 380:730:10 nm",
+                 "Spectral estimation (poly3, polynomial encoding): XYZ to reflectance "
+                 "380:730:10 nm and back; illuminant D50, CIE 1931 2 degree observer, edited",
+                 "My profile: Spectral estimation (poly3, polynomial encoding): XYZ to "
+                 "reflectance 380:730:10 nm and back; illuminant D50, CIE 1931 2 degree observer"):
+        assert stated_grid(text) is None, text
+    _xyz_float(tmp_path / "xyz.tif")
+    for i, (old, new) in enumerate((("reflectance 380:730:10 nm", "reflectance 380:720:10 nm"),
+                                    ("Spectral estimation (poly3", "Estimation (poly3"))):
+        prof = _edited(tmp_path, old, new)
+        out = tmp_path / f"o{i}.tif"
+        r = CliRunner().invoke(main, ["apply", str(prof), str(tmp_path / "xyz.tif"), str(out),
+                                      "--reverse", "-q"])
+        assert r.exit_code == 0, r.output
+        assert _channels(out) == [f"ch{k}" for k in range(36)]

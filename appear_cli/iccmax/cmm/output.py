@@ -4,6 +4,8 @@ preview of XYZ or Lab results (shared by the local and the distributed apply).""
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 
 from appear_cli.errors import AppearError
@@ -12,15 +14,83 @@ from appear_cli.iccmax.cmm.chain import Chain
 from appear_cli.iccmax.cmm.formats import OUTPUT_ENCODINGS
 
 
-def channel_labels(chain: Chain) -> list[str]:
+#: The wording in which a spectral estimation profile written by appear states its wavelengths
+#: (its ``desc`` tag, :func:`appear_cli.iccmax.emit.spectral.spectral_context`): such a profile
+#: is ColorSpace class ('spac') with reflectance as its data colour space ('nc0024'), and the
+#: header has no field for the wavelengths of a data colour space. Matched whole and strictly.
+STATED_GRID = re.compile(
+    r"Spectral estimation \([a-z0-9_-]+, [a-z]+ encoding\): XYZ to reflectance "
+    r"(?P<grid>\d+(?:\.\d+)?:\d+(?:\.\d+)?:\d+(?:\.\d+)?) nm and back; "
+    r"illuminant [^;]+, CIE (?:1931 2|1964 10) degree observer")
+
+
+def stated_grid(description: str | None):
+    """The wavelength grid (:class:`appear_cli.colorimetry.Grid`) an appear-emitted spectral
+    estimation profile states in its description (:data:`STATED_GRID`), else None."""
+    from appear_cli.colorimetry import Grid
+
+    m = STATED_GRID.fullmatch(description or "")
+    if m is None:
+        return None
+    try:
+        return Grid.parse(m["grid"])
+    except AppearError:
+        return None
+
+
+def output_wavelengths(chain: Chain, wavelengths=None):
+    """The wavelengths (nm) of a chain's output channels, or None when they are not spectral.
+
+    In order: ``wavelengths`` (``appear apply --wavelengths START:END:STEP``: a Grid or its
+    text; its count must equal the output channels, and an XYZ, Lab or MCS output refuses it);
+    the last profile's header spectral range when the output is its spectral PCS; the grid an
+    appear-emitted spectral estimation profile states in its description
+    (:func:`stated_grid`) when the output is that profile's data colour space and the count
+    matches the output channels; else None."""
+    from appear_cli.colorimetry import Grid
+
     space = chain.dst_space
     last = chain.xforms[-1]
-    if space in ("XYZ ", "dXYZ"):
+    header = getattr(last, "header", None)
+    where = getattr(last.profile, "where", None)
+    if wavelengths is not None:
+        grid = wavelengths if isinstance(wavelengths, Grid) else Grid.parse(wavelengths)
+        if pcs.is_colorimetric(space) or space in ("dXYZ", "dLab") or \
+                getattr(last, "mcs", None) == "to":
+            kind = "MCS" if getattr(last, "mcs", None) == "to" else space.strip()
+            raise AppearError(f"--wavelengths {grid} names spectral channels; this chain's "
+                              f"output is {kind}, whose channels keep their names", where=where)
+        if grid.n != chain.n_out:
+            raise AppearError(f"--wavelengths {grid} gives {grid.n} wavelengths; the chain's "
+                              f"output has {chain.n_out} channels ({space.strip() or '?'})",
+                              where=where)
+        return grid.wavelengths
+    if header is None:
+        return None
+    if pcs.is_spectral(space) and header.spectral_range is not None:
+        wl = header.spectral_range.wavelengths
+        return wl if wl.size == chain.n_out else None
+    if getattr(last, "mcs", None) != "to" and space == header.colour_space:
+        grid = stated_grid(last.profile.description)
+        if grid is not None and grid.n == chain.n_out:
+            return grid.wavelengths
+    return None
+
+
+def channel_labels(chain: Chain, wavelengths=None) -> list[str]:
+    """The names of a chain's output channels (TIFF description, CSV header): X, Y, Z; L, a, b;
+    wavelengths such as ``380nm`` (:func:`output_wavelengths`; ``wavelengths``: the
+    ``--wavelengths`` override); the last profile's MCS channel names (``mcta``); else
+    ``ch0``, ``ch1``, ..."""
+    space = chain.dst_space
+    last = chain.xforms[-1]
+    if space in ("XYZ ", "dXYZ") and wavelengths is None:
         return ["X", "Y", "Z"]
-    if space in ("Lab ", "dLab"):
+    if space in ("Lab ", "dLab") and wavelengths is None:
         return ["L", "a", "b"]
-    if pcs.is_spectral(space) and last.header.spectral_range is not None:
-        return [f"{w:g}nm" for w in last.header.spectral_range.wavelengths]
+    wl = output_wavelengths(chain, wavelengths)
+    if wl is not None:
+        return [f"{w:g}nm" for w in wl]
     if last.mcs == "to":
         names = last.profile.channel_names("mcta")
         if names:
@@ -43,13 +113,14 @@ def tiff_output_dtype(chain: Chain, input_dtype, encoding: str | None) -> str:
     return np.dtype(input_dtype).name
 
 
-def tiff_metadata(links, chain: Chain, out_dtype: str) -> dict:
-    """The output TIFF's JSON description (format appear-apply)."""
+def tiff_metadata(links, chain: Chain, out_dtype: str, wavelengths=None) -> dict:
+    """The output TIFF's JSON description (format appear-apply; ``channels``:
+    :func:`channel_labels`, ``wavelengths`` the ``--wavelengths`` override)."""
     from pathlib import Path
 
     return {"format": "appear-apply", "version": 1,
             "profiles": [Path(getattr(l.profile, "path", l.profile)).name for l in links],
-            "space": chain.dst_space.strip(), "channels": channel_labels(chain),
+            "space": chain.dst_space.strip(), "channels": channel_labels(chain, wavelengths),
             "encoding": out_dtype}
 
 
