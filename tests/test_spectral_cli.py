@@ -267,3 +267,20 @@ def test_declared_gaps_are_listed_in_compare_sat_help():
     text = " ".join(r.output.split())
     assert "Declared gaps (listed as missing" in text
     assert "oleari Oleari's MAT" in text and "Test 3 Article II's Test 3 (display radiance" in text
+
+
+def test_fit_summary_line_reads_without_nested_brackets(tmp_path):
+    """fit-spectral's summary names the built-in training set once, in one pair of brackets
+    (it read '(CIE 2017 99 colour evaluation samples (colour-science))'), with the count,
+    grid and the colorimetry used (issue #18)."""
+    r = run("fit-spectral", "cie2017", "-m", "pi", "-o", tmp_path / "pi.json", "-q")
+    assert r.exit_code == 0, r.output
+    line = r.output.strip().splitlines()[-1]
+    depth, deepest = 0, 0
+    for c in line:
+        depth += (c == "(") - (c == ")")
+        deepest = max(deepest, depth)
+    assert depth == 0 and deepest == 1, line
+    assert line.startswith("pi: trained on 99 spectra (CIE 2017 colour evaluation samples "
+                           "shipped with colour-science), grid 380:730:10"), line
+    assert "D50" in line and str(tmp_path / "pi.json") in line

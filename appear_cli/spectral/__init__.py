@@ -33,4 +33,4 @@ def demo_training_set(grid: Grid = DEFAULT_GRID) -> SpectralSet:
     names = [str(n) for n in msds.labels]
     report = {"format": "colour-science", "samples": len(names), **report}
     return SpectralSet(names=names, reflectance=R, grid=grid, columns={}, report=report,
-                       source="CIE 2017 99 colour evaluation samples (colour-science)")
+                       source="CIE 2017 colour evaluation samples shipped with colour-science")
