@@ -45,7 +45,22 @@ _ASTM_START, _ASTM_END = 360, 780
 
 @dataclass(frozen=True)
 class Grid:
-    """A wavelength grid ``start:stop:step`` in nm, both ends included."""
+    """A wavelength grid ``start:stop:step`` in nm, both ends included.
+
+    Parameters
+    ----------
+    start : float
+        First wavelength, nm.
+    stop : float
+        Last wavelength, nm (``stop >= start``).
+    step : float
+        Interval, nm (> 0, dividing ``stop - start``).
+
+    Raises
+    ------
+    AppearError
+        A step that is not positive or does not divide the range.
+    """
 
     start: float
     stop: float
@@ -61,7 +76,23 @@ class Grid:
 
     @classmethod
     def parse(cls, text: str) -> "Grid":
-        """Parse ``"380:730:10"``."""
+        """Parse ``"380:730:10"`` (nm).
+
+        Parameters
+        ----------
+        text : str
+            ``START:STOP:STEP`` in nm.
+
+        Returns
+        -------
+        Grid
+            The grid.
+
+        Raises
+        ------
+        AppearError
+            Not three numbers, or an invalid grid.
+        """
         try:
             start, stop, step = (float(p) for p in str(text).split(":"))
         except ValueError:
@@ -70,7 +101,23 @@ class Grid:
 
     @classmethod
     def from_wavelengths(cls, wavelengths) -> "Grid":
-        """The grid of evenly spaced ``wavelengths``; error if they are not evenly spaced."""
+        """The grid of evenly spaced ``wavelengths``.
+
+        Parameters
+        ----------
+        wavelengths : array_like, shape (n,)
+            Increasing, evenly spaced wavelengths in nm (at least two).
+
+        Returns
+        -------
+        Grid
+            The grid they lie on.
+
+        Raises
+        ------
+        AppearError
+            Fewer than two wavelengths, or not evenly spaced and increasing.
+        """
         wl = np.asarray(wavelengths, dtype=float)
         if wl.ndim != 1 or wl.size < 2:
             raise AppearError("need at least two wavelengths to define a grid")
@@ -81,10 +128,12 @@ class Grid:
 
     @property
     def n(self) -> int:
+        """The number of wavelengths."""
         return int(round((self.stop - self.start) / self.step)) + 1
 
     @property
     def wavelengths(self) -> np.ndarray:
+        """The wavelengths in nm, ``ndarray`` of shape ``(n,)``."""
         return self.start + self.step * np.arange(self.n, dtype=float)
 
     def __str__(self) -> str:
@@ -107,7 +156,12 @@ def _fmt(x) -> str:
 class Illuminant:
     """A relative spectral power distribution at 1 nm on 360-780 nm.
 
-    ``name`` is what the user gave (a CIE name or a file path); ``values`` the SPD.
+    Parameters
+    ----------
+    name : str
+        What the user gave: a CIE name or a file path.
+    values : ndarray, shape (421,)
+        Relative spectral power at 360, 361, ..., 780 nm.
     """
 
     name: str
@@ -131,6 +185,25 @@ def _canonical_illuminant_name(name: str) -> str:
 def get_illuminant(name_or_path: str | Illuminant) -> Illuminant:
     """An :class:`Illuminant` by CIE name (``D50``, ``F11`` = ``FL11``, ``LED-V1``, ...) or SPD file.
 
+    Parameters
+    ----------
+    name_or_path : str or Illuminant
+        A name of colour-science's ``SDS_ILLUMINANTS`` (case and spaces ignored), a path to an
+        SPD file, or an :class:`Illuminant` (returned as it is).
+
+    Returns
+    -------
+    Illuminant
+        The SPD at 1 nm on 360-780 nm.
+
+    Raises
+    ------
+    AppearError
+        An unknown name, or an SPD file that is unreadable, has negative or non-finite powers
+        or covers less than 380-730 nm.
+
+    Notes
+    -----
     An SPD file is CSV or whitespace text with two columns, wavelength (nm) and relative
     power; it is interpolated (linear) to 1 nm and must cover 380-730 nm at least; it is
     extended to 360-780 nm with its end values.
@@ -192,6 +265,23 @@ def _to_1nm(wl: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 
 def observer_name(observer: str | int) -> str:
+    """The observer key of ``observer``: ``"2"``, ``"10"`` or ``"10-deviate"``.
+
+    Parameters
+    ----------
+    observer : str or int
+        ``2``, ``"10"``, ``"10 deg"``, ``"2°"`` or :data:`DEVIATE_OBSERVER`.
+
+    Returns
+    -------
+    str
+        A key of :data:`OBSERVERS`, or :data:`DEVIATE_OBSERVER`.
+
+    Raises
+    ------
+    AppearError
+        Another observer.
+    """
     key = str(observer).strip().lower().replace("deg", "").replace("°", "").strip()
     if key == DEVIATE_OBSERVER:
         return key
@@ -218,8 +308,31 @@ def weighting_matrix(grid: Grid = DEFAULT_GRID, illuminant: str | Illuminant = "
                      observer: str | int = "2") -> np.ndarray:
     """ASTM E2022 / E308 tristimulus weighting factors ``W`` of shape ``(grid.n, 3)``.
 
-    ``reflectance @ W`` gives XYZ on the Y = 100 scale; ``W.sum(0)`` is the white point.
-    The grid must lie within 360-780 nm and its step be a whole number of nm.
+    Parameters
+    ----------
+    grid : Grid, optional
+        The reflectances' wavelengths; within 360-780 nm, a whole number of nm apart.
+    illuminant : str or Illuminant, optional
+        The illuminant (:func:`get_illuminant`), D50 by default.
+    observer : str or int, optional
+        ``"2"`` (CIE 1931), ``"10"`` (CIE 1964) or ``"10-deviate"`` (CIE 80:1989).
+
+    Returns
+    -------
+    ndarray, shape (grid.n, 3)
+        ``reflectance @ W`` is XYZ on the **Y = 100** scale; ``W.sum(0)`` is the white point.
+
+    Raises
+    ------
+    AppearError
+        A grid outside 360-780 nm or with a step that is not a whole number of nm, an unknown
+        illuminant or observer.
+
+    Notes
+    -----
+    For 1, 5, 10 and 20 nm the matrix equals colour-science's
+    ``sd_to_XYZ(method="ASTM E308")`` to rounding; other whole-nm steps use the E2022 weights
+    for that interval trimmed with E308's end adjustment.
     """
     ill = get_illuminant(illuminant)
     obs = observer_name(observer)
@@ -270,7 +383,29 @@ def _weighting_matrix_cached(grid: Grid, ill_key: str, observer: str, ill_bytes:
 
 
 def reflectance_to_xyz(reflectance, grid: Grid = DEFAULT_GRID, illuminant="D50", observer="2") -> np.ndarray:
-    """XYZ (Y = 100 scale) of reflectances ``(..., grid.n)``: one matrix product."""
+    """XYZ (Y = 100 scale) of reflectances: one matrix product ``R @ W``.
+
+    Parameters
+    ----------
+    reflectance : array_like, shape (..., grid.n)
+        Reflectance factors in [0, 1].
+    grid : Grid, optional
+        Their wavelengths.
+    illuminant : str or Illuminant, optional
+        The illuminant, D50 by default.
+    observer : str or int, optional
+        ``"2"`` or ``"10"`` (degrees).
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        CIE XYZ, Y = 100 for the perfect diffuser.
+
+    Raises
+    ------
+    AppearError
+        The last axis does not match the grid.
+    """
     R = np.asarray(reflectance, dtype=float)
     if R.shape[-1] != grid.n:
         raise AppearError(f"reflectance has {R.shape[-1]} bands, grid {grid} has {grid.n}")
@@ -278,12 +413,40 @@ def reflectance_to_xyz(reflectance, grid: Grid = DEFAULT_GRID, illuminant="D50",
 
 
 def white_xyz(illuminant="D50", observer="2", grid: Grid = DEFAULT_GRID) -> np.ndarray:
-    """XYZ of the perfect diffuser (Y = 100) under ``illuminant`` on ``grid``."""
+    """XYZ of the perfect diffuser (Y = 100) under ``illuminant`` on ``grid``.
+
+    Parameters
+    ----------
+    illuminant : str or Illuminant, optional
+        The illuminant, D50 by default.
+    observer : str or int, optional
+        ``"2"`` or ``"10"`` (degrees).
+    grid : Grid, optional
+        The wavelength grid the weights are built on.
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        The white point, Y = 100.
+    """
     return weighting_matrix(grid, illuminant, observer).sum(axis=0)
 
 
 def xyz_to_lab(xyz, white) -> np.ndarray:
-    """CIELAB of ``xyz`` relative to ``white`` (both on the same scale, any leading shape)."""
+    """CIELAB of ``xyz`` relative to ``white``.
+
+    Parameters
+    ----------
+    xyz : array_like, shape (..., 3)
+        CIE XYZ, on the scale of ``white`` (Y = 1 or Y = 100).
+    white : array_like, shape (..., 3)
+        The reference white on the same scale (broadcast against ``xyz``).
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        CIE L*a*b*, L* = 100 for the white.
+    """
     import colour
 
     xyz = np.asarray(xyz, dtype=float)
@@ -292,7 +455,20 @@ def xyz_to_lab(xyz, white) -> np.ndarray:
 
 
 def lab_to_xyz(lab, white) -> np.ndarray:
-    """Inverse of :func:`xyz_to_lab`: XYZ on the scale of ``white``."""
+    """Inverse of :func:`xyz_to_lab`: XYZ on the scale of ``white``.
+
+    Parameters
+    ----------
+    lab : array_like, shape (..., 3)
+        CIE L*a*b*.
+    white : array_like, shape (..., 3)
+        The reference white (Y = 1 or Y = 100).
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        CIE XYZ on the scale of ``white``.
+    """
     import colour
 
     white = np.asarray(white, dtype=float)
@@ -303,7 +479,26 @@ _DELTA_E = {"de76": "CIE 1976", "deab": "CIE 1976", "de94": "CIE 1994", "de00": 
 
 
 def delta_e(lab1, lab2, method: str = "de00") -> np.ndarray:
-    """Colour difference of CIELAB arrays: ``de76``/``deab``, ``de94`` (graphic arts), ``de00``."""
+    """Colour difference of CIELAB arrays.
+
+    Parameters
+    ----------
+    lab1, lab2 : array_like, shape (..., 3)
+        CIE L*a*b* values to compare.
+    method : str, optional
+        ``"de76"`` / ``"deab"`` (CIE 1976), ``"de94"`` (CIE 1994, graphic arts) or ``"de00"``
+        (CIEDE2000, the default).
+
+    Returns
+    -------
+    ndarray, shape (...)
+        The differences.
+
+    Raises
+    ------
+    AppearError
+        An unknown method.
+    """
     import colour
 
     if method not in _DELTA_E:
@@ -312,17 +507,46 @@ def delta_e(lab1, lab2, method: str = "de00") -> np.ndarray:
 
 
 def delta_e_xyz(xyz1, xyz2, white, method: str = "de00") -> np.ndarray:
-    """Colour difference of two XYZ arrays relative to ``white``."""
+    """Colour difference of two XYZ arrays relative to ``white``.
+
+    Parameters
+    ----------
+    xyz1, xyz2 : array_like, shape (..., 3)
+        CIE XYZ on the scale of ``white``.
+    white : array_like, shape (3,)
+        The reference white (Y = 1 or Y = 100).
+    method : str, optional
+        As :func:`delta_e`.
+
+    Returns
+    -------
+    ndarray, shape (...)
+        The differences.
+    """
     return delta_e(xyz_to_lab(xyz1, white), xyz_to_lab(xyz2, white), method)
 
 
 def bradford_matrix(src_white, dst_white) -> np.ndarray:
-    """The linear Bradford chromatic adaptation matrix taking XYZ under ``src_white`` to
-    ``dst_white`` (von Kries scaling in the Bradford cone space, ICC.1 Annex E):
-    ``M = B^-1 diag(B w_dst / B w_src) B``, so that ``M @ src_white == dst_white``.
+    """The linear Bradford chromatic adaptation matrix from ``src_white`` to ``dst_white``.
 
-    colour-science's ``matrix_chromatic_adaptation_VonKries(..., transform="Bradford")``; the
-    one Bradford adaptation of the project (profiles' c2sp/s2cp, the soft proof's colour maps).
+    Parameters
+    ----------
+    src_white : array_like, shape (3,)
+        XYZ of the source white.
+    dst_white : array_like, shape (3,)
+        XYZ of the destination white, on the same scale.
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        ``M`` with ``M @ src_white == dst_white``; apply as ``xyz @ M.T``.
+
+    Notes
+    -----
+    Von Kries scaling in the Bradford cone space (ICC.1 Annex E):
+    ``M = B^-1 diag(B w_dst / B w_src) B``. colour-science's
+    ``matrix_chromatic_adaptation_VonKries(..., transform="Bradford")``; the one Bradford
+    adaptation of the project (profiles' c2sp/s2cp, the soft proof's colour maps).
     """
     from colour.adaptation import matrix_chromatic_adaptation_VonKries
 
@@ -331,15 +555,43 @@ def bradford_matrix(src_white, dst_white) -> np.ndarray:
 
 
 def adapt_bradford(xyz, src_white, dst_white) -> np.ndarray:
-    """``xyz (..., 3)`` Bradford-adapted from ``src_white`` to ``dst_white`` (:func:`bradford_matrix`)."""
+    """``xyz`` Bradford-adapted from ``src_white`` to ``dst_white`` (:func:`bradford_matrix`).
+
+    Parameters
+    ----------
+    xyz : array_like, shape (..., 3)
+        CIE XYZ under the source white.
+    src_white : array_like, shape (3,)
+        XYZ of the source white.
+    dst_white : array_like, shape (3,)
+        XYZ of the destination white, on the same scale.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        The corresponding XYZ under the destination white.
+    """
     return np.asarray(xyz, float) @ bradford_matrix(src_white, dst_white).T
 
 
 def xyz_to_srgb(xyz, white, clip: bool = True):
-    """Encoded sRGB in [0, 1] of ``xyz`` (scale of ``white``), Bradford-adapted from ``white`` to D65.
+    """Encoded sRGB in [0, 1] of ``xyz``, Bradford-adapted from ``white`` to D65.
 
-    Returns ``(rgb, clipped_fraction)``; the fraction counts pixels with any channel
-    outside [0, 1] before clipping.
+    Parameters
+    ----------
+    xyz : array_like, shape (..., 3)
+        CIE XYZ on the scale of ``white``.
+    white : array_like, shape (3,)
+        The white of ``xyz`` (Y = 1 or Y = 100), shown as sRGB white.
+    clip : bool, optional
+        Clip the result to [0, 1].
+
+    Returns
+    -------
+    rgb : ndarray, shape (..., 3)
+        Encoded sRGB (IEC 61966-2-1).
+    clipped_fraction : float
+        The fraction of pixels with any channel outside [0, 1] before clipping.
     """
     import colour
 

@@ -24,8 +24,22 @@ GONIO_CONDITIONS = ("D65", "10")
 
 
 def describe(illuminant, observer) -> str:
-    """``'D50/2 deg'``: how summary lines name the conditions used.
+    """Name viewing conditions as summary lines do: ``'D50/2 deg'``.
 
+    Parameters
+    ----------
+    illuminant : str
+        Illuminant name (``"D50"``) or SPD file path.
+    observer : str
+        Observer key, ``"2"`` or ``"10"`` (degrees).
+
+    Returns
+    -------
+    str
+        ``"<illuminant>/<observer> deg"``.
+
+    Examples
+    --------
     >>> describe("D65", "10")
     'D65/10 deg'
     """

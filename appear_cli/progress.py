@@ -14,6 +14,22 @@ import time
 class Progress:
     """Report ``done / total`` for a named task on stderr.
 
+    Parameters
+    ----------
+    label : str
+        The task's name, the start of every line.
+    total : int, optional
+        The number of steps; without it the lines give the count done only (no percentage, no
+        estimate of the time left).
+    quiet : bool, optional
+        Write nothing.
+    stream : file_like, optional
+        Where to write; default :data:`sys.stderr`.
+    min_interval : float, optional
+        Seconds between two lines while work is under way (the final line is always written).
+
+    Examples
+    --------
     >>> p = Progress("fitting", total=10, quiet=True)
     >>> p.advance(3); p.close()
     """
@@ -32,6 +48,13 @@ class Progress:
         self._tty = hasattr(self.stream, "isatty") and self.stream.isatty()
 
     def advance(self, n: int = 1) -> None:
+        """Count ``n`` more steps done; write a line if ``min_interval`` has passed.
+
+        Parameters
+        ----------
+        n : int, optional
+            Steps done since the last call.
+        """
         self.done += n
         now = time.perf_counter()
         if self.quiet or now - self._last < self.min_interval:
@@ -58,6 +81,18 @@ class Progress:
     def eta(self, elapsed: float) -> float | None:
         """Seconds left at the mean rate so far (None before the first step or once done).
 
+        Parameters
+        ----------
+        elapsed : float
+            Seconds since the start.
+
+        Returns
+        -------
+        float or None
+            ``elapsed * (total - done) / done``.
+
+        Examples
+        --------
         >>> p = Progress("x", total=4, quiet=True); p.done = 1
         >>> p.eta(2.0)
         6.0
@@ -67,6 +102,7 @@ class Progress:
         return elapsed * (self.total - self.done) / self.done
 
     def close(self) -> None:
+        """Write the final line (elapsed time, no estimate) unless quiet."""
         if not self.quiet:
             self._write(final=True)
 
@@ -82,6 +118,18 @@ class Progress:
 def format_duration(seconds: float) -> str:
     """A short human duration: ``'42s'``, ``'3m05s'``, ``'1h02m'``.
 
+    Parameters
+    ----------
+    seconds : float
+        The duration in seconds (negative values count as 0).
+
+    Returns
+    -------
+    str
+        Whole seconds under a minute, minutes and seconds under an hour, else hours and minutes.
+
+    Examples
+    --------
     >>> format_duration(42.4), format_duration(185), format_duration(3725)
     ('42s', '3m05s', '1h02m')
     """
@@ -94,7 +142,15 @@ def format_duration(seconds: float) -> str:
 
 
 def info(message: str, quiet: bool = False) -> None:
-    """A one-line note on stderr (unless quiet)."""
+    """Write a one-line note on stderr (unless quiet).
+
+    Parameters
+    ----------
+    message : str
+        The note, without a line end.
+    quiet : bool, optional
+        Write nothing.
+    """
     if not quiet:
         sys.stderr.write(message + "\n")
         sys.stderr.flush()

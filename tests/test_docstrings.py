@@ -1,0 +1,324 @@
+"""Docstrings in one style (issue #17, item 7): numpydoc sections, as colour-science writes them.
+
+Every public function, class and method of the modules below has a one-line summary and, when
+it takes parameters, a ``Parameters`` section naming exactly those parameters in the order of
+its signature, so that the documentation cannot drift from the code. The section is read with
+a small parser of numpydoc's layout (a ``Parameters`` header underlined with dashes, one entry
+a line at the left margin, ``name : type`` or ``name``, ``x, y : type`` for two alike), which
+is tested on docstrings made to fail as well.
+
+A class documents its constructor's parameters when it defines the constructor itself (an
+``__init__``, a dataclass or a named tuple); a subclass that inherits it may leave them out.
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+import re
+
+import pytest
+
+#: The modules whose docstrings follow numpydoc.
+MODULES = (
+    "appear_cli.errors",
+    "appear_cli.defaults",
+    "appear_cli.progress",
+    "appear_cli.colorimetry",
+)
+
+_RULE = re.compile(r"^-{3,}$")
+
+
+def section(doc: str, title: str) -> list[str] | None:
+    """The entries named in section ``title`` of a numpydoc docstring, None without one.
+
+    Parameters
+    ----------
+    doc : str
+        The docstring, cleaned as :func:`inspect.getdoc` returns it (common indentation removed).
+    title : str
+        The section header, e.g. ``"Parameters"``.
+
+    Returns
+    -------
+    list of str or None
+        The names in order (``*args`` and ``**kwargs`` with their stars).
+    """
+    lines = doc.splitlines()
+    for i in range(len(lines) - 1):
+        if lines[i].strip() == title and _RULE.match(lines[i + 1].strip()):
+            break
+    else:
+        return None
+    names: list[str] = []
+    j = i + 2
+    while j < len(lines):
+        line = lines[j]
+        if j + 1 < len(lines) and line.strip() and _RULE.match(lines[j + 1].strip()):
+            break                           # the next section's header
+        if line.strip() and not line[0].isspace():
+            head = line.split(" : ", 1)[0].strip()
+            names.extend(n.strip() for n in head.split(","))
+        j += 1
+    return names
+
+
+def summary_problem(doc: str | None) -> str | None:
+    """What is wrong with a docstring's summary (missing, or more than one line), else None.
+
+    Parameters
+    ----------
+    doc : str or None
+        The cleaned docstring.
+
+    Returns
+    -------
+    str or None
+        A description of the fault.
+    """
+    if not doc or not doc.strip():
+        return "no docstring"
+    lines = doc.splitlines()
+    if not lines[0].strip():
+        return "the summary line is empty"
+    if len(lines) > 1 and lines[1].strip():
+        return "the summary is more than one line (numpydoc: one line, then a blank line)"
+    return None
+
+
+def signature_names(func, skip_first: bool = False) -> list[str]:
+    """The parameter names of ``func`` as numpydoc writes them (``*args``, ``**kwargs``).
+
+    Parameters
+    ----------
+    func : callable
+        A function, method or class.
+    skip_first : bool, optional
+        Leave out the first parameter (``self`` or ``cls`` of a method taken from a class).
+
+    Returns
+    -------
+    list of str
+        The names in the order of the signature.
+    """
+    params = list(inspect.signature(func).parameters.values())
+    if skip_first and params:
+        params = params[1:]
+    stars = {inspect.Parameter.VAR_POSITIONAL: "*", inspect.Parameter.VAR_KEYWORD: "**"}
+    return [stars.get(p.kind, "") + p.name for p in params]
+
+
+def parameter_problem(doc: str, expected: list[str], optional: bool = False) -> str | None:
+    """How a docstring's ``Parameters`` section differs from ``expected``, else None.
+
+    Parameters
+    ----------
+    doc : str
+        The cleaned docstring.
+    expected : list of str
+        The names of the signature.
+    optional : bool, optional
+        A missing section is accepted (an inherited constructor).
+
+    Returns
+    -------
+    str or None
+        A description of the difference.
+    """
+    documented = section(doc, "Parameters")
+    if documented is None:
+        if expected and not optional:
+            return f"no Parameters section (signature: {', '.join(expected)})"
+        return None
+    if documented != expected:
+        return f"Parameters names {documented}, the signature {expected}"
+    return None
+
+
+def _own_constructor(cls) -> bool:
+    import dataclasses
+    return ("__init__" in vars(cls) or "__new__" in vars(cls) or dataclasses.is_dataclass(cls))
+
+
+def public_objects(module_name: str):
+    """``(qualified name, object, kind)`` of every public function, class and method of a module.
+
+    Parameters
+    ----------
+    module_name : str
+        A dotted module name.
+
+    Returns
+    -------
+    list of tuple
+        Kind is ``"function"``, ``"class"`` or ``"method"``; only what the module itself defines.
+    """
+    module = importlib.import_module(module_name)
+    found = []
+    for name, obj in sorted(vars(module).items()):
+        if name.startswith("_") or getattr(obj, "__module__", None) != module_name:
+            continue
+        if inspect.isfunction(obj):
+            found.append((name, obj, "function"))
+        elif inspect.isclass(obj):
+            found.append((name, obj, "class"))
+            for attr, value in sorted(vars(obj).items()):
+                if attr.startswith("_"):
+                    continue
+                if isinstance(value, (classmethod, staticmethod)):
+                    found.append((f"{name}.{attr}", value, "static" if isinstance(value, staticmethod)
+                                  else "method"))
+                elif inspect.isfunction(value):
+                    found.append((f"{name}.{attr}", value, "method"))
+    return found
+
+
+def problems(module_name: str) -> list[str]:
+    """Every docstring fault of a module, one line each.
+
+    Parameters
+    ----------
+    module_name : str
+        A dotted module name.
+
+    Returns
+    -------
+    list of str
+        ``module.name: fault`` lines; empty when the module follows the style.
+    """
+    out = []
+    for qual, obj, kind in public_objects(module_name):
+        func = obj.__func__ if isinstance(obj, (classmethod, staticmethod)) else obj
+        doc = inspect.getdoc(func) if kind != "class" else inspect.cleandoc(obj.__doc__ or "")
+        fault = summary_problem(doc)
+        if fault is None:
+            if kind == "class":
+                if _own_constructor(obj):
+                    fault = parameter_problem(doc, signature_names(obj))
+                else:
+                    fault = parameter_problem(doc, signature_names(obj), optional=True)
+            else:
+                fault = parameter_problem(doc, signature_names(func, skip_first=kind == "method"))
+        if fault:
+            out.append(f"{module_name}.{qual}: {fault}")
+    return out
+
+
+@pytest.mark.parametrize("module_name", MODULES)
+def test_numpydoc_parameters_match_signatures(module_name):
+    assert problems(module_name) == []
+
+
+def test_every_listed_module_has_public_objects():
+    # A misspelt or emptied module name would make its check pass vacuously.
+    for name in MODULES:
+        assert public_objects(name), name
+
+
+# The checker itself, on docstrings made to pass and to fail.
+
+def _good(alpha, beta=1, *rest, **options):
+    """Add things.
+
+    Parameters
+    ----------
+    alpha : array_like, shape (..., 3)
+        First.
+
+        A second paragraph: indented, so not an entry.
+    beta : int, optional
+        Second.
+    *rest
+        More.
+    **options
+        Keywords.
+
+    Returns
+    -------
+    ndarray
+        The sum.
+    """
+
+
+def _missing(alpha, beta):
+    """Add things.
+
+    Parameters
+    ----------
+    alpha : float
+        First.
+
+    Returns
+    -------
+    beta : float
+        Named in Returns, which does not count.
+    """
+
+
+def _renamed(alpha, beta):
+    """Add things.
+
+    Parameters
+    ----------
+    alpha, gamma : float
+        Both.
+    """
+
+
+def _no_section(alpha):
+    """Add things."""
+
+
+def _long_summary(alpha):
+    """Add things
+    over two lines.
+
+    Parameters
+    ----------
+    alpha : float
+        First.
+    """
+
+
+def test_checker_accepts_a_complete_docstring():
+    doc = inspect.getdoc(_good)
+    assert section(doc, "Parameters") == ["alpha", "beta", "*rest", "**options"]
+    assert section(doc, "Returns") == ["ndarray"]
+    assert summary_problem(doc) is None
+    assert parameter_problem(doc, signature_names(_good)) is None
+
+
+@pytest.mark.parametrize("func, words", [
+    (_missing, "Parameters names ['alpha'], the signature ['alpha', 'beta']"),
+    (_renamed, "Parameters names ['alpha', 'gamma'], the signature ['alpha', 'beta']"),
+    (_no_section, "no Parameters section (signature: alpha)"),
+])
+def test_checker_finds_drift(func, words):
+    assert parameter_problem(inspect.getdoc(func), signature_names(func)) == words
+
+
+def test_checker_finds_a_long_summary():
+    assert "more than one line" in summary_problem(inspect.getdoc(_long_summary))
+    assert summary_problem(None) == "no docstring"
+
+
+def test_checker_reads_methods_and_constructors():
+    class Thing:
+        """A thing.
+
+        Parameters
+        ----------
+        size : float
+            How big.
+        """
+
+        def __init__(self, size):
+            self.size = size
+
+        def grow(self, by):
+            """Grow."""
+
+    assert parameter_problem(inspect.cleandoc(Thing.__doc__), signature_names(Thing)) is None
+    assert (parameter_problem(inspect.getdoc(Thing.grow), signature_names(Thing.grow, skip_first=True))
+            == "no Parameters section (signature: by)")
