@@ -346,3 +346,26 @@ def test_tiff_only_options_with_a_data_file_are_refused(tmp_path, extra, named):
     assert r.exit_code == 2, r.output
     assert f"Error: {data}: {named}: only for TIFF images; this input is a colour data file" in r.output
     assert "Traceback" not in r.output and [p.name for p in tmp_path.iterdir()] == ["in.csv"]
+
+
+@pytest.mark.parametrize("option, value, match", [("direction", "sideways", "unknown direction 'sideways'"),
+                                                  ("encoding", "12", "unknown output encoding '12'"),
+                                                  ("cmm", "argyll", "unknown CMM 'argyll'")])
+def test_library_option_mistakes_raise_appear_error(tmp_path, option, value, match):
+    """apply_profiles raises the library's one exception for every wrong option value (a bad
+    direction was a ValueError beside the AppearError of a bad encoding); nothing is written."""
+    from appear_cli.iccmax.cmm import apply_profiles
+
+    profile = os.path.join(os.path.dirname(__file__), "..", "fixtures", "golden", "mvis-ward.xml")
+    data = tmp_path / "in.csv"
+    data.write_text("Rd_X,Rd_Y,Rd_Z,ks,m\n0.4,0.4,0.3,0.05,0.2\n")
+    with pytest.raises(AppearError, match=match):
+        apply_profiles([(profile, {})], data, tmp_path / "out.csv", **{option: value})
+    assert [p.name for p in tmp_path.iterdir()] == ["in.csv"]
+
+
+def test_apply_profiles_options_are_keyword_only(tmp_path):
+    from appear_cli.iccmax.cmm import apply_profiles
+
+    with pytest.raises(TypeError):
+        apply_profiles([], tmp_path / "in.csv", tmp_path / "out.csv", 0)   # intent by position

@@ -99,13 +99,13 @@ def apply_batch(profiles, pattern: str, out_dir, scheduler: str | None = None,
                  + (f", {summary['tasks']} tasks" if "tasks" in summary else ""))
 
     if scheduler is None:
-        from appear_cli.iccmax.cmm.apply import _links, apply_profiles
+        from appear_cli.iccmax.cmm.apply import apply_profiles, as_links
         from appear_cli.iccmax.cmm.chain import Chain, Link
         from appear_cli.iccmax.profile import load_profile
 
         links = [Link(l.profile if hasattr(l.profile, "header") else load_profile(l.profile),
                       l.intent, l.env, l.pcc)
-                 for l in _links(profiles, intent)]   # profiles parsed once for the batch
+                 for l in as_links(profiles, intent)]   # profiles parsed once for the batch
         first = True if direction is None else direction == "forward"
         _check_inputs(inputs, Chain(links, first_input=first).n_in)
         Path(out_dir).mkdir(exist_ok=True)
