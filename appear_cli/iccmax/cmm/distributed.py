@@ -277,7 +277,7 @@ class ClusterApply:
     """
 
     def __init__(self, client, profiles, intent=None, direction=None, encoding=None):
-        from appear_cli.iccmax.cmm.apply import _links
+        from appear_cli.iccmax.cmm.apply import as_links
 
         if direction not in (None, "forward", "reverse"):
             raise ValueError(f"direction {direction!r}")
@@ -285,7 +285,7 @@ class ClusterApply:
             raise AppearError(f"unknown output encoding {encoding!r}; one of "
                               + ", ".join(OUTPUT_ENCODINGS))
         self.client = client
-        self.links = _links(profiles, intent)
+        self.links = as_links(profiles, intent)
         for l in self.links:
             p = str(getattr(l.profile, "path", l.profile))
             if p.lower().endswith((".icc", ".icm")):
