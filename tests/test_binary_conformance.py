@@ -2,9 +2,7 @@
 
 Independent truth: the reference's ``iccFromXml`` output for 141 profiles, and the
 reference CMM's recorded case outputs. Encoding each source XML gives those bytes; each
-binary runs every case of its profile exactly as its XML does, except the cases listed in
-:data:`XML_DIFFERS`, where the *XML* path of the engine is the one that departs from the
-reference (the binary run matches the reference's printed outputs; docs/binary.md).
+binary runs every case of its profile exactly as its XML does (docs/binary.md).
 """
 
 from __future__ import annotations
@@ -15,27 +13,18 @@ import numpy as np
 import pytest
 
 from appear_cli.iccmax.binary import conformance as bc
-from tests.conftest import SHARED
+from tests.conftest import SHARED, shared_path
 
 KIT = SHARED / "iccmax-conformance"
 
-_INVERT = ("the XML has MatrixData InvertMatrix=\"true\": the engine inverts in float64, the "
-           "reference (and so its binary) with icMatrixInvert3x3 in float32")
-#: case -> why the XML run is not bit-identical to the binary run (the binary run is the
-#: one that agrees with the reference; checked below).
-XML_DIFFERS = {
-    "Display/Rec2100HlgFull/rev_B2A1_i1": _INVERT,
-    "Display/Rec2100HlgFullCC/rev_B2A1_i1": _INVERT,
-    "Display/Rec2100HlgFullNC/rev_B2A1_i1": _INVERT,
-    "Display/Rec2100HlgNarrow/rev_B2A1_i1": _INVERT,
-    "ICS/Rec2100HlgFull-Part1/rev_B2A1_i1": _INVERT,
-    "ICS/Rec2100HlgFull-Part2/rev_B2A1_i1": _INVERT,
-    "ICS/Rec2100HlgFull-Part3/rev_B2A1_i1": _INVERT,
-    "mcs/18ChanWithSpots-MVIS/mcs_i80": ("ExtCLUT StorageType 1 (float16): the engine rounds "
-                                         "the XML's values to float16 with ties to even, the "
-                                         "reference's icFtoF16 (and so its binary) rounds "
-                                         "ties up"),
-}
+#: Cases once not bit-identical between the two forms (the engine's XML path departed from
+#: the reference: InvertMatrix in float64, float16 ties to even); both paths now use the
+#: reference's arithmetic (``mpe.matrix.invert3x3``, ``iccmax.float16``). Checked below
+#: against the reference's printed outputs as well.
+ONCE_DIFFERENT = ("Display/Rec2100HlgFull/rev_B2A1_i1", "Display/Rec2100HlgFullCC/rev_B2A1_i1",
+                  "Display/Rec2100HlgFullNC/rev_B2A1_i1", "Display/Rec2100HlgNarrow/rev_B2A1_i1",
+                  "ICS/Rec2100HlgFull-Part1/rev_B2A1_i1", "ICS/Rec2100HlgFull-Part2/rev_B2A1_i1",
+                  "ICS/Rec2100HlgFull-Part3/rev_B2A1_i1", "mcs/18ChanWithSpots-MVIS/mcs_i80")
 #: The kit's four heaviest profiles (0.5-1 MB; two thirds of this file's run time): their
 #: encoding is always checked, their identity and case runs only with APPEAR_SLOW_TESTS=1
 #: (``make conformance`` runs everything).
@@ -91,15 +80,40 @@ def test_binary_runs_its_cases_as_its_xml(path):
     check = bc.run_case_both(path, KIT)
     if check.status == "skipped":
         pytest.skip(check.detail)
-    if name in XML_DIFFERS:
-        assert check.status == "different", f"{name} is listed in XML_DIFFERS but matches"
-        # the binary run is the one that agrees with the reference's printed outputs
-        from appear_cli.iccmax.conformance import _values
-
-        ref = _values(case["outputs"])
-        b = np.asarray(bc._run(case, KIT, True), dtype=np.float64)
-        x = np.asarray(bc._run(case, KIT, False), dtype=np.float64)
-        b_err, x_err = np.nanmax(np.abs(b - ref)), np.nanmax(np.abs(x - ref))
-        assert b_err < x_err and b_err <= 1e-7, (b_err, x_err)
-        return
     assert check.status == "identical", check.detail
+
+
+@pytest.mark.parametrize("name", ONCE_DIFFERENT)
+def test_once_different_cases_agree_with_the_reference(name):
+    """Both forms within a float32 step of the reference's printed outputs (the XML run of
+    the Rec2100 cases was 2.6e-6 away while it inverted in float64)."""
+    from appear_cli.iccmax.conformance import _values
+
+    path = shared_path("iccmax-conformance", "cases", f"{name}.json")
+    case = json.loads(path.read_text())
+    _slow_skip([c["profile"] for c in case["chain"]])
+    ref = _values(case["outputs"])
+    for from_binary in (True, False):
+        got = np.asarray(bc._run(case, KIT, from_binary), dtype=np.float64)
+        assert np.nanmax(np.abs(got - ref)) <= 1e-7, (from_binary, np.nanmax(np.abs(got - ref)))
+
+
+@pytest.mark.parametrize("name", [n.split("/rev_")[0] for n in ONCE_DIFFERENT if "Rec2100" in n])
+def test_inverted_matrices_are_those_of_the_reference_binary(name):
+    """Every ``InvertMatrix="true"`` matrix of the XML, inverted by the engine's parser, is
+    stored (big-endian float32, 36 bytes) in the binary the reference's iccFromXml wrote."""
+    from appear_cli.iccmax.mpe import parse_element
+    from appear_cli.iccmax.xmlsafe import parse_xml_file
+
+    src = shared_path("iccmax-conformance", "profiles", f"{name}.xml")
+    data = shared_path("iccmax-conformance", "binary", f"{name}.icc").read_bytes()
+    nodes = parse_xml_file(src).findall(".//MatrixData[@InvertMatrix='true']/..")
+    assert nodes
+    old_way_differs = False
+    for node in nodes:
+        m = parse_element(node, src.parent).matrix
+        assert m.astype(">f4").tobytes() in data
+        given = np.array(node.findtext("MatrixData").split(), dtype=np.float32).reshape(3, 3)
+        f64 = np.linalg.inv(given.astype(np.float64)).astype(">f4").tobytes()
+        old_way_differs |= f64 not in data
+    assert old_way_differs      # a float64 inverse is not what the reference stores

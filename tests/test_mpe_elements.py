@@ -149,6 +149,51 @@ def test_ext_clut_float16_storage():
     assert e.apply(np.array([[1.0]]))[0, 0] == F(np.float16(0.3333))
 
 
+def test_ext_clut_float16_ties_round_as_icFtoF16():
+    """A value half-way between two float16 values is stored by the reference's icFtoF16
+    one step away from zero (numpy rounds it to even): 1 + 2^-11 lies between 1 and
+    1 + 2^-10, -(2 + 2^-10) between -2 and -(2 + 2^-9), 2^-25 between 0 and 2^-24."""
+    from appear_cli.iccmax.float16 import round_f16
+
+    ties = [1 + 2 ** -11, -(2 + 2 ** -10), 2 ** -25, 0.25 + 2 ** -13]
+    want = [1 + 2 ** -10, -(2 + 2 ** -9), 2 ** -24, 0.25 + 2 ** -12]
+    assert [float(np.float16(t)) for t in ties] != want          # numpy: ties to even
+    e = elem(clut_xml((4,), ties, 1, "ExtCLutElement", ' StorageType="1"'))
+    out = e.apply(np.array([[0.0], [1 / 3], [2 / 3], [1.0]]))[:, 0]
+    assert out.tolist() == [float(F(w)) for w in want]
+    # every tie between consecutive finite float16 values, both signs: away from zero
+    lo = np.arange(0, 0x7BFF, dtype=np.uint16).view(np.float16).astype(np.float64)
+    hi = np.arange(1, 0x7C00, dtype=np.uint16).view(np.float16).astype(np.float64)
+    mid = ((lo + hi) / 2).astype(np.float32)                     # exact in float32
+    assert np.array_equal(round_f16(mid), hi.astype(np.float32))
+    assert np.array_equal(round_f16(-mid), -hi.astype(np.float32))
+    # values that are not ties round to the nearest, as numpy does
+    x = np.random.default_rng(7).standard_normal(50000).astype(np.float32) * 300
+    x = x[~np.isin(x, mid) & ~np.isin(-x, mid)]
+    assert np.array_equal(round_f16(x), x.astype(np.float16).astype(np.float32))
+
+
+def test_invert_matrix_is_icMatrixInvert3x3_in_float32():
+    from appear_cli.iccmax.mpe.matrix import invert3x3
+
+    m = [0.63695805, 0.14461690, 0.16888098, 0.26270021, 0.67799807, 0.05930172,
+         0.0, 0.02807269, 1.06098506]
+    e = elem('<MatrixElement InputChannels="3" OutputChannels="3"><MatrixData '
+             f'InvertMatrix="true">{" ".join(map(str, m))}</MatrixData></MatrixElement>')
+    inv = invert3x3(m)
+    assert np.array_equal(e.matrix.ravel(), inv)
+    f64 = np.linalg.inv(np.asarray(m, dtype=F).astype(np.float64).reshape(3, 3))
+    assert np.allclose(inv.reshape(3, 3), f64, rtol=1e-6, atol=0)      # an inverse ...
+    assert not np.array_equal(inv, f64.astype(F).ravel())              # ... not float64's
+    assert invert3x3([1, 2, 3, 2, 4, 6, 0, 0, 1]) is None              # singular
+    with pytest.raises(AppearError, match="cannot be inverted"):
+        elem('<MatrixElement InputChannels="3" OutputChannels="3"><MatrixData '
+             'InvertMatrix="true">1 2 3 2 4 6 0 0 1</MatrixData></MatrixElement>')
+    with pytest.raises(AppearError, match="3 x 3 matrices only"):
+        elem('<MatrixElement InputChannels="2" OutputChannels="2"><MatrixData '
+             'InvertMatrix="true">1 0 0 1</MatrixData></MatrixElement>')
+
+
 def test_tint_array():
     t = elem('<TintArrayElement InputChannels="1" OutputChannels="2"><float32NumberType><Data>'
              "0 10 1 20 3 40</Data></float32NumberType></TintArrayElement>")

@@ -29,6 +29,7 @@ from appear_cli.iccmax.binary.registry import (ELEMENTS, ELEMENTS_BY_XML, Codec,
                                                sig_str)
 from appear_cli.iccmax.binary.stream import ByteReader
 from appear_cli.iccmax.binary.xmlutil import elements, new, sub
+from appear_cli.iccmax.mpe.matrix import invert3x3
 
 # -- shared helpers ----------------------------------------------------------------------
 
@@ -224,30 +225,13 @@ def _write_matrix(w, node, ctx, start):
         if (data.get("InvertMatrix") or "false").lower() == "true":
             if (n_in, n_out) != (3, 3):
                 ctx.fail("InvertMatrix is supported for 3 x 3 matrices only (as the reference)")
-            m = invert3x3(m, ctx)
+            m = invert3x3(m)
+            if m is None:
+                ctx.fail("InvertMatrix: the matrix cannot be inverted")
         w.array("f32", m)
     const = node.find("ConstantData")
     w.array("f32", float_values(const, ctx, n_out, "ConstantData") if const is not None
             else np.zeros(n_out, dtype=np.float32))
-
-
-def invert3x3(m: np.ndarray, ctx) -> np.ndarray:
-    """``icMatrixInvert3x3``: adjugate over determinant, every step in float32."""
-    M = [np.float32(v) for v in m]
-    with np.errstate(all="ignore"):
-        m48, m75, m38 = M[4] * M[8], M[7] * M[5], M[3] * M[8]
-        m65, m37, m64 = M[6] * M[5], M[3] * M[7], M[6] * M[4]
-        det = M[0] * (m48 - m75) - M[1] * (m38 - m65) + M[2] * (m37 - m64)
-        eps = np.float32(1e-8)
-        if -eps < det < eps:
-            ctx.fail("InvertMatrix: the matrix cannot be inverted")
-        co = [m48 - m75, -(m38 - m65), m37 - m64,
-              -(M[1] * M[8] - M[7] * M[2]), M[0] * M[8] - M[6] * M[2],
-              -(M[0] * M[7] - M[6] * M[1]),
-              M[1] * M[5] - M[4] * M[2], -(M[0] * M[5] - M[3] * M[2]),
-              M[0] * M[4] - M[3] * M[1]]
-        order = (0, 3, 6, 1, 4, 7, 2, 5, 8)
-        return np.array([co[k] / det for k in order], dtype=np.float32)
 
 
 register_element(Codec("matf", "MatrixElement", _read_matrix, _write_matrix))

@@ -18,6 +18,8 @@ import re
 
 import numpy as np
 
+from appear_cli.iccmax.float16 import from_f16_bits, to_f16_bits
+
 
 def _round_offset(v: float) -> int:
     return int(v - 0.5) if v < 0 else int(v + 0.5)
@@ -67,39 +69,9 @@ def from_u8f8(n: int) -> float:
     return f32(n / 256.0)
 
 
-def float_to_f16(values) -> np.ndarray:
-    """float32 values -> uint16 half-float patterns the way ``icFtoF16`` makes them."""
-    v = np.ascontiguousarray(values, dtype=np.float32)
-    flt = v.view(np.uint32).astype(np.int64)
-    sgn = (flt >> 16) & 0x8000
-    fexp = flt & 0x7F800000
-    mnt = flt & 0x007FFFFF
-    exp = (fexp >> 23) - 127 + 15
-    out = np.zeros(v.shape, dtype=np.int64)
-    # normalized results
-    norm = (exp > 0) & (exp < 0x1F)
-    normal = sgn | (np.clip(exp, 0, 31) << 10) | (mnt >> 13)
-    normal = normal + ((mnt & 0x1000) != 0)
-    out = np.where(norm, normal, out)
-    # overflow to a signed infinity
-    out = np.where(exp >= 0x1F, sgn | 0x7C00, out)
-    # underflow to a half subnormal
-    sh = np.clip(14 - exp, 0, 40)
-    full = mnt | 0x00800000
-    sub = np.where(14 - exp > 24, 0, (full >> np.clip(sh, 0, 31)) +
-                   ((full >> np.clip(13 - exp, 0, 31)) & 1))
-    out = np.where(exp <= 0, sgn | sub, out)
-    # float32 zero / subnormal -> signed zero; inf; NaN
-    out = np.where(fexp == 0, sgn, out)
-    out = np.where((fexp == 0x7F800000) & (mnt == 0), sgn | 0x7C00, out)
-    out = np.where((fexp == 0x7F800000) & (mnt != 0), 0xFE00, out)
-    out = np.where((flt & 0x7FFFFFFF) == 0, flt >> 16, out)
-    return (out & 0xFFFF).astype(np.uint16)
-
-
-def f16_to_float(bits) -> np.ndarray:
-    """uint16 half-float patterns -> float32 (``icF16toF``: exact; NaN stays NaN)."""
-    return np.asarray(bits, dtype=np.uint16).view(np.float16).astype(np.float32)
+#: ``icFtoF16`` / ``icF16toF``: one implementation, shared with the engine (``float16.py``).
+float_to_f16 = to_f16_bits
+f16_to_float = from_f16_bits
 
 
 _ATOF = re.compile(r"\s*([-+]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|inf(?:inity)?|nan))",

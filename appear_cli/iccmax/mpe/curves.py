@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from appear_cli.errors import AppearError
+from appear_cli.iccmax.float16 import round_f16
 from appear_cli.iccmax.mpe.base import DEFAULT_LIMITS, Element, Limits, channels
 from appear_cli.iccmax.xmlsafe import node_numbers, read_data_file, resolve_inside, where_of
 
@@ -33,8 +34,8 @@ def quantise(values: np.ndarray, storage: int, where: str) -> np.ndarray:
     """Round samples to a storage type as a binary profile would hold them."""
     if storage == 0:
         return values.astype(F32)
-    if storage == 1:
-        return values.astype(np.float16).astype(F32)
+    if storage == 1:     # icFtoF16: ties away from zero, not numpy's ties to even
+        return round_f16(values)
     if storage == 2:
         return (np.clip(np.floor(values.astype(np.float64) * 65535.0 + 0.5), 0, 65535)
                 / 65535.0).astype(F32)

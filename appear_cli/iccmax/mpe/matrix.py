@@ -2,7 +2,9 @@
 
 As in the reference, fewer listed values than the matrix size leave zeros, more are an
 error; a missing ``MatrixData`` is an all-zero matrix; ``InvertMatrix="true"`` inverts a
-square matrix. Arithmetic is float32 in the reference's order (products summed left to
+3 x 3 matrix with :func:`invert3x3`, the reference's ``icMatrixInvert3x3`` in float32 (its
+default ``IIccMatrixInverter`` inverts 3 x 3 matrices only; the binary encoder uses the same
+function, so an XML and its binary hold the same matrix to the bit). Arithmetic is float32 in the reference's order (products summed left to
 right; the constant first, or last for the 3x3 / 3x4 / 4x3 / 4x4 shapes) for up to eight
 inputs; wider matrices use float32 BLAS (same precision, another summation order).
 """
@@ -16,6 +18,32 @@ from appear_cli.iccmax.mpe.base import DEFAULT_LIMITS, Element, Limits, channels
 from appear_cli.iccmax.xmlsafe import node_numbers, where_of
 
 F32 = np.float32
+
+
+def invert3x3(values) -> np.ndarray | None:
+    """The inverse of a row-major 3 x 3 matrix as ``icMatrixInvert3x3`` computes it.
+
+    Adjugate (cofactors) over the determinant, every product, difference and quotient
+    rounded to float32 in the reference's order (``IccProfLib/IccUtil.cpp``). Returns the
+    9 float32 values row-major, or None when ``|det| < 1e-8`` (the reference's epsilon: it
+    then refuses the matrix). A float64 inverse rounded to float32 differs from this in the
+    last bit of some entries, which the Rec2100 HLG profiles' ``rev_B2A1`` cases show.
+    """
+    M = [F32(v) for v in np.asarray(values, dtype=F32).reshape(9)]
+    with np.errstate(all="ignore"):
+        m48, m75, m38 = M[4] * M[8], M[7] * M[5], M[3] * M[8]
+        m65, m37, m64 = M[6] * M[5], M[3] * M[7], M[6] * M[4]
+        det = M[0] * (m48 - m75) - M[1] * (m38 - m65) + M[2] * (m37 - m64)
+        eps = F32(1e-8)
+        if -eps < det < eps:                     # as the reference (a NaN passes)
+            return None
+        co = [m48 - m75, -(m38 - m65), m37 - m64,
+              -(M[1] * M[8] - M[7] * M[2]), M[0] * M[8] - M[6] * M[2],
+              -(M[0] * M[7] - M[6] * M[1]),
+              M[1] * M[5] - M[4] * M[2], -(M[0] * M[5] - M[3] * M[2]),
+              M[0] * M[4] - M[3] * M[1]]
+        order = (0, 3, 6, 1, 4, 7, 2, 5, 8)      # the transposed cofactors
+        return np.array([co[k] / det for k in order], dtype=F32)
 
 
 class MatrixElement(Element):
@@ -82,12 +110,13 @@ def parse_matrix(node, base_dir, limits: Limits = DEFAULT_LIMITS) -> MatrixEleme
                   n_in * n_out, "MatrixData", where_of(data))
         m = m.reshape(n_out, n_in)
         if str(data.get("InvertMatrix", "false")).lower() == "true":
-            if n_in != n_out:
-                raise AppearError("InvertMatrix needs a square matrix", where=where_of(data))
-            try:
-                m = np.linalg.inv(m.astype(np.float64)).astype(F32)
-            except np.linalg.LinAlgError:
-                raise AppearError("matrix cannot be inverted", where=where_of(data)) from None
+            if (n_in, n_out) != (3, 3):
+                raise AppearError("InvertMatrix is supported for 3 x 3 matrices only (as the "
+                                  "reference)", where=where_of(data))
+            inv = invert3x3(m)
+            if inv is None:
+                raise AppearError("matrix cannot be inverted", where=where_of(data))
+            m = inv.reshape(3, 3)
     else:
         m = np.zeros((n_out, n_in), dtype=F32)
     cdata = node.find("ConstantData")
