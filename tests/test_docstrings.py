@@ -8,7 +8,8 @@ a line at the left margin, ``name : type`` or ``name``, ``x, y : type`` for two 
 is tested on docstrings made to fail as well.
 
 A class documents its constructor's parameters when it defines the constructor itself (an
-``__init__``, a dataclass or a named tuple); a subclass that inherits it may leave them out.
+``__init__``, a dataclass or a named tuple); a subclass that inherits it (or passes only
+``*args, **kwargs`` on to it) may leave them out.
 """
 
 from __future__ import annotations
@@ -25,6 +26,15 @@ MODULES = (
     "appear_cli.defaults",
     "appear_cli.progress",
     "appear_cli.colorimetry",
+    "appear_cli.spectral.base",
+    "appear_cli.spectral.burns",
+    "appear_cli.spectral.deviate",
+    "appear_cli.spectral.estimators",
+    "appear_cli.spectral.evaluation",
+    "appear_cli.spectral.metrics",
+    "appear_cli.spectral.plots",
+    "appear_cli.spectral.waypoint",
+    "appear_cli.spectral.weighted",
 )
 
 _RULE = re.compile(r"^-{3,}$")
@@ -137,8 +147,13 @@ def parameter_problem(doc: str, expected: list[str], optional: bool = False) -> 
 
 
 def _own_constructor(cls) -> bool:
+    """Whether ``cls`` defines its constructor's parameters itself (not only ``*args, **kwargs``
+    passed on to its base)."""
     import dataclasses
-    return ("__init__" in vars(cls) or "__new__" in vars(cls) or dataclasses.is_dataclass(cls))
+    if not ("__init__" in vars(cls) or "__new__" in vars(cls) or dataclasses.is_dataclass(cls)):
+        return False
+    kinds = {p.kind for p in inspect.signature(cls).parameters.values()}
+    return not kinds or not kinds <= {inspect.Parameter.VAR_POSITIONAL, inspect.Parameter.VAR_KEYWORD}
 
 
 def public_objects(module_name: str):
@@ -159,9 +174,7 @@ def public_objects(module_name: str):
     for name, obj in sorted(vars(module).items()):
         if name.startswith("_") or getattr(obj, "__module__", None) != module_name:
             continue
-        if inspect.isfunction(obj):
-            found.append((name, obj, "function"))
-        elif inspect.isclass(obj):
+        if inspect.isclass(obj):
             found.append((name, obj, "class"))
             for attr, value in sorted(vars(obj).items()):
                 if attr.startswith("_"):
@@ -171,6 +184,8 @@ def public_objects(module_name: str):
                                   else "method"))
                 elif inspect.isfunction(value):
                     found.append((f"{name}.{attr}", value, "method"))
+        elif callable(obj) and inspect.isfunction(inspect.unwrap(obj)):
+            found.append((name, inspect.unwrap(obj), "function"))     # also behind lru_cache
     return found
 
 

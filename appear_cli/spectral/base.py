@@ -20,6 +20,13 @@ CHUNK = 4096
 def single_thread_blas():
     """A context that runs BLAS/LAPACK on one thread.
 
+    Returns
+    -------
+    contextlib.AbstractContextManager
+        ``threadpoolctl.threadpool_limits(1, "blas")``, or a null context without threadpoolctl.
+
+    Notes
+    -----
     Batched decompositions of many tiny matrices (3 x 3 solves, 36 x 36 eigen-decompositions)
     are slowed down 5-15 times by OpenBLAS thread start-up on a loaded 2-core machine; the
     large matrix products stay outside this context.
@@ -38,6 +45,33 @@ class Estimator:
 
     Subclasses set ``name`` and ``kind`` and implement ``_fit(R, T)``, ``_predict(xyz)``
     (a block ``(B, 3)`` -> ``(B, n)``), ``_data()`` and ``_load(data)``.
+
+    Parameters
+    ----------
+    grid : Grid, optional
+        The wavelength grid of the reflectances (380:730:10 nm by default).
+    illuminant : str or Illuminant, optional
+        The source illuminant of the XYZ the estimator takes (D50 by default).
+    observer : str, optional
+        The source observer, ``"2"`` or ``"10"`` (degrees).
+    options : dict, optional
+        Method-specific options; names outside ``option_names`` are refused.
+
+    Attributes
+    ----------
+    A : ndarray, shape (n, 3)
+        The ASTM E308 weighting matrix (Y = 100 scale): ``T = A^T r`` (seed eq. 2.3).
+    white : ndarray, shape (3,)
+        XYZ of the perfect diffuser, Y = 100.
+    training : dict
+        Digest, count and source of the training set.
+    last_report : dict
+        Counts reported by the last prediction (e.g. burns' fallbacks).
+
+    Raises
+    ------
+    AppearError
+        An unknown option, illuminant or observer.
     """
 
     name = ""
@@ -62,8 +96,27 @@ class Estimator:
         self.last_report: dict = {}
 
     def number_option(self, name: str, default, kind=float):
-        """Option ``name`` as a ``kind`` number (``default`` when absent); a value that is not a
-        number is a user mistake naming the method and the option."""
+        """Option ``name`` as a ``kind`` number (``default`` when absent).
+
+        Parameters
+        ----------
+        name : str
+            The option's name.
+        default : float or int
+            Its value when not given.
+        kind : type, optional
+            ``float`` or ``int``.
+
+        Returns
+        -------
+        float or int
+            The value.
+
+        Raises
+        ------
+        AppearError
+            A value that is not a number, naming the method and the option.
+        """
         value = self.options.get(name, default)
         try:
             return kind(value)
@@ -73,6 +126,26 @@ class Estimator:
 
     # -- fitting --------------------------------------------------------------------
     def fit(self, reflectances, source: str = "") -> "Estimator":
+        """Fit the method on training reflectances.
+
+        Parameters
+        ----------
+        reflectances : array_like, shape (N, grid.n)
+            Training reflectance factors ``r`` in [0, 1]; their XYZ ``T = A^T r`` (eq. 2.3) are
+            computed here, Y = 100.
+        source : str, optional
+            Where they came from (recorded in the model file).
+
+        Returns
+        -------
+        Estimator
+            ``self``, fitted.
+
+        Raises
+        ------
+        AppearError
+            A wrong shape, non-finite values, or a training set degenerate for the method.
+        """
         from appear_cli.io.spectra import spectra_digest
 
         R = np.asarray(reflectances, dtype=float)
@@ -94,7 +167,24 @@ class Estimator:
 
     # -- prediction -----------------------------------------------------------------
     def predict(self, xyz) -> np.ndarray:
-        """Reflectance ``(..., n)`` for XYZ ``(..., 3)`` on the Y = 100 scale (eq. 2.2)."""
+        """Reflectance for XYZ on the Y = 100 scale (seed eq. 2.2, ``r_hat = M T``).
+
+        Parameters
+        ----------
+        xyz : array_like, shape (..., 3)
+            CIE XYZ under the estimator's source conditions, Y = 100.
+
+        Returns
+        -------
+        ndarray, shape (..., grid.n)
+            Estimated reflectance factors (NaN where a method reaches none, e.g. burns outside the
+            object-colour solid).
+
+        Raises
+        ------
+        AppearError
+            Not 3 values per sample, or a singular system.
+        """
         x = np.asarray(xyz, dtype=float)
         if x.shape[-1] != 3:
             raise AppearError(f"XYZ must have 3 values per sample, got shape {x.shape}")
@@ -113,7 +203,14 @@ class Estimator:
 
     # -- model file -----------------------------------------------------------------
     def to_model(self) -> dict:
-        """The JSON-able model file of ``appear fit-spectral`` (docs/INTERFACES.md)."""
+        """The JSON-able model file of ``appear fit-spectral`` (docs/INTERFACES.md).
+
+        Returns
+        -------
+        dict
+            Format, version, method, grid, conditions, training, options and the method's data;
+            the SPD of an illuminant read from a file is included.
+        """
         model = {
             "format": MODEL_FORMAT, "version": MODEL_VERSION, "method": self.name,
             "grid": str(self.grid), "illuminant": self.illuminant.name, "observer": self.observer,
@@ -130,7 +227,13 @@ class Estimator:
         raise NotImplementedError
 
     def export(self) -> dict:
-        """What a profile needs: ``affine``, ``polynomial`` or ``function`` (see docs/INTERFACES.md)."""
+        """What a profile needs: ``affine``, ``polynomial`` or ``function`` (see docs/INTERFACES.md).
+
+        Returns
+        -------
+        dict
+            ``{"kind": "function", "method": name}`` here; linear methods give their matrices.
+        """
         return {"kind": "function", "method": self.name}
 
 
@@ -156,10 +259,28 @@ def _array(data: dict, key: str, shape) -> np.ndarray:
 
 
 def pseudo_inverse_matrix(T, R) -> np.ndarray:
-    """``M (n, k) = r T^T (T T^T)^-1`` of eq. 2.4 for rows ``T (N, k)``, ``R (N, n)``.
+    """The pseudo-inverse estimation matrix ``M = r T^T (T T^T)^-1`` (seed eq. 2.4).
 
-    Solved as least squares by SVD (the same solution, without squaring the condition
-    number); a rank-deficient ``T`` is a degenerate training set.
+    Parameters
+    ----------
+    T : ndarray, shape (N, k)
+        Training tristimulus values (or their polynomial terms), one row a sample.
+    R : ndarray, shape (N, n)
+        Training reflectances.
+
+    Returns
+    -------
+    ndarray, shape (n, k)
+        ``M``, with ``r_hat = M t``.
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        A rank-deficient ``T`` (a degenerate training set).
+
+    Notes
+    -----
+    Solved as least squares by SVD: the same solution, without squaring the condition number.
     """
     with single_thread_blas():
         M, _, rank, _ = np.linalg.lstsq(T, R, rcond=None)
@@ -169,16 +290,49 @@ def pseudo_inverse_matrix(T, R) -> np.ndarray:
 
 
 def solve_checked(G, B, limit: float = 1e12) -> np.ndarray:
-    """``G^-1 B`` for a small square ``G``; ill-conditioned (``cond > limit``) counts as singular."""
+    """``G^-1 B`` for a small square ``G``; ill-conditioned counts as singular.
+
+    Parameters
+    ----------
+    G : ndarray, shape (k, k)
+        The system matrix.
+    B : ndarray, shape (k, ...)
+        Right-hand sides.
+    limit : float, optional
+        The largest condition number accepted.
+
+    Returns
+    -------
+    ndarray
+        The solution, shape of ``B``.
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        Non-finite ``G`` or ``cond(G) > limit``.
+    """
     if not np.isfinite(G).all() or np.linalg.cond(G) > limit:
         raise np.linalg.LinAlgError("ill-conditioned system")
     return np.linalg.solve(G, B)
 
 
 def pca_basis(R, k: int = 3):
-    """Mean ``V0 (n,)`` and the first ``k`` principal directions ``V (n, k)`` of ``R (N, n)``.
+    """Mean ``V0`` and the first ``k`` principal directions ``V`` of reflectances (seed eq. 2.6).
 
-    The sign of each direction is fixed (largest component positive) so fits are deterministic.
+    Parameters
+    ----------
+    R : ndarray, shape (N, n)
+        Training reflectances.
+    k : int, optional
+        How many directions (3 for the seed's PCA).
+
+    Returns
+    -------
+    V0 : ndarray, shape (n,)
+        The mean reflectance.
+    V : ndarray, shape (n, k)
+        Eigenvectors of the covariance of ``R - V0``, largest eigenvalue first; the sign of each
+        is fixed (largest component positive) so that fits are deterministic.
     """
     V0 = R.mean(axis=0)
     S = (R - V0).T @ (R - V0) / R.shape[0]
@@ -189,7 +343,24 @@ def pca_basis(R, k: int = 3):
 
 
 def pca_affine(V0, V, A):
-    """Eq. 2.8 in affine form: ``B = V (A^T V)^-1``, ``b = V0 - B A^T V0``."""
+    """Seed eq. 2.7-2.8 in affine form: ``B = V (A^T V)^-1``, ``b = V0 - B A^T V0``.
+
+    Parameters
+    ----------
+    V0 : ndarray, shape (n,)
+        Mean reflectance.
+    V : ndarray, shape (n, k)
+        Principal directions (:func:`pca_basis`).
+    A : ndarray, shape (n, k)
+        Weighting matrix (or weighted weights), ``T = A^T r``.
+
+    Returns
+    -------
+    B : ndarray, shape (n, k)
+        The matrix of ``r_hat = B t + b``.
+    b : ndarray, shape (n,)
+        The offset.
+    """
     AV = A.T @ V
     B = solve_checked(AV.T, V.T).T
     b = V0 - B @ (A.T @ V0)

@@ -31,15 +31,44 @@ VARIANTS = ("lhtss", "llss")
 
 
 def difference_matrix(n: int) -> np.ndarray:
-    """``D = 2 D1^T D1``: the Hessian of ``sum (z_{i+1} - z_i)^2``."""
+    """``D = 2 D1^T D1``: the Hessian of ``sum (z_{i+1} - z_i)^2``.
+
+    Parameters
+    ----------
+    n : int
+        Number of wavelengths.
+
+    Returns
+    -------
+    ndarray, shape (n, n)
+        The matrix, ``D1`` being the first differences.
+    """
     D1 = np.diff(np.eye(n), axis=0)
     return 2.0 * D1.T @ D1
 
 
 def smoothest_reflectance(xyz, A, variant: str = "lhtss", ftol: float = 1e-11, maxit: int = 100):
-    """Newton solution for ``xyz (B, 3)`` with weights ``A (n, 3)`` on the same scale.
+    """Newton solution of Burns' smoothest reflectance for a batch of XYZ.
 
-    Returns ``(R (B, n), converged (B,) bool)``.
+    Parameters
+    ----------
+    xyz : array_like, shape (B, 3)
+        Tristimulus values, on the scale of ``A``.
+    A : ndarray, shape (n, 3)
+        Weighting matrix: ``A^T r`` is the XYZ of reflectance ``r``.
+    variant : str, optional
+        ``"lhtss"`` (``r = (tanh z + 1) / 2``) or ``"llss"`` (``r = exp z``).
+    ftol : float, optional
+        Largest absolute residual of the Lagrange conditions counted as converged.
+    maxit : int, optional
+        Most Newton iterations.
+
+    Returns
+    -------
+    R : ndarray, shape (B, n)
+        The reflectances at the last iterate.
+    converged : ndarray of bool, shape (B,)
+        Which samples met ``ftol``.
     """
     xyz = np.asarray(xyz, float)
     B, n = xyz.shape[0], A.shape[0]
@@ -101,7 +130,8 @@ def _transform(z, variant):
 class Burns(Estimator):
     """Burns' smoothest reflectance (LHTSS with LLSS fallback, or LLSS): training-free.
 
-    Options: ``variant`` (``lhtss`` | ``llss``). The training set is only recorded.
+    Options: ``variant`` (``lhtss`` | ``llss``). The training set is only recorded. Parameters
+    as :class:`~appear_cli.spectral.base.Estimator`.
     """
 
     name = "burns"

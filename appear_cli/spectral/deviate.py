@@ -20,7 +20,15 @@ TABLE = Path(__file__).with_name("cie80_deviate_observer.csv")
 
 @functools.lru_cache(maxsize=1)
 def deviation_functions() -> tuple[np.ndarray, np.ndarray]:
-    """``(wavelengths (81,), deviations (81, 3))``: the table as published (read-only arrays)."""
+    """The deviation functions of the standard deviate observer, as published.
+
+    Returns
+    -------
+    wavelengths : ndarray, shape (81,)
+        380, 385, ..., 780 nm (read-only).
+    deviations : ndarray, shape (81, 3)
+        ``dx10, dy10, dz10`` (read-only).
+    """
     data = np.loadtxt(TABLE, delimiter=",", comments="#", skiprows=1 + _comment_lines())
     wl, dev = data[:, 0].copy(), data[:, 1:4].copy()
     wl.setflags(write=False)

@@ -43,7 +43,25 @@ TERMS = {
 
 
 def polynomial_terms(xyz, order: int) -> np.ndarray:
-    """Expand XYZ ``(..., 3)`` into the terms of Table 2.1 ``(..., 10 | 20)`` in :data:`TERMS` order."""
+    """Expand XYZ into the polynomial terms of the seed's Table 2.1, in :data:`TERMS` order.
+
+    Parameters
+    ----------
+    xyz : array_like, shape (..., 3)
+        Tristimulus values (any scale: the terms are of that scale).
+    order : int
+        2 (10 terms) or 3 (20 terms).
+
+    Returns
+    -------
+    ndarray, shape (..., 10) or (..., 20)
+        ``1, X, Y, Z, XY, ...``.
+
+    Raises
+    ------
+    AppearError
+        An order other than 2 or 3.
+    """
     if order not in TERMS:
         raise AppearError(f"polynomial order {order} is not 2 or 3")
     t = np.asarray(xyz, dtype=float)
@@ -68,7 +86,10 @@ def _term_degree(term: str) -> int:
 
 
 class AffineEstimator(Estimator):
-    """``R = xyz @ B^T + b``: the form of pi, wiener and pca, exported as ``affine``."""
+    """``R = xyz @ B^T + b``: the form of pi, wiener and pca, exported as ``affine``.
+
+    Parameters as :class:`~appear_cli.spectral.base.Estimator`.
+    """
 
     kind = "affine"
     chunk = 65536
@@ -89,6 +110,13 @@ class AffineEstimator(Estimator):
         self.b = _array(data, "offset", (self.grid.n,))
 
     def export(self):
+        """The affine form for a profile.
+
+        Returns
+        -------
+        dict
+            ``kind="affine"``, ``matrix`` ``B`` (n, 3), ``offset`` ``b`` (n,), ``xyz_scale=100``.
+        """
         return {"kind": "affine", "matrix": _floats(self.B), "offset": _floats(self.b), "xyz_scale": 100}
 
 
@@ -115,7 +143,7 @@ class Wiener(AffineEstimator):
 
 
 class PCA(AffineEstimator):
-    """Fairman-Brill PCA (eq. 2.6-2.8): ``r_hat = V0 + V (A^T V)^-1 (T - A^T V0)``.
+    """Fairman-Brill PCA (seed eq. 2.6-2.8): ``r_hat = V0 + V (A^T V)^-1 (T - A^T V0)``.
 
     ``V0`` is the mean training reflectance, ``V`` the first three eigenvectors of the
     covariance of ``r - V0``. Folded into affine form: ``B = V (A^T V)^-1``,
@@ -131,7 +159,7 @@ class PCA(AffineEstimator):
 
 
 class Polynomial(Estimator):
-    """Polynomial pseudo-inverse: eq. 2.4 on the Table 2.1 expansion of T (order 2 or 3).
+    """Polynomial pseudo-inverse: seed eq. 2.4 on the Table 2.1 expansion of T (order 2 or 3).
 
     Fitted on the Y = 1 scale for conditioning; the exported matrix acts on the terms of
     XYZ on the Y = 100 scale (each column divided by 100^degree).
@@ -160,16 +188,26 @@ class Polynomial(Estimator):
         self.M = _array(data, "matrix", (self.grid.n, len(TERMS[self.order])))
 
     def export(self):
+        """The polynomial form for a profile.
+
+        Returns
+        -------
+        dict
+            ``kind="polynomial"``, ``order``, ``terms`` (Table 2.1 order), ``matrix`` (n, terms)
+            acting on terms of XYZ with ``xyz_scale=100``.
+        """
         return {"kind": "polynomial", "order": self.order, "terms": list(TERMS[self.order]),
                 "matrix": _floats(self.M), "xyz_scale": 100}
 
 
 class Poly2(Polynomial):
+    """Polynomial pseudo-inverse with the 10 second-order terms of Table 2.1."""
     name = "poly2"
     order = 2
 
 
 class Poly3(Polynomial):
+    """Polynomial pseudo-inverse with the 20 third-order terms of Table 2.1."""
     name = "poly3"
     order = 3
 
@@ -189,6 +227,24 @@ METHOD_ORDER = tuple(ESTIMATORS)
 
 
 def get_estimator_class(method: str):
+    """The estimator class of a method name in :data:`ESTIMATORS`.
+
+    Parameters
+    ----------
+    method : str
+        ``"pi"``, ``"wiener"``, ``"pca"``, ``"wpca"``, ``"wpi"``, ``"poly2"``, ``"poly3"``,
+        ``"waypoint"`` or ``"burns"``.
+
+    Returns
+    -------
+    type
+        A subclass of :class:`~appear_cli.spectral.base.Estimator`.
+
+    Raises
+    ------
+    AppearError
+        An unknown method.
+    """
     if method not in ESTIMATORS:
         raise AppearError(f"unknown spectral estimation method {method!r}; use one of {', '.join(METHOD_ORDER)}")
     return ESTIMATORS[method]
@@ -196,11 +252,35 @@ def get_estimator_class(method: str):
 
 def fit_estimator(method: str, reflectances, grid: Grid | None = None, illuminant="D50", observer="2",
                   source: str = "", **options) -> Estimator:
-    """Fit ``method`` on training ``reflectances`` (a ``SpectralSet`` or an ``(N, n)`` array).
+    """Fit ``method`` on training reflectances.
 
-    ``illuminant`` and ``observer`` define the source colorimetry (the XYZ the estimator
-    takes). ``options`` are method-specific (e.g. ``e`` for the weighted methods,
-    ``variant`` for burns, ``planes`` for waypoint).
+    Parameters
+    ----------
+    method : str
+        A key of :data:`ESTIMATORS`.
+    reflectances : SpectralSet or array_like, shape (N, n)
+        The training set; a ``SpectralSet`` also gives the grid and source.
+    grid : Grid, optional
+        The grid of an array (default 380:730:10 nm).
+    illuminant : str or Illuminant, optional
+        Source illuminant of the XYZ the estimator takes (D50 by default).
+    observer : str, optional
+        Source observer, ``"2"`` or ``"10"``.
+    source : str, optional
+        Where the training set came from (recorded in the model).
+    **options
+        Method-specific: ``e`` for the weighted methods (eq. 2.9), ``variant`` for burns,
+        ``planes`` for waypoint.
+
+    Returns
+    -------
+    Estimator
+        The fitted estimator.
+
+    Raises
+    ------
+    AppearError
+        An unknown method or option, or a degenerate training set.
     """
     cls = get_estimator_class(method)
     R = reflectances
@@ -214,7 +294,23 @@ def fit_estimator(method: str, reflectances, grid: Grid | None = None, illuminan
 
 
 def load_estimator(model: dict) -> Estimator:
-    """Rebuild an estimator from its model file dict (:meth:`Estimator.to_model`)."""
+    """Rebuild an estimator from its model file dict (:meth:`Estimator.to_model`).
+
+    Parameters
+    ----------
+    model : dict
+        The parsed model file.
+
+    Returns
+    -------
+    Estimator
+        The estimator, ready to predict.
+
+    Raises
+    ------
+    AppearError
+        Not an appear spectral model, another version, or malformed data.
+    """
     if not isinstance(model, dict) or model.get("format") != MODEL_FORMAT:
         raise AppearError(f"not an appear spectral model (format must be {MODEL_FORMAT!r})")
     if model.get("version") != MODEL_VERSION:

@@ -26,9 +26,20 @@ from appear_cli.spectral.estimators import METHOD_ORDER, fit_estimator, get_esti
 
 @dataclass
 class Evaluation:
-    """``summary``: the JSON document (issue #2 schema); ``estimates``: method -> ``(N, n)``;
-    ``reference``: the reference reflectances ``(N, n)`` in the same order; ``per_sample``:
-    method -> {metric key -> (N,) array} (keys of :func:`metrics.all_metrics`)."""
+    """The result of :func:`evaluate`.
+
+    Parameters
+    ----------
+    summary : dict
+        The JSON document (issue #2 schema).
+    reference : ndarray, shape (N, n)
+        The reference reflectances, in the order of the estimates.
+    estimates : dict, optional
+        Method -> estimated reflectances, ndarray of shape (N, n).
+    per_sample : dict, optional
+        Method -> {metric key -> ndarray of shape (N,)} (keys of
+        :func:`~appear_cli.spectral.metrics.all_metrics`).
+    """
 
     summary: dict
     reference: np.ndarray
@@ -37,7 +48,23 @@ class Evaluation:
 
 
 def parse_methods(text: str | None) -> list[str]:
-    """``"all"`` or a comma list of registry names (order kept, validated)."""
+    """The methods named by ``--methods``: ``"all"`` or a comma list of registry names.
+
+    Parameters
+    ----------
+    text : str or None
+        ``"all"`` (or empty) for every method, else ``"pi,wiener,..."``.
+
+    Returns
+    -------
+    list of str
+        The names, order kept, duplicates dropped.
+
+    Raises
+    ------
+    AppearError
+        An unknown name, or none.
+    """
     if not text or text.strip().lower() == "all":
         return list(METHOD_ORDER)
     out = []
@@ -52,7 +79,27 @@ def parse_methods(text: str | None) -> list[str]:
 
 
 def kfold_indices(n: int, k: int, seed: int) -> list[np.ndarray]:
-    """The ``k`` test folds of a shuffled ``range(n)`` (deterministic for ``seed``)."""
+    """The ``k`` test folds of a shuffled ``range(n)`` (Article II, Test 1).
+
+    Parameters
+    ----------
+    n : int
+        Number of samples.
+    k : int
+        Number of folds, ``2 <= k <= n``.
+    seed : int
+        Seed of ``numpy.random.default_rng(seed).permutation``.
+
+    Returns
+    -------
+    list of ndarray
+        ``k`` sorted index arrays, together ``range(n)`` once each.
+
+    Raises
+    ------
+    AppearError
+        ``k`` outside ``[2, n]``.
+    """
     if k < 2 or k > n:
         raise AppearError(f"k-fold needs 2 <= k <= number of samples ({n}), got {k}")
     perm = np.random.default_rng(seed).permutation(n)
@@ -63,12 +110,45 @@ def evaluate(train: SpectralSet, test: SpectralSet | None = None, kfold: int = 5
              methods=None, illuminants=EVALUATION_ILLUMINANTS, source: str = "D50", observer: str = "2",
              seed: int = 0, options: dict | None = None, ci_weights: dict | None = None,
              progress=None, timing: bool = True) -> Evaluation:
-    """Run Test 1 (``test is None``: k-fold on ``train``) or Test 2 (fit ``train``, test ``test``).
+    """Run Test 1 (k-fold on ``train``) or Test 2 (fit ``train``, test ``test``) of Article II.
 
-    ``options``: method -> dict of estimator options. ``progress``: a
-    :class:`~appear_cli.progress.Progress` (advanced once per fit). Returns an
-    :class:`Evaluation`; ``summary`` follows the ``--json`` schema of issue #2, with extra keys
-    (``de94``, ``delta_m``, ``nrmsd``, ``source_de00_max``, ``notes``).
+    Parameters
+    ----------
+    train : SpectralSet
+        The training set (and, for Test 1, the test set).
+    test : SpectralSet, optional
+        The test set of Test 2; None runs Test 1.
+    kfold : int, optional
+        Folds of Test 1.
+    methods : list of str, optional
+        Registry names (default: every method, in the seed's order).
+    illuminants : sequence of str, optional
+        The evaluation illuminants (:data:`~appear_cli.colorimetry.EVALUATION_ILLUMINANTS`).
+    source : str, optional
+        Source illuminant of the XYZ the estimators take.
+    observer : str, optional
+        ``"2"`` or ``"10"`` (degrees).
+    seed : int, optional
+        Seed of the k-fold shuffle.
+    options : dict, optional
+        Method -> dict of estimator options.
+    ci_weights : dict, optional
+        Weights of the combined index (:data:`~appear_cli.spectral.metrics.CI_WEIGHTS`' shape).
+    progress : Progress, optional
+        Advanced once per fit.
+    timing : bool, optional
+        Record fit and prediction seconds (False writes 0.0: deterministic output).
+
+    Returns
+    -------
+    Evaluation
+        ``summary`` follows the ``--json`` schema of issue #2, with extra keys (``de94``,
+        ``delta_m``, ``nrmsd``, ``source_de00_max``, ``notes``).
+
+    Raises
+    ------
+    AppearError
+        An unknown method, sets on different grids, or a bad ``kfold``.
     """
     methods = list(methods or METHOD_ORDER)
     for m in methods:
@@ -157,11 +237,27 @@ def _s(v) -> dict:
 
 
 def format_table(summary: dict, markdown: bool = False, illuminants=None, compact: bool = False) -> str:
-    """The per-method table: RMSE mean/max, dE00 mean/p95/max per illuminant, GFC, SCI, CI, mean
-    Delta R, mean metamerism index per non-source illuminant (ISO 18314-4) and for the change
-    of observer (CIE 80), timings.
+    r"""The per-method table of an evaluation summary.
 
-    ``compact``: one ``mean / max`` dE00 cell per illuminant, no timings (for documents).
+    Columns: RMSE mean/max, dE00 mean/p95/max per illuminant, GFC, SCI, CI, mean Delta R, mean
+    metamerism index per non-source illuminant (ISO 18314-4) and for the change of observer
+    (CIE 80), timings.
+
+    Parameters
+    ----------
+    summary : dict
+        :attr:`Evaluation.summary`.
+    markdown : bool, optional
+        A Markdown table instead of aligned text with a title line.
+    illuminants : sequence of str, optional
+        Illuminants shown (default: all of the summary's).
+    compact : bool, optional
+        One ``mean / max`` dE00 cell per illuminant, no timings (for documents).
+
+    Returns
+    -------
+    str
+        The table, lines joined with ``\n``.
     """
     ills = list(illuminants or summary["illuminants"])
     if compact:

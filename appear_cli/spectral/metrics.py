@@ -55,24 +55,79 @@ def _pair(ref, est):
 
 
 def rmse(ref, est) -> np.ndarray:
+    """Root-mean-square spectral difference ``sqrt(mean (ref - est)^2)`` per sample.
+
+    Parameters
+    ----------
+    ref : array_like, shape (N, n)
+        Reference reflectances.
+    est : array_like, shape (N, n)
+        Estimated reflectances.
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        RMSE in reflectance units.
+    """
     r, e = _pair(ref, est)
     return np.sqrt(np.mean((r - e) ** 2, axis=-1))
 
 
 def nrmsd(ref, est) -> np.ndarray:
+    """RMSE normalised by the reference's range, ``rmse / (max ref - min ref)``.
+
+    Parameters
+    ----------
+    ref : array_like, shape (N, n)
+        Reference reflectances.
+    est : array_like, shape (N, n)
+        Estimated reflectances.
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        NRMSD (a flat reference divides by 1e-12).
+    """
     r, e = _pair(ref, est)
     rng = r.max(axis=-1) - r.min(axis=-1)
     return rmse(r, e) / np.maximum(rng, 1e-12)
 
 
 def gfc(ref, est) -> np.ndarray:
+    """Goodness-of-fit coefficient ``|sum ref est| / (||ref|| ||est||)``.
+
+    Parameters
+    ----------
+    ref : array_like, shape (N, n)
+        Reference reflectances.
+    est : array_like, shape (N, n)
+        Estimated reflectances.
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        GFC in [0, 1].
+    """
     r, e = _pair(ref, est)
     den = np.linalg.norm(r, axis=-1) * np.linalg.norm(e, axis=-1)
     return np.abs((r * e).sum(axis=-1)) / np.maximum(den, 1e-300)
 
 
 def delta_r(ref, est) -> np.ndarray:
-    """Mean absolute spectral difference ``mean_lambda |ref - est|`` (Delta R, seed 2.5)."""
+    """Mean absolute spectral difference ``mean_lambda |ref - est|`` (Delta R, seed 2.5).
+
+    Parameters
+    ----------
+    ref : array_like, shape (N, n)
+        Reference reflectances.
+    est : array_like, shape (N, n)
+        Estimated reflectances.
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        Delta R.
+    """
     r, e = _pair(ref, est)
     return np.mean(np.abs(r - e), axis=-1)
 
@@ -100,10 +155,37 @@ def _metamerism_index(std_r, spl_r, std_t, spl_t, white_t, correction, method) -
 
 def metamerism_index(ref, est, grid=DEFAULT_GRID, reference="D50", test="D65", observer="2",
                      correction: str = MI_CORRECTION, method: str = MI_METHOD) -> np.ndarray:
-    """Metamerism index for a change of illuminant (ISO 18314-4:2024) of each pair: the
-    reference spectrum is the standard, the estimate the sample, ``reference`` the reference
-    illuminant and ``test`` the test one. Computed by colour-science 0.4.7's
-    ``colour.difference.XYZ_to_metamerism_index`` (multiplicative correction in XYZ, dE00)."""
+    """Metamerism index for a change of illuminant (ISO 18314-4:2024) of each pair.
+
+    Parameters
+    ----------
+    ref : array_like, shape (N, n)
+        Reference reflectances.
+    est : array_like, shape (N, n)
+        Estimated reflectances.
+    grid : Grid, optional
+        Their wavelength grid.
+    reference : str, optional
+        The reference illuminant (name or SPD file).
+    test : str, optional
+        The test illuminant (name or SPD file).
+    observer : str, optional
+        ``"2"`` or ``"10"`` (degrees).
+    correction : str, optional
+        colour-science's correction of the sample (``"Multiplicative"``, in XYZ).
+    method : str, optional
+        colour-science's colour difference (``"CIE 2000"``).
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        The index.
+
+    Notes
+    -----
+    The reference spectrum is the standard, the estimate the sample. Computed by colour-science
+    0.4.7's ``colour.difference.XYZ_to_metamerism_index``.
+    """
     r, e = _pair(ref, est)
     Wr = weighting_matrix(grid, reference, observer)
     Wt = weighting_matrix(grid, test, observer)
@@ -112,11 +194,35 @@ def metamerism_index(ref, est, grid=DEFAULT_GRID, reference="D50", test="D65", o
 
 def observer_metamerism_index(ref, est, grid=DEFAULT_GRID, illuminant="D50", correction: str = MI_CORRECTION,
                               method: str = MI_OBS_METHOD) -> np.ndarray:
-    """Special metamerism index for a change of observer (CIE 80:1989): the pair under
-    ``illuminant`` seen by the CIE 1964 10 degree observer (reference) and by the CIE 1964
-    standard deviate observer (test: the 10 degree functions plus CIE 80's deviations,
+    """Special metamerism index for a change of observer (CIE 80:1989) of each pair.
+
+    Parameters
+    ----------
+    ref : array_like, shape (N, n)
+        Reference reflectances.
+    est : array_like, shape (N, n)
+        Estimated reflectances.
+    grid : Grid, optional
+        Their wavelength grid.
+    illuminant : str, optional
+        The illuminant (name or SPD file).
+    correction : str, optional
+        As :func:`metamerism_index`.
+    method : str, optional
+        colour-science's colour difference (``"CIE 1976"``: CIE 80 states it in dE*ab).
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        The index.
+
+    Notes
+    -----
+    The pair under ``illuminant`` seen by the CIE 1964 10 degree observer (reference) and by the
+    CIE 1964 standard deviate observer (test: the 10 degree functions plus CIE 80's deviations,
     :mod:`appear_cli.spectral.deviate`). A pair that does not match for the reference observer
-    is corrected as ISO 18314-4 does for illuminants (the same colour-science function)."""
+    is corrected as ISO 18314-4 does for illuminants (the same colour-science function).
+    """
     r, e = _pair(ref, est)
     Wr = weighting_matrix(grid, illuminant, "10")
     Wt = weighting_matrix(grid, illuminant, DEVIATE_OBSERVER)
@@ -124,12 +230,51 @@ def observer_metamerism_index(ref, est, grid=DEFAULT_GRID, illuminant="D50", cor
 
 
 def lab_of(R, grid=DEFAULT_GRID, illuminant="D50", observer="2") -> np.ndarray:
+    """CIELAB of reflectances under an illuminant, relative to its perfect diffuser.
+
+    Parameters
+    ----------
+    R : array_like, shape (..., n)
+        Reflectances.
+    grid : Grid, optional
+        Their wavelength grid.
+    illuminant : str, optional
+        The illuminant (name or SPD file).
+    observer : str, optional
+        ``"2"`` or ``"10"`` (degrees).
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        CIE L*a*b*.
+    """
     W = weighting_matrix(grid, illuminant, observer)
     return xyz_to_lab(np.asarray(R, float) @ W, W.sum(axis=0))
 
 
 def colour_difference(ref, est, grid=DEFAULT_GRID, illuminant="D50", observer="2", method="de00") -> np.ndarray:
-    """``deab`` | ``de94`` | ``de00`` | ``de_ipt`` between the spectra under ``illuminant``."""
+    """Colour difference between the spectra under ``illuminant``.
+
+    Parameters
+    ----------
+    ref : array_like, shape (N, n)
+        Reference reflectances.
+    est : array_like, shape (N, n)
+        Estimated reflectances.
+    grid : Grid, optional
+        Their wavelength grid.
+    illuminant : str, optional
+        The illuminant (name or SPD file).
+    observer : str, optional
+        ``"2"`` or ``"10"`` (degrees).
+    method : str, optional
+        ``"deab"``, ``"de94"``, ``"de00"`` or ``"de_ipt"``.
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        The differences.
+    """
     r, e = _pair(ref, est)
     if method == "de_ipt":
         return de_ipt(r, e, grid, illuminant, observer)
@@ -145,13 +290,47 @@ def _cat16(src_white: tuple, dst_white: tuple) -> np.ndarray:
 
 
 def cat16(xyz, src_white, dst_white) -> np.ndarray:
-    """CAT16 with full adaptation (von Kries in the CAT16 space, eq. 2.13 with eq. 2.14)."""
+    """CAT16 with full adaptation (von Kries in the CAT16 space, eq. 2.13 with eq. 2.14).
+
+    Parameters
+    ----------
+    xyz : array_like, shape (..., 3)
+        CIE XYZ under the source white.
+    src_white : array_like, shape (3,)
+        XYZ of the source white.
+    dst_white : array_like, shape (3,)
+        XYZ of the destination white, same scale.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        The corresponding XYZ.
+    """
     M = _cat16(tuple(np.asarray(src_white, float).tolist()), tuple(np.asarray(dst_white, float).tolist()))
     return np.asarray(xyz, float) @ M.T
 
 
 def de_ipt(ref, est, grid=DEFAULT_GRID, illuminant="D50", observer="2") -> np.ndarray:
-    """Euclidean IPT difference; XYZ adapted (CAT16) from the illuminant's white to D65 first."""
+    """Euclidean IPT difference; XYZ adapted (CAT16) from the illuminant's white to D65 first.
+
+    Parameters
+    ----------
+    ref : array_like, shape (N, n)
+        Reference reflectances.
+    est : array_like, shape (N, n)
+        Estimated reflectances.
+    grid : Grid, optional
+        Their wavelength grid.
+    illuminant : str, optional
+        The illuminant (name or SPD file).
+    observer : str, optional
+        ``"2"`` or ``"10"`` (degrees).
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        The differences.
+    """
     import colour
 
     r, e = _pair(ref, est)
@@ -164,14 +343,54 @@ def de_ipt(ref, est, grid=DEFAULT_GRID, illuminant="D50", observer="2") -> np.nd
 
 
 def delta_m(ref, est, grid=DEFAULT_GRID, source="D50", test="D65", observer="2") -> np.ndarray:
-    """Metameric difference: ``sqrt(dE*ab_source^2 + dE*ab_test^2)`` (Article IX)."""
+    """Metameric difference ``sqrt(dE*ab_source^2 + dE*ab_test^2)`` (Article IX).
+
+    Parameters
+    ----------
+    ref : array_like, shape (N, n)
+        Reference reflectances.
+    est : array_like, shape (N, n)
+        Estimated reflectances.
+    grid : Grid, optional
+        Their wavelength grid.
+    source : str, optional
+        The source illuminant (name or SPD file).
+    test : str, optional
+        The test illuminant (name or SPD file).
+    observer : str, optional
+        ``"2"`` or ``"10"`` (degrees).
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        Delta M.
+    """
     a = colour_difference(ref, est, grid, source, observer, "deab")
     b = colour_difference(ref, est, grid, test, observer, "deab")
     return np.sqrt(a * a + b * b)
 
 
 def cii(R, grid=DEFAULT_GRID, source="D50", test="D65", observer="2") -> np.ndarray:
-    """Colour inconstancy index: dE00 between the CAT16-adapted source colour and the test colour."""
+    """Colour inconstancy index: dE00 between the CAT16-adapted source colour and the test colour.
+
+    Parameters
+    ----------
+    R : array_like, shape (N, n)
+        Reflectances.
+    grid : Grid, optional
+        Their wavelength grid.
+    source : str, optional
+        The source illuminant (name or SPD file).
+    test : str, optional
+        The test illuminant (name or SPD file).
+    observer : str, optional
+        ``"2"`` or ``"10"`` (degrees).
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        CII.
+    """
     Ws = weighting_matrix(grid, source, observer)
     Wt = weighting_matrix(grid, test, observer)
     R = np.asarray(R, float)
@@ -181,24 +400,89 @@ def cii(R, grid=DEFAULT_GRID, source="D50", test="D65", observer="2") -> np.ndar
 
 
 def delta_cii(ref, est, grid=DEFAULT_GRID, source="D50", test="D65", observer="2") -> np.ndarray:
+    """``|cii(ref) - cii(est)|``: the difference of colour inconstancy.
+
+    Parameters
+    ----------
+    ref : array_like, shape (N, n)
+        Reference reflectances.
+    est : array_like, shape (N, n)
+        Estimated reflectances.
+    grid : Grid, optional
+        Their wavelength grid.
+    source : str, optional
+        The source illuminant (name or SPD file).
+    test : str, optional
+        The test illuminant (name or SPD file).
+    observer : str, optional
+        ``"2"`` or ``"10"`` (degrees).
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        Delta CII.
+    """
     r, e = _pair(ref, est)
     return np.abs(cii(r, grid, source, test, observer) - cii(e, grid, source, test, observer))
 
 
 def si(R) -> np.ndarray:
-    """Smoothness index: the median absolute second difference of each spectrum (Green 2008)."""
+    """Smoothness index: the median absolute second difference of each spectrum (Green 2008).
+
+    Parameters
+    ----------
+    R : array_like, shape (..., n)
+        Reflectances.
+
+    Returns
+    -------
+    ndarray, shape (...)
+        SI.
+    """
     R = np.asarray(R, float)
     return np.median(np.abs(np.diff(R, n=2, axis=-1)), axis=-1)
 
 
 def delta_si(ref, est) -> np.ndarray:
+    """``|si(ref) - si(est)|``: the difference of smoothness.
+
+    Parameters
+    ----------
+    ref : array_like, shape (N, n)
+        Reference reflectances.
+    est : array_like, shape (N, n)
+        Estimated reflectances.
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        Delta SI.
+    """
     r, e = _pair(ref, est)
     return np.abs(si(r) - si(e))
 
 
 def sci_weights(ref, grid=DEFAULT_GRID, illuminant="D50", observer="2") -> np.ndarray:
-    """Eq. 2 of Article IX: ``w(lambda) = ||d(L*, a*, b*) / dR(lambda)||`` at ``ref``, ``(N, n)``.
+    """Eq. 2 of Article IX: ``w(lambda) = ||d(L*, a*, b*) / dR(lambda)||`` at ``ref``.
 
+    Parameters
+    ----------
+    ref : array_like, shape (N, n)
+        Reference reflectances.
+    grid : Grid, optional
+        Their wavelength grid.
+    illuminant : str, optional
+        The illuminant (name or SPD file).
+    observer : str, optional
+        ``"2"`` or ``"10"`` (degrees).
+
+    Returns
+    -------
+    ndarray, shape (N, n)
+        The weights.
+
+    Notes
+    -----
     Analytic: ``dLab/dR = J_f(XYZ) W^T``, with ``f`` the CIELAB function (cube root above
     ``(6/29)^3``, linear below) of ``X/Xn, Y/Yn, Z/Zn``.
     """
@@ -215,16 +499,62 @@ def sci_weights(ref, grid=DEFAULT_GRID, illuminant="D50", observer="2") -> np.nd
 
 
 def sci(ref, est, grid=DEFAULT_GRID, illuminant="D50", observer="2") -> np.ndarray:
-    """Viggiano's spectral comparison index (Article IX eq. 1): ``sum w |ref - est|``."""
+    """Viggiano's spectral comparison index (Article IX eq. 1): ``sum w |ref - est|``.
+
+    Parameters
+    ----------
+    ref : array_like, shape (N, n)
+        Reference reflectances.
+    est : array_like, shape (N, n)
+        Estimated reflectances.
+    grid : Grid, optional
+        Their wavelength grid.
+    illuminant : str, optional
+        The illuminant (name or SPD file).
+    observer : str, optional
+        ``"2"`` or ``"10"`` (degrees).
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        SCI.
+    """
     r, e = _pair(ref, est)
     return (sci_weights(r, grid, illuminant, observer) * np.abs(r - e)).sum(axis=-1)
 
 
 def ci(ref, est, grid=DEFAULT_GRID, source="D50", observer="2", weights=None, parts=False):
-    """Combined index (Article IX eq. 3) with adjustable ``weights`` (default :data:`CI_WEIGHTS`).
+    """Combined index (Article IX eq. 3) with adjustable weights.
 
-    ``weights`` has the shape of :data:`CI_WEIGHTS`; missing keys take the defaults, and an
-    illuminant dict replaces the default one. With ``parts=True`` returns ``(ci, components)``.
+    Parameters
+    ----------
+    ref : array_like, shape (N, n)
+        Reference reflectances.
+    est : array_like, shape (N, n)
+        Estimated reflectances.
+    grid : Grid, optional
+        Their wavelength grid.
+    source : str, optional
+        The source illuminant (name or SPD file).
+    observer : str, optional
+        ``"2"`` or ``"10"`` (degrees).
+    weights : dict, optional
+        The shape of :data:`CI_WEIGHTS` (the default); missing keys take the defaults, and an
+        illuminant dict replaces the default one.
+    parts : bool, optional
+        Also return the components.
+
+    Returns
+    -------
+    ci : ndarray, shape (N,)
+        CI.
+    components : dict
+        With ``parts=True``: component name -> ndarray of shape (N,).
+
+    Raises
+    ------
+    AppearError
+        An unknown component in ``weights``.
     """
     w = dict(CI_WEIGHTS)
     if weights:
@@ -246,12 +576,32 @@ def ci(ref, est, grid=DEFAULT_GRID, source="D50", observer="2", weights=None, pa
 
 def all_metrics(ref, est, grid=DEFAULT_GRID, source="D50", illuminants=("D50", "D65", "A", "F11", "LED-V1"),
                 observer="2", ci_weights=None) -> dict:
-    """Every metric, per sample: ``{name: (N,) array}``; colour differences per illuminant.
+    """Every metric, per sample; colour differences per illuminant.
 
-    Keys: ``rmse, nrmsd, gfc, delta_r, si_ref, si_est, delta_si, sci, ci, mi_obs``,
-    ``deab/<ILL>``, ``de94/<ILL>``, ``de00/<ILL>``, ``de_ipt/<ILL>``, and for each illuminant
-    other than the source ``delta_m/<ILL>``, ``mi/<ILL>``, ``cii_ref/<ILL>``, ``cii_est/<ILL>``,
-    ``delta_cii/<ILL>``.
+    Parameters
+    ----------
+    ref : array_like, shape (N, n)
+        Reference reflectances.
+    est : array_like, shape (N, n)
+        Estimated reflectances.
+    grid : Grid, optional
+        Their wavelength grid.
+    source : str, optional
+        The source illuminant (name or SPD file).
+    illuminants : sequence of str, optional
+        The evaluation illuminants.
+    observer : str, optional
+        ``"2"`` or ``"10"`` (degrees).
+    ci_weights : dict, optional
+        Weights of :func:`ci`.
+
+    Returns
+    -------
+    dict
+        ``{name: ndarray of shape (N,)}``. Keys: ``rmse, nrmsd, gfc, delta_r, si_ref, si_est,
+        delta_si, sci, ci, mi_obs``, ``deab/<ILL>``, ``de94/<ILL>``, ``de00/<ILL>``,
+        ``de_ipt/<ILL>``, and for each illuminant other than the source ``delta_m/<ILL>``,
+        ``mi/<ILL>``, ``cii_ref/<ILL>``, ``cii_est/<ILL>``, ``delta_cii/<ILL>``.
     """
     r, e = _pair(ref, est)
     out = {"rmse": rmse(r, e), "nrmsd": nrmsd(r, e), "gfc": gfc(r, e), "delta_r": delta_r(r, e),
@@ -276,6 +626,17 @@ def all_metrics(ref, est, grid=DEFAULT_GRID, source="D50", illuminants=("D50", "
 
 
 def summarise(values) -> dict:
-    """``{"mean", "p95", "max"}`` of a metric array (floats)."""
+    """``{"mean", "p95", "max"}`` of a metric array.
+
+    Parameters
+    ----------
+    values : array_like
+        Per-sample values.
+
+    Returns
+    -------
+    dict
+        Floats.
+    """
     v = np.asarray(values, float)
     return {"mean": float(v.mean()), "p95": float(np.percentile(v, 95)), "max": float(v.max())}

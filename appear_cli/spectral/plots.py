@@ -29,9 +29,25 @@ def _plt():
 
 
 def write_plots(ev: Evaluation, folder, grid=None) -> list[str]:
-    """PNG plots into ``folder``: dE00 box plots per method and illuminant, mean spectral error.
+    """PNG plots of an evaluation into ``folder``.
 
-    Returns the file names written (deterministic content for the same evaluation).
+    ``de00_boxplots.png`` (dE00 per method and illuminant, whiskers 5-95 %),
+    ``spectral_error.png`` (mean and mean absolute error per wavelength) and
+    ``rmse_boxplot.png``; deterministic content for the same evaluation.
+
+    Parameters
+    ----------
+    ev : Evaluation
+        The result of :func:`~appear_cli.spectral.evaluation.evaluate`.
+    folder : str or path_like
+        Output folder (created if missing).
+    grid : Grid, optional
+        Unused: the grid is read from ``ev.summary``.
+
+    Returns
+    -------
+    list of str
+        The file names written.
     """
     plt = _plt()
     out = Path(folder)
@@ -91,7 +107,34 @@ def _save(fig, path) -> str:
 
 def metrics_plots(reference, estimate, per_sample: dict, wavelengths, folder, names=None,
                   illuminants=("D50", "D65", "A", "F11", "LED-V1")) -> list[str]:
-    """``spectra_best_median_worst.png`` (by CI) and ``de00_histograms.png`` into ``folder``."""
+    """Plots of a reference/estimate comparison (``appear metrics --plots``) into ``folder``.
+
+    ``spectra_best_median_worst.png`` (the best, median and worst samples by CI against their
+    references) and ``de00_histograms.png``.
+
+    Parameters
+    ----------
+    reference : array_like, shape (N, n)
+        Reference reflectances.
+    estimate : array_like, shape (N, n)
+        Estimated reflectances.
+    per_sample : dict
+        Metric key -> ndarray of shape (N,) (:func:`~appear_cli.spectral.metrics.all_metrics`);
+        ``ci`` and ``de00/<ILL>`` are read.
+    wavelengths : array_like, shape (n,)
+        Wavelengths in nm.
+    folder : str or path_like
+        Output folder (created if missing).
+    names : sequence of str, optional
+        Sample names for the titles (default: 1-based numbers).
+    illuminants : sequence of str, optional
+        Histograms drawn for those of them present in ``per_sample``.
+
+    Returns
+    -------
+    list of str
+        The file names written.
+    """
     plt = _plt()
     out = Path(folder)
     out.mkdir(parents=True, exist_ok=True)

@@ -33,13 +33,48 @@ MIN_RANGE = 0.01
 
 
 def opponent(xyz, white) -> np.ndarray:
-    """The linear opponent coordinates ``q (..., 2)`` of XYZ relative to ``white``."""
+    """The linear opponent coordinates ``q = (X/Xw - Y/Yw, Y/Yw - Z/Zw)`` of XYZ relative to ``white``.
+
+    Parameters
+    ----------
+    xyz : array_like, shape (..., 3)
+        CIE XYZ.
+    white : array_like, shape (3,)
+        The white, same scale.
+
+    Returns
+    -------
+    ndarray, shape (..., 2)
+        ``q``; a non-selective reflectance maps to the origin.
+    """
     n = np.asarray(xyz, float) / np.asarray(white, float)
     return np.stack([n[..., 0] - n[..., 1], n[..., 1] - n[..., 2]], axis=-1)
 
 
 def hue_planes(R, A, planes: int = 36):
-    """Representative characteristic reflectances ``(K, n)`` and their hues (degrees, sorted)."""
+    """Representative characteristic reflectances of the hue planes and their hues (step 1-2 above).
+
+    Parameters
+    ----------
+    R : ndarray, shape (N, n)
+        Training reflectances.
+    A : ndarray, shape (n, 3)
+        Weighting matrix (``R @ A`` is XYZ).
+    planes : int, optional
+        Number of hue sectors.
+
+    Returns
+    -------
+    rho : ndarray, shape (K, n)
+        The characteristic reflectances (scaled to [0, 1]), one per non-empty sector.
+    hue : ndarray, shape (K,)
+        Their hues in degrees, increasing.
+
+    Raises
+    ------
+    AppearError
+        Fewer than two wavelength-selective reflectances or hue planes.
+    """
     white = A.sum(axis=0)
     lo, hi = R.min(axis=1, keepdims=True), R.max(axis=1, keepdims=True)
     keep = (hi - lo)[:, 0] >= MIN_RANGE
@@ -64,7 +99,11 @@ def hue_planes(R, A, planes: int = 36):
 
 
 class Waypoint(Estimator):
-    """Non-selective plus two hue-bracketing characteristic reflectances (module docstring)."""
+    """Non-selective plus two hue-bracketing characteristic reflectances (module docstring).
+
+    Options: ``planes`` (2-360, default 36). Parameters as
+    :class:`~appear_cli.spectral.base.Estimator`.
+    """
 
     name = "waypoint"
     option_names = ("planes",)

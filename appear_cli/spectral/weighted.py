@@ -32,11 +32,28 @@ WPCA_WEIGHTS = ("seed", "mean1")
 
 
 def colorimetric_weights(lab_test, lab_train, e: float = DEFAULT_E, squared: bool = False) -> np.ndarray:
-    """Eq. 2.9 weights ``(B, N)``: ``1 / (dE*ab + e)`` between each test and training Lab.
+    """Seed eq. 2.9 weights ``1 / (dE*ab + e)`` between each test and training CIELAB value.
 
+    Parameters
+    ----------
+    lab_test : array_like, shape (B, 3)
+        CIELAB of the test values.
+    lab_train : array_like, shape (N, 3)
+        CIELAB of the training values.
+    e : float, optional
+        The constant of eq. 2.9 (0.01).
+    squared : bool, optional
+        Return the squared weights (what wpi and wpca use).
+
+    Returns
+    -------
+    ndarray, shape (B, N)
+        The weights ``w`` (or ``w^2``).
+
+    Notes
+    -----
     The squared distances come from one matrix product of augmented vectors
     ``[L, a, b, 1, |lab|^2] . [-2 L', -2 a', -2 b', |lab'|^2, 1]``; the rest is done in place.
-    ``squared=True`` returns the squared weights (what wpi and wpca use).
     """
     lt = np.asarray(lab_test, float)
     lr = np.asarray(lab_train, float)
@@ -53,7 +70,20 @@ def colorimetric_weights(lab_test, lab_train, e: float = DEFAULT_E, squared: boo
 
 
 def wpi_stack(T, R) -> np.ndarray:
-    """``(N, 9 + 3 n)``: the outer products ``T_j T_j^T`` and ``T_jk r_j`` that wpi weights."""
+    """The outer products ``T_j T_j^T`` and ``T_jk r_j`` that wpi weights, one row a sample.
+
+    Parameters
+    ----------
+    T : ndarray, shape (N, 3)
+        Training XYZ.
+    R : ndarray, shape (N, n)
+        Training reflectances.
+
+    Returns
+    -------
+    ndarray, shape (N, 9 + 3 n)
+        The products, flattened.
+    """
     N = T.shape[0]
     TT = (T[:, :, None] * T[:, None, :]).reshape(N, 9)
     TR = (T[:, :, None] * R[:, None, :]).reshape(N, 3 * R.shape[1])
@@ -61,13 +91,32 @@ def wpi_stack(T, R) -> np.ndarray:
 
 
 def wpi_solve(xyz, T, R, w=None, w2=None, stack=None) -> np.ndarray:
-    """Weighted pseudo-inverse estimates for test ``xyz (B, 3)`` with weights ``w (B, N)``
-    (or their squares ``w2``).
+    """Weighted pseudo-inverse estimates (seed eq. 2.4 with eq. 2.9 weights on T and r).
 
-    ``T (N, 3)``, ``R (N, n)`` training XYZ and reflectances; ``stack`` (optional) is
-    :func:`wpi_stack`. One product ``w2 @ stack`` gives both ``G = T W^2 T^T`` (3 x 3) and
-    ``H_k = r W^2 T_k`` per test sample; then ``u = G^-1 t`` and ``r_hat = sum_k u_k H_k``.
-    Equal weights give ``pi``.
+    Parameters
+    ----------
+    xyz : ndarray, shape (B, 3)
+        Test XYZ.
+    T : ndarray, shape (N, 3)
+        Training XYZ, same scale.
+    R : ndarray, shape (N, n)
+        Training reflectances.
+    w : array_like, shape (B, N), optional
+        Weights per test sample (give this or ``w2``).
+    w2 : ndarray, shape (B, N), optional
+        Their squares.
+    stack : ndarray, shape (N, 9 + 3 n), optional
+        :func:`wpi_stack` of ``T, R`` (computed when not given).
+
+    Returns
+    -------
+    ndarray, shape (B, n)
+        Estimated reflectances.
+
+    Notes
+    -----
+    One product ``w2 @ stack`` gives both ``G = T W^2 T^T`` (3 x 3) and ``H_k = r W^2 T_k`` per
+    test sample; then ``u = G^-1 t`` and ``r_hat = sum_k u_k H_k``. Equal weights give ``pi``.
     """
     if w2 is None:
         w2 = np.asarray(w, float) ** 2
@@ -83,19 +132,53 @@ def wpi_solve(xyz, T, R, w=None, w2=None, stack=None) -> np.ndarray:
 
 
 def lower_products(R) -> np.ndarray:
-    """``(N, n(n+1)/2)``: the products ``r_i r_j`` (i >= j) of each spectrum, in ``tril`` order."""
+    """The products ``r_i r_j`` (i >= j) of each spectrum, in ``tril`` order.
+
+    Parameters
+    ----------
+    R : ndarray, shape (N, n)
+        Reflectances.
+
+    Returns
+    -------
+    ndarray, shape (N, n (n + 1) / 2)
+        The products.
+    """
     i, j = np.tril_indices(R.shape[1])
     return R[:, i] * R[:, j]
 
 
 def wpca_solve(xyz, A, R, w, k: int = 3, RR=None, weights: str = "seed") -> np.ndarray:
-    """Weighted PCA estimates for test ``xyz (B, 3)``; ``A (n, 3)`` weights, ``w (B, N)``.
+    """Weighted PCA estimates (seed eq. 2.6-2.8 on eq. 2.9-weighted reflectances).
 
-    ``weights="seed"``: ``r' = r W`` with ``W = diag(w)`` as given (seed eq. 2.9, 2.6-2.8);
-    ``"mean1"``: each row of ``w`` rescaled to mean 1 first. ``RR`` (optional) is
-    :func:`lower_products` of ``R``: only the lower triangle of each weighted covariance is
-    formed (``eigh`` reads no more), which halves the main product. Weights all 1 (any equal
-    weights with ``mean1``) give ``pca``.
+    Parameters
+    ----------
+    xyz : ndarray, shape (B, 3)
+        Test XYZ.
+    A : ndarray, shape (n, 3)
+        Weighting matrix.
+    R : ndarray, shape (N, n)
+        Training reflectances.
+    w : array_like, shape (B, N)
+        Weights per test sample.
+    k : int, optional
+        Principal components.
+    RR : ndarray, shape (N, n (n + 1) / 2), optional
+        :func:`lower_products` of ``R``: only the lower triangle of each weighted covariance is
+        formed (``eigh`` reads no more), which halves the main product.
+    weights : str, optional
+        ``"seed"``: ``r' = r W`` with ``W = diag(w)`` as given; ``"mean1"``: each row of ``w``
+        rescaled to mean 1 first.
+
+    Returns
+    -------
+    ndarray, shape (B, n)
+        Estimated reflectances. Weights all 1 (any equal weights with ``mean1``) give ``pca``.
+
+    Raises
+    ------
+    AppearError
+        An unknown ``weights`` form.
     """
     N, n = R.shape
     w = np.asarray(w, float)
@@ -146,7 +229,10 @@ class _Weighted(Estimator):
 
 
 class WeightedPseudoInverse(_Weighted):
-    """Babaei's weighted pseudo-inverse (eq. 2.4 with eq. 2.9 weights on T and r)."""
+    """Babaei's weighted pseudo-inverse (seed eq. 2.4 with eq. 2.9 weights on T and r).
+
+    Options: ``e``. Parameters as :class:`~appear_cli.spectral.base.Estimator`.
+    """
 
     name = "wpi"
     block = 1024  # keeps the (B, N) weight array in cache-friendly sizes
@@ -165,7 +251,11 @@ class WeightedPseudoInverse(_Weighted):
 
 
 class WeightedPCA(_Weighted):
-    """Agahian's weighted PCA (eq. 2.6-2.8 on eq. 2.9-weighted reflectances)."""
+    """Agahian's weighted PCA (seed eq. 2.6-2.8 on eq. 2.9-weighted reflectances).
+
+    Options: ``e``, ``weights`` (``seed`` | ``mean1``). Parameters as
+    :class:`~appear_cli.spectral.base.Estimator`.
+    """
 
     name = "wpca"
     block = 256  # the (B, n, n) covariances bound the block size
