@@ -35,6 +35,16 @@ MODULES = (
     "appear_cli.spectral.plots",
     "appear_cli.spectral.waypoint",
     "appear_cli.spectral.weighted",
+    "appear_cli.sat.base",
+    "appear_cli.sat.breneman",
+    "appear_cli.sat.burns",
+    "appear_cli.sat.cats",
+    "appear_cli.sat.compare",
+    "appear_cli.sat.estimation",
+    "appear_cli.sat.registry",
+    "appear_cli.sat.report",
+    "appear_cli.sat.viewing",
+    "appear_cli.sat.waypoint",
 )
 
 _RULE = re.compile(r"^-{3,}$")

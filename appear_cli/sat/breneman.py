@@ -46,7 +46,27 @@ _ILLUMINANTS = re.compile(r"Illuminants\s*:\s*\*([^*]+)\*\s*,\s*\*([^*]+)\*")
 
 @dataclass(frozen=True)
 class Experiment:
-    """One corresponding-colour experiment: test colours under ``source``, matches under ``destination``."""
+    """One corresponding-colour experiment: test colours under ``source``, matches under ``destination``.
+
+    Parameters
+    ----------
+    number : str
+        The experiment's number in the file.
+    source : Viewing
+        The test condition (its measured white).
+    destination : Viewing
+        The reference condition the matches were made under.
+    names : tuple of str
+        Sample names, in the order of the arrays.
+    xyz_test : ndarray, shape (N, 3)
+        Test colours under the source white, Y = 100.
+    xyz_match : ndarray, shape (N, 3)
+        The matching colours under the destination white, Y = 100.
+    skipped : tuple of str
+        Sample names left out (no luminance factor).
+    line : int
+        First line of the experiment in the file.
+    """
 
     number: str
     source: Viewing
@@ -60,7 +80,13 @@ class Experiment:
 
 @functools.lru_cache(maxsize=1)
 def breneman_luminance_factors() -> dict:
-    """Sample name -> luminance factor (Y / Y_white), as colour-science's converter assigns them."""
+    """Sample name -> luminance factor (Y / Y_white), as colour-science's converter assigns them.
+
+    Returns
+    -------
+    dict
+        Name -> factor (0.27 or 0.09), rounded to 6 decimals.
+    """
     from colour.corresponding.datasets.breneman1987 import BRENEMAN_EXPERIMENTS
     from colour.corresponding.prediction import convert_experiment_results_Breneman1987
 
@@ -71,7 +97,20 @@ def breneman_luminance_factors() -> dict:
 
 
 def uv_to_xyz(uv, Y) -> np.ndarray:
-    """XYZ from CIE 1976 u'v' ``(..., 2)`` and luminance ``Y`` (same leading shape)."""
+    """XYZ from CIE 1976 u'v' and luminance ``Y``.
+
+    Parameters
+    ----------
+    uv : array_like, shape (..., 2)
+        CIE 1976 u'v' chromaticity.
+    Y : array_like, shape (...)
+        Luminance, on the scale wanted for the XYZ.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        CIE XYZ.
+    """
     import colour
 
     xy = colour.Luv_uv_to_xy(np.asarray(uv, float))
@@ -109,9 +148,30 @@ def _assign_names(first: str, second: str, uv_test, uv_match, observer: str) -> 
 
 
 def read_corresponding(path, observer: str = "2", grid: Grid = DEFAULT_GRID) -> tuple[list[Experiment], dict]:
-    """Read a corresponding-colour CSV (Breneman layout); returns ``(experiments, skipped)``.
+    """Read a corresponding-colour CSV (Breneman layout).
 
-    ``skipped`` maps experiment number -> why it is not used.
+    Parameters
+    ----------
+    path : str or path_like
+        The CSV file (columns ``experiment, name, u_test, v_test, u_match, v_match``, optional
+        ``notes``).
+    observer : str, optional
+        ``"2"`` or ``"10"`` (degrees): the observer of the whites' SPDs.
+    grid : Grid, optional
+        The wavelength grid of the conditions.
+
+    Returns
+    -------
+    experiments : list of Experiment
+        The usable experiments, in numeric order.
+    skipped : dict
+        Experiment number -> why it is not used.
+
+    Raises
+    ------
+    AppearError
+        A missing, oversized or non-UTF-8 file, a missing column, a bad number
+        (``file:line (column c)``), or no usable experiment.
     """
     p = Path(path)
     if not p.is_file():
@@ -188,15 +248,34 @@ def compare_corresponding(path, train=None, methods="all", observer: str = "2", 
                           quiet: bool = True, grid: Grid | None = None) -> dict:
     """Delta E94 of each SAT on each experiment of a corresponding-colour file (seed Table 5.2).
 
-    ``train`` (a :class:`~appear_cli.io.spectra.SpectralSet`) trains the ``se-*`` methods
-    under each experiment's test illuminant. Returns::
+    Parameters
+    ----------
+    path : str or path_like
+        The corresponding-colour CSV (:func:`read_corresponding`).
+    train : SpectralSet, optional
+        Trains the ``se-*`` methods under each experiment's test illuminant.
+    methods : str or sequence of str, optional
+        ``"all"`` or a list of SAT names.
+    observer : str, optional
+        ``"2"`` or ``"10"`` (degrees).
+    waypoint : str or path_like, optional
+        The Waypoint table (default: the ``../shared`` one when present).
+    quiet : bool, optional
+        No progress on stderr.
+    grid : Grid, optional
+        The wavelength grid without ``train`` (default 380:730:10 nm).
 
-        {"experiments": {N: {"source": s, "destination": d, "n": n, "skipped_samples": [...],
-                             "methods": {METHOD: {"mean": x, "p95": x, "max": x}}}},
-         "overall": {METHOD: {"mean": x, "experiments": k}},  # mean of the experiment means
-         "common": {"experiments": [N, ...], "methods": {METHOD: x}},  # the same, on the experiments
-                                                                        # every method covers
-         "missing": {METHOD: reason}, "skipped_experiments": {N: reason}, "settings": {...}}
+    Returns
+    -------
+    dict
+        ::
+
+            {"experiments": {N: {"source": s, "destination": d, "n": n, "skipped_samples": [...],
+                                 "methods": {METHOD: {"mean": x, "p95": x, "max": x}}}},
+             "overall": {METHOD: {"mean": x, "experiments": k}},  # mean of the experiment means
+             "common": {"experiments": [N, ...], "methods": {METHOD: x}},  # the same, on the
+                                                          # experiments every method covers
+             "missing": {METHOD: reason}, "skipped_experiments": {N: reason}, "settings": {...}}
     """
     from appear_cli.progress import Progress
     from appear_cli.sat.compare import DECIMALS, _missing_text, _stats

@@ -33,7 +33,24 @@ from appear_cli.sat.viewing import Viewing
 def reconstruct_spd(white, grid, observer: str = "2") -> np.ndarray:
     """Smoothest positive SPD on ``grid`` (LLSS) whose XYZ under the equal-energy weights is ``white``.
 
-    ``white`` on the Y = 100 scale; the SPD is relative (about 1 where the white is neutral).
+    Parameters
+    ----------
+    white : array_like, shape (3,)
+        XYZ of the white, Y = 100.
+    grid : Grid
+        The wavelength grid.
+    observer : str, optional
+        ``"2"`` or ``"10"`` (degrees).
+
+    Returns
+    -------
+    ndarray, shape (grid.n,)
+        The relative SPD (about 1 where the white is neutral).
+
+    Raises
+    ------
+    AppearError
+        No smooth positive spectrum reproduces the white.
     """
     from appear_cli.spectral.burns import smoothest_reflectance
 
@@ -45,13 +62,41 @@ def reconstruct_spd(white, grid, observer: str = "2") -> np.ndarray:
 
 
 def spd_weights(white, grid, observer: str = "2") -> np.ndarray:
-    """Weights ``(n, 3)`` (Y = 1 scale) of the SPD reconstructed from ``white``: ``1 @ W = white / 100``."""
+    """Weights of the SPD reconstructed from ``white``: ``1 @ W = white / 100``.
+
+    Parameters
+    ----------
+    white : array_like, shape (3,)
+        XYZ of the white, Y = 100.
+    grid : Grid
+        The wavelength grid.
+    observer : str, optional
+        ``"2"`` or ``"10"`` (degrees).
+
+    Returns
+    -------
+    ndarray, shape (grid.n, 3)
+        Weighting matrix on the Y = 1 scale.
+    """
     S = reconstruct_spd(white, grid, observer)
     return (weighting_matrix(grid, "E", observer) / 100.0) * S[:, None]
 
 
 def smoothest_under(xyz, A) -> np.ndarray:
-    """LHTSS reflectance of ``xyz`` (Y = 100) under weights ``A`` (Y = 1), LLSS where LHTSS fails."""
+    """LHTSS reflectance of ``xyz`` under weights ``A``, LLSS where LHTSS fails.
+
+    Parameters
+    ----------
+    xyz : array_like, shape (..., 3)
+        CIE XYZ, Y = 100.
+    A : ndarray, shape (n, 3)
+        Weighting matrix on the Y = 1 scale.
+
+    Returns
+    -------
+    ndarray, shape (..., n)
+        The reflectances.
+    """
     from appear_cli.spectral.burns import smoothest_reflectance
 
     t = np.asarray(xyz, float).reshape(-1, 3) / 100.0
@@ -63,7 +108,26 @@ def smoothest_under(xyz, A) -> np.ndarray:
 
 
 def burns_cat(xyz, source_white, destination_white, grid, observer: str = "2") -> np.ndarray:
-    """Burns' CAT (steps 1-4 above) of XYZ ``(..., 3)`` on the Y = 100 scale."""
+    """Burns' CAT (steps 1-4 above) of XYZ on the Y = 100 scale.
+
+    Parameters
+    ----------
+    xyz : array_like, shape (..., 3)
+        CIE XYZ under the source white, Y = 100.
+    source_white : array_like, shape (3,)
+        The source white, Y = 100.
+    destination_white : array_like, shape (3,)
+        The destination white, Y = 100.
+    grid : Grid
+        The wavelength grid of the reconstructions.
+    observer : str, optional
+        ``"2"`` or ``"10"`` (degrees).
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        The corresponding XYZ under the destination white.
+    """
     A1 = spd_weights(source_white, grid, observer)
     A2 = spd_weights(destination_white, grid, observer)
     return _render_scaled(smoothest_under(xyz, A1), A2, np.asarray(xyz, float),
@@ -91,7 +155,10 @@ class _BurnsAdapter(Adapter):
 
 
 class BurnsCAT(SensorAdjustment):
-    """Burns CAT: spectral reconstruction from the whites plus luminance scaling (Burns 2019)."""
+    """Burns CAT: spectral reconstruction from the whites plus luminance scaling (Burns 2019).
+
+    Needs only the two whites, one observer and one grid (no SPD, no training).
+    """
 
     name = "burns-cat"
     kind = "CAT"

@@ -28,7 +28,27 @@ VON_KRIES = {"bradford": "Bradford", "cat02": "CAT02", "cat16": "CAT16"}
 
 
 def cat_matrix(source_white, destination_white, method: str = "cat16") -> np.ndarray:
-    """The 3x3 von Kries matrix (eq. 2.10) of ``method`` from one white to another (colour-science)."""
+    """The 3x3 von Kries matrix (eq. 2.10) of ``method`` from one white to another (colour-science).
+
+    Parameters
+    ----------
+    source_white : array_like, shape (3,)
+        XYZ of the source white, Y = 100.
+    destination_white : array_like, shape (3,)
+        XYZ of the destination white, Y = 100.
+    method : str, optional
+        ``"bradford"`` (eq. 2.11), ``"cat02"`` (eq. 2.12) or ``"cat16"`` (eq. 2.14).
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        ``M``, applied as ``xyz @ M.T``.
+
+    Raises
+    ------
+    AppearError
+        An unknown method.
+    """
     from colour.adaptation import matrix_chromatic_adaptation_VonKries
 
     if method not in VON_KRIES:
@@ -40,7 +60,26 @@ def cat_matrix(source_white, destination_white, method: str = "cat16") -> np.nda
 
 def cat16_two_step(xyz, source_white, destination_white, degree_source: float = 1.0,
                    degree_destination: float = 1.0) -> np.ndarray:
-    """Two-step CAT16 through illuminant E (eq. 2.15), colour-science's Zhai and Luo (2018) form."""
+    """Two-step CAT16 through illuminant E (eq. 2.15), colour-science's Zhai and Luo (2018) form.
+
+    Parameters
+    ----------
+    xyz : array_like, shape (..., 3)
+        CIE XYZ under the source white, Y = 100.
+    source_white : array_like, shape (3,)
+        The source white, Y = 100.
+    destination_white : array_like, shape (3,)
+        The destination white, Y = 100.
+    degree_source : float, optional
+        Degree of adaptation of the first step (1: full).
+    degree_destination : float, optional
+        Degree of adaptation of the second step (1: full).
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        The corresponding XYZ under the destination white.
+    """
     from colour.adaptation import chromatic_adaptation_Zhai2018
 
     return np.asarray(chromatic_adaptation_Zhai2018(
@@ -66,7 +105,18 @@ class _TwoStepAdapter(Adapter):
 
 
 class VonKriesCAT(SensorAdjustment):
-    """Von Kries CAT with full adaptation (eq. 2.10-2.14)."""
+    """Von Kries CAT with full adaptation (eq. 2.10-2.14).
+
+    Parameters
+    ----------
+    name : str
+        ``"bradford"``, ``"cat02"`` or ``"cat16"``.
+
+    Raises
+    ------
+    AppearError
+        Another name.
+    """
 
     kind = "CAT"
 

@@ -39,6 +39,23 @@ DECIMALS = 6
 
 
 def parse_illuminants(text: str | Sequence[str] = EVALUATION_ILLUMINANTS) -> list[str]:
+    """The illuminants of ``--illuminants``: a comma list or a sequence of names.
+
+    Parameters
+    ----------
+    text : str or sequence of str, optional
+        ``"D50,D65,A"`` or a list (default: the evaluation illuminants).
+
+    Returns
+    -------
+    list of str
+        The names, in order.
+
+    Raises
+    ------
+    AppearError
+        None given, or a name listed twice.
+    """
     items = [t.strip() for t in text.split(",")] if isinstance(text, str) else [str(t).strip() for t in text]
     items = [t for t in items if t]
     if len(items) < 1:
@@ -49,7 +66,26 @@ def parse_illuminants(text: str | Sequence[str] = EVALUATION_ILLUMINANTS) -> lis
 
 
 def parse_pairs(text: str | Sequence, illuminants: Sequence[str]) -> list[tuple[str, str]]:
-    """``"all"`` (every ordered pair of distinct ``illuminants``) or ``"A:D65,F11:D65"``."""
+    """``"all"`` (every ordered pair of distinct ``illuminants``) or ``"A:D65,F11:D65"``.
+
+    Parameters
+    ----------
+    text : str or sequence
+        ``"all"``, a comma list of ``SOURCE:DESTINATION``, or a sequence of such strings or of
+        2-tuples.
+    illuminants : sequence of str
+        The illuminants ``"all"`` pairs.
+
+    Returns
+    -------
+    list of tuple of str
+        ``(source, destination)`` pairs, duplicates dropped.
+
+    Raises
+    ------
+    AppearError
+        A malformed pair, a pair of one illuminant with itself, or no pairs.
+    """
     if text in (None, "all"):
         pairs = [(s, d) for s in illuminants for d in illuminants if s != d]
         if not pairs:
@@ -83,12 +119,40 @@ def compare_sat(test, train=None, illuminants=EVALUATION_ILLUMINANTS,
                 waypoint=None, quiet: bool = True) -> dict:
     """Compare SATs on ``test`` (see the module docstring); returns the JSON-able result.
 
-    ``test`` and ``train`` are :class:`appear_cli.io.spectra.SpectralSet` (``reflectance``,
-    ``grid``, ``digest``, ``source``), as :func:`appear_cli.io.spectra.read_spectra` returns.
+    Parameters
+    ----------
+    test : SpectralSet
+        The test reflectances (``reflectance``, ``grid``, ``digest``, ``source``), as
+        :func:`appear_cli.io.spectra.read_spectra` returns.
+    train : SpectralSet, optional
+        The training set of the ``se-*`` methods; ``None`` (or a set with the same digest as
+        ``test``) means k-fold cross-validation on ``test`` with ``folds`` and ``seed``.
+    illuminants : str or sequence of str, optional
+        The illuminants (:func:`parse_illuminants`).
+    pairs : str or sequence, optional
+        The ordered pairs (:func:`parse_pairs`).
+    methods : str or sequence of str, optional
+        ``"all"`` or SAT names.
+    observer : str, optional
+        ``"2"`` or ``"10"`` (degrees).
+    folds : int, optional
+        k of the cross-validation.
+    seed : int, optional
+        Seed of the fold shuffle (reported in ``settings``).
+    waypoint : str or path_like, optional
+        The Waypoint table path (default ``../shared`` when present).
+    quiet : bool, optional
+        No progress on stderr.
 
-    ``train`` is the training set of the ``se-*`` methods; ``None`` (or a set with the same
-    digest as ``test``) means k-fold cross-validation on ``test`` with ``folds`` and ``seed``.
-    ``waypoint`` is the Waypoint table path (default ``../shared`` when present).
+    Returns
+    -------
+    dict
+        ``{"pairs", "grand", "missing", "settings"}``, Delta E00 statistics (module docstring).
+
+    Raises
+    ------
+    AppearError
+        Sets on different grids, bad illuminants, pairs or methods, or a SAT giving non-finite XYZ.
     """
     grid = test.grid
     if train is not None and train.grid != grid:

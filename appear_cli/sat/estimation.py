@@ -49,7 +49,13 @@ class _EstimateAdapter(Adapter):
 
 
 class EstimationSAT(SensorAdjustment):
-    """Spectral estimation as a SAT: estimate under the source, render under the destination."""
+    """Spectral estimation as a SAT: estimate under the source, render under the destination.
+
+    Parameters
+    ----------
+    estimator : str
+        A name of :data:`appear_cli.spectral.ESTIMATORS` (the SAT is ``se-<estimator>``).
+    """
 
     kind = "SE"
     trained = True

@@ -39,14 +39,36 @@ DEFAULT_METHODS = ("bradford", "cat02", "cat16", "cat16-2step", "waypoint", "ole
 
 
 def estimator_names() -> list[str]:
-    """Names of the spectral area's estimators (``se-<name>`` methods)."""
+    """Names of the spectral area's estimators (``se-<name>`` methods).
+
+    Returns
+    -------
+    list of str
+        Sorted keys of :data:`appear_cli.spectral.ESTIMATORS`.
+    """
     from appear_cli.spectral import ESTIMATORS
 
     return sorted(ESTIMATORS)
 
 
 def parse_methods(text: str | list | tuple = "all") -> list[str]:
-    """``"all"`` or a comma list of method names -> validated list, in the given order."""
+    """``"all"`` or a comma list of method names -> validated list, in the given order.
+
+    Parameters
+    ----------
+    text : str or sequence of str, optional
+        ``"all"`` (:data:`DEFAULT_METHODS`), ``"cat16,se-wpi"`` or a list of names.
+
+    Returns
+    -------
+    list of str
+        The names, duplicates dropped.
+
+    Raises
+    ------
+    AppearError
+        An unknown method or estimator, or none given.
+    """
     items = list(DEFAULT_METHODS) if text in ("all", None) else (
         [t.strip() for t in text.split(",")] if isinstance(text, str) else [str(t).strip() for t in text])
     items = [t for t in items if t]
@@ -70,7 +92,20 @@ def parse_methods(text: str | list | tuple = "all") -> list[str]:
 
 
 def resolve_waypoint(path: str | Path | None) -> tuple[WaypointTable | None, str | None]:
-    """The Waypoint table at ``path`` (or the default ``../shared`` one) and, when absent, why."""
+    """The Waypoint table at ``path`` (or the default ``../shared`` one) and, when absent, why.
+
+    Parameters
+    ----------
+    path : str or path_like or None
+        The ``wpt_mat_summary.json`` file; None looks for the default.
+
+    Returns
+    -------
+    table : WaypointTable or None
+        The table.
+    reason : str or None
+        Why there is none.
+    """
     if path is None:
         path = default_waypoint_path()
         if path is None:
@@ -81,7 +116,27 @@ def resolve_waypoint(path: str | Path | None) -> tuple[WaypointTable | None, str
 
 def make_sat(name: str, waypoint: WaypointTable | None = None, waypoint_reason: str | None = None
              ) -> SensorAdjustment:
-    """Build the SAT ``name`` (see :data:`SATS`; ``se-<estimator>`` for spectral estimation)."""
+    """Build the SAT ``name`` (see :data:`SATS`; ``se-<estimator>`` for spectral estimation).
+
+    Parameters
+    ----------
+    name : str
+        The method name.
+    waypoint : WaypointTable, optional
+        The Waypoint MAT's matrices.
+    waypoint_reason : str, optional
+        Why there is no table (reported by the Waypoint MAT).
+
+    Returns
+    -------
+    SensorAdjustment
+        The SAT.
+
+    Raises
+    ------
+    AppearError
+        An unknown name.
+    """
     if name in SATS:
         return SATS[name](waypoint, waypoint_reason)
     if name.startswith("se-"):
@@ -94,11 +149,36 @@ def make_sat(name: str, waypoint: WaypointTable | None = None, waypoint_reason: 
 def sensor_adjust(xyz, source: str | Viewing, destination: str | Viewing, method: str = "cat16",
                   training=None, observer: str = "2", grid: Grid = DEFAULT_GRID,
                   waypoint: WaypointTable | str | Path | None = None) -> np.ndarray:
-    """Predict destination XYZ from source XYZ ``(..., 3)`` (Y = 100 scale) with SAT ``method``.
+    """Predict destination XYZ from source XYZ (Y = 100 scale) with SAT ``method``.
 
-    ``source`` and ``destination`` are illuminant names (white from the SPD under ``observer``
-    on ``grid``) or :class:`Viewing` objects; ``training`` is the reflectance training set
-    ``(N, grid.n)`` of ``se-*`` methods; ``waypoint`` the Waypoint table or its path.
+    Parameters
+    ----------
+    xyz : array_like, shape (..., 3)
+        CIE XYZ under the source condition, Y = 100.
+    source : str or Viewing
+        Illuminant name (white from the SPD under ``observer`` on ``grid``) or condition.
+    destination : str or Viewing
+        The same for the destination.
+    method : str, optional
+        A SAT name (:func:`parse_methods`).
+    training : ndarray, shape (N, grid.n), optional
+        Training reflectances of the ``se-*`` methods.
+    observer : str, optional
+        ``"2"`` or ``"10"`` (degrees).
+    grid : Grid, optional
+        The wavelength grid.
+    waypoint : WaypointTable or str or path_like, optional
+        The Waypoint table or its path.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        The predicted XYZ, Y = 100.
+
+    Raises
+    ------
+    AppearError
+        An unknown method, or a SAT that does not apply to the pair.
     """
     src = standard_viewing(source, observer, grid)
     dst = standard_viewing(destination, observer, grid)

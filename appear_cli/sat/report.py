@@ -22,7 +22,18 @@ def _methods_of(result: dict, section: str, inner: str | None = None) -> list[st
 
 
 def format_table(result: dict) -> str:
-    """Pairs (rows) x methods (columns), cells ``mean/p95`` Delta E00, then the grand means."""
+    """Pairs (rows) x methods (columns), cells ``mean/p95`` Delta E00, then the grand means.
+
+    Parameters
+    ----------
+    result : dict
+        The result of :func:`~appear_cli.sat.compare.compare_sat`.
+
+    Returns
+    -------
+    str
+        The table, ending with a line end.
+    """
     methods = _methods_of(result, "pairs")
     pairs = list(result["pairs"])
     width = max([11] + [len(m) + 1 for m in methods])
@@ -44,7 +55,18 @@ def format_table(result: dict) -> str:
 
 
 def format_corresponding_table(result: dict) -> str:
-    """Methods (rows) x experiments (columns) mean Delta E94, and the overall mean (seed Table 5.2)."""
+    """Methods (rows) x experiments (columns) mean Delta E94, and the overall mean (seed Table 5.2).
+
+    Parameters
+    ----------
+    result : dict
+        The result of :func:`~appear_cli.sat.breneman.compare_corresponding`.
+
+    Returns
+    -------
+    str
+        The table, ending with a line end.
+    """
     exps = list(result["experiments"])
     methods = _methods_of(result, "experiments", "methods")
     labels = [f"{e}:{result['experiments'][e]['source']}>{result['experiments'][e]['destination']}"
@@ -106,7 +128,22 @@ def _heatmap(matrix: np.ndarray, rows: list, cols: list, title: str, label: str,
 
 
 def plot_heatmaps(result: dict, folder, inputs: tuple = ()) -> list[Path]:
-    """``sat_mean_de00.png`` and ``sat_p95_de00.png``: methods (rows) x pairs (columns)."""
+    """``sat_mean_de00.png`` and ``sat_p95_de00.png``: methods (rows) x pairs (columns).
+
+    Parameters
+    ----------
+    result : dict
+        The result of :func:`~appear_cli.sat.compare.compare_sat`.
+    folder : str or path_like
+        The output folder (existing).
+    inputs : tuple of path_like, optional
+        Input files the outputs must not overwrite.
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
     folder = Path(folder)
     methods = _methods_of(result, "pairs")
     pairs = list(result["pairs"])
@@ -119,7 +156,22 @@ def plot_heatmaps(result: dict, folder, inputs: tuple = ()) -> list[Path]:
 
 
 def plot_corresponding(result: dict, folder, inputs: tuple = ()) -> list[Path]:
-    """``sat_corresponding_de94.png``: methods (rows) x experiments (columns), mean Delta E94."""
+    """``sat_corresponding_de94.png``: methods (rows) x experiments (columns), mean Delta E94.
+
+    Parameters
+    ----------
+    result : dict
+        The result of :func:`~appear_cli.sat.breneman.compare_corresponding`.
+    folder : str or path_like
+        The output folder (existing).
+    inputs : tuple of path_like, optional
+        Input files the outputs must not overwrite.
+
+    Returns
+    -------
+    list of Path
+        The file written.
+    """
     folder = Path(folder)
     exps = list(result["experiments"])
     methods = _methods_of(result, "experiments", "methods")

@@ -24,6 +24,16 @@ def illuminant_key(name: str) -> str:
 
     Used to match illuminants across sources that spell them differently (colour-science,
     the ICC's profile names, the Breneman notes).
+
+    Parameters
+    ----------
+    name : str
+        An illuminant name.
+
+    Returns
+    -------
+    str
+        The key (upper case, no spaces, underscores or stars).
     """
     n = re.sub(r"[\s_*]", "", str(name)).upper()
     if n.startswith("ILLUM"):
@@ -40,8 +50,19 @@ def illuminant_key(name: str) -> str:
 class Viewing:
     """One viewing condition: ``name``, adopted ``white`` (Y = 100), ``observer``, optional SPD.
 
-    ``illuminant`` is ``None`` when only the white is known (for example the projector light
-    of a corresponding-colour experiment); transforms that need the SPD then do not apply.
+    Parameters
+    ----------
+    name : str
+        The illuminant's name.
+    white : ndarray, shape (3,)
+        The adopted white, XYZ with Y = 100.
+    observer : str, optional
+        ``"2"`` or ``"10"`` (degrees).
+    illuminant : Illuminant, optional
+        The SPD; ``None`` when only the white is known (for example the projector light of a
+        corresponding-colour experiment): transforms that need the SPD then do not apply.
+    grid : Grid, optional
+        The wavelength grid on which reflectances are rendered.
     """
 
     name: str
@@ -52,18 +73,40 @@ class Viewing:
 
     @property
     def key(self) -> str:
+        """The :func:`illuminant_key` of the name."""
         return illuminant_key(self.name)
 
     @property
     def weights(self) -> np.ndarray:
-        """ASTM weighting matrix ``(grid.n, 3)`` of this condition (Y = 100 scale)."""
+        """ASTM weighting matrix ``(grid.n, 3)`` of this condition (Y = 100 scale).
+
+        Raises
+        ------
+        AppearError
+            The condition has no SPD.
+        """
         if self.illuminant is None:
             raise AppearError(f"viewing condition {self.name!r} has no spectral power distribution")
         return weighting_matrix(self.grid, self.illuminant, self.observer)
 
 
 def standard_viewing(name: str | Viewing, observer: str = "2", grid: Grid = DEFAULT_GRID) -> Viewing:
-    """The viewing condition of a CIE illuminant (or SPD file) ``name``: white from the SPD."""
+    """The viewing condition of a CIE illuminant (or SPD file) ``name``: white from the SPD.
+
+    Parameters
+    ----------
+    name : str or Viewing
+        Illuminant name or SPD file (a :class:`Viewing` is returned as it is).
+    observer : str, optional
+        ``"2"`` or ``"10"`` (degrees).
+    grid : Grid, optional
+        The wavelength grid.
+
+    Returns
+    -------
+    Viewing
+        With the SPD and its white (Y = 100).
+    """
     if isinstance(name, Viewing):
         return name
     obs = observer_name(observer)
@@ -75,7 +118,31 @@ def standard_viewing(name: str | Viewing, observer: str = "2", grid: Grid = DEFA
 
 def white_viewing(name: str, white, observer: str = "2", illuminant: Illuminant | None = None,
                   grid: Grid = DEFAULT_GRID) -> Viewing:
-    """A viewing condition from a measured white ``white`` (XYZ, scaled here to Y = 100)."""
+    """A viewing condition from a measured white.
+
+    Parameters
+    ----------
+    name : str
+        The condition's name.
+    white : array_like, shape (3,)
+        XYZ of the white, any scale (rescaled here to Y = 100).
+    observer : str, optional
+        ``"2"`` or ``"10"`` (degrees).
+    illuminant : Illuminant, optional
+        The SPD, when known.
+    grid : Grid, optional
+        The wavelength grid.
+
+    Returns
+    -------
+    Viewing
+        The condition.
+
+    Raises
+    ------
+    AppearError
+        A non-finite white or one with Y <= 0.
+    """
     w = np.asarray(white, dtype=float).reshape(3)
     if not np.all(np.isfinite(w)) or w[1] <= 0:
         raise AppearError(f"white of {name!r} must be finite with Y > 0, got {w.tolist()}")

@@ -37,7 +37,23 @@ _NAME = re.compile(r"PCC/[A-Za-z0-9_]+?-(?P<ill>[A-Za-z0-9]+)_(?P<obs>[0-9a-z]+d
 
 @dataclass(frozen=True)
 class WaypointEntry:
-    """The MAT pair of one illuminant and observer: ``c2sp`` (to D50/2 deg), ``s2cp`` (from it)."""
+    """The MAT pair of one illuminant and observer: ``c2sp`` (to D50/2 deg), ``s2cp`` (from it).
+
+    Parameters
+    ----------
+    illuminant : str
+        The illuminant key (:func:`~appear_cli.sat.viewing.illuminant_key`).
+    observer : str
+        ``"2"`` or ``"10"`` (degrees).
+    c2sp : ndarray, shape (3, 3)
+        customToStandardPcc: custom illuminant/observer -> D50/2 degree (XYZ column vectors).
+    s2cp : ndarray, shape (3, 3)
+        standardToCustomPcc, back.
+    white : ndarray, shape (3,)
+        The table's illuminant XYZ, scaled to Y = 100.
+    sources : tuple of str
+        Entry names in the summary file that gave these matrices.
+    """
 
     illuminant: str
     observer: str
@@ -49,19 +65,73 @@ class WaypointEntry:
 
 @dataclass(frozen=True)
 class WaypointTable:
-    """All Waypoint MATs of a summary file, keyed by ``(illuminant key, observer)``."""
+    """All Waypoint MATs of a summary file, keyed by ``(illuminant key, observer)``.
+
+    Parameters
+    ----------
+    path : str
+        The summary file (for messages).
+    entries : dict
+        ``(illuminant key, observer)`` -> :class:`WaypointEntry`.
+    """
 
     path: str
     entries: dict
 
     def covered(self, observer: str) -> list[str]:
+        """The illuminant keys the table has for ``observer``.
+
+        Parameters
+        ----------
+        observer : str
+            ``"2"`` or ``"10"``.
+
+        Returns
+        -------
+        list of str
+            Sorted keys.
+        """
         return sorted(ill for ill, obs in self.entries if obs == observer)
 
     def entry(self, illuminant: str, observer: str) -> WaypointEntry | None:
+        """The entry of an illuminant and observer, or None.
+
+        Parameters
+        ----------
+        illuminant : str
+            An illuminant name (any spelling :func:`~appear_cli.sat.viewing.illuminant_key` reads).
+        observer : str
+            ``"2"`` or ``"10"``.
+
+        Returns
+        -------
+        WaypointEntry or None
+            The entry.
+        """
         return self.entries.get((illuminant_key(illuminant), str(observer)))
 
     def matrix(self, source: str, destination: str, observer: str = "2") -> np.ndarray:
-        """The 3x3 MAT ``s2cp(destination) @ c2sp(source)`` (XYZ column vectors)."""
+        """The 3x3 MAT ``s2cp(destination) @ c2sp(source)`` (XYZ column vectors; seed eq. 2.16-2.17).
+
+        Parameters
+        ----------
+        source : str
+            The source illuminant.
+        destination : str
+            The destination illuminant.
+        observer : str, optional
+            ``"2"`` or ``"10"``.
+
+        Returns
+        -------
+        ndarray, shape (3, 3)
+            The MAT.
+
+        Raises
+        ------
+        AppearError
+            An illuminant the table does not cover.
+        """
         es, ed = self.entry(source, observer), self.entry(destination, observer)
         for name, e in ((source, es), (destination, ed)):
             if e is None:
@@ -84,8 +154,23 @@ def _matrix(value, where: str) -> np.ndarray:
 def load_waypoint_table(path: str | Path) -> WaypointTable:
     """Read ``wpt_mat_summary.json`` into a :class:`WaypointTable`.
 
-    Files that repeat one illuminant and observer (XYZ, Lab and spectral PCCs) must agree;
-    a disagreement or a malformed matrix is an :class:`AppearError` naming the entry.
+    Files that repeat one illuminant and observer (XYZ, Lab and spectral PCCs) must agree.
+
+    Parameters
+    ----------
+    path : str or path_like
+        The summary file.
+
+    Returns
+    -------
+    WaypointTable
+        The MATs of the CIE illuminants.
+
+    Raises
+    ------
+    AppearError
+        A missing, oversized or malformed file, a disagreement or a malformed matrix (naming the
+        entry), or no MAT entries.
     """
     p = Path(path)
     if not p.is_file():
@@ -133,7 +218,13 @@ def load_waypoint_table(path: str | Path) -> WaypointTable:
 
 
 def default_waypoint_path() -> Path | None:
-    """``../shared/data/sat/wpt_mat_summary.json`` beside the working folder or the checkout, if present."""
+    """``../shared/data/sat/wpt_mat_summary.json`` beside the working folder or the checkout, if present.
+
+    Returns
+    -------
+    Path or None
+        The file, or None.
+    """
     here = Path(__file__).resolve().parents[2]
     for base in (Path.cwd().parent, here.parent):
         candidate = base / "shared" / "data" / "sat" / "wpt_mat_summary.json"
@@ -152,7 +243,15 @@ class _MatrixAdapter(Adapter):
 
 
 class WaypointMAT(SensorAdjustment):
-    """Waypoint MAT (Derhak; eq. 2.16-2.17), the ICC's c2sp/s2cp matrices through D50."""
+    """Waypoint MAT (Derhak; eq. 2.16-2.17), the ICC's c2sp/s2cp matrices through D50.
+
+    Parameters
+    ----------
+    table : WaypointTable or None
+        The matrices; without them the MAT is unavailable.
+    reason : str, optional
+        Why there is no table (what :meth:`unavailable` reports).
+    """
 
     name = "waypoint"
     kind = "MAT"
