@@ -218,3 +218,25 @@ def test_interactive_page_controls_and_screenshot(tmp_path):
     assert img.shape[:2] == (900, 1400)
     left = img[60:500, 20:900]                 # the stage with the rendered map
     assert left.std() > 20 and len(np.unique(left.reshape(-1, 3), axis=0)) > 50
+
+
+def test_plot_drawn_for_the_initial_point(tmp_path):
+    """Opened without a probe pixel, the page reads out the map's centre and draws its
+    Y-against-zenith curve at once (the plot was an empty axis until the cursor moved): the
+    plot canvas holds the curve's 90 points and its green line shows in the screenshot."""
+    make_inputs(tmp_path, "ward")
+    softproof(tmp_path, "p", "45,180", viewer="v.html")
+    dom, err = vb.dump_dom(tmp_path / "v.html", "", tmp_path, budget_ms=5000)
+    assert 'data-ready="interactive"' in dom and vb.console_errors(err) == []
+    assert 'id="plot" width="620" height="340" data-curve="90"' in dom
+    readout = vb.pre_text(dom, "readout")
+    assert f"pixel {W // 2}, {H // 2} (of the full map; its centre" in readout and "XYZ (Y = 100)" in readout
+    shot = tmp_path / "shot.png"
+    err = vb.screenshot(tmp_path / "v.html", shot, tmp_path, budget_ms=5000)
+    assert vb.console_errors(err) == []
+    img = read_png(shot)
+    plot = img[690:900, 640:1000]              # the plot's panel, below the map, right of the readout
+    green = np.all(np.abs(plot - [0x7f, 0xe0, 0x8f]) <= 12, axis=-1)
+    cols = np.nonzero(green.any(axis=0))[0]
+    assert green.sum() > 100 and cols.max() - cols.min() > 200, (green.sum(), cols)  # across the axis
+    assert np.all(np.abs(img - [0x7f, 0xe0, 0x8f]).max(axis=-1)[:680] > 12)  # its colour only there
