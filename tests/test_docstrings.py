@@ -45,6 +45,10 @@ MODULES = (
     "appear_cli.sat.report",
     "appear_cli.sat.viewing",
     "appear_cli.sat.waypoint",
+    "appear_cli.target.demo",
+    "appear_cli.target.layout",
+    "appear_cli.target.printmodel",
+    "appear_cli.target.write",
 )
 
 _RULE = re.compile(r"^-{3,}$")

@@ -25,7 +25,34 @@ LIGHT_AZIMUTH = 90.0
 
 def target_step(out, fit: dict, size: str, sweep: str, quiet: bool, lines: list, sections: list,
                 light_azimuth: float = LIGHT_AZIMUTH) -> dict:
-    """Write ``out/target/`` (height, XYZ colour map, soft proof) and append a report section."""
+    """Write ``out/target/`` (height, XYZ colour map, soft proof) and append a report section.
+
+    Parameters
+    ----------
+    out : str or path_like
+        The demo's output folder (``primaries.json`` and ``slopes.json`` are read from it).
+    fit : dict
+        The demo's BRDF fit (``samples[name]["xyz_045"]`` on the Y = 100 scale, ``white``,
+        ``illuminant``).
+    size : str
+        ``"small"`` or ``"normal"`` (:data:`SIZES`: dpi and chart rows kept).
+    sweep : str
+        The light zenith sweep of the soft proof, e.g. ``"0:60:30"`` (degrees).
+    quiet : bool
+        No progress on stderr.
+    lines : list of str
+        The demo's summary lines; one is appended.
+    sections : list of Section
+        The report's sections; one is appended.
+    light_azimuth : float, optional
+        Light azimuth in degrees (90: from the top of the image).
+
+    Returns
+    -------
+    dict
+        ``patches``, ``dpi``, ``size`` ([W, H] pixels) and ``mean_y`` (per light zenith, the mean
+        rendered Y, Y = 1, at the patch centres of each slope).
+    """
     from appear_cli import softproof as sp
     from appear_cli.demo import _relative
     from appear_cli.fileio import write_json

@@ -44,7 +44,25 @@ LAYOUTS = ("wedges", "gloss", "both")
 
 @dataclass(frozen=True)
 class Patch:
-    """One printed patch: its Table 1 number, CMYK (percent), slope and projected rectangle (mm)."""
+    """One printed patch: its Table 1 number, CMYK (percent), slope and projected rectangle (mm).
+
+    Parameters
+    ----------
+    sample_id : int
+        1-based position in the target's sample order.
+    patch : int
+        Patch number of Table 1 (1-72).
+    cmyk : tuple of float
+        ``(C, M, Y, K)`` in percent.
+    slope_deg : float
+        Slope of the face it is printed on, degrees (0: flat).
+    element : str
+        ``"flat"``, ``"gloss"`` or ``"wedge <slope>"``.
+    x0, x1 : float
+        Its extent along x, mm.
+    y0, y1 : float
+        Its projected extent along y, mm.
+    """
 
     sample_id: int
     patch: int
@@ -58,14 +76,28 @@ class Patch:
 
     @property
     def centre(self) -> tuple:
+        """``(x, y)`` of the projected rectangle's centre, mm."""
         return (0.5 * (self.x0 + self.x1), 0.5 * (self.y0 + self.y1))
 
 
 @dataclass(frozen=True)
 class Prism:
-    """A wedge (or wedge pair) along x from ``x0`` to ``x1``: the height rises from ``y0`` at
-    ``rise_deg`` to the ridge (``WEDGE_HEIGHT_MM``) at ``y_ridge``, then falls at ``fall_deg``
-    to ``y1`` (``fall_deg`` 90: a vertical back; ``rise_deg`` 90: a vertical front)."""
+    """A wedge (or wedge pair) along x from ``x0`` to ``x1``.
+
+    The height rises from ``y0`` to the ridge (``WEDGE_HEIGHT_MM``) at ``y_ridge``, then falls
+    to ``y1``; ``y_ridge == y1`` is a vertical back, ``y_ridge == y0`` a vertical front.
+
+    Parameters
+    ----------
+    x0, x1 : float
+        Extent along x, mm.
+    y0 : float
+        Foot of the rising face, mm.
+    y_ridge : float
+        The ridge, mm.
+    y1 : float
+        Foot of the falling face, mm.
+    """
 
     x0: float
     x1: float
@@ -74,7 +106,18 @@ class Prism:
     y1: float
 
     def heights(self, y) -> np.ndarray:
-        """Heights (mm) at ``y`` (mm, any shape) inside the prism's x-range."""
+        """Heights at ``y`` inside the prism's x-range.
+
+        Parameters
+        ----------
+        y : array_like
+            Positions along y, mm (any shape).
+
+        Returns
+        -------
+        ndarray
+            Heights in mm above the substrate, shape of ``y`` (0 outside ``[y0, y1)``).
+        """
         y = np.asarray(y, float)
         h = np.zeros(y.shape)
         rise = (y >= self.y0) & (y < self.y_ridge)
@@ -88,7 +131,23 @@ class Prism:
 
 @dataclass
 class Layout:
-    """The whole target: its size (mm), every printed patch, and the prisms of its relief."""
+    """The whole target: its size (mm), every printed patch, and the prisms of its relief.
+
+    Parameters
+    ----------
+    width_mm : float
+        Width of the image, mm.
+    height_mm : float
+        Height of the image, mm.
+    patches : list of Patch, optional
+        The printed patches, in sample order.
+    prisms : list of Prism, optional
+        The wedges of the relief.
+    layout : str, optional
+        ``"wedges"``, ``"gloss"`` or ``"both"``.
+    slopes : tuple of float, optional
+        The slopes built, degrees.
+    """
 
     width_mm: float
     height_mm: float
@@ -99,12 +158,39 @@ class Layout:
 
 
 def depth_mm(slope_deg: float) -> float:
-    """Horizontal depth of a face of ``slope_deg`` rising to the wedge height (0 for 90)."""
+    """Horizontal depth of a face of ``slope_deg`` rising to the wedge height (0 for 90).
+
+    Parameters
+    ----------
+    slope_deg : float
+        The face's slope, degrees.
+
+    Returns
+    -------
+    float
+        ``WEDGE_HEIGHT_MM / tan(slope)``, mm.
+    """
     return 0.0 if slope_deg >= 90 else WEDGE_HEIGHT_MM / math.tan(math.radians(slope_deg))
 
 
 def parse_slopes(text) -> tuple:
-    """``"0,15,30,45,60"`` (or a sequence) -> sorted unique slopes among Appendix C's five."""
+    """``"0,15,30,45,60"`` (or a sequence) -> sorted unique slopes among Appendix C's five.
+
+    Parameters
+    ----------
+    text : str or sequence of float
+        Comma list or sequence of slopes in degrees.
+
+    Returns
+    -------
+    tuple of float
+        The slopes, sorted.
+
+    Raises
+    ------
+    AppearError
+        Not a number, not one of :data:`SLOPES`, or none.
+    """
     items = text.split(",") if isinstance(text, str) else list(text)
     out = set()
     for item in items:
@@ -130,8 +216,26 @@ def build_layout(layout: str = "both", slopes=SLOPES, wedges: int = WEDGES_PER_S
 
     Top to bottom: the flat chart (slope 0), the 15/30 prisms, the 45/60 prisms (or single
     wedges), then the gloss chart. Sample ids run in that order, patch by patch along x.
-    ``wedges`` (1-6) keeps the first ``12 wedges`` patches of the chart only (the demo's
-    smaller target: the same geometry, fewer rows); the printed target has all 6.
+
+    Parameters
+    ----------
+    layout : str, optional
+        ``"wedges"``, ``"gloss"`` or ``"both"``.
+    slopes : str or sequence of float, optional
+        The slopes (:func:`parse_slopes`).
+    wedges : int, optional
+        1-6: keep the first ``12 wedges`` patches of the chart only (the demo's smaller target:
+        the same geometry, fewer rows); the printed target has all 6.
+
+    Returns
+    -------
+    Layout
+        The target.
+
+    Raises
+    ------
+    AppearError
+        An unknown layout, a bad slope or a wedge count outside 1-6.
     """
     if layout not in LAYOUTS:
         raise AppearError(f"unknown layout {layout!r}; use {', '.join(LAYOUTS)}")
@@ -200,7 +304,20 @@ def build_layout(layout: str = "both", slopes=SLOPES, wedges: int = WEDGES_PER_S
 
 
 def pixel_size(layout: Layout, dpi: float) -> tuple:
-    """``(width, height)`` in pixels at ``dpi``: every pixel whose centre lies on the target."""
+    """``(width, height)`` in pixels at ``dpi``: every pixel whose centre lies on the target.
+
+    Parameters
+    ----------
+    layout : Layout
+        The target.
+    dpi : float
+        Pixels per inch.
+
+    Returns
+    -------
+    tuple of int
+        ``(W, H)``.
+    """
     pitch = 25.4 / dpi
     return int(math.ceil(layout.width_mm / pitch - 0.5)), int(math.ceil(layout.height_mm / pitch - 0.5))
 
@@ -211,11 +328,28 @@ def _span(a_mm: float, b_mm: float, pitch: float) -> tuple:
 
 
 def render_rows(layout: Layout, dpi: float, r0: int, r1: int) -> tuple:
-    """Rows ``r0:r1`` of the target at ``dpi``: ``(cmyk uint8 (h, W, 4), height float32 (h, W))``.
+    """Rows ``r0:r1`` of the target at ``dpi``: its CMYK and heights.
 
-    A pixel takes the patch whose projected rectangle holds its centre (CMYK percent scaled to
-    0-255 and rounded: 100 % -> 255); pixels on no patch are bare substrate (0). Heights are the
-    prisms' heights at the pixel centres (mm).
+    A pixel takes the patch whose projected rectangle holds its centre; pixels on no patch are
+    bare substrate (0).
+
+    Parameters
+    ----------
+    layout : Layout
+        The target.
+    dpi : float
+        Pixels per inch.
+    r0 : int
+        First row.
+    r1 : int
+        Row after the last.
+
+    Returns
+    -------
+    cmyk : ndarray of uint8, shape (r1 - r0, W, 4)
+        CMYK percent scaled to 0-255 and rounded (100 % -> 255).
+    height : ndarray of float32, shape (r1 - r0, W)
+        The prisms' heights at the pixel centres, mm.
     """
     pitch = 25.4 / dpi
     W, _ = pixel_size(layout, dpi)
@@ -240,5 +374,16 @@ def render_rows(layout: Layout, dpi: float, r0: int, r1: int) -> tuple:
 
 
 def cmyk_to_8bit(cmyk_percent) -> np.ndarray:
-    """CMYK percent -> 8-bit values (``round(255 p / 100)``), the TIFF's CMYK encoding."""
+    """CMYK percent -> 8-bit values (``round(255 p / 100)``), the TIFF's CMYK encoding.
+
+    Parameters
+    ----------
+    cmyk_percent : array_like, shape (..., 4)
+        Coverages in percent.
+
+    Returns
+    -------
+    ndarray of uint8, shape (..., 4)
+        The 8-bit values.
+    """
     return np.round(np.asarray(cmyk_percent, float) * 2.55).astype(np.uint8)

@@ -2,7 +2,7 @@
 
 ``X^(1/n) = sum_i w_i(c, m, y) X_i^(1/n)`` over the 8 CMY Neugebauer primaries (the seed's
 weights of Article V, :func:`appear_cli.brdf.synthetic.neugebauer_weights`, in the order W, C,
-M, Y, B=CM, G=CY, R=MY, K=CMY), then the black ink as a fourth colorant blending towards the
+M, Y, B=CM, G=CY, R=MY, K=CMY), then the black ink as a fourth colourant blending towards the
 black solid in the same space: ``X^(1/n) <- (1 - k) X^(1/n) + k X_K^(1/n)`` (the solid black
 is taken as the primaries' darkest entry, ``K``, when no separate black is given).
 ``n = 2`` by default (Yule-Nielsen's factor for halftone prints on paper; ``n = 1`` is the plain
@@ -25,7 +25,20 @@ DEFAULT_N = 2.0
 
 
 def default_primaries(illuminant="D50", observer="2") -> dict:
-    """XYZ (Y = 1) of the synthetic ink set's 8 primaries under ``illuminant``."""
+    """XYZ (Y = 1) of the synthetic ink set's 8 primaries under ``illuminant``.
+
+    Parameters
+    ----------
+    illuminant : str, optional
+        The illuminant (D50 by default).
+    observer : str, optional
+        ``"2"`` or ``"10"`` (degrees).
+
+    Returns
+    -------
+    dict
+        Primary name (``W, C, M, Y, B, G, R, K``) -> ndarray of shape (3,).
+    """
     from appear_cli.brdf.synthetic import primary_reflectances
     from appear_cli.colorimetry import DEFAULT_GRID, weighting_matrix
 
@@ -35,7 +48,29 @@ def default_primaries(illuminant="D50", observer="2") -> dict:
 
 
 def cmyk_to_xyz(cmyk_percent, primaries: dict, n: float = DEFAULT_N, black=None) -> np.ndarray:
-    """XYZ ``(..., 3)`` of CMYK coverages in percent ``(..., 4)`` (see the module text)."""
+    """XYZ of CMYK coverages: Yule-Nielsen modified Neugebauer plus black (see the module text).
+
+    Parameters
+    ----------
+    cmyk_percent : array_like, shape (..., 4)
+        Coverages in percent (clipped to 0-100).
+    primaries : dict
+        XYZ of the 8 Neugebauer primaries ``W, C, M, Y, B, G, R, K``, all positive.
+    n : float, optional
+        The Yule-Nielsen factor, at least 1 (1: plain Neugebauer).
+    black : array_like, shape (3,), optional
+        XYZ of the solid black (default: the ``K`` primary).
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        XYZ on the scale of the primaries.
+
+    Raises
+    ------
+    AppearError
+        ``n < 1``, a missing primary or a primary without positive XYZ.
+    """
     if not n >= 1:
         raise AppearError(f"Yule-Nielsen n must be at least 1, got {n}")
     missing = [p for p in ORDER if p not in primaries]

@@ -25,7 +25,21 @@ CGATS_FIELDS = ["SAMPLE_ID", "PATCH", "CMYK_C", "CMYK_M", "CMYK_Y", "CMYK_K", "S
 
 
 def height_metadata(dpi: float, layout) -> dict:
-    """The height TIFF's description: what ``appear softproof --pitch --height-unit`` takes."""
+    """The height TIFF's description: what ``appear softproof --pitch --height-unit`` takes.
+
+    Parameters
+    ----------
+    dpi : float
+        Pixels per inch.
+    layout : Layout
+        The target.
+
+    Returns
+    -------
+    dict
+        ``format``, ``unit``, ``height_unit``, ``pitch_mm``, ``pitch``, ``dpi``, ``source``,
+        ``layout``, ``slopes_deg``.
+    """
     pitch = 25.4 / dpi
     return {"format": "appear-height", "unit": "mm", "height_unit": "1mm", "pitch_mm": pitch,
             "pitch": f"{pitch:.10g}mm", "dpi": dpi, "source": "appear make-target (seed Appendix C)",
@@ -33,7 +47,19 @@ def height_metadata(dpi: float, layout) -> dict:
 
 
 def cgats_rows(layout) -> list:
-    """One row per printed patch (CMYK in percent as Table 1 gives them; centres in mm, 4 decimals)."""
+    """One CGATS row per printed patch.
+
+    Parameters
+    ----------
+    layout : Layout
+        The target.
+
+    Returns
+    -------
+    list of list of str
+        :data:`CGATS_FIELDS` values: CMYK in percent as Table 1 gives them; centres in mm,
+        4 decimals.
+    """
     rows = []
     for p in layout.patches:
         x, y = p.centre
@@ -43,7 +69,33 @@ def cgats_rows(layout) -> list:
 
 
 def make_target(out_dir, layout: str = "both", dpi: float = 300.0, slopes=SLOPES, quiet: bool = False) -> dict:
-    """Write the four target files into ``out_dir`` (created if missing); returns a summary."""
+    """Write the four target files into ``out_dir`` (created if missing).
+
+    Parameters
+    ----------
+    out_dir : str or path_like
+        The output folder.
+    layout : str, optional
+        ``"wedges"``, ``"gloss"`` or ``"both"``.
+    dpi : float, optional
+        Pixels per inch, 10-1200.
+    slopes : str or sequence of float, optional
+        The slopes (:func:`~appear_cli.target.layout.parse_slopes`).
+    quiet : bool, optional
+        No progress on stderr.
+
+    Returns
+    -------
+    dict
+        ``files``, ``width``, ``height`` (pixels), ``dpi``, ``pitch_mm``, ``patches``, ``layout``,
+        ``slopes_deg``, ``size_mm``, ``max_height_mm``.
+
+    Raises
+    ------
+    AppearError
+        A bad dpi, layout or slope, an output that is not a folder or cannot be written, or an
+        image larger than the TIFF cap; every output is checked before the first is written.
+    """
     from appear_cli.fileio import check_output
     from appear_cli.io.cgats import write_cgats
     from appear_cli.io.tiff import TiffWriter
@@ -98,10 +150,27 @@ def make_target(out_dir, layout: str = "both", dpi: float = 300.0, slopes=SLOPES
 
 
 def preview_blocks(layout, dpi: float):
-    """``(y0, rgb8 block)`` of the preview, top to bottom: the CMYK through the shipped print model
-    (:mod:`.printmodel`, D50; evaluated once per distinct colour of the block), shaded by the
-    relief (35 % ambient plus Lambert, light from the top at 45 degrees). Streamed in blocks of
-    :data:`BLOCK_ROWS` rows (the normals keep one row of halo), so memory stays that of a block."""
+    """``(y0, rgb8 block)`` of the preview, top to bottom.
+
+    The CMYK through the shipped print model (:mod:`.printmodel`, D50; evaluated once per
+    distinct colour of the block), shaded by the relief (35 % ambient plus Lambert, light from
+    the top at 45 degrees). Streamed in blocks of :data:`BLOCK_ROWS` rows (the normals keep one
+    row of halo), so memory stays that of a block.
+
+    Parameters
+    ----------
+    layout : Layout
+        The target.
+    dpi : float
+        Pixels per inch of the preview.
+
+    Yields
+    ------
+    y0 : int
+        First row of the block.
+    rgb : ndarray of uint8, shape (h, W, 3)
+        Encoded sRGB.
+    """
     from appear_cli.colorimetry import white_xyz
     from appear_cli.normals import normals_from_blocks
     from appear_cli.softproof.render import preview_rgb8
@@ -129,7 +198,17 @@ def preview_blocks(layout, dpi: float):
 
 
 def write_preview(path, layout, dpi: float) -> None:
-    """The preview PNG (:func:`preview_blocks`), written block by block."""
+    """The preview PNG (:func:`preview_blocks`), written block by block.
+
+    Parameters
+    ----------
+    path : str or path_like
+        The PNG file.
+    layout : Layout
+        The target.
+    dpi : float
+        Pixels per inch of the preview.
+    """
     from appear_cli.softproof.png import PngWriter
 
     W, H = pixel_size(layout, dpi)
