@@ -14,6 +14,7 @@ read. Every error names the file and line.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import re
 from dataclasses import dataclass, field
@@ -69,6 +70,7 @@ class CgatsTable:
     rows: list = field(default_factory=list)
     row_lines: list = field(default_factory=list)
     format_line: int = 0
+    data_line: int = 0
 
     def keyword(self, name: str, default=None):
         """Value of the first keyword line ``name`` (case-insensitive), else ``default``."""
@@ -196,22 +198,98 @@ def read_cgats(path: str | Path, header_only: bool = False) -> CgatsTable:
     values as there are fields, ``NUMBER_OF_FIELDS`` and ``NUMBER_OF_SETS`` agree with
     what was read. The file is read line by line; with ``header_only`` reading stops at
     ``END_DATA_FORMAT`` (keywords and fields, no rows): a 200 MB table's fields are known
-    after its first lines.
+    after its first lines. The rows are held in memory (at most :data:`MAX_ROWS`); to
+    process a table of any length in bounded memory use :func:`open_cgats`.
     """
     p = require_file(path)
     table = CgatsTable(path=str(p), signature="")
+    for lineno, toks in _scan(p, table, header_only):
+        if lineno is None:
+            continue
+        if len(table.rows) >= MAX_ROWS:
+            raise AppearError(f"more than {MAX_ROWS} data rows", where=located(p, lineno))
+        table.rows.append(toks)
+        table.row_lines.append(lineno)
+    return table
+
+
+class CgatsStream:
+    """A CGATS table whose header is read and checked (:func:`open_cgats`) and whose rows
+    are read again from the file each time :meth:`rows` is iterated: memory does not grow
+    with the table's length.
+
+    ``table``: the header (``keywords``, ``fields``, ``format_line``; no rows);
+    ``data_line``: the line of ``BEGIN_DATA``.
+    """
+
+    def __init__(self, path: Path, table: CgatsTable, data_line: int):
+        self.path, self.table, self.data_line = path, table, data_line
+
+    def rows(self):
+        """Yield ``(line number, tokens)`` of every data row, in file order; the checks that
+        need the whole block (``END_DATA``, ``NUMBER_OF_SETS``, not empty) are made when
+        the last row has been read."""
+        fresh = CgatsTable(path=str(self.path), signature="")
+        for lineno, toks in _scan(self.path, fresh, False):
+            if lineno is not None:
+                yield lineno, toks
+
+
+def open_cgats(path: str | Path) -> CgatsStream:
+    """Read and check the header of a CGATS table (up to ``BEGIN_DATA``), not its rows:
+    data format present and closed, no duplicate fields, ``NUMBER_OF_FIELDS`` as listed.
+    Rows follow from :meth:`CgatsStream.rows`, streamed."""
+    p = require_file(path)
+    table = CgatsTable(path=str(p), signature="")
+    scan = _scan(p, table, False)
+    try:
+        for lineno, _ in scan:
+            if lineno is None:           # BEGIN_DATA: the header is complete and checked
+                return CgatsStream(p, table, table.data_line)
+            break
+    finally:
+        scan.close()
+    raise AssertionError("unreachable: _scan stops at BEGIN_DATA")   # pragma: no cover
+
+
+def _check_header(p, table, n_fields_decl, n_fields_line) -> None:
+    dup = sorted({f for f in table.fields if [g.upper() for g in table.fields].count(f.upper()) > 1})
+    if dup:
+        raise AppearError(f"duplicate fields {', '.join(dup)}", where=located(p, table.format_line))
+    if n_fields_decl is not None and n_fields_decl != len(table.fields):
+        raise AppearError(f"NUMBER_OF_FIELDS says {n_fields_decl}, the data format lists {len(table.fields)}",
+                          where=located(p, n_fields_line))
+
+
+def _scan(p: Path, table: CgatsTable, header_only: bool):
+    """Parse ``p`` line by line into ``table``'s header; yield ``(None, None)`` once at
+    ``BEGIN_DATA`` (the header checked), then ``(line number, tokens)`` per data row;
+    the whole-table checks are made at the end. Nothing is kept per row."""
     state = "header"
     n_fields_decl = n_sets_decl = None
     n_fields_line = n_sets_line = None
     format_start = None
     data_start = None
+    n_rows = 0
+    n_fields = 0
     for lineno, raw in iter_lines(p):
         where = located(p, lineno)
         toks = tokenize(raw, where)
         if not toks:
             continue
         head = toks[0].upper()
-        if state == "header":
+        if state == "data":
+            if head == "END_DATA":
+                state = "done"
+                break
+            if len(toks) != n_fields:
+                column = (table.fields[len(toks)] if len(toks) < n_fields else str(n_fields + 1))
+                raise AppearError(
+                    f"ragged row: {len(toks)} values for {n_fields} fields",
+                    where=located(p, lineno, column))
+            n_rows += 1
+            yield lineno, toks
+        elif state == "header":
             if not table.signature and not table.keywords and len(toks) == 1 and head not in (
                     "BEGIN_DATA_FORMAT", "BEGIN_DATA"):
                 table.signature = toks[0]
@@ -223,6 +301,10 @@ def read_cgats(path: str | Path, header_only: bool = False) -> CgatsTable:
                 if not table.fields:
                     raise AppearError("BEGIN_DATA before any BEGIN_DATA_FORMAT block", where=where)
                 state, data_start = "data", lineno
+                table.data_line = lineno
+                _check_header(p, table, n_fields_decl, n_fields_line)
+                n_fields = len(table.fields)
+                yield None, None
                 continue
             value = " ".join(toks[1:])
             if head == "NUMBER_OF_FIELDS":
@@ -236,24 +318,13 @@ def read_cgats(path: str | Path, header_only: bool = False) -> CgatsTable:
                 if not table.fields:
                     raise AppearError("empty data format", where=where)
                 if header_only:
-                    return table
+                    return
                 continue
             if head in ("BEGIN_DATA", "BEGIN_DATA_FORMAT"):
                 raise AppearError("END_DATA_FORMAT missing before this line", where=where)
             if not table.fields:
                 table.format_line = lineno
             table.fields.extend(toks)
-        elif state == "data":
-            if head == "END_DATA":
-                state = "done"
-                break
-            if len(toks) != len(table.fields):
-                raise AppearError(
-                    f"ragged row: {len(toks)} values for {len(table.fields)} fields", where=where)
-            if len(table.rows) >= MAX_ROWS:
-                raise AppearError(f"more than {MAX_ROWS} data rows", where=where)
-            table.rows.append(toks)
-            table.row_lines.append(lineno)
     if format_start is None:
         raise AppearError("no BEGIN_DATA_FORMAT block: not a CGATS table", where=str(p))
     if state == "format":
@@ -262,18 +333,11 @@ def read_cgats(path: str | Path, header_only: bool = False) -> CgatsTable:
         raise AppearError("no BEGIN_DATA block", where=str(p))
     if state == "data":
         raise AppearError("END_DATA missing", where=located(p, data_start))
-    dup = sorted({f for f in table.fields if [g.upper() for g in table.fields].count(f.upper()) > 1})
-    if dup:
-        raise AppearError(f"duplicate fields {', '.join(dup)}", where=located(p, table.format_line))
-    if n_fields_decl is not None and n_fields_decl != len(table.fields):
-        raise AppearError(f"NUMBER_OF_FIELDS says {n_fields_decl}, the data format lists {len(table.fields)}",
-                          where=located(p, n_fields_line))
-    if n_sets_decl is not None and n_sets_decl != len(table.rows):
-        raise AppearError(f"NUMBER_OF_SETS says {n_sets_decl}, the data block has {len(table.rows)} rows",
+    if n_sets_decl is not None and n_sets_decl != n_rows:
+        raise AppearError(f"NUMBER_OF_SETS says {n_sets_decl}, the data block has {n_rows} rows",
                           where=located(p, n_sets_line))
-    if not table.rows:
+    if not n_rows:
         raise AppearError("the data block is empty", where=located(p, data_start))
-    return table
 
 
 def _int(toks, where) -> int:
@@ -304,6 +368,15 @@ def format_number(x: float, digits: int = 6) -> str:
 def cgats_text(fields: list[str], rows: list[list[str]], keywords: list[tuple[str, str]] = (),
                signature: str = "CGATS.17") -> str:
     """The text of a CGATS.17 table (tab separated, ``\\n`` line ends, deterministic)."""
+    return (cgats_head(fields, len(rows), keywords, signature)
+            + "".join(cgats_row(row, len(fields)) for row in rows) + CGATS_TAIL)
+
+
+def cgats_head(fields: list[str], n_rows: int, keywords: list[tuple[str, str]] = (),
+               signature: str = "CGATS.17") -> str:
+    """The lines of a CGATS.17 table up to ``BEGIN_DATA`` (``n_rows`` is ``NUMBER_OF_SETS``):
+    :func:`cgats_text` is this, :func:`cgats_row` per row and :data:`CGATS_TAIL`, so a
+    table written row block by row block (:class:`CgatsWriter`) has the same bytes."""
     out = [signature, ""]
     for key, value in keywords:
         out.append(f"{key}\t{_quote(value)}")
@@ -311,14 +384,50 @@ def cgats_text(fields: list[str], rows: list[list[str]], keywords: list[tuple[st
     out.append("BEGIN_DATA_FORMAT")
     out.append("\t".join(fields))
     out.append("END_DATA_FORMAT")
-    out.append(f"NUMBER_OF_SETS\t{len(rows)}")
+    out.append(f"NUMBER_OF_SETS\t{n_rows}")
     out.append("BEGIN_DATA")
-    for row in rows:
-        if len(row) != len(fields):
-            raise ValueError("row length does not match the fields")
-        out.append("\t".join(_quote(v) if not _is_plain_number(v) else v for v in row))
-    out.append("END_DATA")
     return "\n".join(out) + "\n"
+
+
+def cgats_row(row, n_fields: int) -> str:
+    """One data line of a CGATS.17 table (tab separated, text quoted, ``\\n`` ended)."""
+    if len(row) != n_fields:
+        raise ValueError("row length does not match the fields")
+    return "\t".join(_quote(v) if not _is_plain_number(v) else v for v in row) + "\n"
+
+
+#: The last line of a CGATS.17 table.
+CGATS_TAIL = "END_DATA\n"
+
+
+class CgatsWriter:
+    """The rows sink of :func:`cgats_writer`: :meth:`write` appends data rows."""
+
+    def __init__(self, fh, n_fields: int):
+        self._fh, self._n, self.written = fh, n_fields, 0
+
+    def write(self, rows) -> None:
+        """Append data rows (lists of strings)."""
+        self._fh.write("".join(cgats_row(row, self._n) for row in rows))
+        self.written += len(rows)
+
+
+@contextlib.contextmanager
+def cgats_writer(path, fields, n_rows: int, keywords=(), inputs=(), signature: str = "CGATS.17"):
+    """Write a CGATS.17 table of ``n_rows`` rows block by block: yields a
+    :class:`CgatsWriter`. Through :func:`appear_cli.fileio.atomic_output`, the file appears,
+    whole, only when every row was written and the block ended without an exception; its
+    bytes are those of :func:`cgats_text` for the same rows."""
+    from appear_cli.fileio import atomic_output
+
+    fields = list(fields)
+    with atomic_output(path, inputs) as tmp, open(tmp, "w", encoding="utf-8", newline="\n") as fh:
+        fh.write(cgats_head(fields, n_rows, list(keywords), signature))
+        sink = CgatsWriter(fh, len(fields))
+        yield sink
+        if sink.written != n_rows:
+            raise ValueError(f"{sink.written} rows written, NUMBER_OF_SETS says {n_rows}")
+        fh.write(CGATS_TAIL)
 
 
 def _is_plain_number(v: str) -> bool:

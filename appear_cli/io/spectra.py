@@ -29,7 +29,8 @@ import numpy as np
 from appear_cli.colorimetry import DEFAULT_GRID, Grid
 from appear_cli.errors import AppearError, located
 from appear_cli.fileio import require_file
-from appear_cli.io.cgats import is_cgats, iter_csv_rows, iter_lines, read_cgats, spectral_wavelength
+from appear_cli.io.cgats import (MAX_ROWS, is_cgats, iter_csv_rows, iter_lines, open_cgats, read_cgats,
+                                 spectral_wavelength)
 
 #: Reflectance above this maximum is taken to be in percent.
 PERCENT_THRESHOLD = 2.0
@@ -89,7 +90,11 @@ class XyzSet:
 
 
 def read_spectra(path, grid: Grid = DEFAULT_GRID, extrapolation: str = "linear") -> SpectralSet:
-    """Read reflectance spectra (CGATS or CSV) and align them to ``grid``; see the module docstring."""
+    """Read reflectance spectra (CGATS or CSV) and align them to ``grid``; see the module docstring.
+
+    The whole table is held (at most :data:`appear_cli.io.cgats.MAX_ROWS` rows): a training
+    set is needed whole by the fit. :class:`SpectraStream` reads one of any length in blocks.
+    """
     if extrapolation not in EXTRAPOLATIONS:
         raise AppearError(f"unknown extrapolation {extrapolation!r}; use linear or constant")
     p = require_file(path)
@@ -97,13 +102,73 @@ def read_spectra(path, grid: Grid = DEFAULT_GRID, extrapolation: str = "linear")
         names, wl, values, columns, lines, header_line, fmt = _spectra_from_cgats(p)
     else:
         names, wl, values, columns, lines, header_line, fmt = _spectra_from_csv(p)
+    _check_finite_spectra(values, wl, lines, p)
+    R, report = align_spectra(wl, values, grid, extrapolation, where=located(p, header_line))
+    report = {"format": fmt, "samples": len(names), **report}
+    return SpectralSet(names=names, reflectance=R, grid=grid, columns=columns, report=report, source=p.name)
+
+
+def _check_finite_spectra(values, wl, lines, p) -> None:
     bad = ~np.isfinite(values)
     if bad.any():
         r, c = np.argwhere(bad)[0]
         raise AppearError(f"not a finite number at {wl[c]:g} nm", where=located(p, lines[r]))
-    R, report = align_spectra(wl, values, grid, extrapolation, where=located(p, header_line))
-    report = {"format": fmt, "samples": len(names), **report}
-    return SpectralSet(names=names, reflectance=R, grid=grid, columns=columns, report=report, source=p.name)
+
+
+class TableSource:
+    """A CGATS or CSV table (one row per sample) whose header is read and checked and whose
+    rows are read again from the file at each :meth:`rows` call, streamed.
+
+    ``fields``: the field names (CGATS data format, CSV first row); ``header_line``: their
+    line; ``fmt``: ``"cgats"`` or ``"csv"``.
+    """
+
+    def __init__(self, path):
+        self.path = require_file(path)
+        if is_cgats(self.path):
+            self._cgats = open_cgats(self.path)
+            self.fields = list(self._cgats.table.fields)
+            self.header_line = self._cgats.table.format_line
+            self.fmt = "cgats"
+        else:
+            self._cgats = None
+            (self.fields,), (self.header_line,) = _read_csv_rows(self.path, first_only=True)
+            self.fmt = "csv"
+
+    def rows(self):
+        """Yield ``(line number, cells)`` of every data row; every row has as many cells
+        as there are fields (a ragged row is an error naming its line and column)."""
+        if self._cgats is not None:
+            yield from self._cgats.rows()
+            return
+        n = len(self.fields)
+        rows = _iter_csv_table(self.path)
+        next(rows)                                   # the header
+        any_row = False
+        for line, row in rows:
+            if len(row) != n:
+                raise AppearError(f"ragged row: {len(row)} values for {n} columns",
+                                  where=located(self.path, line, _ragged_column(row, self.fields)))
+            any_row = True
+            yield line, row
+        if not any_row:
+            raise AppearError("no data rows below the header", where=located(self.path, self.header_line))
+
+    def chunks(self, size: int):
+        """The rows in lists of at most ``size`` ``(line, cells)`` pairs."""
+        block = []
+        for item in self.rows():
+            block.append(item)
+            if len(block) >= size:
+                yield block
+                block = []
+        if block:
+            yield block
+
+
+def _ragged_column(row, header) -> str:
+    """The column a ragged row breaks at: the first missing one, or the first extra one (number)."""
+    return header[len(row)] if len(row) < len(header) else str(len(header) + 1)
 
 
 def _spectra_from_cgats(p: Path):
@@ -121,18 +186,19 @@ def _spectra_from_cgats(p: Path):
     return names, wl, values, columns, t.row_lines, t.format_line, "cgats"
 
 
-def _names_from_columns(columns: dict, n: int) -> list:
+def _names_from_columns(columns: dict, n: int, offset: int = 0) -> list:
     for key in ("SAMPLE_NAME", "SAMPLE_ID"):
         for k in columns:
             if k.upper() == key:
                 return list(columns[k])
-    return [str(i + 1) for i in range(n)]
+    return [str(offset + i + 1) for i in range(n)]
 
 
-def _read_csv_rows(p: Path, first_only: bool = False):
-    """Rows of a CSV / whitespace table (comments and blank lines skipped) and their line
-    numbers, read line by line (lines over ``cgats.MAX_LINE_CHARS`` are refused). With
-    ``first_only`` only the first row (the header) is read."""
+def _iter_csv_table(p: Path, first_only: bool = False):
+    """``(line, cells)`` of every row of a CSV / whitespace table (comments and blank lines
+    skipped, cells stripped, trailing empty cells dropped), streamed line by line (lines
+    over ``cgats.MAX_LINE_CHARS`` are refused); the delimiter is the commonest of ``,``
+    ``;`` and tab in the first 20 lines (the first row only with ``first_only``)."""
     from itertools import chain, islice
 
     lines = iter_lines(p)
@@ -150,12 +216,12 @@ def _read_csv_rows(p: Path, first_only: bool = False):
     if counts[delim] == 0:
         delim = None
     numbered = chain(head, lines)
-    rows, linenos = [], []
+    any_row = False
     if delim is None:
         for i, line in numbered:
             if line.strip() and not line.lstrip().startswith("#"):
-                rows.append(line.split())
-                linenos.append(i)
+                any_row = True
+                yield i, line.split()
                 if first_only:
                     break
     else:
@@ -163,12 +229,26 @@ def _read_csv_rows(p: Path, first_only: bool = False):
             if row and any(c.strip() for c in row) and not row[0].lstrip().startswith("#"):
                 while row and row[-1].strip() == "":
                     row = row[:-1]
-                rows.append([c.strip() for c in row])
-                linenos.append(i)
+                any_row = True
+                yield i, [c.strip() for c in row]
                 if first_only:
                     break
-    if not rows:
+    if not any_row:
         raise AppearError("the file is empty", where=str(p))
+
+
+def _read_csv_rows(p: Path, first_only: bool = False):
+    """Rows of a CSV / whitespace table and their line numbers (:func:`_iter_csv_table`),
+    held: at most ``cgats.MAX_ROWS`` data rows. With ``first_only`` only the first row
+    (the header) is read."""
+    rows, linenos = [], []
+    for i, row in _iter_csv_table(p, first_only):
+        if len(rows) > MAX_ROWS:
+            raise AppearError(f"more than {MAX_ROWS} data rows", where=located(p, i))
+        rows.append(row)
+        linenos.append(i)
+        if first_only:
+            break
     return rows, linenos
 
 
@@ -186,7 +266,8 @@ def _numeric_columns(data, lines, header, cols, path) -> np.ndarray:
     out = np.empty((len(data), len(cols)))
     for r, (row, line) in enumerate(zip(data, lines)):
         if len(row) != len(header):
-            raise AppearError(f"ragged row: {len(row)} values for {len(header)} columns", where=located(path, line))
+            raise AppearError(f"ragged row: {len(row)} values for {len(header)} columns",
+                              where=located(path, line, _ragged_column(row, header)))
         for c, i in enumerate(cols):
             v = _num(row[i])
             if v is None:
@@ -234,7 +315,9 @@ def _spectra_from_csv(p: Path):
     table = np.empty((len(data), ncol))
     for r, (row, line) in enumerate(zip(data, lines)):
         if len(row) != ncol:
-            raise AppearError(f"ragged row: {len(row)} values for {ncol} columns", where=located(p, line))
+            raise AppearError(f"ragged row: {len(row)} values for {ncol} columns",
+                              where=located(p, line, _ragged_column(row, header) if has_header
+                                            else str(min(len(row), ncol) + 1)))
         for c, s in enumerate(row):
             v = _num(s)
             if v is None:
@@ -259,61 +342,96 @@ def align_spectra(wl, values, grid: Grid, extrapolation: str = "linear", where: 
     """
     wl = np.asarray(wl, dtype=float)
     values = np.asarray(values, dtype=float)
+    _check_wavelengths_finite(wl, where)
+    _check_plausible(values, where)
+    aligner = Aligner(wl, grid, extrapolation, where)
+    vmax = float(values.max()) if values.size else 0.0
+    percent = vmax > PERCENT_THRESHOLD
+    R, clipped = aligner.apply(values, percent)
+    return R, aligner.report(percent, clipped, float(R.max()) if R.size else None)
+
+
+def _check_wavelengths_finite(wl, where) -> None:
     if not np.isfinite(wl).all():
         raise AppearError(f"wavelength {wl[~np.isfinite(wl)][0]} is not a finite number", where=where)
+
+
+def _check_plausible(values, where) -> None:
     big = np.abs(values) > MAX_REFLECTANCE
     if big.any():       # 1e308 would overflow the colorimetry into inf / NaN results
         raise AppearError(f"reflectance {values[big][0]:g} is not plausible (more than "
                           f"{MAX_REFLECTANCE:g} in size, even in percent)", where=where)
-    if wl.size < 2 or np.any(np.diff(wl) <= 0):
-        raise AppearError("the wavelengths must increase strictly (cannot align them to the grid)", where=where)
-    target = grid.wavelengths
-    lo, hi = wl[0], wl[-1]
-    if hi < target[0] or lo > target[-1] or np.count_nonzero((target >= lo) & (target <= hi)) < 2:
-        raise AppearError(f"the data cover {lo:g}-{hi:g} nm, which does not overlap the grid {grid} "
-                          "in at least two points: the grid cannot be aligned", where=where)
-    vmax = float(values.max()) if values.size else 0.0
-    percent = vmax > PERCENT_THRESHOLD
-    if percent:
-        values = values / 100.0
-    steps = np.diff(wl)
-    step = float(steps[0]) if np.allclose(steps, steps[0]) else None
-    inside = (target >= lo) & (target <= hi)
-    same = bool(np.all(np.min(np.abs(target[inside, None] - wl[None, :]), axis=1) < 1e-9))
-    R = np.empty((values.shape[0], target.size))
-    # np.interp per sample would loop; do it as one matrix product with interpolation weights
-    Wt = _interp_matrix(wl, target[inside])
-    R[:, inside] = values @ Wt.T
-    below, above = target[target < lo], target[target > hi]
-    if below.size:
-        if extrapolation == "linear":
-            slope = (values[:, 1] - values[:, 0]) / (wl[1] - wl[0])
-            R[:, target < lo] = values[:, :1] + slope[:, None] * (below[None, :] - lo)
-        else:
-            R[:, target < lo] = values[:, :1]
-    if above.size:
-        if extrapolation == "linear":
-            slope = (values[:, -1] - values[:, -2]) / (wl[-1] - wl[-2])
-            R[:, target > hi] = values[:, -1:] + slope[:, None] * (above[None, :] - hi)
-        else:
-            R[:, target > hi] = values[:, -1:]
-    outside = ~inside
-    clipped = int(np.count_nonzero(R[:, outside] < 0))
-    if outside.any():
-        R[:, outside] = np.maximum(R[:, outside], 0.0)
-    report = {
-        "source_range_nm": [_t(lo), _t(hi)],
-        "source_step_nm": _t(step) if step is not None else "uneven",
-        "grid": str(grid),
-        "scale": "percent (divided by 100)" if percent else "fraction [0,1]",
-        "interpolated": not same,
-        "interpolation": "linear" if not same else "none (grid points measured)",
-        "extrapolation": extrapolation if (below.size or above.size) else "none",
-        "extrapolated_nm": [_t(x) for x in np.concatenate([below, above])],
-        "extrapolated_values_clipped_at_0": clipped,
-        "max_reflectance": round(float(R.max()), 6) if R.size else 0.0,
-    }
-    return R, report
+
+
+class Aligner:
+    """The alignment of spectra sampled at ``wl`` onto ``grid`` (seed 2.2.1: linear
+    interpolation, ``linear`` or ``constant`` extrapolation clipped at 0), checked once
+    and applied to any number of row blocks: :func:`align_spectra` is one block, a
+    :class:`SpectraStream` many (the same numbers row for row)."""
+
+    def __init__(self, wl, grid: Grid, extrapolation: str = "linear", where: str | None = None):
+        wl = np.asarray(wl, dtype=float)
+        _check_wavelengths_finite(wl, where)
+        if wl.size < 2 or np.any(np.diff(wl) <= 0):
+            raise AppearError("the wavelengths must increase strictly (cannot align them to the grid)", where=where)
+        target = grid.wavelengths
+        lo, hi = wl[0], wl[-1]
+        if hi < target[0] or lo > target[-1] or np.count_nonzero((target >= lo) & (target <= hi)) < 2:
+            raise AppearError(f"the data cover {lo:g}-{hi:g} nm, which does not overlap the grid {grid} "
+                              "in at least two points: the grid cannot be aligned", where=where)
+        self.wl, self.grid, self.extrapolation, self.target = wl, grid, extrapolation, target
+        steps = np.diff(wl)
+        self.step = float(steps[0]) if np.allclose(steps, steps[0]) else None
+        self.inside = (target >= lo) & (target <= hi)
+        self.same = bool(np.all(np.min(np.abs(target[self.inside, None] - wl[None, :]), axis=1) < 1e-9))
+        # np.interp per sample would loop; do it as one matrix product with interpolation weights
+        self.Wt = _interp_matrix(wl, target[self.inside])
+        self.below, self.above = target[target < lo], target[target > hi]
+
+    def apply(self, values, percent: bool):
+        """``(R (N, grid.n), values clipped at 0)`` of a block ``values (N, len(wl))``
+        (``percent``: divided by 100 first)."""
+        wl, target = self.wl, self.target
+        lo, hi = wl[0], wl[-1]
+        values = np.asarray(values, dtype=float)
+        if percent:
+            values = values / 100.0
+        inside, below, above = self.inside, self.below, self.above
+        R = np.empty((values.shape[0], target.size))
+        R[:, inside] = values @ self.Wt.T
+        if below.size:
+            if self.extrapolation == "linear":
+                slope = (values[:, 1] - values[:, 0]) / (wl[1] - wl[0])
+                R[:, target < lo] = values[:, :1] + slope[:, None] * (below[None, :] - lo)
+            else:
+                R[:, target < lo] = values[:, :1]
+        if above.size:
+            if self.extrapolation == "linear":
+                slope = (values[:, -1] - values[:, -2]) / (wl[-1] - wl[-2])
+                R[:, target > hi] = values[:, -1:] + slope[:, None] * (above[None, :] - hi)
+            else:
+                R[:, target > hi] = values[:, -1:]
+        outside = ~inside
+        clipped = int(np.count_nonzero(R[:, outside] < 0))
+        if outside.any():
+            R[:, outside] = np.maximum(R[:, outside], 0.0)
+        return R, clipped
+
+    def report(self, percent: bool, clipped: int, rmax: float | None) -> dict:
+        """What alignment did (``rmax``: the largest aligned value, None for no rows)."""
+        below, above = self.below, self.above
+        return {
+            "source_range_nm": [_t(self.wl[0]), _t(self.wl[-1])],
+            "source_step_nm": _t(self.step) if self.step is not None else "uneven",
+            "grid": str(self.grid),
+            "scale": "percent (divided by 100)" if percent else "fraction [0,1]",
+            "interpolated": not self.same,
+            "interpolation": "linear" if not self.same else "none (grid points measured)",
+            "extrapolation": self.extrapolation if (below.size or above.size) else "none",
+            "extrapolated_nm": [_t(x) for x in np.concatenate([below, above])],
+            "extrapolated_values_clipped_at_0": clipped,
+            "max_reflectance": round(rmax, 6) if rmax is not None else 0.0,
+        }
 
 
 def _t(x):
@@ -341,45 +459,196 @@ def read_xyz(path, scale: str = "auto") -> XyzSet:
     """Read an XYZ table (CGATS or CSV with ``XYZ_X, XYZ_Y, XYZ_Z`` columns) on the Y = 100 scale.
 
     ``scale``: ``"100"`` (values as given), ``"1"`` (multiplied by 100) or ``"auto"``
-    (Y = 1 scale assumed when every Y is at most 1.5); the choice is in ``report``.
+    (Y = 1 scale assumed when every Y is at most 1.5); the choice is in ``report``. The
+    whole table is held (at most :data:`appear_cli.io.cgats.MAX_ROWS` rows); see
+    :class:`XyzStream` for one of any length.
     """
-    p = require_file(path)
-    if is_cgats(p):
-        t = read_cgats(p)
-        idx = _find_xyz(t.fields, p, t.format_line)
-        xyz = t.numbers(idx)
-        other = [i for i in range(len(t.fields)) if i not in set(idx)]
-        columns = {t.fields[i]: [row[i] for row in t.rows] for i in other}
-        names = _names_from_columns(columns, len(t.rows))
-        lines = t.row_lines
-        fmt = "cgats"
-    else:
-        rows, linenos = _read_csv_rows(p)
-        header = rows[0]
-        idx = _find_xyz(header, p, linenos[0])
-        data, lines = rows[1:], linenos[1:]
-        if not data:
-            raise AppearError("no data rows below the header", where=located(p, linenos[0]))
-        xyz = _numeric_columns(data, lines, header, idx, p)
-        other = [i for i in range(len(header)) if i not in set(idx)]
-        columns = {header[i]: [row[i] for row in data] for i in other}
-        names = _names_from_columns(columns, len(data))
-        if names == [str(i + 1) for i in range(len(data))] and other:
-            names = list(columns[header[other[0]]])
-        fmt = "csv"
-    bad = ~np.isfinite(xyz)
-    if bad.any():
-        raise AppearError("XYZ value is not a finite number", where=located(p, lines[int(np.argwhere(bad)[0][0])]))
-    if scale not in ("auto", "1", "100"):
-        raise AppearError(f"unknown XYZ scale {scale!r}; use auto, 1 or 100")
-    used = scale
-    if scale == "auto":
-        used = "1" if float(np.max(xyz[:, 1])) <= 1.5 else "100"
-    if used == "1":
-        xyz = xyz * 100.0
-    report = {"format": fmt, "samples": len(names), "xyz_scale_in_file": f"Y = {used}",
-              "xyz_scale_detected": scale == "auto"}
-    return XyzSet(names=names, xyz=xyz, columns=columns, report=report, source=p.name)
+    stream = XyzStream(path, scale)
+    if stream.n > MAX_ROWS:
+        raise AppearError(f"more than {MAX_ROWS} data rows", where=str(stream.source.path))
+    blocks = list(stream.chunks(stream.n))
+    block = blocks[0]
+    return XyzSet(names=block.names, xyz=block.xyz, columns=block.columns, report=stream.report,
+                  source=stream.source.path.name)
+
+
+#: Rows read, checked or converted at a time by the streamed readers.
+CHUNK_ROWS = 65536
+
+
+class XyzStream:
+    """An XYZ table (CGATS or CSV, see :func:`read_xyz`) of any length in bounded memory.
+
+    Made in one pass over the file: the header is checked first (the XYZ fields), then
+    every row (numbers, finite values) while only counting them and taking the largest Y
+    (the ``auto`` scale needs all of them). :meth:`chunks` then reads the rows again in
+    blocks. ``n``: the number of rows; ``other``: the other fields, in file order.
+    """
+
+    def __init__(self, path, scale: str = "auto"):
+        if scale not in ("auto", "1", "100"):
+            raise AppearError(f"unknown XYZ scale {scale!r}; use auto, 1 or 100")
+        self.source = src = TableSource(path)
+        p = src.path
+        self.idx = _find_xyz(src.fields, p, src.header_line)
+        self.other = [src.fields[i] for i in range(len(src.fields)) if i not in set(self.idx)]
+        self._other_idx = [i for i in range(len(src.fields)) if i not in set(self.idx)]
+        up = [f.upper() for f in src.fields]
+        self._name_idx = next((up.index(k) for k in ("SAMPLE_NAME", "SAMPLE_ID") if k in up), None)
+        n, ymax, numbered = 0, -np.inf, True
+        for block in src.chunks(CHUNK_ROWS):
+            xyz = self._numbers(block)
+            ymax = max(ymax, float(np.max(xyz[:, 1])))
+            if self._name_idx is not None and numbered:
+                numbered = all(row[self._name_idx] == str(n + k + 1) for k, (_, row) in enumerate(block))
+            n += len(block)
+        self.n = n
+        # a CSV's names: SAMPLE_NAME / SAMPLE_ID, unless it only numbers the rows, then the
+        # first other column
+        self._first_other = (src.fmt == "csv" and bool(self._other_idx)
+                             and (self._name_idx is None or numbered))
+        used = scale
+        if scale == "auto":
+            used = "1" if ymax <= 1.5 else "100"
+        self.factor = 100.0 if used == "1" else 1.0
+        self.report = {"format": src.fmt, "samples": n, "xyz_scale_in_file": f"Y = {used}",
+                       "xyz_scale_detected": scale == "auto"}
+
+    def _numbers(self, block) -> np.ndarray:
+        p, fields = self.source.path, self.source.fields
+        out = np.empty((len(block), 3))
+        for r, (line, row) in enumerate(block):
+            for c, i in enumerate(self.idx):
+                v = _num(row[i])
+                if v is None:
+                    raise AppearError(f"expected a number, found {row[i]!r}", where=located(p, line, fields[i]))
+                out[r, c] = v
+        bad = ~np.isfinite(out)
+        if bad.any():
+            r, c = np.argwhere(bad)[0]
+            raise AppearError("XYZ value is not a finite number",
+                              where=located(p, block[r][0], fields[self.idx[c]]))
+        return out
+
+    def chunks(self, size: int = CHUNK_ROWS):
+        """:class:`XyzSet` blocks of at most ``size`` rows (Y = 100 scale), in file order."""
+        done = 0
+        fields = self.source.fields
+        for block in self.source.chunks(size):
+            xyz = self._numbers(block)
+            if self.factor != 1.0:
+                xyz = xyz * self.factor
+            columns = {fields[i]: [row[i] for _, row in block] for i in self._other_idx}
+            if self._first_other:
+                names = list(columns[fields[self._other_idx[0]]])
+            elif self._name_idx is not None:
+                names = [row[self._name_idx] for _, row in block]
+            else:
+                names = [str(done + i + 1) for i in range(len(block))]
+            done += len(block)
+            yield XyzSet(names=names, xyz=xyz, columns=columns, report=self.report,
+                         source=self.source.path.name)
+
+
+class SpectraStream:
+    """A reflectance table (CGATS, or CSV with one row per sample) of any length in
+    bounded memory, aligned to ``grid`` block by block with the same numbers as
+    :func:`read_spectra`.
+
+    :meth:`scan` checks every row (numbers, finite, plausible) while counting them and
+    taking the largest value (percent or fraction is decided over the whole table);
+    :meth:`chunks` then reads the rows again in blocks. A CSV with one column per sample
+    (samples are columns: it cannot be read by rows) is read whole. ``report`` is
+    :func:`read_spectra`'s once :meth:`chunks` has run to the end.
+    """
+
+    def __init__(self, path, grid: Grid = DEFAULT_GRID, extrapolation: str = "linear"):
+        if extrapolation not in EXTRAPOLATIONS:
+            raise AppearError(f"unknown extrapolation {extrapolation!r}; use linear or constant")
+        self.grid, self.extrapolation = grid, extrapolation
+        self.source = src = TableSource(path)
+        p = src.path
+        self.whole = None
+        if src.fmt == "cgats":
+            spec = [(i, w) for i, w in ((i, spectral_wavelength(f)) for i, f in enumerate(src.fields))
+                    if w is not None]
+            if not spec:
+                raise AppearError("no spectral fields (SPECTRAL_NM_380, SPECTRAL_NM380 or nm380) in the "
+                                  "data format", where=located(p, src.header_line))
+            self.cols = [i for i, _ in spec]
+            wl = [w for _, w in spec]
+            self.fmt = "cgats"
+        else:
+            hw = [_header_wavelength(c) for c in src.fields]
+            self.cols = [i for i, w in enumerate(hw) if w is not None]
+            if len(self.cols) < 2 or all(_num(c) is not None for c in src.fields):
+                self.whole = read_spectra(p, grid, extrapolation)    # one column per sample
+                self.n, self.report = len(self.whole), self.whole.report
+                return
+            wl = [hw[i] for i in self.cols]
+            self.fmt = "csv-rows"
+        self.wl = np.array(wl, dtype=float)
+        self.other = [i for i in range(len(src.fields)) if i not in set(self.cols)]
+        self.where = located(p, src.header_line)
+        self.aligner = Aligner(self.wl, grid, extrapolation, self.where)   # the header's checks
+        self.n = None
+        self.report = None
+
+    def scan(self) -> "SpectraStream":
+        """Check every row once (the first pass); returns self."""
+        if self.whole is not None or self.n is not None:
+            return self
+        n, vmax, big = 0, -np.inf, None
+        for block in self.source.chunks(CHUNK_ROWS):
+            values = self._numbers(block)
+            if big is None and (np.abs(values) > MAX_REFLECTANCE).any():
+                big = values
+            vmax = max(vmax, float(values.max()))
+            n += len(block)
+        if big is not None:
+            _check_plausible(big, self.where)
+        self.n = n
+        self.percent = vmax > PERCENT_THRESHOLD
+        return self
+
+    def _numbers(self, block) -> np.ndarray:
+        p, fields = self.source.path, self.source.fields
+        values = np.empty((len(block), len(self.cols)))
+        for r, (line, row) in enumerate(block):
+            for c, i in enumerate(self.cols):
+                v = _num(row[i])
+                if v is None:
+                    raise AppearError(f"expected a number, found {row[i]!r}", where=located(p, line, fields[i]))
+                values[r, c] = v
+        _check_finite_spectra(values, self.wl, [line for line, _ in block], p)
+        return values
+
+    def chunks(self, size: int = CHUNK_ROWS):
+        """:class:`SpectralSet` blocks of at most ``size`` samples, in file order."""
+        if self.whole is not None:
+            w = self.whole
+            for i in range(0, len(w), size):
+                yield w.subset(np.arange(i, min(i + size, len(w))))
+            return
+        self.scan()
+        fields = self.source.fields
+        done, clipped, rmax = 0, 0, None
+        for block in self.source.chunks(size):
+            R, c = self.aligner.apply(self._numbers(block), self.percent)
+            clipped += c
+            if R.size:
+                rmax = float(R.max()) if rmax is None else max(rmax, float(R.max()))
+            columns = {fields[i]: [row[i] for _, row in block] for i in self.other}
+            if self.fmt == "cgats":
+                names = _names_from_columns(columns, len(block), done)
+            else:
+                names = (list(columns[fields[self.other[0]]]) if self.other
+                         else [str(done + i + 1) for i in range(len(block))])
+            done += len(block)
+            yield SpectralSet(names=names, reflectance=R, grid=self.grid, columns=columns,
+                              source=self.source.path.name)
+        self.report = {"format": self.fmt, "samples": done,
+                       **self.aligner.report(self.percent, clipped, rmax)}
 
 
 def has_xyz_fields(path) -> bool:

@@ -8,6 +8,7 @@
 
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
 
 import numpy as np
@@ -15,7 +16,7 @@ import numpy as np
 from appear_cli.colorimetry import DEFAULT_GRID, EVALUATION_ILLUMINANTS, Grid
 from appear_cli.errors import AppearError
 from appear_cli.fileio import write_json
-from appear_cli.io.cgats import format_number, spectral_wavelength, write_cgats
+from appear_cli.io.cgats import cgats_writer, format_number, spectral_wavelength
 from appear_cli.io.spectra import read_spectra, read_xyz
 from appear_cli.progress import Progress, info
 from appear_cli.spectral.estimators import fit_estimator, load_estimator
@@ -100,63 +101,116 @@ def estimate_spectral(model_path, input_path, output_path, xyz_scale: str = "aut
         return _estimate_tiff(est, inp, out, xyz_scale, quiet)
     if out.suffix.lower() in TIFF_SUFFIXES:
         raise AppearError("a table input gives a table output (CGATS or .csv), not a TIFF", where=str(out))
-    xs = _xyz_input(est, input_path, xyz_scale)
-    R = np.empty((xs.xyz.shape[0], est.grid.n))
-    prog = Progress("estimate-spectral", total=xs.xyz.shape[0], quiet=quiet)
-    for i in range(0, xs.xyz.shape[0], TABLE_BLOCK):
-        R[i:i + TABLE_BLOCK] = est.predict(xs.xyz[i:i + TABLE_BLOCK])
-        prog.advance(min(TABLE_BLOCK, xs.xyz.shape[0] - i))
-    prog.close()
-    bad = ~np.isfinite(R).all(axis=1)
-    if bad.any():
-        R[bad] = 0.0
-        est.last_report["no_estimate_written_as_0"] = int(bad.sum())
+    from appear_cli.fileio import check_output
+
+    check_output(out, inputs)                 # before the input is read
+    source = _xyz_input(est, input_path, xyz_scale)
     wl = est.grid.wavelengths
     spec_fields = [f"SPECTRAL_NM_{_wl(w)}" for w in wl]
     # the input's own spectral or XYZ columns are replaced by ours
-    keep = [k for k in xs.columns
+    keep = [k for k in source.other
             if spectral_wavelength(k) is None and k.upper() not in ("XYZ_X", "XYZ_Y", "XYZ_Z")]
-    if out.suffix.lower() == ".csv":
-        from appear_cli.fileio import write_text
-
-        head = (keep or ["SAMPLE_NAME"]) + ["XYZ_X", "XYZ_Y", "XYZ_Z"] + [str(_wl(w)) for w in wl]
-        lines = [",".join(_csv(h) for h in head)]
-        for i in range(len(xs.names)):
-            cells = [xs.columns[k][i] for k in keep] if keep else [xs.names[i]]
-            cells += [format_number(v, 4) for v in xs.xyz[i]] + [format_number(v, 8) for v in R[i]]
-            lines.append(",".join(_csv(c) for c in cells))
-        write_text(out, "\n".join(lines) + "\n", inputs=inputs)
-    else:
+    csv_out = out.suffix.lower() == ".csv"
+    if not csv_out:
         fields = keep + ["XYZ_X", "XYZ_Y", "XYZ_Z"] + spec_fields
-        rows = [[xs.columns[k][i] for k in keep] + [format_number(v, 4) for v in xs.xyz[i]]
-                + [format_number(v, 8) for v in R[i]] for i in range(len(xs.names))]
         keywords = [("DESCRIPTOR", f"spectra estimated by appear ({est.name})"),
                     ("ORIGINATOR", "appear estimate-spectral"),
                     ("KEYWORD", "APPEAR_METHOD"), ("APPEAR_METHOD", est.name),
                     ("KEYWORD", "APPEAR_TRAINING_DIGEST"), ("APPEAR_TRAINING_DIGEST", est.training["digest"]),
                     ("ILLUMINATION_NAME", est.illuminant.name), ("OBSERVER_ANGLE", est.observer)]
-        write_cgats(out, fields, rows, keywords, inputs=inputs)
-    return {"samples": len(xs.names), "method": est.name, "grid": str(est.grid), "illuminant": est.illuminant.name, "observer": est.observer, "input": xs.report,
-            "negative_values": int((R < 0).any(axis=1).sum()), "notes": dict(est.last_report)}
+    prog = Progress("estimate-spectral", total=source.n, quiet=quiet)
+    n_bad = n_negative = 0
+    with contextlib.ExitStack() as stack:
+        if csv_out:
+            from appear_cli.fileio import atomic_output
+
+            tmp = stack.enter_context(atomic_output(out, inputs=inputs))
+            fh = stack.enter_context(open(tmp, "w", encoding="utf-8", newline="\n"))
+            head = (keep or ["SAMPLE_NAME"]) + ["XYZ_X", "XYZ_Y", "XYZ_Z"] + [str(_wl(w)) for w in wl]
+            fh.write(",".join(_csv(h) for h in head) + "\n")
+        else:
+            writer = stack.enter_context(cgats_writer(out, fields, source.n, keywords, inputs=inputs))
+        # the table in blocks of TABLE_BLOCK rows: read, estimated and written, then dropped
+        for xs in source.chunks(TABLE_BLOCK):
+            R = est.predict(xs.xyz)
+            bad = ~np.isfinite(R).all(axis=1)
+            if bad.any():
+                R[bad] = 0.0
+                n_bad += int(bad.sum())
+            n_negative += int((R < 0).any(axis=1).sum())
+            if csv_out:
+                lines = []
+                for i in range(len(xs.names)):
+                    cells = [xs.columns[k][i] for k in keep] if keep else [xs.names[i]]
+                    cells += [format_number(v, 4) for v in xs.xyz[i]] + [format_number(v, 8) for v in R[i]]
+                    lines.append(",".join(_csv(c) for c in cells) + "\n")
+                fh.write("".join(lines))
+            else:
+                writer.write([[xs.columns[k][i] for k in keep] + [format_number(v, 4) for v in xs.xyz[i]]
+                              + [format_number(v, 8) for v in R[i]] for i in range(len(xs.names))])
+            prog.advance(len(xs.names))
+    prog.close()
+    if n_bad:
+        est.last_report["no_estimate_written_as_0"] = n_bad
+    return {"samples": source.n, "method": est.name, "grid": str(est.grid), "illuminant": est.illuminant.name, "observer": est.observer, "input": source.report,
+            "negative_values": n_negative, "notes": dict(est.last_report)}
+
+
+class _SpectraAsXyz:
+    """A spectral table read as the XYZ to estimate (under the model's illuminant and
+    observer), block by block: ``n``, ``other``, :meth:`chunks`, ``report`` (complete once
+    :meth:`chunks` has run)."""
+
+    def __init__(self, est, stream):
+        self.est, self.stream = est, stream.scan()
+        self.n = stream.n
+        src = stream.source
+        self.other = ([src.fields[i] for i in stream.other] if stream.whole is None
+                      else list(stream.whole.columns))
+        self.report = None
+
+    def chunks(self, size: int):
+        from appear_cli.io.spectra import XyzSet
+
+        est, stream = self.est, self.stream
+        for sset in stream.chunks(size):
+            yield XyzSet(names=sset.names, xyz=sset.reflectance @ est.A, columns=sset.columns,
+                         source=sset.source)
+        self.report = {"format": stream.report.get("format"), "samples": self.n,
+                       "xyz_from_spectra": f"{est.illuminant.name}, {est.observer} deg (model's source colorimetry)",
+                       "xyz_scale_in_file": "Y = 100 (computed)", "reading": stream.report}
+
+
+class _Whole:
+    """A spectral set held in memory (``cie2017``) read as :class:`_SpectraAsXyz` reads a stream."""
+
+    def __init__(self, sset):
+        self.whole, self.n, self.report, self.source = sset, len(sset), sset.report, None
+
+    def scan(self):
+        return self
+
+    def chunks(self, size: int):
+        for i in range(0, len(self.whole), size):
+            yield self.whole.subset(np.arange(i, min(i + size, len(self.whole))))
 
 
 def _xyz_input(est, path, xyz_scale: str):
-    """XYZ to estimate: an XYZ table, or the XYZ (model illuminant/observer) of a spectral table."""
-    from appear_cli.io.spectra import XyzSet, has_xyz_fields
+    """XYZ to estimate, streamed: an XYZ table (:class:`~appear_cli.io.spectra.XyzStream`),
+    or the XYZ (model illuminant/observer) of a spectral table
+    (:class:`~appear_cli.io.spectra.SpectraStream`). Only the header decides which: a
+    table with no spectral fields is reported as missing its XYZ fields."""
+    from appear_cli.io.spectra import SpectraStream, XyzStream, has_xyz_fields
 
-    if str(path).lower() in ("cie2017", "demo") or not has_xyz_fields(path):
+    if str(path).lower() in ("cie2017", "demo"):
+        return _SpectraAsXyz(est, _Whole(load_training(path, est.grid)))
+    if not has_xyz_fields(path):
         try:
-            sset = load_training(path, est.grid)
+            stream = SpectraStream(path, est.grid)
         except AppearError:
-            if str(path).lower() in ("cie2017", "demo"):
-                raise
-            return read_xyz(path, xyz_scale)  # neither: report the missing XYZ fields
-        report = {"format": sset.report.get("format"), "samples": len(sset),
-                  "xyz_from_spectra": f"{est.illuminant.name}, {est.observer} deg (model's source colorimetry)",
-                  "xyz_scale_in_file": "Y = 100 (computed)", "reading": sset.report}
-        return XyzSet(names=sset.names, xyz=sset.reflectance @ est.A, columns=sset.columns, report=report,
-                      source=sset.source)
-    return read_xyz(path, xyz_scale)
+            return XyzStream(path, xyz_scale)  # neither: report the missing XYZ fields
+        return _SpectraAsXyz(est, stream)
+    return XyzStream(path, xyz_scale)
 
 
 def _wl(w) -> str:
