@@ -21,6 +21,25 @@ def test_tag_choice_follows_the_reference(intent, tag):
     assert chain.xforms[0].tag == tag
 
 
+@pytest.mark.parametrize("arg, decoded", [
+    (None, (None, "color", True)), (0, (0, "color", True)), (3, (3, "color", True)),
+    (13, (3, "color", False)), (-13, (3, "color", False)), (22, (2, "colorimetric", True)),
+    (31, (1, "spectral", True)), (43, (3, "color", True)), (80, (0, "mcs", True)),
+    (1013, (3, "color", False)), (100003, (3, "color", True))])
+def test_intent_argument_decoded_as_the_reference_reads_it(arg, decoded):
+    """intent + 10 x kind, the thousands (luminance / sub-profile flags) dropped, as
+    CIccCfgProfileSequence::fromArgs does; 1 = no D2Bx/B2Dx, 4 = BPC hint (a colour lookup)."""
+    from appear_cli.iccmax.cmm.spaces import decode_intent
+
+    assert decode_intent(arg) == decoded
+
+
+@pytest.mark.parametrize("arg", [53, 63, 73, 93, 1093])
+def test_unsupported_lookup_kind_is_refused(arg):
+    with pytest.raises(AppearError, match=f"intent {arg}: lookup kind {arg % 1000 // 10} is not supported"):
+        Chain([Link(_p("SpecRef", "SixChanCameraRef.xml"), arg)], src_space="6CLR")
+
+
 def test_reverse_direction_picks_b2a():
     chain = Chain([Link(_p("Calc", "argbCalc.xml"), 1)], src_space="XYZ ")
     x = chain.xforms[0]

@@ -37,7 +37,7 @@ from appear_cli.iccmax.cmm import pcs
 from appear_cli.iccmax.cmm.connect import connect
 from appear_cli.iccmax.cmm.named import NamedXform
 from appear_cli.iccmax.cmm.pipeline import Pipeline, optimise
-from appear_cli.iccmax.cmm.spaces import DEVICE_INV, PERCEPTUAL, compatible
+from appear_cli.iccmax.cmm.spaces import DEVICE_INV, PERCEPTUAL, compatible, decode_intent
 from appear_cli.iccmax.cmm.tags import select_colour_tag, select_mcs_tag
 from appear_cli.iccmax.cmm.xform import Xform
 from appear_cli.iccmax.cmm.pcs import ConnectionConditions
@@ -60,6 +60,35 @@ def _load(p):
     from appear_cli.iccmax.cmm.profile import Profile, load_profile
 
     return p if isinstance(p, Profile) else load_profile(p)
+
+
+def _entry(h, kind: str, is_input: bool, intent, use_d2b: bool, where):
+    """Where a profile enters the chain, as the reference's ``CIccXform::Create`` decides:
+    ``(space it takes, is_input, intent, use_d2b, spectral)`` for header ``h`` and the
+    lookup kind / intent of :func:`~appear_cli.iccmax.cmm.spaces.decode_intent`.
+
+    An MCS link takes the MID profile's data space or the MCS (an MVIS profile always
+    runs as input); otherwise an input profile takes its data space and an output one
+    its spectral PCS (when D2Bx / B2Dx tags may be used or it has no colorimetric PCS,
+    and the kind is not colorimetric) or its PCS; an abstract profile runs as input with
+    perceptual intent. ``spectral``: the profile connects through its spectral PCS."""
+    if kind == "mcs":
+        if h.device_class not in ("mid ", "scnr", "mvis", "mlnk"):
+            raise AppearError(f"a {h.device_class!r} profile cannot connect through an "
+                              "MCS", where=where)
+        if h.device_class == "mvis":
+            is_input = True
+        return (h.colour_space if h.device_class == "mid " else h.mcs), is_input, intent, \
+            use_d2b, False
+    spectral = bool((use_d2b or not h.pcs) and h.spectral_pcs and kind != "colorimetric")
+    use_d2b = use_d2b or spectral
+    if is_input:
+        return h.colour_space, is_input, intent, use_d2b, spectral
+    if h.device_class == "link":
+        raise AppearError("a device link profile can only start a chain", where=where)
+    if h.device_class == "abst":
+        is_input, intent = True, PERCEPTUAL
+    return (h.spectral_pcs if spectral else h.pcs), is_input, intent, use_d2b, spectral
 
 
 class Chain:
@@ -86,95 +115,42 @@ class Chain:
         self.first_input = first_input
         self.data_space = src_space
         self.xforms: list[Xform] = []
-        last_input = not first_input
-        last_space = ""
-        src = src_space
-        last_intent = None
+        last_input, last_space, last_intent = not first_input, "", None
         for link, prof in zip(self.links, profiles):
-            is_input = not last_input
-            intent_arg = link.intent
-            use_d2b = True
-            kind = "color"
-            if intent_arg is not None:
-                rest = abs(int(intent_arg)) % 1000
-                ktype = rest // 10
-                intent = rest % 10
-                if ktype == 1:
-                    use_d2b = False
-                elif ktype == 8:
-                    kind = "mcs"
-                elif ktype == 2:
-                    kind = "colorimetric"
-                elif ktype == 3:
-                    kind = "spectral"
-                elif ktype not in (0, 4):
-                    raise AppearError(f"intent {intent_arg}: lookup kind {ktype} is not supported",
-                                      where=prof.where)
-            else:
-                intent = None
-            h = prof.header
+            h, where = prof.header, prof.where
+            intent, kind, use_d2b = decode_intent(link.intent, where)
             if h.device_class in ("mid ", "mlnk", "mvis"):
                 kind = "mcs"
                 if h.device_class != "mvis":
                     intent = PERCEPTUAL
-            where = prof.where
-            cc = ConnectionConditions(_load(link.pcc)) if link.pcc is not None else \
-                ConnectionConditions(prof)
-            if kind == "mcs":
-                if h.device_class not in ("mid ", "scnr", "mvis", "mlnk"):
-                    raise AppearError(f"a {h.device_class!r} profile cannot connect through an "
-                                      "MCS", where=where)
-                if h.device_class == "mid ":
-                    nsrc = h.colour_space
-                elif h.device_class == "mvis":
-                    nsrc = h.mcs
-                    is_input = True
-                else:
-                    nsrc = h.mcs
-            else:
-                if is_input:
-                    nsrc = h.colour_space
-                    if (use_d2b or not h.pcs) and h.spectral_pcs and kind != "colorimetric":
-                        use_d2b = True
-                else:
-                    if h.device_class == "link":
-                        raise AppearError("a device link profile can only start a chain",
-                                          where=where)
-                    if h.device_class == "abst":
-                        is_input, intent = True, PERCEPTUAL
-                    if (use_d2b or not h.pcs) and h.spectral_pcs and kind != "colorimetric":
-                        nsrc = h.spectral_pcs
-                        use_d2b = True
-                    else:
-                        nsrc = h.pcs
+            cc = ConnectionConditions(_load(link.pcc) if link.pcc is not None else prof)
+            nsrc, is_input, intent, use_d2b, spectral = _entry(
+                h, kind, not last_input, intent, use_d2b, where)
             if h.device_class == "nmcl":
                 if self.xforms:
                     raise AppearError("a named colour profile can only start a chain",
                                       where=where)
-                if src and src != "nmcl":
+                if src_space and src_space != "nmcl":
                     raise AppearError(f"a named colour profile takes named colour data, not "
-                                      f"{src!r}", where=where)
-                spectral = bool(use_d2b and h.spectral_pcs and kind != "colorimetric")
+                                      f"{src_space!r}", where=where)
                 x = NamedXform(prof, h.rendering_intent if intent is None else intent,
                                spectral, cc, link.env)
                 last_space, last_intent, last_input = x.dst_space(), x.intent, True
                 self.xforms.append(x)
                 continue
             if not self.xforms:
-                if src and not compatible(src, nsrc):
-                    raise AppearError(f"the data's colour space {src!r} does not connect to "
-                                      f"the profile's input space {nsrc!r}", where=where)
+                if src_space and not compatible(src_space, nsrc):
+                    raise AppearError(f"the data's colour space {src_space!r} does not connect "
+                                      f"to the profile's input space {nsrc!r}", where=where)
             elif not compatible(last_space, nsrc):
                 raise AppearError(f"the chain does not connect: the previous profile gives "
                                   f"{last_space!r}, this one takes {nsrc!r}", where=where)
             if intent is None:
                 intent = h.rendering_intent if is_input else (last_intent or PERCEPTUAL)
             x = self._create(prof, is_input, intent, kind, use_d2b, cc, link.env)
-            last_space = x.dst_space()
-            last_intent = intent
-            if h.device_class == "link":
-                is_input = False
-            last_input = is_input if h.device_class != "mvis" else True
+            last_space, last_intent = x.dst_space(), intent
+            last_input = True if h.device_class == "mvis" else \
+                (is_input and h.device_class != "link")
             self.xforms.append(x)
         first = self.xforms[0]
         if src_space and pcs.is_colorimetric(src_space) and not first.is_input and \
@@ -186,7 +162,6 @@ class Chain:
         for x in self.xforms:
             x.begin()
         raw = connect(self.xforms, self.data_space)
-        first = self.xforms[0]
         n_in = 1 if isinstance(first, NamedXform) else first.n_src()
         self.pipeline = Pipeline(optimise(raw), n_in, self.xforms[-1].n_dst())
         self.unoptimised = len(raw)

@@ -7,12 +7,55 @@ from __future__ import annotations
 from appear_cli.iccmax.cmm import pcs
 from appear_cli.io.colordata import space_channels
 
-#: Lookup-table kinds, numbered as the reference's intent argument (intent + 10 * kind).
-LUT_KINDS = {0: "color", 1: "color-only", 2: "colorimetric", 3: "spectral", 8: "mcs"}
+from appear_cli.errors import AppearError
+
+#: Lookup-table kinds, numbered as the reference's intent argument (intent + 10 * kind):
+#: 'color' (D2Bx / B2Dx tags for a spectral PCS, else A2Bx / B2Ax), 'color-only' (the
+#: colour tags without D2Bx / B2Dx), 'colorimetric', 'spectral', 'color-bpc' (the
+#: reference's black-point compensation hint: run as 'color', no compensation is applied),
+#: 'mcs' (the multiplex connection).
+LUT_KINDS = {0: "color", 1: "color-only", 2: "colorimetric", 3: "spectral", 4: "color-bpc",
+             8: "mcs"}
 
 ABSOLUTE = 3
 RELATIVE = 1
 PERCEPTUAL = 0
+
+
+def decode_intent(intent_arg: int | None, where=None) -> tuple[int | None, str, bool]:
+    """Split the reference's intent argument (``iccApplyNamedCmm``'s, as
+    ``CIccCfgProfileSequence`` reads it) into rendering intent and lookup kind.
+
+    Parameters
+    ----------
+    intent_arg
+        ``intent + 10 * kind`` (kinds: :data:`LUT_KINDS`; thousands and above, the
+        reference's luminance / sub-profile flags, are ignored); None: no intent given.
+    where
+        The profile's location, for the error.
+
+    Returns
+    -------
+    tuple
+        ``(intent, kind, use_d2b)``: the rendering intent 0-3 (None when
+        ``intent_arg`` is None), the kind ('color', 'colorimetric', 'spectral' or
+        'mcs') and whether D2Bx / B2Dx tags may be used (False for 'color-only').
+
+    Raises
+    ------
+    AppearError
+        A kind not in :data:`LUT_KINDS`.
+    """
+    if intent_arg is None:
+        return None, "color", True
+    rest = abs(int(intent_arg)) % 1000
+    kind = LUT_KINDS.get(rest // 10)
+    if kind is None:
+        raise AppearError(f"intent {intent_arg}: lookup kind {rest // 10} is not supported",
+                          where=where)
+    if kind == "color-only":
+        return rest % 10, "color", False
+    return rest % 10, "color" if kind == "color-bpc" else kind, True
 
 DEVICE = {"XYZ ": "dXYZ", "Lab ": "dLab"}
 
