@@ -42,7 +42,8 @@ class AIB:
         self.illuminant = str(illuminant)
         self._interpolate = interpolate
         self._adjust = adjust
-        self._keys = None      # memo: sorted 16-byte keys (quantised X, Y, Z, slope)
+        self._hashes = None    # memo: sorted 64-bit hashes (appear_cli.rowkeys) of the keys,
+        self._keys = None      # the keys (quantised X, Y, Z, slope; int32)
         self._values = None    # and their parameters
         self._max_cache = int(max_cache)
         self.distinct_evaluated = 0
@@ -88,38 +89,43 @@ class AIB:
         return aib
 
     def __call__(self, xyz_y1, slope_deg) -> np.ndarray:
+        from appear_cli.rowkeys import unique_rows
+
         xyz100 = np.asarray(xyz_y1, dtype=np.float64) * 100.0
         slope = np.asarray(slope_deg, dtype=np.float64)
         keys = np.empty((xyz100.shape[0], 4), dtype=np.int32)
         keys[:, :3] = np.rint(np.clip(xyz100, -1e5, 1e5) / XYZ_QUANTUM)
         keys[:, 3] = np.rint(slope / SLOPE_QUANTUM) if self._adjust is not None else 0
-        void = np.ascontiguousarray(keys).view(np.dtype((np.void, 16))).ravel()
-        uniq, inverse = np.unique(void, return_inverse=True)
-        inverse = inverse.reshape(-1)
+        first, inverse, hashes = unique_rows(keys)
+        uniq = keys[first]
         out = np.empty((uniq.shape[0], self.model.n_parameters))
-        # memoised values: sorted keys and their parameters (searchsorted, no Python loop)
+        # memoised values: hash-sorted keys and their parameters (searchsorted, no Python loop;
+        # a hit needs the whole key equal, not only its hash)
         hit = np.zeros(uniq.shape[0], dtype=bool)
-        if self._keys is not None and len(self._keys):
-            pos = np.minimum(np.searchsorted(self._keys, uniq), len(self._keys) - 1)
-            hit = self._keys[pos] == uniq
+        if hashes is not None and self._hashes is not None and len(self._hashes):
+            pos = np.minimum(np.searchsorted(self._hashes, hashes), len(self._hashes) - 1)
+            hit = (self._hashes[pos] == hashes) & (self._keys[pos] == uniq).all(axis=1)
             out[hit] = self._values[pos[hit]]
         todo = np.flatnonzero(~hit)
         if len(todo):
-            sel = uniq[todo].view(np.int32).reshape(-1, 4)
+            sel = uniq[todo]
             flat = sel[:, :3] * XYZ_QUANTUM
             adjusted = flat if self._adjust is None else self._adjust(flat, sel[:, 3] * SLOPE_QUANTUM)
             params = np.asarray(self._interpolate(adjusted), dtype=np.float64)
             out[todo] = params
             self.distinct_evaluated += len(todo)
-            self._remember(uniq[todo], params)
+            if hashes is not None:
+                self._remember(hashes[todo], sel, params)
         return out[inverse]
 
-    def _remember(self, keys, values) -> None:
-        if self._keys is None:
+    def _remember(self, hashes, keys, values) -> None:
+        if self._hashes is None:
+            self._hashes = hashes[:0]
             self._keys, self._values = keys[:0], np.empty((0, values.shape[1]))
-        if len(self._keys) + len(keys) > self._max_cache:
+        if len(self._hashes) + len(hashes) > self._max_cache:
             return
-        # ``keys`` come sorted (np.unique) and are new: insert them in order, no re-sort
-        pos = np.searchsorted(self._keys, keys)
-        self._keys = np.insert(self._keys, pos, keys)
+        # ``hashes`` come sorted (np.unique) and are new: insert them in order, no re-sort
+        pos = np.searchsorted(self._hashes, hashes)
+        self._hashes = np.insert(self._hashes, pos, hashes)
+        self._keys = np.insert(self._keys, pos, keys, axis=0)
         self._values = np.insert(self._values, pos, values, axis=0)

@@ -32,15 +32,14 @@ AUTO_MAX_COLOURS = 4096
 
 def count_colours(colour: ColourSource, cap: int = AUTO_MAX_COLOURS, rows: int = DEFAULT_ROWS) -> int:
     """Distinct pixel values of a colour map, counting stops above ``cap`` (returns cap + 1)."""
-    seen = None
+    from appear_cli.rowkeys import DistinctRows
+
+    seen = DistinctRows()
     for y0 in range(0, colour.height, rows):
         raw = np.ascontiguousarray(colour.raw_rows(y0, min(y0 + rows, colour.height)))
-        v = raw.reshape(-1, raw.shape[-1]).view(np.dtype((np.void, raw.dtype.itemsize * raw.shape[-1]))).ravel()
-        u = np.unique(v)
-        seen = u if seen is None else np.union1d(seen, u)
-        if len(seen) > cap:
+        if seen.add(raw.reshape(-1, raw.shape[-1])) > cap:
             return cap + 1
-    return 0 if seen is None else int(len(seen))
+    return seen.count
 
 
 def _sample_pixels(colour: ColourSource, surface, scale, rows, n: int = 4096):

@@ -1,0 +1,109 @@
+"""Exact distinct rows of small fixed-width numeric arrays, fast: 64-bit hashes, verified.
+
+``np.unique`` of rows (``axis=0``, or a ``np.void`` view) sorts with a generic byte
+comparison, several times slower than sorting one 64-bit integer per row. The soft proof
+groups every pixel by value twice (:func:`appear_cli.softproof.pipeline.count_colours` over the
+colour map's raw samples, :class:`appear_cli.softproof.aib.AIB` over its quantised keys), so
+here each row (its bytes as 32-bit words) is hashed to one ``uint64``, the hashes are made unique by an
+integer sort, and the grouping is then *verified* against the rows themselves: if two
+different rows ever share a hash (about 2^-64 per pair), the exact byte-wise path is taken
+instead. The result is the same grouping as ``np.unique`` of the rows' bytes (two rows are
+equal when all their bytes are: ``-0.0 != 0.0`` and NaN payloads count), in hash order.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: Odd 64-bit multipliers of the row hash (splitmix64's and the golden ratio's).
+_MIX = (np.uint64(0x9E3779B97F4A7C15), np.uint64(0xBF58476D1CE4E5B9), np.uint64(0x94D049BB133111EB))
+
+
+def _words(rows: np.ndarray) -> np.ndarray:
+    """``(n, k)`` uint32 words of the rows' bytes: a view for 4- and 8-byte items, widened for
+    1- and 2-byte items (equal rows, and only they, give equal words)."""
+    a = np.ascontiguousarray(rows)
+    if a.ndim != 2:
+        raise ValueError(f"rows must be a 2-D array, got shape {a.shape}")
+    size = a.dtype.itemsize
+    if size in (4, 8):
+        return a.view(np.uint32)
+    if size in (1, 2):
+        return a.view(np.uint8 if size == 1 else np.uint16).astype(np.uint32)
+    raise ValueError(f"rows of {a.dtype} items are not supported")
+
+
+def row_hashes(rows: np.ndarray) -> np.ndarray:
+    """One ``uint64`` per row of a 2-D numeric array (a multiply-xorshift mix of its
+    words: equal rows give equal hashes; different rows almost never collide)."""
+    w = _words(rows)
+    h = np.full(w.shape[0], _MIX[0], dtype=np.uint64)
+    with np.errstate(over="ignore"):
+        for j in range(w.shape[1]):
+            h ^= w[:, j].astype(np.uint64)
+            h *= _MIX[1]
+            h ^= h >> np.uint64(31)
+        h *= _MIX[2]
+        h ^= h >> np.uint64(29)
+    return h
+
+
+def _bytewise(rows: np.ndarray):
+    w = _words(rows)
+    v = np.ascontiguousarray(w).view(np.dtype((np.void, 4 * w.shape[1]))).ravel()
+    _, first, inverse = np.unique(v, return_index=True, return_inverse=True)
+    return first, inverse.reshape(-1)
+
+
+def unique_rows(rows: np.ndarray, hashes: np.ndarray | None = None):
+    """``(first, inverse, hashes_of_unique)``: indices of one row of each distinct value, the
+    index of each row's value in that list (``rows[first][inverse]`` equals ``rows``
+    byte for byte), and the distinct values' hashes (sorted; None after a collision, when the
+    exact byte-wise grouping of ``np.unique`` was used instead)."""
+    h = row_hashes(rows) if hashes is None else hashes
+    uh, first, inverse = np.unique(h, return_index=True, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    w = _words(rows)
+    if np.array_equal(w[first][inverse], w):
+        return first, inverse, uh
+    first, inverse = _bytewise(rows)
+    return first, inverse, None
+
+
+class DistinctRows:
+    """A growing set of distinct rows, counted exactly: :meth:`add` blocks,
+    :attr:`count` so far (rows of one dtype and width). Hash-sorted with the rows kept to verify every match."""
+
+    def __init__(self):
+        self._h = np.empty(0, dtype=np.uint64)
+        self._rows = None
+        self._exact = None      # np.void set once a hash collision was seen
+
+    @property
+    def count(self) -> int:
+        if self._exact is not None:
+            return int(len(self._exact))
+        return int(len(self._h))
+
+    def add(self, rows: np.ndarray) -> int:
+        """Add a block of rows; returns the count of distinct rows seen so far."""
+        w = _words(rows)
+        if self._exact is not None:
+            v = np.ascontiguousarray(w).view(np.dtype((np.void, 4 * w.shape[1]))).ravel()
+            self._exact = np.union1d(self._exact, np.unique(v))
+            return self.count
+        first, _, uh = unique_rows(w)
+        block = w[first]
+        if uh is not None:
+            allrows = block if self._rows is None else np.concatenate([self._rows, block])
+            allh = np.concatenate([self._h, uh])
+            f, inv, u = unique_rows(allrows, allh)
+            if u is not None:
+                self._h, self._rows = u, allrows[f]
+                return self.count
+        # a collision somewhere: count byte-wise from here on (exact, slower)
+        old = np.empty((0, w.shape[1]), np.uint32) if self._rows is None else self._rows
+        both = np.concatenate([old, block])
+        v = np.ascontiguousarray(both).view(np.dtype((np.void, 4 * w.shape[1]))).ravel()
+        self._exact = np.unique(v)
+        return self.count
