@@ -8,6 +8,7 @@ import click
 USAGE = ("appear apply PROFILE [PROFILE ...] INPUT OUTPUT [--intent N] [-e NAME=VALUE ...] "
          "[--forward|--reverse] [--encoding float32|16|8] [--preview FILE.png] [--tile N] "
          "[--compress] [--planar] [--embed] [--use-embedded] [--cmm native|lcms] "
+         "[--wavelengths START:END:STEP] "
          "[--trace PIXELS [--trace-out FILE]] [--scheduler ADDRESS "
          "[--task-size N]] [--quiet]; or appear apply PROFILE [PROFILE ...] --batch 'in/*.tif' "
          "--out-dir DIR [options]")
@@ -54,7 +55,7 @@ def parse_apply_args(args: list[str]) -> dict:
             "block_rows": None, "preview": None, "tile": None, "compress": False,
             "planar": False, "trace": None, "trace_out": None, "scheduler": None,
             "batch": None, "out_dir": None, "task_size": None, "threads": None,
-            "embed": False, "use_embedded": False, "cmm": "native"}
+            "embed": False, "use_embedded": False, "cmm": "native", "wavelengths": None}
     i = 0
     while i < len(args):
         a = args[i]
@@ -108,6 +109,15 @@ def parse_apply_args(args: list[str]) -> dict:
             opts["cmm"], step = take(a)
             if opts["cmm"] not in ("native", "lcms"):
                 raise AppearError(f"--cmm is native or lcms, got {opts['cmm']!r}")
+            i += step
+        elif a.startswith("--wavelengths"):
+            from appear_cli.colorimetry import Grid
+
+            text, step = take(a)
+            try:
+                opts["wavelengths"] = Grid.parse(text)
+            except AppearError as exc:
+                raise AppearError(f"--wavelengths: {exc.message}") from None
             i += step
         elif a.startswith("--trace-out"):
             opts["trace_out"], step = take(a)
@@ -197,6 +207,7 @@ def _check_cluster_options(opts: dict) -> None:
         for name, given in (("--trace", opts["trace"] is not None),
                             ("--block-rows", opts["block_rows"] is not None),
                             ("--embed", opts["embed"]), ("--use-embedded", opts["use_embedded"]),
+                            ("--wavelengths", opts["wavelengths"] is not None),
                             ("--preview", opts["batch"] is not None and opts["preview"] is not None)):
             if given:
                 raise AppearError(f"{name} is not available with {cluster}; run the image alone "
@@ -231,6 +242,12 @@ def apply_command(args):
       --use-embedded       the input TIFF's embedded ICC profile is the chain's first
                            profile (then PROFILE... may be only the destination)
       --cmm native|lcms    ICC v2/v4 binaries: native float CMM (default) or littleCMS
+      --wavelengths START:END:STEP
+                           name spectral output channels by these wavelengths (nm), e.g.
+                           380:730:10; the count must equal the output channels. Default:
+                           the last profile's spectral range, or the grid an appear
+                           spectral estimation profile states in its description; else
+                           ch0, ch1, ... (XYZ, Lab and MCS outputs keep their names)
       --trace PIXELS       print the calculator trace (the reference's -debugcalc
                            format) of these pixels, e.g. 0,17,100-103: indices in reading
                            order (TIFF row by row, y * width + x; data files line order)
@@ -292,7 +309,8 @@ def apply_command(args):
                                 tile=opts["tile"], compress=opts["compress"],
                                 planar=opts["planar"], trace=opts["trace"],
                                 trace_out=opts["trace_out"], threads=opts["threads"],
-                                embed=opts["embed"], cmm=opts["cmm"])
+                                embed=opts["embed"], cmm=opts["cmm"],
+                                wavelengths=opts["wavelengths"])
     count = result.get("pixels", result.get("colours"))
     info(f"{opts['output']}: {count} {'pixels' if 'pixels' in result else 'colours'}, "
          f"{result['src'].strip() or '?'} -> {result['dst'].strip() or '?'}", quiet=opts["quiet"])

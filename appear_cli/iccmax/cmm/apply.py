@@ -66,7 +66,7 @@ def apply_profiles(profiles, input_path, output_path, *, intent: int | None = No
                    preview=None, tile: int | None = None, compress: bool = False,
                    planar: bool = False, trace=None, trace_out=None,
                    threads: int | None = None, embed: bool = False,
-                   cmm: str = "native") -> dict:
+                   cmm: str = "native", wavelengths=None) -> dict:
     """Run a chain of iccMAX profiles over a TIFF image or a colour data file.
 
     Checks the options common to both kinds of input, sends a chain holding a binary
@@ -109,6 +109,12 @@ def apply_profiles(profiles, input_path, output_path, *, intent: int | None = No
     cmm
         'native' or 'lcms' (littleCMS for chains holding a binary ICC v2 / v4 profile,
         8-bit images; no ``embed``, no ``trace``).
+    wavelengths
+        The output channels' wavelengths (``--wavelengths``: a
+        :class:`~appear_cli.colorimetry.Grid` or ``START:END:STEP``), which name them in the
+        TIFF's description or the data file's header; None: as
+        :func:`~appear_cli.iccmax.cmm.output.channel_labels` finds them. Checked against the
+        output channels.
 
     Returns
     -------
@@ -142,6 +148,9 @@ def apply_profiles(profiles, input_path, output_path, *, intent: int | None = No
             if trace:
                 raise AppearError("--trace follows iccMAX calculator elements; ICC v2/v4 "
                                   "profiles (littleCMS) have none", where=p)
+            if wavelengths is not None:
+                raise AppearError("--wavelengths names spectral output; littleCMS runs ICC "
+                                  "v2/v4 profiles, which have none", where=p)
             return apply_icc([str(getattr(x.profile, "path", x.profile)) for x in links],
                              input_path, output_path, intent=intent, encoding=encoding,
                              quiet=quiet, planar=planar)
@@ -156,7 +165,8 @@ def apply_profiles(profiles, input_path, output_path, *, intent: int | None = No
                           first_input=first_input, encoding=encoding, quiet=quiet,
                           block_rows=block_rows, preview=preview, tile=tile,
                           compress=compress, planar=planar, pixels=pixels,
-                          trace_out=trace_out, threads=threads, embed=embed)
+                          trace_out=trace_out, threads=threads, embed=embed,
+                          wavelengths=wavelengths)
     if embed:
         raise AppearError("--embed writes the profile into a TIFF output; the input is a "
                           "colour data file", where=str(input_path))
@@ -166,7 +176,8 @@ def apply_profiles(profiles, input_path, output_path, *, intent: int | None = No
         raise AppearError(f"{', '.join(tiff_only)}: only for TIFF images; this input is a colour data file",
                           where=str(input_path))
     return apply_data(links, input_path, output_path, inputs=inputs, first_input=first_input,
-                      encoding=encoding, pixels=pixels, trace_out=trace_out)
+                      encoding=encoding, pixels=pixels, trace_out=trace_out,
+                      wavelengths=wavelengths)
 
 
 def apply_tiff(links: list[Link], input_path, output_path, *, inputs: tuple,
@@ -174,7 +185,7 @@ def apply_tiff(links: list[Link], input_path, output_path, *, inputs: tuple,
                quiet: bool = True, block_rows: int | None = None, preview=None,
                tile: int | None = None, compress: bool = False, planar: bool = False,
                pixels: np.ndarray | None = None, trace_out=None, threads: int | None = None,
-               embed: bool = False) -> dict:
+               embed: bool = False, wavelengths=None) -> dict:
     """Run a chain over a TIFF image, block by block (:func:`apply_profiles`' TIFF path).
 
     Pixels are read as unit values (8-bit / 255, 16-bit / 65535, float as is), run in
@@ -218,6 +229,8 @@ def apply_tiff(links: list[Link], input_path, output_path, *, inputs: tuple,
     embed
         Write the chain's last profile into the output (binary, tag 34675;
         :mod:`~appear_cli.iccmax.cmm.embed`).
+    wavelengths
+        As :func:`apply_profiles`.
 
     Returns
     -------
@@ -245,7 +258,7 @@ def apply_tiff(links: list[Link], input_path, output_path, *, inputs: tuple,
                               f"takes {chain.n_in} ({chain.src_space.strip() or 'MCS'})",
                               where=str(input_path))
         out_dtype = tiff_output_dtype(chain, reader.dtype, encoding)
-        meta = tiff_metadata(links, chain, out_dtype)
+        meta = tiff_metadata(links, chain, out_dtype, wavelengths)
         progress = Progress("apply", total=reader.height, quiet=quiet)
         step = max(1, -(-max(reader.width, reader.height) // 1024))
         thumb = []
@@ -293,7 +306,7 @@ def apply_tiff(links: list[Link], input_path, output_path, *, inputs: tuple,
 
 def apply_data(links: list[Link], input_path, output_path, *, inputs: tuple,
                first_input: bool | None = None, encoding: str | None = None,
-               pixels: np.ndarray | None = None, trace_out=None) -> dict:
+               pixels: np.ndarray | None = None, trace_out=None, wavelengths=None) -> dict:
     """Run a chain over the colours of a data file (:func:`apply_profiles`' data path).
 
     A file declaring its colour space (the reference's text format) decides the chain's
@@ -316,7 +329,7 @@ def apply_data(links: list[Link], input_path, output_path, *, inputs: tuple,
         icEncodeFloat); None: icEncodeFloat.
     pixels
         Sorted unique line indices (from 0) to trace, or None.
-    trace_out
+    trace_out, wavelengths
         As :func:`apply_profiles`.
 
     Returns
@@ -359,7 +372,8 @@ def apply_data(links: list[Link], input_path, output_path, *, inputs: tuple,
         src = chain.src_space
     space, _ = chain.output_space_for_encoding()
     write_color_data(output_path, ColorData(values, space=space, encoding=out_encoding,
-                                            channels=channel_labels(chain)), inputs=inputs)
+                                            channels=channel_labels(chain, wavelengths)),
+                     inputs=inputs)
     return {"chain": [repr(x) for x in chain.xforms], "src": src,
             "dst": chain.dst_space, "colours": int(values.shape[0]),
             "traced": 0 if pixels is None else int(pixels.size)}
