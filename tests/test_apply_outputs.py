@@ -148,3 +148,50 @@ def test_stated_grid_is_matched_strictly_and_counted(tmp_path):
                                       "--reverse", "-q"])
         assert r.exit_code == 0, r.output
         assert _channels(out) == [f"ch{k}" for k in range(36)]
+
+
+def test_wavelengths_option_names_the_channels_and_is_checked(tmp_path):
+    """--wavelengths START:END:STEP overrides the names (TIFF and CSV); a count other than the
+    output channels, an XYZ or MCS output, or a malformed grid is an error (exit 2, no
+    traceback, no output file)."""
+    prof = GOLDEN / "spectral-poly3-d50.xml"
+    _xyz_float(tmp_path / "xyz.tif")
+    out = tmp_path / "refl.tif"
+    r = CliRunner().invoke(main, ["apply", str(prof), str(tmp_path / "xyz.tif"), str(out),
+                                  "--reverse", "--wavelengths", "400:750:10", "-q"])
+    assert r.exit_code == 0, r.output
+    assert _channels(out) == _nm(400, 10, 36)
+    (tmp_path / "xyz.csv").write_text("X,Y,Z\n0.2,0.21,0.17\n", encoding="utf-8")
+    r = CliRunner().invoke(main, ["apply", str(prof), str(tmp_path / "xyz.csv"),
+                                  str(tmp_path / "refl.csv"), "--reverse", "-q",
+                                  "--wavelengths=381:731:10"])
+    assert r.exit_code == 0, r.output
+    header = (tmp_path / "refl.csv").read_text(encoding="utf-8").splitlines()[0]
+    assert header.split(",")[-36:] == _nm(381, 10, 36)
+    mid = GOLDEN / "mid-ward.xml"
+    from appear_cli.io.tiff import write_tiff
+
+    write_tiff(tmp_path / "p5.tif", np.full((2, 2, 5), 0.2, dtype=np.float32))
+    write_tiff(tmp_path / "r36.tif", np.full((2, 2, 36), 0.5, dtype=np.float32))
+    cases = (([str(prof), str(tmp_path / "xyz.tif"), "bad1.tif", "--reverse",
+               "--wavelengths", "380:720:10"], ["35 wavelengths", "36 channels", str(prof)]),
+             ([str(prof), str(tmp_path / "xyz.csv"), "bad2.csv", "--reverse",
+               "--wavelengths", "380:720:10"], ["35 wavelengths", "36 channels"]),
+             ([str(prof), str(tmp_path / "r36.tif"), "bad3.tif", "--wavelengths", "400:420:10"],
+              ["output is XYZ"]),
+             ([str(mid), str(tmp_path / "p5.tif"), "bad4.tif", "--wavelengths", "400:440:10"],
+              ["output is MCS"]),
+             ([str(prof), str(tmp_path / "xyz.tif"), "bad5.tif", "--reverse",
+               "--wavelengths", "380-730"], ["--wavelengths", "START:STOP:STEP"]),
+             ([str(prof), str(tmp_path / "xyz.tif"), "bad6.tif", "--reverse",
+               "--wavelengths", "380:730:10", "--scheduler", "local"],
+              ["--wavelengths is not available with --scheduler"]))
+    for args, words in cases:
+        args[2] = str(tmp_path / args[2])
+        r = CliRunner().invoke(main, ["apply", *args, "-q"])
+        assert r.exit_code == 2, r.output
+        assert r.output.startswith("Error: ") and "Traceback" not in r.output, r.output
+        for w in words:
+            assert w in r.output, (w, r.output)
+        assert not Path(args[2]).exists()
+    assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith((".", "bad"))) == []
