@@ -5,9 +5,11 @@ know its output, and cuts the image into task tiles (:func:`task_tiles`). The ch
 every worker ONCE, as a :class:`ChainPlugin` (a ``distributed.WorkerPlugin``): it carries a
 :class:`ChainSpec` (the profiles' absolute paths, each file's SHA-256, its environment and
 intent) and builds the :class:`~appear_cli.iccmax.cmm.chain.Chain` when the worker starts it,
-also on workers that join later (a restarted one). Chains hold parsed XML and do not pickle;
-the spec does, and the plugin's name is the spec's digest, so a second image with the same
-chain (``--batch``) reuses the built chain.
+also on workers that join later (a restarted one). Profiles are XML or binary (iccMAX v5 and
+ICC v2/v4, told by their first bytes, run natively in float as in the local path: each worker
+loads the files itself, :func:`~appear_cli.iccmax.cmm.profile.load_profile`). Chains hold
+parsed XML and do not pickle; the spec does, and the plugin's name is the spec's digest, so a
+second image with the same chain (``--batch``) reuses the built chain.
 
 Each task (:func:`run_tile`) reads its tile window from the input (``TiffReader.window``:
 the workers must see the input and the profiles under the same paths), runs the chain and
@@ -286,11 +288,6 @@ class ClusterApply:
                               + ", ".join(OUTPUT_ENCODINGS))
         self.client = client
         self.links = as_links(profiles, intent)
-        for l in self.links:
-            p = str(getattr(l.profile, "path", l.profile))
-            if p.lower().endswith((".icc", ".icm")):
-                raise AppearError("--scheduler runs iccMAX XML profiles; ICC v2/v4 profiles "
-                                  "(littleCMS) run locally", where=p)
         first_input = True if direction is None else direction == "forward"
         self.chain = Chain(self.links, first_input=first_input)
         self.encoding = encoding
