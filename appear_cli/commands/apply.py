@@ -208,6 +208,7 @@ def _check_cluster_options(opts: dict) -> None:
                             ("--block-rows", opts["block_rows"] is not None),
                             ("--embed", opts["embed"]), ("--use-embedded", opts["use_embedded"]),
                             ("--wavelengths", opts["wavelengths"] is not None),
+                            ("--cmm lcms", opts["cmm"] == "lcms"),
                             ("--preview", opts["batch"] is not None and opts["preview"] is not None)):
             if given:
                 raise AppearError(f"{name} is not available with {cluster}; run the image alone "
