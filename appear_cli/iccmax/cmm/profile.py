@@ -28,6 +28,7 @@ import numpy as np
 from appear_cli.defaults import PCS_WHITE
 from appear_cli.errors import AppearError, located
 from appear_cli.fileio import require_file
+from appear_cli.iccmax.float16 import round_f16
 from appear_cli.io.colordata import space_channels
 
 INTENTS = {
@@ -384,7 +385,7 @@ class Profile:
                     return None
                 v = _floats(node.findtext("Data"), f"{self.where} (ncl2 {name or sig})")
                 if node.tag.startswith("float16"):
-                    v = v.astype(np.float16).astype(np.float64)
+                    v = round_f16(v).astype(np.float64)          # icFtoF16
                 elif node.tag.startswith("float32"):
                     v = v.astype(np.float32).astype(np.float64)
                 return v

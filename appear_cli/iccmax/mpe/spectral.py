@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from appear_cli.errors import AppearError
+from appear_cli.iccmax.float16 import round_f16
 from appear_cli.iccmax.mpe.base import DEFAULT_LIMITS, Element, Limits, channels
 from appear_cli.iccmax.xmlsafe import node_numbers, where_of
 
@@ -25,7 +26,7 @@ F32 = np.float32
 
 
 def _f16(v) -> float:
-    return float(np.float16(v))
+    return float(round_f16([v])[0])      # icFtoF16, as the binary stores the range
 
 
 def range_map(src: tuple, dst: tuple) -> np.ndarray:

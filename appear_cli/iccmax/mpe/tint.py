@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from appear_cli.errors import AppearError
+from appear_cli.iccmax.float16 import round_f16
 from appear_cli.iccmax.mpe.base import DEFAULT_LIMITS, Element, Limits, channels
 from appear_cli.iccmax.xmlsafe import node_numbers, read_data_file, resolve_inside, where_of
 
@@ -89,7 +90,7 @@ def parse_tint(node, base_dir, limits: Limits = DEFAULT_LIMITS) -> TintArrayElem
     dtype, scale = _TYPES[key]
     if scale is not None:
         values = np.clip(np.round(values), 0, scale) / scale
-    values = values.astype(dtype)
+    values = round_f16(values) if key == "float16" else values.astype(dtype)   # icFtoF16
     if values.size % n_out or values.size // n_out < 2:
         raise AppearError(f"tint array of {values.size} values is not at least 2 vectors of "
                           f"{n_out}", where=w)
