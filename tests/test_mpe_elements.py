@@ -203,6 +203,13 @@ def test_tint_array():
     assert np.allclose(got, want, equal_nan=True)
 
 
+def test_tint_array_float16_ties_round_as_icFtoF16():
+    t = elem('<TintArrayElement InputChannels="1" OutputChannels="1"><float16NumberType><Data>'
+             f"{1 + 2 ** -11!r} {-(2 + 2 ** -10)!r}</Data></float16NumberType></TintArrayElement>")
+    got = t.apply(np.array([[0.0], [1.0]], dtype=F))[:, 0]
+    assert got.tolist() == [1 + 2 ** -10, -(2 + 2 ** -9)]      # numpy gives 1 and -2
+
+
 CAM = ('<{tag} InputChannels="3" OutputChannels="3"><ColorAppearanceParams><WhitePoint>'
        '<XYZNumber X="0.9642" Y="1.0000" Z="0.8249"/></WhitePoint><Luminance>500.0</Luminance>'
        "<BackgroundLuminance>20.0</BackgroundLuminance><ImpactSurround>0.69</ImpactSurround>"
