@@ -574,6 +574,22 @@ def adapt_bradford(xyz, src_white, dst_white) -> np.ndarray:
     return np.asarray(xyz, float) @ bradford_matrix(src_white, dst_white).T
 
 
+@functools.lru_cache(maxsize=32)
+def _srgb_linear_matrix(white: tuple) -> np.ndarray:
+    """``M`` with ``xyz @ M`` = linear sRGB of XYZ on the scale of ``white``, Bradford-adapted
+    from ``white`` to D65: colour-science's ``XYZ_to_sRGB`` (without the encoding) of the basis
+    vectors, scaled by ``1 / white_Y`` (the map is linear, so this is the same conversion as one
+    call per pixel, with one BLAS product instead of two einsum passes)."""
+    import colour
+
+    w = np.asarray(white, dtype=float)
+    m = colour.XYZ_to_sRGB(np.eye(3), illuminant=colour.XYZ_to_xy(w),
+                           chromatic_adaptation_transform="Bradford", apply_cctf_encoding=False)
+    m = np.ascontiguousarray(np.asarray(m, dtype=float) / w[1])
+    m.flags.writeable = False
+    return m
+
+
 def xyz_to_srgb(xyz, white, clip: bool = True):
     """Encoded sRGB in [0, 1] of ``xyz``, Bradford-adapted from ``white`` to D65.
 
@@ -593,12 +609,11 @@ def xyz_to_srgb(xyz, white, clip: bool = True):
     clipped_fraction : float
         The fraction of pixels with any channel outside [0, 1] before clipping.
     """
-    import colour
+    from colour.models import eotf_inverse_sRGB
 
     xyz = np.asarray(xyz, dtype=float)
     white = np.asarray(white, dtype=float)
-    rgb = colour.XYZ_to_sRGB(xyz / white[..., 1:2], illuminant=colour.XYZ_to_xy(white),
-                             chromatic_adaptation_transform="Bradford")
+    rgb = eotf_inverse_sRGB(xyz @ _srgb_linear_matrix(tuple(float(v) for v in white.ravel())))
     out = (rgb < 0) | (rgb > 1)
     frac = float(out.any(axis=-1).mean()) if rgb.size else 0.0
     if clip:

@@ -69,3 +69,22 @@ def test_illuminant_path_that_is_a_directory(tmp_path):
     assert "Traceback" not in r.output and list(tmp_path.iterdir()) == []
     with pytest.raises(AppearError, match="illuminant SPD file not found"):
         get_illuminant(tmp_path / "missing.csv")
+
+
+@pytest.mark.parametrize("white", [[0.9642, 1.0, 0.8249], [96.42, 100.0, 82.49], [0.95047, 1.0, 1.08883]])
+def test_xyz_to_srgb_is_colour_sciences_conversion(white):
+    """The preview's sRGB (one cached matrix, then the encoding) equals colour-science's
+    per-pixel XYZ_to_sRGB with Bradford adaptation from ``white``, and counts clipped pixels."""
+    import colour
+
+    from appear_cli.colorimetry import xyz_to_srgb
+
+    white = np.asarray(white)
+    xyz = np.random.default_rng(5).uniform(-0.05, 1.3, (20000, 3)) * white
+    ref = colour.XYZ_to_sRGB(xyz / white[1], illuminant=colour.XYZ_to_xy(white),
+                             chromatic_adaptation_transform="Bradford")
+    rgb, frac = xyz_to_srgb(xyz, white, clip=False)
+    np.testing.assert_allclose(rgb, ref, rtol=0, atol=1e-12)
+    assert frac == pytest.approx(((ref < 0) | (ref > 1)).any(-1).mean())
+    clipped, _ = xyz_to_srgb(xyz, white)
+    assert clipped.min() >= 0 and clipped.max() <= 1
