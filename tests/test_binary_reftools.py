@@ -81,3 +81,57 @@ def test_icc1_types_encode_as_icc_from_xml(tmp_path):
     subprocess.run([str(from_xml), str(xml), str(ref)], capture_output=True, timeout=300,
                    cwd=tmp_path)
     assert encode_file(xml) == ref.read_bytes()
+
+
+CAM_PROFILE = """<?xml version="1.0" encoding="UTF-8"?>
+<IccProfile>
+  <Header>
+    <PreferredCMMType></PreferredCMMType><ProfileVersion>5.00</ProfileVersion>
+    <ProfileDeviceClass>mntr</ProfileDeviceClass><DataColourSpace>RGB </DataColourSpace>
+    <PCS>XYZ </PCS><CreationDateTime>2026-01-01T00:00:00</CreationDateTime>
+    <RenderingIntent>Relative Colorimetric</RenderingIntent>
+    <PCSIlluminant><XYZNumber X="0.9642" Y="1.0" Z="0.8249"/></PCSIlluminant>
+    <ProfileCreator>appr</ProfileCreator>
+  </Header>
+  <Tags>
+    <multiLocalizedUnicodeType><TagSignature>desc</TagSignature><LocalizedText LanguageCountry="enUS"><![CDATA[cam]]></LocalizedText></multiLocalizedUnicodeType>
+    <multiProcessElementType><TagSignature>A2B0</TagSignature>
+      <MultiProcessElements InputChannels="3" OutputChannels="3">
+        <XYZToJabElement InputChannels="3" OutputChannels="3"><ColorAppearanceParams>
+          <WhitePoint><XYZNumber X="0.9642" Y="1.0000" Z="0.8249"/></WhitePoint>
+          <Luminance>{La}</Luminance><BackgroundLuminance>{Yb}</BackgroundLuminance>
+          <ImpactSurround>0.69</ImpactSurround><ChromaticInductionFactor>1.00</ChromaticInductionFactor>
+          <AdaptationFactor>1.00</AdaptationFactor></ColorAppearanceParams></XYZToJabElement>
+        <MatrixElement InputChannels="3" OutputChannels="3"><MatrixData>0.01 0 0 0 0.01 0 0 0 0.01</MatrixData></MatrixElement>
+      </MultiProcessElements></multiProcessElementType>
+    <XYZType><TagSignature>wtpt</TagSignature><XYZNumber X="0.9642" Y="1.0" Z="0.8249"/></XYZType>
+  </Tags>
+</IccProfile>
+"""
+
+
+@pytest.mark.parametrize("La, Yb", [(500, 20), (0, 20), (500, 0), (-1, 20)])
+def test_cam_element_viewing_conditions_run_as_the_reference(tmp_path, La, Yb):
+    """A CAM element with a luminance or background luminance of 0 or below: the reference
+    accepts it and prints NaN for every output; ours (XML and the binary, which is
+    iccFromXml's bytes) gives the same, and the ordinary conditions agree to 1e-7."""
+    import numpy as np
+
+    from appear_cli.iccmax.cmm.chain import Chain, Link
+
+    xml, ref_icc = tmp_path / "cam.xml", tmp_path / "ref.icc"
+    xml.write_text(CAM_PROFILE.format(La=La, Yb=Yb))
+    reftools.compile_xml(xml, ref_icc)
+    data = ref_icc.read_bytes()
+    date = tuple(int.from_bytes(data[24 + 2 * i:26 + 2 * i], "big") for i in range(6))
+    assert encode_file(xml, now=date) == data
+    rows = [[0.5, 0.5, 0.5], [0.2, 0.7, 0.1], [1.0, 1.0, 1.0]]
+    ref = reftools.apply_named_cmm(tmp_path, "RGB ", rows, [(ref_icc, 0, {})], 3)
+    for path in (xml, ref_icc):
+        ours = Chain([Link(path, 0, {})]).run(np.asarray(rows, dtype=np.float32),
+                                              "icEncodeFloat", "icEncodeFloat")
+        assert np.array_equal(np.isnan(ours), np.isnan(ref))
+        if La > 0 and Yb > 0:
+            assert np.isfinite(ref).all() and np.nanmax(np.abs(ours - ref)) <= 1e-7
+        else:
+            assert np.isnan(ref).all()

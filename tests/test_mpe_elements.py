@@ -229,6 +229,29 @@ def test_cam_round_trip_and_white():
     assert abs(jab_white[0] - 100) < 1e-3 and np.hypot(*jab_white[1:]) < 0.1
 
 
+CAM_AT = CAM.replace("<Luminance>500.0", "<Luminance>{La}").replace(
+    "<BackgroundLuminance>20.0", "<BackgroundLuminance>{Yb}")
+
+
+@pytest.mark.parametrize("La, Yb", [(0, 20), (500, 0), (0, 0), (-1, 20), (500, -5)])
+def test_cam_degenerate_viewing_conditions_give_nan_as_the_reference(La, Yb):
+    """A luminance or background luminance of 0 (or below): the reference accepts the element
+    and computes with IEEE arithmetic (0.725 / pow(0, 0.2) is inf, pow of a negative base NaN);
+    its iccApplyNamedCmm prints NaN for every output of such an element
+    (tests/test_binary_reftools.py compares with it when the tools are present). No
+    ZeroDivisionError, no warning escapes."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for tag in ("XYZToJabElement", "JabToXYZElement"):
+            e = elem(CAM_AT.format(tag=tag, La=La, Yb=Yb))
+            out = e.apply(np.array([[0.5, 0.5, 0.5], [0.2, 0.7, 0.1], [0.9642, 1, 0.8249]]))
+            assert np.isnan(out).all(), (tag, out)
+    ok = elem(CAM_AT.format(tag="XYZToJabElement", La=500.0, Yb=20.0))
+    assert np.isfinite(ok.apply(np.array([[0.5, 0.5, 0.5]]))).all()
+
+
 def test_emission_matrix_against_direct_integration():
     steps = 5
     obs = np.array([[0.1, 0.5, 1.0, 0.5, 0.1], [0.2, 0.6, 1.0, 0.6, 0.2], [1.0, 0.5, 0.1, 0.0, 0.0]])

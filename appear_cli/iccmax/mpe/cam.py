@@ -44,28 +44,39 @@ class CamConverter:
     """
 
     def __init__(self, white, La, Yb, c, Nc, F):
+        with np.errstate(all="ignore"):
+            self._coefficients(white, La, Yb, c, Nc, F)
+
+    def _coefficients(self, white, La, Yb, c, Nc, F):
+        """``CalcCoefficients`` with the reference's IEEE arithmetic: the double-precision
+        steps are numpy float64 scalars, not Python floats, so that degenerate viewing
+        conditions (a luminance ``La`` or background ``Yb`` of 0 or below, a white of Y 0)
+        give the infinities and NaNs C gives (division by zero, ``pow`` of a negative base)
+        instead of raising: the reference accepts such an element and every output of it is
+        NaN (checked with its ``iccApplyNamedCmm``), and so is ours."""
+        D64 = np.float64
         self.white = _f32(white)
         self.La, self.Yb, self.c, self.Nc, self.F = (F32(v) for v in (La, Yb, c, Nc, F))
         self.alfa, self.exp = F32(0.2307), F32(0.3169)
-        epow = 2.7182818 ** (-(float(self.La) + 42.0) / 92.0)
-        self.D = F32(float(self.F) * (1.0 - epow / 3.6))
+        epow = np.power(D64(2.7182818), -(D64(self.La) + 42.0) / 92.0)
+        self.D = F32(D64(self.F) * (1.0 - epow / 3.6))
         k = F32(1.0) / (F32(5.0) * self.La + F32(1.0))
-        k = F32(float(k) ** 4.0)
+        k = F32(np.power(D64(k), 4.0))
         La5 = F32(5.0) * self.La
-        self.Fl = F32(0.2 * float(k) * float(La5)
-                      + 0.1 * float(F32(1) - k) * float(F32(1) - k) * float(La5) ** 0.333333)
+        self.Fl = F32(0.2 * D64(k) * D64(La5)
+                      + 0.1 * D64(F32(1) - k) * D64(F32(1) - k) * np.power(D64(La5), 0.333333))
         self.n = F32(self.Yb / self.white[1])
-        self.factor = F32((1.64 - 0.29 ** float(self.n)) ** 0.73)
-        self.Nbb = F32(0.725 / float(self.n) ** 0.2)
-        self.z = F32(1.48 + float(np.sqrt(self.n)))
+        self.factor = F32(np.power(1.64 - np.power(0.29, D64(self.n)), 0.73))
+        self.Nbb = F32(0.725 / np.power(D64(self.n), 0.2))
+        self.z = F32(1.48 + np.sqrt(D64(self.n)))
         self.rgbw = _mat(_MFOR, self.white)
-        self.x0 = F32(float(self.Fl) * 4.00 / 255.0)
+        self.x0 = F32(D64(self.Fl) * 4.00 / 255.0)
         self.cc = F32(((F32(1) + self.alfa) * self._h(self.x0) / self._h(self.Fl) - self.alfa)
                       * self._f(self.Fl) / self.x0)
         rgbC = self._ref(self.rgbw)
         rgbP = (self._hyper(self.Fl * rgbC / F32(100)) + F32(0.1)).astype(F32)
-        self.Aw = F32((2.0 * float(rgbP[0]) + float(rgbP[1]) + float(rgbP[2]) / 20.0 - 0.305)
-                      * float(self.Nbb))
+        self.Aw = F32((2.0 * D64(rgbP[0]) + D64(rgbP[1]) + D64(rgbP[2]) / 20.0 - 0.305)
+                      * D64(self.Nbb))
 
     def _gain(self):
         return (_d(self.D * self.white[1] / self.rgbw) + 1.0 - _d(self.D))
