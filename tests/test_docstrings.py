@@ -22,6 +22,15 @@ import pytest
 
 #: The modules whose docstrings follow numpydoc.
 MODULES = (
+    "appear_cli.brdf.estimate",
+    "appear_cli.brdf.fit",
+    "appear_cli.brdf.geometry",
+    "appear_cli.brdf.interpolate",
+    "appear_cli.brdf.jobs",
+    "appear_cli.brdf.models",
+    "appear_cli.brdf.plots",
+    "appear_cli.brdf.slope",
+    "appear_cli.brdf.synthetic",
     "appear_cli.errors",
     "appear_cli.defaults",
     "appear_cli.progress",

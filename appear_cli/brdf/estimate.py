@@ -37,7 +37,18 @@ TERMS = ("1", "x1", "x2", "x1^2", "x1*x2", "x2^2", "x1^3", "x1^2*x2", "x1*x2^2",
 
 
 def poly3_terms(x1, x2) -> np.ndarray:
-    """The 10 third-order terms ``(..., 10)`` of two predictors, in :data:`TERMS` order."""
+    """The 10 third-order terms of two predictors, in :data:`TERMS` order (Article IV).
+
+    Parameters
+    ----------
+    x1, x2 : array_like
+        The reflectance factors at the two base geometries (same shape).
+
+    Returns
+    -------
+    ndarray, shape (..., 10)
+        ``1, x1, x2, x1^2, x1 x2, x2^2, x1^3, x1^2 x2, x1 x2^2, x2^3``.
+    """
     x1 = np.asarray(x1, float)
     x2 = np.asarray(x2, float)
     return np.stack([np.ones_like(x1), x1, x2, x1 * x1, x1 * x2, x2 * x2,
@@ -46,7 +57,27 @@ def poly3_terms(x1, x2) -> np.ndarray:
 
 @dataclass
 class EstimationModel:
-    """Per target geometry: coefficients (10) and which base pair it uses."""
+    """Per target geometry: coefficients (10) and which base pair it uses.
+
+    Parameters
+    ----------
+    geometries : ndarray, shape (G, 2)
+        ``theta_i, theta_r`` of the targets, degrees (GUIDE.md).
+    regions : ndarray, shape (G,)
+        Their region names.
+    coefficients : ndarray, shape (G, 10)
+        The polynomial coefficients ``a``.
+    base_pair : ndarray of int, shape (G,)
+        0 = diffuse bases, 1 = specular bases.
+    bases : tuple
+        ``(BASES_DIFFUSE, BASES_SPECULAR)`` as used.
+    training : tuple of str
+        The training samples.
+    channels : str
+        ``"spectral"`` or ``"xyz"``.
+    base_keys : frozenset, optional
+        The base geometries (rounded angle pairs).
+    """
 
     geometries: np.ndarray    # (G, 2) theta_i, theta_r (GUIDE.md)
     regions: np.ndarray       # (G,) region names
@@ -58,6 +89,14 @@ class EstimationModel:
     base_keys: frozenset = frozenset()   # the base geometries (rounded angle pairs)
 
     def to_dict(self) -> dict:
+        """The model as JSON-able data (``format="appear-brdf-estimator"``).
+
+        Returns
+        -------
+        dict
+            Terms, training, channels, bases and per geometry its angles, region, bases and
+            coefficients.
+        """
         return {"format": "appear-brdf-estimator", "version": 1, "terms": list(TERMS),
                 "training": list(self.training), "channels": self.channels,
                 "bases": {"diffuse": [list(b) for b in self.bases[0]],
@@ -98,7 +137,29 @@ def _base_values(table, vals, sample, bases):
 
 
 def train(table, training=TRAINING, bases_diffuse=BASES_DIFFUSE, bases_specular=BASES_SPECULAR) -> EstimationModel:
-    """Fit the per-geometry polynomials on the ``training`` samples of ``table``."""
+    """Fit the per-geometry polynomials (Article IV eq. 1-2) on the ``training`` samples of ``table``.
+
+    Parameters
+    ----------
+    table : GonioTable
+        Gonio measurements (spectral or XYZ) with the training samples.
+    training : sequence of str, optional
+        The training samples (substrate, C, M, Y: :data:`TRAINING`).
+    bases_diffuse : tuple of (float, float), optional
+        Base geometries ``(theta_i, theta_r)`` of diffuse and near-specular targets, degrees.
+    bases_specular : tuple of (float, float), optional
+        Base geometries of specular targets, degrees.
+
+    Returns
+    -------
+    EstimationModel
+        Coefficients for every geometry all training samples have.
+
+    Raises
+    ------
+    AppearError
+        A training sample or base geometry missing from the table.
+    """
     from appear_cli.brdf.geometry import region_of
 
     vals, channels = _values(table)
@@ -133,9 +194,19 @@ def train(table, training=TRAINING, bases_diffuse=BASES_DIFFUSE, bases_specular=
 
 
 def predict(model: EstimationModel, base_values) -> np.ndarray:
-    """Predicted values ``(G, n)`` at the model's geometries from one sample's four base values.
+    """Predicted values at the model's geometries from one sample's four base values.
 
-    ``base_values``: ``((x1_diffuse, x2_diffuse), (x1_specular, x2_specular))``, each ``(n,)``.
+    Parameters
+    ----------
+    model : EstimationModel
+        The trained model.
+    base_values : tuple
+        ``((x1_diffuse, x2_diffuse), (x1_specular, x2_specular))``, each ndarray of shape (n,).
+
+    Returns
+    -------
+    ndarray, shape (G, n)
+        Reflectance factors (spectral, or XYZ on the Y = 1 scale).
     """
     out = []
     for k in range(len(model.geometries)):
@@ -145,7 +216,20 @@ def predict(model: EstimationModel, base_values) -> np.ndarray:
 
 
 def nrmsd(ref, est) -> np.ndarray:
-    """RMSD over the last axis divided by the reference's range (max - min) along it."""
+    """RMSD over the last axis divided by the reference's range (max - min) along it.
+
+    Parameters
+    ----------
+    ref : array_like, shape (..., n)
+        Reference values.
+    est : array_like, shape (..., n)
+        Estimates.
+
+    Returns
+    -------
+    ndarray, shape (...)
+        NRMSD (a flat reference divides by 1).
+    """
     ref = np.asarray(ref, float)
     est = np.asarray(est, float)
     rng = ref.max(-1) - ref.min(-1)
@@ -154,7 +238,23 @@ def nrmsd(ref, est) -> np.ndarray:
 
 
 def parse_bases(text: str) -> tuple:
-    """``"45:0,60:65"`` -> ``((45.0, 0.0), (60.0, 65.0))`` (GUIDE.md convention)."""
+    """``"45:0,60:65"`` -> ``((45.0, 0.0), (60.0, 65.0))`` (GUIDE.md convention).
+
+    Parameters
+    ----------
+    text : str
+        Two geometries ``THETA_I:THETA_R,THETA_I:THETA_R``, degrees.
+
+    Returns
+    -------
+    tuple of (float, float)
+        The two geometries.
+
+    Raises
+    ------
+    AppearError
+        Not two pairs of numbers.
+    """
     try:
         pairs = tuple(tuple(float(v) for v in part.split(":")) for part in str(text).split(","))
     except ValueError:
@@ -166,9 +266,35 @@ def parse_bases(text: str) -> tuple:
 
 def estimate_table(train_table, test_table=None, training=TRAINING, samples=None,
                    bases_diffuse=BASES_DIFFUSE, bases_specular=BASES_SPECULAR) -> tuple:
-    """Train on ``train_table`` and predict every test sample; ``(report dict, predictions)``.
+    """Train on ``train_table`` and predict every test sample.
 
-    ``predictions``: ``{sample: (geometries (G, 2), values (G, n), measured (G, n) or None)}``.
+    Parameters
+    ----------
+    train_table : GonioTable
+        The table with the training samples.
+    test_table : GonioTable, optional
+        The samples to predict (default ``train_table``).
+    training : sequence of str, optional
+        The training samples (substrate, C, M, Y: :data:`TRAINING`).
+    samples : sequence of str, optional
+        Test samples (default: every sample that is not a training sample).
+    bases_diffuse : tuple of (float, float), optional
+        Base geometries ``(theta_i, theta_r)`` of diffuse and near-specular targets, degrees.
+    bases_specular : tuple of (float, float), optional
+        Base geometries of specular targets, degrees.
+
+    Returns
+    -------
+    report : dict
+        ``format="appear-brdf-estimate"``: NRMSD and Delta E00 per region, per sample and in
+        summary, and the model.
+    predictions : dict
+        ``{sample: (geometries (G, 2), values (G, n), measured (G, n) or NaN)}``.
+
+    Raises
+    ------
+    AppearError
+        Tables of different kinds or grids, missing bases, or no test samples.
     """
     from appear_cli import colorimetry
     from appear_cli.brdf.fit import region_stats

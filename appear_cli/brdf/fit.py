@@ -61,7 +61,25 @@ _STAGES = {"ct7": ("ct5", {"F0": (1.0, 0.04), "p": (5.0,)}),
 
 @dataclass
 class FitResult:
-    """One sample's fit."""
+    """One sample's fit.
+
+    Parameters
+    ----------
+    values : ndarray, shape (P,)
+        The fitted parameters.
+    objective : float
+        The objective's final value.
+    iterations : int
+        Nelder-Mead iterations over all runs.
+    evaluations : int
+        Objective evaluations over all runs.
+    converged : bool
+        Whether the last full-stage run met its tolerance.
+    de00 : ndarray, shape (n,)
+        CIEDE2000 per geometry.
+    xyz_fit : ndarray, shape (n, 3)
+        Model XYZ at the measured geometries, Y = 100.
+    """
 
     values: np.ndarray
     objective: float
@@ -177,7 +195,33 @@ def _bounded_lstsq(M, r, lo, hi) -> np.ndarray:
 
 
 class SampleObjective:
-    """The objective of one sample: model, geometry and measured XYZ fixed, vectorised over params."""
+    """The objective of one sample: model, geometry and measured XYZ fixed, vectorised over params.
+
+    Calling it with params ``(..., P)`` gives the objective ``(...)``.
+
+    Parameters
+    ----------
+    model : BRDFModel
+        The model.
+    L : array_like, shape (n, 3)
+        Unit vectors to the light of the sample's geometries.
+    V : array_like, shape (n, 3)
+        Unit vectors to the viewer.
+    xyz : array_like, shape (n, 3)
+        Measured XYZ, Y = 100.
+    white : array_like, shape (3,)
+        The diffuse white (perfect diffuser under the table's illuminant and observer), Y = 100;
+        the light white is ``white / 100``.
+    objective : str, optional
+        ``"de00"`` (Article V), ``"rmse"`` or ``"log"`` (:data:`OBJECTIVES`).
+    radiance : bool, optional
+        Model XYZ times ``cos(theta_i)``, the seed's form (Article V eq. 1 and 5).
+
+    Raises
+    ------
+    AppearError
+        An unknown objective.
+    """
 
     def __init__(self, model: BRDFModel, L, V, xyz, white, objective="de00", radiance=False):
         import colour
@@ -209,11 +253,34 @@ class SampleObjective:
         return colour.XYZ_to_Lab(xyz / self.white[1], self._wxy)
 
     def predict(self, params) -> np.ndarray:
-        """Model XYZ (Y = 100) at the sample's geometries, ``(..., n, 3)`` for params ``(..., P)``."""
+        """Model XYZ (Y = 100) at the sample's geometries.
+
+        Parameters
+        ----------
+        params : array_like, shape (..., P)
+            Model parameters.
+
+        Returns
+        -------
+        ndarray, shape (..., n, 3)
+            XYZ, Y = 100.
+        """
         p = np.asarray(params, float)[..., None, :]
         return self.model.evaluate_geometry(p, self._geometry, self.W) * self.scale[:, None]
 
     def per_geometry_de00(self, params) -> np.ndarray:
+        """CIEDE2000 between model and measured XYZ per geometry (CIELAB relative to the diffuse white).
+
+        Parameters
+        ----------
+        params : array_like, shape (..., P)
+            Model parameters.
+
+        Returns
+        -------
+        ndarray, shape (..., n)
+            Delta E00.
+        """
         from colour.difference import delta_E_CIE2000
 
         return np.asarray(delta_E_CIE2000(self._lab(self.predict(params)), self._lab_ref))
@@ -229,11 +296,24 @@ class SampleObjective:
         return np.sqrt(((np.log1p(np.maximum(pred, 0.0)) - self._log_ref) ** 2).mean((-1, -2)))
 
     def project(self, params):
-        """Variable projection: params ``(K, P)`` whose shape parameters are set, completed.
+        """Variable projection: params whose shape parameters are set, completed.
 
         The diffuse colour ``d = A Rd`` and the amplitudes ``a`` minimise the weighted squared XYZ
         error (weights ``1 / (1 + XYZ_measured)^2``: relative errors, so that the specular peak does
         not dominate) with ``d`` and ``a`` in their bounds.
+
+        Parameters
+        ----------
+        params : array_like, shape (K, P)
+            Parameters; their diffuse and amplitude entries are replaced.
+
+        Returns
+        -------
+        ndarray, shape (K, P)
+            The completed parameters.
+
+        Notes
+        -----
         The model with ``Rd = 0`` and one amplitude 1 gives each lobe's basis; the model is
         ``D d + sum_j a_j B_j`` with ``D`` the model at ``Rd = 1, a = 0``.
         """
@@ -268,8 +348,20 @@ class SampleObjective:
         return lay.rd_from_d(p, x[:, :3])[0]
 
     def project_diffuse(self, params) -> np.ndarray:
-        """Params ``(K, P)`` with ``Rd`` solved by weighted least squares for their other parameters
-        (the diffuse colour ``d = A Rd`` in its bounds, per channel, closed form)."""
+        """Params with ``Rd`` solved by weighted least squares for their other parameters.
+
+        The diffuse colour ``d = A Rd`` is kept in its bounds, per channel, in closed form.
+
+        Parameters
+        ----------
+        params : array_like, shape (K, P)
+            Parameters; their diffuse entries are replaced.
+
+        Returns
+        -------
+        ndarray, shape (K, P)
+            The completed parameters.
+        """
         lay = self.layout
         p = np.array(params, float, ndmin=2)
         p0 = p.copy()
@@ -392,8 +484,44 @@ def _staged_starts(mdl: BRDFModel, f: SampleObjective, maxiter: int, tol: float,
 
 def fit_sample(model, L, V, xyz, white, objective="de00", starts: int = 3, radiance=False,
                maxiter: int | None = None, tol: float = 1e-7) -> FitResult:
-    """Fit ``model`` to one sample's measurements (``xyz (n, 3)``, Y = 100; ``white`` Y = 100).
+    """Fit ``model`` to one sample's measurements (seed 2.4.3, Article V).
 
+    Parameters
+    ----------
+    model : str or BRDFModel
+        The model.
+    L : array_like, shape (n, 3)
+        Unit vectors to the light of the sample's geometries.
+    V : array_like, shape (n, 3)
+        Unit vectors to the viewer.
+    xyz : array_like, shape (n, 3)
+        Measured XYZ, Y = 100.
+    white : array_like, shape (3,)
+        The diffuse white (perfect diffuser under the table's illuminant and observer), Y = 100;
+        the light white is ``white / 100``.
+    objective : str, optional
+        ``"de00"`` (Article V), ``"rmse"`` or ``"log"`` (:data:`OBJECTIVES`).
+    starts : int, optional
+        How many of the best other candidates (the model's start, a Halton set) stage 1 runs from.
+    radiance : bool, optional
+        Model XYZ times ``cos(theta_i)``, the seed's form (Article V eq. 1 and 5).
+    maxiter : int, optional
+        Nelder-Mead iterations per run (default ``600 P``).
+    tol : float, optional
+        Nelder-Mead tolerance.
+
+    Returns
+    -------
+    FitResult
+        The fit.
+
+    Raises
+    ------
+    AppearError
+        Fewer than ``P + 1`` geometries.
+
+    Notes
+    -----
     Stage 1 (variable projection, see the module docstring): Nelder-Mead over the shape
     parameters, diffuse colour and amplitudes solved by weighted least squares, from the staged
     starts (ct7, ct9) and the best ``starts`` other candidates (the model's start, a Halton set).
@@ -445,7 +573,20 @@ def _canonical(model: BRDFModel, values: np.ndarray) -> np.ndarray:
 
 
 def region_stats(de, regions) -> dict:
-    """``{"all"|"diffuse"|"near_specular"|"specular": {"mean", "median", "max"} or None}``."""
+    """Mean, median and max of per-geometry values in each region.
+
+    Parameters
+    ----------
+    de : array_like, shape (n,)
+        Values per geometry (e.g. Delta E00).
+    regions : array_like, shape (n,)
+        Region names (:func:`appear_cli.brdf.geometry.region_of`).
+
+    Returns
+    -------
+    dict
+        ``{"all"|"diffuse"|"near_specular"|"specular": {"mean", "median", "max"} or None}``.
+    """
     out = {}
     de = np.asarray(de, float)
     regions = np.asarray(regions)
@@ -459,11 +600,39 @@ def region_stats(de, regions) -> dict:
 
 def fit_table(table, model="ct5", objective="de00", starts: int = 3, radiance=False,
               samples=None, progress=None) -> dict:
-    """Fit every sample of a :class:`appear_cli.io.gonio.GonioTable`: ``(fit-output dict, {name: FitResult})``.
+    """Fit every sample of a :class:`appear_cli.io.gonio.GonioTable`.
 
-    The output follows issue #5 and ``docs/INTERFACES.md``: ``model``, ``parameters``,
-    ``convention``, ``objective``, ``illuminant``, ``observer``, ``white`` (Y = 1), and per sample
-    ``values``, ``objective``, ``iterations``, ``converged``, ``de00`` per region and ``xyz_045``.
+    Parameters
+    ----------
+    table : GonioTable
+        The gonio measurements.
+    model : str, optional
+        The BRDF model (``ct5`` by default).
+    objective : str, optional
+        ``"de00"`` (Article V), ``"rmse"`` or ``"log"`` (:data:`OBJECTIVES`).
+    starts : int, optional
+        As :func:`fit_sample`.
+    radiance : bool, optional
+        Model XYZ times ``cos(theta_i)``, the seed's form (Article V eq. 1 and 5).
+    samples : sequence of str, optional
+        Samples to fit (default: all).
+    progress : Progress, optional
+        Advanced once per sample.
+
+    Returns
+    -------
+    result : dict
+        The fit output (issue #5 and ``docs/INTERFACES.md``): ``model``, ``parameters``,
+        ``convention``, ``objective``, ``illuminant``, ``observer``, ``white`` (Y = 1), and per
+        sample ``values``, ``objective``, ``iterations``, ``converged``, ``de00`` per region and
+        ``xyz_045`` (Y = 100).
+    fits : dict
+        Sample name -> :class:`FitResult`.
+
+    Raises
+    ------
+    AppearError
+        A sample with too few geometries.
     """
     from appear_cli.brdf.geometry import inplane_vectors
 

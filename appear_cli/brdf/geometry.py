@@ -29,6 +29,27 @@ _ANGLE_TOL = 1e-6
 def to_ours(theta_i, theta_r, convention: str = "guide"):
     """Angles in the GUIDE.md convention from angles given in ``convention``.
 
+    Parameters
+    ----------
+    theta_i : array_like
+        Incidence angles, degrees.
+    theta_r : array_like
+        Reflection angles, degrees (broadcast against ``theta_i``).
+    convention : str, optional
+        ``"guide"`` or ``"seed"`` (:data:`CONVENTIONS`).
+
+    Returns
+    -------
+    theta_i, theta_r : ndarray
+        The angles in the GUIDE.md convention, degrees.
+
+    Raises
+    ------
+    AppearError
+        An unknown convention.
+
+    Notes
+    -----
     ``"guide"``: returned as given. ``"seed"``: the seed's tables give incidence and
     reflection with the mirror direction at ``theta_r = -theta_i``; incidence is reported
     as a magnitude and the reflection angle is mirrored, so that the specular direction
@@ -47,7 +68,27 @@ def to_ours(theta_i, theta_r, convention: str = "guide"):
 
 
 def from_ours(theta_i, theta_r, convention: str = "guide"):
-    """Inverse of :func:`to_ours` for non-negative incidence (seed: ``theta_r -> -theta_r``)."""
+    """Inverse of :func:`to_ours` for non-negative incidence (seed: ``theta_r -> -theta_r``).
+
+    Parameters
+    ----------
+    theta_i : array_like
+        Incidence angles in the GUIDE.md convention, degrees (>= 0).
+    theta_r : array_like
+        Reflection angles in the GUIDE.md convention, degrees.
+    convention : str, optional
+        ``"guide"`` or ``"seed"`` (:data:`CONVENTIONS`).
+
+    Returns
+    -------
+    theta_i, theta_r : ndarray
+        The angles in ``convention``, degrees.
+
+    Raises
+    ------
+    AppearError
+        An unknown convention.
+    """
     ti = np.asarray(theta_i, dtype=float)
     tr = np.asarray(theta_r, dtype=float)
     if convention == "guide":
@@ -58,10 +99,22 @@ def from_ours(theta_i, theta_r, convention: str = "guide"):
 
 
 def inplane_vectors(theta_i, theta_r):
-    """Unit light and view vectors ``L, V`` (``(..., 3)``) for in-plane angles in degrees.
+    """Unit light and view vectors ``L, V`` for in-plane angles in degrees.
 
     ``L = (-sin theta_i, 0, cos theta_i)``, ``V = (sin theta_r, 0, cos theta_r)``, normal +z:
     the mirror direction of ``L`` is ``theta_r = theta_i``.
+
+    Parameters
+    ----------
+    theta_i : array_like
+        Incidence angles, degrees.
+    theta_r : array_like
+        Reflection angles, degrees (broadcast against ``theta_i``).
+
+    Returns
+    -------
+    L, V : ndarray, shape (..., 3)
+        Unit vectors to the light and to the viewer.
     """
     ti = np.radians(np.asarray(theta_i, dtype=float))
     tr = np.radians(np.asarray(theta_r, dtype=float))
@@ -76,6 +129,22 @@ def vectors_3d(theta_i, phi_i, theta_r, phi_r):
     """Unit ``L, V`` from zenith/azimuth angles in degrees (azimuth from +x towards +y).
 
     In-plane data: ``phi_i = 180`` and ``phi_r = 0`` give :func:`inplane_vectors`.
+
+    Parameters
+    ----------
+    theta_i : array_like
+        Light zenith, degrees.
+    phi_i : array_like
+        Light azimuth, degrees.
+    theta_r : array_like
+        View zenith, degrees.
+    phi_r : array_like
+        View azimuth, degrees.
+
+    Returns
+    -------
+    L, V : ndarray, shape (..., 3)
+        Unit vectors to the light and to the viewer (the angles broadcast).
     """
     ti, pi_, tr, pr = (np.radians(np.asarray(a, dtype=float)) for a in (theta_i, phi_i, theta_r, phi_r))
     L = np.stack(np.broadcast_arrays(np.sin(ti) * np.cos(pi_), np.sin(ti) * np.sin(pi_), np.cos(ti)), axis=-1)
@@ -84,7 +153,21 @@ def vectors_3d(theta_i, phi_i, theta_r, phi_r):
 
 
 def region_of(theta_i, theta_r) -> np.ndarray:
-    """Region name per geometry (GUIDE.md convention): an array of ``REGIONS`` strings."""
+    """Region name per geometry (GUIDE.md convention): an array of :data:`REGIONS` strings.
+
+    Parameters
+    ----------
+    theta_i : array_like
+        Incidence angles, degrees.
+    theta_r : array_like
+        Reflection angles, degrees (broadcast against ``theta_i``).
+
+    Returns
+    -------
+    ndarray of object
+        ``"specular"`` (``theta_r == theta_i``), ``"near_specular"`` (within 10 degrees) or
+        ``"diffuse"``.
+    """
     d = np.abs(np.asarray(theta_r, dtype=float) - np.asarray(theta_i, dtype=float))
     out = np.full(d.shape, "diffuse", dtype=object)
     out[d <= 10.0 + _ANGLE_TOL] = "near_specular"

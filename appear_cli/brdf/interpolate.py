@@ -43,7 +43,30 @@ _BLOCK = 65536
 
 
 class Interpolator:
-    """The Article V interpolation over fitted primaries (a ``fit-brdf`` output)."""
+    """The Article V interpolation over fitted primaries (a ``fit-brdf`` output).
+
+    Parameters
+    ----------
+    model : str or BRDFModel
+        The BRDF model of the fits.
+    names : sequence of str
+        The primaries' names.
+    xyz_primaries : array_like, shape (K, 3)
+        Their 45:0 XYZ ``I_i``, Y = 100.
+    params : array_like, shape (K, P)
+        Their fitted parameters ``B_i``.
+    white : array_like, shape (3,)
+        The diffuse white (Y = 100), the CIELAB reference of step 4.
+    mu : float, optional
+        The inverse-distance exponent (1 in the seed).
+    p : float, optional
+        The norm of the chromaticity distances (2: Euclidean).
+
+    Raises
+    ------
+    AppearError
+        Malformed XYZ or a wrong number of parameters.
+    """
 
     def __init__(self, model, names, xyz_primaries, params, white, mu: float = 1.0, p: float = 2.0):
         from appear_cli.brdf.models import get_model
@@ -64,8 +87,32 @@ class Interpolator:
     @classmethod
     def from_fit(cls, fit: dict, where=None, xyz_source: str = "model", mu: float = 1.0,
                  p: float = 2.0) -> "Interpolator":
-        """From a ``fit-brdf`` output dict: ``xyz_source`` ``"model"`` (``xyz_045``) or
-        ``"measured"`` (``xyz_045_measured``)."""
+        """The interpolator of a ``fit-brdf`` output dict.
+
+        Parameters
+        ----------
+        fit : dict
+            The fit (``model``, ``samples`` with ``xyz_045`` and ``values``, optional ``white`` on
+            the Y = 1 scale).
+        where : str, optional
+            The file, for messages.
+        xyz_source : str, optional
+            ``"model"`` (the fitted ``xyz_045``) or ``"measured"`` (``xyz_045_measured``).
+        mu : float, optional
+            The inverse-distance exponent.
+        p : float, optional
+            The norm of the chromaticity distances.
+
+        Returns
+        -------
+        Interpolator
+            Over the primaries W, C, M, Y, B, G, R, K first, then any other samples.
+
+        Raises
+        ------
+        AppearError
+            Not a fit, an unknown model, fewer than two samples, or malformed values.
+        """
         from appear_cli.brdf.models import get_model
 
         if not isinstance(fit, dict) or "model" not in fit or not isinstance(fit.get("samples"), dict):
@@ -99,11 +146,44 @@ class Interpolator:
         return cls(model, names, xyz, par, white, mu, p)
 
     def interpolate(self, xyz) -> np.ndarray:
-        """Parameters ``(N, P)`` for input XYZ ``(N, 3)`` (Y = 100 scale, 45:0)."""
+        """Parameters for input XYZ (Y = 100 scale, 45:0).
+
+        Parameters
+        ----------
+        xyz : array_like, shape (N, 3)
+            Input tristimulus values ``I``.
+
+        Returns
+        -------
+        ndarray, shape (N, P)
+            BRDF parameters after the diffuse scaling of step 5.
+        """
         return self.interpolate_details(xyz)[0]
 
     def interpolate_details(self, xyz):
-        """``(params (N, P), T (N, 3), n_used (N,), dE00 of T (N,))``, in blocks."""
+        """The interpolation with its intermediate values, in blocks.
+
+        Parameters
+        ----------
+        xyz : array_like, shape (N, 3)
+            Input tristimulus values ``I``, Y = 100.
+
+        Returns
+        -------
+        params : ndarray, shape (N, P)
+            BRDF parameters.
+        T : ndarray, shape (N, 3)
+            The weighted mean of the chosen primaries' XYZ (step 4).
+        n_used : ndarray of int, shape (N,)
+            How many primaries were mixed.
+        de00 : ndarray, shape (N,)
+            Delta E00 between ``T`` and ``I``.
+
+        Raises
+        ------
+        AppearError
+            Input not N x 3.
+        """
         X = np.asarray(xyz, dtype=float)
         if X.ndim != 2 or X.shape[1] != 3:
             raise AppearError(f"interpolation input must be N x 3 XYZ, got shape {X.shape}")
@@ -153,17 +233,56 @@ def _chromaticity(xyz, white):
 
 
 def interpolator(fit: dict, **kw):
-    """``f(xyz (N, 3), Y = 100) -> params (N, P)`` for a fit dict (used by profile emission)."""
+    """``f(xyz (N, 3), Y = 100) -> params (N, P)`` for a fit dict (used by profile emission).
+
+    Parameters
+    ----------
+    fit : dict
+        A ``fit-brdf`` output.
+    **kw
+        Keywords of :meth:`Interpolator.from_fit`.
+
+    Returns
+    -------
+    callable
+        :meth:`Interpolator.interpolate` of the fit.
+    """
     return Interpolator.from_fit(fit, **kw).interpolate
 
 
 def interpolate_parameters(fit: dict, xyz, **kw) -> np.ndarray:
-    """Article V parameters for ``xyz (N, 3)`` (Y = 100) from a fit dict of the primaries."""
+    """Article V parameters for XYZ from a fit dict of the primaries.
+
+    Parameters
+    ----------
+    fit : dict
+        A ``fit-brdf`` output.
+    xyz : array_like, shape (N, 3)
+        45:0 XYZ, Y = 100.
+    **kw
+        Keywords of :meth:`Interpolator.from_fit`.
+
+    Returns
+    -------
+    ndarray, shape (N, P)
+        BRDF parameters.
+    """
     return Interpolator.from_fit(fit, **kw).interpolate(xyz)
 
 
 def load_fit(path) -> dict:
-    """A ``fit-brdf`` output file as a dict (errors name the file)."""
+    """A ``fit-brdf`` output file as a dict (errors name the file).
+
+    Parameters
+    ----------
+    path : str or path_like
+        The JSON file.
+
+    Returns
+    -------
+    dict
+        Its contents (:func:`appear_cli.fileio.read_json`).
+    """
     from appear_cli.fileio import read_json
 
     return read_json(path, "JSON fit file")
@@ -172,13 +291,44 @@ def load_fit(path) -> dict:
 # --- files --------------------------------------------------------------------------------
 
 def text_line_of(path, offset: int) -> int:
-    """1-based line number of byte ``offset`` in the file at ``path``."""
+    """1-based line number of byte ``offset`` in the file at ``path``.
+
+    Parameters
+    ----------
+    path : str or path_like
+        The file.
+    offset : int
+        A byte offset.
+
+    Returns
+    -------
+    int
+        The line number.
+    """
     with open(path, "rb") as fh:
         return fh.read(offset).count(b"\n") + 1
 
 
 def read_xyz_table(path):
-    """``(ids, xyz (N, 3))`` from a CSV with columns ``X, Y, Z`` (optional ``sample``/``id``)."""
+    """Sample ids and XYZ of a CSV with columns ``X, Y, Z`` (optional ``sample``/``id``).
+
+    Parameters
+    ----------
+    path : str or path_like
+        The CSV (``#`` comment lines and blank lines skipped).
+
+    Returns
+    -------
+    ids : list of str
+        Sample ids (1-based row numbers without an id column).
+    xyz : ndarray, shape (N, 3)
+        The values as written.
+
+    Raises
+    ------
+    AppearError
+        Not UTF-8, no X, Y, Z columns, a bad or negative number (``file:line``), or no rows.
+    """
     import csv
 
     p = Path(path)
@@ -219,11 +369,35 @@ def interpolate_file(primaries, input_path, output_path, xyz_scale: float | None
                      xyz_source: str = "model", rows: int = 256, quiet: bool = True) -> dict:
     """``appear interpolate-brdf``: XYZ table (CSV) or 3-channel TIFF in, parameters out.
 
-    ``xyz_scale`` is the Y of the perfect diffuser in the input: default 100 for CSV (Y = 100
-    scale), 1 for TIFF (float samples on the Y = 1 scale; 8/16-bit samples are read with
-    ``to_unit_float``, so full scale is Y = 1).
-    CSV out: the columns of :func:`write_parameter_table`. TIFF out: float32 with one sample
-    per parameter and JSON metadata (model, channels, white), streamed block by block.
+    Parameters
+    ----------
+    primaries : dict or str or path_like
+        The ``fit-brdf`` output of the primaries (or its file).
+    input_path : str or path_like
+        A CSV of XYZ (:func:`read_xyz_table`) or a 3-channel XYZ TIFF.
+    output_path : str or path_like
+        CSV out: the columns of :func:`write_parameter_table`. TIFF out: float32 with one sample
+        per parameter and JSON metadata (model, channels, white), streamed block by block.
+    xyz_scale : float, optional
+        The Y of the perfect diffuser in the input: default 100 for CSV (Y = 100 scale), 1 for
+        TIFF (float samples on the Y = 1 scale; 8/16-bit samples are read with
+        ``to_unit_float``, so full scale is Y = 1).
+    xyz_source : str, optional
+        ``"model"`` (the fitted ``xyz_045``) or ``"measured"`` (``xyz_045_measured``).
+    rows : int, optional
+        TIFF rows per block.
+    quiet : bool, optional
+        No progress on stderr.
+
+    Returns
+    -------
+    dict
+        ``pixels`` and ``model`` (TIFF) or ``rows``, ``model`` and ``mean_n_primaries`` (CSV).
+
+    Raises
+    ------
+    AppearError
+        A missing or unsupported input, not 3 channels, non-finite samples, a bad fit.
     """
     from appear_cli.progress import Progress
 
@@ -263,9 +437,28 @@ def interpolate_file(primaries, input_path, output_path, xyz_scale: float | None
 
 
 def write_parameter_table(path, itp: "Interpolator", ids, xyz, inputs=()) -> np.ndarray:
-    """Interpolate ``xyz`` (N x 3, Y = 100, 45:0) and write one CSV row per input; returns the
-    number of primaries mixed per row.
+    """Interpolate ``xyz`` and write one CSV row per input.
 
+    Parameters
+    ----------
+    path : str or path_like
+        The CSV written.
+    itp : Interpolator
+        The interpolation.
+    ids : sequence of str
+        Sample ids.
+    xyz : array_like, shape (N, 3)
+        45:0 XYZ, Y = 100.
+    inputs : tuple of path_like, optional
+        Input files the output must not overwrite.
+
+    Returns
+    -------
+    ndarray of int, shape (N,)
+        The number of primaries mixed per row.
+
+    Notes
+    -----
     Columns: ``sample``, the model's parameters, ``I_X, I_Y, I_Z`` (the XYZ interpolated: the
     input, slope-adjusted on the AIB path), ``T_X, T_Y, T_Z`` (the weighted mean of the chosen
     primaries' XYZ, step 4 of Article V, before the diffuse scaling of step 5), ``n_primaries``
@@ -288,11 +481,35 @@ def write_parameter_table(path, itp: "Interpolator", ids, xyz, inputs=()) -> np.
 
 
 def evaluate_on_gonio(fit: dict, table, samples=None, xyz_source: str = "model", where=None) -> dict:
-    """Article V's evaluation: interpolate each sample's measured 45:0 XYZ, render the model with
-    the interpolated parameters at all the sample's geometries and compare with the measurements
-    (dE00 per region, CIELAB relative to the table's diffuse white).
+    """Article V's evaluation of the interpolation on measured gonio data.
 
-    ``table``: a :class:`appear_cli.io.gonio.GonioTable` with a 45:0 measurement per sample.
+    Interpolate each sample's measured 45:0 XYZ, render the model with the interpolated
+    parameters at all the sample's geometries and compare with the measurements (dE00 per
+    region, CIELAB relative to the table's diffuse white).
+
+    Parameters
+    ----------
+    fit : dict
+        The ``fit-brdf`` output of the primaries.
+    table : GonioTable
+        Gonio measurements with a 45:0 measurement per sample.
+    samples : sequence of str, optional
+        Samples to evaluate (default: every one that is not a primary of the fit).
+    xyz_source : str, optional
+        ``"model"`` (the fitted ``xyz_045``) or ``"measured"`` (``xyz_045_measured``).
+    where : str, optional
+        The fit's file, for messages.
+
+    Returns
+    -------
+    dict
+        ``format="appear-brdf-interpolation-check"``: per sample the parameters, primaries
+        mixed, ``dE00_T`` and dE00 per region, and a summary.
+
+    Raises
+    ------
+    AppearError
+        No samples, or a sample without 45:0 measurement.
     """
     from appear_cli.brdf.fit import region_stats
 

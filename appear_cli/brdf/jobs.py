@@ -17,7 +17,49 @@ from appear_cli.errors import AppearError
 def fit_brdf(data, output, *, model="ct5", objective="de00", starts: int = 3, plots=None,
              convention=None, quantity=None, illuminant=GONIO_CONDITIONS[0], observer=GONIO_CONDITIONS[1],
              radiance=False, on_invalid="error", samples=None, quiet=True) -> dict:
-    """``appear fit-brdf``: read a gonio table, fit every sample, write the fit JSON (and plots)."""
+    """``appear fit-brdf``: read a gonio table, fit every sample, write the fit JSON (and plots).
+
+    Parameters
+    ----------
+    data : str or path_like
+        The gonio table (CSV, CGATS or BiRD JSON).
+    output : str or path_like
+        The fit JSON written.
+    model : str, optional
+        The BRDF model (:data:`~appear_cli.brdf.models.MODELS`).
+    objective : str, optional
+        ``"de00"``, ``"rmse"`` or ``"log"``.
+    starts : int, optional
+        Start candidates per sample (at least 1).
+    plots : str or path_like, optional
+        Folder for the luminance and patch plots.
+    convention : str, optional
+        Angle sign convention of the input, ``"guide"`` or ``"seed"`` (default: the file's, else guide).
+    quantity : str, optional
+        ``"reflectance-factor"`` or ``"brdf"`` (values times pi); default from the file's kind.
+    illuminant : str, optional
+        Illuminant of the table's XYZ (D65 by default, :data:`~appear_cli.defaults.GONIO_CONDITIONS`).
+    observer : str, optional
+        ``"2"`` or ``"10"`` (degrees; 10 by default).
+    radiance : bool, optional
+        Fit the seed's radiance form (model times ``cos(theta_i)``).
+    on_invalid : str, optional
+        ``"error"`` or ``"exclude"`` for invalid rows.
+    samples : sequence of str, optional
+        Samples to fit (default: all).
+    quiet : bool, optional
+        No progress on stderr.
+
+    Returns
+    -------
+    dict
+        The fit output (:func:`appear_cli.brdf.fit.fit_table`), with ``plots`` when written.
+
+    Raises
+    ------
+    AppearError
+        ``starts < 1``, a bad table, or a sample too few geometries.
+    """
     from appear_cli.brdf.fit import fit_table
     from appear_cli.fileio import write_json
     from appear_cli.io.gonio import read_gonio
@@ -41,7 +83,44 @@ def fit_brdf(data, output, *, model="ct5", objective="de00", starts: int = 3, pl
 def synth_gonio(output, *, model="ct5", mixtures=True, noise_rel=0.0, noise_abs=0.0, seed=0,
                 xyz_only=False, convention="guide", illuminant=GONIO_CONDITIONS[0],
                 observer=GONIO_CONDITIONS[1], truth=None) -> dict:
-    """``appear synth-gonio``: write synthetic gonio data (CSV) and optionally the true parameters."""
+    """``appear synth-gonio``: write synthetic gonio data (CSV) and optionally the true parameters.
+
+    Parameters
+    ----------
+    output : str or path_like
+        The CSV written.
+    model : str, optional
+        The BRDF model generating the data.
+    mixtures : bool, optional
+        Add the nine test mixtures (:data:`~appear_cli.brdf.synthetic.TEST_MIXTURES`) to the
+        primaries.
+    noise_rel : float, optional
+        Relative noise sigma.
+    noise_abs : float, optional
+        Absolute noise sigma.
+    seed : int, optional
+        Seed of the noise.
+    xyz_only : bool, optional
+        XYZ columns (Y = 100) instead of spectra.
+    convention : str, optional
+        Angle sign convention written, ``"guide"`` or ``"seed"``.
+    illuminant : str, optional
+        Illuminant of the table's XYZ (D65 by default, :data:`~appear_cli.defaults.GONIO_CONDITIONS`).
+    observer : str, optional
+        ``"2"`` or ``"10"`` (degrees; 10 by default).
+    truth : str or path_like, optional
+        JSON file for the true parameters (both files or neither are written).
+
+    Returns
+    -------
+    dict
+        ``samples``, ``geometries``, ``rows`` and ``truth``.
+
+    Raises
+    ------
+    AppearError
+        ``truth`` naming the output, or a bad noise sigma.
+    """
     import contextlib
 
     from appear_cli.brdf import synthetic
@@ -66,7 +145,42 @@ def synth_gonio(output, *, model="ct5", mixtures=True, noise_rel=0.0, noise_abs=
 def estimate_brdf(train, output, *, test=None, training=("W", "C", "M", "Y"), predictions=None,
                   plots=None, convention=None, quantity=None, illuminant=GONIO_CONDITIONS[0],
                   observer=GONIO_CONDITIONS[1], samples=None, bases_diffuse=None, bases_specular=None) -> dict:
-    """``appear estimate-brdf``: Article IV on a training table, predict the test samples."""
+    """``appear estimate-brdf``: Article IV on a training table, predict the test samples.
+
+    Parameters
+    ----------
+    train : str or path_like
+        Gonio table with the training samples.
+    output : str or path_like
+        The JSON report written.
+    test : str or path_like, optional
+        Gonio table of the samples to predict (default ``train``).
+    training : sequence of str, optional
+        The training samples.
+    predictions : str or path_like, optional
+        Gonio CSV of the predicted tables.
+    plots : str or path_like, optional
+        Folder for luminance and patch plots of the estimates.
+    convention : str, optional
+        Angle sign convention of the input, ``"guide"`` or ``"seed"`` (default: the file's, else guide).
+    quantity : str, optional
+        ``"reflectance-factor"`` or ``"brdf"`` (values times pi); default from the file's kind.
+    illuminant : str, optional
+        Illuminant of the table's XYZ (D65 by default, :data:`~appear_cli.defaults.GONIO_CONDITIONS`).
+    observer : str, optional
+        ``"2"`` or ``"10"`` (degrees; 10 by default).
+    samples : sequence of str, optional
+        Test samples (default: all that are not training samples).
+    bases_diffuse : str, optional
+        ``"45:0,60:65"``-style base geometries of diffuse targets (degrees).
+    bases_specular : str, optional
+        The same for specular targets.
+
+    Returns
+    -------
+    dict
+        The report (:func:`appear_cli.brdf.estimate.estimate_table`), with ``plots`` when written.
+    """
     from appear_cli.brdf.estimate import BASES_DIFFUSE, BASES_SPECULAR, estimate_table, parse_bases
     from appear_cli.fileio import write_json, write_text
     from appear_cli.io.gonio import format_gonio_csv, read_gonio
@@ -134,8 +248,44 @@ def interpolate_brdf(primaries, input_path, output, *, xyz_scale=None, xyz_sourc
                      observer=GONIO_CONDITIONS[1], convention=None, quantity=None) -> dict:
     """``appear interpolate-brdf``: Article V (optionally after the Article VIII slope adjustment).
 
-    With ``gonio=True`` INPUT is a gonio table and the output a JSON report of Article V's
-    evaluation (:func:`appear_cli.brdf.interpolate.evaluate_on_gonio`).
+    Parameters
+    ----------
+    primaries : str or path_like
+        The ``fit-brdf`` output of the primaries.
+    input_path : str or path_like
+        XYZ table (CSV) or 3-channel TIFF; with ``gonio=True`` a gonio table.
+    output : str or path_like
+        Parameter table (CSV) or TIFF; with ``gonio=True`` a JSON report.
+    xyz_scale : float, optional
+        The Y of the perfect diffuser in the input (default 100 for CSV, 1 for TIFF).
+    xyz_source : str, optional
+        ``"model"`` or ``"measured"`` 45:0 XYZ of the primaries.
+    slopes : str or path_like, optional
+        A slopes file: adjust the XYZ to ``slope_deg`` first (tables only).
+    slope_deg : float, optional
+        The slope angle, 0-90 degrees (with ``slopes``).
+    quiet : bool, optional
+        No progress on stderr.
+    gonio : bool, optional
+        Evaluate on a gonio table (:func:`appear_cli.brdf.interpolate.evaluate_on_gonio`).
+    illuminant : str, optional
+        Illuminant of the table's XYZ (D65 by default, :data:`~appear_cli.defaults.GONIO_CONDITIONS`).
+    observer : str, optional
+        ``"2"`` or ``"10"`` (degrees; 10 by default).
+    convention : str, optional
+        Angle sign convention of the input, ``"guide"`` or ``"seed"`` (default: the file's, else guide).
+    quantity : str, optional
+        ``"reflectance-factor"`` or ``"brdf"`` (values times pi); default from the file's kind.
+
+    Returns
+    -------
+    dict
+        Counts and the model name (and the report with ``gonio=True``).
+
+    Raises
+    ------
+    AppearError
+        ``slopes`` without a valid ``slope_deg`` or with a TIFF, or bad inputs.
     """
     from appear_cli.brdf.interpolate import evaluate_on_gonio, interpolate_file, load_fit
 

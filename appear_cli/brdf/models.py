@@ -8,7 +8,7 @@ See ``../shared/docs/GUIDE.md`` (BRDF) and ``docs/brdf.md``.
 
 Geometry, from unit vectors ``L`` (to the light), ``V`` (to the viewer) and the normal ``N``::
 
-    ci = N.L   cr = N.V   H = normalize(L + V)   ch = N.H   vh = V.H   tan2 = (1 - ch^2) / ch^2
+    ci = N.L   cr = N.V   H = normalise(L + V)   ch = N.H   vh = V.H   tan2 = (1 - ch^2) / ch^2
 
 ``ch = cos(delta)``, the half angle of the seed (Article V, ``delta = (theta_r - theta_i)/2`` in
 the GUIDE.md sign convention). **Shadowed and grazing geometries**: wherever ``ci <= EPS`` or
@@ -71,7 +71,25 @@ _BLOCK = 16384
 
 @dataclass(frozen=True)
 class Geometry:
-    """Per-geometry cosines (arrays of any common shape, or scalars; no channel axis)."""
+    """Per-geometry cosines (arrays of any common shape, or scalars; no channel axis).
+
+    Parameters
+    ----------
+    ci : ndarray
+        ``N.L``.
+    cr : ndarray
+        ``N.V``.
+    ch : ndarray
+        ``N.H = cos(delta)``, the half angle of the seed.
+    vh : ndarray
+        ``V.H``.
+    tan2 : ndarray
+        ``tan^2(delta) = (1 - ch^2) / ch^2``.
+    lx_vx_ly_vy : ndarray or None
+        Tangential part of ``L.V`` in the frame of ``N`` (Lafortune); None when not computed.
+    lit : ndarray of bool
+        ``ci > EPS`` and ``cr > EPS``.
+    """
 
     ci: np.ndarray
     cr: np.ndarray
@@ -96,11 +114,27 @@ def _dot(a, b):
 def geometry(L, V, N=None, *, tangential: bool = True) -> Geometry:
     """Cosines of the model geometry from unit vectors ``L, V`` and normal ``N`` (default +z).
 
-    ``L``, ``V``, ``N`` broadcast against each other (``(..., 3)``); they are used as given
-    (callers pass unit vectors). Shadowed geometries are flagged in ``lit``. Single vectors
-    (shape ``(3,)``) give scalars, so a light/view pair over many normals costs one dot product
-    per pixel and per vector; ``N = None`` (+z) takes the cosines as the z components.
-    ``tangential=False`` skips ``lx_vx_ly_vy`` (only Lafortune uses it).
+    Parameters
+    ----------
+    L : array_like, shape (..., 3)
+        Unit vector to the light.
+    V : array_like, shape (..., 3)
+        Unit vector to the viewer.
+    N : array_like, shape (..., 3), optional
+        Unit normal; None is +z (the cosines are then the z components).
+    tangential : bool, optional
+        Compute ``lx_vx_ly_vy`` (only Lafortune uses it).
+
+    Returns
+    -------
+    Geometry
+        The cosines; shadowed geometries are flagged in ``lit``.
+
+    Notes
+    -----
+    ``L``, ``V``, ``N`` broadcast against each other and are used as given (callers pass unit
+    vectors). Single vectors (shape ``(3,)``) give scalars, so a light/view pair over many
+    normals costs one dot product per pixel and per vector.
     """
     L = np.asarray(L, dtype=float)
     V = np.asarray(V, dtype=float)
@@ -216,9 +250,34 @@ class BRDFModel:
     """One BRDF model: parameter names (in order), bounds, start values and the formula.
 
     ``evaluate`` and ``evaluate_inplane`` give the reflectance factor ``pi f_r`` per channel on
-    the Y = 1 scale; ``diffuse`` lists the indices of ``Rd_X, Rd_Y, Rd_Z`` (Article V scales them).
-    ``tangential``: the formula uses ``Lx Vx + Ly Vy`` (Lafortune), which :func:`geometry`
-    then computes.
+    the Y = 1 scale.
+
+    Parameters
+    ----------
+    name : str
+        The registry name.
+    parameters : tuple of str
+        Parameter names in order, ``Rd_X, Rd_Y, Rd_Z`` first.
+    bounds : tuple of (float, float)
+        Lower and upper bound of each parameter.
+    start : tuple of float
+        Start values of a fit.
+    formula : str
+        The formula as text (what :meth:`evaluate` computes; in model files).
+    description : str
+        One line with the seed's equation numbers.
+    _term : callable
+        ``(params, geometry) -> (kd, spec)``: the weight of Rd (None for 1) and the specular
+        factor, so that ``rf_c = kd Rd_c + spec W_c`` where lit.
+    diffuse : tuple of int, optional
+        The indices of ``Rd_X, Rd_Y, Rd_Z`` (Article V scales them).
+    reciprocal : bool, optional
+        Symmetric in L and V.
+    tangential : bool, optional
+        The formula uses ``Lx Vx + Ly Vy`` (Lafortune), which :func:`geometry` then computes.
+    example_specular : tuple of float, optional
+        The specular parameters (those after Rd_X, Rd_Y, Rd_Z) of a typical glossy print's
+        substrate: the synthetic gonio data (``brdf.synthetic``) and the demo start from them.
     """
 
     name: str
@@ -237,9 +296,27 @@ class BRDFModel:
 
     @property
     def n_parameters(self) -> int:
+        """The number of parameters."""
         return len(self.parameters)
 
     def check_params(self, params) -> np.ndarray:
+        """``params`` as a float array whose last axis is the model's parameters.
+
+        Parameters
+        ----------
+        params : array_like, shape (..., P)
+            Parameter values.
+
+        Returns
+        -------
+        ndarray, shape (..., P)
+            The parameters.
+
+        Raises
+        ------
+        AppearError
+            A last axis other than :attr:`n_parameters`.
+        """
         p = np.asarray(params, dtype=float)
         if p.shape[-1:] != (self.n_parameters,):
             raise AppearError(
@@ -250,14 +327,36 @@ class BRDFModel:
     def evaluate(self, params, L, V, N=None, white=D50_WHITE) -> np.ndarray:
         """Reflectance factor ``pi f_r`` per channel, ``(..., 3)``, Y = 1 scale.
 
-        ``params (..., P)``, ``L, V, N (..., 3)`` unit vectors (``N`` defaults to +z) and
-        ``white (3,)`` or ``(..., 3)`` broadcast against each other. Shadowed geometries
-        (``N.L <= EPS`` or ``N.V <= EPS``) give 0.
+        Parameters
+        ----------
+        params : array_like, shape (..., P)
+            Model parameters in the order of :attr:`parameters` (Rd on the Y = 1 scale).
+        L : array_like, shape (..., 3)
+            Unit vectors to the light.
+        V : array_like, shape (..., 3)
+            Unit vectors to the viewer.
+        N : array_like, shape (..., 3), optional
+            Unit normals (+z by default).
+        white : array_like, shape (3,) or (..., 3), optional
+            The light's white ``W``, Y = 1 (D50 2 degree by default).
 
-        Large inputs are evaluated in blocks of ``_BLOCK`` pixels written straight into the
-        output, so that the temporaries stay in cache. When every input is either one vector
-        (``(3,)`` / ``(P,)``) or spans the whole broadcast shape (per-pixel parameters, normals,
-        images) the blocks run over the flattened pixels and single ``L``, ``V`` reduce to
+        Returns
+        -------
+        ndarray, shape (..., 3)
+            Reflectance factor ``pi f_r`` per channel X, Y, Z, Y = 1 scale (0 where shadowed).
+
+        Raises
+        ------
+        AppearError
+            A wrong number of parameters.
+
+        Notes
+        -----
+        The inputs broadcast against each other. Shadowed geometries (``N.L <= EPS`` or
+        ``N.V <= EPS``) give 0. Large inputs are evaluated in blocks of ``_BLOCK`` pixels written
+        straight into the output, so that the temporaries stay in cache. When every input is either
+        one vector (``(3,)`` / ``(P,)``) or spans the whole broadcast shape (per-pixel parameters,
+        normals, images) the blocks run over the flattened pixels and single ``L``, ``V`` reduce to
         scalars (:func:`geometry`); other broadcasts are blocked along their first axis.
         """
         p = self.check_params(params)
@@ -317,7 +416,22 @@ class BRDFModel:
         return self.evaluate_geometry(p, geometry(L, V, N, tangential=self.tangential), W)
 
     def evaluate_geometry(self, p, g: Geometry, W) -> np.ndarray:
-        """:meth:`evaluate` on a precomputed :func:`geometry` (fitting reuses it)."""
+        """:meth:`evaluate` on a precomputed :func:`geometry` (fitting reuses it).
+
+        Parameters
+        ----------
+        p : array_like, shape (..., P)
+            Model parameters.
+        g : Geometry
+            The cosines (their shapes broadcast with ``p`` and ``W``).
+        W : array_like, shape (..., 3)
+            The light's white, Y = 1.
+
+        Returns
+        -------
+        ndarray, shape (..., 3)
+            Reflectance factor ``pi f_r`` per channel X, Y, Z, Y = 1 scale (0 where shadowed).
+        """
         p = np.asarray(p, dtype=float)
         W = np.asarray(W, dtype=float)
         # every field of g broadcasts to the shape of g.lit
@@ -328,7 +442,21 @@ class BRDFModel:
     def evaluate_inplane(self, params, theta_i, theta_r, white=D50_WHITE) -> np.ndarray:
         """:meth:`evaluate` for in-plane angles in degrees (GUIDE.md sign convention).
 
-        ``theta_i``, ``theta_r`` broadcast against the leading shape of ``params``.
+        Parameters
+        ----------
+        params : array_like, shape (..., P)
+            Model parameters in the order of :attr:`parameters` (Rd on the Y = 1 scale).
+        theta_i : array_like
+            Incidence angles, degrees (broadcast against the leading shape of ``params``).
+        theta_r : array_like
+            Reflection angles, degrees.
+        white : array_like, shape (3,) or (..., 3), optional
+            The light's white ``W``, Y = 1 (D50 2 degree by default).
+
+        Returns
+        -------
+        ndarray, shape (..., 3)
+            Reflectance factor ``pi f_r`` per channel X, Y, Z, Y = 1 scale (0 where shadowed).
         """
         from appear_cli.brdf.geometry import inplane_vectors
 
@@ -336,6 +464,13 @@ class BRDFModel:
         return self.evaluate(params, L, V, None, white)
 
     def to_dict(self) -> dict:
+        """The model as model files describe it.
+
+        Returns
+        -------
+        dict
+            ``name``, ``parameters``, ``bounds``, ``formula``.
+        """
         return {"name": self.name, "parameters": list(self.parameters),
                 "bounds": [list(b) for b in self.bounds], "formula": self.formula}
 
@@ -401,7 +536,24 @@ MODELS: dict[str, BRDFModel] = {
 
 
 def get_model(name: str) -> BRDFModel:
-    """The model registered as ``name`` (``ward``, ``ct5``, ``ct7``, ``ct9``, ``blinn-phong``, ``lafortune``)."""
+    """The model registered as ``name`` (``ward``, ``ct5``, ``ct7``, ``ct9``, ``blinn-phong``, ``lafortune``).
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`MODELS` (case ignored; ``phong``, ``blinnphong`` and ``blinn_phong``
+        name ``blinn-phong``).
+
+    Returns
+    -------
+    BRDFModel
+        The model.
+
+    Raises
+    ------
+    AppearError
+        An unknown name.
+    """
     key = str(name).strip().lower()
     if key in ("blinnphong", "blinn_phong", "phong"):
         key = "blinn-phong"
@@ -411,5 +563,26 @@ def get_model(name: str) -> BRDFModel:
 
 
 def evaluate(params, L, V, N=None, white=D50_WHITE, method: str = "ward") -> np.ndarray:
-    """Reflectance factor of model ``method`` (colour-science style entry point)."""
+    """Reflectance factor of model ``method`` (colour-science style entry point).
+
+    Parameters
+    ----------
+    params : array_like, shape (..., P)
+        Model parameters in the order of :attr:`parameters` (Rd on the Y = 1 scale).
+    L : array_like, shape (..., 3)
+        Unit vectors to the light.
+    V : array_like, shape (..., 3)
+        Unit vectors to the viewer.
+    N : array_like, shape (..., 3), optional
+        Unit normals (+z by default).
+    white : array_like, shape (3,) or (..., 3), optional
+        The light's white ``W``, Y = 1 (D50 2 degree by default).
+    method : str, optional
+        A key of :data:`MODELS`.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        Reflectance factor ``pi f_r`` per channel X, Y, Z, Y = 1 scale (0 where shadowed).
+    """
     return get_model(method).evaluate(params, L, V, N, white)

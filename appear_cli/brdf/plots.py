@@ -64,7 +64,25 @@ def _draw_luminance(ax, theta_i, theta_r, y_measured, curves, labels=("measured"
 
 
 def plot_luminance(path, title, theta_i, theta_r, y_measured, curves, labels=("measured", "model")):
-    """Y (Y = 100 scale) against ``theta_r`` per incidence; ``curves``: ``{theta_i: (tr, y)}``."""
+    """Y (Y = 100 scale) against ``theta_r`` per incidence, written as a PNG.
+
+    Parameters
+    ----------
+    path : str or path_like
+        The PNG file.
+    title : str
+        The figure's title.
+    theta_i : ndarray, shape (n,)
+        Incidence of each measurement, degrees.
+    theta_r : ndarray, shape (n,)
+        Reflection of each measurement, degrees.
+    y_measured : ndarray, shape (n,)
+        Measured Y, Y = 100 (markers).
+    curves : dict
+        ``{theta_i: (theta_r, Y)}``, the lines (:func:`model_curves`).
+    labels : tuple of str, optional
+        Names of the two data sets, e.g. ``("measured", "model")``.
+    """
     plt = _plt()
     fig, ax = plt.subplots(figsize=(7, 4.2))
     _draw_luminance(ax, theta_i, theta_r, y_measured, curves, labels)
@@ -77,8 +95,21 @@ def plot_luminance(path, title, theta_i, theta_r, y_measured, curves, labels=("m
 
 
 def plot_luminance_grid(path, title, panels, labels=("measured", "model"), columns=4):
-    """Several samples' luminance plots in one figure: ``panels`` of
-    ``(name, theta_i, theta_r, y_measured, curves)`` as :func:`plot_luminance` takes them."""
+    """Several samples' luminance plots in one figure.
+
+    Parameters
+    ----------
+    path : str or path_like
+        The PNG file.
+    title : str
+        The figure's title.
+    panels : sequence of tuple
+        ``(name, theta_i, theta_r, y_measured, curves)`` as :func:`plot_luminance` takes them.
+    labels : tuple of str, optional
+        Names of the two data sets, e.g. ``("measured", "model")``.
+    columns : int, optional
+        Panels per row.
+    """
     plt = _plt()
     rows = -(-len(panels) // columns)
     fig, axes = plt.subplots(rows, columns, figsize=(3.1 * columns, 2.5 * rows + 0.6), squeeze=False)
@@ -101,8 +132,30 @@ def plot_luminance_grid(path, title, panels, labels=("measured", "model"), colum
 
 
 def model_curves(model, values, theta_i, white, radiance=False, theta_r=None) -> dict:
-    """``{theta_i: (theta_r, Y)}``: the model's Y (Y = 100 scale) along a fine theta_r sweep for
-    each incidence angle of ``theta_i`` (measured angles included, so lines pass the markers)."""
+    """The model's Y along a fine ``theta_r`` sweep for each incidence angle.
+
+    Measured angles are included, so that lines pass the markers.
+
+    Parameters
+    ----------
+    model : BRDFModel
+        The model.
+    values : array_like, shape (P,)
+        Its parameters.
+    theta_i : array_like
+        Incidence angles (degrees); one curve per distinct value.
+    white : array_like, shape (3,)
+        The light's white, Y = 1.
+    radiance : bool, optional
+        Times ``cos(theta_i)`` (the seed's radiance form).
+    theta_r : array_like, optional
+        Measured reflection angles (same shape as ``theta_i``) added to the sweep.
+
+    Returns
+    -------
+    dict
+        ``{theta_i: (theta_r, Y)}``, Y on the Y = 100 scale.
+    """
     from appear_cli.brdf.geometry import inplane_vectors
 
     W = np.asarray(white, float)
@@ -120,7 +173,27 @@ def model_curves(model, values, theta_i, white, radiance=False, theta_r=None) ->
 
 def plot_patches(path, title, theta_i, theta_r, xyz_measured, xyz_model, white,
                  labels=("measured", "model")):
-    """Two sRGB patch grids (incidence rows x reflection columns): measured and predicted."""
+    """Two sRGB patch grids (incidence rows x reflection columns): measured and predicted.
+
+    Parameters
+    ----------
+    path : str or path_like
+        The PNG file.
+    title : str
+        The figure's title.
+    theta_i : ndarray, shape (n,)
+        Incidence of each measurement, degrees.
+    theta_r : ndarray, shape (n,)
+        Reflection of each measurement, degrees.
+    xyz_measured : array_like, shape (n, 3)
+        Measured XYZ, on the scale of ``white``.
+    xyz_model : array_like, shape (n, 3)
+        Predicted XYZ.
+    white : array_like, shape (3,)
+        The diffuse white (shown as sRGB white).
+    labels : tuple of str, optional
+        Names of the two data sets, e.g. ``("measured", "model")``.
+    """
     from appear_cli.colorimetry import xyz_to_srgb
 
     plt = _plt()
@@ -146,7 +219,24 @@ def plot_patches(path, title, theta_i, theta_r, xyz_measured, xyz_model, white,
 
 
 def fit_plots(out_dir, table, fit: dict, fits: dict) -> list:
-    """Both plots for every fitted sample of ``table``; returns the file names written."""
+    """Both plots for every fitted sample of ``table``.
+
+    Parameters
+    ----------
+    out_dir : str or path_like
+        The folder (created if missing).
+    table : GonioTable
+        The measurements.
+    fit : dict
+        The fit output (``model``, ``white``, ``radiance_form``).
+    fits : dict
+        Sample name -> :class:`~appear_cli.brdf.fit.FitResult`.
+
+    Returns
+    -------
+    list of str
+        The file names written.
+    """
     from appear_cli.brdf.models import get_model
 
     out = Path(out_dir)

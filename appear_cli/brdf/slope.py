@@ -33,7 +33,24 @@ MAX_SLOPES = 64
 
 
 class SlopeAdjustment:
-    """Channel-wise black/white mapping from the flat surface to a slope (GUIDE.md decision)."""
+    """Channel-wise black/white mapping from the flat surface to a slope (GUIDE.md decision).
+
+    Parameters
+    ----------
+    slopes_deg : array_like, shape (J,)
+        The measured slopes in degrees, strictly increasing, 0 among them; 2 to
+        :data:`MAX_SLOPES`.
+    white : array_like, shape (J, 3)
+        45:0 XYZ of the white printed on each slope, Y = 100.
+    black : array_like, shape (J, 3)
+        The same for the black.
+
+    Raises
+    ------
+    AppearError
+        Malformed slopes, whites or blacks, no 0 slope, or a flat white and black with an equal
+        channel.
+    """
 
     def __init__(self, slopes_deg, white, black):
         self.slopes = np.asarray(slopes_deg, dtype=float)
@@ -59,6 +76,25 @@ class SlopeAdjustment:
 
     @classmethod
     def from_dict(cls, d: dict, where=None) -> "SlopeAdjustment":
+        """The adjustment of a parsed slopes file (module docstring).
+
+        Parameters
+        ----------
+        d : dict
+            ``{"format": "appear-slopes", "version": 1, "slopes_deg": ..., "white": ..., "black": ...}``.
+        where : str, optional
+            The file, for messages.
+
+        Returns
+        -------
+        SlopeAdjustment
+            The adjustment.
+
+        Raises
+        ------
+        AppearError
+            Another format or version, a missing key or malformed arrays.
+        """
         if not isinstance(d, dict):
             raise AppearError("a slopes file is a JSON object", where=where)
         if d.get("format", SLOPES_FORMAT) != SLOPES_FORMAT:
@@ -77,6 +113,23 @@ class SlopeAdjustment:
 
     @classmethod
     def from_file(cls, path) -> "SlopeAdjustment":
+        """The adjustment of a slopes JSON file.
+
+        Parameters
+        ----------
+        path : str or path_like
+            The file.
+
+        Returns
+        -------
+        SlopeAdjustment
+            The adjustment.
+
+        Raises
+        ------
+        AppearError
+            A missing or unreadable file, bad JSON, or bad contents (``file:line``).
+        """
         p = Path(path)
         from appear_cli.fileio import parse_json
 
@@ -91,19 +144,50 @@ class SlopeAdjustment:
         return cls.from_dict(d, where=str(p))
 
     def to_dict(self) -> dict:
+        """The slopes file of this adjustment.
+
+        Returns
+        -------
+        dict
+            JSON-able, ``format="appear-slopes"``.
+        """
         return {"format": SLOPES_FORMAT, "version": 1, "geometry": "45:0",
                 "slopes_deg": [float(s) for s in self.slopes],
                 "white": self.white.tolist(), "black": self.black.tolist()}
 
     def points_at(self, slope_deg):
-        """Black and white ``(..., 3)`` at ``slope_deg`` (linear in angle, clamped)."""
+        """Black and white at ``slope_deg`` (linear in angle, clamped to the measured range).
+
+        Parameters
+        ----------
+        slope_deg : array_like, shape (...)
+            Slope angles, degrees.
+
+        Returns
+        -------
+        K, W : ndarray, shape (..., 3)
+            Black and white XYZ, Y = 100.
+        """
         s = np.clip(np.asarray(slope_deg, dtype=float), self.slopes[0], self.slopes[-1])
         K = np.stack([np.interp(s, self.slopes, self.black[:, c]) for c in range(3)], axis=-1)
         W = np.stack([np.interp(s, self.slopes, self.white[:, c]) for c in range(3)], axis=-1)
         return K, W
 
     def adjust(self, xyz_flat, slope_deg) -> np.ndarray:
-        """Slope XYZ ``(N, 3)`` for flat XYZ ``(N, 3)`` and slope angles ``(N,)`` (Y = 100)."""
+        """Slope XYZ for flat XYZ: ``X_s = K_s + (X_f - K_f) (W_s - K_s) / (W_f - K_f)``.
+
+        Parameters
+        ----------
+        xyz_flat : array_like, shape (N, 3)
+            Flat (0 degree) XYZ, Y = 100.
+        slope_deg : array_like, shape (N,)
+            Slope angle of each, degrees.
+
+        Returns
+        -------
+        ndarray, shape (N, 3)
+            XYZ on the slopes, Y = 100.
+        """
         xyz = np.asarray(xyz_flat, dtype=float)
         K, W = self.points_at(slope_deg)
         Kf = self.black[self.flat]
@@ -119,18 +203,44 @@ def _as_adjustment(slopes) -> SlopeAdjustment:
 
 
 def adjust_for_slope(xyz_flat, slope_deg, slopes) -> np.ndarray:
-    """Article VIII: XYZ on a slope from flat XYZ (``(N, 3)``, Y = 100) and ``slope_deg (N,)``.
+    """Article VIII: XYZ on a slope from flat XYZ.
 
-    ``slopes``: a slopes dict, file path or :class:`SlopeAdjustment`.
+    Parameters
+    ----------
+    xyz_flat : array_like, shape (N, 3)
+        Flat XYZ, Y = 100.
+    slope_deg : array_like, shape (N,)
+        Slope angles, degrees.
+    slopes : dict or str or path_like or SlopeAdjustment
+        A slopes dict, file path or :class:`SlopeAdjustment`.
+
+    Returns
+    -------
+    ndarray, shape (N, 3)
+        XYZ on the slopes, Y = 100.
     """
     return _as_adjustment(slopes).adjust(xyz_flat, slope_deg)
 
 
 def aib(xyz_flat, slope_deg, slopes, primaries) -> np.ndarray:
-    """The AIB path: slope adjustment, then Article V interpolation -> parameters ``(N, P)``.
+    """The AIB path (Table 3.2): slope adjustment, then Article V interpolation of BRDF parameters.
 
-    ``primaries``: a ``fit-brdf`` dict (or path) of the primaries, or an
-    :class:`appear_cli.brdf.interpolate.Interpolator`.
+    Parameters
+    ----------
+    xyz_flat : array_like, shape (N, 3)
+        Flat XYZ, Y = 100.
+    slope_deg : array_like, shape (N,)
+        Slope angles, degrees.
+    slopes : dict or str or path_like or SlopeAdjustment
+        A slopes dict, file path or :class:`SlopeAdjustment`.
+    primaries : dict or str or path_like or Interpolator
+        A ``fit-brdf`` dict (or path) of the primaries, or an
+        :class:`appear_cli.brdf.interpolate.Interpolator`.
+
+    Returns
+    -------
+    ndarray, shape (N, P)
+        BRDF parameters per colour.
     """
     from appear_cli.brdf.interpolate import Interpolator, load_fit
 

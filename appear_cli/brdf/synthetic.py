@@ -54,7 +54,18 @@ _INK_GLOSS = {"W": (1.00, 1.00), "C": (0.90, 1.05), "M": (0.92, 1.08), "Y": (0.9
 
 
 def seed_geometries(shadow_deg: float = SHADOW_DEG):
-    """``(theta_i, theta_r)`` of the seed grid (GUIDE.md convention) without shadowed geometries."""
+    """``(theta_i, theta_r)`` of the seed grid (GUIDE.md convention) without shadowed geometries.
+
+    Parameters
+    ----------
+    shadow_deg : float, optional
+        Geometries with ``|theta_r + theta_i| < shadow_deg`` (detector near the light) are left out.
+
+    Returns
+    -------
+    theta_i, theta_r : ndarray, shape (G,)
+        The angles, degrees (92 geometries by default).
+    """
     ti, tr = np.meshgrid(SEED_INCIDENCE, SEED_REFLECTION, indexing="ij")
     ti, tr = ti.ravel(), tr.ravel()
     keep = np.abs(tr + ti) >= shadow_deg
@@ -62,7 +73,18 @@ def seed_geometries(shadow_deg: float = SHADOW_DEG):
 
 
 def neugebauer_weights(cmy) -> np.ndarray:
-    """The seed's Neugebauer weights (Article V) for coverages ``(..., 3)`` -> ``(..., 8)``."""
+    """The seed's Neugebauer weights (Article V) for coverages.
+
+    Parameters
+    ----------
+    cmy : array_like, shape (..., 3)
+        Area coverages ``c, m, y`` in [0, 1].
+
+    Returns
+    -------
+    ndarray, shape (..., 8)
+        Weights of W, C, M, Y, B=CM, G=CY, R=MY, K=CMY (they sum to 1).
+    """
     c, m, y = np.moveaxis(np.asarray(cmy, dtype=float), -1, 0)
     return np.stack([(1 - c) * (1 - m) * (1 - y), c * (1 - m) * (1 - y), (1 - c) * m * (1 - y),
                      (1 - c) * (1 - m) * y, c * m * (1 - y), c * (1 - m) * y, (1 - c) * m * y,
@@ -70,7 +92,18 @@ def neugebauer_weights(cmy) -> np.ndarray:
 
 
 def ink_spectra(grid=colorimetry.DEFAULT_GRID):
-    """Substrate reflectance and C, M, Y transmittances on ``grid`` (made-up, smooth)."""
+    """Substrate reflectance and C, M, Y transmittances on ``grid`` (made-up, smooth).
+
+    Parameters
+    ----------
+    grid : Grid, optional
+        The wavelength grid (380:730:10 nm by default).
+
+    Returns
+    -------
+    substrate, t_cyan, t_magenta, t_yellow : ndarray, shape (grid.n,)
+        The substrate's reflectance and the inks' single-pass transmittances.
+    """
     wl = grid.wavelengths
     substrate = 0.84 + 0.05 * np.clip((wl - 380.0) / 120.0, 0, 1)
     a_c = 2.0 * np.exp(-((wl - 630.0) / 70.0) ** 2) + 0.06
@@ -80,7 +113,18 @@ def ink_spectra(grid=colorimetry.DEFAULT_GRID):
 
 
 def primary_reflectances(grid=colorimetry.DEFAULT_GRID) -> np.ndarray:
-    """Diffuse reflectance ``(8, n)`` of the Neugebauer primaries in ``PRIMARIES`` order."""
+    """Diffuse reflectance of the Neugebauer primaries in :data:`PRIMARIES` order.
+
+    Parameters
+    ----------
+    grid : Grid, optional
+        The wavelength grid (380:730:10 nm by default).
+
+    Returns
+    -------
+    ndarray, shape (8, grid.n)
+        ``R = R_sub * prod T_ink^2``.
+    """
     sub, tc, tm, ty = ink_spectra(grid)
     out = []
     for c, m, y in PRIMARIES.values():
@@ -90,7 +134,19 @@ def primary_reflectances(grid=colorimetry.DEFAULT_GRID) -> np.ndarray:
 
 
 def primary_specular(model: str) -> np.ndarray:
-    """Specular parameters ``(8, P - 3)`` of the primaries for ``model``."""
+    """Specular parameters of the primaries for ``model``.
+
+    Parameters
+    ----------
+    model : str
+        A BRDF model name.
+
+    Returns
+    -------
+    ndarray, shape (8, P - 3)
+        The model's ``example_specular`` scaled per ink (gloss on ``ks``, roughness on ``m`` and
+        the exponents).
+    """
     mdl = get_model(model)
     base = np.array(mdl.example_specular, dtype=float)  # the substrate's, on the model
     names = mdl.parameters[3:]
@@ -111,7 +167,37 @@ def primary_specular(model: str) -> np.ndarray:
 
 @dataclass
 class SyntheticSet:
-    """Synthetic gonio data: rows of (sample, theta_i, theta_r) with spectra and XYZ."""
+    """Synthetic gonio data: rows of (sample, theta_i, theta_r) with spectra and XYZ.
+
+    Parameters
+    ----------
+    model : str
+        The BRDF model that generated them.
+    names : list of str
+        Sample names.
+    coverage : ndarray, shape (S, 3)
+        ``c, m, y`` in [0, 1] per sample.
+    params : ndarray, shape (S, P)
+        True parameters, XYZ scale (Rd on Y = 1).
+    sample_index : ndarray of int, shape (n,)
+        The sample of each row.
+    theta_i : ndarray, shape (n,)
+        Incidence of each row, degrees.
+    theta_r : ndarray, shape (n,)
+        Reflection of each row, degrees.
+    spectra : ndarray, shape (n, bands)
+        Reflectance factors (noisy if noise was asked).
+    xyz : ndarray, shape (n, 3)
+        XYZ from the spectra, Y = 100.
+    grid : Grid
+        The wavelength grid.
+    illuminant : str
+        The illuminant of ``xyz``.
+    observer : str
+        The observer of ``xyz``.
+    noise : dict
+        The noise model, its sigmas and seed.
+    """
 
     model: str
     names: list
@@ -128,7 +214,14 @@ class SyntheticSet:
     noise: dict
 
     def truth(self) -> dict:
-        """The true parameters as JSON-able data."""
+        """The true parameters as JSON-able data.
+
+        Returns
+        -------
+        dict
+            ``format="appear-synthetic-truth"``, model, parameter names, conditions, noise and per
+            sample its values and coverage.
+        """
         mdl = get_model(self.model)
         return {"format": "appear-synthetic-truth", "version": 1, "model": self.model,
                 "parameters": list(mdl.parameters), "illuminant": self.illuminant,
@@ -142,9 +235,44 @@ def generate(model: str = "ct5", mixtures: dict | None = None, include_primaries
              noise_rel: float = 0.0, noise_abs: float = 0.0, seed: int = 0,
              grid=colorimetry.DEFAULT_GRID, illuminant="D65", observer="10",
              geometries=None) -> SyntheticSet:
-    """Synthetic gonio measurements of the primaries and ``mixtures`` (name -> (c, m, y)).
+    """Synthetic gonio measurements of the primaries and ``mixtures``.
 
     Deterministic for given arguments; see the module docstring for the model of the data.
+
+    Parameters
+    ----------
+    model : str, optional
+        The BRDF model (``ct5`` by default).
+    mixtures : dict, optional
+        Name -> ``(c, m, y)`` coverages in [0, 1] (e.g. :data:`TEST_MIXTURES`).
+    include_primaries : bool, optional
+        Also the 8 Neugebauer primaries.
+    noise_rel : float, optional
+        Relative noise sigma ``s_rel`` (>= 0).
+    noise_abs : float, optional
+        Absolute noise sigma ``s_abs`` (>= 0).
+    seed : int, optional
+        Seed of ``numpy.random.default_rng``.
+    grid : Grid, optional
+        The wavelength grid (380:730:10 nm by default).
+    illuminant : str, optional
+        Illuminant of the XYZ (D65 by default, as gonio data).
+    observer : str, optional
+        ``"2"`` or ``"10"`` (degrees).
+    geometries : tuple of array_like, optional
+        ``(theta_i, theta_r)`` in degrees (default :func:`seed_geometries`).
+
+    Returns
+    -------
+    SyntheticSet
+        The data and its true parameters.
+
+    Raises
+    ------
+    AppearError
+        A negative or non-finite noise sigma.
+    ValueError
+        Nothing to generate.
     """
     mdl = get_model(model)
     names, cov = [], []
@@ -193,7 +321,22 @@ def generate(model: str = "ct5", mixtures: dict | None = None, include_primaries
 
 
 def to_csv(ss: SyntheticSet, xyz_only: bool = False, convention: str = "guide") -> str:
-    """The CSV text of a synthetic set (spectral columns ``nm380 ...`` or ``X, Y, Z``)."""
+    """The CSV text of a synthetic set (spectral columns ``nm380 ...`` or ``X, Y, Z``).
+
+    Parameters
+    ----------
+    ss : SyntheticSet
+        The data.
+    xyz_only : bool, optional
+        Write XYZ (Y = 100) instead of the spectra.
+    convention : str, optional
+        Angle sign convention of the file, ``"guide"`` or ``"seed"``.
+
+    Returns
+    -------
+    str
+        The gonio CSV (:func:`appear_cli.io.gonio.format_gonio_csv`).
+    """
     from appear_cli.io.gonio import format_gonio_csv
 
     if xyz_only:
