@@ -83,3 +83,37 @@ def test_cubeth_compares_in_double_as_c_does():
     if float(below) <= 0.008856:
         lin = F(7.787037037037037 * float(below) + 16 / 116)
         assert float32.cubeth(np.array([below]))[0] == lin
+
+
+def _icubeth_closed_form(v, t):
+    """icICubeth written out per value in the arithmetic of type ``t`` (float32 or float):
+    v^3 above 6/29, (v - 16/116) / 7.787 in double above 16/116, else 0."""
+    if v > t(0.20689303448275862):
+        return t(v * v * v)
+    if v > t(16.0 / 116.0):
+        return t((float(v) - 16.0 / 116.0) / 7.787037037037037)
+    return t(0.0)
+
+
+def test_inverse_cube_root_is_one_function():
+    """f^-1 of CIELAB: the calculator's tXYZ (float32) and the PCS's Lab -> XYZ (float64)
+    share float32.icubeth, each bit-equal to the closed form in its own precision."""
+    assert kernels.icubeth is float32.icubeth is pcs.icubeth
+    rng = np.random.default_rng(12)
+    v = np.concatenate([rng.random(3000) * 1.5 - 0.2, 0.13 + rng.random(1000) * 0.1,
+                        [0.0, 16 / 116, 6 / 29, 1.0, np.nan]])
+    for t in (np.float32, np.float64):
+        x = v.astype(t)
+        got = float32.icubeth(x)
+        want = np.array([_icubeth_closed_form(t(a), t) for a in x], dtype=t)
+        assert got.dtype == t
+        assert np.array_equal(got, want, equal_nan=True) if t is np.float64 else \
+            np.array_equal(got.view(np.uint32), want.view(np.uint32))
+    # the PCS's lab_to_xyz is the float64 form times the white
+    lab = np.stack([rng.random(500) * 110 - 5, rng.random(500) * 300 - 150,
+                    rng.random(500) * 300 - 150], axis=1)
+    fy = (lab[:, 0] + 16) / 116
+    f = [lab[:, 1] / 500 + fy, fy, fy - lab[:, 2] / 200]
+    white = (0.9642, 1.0, 0.8249)
+    want = np.stack([[_icubeth_closed_form(a, float) * w for a in fi] for fi, w in zip(f, white)], axis=1)
+    assert np.array_equal(pcs.lab_to_xyz(lab, white), want)

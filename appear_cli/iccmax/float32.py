@@ -9,7 +9,9 @@ is linked with glibc 2.36, whose ``cbrtf`` is not correctly rounded, so :func:`c
 reproduces that algorithm bit for bit rather than rounding the double cube root.
 
 One implementation, two users: :mod:`appear_cli.iccmax.calc.kernels` (``cbrt``, ``tLab``)
-and :mod:`appear_cli.iccmax.pcs` (``XYZToLab``).
+and :mod:`appear_cli.iccmax.pcs` (``XYZToLab``). The inverse, ``icICubeth`` (f^-1 of
+CIELAB), is :func:`icubeth`, for the calculator's ``tXYZ`` (float32) and the PCS's
+Lab -> XYZ (float64) alike.
 """
 
 from __future__ import annotations
@@ -25,6 +27,8 @@ _CBRT_FACTOR = np.array([1.0 / _SQR_CBRT2, 1.0 / _CBRT2, 1.0, _CBRT2, _SQR_CBRT2
 CUBETH_BREAK = 0.008856
 CUBETH_SLOPE = 7.787037037037037037037037037037
 CUBETH_OFFSET = 16.0 / 116.0
+#: icICubeth's break point, 6/29 (the f value of :data:`CUBETH_BREAK`), as the reference writes it.
+ICUBETH_BREAK = 0.20689303448275862068965517241379
 
 
 def cbrtf(x) -> np.ndarray:
@@ -61,3 +65,38 @@ def cubeth(v) -> np.ndarray:
     lin = (CUBETH_SLOPE * v.astype(np.float64) + CUBETH_OFFSET).astype(np.float32)
     with np.errstate(invalid="ignore"):
         return np.where(v.astype(np.float64) > CUBETH_BREAK, cbrtf(v), lin).astype(np.float32)
+
+
+def icubeth(v) -> np.ndarray:
+    """``icICubeth``, the inverse of :func:`cubeth` (f^-1 of CIELAB, CIE 15; the seed's Lab
+    PCS, section 2.1) with the reference's clipping: v^3 above 6/29, the linear segment
+    (v - 16/116) / 7.787 above 16/116, else 0.
+
+    Parameters
+    ----------
+    v : array_like
+        float32 values (the calculator's ``tXYZ``) or anything else, taken as float64
+        (the PCS's Lab -> XYZ, :func:`appear_cli.iccmax.cmm.pcs.lab_to_xyz`).
+
+    Returns
+    -------
+    numpy.ndarray
+        In the dtype of ``v`` (float32, or float64): the cube and the comparisons in
+        that dtype, the linear segment in double rounded to it.
+
+    Notes
+    -----
+    C compares the float ``v`` with the double 6/29; float32 comparisons here differ from
+    that at one value only, float32(6/29) (7e-9 above 6/29), where the reference takes
+    v^3 and this the linear segment, one float32 step lower (kept: the calculator's traces
+    match the reference's, which hold no such value).
+    """
+    v = np.asarray(v)
+    if v.dtype != np.float32:
+        v = v.astype(np.float64)
+    t = v.dtype.type
+    cube = v * v * v
+    lin = ((v.astype(np.float64) - CUBETH_OFFSET) / CUBETH_SLOPE).astype(v.dtype)
+    with np.errstate(invalid="ignore"):
+        return np.where(v > t(ICUBETH_BREAK), cube,
+                        np.where(v > t(CUBETH_OFFSET), lin, t(0.0))).astype(v.dtype)

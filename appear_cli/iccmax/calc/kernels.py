@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from appear_cli.iccmax.float32 import cbrtf, cubeth
+from appear_cli.iccmax.float32 import cbrtf, cubeth, icubeth
 
 F32 = np.float32
 INT_MIN = np.float32(-2147483648.0)
@@ -95,15 +95,6 @@ def abs_ref(a):
 def rnum(a):
     bad = np.isinf(a) | is_qnan(a)
     return np.where(bad, F32(0.0), F32(1.0)).astype(F32)
-
-
-def icubeth(v: np.ndarray) -> np.ndarray:
-    """``icICubeth`` with the reference's clipping: v^3, linear segment, or 0."""
-    cube = v * v * v
-    lin = ((v.astype(np.float64) - 16.0 / 116.0) / 7.787037037037037037037037037037).astype(F32)
-    with np.errstate(invalid="ignore"):
-        return np.where(v > F32(0.20689303448275862068965517241379), cube,
-                        np.where(v > F32(16.0 / 116.0), lin, F32(0.0))).astype(F32)
 
 
 def binary(sig: str, a: np.ndarray, b: np.ndarray) -> np.ndarray:

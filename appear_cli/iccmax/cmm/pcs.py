@@ -32,7 +32,7 @@ import numpy as np
 from appear_cli.defaults import PCS_WHITE
 from appear_cli.errors import AppearError
 from appear_cli.iccmax.float16 import round_f16
-from appear_cli.iccmax.float32 import cbrtf, cubeth  # noqa: F401 (cbrtf: public here too)
+from appear_cli.iccmax.float32 import cbrtf, cubeth, icubeth  # noqa: F401 (cbrtf: public here too)
 from appear_cli.io.colordata import space_channels
 
 #: The reference's D50 white (icD50XYZ, float32 values).
@@ -197,18 +197,12 @@ def _cubeth(v):
     return np.where(v > 0.008856, np.cbrt(v), 7.787037037037037 * v + 16.0 / 116.0)
 
 
-def _icubeth(v):
-    """icICubeth: inverse, clipping to 0 below 16/116 as the reference does."""
-    lin = (v - 16.0 / 116.0) / 7.787037037037037
-    return np.where(v > 0.20689303448275862, v * v * v, np.where(v > 16.0 / 116.0, lin, 0.0))
-
-
 def lab_to_xyz(lab, white):
     """CIELAB (real units) -> XYZ relative to ``white`` (reference icLabtoXYZ)."""
     lab = np.asarray(lab, dtype=np.float64)
     fy = (lab[..., 0] + 16.0) / 116.0
-    return np.stack([_icubeth(lab[..., 1] / 500.0 + fy) * white[0], _icubeth(fy) * white[1],
-                     _icubeth(fy - lab[..., 2] / 200.0) * white[2]], axis=-1)
+    return np.stack([icubeth(lab[..., 1] / 500.0 + fy) * white[0], icubeth(fy) * white[1],
+                     icubeth(fy - lab[..., 2] / 200.0) * white[2]], axis=-1)
 
 
 def xyz_to_lab(xyz, white):
