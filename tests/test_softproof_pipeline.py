@@ -295,3 +295,38 @@ def test_unit_encoding_clips_out_of_range_samples_like_the_reference(tmp_path):
     clipped[0, 0, 3] = 1.0
     ref = sp.render_model(get_model("ward"), clipped.astype(float), n.astype(float), (30.0, 180.0), (30.0, 0.0), WHITE)
     assert np.all(np.abs(got - ref) <= 1e-5 * np.maximum(1.0, np.abs(ref)))
+
+
+@pytest.mark.parametrize("engine", ["profiles", "model"])
+def test_streamed_proof_equals_the_proof_through_an_appearance_file(tmp_path, engine):
+    """One light and no appearance file asked for: the blocks go from the AIB straight to the
+    renderer (StreamedAppearance). The result must be the proof rendered from the appearance
+    TIFF (the path taken when that file is asked for), byte for byte, summary included."""
+    import json
+
+    from tests.test_softproof_cli import primaries_fit, slopes_file
+
+    fit = primaries_fit("ward")
+    (tmp_path / "prim.json").write_text(json.dumps(fit))
+    (tmp_path / "slopes.json").write_text(json.dumps(slopes_file(fit)))
+    rng = np.random.default_rng(8)
+    names = list(fit["samples"])
+    X = np.array([fit["samples"][k]["xyz_045"] for k in names]) / 100.0
+    xyz = (rng.dirichlet(np.ones(len(names)), size=12) @ X)[rng.integers(0, 12, (37, 29))]
+    _xyz_tif(tmp_path / "c.tif", xyz)
+    _height_tif(tmp_path / "h.tif", rng.normal(size=(37, 29)).cumsum(0) * 0.3)
+    outs = {}
+    for via_file in (False, True):
+        d = tmp_path / ("file" if via_file else "streamed")
+        d.mkdir()
+        s = sp.softproof(tmp_path / "c.tif", tmp_path / "prim.json", d / "p.png", height=tmp_path / "h.tif",
+                         pitch="0.1mm", height_unit="0.01mm", slopes=tmp_path / "slopes.json",
+                         light="40,180", xyz_out=d / "p.tif", engine=engine, rows=8,
+                         appearance_out=d / "a.tif" if via_file else None, json_out=d / "s.json")
+        s["appearance"].pop("path")
+        outs[via_file] = ((d / "p.png").read_bytes(), (d / "p.tif").read_bytes(),
+                          json.dumps({k: v for k, v in s.items() if k not in ("profiles",)}, sort_keys=True,
+                                     default=str).replace(str(d), "D"))
+    assert outs[False][0] == outs[True][0]
+    assert outs[False][1] == outs[True][1]
+    assert outs[False][2] == outs[True][2]

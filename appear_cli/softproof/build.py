@@ -7,6 +7,7 @@ slope angles ``acos(N_z)``, the AIB step per pixel, written to an appearance TIF
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -21,7 +22,7 @@ from appear_cli.softproof.sources import DEFAULT_ROWS, ColourSource, HeightSourc
 class AppearanceSummary:
     """What :func:`build_appearance` did: sizes, slope statistics, the output path."""
 
-    path: str
+    path: str | None
     width: int
     height: int
     model: str
@@ -55,43 +56,85 @@ def surface_normals(surface, scale: float | None, rows: int = DEFAULT_ROWS):
             yield y0, surface.rows(y0, min(y0 + rows, surface.height))
 
 
-def build_appearance(colour: ColourSource, surface, out_path, aib, scale: float | None = None,
-                     rows: int = DEFAULT_ROWS, inputs: tuple = (), quiet: bool = True,
-                     extra_metadata: dict | None = None, normals_out=None,
-                     normals_convention: str = "opengl") -> AppearanceSummary:
-    """Stream colour and relief maps into an appearance TIFF (seed 3.1.4, Fig. 3.1).
+class StreamedAppearance:
+    """The appearance image as a stream of blocks, computed as they are read (seed 3.1.4,
+    Fig. 3.1), without a file: what :class:`appear_cli.io.appearance.AppearanceReader` gives
+    for the TIFF that :func:`build_appearance` would write (``info``, ``width``, ``height``,
+    ``blocks()`` of float32 ``(y0, params (h, w, P), normals (h, w, 3))``, the same values to
+    the bit), so that rendering can start on the first block while the next is built.
 
     Per pixel: the normal (from the height map, or the normal map), its slope angle
     ``acos(N_z)``, then ``aib(xyz_Y1 (n, 3), slope_deg (n,)) -> params (n, P)``: the AIB
     step (slope-adjusted XYZ, then interpolated BRDF parameters), see :class:`AIB`.
     ``normals_out`` also writes the normals as a normal map (16-bit TIFF streamed, or 8-bit
-    PNG) in ``normals_convention``.
+    PNG) in ``normals_convention``. :meth:`blocks` runs once; :meth:`summary` then reports.
     """
-    from appear_cli.io.appearance import AppearanceWriter, appearance_metadata
-    from appear_cli.normals import slope_angle
+
+    def __init__(self, colour: ColourSource, surface, aib, scale: float | None = None,
+                 rows: int = DEFAULT_ROWS, inputs: tuple = (), extra_metadata: dict | None = None,
+                 normals_out=None, normals_convention: str = "opengl", path=None):
+        from appear_cli.io.appearance import appearance_metadata, parse_metadata
+
+        check_same_size(colour, surface)
+        self.colour, self.surface, self.aib, self.scale = colour, surface, aib, scale
+        self.rows, self.inputs, self.path = rows, inputs, path
+        self.width, self.height = colour.width, colour.height
+        self.metadata = appearance_metadata(aib.model.name, aib.model.parameters, aib.white,
+                                            aib.illuminant, **(extra_metadata or {}))
+        self.info = parse_metadata(self.metadata, str(path))
+        self._normals = _NormalMapOut(normals_out, colour.width, colour.height,
+                                      normals_convention, inputs)
+        self._stats = None
+
+    def blocks(self, rows: int | None = None):
+        """Yield ``(y0, params, normals)`` float32 blocks of ``self.rows`` rows, top to bottom
+        (``rows`` is accepted for the reader's interface; the build's block size is kept)."""
+        from appear_cli.normals import slope_angle
+
+        if self._stats is not None:
+            raise RuntimeError("a streamed appearance image is read once")
+        s_min, s_max, s_sum, n = np.inf, -np.inf, 0.0, 0
+        self._stats = (s_min, s_max, s_sum, n)
+        with self._normals:
+            for y0, normals in surface_normals(self.surface, self.scale, self.rows):
+                h = normals.shape[0]
+                xyz = self.colour.rows(y0, y0 + h)
+                slope = slope_angle(normals)
+                params = self.aib(xyz.reshape(-1, 3), slope.reshape(-1)).reshape(h, self.width, -1)
+                self._normals.write(y0, normals)
+                s_min, s_max = min(s_min, float(slope.min())), max(s_max, float(slope.max()))
+                s_sum += float(slope.sum())
+                n += slope.size
+                self._stats = (s_min, s_max, s_sum, n)
+                yield y0, params.astype(np.float32), np.asarray(normals, dtype=np.float32)
+
+    def summary(self) -> AppearanceSummary:
+        """Sizes and slope statistics of the blocks read (all of them, once read to the end)."""
+        s_min, s_max, s_sum, n = self._stats or (np.inf, -np.inf, 0.0, 0)
+        return AppearanceSummary(None if self.path is None else str(self.path), self.width,
+                                 self.height, self.aib.model.name, tuple(self.aib.model.parameters),
+                                 s_min, s_max, s_sum / max(n, 1), self.aib.distinct_evaluated)
+
+
+def build_appearance(colour: ColourSource, surface, out_path, aib, scale: float | None = None,
+                     rows: int = DEFAULT_ROWS, inputs: tuple = (), quiet: bool = True,
+                     extra_metadata: dict | None = None, normals_out=None,
+                     normals_convention: str = "opengl") -> AppearanceSummary:
+    """Stream colour and relief maps into an appearance TIFF (seed 3.1.4, Fig. 3.1): the
+    blocks of :class:`StreamedAppearance` written by
+    :class:`appear_cli.io.appearance.AppearanceWriter`."""
+    from appear_cli.io.appearance import AppearanceWriter
     from appear_cli.progress import Progress
 
-    check_same_size(colour, surface)
-    meta = appearance_metadata(aib.model.name, aib.model.parameters, aib.white, aib.illuminant,
-                               **(extra_metadata or {}))
-    s_min, s_max, s_sum, n = np.inf, -np.inf, 0.0, 0
-    nmap = _NormalMapOut(normals_out, colour.width, colour.height, normals_convention, inputs)
+    src = StreamedAppearance(colour, surface, aib, scale, rows, inputs, extra_metadata,
+                             normals_out, normals_convention, path=out_path)
     with Progress("appearance image (rows)", total=colour.height, quiet=quiet) as prog, \
-            AppearanceWriter(out_path, colour.width, colour.height, meta, inputs=inputs) as out, nmap:
-        for y0, normals in surface_normals(surface, scale, rows):
-            h = normals.shape[0]
-            xyz = colour.rows(y0, y0 + h)
-            slope = slope_angle(normals)
-            params = aib(xyz.reshape(-1, 3), slope.reshape(-1)).reshape(h, colour.width, -1)
-            out.write(params, normals)
-            nmap.write(y0, normals)
-            s_min, s_max = min(s_min, float(slope.min())), max(s_max, float(slope.max()))
-            s_sum += float(slope.sum())
-            n += slope.size
-            prog.advance(h)
-    return AppearanceSummary(str(out_path), colour.width, colour.height, aib.model.name,
-                             tuple(aib.model.parameters), s_min, s_max, s_sum / n,
-                             aib.distinct_evaluated)
+            AppearanceWriter(out_path, colour.width, colour.height, src.metadata, inputs=inputs) as out:
+        with contextlib.closing(src.blocks()) as blocks:
+            for _, params, normals in blocks:
+                out.write(params, normals)
+            prog.advance(params.shape[0])
+    return src.summary()
 
 
 class _NormalMapOut:

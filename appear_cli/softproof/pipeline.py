@@ -14,7 +14,7 @@ from appear_cli.errors import AppearError
 from appear_cli.fileio import check_output, write_json
 from appear_cli.softproof.aib import AIB
 from appear_cli.softproof.aib_table import AIBTable
-from appear_cli.softproof.build import build_appearance, surface_normals
+from appear_cli.softproof.build import StreamedAppearance, build_appearance, surface_normals
 from appear_cli.softproof.options import parse_direction, parse_sweep, path_list
 from appear_cli.softproof.render import make_renderer, render_appearance
 from appear_cli.softproof.sheet import contact_sheet
@@ -131,23 +131,39 @@ def softproof(color, primaries, out_png, height=None, normal_map=None, normal_co
                               "slope_adjusted": slopes is not None}
             if method == "table":
                 summary["aib"]["check"] = step.check(*_sample_pixels(colour, surface, scale, rows))
-            summary["appearance"] = build_appearance(
-                colour, surface, app_path, step, scale=scale, rows=rows, inputs=inputs,
-                quiet=quiet, extra_metadata={"pitch_mm": None if pitch is None else _mm(pitch),
-                                             "source": Path(str(color)).name},
-                normals_out=normals_out, normals_convention=normal_convention).to_dict()
+            build = dict(scale=scale, rows=rows, inputs=inputs,
+                         extra_metadata={"pitch_mm": None if pitch is None else _mm(pitch),
+                                         "source": Path(str(color)).name},
+                         normals_out=normals_out, normals_convention=normal_convention)
+            # one light, no appearance file asked for, rendered here: the appearance blocks go
+            # straight to the renderer as they are built (no temporary TIFF written and read
+            # back; building overlaps rendering), the same values to the bit
+            streamed = appearance_out is None and zeniths is None and scheduler is None
+            if streamed:
+                source = StreamedAppearance(colour, surface, step, **build)
+                summary["appearance"] = None
+                renderer = make_renderer(engine, aib, Path(profile_dir) if profile_dir else Path(tmp), inputs)
+                r = render_appearance(source, light, view, renderer, xyz_out=xyz_out, png_out=out_png,
+                                      rows=rows, quiet=quiet, inputs=inputs)
+                summary["appearance"] = source.summary().to_dict()
+            else:
+                summary["appearance"] = build_appearance(colour, surface, app_path, step, quiet=quiet,
+                                                         **build).to_dict()
         if appearance_out is None:
             summary["appearance"]["path"] = None
-        renderer = make_renderer(engine, aib, Path(profile_dir) if profile_dir else Path(tmp), inputs)
+        if not streamed:
+            renderer = make_renderer(engine, aib, Path(profile_dir) if profile_dir else Path(tmp), inputs)
         summary["profiles"] = getattr(renderer, "profiles", None)
         render = render_appearance
         if scheduler is not None:  # Dask only when asked for
             from appear_cli.softproof.distributed import cluster_render
 
             render = stack.enter_context(cluster_render(scheduler, engine, aib, renderer, quiet))
-        if zeniths is None:
+        if streamed:
+            summary["renders"] = [r.to_dict()]
+        elif zeniths is None:
             r = render(app_path, light, view, renderer, xyz_out=xyz_out, png_out=out_png,
-                                  rows=rows, quiet=quiet, inputs=inputs)
+                       rows=rows, quiet=quiet, inputs=inputs)
             summary["renders"] = [r.to_dict()]
         else:
             renders, images = [], []
@@ -155,7 +171,7 @@ def softproof(color, primaries, out_png, height=None, normal_map=None, normal_co
                 png = _sweep_name(out_png, z)
                 xyz = _sweep_name(Path(xyz_out), z) if xyz_out else None
                 r = render(app_path, (z, light[1]), view, renderer, xyz_out=xyz,
-                                      png_out=png, rows=rows, quiet=quiet, inputs=inputs)
+                           png_out=png, rows=rows, quiet=quiet, inputs=inputs)
                 renders.append(r.to_dict())
                 images.append(r.thumbnail)
             sheet = out_png.with_name(f"{out_png.stem}_sheet.png")

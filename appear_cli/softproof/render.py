@@ -7,6 +7,7 @@ XYZ TIFF and an sRGB preview (:func:`preview_rgb8`, :class:`~appear_cli.softproo
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -51,6 +52,9 @@ def render_appearance(appearance_path, light, view, renderer=None, xyz_out=None,
                       threads: int | None = None) -> RenderSummary:
     """Render an appearance TIFF for one light and view direction, streamed by row blocks.
 
+    ``appearance_path``: the TIFF, or a :class:`~appear_cli.softproof.build.StreamedAppearance`
+    (the blocks built as they are rendered, no file).
+
     ``renderer(params, normals, light, view) -> XYZ (Y = 1)``: a :class:`ProfileRenderer` (the
     emitted MID and MVIS profiles run by our engine) or a :class:`ModelRenderer` (direct
     model evaluation); see :func:`make_renderer`. Writes a float32 XYZ TIFF
@@ -65,9 +69,10 @@ def render_appearance(appearance_path, light, view, renderer=None, xyz_out=None,
     from appear_cli.progress import Progress
 
     light, view = parse_direction(light, "light"), parse_direction(view, "view")
-    inputs = tuple(inputs) + (str(appearance_path),)
+    streamed = hasattr(appearance_path, "blocks")   # a StreamedAppearance: built as it is read
+    inputs = tuple(inputs) + (() if streamed else (str(appearance_path),))
     threads = default_threads() if threads is None else max(1, int(threads))
-    with open_appearance(appearance_path) as src:
+    with (contextlib.nullcontext(appearance_path) if streamed else open_appearance(appearance_path)) as src:
         white = np.asarray(src.info.white)
         if renderer is None:
             raise ValueError("render_appearance needs a renderer")
@@ -105,9 +110,9 @@ def render_appearance(appearance_path, light, view, renderer=None, xyz_out=None,
                     prog.advance(xyz.shape[0])
 
                 # blocks render on threads (numpy releases the GIL), written in order
-                with one_blas_thread():
+                with one_blas_thread(), contextlib.closing(src.blocks(rows=rows)) as blocks:
                     run_ordered(work, finish, ((y0, (params, normals)) for y0, params, normals
-                                               in src.blocks(rows=rows)), threads)
+                                               in blocks), threads)
             except BaseException as exc:
                 if writer is not None:
                     writer.__exit__(type(exc), exc, None)
