@@ -48,13 +48,50 @@ def _options(options: dict | None) -> dict:
 
 
 def build_context(kind: str, model_dict: dict, options: dict | None = None) -> dict:
-    """The template context of ``kind`` (what the template sees, plus ``report``)."""
+    """The template context of ``kind`` (what the template sees, plus ``report``).
+
+    Parameters
+    ----------
+    kind : str
+        A key of :data:`KINDS`.
+    model_dict : dict
+        The model file (JSON of ``appear fit-spectral`` or ``appear fit-brdf``, or a slopes-aware fit).
+    options : dict, optional
+        Options of :func:`make_profile`.
+
+    Returns
+    -------
+    dict
+        The context.
+
+    Raises
+    ------
+    AppearError
+        An unknown kind, a malformed model file or bad options.
+    """
     builder, _ = _builder(kind)
     return builder(model_dict, _options(options))
 
 
 def make_profile_report(kind: str, model_dict: dict, options: dict | None = None) -> tuple[str, dict]:
-    """``(xml_text, report)``: the profile and what it encodes (encoding, CLUT errors, ...)."""
+    """The profile and what it encodes (encoding, CLUT errors, ...).
+
+    Parameters
+    ----------
+    kind : str
+        A key of :data:`KINDS`.
+    model_dict : dict
+        The model file (JSON of ``appear fit-spectral`` or ``appear fit-brdf``, or a slopes-aware fit).
+    options : dict, optional
+        Options of :func:`make_profile`.
+
+    Returns
+    -------
+    xml_text : str
+        The iccMAX XML profile.
+    report : dict
+        The context's report, with ``kind``.
+    """
     from appear_cli.iccmax.templates import render
 
     builder, template = _builder(kind)
@@ -65,20 +102,56 @@ def make_profile_report(kind: str, model_dict: dict, options: dict | None = None
 def make_profile(kind: str, model_dict: dict, options: dict | None = None) -> str:
     """The XML text of a profile of ``kind`` for ``model_dict`` (see :data:`KINDS`).
 
-    ``options`` (all optional): ``date`` (header CreationDateTime, fixed by default, ``"now"``
-    for the clock), ``description``, ``copyright``, ``model_path`` (named in errors), and per
-    kind: ``clut_points`` (spectral function estimators, brdf-interp CLUT), ``form`` (MVIS:
-    ``"fit"`` or ``"listing"``), ``normal`` and ``encoding`` (brdf-mid: add Nx, Ny, Nz;
-    ``"raw"`` or ``"unit"``), ``slopes`` / ``slopes_path`` (brdf-interp: the slopes file as a
-    dict, and its name for errors), ``interp_encoding`` (brdf-interp: ``"calc"``, the Article V
-    algorithm in the profile, or ``"clut"``). See docs/profiles.md.
+    Parameters
+    ----------
+    kind : str
+        A key of :data:`KINDS`.
+    model_dict : dict
+        The model file (JSON of ``appear fit-spectral`` or ``appear fit-brdf``, or a slopes-aware fit).
+    options : dict, optional
+        All optional: ``date`` (header CreationDateTime, fixed by default, ``"now"`` for the
+        clock), ``description``, ``copyright``, ``model_path`` (named in errors), and per kind:
+        ``clut_points`` (spectral function estimators, brdf-interp CLUT), ``form`` (MVIS:
+        ``"fit"`` or ``"listing"``), ``normal`` and ``encoding`` (brdf-mid: add Nx, Ny, Nz;
+        ``"raw"`` or ``"unit"``), ``slopes`` / ``slopes_path`` (brdf-interp: the slopes file as a
+        dict, and its name for errors), ``interp_encoding`` (brdf-interp: ``"calc"``, the
+        Article V algorithm in the profile, or ``"clut"``). See docs/profiles.md.
+
+    Returns
+    -------
+    str
+        The iccMAX XML profile (same input, same bytes).
+
+    Raises
+    ------
+    AppearError
+        An unknown kind, a malformed model file or bad options.
     """
     return make_profile_report(kind, model_dict, options)[0]
 
 
 def write_profile(kind: str, model_dict: dict, output, options: dict | None = None,
                   inputs: tuple = ()) -> dict:
-    """Render and write atomically to ``output``; returns the report."""
+    """Render and write atomically to ``output``.
+
+    Parameters
+    ----------
+    kind : str
+        A key of :data:`KINDS`.
+    model_dict : dict
+        The model file (JSON of ``appear fit-spectral`` or ``appear fit-brdf``, or a slopes-aware fit).
+    output : str or path_like
+        The XML file written.
+    options : dict, optional
+        Options of :func:`make_profile`.
+    inputs : tuple of path_like, optional
+        Input files the output must not overwrite.
+
+    Returns
+    -------
+    dict
+        The report (:func:`make_profile_report`).
+    """
     from appear_cli.fileio import write_text
 
     text, report = make_profile_report(kind, model_dict, options)

@@ -41,10 +41,32 @@ _TEMPLATE_DIR = TEMPLATE_DIR / "brdf"
 
 
 def read_fit(model: dict, where: str = "model") -> tuple:
-    """``(BRDFModel, white (3,), fit dict)`` from a BRDF fit file dict.
+    """The model, white and fit of a BRDF fit file dict.
 
-    Checks the format/version when the file states one, that the model is registered, and
-    that the parameter list (when given) is the model's, in its order.
+    Checks the format/version when the file states one, that the model is registered, and that
+    the parameter list (when given) is the model's, in its order.
+
+    Parameters
+    ----------
+    model : dict
+        The parsed fit file.
+    where : str, optional
+        The file, for messages.
+
+    Returns
+    -------
+    brdf : BRDFModel
+        The registered model.
+    white : ndarray, shape (3,)
+        The light white, Y = 1 (D50 when absent).
+    fit : dict
+        ``model`` itself.
+
+    Raises
+    ------
+    AppearError
+        Not an object, another format or version, an unknown model, mismatched parameters or a
+        bad white.
     """
     from appear_cli.brdf.models import D50_WHITE, get_model
 
@@ -77,8 +99,22 @@ def read_fit(model: dict, where: str = "model") -> tuple:
 
 
 def channel_ranges(brdf, normal: bool) -> tuple[list[str], np.ndarray, np.ndarray]:
-    """``(names, lo, hi)`` of the appearance channels: the model's parameters with their
-    fitting bounds, then ``Nx, Ny, Nz`` on [-1, 1] when ``normal``."""
+    """Names and ranges of the appearance channels.
+
+    Parameters
+    ----------
+    brdf : BRDFModel
+        The model.
+    normal : bool
+        Add ``Nx, Ny, Nz`` on [-1, 1].
+
+    Returns
+    -------
+    names : list of str
+        The model's parameters (then the normal).
+    lo, hi : ndarray
+        Their fitting bounds.
+    """
     names = list(brdf.parameters) + (list(NORMAL_CHANNELS) if normal else [])
     lo = np.array([b[0] for b in brdf.bounds] + ([-1.0] * 3 if normal else []), dtype=float)
     hi = np.array([b[1] for b in brdf.bounds] + ([1.0] * 3 if normal else []), dtype=float)
@@ -86,8 +122,30 @@ def channel_ranges(brdf, normal: bool) -> tuple[list[str], np.ndarray, np.ndarra
 
 
 def mcs_names(names, lo, hi, encoding: str) -> list[str]:
-    """Multiplex channel names: the names themselves (raw), or with their range for the unit
-    encoding (``"ks[0,1]"``), so that raw and unit profiles never connect by mistake."""
+    """Multiplex channel names: the names themselves (raw), or with their range (unit encoding).
+
+    With the unit encoding a name carries its range (``"ks[0,1]"``), so that raw and unit
+    profiles never connect by mistake.
+
+    Parameters
+    ----------
+    names : sequence of str
+        Channel names.
+    lo, hi : sequence of float
+        Their ranges.
+    encoding : str
+        ``"raw"`` or ``"unit"``.
+
+    Returns
+    -------
+    list of str
+        The MCS channel names.
+
+    Raises
+    ------
+    AppearError
+        Another encoding.
+    """
     if encoding not in MID_ENCODINGS:
         raise AppearError(f"channel encoding {encoding!r}; use one of {', '.join(MID_ENCODINGS)}")
     if encoding == "raw":
@@ -122,7 +180,20 @@ def _model_label(brdf) -> str:
 
 
 def mid_context(model: dict, options: dict) -> dict:
-    """MID profile: appearance channels -> multiplex connection space (A2M0 + mcta)."""
+    """MID profile: appearance channels -> multiplex connection space (A2M0 + mcta), Article VI.
+
+    Parameters
+    ----------
+    model : dict
+        The BRDF fit file (``appear fit-brdf`` output).
+    options : dict
+        Options of :func:`appear_cli.iccmax.emit.make_profile` (``date`` and ``copyright`` set).
+
+    Returns
+    -------
+    dict
+        The template context, with ``report``.
+    """
     from appear_cli.iccmax.templates import sig_count
 
     where = options.get("model_path") or "model"
@@ -199,19 +270,84 @@ def _mdv(brdf, lo, hi, encoding: str) -> list:
 
 
 def mvis_context(model: dict, options: dict) -> dict:
-    """MVIS profile, flat surface, env tI / tR."""
+    """MVIS profile, flat surface, env tI / tR (Article VI, Listing B.3).
+
+    Parameters
+    ----------
+    model : dict
+        The BRDF fit file (``appear fit-brdf`` output).
+    options : dict
+        Options of :func:`appear_cli.iccmax.emit.make_profile` (``date`` and ``copyright`` set).
+
+    Returns
+    -------
+    dict
+        The template context, with ``report``.
+
+    Raises
+    ------
+    AppearError
+        A bad fit file, form or encoding.
+    """
     return _mvis(model, options, normal=False)
 
 
 def mvis_normal_context(model: dict, options: dict) -> dict:
-    """MVIS profile with per-pixel normals and env lZ, lA, vZ, vA."""
+    """MVIS profile with per-pixel normals and env lZ, lA, vZ, vA (Article VII).
+
+    Parameters
+    ----------
+    model : dict
+        The BRDF fit file (``appear fit-brdf`` output).
+    options : dict
+        Options of :func:`appear_cli.iccmax.emit.make_profile` (``date`` and ``copyright`` set).
+
+    Returns
+    -------
+    dict
+        The template context, with ``report``.
+
+    Raises
+    ------
+    AppearError
+        A bad fit file, form or encoding.
+    """
     return _mvis(model, options, normal=True)
 
 
 def reference_mvis(brdf, params, white, form: str = "fit", theta_i=None, theta_r=None,
                    L=None, V=None, N=None) -> np.ndarray:
-    """What an MVIS profile computes, in numpy from the BRDF model itself (for tests and
-    notebooks): in-plane angles (degrees) or vectors ``L, V, N``."""
+    """What an MVIS profile computes, in numpy from the BRDF model itself (for tests and notebooks).
+
+    Give in-plane angles (``theta_i``, ``theta_r``) or vectors ``L, V, N``.
+
+    Parameters
+    ----------
+    brdf : BRDFModel
+        The model.
+    params : array_like, shape (..., P)
+        Its parameters.
+    white : array_like, shape (3,)
+        The light white, Y = 1.
+    form : str, optional
+        ``"fit"`` (``cos(theta_i) * rf``) or ``"listing"`` (Listing B.3:
+        ``cos(theta_i) * W * rf'(unit light) / pi``).
+    theta_i : array_like, optional
+        Incidence, degrees.
+    theta_r : array_like, optional
+        Reflection, degrees.
+    L : array_like, shape (..., 3), optional
+        Unit vectors to the light.
+    V : array_like, shape (..., 3), optional
+        Unit vectors to the viewer.
+    N : array_like, shape (..., 3), optional
+        Unit normals (+z by default).
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        The profile's output XYZ, Y = 1.
+    """
     white = np.asarray(white, dtype=float)
     if theta_i is not None:
         from appear_cli.brdf.geometry import inplane_vectors

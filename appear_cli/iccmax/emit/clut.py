@@ -20,7 +20,22 @@ MAX_TABLE_ENTRIES = 4_000_000
 
 
 def check_grid(points: int, n_in: int, n_out: int) -> None:
-    """Refuse grids below 2 points or tables above :data:`MAX_TABLE_ENTRIES` before allocating."""
+    """Refuse grids below 2 points or tables above :data:`MAX_TABLE_ENTRIES` before allocating.
+
+    Parameters
+    ----------
+    points : int
+        Grid points per input.
+    n_in : int
+        Number of inputs.
+    n_out : int
+        Number of outputs.
+
+    Raises
+    ------
+    AppearError
+        Fewer than 2 points, not a whole number, or too many entries.
+    """
     if int(points) != points or points < 2:
         raise AppearError(f"CLUT grid: {points!r} points per input; need a whole number >= 2")
     entries = int(points) ** n_in * n_out
@@ -30,14 +45,51 @@ def check_grid(points: int, n_in: int, n_out: int) -> None:
 
 
 def nodes(points: int, n_in: int) -> np.ndarray:
-    """The grid nodes on [0, 1]^n_in in ICC table order, shape ``(points**n_in, n_in)``."""
+    """The grid nodes on [0, 1]^n_in in ICC table order (first input slowest).
+
+    Parameters
+    ----------
+    points : int
+        Grid points per input.
+    n_in : int
+        Number of inputs.
+
+    Returns
+    -------
+    ndarray, shape (points**n_in, n_in)
+        The nodes.
+    """
     axis = np.linspace(0.0, 1.0, int(points))
     mesh = np.meshgrid(*([axis] * n_in), indexing="ij")
     return np.stack([m.ravel() for m in mesh], axis=-1)
 
 
 def sample(function, points: int, n_in: int, n_out: int, block: int = 65536) -> np.ndarray:
-    """``function(unit_inputs (k, n_in)) -> (k, n_out)`` on every node, in ICC order."""
+    """A function sampled on every node of a CLUT grid, in ICC order.
+
+    Parameters
+    ----------
+    function : callable
+        ``function(unit_inputs (k, n_in)) -> (k, n_out)``.
+    points : int
+        Grid points per input.
+    n_in : int
+        Number of inputs.
+    n_out : int
+        Number of outputs.
+    block : int, optional
+        Nodes per call of ``function``.
+
+    Returns
+    -------
+    ndarray, shape (points**n_in, n_out)
+        The table.
+
+    Raises
+    ------
+    AppearError
+        A refused grid (:func:`check_grid`), a wrong shape returned, or a non-finite value.
+    """
     check_grid(points, n_in, n_out)
     x = nodes(points, n_in)
     out = np.empty((x.shape[0], n_out), dtype=float)
@@ -53,9 +105,21 @@ def sample(function, points: int, n_in: int, n_out: int, block: int = 65536) -> 
 
 
 def interpolate(table: np.ndarray, points: int, x: np.ndarray) -> np.ndarray:
-    """Multilinear interpolation of an ICC-ordered ``table`` at unit inputs ``x (..., n_in)``.
+    """Multilinear interpolation of an ICC-ordered ``table`` at unit inputs (clipped to [0, 1] first).
 
-    Inputs are clipped to [0, 1] first.
+    Parameters
+    ----------
+    table : array_like, shape (points**n_in, n_out)
+        The CLUT in ICC order.
+    points : int
+        Grid points per input.
+    x : array_like, shape (..., n_in)
+        Inputs on [0, 1].
+
+    Returns
+    -------
+    ndarray, shape (..., n_out)
+        The interpolated outputs, as the CLUT element computes them.
     """
     x = np.clip(np.asarray(x, dtype=float), 0.0, 1.0)
     n_in = x.shape[-1]

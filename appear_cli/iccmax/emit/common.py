@@ -19,7 +19,23 @@ DEFAULT_DATE = "2000-01-01T00:00:00"
 D50_TOLERANCE = 5e-4
 
 def header_date(value: str | None) -> str:
-    """The header CreationDateTime: fixed by default; ``now`` gives the current UTC time."""
+    """The header CreationDateTime: fixed by default; ``now`` gives the current UTC time.
+
+    Parameters
+    ----------
+    value : str or None
+        None (:data:`DEFAULT_DATE`), ``"now"`` or ``YYYY-MM-DDTHH:MM:SS``.
+
+    Returns
+    -------
+    str
+        The date.
+
+    Raises
+    ------
+    AppearError
+        Another form.
+    """
     if value is None:
         return DEFAULT_DATE
     if value == "now":
@@ -38,7 +54,24 @@ def header_date(value: str | None) -> str:
 def finite_array(value, what: str, shape: tuple | None = None) -> np.ndarray:
     """``value`` as a float array; NaN/inf or a wrong shape is an :class:`AppearError`.
 
-    ``shape`` may hold ``None`` for a free dimension.
+    Parameters
+    ----------
+    value : array_like
+        Numbers from a model file.
+    what : str
+        What they are, for messages.
+    shape : tuple, optional
+        The expected shape; ``None`` entries are free dimensions.
+
+    Returns
+    -------
+    ndarray
+        The values (float64, each within float32's range).
+
+    Raises
+    ------
+    AppearError
+        Not numbers, a wrong shape, NaN or infinity, or a value beyond float32.
     """
     try:
         arr = np.asarray(value, dtype=float)
@@ -60,8 +93,27 @@ def finite_array(value, what: str, shape: tuple | None = None) -> np.ndarray:
 
 
 def bradford_matrix(src_white, dst_white=D50_PCS) -> np.ndarray:
-    """Linear Bradford adaptation matrix taking XYZ under ``src_white`` to ``dst_white``
-    (:func:`appear_cli.colorimetry.bradford_matrix`), after checking the whites are usable."""
+    """Linear Bradford adaptation matrix taking XYZ under ``src_white`` to ``dst_white``.
+
+    :func:`appear_cli.colorimetry.bradford_matrix`, after checking the whites are usable.
+
+    Parameters
+    ----------
+    src_white : array_like, shape (3,)
+        The source white, Y = 1.
+    dst_white : array_like, shape (3,), optional
+        The destination white (the D50 PCS white by default).
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        The ``c2sp`` matrix (XYZ column vectors).
+
+    Raises
+    ------
+    AppearError
+        A non-finite white or one that is not a usable white point.
+    """
     from colour.adaptation import CAT_BRADFORD
 
     from appear_cli.colorimetry import bradford_matrix as bradford
@@ -74,13 +126,37 @@ def bradford_matrix(src_white, dst_white=D50_PCS) -> np.ndarray:
 
 
 def is_d50(white, tol: float = D50_TOLERANCE) -> bool:
-    """Whether a Y = 1 white is D50 (the PCS white) to within ``tol``."""
+    """Whether a Y = 1 white is D50 (the PCS white) to within ``tol``.
+
+    Parameters
+    ----------
+    white : array_like, shape (3,)
+        XYZ of the white (normalised to Y = 1 here).
+    tol : float, optional
+        Largest difference of each of X, Y, Z.
+
+    Returns
+    -------
+    bool
+        True when no custom PCC is needed.
+    """
     w = np.asarray(white, dtype=float)
     return bool(np.all(np.abs(w / w[1] - np.asarray(D50_PCS)) <= tol))
 
 
 def pcc_context(white) -> dict | None:
-    """The c2sp / s2cp matrices for a profile whose white is ``white`` (Y = 1); None for D50."""
+    """The c2sp / s2cp matrices for a profile whose white is ``white`` (Article VI, "Custom PCS").
+
+    Parameters
+    ----------
+    white : array_like, shape (3,)
+        The profile's white, XYZ on the Y = 1 scale.
+
+    Returns
+    -------
+    dict or None
+        ``white``, ``c2sp`` (Bradford to D50) and ``s2cp`` (its inverse); None for D50.
+    """
     if is_d50(white):
         return None
     c2sp = bradford_matrix(white, D50_PCS)
@@ -88,14 +164,57 @@ def pcc_context(white) -> dict | None:
 
 
 def tail_context(white, copyright: str) -> dict:
-    """Values of the tags every profile ends with: wtpt, the custom PCC, cprt."""
+    """Values of the tags every profile ends with: wtpt, the custom PCC, cprt.
+
+    Parameters
+    ----------
+    white : array_like, shape (3,)
+        The profile's white, XYZ on the Y = 1 scale.
+    copyright : str
+        The cprt text.
+
+    Returns
+    -------
+    dict
+        ``white``, ``pcc`` (:func:`pcc_context`) and ``copyright``.
+    """
     return {"white": [float(v) for v in white], "pcc": pcc_context(white), "copyright": copyright}
 
 
 def header_context(device_class: str, data_space: str, pcs: str, white, date: str,
                    mcs: str | None = None, intent: str = "Relative Colorimetric",
                    mcs_subset: bool = False) -> dict:
-    """The Header values of a profile (the PCS illuminant is the profile's own white)."""
+    """The Header values of a profile (the PCS illuminant is the profile's own white).
+
+    Parameters
+    ----------
+    device_class : str
+        Four-character device class signature (e.g. ``"spac"``), or empty.
+    data_space : str
+        The data colour space signature.
+    pcs : str
+        The PCS signature (four characters or empty).
+    white : array_like, shape (3,)
+        The profile's white, XYZ on the Y = 1 scale.
+    date : str
+        The CreationDateTime (:func:`header_date`).
+    mcs : str, optional
+        The material connection space signature.
+    intent : str, optional
+        The rendering intent's name.
+    mcs_subset : bool, optional
+        The MCS subset flag.
+
+    Returns
+    -------
+    dict
+        The values the templates' Header reads.
+
+    Raises
+    ------
+    AppearError
+        A signature that is not four characters.
+    """
     for name, sig in (("device class", device_class), ("PCS", pcs)):
         if len(sig) not in (0, 4):
             raise AppearError(f"{name} signature {sig!r} must have 4 characters")
@@ -105,7 +224,29 @@ def header_context(device_class: str, data_space: str, pcs: str, white, date: st
 
 
 def check_format(model, formats: tuple[str, ...], versions: tuple[int, ...], what: str) -> str:
-    """Check the model file's ``format`` and ``version``; returns the format."""
+    """Check the model file's ``format`` and ``version``.
+
+    Parameters
+    ----------
+    model : dict
+        The parsed model file.
+    formats : tuple of str
+        The formats this kind accepts.
+    versions : tuple of int
+        The versions accepted.
+    what : str
+        The file or kind, for messages.
+
+    Returns
+    -------
+    str
+        The format.
+
+    Raises
+    ------
+    AppearError
+        Not an object, another format, or an unsupported version.
+    """
     if not isinstance(model, dict):
         raise AppearError(f"{what}: expected a JSON object")
     fmt = model.get("format")

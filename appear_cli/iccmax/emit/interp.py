@@ -40,8 +40,26 @@ MAX_KNOTS = 32
 
 
 def primaries(fit: dict, where: str):
-    """The BRDF area's Article V :class:`~appear_cli.brdf.interpolate.Interpolator` of a
-    primaries (fit) file: ``.names``, ``.xyz`` (Y = 100), ``.params``, ``.interpolate``."""
+    """The BRDF area's Article V interpolator of a primaries (fit) file.
+
+    Parameters
+    ----------
+    fit : dict
+        The fit file with the primaries in ``samples``.
+    where : str
+        The file, for messages.
+
+    Returns
+    -------
+    Interpolator
+        :class:`~appear_cli.brdf.interpolate.Interpolator`: ``.names``, ``.xyz`` (Y = 100),
+        ``.params``, ``.interpolate``.
+
+    Raises
+    ------
+    AppearError
+        Fewer than two samples or malformed ones.
+    """
     from appear_cli.brdf.interpolate import Interpolator
 
     if not isinstance(fit.get("samples"), dict) or len(fit["samples"]) < 2:
@@ -56,8 +74,28 @@ def primaries(fit: dict, where: str):
 
 
 def slope_context(slopes: dict, where: str) -> dict:
-    """Knots, black/white points (Y = 1) and per-knot calculator code of a slopes file,
-    validated by the BRDF area's :class:`appear_cli.brdf.slope.SlopeAdjustment`."""
+    """Knots, black/white points (Y = 1) and per-knot calculator code of a slopes file.
+
+    Validated by the BRDF area's :class:`appear_cli.brdf.slope.SlopeAdjustment` (Article VIII).
+
+    Parameters
+    ----------
+    slopes : dict
+        The parsed slopes file.
+    where : str
+        The file, for messages.
+
+    Returns
+    -------
+    dict
+        ``slopes`` (degrees), ``black`` and ``white`` ((J, 3), Y = 1), ``flat``, ``inv_span``,
+        ``hats`` (the calculator code of each knot's weight), ``n`` and ``adjust``.
+
+    Raises
+    ------
+    AppearError
+        A bad slopes file or more than :data:`MAX_KNOTS` slopes.
+    """
     from appear_cli.brdf.slope import SlopeAdjustment
 
     check_format(slopes, (SLOPES_FORMAT,), SLOPES_VERSIONS, where)
@@ -89,14 +127,52 @@ def _n(x) -> str:
 
 
 def mixtures(xyz_primaries: np.ndarray, n: int = CHECK_POINTS, seed: int = CHECK_SEED) -> np.ndarray:
-    """Random convex mixtures (Dirichlet, fixed seed) of the primaries' XYZ: in-gamut colours."""
+    """Random convex mixtures (Dirichlet, fixed seed) of the primaries' XYZ: in-gamut colours.
+
+    Parameters
+    ----------
+    xyz_primaries : ndarray, shape (K, 3)
+        The primaries' XYZ.
+    n : int, optional
+        Number of mixtures.
+    seed : int, optional
+        Seed of ``numpy.random.default_rng``.
+
+    Returns
+    -------
+    ndarray, shape (n, 3)
+        The mixtures, on the scale of ``xyz_primaries``.
+    """
     rng = np.random.default_rng(seed)
     w = rng.dirichlet(np.full(len(xyz_primaries), 0.5), size=n)
     return w @ xyz_primaries
 
 
 def interp_context(model: dict, options: dict, interpolator=None) -> dict:
-    """The template context of a brdf-interp MID profile for a primaries (fit) file."""
+    """The template context of a brdf-interp MID profile for a primaries (fit) file.
+
+    Parameters
+    ----------
+    model : dict
+        The BRDF fit file of the primaries.
+    options : dict
+        Options of :func:`appear_cli.iccmax.emit.make_profile` (``interp_encoding``,
+        ``clut_points``, ``slopes``, ``slopes_path``, ``encoding``, ``description``, ``date``,
+        ``copyright``).
+    interpolator : callable, optional
+        ``f(xyz (N, 3), Y = 100) -> params (N, P)`` to sample instead of the Article V
+        interpolation (implies the CLUT encoding).
+
+    Returns
+    -------
+    dict
+        The template context, with ``report`` (CLUT errors when sampled).
+
+    Raises
+    ------
+    AppearError
+        A bad fit or slopes file, encoding or grid.
+    """
     from appear_cli.iccmax.templates import sig_count
 
     where = options.get("model_path") or "model"

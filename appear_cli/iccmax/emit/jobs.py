@@ -17,8 +17,29 @@ MODEL_NAME_KINDS = ("brdf-mid", "brdf-mvis", "brdf-mvis-normal")
 
 
 def read_model_arg(path: str, kind: str) -> tuple[dict, str]:
-    """The model dict of ``--model``: a JSON file, or for the MID/MVIS kinds the name of a
-    registered BRDF model (``ward``, ``ct5``, ...) when no such file exists."""
+    """The model dict of ``--model``: a JSON file, or for the MID/MVIS kinds a BRDF model name.
+
+    A registered BRDF model name (``ward``, ``ct5``, ...) is taken when no such file exists.
+
+    Parameters
+    ----------
+    path : str
+        The file, or a model name.
+    kind : str
+        The profile kind (:data:`MODEL_NAME_KINDS` accept names).
+
+    Returns
+    -------
+    model : dict
+        The model file's contents (``{"model": name}`` for a name).
+    where : str
+        What to name in errors.
+
+    Raises
+    ------
+    AppearError
+        No such file (and not a model name the kind accepts), or a bad JSON file.
+    """
     p = Path(path)
     if not p.is_file():
         if kind in MODEL_NAME_KINDS:
@@ -35,10 +56,51 @@ def read_model_arg(path: str, kind: str) -> tuple[dict, str]:
 def make_profile_file(kind: str, model_path, output, *, clut_points=None, form="fit", normal=False,
                       encoding="raw", use_clut=False, slopes_path=None, date=None, description=None,
                       copyright=None, report_path=None, plot_path=None, quiet=True) -> dict:
-    """Write the profile of ``kind`` for the model at ``model_path`` to ``output`` (``.xml``:
-    the reference XML; ``.icc``/``.icm``: binary ICC.2; any other extension refused) and
-    the optional ``report_path`` (JSON) and ``plot_path`` (check sheet PNG); returns the
-    report (what was encoded). Progress by step on stderr unless ``quiet``."""
+    """Write the profile of ``kind`` for the model at ``model_path`` to ``output``.
+
+    Parameters
+    ----------
+    kind : str
+        A key of :data:`appear_cli.iccmax.emit.KINDS`.
+    model_path : str or path_like
+        The model file (or, for the MID/MVIS kinds, a BRDF model name).
+    output : str or path_like
+        ``.xml``: the reference XML; ``.icc``/``.icm``: binary ICC.2; any other extension refused.
+    clut_points : int, optional
+        CLUT grid points per input (spectral function estimators, brdf-interp CLUT).
+    form : str, optional
+        MVIS output form, ``"fit"`` or ``"listing"``.
+    normal : bool, optional
+        brdf-mid: add the channels Nx, Ny, Nz.
+    encoding : str, optional
+        Channel encoding, ``"raw"`` or ``"unit"``.
+    use_clut : bool, optional
+        brdf-interp: a sampled CLUT instead of the Article V calculator.
+    slopes_path : str or path_like, optional
+        brdf-interp: a slopes file (Article VIII adjustment first).
+    date : str, optional
+        Header date (fixed by default, ``"now"`` for the clock).
+    description : str, optional
+        The profile description.
+    copyright : str, optional
+        The copyright text.
+    report_path : str or path_like, optional
+        JSON report of what was encoded.
+    plot_path : str or path_like, optional
+        Check sheet PNG (:func:`appear_cli.iccmax.emit.plots.plot_profile`).
+    quiet : bool, optional
+        No progress on stderr.
+
+    Returns
+    -------
+    dict
+        The report (what was encoded).
+
+    Raises
+    ------
+    AppearError
+        A bad model, kind, option or output; every output is checked before anything is written.
+    """
     from appear_cli.fileio import check_output, write_json
     from appear_cli.iccmax.binary.convert import output_format
     from appear_cli.iccmax.emit import make_profile_report, write_profile

@@ -36,8 +36,34 @@ def _save(fig, png_path, inputs=()):
 
 
 def plot_profile(kind: str, profile_path, model: dict, options: dict, png_path, inputs=()) -> dict:
-    """Draw the check sheet of ``profile_path`` (emitted as ``kind`` from ``model``) into
-    ``png_path``; returns the largest |profile - Python| seen."""
+    """Draw the check sheet of an emitted profile into ``png_path``.
+
+    Parameters
+    ----------
+    kind : str
+        The kind it was emitted as (``spectral``, ``brdf-mvis``, ``brdf-mvis-normal`` or
+        ``brdf-interp``).
+    profile_path : str or path_like
+        The emitted profile.
+    model : dict
+        The model file it was emitted from.
+    options : dict
+        The emission options (``form``, ``slopes``).
+    png_path : str or path_like
+        The PNG written.
+    inputs : tuple of path_like, optional
+        Input files the PNG must not overwrite.
+
+    Returns
+    -------
+    dict
+        ``{"plot_max_abs_difference": x}``, the largest |profile - Python| seen.
+
+    Raises
+    ------
+    AppearError
+        A kind without a check sheet.
+    """
     from appear_cli.iccmax.profile import load_profile
 
     prof = load_profile(profile_path)

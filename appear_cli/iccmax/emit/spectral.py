@@ -45,9 +45,27 @@ _OBSERVER_NAMES = {"2": "CIE 1931 standard colorimetric observer",
 
 
 def parse_term(term: str) -> tuple[int, int, int]:
-    """Exponents of X, Y, Z in a polynomial term: ``"1"``, ``"X"``, ``"XY"``, ``"X2Y"``,
-    ``"X^2Y"``, ``"XXY"`` and ``"X*X*Y"`` are all understood.
+    """Exponents of X, Y, Z in a polynomial term.
 
+    ``"1"``, ``"X"``, ``"XY"``, ``"X2Y"``, ``"X^2Y"``, ``"XXY"`` and ``"X*X*Y"`` are all understood.
+
+    Parameters
+    ----------
+    term : str
+        The term.
+
+    Returns
+    -------
+    tuple of int
+        ``(exponent of X, of Y, of Z)``.
+
+    Raises
+    ------
+    AppearError
+        Not a product of X, Y, Z powers.
+
+    Examples
+    --------
     >>> parse_term("X2Y"), parse_term("XXY"), parse_term("1")
     ((2, 1, 0), (2, 1, 0), (0, 0, 0))
     """
@@ -67,7 +85,18 @@ def parse_term(term: str) -> tuple[int, int, int]:
 
 
 def term_code(exps: tuple[int, int, int]) -> str:
-    """Calculator code pushing one term from temporaries t0..t2 (products, no pow)."""
+    """Calculator code pushing one term from temporaries t0..t2 (products, no pow).
+
+    Parameters
+    ----------
+    exps : tuple of int
+        Exponents of X, Y, Z (:func:`parse_term`).
+
+    Returns
+    -------
+    str
+        The code, e.g. ``"tget(0,1) tget(0,1) tget(1,1) prod(3)"``.
+    """
     factors = [f"tget({axis},1)" for axis in range(3) for _ in range(exps[axis])]
     if not factors:
         return "1"
@@ -77,7 +106,20 @@ def term_code(exps: tuple[int, int, int]) -> str:
 
 
 def polynomial_terms(xyz, terms) -> np.ndarray:
-    """The expansion ``(..., n_terms)`` of ``xyz (..., 3)`` (same scale as given)."""
+    """The polynomial expansion of XYZ in the order of ``terms`` (Table 2.1).
+
+    Parameters
+    ----------
+    xyz : array_like, shape (..., 3)
+        Tristimulus values (the terms are of the same scale).
+    terms : sequence of str
+        Term names (:func:`parse_term`).
+
+    Returns
+    -------
+    ndarray, shape (..., n_terms)
+        The terms.
+    """
     xyz = np.asarray(xyz, dtype=float)
     cols = []
     for t in terms:
@@ -89,7 +131,41 @@ def polynomial_terms(xyz, terms) -> np.ndarray:
 def b2a_context(export: dict, n_bands: int, white, predict=None,
                 clut_points: int = DEFAULT_CLUT_POINTS, where: str = "model",
                 grid=None, weights=None) -> dict:
-    """The B2A3 encoding of an estimator's ``export()`` (see the module docstring)."""
+    """The B2A3 encoding of an estimator's ``export()`` (see the module docstring).
+
+    Parameters
+    ----------
+    export : dict
+        :meth:`~appear_cli.spectral.base.Estimator.export`: ``affine``, ``polynomial`` or
+        ``function``.
+    n_bands : int
+        Number of wavelengths.
+    white : array_like, shape (3,)
+        The estimation white, Y = 1.
+    predict : callable
+        ``predict(xyz (N, 3), Y = 100) -> reflectance (N, n_bands)``.
+        Needed by the ``function`` kind.
+    clut_points : int, optional
+        CLUT grid points per input (``function`` kind).
+    where : str, optional
+        The model file, for messages.
+    grid : Grid, optional
+        The wavelength grid (to measure the CLUT error).
+    weights : ndarray, shape (n_bands, 3), optional
+        The weighting matrix, Y = 100 (to measure the CLUT error).
+
+    Returns
+    -------
+    dict
+        ``kind`` and its values: ``matrix`` and ``offset`` (affine, seed eq. 2.4-2.8), ``matrix``,
+        ``terms``, ``macro_name`` and ``term_code`` (polynomial, Table 2.1), or
+        :func:`clut_context` (function).
+
+    Raises
+    ------
+    AppearError
+        Another kind, or malformed matrices or terms.
+    """
     kind = export.get("kind") if isinstance(export, dict) else None
     scale = float(export.get("xyz_scale", 100)) if isinstance(export, dict) else 100.0
     if kind == "affine":
@@ -115,8 +191,24 @@ def b2a_context(export: dict, n_bands: int, white, predict=None,
 
 
 def check_colours(grid, n: int = CHECK_POINTS, seed: int = CHECK_SEED) -> np.ndarray:
-    """Smooth, realisable test reflectances (random low-order cosine series through a
-    logistic), from a fixed seed: the colours the CLUT error is measured on."""
+    """Smooth, realisable test reflectances, from a fixed seed: the colours the CLUT error is measured on.
+
+    Random low-order cosine series through a logistic.
+
+    Parameters
+    ----------
+    grid : Grid
+        The wavelength grid.
+    n : int, optional
+        Number of reflectances.
+    seed : int, optional
+        Seed of ``numpy.random.default_rng``.
+
+    Returns
+    -------
+    ndarray, shape (n, grid.n)
+        Reflectances in (0, 1).
+    """
     rng = np.random.default_rng(seed)
     t = (grid.wavelengths - grid.start) / max(grid.stop - grid.start, 1e-9)
     basis = np.stack([np.cos(np.pi * k * t) for k in range(5)], axis=0)
@@ -157,6 +249,27 @@ def clut_context(predict, n_bands: int, white, points: int, grid=None, weights=N
 
     Nodes the estimator cannot reach (not finite) take the estimate at the nearest finite
     point towards the neutral of the same luminance; their count is reported.
+
+    Parameters
+    ----------
+    predict : callable
+        ``predict(xyz (N, 3), Y = 100) -> reflectance (N, n_bands)``.
+    n_bands : int
+        Number of wavelengths.
+    white : array_like, shape (3,)
+        The estimation white, Y = 1.
+    points : int
+        Grid points per input.
+    grid : Grid, optional
+        With ``weights``: measure the CLUT's error against ``predict`` on :func:`check_colours`.
+    weights : ndarray, shape (n_bands, 3), optional
+        The weighting matrix, Y = 100.
+
+    Returns
+    -------
+    dict
+        ``kind="clut"``, ``grid``, ``table``, ``prescale``, the error statistics (NaN when not
+        measured), ``n_check`` and ``filled``.
     """
     white = np.asarray(white, dtype=float)
     clutmod.check_grid(points, 3, n_bands)
@@ -188,7 +301,23 @@ def clut_context(predict, n_bands: int, white, points: int, grid=None, weights=N
 
 
 def svc_context(grid, illuminant, observer: str) -> dict:
-    """spectralViewingConditions values: CMFs and SPD on ``grid``, names, CCT, white (Y = 1)."""
+    """spectralViewingConditions values: CMFs and SPD on ``grid``, names, CCT, white (Y = 1).
+
+    Parameters
+    ----------
+    grid : Grid
+        The wavelength grid.
+    illuminant : str or Illuminant
+        The estimation illuminant.
+    observer : str
+        ``"2"`` or ``"10"`` (degrees).
+
+    Returns
+    -------
+    dict
+        ``observer_name``, ``white``, ``start``, ``end``, ``steps``, ``cmfs`` (3, n), ``spd`` (n,),
+        ``illuminant_name`` and ``cct`` (K; McCamy for a custom illuminant).
+    """
     import colour
 
     from appear_cli.colorimetry import OBSERVERS, get_illuminant, observer_name, white_xyz
@@ -212,8 +341,32 @@ def svc_context(grid, illuminant, observer: str) -> dict:
 
 
 def model_estimator(model: dict, options: dict, estimator=None):
-    """``(where, estimator)`` of a spectral model file (``appear fit-spectral``), checked: its
-    format and keys, and the estimator it loads (or the one given); errors name the file."""
+    """The estimator of a spectral model file (``appear fit-spectral``), checked.
+
+    Checks its format and keys, and the estimator it loads (or the one given); errors name the
+    file.
+
+    Parameters
+    ----------
+    model : dict
+        The model file.
+    options : dict
+        Emission options (``model_path`` is named in errors).
+    estimator : Estimator, optional
+        The estimator, when already loaded.
+
+    Returns
+    -------
+    where : str
+        The file's name for messages.
+    estimator : Estimator
+        The estimator.
+
+    Raises
+    ------
+    AppearError
+        Another format or version, a missing key, or bad data.
+    """
     where = options.get("model_path") or "model"
     check_format(model, (MODEL_FORMAT,), MODEL_VERSIONS, where)
     for key in ("grid", "illuminant", "observer", "method", "data"):
@@ -230,7 +383,22 @@ def model_estimator(model: dict, options: dict, estimator=None):
 
 
 def spectral_context(model: dict, options: dict, estimator=None) -> dict:
-    """The template context of a spectral profile for a model file (``appear fit-spectral``)."""
+    """The template context of a spectral profile for a model file (``appear fit-spectral``).
+
+    Parameters
+    ----------
+    model : dict
+        The spectral model file.
+    options : dict
+        Options of :func:`appear_cli.iccmax.emit.make_profile`.
+    estimator : Estimator, optional
+        The estimator, when already loaded from ``model``.
+
+    Returns
+    -------
+    dict
+        The template context (Listings B.1, B.2), with ``report``.
+    """
     from appear_cli.iccmax.templates import sig_count
 
     where, estimator = model_estimator(model, options, estimator)

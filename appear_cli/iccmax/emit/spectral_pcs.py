@@ -29,17 +29,54 @@ DATA_SPACES = {"xyz": "XYZ ", "lab": "Lab "}
 
 
 def spectral_pcs_lab_context(model: dict, options: dict, estimator=None) -> dict:
-    """``spectral-pcs`` for Lab data (CIELAB in real units relative to the estimation white)."""
+    """``spectral-pcs`` for Lab data (CIELAB in real units relative to the estimation white).
+
+    Parameters
+    ----------
+    model : dict
+        The spectral model file (``appear fit-spectral``).
+    options : dict
+        Options of :func:`appear_cli.iccmax.emit.make_profile`.
+    estimator : Estimator, optional
+        The estimator, when already loaded from ``model``.
+
+    Returns
+    -------
+    dict
+        The template context, with ``report``.
+    """
     return spectral_pcs_context(model, dict(options, data_space="lab"), estimator)
 
 
 def spectral_pcs_context(model: dict, options: dict, estimator=None) -> dict:
     """The template context of a spectral-PCS input profile for a model file (``appear fit-spectral``).
 
-    ``options["data_space"]``: ``"xyz"`` (default; XYZ, Y = 1) or ``"lab"`` (CIELAB, L* 0-100,
-    relative to the estimation illuminant's white). With Lab data the PCS is Lab, D2B0 starts
-    with a calculator taking Lab to XYZ (CIE 15's inverse, linear below 6/29) and B2D0 ends with
-    one taking XYZ to Lab (cube root, linear below (6/29)^3).
+    Parameters
+    ----------
+    model : dict
+        The spectral model file (``appear fit-spectral``).
+    options : dict
+        Options of :func:`appear_cli.iccmax.emit.make_profile`.
+        ``options["data_space"]``: ``"xyz"`` (default; XYZ, Y = 1) or ``"lab"`` (CIELAB, L* 0-100,
+        relative to the estimation illuminant's white).
+    estimator : Estimator, optional
+        The estimator, when already loaded from ``model``.
+
+    Returns
+    -------
+    dict
+        The template context, with ``report``.
+
+    Raises
+    ------
+    AppearError
+        A grid without whole-nm steps, an unknown data space, or a bad model file.
+
+    Notes
+    -----
+    With Lab data the PCS is Lab, D2B0 starts with a calculator taking Lab to XYZ (CIE 15's
+    inverse, linear below 6/29) and B2D0 ends with one taking XYZ to Lab (cube root, linear
+    below (6/29)^3).
     """
     from appear_cli.errors import AppearError
     from appear_cli.iccmax.templates import sig_count
