@@ -41,6 +41,7 @@ MODULES = (
     "appear_cli.iccmax.emit.spectral",
     "appear_cli.iccmax.emit.spectral_pcs",
     "appear_cli.errors",
+    "appear_cli.io.tiff",
     "appear_cli.defaults",
     "appear_cli.progress",
     "appear_cli.colorimetry",

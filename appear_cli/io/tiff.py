@@ -54,7 +54,18 @@ _INT_SCALE = {"uint8": 255.0, "uint16": 65535.0}
 
 
 def to_unit_float(block: np.ndarray) -> np.ndarray:
-    """float32 copy of ``block`` on the unit scale: uint8 / 255, uint16 / 65535, floats as is."""
+    """float32 copy of ``block`` on the unit scale: uint8 / 255, uint16 / 65535, floats as is.
+
+    Parameters
+    ----------
+    block : ndarray
+        Samples of any shape, uint8, uint16 or float.
+
+    Returns
+    -------
+    ndarray of float32
+        The unit-scale values, shape of ``block``.
+    """
     name = block.dtype.name
     if name in _INT_SCALE:
         return block.astype(np.float32) * np.float32(1.0 / _INT_SCALE[name])
@@ -69,7 +80,18 @@ OTHER_IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".gif", ".webp")
 
 
 def refuse_other_image(path) -> None:
-    """AppearError for a PNG/JPEG/... where an XYZ TIFF image or a table is read."""
+    """AppearError for a PNG/JPEG/... where an XYZ TIFF image or a table is read.
+
+    Parameters
+    ----------
+    path : str or path_like
+        The input.
+
+    Raises
+    ------
+    AppearError
+        Its extension is one of :data:`OTHER_IMAGE_SUFFIXES`.
+    """
     suffix = Path(path).suffix.lower()
     if suffix in OTHER_IMAGE_SUFFIXES:
         raise AppearError(f"a {suffix[1:].upper()} image: XYZ images are read as float or 8/16-bit "
@@ -77,8 +99,22 @@ def refuse_other_image(path) -> None:
 
 
 def require_finite(block: np.ndarray, y0: int, path) -> None:
-    """AppearError naming ``path`` and the first pixel (row, column, channel) of the row block
-    ``block (h, width, channels)`` starting at row ``y0`` that is NaN or infinite."""
+    """AppearError naming the first NaN or infinite pixel of a row block.
+
+    Parameters
+    ----------
+    block : ndarray, shape (h, width, channels)
+        The row block.
+    y0 : int
+        The image row it starts at.
+    path : str or path_like
+        The file, named in the error.
+
+    Raises
+    ------
+    AppearError
+        A non-finite sample (its row, column and channel in the image).
+    """
     if block.dtype.kind == "f" and not np.isfinite(block).all():
         r, c, k = np.argwhere(~np.isfinite(block))[0]
         raise AppearError(f"non-finite value {block[r, c, k]} at row {y0 + r}, column {c}, channel {k}",
@@ -88,7 +124,22 @@ def require_finite(block: np.ndarray, y0: int, path) -> None:
 def from_unit_float(block: np.ndarray, dtype) -> np.ndarray:
     """Encode unit floats as ``dtype``: round(x * 255) or round(x * 65535) clipped, floats as is.
 
-    NaN encodes as 0 in the integer encodings.
+    Parameters
+    ----------
+    block : array_like
+        Unit-scale values; NaN encodes as 0 in the integer encodings.
+    dtype : dtype_like
+        ``uint8``, ``uint16``, ``float32`` or ``float64``.
+
+    Returns
+    -------
+    ndarray
+        The encoded samples.
+
+    Raises
+    ------
+    AppearError
+        Another dtype.
     """
     name = np.dtype(dtype).name
     if name in _INT_SCALE:
@@ -116,9 +167,30 @@ def _parse_metadata(description: str | None) -> dict:
 class TiffReader:
     """Read one TIFF image (its first page) by row blocks.
 
-    Use :func:`open_tiff`. Attributes: ``height``, ``width``, ``channels``, ``dtype``
-    (numpy dtype of the samples), ``metadata`` (dict from a JSON ImageDescription, else {}),
-    ``tiled``, ``planar``, ``segment_rows`` (rows per strip or tile).
+    Use :func:`open_tiff`.
+
+    Parameters
+    ----------
+    path : str or path_like
+        The TIFF file.
+
+    Attributes
+    ----------
+    height, width, channels : int
+        The image's size.
+    dtype : numpy.dtype
+        The samples' type (uint8, uint16, float32 or float64).
+    metadata : dict
+        Our JSON ImageDescription, else ``{}``.
+    tiled, planar : bool
+        The layout.
+    segment_rows : int
+        Rows per strip or tile.
+
+    Raises
+    ------
+    AppearError
+        A missing, unreadable or damaged file, or header sizes above the caps.
     """
 
     def __init__(self, path):
@@ -232,7 +304,9 @@ class TiffReader:
     @property
     def icc_profile(self) -> bytes | None:
         """The embedded ICC profile (tag 34675, InterColorProfile) as bytes, else None.
-        Its size is checked against :data:`MAX_ICC_BYTES` before it is read."""
+
+        Its size is checked against :data:`MAX_ICC_BYTES` before it is read.
+        """
         tag = self._page.tags.get(ICC_PROFILE_TAG)
         if tag is None:
             return None
@@ -306,7 +380,25 @@ class TiffReader:
         return out
 
     def rows(self, y0: int, y1: int) -> np.ndarray:
-        """Rows ``[y0, y1)`` as ``(y1 - y0, width, channels)`` in the native dtype."""
+        """Rows ``[y0, y1)`` of the image in the native dtype.
+
+        Parameters
+        ----------
+        y0 : int
+            First row.
+        y1 : int
+            Row after the last (``0 <= y0 <= y1 <= height``).
+
+        Returns
+        -------
+        ndarray, shape (y1 - y0, width, channels)
+            The pixels.
+
+        Raises
+        ------
+        ValueError
+            Rows outside the image.
+        """
         if not 0 <= y0 <= y1 <= self.height:
             raise ValueError(f"rows {y0}:{y1} outside 0:{self.height}")
         out = np.empty((y1 - y0, self.width, self.channels), dtype=self.dtype)
@@ -324,11 +416,28 @@ class TiffReader:
         return out
 
     def window(self, y0: int, y1: int, x0: int, x1: int) -> np.ndarray:
-        """Pixels ``[y0, y1) x [x0, x1)`` as ``(y1 - y0, x1 - x0, channels)``, native dtype.
+        """Pixels ``[y0, y1) x [x0, x1)``, native dtype.
 
-        Tiled files decode only the tiles the window overlaps; striped files read the
-        window's rows (uncompressed strips straight from the file) and keep its columns.
-        A task of a distributed run reads its tile this way.
+        Tiled files decode only the tiles the window overlaps; striped files read the window's rows
+        (uncompressed strips straight from the file) and keep its columns. A task of a distributed
+        run reads its tile this way.
+
+        Parameters
+        ----------
+        y0, y1 : int
+            The rows.
+        x0, x1 : int
+            The columns.
+
+        Returns
+        -------
+        ndarray, shape (y1 - y0, x1 - x0, channels)
+            The pixels.
+
+        Raises
+        ------
+        ValueError
+            A window outside the image.
         """
         if not (0 <= y0 <= y1 <= self.height and 0 <= x0 <= x1 <= self.width):
             raise ValueError(f"window {y0}:{y1}, {x0}:{x1} outside {self.height} x {self.width}")
@@ -352,7 +461,18 @@ class TiffReader:
         return out
 
     def block_rows(self, rows: int | None = None) -> int:
-        """Rows per block: ``rows`` (default: about BLOCK_BYTES) rounded up to whole segments."""
+        """Rows per block: ``rows`` (default: about :data:`BLOCK_BYTES`) rounded up to whole segments.
+
+        Parameters
+        ----------
+        rows : int, optional
+            Rows wanted per block.
+
+        Returns
+        -------
+        int
+            Rows per block, at most the image height.
+        """
         row_bytes = self.width * self.channels * self.dtype.itemsize
         if rows is None or rows <= 0:
             rows = max(1, BLOCK_BYTES // max(row_bytes, 1))
@@ -361,17 +481,40 @@ class TiffReader:
         return int(min(rows, self.height))
 
     def blocks(self, rows: int | None = None) -> Iterator[tuple[int, np.ndarray]]:
-        """Yield ``(y0, block)`` top to bottom; block ``(h, width, channels)``, native dtype.
+        """Yield ``(y0, block)`` top to bottom.
 
-        ``rows`` is rounded up to whole strips or tiles (compressed files decode whole
-        segments); without it a block holds about :data:`BLOCK_BYTES`.
+        ``rows`` is rounded up to whole strips or tiles (compressed files decode whole segments);
+        without it a block holds about :data:`BLOCK_BYTES`.
+
+        Parameters
+        ----------
+        rows : int, optional
+            Rows wanted per block.
+
+        Yields
+        ------
+        y0 : int
+            First row of the block.
+        block : ndarray, shape (h, width, channels)
+            The pixels, native dtype.
         """
         step = self.block_rows(rows)
         for y0 in range(0, self.height, step):
             yield y0, self.rows(y0, min(y0 + step, self.height))
 
     def read(self) -> np.ndarray:
-        """The whole image ``(height, width, channels)``; refused above :data:`MAX_READ_BYTES`."""
+        """The whole image; refused above :data:`MAX_READ_BYTES`.
+
+        Returns
+        -------
+        ndarray, shape (height, width, channels)
+            The pixels, native dtype.
+
+        Raises
+        ------
+        AppearError
+            An image too large to load whole.
+        """
         size = self.width * self.height * self.channels * self.dtype.itemsize
         if size > MAX_READ_BYTES:
             raise AppearError(f"image of {size} bytes is too large to load whole "
@@ -379,6 +522,7 @@ class TiffReader:
         return self.rows(0, self.height)
 
     def close(self) -> None:
+        """Close the file."""
         self._tif.close()
 
     def __enter__(self) -> "TiffReader":
@@ -390,7 +534,18 @@ class TiffReader:
 
 
 def open_tiff(path) -> TiffReader:
-    """Open a TIFF for block reading (a context manager)."""
+    """Open a TIFF for block reading (a context manager).
+
+    Parameters
+    ----------
+    path : str or path_like
+        The TIFF file.
+
+    Returns
+    -------
+    TiffReader
+        The reader.
+    """
     return TiffReader(path)
 
 
@@ -400,14 +555,49 @@ _END = object()
 class TiffWriter:
     """Write a TIFF from successive row blocks, atomically.
 
-    ``with TiffWriter(path, width, height, channels, dtype, metadata=None, inputs=()) as w:
-    w.write(block)`` with blocks ``(h, width, channels)`` (or ``(h, width)`` for one
-    channel) top to bottom; the file appears at ``path`` only when all ``height`` rows were
-    written and the block exits without an exception. ``tile=(th, tw)`` (multiples of 16)
-    writes tiles instead of strips; ``compression="zlib"`` compresses tiles.
-    ``planar=True`` writes one plane per channel (PLANARCONFIG_SEPARATE, uncompressed;
-    ignored for one channel).
+    ``with TiffWriter(path, width, height, channels, dtype) as w: w.write(block)`` with blocks
+    top to bottom; the file appears at ``path`` only when all ``height`` rows were written and
+    the block exits without an exception.
 
+    Parameters
+    ----------
+    path : str or path_like
+        The file written.
+    width, height : int
+        The image size in pixels (at most :data:`MAX_DIMENSION`).
+    channels : int
+        Samples per pixel (at most :data:`MAX_CHANNELS`).
+    dtype : dtype_like
+        ``uint8``, ``uint16``, ``float32`` or ``float64``.
+    metadata : dict, optional
+        Written as JSON in the ImageDescription tag.
+    inputs : tuple of path_like, optional
+        Input files the output must not overwrite.
+    tile : tuple of int, optional
+        ``(th, tw)``, multiples of 16: tiles instead of strips.
+    compression : str, optional
+        ``"zlib"`` compresses tiles (tiled output only).
+    rows_per_strip : int, optional
+        Strip height (default: about 256 kB a strip).
+    planar : bool, optional
+        One plane per channel (PLANARCONFIG_SEPARATE, uncompressed; ignored for one channel).
+    photometric : str, optional
+        ``"separated"`` marks 4-channel data as CMYK (the default is RGB for three channels, else
+        min-is-black).
+    dpi : float, optional
+        Resolution tags, pixels per inch.
+    icc_profile : bytes, optional
+        A binary ICC profile embedded as tag 34675.
+
+    Raises
+    ------
+    AppearError
+        An unsupported sample type, a bad size, or planar with compression.
+    ValueError
+        Bad tile sizes or compression.
+
+    Notes
+    -----
     Contiguous output: tifffile pulls segments from an iterator; a worker thread runs it
     while ``write`` pushes blocks through a bounded queue, so at most a few blocks are in
     memory. Planar output: tifffile first lays out the whole uncompressed file (header,
@@ -599,10 +789,21 @@ class TiffWriter:
                 self._write_at(self._offsets[index], tiles[:, tx * tw:(tx + 1) * tw, plane])
 
     def write(self, block: np.ndarray, handover: bool = False) -> None:
-        """Append rows ``(h, width, channels)``; converted to the file's dtype as is.
+        """Append rows; converted to the file's dtype as is.
 
-        ``handover=True``: the caller will not touch ``block`` again, so a contiguous
-        strip block is queued as it is instead of as a copy."""
+        Parameters
+        ----------
+        block : array_like, shape (h, width, channels)
+            The next rows (``(h, width)`` for one channel).
+        handover : bool, optional
+            The caller will not touch ``block`` again, so a contiguous strip block is queued as it
+            is instead of as a copy.
+
+        Raises
+        ------
+        ValueError
+            A block of another width or channel count, or more rows than the height.
+        """
         block = np.asarray(block)
         if block.ndim == 2 and self.channels == 1:
             block = block[:, :, None]
@@ -692,7 +893,21 @@ class TiffWriter:
 
 def write_tiff(path, array: np.ndarray, metadata: dict | None = None, inputs: tuple = (),
                **options) -> None:
-    """Write a whole array ``(height, width[, channels])`` as a TIFF (atomically)."""
+    """Write a whole array as a TIFF (atomically).
+
+    Parameters
+    ----------
+    path : str or path_like
+        The file written.
+    array : array_like, shape (height, width) or (height, width, channels)
+        The pixels; their dtype is the file's.
+    metadata : dict, optional
+        JSON metadata (ImageDescription).
+    inputs : tuple of path_like, optional
+        Input files the output must not overwrite.
+    **options
+        Keywords of :class:`TiffWriter` (``tile``, ``compression``, ``planar``, ...).
+    """
     array = np.asarray(array)
     if array.ndim == 2:
         array = array[:, :, None]
