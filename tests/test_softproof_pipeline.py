@@ -330,3 +330,14 @@ def test_streamed_proof_equals_the_proof_through_an_appearance_file(tmp_path, en
     assert outs[False][0] == outs[True][0]
     assert outs[False][1] == outs[True][1]
     assert outs[False][2] == outs[True][2]
+
+
+def test_options_value_and_keywords_are_one_interface():
+    """softproof() takes a SoftProofOptions value and/or keywords of its field names; the old
+    spelling color_profile is accepted, an unknown name is refused."""
+    o = sp.SoftProofOptions(light="30,0", rows=16)
+    assert o.with_(view="10,20") == sp.SoftProofOptions(light="30,0", rows=16, view="10,20")
+    assert sp.SoftProofOptions.from_keywords(o, color_profile="p.icc").colour_profile == "p.icc"
+    assert sp.SoftProofOptions.from_keywords(None, quiet=False) == sp.SoftProofOptions(quiet=False)
+    with pytest.raises(TypeError, match="lihgt"):
+        sp.SoftProofOptions.from_keywords(o, lihgt="30,0")

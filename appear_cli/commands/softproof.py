@@ -38,10 +38,10 @@ def _echo_summary(summary: dict) -> None:
 
 
 @click.command("softproof")
-@click.option("--color", "color", required=True, type=click.Path(dir_okay=False),
-              help="Colour map: float XYZ TIFF (45:0 XYZ), or an 8/16-bit RGB/CMYK TIFF or PNG with --color-profile.")
-@click.option("--color-profile", type=click.Path(dir_okay=False), default=None,
-              help="ICC profile (v2/v4) of an RGB or CMYK colour map.")
+@click.option("--colour", "--color", "colour", required=True, type=click.Path(dir_okay=False),
+              help="Colour map: float XYZ TIFF (45:0 XYZ), or an 8/16-bit RGB/CMYK TIFF or PNG with --colour-profile.")
+@click.option("--colour-profile", "--color-profile", "colour_profile", type=click.Path(dir_okay=False), default=None,
+              help="ICC profile (v2/v4/v5) of an RGB or CMYK colour map (else one embedded in it).")
 @click.option("--xyz-scale", type=click.Choice(["1", "100"]), default=None,
               help="Scale of a float XYZ colour map (Y of the perfect diffuser); default 1, or the file's own note.")
 @click.option("--height", type=click.Path(dir_okay=False), default=None,
@@ -89,7 +89,7 @@ def _echo_summary(summary: dict) -> None:
               help="Render on a Dask cluster: tcp://host:port, or local / local:N worker processes "
                    "here (the workers read the inputs and the output folder under the same paths).")
 @click.option("-q", "--quiet", is_flag=True, help="No progress on stderr.")
-def softproof_command(color, color_profile, xyz_scale, height, normal_map, normal_convention, pitch,
+def softproof_command(colour, colour_profile, xyz_scale, height, normal_map, normal_convention, pitch,
                       height_unit, primaries, slopes, light, view, sweep, output, xyz_out, appearance_out,
                       normals_out, engine, profile_dir, aib_method, aib_points, rows, json_out, viewer, scheduler,
                       quiet):
@@ -104,9 +104,9 @@ def softproof_command(color, color_profile, xyz_scale, height, normal_map, norma
         from appear_cli.softproof.viewer import softproof_with_viewer
 
         softproof = functools.partial(softproof_with_viewer, viewer)
-    summary = softproof(color, primaries, output, height=height, normal_map=normal_map,
+    summary = softproof(colour, primaries, output, height=height, normal_map=normal_map,
                         normal_convention=normal_convention, pitch=pitch, height_unit=height_unit,
-                        slopes=slopes, color_profile=color_profile,
+                        slopes=slopes, color_profile=colour_profile,
                         xyz_scale=None if xyz_scale is None else float(xyz_scale), light=light, view=view,
                         sweep=sweep, appearance_out=appearance_out, xyz_out=xyz_out, engine=engine,
                         profile_dir=profile_dir, rows=rows, aib_method=aib_method, aib_points=aib_points,

@@ -19,7 +19,8 @@ is :func:`softproof`; the modules of this package, in pipeline order:
   view, with the sRGB preview.
 * :mod:`~appear_cli.softproof.png` (:class:`PngWriter`, streaming PNG) and
   :mod:`~appear_cli.softproof.sheet` (:func:`contact_sheet` of a sweep).
-* :mod:`~appear_cli.softproof.options`: directions, sweeps, input path lists;
+* :mod:`~appear_cli.softproof.options`: :class:`SoftProofOptions` (every option of
+  :func:`softproof` in one value), directions, sweeps, input path lists;
   :mod:`~appear_cli.softproof.pipeline`: :func:`softproof` end to end.
 
 Conventions (``docs/softproof.md``): x right, y up, z out of the print (OpenGL); directions
@@ -31,7 +32,7 @@ from appear_cli.softproof.aib import AIB, SLOPE_QUANTUM, XYZ_QUANTUM
 from appear_cli.softproof.aib_table import AIBTable
 from appear_cli.softproof.build import AppearanceSummary, build_appearance, surface_normals
 from appear_cli.softproof.model import ModelRenderer, direction_vector, get_model_of, render_model
-from appear_cli.softproof.options import parse_direction, parse_sweep, path_list
+from appear_cli.softproof.options import SoftProofOptions, parse_direction, parse_sweep, path_list
 from appear_cli.softproof.pipeline import (AIB_METHODS, AUTO_MAX_COLOURS, ENGINES, count_colours,
                                            softproof)
 from appear_cli.softproof.png import PngWriter, write_png
@@ -44,7 +45,7 @@ from appear_cli.softproof.sources import (D50_XYZ, DEFAULT_ROWS, MAX_PNG_PIXELS,
 __all__ = [
     "AIB", "AIBTable", "AIB_METHODS", "AUTO_MAX_COLOURS", "AppearanceSummary", "ColourSource",
     "D50_XYZ", "DEFAULT_ROWS", "ENGINES", "HeightSource", "MAX_PNG_PIXELS", "ModelRenderer",
-    "NormalSource", "PngWriter", "ProfileRenderer", "RenderSummary", "SLOPE_QUANTUM",
+    "NormalSource", "PngWriter", "ProfileRenderer", "RenderSummary", "SLOPE_QUANTUM", "SoftProofOptions",
     "XYZ_QUANTUM", "build_appearance", "check_same_size", "contact_sheet", "count_colours",
     "direction_vector", "get_model_of", "make_renderer", "open_surface", "parse_direction",
     "parse_sweep", "path_list", "preview_rgb8", "render_appearance", "render_model",

@@ -1,4 +1,5 @@
-"""Option parsing of the soft proof: directions, light sweeps, input path lists.
+"""The soft proof's options (:class:`SoftProofOptions`) and their parsing: directions, light
+sweeps, input path lists.
 
 Directions are (zenith, azimuth) in degrees, azimuth from +x towards +y (``docs/softproof.md``;
 seed 5.3, Fig. 5.2: the light and view of the MVIS environment).
@@ -7,10 +8,99 @@ seed 5.3, Fig. 5.2: the light and view of the MVIS environment).
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
 from appear_cli.errors import AppearError
+from appear_cli.softproof.sources import DEFAULT_ROWS
+
+
+@dataclass(frozen=True)
+class SoftProofOptions:
+    """Everything of :func:`appear_cli.softproof.softproof` besides its three main files (the
+    colour map, the primaries' fit and the PNG preview), in one value a notebook can keep,
+    vary with :meth:`with_` and pass again.
+
+    Parameters
+    ----------
+    height, normal_map : path, optional
+        The relief: a height map (needs ``pitch`` and ``height_unit``), or a normal map.
+    normal_convention : {"opengl", "directx"}
+        The normal map's y axis (``docs/softproof.md``).
+    pitch, height_unit : str or float, optional
+        Pixel pitch (``"0.1mm"``, ``"600dpi"``) and the height of one stored unit (``"1um"``).
+    slopes : path, optional
+        The slopes file of the slope adjustment (Article VIII; without it: the IB path).
+    colour_profile : path, optional
+        ICC profile of an RGB/CMYK colour map (else an embedded one is used).
+    xyz_scale : float, optional
+        1 or 100: the XYZ scale of a float colour map (else from its description).
+    light, view : str or (float, float)
+        Directions ``"ZENITH,AZIMUTH"`` in degrees (seed 5.3, Fig. 5.2).
+    sweep : str, optional
+        ``"START:STOP:STEP"`` light zeniths (degrees), one image each and a contact sheet.
+    appearance_out, xyz_out, normals_out, json_out : path, optional
+        Further outputs: the appearance TIFF, the rendered XYZ (float32, Y = 1), the normals as
+        a normal map, the summary as JSON.
+    engine : {"profiles", "model"}
+        Rendering through the emitted MID + MVIS profiles, or by direct model evaluation.
+    profile_dir : path, optional
+        Where the emitted profiles are kept (else a temporary folder).
+    rows : int
+        Rows per streamed block.
+    aib_method : {"auto", "exact", "table"}
+        The AIB evaluation: per distinct value, sampled on a table of ``aib_points`` a side,
+        or chosen by the colour count.
+    aib_points : int
+        Nodes a side of the AIB table.
+    scheduler : str, optional
+        Render on a Dask cluster (``tcp://host:port``, ``local``, ``local:N``).
+    quiet : bool
+        No progress on stderr.
+    """
+
+    height: object = None
+    normal_map: object = None
+    normal_convention: str = "opengl"
+    pitch: object = None
+    height_unit: object = None
+    slopes: object = None
+    colour_profile: object = None
+    xyz_scale: float | None = None
+    light: object = "45,0"
+    view: object = "0,0"
+    sweep: str | None = None
+    appearance_out: object = None
+    xyz_out: object = None
+    normals_out: object = None
+    json_out: object = None
+    engine: str = "profiles"
+    profile_dir: object = None
+    rows: int = DEFAULT_ROWS
+    aib_method: str = "auto"
+    aib_points: int = 33
+    scheduler: str | None = None
+    quiet: bool = True
+
+    #: The American spellings earlier versions took, accepted by :meth:`from_keywords`.
+    ALIASES = {"color_profile": "colour_profile"}
+
+    @classmethod
+    def from_keywords(cls, base: "SoftProofOptions | None" = None, **keywords) -> "SoftProofOptions":
+        """``base`` (default: the defaults) with ``keywords`` replaced; unknown names refused."""
+        names = {f.name for f in fields(cls)}
+        values = {}
+        for key, value in keywords.items():
+            key = cls.ALIASES.get(key, key)
+            if key not in names:
+                raise TypeError(f"softproof() got an unexpected option {key!r}")
+            values[key] = value
+        return replace(base or cls(), **values)
+
+    def with_(self, **keywords) -> "SoftProofOptions":
+        """A copy with ``keywords`` replaced (same names as the fields)."""
+        return self.from_keywords(self, **keywords)
 
 
 def parse_direction(text, what: str = "direction") -> tuple:

@@ -15,7 +15,7 @@ from appear_cli.fileio import check_output, write_json
 from appear_cli.softproof.aib import AIB
 from appear_cli.softproof.aib_table import AIBTable
 from appear_cli.softproof.build import StreamedAppearance, build_appearance, surface_normals
-from appear_cli.softproof.options import parse_direction, parse_sweep, path_list
+from appear_cli.softproof.options import SoftProofOptions, parse_direction, parse_sweep, path_list
 from appear_cli.softproof.render import make_renderer, render_appearance
 from appear_cli.softproof.sheet import contact_sheet
 from appear_cli.softproof.sources import (DEFAULT_ROWS, ColourSource, check_same_size,
@@ -58,12 +58,8 @@ def _sweep_name(base: Path, zenith: float) -> Path:
     return base.with_name(f"{base.stem}_L{tag}{base.suffix}")
 
 
-def softproof(color, primaries, out_png, height=None, normal_map=None, normal_convention="opengl",
-              pitch=None, height_unit=None, slopes=None, color_profile=None, xyz_scale=None,
-              light="45,0", view="0,0", sweep=None, appearance_out=None, xyz_out=None,
-              engine: str = "profiles", profile_dir=None, rows: int = DEFAULT_ROWS,
-              aib_method: str = "auto", aib_points: int = 33, normals_out=None,
-              json_out=None, quiet: bool = True, scheduler: str | None = None) -> dict:
+def softproof(colour, primaries, out_png, options: SoftProofOptions | None = None, /,
+              **keywords) -> dict:
     """The 2.5D soft proof end to end (seed 3.1.4, Fig. 3.1; 5.3, Fig. 5.2).
 
     colour map + (height map with ``pitch`` and ``height_unit``, or a normal map) ->
@@ -86,11 +82,37 @@ def softproof(color, primaries, out_png, height=None, normal_map=None, normal_co
     ``scheduler``: render on a Dask cluster (``tcp://host:port``, ``local``, ``local:N``;
     :mod:`appear_cli.softproof.distributed`), the same outputs; the temporary appearance image
     is then kept beside ``out_png``, where the workers read it.
+
+    Parameters
+    ----------
+    colour : path
+        The colour map (float XYZ TIFF, or RGB/CMYK with a profile).
+    primaries : path or dict
+        The primaries' BRDF fit (``appear fit-brdf``).
+    out_png : path
+        The sRGB preview (D65).
+    options : SoftProofOptions, optional
+        Everything else (:class:`~appear_cli.softproof.options.SoftProofOptions`); ``keywords``
+        of the same names replace single fields (``softproof(c, p, o, light="30,0")``).
+
+    Returns
+    -------
+    dict
+        The summary (also what the command prints and ``json_out`` holds).
     """
     import contextlib
     import tempfile
 
     from appear_cli.normals import height_scale
+
+    o = SoftProofOptions.from_keywords(options, **keywords)
+    colour_path = colour
+    height, normal_map, normal_convention = o.height, o.normal_map, o.normal_convention
+    pitch, height_unit, slopes, colour_profile = o.pitch, o.height_unit, o.slopes, o.colour_profile
+    xyz_scale, light, view, sweep = o.xyz_scale, o.light, o.view, o.sweep
+    appearance_out, xyz_out, normals_out, json_out = o.appearance_out, o.xyz_out, o.normals_out, o.json_out
+    engine, profile_dir, rows, scheduler, quiet = o.engine, o.profile_dir, o.rows, o.scheduler, o.quiet
+    aib_method, aib_points = o.aib_method, o.aib_points
 
     if engine not in ENGINES:
         raise AppearError(f"unknown rendering engine {engine!r}; use {' or '.join(ENGINES)}")
@@ -106,12 +128,12 @@ def softproof(color, primaries, out_png, height=None, normal_map=None, normal_co
             raise AppearError("a height map needs --pitch and --height-unit (e.g. --pitch 0.1mm "
                               "--height-unit 1um)", where=str(height))
         scale = height_scale(pitch, height_unit)
-    inputs = path_list(color, height, normal_map, primaries, slopes, color_profile)
+    inputs = path_list(colour_path, height, normal_map, primaries, slopes, colour_profile)
     for out in (out_png, xyz_out, appearance_out, normals_out, json_out):
         if out is not None:  # all before the first is written: a bad last one leaves nothing behind
             check_output(out, inputs)
     aib = AIB.from_files(primaries, slopes)
-    summary = {"inputs": {"color": str(color), "height": None if height is None else str(height),
+    summary = {"inputs": {"colour": str(colour_path), "height": None if height is None else str(height),
                           "normal_map": None if normal_map is None else str(normal_map),
                           "primaries": str(primaries), "slopes": None if slopes is None else str(slopes)},
                "model": aib.model.name, "engine": engine, "height_scale": scale}
@@ -119,7 +141,7 @@ def softproof(color, primaries, out_png, height=None, normal_map=None, normal_co
     with tempfile.TemporaryDirectory(**({"prefix": "appear-softproof-"} | tmp_dir)) as tmp, \
             contextlib.ExitStack() as stack:
         app_path = Path(appearance_out) if appearance_out else Path(tmp) / "appearance.tif"
-        with ColourSource(color, aib.white, color_profile, xyz_scale) as colour, \
+        with ColourSource(colour_path, aib.white, colour_profile, xyz_scale) as colour, \
                 open_surface(height, normal_map, normal_convention) as surface:
             check_same_size(colour, surface)
             method, n_colours = aib_method, None
@@ -133,7 +155,7 @@ def softproof(color, primaries, out_png, height=None, normal_map=None, normal_co
                 summary["aib"]["check"] = step.check(*_sample_pixels(colour, surface, scale, rows))
             build = dict(scale=scale, rows=rows, inputs=inputs,
                          extra_metadata={"pitch_mm": None if pitch is None else _mm(pitch),
-                                         "source": Path(str(color)).name},
+                                         "source": Path(str(colour_path)).name},
                          normals_out=normals_out, normals_convention=normal_convention)
             # one light, no appearance file asked for, rendered here: the appearance blocks go
             # straight to the renderer as they are built (no temporary TIFF written and read
@@ -178,7 +200,7 @@ def softproof(color, primaries, out_png, height=None, normal_map=None, normal_co
             contact_sheet(sheet, images,
                           [f"light {z:g}°, azimuth {light[1]:g}°  (clipped {100 * r['clipped_fraction']:.1f}%)"
                            for z, r in zip(zeniths, renders)],
-                          heading=f"{Path(str(color)).name}: light sweep, view {view[0]:g},{view[1]:g}",
+                          heading=f"{Path(str(colour_path)).name}: light sweep, view {view[0]:g},{view[1]:g}",
                           inputs=inputs)
             summary["renders"] = renders
             summary["contact_sheet"] = str(sheet)

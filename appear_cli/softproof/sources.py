@@ -150,7 +150,7 @@ class ColourSource(_Source):
                     raise AppearError(f"a float colour map holds XYZ in three channels; this one "
                                       f"has {self.channels}", where=self.path)
                 if profile is not None:
-                    raise AppearError("a float colour map is XYZ already; --color-profile is for "
+                    raise AppearError("a float colour map is XYZ already; --colour-profile is for "
                                       "RGB or CMYK images", where=self.path)
                 scale = xyz_scale if xyz_scale is not None else self.metadata.get("xyz_scale", 1.0)
                 if scale not in (1, 100, 1.0, 100.0):
@@ -162,7 +162,7 @@ class ColourSource(_Source):
                     self.profile_source = "embedded"
                 if profile is None:
                     raise AppearError("an RGB or CMYK colour map needs its ICC profile "
-                                      "(--color-profile, or one embedded in the image)", where=self.path)
+                                      "(--colour-profile, or one embedded in the image)", where=self.path)
                 if self.channels not in (3, 4):
                     raise AppearError(f"an RGB colour map has 3 channels and a CMYK one 4; this "
                                       f"one has {self.channels}", where=self.path)
