@@ -344,3 +344,15 @@ def test_unknown_model_in_primaries_names_the_file(files, tmp_path):
     assert r.exit_code == 2, r.output
     assert f"Error: {tmp_path / 'prim.json'}: unknown BRDF model 'zzz'" in r.output and "Traceback" not in r.output
     assert [p.name for p in tmp_path.iterdir()] == ["prim.json"]
+
+
+def test_colour_and_color_spellings_are_one_option(files, tmp_path):
+    """--colour (British, as the project's names) and --color (kept for scripts) are one option."""
+    outs = []
+    for flag in ("--colour", "--color"):
+        out = tmp_path / f"{flag.strip('-')}.png"
+        r = run(["softproof", flag, files / "c.tif", "--height", files / "h.tif", "--pitch", "0.1mm",
+                 "--height-unit", "1mm", "--primaries", files / "prim.json", "-o", out, "-q"])
+        assert r.exit_code == 0, r.output
+        outs.append(out.read_bytes())
+    assert outs[0] == outs[1]
