@@ -26,6 +26,7 @@ from appear_cli.iccmax.binary.caps import MAX_ELEMENTS, MAX_OPS
 from appear_cli.iccmax.binary.mpe import (_channels, _head, _position_table_read,
                                           read_element, write_element)
 from appear_cli.iccmax.binary.numbers import fmt_float
+from appear_cli.iccmax.binary.positions import reserve_table, write_parts
 from appear_cli.iccmax.binary.registry import Codec, register_element, sig_int, sig_str
 from appear_cli.iccmax.binary.xmlutil import elements, new, sub
 
@@ -74,8 +75,7 @@ def _write_calc(w, node, ctx, start):
     n_in, n_out = _channels(node, ctx)
     _head(w, n_in, n_out)
     w.u32(len(subs))
-    table = w.tell()
-    w.zeros(8 * (len(subs) + 1))
+    table = reserve_table(w, len(subs) + 1)
     off = w.tell() - start
     w.sig(sig_int("func"))
     w.u32(0)
@@ -88,12 +88,8 @@ def _write_calc(w, node, ctx, start):
     w.put_u32(table + 4, size)
     w.align4()
     sctx = ctx.nested("calculator sub-elements")
-    for i, el in enumerate(subs):
-        s = w.tell()
-        write_element(w, el, sctx)
-        w.put_u32(table + 8 * (i + 1), s - start)
-        w.put_u32(table + 8 * (i + 1) + 4, w.tell() - s)
-        w.align4()
+    write_parts(w, table, range(len(subs)), lambda i: write_element(w, subs[i], sctx), start,
+                first=1)
 
 
 # -- binary -> XML ---------------------------------------------------------------------------

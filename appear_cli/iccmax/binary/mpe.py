@@ -24,11 +24,13 @@ from appear_cli.errors import AppearError
 from appear_cli.iccmax.binary.caps import MAX_CHANNELS, MAX_ELEMENTS, MAX_VALUES
 from appear_cli.iccmax.binary.numbers import (atof, atoi, f16_to_float, f32, float_to_f16,
                                                fmt_float, fmt_floats, parse_numbers)
+from appear_cli.iccmax.binary.positions import (read_table, reserve_table, with_duplicates,
+                                                 write_parts)
 from appear_cli.iccmax.binary.registry import (ELEMENTS, ELEMENTS_BY_XML, Codec,
                                                register_element, register_tag_type, sig_int,
                                                sig_str)
 from appear_cli.iccmax.binary.stream import ByteReader
-from appear_cli.iccmax.binary.xmlutil import elements, new, sub
+from appear_cli.iccmax.binary.xmlutil import elements, function_type, new, sub
 from appear_cli.iccmax.mpe.matrix import invert3x3
 
 # -- shared helpers ----------------------------------------------------------------------
@@ -156,8 +158,7 @@ def write_element(w, node, ctx) -> None:
 
 
 def _position_table_read(r, n: int, what: str) -> list[tuple[int, int]]:
-    r.check_count(n, 8, f"{what} position table", MAX_ELEMENTS)
-    return [(r.u32(), r.u32()) for _ in range(n)]
+    return read_table(r, n, f"{what} position table")
 
 
 # -- the tag -------------------------------------------------------------------------------
@@ -184,18 +185,10 @@ def _write_mpet(w, node, ctx, start):
     elems = elements(mpe)
     _head(w, atoi(mpe.get("InputChannels")), atoi(mpe.get("OutputChannels")))
     w.u32(len(elems))
-    if not elems:
-        return
-    table = w.tell()
-    w.zeros(8 * len(elems))
-    ectx = ctx.nested("processing elements")
-    for i, el in enumerate(elems):
-        s = w.tell()
-        write_element(w, el, ectx)
-        e = w.tell()
-        w.align4()
-        w.put_u32(table + 8 * i, s - start)
-        w.put_u32(table + 8 * i + 4, e - s)
+    if elems:
+        ectx = ctx.nested("processing elements")
+        write_parts(w, reserve_table(w, len(elems)), range(len(elems)),
+                    lambda i: write_element(w, elems[i], ectx), start)
 
 
 register_tag_type(Codec("mpet", "multiProcessElementType", _read_mpet, _write_mpet))
@@ -265,11 +258,7 @@ def _write_segmented(w, node, ctx):
     for el in segs:
         start = _seg_pos(el.get("Start"))
         if el.tag == "FormulaSegment":
-            if el.get("FunctionType") is None:
-                ctx.fail("FormulaSegment without FunctionType")
-            ftype = atoi(el.get("FunctionType"))
-            if ftype not in _FORMULA_PARAMS:
-                ctx.fail(f"FormulaSegment FunctionType {ftype} is not supported")
+            ftype = function_type(el, _FORMULA_PARAMS, "FormulaSegment", ctx)
             params = float_values(el, ctx, None, "FormulaSegment")
             n = _FORMULA_PARAMS[ftype]
             if params.size < n:
@@ -421,35 +410,19 @@ def _write_curve_set(w, node, ctx, start):
     n = atoi(node.get("InputChannels")) & 0xFFFF
     if not n or atoi(node.get("OutputChannels")) != n:
         ctx.fail("CurveSetElement needs InputChannels equal to OutputChannels")
-    curves: list = []
-    for el in elements(node):
-        if len(curves) >= n:
-            ctx.fail(f"CurveSetElement has more than {n} curves")
-        if el.tag == "DuplicateCurve":
-            idx = atoi(el.get("Index")) if el.get("Index") is not None else -1
-            if not 0 <= idx < len(curves):
-                ctx.fail(f"DuplicateCurve Index {el.get('Index')} refers to no earlier curve")
-            curves.append(curves[idx])
-        else:
-            if el.tag not in _CURVE_WRITERS:
-                ctx.fail(f"unknown curve <{el.tag}>")
-            curves.append(len(curves))
-    if len(curves) != n:
-        ctx.fail(f"CurveSetElement has {len(curves)} curves for {n} channels")
-    nodes = elements(node)
+
+    def curve(el):
+        if el.tag not in _CURVE_WRITERS:
+            ctx.fail(f"unknown curve <{el.tag}>")
+        return el
+
+    keys, curves = with_duplicates(
+        node, "DuplicateCurve", n, ctx, curve, f"CurveSetElement has more than {n} curves",
+        lambda el: f"DuplicateCurve Index {el.get('Index')} refers to no earlier curve")
+    if len(keys) != n:
+        ctx.fail(f"CurveSetElement has {len(keys)} curves for {n} channels")
     _head(w, n, n)
-    table = w.tell()
-    w.zeros(8 * n)
-    placed: dict[int, tuple[int, int]] = {}
-    for i, ref in enumerate(curves):
-        if ref not in placed:
-            s = w.tell()
-            write_curve(w, nodes[ref], ctx)
-            e = w.tell()
-            w.align4()
-            placed[ref] = (s - start, e - s)
-        w.put_u32(table + 8 * i, placed[ref][0])
-        w.put_u32(table + 8 * i + 4, placed[ref][1])
+    write_parts(w, reserve_table(w, n), keys, lambda k: write_curve(w, curves[k], ctx), start)
 
 
 def _read_curve_set(r, ctx, n_in, n_out):
@@ -593,46 +566,35 @@ def _write_tonemap(w, node, ctx, start):
     if lum_curve is None:
         ctx.fail("ToneMapElement without a LuminanceCurve")
     funcs_node = node.find("ToneMapFunctions")
-    funcs: list = []
-    for el in elements(funcs_node):
-        if len(funcs) >= n_out:
-            ctx.fail(f"ToneMapFunctions has more than {n_out} functions")
-        if el.tag == "DuplicateFunction":
-            idx = atoi(el.get("Index")) if el.get("Index") is not None else -1
-            if not 0 <= idx < len(funcs):
-                ctx.fail("DuplicateFunction refers to no earlier function")
-            funcs.append(funcs[idx])
-        elif el.tag == "ToneMapFunction":
-            if atoi(el.get("FunctionType")) != 0:
-                ctx.fail("ToneMapFunction FunctionType must be 0")
-            params = float_values(el, ctx, None, "ToneMapFunction")
-            if params.size < 3:
-                ctx.fail("ToneMapFunction needs 3 parameters")
-            funcs.append((len(funcs), atoi(el.get("Reserved2")), params[:3]))
-        else:
+
+    def function(el):
+        if el.tag != "ToneMapFunction":
             ctx.fail(f"unknown tone map function <{el.tag}>")
-    if len(funcs) < n_out:
-        ctx.fail(f"ToneMapFunctions has {len(funcs)} functions for {n_out} channels")
+        if atoi(el.get("FunctionType")) != 0:
+            ctx.fail("ToneMapFunction FunctionType must be 0")
+        params = float_values(el, ctx, None, "ToneMapFunction")
+        if params.size < 3:
+            ctx.fail("ToneMapFunction needs 3 parameters")
+        return atoi(el.get("Reserved2")), params[:3]
+
+    keys, funcs = with_duplicates(funcs_node, "DuplicateFunction", n_out, ctx, function,
+                                  f"ToneMapFunctions has more than {n_out} functions",
+                                  lambda el: "DuplicateFunction refers to no earlier function")
+    if len(keys) < n_out:
+        ctx.fail(f"ToneMapFunctions has {len(keys)} functions for {n_out} channels")
     _head(w, n_in, n_out)
-    table = w.tell()
-    w.zeros(8 * (1 + n_out))
-    s = w.tell()
-    write_curve(w, lum_curve, ctx)
-    w.put_u32(table, s - start)
-    w.put_u32(table + 4, w.tell() - s)
-    placed: dict[int, tuple[int, int]] = {}
-    for i, f in enumerate(funcs):
-        if f[0] not in placed:
-            s = w.tell()
-            w.sig(sig_int("mapf"))
-            w.u32(0)
-            w.u16(0)
-            w.u16(f[1])
-            w.array("f32", f[2])
-            placed[f[0]] = (s - start, w.tell() - s)
-        w.put_u32(table + 8 * (1 + i), placed[f[0]][0])
-        w.put_u32(table + 8 * (1 + i) + 4, placed[f[0]][1])
-    w.align4()
+    table = reserve_table(w, 1 + n_out)
+    write_parts(w, table, [0], lambda _: write_curve(w, lum_curve, ctx), start)
+
+    def write_function(key):
+        reserved2, params = funcs[key]
+        w.sig(sig_int("mapf"))
+        w.u32(0)
+        w.u16(0)
+        w.u16(reserved2)
+        w.array("f32", params)
+
+    write_parts(w, table, keys, write_function, start, first=1)
 
 
 def _read_tonemap(r, ctx, n_in, n_out):

@@ -30,13 +30,15 @@ def f32(v: float) -> float:
     return float(np.float32(v))
 
 
+def _clipped(v: float, lo: float, hi: float) -> float:
+    """The value as the reference stores it before scaling: float32, NaN as 0, clipped."""
+    x = f32(v)
+    return min(max(0.0 if math.isnan(x) else x, lo), hi)
+
+
 def to_s15f16(v: float) -> int:
     """``icDtoF((icFloatNumber)v)`` as an unsigned 32-bit pattern."""
-    x = f32(v)
-    if math.isnan(x):
-        x = 0.0
-    x = min(max(x, -32768.0), 32767.0)
-    return _round_offset(x * 65536.0) & 0xFFFFFFFF
+    return _round_offset(_clipped(v, -32768.0, 32767.0) * 65536.0) & 0xFFFFFFFF
 
 
 def from_s15f16(n: int) -> float:
@@ -46,11 +48,8 @@ def from_s15f16(n: int) -> float:
 
 
 def to_u16f16(v: float) -> int:
-    x = f32(v)
-    if math.isnan(x):
-        x = 0.0
-    x = min(max(x, 0.0), 65535.0)
-    return _round_offset(x * 65536.0) & 0xFFFFFFFF
+    """``icDtoUF``: unsigned 16.16."""
+    return _round_offset(_clipped(v, 0.0, 65535.0) * 65536.0) & 0xFFFFFFFF
 
 
 def from_u16f16(n: int) -> float:
@@ -58,11 +57,8 @@ def from_u16f16(n: int) -> float:
 
 
 def to_u8f8(v: float) -> int:
-    x = f32(v)
-    if math.isnan(x):
-        x = 0.0
-    x = min(max(x, 0.0), 255.0)
-    return _round_offset(f32(x * 256.0)) & 0xFFFF
+    """``icDtoUCF``: unsigned 8.8, the product rounded to float32 first."""
+    return _round_offset(f32(_clipped(v, 0.0, 255.0) * 256.0)) & 0xFFFF
 
 
 def from_u8f8(n: int) -> float:

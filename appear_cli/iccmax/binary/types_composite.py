@@ -14,6 +14,7 @@ offset (``tagPos[i].size = tagPos[j].offset``); it cannot arise from XML.
 from __future__ import annotations
 
 from appear_cli.iccmax.binary.caps import MAX_TAGS
+from appear_cli.iccmax.binary.positions import read_table, reserve_table, write_parts
 from appear_cli.iccmax.binary.registry import Codec, register_tag_type
 from appear_cli.iccmax.binary.structnames import ARRAY_NAMES, MEMBER_NAMES, STRUCT_NAMES
 from appear_cli.iccmax.binary.xmlutil import elements, new, sig_text, sig_value, sub
@@ -43,15 +44,9 @@ def _write_array(w, node, ctx, start):
     items = elements(tags_node)
     w.u32(sig)
     w.u32(len(items))
-    table = w.tell()
-    w.zeros(8 * len(items))
+    table = reserve_table(w, len(items))
     ictx = ctx.nested("tag array")
-    for i, item in enumerate(items):
-        s = w.tell()
-        write_tag(w, item, ictx)
-        w.put_u32(table + 8 * i, s - start)
-        w.put_u32(table + 8 * i + 4, w.tell() - s)
-        w.align4()
+    write_parts(w, table, range(len(items)), lambda i: write_tag(w, items[i], ictx), start)
 
 
 def _read_array(r, ctx):
@@ -60,8 +55,7 @@ def _read_array(r, ctx):
     node = new("tagArrayType")
     sub(node, "ArraySignature", sig_text(r.u32("array signature")))
     count = r.u32("array count")
-    r.check_count(count, 8, "tag array positions", MAX_TAGS * 64)
-    positions = [(r.u32(), r.u32()) for _ in range(count)]
+    positions = read_table(r, count, "tag array positions", MAX_TAGS * 64)
     tags = sub(node, "ArrayTags")
     ictx = ctx.nested("tag array")
     for i, (off, size) in enumerate(positions):
@@ -127,19 +121,10 @@ def _write_struct(w, node, ctx, start):
     entries, nodes = _members(node, ctx)
     w.u32(sig)
     w.u32(len(entries))
-    table = w.tell()
-    w.zeros(12 * len(entries))
-    placed: dict = {}
+    table = reserve_table(w, len(entries), signatures=True)
     mctx = ctx.nested("tag structure")
-    for i, (sig, idx) in enumerate(entries):
-        if idx not in placed:
-            s = w.tell()
-            write_tag(w, nodes[idx], mctx)
-            placed[idx] = (s - start, w.tell() - s)
-            w.align4()
-        w.put_u32(table + 12 * i, sig)
-        w.put_u32(table + 12 * i + 4, placed[idx][0])
-        w.put_u32(table + 12 * i + 8, placed[idx][1])
+    write_parts(w, table, [idx for _, idx in entries], lambda i: write_tag(w, nodes[i], mctx),
+                start, signatures=[s for s, _ in entries])
 
 
 def _read_struct(r, ctx):
@@ -148,8 +133,7 @@ def _read_struct(r, ctx):
     node = new("tagStructureType")
     sub(node, "StructureSignature", sig_text(r.u32("structure signature")))
     count = r.u32("member count")
-    r.check_count(count, 12, "structure members", MAX_TAGS * 64)
-    entries = [(r.u32(), r.u32(), r.u32()) for _ in range(count)]
+    entries = read_table(r, count, "structure members", MAX_TAGS * 64, signatures=True)
     members = sub(node, "MemberTags")
     mctx = ctx.nested("tag structure")
     seen: dict = {}

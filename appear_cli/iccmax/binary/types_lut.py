@@ -17,7 +17,7 @@ import numpy as np
 
 from appear_cli.iccmax.binary.numbers import atof, atoi, parse_numbers, to_s15f16
 from appear_cli.iccmax.binary.registry import Codec, register_tag_type, sig_int, sig_str
-from appear_cli.iccmax.binary.xmlutil import elements, new, sub
+from appear_cli.iccmax.binary.xmlutil import elements, function_type, new, sub
 
 #: parametricCurveType parameters per function type.
 PARA_PARAMS = {0: 1, 1: 3, 2: 4, 3: 5, 4: 7}
@@ -54,11 +54,7 @@ def write_curve(w, node, ctx) -> None:
         w.u32(vals.size)
         w.array("u16", vals)
     elif node.tag == "ParametricCurve":
-        if node.get("FunctionType") is None:
-            ctx.fail("ParametricCurve without FunctionType")
-        ftype = atoi(node.get("FunctionType"))
-        if ftype not in PARA_PARAMS:
-            ctx.fail(f"ParametricCurve FunctionType {ftype} is not supported")
+        ftype = function_type(node, PARA_PARAMS, "ParametricCurve", ctx)
         params = parse_numbers(node.text).astype(np.float32)
         if params.size != PARA_PARAMS[ftype]:
             ctx.fail(f"ParametricCurve type {ftype} needs {PARA_PARAMS[ftype]} parameters")

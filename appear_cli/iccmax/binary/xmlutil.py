@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from lxml import etree
 
-from appear_cli.iccmax.binary.numbers import atof, fmt_float
+from appear_cli.iccmax.binary.numbers import atof, atoi, fmt_float
 
 
 def sig_value(text: str | None) -> int:
@@ -118,3 +118,14 @@ def xyz_attrs(x: float, y: float, z: float) -> dict:
 def attr_float(node, name: str, default: float = 0.0) -> float:
     v = node.get(name) if node is not None else None
     return atof(v) if v is not None else default
+
+
+def function_type(node, known, what: str, ctx) -> int:
+    """The ``FunctionType`` of a ``<FormulaSegment>`` / ``<ParametricCurve>`` (``atoi``),
+    refused when absent or not among ``known`` (the types the writer can encode)."""
+    if node.get("FunctionType") is None:
+        ctx.fail(f"{what} without FunctionType")
+    ftype = atoi(node.get("FunctionType"))
+    if ftype not in known:
+        ctx.fail(f"{what} FunctionType {ftype} is not supported")
+    return ftype
