@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from appear_cli.errors import AppearError
-from appear_cli.normals import (decode_normal_map, encode_normal_map, height_scale, height_to_normals,
+from appear_cli.softproof.normals import (decode_normal_map, encode_normal_map, height_scale, height_to_normals,
                                 normals_from_blocks, parse_length, slope_angle)
 
 

@@ -82,7 +82,7 @@ def test_build_appearance_streams_like_whole(tmp_path):
     out = tmp_path / "a.tif"
     summary = sp.build_appearance(colour, surface, out, ConstantAIB(), scale=10.0, rows=4)
     from appear_cli.io.appearance import open_appearance
-    from appear_cli.normals import height_to_normals, slope_angle
+    from appear_cli.softproof.normals import height_to_normals, slope_angle
     with open_appearance(out) as r:
         p, n = r.read()
     np.testing.assert_allclose(p[..., :3], xyz.astype(np.float32), rtol=1e-6)

@@ -40,9 +40,9 @@ def surface_normals(surface, scale: float | None, rows: int = DEFAULT_ROWS):
     """Yield ``(y0, normals (h, w, 3) float32)`` from a height or normal source, streamed.
 
     A height map needs ``scale = height_unit / pixel_pitch``; its normals are computed with a
-    one-row halo (:func:`appear_cli.normals.normals_from_blocks`).
+    one-row halo (:func:`appear_cli.softproof.normals.normals_from_blocks`).
     """
-    from appear_cli.normals import normals_from_blocks
+    from appear_cli.softproof.normals import normals_from_blocks
 
     if isinstance(surface, HeightSource):
         if scale is None:
@@ -89,7 +89,7 @@ class StreamedAppearance:
     def blocks(self, rows: int | None = None):
         """Yield ``(y0, params, normals)`` float32 blocks of ``self.rows`` rows, top to bottom
         (``rows`` is accepted for the reader's interface; the build's block size is kept)."""
-        from appear_cli.normals import slope_angle
+        from appear_cli.softproof.normals import slope_angle
 
         if self._stats is not None:
             raise RuntimeError("a streamed appearance image is read once")
@@ -141,7 +141,7 @@ class _NormalMapOut:
     """Optional normal-map output: 16-bit TIFF written block by block, or an 8-bit PNG."""
 
     def __init__(self, path, width, height, convention, inputs):
-        from appear_cli.normals import _convention_sign
+        from appear_cli.softproof.normals import _convention_sign
 
         _convention_sign(convention)
         self.path, self.convention, self.inputs = path, convention, inputs
@@ -166,7 +166,7 @@ class _NormalMapOut:
         return self
 
     def write(self, y0, normals):
-        from appear_cli.normals import encode_normal_map
+        from appear_cli.softproof.normals import encode_normal_map
 
         if self._tiff is not None:
             self._tiff.write(encode_normal_map(normals, np.uint16, self.convention))

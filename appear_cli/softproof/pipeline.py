@@ -44,7 +44,7 @@ def count_colours(colour: ColourSource, cap: int = AUTO_MAX_COLOURS, rows: int =
 
 def _sample_pixels(colour: ColourSource, surface, scale, rows, n: int = 4096):
     """A deterministic sample of (flat XYZ, slope) pairs from the first block (for checks)."""
-    from appear_cli.normals import slope_angle
+    from appear_cli.softproof.normals import slope_angle
 
     y0, normals = next(iter(surface_normals(surface, scale, rows)))
     xyz = colour.rows(y0, y0 + normals.shape[0]).reshape(-1, 3)
@@ -103,7 +103,7 @@ def softproof(colour, primaries, out_png, options: SoftProofOptions | None = Non
     import contextlib
     import tempfile
 
-    from appear_cli.normals import height_scale
+    from appear_cli.softproof.normals import height_scale
 
     o = SoftProofOptions.from_keywords(options, **keywords)
     colour_path = colour
@@ -213,6 +213,6 @@ def softproof(colour, primaries, out_png, options: SoftProofOptions | None = Non
 
 
 def _mm(value) -> float:
-    from appear_cli.normals import parse_length
+    from appear_cli.softproof.normals import parse_length
 
     return parse_length(value) if isinstance(value, str) else float(value)

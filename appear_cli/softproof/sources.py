@@ -7,7 +7,7 @@ with its ICC profile (given, or embedded; v2 / v4 / v5, binary or XML) by the na
 float (:func:`appear_cli.iccmax.cmm.embed.image_to_xyz`, relative colorimetric) to PCS XYZ
 D50, Bradford-adapted to the white the primaries were fitted under. Colour rows
 come out as XYZ on the **Y = 1** scale. Heights are stored values in height units (GUIDE.md);
-normal maps per :func:`appear_cli.normals.decode_normal_map`.
+normal maps per :func:`appear_cli.softproof.normals.decode_normal_map`.
 """
 
 from __future__ import annotations
@@ -119,7 +119,7 @@ class NormalSource(_Source):
     """A normal map (8/16-bit encoded or float components), OpenGL or DirectX."""
 
     def __init__(self, path, convention: str = "opengl"):
-        from appear_cli.normals import _convention_sign
+        from appear_cli.softproof.normals import _convention_sign
 
         super().__init__(path)
         _convention_sign(convention)
@@ -130,7 +130,7 @@ class NormalSource(_Source):
                               where=self.path)
 
     def rows(self, y0, y1):
-        from appear_cli.normals import decode_normal_map
+        from appear_cli.softproof.normals import decode_normal_map
 
         return decode_normal_map(self.raw_rows(y0, y1), self.convention,
                                  where=f"{self.path} (rows {y0}-{y1 - 1})").astype(np.float32)
