@@ -302,7 +302,7 @@ def run_demo(out_dir="appear-demo", size: str = "normal", quiet: bool = True, mo
     from appear_cli.io.tiff import write_tiff
     from appear_cli.report import Section, plot_map, write_report
     from appear_cli import softproof as sp
-    from appear_cli.normals import height_to_normals, slope_angle
+    from appear_cli.softproof.normals import height_to_normals, slope_angle
 
     if size not in SIZES:
         raise AppearError(f"unknown demo size {size!r}; use {' or '.join(SIZES)}")
@@ -445,7 +445,7 @@ def _proof_section(out, relief, summary, fit, slopes, sp):
     # IB (no slope adjustment) against AIB, one light angle
     aib = sp.AIB.from_dicts(fit, slopes)
     ib = sp.AIB.from_dicts(fit, None)
-    from appear_cli.normals import height_to_normals, slope_angle
+    from appear_cli.softproof.normals import height_to_normals, slope_angle
 
     flat = _read_xyz(out / "color-xyz.tif")
     slope = slope_angle(height_to_normals(relief.height_mm, 1.0 / relief.pitch_mm)).reshape(-1)
@@ -479,7 +479,7 @@ def _appearance_figure(path, params, normals, model, white):
 
     from appear_cli import colorimetry as cm
     from appear_cli.fileio import atomic_output
-    from appear_cli.normals import encode_normal_map
+    from appear_cli.softproof.normals import encode_normal_map
 
     names = list(model.parameters)
     spec = [k for k in range(len(names)) if k not in model.diffuse]

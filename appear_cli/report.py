@@ -158,7 +158,7 @@ def plot_map(path, values, title: str, label: str, cmap: str = "viridis", pitch_
     """A scalar map (height, slope angle) with a colour bar; axes in mm when ``pitch_mm`` is given.
 
     Row 0 is drawn at the top and the y axis runs up the image, as the project's image axes do
-    (``appear_cli.normals``: y towards row 0; the light's azimuth 90 is the top of the image)."""
+    (``appear_cli.softproof.normals``: y towards row 0; the light's azimuth 90 is the top of the image)."""
     plt = _pyplot()
     h, w = values.shape
     fig, ax = plt.subplots(figsize=(7.0, 7.0 * h / w + 0.8))

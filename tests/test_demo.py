@@ -8,7 +8,7 @@ from click.testing import CliRunner
 
 from appear_cli.cli import main
 from appear_cli.demo import FACE_ANGLES, FLAT, TEXTURE, simulated_slopes, wedge_relief
-from appear_cli.normals import height_to_normals, slope_angle
+from appear_cli.softproof.normals import height_to_normals, slope_angle
 
 
 @pytest.mark.parametrize("scale", [0.5, 1.0])

@@ -4,7 +4,7 @@ import numpy as np
 
 
 def test_maps_have_y_up_the_image_row_0_on_top(tmp_path, monkeypatch):
-    """The maps' y axis runs up the image as the project's image axes do (appear_cli.normals:
+    """The maps' y axis runs up the image as the project's image axes do (appear_cli.softproof.normals:
     y towards row 0; softproof's light azimuth 90 is the top of the image), row 0 drawn on top."""
     from appear_cli import report
 

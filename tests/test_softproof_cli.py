@@ -261,7 +261,7 @@ def test_png_height_maps_8_and_16_bit(files, tmp_path):
     """A 16-bit and an 8-bit PNG height map give the normals of the same heights."""
     from PIL import Image
     from appear_cli.io.appearance import open_appearance
-    from appear_cli.normals import height_to_normals
+    from appear_cli.softproof.normals import height_to_normals
     h = (np.arange(10)[None, :] * 20 + np.arange(12)[:, None] * 3).astype(np.uint16)
     Image.fromarray(h.astype(np.uint16)).save(tmp_path / "h16.png")
     Image.fromarray(h.astype(np.uint8)).save(tmp_path / "h8.png")

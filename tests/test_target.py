@@ -94,7 +94,7 @@ def test_slope_from_the_height_map_at_each_patch_centre(target):
 def test_height_map_is_what_softproof_reads(target):
     import json
 
-    from appear_cli.normals import parse_length
+    from appear_cli.softproof.normals import parse_length
     from appear_cli.softproof.sources import HeightSource
 
     out, summary = target

@@ -172,7 +172,7 @@ def preview_blocks(layout, dpi: float):
         Encoded sRGB.
     """
     from appear_cli.colorimetry import white_xyz
-    from appear_cli.normals import normals_from_blocks
+    from appear_cli.softproof.normals import normals_from_blocks
     from appear_cli.softproof.render import preview_rgb8
     from appear_cli.target.printmodel import cmyk_to_xyz, default_primaries
 
