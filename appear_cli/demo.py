@@ -369,10 +369,17 @@ def run_demo(out_dir="appear-demo", size: str = "normal", quiet: bool = True, mo
                  f"{summary['appearance']['height']}), {len(summary['renders'])} renders -> "
                  f"{Path(summary['contact_sheet']).name}")
     sections.append(_proof_section(out, relief, summary, fit, slopes, sp))
-    sections[-1].add_link("viewer.html", "Interactive soft proof (viewer.html)",
+    # the page opens on a pixel of the 15 degree face (mid-height), whose Y-against-zenith curve
+    # has its gloss peak in view (the map's centre is on the 60 degree face, in shadow at 45)
+    stride = int(summary["viewer"]["stride"])
+    probe = (sum(relief.faces[FACE15]) // 2 // stride, relief.labels.shape[0] // 2 // stride)
+    sections[-1].add_link(f"viewer.html#probe={probe[0]},{probe[1]}",
+                          "Interactive soft proof (viewer.html)",
                           "relight the proof in the browser: drag the light, move the view, IB/AIB, "
                           "XYZ/Lab and Y against light zenith under the cursor (one self-contained "
-                          "file, WebGL2).")
+                          "file, WebGL2). It opens on a pixel of the 15 degree face, whose gloss "
+                          "peaks at a light zenith of 30 degrees, its mirror direction for the "
+                          "overhead view.")
     from appear_cli.target.demo import target_step  # 5. the Appendix C target (issue #16)
 
     target = target_step(out, fit, size, cfg["sweep"], quiet, lines, sections)

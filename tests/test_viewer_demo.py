@@ -19,7 +19,19 @@ def demo_out(small_demo):
 
 def test_demo_links_the_viewer(demo_out):
     html = (demo_out / "index.html").read_text()
-    assert '<a href="viewer.html">' in html
+    m = re.search(r'<a href="viewer.html#probe=(\d+),(\d+)">', html)
+    assert m, "index.html links viewer.html at a probe pixel"
+    # the pixel it opens on is on the 15 degree face, as the note says (its normal from the
+    # appearance TIFF)
+    from appear_cli.io.appearance import open_appearance
+
+    with open_appearance(demo_out / "appearance.tif") as src:
+        _, normals = src.read()
+    stride = json.loads((demo_out / "demo-summary.json").read_text())["softproof"]["viewer"]["stride"]
+    x, y = int(m.group(1)) * stride, int(m.group(2)) * stride     # viewer pixel -> map pixel
+    slope = np.degrees(np.arccos(float(normals[y, x, 2])))
+    assert abs(slope - 15.0) < 0.5, slope
+    assert "opens on a pixel of the 15 degree face" in html
     page = (demo_out / "viewer.html").read_text()
     cfg = json.loads(re.search(r"const CONFIG = (\{.*?\});\n", page).group(1))
     summary = json.loads((demo_out / "demo-summary.json").read_text())
