@@ -22,9 +22,9 @@ bench: $(STAMP)
 	@for b in benchmarks/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
 
 conformance: $(STAMP)
-	$(BIN)/python -m appear_cli.iccmax.conformance
-	$(BIN)/python -m appear_cli.iccmax.binary.conformance
-	$(BIN)/python -m appear_cli.iccmax.calc.replay
+	$(BIN)/python -m tools.conformance
+	$(BIN)/python -m tools.binary_conformance
+	$(BIN)/python -m tools.replay
 
 # 10^5 seeded fuzz cases over the readers (25,000 per group); CI runs a small share in `make test`;
 # and 25,000 mutated binary profiles (tests/test_fuzz_binary.py; APPEAR_FUZZ_DUMP=DIR keeps failing cases)

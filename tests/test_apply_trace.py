@@ -15,7 +15,7 @@ from click.testing import CliRunner
 from appear_cli.cli import main
 from appear_cli.commands.apply import parse_pixels
 from appear_cli.errors import AppearError
-from appear_cli.iccmax.calc import replay
+from tools import replay
 from appear_cli.iccmax.calc.trace import trace
 from appear_cli.iccmax.cmm import Chain, Link
 from appear_cli.iccmax.profile import load_profile

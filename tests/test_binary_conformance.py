@@ -12,7 +12,7 @@ import json
 import numpy as np
 import pytest
 
-from appear_cli.iccmax.binary import conformance as bc
+from tools import binary_conformance as bc
 from tests.conftest import SHARED, shared_path
 
 KIT = SHARED / "iccmax-conformance"
@@ -64,7 +64,7 @@ def test_binary_xml_binary_is_the_identity(entry):
 
 
 def _cases():
-    from appear_cli.iccmax.conformance import case_files
+    from tools.conformance import case_files
 
     if not (KIT / "cases").is_dir() or not (KIT / "binary").is_dir():
         return [pytest.param(None, marks=pytest.mark.skip(reason=f"{KIT} is absent"))]
@@ -87,12 +87,12 @@ def test_binary_runs_its_cases_as_its_xml(path):
 def test_once_different_cases_agree_with_the_reference(name):
     """Both forms within a float32 step of the reference's printed outputs (the XML run of
     the Rec2100 cases was 2.6e-6 away while it inverted in float64)."""
-    from appear_cli.iccmax.conformance import _values
+    from tools.conformance import case_values
 
     path = shared_path("iccmax-conformance", "cases", f"{name}.json")
     case = json.loads(path.read_text())
     _slow_skip([c["profile"] for c in case["chain"]])
-    ref = _values(case["outputs"])
+    ref = case_values(case["outputs"])
     for from_binary in (True, False):
         got = np.asarray(bc._run(case, KIT, from_binary), dtype=np.float64)
         assert np.nanmax(np.abs(got - ref)) <= 1e-7, (from_binary, np.nanmax(np.abs(got - ref)))

@@ -14,7 +14,7 @@ from tests.conftest import SHARED, shared_path
 INVALID = sorted((SHARED / "iccmax-conformance" / "profiles" / "CalcTest" / "invalid").glob("*.xml"))
 
 
-from appear_cli.iccmax.calc.replay import invalid_profile_errors as _errors
+from tools.replay import invalid_profile_errors as _errors
 
 
 def test_all_77_invalid_profiles_present():

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import pytest
 
-from appear_cli.iccmax import conformance
+from tools import conformance
 from tests.conftest import SHARED
 
 KIT = SHARED / "iccmax-conformance"
@@ -77,3 +77,23 @@ def test_compare_rules():
     rows, _ = conformance.compare(np.array([[0.5, 0.5, 0.5]]), np.array([[0.5, 0.5 + 1e-7, 0.5]]),
                                   lab_internal=True)
     assert not rows[0]
+
+
+def test_the_harnesses_are_tools_not_shipped():
+    """The conformance harnesses live in the checkout's tools/ package, which the wheel's
+    package list (pyproject.toml) leaves out; the library no longer holds them."""
+    import importlib.util
+    import tomllib
+    from pathlib import Path
+
+    import setuptools
+
+    root = Path(__file__).resolve().parents[1]
+    find = tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]["find"]
+    shipped = setuptools.find_packages(str(root), include=find["include"])
+    assert "appear_cli.iccmax.cmm" in shipped
+    assert not [p for p in shipped if p.split(".")[0] in ("tools", "tests")]
+    assert {"conformance", "binary_conformance", "replay"} <= {p.stem for p in (root / "tools").glob("*.py")}
+    for gone in ("appear_cli.iccmax.conformance", "appear_cli.iccmax.binary.conformance",
+                 "appear_cli.iccmax.calc.replay"):
+        assert importlib.util.find_spec(gone) is None

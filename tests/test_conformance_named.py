@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from appear_cli.errors import AppearError
-from appear_cli.iccmax import conformance
+from tools import conformance
 from tests.conftest import SHARED
 
 KIT = SHARED / "iccmax-conformance"

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import pytest
 
-from appear_cli.iccmax.calc.replay import parse_trace_lines, replay
+from tools.replay import parse_trace_lines, replay
 from tests.conftest import SHARED, shared_path
 
 TRACES = sorted((SHARED / "iccmax-conformance" / "traces").glob("*.json"))

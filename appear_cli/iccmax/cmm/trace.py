@@ -17,7 +17,7 @@ comment line before it::
     ; pixel 1: out 0.00892528426 0.00356995757 0.0470069572
 
 Comment lines sit outside the Begin / End blocks, so a reader of the reference's traces
-(:func:`appear_cli.iccmax.calc.replay.parse_trace_lines`) sees exactly the blocks the
+(``tools.replay.parse_trace_lines``, the conformance harness) sees exactly the blocks the
 reference prints. The chain's pipeline runs the pixel through the same stages the untraced
 chain uses (:meth:`~appear_cli.iccmax.cmm.pipeline.Pipeline.trace`: each element on a
 one-pixel channel-first float32 block through ``apply_cf``, calculators with this tracer),

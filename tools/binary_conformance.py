@@ -1,7 +1,7 @@
 """The binary part of the conformance kit (``binary/`` of ``../shared/iccmax-conformance``).
 
 Three checks, used by the tests and by ``make conformance``
-(``python -m appear_cli.iccmax.binary.conformance``):
+(``python -m tools.binary_conformance``):
 
 - :func:`encode_check`: each source XML the manifest names, encoded here, gives the
   reference's bytes (``iccFromXml``) exactly; the date of a ``CreationDateTime`` "now" is
@@ -26,9 +26,9 @@ import numpy as np
 from appear_cli.errors import AppearError
 
 #: The kit beside the checkout.
-DEFAULT_KIT = Path(__file__).resolve().parents[3].parent / "shared" / "iccmax-conformance"
+DEFAULT_KIT = Path(__file__).resolve().parents[2] / "shared" / "iccmax-conformance"
 #: The project's checkout (golden sources are named relative to it).
-ROOT = Path(__file__).resolve().parents[3]
+ROOT = Path(__file__).resolve().parents[1]
 
 
 @dataclass
@@ -130,14 +130,14 @@ def _run(case: dict, kit: Path, use_binary: bool) -> np.ndarray:
                           {k: float(v) for k, v in item.get("env", {}).items()}, pcc))
     chain = Chain(links, src_space=case["input_space"])
     if case["input_space"] == "nmcl":
-        from appear_cli.iccmax.conformance import named_inputs
+        from tools.conformance import named_inputs
 
         colours = [n for n in (getattr(chain.xforms[0], "colours", None) or {}) if n]
         names, tints, _ = named_inputs(case, colours)
         return chain.run_named(names, tints, case["output_encoding"])
-    from appear_cli.iccmax.conformance import _values
+    from tools.conformance import case_values
 
-    return chain.run(_values(case["inputs"]), case["input_encoding"], case["output_encoding"],
+    return chain.run(case_values(case["inputs"]), case["input_encoding"], case["output_encoding"],
                      input_space=case["input_space"])
 
 
@@ -180,7 +180,7 @@ def report(kit: Path = DEFAULT_KIT) -> str:
         lines.append(f"binary {title}: {ok}/{len(checks)} identical")
         lines += [f"  {c.name}: {c.status}: {c.detail}" for c in checks
                   if c.status != "identical"]
-    from appear_cli.iccmax.conformance import case_files
+    from tools.conformance import case_files
 
     runs = [run_case_both(p, kit) for p in case_files(kit)]
     done = [c for c in runs if c.status != "skipped"]

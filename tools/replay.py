@@ -1,6 +1,6 @@
 """Replay the reference's ``-debugcalc`` traces with our engine, and check the invalid profiles.
 
-``python -m appear_cli.iccmax.calc.replay [KIT]`` prints, for the conformance kit (default
+``python -m tools.replay [KIT]`` prints, for the conformance kit (default
 ``../shared/iccmax-conformance``): traces reproduced / total, operation lines matched / total,
 and invalid calculator profiles refused / total. ``make conformance`` runs it after the cases.
 
@@ -225,7 +225,7 @@ def main(argv=None) -> int:
     import sys
 
     args = sys.argv[1:] if argv is None else argv
-    from appear_cli.iccmax.conformance import DEFAULT_KIT
+    from tools.conformance import DEFAULT_KIT
 
     kit = Path(args[0]) if args else DEFAULT_KIT
     if not kit.is_dir():

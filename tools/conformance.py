@@ -13,7 +13,7 @@ XML order, at the tints :data:`NAMED_TINTS` (checked against all 80 recorded out
 of the kit). This is a documented reconstruction of a field missing from the kit
 (docs/cmm.md), and the report says which cases used it.
 
-``python -m appear_cli.iccmax.conformance [KIT]`` (``make conformance``) prints matched /
+``python -m tools.conformance [KIT]`` (``make conformance``) prints matched /
 total per folder, the cases whose inputs were reconstructed, and each mismatch with its
 cause.
 """
@@ -35,7 +35,7 @@ TOLERANCE = 1e-5
 NAMED_TINTS = (0.0, 0.25, 0.5, 0.75, 1.0)
 
 #: Default kit location: ``../shared/iccmax-conformance`` beside the checkout.
-DEFAULT_KIT = Path(__file__).resolve().parents[3] / "shared" / "iccmax-conformance"
+DEFAULT_KIT = Path(__file__).resolve().parents[2] / "shared" / "iccmax-conformance"
 
 
 @dataclass
@@ -58,7 +58,7 @@ class CaseResult:
         return self.error is None and self.matched == self.total
 
 
-def _values(rows) -> np.ndarray:
+def case_values(rows) -> np.ndarray:
     def conv(v):
         if isinstance(v, str):
             return float(v)
@@ -101,7 +101,7 @@ def named_inputs(case: dict, colour_names: list[str]) -> tuple[list[str], np.nda
     excluded) at each tint of :data:`NAMED_TINTS`, colour by colour. The reconstruction is
     refused (AppearError) unless the case has exactly that many rows, all recorded as 1.0.
     """
-    tints = _values(case["inputs"])
+    tints = case_values(case["inputs"])
     if tints.shape[1] != 1:
         raise AppearError(f"named colour inputs have {tints.shape[1]} values a row, not one tint")
     if "names" in case:
@@ -131,7 +131,7 @@ def run_case(path: Path, kit: Path = DEFAULT_KIT) -> CaseResult:
     rel = path.relative_to(Path(kit) / "cases")
     folder = rel.parts[0]
     name = case.get("case", str(rel.with_suffix("")))
-    ref = _values(case["outputs"])
+    ref = case_values(case["outputs"])
     total = len(ref)
     profiles = Path(kit) / "profiles"
     note = None
@@ -150,7 +150,7 @@ def run_case(path: Path, kit: Path = DEFAULT_KIT) -> CaseResult:
             names, tints, note = named_inputs(case, colours)
             ours = chain.run_named(names, tints, case["output_encoding"])
         else:
-            inputs = _values(case["inputs"])
+            inputs = case_values(case["inputs"])
             ours = chain.run(inputs, case["input_encoding"], case["output_encoding"],
                              input_space=case["input_space"])
     except AppearError as exc:
