@@ -561,15 +561,13 @@ def adapt_bradford(xyz, src_white, dst_white) -> np.ndarray:
     ----------
     xyz : array_like, shape (..., 3)
         CIE XYZ under the source white.
-    src_white : array_like, shape (3,)
-        XYZ of the source white.
-    dst_white : array_like, shape (3,)
-        XYZ of the destination white, on the same scale.
+    src_white, dst_white
+        As :func:`bradford_matrix`.
 
     Returns
     -------
-    ndarray, shape (..., 3)
-        The corresponding XYZ under the destination white.
+    corresponding : ndarray, shape (..., 3)
+        XYZ under the destination white.
     """
     return np.asarray(xyz, float) @ bradford_matrix(src_white, dst_white).T
 

@@ -274,14 +274,12 @@ def estimate_table(train_table, test_table=None, training=TRAINING, samples=None
         The table with the training samples.
     test_table : GonioTable, optional
         The samples to predict (default ``train_table``).
-    training : sequence of str, optional
-        The training samples (substrate, C, M, Y: :data:`TRAINING`).
+    training
+        As :func:`train`.
     samples : sequence of str, optional
         Test samples (default: every sample that is not a training sample).
-    bases_diffuse : tuple of (float, float), optional
-        Base geometries ``(theta_i, theta_r)`` of diffuse and near-specular targets, degrees.
-    bases_specular : tuple of (float, float), optional
-        Base geometries of specular targets, degrees.
+    bases_diffuse, bases_specular
+        As :func:`train`.
 
     Returns
     -------

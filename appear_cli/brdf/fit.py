@@ -273,13 +273,13 @@ class SampleObjective:
 
         Parameters
         ----------
-        params : array_like, shape (..., P)
-            Model parameters.
+        params
+            As :meth:`predict`.
 
         Returns
         -------
-        ndarray, shape (..., n)
-            Delta E00.
+        de00 : ndarray, shape (..., n)
+            Delta E00 per geometry.
         """
         from colour.difference import delta_E_CIE2000
 
@@ -488,23 +488,12 @@ def fit_sample(model, L, V, xyz, white, objective="de00", starts: int = 3, radia
 
     Parameters
     ----------
-    model : str or BRDFModel
-        The model.
-    L : array_like, shape (n, 3)
-        Unit vectors to the light of the sample's geometries.
-    V : array_like, shape (n, 3)
-        Unit vectors to the viewer.
-    xyz : array_like, shape (n, 3)
-        Measured XYZ, Y = 100.
-    white : array_like, shape (3,)
-        The diffuse white (perfect diffuser under the table's illuminant and observer), Y = 100;
-        the light white is ``white / 100``.
-    objective : str, optional
-        ``"de00"`` (Article V), ``"rmse"`` or ``"log"`` (:data:`OBJECTIVES`).
+    model, L, V, xyz, white, objective
+        As :class:`SampleObjective` (``model`` may be a registered name).
     starts : int, optional
         How many of the best other candidates (the model's start, a Halton set) stage 1 runs from.
-    radiance : bool, optional
-        Model XYZ times ``cos(theta_i)``, the seed's form (Article V eq. 1 and 5).
+    radiance
+        As :class:`SampleObjective`.
     maxiter : int, optional
         Nelder-Mead iterations per run (default ``600 P``).
     tol : float, optional
@@ -512,7 +501,7 @@ def fit_sample(model, L, V, xyz, white, objective="de00", starts: int = 3, radia
 
     Returns
     -------
-    FitResult
+    result : FitResult
         The fit.
 
     Raises

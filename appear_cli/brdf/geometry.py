@@ -106,10 +106,8 @@ def inplane_vectors(theta_i, theta_r):
 
     Parameters
     ----------
-    theta_i : array_like
-        Incidence angles, degrees.
-    theta_r : array_like
-        Reflection angles, degrees (broadcast against ``theta_i``).
+    theta_i, theta_r
+        As :func:`to_ours` (GUIDE.md convention).
 
     Returns
     -------
@@ -157,14 +155,12 @@ def region_of(theta_i, theta_r) -> np.ndarray:
 
     Parameters
     ----------
-    theta_i : array_like
-        Incidence angles, degrees.
-    theta_r : array_like
-        Reflection angles, degrees (broadcast against ``theta_i``).
+    theta_i, theta_r
+        As :func:`to_ours`.
 
     Returns
     -------
-    ndarray of object
+    regions : ndarray of object
         ``"specular"`` (``theta_r == theta_i``), ``"near_specular"`` (within 10 degrees) or
         ``"diffuse"``.
     """

@@ -161,14 +161,8 @@ def estimate_brdf(train, output, *, test=None, training=("W", "C", "M", "Y"), pr
         Gonio CSV of the predicted tables.
     plots : str or path_like, optional
         Folder for luminance and patch plots of the estimates.
-    convention : str, optional
-        Angle sign convention of the input, ``"guide"`` or ``"seed"`` (default: the file's, else guide).
-    quantity : str, optional
-        ``"reflectance-factor"`` or ``"brdf"`` (values times pi); default from the file's kind.
-    illuminant : str, optional
-        Illuminant of the table's XYZ (D65 by default, :data:`~appear_cli.defaults.GONIO_CONDITIONS`).
-    observer : str, optional
-        ``"2"`` or ``"10"`` (degrees; 10 by default).
+    convention, quantity, illuminant, observer
+        As :func:`fit_brdf`.
     samples : sequence of str, optional
         Test samples (default: all that are not training samples).
     bases_diffuse : str, optional
@@ -178,8 +172,8 @@ def estimate_brdf(train, output, *, test=None, training=("W", "C", "M", "Y"), pr
 
     Returns
     -------
-    dict
-        The report (:func:`appear_cli.brdf.estimate.estimate_table`), with ``plots`` when written.
+    report : dict
+        :func:`appear_cli.brdf.estimate.estimate_table`'s report, with ``plots`` when written.
     """
     from appear_cli.brdf.estimate import BASES_DIFFUSE, BASES_SPECULAR, estimate_table, parse_bases
     from appear_cli.fileio import write_json, write_text
@@ -268,18 +262,12 @@ def interpolate_brdf(primaries, input_path, output, *, xyz_scale=None, xyz_sourc
         No progress on stderr.
     gonio : bool, optional
         Evaluate on a gonio table (:func:`appear_cli.brdf.interpolate.evaluate_on_gonio`).
-    illuminant : str, optional
-        Illuminant of the table's XYZ (D65 by default, :data:`~appear_cli.defaults.GONIO_CONDITIONS`).
-    observer : str, optional
-        ``"2"`` or ``"10"`` (degrees; 10 by default).
-    convention : str, optional
-        Angle sign convention of the input, ``"guide"`` or ``"seed"`` (default: the file's, else guide).
-    quantity : str, optional
-        ``"reflectance-factor"`` or ``"brdf"`` (values times pi); default from the file's kind.
+    illuminant, observer, convention, quantity
+        As :func:`fit_brdf` (for ``gonio=True``).
 
     Returns
     -------
-    dict
+    summary : dict
         Counts and the model name (and the report with ``gonio=True``).
 
     Raises

@@ -444,19 +444,19 @@ class BRDFModel:
 
         Parameters
         ----------
-        params : array_like, shape (..., P)
-            Model parameters in the order of :attr:`parameters` (Rd on the Y = 1 scale).
+        params
+            As :meth:`evaluate`.
         theta_i : array_like
             Incidence angles, degrees (broadcast against the leading shape of ``params``).
         theta_r : array_like
             Reflection angles, degrees.
-        white : array_like, shape (3,) or (..., 3), optional
-            The light's white ``W``, Y = 1 (D50 2 degree by default).
+        white
+            As :meth:`evaluate`.
 
         Returns
         -------
-        ndarray, shape (..., 3)
-            Reflectance factor ``pi f_r`` per channel X, Y, Z, Y = 1 scale (0 where shadowed).
+        rf : ndarray, shape (..., 3)
+            Reflectance factor per channel, Y = 1 scale (0 where shadowed).
         """
         from appear_cli.brdf.geometry import inplane_vectors
 
@@ -477,21 +477,26 @@ class BRDFModel:
 
 _RD = ("Rd_X", "Rd_Y", "Rd_Z")
 _RD_BOUNDS = ((0.0, 2.0),) * 3
+#: The Beckmann / Ward lobe ``ks, m`` the Ward and Cook-Torrance models share: names, bounds
+#: and the start of a fit (after Rd).
+_LOBE = ("ks", "m")
+_LOBE_BOUNDS = ((0.0, 1.0), (0.001, 1.0))
+_LOBE_START = (0.5, 0.5, 0.5, 0.05, 0.15)
 
 MODELS: dict[str, BRDFModel] = {
     "ward": BRDFModel(
         name="ward",
-        parameters=_RD + ("ks", "m"),
-        bounds=_RD_BOUNDS + ((0.0, 1.0), (0.001, 1.0)),
-        start=(0.5, 0.5, 0.5, 0.05, 0.15),
+        parameters=_RD + _LOBE,
+        bounds=_RD_BOUNDS + _LOBE_BOUNDS,
+        start=_LOBE_START,
         formula="rf_c = Rd_c + ks*W_c*exp(-tan(delta)^2/m^2) / (4*m^2*sqrt(cos(ti)*cos(tr)))",
         description="isotropic Ward (seed eq. 2.19, Article VI eq. 1)",
         _term=_ward, example_specular=(0.05, 0.12)),
     "ct5": BRDFModel(
         name="ct5",
-        parameters=_RD + ("ks", "m"),
-        bounds=_RD_BOUNDS + ((0.0, 1.0), (0.001, 1.0)),
-        start=(0.5, 0.5, 0.5, 0.05, 0.15),
+        parameters=_RD + _LOBE,
+        bounds=_RD_BOUNDS + _LOBE_BOUNDS,
+        start=_LOBE_START,
         formula=("rf_c = (1-ks)*Rd_c + ks*W_c*F*D*G/(cos(ti)*cos(tr)); F = 1; "
                  "D = exp(-tan(delta)^2/m^2)/(m^2*cos(delta)^4); "
                  "G = min(1, 2*(n.h)*(n.v)/(v.h), 2*(n.h)*(n.l)/(v.h))"),
@@ -499,8 +504,8 @@ MODELS: dict[str, BRDFModel] = {
         _term=_ct5, example_specular=(0.04, 0.15)),
     "ct7": BRDFModel(
         name="ct7",
-        parameters=_RD + ("ks", "m", "F0", "p"),
-        bounds=_RD_BOUNDS + ((0.0, 1.0), (0.001, 1.0), (0.0, 1.0), (0.5, 10.0)),
+        parameters=_RD + _LOBE + ("F0", "p"),
+        bounds=_RD_BOUNDS + _LOBE_BOUNDS + ((0.0, 1.0), (0.5, 10.0)),
         start=(0.5, 0.5, 0.5, 0.05, 0.15, 0.5, 5.0),
         formula=("rf_c = (1-ks)*Rd_c + ks*W_c*F*D*G/(cos(ti)*cos(tr)); "
                  "F = F0 + (1-F0)*(1-(v.h))^p; D, G as ct5"),
@@ -508,8 +513,8 @@ MODELS: dict[str, BRDFModel] = {
         _term=_ct7, example_specular=(0.40, 0.15, 0.10, 5.0)),
     "ct9": BRDFModel(
         name="ct9",
-        parameters=_RD + ("ks", "m", "F0", "p", "ks2", "m2"),
-        bounds=_RD_BOUNDS + ((0.0, 1.0), (0.001, 1.0), (0.0, 1.0), (0.5, 10.0), (0.0, 1.0), (0.001, 1.0)),
+        parameters=_RD + _LOBE + ("F0", "p", "ks2", "m2"),
+        bounds=_RD_BOUNDS + _LOBE_BOUNDS + ((0.0, 1.0), (0.5, 10.0)) + _LOBE_BOUNDS,
         start=(0.5, 0.5, 0.5, 0.05, 0.1, 0.5, 5.0, 0.02, 0.4),
         formula=("rf_c = (1-ks)*(1-ks2)*Rd_c + W_c*F*G*(ks*D(m) + ks2*D(m2))/(cos(ti)*cos(tr)); "
                  "F, G as ct7; D(m) = exp(-tan(delta)^2/m^2)/(m^2*cos(delta)^4)"),
@@ -567,22 +572,14 @@ def evaluate(params, L, V, N=None, white=D50_WHITE, method: str = "ward") -> np.
 
     Parameters
     ----------
-    params : array_like, shape (..., P)
-        Model parameters in the order of :attr:`parameters` (Rd on the Y = 1 scale).
-    L : array_like, shape (..., 3)
-        Unit vectors to the light.
-    V : array_like, shape (..., 3)
-        Unit vectors to the viewer.
-    N : array_like, shape (..., 3), optional
-        Unit normals (+z by default).
-    white : array_like, shape (3,) or (..., 3), optional
-        The light's white ``W``, Y = 1 (D50 2 degree by default).
+    params, L, V, N, white
+        As :meth:`BRDFModel.evaluate`.
     method : str, optional
         A key of :data:`MODELS`.
 
     Returns
     -------
-    ndarray, shape (..., 3)
-        Reflectance factor ``pi f_r`` per channel X, Y, Z, Y = 1 scale (0 where shadowed).
+    rf : ndarray, shape (..., 3)
+        ``get_model(method).evaluate(params, L, V, N, white)``.
     """
     return get_model(method).evaluate(params, L, V, N, white)

@@ -99,14 +99,12 @@ def plot_luminance_grid(path, title, panels, labels=("measured", "model"), colum
 
     Parameters
     ----------
-    path : str or path_like
-        The PNG file.
-    title : str
-        The figure's title.
+    path, title
+        As :func:`plot_luminance`.
     panels : sequence of tuple
         ``(name, theta_i, theta_r, y_measured, curves)`` as :func:`plot_luminance` takes them.
-    labels : tuple of str, optional
-        Names of the two data sets, e.g. ``("measured", "model")``.
+    labels
+        As :func:`plot_luminance`.
     columns : int, optional
         Panels per row.
     """
@@ -177,22 +175,16 @@ def plot_patches(path, title, theta_i, theta_r, xyz_measured, xyz_model, white,
 
     Parameters
     ----------
-    path : str or path_like
-        The PNG file.
-    title : str
-        The figure's title.
-    theta_i : ndarray, shape (n,)
-        Incidence of each measurement, degrees.
-    theta_r : ndarray, shape (n,)
-        Reflection of each measurement, degrees.
+    path, title, theta_i, theta_r
+        As :func:`plot_luminance`.
     xyz_measured : array_like, shape (n, 3)
         Measured XYZ, on the scale of ``white``.
     xyz_model : array_like, shape (n, 3)
         Predicted XYZ.
     white : array_like, shape (3,)
         The diffuse white (shown as sRGB white).
-    labels : tuple of str, optional
-        Names of the two data sets, e.g. ``("measured", "model")``.
+    labels
+        As :func:`plot_luminance`.
     """
     from appear_cli.colorimetry import xyz_to_srgb
 

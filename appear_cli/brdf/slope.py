@@ -122,8 +122,8 @@ class SlopeAdjustment:
 
         Returns
         -------
-        SlopeAdjustment
-            The adjustment.
+        adjustment : SlopeAdjustment
+            :meth:`from_dict` of its contents.
 
         Raises
         ------
@@ -227,19 +227,15 @@ def aib(xyz_flat, slope_deg, slopes, primaries) -> np.ndarray:
 
     Parameters
     ----------
-    xyz_flat : array_like, shape (N, 3)
-        Flat XYZ, Y = 100.
-    slope_deg : array_like, shape (N,)
-        Slope angles, degrees.
-    slopes : dict or str or path_like or SlopeAdjustment
-        A slopes dict, file path or :class:`SlopeAdjustment`.
+    xyz_flat, slope_deg, slopes
+        As :func:`adjust_for_slope`.
     primaries : dict or str or path_like or Interpolator
         A ``fit-brdf`` dict (or path) of the primaries, or an
         :class:`appear_cli.brdf.interpolate.Interpolator`.
 
     Returns
     -------
-    ndarray, shape (N, P)
+    params : ndarray, shape (N, P)
         BRDF parameters per colour.
     """
     from appear_cli.brdf.interpolate import Interpolator, load_fit

@@ -117,12 +117,12 @@ def primary_reflectances(grid=colorimetry.DEFAULT_GRID) -> np.ndarray:
 
     Parameters
     ----------
-    grid : Grid, optional
-        The wavelength grid (380:730:10 nm by default).
+    grid
+        As :func:`ink_spectra`.
 
     Returns
     -------
-    ndarray, shape (8, grid.n)
+    reflectances : ndarray, shape (8, grid.n)
         ``R = R_sub * prod T_ink^2``.
     """
     sub, tc, tm, ty = ink_spectra(grid)

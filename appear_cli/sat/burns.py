@@ -66,16 +66,12 @@ def spd_weights(white, grid, observer: str = "2") -> np.ndarray:
 
     Parameters
     ----------
-    white : array_like, shape (3,)
-        XYZ of the white, Y = 100.
-    grid : Grid
-        The wavelength grid.
-    observer : str, optional
-        ``"2"`` or ``"10"`` (degrees).
+    white, grid, observer
+        As :func:`reconstruct_spd`.
 
     Returns
     -------
-    ndarray, shape (grid.n, 3)
+    weights : ndarray, shape (grid.n, 3)
         Weighting matrix on the Y = 1 scale.
     """
     S = reconstruct_spd(white, grid, observer)
@@ -114,10 +110,8 @@ def burns_cat(xyz, source_white, destination_white, grid, observer: str = "2") -
     ----------
     xyz : array_like, shape (..., 3)
         CIE XYZ under the source white, Y = 100.
-    source_white : array_like, shape (3,)
-        The source white, Y = 100.
-    destination_white : array_like, shape (3,)
-        The destination white, Y = 100.
+    source_white, destination_white : array_like, shape (3,)
+        The two adopted whites, Y = 100.
     grid : Grid
         The wavelength grid of the reconstructions.
     observer : str, optional
@@ -125,7 +119,7 @@ def burns_cat(xyz, source_white, destination_white, grid, observer: str = "2") -
 
     Returns
     -------
-    ndarray, shape (..., 3)
+    xyz_destination : ndarray, shape (..., 3)
         The corresponding XYZ under the destination white.
     """
     A1 = spd_weights(source_white, grid, observer)

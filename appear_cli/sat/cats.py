@@ -64,12 +64,8 @@ def cat16_two_step(xyz, source_white, destination_white, degree_source: float = 
 
     Parameters
     ----------
-    xyz : array_like, shape (..., 3)
-        CIE XYZ under the source white, Y = 100.
-    source_white : array_like, shape (3,)
-        The source white, Y = 100.
-    destination_white : array_like, shape (3,)
-        The destination white, Y = 100.
+    xyz, source_white, destination_white
+        As :func:`appear_cli.sat.burns.burns_cat` (Y = 100).
     degree_source : float, optional
         Degree of adaptation of the first step (1: full).
     degree_destination : float, optional
@@ -77,8 +73,8 @@ def cat16_two_step(xyz, source_white, destination_white, degree_source: float = 
 
     Returns
     -------
-    ndarray, shape (..., 3)
-        The corresponding XYZ under the destination white.
+    corresponding : ndarray, shape (..., 3)
+        XYZ under the destination white.
     """
     from colour.adaptation import chromatic_adaptation_Zhai2018
 

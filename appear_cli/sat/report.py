@@ -162,15 +162,13 @@ def plot_corresponding(result: dict, folder, inputs: tuple = ()) -> list[Path]:
     ----------
     result : dict
         The result of :func:`~appear_cli.sat.breneman.compare_corresponding`.
-    folder : str or path_like
-        The output folder (existing).
-    inputs : tuple of path_like, optional
-        Input files the outputs must not overwrite.
+    folder, inputs
+        As :func:`plot_heatmaps`.
 
     Returns
     -------
-    list of Path
-        The file written.
+    written : list of Path
+        The one file written.
     """
     folder = Path(folder)
     exps = list(result["experiments"])

@@ -59,14 +59,12 @@ def rmse(ref, est) -> np.ndarray:
 
     Parameters
     ----------
-    ref : array_like, shape (N, n)
-        Reference reflectances.
-    est : array_like, shape (N, n)
-        Estimated reflectances.
+    ref, est : array_like, shape (N, n)
+        The reference and the estimated reflectances, one spectrum a row.
 
     Returns
     -------
-    ndarray, shape (N,)
+    rmse : ndarray, shape (N,)
         RMSE in reflectance units.
     """
     r, e = _pair(ref, est)
@@ -78,14 +76,12 @@ def nrmsd(ref, est) -> np.ndarray:
 
     Parameters
     ----------
-    ref : array_like, shape (N, n)
-        Reference reflectances.
-    est : array_like, shape (N, n)
-        Estimated reflectances.
+    ref, est
+        As :func:`rmse`; the range is that of ``ref``.
 
     Returns
     -------
-    ndarray, shape (N,)
+    nrmsd : ndarray, shape (N,)
         NRMSD (a flat reference divides by 1e-12).
     """
     r, e = _pair(ref, est)
@@ -98,14 +94,12 @@ def gfc(ref, est) -> np.ndarray:
 
     Parameters
     ----------
-    ref : array_like, shape (N, n)
-        Reference reflectances.
-    est : array_like, shape (N, n)
-        Estimated reflectances.
+    ref, est
+        As :func:`rmse` (GFC is symmetric in them).
 
     Returns
     -------
-    ndarray, shape (N,)
+    gfc : ndarray, shape (N,)
         GFC in [0, 1].
     """
     r, e = _pair(ref, est)
@@ -118,14 +112,12 @@ def delta_r(ref, est) -> np.ndarray:
 
     Parameters
     ----------
-    ref : array_like, shape (N, n)
-        Reference reflectances.
-    est : array_like, shape (N, n)
-        Estimated reflectances.
+    ref, est
+        As :func:`rmse`, compared wavelength by wavelength.
 
     Returns
     -------
-    ndarray, shape (N,)
+    delta_r : ndarray, shape (N,)
         Delta R.
     """
     r, e = _pair(ref, est)
@@ -159,18 +151,14 @@ def metamerism_index(ref, est, grid=DEFAULT_GRID, reference="D50", test="D65", o
 
     Parameters
     ----------
-    ref : array_like, shape (N, n)
-        Reference reflectances.
-    est : array_like, shape (N, n)
-        Estimated reflectances.
-    grid : Grid, optional
-        Their wavelength grid.
+    ref, est, grid
+        As :func:`colour_difference`.
     reference : str, optional
         The reference illuminant (name or SPD file).
     test : str, optional
-        The test illuminant (name or SPD file).
-    observer : str, optional
-        ``"2"`` or ``"10"`` (degrees).
+        The test illuminant.
+    observer
+        As :func:`colour_difference`.
     correction : str, optional
         colour-science's correction of the sample (``"Multiplicative"``, in XYZ).
     method : str, optional
@@ -178,7 +166,7 @@ def metamerism_index(ref, est, grid=DEFAULT_GRID, reference="D50", test="D65", o
 
     Returns
     -------
-    ndarray, shape (N,)
+    metamerism_index : ndarray, shape (N,)
         The index.
 
     Notes
@@ -198,23 +186,17 @@ def observer_metamerism_index(ref, est, grid=DEFAULT_GRID, illuminant="D50", cor
 
     Parameters
     ----------
-    ref : array_like, shape (N, n)
-        Reference reflectances.
-    est : array_like, shape (N, n)
-        Estimated reflectances.
-    grid : Grid, optional
-        Their wavelength grid.
-    illuminant : str, optional
-        The illuminant (name or SPD file).
-    correction : str, optional
+    ref, est, grid, illuminant
+        As :func:`colour_difference`.
+    correction
         As :func:`metamerism_index`.
     method : str, optional
         colour-science's colour difference (``"CIE 1976"``: CIE 80 states it in dE*ab).
 
     Returns
     -------
-    ndarray, shape (N,)
-        The index.
+    observer_metamerism_index : ndarray, shape (N,)
+        The special index.
 
     Notes
     -----
@@ -236,12 +218,8 @@ def lab_of(R, grid=DEFAULT_GRID, illuminant="D50", observer="2") -> np.ndarray:
     ----------
     R : array_like, shape (..., n)
         Reflectances.
-    grid : Grid, optional
-        Their wavelength grid.
-    illuminant : str, optional
-        The illuminant (name or SPD file).
-    observer : str, optional
-        ``"2"`` or ``"10"`` (degrees).
+    grid, illuminant, observer
+        As :func:`colour_difference`.
 
     Returns
     -------
@@ -257,14 +235,12 @@ def colour_difference(ref, est, grid=DEFAULT_GRID, illuminant="D50", observer="2
 
     Parameters
     ----------
-    ref : array_like, shape (N, n)
-        Reference reflectances.
-    est : array_like, shape (N, n)
-        Estimated reflectances.
+    ref, est : array_like, shape (N, n)
+        The reference and the estimated reflectances, one spectrum a row.
     grid : Grid, optional
-        Their wavelength grid.
+        Their wavelength grid (380:730:10 nm by default).
     illuminant : str, optional
-        The illuminant (name or SPD file).
+        The illuminant (name or SPD file; D50 by default).
     observer : str, optional
         ``"2"`` or ``"10"`` (degrees).
     method : str, optional
@@ -272,8 +248,8 @@ def colour_difference(ref, est, grid=DEFAULT_GRID, illuminant="D50", observer="2
 
     Returns
     -------
-    ndarray, shape (N,)
-        The differences.
+    colour_difference : ndarray, shape (N,)
+        The colour differences.
     """
     r, e = _pair(ref, est)
     if method == "de_ipt":
@@ -296,15 +272,13 @@ def cat16(xyz, src_white, dst_white) -> np.ndarray:
     ----------
     xyz : array_like, shape (..., 3)
         CIE XYZ under the source white.
-    src_white : array_like, shape (3,)
-        XYZ of the source white.
-    dst_white : array_like, shape (3,)
-        XYZ of the destination white, same scale.
+    src_white, dst_white : array_like, shape (3,)
+        XYZ of the source and destination whites, on the scale of ``xyz``.
 
     Returns
     -------
     ndarray, shape (..., 3)
-        The corresponding XYZ.
+        The corresponding XYZ under ``dst_white``.
     """
     M = _cat16(tuple(np.asarray(src_white, float).tolist()), tuple(np.asarray(dst_white, float).tolist()))
     return np.asarray(xyz, float) @ M.T
@@ -315,21 +289,13 @@ def de_ipt(ref, est, grid=DEFAULT_GRID, illuminant="D50", observer="2") -> np.nd
 
     Parameters
     ----------
-    ref : array_like, shape (N, n)
-        Reference reflectances.
-    est : array_like, shape (N, n)
-        Estimated reflectances.
-    grid : Grid, optional
-        Their wavelength grid.
-    illuminant : str, optional
-        The illuminant (name or SPD file).
-    observer : str, optional
-        ``"2"`` or ``"10"`` (degrees).
+    ref, est, grid, illuminant, observer
+        As :func:`colour_difference`.
 
     Returns
     -------
-    ndarray, shape (N,)
-        The differences.
+    de_ipt : ndarray, shape (N,)
+        The IPT differences.
     """
     import colour
 
@@ -347,22 +313,16 @@ def delta_m(ref, est, grid=DEFAULT_GRID, source="D50", test="D65", observer="2")
 
     Parameters
     ----------
-    ref : array_like, shape (N, n)
-        Reference reflectances.
-    est : array_like, shape (N, n)
-        Estimated reflectances.
-    grid : Grid, optional
-        Their wavelength grid.
-    source : str, optional
-        The source illuminant (name or SPD file).
-    test : str, optional
-        The test illuminant (name or SPD file).
-    observer : str, optional
-        ``"2"`` or ``"10"`` (degrees).
+    ref, est, grid
+        As :func:`colour_difference`.
+    source, test : str, optional
+        The source and test illuminants (names or SPD files).
+    observer
+        As :func:`colour_difference`.
 
     Returns
     -------
-    ndarray, shape (N,)
+    delta_m : ndarray, shape (N,)
         Delta M.
     """
     a = colour_difference(ref, est, grid, source, observer, "deab")
@@ -377,18 +337,12 @@ def cii(R, grid=DEFAULT_GRID, source="D50", test="D65", observer="2") -> np.ndar
     ----------
     R : array_like, shape (N, n)
         Reflectances.
-    grid : Grid, optional
-        Their wavelength grid.
-    source : str, optional
-        The source illuminant (name or SPD file).
-    test : str, optional
-        The test illuminant (name or SPD file).
-    observer : str, optional
-        ``"2"`` or ``"10"`` (degrees).
+    grid, source, test, observer
+        As :func:`delta_m`.
 
     Returns
     -------
-    ndarray, shape (N,)
+    cii : ndarray, shape (N,)
         CII.
     """
     Ws = weighting_matrix(grid, source, observer)
@@ -404,22 +358,12 @@ def delta_cii(ref, est, grid=DEFAULT_GRID, source="D50", test="D65", observer="2
 
     Parameters
     ----------
-    ref : array_like, shape (N, n)
-        Reference reflectances.
-    est : array_like, shape (N, n)
-        Estimated reflectances.
-    grid : Grid, optional
-        Their wavelength grid.
-    source : str, optional
-        The source illuminant (name or SPD file).
-    test : str, optional
-        The test illuminant (name or SPD file).
-    observer : str, optional
-        ``"2"`` or ``"10"`` (degrees).
+    ref, est, grid, source, test, observer
+        As :func:`delta_m`.
 
     Returns
     -------
-    ndarray, shape (N,)
+    delta_cii : ndarray, shape (N,)
         Delta CII.
     """
     r, e = _pair(ref, est)
@@ -448,14 +392,12 @@ def delta_si(ref, est) -> np.ndarray:
 
     Parameters
     ----------
-    ref : array_like, shape (N, n)
-        Reference reflectances.
-    est : array_like, shape (N, n)
-        Estimated reflectances.
+    ref, est
+        As :func:`rmse`; the smoothness of each is :func:`si`.
 
     Returns
     -------
-    ndarray, shape (N,)
+    delta_si : ndarray, shape (N,)
         Delta SI.
     """
     r, e = _pair(ref, est)
@@ -469,12 +411,8 @@ def sci_weights(ref, grid=DEFAULT_GRID, illuminant="D50", observer="2") -> np.nd
     ----------
     ref : array_like, shape (N, n)
         Reference reflectances.
-    grid : Grid, optional
-        Their wavelength grid.
-    illuminant : str, optional
-        The illuminant (name or SPD file).
-    observer : str, optional
-        ``"2"`` or ``"10"`` (degrees).
+    grid, illuminant, observer
+        As :func:`colour_difference`.
 
     Returns
     -------
@@ -503,20 +441,12 @@ def sci(ref, est, grid=DEFAULT_GRID, illuminant="D50", observer="2") -> np.ndarr
 
     Parameters
     ----------
-    ref : array_like, shape (N, n)
-        Reference reflectances.
-    est : array_like, shape (N, n)
-        Estimated reflectances.
-    grid : Grid, optional
-        Their wavelength grid.
-    illuminant : str, optional
-        The illuminant (name or SPD file).
-    observer : str, optional
-        ``"2"`` or ``"10"`` (degrees).
+    ref, est, grid, illuminant, observer
+        As :func:`colour_difference`; the weights are taken at ``ref``.
 
     Returns
     -------
-    ndarray, shape (N,)
+    sci : ndarray, shape (N,)
         SCI.
     """
     r, e = _pair(ref, est)
@@ -528,16 +458,12 @@ def ci(ref, est, grid=DEFAULT_GRID, source="D50", observer="2", weights=None, pa
 
     Parameters
     ----------
-    ref : array_like, shape (N, n)
-        Reference reflectances.
-    est : array_like, shape (N, n)
-        Estimated reflectances.
-    grid : Grid, optional
-        Their wavelength grid.
+    ref, est, grid
+        As :func:`colour_difference`.
     source : str, optional
-        The source illuminant (name or SPD file).
-    observer : str, optional
-        ``"2"`` or ``"10"`` (degrees).
+        The source illuminant.
+    observer
+        As :func:`colour_difference`.
     weights : dict, optional
         The shape of :data:`CI_WEIGHTS` (the default); missing keys take the defaults, and an
         illuminant dict replaces the default one.
@@ -580,18 +506,12 @@ def all_metrics(ref, est, grid=DEFAULT_GRID, source="D50", illuminants=("D50", "
 
     Parameters
     ----------
-    ref : array_like, shape (N, n)
-        Reference reflectances.
-    est : array_like, shape (N, n)
-        Estimated reflectances.
-    grid : Grid, optional
-        Their wavelength grid.
-    source : str, optional
-        The source illuminant (name or SPD file).
+    ref, est, grid, source
+        As :func:`ci`.
     illuminants : sequence of str, optional
         The evaluation illuminants.
-    observer : str, optional
-        ``"2"`` or ``"10"`` (degrees).
+    observer
+        As :func:`colour_difference`.
     ci_weights : dict, optional
         Weights of :func:`ci`.
 

@@ -123,8 +123,8 @@ def metrics_plots(reference, estimate, per_sample: dict, wavelengths, folder, na
         ``ci`` and ``de00/<ILL>`` are read.
     wavelengths : array_like, shape (n,)
         Wavelengths in nm.
-    folder : str or path_like
-        Output folder (created if missing).
+    folder
+        As :func:`write_plots`.
     names : sequence of str, optional
         Sample names for the titles (default: 1-based numbers).
     illuminants : sequence of str, optional
@@ -132,8 +132,8 @@ def metrics_plots(reference, estimate, per_sample: dict, wavelengths, folder, na
 
     Returns
     -------
-    list of str
-        The file names written.
+    written : list of str
+        The two file names.
     """
     plt = _plt()
     out = Path(folder)

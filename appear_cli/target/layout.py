@@ -335,10 +335,8 @@ def render_rows(layout: Layout, dpi: float, r0: int, r1: int) -> tuple:
 
     Parameters
     ----------
-    layout : Layout
-        The target.
-    dpi : float
-        Pixels per inch.
+    layout, dpi
+        As :func:`pixel_size`.
     r0 : int
         First row.
     r1 : int

@@ -52,22 +52,13 @@ def build_context(kind: str, model_dict: dict, options: dict | None = None) -> d
 
     Parameters
     ----------
-    kind : str
-        A key of :data:`KINDS`.
-    model_dict : dict
-        The model file (JSON of ``appear fit-spectral`` or ``appear fit-brdf``, or a slopes-aware fit).
-    options : dict, optional
-        Options of :func:`make_profile`.
+    kind, model_dict, options
+        As :func:`make_profile`; only the kind's builder runs, nothing is rendered.
 
     Returns
     -------
-    dict
-        The context.
-
-    Raises
-    ------
-    AppearError
-        An unknown kind, a malformed model file or bad options.
+    context : dict
+        The builder's context.
     """
     builder, _ = _builder(kind)
     return builder(model_dict, _options(options))
@@ -78,12 +69,8 @@ def make_profile_report(kind: str, model_dict: dict, options: dict | None = None
 
     Parameters
     ----------
-    kind : str
-        A key of :data:`KINDS`.
-    model_dict : dict
-        The model file (JSON of ``appear fit-spectral`` or ``appear fit-brdf``, or a slopes-aware fit).
-    options : dict, optional
-        Options of :func:`make_profile`.
+    kind, model_dict, options
+        As :func:`make_profile`.
 
     Returns
     -------
@@ -136,21 +123,19 @@ def write_profile(kind: str, model_dict: dict, output, options: dict | None = No
 
     Parameters
     ----------
-    kind : str
-        A key of :data:`KINDS`.
-    model_dict : dict
-        The model file (JSON of ``appear fit-spectral`` or ``appear fit-brdf``, or a slopes-aware fit).
+    kind, model_dict
+        As :func:`make_profile`.
     output : str or path_like
         The XML file written.
-    options : dict, optional
-        Options of :func:`make_profile`.
+    options
+        As :func:`make_profile`.
     inputs : tuple of path_like, optional
         Input files the output must not overwrite.
 
     Returns
     -------
-    dict
-        The report (:func:`make_profile_report`).
+    report : dict
+        What :func:`make_profile_report` reports.
     """
     from appear_cli.fileio import write_text
 

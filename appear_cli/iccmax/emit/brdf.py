@@ -274,15 +274,13 @@ def mvis_context(model: dict, options: dict) -> dict:
 
     Parameters
     ----------
-    model : dict
-        The BRDF fit file (``appear fit-brdf`` output).
-    options : dict
-        Options of :func:`appear_cli.iccmax.emit.make_profile` (``date`` and ``copyright`` set).
+    model, options
+        As :func:`mid_context` (``form`` and ``encoding`` are read).
 
     Returns
     -------
-    dict
-        The template context, with ``report``.
+    context : dict
+        For ``brdf-mvis.xml.j2`` with the flat geometry, with ``report``.
 
     Raises
     ------
@@ -297,20 +295,13 @@ def mvis_normal_context(model: dict, options: dict) -> dict:
 
     Parameters
     ----------
-    model : dict
-        The BRDF fit file (``appear fit-brdf`` output).
-    options : dict
-        Options of :func:`appear_cli.iccmax.emit.make_profile` (``date`` and ``copyright`` set).
+    model, options
+        As :func:`mvis_context`.
 
     Returns
     -------
-    dict
-        The template context, with ``report``.
-
-    Raises
-    ------
-    AppearError
-        A bad fit file, form or encoding.
+    context : dict
+        For ``brdf-mvis.xml.j2`` with the normal geometry; ``report`` names the environment.
     """
     return _mvis(model, options, normal=True)
 

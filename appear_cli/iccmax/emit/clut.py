@@ -49,14 +49,12 @@ def nodes(points: int, n_in: int) -> np.ndarray:
 
     Parameters
     ----------
-    points : int
-        Grid points per input.
-    n_in : int
-        Number of inputs.
+    points, n_in
+        As :func:`check_grid`.
 
     Returns
     -------
-    ndarray, shape (points**n_in, n_in)
+    nodes : ndarray, shape (points**n_in, n_in)
         The nodes.
     """
     axis = np.linspace(0.0, 1.0, int(points))
@@ -71,19 +69,15 @@ def sample(function, points: int, n_in: int, n_out: int, block: int = 65536) -> 
     ----------
     function : callable
         ``function(unit_inputs (k, n_in)) -> (k, n_out)``.
-    points : int
-        Grid points per input.
-    n_in : int
-        Number of inputs.
-    n_out : int
-        Number of outputs.
+    points, n_in, n_out
+        As :func:`check_grid`.
     block : int, optional
         Nodes per call of ``function``.
 
     Returns
     -------
-    ndarray, shape (points**n_in, n_out)
-        The table.
+    table : ndarray, shape (points**n_in, n_out)
+        The samples.
 
     Raises
     ------

@@ -33,17 +33,13 @@ def spectral_pcs_lab_context(model: dict, options: dict, estimator=None) -> dict
 
     Parameters
     ----------
-    model : dict
-        The spectral model file (``appear fit-spectral``).
-    options : dict
-        Options of :func:`appear_cli.iccmax.emit.make_profile`.
-    estimator : Estimator, optional
-        The estimator, when already loaded from ``model``.
+    model, options, estimator
+        As :func:`spectral_pcs_context` (``data_space`` is set to ``"lab"``).
 
     Returns
     -------
-    dict
-        The template context, with ``report``.
+    context : dict
+        :func:`spectral_pcs_context` of the Lab variant.
     """
     return spectral_pcs_context(model, dict(options, data_space="lab"), estimator)
 
@@ -53,19 +49,15 @@ def spectral_pcs_context(model: dict, options: dict, estimator=None) -> dict:
 
     Parameters
     ----------
-    model : dict
-        The spectral model file (``appear fit-spectral``).
-    options : dict
-        Options of :func:`appear_cli.iccmax.emit.make_profile`.
-        ``options["data_space"]``: ``"xyz"`` (default; XYZ, Y = 1) or ``"lab"`` (CIELAB, L* 0-100,
-        relative to the estimation illuminant's white).
-    estimator : Estimator, optional
-        The estimator, when already loaded from ``model``.
+    model, options, estimator
+        As :func:`appear_cli.iccmax.emit.spectral.spectral_context`; ``options["data_space"]``:
+        ``"xyz"`` (default; XYZ, Y = 1) or ``"lab"`` (CIELAB, L* 0-100, relative to the
+        estimation illuminant's white).
 
     Returns
     -------
-    dict
-        The template context, with ``report``.
+    context : dict
+        For ``spectral-pcs.xml.j2`` (D2B0, B2D0, A2B0, B2A0, svcn), with ``report``.
 
     Raises
     ------
