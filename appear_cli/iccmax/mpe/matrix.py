@@ -76,17 +76,29 @@ class MatrixElement(Element):
                 Y += self.offset[:, None]
             return Y
         small = (self.n_in, self.n_out) in ((3, 3), (3, 4), (4, 3), (4, 4))
+        offset_first = self._has_offset and not small
+        # one output channel at a time: its running sum and the product term are vectors of
+        # one block row, which stay in cache (whole (n_out, n) temporaries did not); the same
+        # float32 operations in the same order, so the same bits
+        dtype = np.result_type(M, X)           # float32 in the engine; kept for other inputs
+        n = X.shape[1]
+        Y = np.empty((self.n_out, n), dtype=F32 if offset_first else dtype)
+        term = np.empty(n, dtype=dtype)
+        c = self.offset
         with np.errstate(all="ignore"):
-            if self._has_offset and not small:
-                Y = np.repeat(self.offset[:, None], X.shape[1], axis=1)   # c, then += terms
-                start = 0
-            else:
-                Y = M[:, 0:1] * X[0]
-                start = 1
-            for i in range(start, self.n_in):
-                Y += M[:, i:i + 1] * X[i]
-            if self._has_offset and small:
-                Y += self.offset[:, None]                                 # terms, then + c
+            for j in range(self.n_out):
+                y = Y[j]
+                if offset_first:
+                    y.fill(c[j])                                          # c, then += terms
+                    start = 0
+                else:
+                    np.multiply(X[0], M[j, 0], out=y)
+                    start = 1
+                for i in range(start, self.n_in):
+                    np.multiply(X[i], M[j, i], out=term)
+                    y += term
+                if self._has_offset and small:
+                    y += c[j]                                             # terms, then + c
         return Y
 
 
