@@ -258,6 +258,30 @@ def test_numpydoc_parameters_match_signatures(module_name):
     assert problems(module_name) == []
 
 
+#: Packages whose every module follows the style (issue #17's list), and the modules in them
+#: that are left to others: a new module of these packages is checked without being listed.
+PACKAGES = ("appear_cli.brdf", "appear_cli.sat", "appear_cli.target", "appear_cli.spectral",
+            "appear_cli.iccmax.emit")
+NOT_COVERED = {
+    "appear_cli.spectral.jobs": "the spectral area's job functions (issue #17 item 4 reshapes them)",
+}
+
+
+def test_every_module_of_the_packages_is_listed():
+    import pkgutil
+
+    missing = []
+    for name in PACKAGES:
+        package = importlib.import_module(name)
+        for info in pkgutil.iter_modules(package.__path__):
+            module = f"{name}.{info.name}"
+            if module in MODULES or module in NOT_COVERED:
+                continue
+            if public_objects(module):            # re-exporting __init__s and data modules hold none
+                missing.append(module)
+    assert missing == []
+
+
 def test_every_listed_module_has_public_objects():
     # A misspelt or emptied module name would make its check pass vacuously.
     for name in MODULES:
