@@ -94,7 +94,7 @@ def make_profile(kind: str, model_dict: dict, options: dict | None = None) -> st
     kind : str
         A key of :data:`KINDS`.
     model_dict : dict
-        The model file (JSON of ``appear fit-spectral`` or ``appear fit-brdf``, or a slopes-aware fit).
+        The model file: the JSON of ``appear fit-spectral`` or ``appear fit-brdf``.
     options : dict, optional
         All optional: ``date`` (header CreationDateTime, fixed by default, ``"now"`` for the
         clock), ``description``, ``copyright``, ``model_path`` (named in errors), and per kind:
