@@ -365,6 +365,19 @@ def format_number(x: float, digits: int = 6) -> str:
     return f"{v:.{digits}f}"
 
 
+def format_rows(values, digits: int, sep: str) -> list[str]:
+    """Each row of ``values (N, k)`` as :func:`format_number` strings joined by ``sep``, the
+    same text, formatted a row at a time (``v + 0.0`` turns ``-0.0`` into ``0.0`` as
+    :func:`format_number` does)."""
+    import numpy as np
+
+    values = np.asarray(values, dtype=float)
+    if values.ndim != 2 or not values.shape[1]:
+        return [sep.join(format_number(v, digits) for v in row) for row in values]
+    fmt = sep.join([f"%.{digits}f"] * values.shape[1])
+    return [fmt % tuple(row) for row in (values + 0.0).tolist()]
+
+
 def cgats_text(fields: list[str], rows: list[list[str]], keywords: list[tuple[str, str]] = (),
                signature: str = "CGATS.17") -> str:
     """The text of a CGATS.17 table (tab separated, ``\\n`` line ends, deterministic)."""
@@ -401,7 +414,9 @@ CGATS_TAIL = "END_DATA\n"
 
 
 class CgatsWriter:
-    """The rows sink of :func:`cgats_writer`: :meth:`write` appends data rows."""
+    """The rows sink of :func:`cgats_writer`: :meth:`write` appends data rows,
+    :meth:`write_lines` data lines already formatted (no ``\\n``; the caller's
+    :func:`cgats_row` equivalent)."""
 
     def __init__(self, fh, n_fields: int):
         self._fh, self._n, self.written = fh, n_fields, 0
@@ -410,6 +425,10 @@ class CgatsWriter:
         """Append data rows (lists of strings)."""
         self._fh.write("".join(cgats_row(row, self._n) for row in rows))
         self.written += len(rows)
+
+    def write_lines(self, lines) -> None:
+        self._fh.write("".join(line + "\n" for line in lines))
+        self.written += len(lines)
 
 
 @contextlib.contextmanager

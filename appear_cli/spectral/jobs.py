@@ -16,7 +16,7 @@ import numpy as np
 from appear_cli.colorimetry import DEFAULT_GRID, EVALUATION_ILLUMINANTS, Grid
 from appear_cli.errors import AppearError
 from appear_cli.fileio import write_json
-from appear_cli.io.cgats import cgats_writer, format_number, spectral_wavelength
+from appear_cli.io.cgats import cgats_writer, format_rows, spectral_wavelength
 from appear_cli.io.spectra import read_spectra, read_xyz
 from appear_cli.progress import Progress, info
 from appear_cli.spectral.estimators import fit_estimator, load_estimator
@@ -138,16 +138,17 @@ def estimate_spectral(model_path, input_path, output_path, xyz_scale: str = "aut
                 R[bad] = 0.0
                 n_bad += int(bad.sum())
             n_negative += int((R < 0).any(axis=1).sum())
+            xyz_text = format_rows(xs.xyz, 4, "\t" if not csv_out else ",")
+            r_text = format_rows(R, 8, "\t" if not csv_out else ",")
             if csv_out:
-                lines = []
-                for i in range(len(xs.names)):
-                    cells = [xs.columns[k][i] for k in keep] if keep else [xs.names[i]]
-                    cells += [format_number(v, 4) for v in xs.xyz[i]] + [format_number(v, 8) for v in R[i]]
-                    lines.append(",".join(_csv(c) for c in cells) + "\n")
-                fh.write("".join(lines))
+                text_cells = ([[xs.columns[k][i] for k in keep] for i in range(len(xs.names))] if keep
+                              else [[nm] for nm in xs.names])
+                fh.write("".join(",".join(_csv(c) for c in cells) + "," + a + "," + b + "\n"
+                                 for cells, a, b in zip(text_cells, xyz_text, r_text)))
             else:
-                writer.write([[xs.columns[k][i] for k in keep] + [format_number(v, 4) for v in xs.xyz[i]]
-                              + [format_number(v, 8) for v in R[i]] for i in range(len(xs.names))])
+                text_cells = [[xs.columns[k][i] for k in keep] for i in range(len(xs.names))]
+                writer.write_lines([("\t".join(_quote_cgats(c) for c in cells) + "\t" if cells else "")
+                                    + a + "\t" + b for cells, a, b in zip(text_cells, xyz_text, r_text)])
             prog.advance(len(xs.names))
     prog.close()
     if n_bad:
@@ -216,6 +217,13 @@ def _xyz_input(est, path, xyz_scale: str):
 def _wl(w) -> str:
     w = float(w)
     return str(int(w)) if w.is_integer() else f"{w:g}"
+
+
+def _quote_cgats(s: str) -> str:
+    """A text cell of a CGATS row as :func:`~appear_cli.io.cgats.cgats_row` writes it."""
+    from appear_cli.io.cgats import _is_plain_number, _quote
+
+    return s if _is_plain_number(s) else _quote(s)
 
 
 def _csv(s: str) -> str:
