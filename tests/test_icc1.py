@@ -343,3 +343,25 @@ def test_appear_apply_runs_a_v2_lut16_on_float_and_16_bit_tiffs(tmp_path, dtype)
     lab = closed_form_lab(unit, "lut16Type")
     want = np.stack([lab[:, 0] / 100, (lab[:, 1] + 128) / 255, (lab[:, 2] + 128) / 255], 1)
     assert np.abs(out - want).max() < 2e-5
+
+
+def test_integer_tables_parse_as_the_general_reader():
+    """icc1's one-pass reading of integer tables gives text_numbers' values to the bit, and
+    its errors (caps, bad tokens) through the general path."""
+    from appear_cli.errors import AppearError
+    from appear_cli.iccmax.cmm.icc1 import _numbers
+    from appear_cli.iccmax.xmlsafe import text_numbers
+
+    rng = np.random.default_rng(2)
+    texts = [" ".join(map(str, rng.integers(0, 65536, 5000).tolist())), "", " \n ",
+             "007 8\t9\r\n10", "9007199254740993 18446744073709551617 1",
+             "1.5 2", "-3 4", "1e3 5", "nan 1"]
+    for text in texts:
+        want = text_numbers(text, "w", np.float64, 10 ** 6, "this table")
+        got = _numbers(text, "w", 10 ** 6)
+        assert got.dtype == np.float64 and np.array_equal(got.view(np.uint64),
+                                                          want.view(np.uint64)), text[:40]
+    with pytest.raises(AppearError, match="at most 3"):
+        _numbers("1 2 3 4", "w", 3)
+    with pytest.raises(AppearError, match="bad number"):
+        _numbers("1 2x 3", "w", 10)

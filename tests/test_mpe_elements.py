@@ -124,6 +124,48 @@ def test_clut_reproduces_linear_functions(grid):
     assert np.isnan(e.apply(np.full((1, len(grid)), np.nan))).all()
 
 
+@pytest.mark.parametrize("grid", [(4,), (3, 5), (4, 3, 5), (3, 4, 2, 5), (2, 3, 2, 2, 3)])
+def test_clut_nlinear_sums_corners_in_the_reference_order(grid):
+    """Bit for bit the reference's InterpND: for each corner (first input = least significant
+    bit) the weight is the product of the fractions or their complements, last input first,
+    in float32; corners added in order into a float32 sum starting at 0."""
+    rng = np.random.default_rng(len(grid))
+    n_out = 3
+    table = rng.standard_normal(int(np.prod(grid)) * n_out).astype(F)
+    table[:4] = -0.0
+    e = elem(clut_xml(grid, table, n_out))
+    x = rng.uniform(-0.1, 1.1, size=(3000, len(grid))).astype(F)
+    x[:40] = np.round(x[:40] * 2) / 2          # grid points, 0, 1: exact fractions
+    x[40:45] = np.nan
+    got = e.apply(x)
+    t = table.reshape(-1, n_out)
+    strides = [int(np.prod(grid[k + 1:])) for k in range(len(grid))]
+    want = np.zeros_like(got)
+    for p, v in enumerate(x):
+        if np.isnan(v).any():
+            want[p] = np.nan
+            continue
+        base, fr = 0, []
+        for k, g in enumerate(grid):
+            u = F(min(max(v[k], F(0)), F(1))) * F(g - 1)
+            i = min(int(np.floor(u)), g - 2)
+            fr.append(F(1) if int(np.floor(u)) >= g - 1 else F(u - F(i)))
+            base += i * strides[k]
+        acc = np.zeros(n_out, dtype=F)
+        for corner in range(1 << len(grid)):
+            w, off = None, 0
+            for k in range(len(grid) - 1, -1, -1):
+                bit = (corner >> k) & 1
+                f = fr[k] if bit else F(F(1) - fr[k])
+                w = f if w is None else F(w * f)
+                off += bit * strides[k]
+            acc = (acc + t[base + off] * w).astype(F)
+        want[p] = acc
+    assert np.array_equal(np.isnan(got), np.isnan(want))
+    ok = ~np.isnan(want)
+    assert np.array_equal(got[ok].view(np.uint32), want[ok].view(np.uint32))
+
+
 def test_clut_tetrahedral_on_linear_function():
     grid = (3, 3, 3)
     coef = np.array([[0.2, -1.0, 0.7]])

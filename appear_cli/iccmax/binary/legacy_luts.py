@@ -42,7 +42,7 @@ def _curve_text(vals: np.ndarray, top: int, parent, name: str) -> None:
         if v.size >= 2 and np.array_equal(v, _ramp(v.size, top)):
             sub(el, "Curve", IdentitySize=v.size)
         else:
-            sub(el, "Curve", " ".join(str(int(x)) for x in v))
+            sub(el, "Curve", " ".join(map(str, v.tolist())))
 
 
 def _read(r, ctx, name: str, eight: bool):
@@ -71,7 +71,7 @@ def _read(r, ctx, name: str, eight: bool):
     otab = r.array(code, n_out * n_otab, "output tables").astype(np.int64).reshape(n_out, n_otab)
     _curve_text(itab, top, node, "BCurves")
     clut = sub(node, "CLUT", GridGranularity=grid)
-    sub(clut, "TableData", " ".join(str(int(v)) for v in table))
+    sub(clut, "TableData", " ".join(map(str, table.tolist())))   # Python ints: one C pass
     _curve_text(otab, top, node, "ACurves")
     return node
 

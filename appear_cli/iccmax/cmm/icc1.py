@@ -17,6 +17,8 @@ Arithmetic is float64 (inputs clipped to [0, 1] before each table, as the refere
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 
 from appear_cli.errors import AppearError
@@ -30,9 +32,28 @@ _MAX_TABLE = 1 << 20
 _LUT_TYPES = ("lut8Type", "lut16Type", "lutAtoBType", "lutBtoAType")
 
 
+#: A text of unsigned integers only (the tables of lut8 / lut16 / curveType as decoded).
+_INTEGERS = re.compile(r"[0-9 \t\r\n]*")
+
+
 def _numbers(text, where: str, cap: int = _MAX_TABLE) -> np.ndarray:
+    """The numbers of a table's text as ``xmlsafe.text_numbers`` reads them (float64).
+
+    A text of plain unsigned integers, what the binary decoder writes for every lut8 /
+    lut16 table (a 17^4 x 3 CLUT is 250,000 of them), is converted by numpy in one C pass:
+    the same values (each integer exact, or correctly rounded beyond 2^53, as ``float``
+    rounds it), several times faster than the per-token parser; anything else, and any
+    text over ``cap`` numbers, takes the general path and its errors.
+    """
     from appear_cli.iccmax.xmlsafe import text_numbers
 
+    if text and _INTEGERS.fullmatch(text):
+        tokens = text.split()
+        if len(tokens) <= cap:
+            try:
+                return np.array(tokens, dtype=np.int64).astype(np.float64)
+            except (ValueError, OverflowError):
+                pass
     return text_numbers(text, where, np.float64, cap, "this table")
 
 

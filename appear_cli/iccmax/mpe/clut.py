@@ -31,7 +31,8 @@ class CLutElement(Element):
                  where="", interpolation: str = "linear"):
         super().__init__(len(grid), n_out, name, where)
         self.grid = tuple(int(g) for g in grid)
-        self.table = table.astype(F32).reshape(-1, n_out)      # (points, n_out)
+        # held as (n_out, points), contiguous: each corner gathers one row per output
+        self._table_t = np.ascontiguousarray(table.astype(F32).reshape(-1, n_out).T)
         self.interpolation = interpolation
         strides = []
         s = 1
@@ -55,10 +56,13 @@ class CLutElement(Element):
             for k, g in enumerate(self.grid):
                 m = F32(g - 1)
                 v = X[k]
-                v = np.where(v < 0, F32(0.0), np.where(v > 1, F32(1.0), v)).astype(F32)
-                x = (v * m).astype(F32)
-                i = np.where(np.isnan(x), 0, np.floor(np.where(np.isnan(x), 0, x))).astype(np.int64)
-                u = (x - i.astype(F32)).astype(F32)
+                # (float32 in, float32 out: astype(copy=False) only guards other dtypes)
+                v = np.where(v < 0, F32(0.0), np.where(v > 1, F32(1.0), v))
+                v = v.astype(F32, copy=False)
+                x = (v * m).astype(F32, copy=False)
+                nan = np.isnan(x)
+                i = np.floor(np.where(nan, F32(0.0), x)).astype(np.int64)
+                u = (x - i.astype(F32)).astype(F32, copy=False)
                 top = i >= g - 1
                 i = np.where(top, g - 2, i)
                 u = np.where(top, F32(1.0), u).astype(F32)
@@ -71,24 +75,40 @@ class CLutElement(Element):
         if self.n_in == 3 and self.interpolation == "tetrahedral":
             return self._tetra(base, fr)
         nd = self.n_in
+        # Corner weights: the product of each input's fraction or its complement, last input
+        # first (as the reference multiplies), in float32. Corners that share their last
+        # inputs share that partial product, so the products are built a level (an input)
+        # at a time: the same float32 operations in the same order, 2^(n+1) - 4 multiplies
+        # instead of n 2^n. weights[c] belongs to corner c (bit k = input k's upper point).
+        one_minus = [(F32(1.0) - f).astype(F32, copy=False) for f in fr]
+        weights = [one_minus[nd - 1], fr[nd - 1]]
+        offsets = [0, int(self.strides[nd - 1])]
+        for k in range(nd - 2, -1, -1):
+            weights = [(w * f).astype(F32, copy=False) for w in weights
+                       for f in (one_minus[k], fr[k])]
+            offsets = [o + bit * int(self.strides[k]) for o in offsets for bit in (0, 1)]
+        # each level appends input k's bit below the others, so entry c is corner c
+        table_t = self._table_t
         out = np.zeros((self.n_out, X.shape[1]), dtype=F32)
-        for corner in range(1 << nd):
-            w = None
-            off = 0
-            for k in range(nd - 1, -1, -1):     # reference multiplies last input first
-                bit = (corner >> k) & 1
-                f = fr[k] if bit else (F32(1.0) - fr[k]).astype(F32)
-                w = f if w is None else (w * f).astype(F32)
-                off += bit * int(self.strides[k])
-            vals = self.table[base + off].T
-            out += vals * w
+        idx = np.empty_like(base)
+        vals = np.empty((self.n_out, X.shape[1]), dtype=F32)
+        for w, off in zip(weights, offsets):    # corners summed in the reference's order
+            np.add(base, off, out=idx)
+            np.take(table_t, idx, axis=1, out=vals)
+            vals *= w
+            out += vals
         return out
+
+    @property
+    def table(self) -> np.ndarray:
+        """The table, (points, n_out) float32 (a view)."""
+        return self._table_t.T
 
     def _tetra(self, base, fr):
         v, u, t = fr      # first, second, third input fractions (reference names)
         s0, s1, s2 = (int(s) for s in self.strides)
-        T = self.table
-        p = lambda a, b, c: T[base + a * s0 + b * s1 + c * s2].T   # noqa: E731
+        T = self._table_t
+        p = lambda a, b, c: T[:, base + a * s0 + b * s1 + c * s2]   # noqa: E731
         n000, n001, n010, n011 = p(0, 0, 0), p(1, 0, 0), p(0, 1, 0), p(1, 1, 0)
         n100, n101, n110, n111 = p(0, 0, 1), p(1, 0, 1), p(0, 1, 1), p(1, 1, 1)
         c1 = (t < u) & (t > v)
