@@ -22,13 +22,13 @@ MAX_BATCH = 100_000
 
 def batch_inputs(pattern: str) -> list[Path]:
     """The TIFF files ``pattern`` matches (``glob`` syntax, ``**`` recursive), sorted."""
-    from appear_cli.iccmax.cmm.formats import _is_tiff
+    from appear_cli.iccmax.cmm.formats import is_tiff
 
     names = sorted(glob.glob(str(pattern), recursive=True))
     files = [Path(n) for n in names if Path(n).is_file()]
     if not files:
         raise AppearError(f"--batch {pattern!r} matches no file")
-    others = [str(f) for f in files if not _is_tiff(f)]
+    others = [str(f) for f in files if not is_tiff(f)]
     if others:
         raise AppearError(f"--batch runs over TIFF images (.tif, .tiff); {pattern!r} also "
                           f"matches {len(others)} other file(s)", where=others[0])
