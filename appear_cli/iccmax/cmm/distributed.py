@@ -409,12 +409,12 @@ class ClusterApply:
 
 def check_names(input_path, output_path) -> None:
     """A TIFF in and a TIFF or Zarr store out (checked before a cluster is reached)."""
-    from appear_cli.iccmax.cmm.formats import _is_tiff
+    from appear_cli.iccmax.cmm.formats import is_tiff
 
-    if not _is_tiff(input_path):
+    if not is_tiff(input_path):
         raise AppearError("--scheduler runs over TIFF images; colour data files run "
                           "locally", where=str(input_path))
-    if not (_is_tiff(output_path) or is_zarr(output_path)):
+    if not (is_tiff(output_path) or is_zarr(output_path)):
         raise AppearError("the output of a TIFF input is a TIFF (.tif) or, with --scheduler, "
                           "a Zarr store (.zarr)", where=str(output_path))
 

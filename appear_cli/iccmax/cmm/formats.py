@@ -17,6 +17,3 @@ BLOCK_PIXELS = 1 << 16
 def is_tiff(path) -> bool:
     """A TIFF file name (``.tif`` / ``.tiff``, any case)."""
     return str(path).lower().endswith(_TIFF_SUFFIXES)
-
-
-_is_tiff = is_tiff  # the former name, still imported by the distributed apply

@@ -154,6 +154,3 @@ def write_preview(path, values: np.ndarray, chain: Chain, inputs: tuple) -> floa
     with atomic_output(path, inputs=inputs) as tmp:
         img.save(tmp, format="PNG", optimize=False)
     return clipped
-
-
-_write_preview = write_preview  # the former name, still imported by the distributed apply
