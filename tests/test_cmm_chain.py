@@ -112,3 +112,21 @@ def test_icc_v4_through_littlecms(tmp_path):
         tiff.write_tiff(tmp_path / "f.tif", img.astype(np.float32))
         apply_profiles([(prof, {}), (prof, {})], tmp_path / "f.tif", tmp_path / "o2.tif",
                        cmm="lcms")
+
+
+@pytest.mark.parametrize("tag, article, first", [("c2sp", "a", True), ("s2cp", "an", False)])
+def test_non_standard_conditions_without_their_conversion_tag(tmp_path, tag, article, first):
+    """A profile under illuminant A (the kit's PCC profile) joined to a D50 one needs its c2sp
+    (leaving) or s2cp (entering) tag: without it the chain is refused, naming the file."""
+    import re
+
+    custom = _p("PCC", "Lab_int-IllumA_2deg-MAT.xml")
+    std = _p("PCC", "Lab_int-D50_2deg.xml")
+    cut = tmp_path / f"no-{tag}.xml"
+    cut.write_text(re.sub(rf"<multiProcessElementType>\s*<TagSignature>{tag}</TagSignature>.*?"
+                          "</multiProcessElementType>", "", custom.read_text(), flags=re.S))
+    labels = [s.label for s in Chain([Link(custom, 3), Link(std, 3)]).stages]
+    assert "PCS matrix" in labels   # with the tag: the c2sp conversion runs
+    with pytest.raises(AppearError, match=f"{cut}: non-standard connection conditions without "
+                                          f"{article} {tag} tag"):
+        Chain([Link(cut, 3), Link(std, 3)] if first else [Link(std, 3), Link(cut, 3)])

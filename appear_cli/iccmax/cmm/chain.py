@@ -37,7 +37,7 @@ from appear_cli.iccmax.cmm import pcs
 from appear_cli.iccmax.cmm.connect import connect
 from appear_cli.iccmax.cmm.named import NamedXform
 from appear_cli.iccmax.cmm.pipeline import Pipeline, optimise
-from appear_cli.iccmax.cmm.spaces import DEVICE_INV, PERCEPTUAL, compatible, decode_intent
+from appear_cli.iccmax.cmm.spaces import PERCEPTUAL, compatible, decode_intent, encoding_space
 from appear_cli.iccmax.cmm.tags import select_colour_tag, select_mcs_tag
 from appear_cli.iccmax.cmm.xform import Xform
 from appear_cli.iccmax.cmm.pcs import ConnectionConditions
@@ -225,16 +225,11 @@ class Chain:
 
     def input_space_for_encoding(self) -> tuple[str, bool]:
         """(space, device) the first transform reads: device=True for XYZ/Lab device data."""
-        s = self.src_space
-        if s in ("dXYZ", "dLab"):
-            return DEVICE_INV[s], True
-        return s, False
+        return encoding_space(self.src_space)
 
     def output_space_for_encoding(self) -> tuple[str, bool]:
-        s = self.dst_space
-        if s in ("dXYZ", "dLab"):
-            return DEVICE_INV[s], True
-        return s, False
+        """(space, device) the last transform writes, as :meth:`input_space_for_encoding`."""
+        return encoding_space(self.dst_space)
 
     def run_named(self, names: list[str], tints, output_encoding: str = "icEncodeFloat"):
         """Named colours (names and tints) through the chain -> output values."""

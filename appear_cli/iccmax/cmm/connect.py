@@ -170,15 +170,12 @@ def _push_xyz_convert(steps: Steps, a: Xform, b: Xform) -> None:
     src, dst = a.cc, b.cc
     if src.is_equivalent(dst):
         return
-    if not src.is_standard():
-        chain = src.custom_to_standard()
+    for cc, env, tag, article, convert in ((src, a.env, "c2sp", "a", src.custom_to_standard),
+                                          (dst, b.env, "s2cp", "an", dst.standard_to_custom)):
+        if cc.is_standard():
+            continue
+        chain = convert()
         if chain is None:
-            raise AppearError("non-standard connection conditions without a c2sp tag",
-                              where=src.profile.where)
-        steps.push(_pcc_step(chain, a.env, f"{src.profile.path.name} c2sp"))
-    if not dst.is_standard():
-        chain = dst.standard_to_custom()
-        if chain is None:
-            raise AppearError("non-standard connection conditions without an s2cp tag",
-                              where=dst.profile.where)
-        steps.push(_pcc_step(chain, b.env, f"{dst.profile.path.name} s2cp"))
+            raise AppearError(f"non-standard connection conditions without {article} {tag} tag",
+                              where=cc.profile.where)
+        steps.push(_pcc_step(chain, env, f"{cc.profile.path.name} {tag}"))

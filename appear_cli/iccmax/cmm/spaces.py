@@ -58,6 +58,7 @@ def decode_intent(intent_arg: int | None, where=None) -> tuple[int | None, str, 
     return rest % 10, "color" if kind == "color-bpc" else kind, True
 
 DEVICE = {"XYZ ": "dXYZ", "Lab ": "dLab"}
+DEVICE_INV = {v: k for k, v in DEVICE.items()}
 
 
 def _channels(space: str, profile=None) -> int:
@@ -86,4 +87,10 @@ def compatible(a: str, b: str) -> bool:
     return False
 
 
-DEVICE_INV = {v: k for k, v in DEVICE.items()}
+def encoding_space(space: str) -> tuple[str, bool]:
+    """The space data of ``space`` is encoded in, and whether it is device data: the device
+    XYZ / Lab aliases (``dXYZ``, ``dLab``) are encoded as XYZ / Lab (True); any other
+    space as itself (False)."""
+    if space in DEVICE_INV:
+        return DEVICE_INV[space], True
+    return space, False
