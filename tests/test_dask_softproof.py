@@ -13,21 +13,14 @@ from click.testing import CliRunner
 pytest.importorskip("distributed")
 
 from appear_cli.cli import main  # noqa: E402
-from appear_cli.io.tiff import write_tiff  # noqa: E402
-from tests.test_softproof_cli import primaries_fit, slopes_file  # noqa: E402
+from tests.softproof_inputs import write_proof_inputs  # noqa: E402
 
 
 @pytest.fixture(scope="module")
 def relief(tmp_path_factory):
     d = tmp_path_factory.mktemp("dask-sp")
-    fit = primaries_fit()
-    (d / "prim.json").write_text(json.dumps(fit))
-    (d / "slopes.json").write_text(json.dumps(slopes_file(fit)))
-    rng = np.random.default_rng(7)
-    xyz = np.array([fit["samples"][n]["xyz_045"] for n in fit["samples"]]) / 100.0
-    write_tiff(d / "c.tif", xyz[rng.integers(0, 8, size=(90, 75))].astype(np.float32))
     yy, xx = np.mgrid[0:90, 0:75]
-    write_tiff(d / "h.tif", (3 * np.sin(xx / 7.0) * np.cos(yy / 11.0)).astype(np.float32))
+    write_proof_inputs(d, 3 * np.sin(xx / 7.0) * np.cos(yy / 11.0), seed=7)
     return d
 
 

@@ -8,52 +8,15 @@ from click.testing import CliRunner
 
 from appear_cli.cli import main
 from appear_cli.io.tiff import open_tiff, write_tiff
-
-
-def primaries_fit(model="ward"):
-    """A fit file of the 8 synthetic primaries with their true parameters (no fitting needed)."""
-    from appear_cli.brdf.geometry import inplane_vectors
-    from appear_cli.brdf.models import get_model
-    from appear_cli.brdf.synthetic import generate
-    from appear_cli.colorimetry import white_xyz
-
-    ss = generate(model, illuminant="D50", observer="2")
-    mdl = get_model(model)
-    white = white_xyz("D50", "2") / 100.0
-    L45, V45 = inplane_vectors(45.0, 0.0)
-    samples = {}
-    for k, name in enumerate(ss.names):
-        p = ss.params[k]
-        samples[name] = {"values": [float(v) for v in p],
-                         "xyz_045": [float(v) for v in 100 * mdl.evaluate(p, L45, V45, None, white)]}
-    return {"format": "appear-brdf-fit", "version": 1, "model": mdl.name,
-            "parameters": list(mdl.parameters), "convention": "guide", "illuminant": "D50",
-            "observer": "2", "white": [float(v) for v in white], "samples": samples}
-
-
-def slopes_file(fit):
-    W = np.asarray(fit["samples"]["W"]["xyz_045"])
-    K = np.asarray(fit["samples"]["K"]["xyz_045"])
-    ang = [0, 15, 30, 45, 60]
-    return {"format": "appear-slopes", "version": 1, "geometry": "0:45", "slopes_deg": ang,
-            "white": [list(W * (1 - 0.001 * a)) for a in ang],
-            "black": [list(K + (W - K) * 0.001 * a) for a in ang]}
+from tests.softproof_inputs import primaries_fit, slopes_file, write_proof_inputs  # noqa: F401 (imported from here by other tests)
 
 
 @pytest.fixture(scope="module")
 def files(tmp_path_factory):
     d = tmp_path_factory.mktemp("sp")
-    fit = primaries_fit()
-    (d / "prim.json").write_text(json.dumps(fit))
-    (d / "slopes.json").write_text(json.dumps(slopes_file(fit)))
-    rng = np.random.default_rng(5)
-    names = list(fit["samples"])
-    xyz = np.array([fit["samples"][n]["xyz_045"] for n in names]) / 100.0
-    colour = xyz[rng.integers(0, 8, size=(12, 10))]
-    write_tiff(d / "c.tif", colour.astype(np.float32))
     h = np.zeros((12, 10), np.float32)
     h[:, 4:] = np.arange(6) * 0.3          # a ramp of atan(0.3 * s) after column 4
-    write_tiff(d / "h.tif", h)
+    write_proof_inputs(d, h, seed=5)
     write_tiff(d / "flat.tif", np.zeros((12, 10), np.float32))
     return d
 
