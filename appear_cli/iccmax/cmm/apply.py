@@ -97,15 +97,17 @@ def apply_profiles(profiles, input_path, output_path, *, intent: int | None = No
         data files icEncodeFloat.
     quiet
         No progress on stderr.
-    block_rows, preview, tile, compress, planar, threads, embed
+    block_rows, preview, tile, compress, planar
         TIFF only (see :func:`apply_tiff`); a data file with ``preview``, ``tile``,
-        ``compress``, ``planar`` or ``embed`` is refused.
+        ``compress`` or ``planar`` is refused.
     trace
         Pixel indices in reading order (TIFF: ``y * width + x``; data files: the
         colour's line, from 0) whose calculator trace (:meth:`Chain.trace`, the
         reference's ``-debugcalc`` format) is written while the input is processed.
     trace_out
         Where the trace goes: a path (written atomically) or a text stream; None: stderr.
+    threads, embed
+        TIFF only (see :func:`apply_tiff`); a data file with ``embed`` is refused.
     cmm
         'native' or 'lcms' (littleCMS for chains holding a binary ICC v2 / v4 profile,
         8-bit images; no ``embed``, no ``trace``).
