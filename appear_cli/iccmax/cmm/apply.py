@@ -339,46 +339,11 @@ def apply_data(links: list[Link], input_path, output_path, *, inputs: tuple,
     dict
         ``chain``, ``src``, ``dst``, ``colours``, ``traced``.
     """
-    from appear_cli.io.colordata import (ColorData, check_color_data_output, read_color_data,
-                                         write_color_data)
+    from appear_cli.iccmax.cmm.data_stream import run_color_data
 
-    check_color_data_output(output_path, inputs)      # before reading: o.tif, '.', a device...
-    data = read_color_data(input_path)
-    if data.space is not None:
-        chain = Chain(links, src_space=data.space)
-        in_encoding = data.encoding
-    else:
-        chain = Chain(links, first_input=True if first_input is None else first_input)
-        in_encoding = "icEncodeFloat"
-    n_colours = int(data.values.shape[0])
-    _check_trace_pixels(pixels, n_colours, "colours", input_path)
-    labels = None if pixels is None else [f"pixel {i} (line {i + 1} of the data)"
-                                          for i in pixels]
-    out_encoding = OUTPUT_ENCODINGS[encoding][1] if encoding else "icEncodeFloat"
-    if data.space == "nmcl":
-        if pixels is not None:
-            with _trace_stream(trace_out, inputs) as stream:
-                chain.trace(data.values[pixels, :1], labels, output_encoding=out_encoding,
-                            stream=stream, names=[data.names[i] for i in pixels])
-        values = chain.run_named(data.names, data.values[:, 0], out_encoding)
-        src = "nmcl"
-    else:
-        if data.values.shape[1] != chain.n_in:
-            raise AppearError(f"the data has {data.values.shape[1]} channels, the chain takes "
-                              f"{chain.n_in}", where=str(input_path))
-        if pixels is not None:
-            with _trace_stream(trace_out, inputs) as stream:
-                chain.trace(data.values[pixels], labels, in_encoding, out_encoding,
-                            input_space=data.space, stream=stream)
-        values = chain.run(data.values, in_encoding, out_encoding, input_space=data.space)
-        src = chain.src_space
-    space, _ = chain.output_space_for_encoding()
-    write_color_data(output_path, ColorData(values, space=space, encoding=out_encoding,
-                                            channels=channel_labels(chain, wavelengths)),
-                     inputs=inputs)
-    return {"chain": [repr(x) for x in chain.xforms], "src": src,
-            "dst": chain.dst_space, "colours": int(values.shape[0]),
-            "traced": 0 if pixels is None else int(pixels.size)}
+    # streamed: a block of colours at a time, whatever the file's length (issue #13)
+    return run_color_data(links, first_input, input_path, output_path, inputs, encoding,
+                          pixels, trace_out, wavelengths=wavelengths)
 
 
 def _check_trace_pixels(pixels, total: int, what: str, input_path) -> None:
