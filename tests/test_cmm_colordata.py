@@ -65,8 +65,8 @@ def test_named_round_trip(tmp_path):
     ("RGB\nicEncodeFloat\n1 2 3\n", r":1: first line"),
     ("'QQQQ'\nicEncodeFloat\n", r":1: unknown colour space"),
     ("'RGB '\nicEncodeNothing\n", r":2: unknown encoding"),
-    ("'RGB '\nicEncodeFloat\n\n1 2 3\n1 2\n", r":5: 2 values, 3 expected"),
-    ("'RGB '\nicEncodeFloat\n1 2 x\n", r":3: bad number"),
+    ("'RGB '\nicEncodeFloat\n\n1 2 3\n1 2\n", r":5 \(column 3\): 2 values, 3 expected"),
+    ("'RGB '\nicEncodeFloat\n1 2 x\n", r":3 \(column 3\): bad number"),
     ("'nmcl'\nicEncodeValue\nRed 1\n", r":3: expected"),
 ])
 def test_bad_reference_text(tmp_path, text, match):
@@ -79,7 +79,7 @@ def test_bad_reference_text(tmp_path, text, match):
 def test_bad_csv(tmp_path):
     path = tmp_path / "bad.csv"
     path.write_text("R,G,B\n1,2,3\n1,2\n")
-    with pytest.raises(AppearError, match=r"bad.csv:3: 2 values, 3 expected"):
+    with pytest.raises(AppearError, match=r"bad.csv:3 \(column B\): 2 values, 3 expected"):
         cd.read_color_data(path)
     path.write_text("R,G,B\n1,oops,3\n")
     with pytest.raises(AppearError, match=r"bad.csv:2 \(column G\): bad number"):

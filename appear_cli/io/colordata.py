@@ -22,6 +22,7 @@ names; lines starting with ``#`` are comments. CSV carries no colour space.
 
 from __future__ import annotations
 
+import contextlib
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -98,21 +99,27 @@ def _strip_comment(text: str) -> str:
 _NAME_RE = re.compile(r'^\{ "(?P<name>[^"]+)" \}(?P<rest>.*)$')
 
 
-def read_reference_text(path) -> ColorData:
-    """Read the reference's text data format (see module docstring)."""
-    path = Path(path)
-    where = str(path)
-    require_file(path)
-    try:
-        text = path.read_text(encoding="utf-8", errors="strict")
-    except FileNotFoundError:
-        raise AppearError("file not found", where=where) from None
-    except UnicodeDecodeError:
-        raise AppearError("not a text file", where=where) from None
-    lines = text.splitlines()
-    if len(lines) < 2:
-        raise AppearError("expected a colour space line and an encoding line", where=where)
-    m = re.match(r"""^\s*(['"])([^'"]{1,6})\1""", lines[0])  # the reference writes "..."
+#: Colours read, run and written at a time by :class:`ColorDataStream` users.
+CHUNK_ROWS = 65536
+#: Most colours a whole read (:func:`read_color_data`) holds; :class:`ColorDataStream`
+#: reads a file of any length.
+MAX_ROWS = 5_000_000
+
+
+def _reference_rows(path: Path, info: dict):
+    """``(line, values, name)`` of each colour of a reference-format file, streamed line by
+    line; ``info`` gets ``space``, ``encoding`` and ``n`` before the first colour."""
+    from appear_cli.io.cgats import iter_lines
+
+    lines = iter_lines(path, encoding="utf-8-sig", errors="strict")
+    head = []
+    for item in lines:
+        head.append(item)
+        if len(head) == 2:
+            break
+    if len(head) < 2:
+        raise AppearError("expected a colour space line and an encoding line", where=str(path))
+    m = re.match(r"""^\s*(['"])([^'"]{1,6})\1""", head[0][1])  # the reference writes "..."
     if not m:
         raise AppearError("first line must give the colour space in quotes, e.g. 'RGB '",
                           where=located(path, 1))
@@ -123,13 +130,13 @@ def read_reference_text(path) -> ColorData:
         n = space_channels(space)
     except ValueError as exc:
         raise AppearError(str(exc), where=located(path, 1)) from None
-    tokens = _strip_comment(lines[1]).split()
+    tokens = _strip_comment(head[1][1]).split()
     encoding = _ENCODING_BY_LOWER.get(tokens[0].lower()) if tokens else None
     if encoding is None:
         raise AppearError(f"unknown encoding {tokens[0] if tokens else ''!r}; one of "
                           + ", ".join(ENCODINGS), where=located(path, 2))
-    values, names, where_lines = [], [], []
-    for number, raw in enumerate(lines[2:], start=3):
+    info.update(space=space, encoding=encoding, n=1 if space == NAMED else n, channels=None)
+    for number, raw in lines:
         if space == NAMED:
             line = raw.strip()
             if not line or line.startswith(";"):
@@ -141,24 +148,23 @@ def read_reference_text(path) -> ColorData:
             try:
                 tint = float(rest[0]) if rest else 1.0
             except ValueError:
-                raise AppearError(f"bad tint {rest[0]!r}", where=located(path, number)) from None
-            names.append(nm.group("name"))
-            values.append([tint])
+                raise AppearError(f"bad tint {rest[0]!r}", where=located(path, number, "2")) from None
+            yield number, [tint], nm.group("name")
         else:
             fields = _strip_comment(raw).split()
             if not fields:
                 continue
             if len(fields) != n:
                 raise AppearError(f"{len(fields)} values, {n} expected for {space!r}",
-                                  where=located(path, number))
-            try:
-                values.append([float(f) for f in fields])
-            except ValueError as exc:
-                raise AppearError(f"bad number ({exc})", where=located(path, number)) from None
-        where_lines.append(number)
-    arr = np.asarray(values, dtype=np.float64).reshape(-1, 1 if space == NAMED else n)
-    return ColorData(arr, space, encoding, names if space == NAMED else None, None,
-                     where_lines, where)
+                                  where=located(path, number, str(min(len(fields), n) + 1)))
+            row = []
+            for k, f in enumerate(fields):
+                try:
+                    row.append(float(f))
+                except ValueError as exc:
+                    raise AppearError(f"bad number ({exc})",
+                                      where=located(path, number, str(k + 1))) from None
+            yield number, row, None
 
 
 def is_number(text: str) -> bool:
@@ -170,14 +176,13 @@ def is_number(text: str) -> bool:
         return False
 
 
-def read_csv(path) -> ColorData:
-    """Read a CSV of colours (optional header line of channel names)."""
-    path = Path(path)
-    where = str(path)
-    require_file(path)
+def _csv_rows(path: Path, info: dict):
+    """``(line, values, None)`` of each colour of a CSV, streamed; ``info`` gets ``n`` and
+    ``channels`` (the header line's names, or None) before the first colour."""
     from appear_cli.io.cgats import iter_csv_rows
 
-    values, where_lines, channels, n = [], [], None, None
+    channels, n = None, None
+    info.update(space=None, encoding=None)
     for number, row in iter_csv_rows(path, encoding="utf-8-sig", errors="strict"):
         row = [c.strip() for c in row]
         if not row or all(not c for c in row) or row[0].startswith("#"):
@@ -187,42 +192,132 @@ def read_csv(path) -> ColorData:
             continue
         if n is None:
             n = len(row)
+        info.update(n=n, channels=channels)
         if len(row) != n:
-            raise AppearError(f"{len(row)} values, {n} expected", where=located(path, number))
+            raise AppearError(f"{len(row)} values, {n} expected",
+                              where=located(path, number, channels[min(len(row), n)] if channels and len(row) < n
+                                            else str(min(len(row), n) + 1)))
         try:
-            values.append([float(c) for c in row])
+            values = [float(c) for c in row]
         except ValueError:
             bad = next(i for i, c in enumerate(row) if not is_number(c))
             raise AppearError(f"bad number {row[bad]!r}",
                               where=located(path, number, channels[bad] if channels else str(bad + 1))) from None
-        where_lines.append(number)
-    if n is None or not values:     # a header without rows is refused as an empty file is
-        raise AppearError("no colours in file" if n is None else
-                          "no colours below the header line", where=where)
-    return ColorData(np.asarray(values, dtype=np.float64).reshape(-1, n), None, None, None,
-                     channels, where_lines, where)
+        yield number, values, None
+    if n is None:
+        raise AppearError("no colours in file", where=str(path))
+    info.update(n=n, channels=channels)
+
+
+class ColorDataStream:
+    """A colour data file (CSV when the name ends in ``.csv``, else the reference format)
+    read in blocks, in one pass: memory does not grow with its length.
+
+    After construction ``space``, ``encoding``, ``channels`` and ``n_channels`` are known
+    (the header, and a CSV's first colour); :meth:`chunks` yields :class:`ColorData` blocks
+    (``lines`` of each colour kept) and may run once; ``n`` is the number of colours once
+    it has run to the end. A file without colours is refused.
+    """
+
+    def __init__(self, path):
+        self.path = Path(path)
+        require_file(self.path)
+        info: dict = {}
+        rows = (_csv_rows if str(path).lower().endswith(".csv") else _reference_rows)(self.path, info)
+        self._first = next(rows, None)
+        if self._first is None:         # a header without rows is refused as an empty file is
+            raise AppearError("no colours below the header line" if info.get("channels") or info.get("space")
+                              else "no colours in file", where=str(self.path))
+        self._rows = rows
+        self.space, self.encoding = info["space"], info["encoding"]
+        self.channels, self.n_channels = info["channels"], info["n"]
+        self.n = None
+
+    def chunks(self, size: int = CHUNK_ROWS):
+        from itertools import chain
+
+        named = self.space == NAMED
+        values, names, lines = [], [], []
+        done = 0
+        for number, row, name in chain([self._first], self._rows):
+            values.append(row)
+            lines.append(number)
+            if named:
+                names.append(name)
+            if len(values) >= size:
+                done += len(values)
+                yield self._block(values, names, lines)
+                values, names, lines = [], [], []
+        if values:
+            done += len(values)
+            yield self._block(values, names, lines)
+        self.n = done
+
+    def _block(self, values, names, lines) -> ColorData:
+        arr = np.asarray(values, dtype=np.float64).reshape(-1, self.n_channels)
+        return ColorData(arr, self.space, self.encoding, list(names) if self.space == NAMED else None,
+                         self.channels, list(lines), str(self.path))
+
+
+def read_reference_text(path) -> ColorData:
+    """Read the reference's text data format (see module docstring), whole."""
+    return _read_whole(path, _reference_rows)
+
+
+def read_csv(path) -> ColorData:
+    """Read a CSV of colours (optional header line of channel names), whole."""
+    return _read_whole(path, _csv_rows)
+
+
+def _read_whole(path, rows_of) -> ColorData:
+    path = Path(path)
+    require_file(path)
+    info: dict = {}
+    values, names, lines = [], [], []
+    for number, row, name in rows_of(path, info):
+        if len(values) >= MAX_ROWS:
+            raise AppearError(f"more than {MAX_ROWS} colours (apply streams a file of any length)",
+                              where=located(path, number))
+        values.append(row)
+        lines.append(number)
+        names.append(name)
+    if not values:
+        if info.get("space") is None:
+            raise AppearError("no colours below the header line", where=str(path))
+        # the reference format may have no colours: an empty block
+    space = info.get("space")
+    return ColorData(np.asarray(values, dtype=np.float64).reshape(-1, info["n"]), space, info.get("encoding"),
+                     names if space == NAMED else None, info.get("channels"), lines, str(path))
 
 
 def read_color_data(path) -> ColorData:
-    """Read a colour data file: CSV when the name ends in ``.csv``, else the reference format."""
+    """Read a colour data file whole: CSV when the name ends in ``.csv``, else the reference format."""
     if str(path).lower().endswith(".csv"):
         return read_csv(path)
     return read_reference_text(path)
 
 
-def format_reference_text(data: ColorData, precision: int = 9) -> str:
-    """The reference text format for ``data`` (space and encoding must be set)."""
+def _header_lines(data: ColorData, csv: bool) -> list[str]:
+    if csv:
+        return [",".join(data.channels)] if data.channels else []
     if data.space is None or data.encoding is None:
         raise ValueError("the reference format needs a colour space and an encoding")
-    out = [f"'{data.space}'\t; Data Format", f"{data.encoding}\t; Encoding", ""]
+    return [f"'{data.space}'\t; Data Format", f"{data.encoding}\t; Encoding", ""]
+
+
+def _row_lines(data: ColorData, csv: bool, precision: int) -> list[str]:
     fmt = f"{{:.{precision}f}}"
+    if csv:
+        return [",".join(_fmt(v, fmt) for v in row) for row in np.asarray(data.values, dtype=np.float64)]
     if data.names is not None:
-        for name, row in zip(data.names, data.values):
-            out.append(f'{{ "{name}" }}' + (" " + fmt.format(row[0]) if len(row) else ""))
-    else:
-        for row in np.asarray(data.values, dtype=np.float64):
-            out.append(" ".join(_fmt(v, fmt) for v in row))
-    return "\n".join(out) + "\n"
+        return [f'{{ "{name}" }}' + (" " + fmt.format(row[0]) if len(row) else "")
+                for name, row in zip(data.names, data.values)]
+    return [" ".join(_fmt(v, fmt) for v in row) for row in np.asarray(data.values, dtype=np.float64)]
+
+
+def format_reference_text(data: ColorData, precision: int = 9) -> str:
+    """The reference text format for ``data`` (space and encoding must be set)."""
+    return "\n".join(_header_lines(data, False) + _row_lines(data, False, precision)) + "\n"
 
 
 def _fmt(v: float, fmt: str) -> str:
@@ -236,13 +331,50 @@ def _fmt(v: float, fmt: str) -> str:
 
 def format_csv(data: ColorData, precision: int = 9) -> str:
     """CSV text for ``data`` (a header line when channel names are known)."""
-    fmt = f"{{:.{precision}f}}"
-    out = []
-    if data.channels:
-        out.append(",".join(data.channels))
-    for row in np.asarray(data.values, dtype=np.float64):
-        out.append(",".join(_fmt(v, fmt) for v in row))
-    return "\n".join(out) + "\n"
+    return "\n".join(_header_lines(data, True) + _row_lines(data, True, precision)) + "\n"
+
+
+class ColorDataWriter:
+    """The sink of :func:`color_data_writer`: :meth:`write` appends a :class:`ColorData`
+    block (its ``values``, and ``names`` for named colours)."""
+
+    def __init__(self, fh, header: ColorData, csv: bool, precision: int):
+        self._fh, self._header, self._csv, self._precision = fh, header, csv, precision
+        self._first = True
+
+    def write(self, values, names=None) -> None:
+        block = ColorData(np.asarray(values, dtype=np.float64), self._header.space, self._header.encoding,
+                          names, self._header.channels)
+        lines = _row_lines(block, self._csv, self._precision)
+        if not lines:
+            return
+        text = "\n".join(lines)
+        if self._first and not self._started:
+            self._fh.write(text)
+        else:
+            self._fh.write("\n" + text)
+        self._first = False
+        self._started = True
+
+
+@contextlib.contextmanager
+def color_data_writer(path, header: ColorData, inputs: tuple = (), precision: int = 9):
+    """Write colour data block by block (CSV for ``*.csv``, else the reference format;
+    ``header`` gives the space, encoding and channel names): yields a
+    :class:`ColorDataWriter`. Through :func:`appear_cli.fileio.atomic_output`, the file
+    appears only when the block ends without an exception; its bytes are those of
+    :func:`write_color_data` for the same colours."""
+    from appear_cli.fileio import atomic_output
+
+    check_color_data_output(path, inputs)
+    csv = str(path).lower().endswith(".csv")
+    head = _header_lines(header, csv)
+    with atomic_output(path, inputs) as tmp, open(tmp, "w", encoding="utf-8", newline="\n") as fh:
+        fh.write("\n".join(head))
+        sink = ColorDataWriter(fh, header, csv, precision)
+        sink._started = bool(head)
+        yield sink
+        fh.write("\n")
 
 
 #: Extensions of other formats: a colour data result under such a name is refused (it would
