@@ -39,6 +39,16 @@ def cbrtf(x) -> np.ndarray:
     inputs, which shows in Lab at the 1e-5 level. Frexp, a quadratic first guess, one
     Halley step in double, ldexp. Zeros, infinities and NaN come back as ``x + x`` (their
     own value, -0 kept); negative numbers give the real (negative) cube root.
+
+    Parameters
+    ----------
+    x : array_like
+        Values, taken as float32.
+
+    Returns
+    -------
+    numpy.ndarray
+        float32 cube roots, bit for bit glibc's.
     """
     x = np.asarray(x, dtype=np.float32)
     with np.errstate(all="ignore"):
@@ -58,9 +68,21 @@ def cbrtf(x) -> np.ndarray:
 
 
 def cubeth(v) -> np.ndarray:
-    """``icCubeth`` on float32 values: :func:`cbrtf` above 0.008856, else the linear segment
-    7.787 v + 16/116 in double rounded to float32. The comparison is made in double, as C
-    promotes ``v > 0.008856``."""
+    """``icCubeth``, the f(t) of CIELAB (CIE 15; the seed's Lab PCS, section 2.1), on float32 values.
+
+    :func:`cbrtf` above 0.008856, else the linear segment 7.787 v + 16/116 in double
+    rounded to float32. The comparison is made in double, as C promotes ``v > 0.008856``.
+
+    Parameters
+    ----------
+    v : array_like
+        Values, taken as float32 (XYZ divided by the white).
+
+    Returns
+    -------
+    numpy.ndarray
+        float32 f(v).
+    """
     v = np.asarray(v, dtype=np.float32)
     lin = (CUBETH_SLOPE * v.astype(np.float64) + CUBETH_OFFSET).astype(np.float32)
     with np.errstate(invalid="ignore"):
@@ -68,9 +90,10 @@ def cubeth(v) -> np.ndarray:
 
 
 def icubeth(v) -> np.ndarray:
-    """``icICubeth``, the inverse of :func:`cubeth` (f^-1 of CIELAB, CIE 15; the seed's Lab
-    PCS, section 2.1) with the reference's clipping: v^3 above 6/29, the linear segment
-    (v - 16/116) / 7.787 above 16/116, else 0.
+    """``icICubeth``, the inverse of :func:`cubeth` (f^-1 of CIELAB) with the reference's clipping.
+
+    v^3 above 6/29, the linear segment (v - 16/116) / 7.787 above 16/116, else 0 (CIE 15;
+    the seed's Lab PCS, section 2.1).
 
     Parameters
     ----------

@@ -21,7 +21,23 @@ MAX_BATCH = 100_000
 
 
 def batch_inputs(pattern: str) -> list[Path]:
-    """The TIFF files ``pattern`` matches (``glob`` syntax, ``**`` recursive), sorted."""
+    """The TIFF files ``pattern`` matches (``glob`` syntax, ``**`` recursive), sorted.
+
+    Parameters
+    ----------
+    pattern : str
+        A glob pattern (``in/*.tif``, ``in/**/*.tiff``).
+
+    Returns
+    -------
+    list of pathlib.Path
+        The matching files, sorted by name.
+
+    Raises
+    ------
+    AppearError
+        No match, a match that is not a TIFF, more than :data:`MAX_BATCH` files.
+    """
     from appear_cli.iccmax.cmm.formats import is_tiff
 
     names = sorted(glob.glob(str(pattern), recursive=True))
@@ -39,8 +55,25 @@ def batch_inputs(pattern: str) -> list[Path]:
 
 
 def batch_outputs(inputs: list[Path], out_dir) -> list[Path]:
-    """``out_dir / input name`` for each input; two inputs of one name, or an output onto
-    an input, are refused."""
+    """The output of each input: ``out_dir / input name``.
+
+    Parameters
+    ----------
+    inputs : list of pathlib.Path
+        The batch's images (:func:`batch_inputs`).
+    out_dir
+        The output folder (it may not exist yet; its parent must).
+
+    Returns
+    -------
+    list of pathlib.Path
+        One output per input, in order.
+
+    Raises
+    ------
+    AppearError
+        Two inputs of one name, an output onto an input, an ``out_dir`` that is a file.
+    """
     out_dir = Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
         raise AppearError("--out-dir is not a folder", where=str(out_dir))
@@ -71,19 +104,42 @@ def _check_inputs(inputs: list[Path], n_in: int) -> None:
                                   where=str(p))
 
 
-def apply_batch(profiles, pattern: str, out_dir, scheduler: str | None = None,
+def apply_batch(profiles, pattern: str, out_dir, *, scheduler: str | None = None,
                 intent: int | None = None, direction: str | None = None,
                 encoding: str | None = None, quiet: bool = True, echo=None,
                 tile: int | None = None, compress: bool = False, planar: bool = False,
                 task_size: int | None = None) -> list[dict]:
-    """The chain over every TIFF ``pattern`` matches, into ``out_dir`` (created) under the
-    inputs' names; locally, or on the Dask cluster ``scheduler`` (see
-    :func:`~appear_cli.iccmax.cmm.distributed.connect`).
+    """Run one chain over every TIFF ``pattern`` matches, into ``out_dir`` under their names.
 
-    ``echo(line)`` receives one summary line per image as it is written. Returns the
-    summaries of :func:`~appear_cli.iccmax.cmm.apply.apply_profiles` (plus ``input``,
-    ``output``, ``seconds``). An error stops the batch; the outputs written before stay
-    (each is complete), the failing one leaves nothing.
+    Locally (the profiles parsed once for the batch), or on the Dask cluster
+    ``scheduler``. An error stops the batch; the outputs written before stay (each is
+    complete), the failing one leaves nothing.
+
+    Parameters
+    ----------
+    profiles
+        As :func:`~appear_cli.iccmax.cmm.apply.apply_profiles` takes them.
+    pattern : str
+        The images (:func:`batch_inputs`).
+    out_dir
+        The output folder, created when absent (:func:`batch_outputs`).
+    scheduler : str or None
+        A Dask scheduler's address or ``local`` / ``local:N``
+        (:func:`~appear_cli.iccmax.cmm.distributed.connect`); None: this process.
+    intent, direction, encoding, quiet
+        As :func:`~appear_cli.iccmax.cmm.apply.apply_profiles`.
+    echo : callable or None
+        Receives one summary line per image as it is written.
+    tile, compress, planar
+        The output TIFFs' layout, as :func:`~appear_cli.iccmax.cmm.apply.apply_tiff`.
+    task_size : int or None
+        With a scheduler: tiles of that many pixels a side per task.
+
+    Returns
+    -------
+    list of dict
+        The summaries of :func:`~appear_cli.iccmax.cmm.apply.apply_profiles` plus
+        ``input``, ``output``, ``seconds``.
     """
     inputs = batch_inputs(pattern)
     outputs = batch_outputs(inputs, out_dir)

@@ -45,10 +45,22 @@ from appear_cli.iccmax.cmm.pcs import ConnectionConditions
 
 @dataclass
 class Link:
-    """One profile of a chain: ``profile`` (path or Profile), ``intent`` as the reference
-    takes it (0-3, plus 10 x kind: 13 = intent 3 without D2B/B2D tags, 80 = MCS), ``env``
-    (name -> value, for this profile alone), ``pcc`` (path or Profile) replacing the
-    connection conditions."""
+    """One profile of a chain, with its intent, environment and connection conditions.
+
+    Parameters
+    ----------
+    profile
+        A path or a loaded :class:`~appear_cli.iccmax.cmm.profile.Profile`.
+    intent : int or None
+        As the reference takes it: 0-3 plus 10 x kind (13 = intent 3 without D2Bx / B2Dx
+        tags, 80 = MCS; :func:`~appear_cli.iccmax.cmm.spaces.decode_intent`); None: the
+        header's intent.
+    env : dict
+        Name -> value of the CMM environment variables, for this profile alone (the
+        seed's Article VI; the reference's ``-ENV:``).
+    pcc
+        A path or Profile whose connection conditions replace the profile's, or None.
+    """
 
     profile: object
     intent: int | None = None
@@ -94,12 +106,28 @@ def _entry(h, kind: str, is_input: bool, intent, use_d2b: bool, where):
 class Chain:
     """A transform chain built like the reference's CIccNamedColorCmm (see module docstring).
 
-    ``src_space`` is the data's colour space signature ('' when unknown, e.g. TIFF input,
-    then the first profile's direction is ``first_input``). After construction the chain
-    is ready: ``dst_space``, ``n_in``, ``n_out`` tell its ends; ``pipeline`` holds the
-    whole chain as one optimised list of stages
+    After construction the chain is ready: ``dst_space``, ``n_in``, ``n_out`` tell its
+    ends; ``pipeline`` holds the whole chain as one optimised list of stages
     (:class:`~appear_cli.iccmax.cmm.pipeline.Pipeline`, channel-first blocks), which
     :meth:`run`, :meth:`apply_internal`, :meth:`run_named` and :meth:`trace` all use.
+
+    Parameters
+    ----------
+    links : list of Link
+        The profiles in order (a bare path or Profile is taken as ``Link(it)``).
+    src_space : str
+        The data's colour space signature; '' when unknown (e.g. TIFF input), then the
+        first profile's direction is ``first_input``.
+    first_input : bool or None
+        True: the first profile runs device -> PCS; False: PCS -> device; None: decided
+        from ``src_space`` (a PCS space runs the first profile in reverse unless the
+        profile is not abstract and its data space is a PCS too) or forward.
+
+    Raises
+    ------
+    AppearError
+        No profile, an unsupported lookup kind, spaces that do not connect, a profile
+        without the transform tag the chain needs.
     """
 
     def __init__(self, links: list[Link], src_space: str = "", first_input: bool | None = None):
@@ -214,7 +242,19 @@ class Chain:
         return self.pipeline.stages
 
     def apply_internal(self, x: np.ndarray) -> np.ndarray:
-        """(N, n_in) internal encoding -> (N, n_out) internal encoding (float32 values)."""
+        """Run the chain on values in the reference's internal encoding (no clipping).
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            (N, n_in) values in the internal encoding
+            (:func:`~appear_cli.iccmax.cmm.pcs.to_internal`).
+
+        Returns
+        -------
+        numpy.ndarray
+            (N, n_out) float32 values in the internal encoding.
+        """
         self._refuse_named()
         return self.pipeline.run(x)
 
@@ -232,7 +272,22 @@ class Chain:
         return encoding_space(self.dst_space)
 
     def run_named(self, names: list[str], tints, output_encoding: str = "icEncodeFloat"):
-        """Named colours (names and tints) through the chain -> output values."""
+        """Named colours (names and tints) through the chain.
+
+        Parameters
+        ----------
+        names : list of str
+            Colour names of the chain's first (named colour) profile.
+        tints : array_like
+            (N,) tints in [0, 1], one per name.
+        output_encoding : str
+            The reference's encoding of the output values (``icEncodeFloat``, ...).
+
+        Returns
+        -------
+        numpy.ndarray
+            (N, n_out) output values.
+        """
         first = self.xforms[0]
         if not isinstance(first, NamedXform):
             raise AppearError("the chain does not start with a named colour profile",
@@ -256,11 +311,26 @@ class Chain:
 
     def run(self, values, input_encoding: str = "icEncodeFloat",
             output_encoding: str = "icEncodeFloat", input_space: str | None = None) -> np.ndarray:
-        """Data values as written (N, n_in) -> output values in ``output_encoding``.
+        """Run data values as written in a data file through the chain.
 
         Device inputs are clipped to [0, 1] (unit float encodings); XYZ / Lab device data of
         a profile whose data space is a PCS are passed through unchanged, as the reference
         does with float data.
+
+        Parameters
+        ----------
+        values : array_like
+            (N, n_in) values in ``input_encoding``.
+        input_encoding, output_encoding : str
+            The reference's encodings of the input and output values (``icEncodeFloat``,
+            ``icEncode16Bit``, ...).
+        input_space : str or None
+            The data's declared colour space (a PCS space read as PCS values), or None.
+
+        Returns
+        -------
+        numpy.ndarray
+            (N, n_out) values in ``output_encoding``.
         """
         x = self._encode_input(values, input_encoding, input_space)
         return self._decode_output(self.apply_internal(x), output_encoding)
@@ -268,14 +338,33 @@ class Chain:
     def trace(self, values, labels=None, input_encoding: str = "icEncodeFloat",
               output_encoding: str = "icEncodeFloat", input_space: str | None = None,
               stream=None, names=None) -> list[str]:
-        """Run ``values`` (k, n_in) as :meth:`run` does, one pixel at a time, and return
-        (or write to ``stream``) the reference's ``-debugcalc`` trace of every calculator
-        element each pixel passes through (:mod:`appear_cli.iccmax.cmm.trace`).
+        """Run ``values`` as :meth:`run` does, one pixel at a time, with the calculator trace.
 
-        Each pixel starts with ``; <label>: in ...`` (``labels``: one per row, default
-        ``pixel i``) and ends with ``; <label>: out ...`` in ``output_encoding``; each
-        calculator block is preceded by ``; <profile> <tag> element <k> (...)``. For a
-        named colour chain, ``names`` holds the colour names and ``values`` the tints.
+        The trace is the reference's ``-debugcalc`` format for every calculator element
+        each pixel passes through (:mod:`appear_cli.iccmax.cmm.trace`). Each pixel starts
+        with ``; <label>: in ...`` and ends with ``; <label>: out ...`` in
+        ``output_encoding``; each calculator block is preceded by
+        ``; <profile> <tag> element <k> (...)``.
+
+        Parameters
+        ----------
+        values : array_like
+            (k, n_in) values as :meth:`run` takes them; for a named colour chain the tints.
+        labels : list of str or None
+            One per row; default ``pixel i``.
+        input_encoding, output_encoding : str
+            As :meth:`run`.
+        input_space : str or None
+            As :meth:`run`.
+        stream : text stream or None
+            Where the lines are written as they come (None: only returned).
+        names : list of str or None
+            A named colour chain's colour names, one per row.
+
+        Returns
+        -------
+        list of str
+            The trace lines.
         """
         from appear_cli.iccmax.calc.trace import fmt_value
         from appear_cli.iccmax.cmm.trace import ChainTracer

@@ -33,11 +33,24 @@ def _pcc_step(chain, env, label: str = "PCS connection"):
 
 
 def connect(xforms: list[Xform], data_space: str = "") -> list:
-    """The whole chain as one list of pipeline stages (CIccCmm::CheckPCSConnections):
-    every transform's stages with the PCS / MCS connection steps between (and around)
-    them; ``data_space`` is the data's colour space ('' when unknown). Sets the
-    transforms' ``src_pcs_conversion`` / ``dst_pcs_conversion`` flags as the reference's
-    connection does, so each transform's stages are taken after all connections are made.
+    """The whole chain as one list of pipeline stages (CIccCmm::CheckPCSConnections).
+
+    Every transform's stages with the PCS / MCS connection steps between (and around)
+    them. Sets the transforms' ``src_pcs_conversion`` / ``dst_pcs_conversion`` flags as
+    the reference's connection does, so each transform's stages are taken after all
+    connections are made.
+
+    Parameters
+    ----------
+    xforms : list of Xform
+        The chain's transforms in order (``begin()`` called).
+    data_space : str
+        The data's colour space; '' when unknown.
+
+    Returns
+    -------
+    list of Stage
+        Unoptimised (:func:`~appear_cli.iccmax.cmm.pipeline.optimise` joins them).
     """
     xs = xforms
     before: list = []

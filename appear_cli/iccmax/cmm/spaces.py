@@ -23,8 +23,9 @@ PERCEPTUAL = 0
 
 
 def decode_intent(intent_arg: int | None, where=None) -> tuple[int | None, str, bool]:
-    """Split the reference's intent argument (``iccApplyNamedCmm``'s, as
-    ``CIccCfgProfileSequence`` reads it) into rendering intent and lookup kind.
+    """Split the reference's intent argument into rendering intent and lookup kind.
+
+    As ``iccApplyNamedCmm``'s ``CIccCfgProfileSequence`` reads it.
 
     Parameters
     ----------
@@ -72,7 +73,19 @@ def _pcs_like(space: str) -> bool:
 
 
 def compatible(a: str, b: str) -> bool:
-    """The reference's IsCompatSpace || IsNChannelCompat (plus device XYZ/Lab aliases)."""
+    """The reference's IsCompatSpace || IsNChannelCompat (plus device XYZ/Lab aliases).
+
+    Parameters
+    ----------
+    a, b : str
+        Colour space signatures: what one profile gives and the next takes.
+
+    Returns
+    -------
+    bool
+        Equal spaces (device aliases as their PCS), two PCS, two MCS, or an ``ncXXXX``
+        space beside any space of that many channels.
+    """
     a2 = DEVICE_INV.get(a, a)
     b2 = DEVICE_INV.get(b, b)
     if a2 == b2:
@@ -88,9 +101,20 @@ def compatible(a: str, b: str) -> bool:
 
 
 def encoding_space(space: str) -> tuple[str, bool]:
-    """The space data of ``space`` is encoded in, and whether it is device data: the device
-    XYZ / Lab aliases (``dXYZ``, ``dLab``) are encoded as XYZ / Lab (True); any other
-    space as itself (False)."""
+    """The space data of ``space`` is encoded in, and whether it is device data.
+
+    Parameters
+    ----------
+    space : str
+        A colour space signature; the device XYZ / Lab aliases (``dXYZ``, ``dLab``) are
+        encoded as XYZ / Lab.
+
+    Returns
+    -------
+    tuple
+        ``(space, device)``: ``("XYZ ", True)`` for ``dXYZ``, ``("Lab ", True)`` for
+        ``dLab``, else ``(space, False)``.
+    """
     if space in DEVICE_INV:
         return DEVICE_INV[space], True
     return space, False

@@ -31,14 +31,32 @@ import numpy as np
 from appear_cli.iccmax.calc.trace import Tracer, fmt_value
 
 
-
 class ChainTracer(Tracer):
-    """A :class:`~appear_cli.iccmax.calc.trace.Tracer` that also writes comment lines (the
-    pipeline's stages name each calculator block with :meth:`comment`); ``lines`` collects
-    the text unless ``stream`` takes it as it comes."""
+    """A calculator :class:`~appear_cli.iccmax.calc.trace.Tracer` that also writes comment lines.
+
+    The pipeline's stages name each calculator block with :meth:`comment`; ``lines``
+    collects the text unless ``stream`` takes it as it comes (the constructor is the
+    Tracer's).
+    """
 
     def comment(self, text: str) -> None:
+        """Write ``; text``, a line outside the Begin / End blocks.
+
+        Parameters
+        ----------
+        text : str
+            The comment, without the leading ``;``.
+        """
         self._emit(f"; {text}")
 
     def values(self, label: str, values) -> None:
+        """Write a comment of ``label`` and the values in the trace's number format.
+
+        Parameters
+        ----------
+        label : str
+            What the values are (``pixel 3: in``).
+        values : array_like
+            The values, flattened.
+        """
         self.comment(label + " " + " ".join(fmt_value(v) for v in np.ravel(values)))

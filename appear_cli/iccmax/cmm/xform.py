@@ -17,12 +17,37 @@ def _fixed(v) -> np.ndarray:
 
 
 class Xform:
-    """One profile's transform in a chain (the reference's CIccXformMpe)."""
+    """One profile's transform in a chain (the reference's CIccXformMpe).
+
+    Parameters
+    ----------
+    profile : Profile
+        The loaded profile.
+    is_input : bool
+        Device (or MCS) -> PCS; False: PCS -> device.
+    intent : int
+        The rendering intent asked for (absolute intent scales by the media white).
+    tag_intent : int
+        The intent of the tag chosen (:mod:`~appear_cli.iccmax.cmm.tags`'s fall-backs).
+    tag : str
+        The transform tag's signature (``A2B1``, ``D2B3``, ``M2S0``, ...).
+    use_spectral : bool
+        The transform connects through the spectral PCS.
+    abs_to_rel : bool
+        An absolute tag stands in for a relative one.
+    mcs : str or None
+        'to' (A2M0: into the MCS), 'from' (M2Bx / M2Sx / M2A0) or None.
+    cc : ConnectionConditions
+        The connection conditions (the profile's own or a 'pcc' profile's).
+    env : dict
+        Name -> value of the environment variables for this profile alone.
+    load_chain : bool
+        False: a transform that is not a tag's element chain (named colours).
+    """
 
     def __init__(self, profile, is_input: bool, intent: int, tag_intent: int, tag: str,
                  use_spectral: bool, abs_to_rel: bool, mcs: str | None,
                  cc: ConnectionConditions, env: dict, load_chain: bool = True):
-        """``load_chain=False``: a transform that is not a tag's element chain (named colours)."""
         self.profile = profile
         self.is_input = is_input
         self.intent = intent
@@ -73,6 +98,7 @@ class Xform:
         return space
 
     def src_space(self) -> str:
+        """The colour space signature this transform reads (device aliases ``dXYZ`` / ``dLab``)."""
         h = self.header
         if self.is_input:
             if self.mcs == "from":
@@ -83,6 +109,7 @@ class Xform:
         return h.spectral_pcs
 
     def dst_space(self) -> str:
+        """The colour space signature this transform writes (as :meth:`src_space`)."""
         h = self.header
         if self.mcs == "to":
             return h.mcs
@@ -91,6 +118,7 @@ class Xform:
         return self._device(h.colour_space)
 
     def n_src(self) -> int:
+        """The number of channels this transform reads."""
         h = self.header
         if self.mcs == "from":
             return h.mcs_channels
@@ -101,6 +129,7 @@ class Xform:
         return h.spectral_channels
 
     def n_dst(self) -> int:
+        """The number of channels this transform writes."""
         h = self.header
         if self.mcs == "to":
             return h.mcs_channels
@@ -144,11 +173,18 @@ class Xform:
         return f"{self.profile.path.name} {self.tag}"
 
     def stages(self) -> list:
-        """This transform as pipeline stages (CIccXformMpe::Apply): AdjustPCS and the PCS
-        decoding on the PCS side of an output transform, one stage per element of the
-        tag (run with this profile's ``env``), the PCS encoding and AdjustPCS on the PCS
-        side of an input transform. Taken after the chain's connections set the
-        ``*_pcs_conversion`` flags."""
+        """This transform as pipeline stages (CIccXformMpe::Apply).
+
+        AdjustPCS and the PCS decoding on the PCS side of an output transform, one stage
+        per element of the tag (run with this profile's ``env``), the PCS encoding and
+        AdjustPCS on the PCS side of an input transform. Taken after the chain's
+        connections set the ``*_pcs_conversion`` flags.
+
+        Returns
+        -------
+        list of Stage
+            In order, channel-first (:mod:`~appear_cli.iccmax.cmm.pipeline`).
+        """
         from appear_cli.iccmax.cmm.pipeline import ChainStage, FunctionStage, element_stages
 
         label = self.label
@@ -183,10 +219,20 @@ class Xform:
         return out
 
     def apply(self, x: np.ndarray, tracer=None) -> np.ndarray:
-        """Internal-encoded (N, n_src) -> (N, n_dst) through :meth:`stages`.
+        """Run internal-encoded values through :meth:`stages`.
 
-        ``tracer`` (a :class:`~appear_cli.iccmax.cmm.trace.ChainTracer`, one pixel):
-        the element chain runs element by element, its calculators traced.
+        Parameters
+        ----------
+        x : numpy.ndarray
+            (N, n_src) values in the internal encoding.
+        tracer : ChainTracer or None
+            With one pixel: the element chain runs element by element, its calculators
+            traced (:class:`~appear_cli.iccmax.cmm.trace.ChainTracer`).
+
+        Returns
+        -------
+        numpy.ndarray
+            (N, n_dst) values in the internal encoding.
         """
         X = np.asarray(x).T
         for stage in self.stages():
