@@ -12,11 +12,24 @@ The store is written under a hidden temporary name beside the target and renamed
 when every task succeeded (an existing store of that name is replaced then, anything else
 there is refused); a failed run removes it. The workers must see the output folder under the
 same path (a shared file system).
+
+A folder cannot be created unnamed (``O_TMPFILE`` makes files only), so a run killed by
+SIGKILL leaves its ``.NAME.zarr.xxxxxxxxxxxx.tmp`` folder. Each such folder holds a lock file
+(:data:`LOCK_NAME`) on which the writing run holds an ``fcntl.flock`` for its whole life; the
+kernel releases it when the process dies, however it dies. Every later run writing a store
+into the same folder first removes the temporaries whose lock is free
+(:func:`remove_stale_stores`), never one whose lock a live run holds; an old store moved aside
+while being replaced (``.old``) is put back when the new one never arrived, else removed.
 """
 
 from __future__ import annotations
 
+import contextlib
+import errno
+import os
+import re
 import shutil
+import time
 import uuid
 from pathlib import Path
 
@@ -28,6 +41,14 @@ from appear_cli.errors import AppearError
 ZARR_SUFFIX = ".zarr"
 #: zstd level of the chunks.
 ZSTD_LEVEL = 3
+#: The lock file inside a store being written (flock held by the writing run).
+LOCK_NAME = ".appear-writing.lock"
+#: A temporary store folder without a lock file (made by a version before the locks, or a
+#: run killed in the microseconds between making the folder and its lock) is removed when
+#: older than this (seconds).
+STALE_UNLOCKED_S = 3600
+
+_TEMP_RE = re.compile(r"^\.(?P<name>.+)\.(?P<tag>[0-9a-f]{12})\.(?P<kind>tmp|old)$")
 
 
 def is_zarr(path) -> bool:
@@ -59,9 +80,97 @@ def ome_attributes(name: str, metadata: dict) -> dict:
         "appear": metadata}
 
 
+def _try_lock(path: Path):
+    """An fd of ``path`` holding an exclusive flock, or None when a live run holds it (or it
+    is gone)."""
+    import fcntl
+
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_CLOEXEC", 0))
+    except OSError:
+        return None
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        os.close(fd)
+        return None
+    return fd
+
+
+def _take_lock(folder: Path) -> int:
+    """Create ``folder/LOCK_NAME`` and hold an exclusive flock on it (returns the fd). A
+    cleaner that removed the folder between its creation and the lock is noticed (the lock
+    file is no longer the one opened) and reported as an OSError."""
+    import fcntl
+
+    lock = folder / LOCK_NAME
+    fd = os.open(lock, os.O_RDWR | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0), 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)        # waits for a cleaner holding it (then it is gone)
+        if os.stat(lock).st_ino != os.fstat(fd).st_ino:
+            raise FileNotFoundError(errno.ENOENT, "the temporary store was removed", str(lock))
+    except BaseException:
+        os.close(fd)
+        raise
+    return fd
+
+
+def remove_stale_stores(folder: Path) -> list[str]:
+    """Remove the temporary stores (``.NAME.xxxxxxxxxxxx.tmp``) in ``folder`` left by killed
+    runs: those whose lock file's flock is free (a live run holds its own), and those without
+    a lock file older than :data:`STALE_UNLOCKED_S`. An old store moved aside for
+    replacement (``.NAME.xxxxxxxxxxxx.old``) whose run is dead is put back under ``NAME``
+    when no store of that name exists (the new one never arrived), else removed. Returns
+    the names removed or restored."""
+    done = []
+    try:
+        entries = sorted(os.listdir(folder))
+    except OSError:
+        return done
+    now = time.time()
+    for kind in ("tmp", "old"):               # temporaries first: an .old's run is then known dead
+        for entry in entries:
+            m = _TEMP_RE.match(entry)
+            if not m or m.group("kind") != kind or not m.group("name").lower().endswith(ZARR_SUFFIX):
+                continue
+            path = folder / entry
+            if path.is_symlink() or not path.is_dir():
+                continue
+            tag, name = m.group("tag"), m.group("name")
+            if kind == "tmp":
+                locks = [path / LOCK_NAME]
+            else:   # the run's lock is in its .tmp, or in the target once renamed
+                locks = [folder / f".{name}.{tag}.tmp" / LOCK_NAME, folder / name / LOCK_NAME]
+            live = [lk for lk in locks if lk.exists()]
+            fds = []
+            try:
+                for lk in live:
+                    fd = _try_lock(lk)
+                    if fd is None:
+                        break
+                    fds.append(fd)
+                else:
+                    if not live and kind == "tmp":   # (an .old's run holds a lock while it lives)
+                        with contextlib.suppress(OSError):
+                            if now - path.stat().st_mtime <= STALE_UNLOCKED_S:
+                                continue
+                    if kind == "old" and not (folder / name).exists():
+                        with contextlib.suppress(OSError):
+                            path.rename(folder / name)
+                            done.append(entry)
+                        continue
+                    shutil.rmtree(path, ignore_errors=True)
+                    done.append(entry)
+            finally:
+                for fd in fds:
+                    os.close(fd)
+    return done
+
+
 class ZarrStore:
     """A store being written (a context manager, like ``TiffWriter``): ``array_path`` is
-    the array the tasks write into (:func:`write_block`)."""
+    the array the tasks write into (:func:`write_block`). Entering it first removes the
+    stale temporaries of killed runs beside it (:func:`remove_stale_stores`)."""
 
     def __init__(self, path, channels: int, height: int, width: int, chunk: tuple, dtype,
                  metadata: dict, inputs=()):
@@ -70,36 +179,53 @@ class ZarrStore:
         self.chunks = (int(channels), int(chunk[0]), int(chunk[1]))
         self.dtype = np.dtype(dtype)
         self.metadata = metadata
-        self.tmp = self.target.with_name(f".{self.target.name}.{uuid.uuid4().hex[:12]}.tmp")
+        self.tag = uuid.uuid4().hex[:12]
+        self.tmp = self.target.with_name(f".{self.target.name}.{self.tag}.tmp")
         self.array_path = str(self.tmp / "0")
+        self._lock = None
 
     def __enter__(self) -> "ZarrStore":
         import zarr
         from zarr.codecs import ZstdCodec
 
+        remove_stale_stores(self.target.parent)
         try:
-            group = zarr.open_group(str(self.tmp), mode="w-", zarr_format=3,
+            self.tmp.mkdir()
+            self._lock = _take_lock(self.tmp)
+            group = zarr.open_group(str(self.tmp), mode="a", zarr_format=3,
                                     attributes=ome_attributes(self.target.name, self.metadata))
             group.create_array("0", shape=self.shape, chunks=self.chunks, dtype=self.dtype,
                                compressors=[ZstdCodec(level=ZSTD_LEVEL)], fill_value=0,
                                dimension_names=["c", "y", "x"])
         except BaseException:
+            self._release()
             shutil.rmtree(self.tmp, ignore_errors=True)
             raise
         return self
 
+    def _release(self) -> None:
+        if self._lock is not None:
+            os.close(self._lock)
+            self._lock = None
+
     def __exit__(self, exc_type, exc, tb) -> bool:
         if exc_type is not None:
             shutil.rmtree(self.tmp, ignore_errors=True)
+            self._release()
             return False
-        old = None
-        if self.target.exists():
-            check_store_path(self.target)
-            old = self.target.with_name(f".{self.target.name}.{uuid.uuid4().hex[:12]}.old")
-            self.target.rename(old)
-        self.tmp.rename(self.target)
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
+        try:
+            old = None
+            if self.target.exists():
+                check_store_path(self.target)
+                old = self.target.with_name(f".{self.target.name}.{self.tag}.old")
+                self.target.rename(old)
+            self.tmp.rename(self.target)
+            if old is not None:
+                shutil.rmtree(old, ignore_errors=True)
+            with contextlib.suppress(OSError):   # the store is complete: its lock file goes
+                (self.target / LOCK_NAME).unlink()
+        finally:
+            self._release()
         return False
 
 
