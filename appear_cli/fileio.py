@@ -72,6 +72,7 @@ class _TempFile:
     def __init__(self, folder: Path, name: str, where: str):
         self.folder, self.name, self.where = folder, name, where
         self.fd: int | None = None
+        self.lock_fd: int | None = None
         self.named: Path | None = None
         mode = 0o666                      # the umask applies, as for any new file
         flag = getattr(os, "O_TMPFILE", 0)
@@ -79,6 +80,7 @@ class _TempFile:
             try:
                 self.fd = os.open(folder, flag | os.O_WRONLY | getattr(os, "O_CLOEXEC", 0), mode)
                 self.path = Path(f"/proc/self/fd/{self.fd}")
+                _lock(self.fd)     # held by the name it is linked under while replacing
                 return
             except OSError as exc:
                 if exc.errno not in (errno.EOPNOTSUPP, errno.EISDIR, errno.EINVAL, errno.ENOENT):
@@ -87,12 +89,29 @@ class _TempFile:
         self.path = self.named
 
     def _mkstemp(self) -> Path:
-        try:
-            fd, tmp = tempfile.mkstemp(prefix=f".{self.name[:64]}.", suffix=".tmp",
-                                       dir=self.folder)
-        except OSError as exc:
-            raise _open_error(exc, self.where) from None
-        os.close(fd)
+        """A named temporary file on which this run holds an ``fcntl.flock`` until it is
+        committed or discarded (the kernel drops it when the process dies, even by SIGKILL):
+        a later run removes such a file only when its lock is free
+        (:func:`_remove_stale_temporaries`). A cleaner that removed it between its creation
+        and the lock is noticed (the name no longer leads to the file locked) and a new one
+        is made."""
+        for _ in range(100):
+            try:
+                fd, tmp = tempfile.mkstemp(prefix=f".{self.name[:64]}.", suffix=".tmp",
+                                           dir=self.folder)
+            except OSError as exc:
+                raise _open_error(exc, self.where) from None
+            _lock(fd, wait=True)
+            try:
+                same = os.stat(tmp).st_ino == os.fstat(fd).st_ino
+            except OSError:
+                same = False
+            if same:
+                break
+            os.close(fd)
+        else:
+            raise _open_error(OSError(errno.EEXIST, "no temporary file could be kept"), self.where)
+        self.lock_fd = fd
         os.chmod(tmp, 0o666 & ~_umask())   # mkstemp makes it 0600
         return Path(tmp)
 
@@ -131,16 +150,24 @@ class _TempFile:
             return
         os.replace(self.named, final)
         self.named = None
+        self._unlock()
+
+    def _unlock(self) -> None:
+        if self.lock_fd is not None:
+            with contextlib.suppress(OSError):
+                os.close(self.lock_fd)
+            self.lock_fd = None
 
     def discard(self) -> None:
+        if self.named is not None:       # unlinked while this run still holds its lock
+            with contextlib.suppress(OSError):
+                self.named.unlink()
+            self.named = None
+        self._unlock()
         if self.fd is not None:
             with contextlib.suppress(OSError):
                 os.close(self.fd)
             self.fd = None
-        if self.named is not None:
-            with contextlib.suppress(OSError):
-                self.named.unlink()
-            self.named = None
 
 
 @contextlib.contextmanager
@@ -160,14 +187,28 @@ def _signals_held():
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
-#: Age after which a named temporary file of an earlier run (killed before this version
-#: wrote unnamed files, or on a system without O_TMPFILE) is removed by the next success.
+def _lock(fd: int, wait: bool = False) -> bool:
+    """Take an exclusive ``fcntl.flock`` on ``fd`` (without waiting unless ``wait``); False
+    when another open file holds it (or locks are not available here)."""
+    try:
+        import fcntl
+
+        fcntl.flock(fd, fcntl.LOCK_EX | (0 if wait else fcntl.LOCK_NB))
+        return True
+    except (ImportError, OSError):
+        return False
+
+
+#: Age after which a named temporary file that cannot be locked (a file system without
+#: flock) is taken as left by a killed run.
 STALE_TEMPORARY_S = 3600
 
 
 def _remove_stale_temporaries(final: Path) -> None:
-    """Remove ``.NAME.xxxxxxxx.tmp`` files beside ``final`` older than an hour: what killed
-    runs of the named fallback left (no run still writing keeps one that long untouched)."""
+    """Remove the ``.NAME.xxxxxxxx.tmp`` files beside ``final`` left by killed runs: a live
+    run holds an ``fcntl.flock`` on its own (:meth:`_TempFile._mkstemp`, and on the unnamed
+    file it links under such a name while replacing), so a file whose lock this process can
+    take belongs to no live run. Where locks are not available, files older than an hour."""
     import re as _re
     import time
 
@@ -176,11 +217,26 @@ def _remove_stale_temporaries(final: Path) -> None:
     try:
         with os.scandir(final.parent if str(final.parent) else ".") as it:
             for entry in it:
-                if pattern.fullmatch(entry.name):
-                    with contextlib.suppress(OSError):
-                        if entry.is_file(follow_symlinks=False) and \
-                                now - entry.stat(follow_symlinks=False).st_mtime > STALE_TEMPORARY_S:
+                if not pattern.fullmatch(entry.name):
+                    continue
+                with contextlib.suppress(OSError):
+                    if not entry.is_file(follow_symlinks=False):
+                        continue
+                    fd = os.open(entry.path, os.O_RDONLY | getattr(os, "O_CLOEXEC", 0) | os.O_NOFOLLOW)
+                    try:
+                        try:
+                            import fcntl
+
+                            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                            free = True
+                        except BlockingIOError:
+                            continue          # a live run's
+                        except (ImportError, OSError):
+                            free = now - os.fstat(fd).st_mtime > STALE_TEMPORARY_S
+                        if free:
                             os.unlink(entry.path)
+                    finally:
+                        os.close(fd)
     except OSError:
         pass
 

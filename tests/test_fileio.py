@@ -319,17 +319,43 @@ def test_apply_refuses_a_tiff_result_under_another_format_name(tmp_path):
 
 
 def test_stale_temporaries_of_killed_runs_are_removed(tmp_path):
+    """A named temporary is removed by the next success when no live run holds its flock
+    (whatever its age); one a live run holds is kept, and so are other outputs'."""
+    import fcntl
+
     old = tmp_path / ".out.txt.abcd1234.tmp"          # as mkstemp names them
     old.write_bytes(b"x" * 1000)
-    os.utime(old, (time.time() - 7200, time.time() - 7200))
-    fresh = tmp_path / ".out.txt.efgh5678.tmp"        # maybe a run writing right now: kept
-    fresh.write_bytes(b"y")
+    unlocked = tmp_path / ".out.txt.ijkl9012.tmp"     # a killed run's, seconds old: removed
+    unlocked.write_bytes(b"w")
+    live = tmp_path / ".out.txt.efgh5678.tmp"         # a run writing right now: kept
+    live.write_bytes(b"y")
     other = tmp_path / ".other.txt.abcd1234.tmp"      # another output's: kept
     other.write_bytes(b"z")
-    os.utime(other, (time.time() - 7200, time.time() - 7200))
-    write_json(tmp_path / "out.txt", {"a": 1})
+    fd = os.open(live, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)                # as the live run holds it
+        write_json(tmp_path / "out.txt", {"a": 1})
+    finally:
+        os.close(fd)
     assert sorted(os.listdir(tmp_path)) == [".other.txt.abcd1234.tmp", ".out.txt.efgh5678.tmp",
                                             "out.txt"]
+
+
+def test_sigkilled_named_fallback_temporary_is_removed_by_the_next_run(tmp_path):
+    """Without O_TMPFILE the temporary has a name, which SIGKILL leaves; its flock dies with
+    the run, so the next run writing that output removes it."""
+    proc, target = _writer(tmp_path, fallback=True)
+    left = [n for n in os.listdir(tmp_path) if n.endswith(".tmp")]
+    assert len(left) == 1                              # the live run's, locked
+    write_json(tmp_path / "other.json", {"b": 2})      # another output: not its business
+    write_json(tmp_path / "out.bin.json", {"b": 2})
+    assert left[0] in os.listdir(tmp_path)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(10)
+    assert left[0] in os.listdir(tmp_path)             # SIGKILL left it
+    write_json(target, {"c": 3})
+    assert sorted(os.listdir(tmp_path)) == ["other.json", "out.bin", "out.bin.json"]
+    assert json.loads(target.read_text()) == {"c": 3}
 
 
 @pytest.mark.parametrize("delay", [0.3, 1.0, 2.5])
