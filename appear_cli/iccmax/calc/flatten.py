@@ -30,6 +30,20 @@ _SUB_OPS = ("elem{", "curv{", "clut{", "mtx{", "fJab{", "tJab{", "calc{", "tint{
 
 @dataclass
 class Declared:
+    """A declared variable (``Declare``) or a macro's locals.
+
+    Parameters
+    ----------
+    name : str
+        Its name.
+    pos : int
+        Its first temporary slot; -1 until placed.
+    size : int
+        Its slots.
+    members : list
+        ``(name, offset, size)`` of its members.
+    """
+
     name: str
     pos: int                     # -1 until placed
     size: int
@@ -38,7 +52,35 @@ class Declared:
 
 @dataclass
 class Scope:
-    """Everything a calculator element declares (its own and imported)."""
+    """Everything a calculator element declares (its own and imported).
+
+    Parameters
+    ----------
+    where : str
+        The profile's location, for errors.
+    n_in, n_out : int
+        The element's channels.
+    inputs, outputs : dict
+        Named channels: name -> ``(first, size)``.
+    declared : dict
+        Name -> :class:`Declared`.
+    macros : dict
+        Name -> macro text.
+    locals : dict
+        Macro name -> its locals (:class:`Declared`, placed at 0).
+    unnamed : list
+        Sub-elements in declaration order.
+    named : dict
+        Name -> sub-element.
+    used : list
+        The final sub-element list (by index).
+    index_of : dict
+        Sub-element name -> index.
+    variables : dict
+        Variable name (with members) -> ``(pos, size)``.
+    next_var : int
+        The next free temporary slot.
+    """
 
     where: str
     n_in: int
@@ -56,17 +98,56 @@ class Scope:
     next_var: int = 0
 
     def err(self, msg: str) -> AppearError:
+        """An :class:`~appear_cli.errors.AppearError` of ``msg`` at this element's profile.
+
+        Parameters
+        ----------
+        msg : str
+            The message.
+
+        Returns
+        -------
+        AppearError
+            For the caller to raise.
+        """
         return AppearError(msg, where=self.where)
 
 
 def valid_name(name: str) -> bool:
+    """Whether ``name`` is an ASCII identifier (a letter or ``_``, then letters, digits, ``_``).
+
+    Parameters
+    ----------
+    name : str
+        A variable, member or channel name.
+
+    Returns
+    -------
+    bool
+        True when valid.
+    """
     if not name or not (name[0].isascii() and (name[0].isalpha() or name[0] == "_")):
         return False
     return all(c.isascii() and (c.isalnum() or c == "_") for c in name)
 
 
 def member_list(text: str, scope: Scope, what: str) -> tuple[list, int]:
-    """Parse ``"r g b"`` / ``"red[3] green[3]"`` into (members, total size)."""
+    """Parse ``"r g b"`` / ``"red[3] green[3]"`` into (members, total size).
+
+    Parameters
+    ----------
+    text : str
+        The member list.
+    scope : Scope
+        The element's scope, for errors.
+    what : str
+        What is declared, for errors.
+
+    Returns
+    -------
+    tuple
+        ``([(name, offset, size), ...], total size)``.
+    """
     scan = Tokenizer(text, refs=False)
     members = []
     offset = 0
@@ -83,7 +164,24 @@ def member_list(text: str, scope: Scope, what: str) -> tuple[list, int]:
 
 
 def channel_map(text: str | None, n: int, scope: Scope, what: str) -> dict:
-    """``ParseChanMap``: names of channels, ``"C M Y K Lab[3]"``."""
+    """``ParseChanMap``: names of channels, ``"C M Y K Lab[3]"``.
+
+    Parameters
+    ----------
+    text : str or None
+        The names; None or '' gives no names.
+    n : int
+        The channels there are.
+    scope : Scope
+        The element's scope, for errors.
+    what : str
+        Which channels (inputs / outputs), for errors.
+
+    Returns
+    -------
+    dict
+        Name -> ``(first, size)``.
+    """
     out = {}
     if not text:
         return out
@@ -117,7 +215,20 @@ def _index_suffix(ref: str, root: str) -> tuple[int, int] | None:
 
 
 def flatten(scope: Scope, text: str) -> str:
-    """Flatten the main function; places variables, locals and sub-element indices."""
+    """Flatten the main function; places variables, locals and sub-element indices.
+
+    Parameters
+    ----------
+    scope : Scope
+        The element's declarations (updated: slots and indices placed).
+    text : str
+        The main function's text.
+
+    Returns
+    -------
+    str
+        A plain indexed function text (``CIccMpeXmlCalculator::Flatten``).
+    """
     for d in scope.declared.values():
         if d.pos >= 0:
             scope.next_var = max(scope.next_var, d.pos + d.size)

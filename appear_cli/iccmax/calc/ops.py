@@ -38,6 +38,23 @@ class OpDef:
     out itself); ``fold`` says whether an operation whose inputs are all known constants
     may be computed once at compile time (pure stack arithmetic: not channels, memory,
     environment or sub-elements, which the compiler handles by their own rules).
+
+    Parameters
+    ----------
+    name : str
+        The operation's four-character signature (``add``, ``tget``, ...).
+    family : str
+        Its group in the table (unary, binary, channel, control, ...).
+    form : tuple or None
+        ``ParseFuncDef``'s argument form, as above.
+    used, pushed : callable
+        ``(op, subs) -> int``: ``ArgsUsed`` / ``ArgsPushed``.
+    describe : callable
+        ``op -> str``: ``Describe``, the trace's operation column.
+    kernel : callable or None
+        ``(op, ctx) -> f(state, depth) -> depth``, the runtime function's builder.
+    fold : bool
+        Constant folding allowed.
     """
 
     name: str
@@ -192,14 +209,41 @@ VALID = frozenset(OPS)
 
 
 def form(name: str) -> tuple[str, int, int] | None:
-    """The parser's argument form of an operation (None for unknown, control and data)."""
+    """The parser's argument form of an operation (None for unknown, control and data).
+
+    Parameters
+    ----------
+    name : str
+        The operation's signature.
+
+    Returns
+    -------
+    tuple or None
+        ``(kind, init1, init2)`` (:class:`OpDef`).
+    """
     d = OPS.get(name)
     return d.form if d is not None else None
 
 
 @dataclass
 class Op:
-    """One operation (``SIccCalcOp``)."""
+    """One operation (``SIccCalcOp``).
+
+    Parameters
+    ----------
+    sig : str
+        The signature.
+    v1, v2 : int
+        The argument fields (channel / index and count, as the form stores them).
+    num : float
+        The float32 value of a constant.
+    size : int
+        The body length (if / else / case / dflt) or the env signature.
+    extra : int
+        The select layout (``InitSelectOp``).
+    line : int or None
+        The line in the function text, for messages.
+    """
 
     sig: str
     v1: int = 0
@@ -210,12 +254,34 @@ class Op:
     line: int | None = None   # line in the function text, for messages
 
     def args_used(self, subs) -> int:
-        """``SIccCalcOp::ArgsUsed``."""
+        """``SIccCalcOp::ArgsUsed``: the stack values the operation takes.
+
+        Parameters
+        ----------
+        subs
+            The element's sub-elements (their channel counts decide for sub operations).
+
+        Returns
+        -------
+        int
+            The count (0 for an unknown operation).
+        """
         d = OPS.get(self.sig)
         return d.used(self, subs) if d is not None else 0
 
     def args_pushed(self, subs) -> int:
-        """``SIccCalcOp::ArgsPushed``."""
+        """``SIccCalcOp::ArgsPushed``: the stack values the operation leaves.
+
+        Parameters
+        ----------
+        subs
+            As :meth:`args_used`.
+
+        Returns
+        -------
+        int
+            The count (0 for an unknown operation).
+        """
         d = OPS.get(self.sig)
         return d.pushed(self, subs) if d is not None else 0
 
@@ -236,7 +302,18 @@ def _g(value: float, digits: int) -> str:
 
 
 def env_signature(text: str) -> int:
-    """Signature of ``env(...)``: 1-4 characters padded with spaces, or 8 hex digits."""
+    """Signature of ``env(...)``: 1-4 characters padded with spaces, or 8 hex digits.
+
+    Parameters
+    ----------
+    text : str
+        The argument's text.
+
+    Returns
+    -------
+    int
+        The 32-bit signature (``sscanf("%x")`` of the leading hex digits for 8 characters).
+    """
     if len(text) == 8:   # sscanf("%x"): the leading hex digits
         m = re.match(r"[0-9a-fA-F]*", text).group(0)
         return int(m, 16) if m else 0
@@ -245,6 +322,20 @@ def env_signature(text: str) -> int:
 
 
 def env_name(sig: int) -> str:
+    """The text of an env signature, the inverse of :func:`env_signature`.
+
+    Its characters (trailing spaces dropped) when printable, else 8 hex digits.
+
+    Parameters
+    ----------
+    sig : int
+        A 32-bit signature.
+
+    Returns
+    -------
+    str
+        The name.
+    """
     raw = int(sig).to_bytes(4, "big")
     if all(32 <= b < 127 for b in raw):
         return raw.decode("ascii").rstrip(" ")

@@ -65,7 +65,25 @@ def _sig(tok: str) -> str:
 
 
 def parse_function(text: str, where: str) -> list[Op]:
-    """Parse a whole function ``{ ... }`` and return its flat operation list."""
+    """Parse a whole function ``{ ... }`` (``ParseFuncDef``) into its flat operation list.
+
+    Parameters
+    ----------
+    text : str
+        The flattened function text (:func:`~appear_cli.iccmax.calc.flatten.flatten`).
+    where : str
+        The profile's location, for errors.
+
+    Returns
+    -------
+    list of Op
+        The operations, ``if`` / ``sel`` blocks laid out as the reference does.
+
+    Raises
+    ------
+    AppearError
+        A syntax error, naming the line of the function.
+    """
     scan = Tokenizer(text, refs=False, where=where)
     first = scan.next()
     if first != "{":

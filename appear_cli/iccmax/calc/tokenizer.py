@@ -41,6 +41,15 @@ class Tokenizer:
 
     The text length and every token's length are checked against
     :data:`MAX_FUNCTION_CHARS` / :data:`MAX_TOKEN_CHARS` (AppearError naming ``where``).
+
+    Parameters
+    ----------
+    text : str
+        The function text.
+    refs : bool
+        Reference mode: ``call{}`` / ``{name}`` references are single tokens (flattening).
+    where : str or None
+        The profile's location, for errors.
     """
 
     def __init__(self, text: str, refs: bool = False, where: str | None = None):
@@ -68,6 +77,18 @@ class Tokenizer:
         self.pos = _TO_EOL.match(self.text, self.pos).end()
 
     def next(self, no_refs: bool = False) -> str | None:
+        """The next token (``GetNext``), comments skipped; None at the end of the text.
+
+        Parameters
+        ----------
+        no_refs : bool
+            Read as in plain mode even in reference mode.
+
+        Returns
+        -------
+        str or None
+            The token (also kept in ``token``).
+        """
         t, n = self.text, len(self.text)
         while True:
             self.pos = _SPACE.match(t, self.pos).end()
@@ -139,8 +160,16 @@ class Tokenizer:
     def index(self, init1: int = 0, init2: int = 0) -> tuple[int, int] | None:
         """``GetIndex``: read an optional ``(a[,b])`` / ``[a[,b]]`` argument.
 
-        Returns ``(a - init1, b - init2)`` modulo 2**16 as the reference stores them in
-        16-bit fields; ``(0, 0)`` when no argument follows. ``None`` at end of text.
+        Parameters
+        ----------
+        init1, init2 : int
+            The defaults of ``a`` and ``b`` (the operation's argument form).
+
+        Returns
+        -------
+        tuple or None
+            ``(a - init1, b - init2)`` modulo 2**16 as the reference stores them in
+            16-bit fields; ``(0, 0)`` when no argument follows; None at the end of text.
         """
         save = self.pos
         tok = self.next(no_refs=True)

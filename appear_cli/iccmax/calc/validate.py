@@ -35,6 +35,18 @@ MAX_TEMP = 65535
 
 @dataclass(frozen=True)
 class Validated:
+    """What validation found out about a function's operations.
+
+    Parameters
+    ----------
+    max_depth : int
+        The deepest stack of the reference's ``CheckUnderflowOverflow``.
+    temp_ranges : tuple of tuple
+        ``(first, count)`` of every tget / tput / tsav.
+    capacity : int
+        The deepest stack on any path (the allocation).
+    """
+
     max_depth: int
     temp_ranges: tuple[tuple[int, int], ...]   # (first, count) of every tget/tput/tsav
     capacity: int = 0                          # deepest stack on any path (allocation)
@@ -50,7 +62,30 @@ def _at(op: Op) -> str:
 
 
 def validate_ops(ops: list[Op], n_in: int, n_out: int, subs, where: str) -> Validated:
-    """Validate ``ops`` for an element with ``n_in`` / ``n_out`` channels and ``subs``."""
+    """Validate ``ops`` as the reference's ``HasValidOperations`` and ``CheckUnderflowOverflow``.
+
+    Parameters
+    ----------
+    ops : list of Op
+        The parsed operations.
+    n_in, n_out : int
+        The element's input and output channels.
+    subs
+        The element's sub-elements (what ``curv`` / ``mtx`` / ``clut`` ... operations call).
+    where : str
+        The profile's location, for errors.
+
+    Returns
+    -------
+    Validated
+        Stack depths and temporary ranges.
+
+    Raises
+    ------
+    AppearError
+        An unknown operation, a channel or temporary out of range, a stack underflow or
+        overflow.
+    """
     for i, op in enumerate(ops):
         if op.sig not in OPS:
             raise AppearError(f"invalid operation {op.describe()!r}{_at(op)}", where=where)
