@@ -130,18 +130,10 @@ class SlopeAdjustment:
         AppearError
             A missing or unreadable file, bad JSON, or bad contents (``file:line``).
         """
-        p = Path(path)
-        from appear_cli.fileio import parse_json
+        from appear_cli.fileio import read_json
 
-        try:
-            with open(p, encoding="utf-8") as fh:
-                text = fh.read()
-        except FileNotFoundError:
-            raise AppearError("slopes file not found", where=str(p)) from None
-        except UnicodeDecodeError:
-            raise AppearError("not a JSON slopes file (not UTF-8 text)", where=str(p)) from None
-        d = parse_json(text, str(p))         # nesting, digits, NaN: file:line errors
-        return cls.from_dict(d, where=str(p))
+        p = Path(path)
+        return cls.from_dict(read_json(p, "JSON slopes file"), where=str(p))
 
     def to_dict(self) -> dict:
         """The slopes file of this adjustment.

@@ -172,18 +172,10 @@ def load_waypoint_table(path: str | Path) -> WaypointTable:
         A missing, oversized or malformed file, a disagreement or a malformed matrix (naming the
         entry), or no MAT entries.
     """
-    p = Path(path)
-    if not p.is_file():
-        raise AppearError("Waypoint matrix table not found", where=str(p))
-    if p.stat().st_size > MAX_TABLE_BYTES:
-        raise AppearError(f"file larger than {MAX_TABLE_BYTES} bytes; not a Waypoint summary", where=str(p))
-    from appear_cli.fileio import parse_json
+    from appear_cli.fileio import read_json
 
-    try:
-        text = p.read_text(encoding="utf-8")
-    except UnicodeDecodeError as exc:
-        raise AppearError(f"not valid JSON: {exc}", where=str(p)) from None
-    data = parse_json(text, str(p))         # nesting, digits, NaN: file:line errors
+    p = Path(path)
+    data = read_json(p, "Waypoint matrix table")   # file checks, size cap, UTF-8, nesting, NaN
     if not isinstance(data, dict):
         raise AppearError("expected a JSON object of profile entries", where=str(p))
     entries: dict = {}
