@@ -25,8 +25,6 @@ from appear_cli.errors import AppearError
 from appear_cli.sat.base import Adapter, SensorAdjustment
 from appear_cli.sat.viewing import Viewing, illuminant_key
 
-#: The summary file is a few tens of kB; refuse anything absurdly large before reading it.
-MAX_TABLE_BYTES = 16 * 1024 * 1024
 
 #: CIE illuminants whose Waypoint MATs are used (keys of :func:`illuminant_key`).
 CIE_ILLUMINANTS = ("A", "D50", "D65", "D93", "F11")
