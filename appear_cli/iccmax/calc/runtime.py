@@ -61,7 +61,33 @@ ENV_CACHE = 8
 
 @dataclass
 class State:
-    """Slots of one block of pixels (or of the group of pixels running a branch)."""
+    """Slots of one block of pixels (or of the group of pixels running a branch).
+
+    Parameters
+    ----------
+    S : numpy.ndarray
+        Stack slots, (capacity, n) float32.
+    T : numpy.ndarray
+        Compacted temporary memory, (rows, n).
+    O : numpy.ndarray
+        Outputs, (n_out, n).
+    I : numpy.ndarray
+        Inputs, (n_in, n), read only.
+    env : dict
+        The environment table the ``env`` operations read.
+    tracer : Tracer or None
+        The trace being written, or None.
+    n : int
+        The pixels of the block.
+    scratch : numpy.ndarray or None
+        A (rows, >= n) buffer for sub-element results.
+    lack : numpy.ndarray or None
+        Per pixel: the common top minus the pixel's own depth (masked branches).
+    maxlack : int
+        The largest ``lack``.
+    failed : numpy.ndarray or None
+        Per pixel: an operation ran short (its outputs become -1).
+    """
 
     S: np.ndarray            # stack slots (capacity, n)
     T: np.ndarray            # compacted temporary memory (rows, n)
@@ -76,7 +102,13 @@ class State:
     failed: np.ndarray | None = None   # per pixel: an operation ran short (outputs -1)
 
     def fail(self, mask: np.ndarray) -> None:
-        """Pixels of ``mask`` fail; they keep computing (their outputs become -1)."""
+        """Pixels of ``mask`` fail; they keep computing (their outputs become -1).
+
+        Parameters
+        ----------
+        mask : numpy.ndarray
+            (n,) bool: the failing pixels.
+        """
         if self.failed is None:
             self.failed = np.zeros(self.n, dtype=bool)
         self.failed |= mask
@@ -86,7 +118,15 @@ class State:
 
 
 class Seq:
-    """A straight run of instructions (a function body or a branch)."""
+    """A straight run of instructions (a function body or a branch).
+
+    Parameters
+    ----------
+    code : list of Instr or None
+        The instructions (None: none yet).
+    post : int
+        The depth change of folded operations at the end.
+    """
 
     __slots__ = ("code", "post", "t_rw", "t_w", "o_w", "i_r")
 
@@ -97,7 +137,27 @@ class Seq:
 
 
 class Instr:
-    """One instruction: an operation (``fn``) or a branch point (``kind`` if / sel)."""
+    """One instruction: an operation (``fn``) or a branch point (``kind`` if / sel).
+
+    Parameters
+    ----------
+    fn : callable or None
+        ``f(state, depth) -> depth`` (None for a branch point).
+    desc : str
+        The operation as the trace describes it.
+    used : int
+        The values the instruction takes (underflow check).
+    net : int
+        Its depth change.
+    span : int or None
+        The slots below the top it touches (None: ``used``).
+    kind : str
+        'op', 'if' or 'sel'.
+    branches : sequence of Seq
+        A branch point's bodies.
+    rows : tuple or None
+        ``(temporaries read, temporaries written, outputs written, inputs read)``.
+    """
 
     __slots__ = ("fn", "desc", "used", "net", "span", "pre", "kind", "branches",
                  "reach_after", "reach_in", "t_r", "t_w", "o_w", "i_r", "tag")
@@ -144,9 +204,23 @@ def _temp_map(ranges) -> tuple[dict, int]:
 def layout(ops: list[Op], start: int, n: int, i: int):
     """The bodies of the ``if`` / ``sel`` at ``ops[start + i]`` (the parser's layout).
 
-    Returns ``(bodies, has_default, next_i)``: ``bodies`` are ``(first, length)`` index
-    ranges (for ``if``: the true body, then the else body when ``has_default``; for
-    ``sel``: the cases, then the ``dflt`` body when ``has_default``).
+    Parameters
+    ----------
+    ops : list of Op
+        The function's operations.
+    start : int
+        The first operation of the sequence holding the branch.
+    n : int
+        The sequence's length.
+    i : int
+        The branch's position in the sequence.
+
+    Returns
+    -------
+    tuple
+        ``(bodies, has_default, next_i)``: ``bodies`` are ``(first, length)`` index
+        ranges (for ``if``: the true body, then the else body when ``has_default``; for
+        ``sel``: the cases, then the ``dflt`` body when ``has_default``).
     """
     op = ops[start + i]
     if op.sig == "if":
@@ -207,7 +281,23 @@ EMPTY = Seq()
 
 
 class Program:
-    """A compiled calculator function: ``run(I, env)`` maps inputs (n_in, n) to (n_out, n)."""
+    """A compiled calculator function: ``run(I, env)`` maps inputs (n_in, n) to (n_out, n).
+
+    Parameters
+    ----------
+    ops : list of Op
+        The validated operations.
+    n_in, n_out : int
+        The element's channels.
+    subs
+        The element's sub-elements.
+    info : Validated
+        What validation found (stack capacity, temporary ranges).
+    where : str
+        The profile's location, for errors.
+    fuse : bool
+        Fold constants and fuse kernels (False: one plain kernel per operation, as traced).
+    """
 
     def __init__(self, ops: list[Op], n_in: int, n_out: int, subs, info: Validated,
                  where: str, fuse: bool = True):
@@ -232,6 +322,13 @@ class Program:
             self.code_for(None)       # compile now: errors and costs at load time
 
     def need_scratch(self, rows: int) -> None:
+        """Make the sub-element result buffer at least ``rows`` rows.
+
+        Parameters
+        ----------
+        rows : int
+            The rows a sub-element operation needs.
+        """
         self.scratch_rows = max(self.scratch_rows, rows)
 
     @property
@@ -247,7 +344,18 @@ class Program:
         return self.code_for(None)
 
     def code_for(self, env) -> Seq:
-        """The program specialised (constant folded) for the environment ``env``."""
+        """The program specialised (constant folded) for the environment ``env``.
+
+        Parameters
+        ----------
+        env : dict or None
+            The environment table (cached per binding of the variables read).
+
+        Returns
+        -------
+        Seq
+            The compiled code.
+        """
         if not self.fuse:
             return self.trace_code
         key = tuple((s, None if not env or s not in env else F32(env[s]).tobytes())
@@ -321,8 +429,22 @@ class Program:
             out: np.ndarray | None = None) -> np.ndarray:
         """Run on inputs ``I`` of shape (n_in, n) float32; returns (n_out, n) float32.
 
-        ``out`` may be given, any (n_out, n) float32 view (for instance the transpose of a
-        pixel-major result array, so outputs land in place without a transposing copy).
+        Parameters
+        ----------
+        I : numpy.ndarray
+            (n_in, n) float32 inputs, channel-first.
+        env : dict or None
+            The environment table.
+        tracer : Tracer or None
+            Trace every operation (the plain code runs).
+        out : numpy.ndarray or None
+            Any (n_out, n) float32 view to write into (for instance the transpose of a
+            pixel-major result array, so outputs land in place without a transposing copy).
+
+        Returns
+        -------
+        numpy.ndarray
+            (n_out, n) float32 outputs (``out`` when given).
         """
         n = I.shape[1]
         if out is None:
@@ -826,6 +948,28 @@ def _evaluate(fn, values, pushed: int) -> list:
 
 
 def compile_program(ops: list[Op], n_in: int, n_out: int, subs, where: str) -> Program:
-    """Validate and compile ``ops`` (raises :class:`AppearError` when invalid)."""
+    """Validate and compile ``ops``.
+
+    Parameters
+    ----------
+    ops : list of Op
+        The parsed operations.
+    n_in, n_out : int
+        The element's channels.
+    subs
+        The element's sub-elements.
+    where : str
+        The profile's location, for errors.
+
+    Returns
+    -------
+    Program
+        The compiled function.
+
+    Raises
+    ------
+    AppearError
+        Invalid operations (:func:`~appear_cli.iccmax.calc.validate.validate_ops`).
+    """
     info = validate_ops(ops, n_in, n_out, subs, where)
     return Program(ops, n_in, n_out, subs, info, where)

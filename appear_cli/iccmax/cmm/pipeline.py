@@ -43,8 +43,17 @@ F32 = np.float32
 
 
 class Stage:
-    """One step of a chain's pipeline: ``run(X)`` maps a channel-first block ``(n_in, m)``
-    to a new ``(n_out, m)`` block. ``label`` names it in ``describe`` and traces."""
+    """One step of a chain's pipeline, on channel-first blocks.
+
+    ``run(X)`` maps a channel-first block ``(n_in, m)`` to a new ``(n_out, m)`` block.
+
+    Parameters
+    ----------
+    n_in, n_out : int
+        The channels in and out.
+    label : str
+        Names the stage in ``describe`` and traces.
+    """
 
     kind = "stage"
 
@@ -52,13 +61,39 @@ class Stage:
         self.n_in, self.n_out, self.label = int(n_in), int(n_out), label
 
     def run(self, X: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
+        """Run the stage on a channel-first block.
+
+        Parameters
+        ----------
+        X : numpy.ndarray
+            ``(n_in, m)`` values.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(n_out, m)`` values.
+        """
         raise NotImplementedError
 
     def trace(self, X: np.ndarray, tracer) -> np.ndarray:
-        """``run`` for one traced pixel (calculator stages print their operations)."""
+        """``run`` for one traced pixel (calculator stages print their operations).
+
+        Parameters
+        ----------
+        X : numpy.ndarray
+            ``(n_in, 1)`` values.
+        tracer : ChainTracer
+            The trace being written (:class:`~appear_cli.iccmax.cmm.trace.ChainTracer`).
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(n_out, 1)`` values.
+        """
         return self.run(X)
 
     def is_identity(self) -> bool:
+        """Whether the stage leaves every value exactly as it is."""
         return False
 
     def simplified(self) -> "Stage":
@@ -66,7 +101,18 @@ class Stage:
         return self
 
     def join(self, nxt: "Stage") -> "Stage | None":
-        """One stage computing exactly ``self`` then ``nxt``, or None."""
+        """One stage computing exactly ``self`` then ``nxt``, or None.
+
+        Parameters
+        ----------
+        nxt : Stage
+            The stage after this one.
+
+        Returns
+        -------
+        Stage or None
+            The joined stage.
+        """
         return None
 
     def __repr__(self) -> str:
@@ -74,8 +120,19 @@ class Stage:
 
 
 class ElementStage(Stage):
-    """One multi-processing element with its profile's environment (``env``: name ->
-    value, turned into the engine's signature table once)."""
+    """One multi-processing element with its profile's environment.
+
+    Parameters
+    ----------
+    element
+        The element (:mod:`appear_cli.iccmax.mpe`).
+    env : dict
+        Name -> value, turned into the engine's signature table once.
+    label : str
+        The transform's label (``profile tag``).
+    index : int
+        The element's position in its tag.
+    """
 
     kind = "element"
 
@@ -85,9 +142,35 @@ class ElementStage(Stage):
         self.env = env_table(env)
 
     def run(self, X):
+        """Run the stage on a channel-first block.
+
+        Parameters
+        ----------
+        X : numpy.ndarray
+            ``(n_in, m)`` values.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(n_out, m)`` values.
+        """
         return self.element.apply_cf(np.ascontiguousarray(X, dtype=F32), self.env)
 
     def trace(self, X, tracer):
+        """``run`` for one traced pixel (calculator stages print their operations).
+
+        Parameters
+        ----------
+        X : numpy.ndarray
+            ``(n_in, 1)`` values.
+        tracer : ChainTracer
+            The trace being written (:class:`~appear_cli.iccmax.cmm.trace.ChainTracer`).
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(n_out, 1)`` values.
+        """
         from appear_cli.iccmax.mpe import CalculatorElement
 
         e = self.element
@@ -104,7 +187,15 @@ class ElementStage(Stage):
 
 
 class CastStage(Stage):
-    """Round to float32 (what an element does to its input before any arithmetic)."""
+    """Round to float32 (what an element does to its input before any arithmetic).
+
+    Parameters
+    ----------
+    n : int
+        The channels.
+    label : str
+        Its name.
+    """
 
     kind = "cast"
 
@@ -112,9 +203,33 @@ class CastStage(Stage):
         super().__init__(n, n, label)
 
     def run(self, X):
+        """Run the stage on a channel-first block.
+
+        Parameters
+        ----------
+        X : numpy.ndarray
+            ``(n_in, m)`` values.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(n_out, m)`` values.
+        """
         return np.asarray(X, dtype=F32)
 
     def join(self, nxt):
+        """One stage computing exactly ``self`` then ``nxt``, or None.
+
+        Parameters
+        ----------
+        nxt : Stage
+            The stage after this one.
+
+        Returns
+        -------
+        Stage or None
+            The joined stage.
+        """
         # the next stage rounds its input to float32 first anyway: the cast is redundant
         if isinstance(nxt, (CastStage, ElementStage)) or (
                 isinstance(nxt, StepStage) and isinstance(nxt.step, _ROUNDING_STEPS)):
@@ -134,9 +249,20 @@ def _pass_through(element) -> bool:
 
 
 class ChainStage(Stage):
-    """A transform that is not a list of elements, run pixel-major as a whole: a legacy
-    ``lutAtoB`` / ``lutBtoA`` tag on the internal encoding (``internal_pcs``, like
-    ``CIccXform3DLut``: float64 out), or an empty tag's identity (float32 in and out)."""
+    """A transform that is not a list of elements, run pixel-major as a whole.
+
+    A legacy ``lutAtoB`` / ``lutBtoA`` tag on the internal encoding (``internal_pcs``,
+    like ``CIccXform3DLut``: float64 out), or an empty tag's identity (float32 in and out).
+
+    Parameters
+    ----------
+    chain
+        The tag's transform (``apply``, ``n_in``, ``n_out``).
+    label : str
+        Its name.
+    env : dict or None
+        The profile's environment variables.
+    """
 
     kind = "transform"
 
@@ -147,15 +273,38 @@ class ChainStage(Stage):
         self.env = dict(env or {})
 
     def run(self, X):
+        """Run the stage on a channel-first block.
+
+        Parameters
+        ----------
+        X : numpy.ndarray
+            ``(n_in, m)`` values.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(n_out, m)`` values.
+        """
         if self.internal:
             return np.asarray(self.chain.apply(X.T), dtype=np.float64).T
         return self.chain.apply(np.asarray(X.T, dtype=F32), env=self.env).T
 
 
 class FunctionStage(Stage):
-    """A pixel-wise conversion given as a function of pixel-major arrays (the encodings of
-    :mod:`appear_cli.iccmax.pcs`, ``AdjustPCS``); run on the transposed view, so the
-    arithmetic is the function's own."""
+    """A pixel-wise conversion given as a function of pixel-major arrays.
+
+    The encodings of :mod:`appear_cli.iccmax.pcs`, ``AdjustPCS``; run on the transposed
+    view, so the arithmetic is the function's own.
+
+    Parameters
+    ----------
+    fn : callable
+        ``(m, n) -> (m, n)``.
+    n : int
+        The channels in and out.
+    label : str
+        Its name.
+    """
 
     kind = "convert"
 
@@ -164,6 +313,18 @@ class FunctionStage(Stage):
         self.fn = fn
 
     def run(self, X):
+        """Run the stage on a channel-first block.
+
+        Parameters
+        ----------
+        X : numpy.ndarray
+            ``(n_in, m)`` values.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(n_out, m)`` values.
+        """
         return np.asarray(self.fn(X.T)).T
 
 
@@ -172,7 +333,17 @@ _ROUNDING_STEPS = (pcs.Matrix, pcs.LabToXYZ, pcs.XYZToLab)
 
 
 class StepStage(Stage):
-    """One PCS connection step (:class:`pcs.Step`: matrix, Lab <-> XYZ, MCS route)."""
+    """One PCS connection step (:class:`pcs.Step`: matrix, Lab <-> XYZ, MCS route).
+
+    Parameters
+    ----------
+    step : pcs.Step
+        The step.
+    n_in, n_out : int
+        The channels in and out.
+    label : str
+        Its name.
+    """
 
     kind = "pcs"
 
@@ -181,12 +352,37 @@ class StepStage(Stage):
         self.step = step
 
     def run(self, X):
+        """Run the stage on a channel-first block.
+
+        Parameters
+        ----------
+        X : numpy.ndarray
+            ``(n_in, m)`` values.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(n_out, m)`` values.
+        """
         return self.step.apply(X.T).T
 
     def is_identity(self) -> bool:
+        """Whether the step leaves every value exactly as it is."""
         return self.n_in == self.n_out and self.step.is_identity()
 
     def join(self, nxt):
+        """One stage computing exactly ``self`` then ``nxt``, or None.
+
+        Parameters
+        ----------
+        nxt : Stage
+            The stage after this one.
+
+        Returns
+        -------
+        Stage or None
+            The joined stage.
+        """
         a, b = self.step, getattr(nxt, "step", None)
         if isinstance(a, pcs.RouteMcs) and isinstance(b, pcs.RouteMcs):
             # b picks from a's outputs: compose the selections (a default stays a default)
@@ -205,8 +401,22 @@ class StepStage(Stage):
 
 
 def step_stages(steps, n_in: int) -> list[Stage]:
-    """The stages of a :class:`pcs.Steps` list (already optimised as the reference does)
-    taking ``n_in`` channels; an element chain step (c2sp / s2cp) becomes its elements."""
+    """The stages of a :class:`pcs.Steps` list (already optimised as the reference does).
+
+    An element chain step (c2sp / s2cp) becomes its elements.
+
+    Parameters
+    ----------
+    steps : pcs.Steps
+        The connection's steps.
+    n_in : int
+        The channels the first step takes.
+
+    Returns
+    -------
+    list of Stage
+        In order.
+    """
     out: list[Stage] = []
     n = int(n_in)
     for step in steps.steps:
@@ -227,8 +437,25 @@ def step_stages(steps, n_in: int) -> list[Stage]:
 
 
 def element_stages(chain, env: dict, label: str) -> list[Stage]:
-    """One stage per element of an element chain (an empty tag rounds its input to
-    float32, as running no element does)."""
+    """One stage per element of an element chain.
+
+    An empty tag rounds its input to float32, as running no element does; a transform
+    that is not a list of elements is one :class:`ChainStage`.
+
+    Parameters
+    ----------
+    chain
+        The tag's element chain.
+    env : dict
+        The profile's environment variables.
+    label : str
+        The transform's label.
+
+    Returns
+    -------
+    list of Stage
+        In order.
+    """
     elements = getattr(chain, "elements", None)
     if elements is None:
         return [ChainStage(chain, label, env)]
@@ -238,8 +465,20 @@ def element_stages(chain, env: dict, label: str) -> list[Stage]:
 
 
 def optimise(stages: list[Stage]) -> list[Stage]:
-    """Drop identities and join stages where the result is exactly the same (module
-    docstring); repeated until nothing changes."""
+    """Drop identities and join stages where the result is exactly the same (module docstring).
+
+    Repeated until nothing changes.
+
+    Parameters
+    ----------
+    stages : list of Stage
+        A chain's stages (:func:`~appear_cli.iccmax.cmm.connect.connect`).
+
+    Returns
+    -------
+    list of Stage
+        Fewer or equal stages computing the same values, bit for bit.
+    """
     stages = [s.simplified() for s in stages if not s.is_identity()]
     changed = True
     while changed:
@@ -266,6 +505,13 @@ class Pipeline:
     ``run_cf(X)``: ``(n_in, m)`` -> ``(n_out, m)``; ``run(x)``: pixel-major ``(m, n_in)``
     -> ``(m, n_out)`` (one transposed view in, one out); ``trace(X, tracer)``: one pixel,
     calculators traced. Stateless between calls, so threads may share one pipeline.
+
+    Parameters
+    ----------
+    stages : list of Stage
+        The optimised stages (:func:`optimise`).
+    n_in, n_out : int
+        The chain's channels in and out.
     """
 
     def __init__(self, stages: list[Stage], n_in: int, n_out: int):
@@ -279,14 +525,52 @@ class Pipeline:
         return iter(self.stages)
 
     def run_cf(self, X: np.ndarray) -> np.ndarray:
+        """Run the chain on a channel-first block.
+
+        Parameters
+        ----------
+        X : numpy.ndarray
+            ``(n_in, m)`` values.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(n_out, m)`` values.
+        """
         for s in self.stages:
             X = s.run(X)
         return X
 
     def run(self, x: np.ndarray) -> np.ndarray:
+        """Run the chain on pixel-major values (one transposed view in, one out).
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            ``(m, n_in)`` values.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(m, n_out)`` values.
+        """
         return self.run_cf(np.asarray(x).T).T
 
     def trace(self, X: np.ndarray, tracer) -> np.ndarray:
+        """Run one pixel through every stage, calculators traced.
+
+        Parameters
+        ----------
+        X : numpy.ndarray
+            ``(n_in, 1)`` values.
+        tracer : ChainTracer
+            The trace being written.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(n_out, 1)`` values.
+        """
         for s in self.stages:
             X = s.trace(X, tracer)
         return X
