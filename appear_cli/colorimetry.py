@@ -588,6 +588,24 @@ def _srgb_linear_matrix(white: tuple) -> np.ndarray:
     return m
 
 
+def srgb_linear_matrix(white) -> np.ndarray:
+    """The matrix from XYZ on the scale of ``white`` to linear sRGB, Bradford-adapted to D65.
+
+    Parameters
+    ----------
+    white : array_like, shape (3,)
+        The white of the XYZ values (Y = 1 or Y = 100 scale), shown as the sRGB white.
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        ``M`` with ``xyz @ M`` the linear (not yet encoded) sRGB of ``xyz``: colour-science's
+        ``XYZ_to_sRGB`` of the basis vectors without the encoding, over ``white_Y``; cached and
+        read-only. The previews (:func:`xyz_to_srgb`) and the viewer page use it.
+    """
+    return _srgb_linear_matrix(tuple(float(v) for v in np.asarray(white, dtype=float).ravel()))
+
+
 def xyz_to_srgb(xyz, white, clip: bool = True):
     """Encoded sRGB in [0, 1] of ``xyz``, Bradford-adapted from ``white`` to D65.
 
@@ -611,7 +629,7 @@ def xyz_to_srgb(xyz, white, clip: bool = True):
 
     xyz = np.asarray(xyz, dtype=float)
     white = np.asarray(white, dtype=float)
-    rgb = eotf_inverse_sRGB(xyz @ _srgb_linear_matrix(tuple(float(v) for v in white.ravel())))
+    rgb = eotf_inverse_sRGB(xyz @ srgb_linear_matrix(white))
     out = (rgb < 0) | (rgb > 1)
     frac = float(out.any(axis=-1).mean()) if rgb.size else 0.0
     if clip:

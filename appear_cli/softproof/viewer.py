@@ -81,13 +81,9 @@ def srgb_matrix(white) -> np.ndarray:
     exactly the linear part of the PNG previews (colour-science's ``XYZ_to_sRGB``); the page
     applies it, clips to [0, 1] and applies the sRGB curve.
     """
-    import colour
+    from appear_cli.colorimetry import srgb_linear_matrix
 
-    white = np.asarray(white, dtype=float)
-    eye = np.eye(3) / white[1]
-    rgb = colour.XYZ_to_RGB(eye, colour.RGB_COLOURSPACES["sRGB"], illuminant=colour.XYZ_to_xy(white),
-                            chromatic_adaptation_transform="Bradford", apply_cctf_encoding=False)
-    return np.asarray(rgb, dtype=float).T  # column j is the image of the j-th unit XYZ
+    return np.array(srgb_linear_matrix(white).T)  # column j is the image of the j-th unit XYZ
 
 
 def read_strided(path, stride: int = 1, rows: int = 256, quiet: bool = True):
