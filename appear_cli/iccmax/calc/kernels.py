@@ -30,7 +30,18 @@ PI32 = np.float32(np.pi)
 
 
 def to_int(x: np.ndarray) -> np.ndarray:
-    """C ``(int)x`` on x86 for float arrays (truncation; invalid -> INT_MIN), as float64."""
+    """C ``(int)x`` on x86 for float arrays (truncation; invalid -> INT_MIN), as float64.
+
+    Parameters
+    ----------
+    x : array_like
+        Values.
+
+    Returns
+    -------
+    numpy.ndarray
+        float64 integers (no negative zero).
+    """
     x = np.asarray(x, dtype=np.float64)
     with np.errstate(invalid="ignore"):
         ok = np.isfinite(x) & (x > -2147483649.0) & (x < 2147483648.0)
@@ -39,7 +50,20 @@ def to_int(x: np.ndarray) -> np.ndarray:
 
 
 def via64(fn, x: np.ndarray) -> np.ndarray:
-    """Apply a float64 function and round to float32 (libm float functions)."""
+    """Apply a float64 function and round to float32 (libm float functions).
+
+    Parameters
+    ----------
+    fn : callable
+        A numpy function of float64 arrays.
+    x : numpy.ndarray
+        float32 values.
+
+    Returns
+    -------
+    numpy.ndarray
+        float32.
+    """
     with np.errstate(all="ignore"):
         return fn(x.astype(np.float64)).astype(F32)
 
@@ -51,6 +75,16 @@ def pow_ref(a, b) -> np.ndarray:
     the base (stride 0: a constant exponent, or the one operand of ``gama`` on a single
     pixel): for 0.5 it takes ``sqrt``, so pow(-inf, 0.5) would be NaN instead of +inf and
     pow(-0, 0.5) -0 instead of +0. Both operands are therefore given at full shape.
+
+    Parameters
+    ----------
+    a, b : array_like
+        Base and exponent, taken as float64.
+
+    Returns
+    -------
+    numpy.ndarray
+        float64 a ** b.
     """
     a = np.asarray(a, dtype=np.float64)
     b = np.asarray(b, dtype=np.float64)
@@ -65,10 +99,34 @@ def pow_ref(a, b) -> np.ndarray:
 
 
 def is_qnan(x: np.ndarray) -> np.ndarray:
+    """Whether each value is the reference's quiet NaN, bit for bit (:data:`QNAN_BITS`).
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        Values, taken as float32.
+
+    Returns
+    -------
+    numpy.ndarray
+        bool.
+    """
     return np.ascontiguousarray(x, dtype=F32).view(np.uint32) == QNAN_BITS
 
 
 def same_bits(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Whether ``a`` and ``b`` are the same float32 bit patterns (how ``eq`` / ``ne`` compare quiet NaNs).
+
+    Parameters
+    ----------
+    a, b : numpy.ndarray
+        Values, taken as float32.
+
+    Returns
+    -------
+    numpy.ndarray
+        bool.
+    """
     return (np.ascontiguousarray(a, dtype=F32).view(np.uint32)
             == np.ascontiguousarray(b, dtype=F32).view(np.uint32))
 
@@ -78,27 +136,87 @@ def _log10(x):
 
 
 def round_ref(a: np.ndarray) -> np.ndarray:
-    """``rond``: (int)(a - 0.5) for a < 0 else (int)(a + 0.5), in double."""
+    """``rond``: (int)(a - 0.5) for a < 0 else (int)(a + 0.5), in double.
+
+    Parameters
+    ----------
+    a : numpy.ndarray
+        float32 values.
+
+    Returns
+    -------
+    numpy.ndarray
+        float32.
+    """
     a64 = a.astype(np.float64)
     with np.errstate(invalid="ignore"):
         return np.where(a64 < 0.0, to_int(a64 - 0.5), to_int(a64 + 0.5)).astype(F32)
 
 
 def sign_ref(a):
+    """``sign``: -1, 0 or 1 (NaN gives 0, as C's comparisons do).
+
+    Parameters
+    ----------
+    a : numpy.ndarray
+        float32 values.
+
+    Returns
+    -------
+    numpy.ndarray
+        float32.
+    """
     return np.where(a < 0, F32(-1.0), np.where(a > 0, F32(1.0), F32(0.0))).astype(F32)
 
 
 def abs_ref(a):
+    """``abs`` as C's ``a < 0 ? -a : a`` (-0 and NaN kept as they are).
+
+    Parameters
+    ----------
+    a : numpy.ndarray
+        float32 values.
+
+    Returns
+    -------
+    numpy.ndarray
+        float32.
+    """
     return np.where(a < 0, -a, a)
 
 
 def rnum(a):
+    """``rnum``: 1 for a number, 0 for an infinity or the quiet NaN.
+
+    Parameters
+    ----------
+    a : numpy.ndarray
+        float32 values.
+
+    Returns
+    -------
+    numpy.ndarray
+        float32.
+    """
     bad = np.isinf(a) | is_qnan(a)
     return np.where(bad, F32(0.0), F32(1.0)).astype(F32)
 
 
 def binary(sig: str, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Element-wise binary operations on float32 slots ``a`` (lower) and ``b`` (upper)."""
+    """Element-wise binary operations on float32 slots ``a`` (lower) and ``b`` (upper).
+
+    Parameters
+    ----------
+    sig : str
+        The operation (``add``, ``sub``, ``pow``, ``lt``, ``eq``, ...).
+    a, b : numpy.ndarray
+        float32 operands of one shape.
+
+    Returns
+    -------
+    numpy.ndarray
+        float32 results.
+    """
     with np.errstate(all="ignore"):
         if sig == "add":
             return a + b
@@ -148,7 +266,20 @@ _UNARY64 = {
 
 
 def unary(sig: str, a: np.ndarray) -> np.ndarray:
-    """Element-wise unary operations on float32 slots."""
+    """Element-wise unary operations on float32 slots.
+
+    Parameters
+    ----------
+    sig : str
+        The operation (``sq``, ``sqrt``, ``cbrt``, ``abs``, ``sin``, ...).
+    a : numpy.ndarray
+        float32 operands.
+
+    Returns
+    -------
+    numpy.ndarray
+        float32 results.
+    """
     with np.errstate(all="ignore"):
         if sig in _UNARY64:
             if sig == "sqrt":
@@ -180,7 +311,22 @@ def unary(sig: str, a: np.ndarray) -> np.ndarray:
 
 
 def scalar(sig: str, a: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """``gama``/``sadd``/``ssub``/``smul``/``sdiv``: slots ``a`` with one operand ``p``."""
+    """``gama``/``sadd``/``ssub``/``smul``/``sdiv``: slots ``a`` with one operand ``p``.
+
+    Parameters
+    ----------
+    sig : str
+        The operation.
+    a : numpy.ndarray
+        (c, n) float32 values.
+    p : numpy.ndarray
+        (n,) float32 operand per pixel.
+
+    Returns
+    -------
+    numpy.ndarray
+        (c, n) float32 results.
+    """
     with np.errstate(all="ignore"):
         if sig == "gama":
             return pow_ref(a, p).astype(F32)
@@ -196,7 +342,18 @@ def scalar(sig: str, a: np.ndarray, p: np.ndarray) -> np.ndarray:
 
 
 def ctop(a1: np.ndarray, a2: np.ndarray):
-    """Cartesian to polar: radius sqrtf(a2*a2 + a1*a1), angle in degrees [0, 360)."""
+    """Cartesian to polar: radius sqrtf(a2*a2 + a1*a1), angle in degrees [0, 360).
+
+    Parameters
+    ----------
+    a1, a2 : numpy.ndarray
+        float32 x and y.
+
+    Returns
+    -------
+    tuple
+        float32 radius and angle.
+    """
     with np.errstate(all="ignore"):
         r = np.sqrt(a2 * a2 + a1 * a1)
         h = np.arctan2(a2.astype(np.float64), a1.astype(np.float64)).astype(F32) * F32(180.0) / PI32
@@ -205,14 +362,36 @@ def ctop(a1: np.ndarray, a2: np.ndarray):
 
 
 def ptoc(a1: np.ndarray, a2: np.ndarray):
-    """Polar (radius, degrees) to Cartesian."""
+    """Polar (radius, degrees) to Cartesian.
+
+    Parameters
+    ----------
+    a1, a2 : numpy.ndarray
+        float32 radius and angle in degrees.
+
+    Returns
+    -------
+    tuple
+        float32 x and y.
+    """
     with np.errstate(all="ignore"):
         ang = a2 * PI32 / F32(180.0)
         return (a1 * via64(np.cos, ang)).astype(F32), (a1 * via64(np.sin, ang)).astype(F32)
 
 
 def to_lab(x, y, z):
-    """``tLab``: XYZ (already divided by the white) to L*a*b* (reference formula)."""
+    """``tLab``: XYZ (already divided by the white) to L*a*b* (reference formula).
+
+    Parameters
+    ----------
+    x, y, z : numpy.ndarray
+        float32 X/Xn, Y/Yn, Z/Zn.
+
+    Returns
+    -------
+    tuple
+        float32 L*, a*, b*.
+    """
     a1, a2, a3 = cubeth(x), cubeth(y), cubeth(z)
     with np.errstate(all="ignore"):
         L = (116.0 * a2.astype(np.float64) - 16.0).astype(F32)
@@ -222,7 +401,18 @@ def to_lab(x, y, z):
 
 
 def to_xyz(L, a, b):
-    """``tXYZ``: L*a*b* to XYZ relative to the white (reference formula, clipped)."""
+    """``tXYZ``: L*a*b* to XYZ relative to the white (reference formula, clipped).
+
+    Parameters
+    ----------
+    L, a, b : numpy.ndarray
+        float32 L*, a*, b*.
+
+    Returns
+    -------
+    tuple
+        float32 X/Xn, Y/Yn, Z/Zn (:func:`~appear_cli.iccmax.float32.icubeth`).
+    """
     with np.errstate(all="ignore"):
         fy = ((L + F32(16.0)) / F32(116.0)).astype(F32)
         fx = (a.astype(np.float64) / 500.0 + fy).astype(F32)
@@ -235,6 +425,20 @@ def solve(mtx: np.ndarray, y: np.ndarray, r: int, c: int):
 
     3x3 systems are inverted (singular -> zeros, flag 0) as the reference does; other shapes
     are solved in the least-squares sense.
+
+    Parameters
+    ----------
+    mtx : numpy.ndarray
+        (r * c, n) matrix entries per pixel, row-major.
+    y : numpy.ndarray
+        (r, n) right-hand sides.
+    r, c : int
+        The matrix's rows and columns.
+
+    Returns
+    -------
+    tuple
+        ``(x, ok)``: (c, n) float32 solutions and the per-pixel flag (1.0 solved, 0.0 not).
     """
     n = mtx.shape[1]
     M = mtx.T.reshape(n, r, c).astype(np.float64)
@@ -275,6 +479,20 @@ CONSTANTS = {"pi": PI32, "+INF": F32(np.inf), "-INF": F32(-np.inf), "NaN": QNAN}
 # -- kernel builders -------------------------------------------------------------------
 
 def k_const(op, ctx):
+    """Push a named constant (``pi``, ``+INF``, ``-INF``, ``NaN``).
+
+    Parameters
+    ----------
+    op : Op
+        The operation (its argument fields).
+    ctx : Program
+        The program being compiled (temporary map, sub-elements).
+
+    Returns
+    -------
+    callable
+        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    """
     v = CONSTANTS[op.sig]
 
     def f(st, d):
@@ -284,7 +502,20 @@ def k_const(op, ctx):
 
 
 def env_value(sig: int, env) -> tuple:
-    """``CIccOpDefEnvVar``: (value, 1) when set, (0, 0) otherwise; true -> (1, 1)."""
+    """``CIccOpDefEnvVar``: (value, 1) when set, (0, 0) otherwise; true -> (1, 1).
+
+    Parameters
+    ----------
+    sig : int
+        The variable's signature (:func:`~appear_cli.iccmax.calc.ops.env_signature`).
+    env : dict or None
+        The environment table: signature -> value.
+
+    Returns
+    -------
+    tuple
+        ``(value, set flag)``.
+    """
     from appear_cli.iccmax.calc.ops import ENV_NDEF, ENV_TRUE
     if sig == ENV_TRUE:
         return F32(1.0), F32(1.0)
@@ -296,6 +527,20 @@ def env_value(sig: int, env) -> tuple:
 
 
 def k_env(op, ctx):
+    """Push an environment variable's value and its 'set' flag (``env``).
+
+    Parameters
+    ----------
+    op : Op
+        The operation (its argument fields).
+    ctx : Program
+        The program being compiled (temporary map, sub-elements).
+
+    Returns
+    -------
+    callable
+        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    """
     sig = op.size
 
     def f(st, d):
@@ -307,6 +552,20 @@ def k_env(op, ctx):
 
 
 def k_in(op, ctx):
+    """Push input channels (``in(first,count)``).
+
+    Parameters
+    ----------
+    op : Op
+        The operation (its argument fields).
+    ctx : Program
+        The program being compiled (temporary map, sub-elements).
+
+    Returns
+    -------
+    callable
+        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    """
     a, c = op.v1, op.v2 + 1
 
     def f(st, d):
@@ -316,6 +575,20 @@ def k_in(op, ctx):
 
 
 def k_out(op, ctx):
+    """Pop values into output channels (``out(first,count)``).
+
+    Parameters
+    ----------
+    op : Op
+        The operation (its argument fields).
+    ctx : Program
+        The program being compiled (temporary map, sub-elements).
+
+    Returns
+    -------
+    callable
+        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    """
     a, c = op.v1, op.v2 + 1
 
     def f(st, d):
@@ -325,6 +598,20 @@ def k_out(op, ctx):
 
 
 def k_tget(op, ctx):
+    """Push temporary memory (``tget``).
+
+    Parameters
+    ----------
+    op : Op
+        The operation (its argument fields).
+    ctx : Program
+        The program being compiled (temporary map, sub-elements).
+
+    Returns
+    -------
+    callable
+        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    """
     a, c = ctx.tbase[op.v1], op.v2 + 1
 
     def f(st, d):
@@ -334,6 +621,20 @@ def k_tget(op, ctx):
 
 
 def k_tput(op, ctx):
+    """Pop values into temporary memory (``tput``).
+
+    Parameters
+    ----------
+    op : Op
+        The operation (its argument fields).
+    ctx : Program
+        The program being compiled (temporary map, sub-elements).
+
+    Returns
+    -------
+    callable
+        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    """
     a, c = ctx.tbase[op.v1], op.v2 + 1
 
     def f(st, d):
@@ -343,6 +644,20 @@ def k_tput(op, ctx):
 
 
 def k_tsav(op, ctx):
+    """Copy the top values into temporary memory, leaving them (``tsav``).
+
+    Parameters
+    ----------
+    op : Op
+        The operation (its argument fields).
+    ctx : Program
+        The program being compiled (temporary map, sub-elements).
+
+    Returns
+    -------
+    callable
+        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    """
     a, c = ctx.tbase[op.v1], op.v2 + 1
 
     def f(st, d):
@@ -352,6 +667,20 @@ def k_tsav(op, ctx):
 
 
 def k_sub(op, ctx):
+    """Run a sub-element on the top values (``curv``, ``mtx``, ``clut``, ``elem``, ...).
+
+    Parameters
+    ----------
+    op : Op
+        The operation (its argument fields).
+    ctx : Program
+        The program being compiled (temporary map, sub-elements).
+
+    Returns
+    -------
+    callable
+        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    """
     elem = ctx.subs[op.v1]
     ni, no = elem.n_in, elem.n_out
     into = getattr(elem, "apply_into", None)
@@ -370,11 +699,39 @@ def k_sub(op, ctx):
 
 
 def k_pop(op, ctx):
+    """Drop the top values (``pop``).
+
+    Parameters
+    ----------
+    op : Op
+        The operation (its argument fields).
+    ctx : Program
+        The program being compiled (temporary map, sub-elements).
+
+    Returns
+    -------
+    callable
+        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    """
     c = op.v1 + 1
     return lambda st, d: d - c
 
 
 def k_copy(op, ctx):
+    """Repeat the top values (``copy(n,t)``).
+
+    Parameters
+    ----------
+    op : Op
+        The operation (its argument fields).
+    ctx : Program
+        The program being compiled (temporary map, sub-elements).
+
+    Returns
+    -------
+    callable
+        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    """
     c, t = op.v1 + 1, op.v2 + 1
 
     def f(st, d):
@@ -386,6 +743,20 @@ def k_copy(op, ctx):
 
 
 def k_posd(op, ctx):
+    """Push copies of values below the top (``posd(n,t)``).
+
+    Parameters
+    ----------
+    op : Op
+        The operation (its argument fields).
+    ctx : Program
+        The program being compiled (temporary map, sub-elements).
+
+    Returns
+    -------
+    callable
+        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    """
     c, t = op.v1 + 1, op.v2 + 1
 
     def f(st, d):
@@ -395,6 +766,20 @@ def k_posd(op, ctx):
 
 
 def k_flip(op, ctx):
+    """Reverse the order of the top values (``flip``).
+
+    Parameters
+    ----------
+    op : Op
+        The operation (its argument fields).
+    ctx : Program
+        The program being compiled (temporary map, sub-elements).
+
+    Returns
+    -------
+    callable
+        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    """
     c = op.v1 + 2
 
     def f(st, d):
@@ -404,6 +789,20 @@ def k_flip(op, ctx):
 
 
 def k_rot(op, ctx):
+    """Rotate the top values (``rotl`` / ``rotr``).
+
+    Parameters
+    ----------
+    op : Op
+        The operation (its argument fields).
+    ctx : Program
+        The program being compiled (temporary map, sub-elements).
+
+    Returns
+    -------
+    callable
+        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    """
     c = op.v1 + 1
     pos = op.v2 + 1
     nxt = pos % c if op.sig == "rotl" else (c - pos % c) % c
@@ -416,6 +815,20 @@ def k_rot(op, ctx):
 
 
 def k_tran(op, ctx):
+    """Transpose the matrix on top of the stack (``tran``).
+
+    Parameters
+    ----------
+    op : Op
+        The operation (its argument fields).
+    ctx : Program
+        The program being compiled (temporary map, sub-elements).
+
+    Returns
+    -------
+    callable
+        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    """
     r, c = op.v1 + 1, op.v2 + 1
     perm = [j * c + k for k in range(c) for j in range(r)]
 
@@ -427,6 +840,20 @@ def k_tran(op, ctx):
 
 
 def k_solv(op, ctx):
+    """Solve M x = y per pixel (``solv``, :func:`solve`).
+
+    Parameters
+    ----------
+    op : Op
+        The operation (its argument fields).
+    ctx : Program
+        The program being compiled (temporary map, sub-elements).
+
+    Returns
+    -------
+    callable
+        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    """
     r, c = op.v1 + 1, op.v2 + 1
     used = r * c + r
 
@@ -440,6 +867,20 @@ def k_solv(op, ctx):
 
 
 def k_sum(op, ctx):
+    """Reduce the top values by sum or product (``sum`` / ``prod``).
+
+    Parameters
+    ----------
+    op : Op
+        The operation (its argument fields).
+    ctx : Program
+        The program being compiled (temporary map, sub-elements).
+
+    Returns
+    -------
+    callable
+        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    """
     c = op.v1 + 2
     ufunc = np.add if op.sig == "sum" else np.multiply
 
@@ -452,6 +893,20 @@ def k_sum(op, ctx):
 
 
 def k_minmax(op, ctx):
+    """Reduce the top values to their minimum or maximum (``min`` / ``max``).
+
+    Parameters
+    ----------
+    op : Op
+        The operation (its argument fields).
+    ctx : Program
+        The program being compiled (temporary map, sub-elements).
+
+    Returns
+    -------
+    callable
+        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    """
     c = op.v1 + 2
     lt = op.sig == "min"
 
@@ -471,6 +926,20 @@ def k_minmax(op, ctx):
 
 
 def k_andor(op, ctx):
+    """Reduce the top values by logical and / or (``and`` / ``or``).
+
+    Parameters
+    ----------
+    op : Op
+        The operation (its argument fields).
+    ctx : Program
+        The program being compiled (temporary map, sub-elements).
+
+    Returns
+    -------
+    callable
+        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    """
     c = op.v1 + 2
     is_and = op.sig == "and"
 
@@ -487,6 +956,20 @@ def k_andor(op, ctx):
 
 
 def k_binary(op, ctx):
+    """An element-wise binary operation on the top two vectors (:func:`binary`).
+
+    Parameters
+    ----------
+    op : Op
+        The operation (its argument fields).
+    ctx : Program
+        The program being compiled (temporary map, sub-elements).
+
+    Returns
+    -------
+    callable
+        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    """
     c = op.v1 + 1
     s = op.sig
     ufunc = ARITH.get(s)
@@ -504,6 +987,20 @@ def k_binary(op, ctx):
 
 
 def k_polar(op, ctx):
+    """Cartesian to polar or back (``ctop`` / ``ptoc``).
+
+    Parameters
+    ----------
+    op : Op
+        The operation (its argument fields).
+    ctx : Program
+        The program being compiled (temporary map, sub-elements).
+
+    Returns
+    -------
+    callable
+        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    """
     c = op.v1 + 1
     fn = ctop if op.sig == "ctop" else ptoc
 
@@ -516,6 +1013,20 @@ def k_polar(op, ctx):
 
 
 def k_scalar(op, ctx):
+    """A vector with one scalar operand (``gama``, ``sadd``, ..., :func:`scalar`).
+
+    Parameters
+    ----------
+    op : Op
+        The operation (its argument fields).
+    ctx : Program
+        The program being compiled (temporary map, sub-elements).
+
+    Returns
+    -------
+    callable
+        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    """
     c = op.v1 + 1
     s = op.sig
 
@@ -526,6 +1037,20 @@ def k_scalar(op, ctx):
 
 
 def k_unary(op, ctx):
+    """An element-wise unary operation on the top vector (:func:`unary`).
+
+    Parameters
+    ----------
+    op : Op
+        The operation (its argument fields).
+    ctx : Program
+        The program being compiled (temporary map, sub-elements).
+
+    Returns
+    -------
+    callable
+        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    """
     c = op.v1 + 1
     s = op.sig
 
@@ -536,6 +1061,20 @@ def k_unary(op, ctx):
 
 
 def k_triple(op, ctx):
+    """XYZ to L*a*b* or back on triples (``tLab`` / ``tXYZ``).
+
+    Parameters
+    ----------
+    op : Op
+        The operation (its argument fields).
+    ctx : Program
+        The program being compiled (temporary map, sub-elements).
+
+    Returns
+    -------
+    callable
+        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    """
     c = op.v1 + 1
     fn = to_lab if op.sig == "tLab" else to_xyz
 
@@ -550,9 +1089,25 @@ def k_triple(op, ctx):
 # -- kernels with a constant operand (built by the compiler's constant folding) ---------
 
 def k_scalar_const(sig: str, c: int, p) -> object:
-    """``<p> gama(c)`` and friends with the constant folded in (x^2, x^3 as products,
-    exact in float32 / double). The slot of ``p`` is not read (it need not be written);
-    the function leaves ``c`` values (depth - 1)."""
+    """``<p> gama(c)`` and friends with the constant ``p`` folded in.
+
+    x^2, x^3 as products, exact in float32 / double. The slot of ``p`` is not read (it
+    need not be written); the function leaves ``c`` values (depth - 1).
+
+    Parameters
+    ----------
+    sig : str
+        ``gama``, ``sadd``, ``ssub``, ``smul`` or ``sdiv``.
+    c : int
+        The values operated on.
+    p : float
+        The constant operand.
+
+    Returns
+    -------
+    callable
+        ``f(state, depth) -> depth``.
+    """
     p = F32(p)
 
     def f(st, d):
@@ -580,9 +1135,26 @@ def k_scalar_const(sig: str, c: int, p) -> object:
 
 
 def k_arith_const(sig: str, c: int, consts, const_first: bool):
-    """``add``/``sub``/``mul``/``div`` of ``c`` values where one operand's ``c`` values are
-    known constants (``consts``): the constant rows are never written. With
-    ``const_first`` the constants are the lower operand (``2 x sub`` is 2 - x)."""
+    """``add``/``sub``/``mul``/``div`` of ``c`` values where one operand is known constants.
+
+    The constant rows are never written.
+
+    Parameters
+    ----------
+    sig : str
+        ``add``, ``sub``, ``mul`` or ``div``.
+    c : int
+        The values of each operand.
+    consts : array_like
+        The constant operand's ``c`` values.
+    const_first : bool
+        The constants are the lower operand (``2 x sub`` is 2 - x).
+
+    Returns
+    -------
+    callable
+        ``f(state, depth) -> depth``.
+    """
     ufunc = ARITH[sig]
     col = np.asarray(consts, dtype=F32)[:, None]
 
