@@ -49,6 +49,7 @@ MODULES = (
     "appear_cli.iccmax.cmm.trace",
     "appear_cli.iccmax.cmm.xform",
     "appear_cli.iccmax.calc.flatten",
+    "appear_cli.iccmax.calc.kernels",
     "appear_cli.iccmax.calc.ops",
     "appear_cli.iccmax.calc.parser",
     "appear_cli.iccmax.calc.runtime",
