@@ -48,46 +48,134 @@ _SPECTRAL_PREFIXES = ("rs", "ts", "es", "bs", "sm")
 
 
 def is_pcs(space: str) -> bool:
-    """'XYZ ' or 'Lab ' (colorimetric PCS) or a spectral PCS signature."""
+    """'XYZ ' or 'Lab ' (colorimetric PCS) or a spectral PCS signature.
+
+    Parameters
+    ----------
+    space : str
+        A colour space signature.
+
+    Returns
+    -------
+    bool
+        Whether ``space`` is a PCS.
+    """
     return space in ("XYZ ", "Lab ") or is_spectral(space)
 
 
 def is_colorimetric(space: str) -> bool:
+    """Whether ``space`` is a colorimetric PCS, 'XYZ ' or 'Lab '.
+
+    Parameters
+    ----------
+    space : str
+        A colour space signature.
+
+    Returns
+    -------
+    bool
+    """
     return space in ("XYZ ", "Lab ")
 
 
 def is_spectral(space: str) -> bool:
+    """Whether ``space`` is a spectral PCS signature (reflectance, transmittance, radiance, ...).
+
+    Parameters
+    ----------
+    space : str
+        A colour space signature.
+
+    Returns
+    -------
+    bool
+    """
     return len(space) == 6 and space[:2] in _SPECTRAL_PREFIXES
 
 
 def f32(x):
-    """Round to float32 and back (the reference computes in float32)."""
+    """Round to float32 and back (the reference computes in float32).
+
+    Parameters
+    ----------
+    x : array_like
+        Values.
+
+    Returns
+    -------
+    numpy.ndarray
+        float64 holding float32 values.
+    """
     return np.asarray(x, dtype=np.float32).astype(np.float64)
 
 
 # --------------------------------------------------------------------------- encodings
 
 def lab_to_internal(lab):
-    """icLabToPcs: L/100, (a+128)/255, (b+128)/255 (float32 results, as the reference)."""
+    """icLabToPcs: L/100, (a+128)/255, (b+128)/255 (float32 results, as the reference).
+
+    Parameters
+    ----------
+    lab : array_like
+        (..., 3) CIELAB in real units.
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3) internal Lab.
+    """
     lab = f32(lab)
     return f32(np.stack([lab[..., 0] / 100.0, (lab[..., 1] + 128.0) / 255.0,
                          (lab[..., 2] + 128.0) / 255.0], axis=-1))
 
 
 def lab_from_internal(v):
-    """icLabFromPcs (float32 results)."""
+    """icLabFromPcs: internal Lab to real units (float32 results).
+
+    Parameters
+    ----------
+    v : array_like
+        (..., 3) internal Lab.
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3) CIELAB in real units.
+    """
     v = f32(v)
     return f32(np.stack([v[..., 0] * 100.0, v[..., 1] * 255.0 - 128.0,
                          v[..., 2] * 255.0 - 128.0], axis=-1))
 
 
 def xyz_to_internal(x):
-    """icXyzToPcs: x 32768/65535 in double, rounded to float32."""
+    """icXyzToPcs: x 32768/65535 in double, rounded to float32.
+
+    Parameters
+    ----------
+    x : array_like
+        XYZ, Y = 1.
+
+    Returns
+    -------
+    numpy.ndarray
+        Internal XYZ.
+    """
     return f32(f32(x) * 32768.0 / 65535.0)
 
 
 def xyz_from_internal(x):
-    """icXyzFromPcs: x 65535/32768 in double, rounded to float32."""
+    """icXyzFromPcs: x 65535/32768 in double, rounded to float32.
+
+    Parameters
+    ----------
+    x : array_like
+        Internal XYZ.
+
+    Returns
+    -------
+    numpy.ndarray
+        XYZ, Y = 1.
+    """
     return f32(f32(x) * 65535.0 / 32768.0)
 
 
@@ -95,8 +183,30 @@ def to_internal(space: str, encoding: str, values, clip: bool = True,
                 device: bool = False) -> np.ndarray:
     """Colour data as written -> the CMM's internal encoding (reference ToInternalEncoding).
 
-    ``device=True`` treats 'XYZ ' / 'Lab ' data as device values (the data space of a
-    profile whose colour space is a PCS), which are not PCS-encoded.
+    Parameters
+    ----------
+    space : str
+        The data's colour space signature.
+    encoding : str
+        The reference's encoding (``icEncodeValue``, ``icEncodeFloat``, ``icEncodePercent``,
+        ``icEncode8Bit``, ``icEncode16Bit``, ...).
+    values : array_like
+        (..., channels) values.
+    clip : bool
+        Clip device values to the unit range.
+    device : bool
+        Treat 'XYZ ' / 'Lab ' data as device values (the data space of a profile whose
+        colour space is a PCS), which are not PCS-encoded.
+
+    Returns
+    -------
+    numpy.ndarray
+        The values in the internal encoding.
+    
+    Raises
+    ------
+    AppearError
+        A channel count that is not the space's, an encoding the space does not have.
     """
     x = np.asarray(values)
     if x.dtype not in (np.float32, np.float64):
@@ -145,7 +255,28 @@ def _round_offset(x):
 
 def from_internal(space: str, encoding: str, values, clip: bool = False,
                   device: bool = False) -> np.ndarray:
-    """Internal encoding -> colour data (reference FromInternalEncoding)."""
+    """Internal encoding -> colour data (reference FromInternalEncoding).
+
+    Parameters
+    ----------
+    space : str
+        The data's colour space signature.
+    encoding : str
+        The reference's encoding (``icEncodeValue``, ``icEncodeFloat``, ``icEncodePercent``,
+        ``icEncode8Bit``, ``icEncode16Bit``, ...).
+    values : array_like
+        (..., channels) internal values.
+    clip : bool
+        Clip to the encoding's range.
+    device : bool
+        Treat 'XYZ ' / 'Lab ' data as device values (the data space of a profile whose
+        colour space is a PCS), which are not PCS-encoded.
+
+    Returns
+    -------
+    numpy.ndarray
+        The values in ``encoding``.
+    """
     x = np.asarray(values)
     if space == "Lab " and not device:
         if encoding == "icEncodeValue":
@@ -198,7 +329,20 @@ def _cubeth(v):
 
 
 def lab_to_xyz(lab, white):
-    """CIELAB (real units) -> XYZ relative to ``white`` (reference icLabtoXYZ)."""
+    """CIELAB (real units) -> XYZ relative to ``white`` (reference icLabtoXYZ).
+
+    Parameters
+    ----------
+    lab : array_like
+        (..., 3) CIELAB.
+    white : sequence of float
+        The white's XYZ.
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3) float64 XYZ on the white's scale (:func:`~appear_cli.iccmax.float32.icubeth`).
+    """
     lab = np.asarray(lab, dtype=np.float64)
     fy = (lab[..., 0] + 16.0) / 116.0
     return np.stack([icubeth(lab[..., 1] / 500.0 + fy) * white[0], icubeth(fy) * white[1],
@@ -206,7 +350,20 @@ def lab_to_xyz(lab, white):
 
 
 def xyz_to_lab(xyz, white):
-    """XYZ -> CIELAB relative to ``white`` (reference icXYZtoLab)."""
+    """XYZ -> CIELAB relative to ``white`` (reference icXYZtoLab).
+
+    Parameters
+    ----------
+    xyz : array_like
+        (..., 3) XYZ.
+    white : sequence of float
+        The white's XYZ on the same scale.
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3) float64 CIELAB.
+    """
     xyz = np.asarray(xyz, dtype=np.float64)
     fx, fy, fz = (_cubeth(xyz[..., i] / white[i]) for i in range(3))
     return np.stack([116.0 * fy - 16.0, 500.0 * (fx - fy), 200.0 * (fy - fz)], axis=-1)
@@ -219,13 +376,36 @@ class Step:
     """One PCS step: ``apply(x)`` on (N, n_in) -> (N, n_out)."""
 
     def apply(self, x: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
+        """Run the step.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            (N, n_in) values.
+
+        Returns
+        -------
+        numpy.ndarray
+            (N, n_out) values.
+        """
         raise NotImplementedError
 
     def concat(self, nxt: "Step") -> "Step | None":
-        """A single step equal to self then ``nxt``, or None."""
+        """A single step equal to self then ``nxt``, or None.
+
+        Parameters
+        ----------
+        nxt : Step
+            The next step.
+
+        Returns
+        -------
+        Step or None
+        """
         return None
 
     def is_identity(self) -> bool:
+        """Whether the step leaves every value as it is."""
         return False
 
 
@@ -245,6 +425,13 @@ class Matrix(Step):
 
     Applied like CIccMatrixMath::VectorMult: a float32 sum over the columns in order, zero
     entries skipped; concatenated like CIccPcsStepMatrix::Mult, in float32.
+
+    Parameters
+    ----------
+    m : numpy.ndarray
+        (rows, cols) matrix.
+    offset : numpy.ndarray or None
+        (rows,) offset.
     """
 
     m: np.ndarray
@@ -256,6 +443,18 @@ class Matrix(Step):
             self.offset = np.asarray(self.offset, dtype=np.float32)
 
     def apply(self, x):
+        """Run the step.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            (N, n_in) values.
+
+        Returns
+        -------
+        numpy.ndarray
+            (N, n_out) values.
+        """
         x = np.asarray(x, dtype=np.float32)
         y = np.zeros((x.shape[0], self.m.shape[0]), dtype=np.float32)
         for i in range(self.m.shape[1]):
@@ -270,6 +469,17 @@ class Matrix(Step):
         return y.astype(np.float64)
 
     def concat(self, nxt):
+        """A single step equal to self then ``nxt``, or None.
+
+        Parameters
+        ----------
+        nxt : Step
+            The next step.
+
+        Returns
+        -------
+        Step or None
+        """
         if isinstance(nxt, Matrix) and nxt.m.shape[1] == self.m.shape[0]:
             if self.offset is not None or nxt.offset is not None:
                 return None  # offsets stay separate steps, as in the reference
@@ -277,6 +487,7 @@ class Matrix(Step):
         return None
 
     def is_identity(self):
+        """A square matrix within 1e-6 of the identity, without offset."""
         n = self.m.shape[0]
         return (self.m.shape == (n, n)
                 and bool(np.all(np.abs(self.m - np.eye(n, dtype=np.float32)) <= 1e-6))
@@ -291,24 +502,75 @@ class Matrix(Step):
 
 
 def scale(values) -> Matrix:
+    """A diagonal :class:`Matrix` scaling each channel.
+
+    Parameters
+    ----------
+    values : array_like
+        The scale of each channel.
+
+    Returns
+    -------
+    Matrix
+    """
     return Matrix(np.diag(np.asarray(values, dtype=np.float64)))
 
 
 def offset(values) -> Matrix:
+    """An identity :class:`Matrix` with an offset.
+
+    Parameters
+    ----------
+    values : array_like
+        The offset of each channel.
+
+    Returns
+    -------
+    Matrix
+    """
     v = np.asarray(values, dtype=np.float64)
     return Matrix(np.eye(v.size), v)
 
 
 @dataclass
 class LabToXYZ(Step):
-    """Internal Lab -> actual XYZ under ``white`` (CIccPcsStepLabToXYZ)."""
+    """Internal Lab -> actual XYZ under ``white`` (CIccPcsStepLabToXYZ).
+
+    Parameters
+    ----------
+    white : tuple
+        The white's XYZ.
+    """
 
     white: tuple
 
     def apply(self, x):
+        """Run the step.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            (N, n_in) values.
+
+        Returns
+        -------
+        numpy.ndarray
+            (N, n_out) values.
+        """
         return f32(lab_to_xyz(lab_from_internal(x), self.white))
 
     def concat(self, nxt):
+        """A single step equal to self then ``nxt``, or None.
+
+        Parameters
+        ----------
+        nxt : Step
+            The next step.
+
+        Returns
+        -------
+        Step or None
+        """
         if isinstance(nxt, XYZToLab) and tuple(nxt.white) == tuple(self.white):
             return Identity()
         return None
@@ -316,12 +578,29 @@ class LabToXYZ(Step):
 
 @dataclass
 class XYZToLab(Step):
-    """Actual XYZ -> internal Lab under ``white`` (CIccPcsStepXYZToLab)."""
+    """Actual XYZ -> internal Lab under ``white`` (CIccPcsStepXYZToLab).
+
+    Parameters
+    ----------
+    white : tuple
+        The white's XYZ.
+    """
 
     white: tuple
 
     def apply(self, x):
-        """icXYZtoLab then the step's own float32 encoding (float operands throughout)."""
+        """icXYZtoLab then the step's own float32 encoding (float operands throughout).
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            (N, n_in) values.
+
+        Returns
+        -------
+        numpy.ndarray
+            (N, n_out) values.
+        """
         x = np.asarray(x, dtype=np.float32)
         w = np.asarray(self.white, dtype=np.float32)
         f = cubeth((x / w).astype(np.float32))
@@ -334,48 +613,128 @@ class XYZToLab(Step):
                         axis=-1).astype(np.float64)
 
     def concat(self, nxt):
+        """A single step equal to self then ``nxt``, or None.
+
+        Parameters
+        ----------
+        nxt : Step
+            The next step.
+
+        Returns
+        -------
+        Step or None
+        """
         if isinstance(nxt, LabToXYZ) and tuple(nxt.white) == tuple(self.white):
             return Identity()
         return None
 
 
 class Identity(Step):
+    """The step that changes nothing (what two inverse steps join into)."""
+
     def apply(self, x):
+        """Run the step.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            (N, n_in) values.
+
+        Returns
+        -------
+        numpy.ndarray
+            (N, n_out) values.
+        """
         return x
 
     def concat(self, nxt):
+        """A single step equal to self then ``nxt``, or None.
+
+        Parameters
+        ----------
+        nxt : Step
+            The next step.
+
+        Returns
+        -------
+        Step or None
+        """
         return nxt
 
     def is_identity(self):
+        """True."""
         return True
 
 
 @dataclass
 class ElementStep(Step):
-    """An element chain (c2sp / s2cp) inside the PCS connection; real XYZ in and out."""
+    """An element chain (c2sp / s2cp) inside the PCS connection; real XYZ in and out.
+
+    Parameters
+    ----------
+    chain
+        The tag's element chain.
+    env : dict
+        The profile's environment variables.
+    """
 
     chain: object
     env: dict = field(default_factory=dict)
 
     def apply(self, x):
+        """Run the step.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            (N, n_in) values.
+
+        Returns
+        -------
+        numpy.ndarray
+            (N, n_out) values.
+        """
         return np.asarray(self.chain.apply(x, env=self.env), dtype=np.float64)
 
 
 @dataclass
 class RouteMcs(Step):
-    """Multiplex connection: destination channel i takes the source channel of the same name,
-    else the destination profile's default (CIccPcsStepRouteMcs)."""
+    """Multiplex connection (CIccPcsStepRouteMcs): MCS channels matched by name.
+
+    Destination channel i takes the source channel of the same name, else the
+    destination profile's default.
+
+    Parameters
+    ----------
+    index : numpy.ndarray
+        Per destination channel: the source channel, or -1 for the default.
+    defaults : numpy.ndarray
+        Per destination channel: the default value.
+    """
 
     index: np.ndarray
     defaults: np.ndarray
 
     def apply(self, x):
+        """Run the step.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            (N, n_in) values.
+
+        Returns
+        -------
+        numpy.ndarray
+            (N, n_out) values.
+        """
         out = np.empty((x.shape[0], self.index.size), dtype=np.float64)
         for i, j in enumerate(self.index):
             out[:, i] = x[:, j] if j >= 0 else self.defaults[i]
         return out
 
     def is_identity(self):
+        """Every channel taken from the source channel of the same position."""
         return bool(np.array_equal(self.index, np.arange(self.index.size)))
 
 
@@ -386,10 +745,24 @@ class Steps:
         self.steps: list[Step] = []
 
     def push(self, step: Step | None) -> None:
+        """Append a step (None is ignored).
+
+        Parameters
+        ----------
+        step : Step or None
+            The step.
+        """
         if step is not None:
             self.steps.append(step)
 
     def optimise(self) -> "Steps":
+        """The steps concatenated and identities dropped (CIccPcsXform::Optimize).
+
+        Returns
+        -------
+        Steps
+            A new list.
+        """
         steps = list(self.steps)
         changed = True
         while changed and steps:
@@ -415,6 +788,18 @@ class Steps:
         return bool(self.steps)
 
     def apply(self, x: np.ndarray) -> np.ndarray:
+        """Run every step in order.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            (N, n_in) values.
+
+        Returns
+        -------
+        numpy.ndarray
+            (N, n_out) values.
+        """
         for s in self.steps:
             x = s.apply(x)
         return x
@@ -428,6 +813,16 @@ def range_map(src, dst) -> np.ndarray | None:
 
     CIccMatrixMath::SetRange, in its float32 arithmetic: constant beyond the source ends,
     a weight within 1e-5 of 0 or 1 snaps to the sample.
+
+    Parameters
+    ----------
+    src, dst
+        Spectral ranges (``start``, ``end``, ``steps``).
+
+    Returns
+    -------
+    numpy.ndarray or None
+        The float32 matrix.
     """
     if src.steps == dst.steps and src.start == dst.start and src.end == dst.end:
         return None
@@ -456,6 +851,15 @@ def range_map(src, dst) -> np.ndarray | None:
 
 
 def push_range(steps: Steps, src, dst) -> None:
+    """Push the resampling from spectral range ``src`` to ``dst`` (nothing when equal).
+
+    Parameters
+    ----------
+    steps : Steps
+        The connection being built.
+    src, dst
+        Spectral ranges (:func:`range_map`).
+    """
     m = range_map(src, dst)
     if m is not None:
         steps.push(Matrix(m))
@@ -479,16 +883,40 @@ _OBSERVERS = {"Unknown observer": "unknown", "CIE 1931 (two degree) standard obs
 
 
 def std_illuminant(name: str | None) -> str:
-    """The reference's reading of a StdIlluminant text ('custom' when not one it knows)."""
+    """The reference's reading of a StdIlluminant text ('custom' when not one it knows).
+
+    Parameters
+    ----------
+    name : str or None
+        The svcn tag's text.
+
+    Returns
+    -------
+    str
+        'D50', 'D65', 'daylight', 'blackbody', ..., 'custom' or 'unknown' (None).
+    """
     if name is None:
         return "unknown"
     return _ILLUMINANTS.get(name, "custom")
 
 
 def std_observer(name: str | None) -> str:
-    """The reference's reading of a StdObserver text. Note: it only knows the exact names
-    'CIE 1931 (two degree) standard observer' and '... 1964 (ten degree) ...'; anything
-    else (including 'CIE 1931 standard colorimetric observer') reads as a custom observer."""
+    """The reference's reading of a StdObserver text.
+
+    It only knows the exact names 'CIE 1931 (two degree) standard observer' and
+    '... 1964 (ten degree) ...'; anything else (including 'CIE 1931 standard
+    colorimetric observer') reads as a custom observer.
+
+    Parameters
+    ----------
+    name : str or None
+        The svcn tag's text.
+
+    Returns
+    -------
+    str
+        '2', '10', 'custom' or 'unknown' (None).
+    """
     if name is None:
         return "unknown"
     return _OBSERVERS.get(name, "custom")
@@ -498,6 +926,11 @@ class ConnectionConditions:
     """Profile connection conditions of a profile (its own, or a 'pcc' profile's).
 
     Mirrors the reference's CIccProfile as IIccProfileConnectionConditions.
+
+    Parameters
+    ----------
+    profile : Profile
+        The profile whose header and svcn tag give the conditions.
     """
 
     def __init__(self, profile):
@@ -535,9 +968,24 @@ class ConnectionConditions:
         return self.illuminant == "D50" and self.observer == "2"
 
     def has_illuminant_spd(self) -> bool:
+        """Whether the viewing conditions give the illuminant's spectrum."""
         return self.view is not None and self.view.illuminant is not None
 
     def is_equivalent(self, other: "ConnectionConditions") -> bool:
+        """Whether no conversion is needed between these conditions and ``other``.
+
+        The same illuminant and observer (and CCT for daylight / blackbody); an unknown
+        illuminant never; custom observers only by equal normalised whites without spectra.
+
+        Parameters
+        ----------
+        other : ConnectionConditions
+            The next profile's conditions.
+
+        Returns
+        -------
+        bool
+        """
         ill, obs = self.illuminant, self.observer
         if ill != other.illuminant or obs != other.observer:
             return False
@@ -568,20 +1016,24 @@ class ConnectionConditions:
                     np.float32(xyz[2]) / np.float32(xyz[1])])
 
     def lum_illuminant_xyz(self) -> np.ndarray:
+        """The illuminant's XYZ in cd/m2 (the header's illuminant x 160 without svcn)."""
         if self.view is None:
             return f32(self.profile.header.illuminant) * 160.0
         return f32(self.view.illuminant_xyz)
 
     def media_white_xyz(self) -> tuple[np.ndarray, bool]:
+        """``(white, given)``: the media white tag's XYZ, else the header illuminant (False)."""
         w = self.profile.media_white
         if w is not None:
             return f32(w), True
         return f32(self.profile.header.illuminant), False
 
     def custom_to_standard(self):
+        """The profile's c2sp element chain (custom to standard PCC), or None."""
         return self.profile.transform("c2sp") if self.profile.is_transform("c2sp") else None
 
     def standard_to_custom(self):
+        """The profile's s2cp element chain (standard to custom PCC), or None."""
         return self.profile.transform("s2cp") if self.profile.is_transform("s2cp") else None
 
     def illuminant_spd(self):
@@ -591,6 +1043,7 @@ class ConnectionConditions:
         return self.view.illuminant, self.view.illuminant_range
 
     def observer_cmf(self):
+        """``(cmf, range)`` of the viewing conditions' observer; None when absent."""
         if self.view is None or self.view.observer is None:
             return None
         return self.view.observer, self.view.observer_range
@@ -604,8 +1057,20 @@ def _is_d50(xyz) -> bool:
 
 
 def push_ref_to_xyz(steps: Steps, spectral_range, cc: ConnectionConditions) -> None:
-    """Reflectance (or transmittance) -> XYZ under the PCC's illuminant and observer,
-    normalised to the PCC's illuminant white (CIccPcsXform::pushRef2Xyz + pushXYZNormalize)."""
+    """Push reflectance (or transmittance) -> XYZ under the PCC's illuminant and observer.
+
+    Normalised to the PCC's illuminant white (CIccPcsXform::pushRef2Xyz +
+    pushXYZNormalize).
+
+    Parameters
+    ----------
+    steps : Steps
+        The connection being built.
+    spectral_range
+        The spectral PCS's range.
+    cc : ConnectionConditions
+        The conditions giving illuminant and observer.
+    """
     spd = cc.illuminant_spd()
     cmf = cc.observer_cmf()
     if spd is None or cmf is None:
