@@ -44,6 +44,7 @@ MODULES = (
     "appear_cli.iccmax.cmm.batch",
     "appear_cli.iccmax.cmm.chain",
     "appear_cli.iccmax.cmm.connect",
+    "appear_cli.iccmax.cmm.pcs",
     "appear_cli.iccmax.cmm.pipeline",
     "appear_cli.iccmax.cmm.spaces",
     "appear_cli.iccmax.cmm.trace",
