@@ -165,10 +165,15 @@ def read_gonio(path, convention: str | None = None, quantity: str | None = None,
 # --- CSV ----------------------------------------------------------------------------------
 
 def _read_csv(p, lines, convention, quantity, illuminant, observer, on_invalid, spectral_scale):
-    """A gonio CSV from ``lines`` (``(number, text)`` pairs, streamed by ``iter_lines``)."""
+    """A gonio CSV from ``lines`` (``(number, text)`` pairs, streamed by ``iter_lines``):
+    comment lines before the header give metadata, the rows are parsed as they are read
+    (at most :data:`MAX_ROWS`; a fit needs the whole table)."""
+    from itertools import chain
+
+    from appear_cli.io.cgats import iter_csv_rows
+
     meta = {}
-    body_lines = []
-    first_data_line = None
+    first = None
     for lineno, line in lines:
         s = line.strip()
         if not s:
@@ -178,22 +183,32 @@ def _read_csv(p, lines, convention, quantity, illuminant, observer, on_invalid, 
             if m:
                 meta[m.group(1).lower()] = m.group(2)
             continue
-        if first_data_line is None:
-            first_data_line = lineno
-        body_lines.append((lineno, line))
-    if not body_lines:
+        first = (lineno, line)
+        break
+    if first is None:
         raise AppearError("no header line found", where=str(p))
-    dialect = csv.excel_tab if "\t" in body_lines[0][1] and "," not in body_lines[0][1] else csv.excel
-    if ";" in body_lines[0][1] and "," not in body_lines[0][1]:
-        dialect = _Semicolon
-    try:
-        rows = list(csv.reader(io.StringIO("\n".join(l for _, l in body_lines)), dialect))
-    except csv.Error as exc:            # a field over csv's limit (131,072 characters)
-        raise AppearError(f"not a readable CSV table ({exc})", where=str(p)) from None
-    header = [h.strip() for h in rows[0]]
-    records = [(ln, r) for (ln, _), r in zip(body_lines[1:], rows[1:])]
+    head = first[1]
+    delimiter = "\t" if "\t" in head and "," not in head else ","
+    if ";" in head and "," not in head:
+        delimiter = ";"
+
+    def body():        # blank and comment lines below the header are skipped
+        for lineno, line in chain([first], lines):
+            s = line.strip()
+            if s and not s.startswith("#"):
+                yield lineno, line
+
+    rows = iter_csv_rows(p, delimiter, lines=body())
+    header_line, header = next(rows)
+    header = [h.strip() for h in header]
+    records = []
+    for lineno, row in rows:
+        if len(records) >= MAX_ROWS:
+            raise AppearError(f"more than {MAX_ROWS} rows (the cap of a gonio table)",
+                              where=located(p, lineno))
+        records.append((lineno, row))
     return _build(p, header, records, meta, convention, quantity, illuminant, observer, on_invalid,
-                  spectral_scale)
+                  spectral_scale, header_line)
 
 
 class _Semicolon(csv.excel):
@@ -211,7 +226,7 @@ def _read_cgats(p, convention, quantity, illuminant, observer, on_invalid, spect
     doc = cgats.read_cgats(p)
     header, records, meta = _cgats_rows(doc, p)
     return _build(p, header, records, meta, convention, quantity, illuminant, observer, on_invalid,
-                  spectral_scale)
+                  spectral_scale, getattr(doc, "format_line", None) or None)
 
 
 def _cgats_rows(doc, p):
@@ -229,17 +244,20 @@ def _cgats_rows(doc, p):
 # --- common table builder -----------------------------------------------------------------
 
 def _build(p, header, records, meta, convention, quantity, illuminant, observer, on_invalid,
-           spectral_scale) -> GonioTable:
+           spectral_scale, header_line=None) -> GonioTable:
+    """The table from its ``header`` (at ``header_line``) and ``records``; every error names
+    the file and line, and the column when it is about a cell."""
     from appear_cli import colorimetry
     from appear_cli.brdf.geometry import inplane_vectors, to_ours, vectors_3d
 
+    hwhere = located(p, header_line)
     convention = (convention or meta.get("convention") or "guide").lower()
     quantity = (quantity or meta.get("quantity") or "reflectance-factor").lower()
     if quantity not in QUANTITIES:
-        raise AppearError(f"unknown quantity {quantity!r}; use {' or '.join(QUANTITIES)}", where=str(p))
+        raise AppearError(f"unknown quantity {quantity!r}; use {' or '.join(QUANTITIES)}", where=hwhere)
     scale = float(spectral_scale if spectral_scale is not None else meta.get("spectral_scale", 1))
     if len(records) > MAX_ROWS:
-        raise AppearError(f"{len(records)} rows exceed the cap of {MAX_ROWS}", where=str(p))
+        raise AppearError(f"{len(records)} rows exceed the cap of {MAX_ROWS}", where=hwhere)
 
     lower = [h.lower() for h in header]
     col = {}
@@ -252,9 +270,9 @@ def _build(p, header, records, meta, convention, quantity, illuminant, observer,
             col[name] = lower.index(name)
     for req in ("sample", "theta_i", "theta_r"):
         if req not in col:
-            raise AppearError(f"missing column {req!r} (columns: {', '.join(header)})", where=str(p))
+            raise AppearError(f"missing column {req!r} (columns: {', '.join(header)})", where=hwhere)
     if ("phi_i" in col) != ("phi_r" in col):
-        raise AppearError("give both phi_i and phi_r, or neither", where=str(p))
+        raise AppearError("give both phi_i and phi_r, or neither", where=hwhere)
     xyz_cols = [None, None, None]
     spec_cols = []
     device_cols = []
@@ -273,16 +291,16 @@ def _build(p, header, records, meta, convention, quantity, illuminant, observer,
             device_cols.append((h, k))
     have_xyz = all(c is not None for c in xyz_cols)
     if not have_xyz and any(c is not None for c in xyz_cols):
-        raise AppearError("XYZ needs all three columns X, Y, Z", where=str(p))
+        raise AppearError("XYZ needs all three columns X, Y, Z", where=hwhere)
     if not have_xyz and not spec_cols:
         raise AppearError("no colour columns: give X, Y, Z or spectral columns nm380 ... / "
-                          "SPECTRAL_NM_380 ...", where=str(p))
+                          "SPECTRAL_NM_380 ...", where=hwhere)
     grid = None
     if spec_cols:
         spec_cols.sort()
         grid = colorimetry.Grid.from_wavelengths([w for w, _ in spec_cols])
         if len(records) * len(spec_cols) > MAX_VALUES:
-            raise AppearError("table too large", where=str(p))
+            raise AppearError("table too large", where=hwhere)
 
     names, lines, angles, xyz_rows, spec_rows, dev_rows, excluded = [], [], [], [], [], [], []
     seen = {}
@@ -292,7 +310,7 @@ def _build(p, header, records, meta, convention, quantity, illuminant, observer,
             continue
         try:
             if len(cells) < ncol:
-                raise _RowError(f"{len(cells)} cells, the header has {ncol}", None)
+                raise _RowError(f"{len(cells)} cells, the header has {ncol}", header[len(cells)])
             sample = cells[col["sample"]].strip()
             if not sample:
                 raise _RowError("empty sample name", header[col["sample"]])
@@ -301,7 +319,8 @@ def _build(p, header, records, meta, convention, quantity, illuminant, observer,
             ti, tr = ang[0], ang[1]
             if "phi_i" in col:
                 if abs(ti) > 90 or abs(tr) > 90:
-                    raise _RowError("zenith angle beyond 90 degrees", "theta_i" if abs(ti) > 90 else "theta_r")
+                    raise _RowError("zenith angle beyond 90 degrees",
+                                    header[col["theta_i"] if abs(ti) > 90 else col["theta_r"]])
             else:
                 if abs(ti) > 90:
                     raise _RowError(f"incidence angle {ti:g} beyond 90 degrees", header[col["theta_i"]])
@@ -316,7 +335,8 @@ def _build(p, header, records, meta, convention, quantity, illuminant, observer,
             key = (sample, ti, tr, ang[2], ang[3])
             key = tuple(x if not (isinstance(x, float) and np.isnan(x)) else None for x in key)
             if key in seen:
-                raise _RowError(f"sample {sample!r} has this geometry already (line {seen[key]})", None)
+                raise _RowError(f"sample {sample!r} has this geometry already (line {seen[key]})",
+                                header[col["theta_r"]])
             seen[key] = lineno
         except _RowError as e:
             if on_invalid == "exclude":
