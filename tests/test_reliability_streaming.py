@@ -149,9 +149,11 @@ def _repeated_xyz(path, n, block=1000):
 
 @pytest.mark.slow
 def test_millions_of_rows_in_memory_independent_of_the_length(tmp_path, model):
-    """2,000,000 rows (68 MB): peak RSS within 40 MB of a 140,000-row run (3 blocks);
-    the whole table held as the readers did before took about 1 GB at 1,000,000 rows."""
-    n = int(os.environ.get("APPEAR_STREAM_ROWS", 2_000_000))
+    """``APPEAR_STREAM_ROWS`` rows (2,000,000: 34 MB of CSV, the full-size run; 500,000 in
+    ``make test``, which must stay within minutes on 2 shared cores): peak RSS within 40 MB
+    of a 140,000-row run (3 blocks). The whole table held as the readers did before took
+    714 MB at 1,000,000 rows, 131 MB of it the interpreter and imports."""
+    n = int(os.environ.get("APPEAR_STREAM_ROWS", 500_000))
     cmd = [sys.executable, "-c", "from appear_cli.cli import main; main()"]
     small = tmp_path / "small.csv"
     _repeated_xyz(small, 140_000)
