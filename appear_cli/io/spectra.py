@@ -132,7 +132,11 @@ class TableSource:
             self.fmt = "cgats"
         else:
             self._cgats = None
-            (self.fields,), (self.header_line,) = _read_csv_rows(self.path, first_only=True)
+            rows = _iter_csv_table(self.path)     # the delimiter as rows() will find it
+            try:
+                self.header_line, self.fields = next(rows)
+            finally:
+                rows.close()
             self.fmt = "csv"
 
     def rows(self):
