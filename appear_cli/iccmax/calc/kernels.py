@@ -478,13 +478,12 @@ CONSTANTS = {"pi": PI32, "+INF": F32(np.inf), "-INF": F32(-np.inf), "NaN": QNAN}
 
 # -- kernel builders -------------------------------------------------------------------
 
-def k_const(op, ctx):
-    """Push a named constant (``pi``, ``+INF``, ``-INF``, ``NaN``).
+_BUILDER_DOC = """
 
     Parameters
     ----------
     op : Op
-        The operation (its argument fields).
+        The operation (its argument fields, as the op table reads them).
     ctx : Program
         The program being compiled (temporary map, sub-elements).
 
@@ -492,6 +491,20 @@ def k_const(op, ctx):
     -------
     callable
         ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    """
+
+
+def _builder(fn):
+    """Give a kernel builder ``fn(op, ctx)`` the Parameters / Returns sections all of them share."""
+    fn.__doc__ = (fn.__doc__ or "").rstrip() + _BUILDER_DOC
+    return fn
+
+
+@_builder
+def k_const(op, ctx):
+    """Push a named constant (``pi``, ``+INF``, ``-INF``, ``NaN``).
+
+    The constant operation (``pi``, ``+INF``, ``-INF``, ``NaN``); the function pushes one value.
     """
     v = CONSTANTS[op.sig]
 
@@ -526,20 +539,11 @@ def env_value(sig: int, env) -> tuple:
     return F32(0.0), F32(0.0)
 
 
+@_builder
 def k_env(op, ctx):
     """Push an environment variable's value and its 'set' flag (``env``).
 
-    Parameters
-    ----------
-    op : Op
-        The operation (its argument fields).
-    ctx : Program
-        The program being compiled (temporary map, sub-elements).
-
-    Returns
-    -------
-    callable
-        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    The ``env`` operation: its signature in ``size``; the function pushes the value and the flag.
     """
     sig = op.size
 
@@ -551,20 +555,11 @@ def k_env(op, ctx):
     return f
 
 
+@_builder
 def k_in(op, ctx):
     """Push input channels (``in(first,count)``).
 
-    Parameters
-    ----------
-    op : Op
-        The operation (its argument fields).
-    ctx : Program
-        The program being compiled (temporary map, sub-elements).
-
-    Returns
-    -------
-    callable
-        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    The ``in`` operation: first channel ``v1``, ``v2 + 1`` channels; the function pushes the channels.
     """
     a, c = op.v1, op.v2 + 1
 
@@ -574,20 +569,11 @@ def k_in(op, ctx):
     return f
 
 
+@_builder
 def k_out(op, ctx):
     """Pop values into output channels (``out(first,count)``).
 
-    Parameters
-    ----------
-    op : Op
-        The operation (its argument fields).
-    ctx : Program
-        The program being compiled (temporary map, sub-elements).
-
-    Returns
-    -------
-    callable
-        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    The ``out`` operation: first channel ``v1``, ``v2 + 1`` channels; the function pops the channels.
     """
     a, c = op.v1, op.v2 + 1
 
@@ -597,20 +583,11 @@ def k_out(op, ctx):
     return f
 
 
+@_builder
 def k_tget(op, ctx):
     """Push temporary memory (``tget``).
 
-    Parameters
-    ----------
-    op : Op
-        The operation (its argument fields).
-    ctx : Program
-        The program being compiled (temporary map, sub-elements).
-
-    Returns
-    -------
-    callable
-        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    The ``tget`` operation: first slot ``v1``, ``v2 + 1`` slots; the function pushes the slots.
     """
     a, c = ctx.tbase[op.v1], op.v2 + 1
 
@@ -620,20 +597,11 @@ def k_tget(op, ctx):
     return f
 
 
+@_builder
 def k_tput(op, ctx):
     """Pop values into temporary memory (``tput``).
 
-    Parameters
-    ----------
-    op : Op
-        The operation (its argument fields).
-    ctx : Program
-        The program being compiled (temporary map, sub-elements).
-
-    Returns
-    -------
-    callable
-        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    The ``tput`` operation: first slot ``v1``, ``v2 + 1`` slots; the function pops into the slots.
     """
     a, c = ctx.tbase[op.v1], op.v2 + 1
 
@@ -643,20 +611,11 @@ def k_tput(op, ctx):
     return f
 
 
+@_builder
 def k_tsav(op, ctx):
     """Copy the top values into temporary memory, leaving them (``tsav``).
 
-    Parameters
-    ----------
-    op : Op
-        The operation (its argument fields).
-    ctx : Program
-        The program being compiled (temporary map, sub-elements).
-
-    Returns
-    -------
-    callable
-        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    The ``tsav`` operation: first slot ``v1``, ``v2 + 1`` slots; the depth stays unchanged.
     """
     a, c = ctx.tbase[op.v1], op.v2 + 1
 
@@ -666,20 +625,11 @@ def k_tsav(op, ctx):
     return f
 
 
+@_builder
 def k_sub(op, ctx):
     """Run a sub-element on the top values (``curv``, ``mtx``, ``clut``, ``elem``, ...).
 
-    Parameters
-    ----------
-    op : Op
-        The operation (its argument fields).
-    ctx : Program
-        The program being compiled (temporary map, sub-elements).
-
-    Returns
-    -------
-    callable
-        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    The sub-element operation: the sub-element's index in ``v1``; the function replaces the inputs by the outputs.
     """
     elem = ctx.subs[op.v1]
     ni, no = elem.n_in, elem.n_out
@@ -698,39 +648,21 @@ def k_sub(op, ctx):
     return f
 
 
+@_builder
 def k_pop(op, ctx):
     """Drop the top values (``pop``).
 
-    Parameters
-    ----------
-    op : Op
-        The operation (its argument fields).
-    ctx : Program
-        The program being compiled (temporary map, sub-elements).
-
-    Returns
-    -------
-    callable
-        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    The ``pop`` operation: ``v1 + 1`` values; the function pops them.
     """
     c = op.v1 + 1
     return lambda st, d: d - c
 
 
+@_builder
 def k_copy(op, ctx):
     """Repeat the top values (``copy(n,t)``).
 
-    Parameters
-    ----------
-    op : Op
-        The operation (its argument fields).
-    ctx : Program
-        The program being compiled (temporary map, sub-elements).
-
-    Returns
-    -------
-    callable
-        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    The ``copy`` operation: ``v1 + 1`` values, ``v2 + 1`` times; the function pushes the copies.
     """
     c, t = op.v1 + 1, op.v2 + 1
 
@@ -742,20 +674,11 @@ def k_copy(op, ctx):
     return f
 
 
+@_builder
 def k_posd(op, ctx):
     """Push copies of values below the top (``posd(n,t)``).
 
-    Parameters
-    ----------
-    op : Op
-        The operation (its argument fields).
-    ctx : Program
-        The program being compiled (temporary map, sub-elements).
-
-    Returns
-    -------
-    callable
-        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    The ``posd`` operation: ``v1 + 1`` values from ``v2 + 1`` below the top; the function pushes the copies.
     """
     c, t = op.v1 + 1, op.v2 + 1
 
@@ -765,20 +688,11 @@ def k_posd(op, ctx):
     return f
 
 
+@_builder
 def k_flip(op, ctx):
     """Reverse the order of the top values (``flip``).
 
-    Parameters
-    ----------
-    op : Op
-        The operation (its argument fields).
-    ctx : Program
-        The program being compiled (temporary map, sub-elements).
-
-    Returns
-    -------
-    callable
-        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    The ``flip`` operation: ``v1 + 2`` values; the depth stays unchanged.
     """
     c = op.v1 + 2
 
@@ -788,20 +702,11 @@ def k_flip(op, ctx):
     return f
 
 
+@_builder
 def k_rot(op, ctx):
     """Rotate the top values (``rotl`` / ``rotr``).
 
-    Parameters
-    ----------
-    op : Op
-        The operation (its argument fields).
-    ctx : Program
-        The program being compiled (temporary map, sub-elements).
-
-    Returns
-    -------
-    callable
-        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    The ``rotl`` / ``rotr`` operation: ``v1 + 1`` values by ``v2 + 1``; the depth stays unchanged.
     """
     c = op.v1 + 1
     pos = op.v2 + 1
@@ -814,20 +719,11 @@ def k_rot(op, ctx):
     return f
 
 
+@_builder
 def k_tran(op, ctx):
     """Transpose the matrix on top of the stack (``tran``).
 
-    Parameters
-    ----------
-    op : Op
-        The operation (its argument fields).
-    ctx : Program
-        The program being compiled (temporary map, sub-elements).
-
-    Returns
-    -------
-    callable
-        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    The ``tran`` operation: a ``(v1 + 1) x (v2 + 1)`` matrix; the depth stays unchanged.
     """
     r, c = op.v1 + 1, op.v2 + 1
     perm = [j * c + k for k in range(c) for j in range(r)]
@@ -839,20 +735,11 @@ def k_tran(op, ctx):
     return f
 
 
+@_builder
 def k_solv(op, ctx):
     """Solve M x = y per pixel (``solv``, :func:`solve`).
 
-    Parameters
-    ----------
-    op : Op
-        The operation (its argument fields).
-    ctx : Program
-        The program being compiled (temporary map, sub-elements).
-
-    Returns
-    -------
-    callable
-        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    The ``solv`` operation: M is ``(v1 + 1) x (v2 + 1)``; the function leaves x and the flag.
     """
     r, c = op.v1 + 1, op.v2 + 1
     used = r * c + r
@@ -866,20 +753,11 @@ def k_solv(op, ctx):
     return f
 
 
+@_builder
 def k_sum(op, ctx):
     """Reduce the top values by sum or product (``sum`` / ``prod``).
 
-    Parameters
-    ----------
-    op : Op
-        The operation (its argument fields).
-    ctx : Program
-        The program being compiled (temporary map, sub-elements).
-
-    Returns
-    -------
-    callable
-        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    The ``sum`` / ``prod`` operation: ``v1 + 2`` values; the function leaves one value.
     """
     c = op.v1 + 2
     ufunc = np.add if op.sig == "sum" else np.multiply
@@ -892,20 +770,11 @@ def k_sum(op, ctx):
     return f
 
 
+@_builder
 def k_minmax(op, ctx):
     """Reduce the top values to their minimum or maximum (``min`` / ``max``).
 
-    Parameters
-    ----------
-    op : Op
-        The operation (its argument fields).
-    ctx : Program
-        The program being compiled (temporary map, sub-elements).
-
-    Returns
-    -------
-    callable
-        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    The ``min`` / ``max`` operation: ``v1 + 2`` values; the function leaves one value.
     """
     c = op.v1 + 2
     lt = op.sig == "min"
@@ -925,20 +794,11 @@ def k_minmax(op, ctx):
     return f
 
 
+@_builder
 def k_andor(op, ctx):
     """Reduce the top values by logical and / or (``and`` / ``or``).
 
-    Parameters
-    ----------
-    op : Op
-        The operation (its argument fields).
-    ctx : Program
-        The program being compiled (temporary map, sub-elements).
-
-    Returns
-    -------
-    callable
-        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    The ``and`` / ``or`` operation: ``v1 + 2`` values; the function leaves one value.
     """
     c = op.v1 + 2
     is_and = op.sig == "and"
@@ -955,20 +815,11 @@ def k_andor(op, ctx):
     return f
 
 
+@_builder
 def k_binary(op, ctx):
     """An element-wise binary operation on the top two vectors (:func:`binary`).
 
-    Parameters
-    ----------
-    op : Op
-        The operation (its argument fields).
-    ctx : Program
-        The program being compiled (temporary map, sub-elements).
-
-    Returns
-    -------
-    callable
-        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    The binary operation: vectors of ``v1 + 1`` values; the function leaves one vector.
     """
     c = op.v1 + 1
     s = op.sig
@@ -986,20 +837,11 @@ def k_binary(op, ctx):
     return f
 
 
+@_builder
 def k_polar(op, ctx):
     """Cartesian to polar or back (``ctop`` / ``ptoc``).
 
-    Parameters
-    ----------
-    op : Op
-        The operation (its argument fields).
-    ctx : Program
-        The program being compiled (temporary map, sub-elements).
-
-    Returns
-    -------
-    callable
-        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    The ``ctop`` / ``ptoc`` operation: ``v1 + 1`` pairs; the depth stays unchanged.
     """
     c = op.v1 + 1
     fn = ctop if op.sig == "ctop" else ptoc
@@ -1012,20 +854,11 @@ def k_polar(op, ctx):
     return f
 
 
+@_builder
 def k_scalar(op, ctx):
     """A vector with one scalar operand (``gama``, ``sadd``, ..., :func:`scalar`).
 
-    Parameters
-    ----------
-    op : Op
-        The operation (its argument fields).
-    ctx : Program
-        The program being compiled (temporary map, sub-elements).
-
-    Returns
-    -------
-    callable
-        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    The scalar operation: ``v1 + 1`` values and the operand; the function leaves the values.
     """
     c = op.v1 + 1
     s = op.sig
@@ -1036,20 +869,11 @@ def k_scalar(op, ctx):
     return f
 
 
+@_builder
 def k_unary(op, ctx):
     """An element-wise unary operation on the top vector (:func:`unary`).
 
-    Parameters
-    ----------
-    op : Op
-        The operation (its argument fields).
-    ctx : Program
-        The program being compiled (temporary map, sub-elements).
-
-    Returns
-    -------
-    callable
-        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    The unary operation: ``v1 + 1`` values; the depth stays unchanged.
     """
     c = op.v1 + 1
     s = op.sig
@@ -1060,20 +884,11 @@ def k_unary(op, ctx):
     return f
 
 
+@_builder
 def k_triple(op, ctx):
     """XYZ to L*a*b* or back on triples (``tLab`` / ``tXYZ``).
 
-    Parameters
-    ----------
-    op : Op
-        The operation (its argument fields).
-    ctx : Program
-        The program being compiled (temporary map, sub-elements).
-
-    Returns
-    -------
-    callable
-        ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
+    The ``tLab`` / ``tXYZ`` operation: ``v1 + 1`` triples; the depth stays unchanged.
     """
     c = op.v1 + 1
     fn = to_lab if op.sig == "tLab" else to_xyz

@@ -69,11 +69,12 @@ def is_colorimetric(space: str) -> bool:
     Parameters
     ----------
     space : str
-        A colour space signature.
+        The signature ('XYZ ', 'Lab ', 'RGB ', ...).
 
     Returns
     -------
     bool
+        True for 'XYZ ' and 'Lab ' only.
     """
     return space in ("XYZ ", "Lab ")
 
@@ -84,11 +85,12 @@ def is_spectral(space: str) -> bool:
     Parameters
     ----------
     space : str
-        A colour space signature.
+        The signature (``rs0024``, ``ts0021``, ``es0024``, ...).
 
     Returns
     -------
     bool
+        True for a six-character spectral PCS signature.
     """
     return len(space) == 6 and space[:2] in _SPECTRAL_PREFIXES
 
@@ -260,17 +262,15 @@ def from_internal(space: str, encoding: str, values, clip: bool = False,
     Parameters
     ----------
     space : str
-        The data's colour space signature.
+        The output's colour space signature.
     encoding : str
-        The reference's encoding (``icEncodeValue``, ``icEncodeFloat``, ``icEncodePercent``,
-        ``icEncode8Bit``, ``icEncode16Bit``, ...).
+        The output's encoding, as :func:`to_internal` names them.
     values : array_like
-        (..., channels) internal values.
+        (..., channels) values in the internal encoding.
     clip : bool
         Clip to the encoding's range.
     device : bool
-        Treat 'XYZ ' / 'Lab ' data as device values (the data space of a profile whose
-        colour space is a PCS), which are not PCS-encoded.
+        As :func:`to_internal`: 'XYZ ' / 'Lab ' device values are not PCS-decoded.
 
     Returns
     -------
@@ -443,18 +443,6 @@ class Matrix(Step):
             self.offset = np.asarray(self.offset, dtype=np.float32)
 
     def apply(self, x):
-        """Run the step.
-
-        Parameters
-        ----------
-        x : numpy.ndarray
-            (N, n_in) values.
-
-        Returns
-        -------
-        numpy.ndarray
-            (N, n_out) values.
-        """
         x = np.asarray(x, dtype=np.float32)
         y = np.zeros((x.shape[0], self.m.shape[0]), dtype=np.float32)
         for i in range(self.m.shape[1]):
@@ -469,17 +457,6 @@ class Matrix(Step):
         return y.astype(np.float64)
 
     def concat(self, nxt):
-        """A single step equal to self then ``nxt``, or None.
-
-        Parameters
-        ----------
-        nxt : Step
-            The next step.
-
-        Returns
-        -------
-        Step or None
-        """
         if isinstance(nxt, Matrix) and nxt.m.shape[1] == self.m.shape[0]:
             if self.offset is not None or nxt.offset is not None:
                 return None  # offsets stay separate steps, as in the reference
@@ -545,32 +522,9 @@ class LabToXYZ(Step):
     white: tuple
 
     def apply(self, x):
-        """Run the step.
-
-        Parameters
-        ----------
-        x : numpy.ndarray
-            (N, n_in) values.
-
-        Returns
-        -------
-        numpy.ndarray
-            (N, n_out) values.
-        """
         return f32(lab_to_xyz(lab_from_internal(x), self.white))
 
     def concat(self, nxt):
-        """A single step equal to self then ``nxt``, or None.
-
-        Parameters
-        ----------
-        nxt : Step
-            The next step.
-
-        Returns
-        -------
-        Step or None
-        """
         if isinstance(nxt, XYZToLab) and tuple(nxt.white) == tuple(self.white):
             return Identity()
         return None
@@ -613,17 +567,6 @@ class XYZToLab(Step):
                         axis=-1).astype(np.float64)
 
     def concat(self, nxt):
-        """A single step equal to self then ``nxt``, or None.
-
-        Parameters
-        ----------
-        nxt : Step
-            The next step.
-
-        Returns
-        -------
-        Step or None
-        """
         if isinstance(nxt, LabToXYZ) and tuple(nxt.white) == tuple(self.white):
             return Identity()
         return None
@@ -633,32 +576,9 @@ class Identity(Step):
     """The step that changes nothing (what two inverse steps join into)."""
 
     def apply(self, x):
-        """Run the step.
-
-        Parameters
-        ----------
-        x : numpy.ndarray
-            (N, n_in) values.
-
-        Returns
-        -------
-        numpy.ndarray
-            (N, n_out) values.
-        """
         return x
 
     def concat(self, nxt):
-        """A single step equal to self then ``nxt``, or None.
-
-        Parameters
-        ----------
-        nxt : Step
-            The next step.
-
-        Returns
-        -------
-        Step or None
-        """
         return nxt
 
     def is_identity(self):
@@ -673,27 +593,15 @@ class ElementStep(Step):
     Parameters
     ----------
     chain
-        The tag's element chain.
+        The c2sp or s2cp element chain.
     env : dict
-        The profile's environment variables.
+        The environment variables of the profile holding the tag.
     """
 
     chain: object
     env: dict = field(default_factory=dict)
 
     def apply(self, x):
-        """Run the step.
-
-        Parameters
-        ----------
-        x : numpy.ndarray
-            (N, n_in) values.
-
-        Returns
-        -------
-        numpy.ndarray
-            (N, n_out) values.
-        """
         return np.asarray(self.chain.apply(x, env=self.env), dtype=np.float64)
 
 
@@ -716,18 +624,6 @@ class RouteMcs(Step):
     defaults: np.ndarray
 
     def apply(self, x):
-        """Run the step.
-
-        Parameters
-        ----------
-        x : numpy.ndarray
-            (N, n_in) values.
-
-        Returns
-        -------
-        numpy.ndarray
-            (N, n_out) values.
-        """
         out = np.empty((x.shape[0], self.index.size), dtype=np.float64)
         for i, j in enumerate(self.index):
             out[:, i] = x[:, j] if j >= 0 else self.defaults[i]

@@ -142,35 +142,9 @@ class ElementStage(Stage):
         self.env = env_table(env)
 
     def run(self, X):
-        """Run the stage on a channel-first block.
-
-        Parameters
-        ----------
-        X : numpy.ndarray
-            ``(n_in, m)`` values.
-
-        Returns
-        -------
-        numpy.ndarray
-            ``(n_out, m)`` values.
-        """
         return self.element.apply_cf(np.ascontiguousarray(X, dtype=F32), self.env)
 
     def trace(self, X, tracer):
-        """``run`` for one traced pixel (calculator stages print their operations).
-
-        Parameters
-        ----------
-        X : numpy.ndarray
-            ``(n_in, 1)`` values.
-        tracer : ChainTracer
-            The trace being written (:class:`~appear_cli.iccmax.cmm.trace.ChainTracer`).
-
-        Returns
-        -------
-        numpy.ndarray
-            ``(n_out, 1)`` values.
-        """
         from appear_cli.iccmax.mpe import CalculatorElement
 
         e = self.element
@@ -203,33 +177,9 @@ class CastStage(Stage):
         super().__init__(n, n, label)
 
     def run(self, X):
-        """Run the stage on a channel-first block.
-
-        Parameters
-        ----------
-        X : numpy.ndarray
-            ``(n_in, m)`` values.
-
-        Returns
-        -------
-        numpy.ndarray
-            ``(n_out, m)`` values.
-        """
         return np.asarray(X, dtype=F32)
 
     def join(self, nxt):
-        """One stage computing exactly ``self`` then ``nxt``, or None.
-
-        Parameters
-        ----------
-        nxt : Stage
-            The stage after this one.
-
-        Returns
-        -------
-        Stage or None
-            The joined stage.
-        """
         # the next stage rounds its input to float32 first anyway: the cast is redundant
         if isinstance(nxt, (CastStage, ElementStage)) or (
                 isinstance(nxt, StepStage) and isinstance(nxt.step, _ROUNDING_STEPS)):
@@ -273,18 +223,6 @@ class ChainStage(Stage):
         self.env = dict(env or {})
 
     def run(self, X):
-        """Run the stage on a channel-first block.
-
-        Parameters
-        ----------
-        X : numpy.ndarray
-            ``(n_in, m)`` values.
-
-        Returns
-        -------
-        numpy.ndarray
-            ``(n_out, m)`` values.
-        """
         if self.internal:
             return np.asarray(self.chain.apply(X.T), dtype=np.float64).T
         return self.chain.apply(np.asarray(X.T, dtype=F32), env=self.env).T
@@ -313,18 +251,6 @@ class FunctionStage(Stage):
         self.fn = fn
 
     def run(self, X):
-        """Run the stage on a channel-first block.
-
-        Parameters
-        ----------
-        X : numpy.ndarray
-            ``(n_in, m)`` values.
-
-        Returns
-        -------
-        numpy.ndarray
-            ``(n_out, m)`` values.
-        """
         return np.asarray(self.fn(X.T)).T
 
 
@@ -352,18 +278,6 @@ class StepStage(Stage):
         self.step = step
 
     def run(self, X):
-        """Run the stage on a channel-first block.
-
-        Parameters
-        ----------
-        X : numpy.ndarray
-            ``(n_in, m)`` values.
-
-        Returns
-        -------
-        numpy.ndarray
-            ``(n_out, m)`` values.
-        """
         return self.step.apply(X.T).T
 
     def is_identity(self) -> bool:
@@ -371,18 +285,6 @@ class StepStage(Stage):
         return self.n_in == self.n_out and self.step.is_identity()
 
     def join(self, nxt):
-        """One stage computing exactly ``self`` then ``nxt``, or None.
-
-        Parameters
-        ----------
-        nxt : Stage
-            The stage after this one.
-
-        Returns
-        -------
-        Stage or None
-            The joined stage.
-        """
         a, b = self.step, getattr(nxt, "step", None)
         if isinstance(a, pcs.RouteMcs) and isinstance(b, pcs.RouteMcs):
             # b picks from a's outputs: compose the selections (a default stays a default)
@@ -530,12 +432,12 @@ class Pipeline:
         Parameters
         ----------
         X : numpy.ndarray
-            ``(n_in, m)`` values.
+            ``(n_in, m)`` values, one column per pixel.
 
         Returns
         -------
         numpy.ndarray
-            ``(n_out, m)`` values.
+            ``(n_out, m)`` values, one column per pixel.
         """
         for s in self.stages:
             X = s.run(X)
@@ -547,12 +449,12 @@ class Pipeline:
         Parameters
         ----------
         x : numpy.ndarray
-            ``(m, n_in)`` values.
+            ``(m, n_in)`` values, one row per pixel.
 
         Returns
         -------
         numpy.ndarray
-            ``(m, n_out)`` values.
+            ``(m, n_out)`` values, one row per pixel.
         """
         return self.run_cf(np.asarray(x).T).T
 
