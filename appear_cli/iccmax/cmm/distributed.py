@@ -279,10 +279,10 @@ class ClusterApply:
     """
 
     def __init__(self, client, profiles, intent=None, direction=None, encoding=None):
-        from appear_cli.iccmax.cmm.apply import as_links
+        from appear_cli.iccmax.cmm.apply import DIRECTIONS, as_links
 
-        if direction not in (None, "forward", "reverse"):
-            raise ValueError(f"direction {direction!r}")
+        if direction not in DIRECTIONS:
+            raise AppearError(f"unknown direction {direction!r} (forward or reverse)")
         if encoding is not None and encoding not in OUTPUT_ENCODINGS:
             raise AppearError(f"unknown output encoding {encoding!r}; one of "
                               + ", ".join(OUTPUT_ENCODINGS))
