@@ -835,29 +835,27 @@ class ConnectionConditions:
         self.v5 = profile.header.version >= 5.0
 
     # identification
+    def _of_view(self, standard, unknown, of_view):
+        """``standard`` (D50 / CIE 1931 value) for a v2/v4 profile or a v5 one without
+        viewing conditions whose PCS illuminant is D50, ``unknown`` for another illuminant,
+        else ``of_view(viewing conditions)``."""
+        if not self.v5:
+            return standard
+        if self.view is None:
+            return standard if _is_d50(self.profile.header.illuminant) else unknown
+        return of_view(self.view)
+
     @property
     def illuminant(self) -> str:
-        if not self.v5:
-            return "D50"
-        if self.view is None:
-            return "D50" if _is_d50(self.profile.header.illuminant) else "unknown"
-        return std_illuminant(self.view.std_illuminant)
+        return self._of_view("D50", "unknown", lambda v: std_illuminant(v.std_illuminant))
 
     @property
     def observer(self) -> str:
-        if not self.v5:
-            return "2"
-        if self.view is None:
-            return "2" if _is_d50(self.profile.header.illuminant) else "unknown"
-        return std_observer(self.view.std_observer)
+        return self._of_view("2", "unknown", lambda v: std_observer(v.std_observer))
 
     @property
     def cct(self) -> float:
-        if not self.v5:
-            return 5000.0
-        if self.view is None:
-            return 5000.0 if _is_d50(self.profile.header.illuminant) else 0.0
-        return float(self.view.colour_temperature or 0.0)
+        return self._of_view(5000.0, 0.0, lambda v: float(v.colour_temperature or 0.0))
 
     def is_standard(self) -> bool:
         """D50 and the CIE 1931 observer (IIccProfileConnectionConditions::isStandardPcc)."""
