@@ -165,12 +165,13 @@ def test_millions_of_rows_in_memory_independent_of_the_length(tmp_path, model):
                                str(tmp_path / "b.csv"), "-q"])
     assert peak < base + 40, (base, peak)
     est = jobs.read_model(model)
+    step = max(1, n // 20 - 1)                              # about 20 rows, not a block multiple
     with open(tmp_path / "b.csv") as fh:
         head = fh.readline()
         assert head.startswith("SAMPLE_NAME,XYZ_X,XYZ_Y,XYZ_Z,380,")
         checked = 0
         for i, line in enumerate(fh):
-            if i % 199_999 == 0 or i == n - 1:
+            if i % step == 0 or i == n - 1:
                 xyz = block[i % len(block)] * 100.0            # Y <= 1.5: the Y = 1 scale
                 r = est.predict(xyz[None, :])[0]
                 cells = [str(i + 1)] + [f"{v + 0.0:.4f}" for v in xyz] + [f"{v + 0.0:.8f}" for v in r]
