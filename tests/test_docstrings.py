@@ -47,6 +47,7 @@ MODULES = (
     "appear_cli.iccmax.cmm.pcs",
     "appear_cli.iccmax.cmm.pipeline",
     "appear_cli.iccmax.cmm.spaces",
+    "appear_cli.iccmax.cmm.tags",
     "appear_cli.iccmax.cmm.trace",
     "appear_cli.iccmax.cmm.xform",
     "appear_cli.iccmax.calc.flatten",
