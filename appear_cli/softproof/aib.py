@@ -32,6 +32,24 @@ class AIB:
     Pixels are grouped by value (flat XYZ to :data:`XYZ_QUANTUM`, slope to
     :data:`SLOPE_QUANTUM`) and each distinct value is evaluated once; results are memoised by
     value across blocks (``distinct_evaluated`` counts them).
+
+    Parameters
+    ----------
+    model : BRDFModel
+        The BRDF model of the primaries (:mod:`appear_cli.brdf.models`).
+    white : array_like, shape (3,)
+        The light's white, XYZ on the Y = 1 scale.
+    illuminant : str
+        Name of the illuminant of the fit (e.g. ``"D50"``).
+    interpolate : callable
+        ``interpolate(xyz100 (n, 3)) -> params (n, P)``, the Article V interpolation.
+    adjust : callable or None, optional
+        ``adjust(xyz100 (n, 3), slope_deg (n,)) -> xyz100``, the slope adjustment; None for
+        the IB path (no slopes).
+    max_cache : int, optional
+        Most distinct values memoised; beyond it new values are evaluated but not kept.
+    fit : dict or None, optional
+        The fit file of the primaries, kept for the renderers that emit profiles from it.
     """
 
     def __init__(self, model, white, illuminant, interpolate, adjust=None, max_cache: int = 2_000_000,
@@ -53,7 +71,24 @@ class AIB:
 
     @classmethod
     def from_files(cls, primaries, slopes=None) -> "AIB":
-        """The AIB of a fit file of the primaries (``appear fit-brdf``) and a slopes file."""
+        """The AIB of a fit file of the primaries (``appear fit-brdf``) and a slopes file.
+
+        Parameters
+        ----------
+        primaries : str, Path or dict
+            The fit file of the primaries, or its parsed content.
+        slopes : str, Path, dict or None, optional
+            The slopes file (:mod:`appear_cli.brdf.slope`) or its content; None for the IB path.
+
+        Returns
+        -------
+        AIB
+
+        Raises
+        ------
+        AppearError
+            An unreadable file or one that is not a fit of the primaries, naming the file.
+        """
         from appear_cli.fileio import read_json
 
         def load(path, what):
@@ -68,6 +103,26 @@ class AIB:
 
     @classmethod
     def from_dicts(cls, primaries: dict, slopes: dict | None = None, where=None, slopes_where=None) -> "AIB":
+        """The AIB of parsed fit and slopes content (what :meth:`from_files` reads).
+
+        Parameters
+        ----------
+        primaries : dict
+            The fit of the primaries (``model``, ``samples``, optional ``white``, ``illuminant``).
+        slopes : dict or None, optional
+            The slope adjustment's content; None for the IB path.
+        where, slopes_where : str or None, optional
+            Where each came from, for error messages.
+
+        Returns
+        -------
+        AIB
+
+        Raises
+        ------
+        AppearError
+            Content that is not a fit of the primaries or not a slope adjustment.
+        """
         from appear_cli.brdf import interpolate as interp_mod
         from appear_cli.brdf import slope as slope_mod
         from appear_cli.brdf.models import get_model

@@ -15,12 +15,27 @@ from appear_cli.softproof.model import render_model
 
 
 class AIBTable:
-    """The AIB sampled on a table, for images with many distinct colours (Article V suggests a
-    lookup table for the same purpose): flat X, Y, Z on nodes spaced by the cube root (as L*
-    is) up to 1.1 x the brightest primary, and the slope angle every ``slope_step`` degrees
-    over the measured slopes (the adjustment clamps beyond them); parameters in between by
-    quadrilinear interpolation. Beyond the table the flat XYZ is clamped. ``check`` compares
-    it with the exact path.
+    """The AIB sampled on a table, for images with many distinct colours.
+
+    Article V suggests a lookup table for the same purpose: flat X, Y, Z on nodes spaced by the
+    cube root (as L* is) up to 1.1 x the brightest primary, and the slope angle every
+    ``slope_step`` degrees over the measured slopes (the adjustment clamps beyond them);
+    parameters in between by quadrilinear interpolation. Beyond the table the flat XYZ is
+    clamped. ``check`` compares it with the exact path.
+
+    Parameters
+    ----------
+    aib : AIB
+        The exact AIB that is tabulated.
+    points : int, optional
+        Nodes per XYZ axis, 2..65.
+    slope_step : float, optional
+        Interval of the slope nodes, degrees.
+
+    Raises
+    ------
+    AppearError
+        ``points`` outside 2..65.
     """
 
     method = "table"
@@ -82,7 +97,20 @@ class AIBTable:
         return out.astype(np.float64)
 
     def check(self, xyz_y1, slope_deg) -> dict:
-        """Table against the exact AIB on the given pixels: Delta E00 of the 45:0 colour."""
+        """Table against the exact AIB on the given pixels: Delta E00 of the 45:0 colour.
+
+        Parameters
+        ----------
+        xyz_y1 : array_like, shape (n, 3)
+            Flat XYZ of the pixels, Y = 1 scale.
+        slope_deg : array_like, shape (n,)
+            Slope angles, degrees.
+
+        Returns
+        -------
+        dict
+            ``points``, ``slopes``, ``n`` and the mean, 95th percentile and maximum Delta E00.
+        """
         from appear_cli.colorimetry import delta_e_xyz
 
         a = self(xyz_y1, slope_deg)

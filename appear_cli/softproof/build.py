@@ -20,7 +20,23 @@ from appear_cli.softproof.sources import DEFAULT_ROWS, ColourSource, HeightSourc
 
 @dataclass(frozen=True)
 class AppearanceSummary:
-    """What :func:`build_appearance` did: sizes, slope statistics, the output path."""
+    """What :func:`build_appearance` did: sizes, slope statistics, the output path.
+
+    Parameters
+    ----------
+    path : str or None
+        The appearance TIFF written (None for a stream without a file).
+    width, height : int
+        Image size, pixels.
+    model : str
+        Name of the BRDF model.
+    parameters : tuple of str
+        The model's parameter names.
+    slope_min, slope_max, slope_mean : float
+        Slope angles over the image, degrees.
+    aib_evaluations : int
+        Distinct values the AIB evaluated.
+    """
 
     path: str | None
     width: int
@@ -33,6 +49,7 @@ class AppearanceSummary:
     aib_evaluations: int
 
     def to_dict(self) -> dict:
+        """The fields as a JSON-ready dict (tuples as lists)."""
         return {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.__dict__.items()}
 
 
@@ -41,6 +58,25 @@ def surface_normals(surface, scale: float | None, rows: int = DEFAULT_ROWS):
 
     A height map needs ``scale = height_unit / pixel_pitch``; its normals are computed with a
     one-row halo (:func:`appear_cli.softproof.normals.normals_from_blocks`).
+
+    Parameters
+    ----------
+    surface : HeightSource or NormalSource
+        The relief.
+    scale : float or None
+        ``height_unit / pixel_pitch`` for a height map (:func:`~appear_cli.softproof.normals.height_scale`).
+    rows : int, optional
+        Rows per block.
+
+    Yields
+    ------
+    tuple
+        ``(y0, normals)``: the block's first row and its unit normals.
+
+    Raises
+    ------
+    AppearError
+        A height map without ``scale``.
     """
     from appear_cli.softproof.normals import normals_from_blocks
 
@@ -57,8 +93,9 @@ def surface_normals(surface, scale: float | None, rows: int = DEFAULT_ROWS):
 
 
 class StreamedAppearance:
-    """The appearance image as a stream of blocks, computed as they are read (seed 3.1.4,
-    Fig. 3.1), without a file: what :class:`appear_cli.io.appearance.AppearanceReader` gives
+    """The appearance image as a stream of blocks, computed as they are read (seed 3.1.4, Fig. 3.1).
+
+    Without a file: what :class:`appear_cli.io.appearance.AppearanceReader` gives
     for the TIFF that :func:`build_appearance` would write (``info``, ``width``, ``height``,
     ``blocks()`` of float32 ``(y0, params (h, w, P), normals (h, w, 3))``, the same values to
     the bit), so that rendering can start on the first block while the next is built.
@@ -68,6 +105,34 @@ class StreamedAppearance:
     step (slope-adjusted XYZ, then interpolated BRDF parameters), see :class:`AIB`.
     ``normals_out`` also writes the normals as a normal map (16-bit TIFF streamed, or 8-bit
     PNG) in ``normals_convention``. :meth:`blocks` runs once; :meth:`summary` then reports.
+
+    Parameters
+    ----------
+    colour : ColourSource
+        The flat colour map (XYZ, Y = 1 scale).
+    surface : HeightSource or NormalSource
+        The relief, the colour map's size.
+    aib : AIB or AIBTable
+        The AIB step (:class:`appear_cli.softproof.aib.AIB`).
+    scale : float or None, optional
+        As :func:`surface_normals`.
+    rows : int, optional
+        Rows per block.
+    inputs : tuple of str, optional
+        Input paths, which no output may overwrite.
+    extra_metadata : dict or None, optional
+        Further appearance metadata (:func:`appear_cli.io.appearance.appearance_metadata`).
+    normals_out : path or None, optional
+        Where the normals are written as a normal map (``.tif`` or ``.png``).
+    normals_convention : {"opengl", "directx"}, optional
+        The written normal map's y axis.
+    path : path or None, optional
+        The file this stream stands for, for messages and the summary.
+
+    Raises
+    ------
+    AppearError
+        Colour and relief of different sizes, or a normal-map output of another type.
     """
 
     def __init__(self, colour: ColourSource, surface, aib, scale: float | None = None,
@@ -87,8 +152,23 @@ class StreamedAppearance:
         self._stats = None
 
     def blocks(self, rows: int | None = None):
-        """Yield ``(y0, params, normals)`` float32 blocks of ``self.rows`` rows, top to bottom
-        (``rows`` is accepted for the reader's interface; the build's block size is kept)."""
+        """Yield ``(y0, params, normals)`` float32 blocks of ``self.rows`` rows, top to bottom.
+
+        Parameters
+        ----------
+        rows : int or None, optional
+            Accepted for the reader's interface; the build's block size is kept.
+
+        Yields
+        ------
+        tuple
+            ``(y0, params (h, w, P), normals (h, w, 3))``, float32.
+
+        Raises
+        ------
+        RuntimeError
+            A second reading.
+        """
         from appear_cli.softproof.normals import slope_angle
 
         if self._stats is not None:
@@ -120,9 +200,28 @@ def build_appearance(colour: ColourSource, surface, out_path, aib, scale: float 
                      rows: int = DEFAULT_ROWS, inputs: tuple = (), quiet: bool = True,
                      extra_metadata: dict | None = None, normals_out=None,
                      normals_convention: str = "opengl") -> AppearanceSummary:
-    """Stream colour and relief maps into an appearance TIFF (seed 3.1.4, Fig. 3.1): the
-    blocks of :class:`StreamedAppearance` written by
-    :class:`appear_cli.io.appearance.AppearanceWriter`."""
+    """Stream colour and relief maps into an appearance TIFF (seed 3.1.4, Fig. 3.1).
+
+    The blocks of :class:`StreamedAppearance` written by
+    :class:`appear_cli.io.appearance.AppearanceWriter`.
+
+    Parameters
+    ----------
+    colour, surface
+        As :class:`StreamedAppearance`.
+    out_path : path
+        The appearance TIFF.
+    aib, scale, rows, inputs
+        As :class:`StreamedAppearance`.
+    quiet : bool, optional
+        No progress on stderr.
+    extra_metadata, normals_out, normals_convention
+        As :class:`StreamedAppearance`.
+
+    Returns
+    -------
+    AppearanceSummary
+    """
     from appear_cli.io.appearance import AppearanceWriter
     from appear_cli.progress import Progress
 

@@ -39,7 +39,22 @@ def _convention_sign(convention: str) -> float:
 
 
 def check_finite(height: np.ndarray, y0: int = 0, where: str | None = None) -> None:
-    """Raise :class:`AppearError` naming the first non-finite pixel (row, column) of a height block."""
+    """Raise :class:`AppearError` naming the first non-finite pixel (row, column) of a height block.
+
+    Parameters
+    ----------
+    height : ndarray, shape (h, W)
+        The block's heights.
+    y0 : int, optional
+        Its first row in the whole map (for the message).
+    where : str or None, optional
+        The file, for the message.
+
+    Raises
+    ------
+    AppearError
+        A NaN or infinite height.
+    """
     bad = ~np.isfinite(height)
     if bad.any():
         r, c = np.argwhere(bad)[0][:2]
@@ -84,7 +99,25 @@ def _as_2d(block: np.ndarray) -> np.ndarray:
 def height_to_normals(height, scale: float, where: str | None = None, dtype=np.float32) -> np.ndarray:
     """Unit normals ``(H, W, 3)`` (OpenGL) of a whole height map ``(H, W)``.
 
-    ``scale`` is ``s = height_unit / pixel_pitch`` (GUIDE.md); heights are stored values.
+    Parameters
+    ----------
+    height : array_like, shape (H, W)
+        Stored heights.
+    scale : float
+        ``s = height_unit / pixel_pitch`` (GUIDE.md; :func:`height_scale`), > 0.
+    where : str or None, optional
+        The file, for messages.
+    dtype : dtype, optional
+        Of the result.
+
+    Returns
+    -------
+    ndarray, shape (H, W, 3)
+
+    Raises
+    ------
+    AppearError
+        A non-finite height or a scale that is not positive.
     """
     h = _as_2d(height)
     check_finite(h, 0, where)
@@ -105,6 +138,23 @@ def normals_from_blocks(blocks: Iterable[tuple[int, np.ndarray]], scale: float,
     Each output block ``(y0, normals (h, W, 3))`` equals the same rows of
     :func:`height_to_normals` on the whole map: one row of the neighbouring blocks is
     kept as halo, so only two blocks are ever held.
+
+    Parameters
+    ----------
+    blocks : iterable of tuple
+        ``(y0, heights (h, W))`` in order.
+    scale, where, dtype
+        As :func:`height_to_normals`.
+
+    Yields
+    ------
+    tuple
+        ``(y0, normals (h, W, 3))``.
+
+    Raises
+    ------
+    AppearError
+        As :func:`height_to_normals`, or blocks of different widths.
     """
     s = _check_scale(scale)
     above = None      # last row of the block before the pending one
@@ -132,13 +182,41 @@ def _emit(above, block, below, scale, dtype):
 
 
 def slope_angle(normals) -> np.ndarray:
-    """Slope angle in degrees of unit normals ``(..., 3)``: ``acos(n_z)``."""
+    """Slope angle in degrees of unit normals ``(..., 3)``: ``acos(n_z)``.
+
+    Parameters
+    ----------
+    normals : array_like, shape (..., 3)
+        Unit normals.
+
+    Returns
+    -------
+    ndarray, shape (...)
+        Degrees, 0 = flat.
+    """
     n = np.asarray(normals, dtype=np.float64)
     return np.degrees(np.arccos(np.clip(n[..., 2], -1.0, 1.0)))
 
 
 def normalize(v, where: str | None = None) -> np.ndarray:
-    """Unit vectors along ``v (..., 3)``; zero-length vectors are an error."""
+    """Unit vectors along ``v (..., 3)``; zero-length vectors are an error.
+
+    Parameters
+    ----------
+    v : array_like, shape (..., 3)
+        Vectors.
+    where : str or None, optional
+        The file, for the message.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+
+    Raises
+    ------
+    AppearError
+        A zero-length or non-finite vector.
+    """
     v = np.asarray(v, dtype=np.float64)
     norm = np.linalg.norm(v, axis=-1, keepdims=True)
     if (norm <= 1e-12).any() or not np.isfinite(norm).all():
@@ -152,6 +230,25 @@ def decode_normal_map(block, convention: str = "opengl", where: str | None = Non
     Integer images (8 or 16 bit) encode a component ``c`` as ``(c + 1) / 2`` of full
     scale; float images hold the components themselves. A DirectX map has its y
     (green) component flipped. The result is renormalised (quantisation).
+
+    Parameters
+    ----------
+    block : array_like, shape (h, w, 3+)
+        Stored values (integer or float); channels after the third are ignored.
+    convention : {"opengl", "directx"}, optional
+        The map's y axis.
+    where : str or None, optional
+        The file and rows, for messages.
+
+    Returns
+    -------
+    ndarray, shape (h, w, 3)
+        float64 unit normals, OpenGL axes.
+
+    Raises
+    ------
+    AppearError
+        Fewer than three channels, zero-length normals or normals with n_z < 0.
     """
     b = np.asarray(block)
     if b.ndim != 3 or b.shape[2] < 3:
@@ -172,6 +269,19 @@ def encode_normal_map(normals, dtype=np.uint8, convention: str = "opengl") -> np
     """Encode unit normals ``(..., 3)`` (OpenGL) as a normal-map image of ``dtype``.
 
     Integer dtypes: ``round((c + 1) / 2 * max)``; float dtypes: the components.
+
+    Parameters
+    ----------
+    normals : array_like, shape (..., 3)
+        Unit normals, OpenGL axes.
+    dtype : dtype, optional
+        Of the image (uint8, uint16 or a float type).
+    convention : {"opengl", "directx"}, optional
+        The y axis written.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
     """
     n = np.array(normals, dtype=np.float64)
     n[..., 1] *= _convention_sign(convention)
@@ -192,6 +302,23 @@ def parse_length(text, what: str = "length") -> float:
 
     ``dpi`` (also ``ppi``) gives the pitch of that resolution, 25.4 / dpi mm. A bare number
     is refused: the unit must be said.
+
+    Parameters
+    ----------
+    text : str
+        The length with its unit (:data:`LENGTH_UNITS_MM`, or ``dpi`` / ``ppi``).
+    what : str, optional
+        What the length is, for the message.
+
+    Returns
+    -------
+    float
+        Millimetres.
+
+    Raises
+    ------
+    AppearError
+        No unit, an unknown unit, or a length that is not positive.
     """
     import re
 
@@ -214,7 +341,24 @@ def parse_length(text, what: str = "length") -> float:
 
 
 def height_scale(pitch, height_unit) -> float:
-    """``s = height_unit / pixel_pitch`` (GUIDE.md) from two lengths (text with units or mm)."""
+    """``s = height_unit / pixel_pitch`` (GUIDE.md) from two lengths (text with units or mm).
+
+    Parameters
+    ----------
+    pitch : str or float
+        The pixel pitch (:func:`parse_length`), or millimetres.
+    height_unit : str or float
+        The height of one stored unit, likewise.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    AppearError
+        An unreadable length or a scale that is not positive.
+    """
     p = parse_length(pitch, "pixel pitch") if isinstance(pitch, str) else float(pitch)
     u = parse_length(height_unit, "height unit") if isinstance(height_unit, str) else float(height_unit)
     return _check_scale(u / p)

@@ -18,9 +18,10 @@ from appear_cli.softproof.sources import DEFAULT_ROWS
 
 @dataclass(frozen=True)
 class SoftProofOptions:
-    """Everything of :func:`appear_cli.softproof.softproof` besides its three main files (the
-    colour map, the primaries' fit and the PNG preview), in one value a notebook can keep,
-    vary with :meth:`with_` and pass again.
+    """Everything of :func:`appear_cli.softproof.softproof` besides its three main files.
+
+    The three are the colour map, the primaries' fit and the PNG preview; the rest is one value
+    a notebook can keep, vary with :meth:`with_` and pass again.
 
     Parameters
     ----------
@@ -88,7 +89,24 @@ class SoftProofOptions:
 
     @classmethod
     def from_keywords(cls, base: "SoftProofOptions | None" = None, **keywords) -> "SoftProofOptions":
-        """``base`` (default: the defaults) with ``keywords`` replaced; unknown names refused."""
+        """``base`` (default: the defaults) with ``keywords`` replaced; unknown names refused.
+
+        Parameters
+        ----------
+        base : SoftProofOptions or None, optional
+            The options to start from; None for the defaults.
+        **keywords
+            Field names (or their :data:`ALIASES`) and values.
+
+        Returns
+        -------
+        SoftProofOptions
+
+        Raises
+        ------
+        TypeError
+            A name that is not a field.
+        """
         names = {f.name for f in fields(cls)}
         values = {}
         for key, value in keywords.items():
@@ -99,12 +117,40 @@ class SoftProofOptions:
         return replace(base or cls(), **values)
 
     def with_(self, **keywords) -> "SoftProofOptions":
-        """A copy with ``keywords`` replaced (same names as the fields)."""
+        """A copy with ``keywords`` replaced (same names as the fields).
+
+        Parameters
+        ----------
+        **keywords
+            As :meth:`from_keywords`.
+
+        Returns
+        -------
+        SoftProofOptions
+        """
         return self.from_keywords(self, **keywords)
 
 
 def parse_direction(text, what: str = "direction") -> tuple:
-    """``"45,0"`` -> (zenith, azimuth) in degrees; zenith in [0, 90), azimuth any."""
+    """``"45,0"`` -> (zenith, azimuth) in degrees; zenith in [0, 90), azimuth any.
+
+    Parameters
+    ----------
+    text : str or sequence of float
+        ``"ZENITH,AZIMUTH"`` or a pair.
+    what : str, optional
+        What the direction is, for the message.
+
+    Returns
+    -------
+    tuple of float
+        ``(zenith, azimuth)``, degrees.
+
+    Raises
+    ------
+    AppearError
+        Not two finite numbers, or a zenith outside [0, 90).
+    """
     if isinstance(text, (tuple, list)):
         parts = list(text)
     else:
@@ -121,7 +167,22 @@ def parse_direction(text, what: str = "direction") -> tuple:
 
 
 def parse_sweep(text) -> list:
-    """``"0:60:15"`` -> light zeniths [0, 15, 30, 45, 60] (degrees, end included)."""
+    """``"0:60:15"`` -> light zeniths [0, 15, 30, 45, 60] (degrees, end included).
+
+    Parameters
+    ----------
+    text : str
+        ``"START:STOP:STEP"``, degrees.
+
+    Returns
+    -------
+    list of float
+
+    Raises
+    ------
+    AppearError
+        A malformed sweep, more than 100 images, or a zenith outside [0, 90).
+    """
     try:
         start, stop, step = (float(p) for p in str(text).split(":"))
     except ValueError:
@@ -138,5 +199,15 @@ def parse_sweep(text) -> list:
 
 
 def path_list(*paths) -> tuple:
-    """Input paths that exist (for atomic_output's refusal to overwrite an input)."""
+    """Input paths that exist (for atomic_output's refusal to overwrite an input).
+
+    Parameters
+    ----------
+    *paths : path or None
+        Paths; None entries are left out.
+
+    Returns
+    -------
+    tuple of str
+    """
     return tuple(os.fspath(p) for p in paths if p is not None)

@@ -31,7 +31,22 @@ AUTO_MAX_COLOURS = 4096
 
 
 def count_colours(colour: ColourSource, cap: int = AUTO_MAX_COLOURS, rows: int = DEFAULT_ROWS) -> int:
-    """Distinct pixel values of a colour map, counting stops above ``cap`` (returns cap + 1)."""
+    """Distinct pixel values of a colour map, counting stops above ``cap`` (returns cap + 1).
+
+    Parameters
+    ----------
+    colour : ColourSource
+        The colour map (its stored values are counted, before any conversion).
+    cap : int, optional
+        Stop counting beyond this many.
+    rows : int, optional
+        Rows per block read.
+
+    Returns
+    -------
+    int
+        The count, or ``cap + 1``.
+    """
     from appear_cli.rowkeys import DistinctRows
 
     seen = DistinctRows()
@@ -94,6 +109,9 @@ def softproof(colour, primaries, out_png, options: SoftProofOptions | None = Non
     options : SoftProofOptions, optional
         Everything else (:class:`~appear_cli.softproof.options.SoftProofOptions`); ``keywords``
         of the same names replace single fields (``softproof(c, p, o, light="30,0")``).
+    **keywords
+        Single fields of :class:`~appear_cli.softproof.options.SoftProofOptions`
+        (:meth:`~appear_cli.softproof.options.SoftProofOptions.from_keywords`).
 
     Returns
     -------

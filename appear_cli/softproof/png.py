@@ -17,6 +17,22 @@ class PngWriter:
     Rows are filtered with PNG's "Sub" filter and deflated as they come (zlib level 6); the
     bytes depend only on the pixels. A thumbnail (every ``step``-th row and column, at most
     ``thumb_side`` pixels a side) is kept for contact sheets.
+
+    Parameters
+    ----------
+    path : path
+        The PNG file (written on a successful exit only).
+    width, height : int
+        Image size, pixels.
+    inputs : tuple of str, optional
+        Input paths the output may not overwrite.
+    thumb_side : int, optional
+        Largest side of the kept thumbnail, pixels.
+
+    Raises
+    ------
+    AppearError
+        Fewer rows written than ``height`` when the block ends.
     """
 
     def __init__(self, path, width: int, height: int, inputs: tuple = (), thumb_side: int = 960):
@@ -45,7 +61,18 @@ class PngWriter:
                        + (zlib.crc32(kind + data) & 0xFFFFFFFF).to_bytes(4, "big"))
 
     def write(self, rgb8: np.ndarray) -> None:
-        """Append rows ``(h, width, 3)`` uint8."""
+        """Append rows ``(h, width, 3)`` uint8.
+
+        Parameters
+        ----------
+        rgb8 : array_like, shape (h, width, 3)
+            The next rows, 8-bit RGB.
+
+        Raises
+        ------
+        ValueError
+            A block of another width or running past ``height``.
+        """
         a = np.ascontiguousarray(rgb8, dtype=np.uint8)
         if a.ndim != 3 or a.shape[1:] != (self.width, 3) or self.rows_written + a.shape[0] > self.height:
             raise ValueError(f"block {a.shape} does not fit a {self.width} x {self.height} RGB image")
@@ -83,7 +110,17 @@ class PngWriter:
 
 
 def write_png(path, rgb8: np.ndarray, inputs: tuple = ()) -> None:
-    """Write a whole 8-bit RGB array as PNG atomically (see :class:`PngWriter`)."""
+    """Write a whole 8-bit RGB array as PNG atomically (see :class:`PngWriter`).
+
+    Parameters
+    ----------
+    path : path
+        The PNG file.
+    rgb8 : array_like, shape (height, width, 3)
+        The image, 8-bit RGB.
+    inputs : tuple of str, optional
+        As :class:`PngWriter`.
+    """
     rgb8 = np.asarray(rgb8)
     with PngWriter(path, rgb8.shape[1], rgb8.shape[0], inputs) as w:
         for y0 in range(0, rgb8.shape[0], 256):

@@ -15,9 +15,10 @@ from appear_cli.errors import AppearError
 
 
 class ProfileRenderer:
-    """Render blocks through an emitted MID profile (A2M0: appearance channels -> MCS) and an
-    MVIS profile with per-pixel normals (M2B0: MCS -> XYZ, env ``lZ, lA, vZ, vA``), linked by
-    the project's CMM (:class:`appear_cli.iccmax.cmm.Chain`: MCS channels matched by name)
+    """Render blocks through an emitted MID profile and an MVIS profile with per-pixel normals.
+
+    The MID (A2M0: appearance channels -> MCS) and the MVIS (M2B0: MCS -> XYZ, env
+    ``lZ, lA, vZ, vA``) are linked by the project's CMM (:class:`appear_cli.iccmax.cmm.Chain`: MCS channels matched by name)
     and run by its engine (Article VI / VII workflow, seed Fig. 3.2 and 5.1).
 
     ``encoding="unit"`` (default) is what a reference CMM can carry: device and MCS values
@@ -26,6 +27,13 @@ class ProfileRenderer:
     clips device data (the count of clipped samples is kept in ``clipped_samples``), and the
     MVIS profile decodes it. ``encoding="raw"`` passes the stored floats unclipped (the MID's
     raw encoding, through the chain's internal path). The output is XYZ on the Y = 1 scale.
+
+    Parameters
+    ----------
+    mid_path, mvis_path : path
+        The MID and MVIS profiles (XML or binary).
+    lo, hi : array_like, shape (P + 3,), optional
+        Bounds of the appearance channels for ``encoding="unit"``; None for ``"raw"``.
     """
 
     engine = "profiles"
@@ -46,7 +54,28 @@ class ProfileRenderer:
 
     @classmethod
     def emit(cls, fit: dict, profile_dir: Path, inputs=(), encoding: str = "unit") -> "ProfileRenderer":
-        """Emit ``brdf-mid`` (with normals) and ``brdf-mvis-normal`` for ``fit`` and load them."""
+        """Emit ``brdf-mid`` (with normals) and ``brdf-mvis-normal`` for ``fit`` and load them.
+
+        Parameters
+        ----------
+        fit : dict
+            The primaries' BRDF fit.
+        profile_dir : path
+            Where the two profiles are written (created when missing).
+        inputs : tuple of str, optional
+            Input paths the profiles may not overwrite.
+        encoding : {"unit", "raw"}, optional
+            The MID's device encoding (see the class).
+
+        Returns
+        -------
+        ProfileRenderer
+
+        Raises
+        ------
+        AppearError
+            An unknown encoding.
+        """
         from appear_cli.iccmax.emit import write_profile
         from appear_cli.iccmax.emit.brdf import channel_ranges
         from appear_cli.brdf.models import get_model

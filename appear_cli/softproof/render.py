@@ -22,7 +22,21 @@ from appear_cli.softproof.sources import DEFAULT_ROWS
 
 @dataclass
 class RenderSummary:
-    """One rendered image: geometry, outputs, clipped fraction of the preview, Y range."""
+    """One rendered image: geometry, outputs, clipped fraction of the preview, Y range.
+
+    Parameters
+    ----------
+    light, view : tuple of float
+        ``(zenith, azimuth)``, degrees.
+    xyz_path, png_path : str or None
+        The XYZ TIFF and the PNG preview written, if any.
+    clipped_fraction : float or None
+        Fraction of preview pixels clipped to the sRGB gamut (None without a preview).
+    y_min, y_max, y_mean : float
+        Rendered Y over the image, Y = 1 scale.
+    engine : str
+        ``"profiles"`` or ``"model"``.
+    """
 
     light: tuple
     view: tuple
@@ -35,12 +49,26 @@ class RenderSummary:
     engine: str
 
     def to_dict(self) -> dict:
+        """The fields as a JSON-ready dict (tuples as lists, no thumbnail)."""
         return {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.__dict__.items()
                 if k != "thumbnail"}
 
 
 def preview_rgb8(xyz, white) -> tuple:
-    """8-bit sRGB preview (adapted from ``white`` to D65) and the clipped pixel count."""
+    """8-bit sRGB preview (adapted from ``white`` to D65) and the clipped pixel count.
+
+    Parameters
+    ----------
+    xyz : array_like, shape (..., 3)
+        XYZ, Y = 1 scale.
+    white : array_like, shape (3,)
+        The white of ``xyz``, Y = 1 scale.
+
+    Returns
+    -------
+    tuple
+        ``(rgb8 (..., 3) uint8, clipped fraction)`` (:func:`appear_cli.colorimetry.xyz_to_srgb`).
+    """
     from appear_cli.colorimetry import xyz_to_srgb
 
     rgb, frac = xyz_to_srgb(xyz, white)
@@ -62,6 +90,29 @@ def render_appearance(appearance_path, light, view, renderer=None, xyz_out=None,
     PNG preview adapted to D65 (``png_out``); either may be None. Blocks render on
     ``threads`` threads (None: every core), the outputs written in order (the same bytes
     whatever the number).
+
+    Parameters
+    ----------
+    appearance_path : path or StreamedAppearance
+        The appearance image.
+    light, view : str or tuple of float
+        Directions (:func:`~appear_cli.softproof.options.parse_direction`).
+    renderer : callable
+        The renderer (required; None raises ValueError).
+    xyz_out, png_out : path or None, optional
+        The outputs.
+    rows : int, optional
+        Rows per block.
+    quiet : bool, optional
+        No progress on stderr.
+    inputs : tuple of str, optional
+        Input paths the outputs may not overwrite.
+    threads : int or None, optional
+        Rendering threads.
+
+    Returns
+    -------
+    RenderSummary
     """
     from appear_cli.iccmax.cmm.stream import default_threads, one_blas_thread, run_ordered
     from appear_cli.io.appearance import open_appearance
@@ -133,7 +184,23 @@ def render_appearance(appearance_path, light, view, renderer=None, xyz_out=None,
 
 
 def make_renderer(engine: str, aib, profile_dir: Path, inputs=()):
-    """The renderer of ``engine``: :class:`ProfileRenderer` (emits and loads MID + MVIS) or model."""
+    """The renderer of ``engine``: :class:`ProfileRenderer` (emits and loads MID + MVIS) or model.
+
+    Parameters
+    ----------
+    engine : {"profiles", "model"}
+        Which renderer.
+    aib : AIB or AIBTable
+        Gives the model, white and fit.
+    profile_dir : path
+        Where the profiles are emitted (``"profiles"`` only).
+    inputs : tuple of str, optional
+        Input paths the profiles may not overwrite.
+
+    Returns
+    -------
+    ProfileRenderer or ModelRenderer
+    """
     if engine == "model":
         return ModelRenderer(aib.model, aib.white)
     return ProfileRenderer.emit(aib.fit, profile_dir, inputs)

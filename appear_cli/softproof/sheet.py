@@ -8,7 +8,23 @@ import numpy as np
 
 def contact_sheet(path, images, titles, heading: str = "", inputs: tuple = (),
                   max_side: int = 480) -> None:
-    """A PNG grid of preview images (8-bit RGB arrays) with a title under each (matplotlib Agg)."""
+    """A PNG grid of preview images (8-bit RGB arrays) with a title under each (matplotlib Agg).
+
+    Parameters
+    ----------
+    path : path
+        The PNG file, written atomically.
+    images : sequence of ndarray, shape (h, w, 3)
+        The previews, uint8, all of one size.
+    titles : sequence of str
+        One title per image.
+    heading : str, optional
+        The sheet's heading.
+    inputs : tuple of str, optional
+        Input paths the output may not overwrite.
+    max_side : int, optional
+        Images are subsampled to at most this many pixels a side.
+    """
     import matplotlib
 
     matplotlib.use("Agg")

@@ -102,7 +102,18 @@ def _read_png(path) -> np.ndarray:
 
 
 class HeightSource(_Source):
-    """A height map: ``rows`` gives float64 heights ``(h, width)`` in stored units."""
+    """A height map: ``rows`` gives float64 heights ``(h, width)`` in stored units.
+
+    Parameters
+    ----------
+    path : path
+        A one-channel TIFF or PNG.
+
+    Raises
+    ------
+    AppearError
+        A missing or unreadable file, or one with more than one channel.
+    """
 
     def __init__(self, path):
         super().__init__(path)
@@ -112,11 +123,36 @@ class HeightSource(_Source):
                               where=self.path)
 
     def rows(self, y0, y1):
+        """Heights of rows ``y0`` to ``y1`` (excluded).
+
+        Parameters
+        ----------
+        y0, y1 : int
+            The row range.
+
+        Returns
+        -------
+        ndarray, shape (y1 - y0, width)
+            float64, in stored height units.
+        """
         return self.raw_rows(y0, y1)[..., 0].astype(np.float64)
 
 
 class NormalSource(_Source):
-    """A normal map (8/16-bit encoded or float components), OpenGL or DirectX."""
+    """A normal map (8/16-bit encoded or float components), OpenGL or DirectX.
+
+    Parameters
+    ----------
+    path : path
+        A TIFF or PNG of three (or more) channels.
+    convention : {"opengl", "directx"}, optional
+        The map's y axis (:func:`appear_cli.softproof.normals.decode_normal_map`).
+
+    Raises
+    ------
+    AppearError
+        A missing or unreadable file, fewer than three channels, or an unknown convention.
+    """
 
     def __init__(self, path, convention: str = "opengl"):
         from appear_cli.softproof.normals import _convention_sign
@@ -130,6 +166,23 @@ class NormalSource(_Source):
                               where=self.path)
 
     def rows(self, y0, y1):
+        """Unit normals decoded from the rows ``[y0, y1)``.
+
+        Parameters
+        ----------
+        y0, y1 : int
+            First row and the row after the last.
+
+        Returns
+        -------
+        ndarray, shape (y1 - y0, width, 3)
+            float32 unit vectors, OpenGL axes.
+
+        Raises
+        ------
+        AppearError
+            Stored normals that do not decode (naming the rows).
+        """
         from appear_cli.softproof.normals import decode_normal_map
 
         return decode_normal_map(self.raw_rows(y0, y1), self.convention,
@@ -137,7 +190,26 @@ class NormalSource(_Source):
 
 
 class ColourSource(_Source):
-    """A colour map giving XYZ rows on the Y = 1 scale, relative to ``white`` (Y = 1)."""
+    """A colour map giving XYZ rows on the Y = 1 scale, relative to ``white`` (Y = 1).
+
+    Parameters
+    ----------
+    path : path
+        A float XYZ TIFF, or an 8/16-bit RGB or CMYK TIFF or PNG.
+    white : array_like, shape (3,)
+        The white the primaries were fitted under, Y = 1 scale (ICC colour maps are adapted
+        to it from the PCS white D50, Bradford).
+    profile : path, bytes or None, optional
+        ICC profile of an RGB/CMYK map; None for the embedded one.
+    xyz_scale : float or None, optional
+        1 or 100 for a float map; None for the scale in its description (else 1).
+
+    Raises
+    ------
+    AppearError
+        A map of the wrong channel count, a profile for a float map, no profile for an
+        RGB/CMYK one, or an XYZ scale other than 1 or 100.
+    """
 
     def __init__(self, path, white, profile=None, xyz_scale: float | None = None):
         super().__init__(path)
@@ -172,6 +244,23 @@ class ColourSource(_Source):
             raise
 
     def rows(self, y0, y1):
+        """XYZ of the pixel rows ``y0 <= y < y1``, Y = 1 scale, relative to ``white``.
+
+        Parameters
+        ----------
+        y0, y1 : int
+            As :meth:`HeightSource.rows`.
+
+        Returns
+        -------
+        ndarray, shape (y1 - y0, width, 3)
+            float64.
+
+        Raises
+        ------
+        AppearError
+            A non-finite value in a float map (naming its row and column).
+        """
         a = self.raw_rows(y0, y1)
         if self._transform is None:
             xyz = a.astype(np.float64) / self._scale
@@ -226,7 +315,26 @@ def _adapt(xyz, src_white, dst_white):
 
 
 def open_surface(height=None, normal_map=None, convention: str = "opengl"):
-    """The relief source: a :class:`HeightSource` or a :class:`NormalSource` (exactly one)."""
+    """The relief source: a :class:`HeightSource` or a :class:`NormalSource` (exactly one).
+
+    Parameters
+    ----------
+    height : path or None, optional
+        A height map.
+    normal_map : path or None, optional
+        A normal map.
+    convention : {"opengl", "directx"}, optional
+        As :class:`NormalSource`.
+
+    Returns
+    -------
+    HeightSource or NormalSource
+
+    Raises
+    ------
+    AppearError
+        Neither or both given.
+    """
     if (height is None) == (normal_map is None):
         raise AppearError("give a height map or a normal map (one of them)")
     if height is not None:
@@ -235,7 +343,18 @@ def open_surface(height=None, normal_map=None, convention: str = "opengl"):
 
 
 def check_same_size(a, b) -> None:
-    """Colour and relief maps must have the same pixel size."""
+    """Colour and relief maps must have the same pixel size.
+
+    Parameters
+    ----------
+    a, b : ColourSource, HeightSource or NormalSource
+        The two maps (``a`` named in the message's location).
+
+    Raises
+    ------
+    AppearError
+        Different sizes.
+    """
     if (a.width, a.height) != (b.width, b.height):
         raise AppearError(f"colour map is {a.width} x {a.height} pixels but {b.path} is "
                           f"{b.width} x {b.height}; the maps must have the same size", where=a.path)
