@@ -7,7 +7,7 @@ import pytest
 from click.testing import CliRunner
 
 from appear_cli.cli import main
-from appear_cli.demo import FACE_ANGLES, FLAT, TEXTURE, simulated_slopes, wedge_relief
+from appear_cli.demo.run import FACE_ANGLES, FLAT, TEXTURE, simulated_slopes, wedge_relief
 from appear_cli.softproof.normals import height_to_normals, slope_angle
 
 
@@ -91,7 +91,7 @@ def test_report_states_the_ridge_heights_of_the_relief_it_drew(demo_dir):
     """The text's ridge heights and highest pixels come from the relief (small demo: scale 0.5)."""
     import tifffile
 
-    from appear_cli.demo import FACE15, FACE30, FACE45, FACE60, SIZES, wedge_relief
+    from appear_cli.demo.run import FACE15, FACE30, FACE45, FACE60, SIZES, wedge_relief
 
     html = (demo_dir / "index.html").read_text()
     relief = wedge_relief(SIZES["small"]["scale"])

@@ -1,4 +1,4 @@
-"""The demo report's plot helpers (appear_cli/report.py): axis direction and paired curves."""
+"""The demo report's plot helpers (appear_cli/demo/report.py): axis direction and paired curves."""
 
 import numpy as np
 
@@ -6,7 +6,7 @@ import numpy as np
 def test_maps_have_y_up_the_image_row_0_on_top(tmp_path, monkeypatch):
     """The maps' y axis runs up the image as the project's image axes do (appear_cli.softproof.normals:
     y towards row 0; softproof's light azimuth 90 is the top of the image), row 0 drawn on top."""
-    from appear_cli import report
+    from appear_cli.demo import report
 
     figs = []
     monkeypatch.setattr(report, "_save", lambda fig, path: figs.append(fig))
@@ -20,7 +20,7 @@ def test_maps_have_y_up_the_image_row_0_on_top(tmp_path, monkeypatch):
 def test_paired_curves_share_a_colour_the_second_dashed(tmp_path, monkeypatch):
     """plot_profiles(pairs=True): each (measured, estimated) pair in one colour, the second dashed;
     without pairs every curve has its own colour."""
-    from appear_cli import report
+    from appear_cli.demo import report
 
     figs = []
     monkeypatch.setattr(report, "_save", lambda fig, path: figs.append(fig))

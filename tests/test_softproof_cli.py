@@ -184,7 +184,7 @@ def test_normals_out_round_trips(files, tmp_path, name, convention, tol):
 def test_wedge_relief_faces_render_by_the_closed_form(files, tmp_path, light):
     """Appendix C wedges as a height map, through the whole proof (profiles): each face pixel
     equals Ward's closed form (Article VI eq. 1) at the face's own in-plane angles."""
-    from appear_cli.demo import FACE_ANGLES, wedge_relief
+    from appear_cli.demo.run import FACE_ANGLES, wedge_relief
     from appear_cli.io.appearance import open_appearance
     relief = wedge_relief(0.5, 0.05)
     h, w = relief.labels.shape

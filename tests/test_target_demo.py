@@ -14,7 +14,7 @@ from appear_cli.target.printmodel import cmyk_to_xyz
 
 @pytest.fixture(scope="module")
 def step(tmp_path_factory):
-    from appear_cli.demo import _step_brdf
+    from appear_cli.demo.run import _step_brdf
     from appear_cli.target.demo import target_step
 
     out = tmp_path_factory.mktemp("demo-target")

@@ -54,10 +54,10 @@ def target_step(out, fit: dict, size: str, sweep: str, quiet: bool, lines: list,
         rendered Y, Y = 1, at the patch centres of each slope).
     """
     from appear_cli import softproof as sp
-    from appear_cli.demo import _relative
+    from appear_cli.demo.report import relative_paths
     from appear_cli.fileio import write_json
     from appear_cli.io.tiff import open_tiff, write_tiff
-    from appear_cli.report import Section
+    from appear_cli.demo.report import Section
     from appear_cli.target.write import height_metadata, write_preview
 
     cfg = SIZES[size]
@@ -81,7 +81,7 @@ def target_step(out, fit: dict, size: str, sweep: str, quiet: bool, lines: list,
                            slopes=Path(out) / "slopes.json", light=f"45,{light_azimuth:g}", view="0,0",
                            sweep=sweep, xyz_out=tdir / "target-proof-xyz.tif", engine="profiles",
                            profile_dir=tdir, aib_method="exact", quiet=quiet)
-    write_json(tdir / "softproof-summary.json", _relative(summary, Path(out)))
+    write_json(tdir / "softproof-summary.json", relative_paths(summary, Path(out)))
     pitch = 25.4 / dpi
     centres = {}
     for p in lay.patches:

@@ -1,4 +1,5 @@
-"""``appear demo``: the 2.5D framework end to end on data shipped with the package.
+"""The steps of ``appear demo`` (:func:`run_demo`): the 2.5D framework end to end on data shipped
+with the package.
 
 Steps (seed 3.1.4, Fig. 3.1 and 5.2; Appendix C for the relief):
 
@@ -22,6 +23,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+from appear_cli.demo.report import relative_paths
 
 #: Region labels of :func:`wedge_relief`.
 FLAT, FACE15, FACE30, FACE45, FACE60, TEXTURE, EDGE = 0, 1, 2, 3, 4, 5, 9
@@ -175,7 +178,7 @@ def _step_spectral(out, quiet, lines, report):
     from appear_cli import colorimetry as cm
     from appear_cli.fileio import write_json
     from appear_cli.iccmax.emit import write_profile
-    from appear_cli.report import Section, plot_profiles
+    from appear_cli.demo.report import Section, plot_profiles
     from appear_cli.spectral import demo_training_set, fit_estimator
 
     train = demo_training_set()
@@ -233,7 +236,7 @@ def _step_brdf(out, starts, quiet, lines, report, model=MODEL):
     from appear_cli.fileio import write_json, write_text
     from appear_cli.io.gonio import read_gonio
     from appear_cli.progress import Progress
-    from appear_cli.report import Section
+    from appear_cli.demo.report import Section
 
     ss = generate(model, include_primaries=True, illuminant="D50", observer="2")
     write_text(out / "gonio-primaries.csv", to_csv(ss, xyz_only=False))
@@ -300,7 +303,7 @@ def run_demo(out_dir="appear-demo", size: str = "normal", quiet: bool = True, mo
     from appear_cli.errors import AppearError
     from appear_cli.fileio import write_json
     from appear_cli.io.tiff import write_tiff
-    from appear_cli.report import Section, plot_map, write_report
+    from appear_cli.demo.report import Section, plot_map, write_report
     from appear_cli import softproof as sp
     from appear_cli.softproof.normals import height_to_normals, slope_angle
 
@@ -364,7 +367,7 @@ def run_demo(out_dir="appear-demo", size: str = "normal", quiet: bool = True, mo
                            view=f"{VIEW[0]:g},{VIEW[1]:g}", sweep=cfg["sweep"],
                            appearance_out=out / "appearance.tif", xyz_out=out / "proof-xyz.tif",
                            engine="profiles", profile_dir=out, aib_method="exact", quiet=quiet)
-    write_json(out / "softproof-summary.json", _relative(summary, out))
+    write_json(out / "softproof-summary.json", relative_paths(summary, out))
     lines.append(f"softproof: appearance.tif ({summary['appearance']['width']} x "
                  f"{summary['appearance']['height']}), {len(summary['renders'])} renders -> "
                  f"{Path(summary['contact_sheet']).name}")
@@ -384,7 +387,7 @@ def run_demo(out_dir="appear-demo", size: str = "normal", quiet: bool = True, mo
 
     target = target_step(out, fit, size, cfg["sweep"], quiet, lines, sections)
     write_json(out / "demo-summary.json", {"spectral": spectral, "size": size, "target": target,
-                                           "softproof": _relative(summary, out)})
+                                           "softproof": relative_paths(summary, out)})
     index = out / "index.html"
     write_report(index, "appear demo: 2.5D appearance reproduction",
                  "Everything on this page was computed by the command appear demo from data shipped with the "
@@ -401,7 +404,7 @@ def _proof_section(out, relief, summary, fit, slopes, sp):
     from appear_cli import colorimetry as cm
     from appear_cli.io.appearance import open_appearance
     from appear_cli.io.tiff import open_tiff
-    from appear_cli.report import Section, plot_profiles
+    from appear_cli.demo.report import Section, plot_profiles
 
     white = np.asarray(fit["white"])
     sec = Section("4. Soft proof: appearance image and light sweep (Fig. 3.1)")
@@ -508,16 +511,7 @@ def _appearance_figure(path, params, normals, model, white):
     plt.close(fig)
 
 
-def _relative(obj, base):
-    """``obj`` with every path string below ``base`` made relative to it (portable summaries)."""
-    prefix = str(base).rstrip("/") + "/"
-    if isinstance(obj, dict):
-        return {k: _relative(v, base) for k, v in obj.items()}
-    if isinstance(obj, list):
-        return [_relative(v, base) for v in obj]
-    if isinstance(obj, str) and obj.startswith(prefix):
-        return obj[len(prefix):]
-    return obj
+
 
 
 def _read_xyz(path):

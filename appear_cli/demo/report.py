@@ -193,3 +193,27 @@ def plot_profiles(path, x, curves, title: str, xlabel: str, ylabel: str, shade=N
     ax.legend(fontsize=8, ncol=2)
     ax.grid(alpha=0.3)
     _save(fig, path)
+
+
+def relative_paths(obj, base):
+    """``obj`` with every path string below ``base`` made relative to it (portable summaries).
+
+    Parameters
+    ----------
+    obj : dict, list, str or other
+        A summary (nested dicts and lists); other values are kept.
+    base : str or path_like
+        The output folder.
+
+    Returns
+    -------
+    The same structure, paths below ``base`` relative to it.
+    """
+    prefix = str(base).rstrip("/") + "/"
+    if isinstance(obj, dict):
+        return {k: relative_paths(v, base) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [relative_paths(v, base) for v in obj]
+    if isinstance(obj, str) and obj.startswith(prefix):
+        return obj[len(prefix):]
+    return obj
