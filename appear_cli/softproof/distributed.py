@@ -37,9 +37,17 @@ BANDS_PER_THREAD = 3
 
 
 class RendererPlugin(WorkerPlugin):
-    """A renderer built once per worker: ``("profiles", fit, encoding)`` emits the MID and
-    MVIS profiles of ``fit`` into a temporary folder of the worker (removed at teardown);
-    ``("model", renderer)`` uses the shipped :class:`~appear_cli.softproof.model.ModelRenderer`."""
+    """A renderer built once per worker, from a picklable recipe.
+
+    ``("profiles", fit, encoding)`` emits the MID and MVIS profiles of ``fit`` into a
+    temporary folder of the worker (removed at teardown); ``("model", renderer)`` uses the
+    shipped :class:`~appear_cli.softproof.model.ModelRenderer`.
+
+    Parameters
+    ----------
+    recipe : tuple
+        ``("profiles", fit, encoding)`` or ``("model", renderer)``; its SHA-256 names the plugin.
+    """
 
     idempotent = True
 
@@ -52,11 +60,33 @@ class RendererPlugin(WorkerPlugin):
 
     @classmethod
     def of(cls, engine: str, aib, renderer) -> "RendererPlugin":
+        """The plugin that rebuilds ``renderer`` on a worker.
+
+        Parameters
+        ----------
+        engine : {"profiles", "model"}
+            The rendering engine.
+        aib : AIB or AIBTable
+            Gives the primaries' fit (profiles engine).
+        renderer : ProfileRenderer or ModelRenderer
+            The local renderer (its MID encoding, or itself for the model engine).
+
+        Returns
+        -------
+        RendererPlugin
+        """
         if engine == "model":
             return cls(("model", renderer))
         return cls(("profiles", aib.fit, renderer.encoding))
 
     def setup(self, worker):
+        """Build the renderer on ``worker`` (Dask calls this once per worker).
+
+        Parameters
+        ----------
+        worker : distributed.Worker
+            The worker (unused: the renderer is kept on the plugin).
+        """
         if self.recipe[0] == "model":
             self.renderer = self.recipe[1]
             return
@@ -67,6 +97,13 @@ class RendererPlugin(WorkerPlugin):
                                              encoding=self.recipe[2])
 
     def teardown(self, worker):
+        """Remove the worker's temporary profile folder (Dask calls this at shutdown).
+
+        Parameters
+        ----------
+        worker : distributed.Worker
+            The worker (unused).
+        """
         if self._dir is not None:
             shutil.rmtree(self._dir, ignore_errors=True)
 
@@ -75,8 +112,33 @@ def render_band(plugin_name: str, path: str, y0: int, y1: int, n_params: int, li
                 white, want_xyz: bool, want_png: bool):
     """One task: rows ``[y0, y1)`` of the appearance image through the worker's renderer.
 
-    Returns ``(xyz float32 or None, rgb8 or None, clipped fraction, Y min, Y max, Y sum,
-    MID samples clipped)``, computed as :func:`render_appearance` does for its block.
+    Parameters
+    ----------
+    plugin_name : str
+        Name of the worker's :class:`RendererPlugin`.
+    path : str
+        The appearance TIFF, readable by the worker.
+    y0, y1 : int
+        The band's rows.
+    n_params : int
+        BRDF parameters per pixel (the normals follow them).
+    light, view : tuple of float
+        ``(zenith, azimuth)``, degrees.
+    white : array_like, shape (3,)
+        The light's white, Y = 1 scale (for the preview).
+    want_xyz, want_png : bool
+        Whether the XYZ block and the preview rows are returned.
+
+    Returns
+    -------
+    tuple
+        ``(xyz float32 or None, rgb8 or None, clipped fraction, Y min, Y max, Y sum,
+        MID samples clipped)``, computed as :func:`render_appearance` does for its block.
+
+    Raises
+    ------
+    RuntimeError
+        A worker without the plugin.
     """
     from appear_cli.io.tiff import open_tiff
     from appear_cli.softproof.render import preview_rgb8
@@ -98,7 +160,15 @@ def render_band(plugin_name: str, path: str, y0: int, y1: int, n_params: int, li
 
 
 class ClusterRender:
-    """``render_appearance`` with the bands rendered on the cluster (see the module)."""
+    """``render_appearance`` with the bands rendered on the cluster (see the module).
+
+    Parameters
+    ----------
+    client : distributed.Client
+        The connected client.
+    plugin : RendererPlugin
+        The renderer registered on the workers.
+    """
 
     def __init__(self, client, plugin: RendererPlugin):
         self.client = client
@@ -192,7 +262,27 @@ class ClusterRender:
 
 @contextlib.contextmanager
 def cluster_render(scheduler: str, engine: str, aib, renderer, quiet: bool = True):
-    """Connect to ``scheduler``, ship the renderer once, yield a ``render_appearance``."""
+    """Connect to ``scheduler``, ship the renderer once, yield a ``render_appearance``.
+
+    Parameters
+    ----------
+    scheduler : str
+        ``tcp://host:port``, ``local`` or ``local:N``
+        (:func:`appear_cli.iccmax.cmm.distributed.connect`).
+    engine, aib, renderer
+        As :meth:`RendererPlugin.of`.
+    quiet : bool, optional
+        No progress on stderr.
+
+    Yields
+    ------
+    ClusterRender
+
+    Raises
+    ------
+    AppearError
+        A scheduler that cannot be reached or a worker that cannot build the renderer.
+    """
     from appear_cli.iccmax.cmm.distributed import connect
 
     with connect(scheduler, quiet) as client:
