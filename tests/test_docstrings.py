@@ -87,6 +87,19 @@ MODULES = (
     "appear_cli.target.layout",
     "appear_cli.target.printmodel",
     "appear_cli.target.write",
+    "appear_cli.softproof.aib",
+    "appear_cli.softproof.aib_table",
+    "appear_cli.softproof.build",
+    "appear_cli.softproof.distributed",
+    "appear_cli.softproof.model",
+    "appear_cli.softproof.normals",
+    "appear_cli.softproof.options",
+    "appear_cli.softproof.pipeline",
+    "appear_cli.softproof.png",
+    "appear_cli.softproof.profile_renderer",
+    "appear_cli.softproof.render",
+    "appear_cli.softproof.sheet",
+    "appear_cli.softproof.sources",
 )
 
 _RULE = re.compile(r"^-{3,}$")
