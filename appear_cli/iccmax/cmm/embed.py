@@ -16,7 +16,25 @@ from appear_cli.errors import AppearError
 
 
 def profile_bytes(profile) -> bytes:
-    """The binary ICC form of ``profile`` (a Profile)."""
+    """The binary ICC form of a profile, as ``appear apply --embed`` writes it.
+
+    Parameters
+    ----------
+    profile : Profile
+        A loaded profile (:class:`~appear_cli.iccmax.profile.Profile`): its embedded bytes
+        (``source_bytes``), its binary file's bytes, or its XML file encoded by
+        :func:`appear_cli.iccmax.binary.encode_file` (deterministic).
+
+    Returns
+    -------
+    bytes
+        The ICC profile.
+
+    Raises
+    ------
+    AppearError
+        A binary file larger than the profile cap, or XML that does not encode.
+    """
     from appear_cli.iccmax import binary
     from appear_cli.iccmax.binary.caps import MAX_PROFILE_BYTES
 
@@ -32,7 +50,18 @@ def profile_bytes(profile) -> bytes:
 
 
 def embedded_bytes(tiff_path) -> bytes | None:
-    """The bytes of the ICC profile embedded in the TIFF at ``tiff_path``, else None."""
+    """The bytes of the ICC profile embedded in a TIFF (tag 34675), else None.
+
+    Parameters
+    ----------
+    tiff_path : str or os.PathLike
+        The TIFF image.
+
+    Returns
+    -------
+    bytes or None
+        The profile's bytes as stored, None when the image has none.
+    """
     from appear_cli.io.tiff import open_tiff
 
     with open_tiff(tiff_path) as reader:
@@ -40,8 +69,24 @@ def embedded_bytes(tiff_path) -> bytes | None:
 
 
 def embedded_profile(tiff_path):
-    """The profile embedded in the TIFF at ``tiff_path``, decoded (v2 / v4 / v5); its
-    errors name the image. AppearError when the image has none."""
+    """The profile embedded in a TIFF, decoded (v2 / v4 / v5) for ``--use-embedded``.
+
+    Parameters
+    ----------
+    tiff_path : str or os.PathLike
+        The TIFF image; the profile's decoding errors name it.
+
+    Returns
+    -------
+    Profile
+        The decoded profile, its bytes kept as ``source_bytes``.
+
+    Raises
+    ------
+    AppearError
+        The image has no embedded profile, or one without the 'acsp' signature or that
+        does not decode.
+    """
     from appear_cli.iccmax import binary
     from appear_cli.iccmax.profile import profile_from_tree
 
@@ -59,10 +104,32 @@ def embedded_profile(tiff_path):
 
 
 def image_to_xyz(profile, channels: int, where: str):
-    """A function taking unit device values (N, ``channels``) of an image to PCS XYZ (D50,
-    Y = 1) through ``profile``'s input transform (relative colorimetric), run by the native
-    CMM in float: ``profile`` is bytes (an embedded profile) or a path (XML or binary,
-    v2 / v4 / v5)."""
+    """A function taking an image's device values to PCS XYZ through a profile.
+
+    The profile's input transform runs with relative colorimetric intent in the native CMM,
+    in float.
+
+    Parameters
+    ----------
+    profile : bytes or str or os.PathLike
+        An embedded profile's bytes, or a path (XML or binary, v2 / v4 / v5).
+    channels : int
+        The image's channel count, which the profile must take.
+    where : str
+        Where errors point (the image, for an embedded profile).
+
+    Returns
+    -------
+    callable
+        ``run(unit)``: unit device values, array_like, shape (N, ``channels``) -> PCS XYZ
+        (D50, Y = 1), shape (N, 3).
+
+    Raises
+    ------
+    AppearError
+        Bytes that are not an ICC profile, or a profile that does not take ``channels``
+        channels to XYZ or Lab.
+    """
     import numpy as np
 
     from appear_cli.iccmax import binary, pcs

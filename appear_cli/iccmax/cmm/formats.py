@@ -15,5 +15,16 @@ BLOCK_PIXELS = 1 << 16
 
 
 def is_tiff(path) -> bool:
-    """A TIFF file name (``.tif`` / ``.tiff``, any case)."""
+    """Whether a file name is a TIFF's (``.tif`` / ``.tiff``, any case).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file name.
+
+    Returns
+    -------
+    bool
+        True for a TIFF suffix.
+    """
     return str(path).lower().endswith(_TIFF_SUFFIXES)

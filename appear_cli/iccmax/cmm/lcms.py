@@ -13,10 +13,42 @@ from appear_cli.iccmax.cmm.formats import is_tiff
 
 def apply_icc(profiles, input_path, output_path, intent: int | None = None,
               encoding: str | None = None, quiet: bool = True, planar: bool = False) -> dict:
-    """ICC v2/v4 profiles (binary .icc) through littleCMS (Pillow's ImageCms).
+    """Apply ICC v2/v4 profiles (binary .icc) to a TIFF through littleCMS (Pillow's ImageCms).
 
     Two or more profiles (input ... output) over an 8-bit RGB, CMYK or gray TIFF; the
     transform is built once and applied block by block.
+
+    Parameters
+    ----------
+    profiles : list of str or os.PathLike
+        The binary profiles in order: input, (proofing,) output; three or more make a
+        proof transform of the first, second and last.
+    input_path : str or os.PathLike
+        The 8-bit TIFF image (RGB, CMYK or gray, as the first profile's data space).
+    output_path : str or os.PathLike
+        The 8-bit TIFF written (atomically, never over an input).
+    intent : int or None, optional
+        The rendering intent, 0-3 (None: perceptual).
+    encoding : str or None, optional
+        The output encoding: None or ``"8"`` (littleCMS writes 8-bit output only).
+    quiet : bool, optional
+        Unused here (no progress is shown); kept for the call of
+        :func:`~appear_cli.iccmax.cmm.apply.apply_profiles`.
+    planar : bool, optional
+        Write the output TIFF planar (one plane a channel).
+
+    Returns
+    -------
+    dict
+        ``chain`` (the profiles), ``src`` / ``dst`` (the end spaces' signatures) and
+        ``pixels``.
+
+    Raises
+    ------
+    AppearError
+        Fewer than two profiles, input that is not an 8-bit TIFF of the first profile's
+        channels, another encoding, an unreadable profile, spaces littleCMS does not take
+        here, or a transform it cannot build.
     """
     from PIL import Image, ImageCms
 

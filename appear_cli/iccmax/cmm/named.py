@@ -19,9 +19,31 @@ _REF_WHITE = np.array(PCS_WHITE)
 
 
 class NamedXform(Xform):
-    """A named colour profile's ``ncl2`` array as the first transform: colour names and
-    tints -> spectral PCS (when the profile has one and D2B tags are allowed) or PCS
-    (CIccXformNamedColor with CIccArrayNamedColor / CIccStructNamedColor::GetTint)."""
+    """A named colour profile's ``ncl2`` array as a chain's first transform.
+
+    Colour names and tints -> spectral PCS (when the profile has one and D2B tags are
+    allowed) or PCS (CIccXformNamedColor with CIccArrayNamedColor /
+    CIccStructNamedColor::GetTint).
+
+    Parameters
+    ----------
+    profile : Profile
+        The ``nmcl`` profile (:class:`~appear_cli.iccmax.cmm.profile.Profile`).
+    intent : int
+        The rendering intent, 0-3 (also the tag's intent).
+    use_spectral : bool
+        The colours' spectral values (``spec``) are given, else their PCS values.
+    cc : ConnectionConditions
+        The profile's connection conditions
+        (:class:`~appear_cli.iccmax.cmm.pcs.ConnectionConditions`).
+    env : dict
+        Name -> value of the CMM environment variables for this profile.
+
+    Raises
+    ------
+    AppearError
+        The profile holds no ``ncl2`` colours.
+    """
 
     def __init__(self, profile, intent: int, use_spectral: bool, cc: ConnectionConditions,
                  env: dict):
@@ -34,12 +56,19 @@ class NamedXform(Xform):
         self.colours = colours
 
     def src_space(self) -> str:
+        """``nmcl``: this transform reads colour names."""
         return "nmcl"
 
     def n_src(self) -> int:
+        """One: a colour name (with its tint) a value."""
         return 1
 
     def begin(self) -> None:
+        """Media white scaling as :meth:`Xform.begin`, and the v2 -> v4 black point.
+
+        The black point adjustment is made for perceptual intent on a colorimetric PCS
+        (no perceptual handling in the profile).
+        """
         super().begin()
         if self.intent == PERCEPTUAL and pcs.is_colorimetric(self.header.pcs) and \
                 not self.use_spectral:  # no perceptual handling: v2 black point to v4
@@ -105,7 +134,27 @@ class NamedXform(Xform):
         return (lo * (np.float32(1.0) - x) + hi * x).astype(np.float64)  # float32 arithmetic
 
     def apply_named(self, names: list[str], tints) -> np.ndarray:
-        """(N,) names and tints -> (N, n_dst) values in the internal encoding."""
+        """Look up named colours at their tints.
+
+        Parameters
+        ----------
+        names : list of str
+            N colour names of the profile.
+        tints : array_like, shape (N,)
+            The tint of each, 0-1 (clipped), interpolated between the colour's tint steps
+            and the tint-zero entry as CIccStructNamedColor::GetTint.
+
+        Returns
+        -------
+        numpy.ndarray
+            (N, n_dst) values in the internal encoding (spectral or PCS, AdjustPCS applied).
+
+        Raises
+        ------
+        AppearError
+            A name not in the profile, a colour without values of the channel count, tints
+            that do not match its steps, no tint-zero entry where one is needed.
+        """
         space = self.dst_space()
         n = self.n_dst()
         out = np.empty((len(names), n))
@@ -125,10 +174,27 @@ class NamedXform(Xform):
         return out
 
     def stages(self) -> list:
-        """None: the named colours enter through :meth:`apply_named`, the pipeline starts
-        after them."""
+        """No stages: the named colours enter through :meth:`apply_named`.
+
+        Returns
+        -------
+        list
+            Empty; the pipeline starts after the named colours.
+        """
         return []
 
     def apply(self, x):
+        """Refuse device values: a named colour profile takes colour names.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            Values given as to any transform (not read).
+
+        Raises
+        ------
+        AppearError
+            Always: give a named colour data file ('nmcl') instead.
+        """
         raise AppearError("a named colour profile takes colour names; give a named colour "
                           "data file ('nmcl')", where=self.profile.where)

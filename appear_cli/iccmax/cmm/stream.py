@@ -38,9 +38,17 @@ def default_threads() -> int:
 
 
 def one_blas_thread():
-    """A context running BLAS on one thread: the chunks are the parallelism. OpenBLAS's own
-    threads on top of them (or beside other processes' work) made a 36 x 20 float32 matrix
-    product on 8192 pixels 30 times slower (1.6 ms -> 46 ms at load 9, docs/cmm.md)."""
+    """A context running BLAS on one thread: the chunks are the parallelism.
+
+    OpenBLAS's own threads on top of them (or beside other processes' work) made a 36 x 20
+    float32 matrix product on 8192 pixels 30 times slower (1.6 ms -> 46 ms at load 9,
+    docs/cmm.md).
+
+    Returns
+    -------
+    threadpoolctl.threadpool_limits
+        The context manager.
+    """
     from threadpoolctl import threadpool_limits
 
     return threadpool_limits(limits=1, user_api="blas")
@@ -49,17 +57,40 @@ def one_blas_thread():
 def run_tiff(chain, reader, writer, out_dtype, *, threads: int | None = None,
              block_rows: int | None = None, chunk_pixels: int = CHUNK_PIXELS,
              before=None, keep=None, progress=None) -> dict:
-    """Run ``chain`` over every pixel of ``reader`` into ``writer`` (``out_dtype``).
+    """Run a chain over every pixel of a TIFF into a TIFF writer, chunk by chunk on threads.
 
-    Returns ``{"clipped_samples": n}``: for an integer ``out_dtype``, how many output samples
-    lay outside [0, 1] (or were NaN) and were clipped to the encoding's range.
+    Parameters
+    ----------
+    chain : Chain
+        The transform chain (:class:`~appear_cli.iccmax.cmm.chain.Chain`), run on unit
+        floats (``icEncodeFloat`` in and out).
+    reader : TiffReader
+        The input image (:func:`appear_cli.io.tiff.open_tiff`), read by blocks of rows.
+    writer : TiffWriter
+        The output (:class:`~appear_cli.io.tiff.TiffWriter`), given the chunks in order.
+    out_dtype : str or numpy.dtype
+        The output samples' type (``float32``, ``uint16``, ``uint8``).
+    threads : int or None, optional
+        Worker threads (None: :func:`default_threads`; 1 runs the chain in the calling
+        thread).
+    block_rows : int or None, optional
+        Rows per chunk (default about ``chunk_pixels`` pixels).
+    chunk_pixels : int, optional
+        Pixels per chunk when ``block_rows`` is not given.
+    before : callable or None, optional
+        ``before(y0, x)``: called in order in the calling thread with each chunk's first row
+        and its unit-float pixels, shape (h * width, channels), before it runs (the trace).
+    keep : callable or None, optional
+        ``keep(y0, y)``: called in order with each chunk's float result, shape
+        (h, width, n_out) (the preview).
+    progress : Progress or None, optional
+        Advanced by the rows written (:class:`~appear_cli.progress.Progress`).
 
-    ``threads``: worker threads (None: :func:`default_threads`; 1 runs the chain in the
-    calling thread). ``block_rows``: rows per chunk (default about ``chunk_pixels``).
-    ``before(y0, x)``: called in order in the calling thread with each chunk's first row
-    and its unit-float pixels ``(h * width, channels)`` before it runs (the trace);
-    ``keep(y0, y)``: called in order with each chunk's float result ``(h, width, n_out)``
-    (the preview); ``progress``: advanced by the rows written.
+    Returns
+    -------
+    dict
+        ``{"clipped_samples": n}``: for an integer ``out_dtype``, how many output samples
+        lay outside [0, 1] (or were NaN) and were clipped to the encoding's range.
     """
     from appear_cli.io.tiff import from_unit_float, to_unit_float
 
@@ -102,9 +133,23 @@ def run_tiff(chain, reader, writer, out_dtype, *, threads: int | None = None,
 
 
 def run_ordered(work, finish, items, threads: int) -> None:
-    """``work(item)`` for ``(key, item)`` pairs of ``items`` on a pool of ``threads``, and
-    ``finish(key, result)`` in the calling thread in the items' order (at most
-    ``2 * threads + 2`` results waiting), so outputs are written in order."""
+    """Run work items on a pool of threads and finish their results in the items' order.
+
+    At most ``2 * threads + 2`` results wait, so memory does not grow with the input; on an
+    error the waiting items are cancelled and the error raised.
+
+    Parameters
+    ----------
+    work : callable
+        ``work(item) -> result``, run on the pool's threads.
+    finish : callable
+        ``finish(key, result)``, called in the calling thread in the items' order (so
+        outputs are written in order).
+    items : iterable of tuple
+        ``(key, item)`` pairs.
+    threads : int
+        Worker threads; 1 or fewer runs everything in the calling thread.
+    """
     if threads <= 1:
         for key, item in items:
             finish(key, work(item))
