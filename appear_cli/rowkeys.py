@@ -34,8 +34,26 @@ def _words(rows: np.ndarray) -> np.ndarray:
 
 
 def row_hashes(rows: np.ndarray) -> np.ndarray:
-    """One ``uint64`` per row of a 2-D numeric array (a multiply-xorshift mix of its
-    words: equal rows give equal hashes; different rows almost never collide)."""
+    """One ``uint64`` per row of a 2-D numeric array.
+
+    A multiply-xorshift mix of the row's 32-bit words: equal rows give equal hashes; different
+    rows almost never collide.
+
+    Parameters
+    ----------
+    rows : ndarray, shape (n, k)
+        Items of 1, 2, 4 or 8 bytes.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        uint64.
+
+    Raises
+    ------
+    ValueError
+        An array that is not 2-D, or items of another size.
+    """
     w = _words(rows)
     h = np.full(w.shape[0], _MIX[0], dtype=np.uint64)
     with np.errstate(over="ignore"):
@@ -56,10 +74,26 @@ def _bytewise(rows: np.ndarray):
 
 
 def unique_rows(rows: np.ndarray, hashes: np.ndarray | None = None):
-    """``(first, inverse, hashes_of_unique)``: indices of one row of each distinct value, the
-    index of each row's value in that list (``rows[first][inverse]`` equals ``rows``
-    byte for byte), and the distinct values' hashes (sorted; None after a collision, when the
-    exact byte-wise grouping of ``np.unique`` was used instead)."""
+    """The distinct rows of a 2-D array, grouped by hash and verified byte for byte.
+
+    Parameters
+    ----------
+    rows : ndarray, shape (n, k)
+        As :func:`row_hashes`.
+    hashes : ndarray, shape (n,), optional
+        The rows' hashes when already computed (:func:`row_hashes`).
+
+    Returns
+    -------
+    first : ndarray of int
+        Index of one row of each distinct value.
+    inverse : ndarray of int, shape (n,)
+        Index of each row's value in that list (``rows[first][inverse]`` equals ``rows``
+        byte for byte).
+    hashes_of_unique : ndarray of uint64 or None
+        The distinct values' hashes, sorted; None after a collision, when the exact byte-wise
+        grouping of ``np.unique`` was used instead.
+    """
     h = row_hashes(rows) if hashes is None else hashes
     uh, first, inverse = np.unique(h, return_index=True, return_inverse=True)
     inverse = inverse.reshape(-1)
@@ -71,8 +105,11 @@ def unique_rows(rows: np.ndarray, hashes: np.ndarray | None = None):
 
 
 class DistinctRows:
-    """A growing set of distinct rows, counted exactly: :meth:`add` blocks,
-    :attr:`count` so far (rows of one dtype and width). Hash-sorted with the rows kept to verify every match."""
+    """A growing set of distinct rows, counted exactly.
+
+    :meth:`add` blocks, :attr:`count` so far (rows of one dtype and width). Hash-sorted with
+    the rows kept to verify every match.
+    """
 
     def __init__(self):
         self._h = np.empty(0, dtype=np.uint64)
@@ -86,7 +123,17 @@ class DistinctRows:
         return int(len(self._h))
 
     def add(self, rows: np.ndarray) -> int:
-        """Add a block of rows; returns the count of distinct rows seen so far."""
+        """Add a block of rows; returns the count of distinct rows seen so far.
+
+        Parameters
+        ----------
+        rows : ndarray, shape (n, k)
+            As :func:`row_hashes`, of the dtype and width of the earlier blocks.
+
+        Returns
+        -------
+        int
+        """
         w = _words(rows)
         if self._exact is not None:
             v = np.ascontiguousarray(w).view(np.dtype((np.void, 4 * w.shape[1]))).ravel()
