@@ -105,6 +105,7 @@ MODULES = (
     "appear_cli.softproof.render",
     "appear_cli.softproof.sheet",
     "appear_cli.softproof.sources",
+    "appear_cli.rowkeys",
 )
 
 _RULE = re.compile(r"^-{3,}$")
