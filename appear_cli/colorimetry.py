@@ -378,6 +378,12 @@ def _weighting_matrix_cached(grid: Grid, ill_key: str, observer: str, ill_bytes:
         W = adjust_tristimulus_weighting_factors_ASTME308(
             W, shape_r, colour.SpectralShape(grid.start, grid.stop, step))
     W = np.asarray(W, dtype=float)
+    if W.shape != (grid.n, 3):
+        # colour-science's E2022 table for some interval and range pairs (e.g. 400:700:100,
+        # 400:700:50) has one row more than the range's wavelengths: no weights to trust
+        raise AppearError(f"grid {grid}: no ASTM E2022/E308 weighting factors for a {step} nm interval "
+                          f"over this range ({W.shape[0]} rows for {grid.n} wavelengths); use a step "
+                          "of 1, 5, 10 or 20 nm")
     W.setflags(write=False)
     return W
 

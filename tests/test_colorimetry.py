@@ -88,3 +88,28 @@ def test_xyz_to_srgb_is_colour_sciences_conversion(white):
     assert frac == pytest.approx(((ref < 0) | (ref > 1)).any(-1).mean())
     clipped, _ = xyz_to_srgb(xyz, white)
     assert clipped.min() >= 0 and clipped.max() <= 1
+
+
+@pytest.mark.parametrize("grid", ["400:700:100", "400:700:50", "380:730:7"])
+def test_intervals_without_astm_weights_are_refused(grid, tmp_path):
+    """colour-science's E2022 table for these interval/range pairs has one row more than the
+    grid's wavelengths: a clear error (exit 2, nothing written), never a traceback."""
+    from click.testing import CliRunner
+
+    from appear_cli.cli import main
+
+    a, b, s = (int(v) for v in grid.split(":"))
+    with pytest.raises(AppearError, match="no ASTM E2022/E308 weighting factors"):
+        weighting_matrix(Grid(a, b, s), "D50", "2")
+    out = tmp_path / "m.json"
+    r = CliRunner().invoke(main, ["fit-spectral", "cie2017", "--method", "pi", "--grid", grid, "-o", str(out)])
+    assert r.exit_code == 2 and "Error: grid" in r.output and "Traceback" not in r.output
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("step", [1, 2, 4, 5, 10, 20, 25])
+def test_weighting_matrix_has_a_row_per_wavelength(step):
+    W = weighting_matrix(Grid(400, 700, step), "D50", "2")
+    assert W.shape == (Grid(400, 700, step).n, 3)
+    # the weights of a perfect diffuser sum to the white (Y = 100)
+    assert W.sum(axis=0)[1] == pytest.approx(100.0, rel=2e-3)
