@@ -45,7 +45,15 @@ DEVICE_CLASSES = ("scnr", "mntr", "prtr", "link", "spac", "abst", "nmcl", "cenc"
 
 @dataclass(frozen=True)
 class SpectralRange:
-    """Wavelength sampling ``start``..``end`` nm in ``steps`` samples (inclusive)."""
+    """Wavelength sampling ``start``..``end`` nm in ``steps`` samples (inclusive).
+
+    Parameters
+    ----------
+    start, end : float
+        The first and last wavelengths, nm.
+    steps : int
+        The number of samples.
+    """
 
     start: float
     end: float
@@ -53,12 +61,41 @@ class SpectralRange:
 
     @property
     def wavelengths(self) -> np.ndarray:
+        """The sampled wavelengths, nm, shape (steps,)."""
         return np.linspace(self.start, self.end, self.steps)
 
 
 @dataclass
 class Header:
-    """The header fields a CMM needs (signatures as 4- or 6-character strings, '' if unset)."""
+    """The header fields a CMM needs (signatures as 4- or 6-character strings, '' if unset).
+
+    Parameters
+    ----------
+    device_class : str
+        The profile class (``prtr``, ``mntr``, ``mvis`` ...; :data:`DEVICE_CLASSES`).
+    colour_space : str
+        The data colour space signature.
+    pcs : str
+        The colorimetric PCS (``XYZ `` or ``Lab ``), '' without one.
+    version : float, optional
+        The profile version (5.0 for iccMAX).
+    sub_class : str, optional
+        The profile sub-class.
+    rendering_intent : int, optional
+        The header's rendering intent, 0-3.
+    illuminant : tuple, optional
+        The PCS illuminant XYZ (Y = 1).
+    spectral_pcs : str, optional
+        The spectral PCS signature (``rs``, ``es``, ``ts``, ``bs``, ``sm`` + channels), ''
+        without one.
+    spectral_range, bispectral_range : SpectralRange or None, optional
+        The spectral PCS's sampling, and the excitation sampling of a bi-spectral PCS.
+    mcs : str, optional
+        The multiplex connection space signature, '' without one.
+    mcs_needs_subset : bool, optional
+        The header's ``MCSNeedsSubset`` flag: each of this profile's MCS channels must be
+        matched by name in the other profile of an MCS connection.
+    """
 
     device_class: str
     colour_space: str
@@ -80,6 +117,7 @@ class Header:
 
     @property
     def pcs_channels(self) -> int:
+        """Channels of the colorimetric PCS (0 when unset)."""
         return space_channels(self.pcs) if self.pcs else 0
 
     @property
@@ -94,6 +132,7 @@ class Header:
 
     @property
     def mcs_channels(self) -> int:
+        """Channels of the multiplex connection space (0 when unset)."""
         return space_channels(self.mcs) if self.mcs else 0
 
 
@@ -101,9 +140,22 @@ class Header:
 class ViewingConditions:
     """A ``spectralViewingConditionsType`` tag (svcn).
 
-    ``observer``: (3, n) colour matching functions on ``observer_range``; ``illuminant``:
-    spectral power on ``illuminant_range``; ``illuminant_xyz`` / ``surround_xyz`` absolute
-    (Y in cd/m2); ``std_illuminant`` and ``std_observer`` as written.
+    Parameters
+    ----------
+    observer : numpy.ndarray or None
+        Colour matching functions, shape (3, n), on ``observer_range``.
+    observer_range : SpectralRange or None
+        Their sampling.
+    illuminant : numpy.ndarray or None
+        Spectral power, shape (m,), on ``illuminant_range``.
+    illuminant_range : SpectralRange or None
+        Its sampling.
+    illuminant_xyz, surround_xyz : tuple or None
+        Absolute XYZ of the illuminant and the surround (Y in cd/m2).
+    std_illuminant, std_observer : str, optional
+        The standard illuminant and observer as written.
+    colour_temperature : float or None, optional
+        The illuminant's colour temperature, K.
     """
 
     observer: np.ndarray | None
@@ -119,9 +171,18 @@ class ViewingConditions:
 
 @dataclass
 class NamedColour:
-    """One named colour of an ``ncl2`` array: ``pcs`` and ``spectral`` values (one vector per
-    tint step, flattened; None if absent), ``tint`` the tint of each step (None: one step at
-    tint 1 over the array's tint-zero entry). float16 members hold float16 values."""
+    """One named colour of an ``ncl2`` array.
+
+    Parameters
+    ----------
+    name : str
+        The colour's name ('' for the array's tint-zero entry).
+    pcs, spectral : numpy.ndarray or None
+        PCS and spectral values: one vector per tint step, flattened; None if absent.
+        float16 members hold float16 values.
+    tint : numpy.ndarray or None, optional
+        The tint of each step (None: one step at tint 1 over the tint-zero entry).
+    """
 
     name: str
     pcs: np.ndarray | None
@@ -131,7 +192,17 @@ class NamedColour:
 
 @dataclass
 class Tag:
-    """A raw tag: its XML type name, its signature and the element (parsed on demand)."""
+    """A raw tag: its XML type name, its signature and the element (parsed on demand).
+
+    Parameters
+    ----------
+    type : str
+        The XML type name (``multiProcessElementType``, ``XYZType`` ...).
+    signature : str
+        The tag signature, 4 characters.
+    node : lxml.etree._Element
+        The type's element.
+    """
 
     type: str
     signature: str
@@ -181,8 +252,21 @@ def _signature(text: str | None) -> str:
 
 
 def s15fixed16(v: float) -> float:
-    """``v`` as a binary profile stores it: float32, then s15Fixed16 rounded half away from
-    zero (the reference's icDtoF), read back (icFtoD)."""
+    """A number as a binary profile stores it and reads it back.
+
+    float32, then s15Fixed16 rounded half away from zero (the reference's icDtoF), read back
+    (icFtoD).
+
+    Parameters
+    ----------
+    v : float
+        The value (clipped to [-32768, 32767]).
+
+    Returns
+    -------
+    float
+        The value read back.
+    """
     x = float(np.float32(min(max(v, -32768.0), 32767.0))) * 65536.0
     return float(np.float32(int(x + 0.5 if x >= 0 else x - 0.5) / 65536.0))
 
@@ -201,7 +285,17 @@ def _xyz(node, where: str, fixed: bool = False):
 
 
 class Profile:
-    """An iccMAX profile read from the reference XML format (see :func:`load_profile`)."""
+    """An iccMAX profile read from the reference XML format (see :func:`load_profile`).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The profile's file: named in errors, its folder is where imports resolve.
+    header : Header
+        The header fields.
+    tags : dict
+        Signature -> :class:`Tag`.
+    """
 
     def __init__(self, path, header: Header, tags: dict[str, Tag]):
         self.path = Path(path)
@@ -216,13 +310,44 @@ class Profile:
 
     @property
     def where(self) -> str:
+        """The profile's path, as errors name it."""
         return str(self.path)
 
     def has(self, signature: str) -> bool:
+        """Whether the profile holds a tag.
+
+        Parameters
+        ----------
+        signature : str
+            The tag signature, 4 characters (``A2B0``, ``wtpt`` ...).
+
+        Returns
+        -------
+        bool
+            True when the tag is present.
+        """
         return signature in self.tags
 
     def transform(self, signature: str):
-        """The :class:`ElementChain` of a multiProcessElementType tag (parsed once)."""
+        """The transform of a tag, parsed once.
+
+        Parameters
+        ----------
+        signature : str
+            The tag signature (as :meth:`has`).
+
+        Returns
+        -------
+        object
+            The :class:`ElementChain` of a multiProcessElementType tag, a
+            :class:`LutTransform` of a lutAtoB / lutBtoA tag, an ICC.1 transform (lut8 /
+            lut16, matrix/TRC), or an :class:`IdentityTransform` of an empty element list.
+
+        Raises
+        ------
+        AppearError
+            No such tag, or one that is not a transform.
+        """
         if signature in self._transforms:
             return self._transforms[signature]
         tag = self.tags.get(signature)
@@ -254,6 +379,18 @@ class Profile:
         return chain
 
     def is_transform(self, signature: str) -> bool:
+        """Whether :meth:`transform` can run a tag (or the matrix/TRC fall-back of A2B0 / B2A0).
+
+        Parameters
+        ----------
+        signature : str
+            The tag signature (as :meth:`has`).
+
+        Returns
+        -------
+        bool
+            True for a transform type or the reference's CIccXformMatrixTRC fall-back.
+        """
         tag = self.tags.get(signature)
         if tag is None:
             return self._matrix_trc(signature)
@@ -275,7 +412,18 @@ class Profile:
     # -- plain tags --------------------------------------------------------------------
 
     def text(self, signature: str) -> str | None:
-        """Text of a desc / cprt style tag (first localized text), else None."""
+        """Text of a desc / cprt style tag (first localized text), else None.
+
+        Parameters
+        ----------
+        signature : str
+            The tag signature (as :meth:`has`).
+
+        Returns
+        -------
+        str or None
+            The text, stripped.
+        """
         tag = self.tags.get(signature)
         if tag is None:
             return None
@@ -287,14 +435,27 @@ class Profile:
 
     @property
     def description(self) -> str | None:
+        """The ``desc`` tag's text, else None."""
         return self.text("desc")
 
     @property
     def copyright(self) -> str | None:
+        """The ``cprt`` tag's text, else None."""
         return self.text("cprt")
 
     def channel_names(self, signature: str = "mcta") -> list[str] | None:
-        """Names of a tagArrayType of utf8 texts (``mcta``: the MCS channels), else None."""
+        """Names of a tagArrayType of utf8 texts, else None.
+
+        Parameters
+        ----------
+        signature : str, optional
+            The tag signature (``mcta``: the MCS channels' names).
+
+        Returns
+        -------
+        list of str or None
+            The names in order.
+        """
         tag = self.tags.get(signature)
         if tag is None or tag.type != "tagArrayType":
             return None
@@ -310,7 +471,18 @@ class Profile:
         return names
 
     def numbers(self, signature: str) -> np.ndarray | None:
-        """Values of a numeric array tag (uInt16NumberType, float16NumberType, ...), else None."""
+        """Values of a numeric array tag (uInt16NumberType, float16NumberType, ...), else None.
+
+        Parameters
+        ----------
+        signature : str
+            The tag signature (as :meth:`has`).
+
+        Returns
+        -------
+        numpy.ndarray or None
+            The values, float64.
+        """
         tag = self.tags.get(signature)
         if tag is None or not tag.type.endswith(("NumberType", "ArrayType")) or \
                 tag.type in ("tagArrayType", "XYZArrayType"):
@@ -318,7 +490,18 @@ class Profile:
         return _floats(tag.node.findtext("Data"), f"{self.where} (tag {signature})")
 
     def xyz(self, signature: str) -> tuple | None:
-        """First XYZ of an XYZType tag (``wtpt``), else None."""
+        """First XYZ of an XYZType tag, else None.
+
+        Parameters
+        ----------
+        signature : str
+            The tag signature (``wtpt``, ...).
+
+        Returns
+        -------
+        tuple or None
+            X, Y, Z (Y = 1) as a binary profile stores them (:func:`s15fixed16`).
+        """
         tag = self.tags.get(signature)
         if tag is None or tag.type not in ("XYZType", "XYZArrayType"):
             return None
@@ -326,6 +509,7 @@ class Profile:
 
     @property
     def media_white(self) -> tuple | None:
+        """The media white point (``wtpt``, Y = 1), else None."""
         return self.xyz("wtpt")
 
     @cached_property
@@ -399,12 +583,36 @@ class IdentityTransform:
 
     The reference accepts such tags (the PCC test profiles use them for D2B3 / B2D3 of a
     reflectance data space that equals the spectral PCS).
+
+    Parameters
+    ----------
+    n : int
+        The channel count in and out.
     """
 
     def __init__(self, n: int):
         self.n_in = self.n_out = n
 
     def apply(self, x, env=None):
+        """Return the values unchanged (a float32 copy).
+
+        Parameters
+        ----------
+        x : array_like, shape (N, n)
+            Values.
+        env : dict or None, optional
+            CMM environment variables (not used).
+
+        Returns
+        -------
+        numpy.ndarray
+            float32 copy of ``x``, shape (N, n).
+
+        Raises
+        ------
+        AppearError
+            ``x`` does not have ``n`` channels.
+        """
         x = np.asarray(x, dtype=np.float32)
         if x.shape[-1] != self.n_in:
             raise AppearError(f"identity transform takes {self.n_in} channels, got {x.shape[-1]}")
@@ -412,12 +620,21 @@ class IdentityTransform:
 
 
 class LutTransform:
-    """A lutAtoBType / lutBtoAType tag made of curves (and a matrix), on the PCS's internal
-    (integer-style) encoding, as the reference's CIccXform3DLut applies it.
+    """A lutAtoBType / lutBtoAType tag made of curves (and a matrix).
 
-    Curves of 0 entries or the 2-entry ramp 0..65535 are the identity and are skipped (as
-    the reference does, so their inputs are not clipped); other tabulated curves clip to
-    [0, 1] and interpolate linearly. A CLUT is not supported (no kit profile uses one here).
+    It runs on the PCS's internal (integer-style) encoding, as the reference's
+    CIccXform3DLut applies it. Curves of 0 entries or the 2-entry ramp 0..65535 are the
+    identity and are skipped (as the reference does, so their inputs are not clipped);
+    other tabulated curves clip to [0, 1] and interpolate linearly. A CLUT is not supported
+    (no kit profile uses one here).
+
+    Parameters
+    ----------
+    n_in, n_out : int
+        The channel counts in and out.
+    stages : list of tuple
+        In order: ``("matrix", m, offset)`` (3 x 3 and 3) or ``("curves", tables)`` (one
+        table on [0, 1] per channel, None for an identity curve).
     """
 
     internal_pcs = True
@@ -427,6 +644,25 @@ class LutTransform:
 
     @classmethod
     def parse(cls, node, where: str) -> "LutTransform":
+        """Read a lutAtoBType / lutBtoAType element.
+
+        Parameters
+        ----------
+        node : lxml.etree._Element
+            The tag's type element.
+        where : str
+            The profile and tag, named in errors.
+
+        Returns
+        -------
+        LutTransform
+            A2B: A curves, M curves, matrix, B curves; B2A the reverse (CIccXform3DLut).
+
+        Raises
+        ------
+        AppearError
+            No channel counts, a CLUT, or curve and matrix values that are not numbers.
+        """
         ch = node.find("Channels")
         try:
             n_in, n_out = int(ch.get("InputChannels")), int(ch.get("OutputChannels"))
@@ -461,6 +697,20 @@ class LutTransform:
         return cls(n_in, n_out, stages)
 
     def apply(self, x, env=None):
+        """Run values through the curves and matrix.
+
+        Parameters
+        ----------
+        x : array_like, shape (N, n_in)
+            Values in the PCS's internal encoding (0-1).
+        env : dict or None, optional
+            CMM environment variables (not used).
+
+        Returns
+        -------
+        numpy.ndarray
+            float32, shape (N, n_out).
+        """
         x = np.array(x, dtype=np.float64)
         for stage in self.stages:
             if stage[0] == "matrix":
@@ -499,7 +749,18 @@ _TAG_NAMES = {
 
 
 def tag_signature(name: str) -> str | None:
-    """Signature of a tag written by name (``AToB1Tag`` -> 'A2B1'), else None."""
+    """Signature of a tag written by name (``AToB1Tag`` -> 'A2B1'), else None.
+
+    Parameters
+    ----------
+    name : str
+        The XML element name of the tag.
+
+    Returns
+    -------
+    str or None
+        The 4-character signature.
+    """
     if name in _TAG_NAMES:
         return _TAG_NAMES[name]
     m = re.fullmatch(r"(A|B|D|M)To(A|B|D|S)([0-3])Tag", name)
@@ -555,9 +816,27 @@ def _parse_header(node, where: str) -> Header:
 
 
 def load_profile(path) -> Profile:
-    """Read a profile: the reference's XML, or a binary ICC profile (recognised by its first
-    bytes, not its name, and decoded by :mod:`appear_cli.iccmax.binary` into the same XML
-    tree); errors name the file."""
+    """Read a profile: the reference's XML, or a binary ICC profile.
+
+    A binary profile is recognised by its first bytes, not its name, and decoded by
+    :mod:`appear_cli.iccmax.binary` into the same XML tree.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The profile file; errors name it.
+
+    Returns
+    -------
+    Profile
+        The profile (tags parsed on demand).
+
+    Raises
+    ------
+    AppearError
+        A missing or unreadable file, XML or binary that does not parse, a header or tag
+        that is not well formed.
+    """
     path = Path(path)
     require_file(path, "profile")
     from appear_cli.iccmax import binary
@@ -570,9 +849,26 @@ def load_profile(path) -> Profile:
 
 
 def profile_from_tree(root, path) -> Profile:
-    """The :class:`Profile` of an ``<IccProfile>`` tree (parsed XML, or the tree
-    :func:`appear_cli.iccmax.binary.decode` makes of a binary); ``path`` names it in errors
-    and is the folder imports resolve in."""
+    """The :class:`Profile` of an ``<IccProfile>`` tree.
+
+    Parameters
+    ----------
+    root : lxml.etree._Element
+        The tree: parsed XML, or what :func:`appear_cli.iccmax.binary.decode` makes of a
+        binary.
+    path : str or os.PathLike
+        Named in errors; its folder is where imports resolve.
+
+    Returns
+    -------
+    Profile
+        The profile.
+
+    Raises
+    ------
+    AppearError
+        Another root element, a header that is not well formed, an unknown tag element.
+    """
     path = Path(path)
     where = str(path)
     if root.tag != "IccProfile":
