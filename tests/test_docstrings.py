@@ -50,6 +50,7 @@ MODULES = (
     "appear_cli.iccmax.cmm.named",
     "appear_cli.iccmax.cmm.pcs",
     "appear_cli.iccmax.cmm.pipeline",
+    "appear_cli.iccmax.cmm.profile",
     "appear_cli.iccmax.cmm.spaces",
     "appear_cli.iccmax.cmm.stream",
     "appear_cli.iccmax.cmm.tags",
