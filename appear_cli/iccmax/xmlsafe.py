@@ -37,7 +37,25 @@ def _parser() -> etree.XMLParser:
 
 
 def parse_xml_bytes(data: bytes, where: str) -> etree._Element:
-    """Parse XML bytes safely; raise :class:`AppearError` naming ``where`` on bad XML."""
+    """Parse XML bytes safely; raise :class:`AppearError` naming ``where`` on bad XML.
+
+    Parameters
+    ----------
+    data : bytes
+        The document (at most :data:`MAX_XML_BYTES`).
+    where : str
+        Its file name (also the base URL of the tree), for messages.
+
+    Returns
+    -------
+    lxml.etree._Element
+        The root element.
+
+    Raises
+    ------
+    AppearError
+        A document too large, not well formed (naming its line) or empty.
+    """
     if len(data) > MAX_XML_BYTES:
         raise AppearError(f"XML larger than {MAX_XML_BYTES} bytes", where=where)
     try:
@@ -51,7 +69,22 @@ def parse_xml_bytes(data: bytes, where: str) -> etree._Element:
 
 
 def parse_xml_file(path: str | os.PathLike) -> etree._Element:
-    """Parse an XML file safely and return its root element."""
+    """Parse an XML file safely and return its root element.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The XML file.
+
+    Returns
+    -------
+    lxml.etree._Element
+
+    Raises
+    ------
+    AppearError
+        An unreadable file, or as :func:`parse_xml_bytes`.
+    """
     p = Path(path)
     try:
         size = p.stat().st_size
@@ -63,12 +96,41 @@ def parse_xml_file(path: str | os.PathLike) -> etree._Element:
 
 
 def parse_xml_string(text: str, where: str = "<string>") -> etree._Element:
-    """Parse XML text safely (an ``encoding`` declaration in the text is allowed)."""
+    """Parse XML text safely (an ``encoding`` declaration in the text is allowed).
+
+    Parameters
+    ----------
+    text : str
+        The document.
+    where : str, optional
+        A name for messages.
+
+    Returns
+    -------
+    lxml.etree._Element
+
+    Raises
+    ------
+    AppearError
+        As :func:`parse_xml_bytes`.
+    """
     return parse_xml_bytes(text.encode("utf-8"), where)
 
 
 def where_of(node, base: str | None = None) -> str:
-    """``file:line`` of an XML node for error messages."""
+    """``file:line`` of an XML node for error messages.
+
+    Parameters
+    ----------
+    node : lxml.etree._Element
+        An element of a parsed tree.
+    base : str or None, optional
+        The file name; None for the tree's own URL (``<xml>`` without one).
+
+    Returns
+    -------
+    str
+    """
     if base is None:
         base = getattr(node.getroottree(), "docinfo", None)
         base = base.URL if base is not None and base.URL else "<xml>"
@@ -85,6 +147,25 @@ def resolve_inside(base_dir: str | os.PathLike, name: str, where: str) -> Path:
 
     A symlink loop, a name too long for the file system, a folder, a device or FIFO are
     refused naming the file (AppearError), as are files outside the folder.
+
+    Parameters
+    ----------
+    base_dir : str or os.PathLike
+        The importing profile's own folder.
+    name : str
+        The file name the profile gives.
+    where : str
+        ``file:line`` of the naming element, for messages.
+
+    Returns
+    -------
+    Path
+        The resolved file, inside ``base_dir``.
+
+    Raises
+    ------
+    AppearError
+        A file outside the folder, missing, or not a regular file.
     """
     if not name:
         raise AppearError("empty file name", where=where)
@@ -131,6 +212,28 @@ def text_numbers(text: str | None, where: str, dtype=np.float32, limit: int | No
     With ``limit`` (what ``what`` declares), a text holding more numbers is refused as soon
     as number ``limit + 1`` is seen, before any is parsed: a 3 x 3 matrix holding 100 M
     numbers costs no more than one holding 10.
+
+    Parameters
+    ----------
+    text : str or None
+        The element's text (None: no numbers).
+    where : str
+        ``file:line`` of the element, for messages.
+    dtype : dtype, optional
+        Of the result (parsed as double, then cast).
+    limit : int or None, optional
+        Most numbers accepted.
+    what : str, optional
+        What declares ``limit``, for the message.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+
+    Raises
+    ------
+    AppearError
+        A token that is not a number, or more than ``limit`` numbers.
     """
     if text is None:
         return np.zeros(0, dtype=dtype)
@@ -174,8 +277,19 @@ def _number(token: str) -> float:
 
 def node_numbers(node, where: str, dtype=np.float32, limit: int | None = None,
                  what: str = "the element") -> np.ndarray:
-    """Numbers in the text content of ``node`` (all text below it); at most ``limit``
-    (see :func:`text_numbers`)."""
+    """Numbers in the text content of ``node`` (all text below it); at most ``limit``.
+
+    Parameters
+    ----------
+    node : lxml.etree._Element or None
+        The element (None: no numbers).
+    where, dtype, limit, what
+        As :func:`text_numbers`.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+    """
     if node is None:
         return np.zeros(0, dtype=dtype)
     return text_numbers("".join(node.itertext()), where, dtype, limit, what)
@@ -207,6 +321,31 @@ def read_data_file(path: Path, fmt: str, encoding: str, where: str,
     file larger than ``limit`` elements is refused from its size, before it is read, and
     a text file is read a megabyte at a time and refused at number ``limit + 1``. A binary
     file whose size is not a whole number of elements is refused.
+
+    Parameters
+    ----------
+    path : Path
+        The data file (resolved with :func:`resolve_inside`).
+    fmt : {"text", "binary"}
+        Its format.
+    encoding : {"uint8", "uint16", "float16", "float32"}
+        Storage of a binary file.
+    where : str
+        ``file:line`` of the naming element, for messages.
+    endian : {"big", "little"}, optional
+        Byte order of a binary file.
+    limit, what
+        As :func:`text_numbers`.
+
+    Returns
+    -------
+    ndarray of float32, shape (n,)
+
+    Raises
+    ------
+    AppearError
+        An unknown format or encoding, an unreadable file, a size that is not whole elements,
+        more than ``limit`` values, or a text token that is not a number.
     """
     where_file = f"{where} ({path.name})" if len(path.name) <= 200 else where
     try:
