@@ -107,6 +107,7 @@ MODULES = (
     "appear_cli.softproof.sheet",
     "appear_cli.softproof.sources",
     "appear_cli.rowkeys",
+    "appear_cli.iccmax.xmlsafe",
 )
 
 _RULE = re.compile(r"^-{3,}$")
