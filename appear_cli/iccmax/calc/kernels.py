@@ -34,8 +34,8 @@ def to_int(x: np.ndarray) -> np.ndarray:
 
     Parameters
     ----------
-    x : array_like
-        Values.
+    x : array_like of float
+        Stack values to convert, any shape (NaN, inf and out-of-range give INT_MIN).
 
     Returns
     -------

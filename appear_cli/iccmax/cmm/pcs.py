@@ -101,12 +101,12 @@ def f32(x):
     Parameters
     ----------
     x : array_like
-        Values.
+        Numbers of any shape and dtype.
 
     Returns
     -------
     numpy.ndarray
-        float64 holding float32 values.
+        float64 holding float32 values, nearest-even rounded.
     """
     return np.asarray(x, dtype=np.float32).astype(np.float64)
 

@@ -448,13 +448,13 @@ class Pipeline:
 
         Parameters
         ----------
-        x : numpy.ndarray
-            ``(m, n_in)`` values, one row per pixel.
+        x : array_like, shape (m, n_in)
+            Pixels as rows (transposed to :meth:`run_cf`'s layout, a view).
 
         Returns
         -------
-        numpy.ndarray
-            ``(m, n_out)`` values, one row per pixel.
+        numpy.ndarray, shape (m, n_out)
+            A view of the channel-first result, pixels as rows.
         """
         return self.run_cf(np.asarray(x).T).T
 
