@@ -31,10 +31,29 @@ TEMPLATE_DIR = Path(__file__).resolve().parent.parent / "profiles_templates"
 def f32(value, where: str = "value") -> str:
     """Shortest positional decimal text that round-trips ``value`` rounded to float32.
 
+    NaN and infinities (and values beyond float32) raise :class:`AppearError` naming ``where``.
+
+    Parameters
+    ----------
+    value : float
+        The number.
+    where : str, optional
+        What the number is, for the message.
+
+    Returns
+    -------
+    str
+        No exponent; ``"0"`` for zero.
+
+    Raises
+    ------
+    AppearError
+        A value that is not finite or does not fit a float32.
+
+    Examples
+    --------
     >>> f32(0.1), f32(1.0), f32(-2.5e-6), f32(100)
     ('0.1', '1', '-0.0000025', '100')
-
-    NaN and infinities (and values beyond float32) raise :class:`AppearError` naming ``where``.
     """
     x = float(value)
     if not math.isfinite(x):
@@ -51,13 +70,46 @@ def f32(value, where: str = "value") -> str:
 
 
 def f32_list(values, where: str = "values", sep: str = " ") -> str:
-    """Numbers of a 1-D sequence as :func:`f32` text, joined by ``sep``."""
+    """Numbers of a 1-D sequence as :func:`f32` text, joined by ``sep``.
+
+    Parameters
+    ----------
+    values : array_like
+        The numbers (flattened).
+    where : str, optional
+        Their name; each message names the index (``values[3]``).
+    sep : str, optional
+        The separator.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    AppearError
+        As :func:`f32`.
+    """
     arr = np.asarray(values, dtype=float).ravel()
     return sep.join(f32(v, f"{where}[{i}]") for i, v in enumerate(arr))
 
 
 def f32_rows(matrix, indent: str = "", where: str = "matrix") -> str:
-    """A 2-D array as lines of :func:`f32` numbers (one row per line), each line indented."""
+    """A 2-D array as lines of :func:`f32` numbers (one row per line), each line indented.
+
+    Parameters
+    ----------
+    matrix : array_like, shape (m, n) or (n,)
+        The numbers (a 1-D array is one row).
+    indent : str, optional
+        Put before each line.
+    where : str, optional
+        As :func:`f32_list`.
+
+    Returns
+    -------
+    str
+    """
     arr = np.asarray(matrix, dtype=float)
     if arr.ndim == 1:
         arr = arr[None, :]
@@ -65,25 +117,73 @@ def f32_rows(matrix, indent: str = "", where: str = "matrix") -> str:
 
 
 def g3(values) -> str:
-    """Numbers for people (comments, descriptions): ``%.3g`` each, comma separated."""
+    """Numbers for people (comments, descriptions): ``%.3g`` each, comma separated.
+
+    Parameters
+    ----------
+    values : array_like
+        A number or numbers (flattened).
+
+    Returns
+    -------
+    str
+    """
     arr = np.atleast_1d(np.asarray(values, dtype=float)).ravel()
     return ", ".join(f"{v:.3g}" for v in arr)
 
 
 def xml_text(value) -> str:
-    """Escape text for an XML element or attribute (``& < > "``)."""
+    """Escape text for an XML element or attribute (``& < > "``).
+
+    Parameters
+    ----------
+    value : object
+        Escaped as its ``str``.
+
+    Returns
+    -------
+    str
+    """
     s = str(value)
     return (s.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
             .replace('"', "&quot;"))
 
 
 def cdata(value) -> str:
-    """Text for a ``<![CDATA[...]]>`` section (``]]>`` split so it cannot end the section)."""
+    """Text for a ``<![CDATA[...]]>`` section (``]]>`` split so it cannot end the section).
+
+    Parameters
+    ----------
+    value : object
+        The section's text (its ``str``), e.g. a calculator script.
+
+    Returns
+    -------
+    str
+    """
     return str(value).replace("]]>", "]]]]><![CDATA[>")
 
 
 def sig_count(prefix: str, n: int) -> str:
-    """An iccMAX n-channel signature: ``sig_count('nc', 36) == 'nc0024'`` (hexadecimal count)."""
+    """An iccMAX n-channel signature: ``sig_count('nc', 36) == 'nc0024'`` (hexadecimal count).
+
+    Parameters
+    ----------
+    prefix : str
+        The two-letter family (``"nc"`` device channels, ``"mc"`` MCS channels, ``"rs"``
+        spectral PCS).
+    n : int
+        Channels, 1..65535.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    AppearError
+        A count outside 1..65535.
+    """
     if not 1 <= int(n) <= 0xFFFF:
         raise AppearError(f"{prefix} colour space: {n} channels is outside 1..65535")
     return f"{prefix}{int(n):04X}"
@@ -115,6 +215,25 @@ def render(name: str, context: dict, template_dir: str | Path | None = None) -> 
     """Render template ``name`` (relative to ``profiles_templates/``) with ``context``.
 
     A name the context lacks is an error (StrictUndefined), reported as :class:`AppearError`.
+
+    Parameters
+    ----------
+    name : str
+        The template's file name.
+    context : dict
+        The template's values.
+    template_dir : str, Path or None, optional
+        Another template folder; None for :data:`TEMPLATE_DIR`.
+
+    Returns
+    -------
+    str
+        The text, ending in exactly one newline.
+
+    Raises
+    ------
+    AppearError
+        A value the context lacks, or a template not found.
     """
     import jinja2
 
