@@ -108,6 +108,7 @@ MODULES = (
     "appear_cli.softproof.sources",
     "appear_cli.rowkeys",
     "appear_cli.iccmax.xmlsafe",
+    "appear_cli.iccmax.templates",
 )
 
 _RULE = re.compile(r"^-{3,}$")
