@@ -334,7 +334,7 @@ class Profile:
         Parameters
         ----------
         signature : str
-            The tag signature (as :meth:`has`).
+            An A2Bx / B2Ax / D2Bx / B2Dx / A2M0 ... tag signature.
 
         Returns
         -------
@@ -384,7 +384,7 @@ class Profile:
         Parameters
         ----------
         signature : str
-            The tag signature (as :meth:`has`).
+            The tag signature, as for :meth:`transform`.
 
         Returns
         -------
@@ -417,7 +417,7 @@ class Profile:
         Parameters
         ----------
         signature : str
-            The tag signature (as :meth:`has`).
+            ``desc``, ``cprt`` or another text tag's signature.
 
         Returns
         -------
@@ -476,7 +476,7 @@ class Profile:
         Parameters
         ----------
         signature : str
-            The tag signature (as :meth:`has`).
+            A numeric tag's signature (``mdv `` for the MCS defaults).
 
         Returns
         -------

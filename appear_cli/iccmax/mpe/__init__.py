@@ -42,7 +42,29 @@ ELEMENTS = {
 
 
 def parse_element(node, base_dir, limits: Limits | None = None) -> Element:
-    """Parse one element node (``CalculatorElement``, ``CurveSetElement``, ...)."""
+    """Parse one element node (``CalculatorElement``, ``CurveSetElement``, ...).
+
+    Every parser of :data:`ELEMENTS` takes these parameters.
+
+    Parameters
+    ----------
+    node : lxml.etree._Element
+        The element's XML (its tag names the element).
+    base_dir : pathlib.Path
+        The profile's folder, where files the element imports resolve (and only there).
+    limits : Limits or None, optional
+        The size caps checked before allocating (None: ``DEFAULT_LIMITS``).
+
+    Returns
+    -------
+    Element
+        The parsed element.
+
+    Raises
+    ------
+    AppearError
+        An unsupported element, or one that is not well formed or exceeds the caps.
+    """
     limits = limits or DEFAULT_LIMITS
     parser = ELEMENTS.get(node.tag)
     if parser is None:
@@ -52,7 +74,26 @@ def parse_element(node, base_dir, limits: Limits | None = None) -> Element:
 
 
 def parse_mpe(tag_node, base_dir, limits: Limits | None = None) -> ElementChain:
-    """Parse a ``multiProcessElementType`` tag (or ``MultiProcessElements``) into a chain."""
+    """Parse a ``multiProcessElementType`` tag (or ``MultiProcessElements``) into a chain.
+
+    Parameters
+    ----------
+    tag_node : lxml.etree._Element
+        The tag's type element, or its ``MultiProcessElements``.
+    base_dir, limits
+        As :func:`parse_element`.
+
+    Returns
+    -------
+    ElementChain
+        The elements in order, with the tag's channel counts.
+
+    Raises
+    ------
+    AppearError
+        No ``MultiProcessElements``, channel counts that are not integers or do not agree,
+        an element that does not parse.
+    """
     node = tag_node
     if node.tag != "MultiProcessElements":
         node = tag_node.find("MultiProcessElements")

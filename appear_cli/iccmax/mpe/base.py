@@ -23,7 +23,21 @@ APPLY_BLOCK = 65536
 
 @dataclass(frozen=True)
 class Limits:
-    """Caps checked against sizes stated in a file before anything is allocated."""
+    """Caps checked against sizes stated in a file before anything is allocated.
+
+    Parameters
+    ----------
+    max_channels : int, optional
+        Channels of an element (16-bit in the format).
+    max_clut_inputs : int, optional
+        CLUT input channels (the format allows 16).
+    max_clut_values : int, optional
+        Grid points x outputs of one CLUT.
+    max_samples : int, optional
+        Samples of one curve or tint array.
+    max_nesting : int, optional
+        Calculators inside calculators.
+    """
 
     max_channels: int = 65535          # channels of an element (16-bit in the format)
     max_clut_inputs: int = 16          # CLUT input channels (the format allows 16)
@@ -44,10 +58,25 @@ _ENV_NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?
 
 
 def env_assignment(text: str) -> tuple[str, float]:
-    """``NAME=VALUE`` of a ``-e`` option as ``(name, value)``, or an :class:`AppearError`:
-    a name that can match no variable, a value that is not a plain ASCII decimal number
-    (``١``, ``1_0``), not finite, or that overflows float32 (``1e39``, the calculator's
-    type)."""
+    """Read ``NAME=VALUE`` of a ``-e`` option.
+
+    Parameters
+    ----------
+    text : str
+        The option's value.
+
+    Returns
+    -------
+    tuple
+        ``(name, value)``: the variable's name as written (stripped) and the number.
+
+    Raises
+    ------
+    AppearError
+        No ``=``, a name that can match no variable, a value that is not a plain ASCII
+        decimal number (``١``, ``1_0``), not finite, or that overflows float32 (``1e39``,
+        the calculator's type).
+    """
     name, sep, val = text.partition("=")
     name, val = name.strip(), val.strip()
     if not sep or not name:
@@ -69,8 +98,17 @@ def env_assignment(text: str) -> tuple[str, float]:
 def env_table(env) -> dict:
     """Environment mapping ``{"tI": 30.0, ...}`` to the reference's signature -> float32.
 
-    Names of 1 to 4 characters are padded with spaces (``tI`` is ``'tI  '``), 8 hex
-    digits give the signature itself; integer keys are taken as signatures.
+    Parameters
+    ----------
+    env : dict or None
+        Name -> value of the CMM environment variables. Names of 1 to 4 characters are
+        padded with spaces (``tI`` is ``'tI  '``), 8 hex digits give the signature itself;
+        integer keys are taken as signatures.
+
+    Returns
+    -------
+    dict
+        int signature -> numpy.float32 value (empty for no ``env``).
     """
     if not env:
         return {}
@@ -82,7 +120,17 @@ def env_table(env) -> dict:
 
 
 class Element:
-    """Base class: ``n_in``, ``n_out``, ``name`` and the apply methods."""
+    """Base class of the elements: channel counts, name and the apply methods.
+
+    Parameters
+    ----------
+    n_in, n_out : int
+        The channels the element takes and gives.
+    name : str or None, optional
+        The element's name, if the profile gives one.
+    where : str, optional
+        The profile (and tag) named in errors.
+    """
 
     kind = "Element"
 
@@ -97,18 +145,57 @@ class Element:
         return f"<{self.kind}{label} {self.n_in}->{self.n_out}>"
 
     def set_interpolation(self, mode: str) -> None:
-        """CLUT interpolation for this element and everything inside it (``"linear"``, or
-        ``"tetrahedral"`` for 3-input CLUTs), as the reference's ``Begin(nInterp)`` passes
-        it down. Elements without a CLUT ignore it."""
+        """Set the CLUT interpolation for this element and everything inside it.
+
+        As the reference's ``Begin(nInterp)`` passes it down; elements without a CLUT
+        ignore it.
+
+        Parameters
+        ----------
+        mode : str
+            ``"linear"``, or ``"tetrahedral"`` for 3-input CLUTs.
+        """
 
     def apply_cf(self, X: np.ndarray, env=None, tracer=None) -> np.ndarray:
-        """Channel-first block: ``X`` (n_in, n) float32 -> new (n_out, n) float32 array."""
+        """Apply the element to a channel-first block.
+
+        Parameters
+        ----------
+        X : numpy.ndarray
+            float32, shape (n_in, n): one row a channel (calculator programs pass their
+            stack slots).
+        env : dict or None, optional
+            Signature -> float32 value of the environment variables (:func:`env_table`).
+        tracer : object or None, optional
+            A calculator tracer, which elements holding calculators report to
+            (:mod:`appear_cli.iccmax.calc.trace`); others ignore it.
+
+        Returns
+        -------
+        numpy.ndarray
+            A new float32 array, shape (n_out, n).
+        """
         raise NotImplementedError
 
     def apply(self, x, env=None) -> np.ndarray:
-        """Apply to ``x`` of shape (..., n_in) (float32 or float64) -> (..., n_out) float32.
+        """Apply the element to values, pixel-major, block by block.
 
-        ``env`` maps CMM environment variable names to values (``{"tI": 30.0}``).
+        Parameters
+        ----------
+        x : array_like, shape (..., n_in)
+            Values, float32 or float64.
+        env : dict or None, optional
+            CMM environment variable names -> values (``{"tI": 30.0}``; :func:`env_table`).
+
+        Returns
+        -------
+        numpy.ndarray
+            float32, shape (..., n_out).
+
+        Raises
+        ------
+        AppearError
+            ``x`` does not have ``n_in`` channels.
         """
         x = np.asarray(x)
         if x.ndim == 0 or x.shape[-1] != self.n_in:
@@ -130,7 +217,27 @@ class Element:
 
 
 def channels(node, where: str, limits: Limits) -> tuple[int, int]:
-    """``InputChannels`` / ``OutputChannels`` attributes, checked against the caps."""
+    """Read an element's ``InputChannels`` / ``OutputChannels``, checked against the caps.
+
+    Parameters
+    ----------
+    node : lxml.etree._Element
+        The element's XML.
+    where : str
+        Named in errors.
+    limits : Limits
+        The caps.
+
+    Returns
+    -------
+    tuple of int
+        ``(n_in, n_out)``.
+
+    Raises
+    ------
+    AppearError
+        Counts that are not positive integers or exceed ``limits.max_channels``.
+    """
     try:
         n_in = int(node.get("InputChannels", "0"))
         n_out = int(node.get("OutputChannels", "0"))

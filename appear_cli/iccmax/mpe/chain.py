@@ -11,7 +11,24 @@ F32 = np.float32
 
 
 class ElementChain(Element):
-    """Elements applied one after the other; channel counts must agree."""
+    """Elements applied one after the other; channel counts must agree.
+
+    Parameters
+    ----------
+    elements : list of Element
+        In order; empty for a tag without elements, which passes its channels through (the
+        reference applies no element).
+    n_in, n_out : int or None, optional
+        The tag's declared channel counts (None: the first element's input, the last
+        one's output).
+    where : str, optional
+        Named in errors.
+
+    Raises
+    ------
+    AppearError
+        Counts that do not agree between neighbouring elements or with the declared ones.
+    """
 
     kind = "MultiProcessElements"
 

@@ -24,10 +24,20 @@ def invert3x3(values) -> np.ndarray | None:
     """The inverse of a row-major 3 x 3 matrix as ``icMatrixInvert3x3`` computes it.
 
     Adjugate (cofactors) over the determinant, every product, difference and quotient
-    rounded to float32 in the reference's order (``IccProfLib/IccUtil.cpp``). Returns the
-    9 float32 values row-major, or None when ``|det| < 1e-8`` (the reference's epsilon: it
-    then refuses the matrix). A float64 inverse rounded to float32 differs from this in the
-    last bit of some entries, which the Rec2100 HLG profiles' ``rev_B2A1`` cases show.
+    rounded to float32 in the reference's order (``IccProfLib/IccUtil.cpp``). A float64
+    inverse rounded to float32 differs from this in the last bit of some entries, which the
+    Rec2100 HLG profiles' ``rev_B2A1`` cases show.
+
+    Parameters
+    ----------
+    values : array_like
+        The 9 entries, row-major (taken as float32).
+
+    Returns
+    -------
+    numpy.ndarray or None
+        The 9 float32 entries of the inverse, row-major; None when ``|det| < 1e-8`` (the
+        reference's epsilon: it then refuses the matrix).
     """
     M = [F32(v) for v in np.asarray(values, dtype=F32).reshape(9)]
     with np.errstate(all="ignore"):
@@ -47,6 +57,20 @@ def invert3x3(values) -> np.ndarray | None:
 
 
 class MatrixElement(Element):
+    """A matrix element: y = M x + c, in the reference's float32 order.
+
+    Parameters
+    ----------
+    matrix : numpy.ndarray
+        M, shape (n_out, n_in).
+    offset : numpy.ndarray
+        c, shape (n_out,).
+    name : str or None, optional
+        The element's name.
+    where : str, optional
+        Named in errors.
+    """
+
     kind = "MatrixElement"
 
     def __init__(self, matrix: np.ndarray, offset: np.ndarray, name=None, where=""):
@@ -60,7 +84,20 @@ class MatrixElement(Element):
     EXACT_INPUTS = 8
 
     def apply_into(self, X, out):
-        """``apply_cf`` writing into ``out`` (n_out, n) when BLAS is used; returns the result."""
+        """:meth:`apply_cf` writing into ``out`` when BLAS is used.
+
+        Parameters
+        ----------
+        X : numpy.ndarray
+            float32, shape (n_in, n).
+        out : numpy.ndarray
+            float32, shape (n_out, n): written when ``n_in`` exceeds :attr:`EXACT_INPUTS`.
+
+        Returns
+        -------
+        numpy.ndarray
+            The result: ``out``, or a new array on the exact path.
+        """
         if self.n_in <= self.EXACT_INPUTS:
             return self.apply_cf(X)
         np.matmul(self.matrix, X, out=out)
@@ -111,6 +148,23 @@ def _fill(values: np.ndarray, size: int, what: str, where: str) -> np.ndarray:
 
 
 def parse_matrix(node, base_dir, limits: Limits = DEFAULT_LIMITS) -> MatrixElement:
+    """Parse a ``MatrixElement`` (``MatrixData``, optionally inverted, and ``ConstantData``).
+
+    Parameters
+    ----------
+    node, base_dir, limits
+        As :func:`~appear_cli.iccmax.mpe.parse_element`.
+
+    Returns
+    -------
+    MatrixElement
+        Missing values are zero.
+
+    Raises
+    ------
+    AppearError
+        Too many values, ``InvertMatrix`` on a matrix that is not 3 x 3 or is singular.
+    """
     w = where_of(node)
     n_in, n_out = channels(node, w, limits)
     if n_in * n_out > limits.max_samples:

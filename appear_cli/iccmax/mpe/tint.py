@@ -32,6 +32,22 @@ def _array_type(tag: str):
 
 
 class TintArrayElement(Element):
+    """A tint array: one input (a tint in [0, 1], clipped) interpolated along vectors.
+
+    Parameters
+    ----------
+    values : numpy.ndarray
+        The vectors, flattened (at least 2 of ``n_out``), float32 or float64.
+    n_out : int
+        The output channels (the length of one vector).
+    double : bool
+        Interpolate in float64 (a float64 array), else in float32 as the reference.
+    name : str or None, optional
+        The element's name.
+    where : str, optional
+        Named in errors.
+    """
+
     kind = "TintArrayElement"
 
     def __init__(self, values: np.ndarray, n_out: int, double: bool, name=None, where=""):
@@ -61,6 +77,27 @@ class TintArrayElement(Element):
 
 
 def parse_tint(node, base_dir, limits: Limits = DEFAULT_LIMITS) -> TintArrayElement:
+    """Parse a ``TintArrayElement`` (values inline or in a file beside the profile).
+
+    Parameters
+    ----------
+    node : lxml.etree._Element
+        The element; its array child's type (``float16``..``uint16``) sets the storage
+        (integers are scaled to [0, 1], float16 rounded as icFtoF16).
+    base_dir, limits
+        As :func:`~appear_cli.iccmax.mpe.parse_element`.
+
+    Returns
+    -------
+    TintArrayElement
+        The element.
+
+    Raises
+    ------
+    AppearError
+        Not one input, no values or an unknown type, more than the cap, fewer than two
+        vectors or a count not a multiple of the outputs.
+    """
     w = where_of(node)
     n_in, n_out = channels(node, w, limits)
     if n_in != 1:

@@ -18,6 +18,20 @@ F32 = np.float32
 
 
 class ToneMapElement(Element):
+    """A tone map: n colour channels and a luminance channel (the last) -> n channels.
+
+    Parameters
+    ----------
+    curve : object
+        The luminance curve (a curve of :data:`~appear_cli.iccmax.mpe.curves.CURVES`).
+    params : list of numpy.ndarray
+        One ``(p0, p1, p2)`` a colour channel: output ``p0 * lum * (x_i + p1) + p2``.
+    name : str or None, optional
+        The element's name.
+    where : str, optional
+        Named in errors.
+    """
+
     kind = "ToneMapElement"
 
     def __init__(self, curve, params: list, name=None, where=""):
@@ -35,6 +49,25 @@ class ToneMapElement(Element):
 
 
 def parse_tonemap(node, base_dir, limits: Limits = DEFAULT_LIMITS) -> ToneMapElement:
+    """Parse a ``ToneMapElement``: its ``LuminanceCurve`` and ``ToneMapFunctions``.
+
+    Parameters
+    ----------
+    node, base_dir, limits
+        As :func:`~appear_cli.iccmax.mpe.parse_element`; the luminance curve is read with
+        the same folder and caps.
+
+    Returns
+    -------
+    ToneMapElement
+        ``DuplicateFunction`` entries reuse the earlier function they name.
+
+    Raises
+    ------
+    AppearError
+        Inputs not outputs + 1, no luminance curve, a function type other than 0, too few
+        parameters, a bad ``DuplicateFunction`` index, not one function an output.
+    """
     w = where_of(node)
     n_in, n_out = channels(node, w, limits)
     if n_in != n_out + 1:
