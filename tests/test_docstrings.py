@@ -64,6 +64,12 @@ MODULES = (
     "appear_cli.iccmax.calc.tokenizer",
     "appear_cli.iccmax.calc.trace",
     "appear_cli.iccmax.calc.validate",
+    "appear_cli.iccmax.mpe",
+    "appear_cli.iccmax.mpe.base",
+    "appear_cli.iccmax.mpe.chain",
+    "appear_cli.iccmax.mpe.matrix",
+    "appear_cli.iccmax.mpe.tint",
+    "appear_cli.iccmax.mpe.tonemap",
     "appear_cli.iccmax.float32",
     "appear_cli.errors",
     "appear_cli.io.tiff",
@@ -109,6 +115,12 @@ MODULES = (
     "appear_cli.rowkeys",
     "appear_cli.iccmax.xmlsafe",
     "appear_cli.iccmax.templates",
+    "appear_cli.iccmax.validate",
+    "appear_cli.iccmax.validate.checks",
+    "appear_cli.iccmax.validate.findings",
+    "appear_cli.iccmax.validate.header",
+    "appear_cli.iccmax.validate.rules",
+    "appear_cli.iccmax.validate.structure",
 )
 
 _RULE = re.compile(r"^-{3,}$")
