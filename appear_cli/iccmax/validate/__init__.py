@@ -46,7 +46,18 @@ def _looks_like_xml(data: bytes) -> bool:
 
 
 def validate_file(path) -> Report:
-    """Validate one profile file (XML or binary, recognised by its first bytes)."""
+    """Validate one profile file (XML or binary, recognised by its first bytes).
+
+    Parameters
+    ----------
+    path : str or Path
+        The profile file.
+
+    Returns
+    -------
+    Report
+        An unreadable file is ``report.unreadable``, never an exception.
+    """
     path = Path(path)
     try:
         data = _read(path)
@@ -59,10 +70,23 @@ def validate_file(path) -> Report:
 
 
 def validate_bytes(data: bytes, path) -> Report:
-    """Validate the profile ``data`` (XML or binary); ``path`` names it in the findings and
-    is where an XML profile's imports resolve. Never raises for a bad profile: every
-    problem is a finding (``report.unreadable`` when it is not a profile at all). The
-    loaded profile is ``report.profile`` (None when it could not be loaded)."""
+    """Validate the profile ``data`` (XML or binary).
+
+    Never raises for a bad profile: every problem is a finding (``report.unreadable`` when it
+    is not a profile at all). The loaded profile is ``report.profile`` (None when it could not
+    be loaded).
+
+    Parameters
+    ----------
+    data : bytes
+        The profile's bytes.
+    path : str or Path
+        Names the profile in the findings; an XML profile's imports resolve in its folder.
+
+    Returns
+    -------
+    Report
+    """
     path = Path(path)
     report = Report(str(path))
     if is_binary_profile(data):

@@ -37,7 +37,15 @@ def _type_names(name: str) -> set[str]:
 
 
 def check_tags(profile, report) -> None:
-    """Tag types, required and excluded tags."""
+    """Tag types, required and excluded tags.
+
+    Parameters
+    ----------
+    profile : Profile
+        The loaded profile (:mod:`appear_cli.iccmax.cmm.profile`).
+    report : Report
+        Where the findings go (:class:`~appear_cli.iccmax.validate.findings.Report`).
+    """
     h = profile.header
     for sig in sorted(profile.tags):
         tag = profile.tags[sig]
@@ -74,7 +82,19 @@ def _channels(h, what) -> int | None:
 
 
 def expected_channels(profile, sig: str) -> tuple[int | None, int | None]:
-    """(inputs, outputs) the header implies for transform tag ``sig`` (None: not implied)."""
+    """(inputs, outputs) the header implies for transform tag ``sig`` (None: not implied).
+
+    Parameters
+    ----------
+    profile : Profile
+        The loaded profile (its header's spaces).
+    sig : str
+        A transform tag signature, e.g. ``"A2B0"``.
+
+    Returns
+    -------
+    tuple of (int or None)
+    """
     spaces = TRANSFORM_SPACES.get(sig[:3])
     if spaces is None or sig in ("c2sp", "s2cp"):
         return None, None
@@ -82,7 +102,13 @@ def expected_channels(profile, sig: str) -> tuple[int | None, int | None]:
 
 
 def check_transforms(profile, report) -> None:
-    """Parse every transform tag; report parse errors and channel counts."""
+    """Parse every transform tag; report parse errors and channel counts.
+
+    Parameters
+    ----------
+    profile, report
+        As :func:`check_tags`.
+    """
     for sig in sorted(profile.tags):
         tag = profile.tags[sig]
         if not profile.is_transform(sig):
@@ -109,7 +135,13 @@ def check_transforms(profile, report) -> None:
 
 
 def check_values(profile, report) -> None:
-    """The plain tags a chain reads: svcn, ncl2, mcta, wtpt."""
+    """The plain tags a chain reads: svcn, ncl2, mcta, wtpt.
+
+    Parameters
+    ----------
+    profile, report
+        As :func:`check_tags`.
+    """
     h = profile.header
     for check, read in (("tags.svcn", lambda: profile.viewing_conditions),
                         ("tags.ncl2", lambda: profile.named_colours),

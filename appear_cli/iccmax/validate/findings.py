@@ -20,25 +20,66 @@ EXIT_VALID, EXIT_INVALID, EXIT_UNREADABLE = 0, 1, 2
 
 @dataclass(frozen=True)
 class Finding:
+    """One problem (or remark) that validating a profile found.
+
+    Parameters
+    ----------
+    severity : {"error", "warning", "info"}
+        :data:`ERROR` makes the profile invalid; :data:`WARNING` and :data:`INFO` do not.
+    check : str
+        The check that made it (``header.version``, ``tags.required``...).
+    message : str
+        What is wrong.
+    tag : str or None, optional
+        The tag signature it is about; None for the whole profile.
+    """
+
     severity: str
     check: str
     message: str
     tag: str | None = None
 
     def line(self, path: str) -> str:
-        """One line of text: ``path: severity: [tag] message (check)``."""
+        """One line of text: ``path: severity: [tag] message (check)``.
+
+        Parameters
+        ----------
+        path : str
+            The profile's name.
+
+        Returns
+        -------
+        str
+        """
         where = f"{path}: {self.severity}: "
         tag = f"tag {self.tag.strip() or repr(self.tag)}: " if self.tag is not None else ""
         return f"{where}{tag}{self.message} [{self.check}]"
 
     def as_dict(self) -> dict:
+        """The finding as a JSON-ready dict (severity, check, tag, message)."""
         return {"severity": self.severity, "check": self.check, "tag": self.tag,
                 "message": self.message}
 
 
 @dataclass
 class Report:
-    """What validating one file found. ``form``: 'xml', 'icc' or None (unreadable)."""
+    """What validating one file found.
+
+    Parameters
+    ----------
+    path : str
+        The profile's name.
+    form : {"xml", "icc"} or None, optional
+        The profile's form; None while unread or when unreadable.
+    version : str or None, optional
+        The profile version read, e.g. ``"5.00"``.
+    findings : list of Finding, optional
+        The findings, in the order made.
+    unreadable : str or None, optional
+        Why the file is not a profile at all.
+    profile : Profile or None, optional
+        The loaded profile (not part of the findings).
+    """
 
     path: str
     form: str | None = None
@@ -49,18 +90,57 @@ class Report:
     profile: object = field(default=None, repr=False, compare=False)
 
     def add(self, severity: str, check: str, message: str, tag: str | None = None) -> None:
+        """Add a finding.
+
+        Parameters
+        ----------
+        severity, check, message, tag
+            As :class:`Finding`.
+        """
         self.findings.append(Finding(severity, check, message, tag))
 
     def error(self, check: str, message: str, tag: str | None = None) -> None:
+        """Add an error: the profile is invalid.
+
+        Parameters
+        ----------
+        check, message, tag
+            As :class:`Finding`.
+        """
         self.add(ERROR, check, message, tag)
 
     def warning(self, check: str, message: str, tag: str | None = None) -> None:
+        """Add a warning (the profile stays valid).
+
+        Parameters
+        ----------
+        check, message, tag
+            As :meth:`error`.
+        """
         self.add(WARNING, check, message, tag)
 
     def info(self, check: str, message: str, tag: str | None = None) -> None:
+        """Add a remark for information only.
+
+        Parameters
+        ----------
+        check, message, tag
+            Likewise (:meth:`error`).
+        """
         self.add(INFO, check, message, tag)
 
     def count(self, severity: str) -> int:
+        """How many findings have ``severity``.
+
+        Parameters
+        ----------
+        severity : {"error", "warning", "info"}
+            The severity counted.
+
+        Returns
+        -------
+        int
+        """
         return sum(f.severity == severity for f in self.findings)
 
     @property
@@ -88,6 +168,7 @@ class Report:
         return out
 
     def as_dict(self) -> dict:
+        """The report as a JSON-ready dict (path, form, version, verdict, findings)."""
         return {"path": self.path, "form": self.form, "version": self.version,
                 "verdict": self.verdict, "unreadable": self.unreadable,
                 "findings": [f.as_dict() for f in self.findings]}

@@ -16,7 +16,15 @@ D50_RANGE = ((0.9640, 0.9644), (1.0, 1.0), (0.8247, 0.8251))
 
 
 def check_header(header, report) -> None:
-    """Add the header's findings to ``report``."""
+    """Add the header's findings to ``report``.
+
+    Parameters
+    ----------
+    header : Header
+        The loaded profile's header (version, class, spaces, intent...).
+    report : Report
+        Where the findings go (:class:`~appear_cli.iccmax.validate.findings.Report`).
+    """
     h = header
     version = h.version
     major = int(version)

@@ -20,8 +20,21 @@ _NUMBERS = ("uInt8NumberType", "uInt16NumberType", "float16NumberType", "float32
 
 
 def allowed_types(sig: str, version: float) -> tuple[str, ...] | None:
-    """The types tag ``sig`` may have in a profile of ``version``; None: any (a private or
-    unlisted tag); () when the tag does not exist in that version."""
+    """The types tag ``sig`` may have in a profile of ``version``.
+
+    Parameters
+    ----------
+    sig : str
+        The tag signature.
+    version : float
+        The profile version, major.minor (e.g. 4.3, 5.0).
+
+    Returns
+    -------
+    tuple of str or None
+        XML type names; None: any (a private or unlisted tag); ``()`` when the tag does not
+        exist in that version.
+    """
     v4, v42, v5 = version >= 4.0, version >= 4.2, version >= 5.0
     if re.fullmatch(r"A2B[0-2]", sig) or sig == "A2B3":
         if sig == "A2B3" and not v5:
@@ -91,8 +104,24 @@ def _all(tags, *sigs) -> bool:
 
 def missing_required(device_class: str, colour_space: str, pcs: str, version: float,
                      tags) -> list[tuple[str, str]]:
-    """What is missing from ``tags`` (a set of signatures) for the class: a list of
-    (severity, message) with severity 'error' or 'warning'."""
+    """What is missing from ``tags`` for the class.
+
+    Parameters
+    ----------
+    device_class : str
+        The header's profile class signature (``"mntr"``, ``"mid "``...).
+    colour_space, pcs : str
+        The header's data colour space and PCS signatures.
+    version : float
+        As :func:`allowed_types`.
+    tags : set of str
+        The signatures present.
+
+    Returns
+    -------
+    list of tuple
+        ``(severity, message)`` with severity ``"error"`` or ``"warning"``.
+    """
     out: list[tuple[str, str]] = []
     if device_class == "cenc":
         return [] if "rfnm" in tags else [("error", "a colour encoding profile needs rfnm")]
@@ -179,7 +208,18 @@ def missing_required(device_class: str, colour_space: str, pcs: str, version: fl
 
 
 def excluded(device_class: str, tags) -> list[str]:
-    """Tags present that have no meaning in the class (a warning each, as the reference)."""
+    """Tags present that have no meaning in the class (a warning each, as the reference).
+
+    Parameters
+    ----------
+    device_class, tags
+        As :func:`missing_required`.
+
+    Returns
+    -------
+    list of str
+        The signatures, in a fixed order.
+    """
     out = []
     if device_class not in ("scnr", "mntr", "cenc"):
         out += [s for s in ("kTRC", "rTRC", "gTRC", "bTRC", "rXYZ", "gXYZ", "bXYZ") if s in tags]

@@ -20,12 +20,33 @@ ID_ZEROED = ((44, 48), (64, 68), (84, 100))
 
 
 def is_binary_profile(data: bytes) -> bool:
-    """True when ``data`` starts with an ICC header (the 'acsp' signature at byte 36)."""
+    """True when ``data`` starts with an ICC header (the 'acsp' signature at byte 36).
+
+    Parameters
+    ----------
+    data : bytes
+        The file's bytes (or its first 40).
+
+    Returns
+    -------
+    bool
+    """
     return len(data) >= 40 and data[36:40] == b"acsp"
 
 
 def profile_id(data: bytes) -> bytes:
-    """The MD5 profile ID of ``data`` (its header's size field worth of bytes)."""
+    """The MD5 profile ID of ``data`` (its header's size field worth of bytes).
+
+    Parameters
+    ----------
+    data : bytes
+        The whole profile; the fields of :data:`ID_ZEROED` are zeroed before hashing.
+
+    Returns
+    -------
+    bytes
+        16 bytes.
+    """
     buf = bytearray(data)
     for a, b in ID_ZEROED:
         buf[a:b] = bytes(b - a)
@@ -37,13 +58,35 @@ def _sig(raw: bytes) -> str:
 
 
 def version_of(data: bytes) -> float:
-    """The header's version as major.minor (e.g. 4.3, 5.0)."""
+    """The header's version as major.minor (e.g. 4.3, 5.0).
+
+    Parameters
+    ----------
+    data : bytes
+        A binary profile, at least its header's first 10 bytes.
+
+    Returns
+    -------
+    float
+    """
     return data[8] + (data[9] >> 4) / 10 + (data[9] & 15) / 100
 
 
 def check_structure(data: bytes, report) -> list[tuple[str, int, int]]:
-    """Add the structural findings of ``data`` to ``report``; returns the tag table entries
-    (signature, offset, size) that lie inside the file."""
+    """Add the structural findings of ``data`` to ``report``.
+
+    Parameters
+    ----------
+    data : bytes
+        A binary profile (at least its 128-byte header).
+    report : Report
+        Where the findings go.
+
+    Returns
+    -------
+    list of tuple
+        The tag table entries ``(signature, offset, size)`` that lie inside the file.
+    """
     n = len(data)
     (size,) = struct.unpack_from(">I", data, 0)
     version = version_of(data)
