@@ -84,6 +84,7 @@ def f32_list(values, where: str = "values", sep: str = " ") -> str:
     Returns
     -------
     str
+        The numbers' texts joined.
 
     Raises
     ------

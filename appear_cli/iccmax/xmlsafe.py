@@ -79,6 +79,7 @@ def parse_xml_file(path: str | os.PathLike) -> etree._Element:
     Returns
     -------
     lxml.etree._Element
+        The root element (file names in messages are the path).
 
     Raises
     ------

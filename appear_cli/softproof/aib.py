@@ -83,6 +83,7 @@ class AIB:
         Returns
         -------
         AIB
+            Through :meth:`from_dicts`, errors naming the files.
 
         Raises
         ------
