@@ -25,6 +25,24 @@ INTERPOLATIONS = ("linear", "tetrahedral")
 
 
 class CLutElement(Element):
+    """An n-dimensional colour look-up table, interpolated as the reference's ``CIccCLUT``.
+
+    Parameters
+    ----------
+    grid : tuple of int
+        Grid points per input (2-255), the first input varying slowest in the table.
+    table : numpy.ndarray
+        The values, shape (points, n_out) or flattened (taken as float32).
+    n_out : int
+        The output channels.
+    name : str or None, optional
+        The element's name.
+    where : str, optional
+        Named in errors.
+    interpolation : str, optional
+        ``"linear"`` (n-linear) or ``"tetrahedral"`` (three inputs; :data:`INTERPOLATIONS`).
+    """
+
     kind = "CLutElement"
 
     def __init__(self, grid: tuple[int, ...], table: np.ndarray, n_out: int, name=None,
@@ -126,6 +144,12 @@ class CLutElement(Element):
 
 
 class ExtCLutElement(CLutElement):
+    """An extended CLUT: as :class:`CLutElement`, its table stored as ``StorageType`` says.
+
+    The values are quantised by :func:`~appear_cli.iccmax.mpe.curves.quantise` when parsed
+    (float16 / uint16 / uint8 for storage 1 / 2 / 3), as a binary profile holds them.
+    """
+
     kind = "ExtCLutElement"
 
 
@@ -133,6 +157,26 @@ _FILE_ENC = {"int8": "uint8", "int16": "uint16", "float": "float32"}
 
 
 def parse_clut(node, base_dir, limits: Limits = DEFAULT_LIMITS):
+    """Parse a ``CLutElement`` or ``ExtCLutElement``, the grid checked before allocating.
+
+    Parameters
+    ----------
+    node, base_dir, limits
+        As :func:`~appear_cli.iccmax.mpe.parse_element`; ``TableData`` inline or in a file
+        of ``base_dir`` (``FileEncoding`` int8 / int16 / float).
+
+    Returns
+    -------
+    CLutElement or ExtCLutElement
+        As the node's tag.
+
+    Raises
+    ------
+    AppearError
+        Too many inputs, no or bad grid sizes (integers 2..255, one per input), a grid over
+        ``limits.max_clut_values``, no ``TableData`` or not as many values as the grid needs,
+        a bad ``StorageType``.
+    """
     w = where_of(node)
     n_in, n_out = channels(node, w, limits)
     if n_in > limits.max_clut_inputs:

@@ -30,7 +30,22 @@ def _f16(v) -> float:
 
 
 def range_map(src: tuple, dst: tuple) -> np.ndarray:
-    """(dst steps, src steps) linear-interpolation matrix between spectral ranges."""
+    """The linear-interpolation matrix between two spectral ranges (``CIccMatrixMath::SetRange``).
+
+    Range ends are rounded to float16 first, as the binary stores them; the arithmetic is
+    float32 as the reference's.
+
+    Parameters
+    ----------
+    src, dst : tuple
+        ``(start, end, steps)`` of the sampled and the wanted range, nm.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (dst steps, src steps): values on ``dst`` are this times values on ``src``
+        (the identity for equal ranges; ends held beyond the source range).
+    """
     s0, s1, ns = _f16(src[0]), _f16(src[1]), int(src[2])
     d0, d1, nd = _f16(dst[0]), _f16(dst[1]), int(dst[2])
     if (s0, s1, ns) == (d0, d1, nd):
@@ -58,7 +73,26 @@ def range_map(src: tuple, dst: tuple) -> np.ndarray:
 
 
 def observer_of(svcn, where: str):
-    """(observer (3, n), (start, end, steps)) of a spectralViewingConditionsType node."""
+    """Read the observer of a ``spectralViewingConditionsType`` node.
+
+    Parameters
+    ----------
+    svcn : lxml.etree._Element
+        The node.
+    where : str
+        Named in errors.
+
+    Returns
+    -------
+    tuple
+        ``(observer, (start, end, steps))``: the colour matching functions, shape (3, n),
+        and their range, nm.
+
+    Raises
+    ------
+    AppearError
+        No ``ObserverFuncs``, no range, or not 3 x steps values.
+    """
     obs = svcn.find("ObserverFuncs")
     if obs is None:
         raise AppearError("spectral viewing conditions without ObserverFuncs", where=where)
@@ -74,6 +108,29 @@ def observer_of(svcn, where: str):
 
 
 class EmissionMatrixElement(Element):
+    """Emission spectra to XYZ: a 3 x n matrix and an offset built from the observer.
+
+    The matrix is built by :meth:`set_viewing_conditions` (until then the element cannot
+    run).
+
+    Parameters
+    ----------
+    n_in, n_out : int
+        The channels (``n_out`` is 3, XYZ).
+    rng : tuple
+        ``(start, end, steps)`` of the element's ``Wavelengths``, nm.
+    white : numpy.ndarray
+        The white spectrum, shape (steps,).
+    spectra : numpy.ndarray
+        One emission spectrum a device channel, shape (vectors, steps).
+    offset : numpy.ndarray
+        The offset spectrum, shape (steps,).
+    name : str or None, optional
+        The element's name.
+    where : str, optional
+        Named in errors.
+    """
+
     kind = "EmissionMatrixElement"
 
     def __init__(self, n_in, n_out, rng, white, spectra, offset, name=None, where=""):
@@ -86,7 +143,22 @@ class EmissionMatrixElement(Element):
         self.xyz_offset = None
 
     def set_viewing_conditions(self, svcn) -> None:
-        """Build the XYZ matrix from a spectralViewingConditionsType node (the PCC)."""
+        """Build the XYZ matrix from the profile connection conditions' observer.
+
+        The observer is resampled to the element's range and scaled so that the white has
+        Y = 1 (``getEmissiveObserver``).
+
+        Parameters
+        ----------
+        svcn : lxml.etree._Element
+            A ``spectralViewingConditionsType`` node (the PCC).
+
+        Raises
+        ------
+        AppearError
+            An observer that does not read (:func:`observer_of`), a white with Y = 0, or
+            (inverse element) a matrix that cannot be inverted.
+        """
         obs, orng = observer_of(svcn, self.where)
         o = obs @ range_map(orng, self.range).T            # (3, steps)
         k = float(F32(np.dot(o[1], self.white)))
@@ -110,6 +182,8 @@ class EmissionMatrixElement(Element):
 
 
 class InvEmissionMatrixElement(EmissionMatrixElement):
+    """XYZ to device values: the offset subtracted, then the inverted 3 x 3 emission matrix."""
+
     kind = "InvEmissionMatrixElement"
 
     def _build(self, o):
@@ -126,6 +200,26 @@ class InvEmissionMatrixElement(EmissionMatrixElement):
 
 
 def parse_emission(node, base_dir, limits: Limits = DEFAULT_LIMITS):
+    """Parse an ``EmissionMatrixElement`` or ``InvEmissionMatrixElement``.
+
+    The observer is taken from the element's own profile (its ``svcn``) when it has one.
+
+    Parameters
+    ----------
+    node, base_dir, limits
+        As :func:`~appear_cli.iccmax.mpe.parse_element`; values are taken as float32.
+
+    Returns
+    -------
+    EmissionMatrixElement or InvEmissionMatrixElement
+        As the node's tag.
+
+    Raises
+    ------
+    AppearError
+        Not 3 outputs (3 x 3 for the inverse), no or bad ``Wavelengths``, no
+        ``WhiteData`` / ``MatrixData`` or too many values.
+    """
     w = where_of(node)
     n_in, n_out = channels(node, w, limits)
     inverse = node.tag == "InvEmissionMatrixElement"
