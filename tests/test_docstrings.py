@@ -316,9 +316,10 @@ def test_numpydoc_parameters_match_signatures(module_name):
 #: Packages whose every module follows the style (issue #17's list), and the modules in them
 #: that are left to others: a new module of these packages is checked without being listed.
 PACKAGES = ("appear_cli.brdf", "appear_cli.sat", "appear_cli.target", "appear_cli.spectral",
-            "appear_cli.iccmax.emit")
+            "appear_cli.iccmax.emit", "appear_cli.softproof", "appear_cli.iccmax.validate")
 NOT_COVERED = {
     "appear_cli.spectral.jobs": "the spectral area's job functions (issue #17 item 4 reshapes them)",
+    "appear_cli.softproof.viewer": "the soft-proof viewer page, left to its own change",
 }
 
 
