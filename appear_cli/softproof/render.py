@@ -55,7 +55,7 @@ class RenderSummary:
 
 
 def preview_rgb8(xyz, white) -> tuple:
-    """8-bit sRGB preview (adapted from ``white`` to D65) and the clipped pixel count.
+    """8-bit sRGB preview (adapted from ``white`` to D65) and the fraction of pixels clipped.
 
     Parameters
     ----------
