@@ -25,6 +25,23 @@ F32 = np.float32
 
 
 class CalculatorElement(Element):
+    """A calculator element: a compiled program over its sub-elements (seed, Appendix A.3).
+
+    Parameters
+    ----------
+    program : Program
+        The compiled main function (:func:`~appear_cli.iccmax.calc.runtime.compile_program`),
+        which gives the channel counts.
+    subs : list of Element
+        The sub-elements the program calls, in the order it numbers them.
+    function : str
+        The flattened function text (imports, variables and macros resolved).
+    name : str or None, optional
+        The element's name.
+    where : str, optional
+        Named in errors.
+    """
+
     kind = "CalculatorElement"
 
     def __init__(self, program, subs, function: str, name=None, where=""):
@@ -39,6 +56,7 @@ class CalculatorElement(Element):
 
     @property
     def ops(self):
+        """The program's operations (for tracing and the tests)."""
         return self.program.ops
 
     def apply_cf(self, X, env=None, tracer=None):
@@ -152,6 +170,25 @@ def _read_imports(node, scope: Scope, base_dir: Path, root_dir: Path, seen: set,
 
 
 def parse_calculator(node, base_dir, limits: Limits = DEFAULT_LIMITS) -> CalculatorElement:
+    """Parse a ``CalculatorElement`` as ``CIccMpeXmlCalculator::ParseXml`` (module docstring).
+
+    Parameters
+    ----------
+    node, base_dir, limits
+        As :func:`~appear_cli.iccmax.mpe.parse_element`; imports resolve inside
+        ``base_dir`` only, and calculators nest at most ``limits.max_nesting`` deep.
+
+    Returns
+    -------
+    CalculatorElement
+        Flattened, parsed, validated and compiled once.
+
+    Raises
+    ------
+    AppearError
+        Bad channel names, declarations, macros, sub-elements or imports, nesting too deep,
+        no ``MainFunction``, or a function that does not parse or validate.
+    """
     from appear_cli.iccmax.mpe import parse_element   # the registry (avoids an import cycle)
 
     w = where_of(node)
@@ -183,9 +220,33 @@ def calculator_from_text(function: str, n_in: int, n_out: int, base_dir=".",
                          sub_elements_xml: str = "") -> CalculatorElement:
     """A calculator element from function text (``"{ in(0,3) ... out(0,3) }"``).
 
-    ``sub_elements_xml`` is optional XML of sub-elements (the content of
-    ``<SubElements>``). For notebooks and tests; profiles are read with
+    For notebooks and tests; profiles are read with
     :func:`appear_cli.iccmax.mpe.parse_element`.
+
+    Parameters
+    ----------
+    function : str
+        The main function's text.
+    n_in, n_out : int
+        The element's channels.
+    base_dir : str or os.PathLike, optional
+        The folder sub-elements' files resolve in.
+    limits : Limits, optional
+        The size caps.
+    name : str or None, optional
+        The element's name (also named in errors).
+    sub_elements_xml : str, optional
+        XML of sub-elements (the content of ``<SubElements>``), '' for none.
+
+    Returns
+    -------
+    CalculatorElement
+        As :func:`parse_calculator` reads it.
+
+    Raises
+    ------
+    AppearError
+        As :func:`parse_calculator`.
     """
     from xml.sax.saxutils import escape
 

@@ -41,6 +41,22 @@ class CamConverter:
 
     Variables the reference stores as ``icFloatNumber`` are rounded to float32 where it
     rounds them; expressions it evaluates in double are evaluated in double.
+
+    Parameters
+    ----------
+    white : array_like, shape (3,)
+        XYZ of the adopted white, on the scale of the XYZ the element converts.
+    La : float
+        The adapting luminance, cd/m2 (``Luminance``).
+    Yb : float
+        The background's relative luminance, on the white's Y scale
+        (``BackgroundLuminance``).
+    c : float
+        The impact of the surround (``ImpactSurround``).
+    Nc : float
+        The chromatic induction factor (``ChromaticInductionFactor``).
+    F : float
+        The factor of the degree of adaptation (``AdaptationFactor``).
     """
 
     def __init__(self, white, La, Yb, c, Nc, F):
@@ -126,6 +142,19 @@ class CamConverter:
         return h
 
     def xyz_to_jab(self, X):
+        """XYZ -> J, a, b (``CIccCamConverter::XYZToJab``).
+
+        Parameters
+        ----------
+        X : array_like, shape (3, ...)
+            XYZ, channel-first, on the white's scale.
+
+        Returns
+        -------
+        numpy.ndarray
+            float32, shape (3, ...): lightness J (0-100 up to the white) and the chroma
+            coordinates a = C cos h, b = C sin h.
+        """
         X = np.asarray(X, dtype=F32)
         with np.errstate(all="ignore"):
             rgb = np.maximum(_mat(_MFOR, X), F32(0.0))
@@ -149,6 +178,18 @@ class CamConverter:
             return np.stack([J, ac, bc]).astype(F32)
 
     def jab_to_xyz(self, jab):
+        """J, a, b -> XYZ: the inverse of :meth:`xyz_to_jab` (``CIccCamConverter::JabToXYZ``).
+
+        Parameters
+        ----------
+        jab : array_like, shape (3, ...)
+            J, a, b, channel-first.
+
+        Returns
+        -------
+        numpy.ndarray
+            float32 XYZ, shape (3, ...), on the white's scale.
+        """
         jab = np.asarray(jab, dtype=F32)
         J, ja, jb = jab[0], jab[1], jab[2]
         with np.errstate(all="ignore"):
@@ -207,6 +248,18 @@ def _params(node, where: str) -> CamConverter:
 
 
 class XYZToJabElement(Element):
+    """XYZ -> Jab through a :class:`CamConverter` (3 channels in and out).
+
+    Parameters
+    ----------
+    cam : CamConverter
+        The viewing conditions' converter.
+    name : str or None, optional
+        The element's name.
+    where : str, optional
+        Named in errors.
+    """
+
     kind = "XYZToJabElement"
 
     def __init__(self, cam, name=None, where=""):
@@ -218,6 +271,8 @@ class XYZToJabElement(Element):
 
 
 class JabToXYZElement(XYZToJabElement):
+    """Jab -> XYZ through a :class:`CamConverter`, the inverse of :class:`XYZToJabElement`."""
+
     kind = "JabToXYZElement"
 
     def apply_cf(self, X, env=None, tracer=None):
@@ -225,6 +280,23 @@ class JabToXYZElement(XYZToJabElement):
 
 
 def parse_cam(node, base_dir, limits: Limits = DEFAULT_LIMITS):
+    """Parse an ``XYZToJabElement`` or ``JabToXYZElement`` and its ``ColorAppearanceParams``.
+
+    Parameters
+    ----------
+    node, base_dir, limits
+        As :func:`~appear_cli.iccmax.mpe.parse_element` (the element reads no files).
+
+    Returns
+    -------
+    XYZToJabElement or JabToXYZElement
+        As the node's tag.
+
+    Raises
+    ------
+    AppearError
+        Not 3 channels in and out, missing or non-numeric viewing conditions or white.
+    """
     w = where_of(node)
     n_in, n_out = channels(node, w, limits)
     if (n_in, n_out) != (3, 3):
