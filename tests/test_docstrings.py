@@ -66,6 +66,8 @@ MODULES = (
     "appear_cli.iccmax.calc.validate",
     "appear_cli.iccmax.mpe",
     "appear_cli.iccmax.mpe.base",
+    "appear_cli.iccmax.mpe.calculator",
+    "appear_cli.iccmax.mpe.cam",
     "appear_cli.iccmax.mpe.chain",
     "appear_cli.iccmax.mpe.clut",
     "appear_cli.iccmax.mpe.matrix",
