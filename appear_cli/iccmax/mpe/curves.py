@@ -31,7 +31,28 @@ MAX_FORMULA_PARAMS = 16
 
 
 def quantise(values: np.ndarray, storage: int, where: str) -> np.ndarray:
-    """Round samples to a storage type as a binary profile would hold them."""
+    """Round samples to a storage type as a binary profile would hold them.
+
+    Parameters
+    ----------
+    values : numpy.ndarray
+        The samples (unit range for the integer types).
+    storage : int
+        ``StorageType``: 0 float32, 1 float16 (icFtoF16: ties away from zero), 2 uint16,
+        3 uint8 (rounded half up, clipped, read back as fractions of 65535 / 255).
+    where : str
+        Named in errors.
+
+    Returns
+    -------
+    numpy.ndarray
+        The values as read back, float32 (float16 values for storage 1).
+
+    Raises
+    ------
+    AppearError
+        Another storage type.
+    """
     if storage == 0:
         return values.astype(F32)
     if storage == 1:     # icFtoF16: ties away from zero, not numpy's ties to even
@@ -69,7 +90,25 @@ def _near(a, b) -> bool:
 
 
 class FormulaSegment:
-    """``FormulaSegment`` of function type 0..7 (iccMAX parametric segment formulas)."""
+    """``FormulaSegment`` of function type 0..7 (iccMAX parametric segment formulas).
+
+    Parameters
+    ----------
+    start, end : numpy.float32
+        The segment's break points (the first segment's start and a last formula
+        segment's end are set to the float32 extremes by :class:`SegmentedCurve`).
+    ftype : int
+        ``FunctionType``, 0-7.
+    params : numpy.ndarray
+        The parameters (the first as many as the type uses are kept, as float32).
+    where : str
+        Named in errors.
+
+    Raises
+    ------
+    AppearError
+        An unsupported type or too few parameters.
+    """
 
     def __init__(self, start, end, ftype: int, params: np.ndarray, where: str):
         if ftype not in _NPARAMS:
@@ -83,6 +122,18 @@ class FormulaSegment:
         self.p = params[:need].astype(F32)
 
     def apply(self, v: np.ndarray) -> np.ndarray:
+        """Evaluate the segment's formula.
+
+        Parameters
+        ----------
+        v : numpy.ndarray
+            float32 inputs, any shape (the curves' methods below take the same).
+
+        Returns
+        -------
+        numpy.ndarray
+            float32 outputs, the shape of ``v``.
+        """
         p = self.p
         with np.errstate(all="ignore"):
             if self.type == 0:
@@ -149,7 +200,18 @@ def _interp(samples: np.ndarray, pos: np.ndarray) -> np.ndarray:
 
 
 class SampledSegment:
-    """``SampledSegment``: samples over [start, end], first sample from the previous segment."""
+    """``SampledSegment``: samples over [start, end], first sample from the previous segment.
+
+    Parameters
+    ----------
+    start, end : numpy.float32
+        The segment's range (not empty).
+    samples : numpy.ndarray
+        At least 2 samples, equally spaced over the range (the first is replaced by
+        :meth:`begin`).
+    where : str
+        Named in errors.
+    """
 
     def __init__(self, start, end, samples: np.ndarray, where: str):
         if samples.size < 2:
@@ -162,9 +224,23 @@ class SampledSegment:
         self.last = F32(samples.size - 1)
 
     def begin(self, prev) -> None:
+        """Set the first sample to the previous segment's value at this segment's start.
+
+        Parameters
+        ----------
+        prev : FormulaSegment or SampledSegment
+            The segment before this one.
+        """
         self.samples[0] = prev.apply(np.array([self.start], dtype=F32))[0]
 
     def apply(self, v: np.ndarray) -> np.ndarray:
+        """Clip to the range and interpolate the samples linearly.
+
+        Parameters
+        ----------
+        v : numpy.ndarray
+            As :meth:`FormulaSegment.apply`.
+        """
         with np.errstate(invalid="ignore"):
             v = np.where(v < self.start, self.start, np.where(v > self.end, self.end, v)).astype(F32)
             pos = ((v - self.start) / self.range * self.last).astype(F32)
@@ -172,7 +248,21 @@ class SampledSegment:
 
 
 class SegmentedCurve:
-    """A curve made of segments; the first whose end is >= the input applies."""
+    """A curve made of segments; the first whose end is >= the input applies.
+
+    Parameters
+    ----------
+    segments : list
+        :class:`FormulaSegment` and :class:`SampledSegment` in order, the first a formula
+        segment.
+    where : str
+        Named in errors.
+
+    Raises
+    ------
+    AppearError
+        No segments, or a sampled first segment.
+    """
 
     def __init__(self, segments: list, where: str):
         if not segments:
@@ -191,6 +281,13 @@ class SegmentedCurve:
         self.segments = segments
 
     def apply(self, v: np.ndarray) -> np.ndarray:
+        """Apply each input's segment (NaN and +inf pass through unchanged).
+
+        Parameters
+        ----------
+        v : numpy.ndarray
+            As :meth:`FormulaSegment.apply`.
+        """
         out = v.astype(F32).copy()
         done = np.zeros(v.shape, dtype=bool)
         for seg in self.segments:
@@ -205,7 +302,20 @@ class SegmentedCurve:
 
 
 class SingleSampledCurve:
-    """``SingleSampledCurve``: samples over [FirstEntry, LastEntry], clipped or extended."""
+    """``SingleSampledCurve``: samples over [FirstEntry, LastEntry], clipped or extended.
+
+    Parameters
+    ----------
+    first, last : float
+        ``FirstEntry`` and ``LastEntry`` (not equal).
+    samples : numpy.ndarray
+        At least 2 samples, equally spaced over the range.
+    extension : int
+        ``ExtensionType``: 0 holds the end samples outside the range, 1 extends the end
+        slopes linearly.
+    where : str
+        Named in errors.
+    """
 
     def __init__(self, first, last, samples: np.ndarray, extension: int, where: str):
         if samples.size < 2:
@@ -230,6 +340,13 @@ class SingleSampledCurve:
             raise AppearError(f"unknown ExtensionType {extension}", where=where)
 
     def apply(self, v: np.ndarray) -> np.ndarray:
+        """Interpolate inside the range, extend outside it (NaN stays NaN).
+
+        Parameters
+        ----------
+        v : numpy.ndarray
+            As :meth:`FormulaSegment.apply`.
+        """
         with np.errstate(all="ignore"):
             inside = np.clip(v, self.first, self.lastv)
             pos = ((inside - self.first) / self.range * self.nlast).astype(F32)
@@ -333,7 +450,23 @@ CURVES = ("SegmentedCurve", "SingleSampledCurve", "SampledCalculatorCurve")
 
 
 def parse_curve(node, base_dir, limits: Limits = DEFAULT_LIMITS):
-    """One curve node: SegmentedCurve, SingleSampledCurve or SampledCalculatorCurve."""
+    """Parse one curve node: SegmentedCurve, SingleSampledCurve or SampledCalculatorCurve.
+
+    Parameters
+    ----------
+    node, base_dir, limits
+        As :func:`~appear_cli.iccmax.mpe.parse_element`, for a curve of :data:`CURVES`.
+
+    Returns
+    -------
+    SegmentedCurve or SingleSampledCurve
+        A sampled calculator curve is sampled once into a single sampled curve.
+
+    Raises
+    ------
+    AppearError
+        An unknown curve, or one that is not well formed.
+    """
     if node.tag == "SegmentedCurve":
         return _segmented(node, base_dir, limits)
     if node.tag == "SingleSampledCurve":
@@ -344,7 +477,17 @@ def parse_curve(node, base_dir, limits: Limits = DEFAULT_LIMITS):
 
 
 class CurveSetElement(Element):
-    """One curve per channel (n_in == n_out)."""
+    """One curve per channel (n_in == n_out).
+
+    Parameters
+    ----------
+    curves : list
+        The curves, one a channel (:func:`parse_curve`; a duplicated curve appears twice).
+    name : str or None, optional
+        The element's name.
+    where : str, optional
+        Named in errors.
+    """
 
     kind = "CurveSetElement"
 
@@ -360,6 +503,25 @@ class CurveSetElement(Element):
 
 
 def parse_curve_set(node, base_dir, limits: Limits = DEFAULT_LIMITS) -> CurveSetElement:
+    """Parse a ``CurveSetElement``: a curve (or ``DuplicateCurve``) a channel.
+
+    Parameters
+    ----------
+    node, base_dir, limits
+        As :func:`~appear_cli.iccmax.mpe.parse_element`; each curve is read by
+        :func:`parse_curve` with them.
+
+    Returns
+    -------
+    CurveSetElement
+        ``DuplicateCurve`` reuses the earlier curve its ``Index`` names.
+
+    Raises
+    ------
+    AppearError
+        Inputs not equal to outputs, not one curve a channel, a bad ``DuplicateCurve``
+        index, or a curve that does not parse.
+    """
     w = where_of(node)
     n_in, n_out = channels(node, w, limits)
     if n_in != n_out:
