@@ -70,6 +70,7 @@ MODULES = (
     "appear_cli.iccmax.mpe.cam",
     "appear_cli.iccmax.mpe.chain",
     "appear_cli.iccmax.mpe.clut",
+    "appear_cli.iccmax.mpe.curves",
     "appear_cli.iccmax.mpe.matrix",
     "appear_cli.iccmax.mpe.spectral",
     "appear_cli.iccmax.mpe.tint",
@@ -318,7 +319,8 @@ def test_numpydoc_parameters_match_signatures(module_name):
 #: Packages whose every module follows the style (issue #17's list), and the modules in them
 #: that are left to others: a new module of these packages is checked without being listed.
 PACKAGES = ("appear_cli.brdf", "appear_cli.sat", "appear_cli.target", "appear_cli.spectral",
-            "appear_cli.iccmax.emit", "appear_cli.softproof", "appear_cli.iccmax.validate")
+            "appear_cli.iccmax.emit", "appear_cli.softproof", "appear_cli.iccmax.validate",
+            "appear_cli.iccmax.mpe")
 NOT_COVERED = {
     "appear_cli.spectral.jobs": "the spectral area's job functions (issue #17 item 4 reshapes them)",
     "appear_cli.softproof.viewer": "the soft-proof viewer page, left to its own change",
