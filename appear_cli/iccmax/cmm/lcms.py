@@ -15,7 +15,7 @@ def apply_icc(profiles, input_path, output_path, intent: int | None = None,
               encoding: str | None = None, quiet: bool = True, planar: bool = False) -> dict:
     """Apply ICC v2/v4 profiles (binary .icc) to a TIFF through littleCMS (Pillow's ImageCms).
 
-    Two or more profiles (input ... output) over an 8-bit RGB, CMYK or gray TIFF; the
+    Two or more profiles (input ... output) over an 8-bit RGB, CMYK or grey TIFF; the
     transform is built once and applied block by block.
 
     Parameters
@@ -24,7 +24,7 @@ def apply_icc(profiles, input_path, output_path, intent: int | None = None,
         The binary profiles in order: input, (proofing,) output; three or more make a
         proof transform of the first, second and last.
     input_path : str or os.PathLike
-        The 8-bit TIFF image (RGB, CMYK or gray, as the first profile's data space).
+        The 8-bit TIFF image (RGB, CMYK or grey, as the first profile's data space).
     output_path : str or os.PathLike
         The 8-bit TIFF written (atomically, never over an input).
     intent : int or None, optional
