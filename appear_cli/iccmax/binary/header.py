@@ -33,7 +33,18 @@ _INTENT_NAMES = {0: "Perceptual", 1: "Relative Colorimetric", 2: "Saturation",
 
 
 def profile_id(data: bytes) -> bytes:
-    """MD5 over ``data`` with flags, rendering intent and profile ID zeroed."""
+    """MD5 over ``data`` with flags, rendering intent and profile ID zeroed (ICC.1 7.2.18).
+
+    Parameters
+    ----------
+    data : bytes
+        The whole profile, header first.
+
+    Returns
+    -------
+    bytes
+        The 16-byte digest, bytes 44-47 (flags), 64-67 (intent) and 84-99 (ID) taken as zero.
+    """
     buf = bytearray(data[:HEADER_BYTES])
     buf[44:48] = bytes(4)
     buf[64:68] = bytes(4)
@@ -80,7 +91,22 @@ def _text(node) -> str | None:
 
 
 def encode_header(node, ctx) -> tuple[bytearray, dict]:
-    """The 128 header bytes (size and ID still zero) and the fields codecs need."""
+    """The 128 header bytes (size and ID still zero) and the fields codecs need.
+
+    Parameters
+    ----------
+    node : lxml.etree._Element
+        The XML ``<Header>`` element, read as ``CIccProfileXml::ParseBasic`` does (unknown
+        elements ignored, a missing one zero).
+    ctx : Context
+        The conversion context (:class:`~appear_cli.iccmax.binary.registry.Context`); its
+        ``now`` fills a missing or ``now`` creation date.
+
+    Returns
+    -------
+    tuple of (bytearray, dict)
+        The header bytes and the fields by name (see :func:`header_info`).
+    """
     f = {"cmm": 0, "version": 0, "class": 0, "space": 0, "pcs": 0, "date": (0,) * 6,
          "platform": 0, "flags": 0, "manufacturer": 0, "model": 0, "attributes": 0,
          "intent": 0, "illuminant": (0.0, 0.0, 0.0), "illuminant_set": False, "creator": 0,
@@ -177,7 +203,23 @@ def _hex_int(text: str, bits: int = 32) -> int:
 
 
 def read_header_fields(r: ByteReader) -> dict:
-    """The header's fields from the first 128 bytes."""
+    """The header's fields from the first 128 bytes.
+
+    Parameters
+    ----------
+    r : ByteReader
+        A reader at the start of the profile.
+
+    Returns
+    -------
+    dict
+        Field name -> value (signatures as integers, the illuminant as raw s15Fixed16).
+
+    Raises
+    ------
+    AppearError
+        Fewer than 128 bytes.
+    """
     r.need(HEADER_BYTES, "the 128-byte header")
     f = {"size": r.u32(), "cmm": r.u32(), "version": r.u32(), "class": r.u32(),
          "space": r.u32(), "pcs": r.u32(), "date": tuple(r.u16() for _ in range(6)),
@@ -208,8 +250,20 @@ def _range_node(parent, name: str, rng: tuple) -> None:
 
 
 def decode_header(f: dict):
-    """A ``<Header>`` element that encodes back to the same 128 bytes (size and, for v4+,
-    the profile ID recomputed)."""
+    """A ``<Header>`` element that encodes back to the same 128 bytes.
+
+    The size and, for v4+, the profile ID are recomputed on encoding.
+
+    Parameters
+    ----------
+    f : dict
+        The fields as :func:`read_header_fields` returns them.
+
+    Returns
+    -------
+    lxml.etree._Element
+        The ``<Header>`` element.
+    """
     h = new("Header")
     sub(h, "PreferredCMMType", sig_text(f["cmm"]))
     version, sub_version = _version_text(f["version"])
@@ -275,6 +329,17 @@ def _fixed_text(v: float) -> str:
 
 
 def header_info(f: dict) -> dict:
-    """Header fields codecs look at (colour spaces and ranges), from either direction."""
+    """Header fields codecs look at (colour spaces and ranges), from either direction.
+
+    Parameters
+    ----------
+    f : dict
+        The fields of :func:`encode_header` or :func:`read_header_fields`.
+
+    Returns
+    -------
+    dict
+        Version, class, colour spaces, spectral ranges and MCS, those present in ``f``.
+    """
     return {k: f[k] for k in ("version", "class", "space", "pcs", "spectral_pcs", "range",
                               "birange", "mcs") if k in f}
