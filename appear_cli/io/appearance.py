@@ -26,7 +26,31 @@ NORMAL_CHANNELS = ("N_x", "N_y", "N_z")
 
 
 def appearance_metadata(model: str, parameters, white, illuminant: str, **extra) -> dict:
-    """The JSON description of an appearance image (see the module docstring)."""
+    """The JSON description of an appearance image (see the module docstring).
+
+    Parameters
+    ----------
+    model : str
+        The BRDF model's name (a key of the BRDF registry).
+    parameters : iterable of str
+        The model's parameter channel names, in the model's parameter order.
+    white : array_like, shape (3,)
+        The white's XYZ on the Y = 1 scale.
+    illuminant : str
+        The illuminant's name, e.g. ``"D50"``.
+    **extra
+        Further keys of the description.
+
+    Returns
+    -------
+    dict
+        The description, channels ending with ``N_x, N_y, N_z``.
+
+    Raises
+    ------
+    ValueError
+        A key of ``extra`` is one of the reserved keys.
+    """
     meta = {"format": FORMAT, "version": VERSION, "model": str(model),
             "channels": [str(p) for p in parameters] + list(NORMAL_CHANNELS),
             "white": [float(w) for w in np.asarray(white, dtype=float).reshape(3)],
@@ -40,7 +64,21 @@ def appearance_metadata(model: str, parameters, white, illuminant: str, **extra)
 
 @dataclass(frozen=True)
 class AppearanceInfo:
-    """What an appearance image's description says."""
+    """What an appearance image's description says.
+
+    Parameters
+    ----------
+    model : str
+        The BRDF model's name.
+    parameters : tuple of str
+        The parameter channel names (the normal's channels left out).
+    white : tuple of float
+        The white's XYZ on the Y = 1 scale.
+    illuminant : str
+        The illuminant's name (empty when the description has none).
+    metadata : dict
+        The whole description.
+    """
 
     model: str
     parameters: tuple
@@ -50,11 +88,31 @@ class AppearanceInfo:
 
     @property
     def channels(self) -> tuple:
+        """All the channel names: the parameters, then ``N_x, N_y, N_z``."""
         return self.parameters + NORMAL_CHANNELS
 
 
 def parse_metadata(meta: dict, where: str | None = None) -> AppearanceInfo:
-    """Validate an appearance description; :class:`AppearError` naming ``where`` otherwise."""
+    """Validate an appearance description.
+
+    Parameters
+    ----------
+    meta : dict
+        The decoded JSON of the ImageDescription.
+    where : str, optional
+        The file named in an error.
+
+    Returns
+    -------
+    AppearanceInfo
+        What the description says.
+
+    Raises
+    ------
+    AppearError
+        Not an appearance description, an unsupported version, channels not ending with the
+        normal's, a white that is not three numbers, or no model name.
+    """
     if not isinstance(meta, dict) or meta.get("format") != FORMAT:
         raise AppearError(f"not an appearance image (no {FORMAT!r} description)", where=where)
     if meta.get("version") != VERSION:
@@ -80,6 +138,24 @@ def parse_metadata(meta: dict, where: str | None = None) -> AppearanceInfo:
 class AppearanceWriter:
     """Write an appearance image in row blocks, top to bottom (atomic, like every output).
 
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The output TIFF.
+    width, height : int
+        The image size in pixels.
+    metadata : dict
+        The description, as :func:`appearance_metadata` makes it.
+    inputs : tuple, optional
+        Input paths the output must not overwrite.
+
+    Raises
+    ------
+    AppearError
+        An invalid description (see :func:`parse_metadata`), or ``path`` is one of ``inputs``.
+
+    Examples
+    --------
     >>> with AppearanceWriter(path, w, h, meta) as out:        # doctest: +SKIP
     ...     out.write(params_block, normals_block)              # (rows, w, P), (rows, w, 3)
     """
@@ -102,6 +178,20 @@ class AppearanceWriter:
         return self._writer.__exit__(*exc)
 
     def write(self, params: np.ndarray, normals: np.ndarray) -> None:
+        """Write the next row block.
+
+        Parameters
+        ----------
+        params : array_like, shape (rows, width, P)
+            The BRDF parameters, P of the description's parameters.
+        normals : array_like, shape (rows, width, 3)
+            The unit surface normals.
+
+        Raises
+        ------
+        ValueError
+            Blocks whose shapes do not fit each other or the description.
+        """
         p = np.asarray(params, dtype=np.float32)
         n = np.asarray(normals, dtype=np.float32)
         if p.shape[-1] != self.n_params or n.shape[-1] != 3 or p.shape[:2] != n.shape[:2]:
@@ -111,14 +201,40 @@ class AppearanceWriter:
 
 
 def write_appearance(path, params: np.ndarray, normals: np.ndarray, metadata: dict, inputs=()) -> None:
-    """Write a whole (small) appearance image at once."""
+    """Write a whole (small) appearance image at once.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The output TIFF.
+    params : array_like, shape (height, width, P)
+        The BRDF parameters.
+    normals : array_like, shape (height, width, 3)
+        The unit surface normals.
+    metadata : dict
+        As :class:`AppearanceWriter`.
+    inputs : tuple, optional
+        As :class:`AppearanceWriter`.
+    """
     params = np.asarray(params)
     with AppearanceWriter(path, params.shape[1], params.shape[0], metadata, inputs) as w:
         w.write(params, normals)
 
 
 class AppearanceReader:
-    """Read an appearance image: ``.info``, ``.height``, ``.width``, ``blocks(rows)``."""
+    """Read an appearance image: ``.info``, ``.height``, ``.width``, ``blocks(rows)``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The appearance TIFF.
+
+    Raises
+    ------
+    AppearError
+        Not an appearance image, a channel count that differs from the description, or
+        samples that are not float32.
+    """
 
     def __init__(self, path: str | os.PathLike):
         from appear_cli.io.tiff import open_tiff
@@ -140,7 +256,18 @@ class AppearanceReader:
         self.height, self.width = self._r.height, self._r.width
 
     def blocks(self, rows: int = 256):
-        """Yield ``(y0, params (h, w, P), normals (h, w, 3))`` as float32."""
+        """Yield ``(y0, params (h, w, P), normals (h, w, 3))`` as float32.
+
+        Parameters
+        ----------
+        rows : int, optional
+            Rows per block (the last block may be shorter).
+
+        Yields
+        ------
+        tuple
+            The first row's index, the parameters and the normals of the block.
+        """
         P = len(self.info.parameters)
         for y0, block in self._r.blocks(rows=rows):
             yield y0, block[..., :P], block[..., P:P + 3]
@@ -152,6 +279,7 @@ class AppearanceReader:
         return a[..., :P], a[..., P:P + 3]
 
     def close(self):
+        """Close the file."""
         self._cm.__exit__(None, None, None)
 
     def __enter__(self):
@@ -163,5 +291,16 @@ class AppearanceReader:
 
 
 def open_appearance(path) -> AppearanceReader:
-    """Open an appearance image for reading (a context manager)."""
+    """Open an appearance image for reading (a context manager).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The appearance TIFF.
+
+    Returns
+    -------
+    AppearanceReader
+        The open reader.
+    """
     return AppearanceReader(path)

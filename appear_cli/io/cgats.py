@@ -34,7 +34,26 @@ def iter_lines(path, encoding: str = "utf-8-sig", errors: str = "replace"):
     """Yield ``(line number, line without its end)`` of a text table, streaming.
 
     Lines longer than :data:`MAX_LINE_CHARS` are refused (AppearError ``file:line``) after
-    reading at most that many characters of them. Lines end at ``\n``, ``\r\n`` or ``\r``.
+    reading at most that many characters of them. Lines end at ``\\n``, ``\\r\\n`` or ``\\r``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The text file.
+    encoding : str, optional
+        Its encoding (the default drops a UTF-8 byte-order mark).
+    errors : str, optional
+        How undecodable bytes are handled, as :func:`open` takes it.
+
+    Yields
+    ------
+    tuple of (int, str)
+        The 1-based line number and the line.
+
+    Raises
+    ------
+    AppearError
+        A line over :data:`MAX_LINE_CHARS`, or text that cannot be decoded (``errors="strict"``).
     """
     with open(path, "r", encoding=encoding, errors=errors, newline=None) as fh:
         lineno = 0
@@ -58,9 +77,24 @@ _SPECTRAL_RE = re.compile(r"^(?:SPECTRAL_NM_?|NM_?|SPECTRAL_)(\d+(?:\.\d+)?)$", 
 class CgatsTable:
     """One parsed CGATS table.
 
-    ``keywords``: header ``(name, value)`` pairs in file order (values unquoted);
-    ``fields``: the data format; ``rows``: the data rows as strings, one list per sample;
-    ``row_lines``: the 1-based line number of each row; ``format_line``: line of the field names.
+    Parameters
+    ----------
+    path : str
+        The file it was read from (named in errors).
+    signature : str
+        The first line's file identifier, e.g. ``"CGATS.17"`` (empty without one).
+    keywords : list of tuple of (str, str)
+        Header ``(name, value)`` pairs in file order (values unquoted).
+    fields : list of str
+        The data format's field names.
+    rows : list of list of str
+        The data rows as strings, one list per sample.
+    row_lines : list of int
+        The 1-based line number of each row.
+    format_line : int
+        The line of the field names.
+    data_line : int
+        The line of ``BEGIN_DATA``.
     """
 
     path: str
@@ -73,14 +107,38 @@ class CgatsTable:
     data_line: int = 0
 
     def keyword(self, name: str, default=None):
-        """Value of the first keyword line ``name`` (case-insensitive), else ``default``."""
+        """Value of the first keyword line ``name`` (case-insensitive), else ``default``.
+
+        Parameters
+        ----------
+        name : str
+            The keyword.
+        default : optional
+            Returned when no line has that keyword.
+
+        Returns
+        -------
+        str or object
+            The unquoted value, or ``default``.
+        """
         for key, value in self.keywords:
             if key.upper() == name.upper():
                 return value
         return default
 
     def index(self, name: str) -> int | None:
-        """Column index of field ``name`` (case-insensitive) or ``None``."""
+        """Column index of field ``name`` (case-insensitive) or ``None``.
+
+        Parameters
+        ----------
+        name : str
+            The field name.
+
+        Returns
+        -------
+        int or None
+            The 0-based column, None when the data format has no such field.
+        """
         up = name.upper()
         for i, f in enumerate(self.fields):
             if f.upper() == up:
@@ -88,6 +146,23 @@ class CgatsTable:
         return None
 
     def column(self, name: str) -> list[str]:
+        """The values of field ``name`` of every row, as strings.
+
+        Parameters
+        ----------
+        name : str
+            The field name (case-insensitive).
+
+        Returns
+        -------
+        list of str
+            One value per row, in file order.
+
+        Raises
+        ------
+        AppearError
+            The data format has no such field (naming its line).
+        """
         i = self.index(name)
         if i is None:
             raise AppearError(f"field {name} is missing from the data format", where=located(self.path, self.format_line))
@@ -101,6 +176,21 @@ class CgatsTable:
         """The given columns of every row as a float array ``(rows, len(columns))``.
 
         Text in a number column is an error naming the line and the field.
+
+        Parameters
+        ----------
+        columns : list of int
+            0-based column indices, e.g. from :meth:`index` or :meth:`spectral_fields`.
+
+        Returns
+        -------
+        ndarray, shape (rows, len(columns))
+            The values as float.
+
+        Raises
+        ------
+        AppearError
+            A value that is not a number.
         """
         import numpy as np
 
@@ -116,7 +206,18 @@ class CgatsTable:
 
 
 def spectral_wavelength(name: str) -> float | None:
-    """The wavelength of a spectral field name (``SPECTRAL_NM_380``, ``SPECTRAL_NM380``, ``nm380``)."""
+    """The wavelength of a spectral field name (``SPECTRAL_NM_380``, ``SPECTRAL_NM380``, ``nm380``).
+
+    Parameters
+    ----------
+    name : str
+        A field name.
+
+    Returns
+    -------
+    int, float or None
+        The wavelength in nm (an int when whole), None for a field that is not spectral.
+    """
     m = _SPECTRAL_RE.match(name.strip())
     if not m:
         return None
@@ -126,9 +227,32 @@ def spectral_wavelength(name: str) -> float | None:
 
 def iter_csv_rows(path, delimiter: str = ",", encoding: str = "utf-8-sig",
                   errors: str = "replace", lines=None):
-    """Yield ``(line number, row)`` of a CSV file streamed by :func:`iter_lines` (or of
-    ``lines``, ``(number, text)`` pairs); a row csv cannot read (a field over its 131,072
-    character limit) is an AppearError naming the file and line."""
+    """Yield ``(line number, row)`` of a CSV file streamed by :func:`iter_lines`.
+
+    A row :mod:`csv` cannot read (a field over its 131,072 character limit) is an AppearError
+    naming the file and line.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The CSV file (named in errors; read only when ``lines`` is None).
+    delimiter : str, optional
+        The field separator.
+    encoding, errors : str, optional
+        As :func:`iter_lines`.
+    lines : iterable of tuple of (int, str), optional
+        ``(number, text)`` pairs to read instead of the file.
+
+    Yields
+    ------
+    tuple of (int, list of str)
+        The line number at the end of the row and its fields.
+
+    Raises
+    ------
+    AppearError
+        A row csv cannot read, or a line :func:`iter_lines` refuses.
+    """
     current = [0]
     source = iter_lines(path, encoding, errors) if lines is None else lines
 
@@ -146,7 +270,25 @@ def iter_csv_rows(path, delimiter: str = ",", encoding: str = "utf-8-sig",
 
 
 def tokenize(line: str, where: str) -> list[str]:
-    """Split a CGATS line into tokens: whitespace separated, double-quoted strings kept whole."""
+    """Split a CGATS line into tokens: whitespace separated, double-quoted strings kept whole.
+
+    Parameters
+    ----------
+    line : str
+        One line of the file (``#`` outside a string starts a comment).
+    where : str
+        ``file:line``, named in an error.
+
+    Returns
+    -------
+    list of str
+        The tokens, strings unquoted (``""`` inside one is a quote).
+
+    Raises
+    ------
+    AppearError
+        An unterminated quoted string.
+    """
     tokens: list[str] = []
     i, n = 0, len(line)
     while i < n:
@@ -182,7 +324,18 @@ def tokenize(line: str, where: str) -> list[str]:
 
 
 def is_cgats(path: str | Path) -> bool:
-    """True when the file looks like CGATS (it has a ``BEGIN_DATA_FORMAT`` line)."""
+    """True when the file looks like CGATS (it has a ``BEGIN_DATA_FORMAT`` line).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file; only its first 64 KiB are read (an unreadable file is not CGATS).
+
+    Returns
+    -------
+    bool
+        Whether ``BEGIN_DATA_FORMAT`` occurs there.
+    """
     try:
         with open(path, "r", encoding="utf-8", errors="replace") as fh:
             head = fh.read(65536)
@@ -200,6 +353,25 @@ def read_cgats(path: str | Path, header_only: bool = False) -> CgatsTable:
     ``END_DATA_FORMAT`` (keywords and fields, no rows): a 200 MB table's fields are known
     after its first lines. The rows are held in memory (at most :data:`MAX_ROWS`); to
     process a table of any length in bounded memory use :func:`open_cgats`.
+
+    Parameters
+    ----------
+    path : str or Path
+        The CGATS file.
+    header_only : bool, optional
+        Stop at ``END_DATA_FORMAT``.
+
+    Returns
+    -------
+    CgatsTable
+        The table.
+
+    Raises
+    ------
+    AppearError
+        A missing or unclosed block, ragged rows, duplicate fields, counts that disagree with
+        ``NUMBER_OF_FIELDS`` / ``NUMBER_OF_SETS``, an empty data block or more than
+        :data:`MAX_ROWS` rows (naming the file and line).
     """
     p = require_file(path)
     table = CgatsTable(path=str(p), signature="")
@@ -214,21 +386,40 @@ def read_cgats(path: str | Path, header_only: bool = False) -> CgatsTable:
 
 
 class CgatsStream:
-    """A CGATS table whose header is read and checked (:func:`open_cgats`) and whose rows
-    are read again from the file each time :meth:`rows` is iterated: memory does not grow
-    with the table's length.
+    """A CGATS table whose header is read and checked (:func:`open_cgats`), its rows streamed.
 
-    ``table``: the header (``keywords``, ``fields``, ``format_line``; no rows);
-    ``data_line``: the line of ``BEGIN_DATA``.
+    The rows are read again from the file each time :meth:`rows` is iterated: memory does
+    not grow with the table's length.
+
+    Parameters
+    ----------
+    path : Path
+        The CGATS file.
+    table : CgatsTable
+        The header (``keywords``, ``fields``, ``format_line``; no rows).
+    data_line : int
+        The line of ``BEGIN_DATA``.
     """
 
     def __init__(self, path: Path, table: CgatsTable, data_line: int):
         self.path, self.table, self.data_line = path, table, data_line
 
     def rows(self):
-        """Yield ``(line number, tokens)`` of every data row, in file order; the checks that
-        need the whole block (``END_DATA``, ``NUMBER_OF_SETS``, not empty) are made when
-        the last row has been read."""
+        """Yield ``(line number, tokens)`` of every data row, in file order.
+
+        The checks that need the whole block (``END_DATA``, ``NUMBER_OF_SETS``, not empty)
+        are made when the last row has been read.
+
+        Yields
+        ------
+        tuple of (int, list of str)
+            The line number and the row's tokens.
+
+        Raises
+        ------
+        AppearError
+            As :func:`read_cgats`.
+        """
         fresh = CgatsTable(path=str(self.path), signature="")
         for lineno, toks in _scan(self.path, fresh, False):
             if lineno is not None:
@@ -236,9 +427,26 @@ class CgatsStream:
 
 
 def open_cgats(path: str | Path) -> CgatsStream:
-    """Read and check the header of a CGATS table (up to ``BEGIN_DATA``), not its rows:
-    data format present and closed, no duplicate fields, ``NUMBER_OF_FIELDS`` as listed.
-    Rows follow from :meth:`CgatsStream.rows`, streamed."""
+    """Read and check the header of a CGATS table (up to ``BEGIN_DATA``), not its rows.
+
+    Checks: data format present and closed, no duplicate fields, ``NUMBER_OF_FIELDS`` as
+    listed. Rows follow from :meth:`CgatsStream.rows`, streamed.
+
+    Parameters
+    ----------
+    path : str or Path
+        The CGATS file.
+
+    Returns
+    -------
+    CgatsStream
+        The checked header and the row source.
+
+    Raises
+    ------
+    AppearError
+        A fault of the header (naming the file and line).
+    """
     p = require_file(path)
     table = CgatsTable(path=str(p), signature="")
     scan = _scan(p, table, False)
@@ -358,7 +566,20 @@ def _quote(value: str) -> str:
 
 
 def format_number(x: float, digits: int = 6) -> str:
-    """A deterministic, compact decimal for CGATS data (``digits`` after the point, trailing zeros kept)."""
+    """A deterministic, compact decimal for CGATS data (``digits`` after the point, trailing zeros kept).
+
+    Parameters
+    ----------
+    x : float
+        The value (``-0.0`` is written ``0``).
+    digits : int, optional
+        Digits after the decimal point.
+
+    Returns
+    -------
+    str
+        The fixed-point text.
+    """
     v = float(x)
     if v == 0.0:
         v = 0.0  # no "-0"
@@ -366,9 +587,25 @@ def format_number(x: float, digits: int = 6) -> str:
 
 
 def format_rows(values, digits: int, sep: str) -> list[str]:
-    """Each row of ``values (N, k)`` as :func:`format_number` strings joined by ``sep``, the
-    same text, formatted a row at a time (``v + 0.0`` turns ``-0.0`` into ``0.0`` as
-    :func:`format_number` does)."""
+    """Each row of ``values (N, k)`` as :func:`format_number` strings joined by ``sep``.
+
+    The same text, formatted a row at a time (``v + 0.0`` turns ``-0.0`` into ``0.0`` as
+    :func:`format_number` does).
+
+    Parameters
+    ----------
+    values : array_like, shape (N, k)
+        The numbers.
+    digits : int
+        As :func:`format_number`.
+    sep : str
+        The separator between the values of a row.
+
+    Returns
+    -------
+    list of str
+        N lines, without line ends.
+    """
     import numpy as np
 
     values = np.asarray(values, dtype=float)
@@ -380,16 +617,55 @@ def format_rows(values, digits: int, sep: str) -> list[str]:
 
 def cgats_text(fields: list[str], rows: list[list[str]], keywords: list[tuple[str, str]] = (),
                signature: str = "CGATS.17") -> str:
-    """The text of a CGATS.17 table (tab separated, ``\\n`` line ends, deterministic)."""
+    """The text of a CGATS.17 table (tab separated, ``\\n`` line ends, deterministic).
+
+    Parameters
+    ----------
+    fields : list of str
+        The data format's field names.
+    rows : list of list of str
+        The data rows, each of ``len(fields)`` values (numbers as text are written bare,
+        other text quoted when needed).
+    keywords : list of tuple of (str, str), optional
+        Header ``(name, value)`` lines, written in order before ``NUMBER_OF_FIELDS``.
+    signature : str, optional
+        The first line.
+
+    Returns
+    -------
+    str
+        The whole table.
+
+    Raises
+    ------
+    ValueError
+        A row whose length differs from the fields'.
+    """
     return (cgats_head(fields, len(rows), keywords, signature)
             + "".join(cgats_row(row, len(fields)) for row in rows) + CGATS_TAIL)
 
 
 def cgats_head(fields: list[str], n_rows: int, keywords: list[tuple[str, str]] = (),
                signature: str = "CGATS.17") -> str:
-    """The lines of a CGATS.17 table up to ``BEGIN_DATA`` (``n_rows`` is ``NUMBER_OF_SETS``):
+    """The lines of a CGATS.17 table up to ``BEGIN_DATA``.
+
     :func:`cgats_text` is this, :func:`cgats_row` per row and :data:`CGATS_TAIL`, so a
-    table written row block by row block (:class:`CgatsWriter`) has the same bytes."""
+    table written row block by row block (:class:`CgatsWriter`) has the same bytes.
+
+    Parameters
+    ----------
+    fields : list of str
+        As :func:`cgats_text`.
+    n_rows : int
+        The number of data rows (``NUMBER_OF_SETS``).
+    keywords, signature : optional
+        As :func:`cgats_text`.
+
+    Returns
+    -------
+    str
+        The head, ending with ``BEGIN_DATA`` and a line end.
+    """
     out = [signature, ""]
     for key, value in keywords:
         out.append(f"{key}\t{_quote(value)}")
@@ -403,7 +679,25 @@ def cgats_head(fields: list[str], n_rows: int, keywords: list[tuple[str, str]] =
 
 
 def cgats_row(row, n_fields: int) -> str:
-    """One data line of a CGATS.17 table (tab separated, text quoted, ``\\n`` ended)."""
+    """One data line of a CGATS.17 table (tab separated, text quoted, ``\\n`` ended).
+
+    Parameters
+    ----------
+    row : sequence of str
+        The values.
+    n_fields : int
+        The number of fields the row must have.
+
+    Returns
+    -------
+    str
+        The line.
+
+    Raises
+    ------
+    ValueError
+        ``len(row) != n_fields``.
+    """
     if len(row) != n_fields:
         raise ValueError("row length does not match the fields")
     return "\t".join(_quote(v) if not _is_plain_number(v) else v for v in row) + "\n"
@@ -414,29 +708,83 @@ CGATS_TAIL = "END_DATA\n"
 
 
 class CgatsWriter:
-    """The rows sink of :func:`cgats_writer`: :meth:`write` appends data rows,
-    :meth:`write_lines` data lines already formatted (no ``\\n``; the caller's
-    :func:`cgats_row` equivalent)."""
+    """The rows sink of :func:`cgats_writer`.
+
+    :meth:`write` appends data rows, :meth:`write_lines` data lines already formatted.
+    ``written`` counts the rows appended.
+
+    Parameters
+    ----------
+    fh : file object
+        The open text file, positioned after the head.
+    n_fields : int
+        The number of fields of every row.
+    """
 
     def __init__(self, fh, n_fields: int):
         self._fh, self._n, self.written = fh, n_fields, 0
 
     def write(self, rows) -> None:
-        """Append data rows (lists of strings)."""
+        """Append data rows (lists of strings).
+
+        Parameters
+        ----------
+        rows : sequence of sequence of str
+            The rows, each as :func:`cgats_row` takes it.
+
+        Raises
+        ------
+        ValueError
+            A row of the wrong length.
+        """
         self._fh.write("".join(cgats_row(row, self._n) for row in rows))
         self.written += len(rows)
 
     def write_lines(self, lines) -> None:
+        """Append data lines already formatted (the caller's :func:`cgats_row` equivalent).
+
+        Parameters
+        ----------
+        lines : sequence of str
+            One line per row, without ``\\n`` (e.g. from :func:`format_rows`).
+        """
         self._fh.write("".join(line + "\n" for line in lines))
         self.written += len(lines)
 
 
 @contextlib.contextmanager
 def cgats_writer(path, fields, n_rows: int, keywords=(), inputs=(), signature: str = "CGATS.17"):
-    """Write a CGATS.17 table of ``n_rows`` rows block by block: yields a
-    :class:`CgatsWriter`. Through :func:`appear_cli.fileio.atomic_output`, the file appears,
-    whole, only when every row was written and the block ended without an exception; its
-    bytes are those of :func:`cgats_text` for the same rows."""
+    """Write a CGATS.17 table of ``n_rows`` rows block by block: yields a :class:`CgatsWriter`.
+
+    Through :func:`appear_cli.fileio.atomic_output`, the file appears, whole, only when every
+    row was written and the block ended without an exception; its bytes are those of
+    :func:`cgats_text` for the same rows.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The output file.
+    fields : sequence of str
+        As :func:`cgats_text`.
+    n_rows : int
+        As :func:`cgats_head`.
+    keywords : optional
+        As :func:`cgats_text`.
+    inputs : tuple, optional
+        Input paths the output must not overwrite.
+    signature : str, optional
+        As :func:`cgats_text`.
+
+    Yields
+    ------
+    CgatsWriter
+        The rows sink.
+
+    Raises
+    ------
+    ValueError
+        A number of rows written other than ``n_rows`` (nothing is left behind).
+    """
     from appear_cli.fileio import atomic_output
 
     fields = list(fields)
@@ -458,7 +806,17 @@ def _is_plain_number(v: str) -> bool:
 
 
 def write_cgats(path, fields, rows, keywords=(), inputs=()) -> None:
-    """Write a CGATS.17 table atomically (see :func:`cgats_text`)."""
+    """Write a CGATS.17 table atomically (see :func:`cgats_text`).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The output file.
+    fields, rows, keywords : optional
+        As :func:`cgats_text`.
+    inputs : tuple, optional
+        Input paths the output must not overwrite.
+    """
     from appear_cli.fileio import write_text
 
     write_text(path, cgats_text(list(fields), [list(r) for r in rows], list(keywords)), inputs=inputs)

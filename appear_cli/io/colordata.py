@@ -55,7 +55,21 @@ MAX_CHANNELS = 65535
 def space_channels(space: str) -> int:
     """Number of channels of a colour-space signature ('RGB ' -> 3, 'nc0006' -> 6, '6CLR' -> 6).
 
-    Raises ValueError for an unknown signature. Named data ('nmcl') has none (0).
+    Parameters
+    ----------
+    space : str
+        The colour-space signature (four characters, or six for the iccMAX ``nc``, ``mc``,
+        ``rs``, ``ts``, ``es``, ``bs``, ``sm`` spaces).
+
+    Returns
+    -------
+    int
+        The channel count; named data (``'nmcl'``) has none (0).
+
+    Raises
+    ------
+    ValueError
+        An unknown signature.
     """
     if space == NAMED:
         return 0
@@ -76,10 +90,22 @@ def space_channels(space: str) -> int:
 class ColorData:
     """Colours read from a data file.
 
-    ``values``: (N, n) float64 as written in the file (encoding not applied);
-    ``space``: colour space signature or None (CSV); ``encoding``: one of
-    :data:`ENCODINGS` or None (CSV); ``names``: colour names for named data, else None;
-    ``channels``: channel names (CSV header) or None; ``lines``: source line of each colour.
+    Parameters
+    ----------
+    values : ndarray, shape (N, n)
+        float64 as written in the file (encoding not applied).
+    space : str or None
+        Colour space signature, None for CSV.
+    encoding : str or None
+        One of :data:`ENCODINGS`, None for CSV.
+    names : list of str or None
+        Colour names for named data, else None.
+    channels : list of str or None
+        Channel names (CSV header) or None.
+    lines : list of int
+        Source line of each colour.
+    path : str or None
+        The file read.
     """
 
     values: np.ndarray
@@ -168,7 +194,18 @@ def _reference_rows(path: Path, info: dict):
 
 
 def is_number(text: str) -> bool:
-    """True when ``text`` parses as a float (``nan`` and ``inf`` included)."""
+    """True when ``text`` parses as a float (``nan`` and ``inf`` included).
+
+    Parameters
+    ----------
+    text : str
+        The field.
+
+    Returns
+    -------
+    bool
+        Whether :class:`float` accepts it.
+    """
     try:
         float(text)
         return True
@@ -210,13 +247,22 @@ def _csv_rows(path: Path, info: dict):
 
 
 class ColorDataStream:
-    """A colour data file (CSV when the name ends in ``.csv``, else the reference format)
-    read in blocks, in one pass: memory does not grow with its length.
+    """A colour data file read in blocks, in one pass: memory does not grow with its length.
 
-    After construction ``space``, ``encoding``, ``channels`` and ``n_channels`` are known
+    CSV when the name ends in ``.csv``, else the reference format. After construction ``space``, ``encoding``, ``channels`` and ``n_channels`` are known
     (the header, and a CSV's first colour); :meth:`chunks` yields :class:`ColorData` blocks
     (``lines`` of each colour kept) and may run once; ``n`` is the number of colours once
     it has run to the end. A file without colours is refused.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The colour data file.
+
+    Raises
+    ------
+    AppearError
+        A missing file, a malformed header or first colour, or no colours.
     """
 
     def __init__(self, path):
@@ -234,6 +280,23 @@ class ColorDataStream:
         self.n = None
 
     def chunks(self, size: int = CHUNK_ROWS):
+        """Yield the colours as :class:`ColorData` blocks, in file order (one pass only).
+
+        Parameters
+        ----------
+        size : int, optional
+            Colours per block (the last block may be shorter).
+
+        Yields
+        ------
+        ColorData
+            A block, with the ``lines`` of its colours.
+
+        Raises
+        ------
+        AppearError
+            A malformed line (naming the file, line and column).
+        """
         from itertools import chain
 
         named = self.space == NAMED
@@ -260,12 +323,44 @@ class ColorDataStream:
 
 
 def read_reference_text(path) -> ColorData:
-    """Read the reference's text data format (see module docstring), whole."""
+    """Read the reference's text data format (see module docstring), whole.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The text file.
+
+    Returns
+    -------
+    ColorData
+        Every colour (at most :data:`MAX_ROWS`), with space and encoding.
+
+    Raises
+    ------
+    AppearError
+        A malformed header or line, or more than :data:`MAX_ROWS` colours.
+    """
     return _read_whole(path, _reference_rows)
 
 
 def read_csv(path) -> ColorData:
-    """Read a CSV of colours (optional header line of channel names), whole."""
+    """Read a CSV of colours (optional header line of channel names), whole.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The CSV file.
+
+    Returns
+    -------
+    ColorData
+        Every colour, without space or encoding.
+
+    Raises
+    ------
+    AppearError
+        As :func:`read_reference_text`, or no colours.
+    """
     return _read_whole(path, _csv_rows)
 
 
@@ -291,7 +386,18 @@ def _read_whole(path, rows_of) -> ColorData:
 
 
 def read_color_data(path) -> ColorData:
-    """Read a colour data file whole: CSV when the name ends in ``.csv``, else the reference format."""
+    """Read a colour data file whole: CSV when the name ends in ``.csv``, else the reference format.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+
+    Returns
+    -------
+    ColorData
+        As :func:`read_csv` or :func:`read_reference_text`.
+    """
     if str(path).lower().endswith(".csv"):
         return read_csv(path)
     return read_reference_text(path)
@@ -316,7 +422,25 @@ def _row_lines(data: ColorData, csv: bool, precision: int) -> list[str]:
 
 
 def format_reference_text(data: ColorData, precision: int = 9) -> str:
-    """The reference text format for ``data`` (space and encoding must be set)."""
+    """The reference text format for ``data`` (space and encoding must be set).
+
+    Parameters
+    ----------
+    data : ColorData
+        The colours.
+    precision : int, optional
+        Digits after the decimal point.
+
+    Returns
+    -------
+    str
+        The file's text.
+
+    Raises
+    ------
+    ValueError
+        ``data`` has no space or no encoding.
+    """
     return "\n".join(_header_lines(data, False) + _row_lines(data, False, precision)) + "\n"
 
 
@@ -330,19 +454,50 @@ def _fmt(v: float, fmt: str) -> str:
 
 
 def format_csv(data: ColorData, precision: int = 9) -> str:
-    """CSV text for ``data`` (a header line when channel names are known)."""
+    """CSV text for ``data`` (a header line when channel names are known).
+
+    Parameters
+    ----------
+    data, precision
+        As :func:`format_reference_text`.
+
+    Returns
+    -------
+    str
+        The file's text.
+    """
     return "\n".join(_header_lines(data, True) + _row_lines(data, True, precision)) + "\n"
 
 
 class ColorDataWriter:
-    """The sink of :func:`color_data_writer`: :meth:`write` appends a :class:`ColorData`
-    block (its ``values``, and ``names`` for named colours)."""
+    """The sink of :func:`color_data_writer`: :meth:`write` appends a block of colours.
+
+    Parameters
+    ----------
+    fh : file object
+        The open text file, positioned after the header.
+    header : ColorData
+        Gives the space, encoding and channel names.
+    csv : bool
+        Write CSV rows, else the reference format's.
+    precision : int
+        Digits after the decimal point.
+    """
 
     def __init__(self, fh, header: ColorData, csv: bool, precision: int):
         self._fh, self._header, self._csv, self._precision = fh, header, csv, precision
         self._first = True
 
     def write(self, values, names=None) -> None:
+        """Append a block of colours.
+
+        Parameters
+        ----------
+        values : array_like, shape (N, n)
+            The colours' values.
+        names : list of str, optional
+            Their names, for named colours.
+        """
         block = ColorData(np.asarray(values, dtype=np.float64), self._header.space, self._header.encoding,
                           names, self._header.channels)
         lines = _row_lines(block, self._csv, self._precision)
@@ -359,11 +514,33 @@ class ColorDataWriter:
 
 @contextlib.contextmanager
 def color_data_writer(path, header: ColorData, inputs: tuple = (), precision: int = 9):
-    """Write colour data block by block (CSV for ``*.csv``, else the reference format;
-    ``header`` gives the space, encoding and channel names): yields a
-    :class:`ColorDataWriter`. Through :func:`appear_cli.fileio.atomic_output`, the file
-    appears only when the block ends without an exception; its bytes are those of
-    :func:`write_color_data` for the same colours."""
+    """Write colour data block by block: yields a :class:`ColorDataWriter`.
+
+    CSV for ``*.csv``, else the reference format. Through
+    :func:`appear_cli.fileio.atomic_output`, the file appears only when the block ends
+    without an exception; its bytes are those of :func:`write_color_data` for the same colours.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The output file.
+    header : ColorData
+        Gives the space, encoding and channel names (its values are not written).
+    inputs : tuple, optional
+        Input paths the output must not overwrite.
+    precision : int, optional
+        Digits after the decimal point.
+
+    Yields
+    ------
+    ColorDataWriter
+        The sink.
+
+    Raises
+    ------
+    AppearError
+        As :func:`check_color_data_output`.
+    """
     from appear_cli.fileio import atomic_output
 
     check_color_data_output(path, inputs)
@@ -384,8 +561,23 @@ NOT_COLOR_DATA_SUFFIXES = (".tif", ".tiff", ".png", ".jpg", ".jpeg", ".json", ".
 
 
 def check_color_data_output(path, inputs: tuple = ()) -> None:
-    """Refuse ``path`` as a colour data output before any work: what
-    :func:`appear_cli.fileio.check_output` refuses, and a name of another format."""
+    """Refuse ``path`` as a colour data output before any work.
+
+    What :func:`appear_cli.fileio.check_output` refuses, and a name of another format
+    (:data:`NOT_COLOR_DATA_SUFFIXES`).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The intended output.
+    inputs : tuple, optional
+        Input paths the output must not overwrite.
+
+    Raises
+    ------
+    AppearError
+        The name of another format, or an output :func:`~appear_cli.fileio.check_output` refuses.
+    """
     from appear_cli.fileio import check_output
 
     suffix = Path(path).suffix.lower()
@@ -396,7 +588,17 @@ def check_color_data_output(path, inputs: tuple = ()) -> None:
 
 
 def write_color_data(path, data: ColorData, inputs: tuple = (), precision: int = 9) -> None:
-    """Write ``data`` atomically: CSV for ``*.csv``, else the reference text format."""
+    """Write ``data`` atomically: CSV for ``*.csv``, else the reference text format.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The output file.
+    data : ColorData
+        The colours.
+    inputs, precision : optional
+        As :func:`color_data_writer`.
+    """
     check_color_data_output(path, inputs)
     text = (format_csv(data, precision) if str(path).lower().endswith(".csv")
             else format_reference_text(data, precision))

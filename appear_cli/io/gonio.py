@@ -63,10 +63,45 @@ _ANGLE_NAMES = ("theta_i", "theta_r", "phi_i", "phi_r")
 class GonioTable:
     """Gonio measurements, one row per sample and geometry (all arrays have ``n`` rows).
 
-    ``theta_i, theta_r``: in-plane angles in the GUIDE.md convention (for out-of-plane rows
-    ``theta_r`` is the signed zenith of V projected on the plane of incidence and ``inplane`` is
-    False); ``L``, ``V``: unit vectors; ``xyz``: reflectance-factor XYZ, Y = 100 scale;
-    ``spectra``: reflectance factors on ``grid`` (or None); ``device``: device columns.
+    Parameters
+    ----------
+    source : str
+        The file read (named in errors).
+    samples : list of str
+        The sample names, in order of first appearance.
+    sample_index : ndarray of int, shape (n,)
+        Each row's index into ``samples``.
+    theta_i, theta_r : ndarray, shape (n,)
+        In-plane angles in degrees, GUIDE.md convention (for out-of-plane rows ``theta_r`` is
+        the signed zenith of V projected on the plane of incidence).
+    L, V : ndarray, shape (n, 3)
+        Unit vectors to the light and to the detector.
+    inplane : ndarray of bool, shape (n,)
+        Whether the row's geometry lies in the plane of incidence.
+    xyz : ndarray, shape (n, 3)
+        Reflectance-factor XYZ, Y = 100 scale.
+    illuminant : str
+        The illuminant of ``xyz``.
+    observer : str
+        The observer of ``xyz`` (``"2"`` or ``"10"``).
+    white : ndarray, shape (3,)
+        XYZ of the perfect diffuser, Y = 100.
+    spectra : ndarray, shape (n, bands), optional
+        Reflectance factors on ``grid`` (None for XYZ tables).
+    grid : Grid, optional
+        The wavelength grid of ``spectra``.
+    device : dict, optional
+        Device columns, name -> ndarray of shape (n,).
+    lines : ndarray of int, shape (n,), optional
+        The source line of each row.
+    excluded : list, optional
+        Rows dropped with ``on_invalid="exclude"``, with the reason.
+    notes : list of str, optional
+        What the reader noted (defaults taken, conversions).
+    convention : str, optional
+        The angle convention of the file.
+    quantity : str, optional
+        One of :data:`QUANTITIES`: what the file's values were.
     """
 
     source: str
@@ -92,10 +127,27 @@ class GonioTable:
 
     @property
     def n(self) -> int:
+        """The number of rows."""
         return int(self.theta_i.shape[0])
 
     def rows_of(self, sample) -> np.ndarray:
-        """Row indices of ``sample`` (its name), in file order."""
+        """Row indices of ``sample`` (its name), in file order.
+
+        Parameters
+        ----------
+        sample : str
+            The sample's name.
+
+        Returns
+        -------
+        ndarray of int
+            The indices.
+
+        Raises
+        ------
+        AppearError
+            No such sample.
+        """
         if sample not in self.samples:
             raise AppearError(f"no sample {sample!r} in the table", where=self.source)
         return np.flatnonzero(self.sample_index == self.samples.index(sample))
@@ -107,12 +159,30 @@ class GonioTable:
         return np.degrees(np.arccos(c))
 
     def regions(self) -> np.ndarray:
+        """Region name per row, by aspecular angle (see :func:`appear_cli.brdf.geometry.region_of`).
+
+        Returns
+        -------
+        ndarray of object, shape (n,)
+            ``"specular"``, ``"near_specular"`` or ``"diffuse"``.
+        """
         from appear_cli.brdf.geometry import region_of
 
         return region_of(np.zeros(self.n), self.aspecular())
 
     def subset(self, rows) -> "GonioTable":
-        """A table of the given rows (samples renumbered, order kept)."""
+        """A table of the given rows (samples renumbered, order kept).
+
+        Parameters
+        ----------
+        rows : array_like of int
+            Row indices.
+
+        Returns
+        -------
+        GonioTable
+            The rows' table, with the same metadata.
+        """
         rows = np.asarray(rows, dtype=int)
         names = [self.samples[i] for i in dict.fromkeys(self.sample_index[rows].tolist())]
         remap = {self.samples.index(nm): k for k, nm in enumerate(names)}
@@ -140,6 +210,34 @@ def read_gonio(path, convention: str | None = None, quantity: str | None = None,
     (default for CSV/CGATS) or ``"brdf"`` (values times pi; default for BiRD);
     ``on_invalid``: ``"error"`` or ``"exclude"``; ``spectral_scale``: 1 (default) or 100 when
     spectral values are in percent.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The gonio file.
+    convention : str, optional
+        ``"guide"`` or ``"seed"``, for in-plane tables (a CSV comment line may give it).
+    quantity : str, optional
+        One of :data:`QUANTITIES`.
+    illuminant : str, optional
+        Illuminant for the XYZ of spectral rows.
+    observer : str, optional
+        Observer for the XYZ of spectral rows (``"2"`` or ``"10"``).
+    on_invalid : str, optional
+        ``"error"`` or ``"exclude"`` (bad rows dropped and listed in ``excluded``).
+    spectral_scale : float, optional
+        1 or 100 (spectral values in percent).
+
+    Returns
+    -------
+    GonioTable
+        The measurements.
+
+    Raises
+    ------
+    AppearError
+        An unknown option value, an empty or oversized file, or a bad value or row (naming
+        the file and line).
     """
     p = require_file(path, "gonio file")
     if on_invalid not in ("error", "exclude"):
@@ -605,6 +703,29 @@ def format_gonio_csv(samples, theta_i, theta_r, values, columns, device=None,
     ``theta_i, theta_r`` are in the GUIDE.md convention and written in ``convention``;
     ``values (n, k)`` under ``columns`` (for example ``X, Y, Z`` or ``nm380 ...``); numbers are
     written with ``repr`` precision trimmed to 8 significant digits (deterministic).
+
+    Parameters
+    ----------
+    samples : sequence of str
+        The sample name of each row.
+    theta_i, theta_r : array_like, shape (n,)
+        Angles in degrees, GUIDE.md convention.
+    values : array_like, shape (n, k)
+        The value columns.
+    columns : sequence of str
+        Their k names.
+    device : dict, optional
+        Device columns, name -> values of shape (n,), written before the values.
+    convention : str, optional
+        The convention the angles are written in (``"guide"`` or ``"seed"``), declared in a
+        comment line.
+    comments : sequence of str, optional
+        Comment lines written first.
+
+    Returns
+    -------
+    str
+        The CSV text.
     """
     from appear_cli.brdf.geometry import from_ours
 
