@@ -78,6 +78,10 @@ MODULES = (
     "appear_cli.iccmax.float32",
     "appear_cli.errors",
     "appear_cli.io.tiff",
+    "appear_cli.io.appearance",
+    "appear_cli.io.cgats",
+    "appear_cli.io.colordata",
+    "appear_cli.io.gonio",
     "appear_cli.defaults",
     "appear_cli.progress",
     "appear_cli.colorimetry",
@@ -126,6 +130,11 @@ MODULES = (
     "appear_cli.iccmax.validate.header",
     "appear_cli.iccmax.validate.rules",
     "appear_cli.iccmax.validate.structure",
+    "appear_cli.iccmax.binary.header",
+    "appear_cli.iccmax.binary.stream",
+    "appear_cli.iccmax.binary.numbers",
+    "appear_cli.iccmax.binary.positions",
+    "appear_cli.iccmax.binary.registry",
 )
 
 _RULE = re.compile(r"^-{3,}$")
@@ -201,9 +210,13 @@ def signature_names(func, skip_first: bool = False) -> list[str]:
     Returns
     -------
     list of str
-        The names in the order of the signature.
+        The names in the order of the signature; none for a class whose signature
+        cannot be read (an exception class inheriting the built-in constructor).
     """
-    params = list(inspect.signature(func).parameters.values())
+    try:
+        params = list(inspect.signature(func).parameters.values())
+    except ValueError:                      # e.g. ``class KeepRaw(Exception)``
+        return []
     if skip_first and params:
         params = params[1:]
     stars = {inspect.Parameter.VAR_POSITIONAL: "*", inspect.Parameter.VAR_KEYWORD: "**"}
