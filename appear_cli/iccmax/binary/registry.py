@@ -27,24 +27,62 @@ from appear_cli.iccmax.binary.caps import MAX_DEPTH
 
 
 def sig_int(text: str) -> int:
-    """A 4-character signature as its 32-bit value ('mpet' -> 0x6D706574)."""
+    """A 4-character signature as its 32-bit value ('mpet' -> 0x6D706574).
+
+    Parameters
+    ----------
+    text : str
+        The signature, 4 latin-1 characters.
+
+    Returns
+    -------
+    int
+        The big-endian value.
+    """
     return int.from_bytes(text.encode("latin-1"), "big")
 
 
 def sig_str(value: int) -> str:
-    """A 32-bit signature as 4 characters (latin-1)."""
+    """A 32-bit signature as 4 characters (latin-1); the inverse of :func:`sig_int`.
+
+    Parameters
+    ----------
+    value : int
+        The signature's value.
+
+    Returns
+    -------
+    str
+        The 4 characters.
+    """
     return value.to_bytes(4, "big").decode("latin-1")
 
 
 class KeepRaw(Exception):
-    """Raised by a reader whose tag cannot be written as the reference's XML (a text
-    XML cannot hold): the tag is then kept as raw bytes, as for an unknown type."""
+    """Raised by a reader whose tag cannot be written as the reference's XML.
+
+    Such a tag holds what a text XML cannot; it is then kept as raw bytes, as for an
+    unknown type.
+    """
 
 
 @dataclass(frozen=True)
 class Codec:
-    """One binary type: ``signature`` (4 characters), the XML element name decode writes,
-    the other XML names encode accepts for it, and the two functions."""
+    """One binary type: its signature, its XML element names and its two functions.
+
+    Parameters
+    ----------
+    signature : str
+        The type signature, 4 characters.
+    xml_name : str
+        The XML element name decode writes.
+    read : callable
+        ``read(r, ctx) -> element``, as the module's documentation describes.
+    write : callable
+        ``write(w, node, ctx, start)``, as the module's documentation describes.
+    xml_aliases : tuple of str, optional
+        Other XML names encode accepts for it.
+    """
 
     signature: str
     xml_name: str
@@ -54,6 +92,7 @@ class Codec:
 
     @property
     def sig(self) -> int:
+        """The signature's 32-bit value (:func:`sig_int`)."""
         return sig_int(self.signature)
 
 
@@ -77,12 +116,39 @@ def _register(codec: Codec, by_sig: dict, by_xml: dict) -> Codec:
 
 
 def register_tag_type(codec: Codec) -> Codec:
-    """Add a tag-type codec (a later registration of the same signature replaces it)."""
+    """Add a tag-type codec (a later registration of the same signature replaces it).
+
+    Parameters
+    ----------
+    codec : Codec
+        The codec.
+
+    Returns
+    -------
+    Codec
+        ``codec``, so that a module can keep it.
+
+    Raises
+    ------
+    ValueError
+        The signature is not 4 characters.
+    """
     return _register(codec, TAG_TYPES, TAG_TYPES_BY_XML)
 
 
 def register_element(codec: Codec) -> Codec:
-    """Add a multi-process-element codec."""
+    """Add a multi-process-element codec.
+
+    Parameters
+    ----------
+    codec : Codec
+        As :func:`register_tag_type`.
+
+    Returns
+    -------
+    Codec
+        ``codec``.
+    """
     return _register(codec, ELEMENTS, ELEMENTS_BY_XML)
 
 
@@ -90,11 +156,21 @@ def register_element(codec: Codec) -> Codec:
 class Context:
     """What codecs need besides the bytes or the node.
 
-    ``where``: the file (and tag) named in errors; ``base_dir``: the folder that files named
-    by an XML profile (imports, data files) are resolved in (encoding only); ``header``: the
-    profile header's fields as :func:`appear_cli.iccmax.binary.header.decode_header` gives
-    them (colour spaces for lut and named-colour types); ``now``: the date written for
-    ``CreationDateTime`` "now"; ``depth``: nesting of tag arrays / structures / sub-elements.
+    Parameters
+    ----------
+    where : str
+        The file (and tag) named in errors.
+    base_dir : pathlib.Path or None, optional
+        The folder that files named by an XML profile (imports, data files) are resolved in
+        (encoding only).
+    header : dict, optional
+        The profile header's fields as :func:`appear_cli.iccmax.binary.header.header_info`
+        gives them (colour spaces for lut and named-colour types).
+    now : tuple of int, optional
+        The date (year, month, day, hour, minute, second) written for ``CreationDateTime``
+        "now".
+    depth : int, optional
+        Nesting of tag arrays / structures / sub-elements.
     """
 
     where: str
@@ -104,13 +180,53 @@ class Context:
     depth: int = 0
 
     def nested(self, what: str) -> "Context":
-        """One level deeper; refuses beyond :data:`~.caps.MAX_DEPTH`."""
+        """One level deeper; refuses beyond :data:`~.caps.MAX_DEPTH`.
+
+        Parameters
+        ----------
+        what : str
+            What is nested, named in the error.
+
+        Returns
+        -------
+        Context
+            A copy with ``depth`` one more.
+
+        Raises
+        ------
+        AppearError
+            The nesting would exceed ``MAX_DEPTH``.
+        """
         if self.depth + 1 > MAX_DEPTH:
             raise AppearError(f"{what} nested deeper than {MAX_DEPTH} levels", where=self.where)
         return replace(self, depth=self.depth + 1)
 
     def at(self, where: str) -> "Context":
+        """A copy naming another place in errors.
+
+        Parameters
+        ----------
+        where : str
+            The file and tag, e.g. ``"profile.icc: tag 'A2B0'"``.
+
+        Returns
+        -------
+        Context
+            The copy.
+        """
         return replace(self, where=where)
 
     def fail(self, message: str):
+        """Raise the error of a bad profile at ``where``.
+
+        Parameters
+        ----------
+        message : str
+            What is wrong.
+
+        Raises
+        ------
+        AppearError
+            Always.
+        """
         raise AppearError(message, where=self.where)
