@@ -36,7 +36,18 @@ UNKNOWN_TYPE_XML = "PrivateType"
 
 
 def is_binary(data: bytes) -> bool:
-    """True when ``data`` starts like a binary ICC profile ('acsp' at byte 36)."""
+    """True when ``data`` starts like a binary ICC profile ('acsp' at byte 36).
+
+    Parameters
+    ----------
+    data : bytes
+        The file's first bytes (at least 40 for a True answer).
+
+    Returns
+    -------
+    bool
+        Whether the header's magic number is there.
+    """
     return len(data) >= 40 and data[36:40] == b"acsp"
 
 
@@ -57,7 +68,22 @@ def _type_codec(node, ctx: Context) -> tuple[Codec | None, int]:
 
 
 def write_tag(w: ByteWriter, node, ctx: Context) -> None:
-    """Write one tag (type signature, reserved, body) from its XML type element."""
+    """Write one tag (type signature, reserved, body) from its XML type element.
+
+    Parameters
+    ----------
+    w : ByteWriter
+        The profile's writer, at the tag's first byte.
+    node : lxml.etree._Element
+        The tag type element (``PrivateType`` with ``UnknownData``: raw bytes).
+    ctx : Context
+        The conversion context, naming the tag.
+
+    Raises
+    ------
+    AppearError
+        An unknown tag type without ``UnknownData``, or what the type's codec refuses.
+    """
     start = w.tell()
     codec, sig = _type_codec(node, ctx)
     w.sig(sig)
@@ -70,7 +96,29 @@ def write_tag(w: ByteWriter, node, ctx: Context) -> None:
 
 
 def read_tag(r: ByteReader, ctx: Context):
-    """Read one tag from a reader whose window is exactly the tag; returns its XML element."""
+    """Read one tag from a reader whose window is exactly the tag.
+
+    A type without a codec, or one whose codec raises
+    :class:`~appear_cli.iccmax.binary.registry.KeepRaw`, is kept as
+    ``<PrivateType><UnknownData>`` (as the reference does).
+
+    Parameters
+    ----------
+    r : ByteReader
+        A reader over the tag's bytes.
+    ctx : Context
+        As :func:`write_tag`.
+
+    Returns
+    -------
+    lxml.etree._Element
+        The tag type's XML element, without ``TagSignature``.
+
+    Raises
+    ------
+    AppearError
+        The tag is truncated or its data is inconsistent.
+    """
     r.need(8, "tag type signature and reserved field")
     sig = r.sig("tag type signature")
     codec = TAG_TYPES.get(sig_str(sig))
@@ -146,9 +194,28 @@ def _collect_tags(tags_node, ctx: Context) -> tuple[list, list]:
 def encode(root, base_dir=None, where: str = "<xml>", now: tuple | None = None) -> bytes:
     """The binary profile ``iccFromXml`` writes from the XML tree ``root``.
 
-    ``base_dir``: folder of the XML (imports and data files resolve inside it); ``now``:
-    the date (year, month, day, hour, minute, second) written for ``CreationDateTime`` "now"
-    (default 2000-01-01T00:00:00, so that the output is deterministic).
+    Parameters
+    ----------
+    root : lxml.etree._Element
+        The ``<IccProfile>`` element.
+    base_dir : pathlib.Path or None, optional
+        Folder of the XML (imports and data files resolve inside it).
+    where : str, optional
+        The file named in errors.
+    now : tuple of int or None, optional
+        The date (year, month, day, hour, minute, second) written for ``CreationDateTime``
+        "now"; None: 2000-01-01T00:00:00, so that the output is deterministic.
+
+    Returns
+    -------
+    bytes
+        The whole profile, size field and (where written) profile ID filled.
+
+    Raises
+    ------
+    AppearError
+        No ``<IccProfile>`` root or ``Header``, a bad tag, or a profile larger than
+        :data:`~appear_cli.iccmax.binary.caps.MAX_PROFILE_BYTES`.
     """
     if root is None or root.tag != "IccProfile":
         raise AppearError(f"root element is <{getattr(root, 'tag', None)}>, <IccProfile> "
@@ -194,7 +261,27 @@ def encode(root, base_dir=None, where: str = "<xml>", now: tuple | None = None) 
 
 
 def read_tag_table(data: bytes, where: str) -> tuple[dict, list]:
-    """Header fields and the tag table [(sig, offset, size)], every entry checked."""
+    """Header fields and the tag table [(sig, offset, size)], every entry checked.
+
+    Parameters
+    ----------
+    data : bytes
+        The whole binary profile.
+    where : str
+        The file named in errors.
+
+    Returns
+    -------
+    tuple of (dict, list)
+        The fields of :func:`~appear_cli.iccmax.binary.header.read_header_fields` and the
+        table's entries in file order.
+
+    Raises
+    ------
+    AppearError
+        Not a profile, a size field that differs from the file's length, too many tags, or
+        an entry lying outside the file.
+    """
     if len(data) > MAX_PROFILE_BYTES:
         raise AppearError(f"profile larger than {MAX_PROFILE_BYTES} bytes", where=where)
     r = ByteReader(data, where)
@@ -219,7 +306,26 @@ def read_tag_table(data: bytes, where: str) -> tuple[dict, list]:
 
 
 def decode(data: bytes, where: str = "<binary>"):
-    """The XML tree of a binary profile (the object model ``load_profile`` runs)."""
+    """The XML tree of a binary profile (the object model ``load_profile`` runs).
+
+    Parameters
+    ----------
+    data : bytes
+        The whole binary profile.
+    where : str, optional
+        The file named in errors.
+
+    Returns
+    -------
+    lxml.etree._Element
+        The ``<IccProfile>`` element; tags sharing the same bytes are one element with
+        several ``TagSignature`` children.
+
+    Raises
+    ------
+    AppearError
+        As :func:`read_tag_table`, or a bad tag.
+    """
     f, table = read_tag_table(data, where)
     ctx = Context(where=where, header=header_info(f))
     root = new("IccProfile")
