@@ -41,10 +41,20 @@ EXTRAPOLATIONS = ("linear", "constant")
 class SpectralSet:
     """Reflectance spectra on a grid.
 
-    ``names``: one per sample; ``reflectance``: ``(N, grid.n)`` in [0, 1] (not clipped above);
-    ``grid``: a :class:`~appear_cli.colorimetry.Grid`; ``columns``: other fields of the file,
-    name -> list of strings; ``report``: what reading did (scale, interpolation, extrapolation);
-    ``source``: the file name or a label.
+    Parameters
+    ----------
+    names : list of str
+        One per sample.
+    reflectance : ndarray, shape (N, grid.n)
+        Reflectance in [0, 1] (not clipped above).
+    grid : Grid, optional
+        The :class:`~appear_cli.colorimetry.Grid` of ``reflectance``.
+    columns : dict, optional
+        Other fields of the file, name -> list of strings.
+    report : dict, optional
+        What reading did (scale, interpolation, extrapolation).
+    source : str, optional
+        The file name or a label.
     """
 
     names: list
@@ -63,6 +73,18 @@ class SpectralSet:
         return spectra_digest(self.reflectance, self.grid)
 
     def subset(self, index) -> "SpectralSet":
+        """The spectra of the given samples (names, columns and report kept).
+
+        Parameters
+        ----------
+        index : array_like of int
+            Sample indices.
+
+        Returns
+        -------
+        SpectralSet
+            The samples' set.
+        """
         idx = np.asarray(index)
         return SpectralSet(names=[self.names[i] for i in idx], reflectance=self.reflectance[idx],
                            grid=self.grid, columns={k: [v[i] for i in idx] for k, v in self.columns.items()},
@@ -70,6 +92,20 @@ class SpectralSet:
 
 
 def spectra_digest(reflectance, grid: Grid) -> str:
+    """SHA-256 of a reflectance array (little-endian float64) and its grid.
+
+    Parameters
+    ----------
+    reflectance : array_like, shape (N, grid.n)
+        The spectra.
+    grid : Grid
+        Their wavelength grid.
+
+    Returns
+    -------
+    str
+        The hexadecimal digest.
+    """
     h = hashlib.sha256(str(grid).encode())
     h.update(np.ascontiguousarray(reflectance, dtype="<f8").tobytes())
     return h.hexdigest()
@@ -77,7 +113,17 @@ def spectra_digest(reflectance, grid: Grid) -> str:
 
 @dataclass
 class XyzSet:
-    """XYZ values (Y = 100 scale) read from a table: ``names``, ``xyz (N, 3)``, ``columns``, ``report``."""
+    """XYZ values (Y = 100 scale) read from a table.
+
+    Parameters
+    ----------
+    names : list of str
+        One per sample.
+    xyz : ndarray, shape (N, 3)
+        The XYZ values, Y = 100 scale.
+    columns, report, source : optional
+        As :class:`SpectralSet`.
+    """
 
     names: list
     xyz: np.ndarray
@@ -94,6 +140,26 @@ def read_spectra(path, grid: Grid = DEFAULT_GRID, extrapolation: str = "linear")
 
     The whole table is held (at most :data:`appear_cli.io.cgats.MAX_ROWS` rows): a training
     set is needed whole by the fit. :class:`SpectraStream` reads one of any length in blocks.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The CGATS or CSV table.
+    grid : Grid, optional
+        The working grid.
+    extrapolation : str, optional
+        One of :data:`EXTRAPOLATIONS` (seed 2.2.1: ``linear`` from the two end samples).
+
+    Returns
+    -------
+    SpectralSet
+        The aligned spectra.
+
+    Raises
+    ------
+    AppearError
+        An unknown extrapolation, a malformed table, a value that is not a finite or plausible
+        number, or wavelengths that cannot be aligned to ``grid``.
     """
     if extrapolation not in EXTRAPOLATIONS:
         raise AppearError(f"unknown extrapolation {extrapolation!r}; use linear or constant")
@@ -116,11 +182,21 @@ def _check_finite_spectra(values, wl, lines, p) -> None:
 
 
 class TableSource:
-    """A CGATS or CSV table (one row per sample) whose header is read and checked and whose
-    rows are read again from the file at each :meth:`rows` call, streamed.
+    """A CGATS or CSV table (one row per sample) whose header is read and checked, rows streamed.
 
-    ``fields``: the field names (CGATS data format, CSV first row); ``header_line``: their
-    line; ``fmt``: ``"cgats"`` or ``"csv"``.
+    The rows are read again from the file at each :meth:`rows` call. ``fields``: the field
+    names (CGATS data format, CSV first row); ``header_line``: their line; ``fmt``:
+    ``"cgats"`` or ``"csv"``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The table.
+
+    Raises
+    ------
+    AppearError
+        A missing file or a malformed header.
     """
 
     def __init__(self, path):
@@ -140,8 +216,21 @@ class TableSource:
             self.fmt = "csv"
 
     def rows(self):
-        """Yield ``(line number, cells)`` of every data row; every row has as many cells
-        as there are fields (a ragged row is an error naming its line and column)."""
+        """Yield ``(line number, cells)`` of every data row.
+
+        Every row has as many cells as there are fields (a ragged row is an error naming its
+        line and column).
+
+        Yields
+        ------
+        tuple of (int, list of str)
+            The line number and the row's cells.
+
+        Raises
+        ------
+        AppearError
+            A ragged row, or no data rows.
+        """
         if self._cgats is not None:
             yield from self._cgats.rows()
             return
@@ -159,7 +248,18 @@ class TableSource:
             raise AppearError("no data rows below the header", where=located(self.path, self.header_line))
 
     def chunks(self, size: int):
-        """The rows in lists of at most ``size`` ``(line, cells)`` pairs."""
+        """The rows in lists of at most ``size`` ``(line, cells)`` pairs.
+
+        Parameters
+        ----------
+        size : int
+            Rows per block (the last may be shorter).
+
+        Yields
+        ------
+        list of tuple
+            The block, as :meth:`rows` yields them.
+        """
         block = []
         for item in self.rows():
             block.append(item)
@@ -341,8 +441,34 @@ MAX_REFLECTANCE = 1e4
 def align_spectra(wl, values, grid: Grid, extrapolation: str = "linear", where: str | None = None):
     """Scale, interpolate and extrapolate spectra ``values (N, len(wl))`` onto ``grid``.
 
-    Returns ``(R (N, grid.n), report)``. Wavelengths must increase strictly and overlap the
-    grid; otherwise the grid cannot be aligned and an error names ``where``.
+    Wavelengths must increase strictly and overlap the grid; otherwise the grid cannot be
+    aligned and an error names ``where``. Percent is assumed when the largest value exceeds
+    :data:`PERCENT_THRESHOLD`.
+
+    Parameters
+    ----------
+    wl : array_like, shape (n,)
+        The wavelengths of the samples, nm.
+    values : array_like, shape (N, n)
+        The spectra, fraction or percent.
+    grid : Grid
+        The working grid.
+    extrapolation : str, optional
+        As :func:`read_spectra`.
+    where : str, optional
+        ``file:line`` named in an error.
+
+    Returns
+    -------
+    R : ndarray, shape (N, grid.n)
+        The aligned reflectance in [0, 1] scale.
+    report : dict
+        What alignment did (see :meth:`Aligner.report`).
+
+    Raises
+    ------
+    AppearError
+        Wavelengths not finite or not increasing, no overlap with the grid, or implausible values.
     """
     wl = np.asarray(wl, dtype=float)
     values = np.asarray(values, dtype=float)
@@ -368,10 +494,22 @@ def _check_plausible(values, where) -> None:
 
 
 class Aligner:
-    """The alignment of spectra sampled at ``wl`` onto ``grid`` (seed 2.2.1: linear
-    interpolation, ``linear`` or ``constant`` extrapolation clipped at 0), checked once
-    and applied to any number of row blocks: :func:`align_spectra` is one block, a
-    :class:`SpectraStream` many (the same numbers row for row)."""
+    """The alignment of spectra sampled at ``wl`` onto ``grid``, checked once, applied to blocks.
+
+    Seed 2.2.1: linear interpolation, ``linear`` or ``constant`` extrapolation clipped at 0.
+    :func:`align_spectra` is one block, a :class:`SpectraStream` many (the same numbers row
+    for row).
+
+    Parameters
+    ----------
+    wl, grid, extrapolation, where
+        As :func:`align_spectra`.
+
+    Raises
+    ------
+    AppearError
+        As :func:`align_spectra`.
+    """
 
     def __init__(self, wl, grid: Grid, extrapolation: str = "linear", where: str | None = None):
         wl = np.asarray(wl, dtype=float)
@@ -393,8 +531,22 @@ class Aligner:
         self.below, self.above = target[target < lo], target[target > hi]
 
     def apply(self, values, percent: bool):
-        """``(R (N, grid.n), values clipped at 0)`` of a block ``values (N, len(wl))``
-        (``percent``: divided by 100 first)."""
+        """Align one block of spectra.
+
+        Parameters
+        ----------
+        values : array_like, shape (N, len(wl))
+            The spectra.
+        percent : bool
+            Divide by 100 first.
+
+        Returns
+        -------
+        R : ndarray, shape (N, grid.n)
+            The aligned reflectance.
+        clipped : int
+            How many extrapolated values were clipped at 0.
+        """
         wl, target = self.wl, self.target
         lo, hi = wl[0], wl[-1]
         values = np.asarray(values, dtype=float)
@@ -422,7 +574,22 @@ class Aligner:
         return R, clipped
 
     def report(self, percent: bool, clipped: int, rmax: float | None) -> dict:
-        """What alignment did (``rmax``: the largest aligned value, None for no rows)."""
+        """What alignment did, as a JSON-ready dict.
+
+        Parameters
+        ----------
+        percent : bool
+            Whether the values were divided by 100.
+        clipped : int
+            Extrapolated values clipped at 0, over all blocks.
+        rmax : float or None
+            The largest aligned value, None for no rows.
+
+        Returns
+        -------
+        dict
+            Source range and step, grid, scale, interpolation, extrapolation and clipping.
+        """
         below, above = self.below, self.above
         return {
             "source_range_nm": [_t(self.wl[0]), _t(self.wl[-1])],
@@ -466,6 +633,24 @@ def read_xyz(path, scale: str = "auto") -> XyzSet:
     (Y = 1 scale assumed when every Y is at most 1.5); the choice is in ``report``. The
     whole table is held (at most :data:`appear_cli.io.cgats.MAX_ROWS` rows); see
     :class:`XyzStream` for one of any length.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The CGATS or CSV table.
+    scale : str, optional
+        ``"auto"``, ``"1"`` or ``"100"``.
+
+    Returns
+    -------
+    XyzSet
+        The XYZ values on the Y = 100 scale.
+
+    Raises
+    ------
+    AppearError
+        An unknown scale, missing XYZ fields, a value that is not a finite number, or more
+        than :data:`~appear_cli.io.cgats.MAX_ROWS` rows.
     """
     stream = XyzStream(path, scale)
     if stream.n > MAX_ROWS:
@@ -487,6 +672,16 @@ class XyzStream:
     every row (numbers, finite values) while only counting them and taking the largest Y
     (the ``auto`` scale needs all of them). :meth:`chunks` then reads the rows again in
     blocks. ``n``: the number of rows; ``other``: the other fields, in file order.
+
+    Parameters
+    ----------
+    path, scale
+        As :func:`read_xyz`.
+
+    Raises
+    ------
+    AppearError
+        As :func:`read_xyz`.
     """
 
     def __init__(self, path, scale: str = "auto"):
@@ -535,7 +730,18 @@ class XyzStream:
         return out
 
     def chunks(self, size: int = CHUNK_ROWS):
-        """:class:`XyzSet` blocks of at most ``size`` rows (Y = 100 scale), in file order."""
+        """:class:`XyzSet` blocks of at most ``size`` rows (Y = 100 scale), in file order.
+
+        Parameters
+        ----------
+        size : int, optional
+            Rows per block (the last may be shorter).
+
+        Yields
+        ------
+        XyzSet
+            The block.
+        """
         done = 0
         fields = self.source.fields
         for block in self.source.chunks(size):
@@ -555,15 +761,25 @@ class XyzStream:
 
 
 class SpectraStream:
-    """A reflectance table (CGATS, or CSV with one row per sample) of any length in
-    bounded memory, aligned to ``grid`` block by block with the same numbers as
-    :func:`read_spectra`.
+    """A reflectance table of any length in bounded memory, aligned to ``grid`` block by block.
+
+    CGATS, or CSV with one row per sample; the same numbers as :func:`read_spectra`.
 
     :meth:`scan` checks every row (numbers, finite, plausible) while counting them and
     taking the largest value (percent or fraction is decided over the whole table);
     :meth:`chunks` then reads the rows again in blocks. A CSV with one column per sample
     (samples are columns: it cannot be read by rows) is read whole. ``report`` is
     :func:`read_spectra`'s once :meth:`chunks` has run to the end.
+
+    Parameters
+    ----------
+    path, grid, extrapolation
+        As :func:`read_spectra`.
+
+    Raises
+    ------
+    AppearError
+        An unknown extrapolation, no spectral fields, or a header that cannot be aligned.
     """
 
     def __init__(self, path, grid: Grid = DEFAULT_GRID, extrapolation: str = "linear"):
@@ -628,7 +844,18 @@ class SpectraStream:
         return values
 
     def chunks(self, size: int = CHUNK_ROWS):
-        """:class:`SpectralSet` blocks of at most ``size`` samples, in file order."""
+        """:class:`SpectralSet` blocks of at most ``size`` samples, in file order.
+
+        Parameters
+        ----------
+        size : int, optional
+            Samples per block (the last may be shorter).
+
+        Yields
+        ------
+        SpectralSet
+            The aligned block.
+        """
         if self.whole is not None:
             w = self.whole
             for i in range(0, len(w), size):
@@ -656,7 +883,18 @@ class SpectraStream:
 
 
 def has_xyz_fields(path) -> bool:
-    """True when the table (CGATS or CSV) names ``XYZ_X, XYZ_Y, XYZ_Z`` (or ``X, Y, Z``) fields."""
+    """True when the table (CGATS or CSV) names ``XYZ_X, XYZ_Y, XYZ_Z`` (or ``X, Y, Z``) fields.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The table (a missing file has none).
+
+    Returns
+    -------
+    bool
+        Whether the three fields are named.
+    """
     p = Path(path)
     try:
         if not p.is_file():
