@@ -82,6 +82,7 @@ MODULES = (
     "appear_cli.io.cgats",
     "appear_cli.io.colordata",
     "appear_cli.io.gonio",
+    "appear_cli.io.spectra",
     "appear_cli.defaults",
     "appear_cli.progress",
     "appear_cli.colorimetry",
@@ -333,7 +334,7 @@ def test_numpydoc_parameters_match_signatures(module_name):
 #: that are left to others: a new module of these packages is checked without being listed.
 PACKAGES = ("appear_cli.brdf", "appear_cli.sat", "appear_cli.target", "appear_cli.spectral",
             "appear_cli.iccmax.emit", "appear_cli.softproof", "appear_cli.iccmax.validate",
-            "appear_cli.iccmax.mpe")
+            "appear_cli.iccmax.mpe", "appear_cli.io")
 NOT_COVERED = {
     "appear_cli.spectral.jobs": "the spectral area's job functions (issue #17 item 4 reshapes them)",
     "appear_cli.softproof.viewer": "the soft-proof viewer page, left to its own change",
