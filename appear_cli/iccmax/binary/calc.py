@@ -38,7 +38,25 @@ def _sig4(name: str) -> int:
 
 
 def function_ops(node, ctx) -> tuple[list, list]:
-    """(operations, sub-element XML nodes in index order) of a CalculatorElement node."""
+    """(operations, sub-element XML nodes in index order) of a CalculatorElement node.
+
+    Parameters
+    ----------
+    node : lxml.etree._Element
+        The ``CalculatorElement`` node (imports, declarations and ``MainFunction``).
+    ctx : Context
+        The conversion context; its ``base_dir`` resolves imports.
+
+    Returns
+    -------
+    tuple of (list, list)
+        The flattened main function's operations and the sub-elements they call.
+
+    Raises
+    ------
+    AppearError
+        No ``MainFunction``, a function that does not parse, or too many operations.
+    """
     from appear_cli.iccmax.calc.flatten import Scope, channel_map, flatten
     from appear_cli.iccmax.calc.parser import parse_function
     from appear_cli.iccmax.mpe.base import DEFAULT_LIMITS

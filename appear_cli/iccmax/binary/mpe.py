@@ -41,8 +41,31 @@ _STORAGE_BYTES = {STORAGE_F32: 4, STORAGE_F16: 2, STORAGE_U16: 2, STORAGE_U8: 1}
 
 
 def float_values(node, ctx, expected: int | None = None, what: str = "data") -> np.ndarray:
-    """float32 numbers of ``node``'s text (ParseArray): more than ``expected`` is an error,
-    fewer are padded with zeros."""
+    """float32 numbers of ``node``'s text, as ``CIccFloatArray::ParseArray`` reads them.
+
+    More than ``expected`` is an error; fewer are padded with zeros.
+
+    Parameters
+    ----------
+    node : lxml.etree._Element or None
+        The element whose text holds the numbers (None: no numbers).
+    ctx : Context
+        The conversion context (:class:`~appear_cli.iccmax.binary.registry.Context`).
+    expected : int or None, optional
+        The count the element needs; None: as many as there are.
+    what : str, optional
+        What the numbers are, named in the error.
+
+    Returns
+    -------
+    ndarray, shape (expected,) or (n,)
+        The numbers as float32.
+
+    Raises
+    ------
+    AppearError
+        More than ``expected`` numbers, or more than the cap of values.
+    """
     try:
         vals = parse_numbers(node.text if node is not None else "", MAX_VALUES)
     except ValueError as exc:
@@ -58,7 +81,25 @@ def float_values(node, ctx, expected: int | None = None, what: str = "data") -> 
 
 
 def write_stored(w, values, storage: int, ctx) -> None:
-    """Values in a storage type as ``WriteUInt8Float`` ... ``WriteFloat32Float`` write them."""
+    """Values in a storage type as ``WriteUInt8Float`` ... ``WriteFloat32Float`` write them.
+
+    Parameters
+    ----------
+    w : ByteWriter
+        The writer.
+    values : array_like
+        The values (taken as float32; for the integer types on the [0, 1] scale, NaN as 0,
+        clipped and rounded half up).
+    storage : int
+        ``STORAGE_F32``, ``STORAGE_F16``, ``STORAGE_U16`` or ``STORAGE_U8``.
+    ctx : Context
+        As :func:`float_values`.
+
+    Raises
+    ------
+    AppearError
+        An unknown storage type.
+    """
     v = np.asarray(values, dtype=np.float32)
     if storage == STORAGE_F32:
         w.array("f32", v)
@@ -75,6 +116,29 @@ def write_stored(w, values, storage: int, ctx) -> None:
 
 
 def read_stored(r, count: int, storage: int, what: str) -> np.ndarray:
+    """``count`` values in a storage type, read back as :func:`write_stored` writes them.
+
+    Parameters
+    ----------
+    r : ByteReader
+        The reader.
+    count : int
+        How many values.
+    storage : int
+        As :func:`write_stored`.
+    what : str
+        What the values are, named in the error.
+
+    Returns
+    -------
+    ndarray, shape (count,)
+        float32 values (the integer types divided by 65535 or 255).
+
+    Raises
+    ------
+    AppearError
+        An unknown storage type, or a truncated element.
+    """
     if storage not in _STORAGE_BYTES:
         r.fail(f"{what}: unknown storage type {storage}")
     if storage == STORAGE_F32:
@@ -87,8 +151,32 @@ def read_stored(r, count: int, storage: int, what: str) -> np.ndarray:
 
 
 def data_file_values(node, ctx, storage: int, text_scale: bool) -> np.ndarray | None:
-    """Samples in a file named by ``Filename=`` / ``File=`` (``Format`` text or binary,
-    ``Endian``), as the curve and CLUT readers of the reference load them; None if no file."""
+    """Samples in a file named by ``Filename=`` / ``File=``, as the reference's readers load them.
+
+    The file (``Format`` text or binary, ``Endian``) is resolved inside the profile's
+    folder only, as the curve and CLUT readers of the reference load it.
+
+    Parameters
+    ----------
+    node : lxml.etree._Element
+        The element that may name a file.
+    ctx : Context
+        As :func:`float_values`; its ``base_dir`` is the profile's folder.
+    storage : int
+        As :func:`write_stored`: the encoding of a binary file.
+    text_scale : bool
+        A text file holds numbers in the storage type's encoding too; False: as floats.
+
+    Returns
+    -------
+    ndarray or None
+        The samples; None when the element names no file.
+
+    Raises
+    ------
+    AppearError
+        A file outside the profile's folder, missing or unreadable.
+    """
     name = node.get("Filename") or node.get("File")
     if not name:
         return None
@@ -130,7 +218,25 @@ def _range_xml(parent, rng) -> None:
 
 
 def read_element(r: ByteReader, ctx):
-    """One element from a reader whose window is exactly the element."""
+    """One element from a reader whose window is exactly the element.
+
+    Parameters
+    ----------
+    r : ByteReader
+        A reader over the element's bytes, at its signature.
+    ctx : Context
+        As :func:`float_values`.
+
+    Returns
+    -------
+    lxml.etree._Element
+        The element's XML node, with ``InputChannels`` / ``OutputChannels``.
+
+    Raises
+    ------
+    AppearError
+        An unknown element signature, or bad element data.
+    """
     sig = sig_str(r.sig("element signature"))
     reserved = r.u32("element reserved field")
     n_in, n_out = r.u16("element input channels"), r.u16("element output channels")
@@ -147,6 +253,22 @@ def read_element(r: ByteReader, ctx):
 
 
 def write_element(w, node, ctx) -> None:
+    """Write one element (signature, reserved field, channel counts, body) from its XML node.
+
+    Parameters
+    ----------
+    w : ByteWriter
+        The writer, at the element's first byte.
+    node : lxml.etree._Element
+        The element's XML node.
+    ctx : Context
+        As :func:`float_values`.
+
+    Raises
+    ------
+    AppearError
+        An unknown element, or what its codec refuses.
+    """
     codec = ELEMENTS_BY_XML.get(node.tag)
     if codec is None:
         ctx.fail(f"unknown processing element <{node.tag}>")
@@ -392,6 +514,18 @@ _CURVE_READERS = {"curf": _read_segmented, "sngf": _read_single, "clcf": _read_s
 
 
 def write_curve(w, node, ctx) -> None:
+    """Write one curve of a curve set (segmented, single sampled or sampled calculator).
+
+    Parameters
+    ----------
+    w, node, ctx
+        As :func:`write_element`, for a curve.
+
+    Raises
+    ------
+    AppearError
+        An unknown curve element, or bad curve data.
+    """
     fn = _CURVE_WRITERS.get(node.tag)
     if fn is None:
         ctx.fail(f"unknown curve <{node.tag}>")
@@ -399,6 +533,23 @@ def write_curve(w, node, ctx) -> None:
 
 
 def read_curve(r, ctx):
+    """Read one curve of a curve set, dispatching on its signature.
+
+    Parameters
+    ----------
+    r, ctx
+        As :func:`read_element`, for a curve.
+
+    Returns
+    -------
+    lxml.etree._Element
+        The curve's XML node.
+
+    Raises
+    ------
+    AppearError
+        An unknown curve type, or bad curve data.
+    """
     sig = sig_str(r.sig("curve signature"))
     fn = _CURVE_READERS.get(sig)
     if fn is None:
@@ -461,6 +612,27 @@ def _grid(node, ctx, n_in: int) -> list[int]:
 
 
 def clut_points(grid, n_out: int, ctx) -> int:
+    """The number of grid points of a CLUT, checked against the cap before allocating.
+
+    Parameters
+    ----------
+    grid : sequence of int
+        The grid points on each input axis.
+    n_out : int
+        The output channels.
+    ctx : Context
+        As :func:`float_values`.
+
+    Returns
+    -------
+    int
+        The product of ``grid``.
+
+    Raises
+    ------
+    AppearError
+        Points x outputs exceed :data:`~appear_cli.iccmax.binary.caps.MAX_VALUES`.
+    """
     points = 1
     for g in grid:
         points *= g
@@ -471,6 +643,27 @@ def clut_points(grid, n_out: int, ctx) -> int:
 
 
 def clut_table(node, ctx, count: int) -> np.ndarray:
+    """The ``count`` values of a CLUT's ``TableData``, from its text or from a data file.
+
+    Parameters
+    ----------
+    node : lxml.etree._Element
+        The CLUT element.
+    ctx : Context
+        As :func:`data_file_values`.
+    count : int
+        Grid points x output channels.
+
+    Returns
+    -------
+    ndarray, shape (count,)
+        The table's values.
+
+    Raises
+    ------
+    AppearError
+        No ``TableData``, a file holding another count, or more numbers than ``count``.
+    """
     table = node.find("TableData")
     if table is None:
         ctx.fail(f"<{node.tag}> without TableData")
