@@ -48,6 +48,26 @@ def atomic_output(path: str | os.PathLike, inputs: tuple = (),
     ``suffixes`` (``(".tif", ".tiff")``) are the extensions the written format may have;
     another is refused. The yielded path may be opened, truncated and reopened by name
     any number of times (on Linux it is ``/proc/self/fd/N`` of an unnamed file).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The output file (a symlink is written through).
+    inputs : tuple, optional
+        Paths the command reads.
+    suffixes : tuple of str, optional
+        The extensions allowed, lower case with the dot.
+
+    Yields
+    ------
+    Path
+        The temporary file to write.
+
+    Raises
+    ------
+    AppearError
+        What :func:`check_output` refuses, and a write fault (no space left, read-only file
+        system, quota, I/O error), naming ``path``; the previous file is kept.
     """
     parent = check_output(path, inputs, suffixes)
     target = Path(path)
@@ -277,9 +297,26 @@ def _final_target(target: Path) -> Path:
 
 
 def require_file(path: str | os.PathLike, what: str = "file") -> Path:
-    """``path`` as a :class:`Path` if it is an existing regular file; otherwise an
-    :class:`AppearError` naming it that says whether it is missing, a directory, a
-    device, a symlink loop or a name too long."""
+    """``path`` as a :class:`Path` if it is an existing regular file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The input file.
+    what : str, optional
+        What the file is, in the message (``"gonio file"``).
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    AppearError
+        Naming it, saying whether it is missing, a directory, a device, a symlink loop or a
+        name too long.
+    """
     p = Path(path)
     try:
         st = p.stat()
@@ -319,14 +356,30 @@ def _kind(mode: int) -> str:
 
 def check_output(path: str | os.PathLike, inputs: tuple = (),
                  suffixes: tuple[str, ...] | None = None) -> Path:
-    """Refuse ``path`` as an output (AppearError) before anything is written; returns the
-    folder. Commands with several outputs check them all before writing the first, so
-    that a bad second output leaves no first one behind.
+    """Refuse ``path`` as an output (AppearError) before anything is written; returns the folder.
+
+    Commands with several outputs check them all before writing the first, so that a bad
+    second output leaves no first one behind.
 
     Refused: an input (``inputs``), a folder or a name ending in ``/``, a device, FIFO or
     socket (or a symlink to one), a symlink loop, an existing read-only file, a missing or
     non-writable folder, a name too long for the file system, and, with ``suffixes``, an
     extension naming another format.
+
+    Parameters
+    ----------
+    path, inputs, suffixes
+        As :func:`atomic_output`.
+
+    Returns
+    -------
+    Path
+        The folder of ``path`` (``.`` for a bare name).
+
+    Raises
+    ------
+    AppearError
+        One of the refusals above.
     """
     raw = os.fspath(path)
     target = Path(raw)
@@ -400,7 +453,17 @@ def _umask() -> int:
 
 
 def write_text(path: str | os.PathLike, text: str, inputs: tuple = ()) -> None:
-    """Write ``text`` (UTF-8, ``\\n`` line ends) to ``path`` atomically."""
+    """Write ``text`` (UTF-8, ``\\n`` line ends) to ``path`` atomically.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The output file.
+    text : str
+        Its content.
+    inputs : tuple, optional
+        As :func:`atomic_output`.
+    """
     with atomic_output(path, inputs) as tmp:
         tmp.write_text(text, encoding="utf-8", newline="\n")
 
@@ -411,6 +474,23 @@ def dumps_json(obj, where: str | None = None) -> str:
     NaN and infinities are never written (JSON has no such numbers): a value that is one
     raises an :class:`AppearError` naming its key path (``results.patch 3.dE00``), so a
     computation that overflowed is reported instead of written as invalid JSON.
+
+    Parameters
+    ----------
+    obj : object
+        Dicts, lists, strings, numbers, booleans and None.
+    where : str, optional
+        The output named in an error.
+
+    Returns
+    -------
+    str
+        The JSON text, ending with a line end.
+
+    Raises
+    ------
+    AppearError
+        A NaN or infinity in ``obj``.
     """
     try:
         return json.dumps(obj, indent=2, sort_keys=True, allow_nan=False) + "\n"
@@ -448,11 +528,30 @@ _JSON_STRUCT = re.compile(r'"(?:[^"\\]|\\.)*"|[\[\]{}]')
 
 
 def parse_json(text: str, where: str):
-    """Parse JSON from an input file safely: every problem is an :class:`AppearError`
-    ``where:line: ...`` (never a traceback): syntax errors, nesting deeper than
-    :data:`MAX_JSON_DEPTH` (100,000 brackets), integers of more than
+    """Parse JSON from an input file safely: every problem is an :class:`AppearError`.
+
+    The error reads ``where:line: ...`` (never a traceback): syntax errors, nesting deeper
+    than :data:`MAX_JSON_DEPTH` (100,000 brackets), integers of more than
     :data:`MAX_JSON_DIGITS` digits, numbers that overflow to infinity and the non-JSON
-    constants ``NaN`` / ``Infinity``."""
+    constants ``NaN`` / ``Infinity``.
+
+    Parameters
+    ----------
+    text : str
+        The JSON text.
+    where : str
+        The file named in an error.
+
+    Returns
+    -------
+    object
+        The decoded value.
+
+    Raises
+    ------
+    AppearError
+        One of the problems above.
+    """
     from appear_cli.errors import located
 
     if text.count("[") + text.count("{") > MAX_JSON_DEPTH:
@@ -501,9 +600,28 @@ MAX_JSON_FILE_BYTES = 256 * 1024 * 1024
 
 
 def read_json(path: str | os.PathLike, what: str = "JSON file"):
-    """The JSON value of an input file: :func:`require_file`, a size cap, UTF-8, then
-    :func:`parse_json` (depth, digits, NaN refused). Every problem is an :class:`AppearError`
-    naming the file (and line): the one JSON loader of the project."""
+    """The JSON value of an input file: the one JSON loader of the project.
+
+    :func:`require_file`, a size cap (:data:`MAX_JSON_FILE_BYTES`), UTF-8, then
+    :func:`parse_json` (depth, digits, NaN refused).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The JSON file.
+    what : str, optional
+        What the file is, in messages.
+
+    Returns
+    -------
+    object
+        The decoded value.
+
+    Raises
+    ------
+    AppearError
+        Every problem, naming the file (and line).
+    """
     p = require_file(path, what)
     size = p.stat().st_size
     if size > MAX_JSON_FILE_BYTES:
@@ -521,7 +639,18 @@ def read_json(path: str | os.PathLike, what: str = "JSON file"):
 
 
 def write_json(path: str | os.PathLike, obj, inputs: tuple = ()) -> None:
-    """Write ``obj`` as deterministic JSON to ``path`` atomically (NaN / inf refused
-    before the output is touched)."""
+    """Write ``obj`` as deterministic JSON to ``path`` atomically.
+
+    NaN / inf are refused before the output is touched (see :func:`dumps_json`).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The output file.
+    obj : object
+        As :func:`dumps_json`.
+    inputs : tuple, optional
+        As :func:`atomic_output`.
+    """
     text = dumps_json(obj, where=str(path))
     write_text(path, text, inputs)
