@@ -83,6 +83,7 @@ MODULES = (
     "appear_cli.io.colordata",
     "appear_cli.io.gonio",
     "appear_cli.io.spectra",
+    "appear_cli.fileio",
     "appear_cli.defaults",
     "appear_cli.progress",
     "appear_cli.colorimetry",
