@@ -25,7 +25,17 @@ def _xml_safe(text: str) -> bool:
 
 
 def text_node(parent, raw: bytes, encoding: str = "utf-8") -> None:
-    """``<TextData>`` (CDATA) when the text is XML-safe, else ``<HexTextData>``."""
+    """``<TextData>`` (CDATA) when the text is XML-safe, else ``<HexTextData>``.
+
+    Parameters
+    ----------
+    parent : lxml.etree._Element
+        The element the child is added to.
+    raw : bytes
+        The text's bytes as the tag stores them.
+    encoding : str, optional
+        The encoding they are decoded with (bytes that do not decode are written as hex).
+    """
     try:
         text = raw.decode(encoding)
     except UnicodeDecodeError:
@@ -37,7 +47,23 @@ def text_node(parent, raw: bytes, encoding: str = "utf-8") -> None:
 
 
 def parse_text(node, ctx, encoding: str = "utf-8") -> bytes:
-    """The bytes of ``<TextData>`` / ``<HexTextData>`` children (``icXmlParseTextString``)."""
+    """The bytes of ``<TextData>`` / ``<HexTextData>`` children (``icXmlParseTextString``).
+
+    Parameters
+    ----------
+    node : lxml.etree._Element
+        The element holding the children; a ``TextData File=`` is read inside the
+        profile's folder only.
+    ctx : Context
+        The conversion context (:class:`~appear_cli.iccmax.binary.registry.Context`).
+    encoding : str, optional
+        As :func:`text_node`, for encoding the text.
+
+    Returns
+    -------
+    bytes
+        The children's bytes joined, each cut at its first NUL.
+    """
     out = b""
     for el in elements(node):
         if el.tag == "HexTextData" and el.text:
@@ -197,8 +223,30 @@ register_tag_type(Codec("XYZ ", "XYZType", _read_xyz, _write_xyz, ("XYZArrayType
 
 
 def read_data_values(node, ctx, what: str = "Data") -> np.ndarray | None:
-    """The numbers of a ``<Data>`` (or ``<Array>``) child: its text, or the file it names
-    (``File=`` / ``Filename=``, ``Format="text"|"binary"``, ``Encoding=``)."""
+    """The numbers of a ``<Data>`` (or ``<Array>``) child: its text, or the file it names.
+
+    A file is named by ``File=`` / ``Filename=``, with ``Format="text"|"binary"`` and
+    ``Encoding=``, and read inside the profile's folder only.
+
+    Parameters
+    ----------
+    node : lxml.etree._Element
+        The element holding the child.
+    ctx : Context
+        As :func:`parse_text`.
+    what : str, optional
+        The child's name.
+
+    Returns
+    -------
+    ndarray or None
+        The numbers as float64; None without the child.
+
+    Raises
+    ------
+    AppearError
+        A file outside the profile's folder or unreadable, or more numbers than the cap.
+    """
     from appear_cli.errors import AppearError
     from appear_cli.iccmax.binary.caps import MAX_VALUES
 

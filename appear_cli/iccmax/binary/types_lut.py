@@ -43,7 +43,22 @@ def _curve_values(node) -> np.ndarray:
 
 
 def write_curve(w, node, ctx) -> None:
-    """A ``<Curve>`` or ``<ParametricCurve>`` as a 'curv' / 'para' record, padded to 4."""
+    """A ``<Curve>`` or ``<ParametricCurve>`` as a 'curv' / 'para' record, padded to 4.
+
+    Parameters
+    ----------
+    w : ByteWriter
+        The writer, at the record's first byte.
+    node : lxml.etree._Element
+        The ``<Curve>`` (uInt16 entries) or ``<ParametricCurve FunctionType=>`` node.
+    ctx : Context
+        The conversion context (:class:`~appear_cli.iccmax.binary.registry.Context`).
+
+    Raises
+    ------
+    AppearError
+        Another element, bad entries, or a parameter count the function type does not take.
+    """
     if node.tag == "Curve":
         try:
             vals = _curve_values(node)
@@ -70,8 +85,24 @@ def write_curve(w, node, ctx) -> None:
 
 
 def read_curve(r, ctx, parent) -> None:
-    """Read a 'curv' / 'para' record at ``r``'s position into ``parent``; moves past it
-    (and its padding)."""
+    """Read a 'curv' / 'para' record at ``r``'s position into ``parent``.
+
+    The reader moves past the record and its padding.
+
+    Parameters
+    ----------
+    r : ByteReader
+        The reader, at the record's signature.
+    ctx : Context
+        As :func:`write_curve`.
+    parent : lxml.etree._Element
+        The element that gets the ``<Curve>`` or ``<ParametricCurve>`` child.
+
+    Raises
+    ------
+    AppearError
+        An unknown curve type or parametric function type, or a truncated record.
+    """
     sig = sig_str(r.sig("curve signature"))
     r.u32("curve reserved")
     if sig == "curv":
