@@ -23,8 +23,27 @@ EXTENSIONS = {".xml": "xml", ".icc": "icc", ".icm": "icc"}
 
 def output_format(path, to: str | None = None, hint: str = "; name it so or give --to xml|icc"
                   ) -> str:
-    """``"xml"`` or ``"icc"`` for an output path (``to`` overrides the extension); any
-    other extension is refused (``hint`` ends the message)."""
+    """``"xml"`` or ``"icc"`` for an output path (``to`` overrides the extension).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The output path; its extension is one of :data:`EXTENSIONS`.
+    to : str or None, optional
+        ``"xml"`` or ``"icc"``; None: told by the extension.
+    hint : str, optional
+        The end of the message for any other extension.
+
+    Returns
+    -------
+    str
+        ``"xml"`` or ``"icc"``.
+
+    Raises
+    ------
+    AppearError
+        An unknown ``to``, or an extension that says neither.
+    """
     if to is not None:
         if to not in ("xml", "icc"):
             raise AppearError(f"unknown output format {to!r} (xml or icc)", where=str(path))
@@ -37,7 +56,23 @@ def output_format(path, to: str | None = None, hint: str = "; name it so or give
 
 
 def parse_date(text: str | None) -> tuple | None:
-    """``YYYY-MM-DDTHH:MM:SS`` -> a 6-tuple; ``now``: the current UTC time; None: None."""
+    """``YYYY-MM-DDTHH:MM:SS`` -> a 6-tuple; ``now``: the current UTC time; None: None.
+
+    Parameters
+    ----------
+    text : str or None
+        ``YYYY-MM-DD``, ``YYYY-MM-DDTHH:MM:SS`` or ``now``.
+
+    Returns
+    -------
+    tuple of int or None
+        (year, month, day, hour, minute, second), the time zero for a date alone.
+
+    Raises
+    ------
+    AppearError
+        Any other text.
+    """
     if text is None:
         return None
     if text.strip().lower() == "now":
@@ -49,8 +84,16 @@ def parse_date(text: str | None) -> tuple | None:
 
 
 def default_now() -> tuple:
-    """The date written for ``CreationDateTime`` "now": ``SOURCE_DATE_EPOCH`` (UTC) when set,
-    else 2000-01-01T00:00:00, so that the same input gives the same bytes."""
+    """The date written for ``CreationDateTime`` "now", fixed so that output is deterministic.
+
+    ``SOURCE_DATE_EPOCH`` (UTC) when set, else 2000-01-01T00:00:00, so that the same input
+    gives the same bytes.
+
+    Returns
+    -------
+    tuple of int
+        (year, month, day, hour, minute, second).
+    """
     epoch = os.environ.get("SOURCE_DATE_EPOCH")
     if epoch and epoch.strip().isdigit():
         return tuple(time.gmtime(int(epoch))[:6])
@@ -58,13 +101,40 @@ def default_now() -> tuple:
 
 
 def xml_bytes(root) -> bytes:
-    """The XML text of a profile tree (UTF-8, declaration, indented)."""
+    """The XML text of a profile tree (UTF-8, declaration, indented).
+
+    Parameters
+    ----------
+    root : lxml.etree._Element
+        The ``<IccProfile>`` element (indented in place).
+
+    Returns
+    -------
+    bytes
+        The document, ending with a newline.
+    """
     etree.indent(root, space="  ")
     return etree.tostring(root, encoding="UTF-8", xml_declaration=True) + b"\n"
 
 
 def read_any(path):
-    """(tree, kind) of a profile file, XML or binary, told by its first bytes."""
+    """(tree, kind) of a profile file, XML or binary, told by its first bytes.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The profile file.
+
+    Returns
+    -------
+    tuple of (lxml.etree._Element, str)
+        The XML tree and ``"icc"`` or ``"xml"``.
+
+    Raises
+    ------
+    AppearError
+        A missing file, bad XML or a bad binary profile.
+    """
     from appear_cli.fileio import require_file
     from appear_cli.iccmax.binary import decode_file, sniff_file
     from appear_cli.iccmax.xmlsafe import parse_xml_file
@@ -78,7 +148,28 @@ def read_any(path):
 def convert_file(src, dst, to: str | None = None, now: tuple | None = None) -> dict:
     """Convert the profile ``src`` into ``dst`` (atomically; ``src`` is never overwritten).
 
-    Returns ``{"input": "xml"|"icc", "output": ..., "bytes": n}``.
+    XML to XML goes through the binary form, so the output is normalised.
+
+    Parameters
+    ----------
+    src : str or pathlib.Path
+        The input profile, XML or binary (:func:`read_any`).
+    dst : str or pathlib.Path
+        The output file.
+    to : str or None, optional
+        As :func:`output_format`.
+    now : tuple of int or None, optional
+        The date for ``CreationDateTime`` "now"; None: :func:`default_now`.
+
+    Returns
+    -------
+    dict
+        ``{"input": "xml"|"icc", "output": "xml"|"icc", "bytes": n}``.
+
+    Raises
+    ------
+    AppearError
+        A bad input, an output that would overwrite the input, or an unknown format.
     """
     from appear_cli.fileio import atomic_output, check_output
     from appear_cli.iccmax.binary import encode
@@ -103,9 +194,34 @@ def convert_file(src, dst, to: str | None = None, now: tuple | None = None) -> d
 
 def write_binary_from_xml(text: str, output, inputs: tuple = (), where: str | None = None,
                           base_dir=None) -> int:
-    """Encode profile XML text and write the binary to ``output`` atomically; returns its
-    length. ``CreationDateTime`` "now" becomes the current UTC time (the writer asked for
-    it); any other date is written as the XML says."""
+    """Encode profile XML text and write the binary to ``output`` atomically.
+
+    ``CreationDateTime`` "now" becomes the current UTC time (the writer asked for it); any
+    other date is written as the XML says.
+
+    Parameters
+    ----------
+    text : str
+        The profile's XML.
+    output : str or pathlib.Path
+        The binary file written.
+    inputs : tuple, optional
+        Paths the output must not overwrite.
+    where : str or None, optional
+        The name in errors; None: ``output``.
+    base_dir : pathlib.Path or None, optional
+        As :func:`~appear_cli.iccmax.binary.encode`.
+
+    Returns
+    -------
+    int
+        The binary's length in bytes.
+
+    Raises
+    ------
+    AppearError
+        Bad XML or a profile that does not encode.
+    """
     from appear_cli.fileio import atomic_output
     from appear_cli.iccmax.binary import encode
     from appear_cli.iccmax.xmlsafe import parse_xml_string
