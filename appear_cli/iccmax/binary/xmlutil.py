@@ -14,7 +14,18 @@ from appear_cli.iccmax.binary.numbers import atof, atoi, fmt_float
 
 
 def sig_value(text: str | None) -> int:
-    """``icGetSigVal`` of a text."""
+    """``icGetSigVal`` of a text (the forms of the module's documentation).
+
+    Parameters
+    ----------
+    text : str or None
+        The signature as the XML writes it.
+
+    Returns
+    -------
+    int
+        The 32-bit value.
+    """
     s = text or ""
     b = s.encode("latin-1", errors="replace")
     n = len(b)
@@ -44,7 +55,20 @@ def _hex_prefix(s: str) -> int:
 
 
 def hex_data(text: str | None, limit: int | None = None) -> bytes:
-    """``icXmlGetHexData``: pairs of hex digits, other characters skipped (up to ``limit``)."""
+    """``icXmlGetHexData``: pairs of hex digits, other characters skipped.
+
+    Parameters
+    ----------
+    text : str or None
+        The hex text.
+    limit : int or None, optional
+        The most bytes read; None: all.
+
+    Returns
+    -------
+    bytes
+        The bytes.
+    """
     out = bytearray()
     s = text or ""
     i, n = 0, len(s)
@@ -63,7 +87,19 @@ def _printable(c: int) -> bool:
 
 
 def sig_text(value: int) -> str:
-    """A text that :func:`sig_value` reads back as ``value``."""
+    """A text that :func:`sig_value` reads back as ``value``.
+
+    Parameters
+    ----------
+    value : int
+        The 32-bit signature.
+
+    Returns
+    -------
+    str
+        Four characters when printable, else the two-character or ``XXXXXXXXh`` hex form;
+        empty for 0.
+    """
     if value == 0:
         return ""
     b = value.to_bytes(4, "big")
@@ -75,12 +111,39 @@ def sig_text(value: int) -> str:
 
 
 def node_sig(node, name: str) -> int:
-    """Signature in the first text of child ``name`` (0 when absent or empty)."""
+    """Signature in the first text of child ``name`` (0 when absent or empty).
+
+    Parameters
+    ----------
+    node : lxml.etree._Element or None
+        The parent element.
+    name : str
+        The child's name.
+
+    Returns
+    -------
+    int
+        As :func:`sig_value`.
+    """
     child = node.find(name) if node is not None else None
     return sig_value(child.text) if child is not None else 0
 
 
 def child_text(node, name: str, default: str | None = None) -> str | None:
+    """The text of child ``name`` ("" when it is empty).
+
+    Parameters
+    ----------
+    node, name
+        As :func:`node_sig`.
+    default : str or None, optional
+        Returned when there is no such child.
+
+    Returns
+    -------
+    str or None
+        The text.
+    """
     child = node.find(name) if node is not None else None
     if child is None:
         return default
@@ -88,12 +151,40 @@ def child_text(node, name: str, default: str | None = None) -> str | None:
 
 
 def elements(node):
-    """Element children of ``node`` (comments and processing instructions skipped)."""
+    """Element children of ``node`` (comments and processing instructions skipped).
+
+    Parameters
+    ----------
+    node : lxml.etree._Element or None
+        The parent (None: no children).
+
+    Returns
+    -------
+    list of lxml.etree._Element
+        The children in document order.
+    """
     return [c for c in node if isinstance(c.tag, str)] if node is not None else []
 
 
 def sub(parent, name: str, text: str | None = None, **attrib) -> etree._Element:
-    """Append ``<name attrib>text</name>`` to ``parent``."""
+    """Append ``<name attrib>text</name>`` to ``parent``.
+
+    Parameters
+    ----------
+    parent : lxml.etree._Element
+        The parent element.
+    name : str
+        The new element's name.
+    text : str or None, optional
+        Its text; None: none.
+    **attrib
+        Its attributes (values written with :class:`str`).
+
+    Returns
+    -------
+    lxml.etree._Element
+        The new element.
+    """
     el = etree.SubElement(parent, name, {k: str(v) for k, v in attrib.items()})
     if text is not None:
         el.text = text
@@ -101,6 +192,18 @@ def sub(parent, name: str, text: str | None = None, **attrib) -> etree._Element:
 
 
 def new(name: str, text: str | None = None, **attrib) -> etree._Element:
+    """A new element ``<name attrib>text</name>`` without a parent.
+
+    Parameters
+    ----------
+    name, text, **attrib
+        As :func:`sub`.
+
+    Returns
+    -------
+    lxml.etree._Element
+        The element.
+    """
     el = etree.Element(name, {k: str(v) for k, v in attrib.items()})
     if text is not None:
         el.text = text
@@ -108,21 +211,82 @@ def new(name: str, text: str | None = None, **attrib) -> etree._Element:
 
 
 def cdata(text: str) -> etree.CDATA:
+    """Text to be written as a CDATA section.
+
+    Parameters
+    ----------
+    text : str
+        The text (without ``]]>``).
+
+    Returns
+    -------
+    lxml.etree.CDATA
+        The value to assign to an element's ``text``.
+    """
     return etree.CDATA(text)
 
 
 def xyz_attrs(x: float, y: float, z: float) -> dict:
+    """The ``X`` / ``Y`` / ``Z`` attributes of an ``<XYZNumber>``, as :func:`fmt_float` prints.
+
+    Parameters
+    ----------
+    x, y, z : float
+        The tristimulus values, as the tag stores them.
+
+    Returns
+    -------
+    dict
+        Attribute name -> text.
+    """
     return {"X": fmt_float(x), "Y": fmt_float(y), "Z": fmt_float(z)}
 
 
 def attr_float(node, name: str, default: float = 0.0) -> float:
+    """Attribute ``name`` of ``node`` read with ``atof``.
+
+    Parameters
+    ----------
+    node : lxml.etree._Element or None
+        The element.
+    name : str
+        The attribute.
+    default : float, optional
+        Returned when the attribute (or the node) is absent.
+
+    Returns
+    -------
+    float
+        The value.
+    """
     v = node.get(name) if node is not None else None
     return atof(v) if v is not None else default
 
 
 def function_type(node, known, what: str, ctx) -> int:
-    """The ``FunctionType`` of a ``<FormulaSegment>`` / ``<ParametricCurve>`` (``atoi``),
-    refused when absent or not among ``known`` (the types the writer can encode)."""
+    """The ``FunctionType`` of a ``<FormulaSegment>`` / ``<ParametricCurve>`` (``atoi``).
+
+    Parameters
+    ----------
+    node : lxml.etree._Element
+        The segment or curve element.
+    known : container of int
+        The types the writer can encode.
+    what : str
+        The element named in the error.
+    ctx : Context
+        The conversion context (:class:`~appear_cli.iccmax.binary.registry.Context`).
+
+    Returns
+    -------
+    int
+        The function type.
+
+    Raises
+    ------
+    AppearError
+        No ``FunctionType``, or one not among ``known``.
+    """
     if node.get("FunctionType") is None:
         ctx.fail(f"{what} without FunctionType")
     ftype = atoi(node.get("FunctionType"))
