@@ -18,10 +18,33 @@ from appear_cli.errors import AppearError
 def run_color_data(links, first_input, input_path, output_path, inputs: tuple, encoding=None,
                    pixels=None, trace_out=None, chunk_rows: int | None = None,
                    wavelengths=None) -> dict:
-    """Run the chain of ``links`` over the colour data file ``input_path`` into
-    ``output_path`` (checked before the data is read); ``pixels``: sorted colour indices
-    (from 0) whose calculator trace goes to ``trace_out``; ``wavelengths`` name spectral
-    output channels (:func:`~appear_cli.iccmax.cmm.output.channel_labels`). Returns the summary dict."""
+    """Run the chain of ``links`` over a colour data file, a block of colours at a time.
+
+    The output is checked before the data is read; the colours are streamed in blocks of
+    ``chunk_rows`` (:class:`~appear_cli.io.colordata.ColorDataStream`), so memory does not
+    grow with the file's length.
+
+    Parameters
+    ----------
+    links, first_input, input_path, output_path, inputs, encoding, pixels, trace_out
+        As :func:`appear_cli.iccmax.cmm.apply.apply_data`.
+    chunk_rows : int, optional
+        Colours per block (None: :data:`appear_cli.io.colordata.CHUNK_ROWS`).
+    wavelengths : optional
+        As :func:`appear_cli.iccmax.cmm.apply.apply_data`: they name spectral output channels
+        (:func:`~appear_cli.iccmax.cmm.output.channel_labels`).
+
+    Returns
+    -------
+    dict
+        The summary: ``chain``, ``src``, ``dst``, ``colours``, ``traced``.
+
+    Raises
+    ------
+    AppearError
+        An output refused, a malformed data file, a channel count that differs from the
+        chain's, or a trace index outside the data.
+    """
     from appear_cli.iccmax.cmm.apply import _check_trace_pixels, _trace_stream
     from appear_cli.iccmax.cmm.chain import Chain
     from appear_cli.iccmax.cmm.formats import OUTPUT_ENCODINGS

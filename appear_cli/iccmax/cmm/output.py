@@ -25,8 +25,19 @@ STATED_GRID = re.compile(
 
 
 def stated_grid(description: str | None):
-    """The wavelength grid (:class:`appear_cli.colorimetry.Grid`) an appear-emitted spectral
-    estimation profile states in its description (:data:`STATED_GRID`), else None."""
+    """The wavelength grid an appear-emitted spectral estimation profile states, else None.
+
+    Parameters
+    ----------
+    description : str or None
+        The profile's description (``desc`` tag), matched whole by :data:`STATED_GRID`.
+
+    Returns
+    -------
+    Grid or None
+        The :class:`appear_cli.colorimetry.Grid` stated, None when the description is not
+        that wording or its grid is invalid.
+    """
     from appear_cli.colorimetry import Grid
 
     m = STATED_GRID.fullmatch(description or "")
@@ -46,7 +57,26 @@ def output_wavelengths(chain: Chain, wavelengths=None):
     the last profile's header spectral range when the output is its spectral PCS; the grid an
     appear-emitted spectral estimation profile states in its description
     (:func:`stated_grid`) when the output is that profile's data colour space and the count
-    matches the output channels; else None."""
+    matches the output channels; else None.
+
+    Parameters
+    ----------
+    chain : Chain
+        The chain applied.
+    wavelengths : Grid or str, optional
+        The ``--wavelengths`` override.
+
+    Returns
+    -------
+    ndarray or None
+        The wavelengths in nm, one per output channel.
+
+    Raises
+    ------
+    AppearError
+        An override for an XYZ, Lab or MCS output, or one whose count differs from the
+        output channels.
+    """
     from appear_cli.colorimetry import Grid
 
     space = chain.dst_space
@@ -78,10 +108,21 @@ def output_wavelengths(chain: Chain, wavelengths=None):
 
 
 def channel_labels(chain: Chain, wavelengths=None) -> list[str]:
-    """The names of a chain's output channels (TIFF description, CSV header): X, Y, Z; L, a, b;
-    wavelengths such as ``380nm`` (:func:`output_wavelengths`; ``wavelengths``: the
-    ``--wavelengths`` override); the last profile's MCS channel names (``mcta``); else
-    ``ch0``, ``ch1``, ..."""
+    """The names of a chain's output channels (TIFF description, CSV header).
+
+    X, Y, Z; L, a, b; wavelengths such as ``380nm`` (:func:`output_wavelengths`); the last
+    profile's MCS channel names (``mcta``); else ``ch0``, ``ch1``, ...
+
+    Parameters
+    ----------
+    chain, wavelengths
+        As :func:`output_wavelengths`.
+
+    Returns
+    -------
+    list of str
+        One name per output channel.
+    """
     space = chain.dst_space
     last = chain.xforms[-1]
     if space in ("XYZ ", "dXYZ") and wavelengths is None:
@@ -99,10 +140,27 @@ def channel_labels(chain: Chain, wavelengths=None) -> list[str]:
 
 
 def tiff_output_dtype(chain: Chain, input_dtype, encoding: str | None) -> str:
-    """The output TIFF's sample type: ``encoding``'s, else float32 for a PCS result (XYZ, Lab
-    and spectra exceed [0, 1]), for the data of a ColorSpace-class profile (``spac``: colour
-    values such as the reflectances of a spectral estimation profile, not device drive values,
-    and reflectance exceeds 1 near fluorescence or gloss), or for float input; else the input's."""
+    """The output TIFF's sample type.
+
+    ``encoding``'s, else float32 for a PCS result (XYZ, Lab and spectra exceed [0, 1]), for
+    the data of a ColorSpace-class profile (``spac``: colour values such as the reflectances
+    of a spectral estimation profile, not device drive values, and reflectance exceeds 1 near
+    fluorescence or gloss), or for float input; else the input's.
+
+    Parameters
+    ----------
+    chain : Chain
+        The chain applied.
+    input_dtype : numpy dtype or str
+        The input image's sample type.
+    encoding : str or None
+        A key of :data:`~appear_cli.iccmax.cmm.formats.OUTPUT_ENCODINGS`, None to choose.
+
+    Returns
+    -------
+    str
+        The numpy dtype name.
+    """
     if encoding:
         return OUTPUT_ENCODINGS[encoding][0]
     last = chain.xforms[-1]
@@ -114,8 +172,24 @@ def tiff_output_dtype(chain: Chain, input_dtype, encoding: str | None) -> str:
 
 
 def tiff_metadata(links, chain: Chain, out_dtype: str, wavelengths=None) -> dict:
-    """The output TIFF's JSON description (format appear-apply; ``channels``:
-    :func:`channel_labels`, ``wavelengths`` the ``--wavelengths`` override)."""
+    """The output TIFF's JSON description (format appear-apply).
+
+    Parameters
+    ----------
+    links : list of Link
+        The chain's links (their profiles' file names are listed).
+    chain : Chain
+        The chain applied.
+    out_dtype : str
+        The output sample type (:func:`tiff_output_dtype`).
+    wavelengths : optional
+        As :func:`output_wavelengths`; ``channels`` are :func:`channel_labels`.
+
+    Returns
+    -------
+    dict
+        ``format``, ``version``, ``profiles``, ``space``, ``channels``, ``encoding``.
+    """
     from pathlib import Path
 
     return {"format": "appear-apply", "version": 1,
@@ -125,7 +199,29 @@ def tiff_metadata(links, chain: Chain, out_dtype: str, wavelengths=None) -> dict
 
 
 def tiff_layout(tile, compress: bool, planar: bool, output_path) -> dict:
-    """TiffWriter layout options of ``--tile``, ``--compress``, ``--planar`` (checked)."""
+    """TiffWriter layout options of ``--tile``, ``--compress``, ``--planar`` (checked).
+
+    Parameters
+    ----------
+    tile : int or None
+        Tile side in pixels (a positive multiple of 16); None: strips, or 256 with ``compress``.
+    compress : bool
+        zlib compression (tiled).
+    planar : bool
+        One plane per channel (uncompressed).
+    output_path : str or os.PathLike
+        The output, named in an error.
+
+    Returns
+    -------
+    dict
+        Keyword arguments of :class:`appear_cli.io.tiff.TiffWriter`.
+
+    Raises
+    ------
+    AppearError
+        ``planar`` with ``compress``, or a tile size that is not a positive multiple of 16.
+    """
     layout = {"planar": planar}
     if planar and compress:
         raise AppearError("--planar output is uncompressed: a compressed planar "
@@ -140,7 +236,25 @@ def tiff_layout(tile, compress: bool, planar: bool, output_path) -> dict:
 
 
 def write_preview(path, values: np.ndarray, chain: Chain, inputs: tuple) -> float:
-    """sRGB PNG of XYZ (Y = 1) or Lab values under the last profile's PCS white."""
+    """sRGB PNG of XYZ (Y = 1) or Lab values under the last profile's PCS white.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The PNG written (atomically).
+    values : ndarray, shape (height, width, 3)
+        XYZ on the Y = 1 scale, or Lab in the unit encoding (L / 100, (a + 128) / 255,
+        (b + 128) / 255), as the chain outputs them.
+    chain : Chain
+        The chain applied (its output space and last PCS white).
+    inputs : tuple
+        Paths the preview must not overwrite.
+
+    Returns
+    -------
+    float
+        The fraction of pixels clipped to the sRGB gamut (:func:`appear_cli.colorimetry.xyz_to_srgb`).
+    """
     from PIL import Image
 
     from appear_cli.colorimetry import lab_to_xyz, xyz_to_srgb

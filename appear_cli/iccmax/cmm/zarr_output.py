@@ -52,12 +52,44 @@ _TEMP_RE = re.compile(r"^\.(?P<name>.+)\.(?P<tag>[0-9a-f]{12})\.(?P<kind>tmp|old
 
 
 def is_zarr(path) -> bool:
+    """Whether an output name is written as a Zarr store (it ends in :data:`ZARR_SUFFIX`).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The output name (a trailing ``/`` ignored, case-insensitive).
+
+    Returns
+    -------
+    bool
+        True for ``OUT.zarr``.
+    """
     return str(path).lower().rstrip("/").endswith(ZARR_SUFFIX)
 
 
 def check_store_path(path, inputs=()) -> Path:
-    """The store's target: its folder exists, it is no input, and what is there already (if
-    anything) is a Zarr store (replaced on success)."""
+    """The store's target, checked before anything is written.
+
+    Its folder exists, it is no input, and what is there already (if anything) is a Zarr
+    store (replaced on success).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The store's name.
+    inputs : tuple, optional
+        The run's input paths.
+
+    Returns
+    -------
+    Path
+        The target, without a trailing ``/``.
+
+    Raises
+    ------
+    AppearError
+        A missing folder, an input, or something there that is not a Zarr store.
+    """
     target = Path(str(path).rstrip("/"))
     if not target.parent.is_dir():
         raise AppearError("the output's folder does not exist", where=str(target))
@@ -70,7 +102,21 @@ def check_store_path(path, inputs=()) -> Path:
 
 
 def ome_attributes(name: str, metadata: dict) -> dict:
-    """The group's attributes: OME-NGFF 0.5 multiscales (c, y, x; one level) and ours."""
+    """The group's attributes: OME-NGFF 0.5 multiscales (c, y, x; one level) and ours.
+
+    Parameters
+    ----------
+    name : str
+        The multiscale's name (the store's file name).
+    metadata : dict
+        The TIFF's JSON description (:func:`~appear_cli.iccmax.cmm.output.tiff_metadata`),
+        kept under ``"appear"``.
+
+    Returns
+    -------
+    dict
+        ``{"ome": {...}, "appear": metadata}``.
+    """
     axes = [{"name": "c", "type": "channel"}, {"name": "y", "type": "space"},
             {"name": "x", "type": "space"}]
     return {"ome": {"version": "0.5", "multiscales": [{
@@ -116,12 +162,23 @@ def _take_lock(folder: Path) -> int:
 
 
 def remove_stale_stores(folder: Path) -> list[str]:
-    """Remove the temporary stores (``.NAME.xxxxxxxxxxxx.tmp``) in ``folder`` left by killed
-    runs: those whose lock file's flock is free (a live run holds its own), and those without
-    a lock file older than :data:`STALE_UNLOCKED_S`. An old store moved aside for
-    replacement (``.NAME.xxxxxxxxxxxx.old``) whose run is dead is put back under ``NAME``
-    when no store of that name exists (the new one never arrived), else removed. Returns
-    the names removed or restored."""
+    """Remove the temporary stores (``.NAME.xxxxxxxxxxxx.tmp``) in ``folder`` left by killed runs.
+
+    Those whose lock file's flock is free (a live run holds its own), and those without a
+    lock file older than :data:`STALE_UNLOCKED_S`. An old store moved aside for replacement
+    (``.NAME.xxxxxxxxxxxx.old``) whose run is dead is put back under ``NAME`` when no store
+    of that name exists (the new one never arrived), else removed.
+
+    Parameters
+    ----------
+    folder : Path
+        The output folder.
+
+    Returns
+    -------
+    list of str
+        The names removed or restored, in sorted order (temporaries first).
+    """
     done = []
     try:
         entries = sorted(os.listdir(folder))
@@ -168,9 +225,31 @@ def remove_stale_stores(folder: Path) -> list[str]:
 
 
 class ZarrStore:
-    """A store being written (a context manager, like ``TiffWriter``): ``array_path`` is
-    the array the tasks write into (:func:`write_block`). Entering it first removes the
-    stale temporaries of killed runs beside it (:func:`remove_stale_stores`)."""
+    """A store being written (a context manager, like ``TiffWriter``).
+
+    ``array_path`` is the array the tasks write into (:func:`write_block`). Entering it first
+    removes the stale temporaries of killed runs beside it (:func:`remove_stale_stores`).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The store's name (checked by :func:`check_store_path`).
+    channels, height, width : int
+        The array's shape ``(channels, height, width)``.
+    chunk : tuple of int
+        ``(rows, columns)`` of a task tile: one chunk per tile.
+    dtype : numpy dtype or str
+        The output encoding's sample type.
+    metadata : dict
+        As :func:`ome_attributes`.
+    inputs : tuple, optional
+        As :func:`check_store_path`.
+
+    Raises
+    ------
+    AppearError
+        As :func:`check_store_path`.
+    """
 
     def __init__(self, path, channels: int, height: int, width: int, chunk: tuple, dtype,
                  metadata: dict, inputs=()):
@@ -230,7 +309,17 @@ class ZarrStore:
 
 
 def write_block(array_path: str, window: tuple, block: np.ndarray) -> None:
-    """Write one task's tile ``block (h, w, channels)`` at ``window = (y0, y1, x0, x1)``."""
+    """Write one task's tile ``block (h, w, channels)`` at ``window = (y0, y1, x0, x1)``.
+
+    Parameters
+    ----------
+    array_path : str
+        :attr:`ZarrStore.array_path`.
+    window : tuple of int
+        ``(y0, y1, x0, x1)``, the tile's rows and columns (end exclusive).
+    block : ndarray, shape (y1 - y0, x1 - x0, channels)
+        The tile, pixel-major.
+    """
     import zarr
 
     y0, y1, x0, x1 = window
