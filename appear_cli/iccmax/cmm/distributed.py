@@ -70,6 +70,21 @@ def parse_scheduler(address: str) -> tuple[str, int | None]:
     ``local`` starts as many worker processes as this process may use cores; ``local:N``
     starts N; anything else must be a scheduler address ``tcp://host:port`` (or another
     Dask protocol, ``tls://...``).
+
+    Parameters
+    ----------
+    address : str
+        The ``--scheduler`` value.
+
+    Returns
+    -------
+    tuple of (str, int or None)
+        ``("local", N)`` or ``(address, None)``.
+
+    Raises
+    ------
+    AppearError
+        ``local:N`` with N outside 1 to :data:`MAX_LOCAL_WORKERS`, or not an address.
     """
     text = str(address).strip()
     if text == "local" or text.startswith("local:"):
@@ -100,6 +115,25 @@ def connect(address: str, quiet: bool = True, timeout: float = CONNECT_TIMEOUT):
     ``local[:N]``: a ``LocalCluster`` of N worker processes of one thread each, scheduler and
     workers listening on 127.0.0.1 only, no dashboard, closed on exit. An address: the
     scheduler there, reached and with a worker within ``timeout`` seconds.
+
+    Parameters
+    ----------
+    address : str
+        As :func:`parse_scheduler`.
+    quiet : bool, optional
+        Dask's log messages at level ERROR only (else WARNING).
+    timeout : float, optional
+        Seconds to reach the scheduler and to wait for its first worker.
+
+    Yields
+    ------
+    distributed.Client
+        The client, closed on exit (and a local cluster with it).
+
+    Raises
+    ------
+    AppearError
+        A bad address, a scheduler that cannot be reached, or one without a worker.
     """
     target, n = parse_scheduler(address)
     level = logging.ERROR if quiet else logging.WARNING
@@ -146,15 +180,36 @@ def _sha256(path) -> str:
 
 @dataclass(frozen=True)
 class ChainSpec:
-    """What a worker needs to build a chain: per profile ``(absolute path, SHA-256 of the
-    file, env items, intent, pcc path or None, pcc SHA-256 or None)`` and the first
-    profile's direction. Pickles (a :class:`Chain` holds parsed XML and does not)."""
+    """What a worker needs to build a chain; pickles (a :class:`Chain` holds parsed XML and does not).
+
+    Parameters
+    ----------
+    profiles : tuple of tuple
+        Per profile ``(absolute path, SHA-256 of the file, env items, intent, pcc path or
+        None, pcc SHA-256 or None)``.
+    first_input : bool
+        The first profile's direction (True: device -> PCS).
+    """
 
     profiles: tuple
     first_input: bool
 
     @classmethod
     def from_links(cls, links: list[Link], first_input: bool) -> "ChainSpec":
+        """The spec of a chain's links (their files hashed here, on the client).
+
+        Parameters
+        ----------
+        links : list of Link
+            The chain's links.
+        first_input : bool
+            As :class:`ChainSpec`.
+
+        Returns
+        -------
+        ChainSpec
+            The spec.
+        """
         items = []
         for link in links:
             path = Path(str(getattr(link.profile, "path", link.profile))).resolve()
@@ -167,10 +222,22 @@ class ChainSpec:
 
     @property
     def digest(self) -> str:
+        """SHA-256 of the spec (hexadecimal): the plugin's name, the same for the same chain."""
         return hashlib.sha256(repr((self.profiles, self.first_input)).encode()).hexdigest()
 
     def build(self) -> Chain:
-        """The chain, after checking that every profile file here has the client's bytes."""
+        """The chain, after checking that every profile file here has the client's bytes.
+
+        Returns
+        -------
+        Chain
+            The chain built on this worker.
+
+        Raises
+        ------
+        AppearError
+            A profile (or PCC) file whose SHA-256 differs from the client's.
+        """
         links = []
         for path, digest, env, intent, pcc, pcc_digest in self.profiles:
             for p, d in ((path, digest), (pcc, pcc_digest)):
@@ -183,8 +250,16 @@ class ChainSpec:
 
 
 class ChainPlugin(WorkerPlugin):
-    """Builds a :class:`ChainSpec`'s chain once per worker (``setup``); tasks find it by
-    name in ``get_worker().plugins``. Idempotent: registering the same chain again is a no-op."""
+    """Builds a :class:`ChainSpec`'s chain once per worker (``setup``).
+
+    Tasks find it by name in ``get_worker().plugins``. Idempotent: registering the same chain
+    again is a no-op.
+
+    Parameters
+    ----------
+    spec : ChainSpec
+        The chain to build.
+    """
 
     idempotent = True
 
@@ -194,6 +269,13 @@ class ChainPlugin(WorkerPlugin):
         self.chain = None
 
     def setup(self, worker):
+        """Build the chain on ``worker`` (Dask calls this when the worker starts the plugin).
+
+        Parameters
+        ----------
+        worker : distributed.Worker
+            The worker (unused: the chain is kept on the plugin).
+        """
         self.chain = self.spec.build()
 
 
@@ -205,6 +287,38 @@ def run_tile(plugin_name: str, input_path: str, input_size: int, window: tuple,
     Zarr array ``store`` here) and, with a preview step, the float result at the pixels
     whose row and column are multiples of ``step`` (else None). The chain runs on chunks of
     about BLOCK_PIXELS pixels, as the local path does.
+
+    Parameters
+    ----------
+    plugin_name : str
+        The :class:`ChainPlugin`'s name on the worker.
+    input_path : str
+        The input TIFF's absolute path.
+    input_size : int
+        Its size in bytes on the client (a worker seeing another file is refused).
+    window : tuple of int
+        ``(y0, y1, x0, x1)``, end exclusive.
+    out_dtype : str
+        The output sample type.
+    step : int or None
+        The preview's subsampling step, None without a preview.
+    store : str, optional
+        :attr:`~appear_cli.iccmax.cmm.zarr_output.ZarrStore.array_path` to write the tile
+        into, None to return it.
+
+    Returns
+    -------
+    block : ndarray, shape (y1 - y0, x1 - x0, n_out) or None
+        The encoded tile.
+    thumb : ndarray or None
+        The preview samples of the tile.
+
+    Raises
+    ------
+    AppearError
+        The worker sees another input file than the client.
+    RuntimeError
+        The worker has no such chain plugin.
     """
     from appear_cli.io.tiff import from_unit_float, open_tiff, to_unit_float
 
@@ -246,9 +360,33 @@ def _file_size(path) -> int:
 
 
 def task_tiles(reader, n_out: int, out_dtype: str, side: int | None = None) -> tuple[int, int]:
-    """(rows, columns) of a task's tile: ``side`` (default :data:`TASK_SIDE`) rounded up
-    to whole tiles of a tiled input; rows reduced (to whole input tiles, at least 16) so
-    that one band across the image stays under :data:`BAND_BYTES`."""
+    """(rows, columns) of a task's tile, a band across the image under :data:`BAND_BYTES`.
+
+    ``side`` (default :data:`TASK_SIDE`) rounded up to whole tiles of a tiled input; rows
+    reduced (to whole input tiles, at least 16) so that one band across the image stays under
+    :data:`BAND_BYTES`.
+
+    Parameters
+    ----------
+    reader : TiffReader
+        The open input.
+    n_out : int
+        Output channels.
+    out_dtype : str
+        The output sample type.
+    side : int, optional
+        ``--task-size``, pixels (at least 16).
+
+    Returns
+    -------
+    tuple of (int, int)
+        Rows and columns, at most the image's.
+
+    Raises
+    ------
+    AppearError
+        A side under 16.
+    """
     side = int(side or TASK_SIDE)
     if side < 16:
         raise AppearError(f"--task-size {side}: a task tile is at least 16 pixels a side")
@@ -273,9 +411,21 @@ def _worker_threads(client) -> tuple[int, int]:
 class ClusterApply:
     """A chain on a Dask cluster, for one or many images (``--batch``).
 
-    ``profiles``: as :func:`~appear_cli.iccmax.cmm.apply.apply_profiles` takes them. The chain
-    is built here (to check it and to know its output) and registered once as a
+    The chain is built here (to check it and to know its output) and registered once as a
     :class:`ChainPlugin`; :meth:`image` runs it over one TIFF.
+
+    Parameters
+    ----------
+    client : distributed.Client
+        The cluster's client (:func:`connect`).
+    profiles, intent, direction, encoding
+        As :func:`~appear_cli.iccmax.cmm.apply.apply_profiles`.
+
+    Raises
+    ------
+    AppearError
+        An unknown direction or encoding, a chain that cannot be built, or a worker that
+        could not build it.
     """
 
     def __init__(self, client, profiles, intent=None, direction=None, encoding=None):
@@ -301,10 +451,35 @@ class ClusterApply:
 
     def image(self, input_path, output_path, quiet: bool = True, preview=None, tile=None,
               compress: bool = False, planar: bool = False, task_size: int | None = None) -> dict:
-        """The chain over one TIFF on the cluster; the same output file as the local path,
-        or an OME-Zarr store written by the workers when ``output_path`` ends in ``.zarr``
-        (:mod:`~appear_cli.iccmax.cmm.zarr_output`). Returns the summary dict of
-        ``apply_profiles`` plus ``tasks``, ``task_tile``, ``workers``."""
+        """The chain over one TIFF on the cluster; the same output file as the local path.
+
+        Or an OME-Zarr store written by the workers when ``output_path`` ends in ``.zarr``
+        (:mod:`~appear_cli.iccmax.cmm.zarr_output`).
+
+        Parameters
+        ----------
+        input_path : str or os.PathLike
+            The input TIFF (the workers must see it under the same path).
+        output_path : str or os.PathLike
+            A TIFF, or a ``.zarr`` store.
+        quiet, preview, tile, compress, planar
+            As :func:`~appear_cli.iccmax.cmm.apply.apply_profiles` (``tile``, ``compress``
+            and ``planar`` are refused for a Zarr store).
+        task_size : int, optional
+            As ``side`` of :func:`task_tiles`.
+
+        Returns
+        -------
+        dict
+            The summary of ``apply_profiles`` plus ``tasks``, ``task_tile``, ``workers``.
+
+        Raises
+        ------
+        AppearError
+            Names of the wrong kind, channels that do not fit the chain, a preview of an
+            output that is not XYZ or Lab, TIFF layouts for a Zarr store, a task that killed
+            its workers.
+        """
         from appear_cli.iccmax.cmm.output import (tiff_layout, tiff_metadata, write_preview,
                                                   tiff_output_dtype)
         from appear_cli.io.tiff import TiffWriter, open_tiff
@@ -408,7 +583,18 @@ class ClusterApply:
 
 
 def check_names(input_path, output_path) -> None:
-    """A TIFF in and a TIFF or Zarr store out (checked before a cluster is reached)."""
+    """A TIFF in and a TIFF or Zarr store out (checked before a cluster is reached).
+
+    Parameters
+    ----------
+    input_path, output_path : str or os.PathLike
+        The names given.
+
+    Raises
+    ------
+    AppearError
+        An input that is not a TIFF, or an output that is neither a TIFF nor a ``.zarr`` store.
+    """
     from appear_cli.iccmax.cmm.formats import is_tiff
 
     if not is_tiff(input_path):
@@ -447,9 +633,35 @@ def apply_distributed(profiles, input_path, output_path, scheduler: str,
                       encoding: str | None = None, quiet: bool = True, preview=None,
                       tile: int | None = None, compress: bool = False, planar: bool = False,
                       task_size: int | None = None) -> dict:
-    """:func:`~appear_cli.iccmax.cmm.apply.apply_profiles` over a TIFF image, its tiles as
-    tasks on the Dask cluster ``scheduler`` (``tcp://host:port``, ``local`` or ``local:N``:
-    see :func:`connect`). The output file is the same as the local path's."""
+    """:func:`~appear_cli.iccmax.cmm.apply.apply_profiles` over a TIFF, its tiles as Dask tasks.
+
+    The output file is the same as the local path's. Outputs are checked before a cluster is
+    reached.
+
+    Parameters
+    ----------
+    profiles : list
+        As :func:`~appear_cli.iccmax.cmm.apply.apply_profiles`.
+    input_path, output_path
+        As :meth:`ClusterApply.image`.
+    scheduler : str
+        ``tcp://host:port``, ``local`` or ``local:N`` (see :func:`connect`).
+    intent, direction, encoding
+        As :class:`ClusterApply`.
+    quiet, preview, tile, compress, planar, task_size
+        As :meth:`ClusterApply.image`.
+
+    Returns
+    -------
+    dict
+        As :meth:`ClusterApply.image`.
+
+    Raises
+    ------
+    AppearError
+        As :func:`check_names`, :func:`parse_scheduler`, :func:`connect` and
+        :class:`ClusterApply`, or an output refused.
+    """
     from appear_cli.fileio import check_output, require_file
 
     check_names(input_path, output_path)   # the cheap mistakes before a cluster starts
