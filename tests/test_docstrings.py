@@ -59,6 +59,7 @@ MODULES = (
     "appear_cli.iccmax.cmm.data_stream",
     "appear_cli.iccmax.cmm.output",
     "appear_cli.iccmax.cmm.zarr_output",
+    "appear_cli.iccmax.cmm.distributed",
     "appear_cli.iccmax.calc.flatten",
     "appear_cli.iccmax.calc.kernels",
     "appear_cli.iccmax.calc.ops",
@@ -140,6 +141,15 @@ MODULES = (
     "appear_cli.iccmax.binary.numbers",
     "appear_cli.iccmax.binary.positions",
     "appear_cli.iccmax.binary.registry",
+    "appear_cli.iccmax.binary.profile",
+    "appear_cli.iccmax.binary.calc",
+    "appear_cli.iccmax.binary.mpe",
+    "appear_cli.iccmax.binary.types_basic",
+    "appear_cli.iccmax.binary.types_lut",
+    "appear_cli.iccmax.binary.convert",
+    "appear_cli.iccmax.binary.xmlutil",
+    "appear_cli.iccmax.binary",
+    "appear_cli.iccmax.float16",
 )
 
 _RULE = re.compile(r"^-{3,}$")
@@ -338,7 +348,7 @@ def test_numpydoc_parameters_match_signatures(module_name):
 #: that are left to others: a new module of these packages is checked without being listed.
 PACKAGES = ("appear_cli.brdf", "appear_cli.sat", "appear_cli.target", "appear_cli.spectral",
             "appear_cli.iccmax.emit", "appear_cli.softproof", "appear_cli.iccmax.validate",
-            "appear_cli.iccmax.mpe", "appear_cli.io")
+            "appear_cli.iccmax.mpe", "appear_cli.io", "appear_cli.iccmax.binary")
 NOT_COVERED = {
     "appear_cli.spectral.jobs": "the spectral area's job functions (issue #17 item 4 reshapes them)",
     "appear_cli.softproof.viewer": "the soft-proof viewer page, left to its own change",
