@@ -1,5 +1,6 @@
-"""Half floats (float16) as the ICC reference converts them, shared by the engine and the
-binary codec.
+"""Half floats (float16) as the ICC reference converts them, for the engine and the codec.
+
+Shared by the engine and the binary codec.
 
 The reference stores float16 values (``ExtCLutElement`` / sampled curves with
 ``StorageType`` 1, ``float16NumberType``, spectral ranges) through ``icFtoF16`` and reads
@@ -23,8 +24,19 @@ import numpy as np
 
 
 def to_f16_bits(values) -> np.ndarray:
-    """Values (first rounded to float32, ``icFloat32Number``) -> uint16 half-float patterns
-    the way ``icFtoF16`` makes them."""
+    """Values -> uint16 half-float patterns the way ``icFtoF16`` makes them.
+
+    Parameters
+    ----------
+    values : array_like
+        The values, any shape; first rounded to float32 (``icFloat32Number``).
+
+    Returns
+    -------
+    ndarray
+        The uint16 bit patterns, of the shape of ``values`` (ties rounded away from zero,
+        as the module's documentation describes).
+    """
     v = np.ascontiguousarray(values, dtype=np.float32)
     flt = v.view(np.uint32).astype(np.int64)
     sgn = (flt >> 16) & 0x8000
@@ -54,10 +66,32 @@ def to_f16_bits(values) -> np.ndarray:
 
 
 def from_f16_bits(bits) -> np.ndarray:
-    """uint16 half-float patterns -> float32 (``icF16toF``: exact; NaN stays NaN)."""
+    """uint16 half-float patterns -> float32 (``icF16toF``: exact; NaN stays NaN).
+
+    Parameters
+    ----------
+    bits : array_like
+        The uint16 bit patterns, any shape.
+
+    Returns
+    -------
+    ndarray
+        float32 values of the same shape.
+    """
     return np.asarray(bits, dtype=np.uint16).view(np.float16).astype(np.float32)
 
 
 def round_f16(values) -> np.ndarray:
-    """Values as a float16 store holds them: ``icF16toF(icFtoF16((float)v))``, float32."""
+    """Values as a float16 store holds them: ``icF16toF(icFtoF16((float)v))``, float32.
+
+    Parameters
+    ----------
+    values : array_like
+        As :func:`to_f16_bits`.
+
+    Returns
+    -------
+    ndarray
+        float32 values of the same shape.
+    """
     return from_f16_bits(to_f16_bits(values))

@@ -36,13 +36,41 @@ __all__ = ["decode", "encode", "is_binary", "read_tag", "write_tag", "read_tag_t
 
 
 def sniff_file(path) -> bool:
-    """True when the file at ``path`` starts like a binary ICC profile."""
+    """True when the file at ``path`` starts like a binary ICC profile.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The file; only its first 40 bytes are read.
+
+    Returns
+    -------
+    bool
+        As :func:`~appear_cli.iccmax.binary.profile.is_binary`.
+    """
     with open(path, "rb") as fh:
         return is_binary(fh.read(40))
 
 
 def decode_file(path):
-    """The XML tree of the binary profile at ``path`` (errors name the file)."""
+    """The XML tree of the binary profile at ``path`` (errors name the file).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The binary profile.
+
+    Returns
+    -------
+    lxml.etree._Element
+        As :func:`decode`.
+
+    Raises
+    ------
+    AppearError
+        A missing file, one larger than
+        :data:`~appear_cli.iccmax.binary.caps.MAX_PROFILE_BYTES`, or a bad profile.
+    """
     from appear_cli.errors import AppearError
     from appear_cli.fileio import require_file
     from appear_cli.iccmax.binary.caps import MAX_PROFILE_BYTES
@@ -54,7 +82,25 @@ def decode_file(path):
 
 
 def encode_file(path, now: tuple | None = None) -> bytes:
-    """The binary form of the XML profile at ``path`` (imports resolve in its folder)."""
+    """The binary form of the XML profile at ``path`` (imports resolve in its folder).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The XML profile.
+    now : tuple of int or None, optional
+        As :func:`encode`.
+
+    Returns
+    -------
+    bytes
+        The binary profile.
+
+    Raises
+    ------
+    AppearError
+        Bad XML or a profile that does not encode.
+    """
     from appear_cli.iccmax.xmlsafe import parse_xml_file
 
     p = Path(path)
@@ -63,8 +109,18 @@ def encode_file(path, now: tuple | None = None) -> bytes:
 
 
 def legacy_binary(path) -> bool:
-    """True when ``path`` is a binary ICC.1 profile (version 2 or 4, 'acsp' at byte 36);
-    False for iccMAX (v5) binaries, XML and unreadable files."""
+    """True when ``path`` is a binary ICC.1 profile (version 2 or 4, 'acsp' at byte 36).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The file.
+
+    Returns
+    -------
+    bool
+        False for iccMAX (v5) binaries, XML and unreadable files.
+    """
     try:
         with open(path, "rb") as fh:
             head = fh.read(40)
