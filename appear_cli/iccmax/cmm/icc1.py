@@ -61,8 +61,18 @@ def _numbers(text, where: str, cap: int = _MAX_TABLE) -> np.ndarray:
 
 
 class TableCurve:
-    """curveType: 0 entries the identity, 1 entry a gamma (u8Fixed8 stored as the 16-bit
-    value, ``v * 65535 / 256``), else a table interpolated linearly on [0, 1]."""
+    """curveType: the identity, a gamma, or a table interpolated linearly on [0, 1].
+
+    0 entries the identity, 1 entry a gamma (u8Fixed8 stored as the 16-bit value,
+    ``v * 65535 / 256``), else a table. Calling it maps values in [0, 1] (clipped first).
+
+    Parameters
+    ----------
+    table : ndarray, shape (n,), optional
+        The entries on [0, 1] (None: the identity or a gamma).
+    gamma : float, optional
+        The exponent of a one-entry curve.
+    """
 
     def __init__(self, table: np.ndarray | None = None, gamma: float | None = None):
         self.table, self.gamma = table, gamma
@@ -76,6 +86,18 @@ class TableCurve:
         return np.interp(x, np.linspace(0.0, 1.0, self.table.size), self.table)
 
     def inverse(self, y):
+        """The curve's inverse (a table made monotone first, then interpolated backwards).
+
+        Parameters
+        ----------
+        y : array_like
+            Output values, clipped to [0, 1].
+
+        Returns
+        -------
+        ndarray
+            The input values in [0, 1].
+        """
         y = np.clip(y, 0.0, 1.0)
         if self.gamma is not None:
             return y ** (1.0 / self.gamma) if self.gamma else np.ones_like(y)
@@ -90,7 +112,23 @@ class TableCurve:
 
 
 class ParametricCurve:
-    """parametricCurveType, function types 0-4 (ICC.1 Table 68), and its inverse."""
+    """parametricCurveType, function types 0-4 (ICC.1 Table 68), and its inverse.
+
+    Parameters
+    ----------
+    ftype : int
+        The function type, 0 to 4.
+    params : sequence of float
+        g, a, b, c, d, e, f as far as the type uses them (:data:`PARA_PARAMS`; further ones
+        ignored).
+    where : str
+        Named in an error.
+
+    Raises
+    ------
+    AppearError
+        An unknown type, too few parameters, or ``a = 0`` for types 1 and 2.
+    """
 
     def __init__(self, ftype: int, params, where: str):
         if ftype not in PARA_PARAMS:
@@ -122,6 +160,18 @@ class ParametricCurve:
         return np.clip(y, 0.0, 1.0)
 
     def inverse(self, y):
+        """The function's inverse, piecewise as ICC.1 Table 68 defines the function.
+
+        Parameters
+        ----------
+        y : array_like
+            Output values, clipped to [0, 1].
+
+        Returns
+        -------
+        ndarray
+            The input values, clipped to [0, 1] (NaN as 0).
+        """
         y = np.clip(y, 0.0, 1.0)
         g, a, b, c, d, e, f = self.g, self.a, self.b, self.c, self.d, self.e, self.f
         with np.errstate(invalid="ignore", divide="ignore"):
@@ -143,7 +193,27 @@ class ParametricCurve:
 
 
 def parse_curve(node, where: str, top: float = 65535.0):
-    """A ``<Curve>`` (integers over ``top``; ``IdentitySize``) or ``<ParametricCurve>``."""
+    """A ``<Curve>`` (integers over ``top``; ``IdentitySize``) or ``<ParametricCurve>``.
+
+    Parameters
+    ----------
+    node : lxml element
+        The ``<Curve>`` or ``<ParametricCurve>`` element.
+    where : str
+        Named in an error.
+    top : float, optional
+        The value of 1.0 in a Curve's table (65535 for 16-bit, 255 for lut8).
+
+    Returns
+    -------
+    TableCurve or ParametricCurve
+        The curve.
+
+    Raises
+    ------
+    AppearError
+        Another element, no integer FunctionType, or entries that are not finite numbers.
+    """
     if node.tag == "ParametricCurve":
         try:
             ftype = int(node.get("FunctionType"))
@@ -164,7 +234,25 @@ def parse_curve(node, where: str, top: float = 65535.0):
 
 
 def tag_curve(profile, sig: str):
-    """The curveType / parametricCurveType of tag ``sig`` (rTRC, kTRC ...)."""
+    """The curveType / parametricCurveType of tag ``sig`` (rTRC, kTRC ...).
+
+    Parameters
+    ----------
+    profile : Profile
+        The loaded profile.
+    sig : str
+        The tag signature.
+
+    Returns
+    -------
+    TableCurve or ParametricCurve
+        As :func:`parse_curve`.
+
+    Raises
+    ------
+    AppearError
+        No such tag, or a tag of another type.
+    """
     tag = profile.tags.get(sig)
     where = f"{profile.where} (tag {sig})"
     if tag is None:
@@ -195,7 +283,17 @@ def _apply_curves(curves, x):
 
 
 class Icc1Transform:
-    """A chain of stages on (N, channels) float64, internal PCS encoding on its PCS side."""
+    """A chain of stages on (N, channels) float64, internal PCS encoding on its PCS side.
+
+    Parameters
+    ----------
+    kind : str
+        What it runs (``"matrix/TRC"``, ``"grayTRC"``, the lut tag type), for its repr.
+    n_in, n_out : int
+        Input and output channels.
+    stages : list of callable
+        Functions of an ``(N, channels)`` array, applied in order.
+    """
 
     internal_pcs = True
 
@@ -206,6 +304,20 @@ class Icc1Transform:
         return f"Icc1Transform({self.kind}, {self.n_in}->{self.n_out})"
 
     def apply(self, x, env=None):
+        """Run the stages.
+
+        Parameters
+        ----------
+        x : array_like, shape (N, n_in)
+            Device values in [0, 1], or the internal PCS encoding on the PCS side.
+        env : dict, optional
+            Unused (the pipeline's calling convention: ICC.1 tags have no environment).
+
+        Returns
+        -------
+        ndarray, shape (N, n_out)
+            float64.
+        """
         x = np.array(x, dtype=np.float64).reshape(-1, self.n_in)
         for stage in self.stages:
             x = stage(x)
@@ -234,8 +346,29 @@ def _from_pcs(profile):
 
 
 def matrix_trc(profile, is_input: bool) -> Icc1Transform:
-    """RGB matrix/TRC (ICC.1 F.3: XYZ = [rXYZ gXYZ bXYZ] (rTRC(R), gTRC(G), bTRC(B))) or
-    gray TRC (XYZ = kTRC(gray) times the PCS white) and their inverses."""
+    """RGB matrix/TRC or gray TRC, and their inverses.
+
+    RGB: ICC.1 F.3, XYZ = [rXYZ gXYZ bXYZ] (rTRC(R), gTRC(G), bTRC(B)); gray: XYZ =
+    kTRC(gray) times the PCS white.
+
+    Parameters
+    ----------
+    profile : Profile
+        An RGB or gray profile without lut tags.
+    is_input : bool
+        Device -> PCS (else PCS -> device, through the inverse matrix and curves).
+
+    Returns
+    -------
+    Icc1Transform
+        The transform.
+
+    Raises
+    ------
+    AppearError
+        Another colour space, a missing tag, or a singular colorant matrix for the output
+        direction.
+    """
     space = profile.header.colour_space
     if space == "GRAY":
         k = tag_curve(profile, "kTRC")
@@ -264,8 +397,20 @@ def matrix_trc(profile, is_input: bool) -> Icc1Transform:
 
 
 def has_matrix_trc(profile) -> bool:
-    """True when the profile can run as matrix/TRC: RGB with rXYZ gXYZ bXYZ rTRC gTRC bTRC,
-    or gray with kTRC."""
+    """True when the profile can run as matrix/TRC.
+
+    RGB with rXYZ gXYZ bXYZ rTRC gTRC bTRC, or gray with kTRC.
+
+    Parameters
+    ----------
+    profile : Profile
+        The loaded profile.
+
+    Returns
+    -------
+    bool
+        Whether :func:`matrix_trc` has its tags.
+    """
     tags = profile.tags
     if profile.header.colour_space == "GRAY":
         return "kTRC" in tags
@@ -326,8 +471,28 @@ def _check_channels(n: int, want: int, what: str, where: str) -> None:
 
 
 def lut_transform(node, where: str, input_space: str, output_space: str) -> Icc1Transform:
-    """lut8Type / lut16Type / lutAtoBType / lutBtoAType (with or without CLUT). Spaces are
-    the header signatures on each side ('Lab ', 'XYZ ', 'CMYK' ...)."""
+    """lut8Type / lut16Type / lutAtoBType / lutBtoAType (with or without CLUT).
+
+    Parameters
+    ----------
+    node : lxml element
+        The tag's type element.
+    where : str
+        Named in an error.
+    input_space, output_space : str
+        The header signatures on each side ('Lab ', 'XYZ ', 'CMYK' ...), from :func:`tag_spaces`.
+
+    Returns
+    -------
+    Icc1Transform
+        The transform (ICC.1 10.12 / 10.13 stage order for lutAtoB / lutBtoA).
+
+    Raises
+    ------
+    AppearError
+        Bad channel counts, a missing or malformed element (curves, CLUT, matrix), or
+        another type.
+    """
     kind = node.tag
     ch = node.find("Channels")
     try:
@@ -388,8 +553,22 @@ def lut_transform(node, where: str, input_space: str, output_space: str) -> Icc1
 
 
 def tag_spaces(profile, sig: str) -> tuple[str, str]:
-    """(input space, output space) of a lut tag from the header: A2Bx device -> PCS, B2Ax
-    and gamt / preview tags PCS -> device (gamt: PCS -> one channel)."""
+    """(input space, output space) of a lut tag from the header.
+
+    A2Bx device -> PCS, B2Ax and gamt / preview tags PCS -> device (gamt: PCS -> one channel).
+
+    Parameters
+    ----------
+    profile : Profile
+        The loaded profile.
+    sig : str
+        The tag signature.
+
+    Returns
+    -------
+    tuple of (str, str)
+        The colour-space signatures of each side.
+    """
     h = profile.header
     if h.device_class == "abst":
         return h.pcs, h.pcs
@@ -403,16 +582,40 @@ def tag_spaces(profile, sig: str) -> tuple[str, str]:
 
 
 def profile_lut(profile, sig: str) -> Icc1Transform:
-    """The transform of lut tag ``sig`` of ``profile``."""
+    """The transform of lut tag ``sig`` of ``profile``.
+
+    Parameters
+    ----------
+    profile, sig
+        As :func:`tag_spaces`.
+
+    Returns
+    -------
+    Icc1Transform
+        As :func:`lut_transform`.
+    """
     tag = profile.tags[sig]
     src, dst = tag_spaces(profile, sig)
     return lut_transform(tag.node, f"{profile.where} (tag {sig})", src, dst)
 
 
 def is_icc1_lut(tag) -> bool:
-    """Tags run by :func:`profile_lut`: lut8 / lut16 always, lutAtoB / lutBtoA with a CLUT
-    or a parametric curve (the others keep :class:`~appear_cli.iccmax.profile.LutTransform`,
-    matched to the reference on the kit's profiles)."""
+    """Whether a tag is run by :func:`profile_lut`.
+
+    lut8 / lut16 always, lutAtoB / lutBtoA with a CLUT or a parametric curve (the others keep
+    :class:`~appear_cli.iccmax.profile.LutTransform`, matched to the reference on the kit's
+    profiles).
+
+    Parameters
+    ----------
+    tag : Tag
+        A profile's tag (``type`` and ``node``).
+
+    Returns
+    -------
+    bool
+        True for the tags run here.
+    """
     if tag.type in ("lut8Type", "lut16Type"):
         return True
     return tag.type in _LUT_TYPES and (tag.node.find("CLUT") is not None or
