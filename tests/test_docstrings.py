@@ -60,6 +60,7 @@ MODULES = (
     "appear_cli.iccmax.cmm.output",
     "appear_cli.iccmax.cmm.zarr_output",
     "appear_cli.iccmax.cmm.distributed",
+    "appear_cli.iccmax.cmm.icc1",
     "appear_cli.iccmax.calc.flatten",
     "appear_cli.iccmax.calc.kernels",
     "appear_cli.iccmax.calc.ops",
@@ -348,7 +349,8 @@ def test_numpydoc_parameters_match_signatures(module_name):
 #: that are left to others: a new module of these packages is checked without being listed.
 PACKAGES = ("appear_cli.brdf", "appear_cli.sat", "appear_cli.target", "appear_cli.spectral",
             "appear_cli.iccmax.emit", "appear_cli.softproof", "appear_cli.iccmax.validate",
-            "appear_cli.iccmax.mpe", "appear_cli.io", "appear_cli.iccmax.binary")
+            "appear_cli.iccmax.mpe", "appear_cli.io", "appear_cli.iccmax.binary",
+            "appear_cli.iccmax.cmm")
 NOT_COVERED = {
     "appear_cli.spectral.jobs": "the spectral area's job functions (issue #17 item 4 reshapes them)",
     "appear_cli.softproof.viewer": "the soft-proof viewer page, left to its own change",
