@@ -31,7 +31,7 @@ def f32(v: float) -> float:
     Parameters
     ----------
     v : float
-        The value.
+        Any value a float32 can be made from.
 
     Returns
     -------
@@ -119,7 +119,7 @@ def to_u8f8(v: float) -> int:
     Parameters
     ----------
     v : float
-        The value; NaN is 0, clipped to [0, 255].
+        As :func:`to_u16f16`, clipped to [0, 255] instead.
 
     Returns
     -------

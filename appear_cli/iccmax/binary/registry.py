@@ -217,16 +217,11 @@ class Context:
         return replace(self, where=where)
 
     def fail(self, message: str):
-        """Raise the error of a bad profile at ``where``.
+        """Raise the error of a bad profile at ``where`` (an :class:`AppearError`, always).
 
         Parameters
         ----------
         message : str
-            What is wrong.
-
-        Raises
-        ------
-        AppearError
-            Always.
+            As :meth:`~appear_cli.iccmax.binary.stream.ByteReader.fail`.
         """
         raise AppearError(message, where=self.where)
