@@ -19,33 +19,121 @@ import numpy as np
 
 @dataclass
 class Section:
-    """One section of the report: ``add_text``, ``add_table``, ``add_figure`` append blocks."""
+    """One section of the report: ``add_text``, ``add_table``, ``add_figure`` append blocks.
+
+    Each ``add_*`` method returns the section, so calls chain.
+
+    Parameters
+    ----------
+    title : str
+        The section's heading.
+    blocks : list, optional
+        ``(kind, data)`` blocks, in order (made by the ``add_*`` methods).
+    """
 
     title: str
     blocks: list = field(default_factory=list)
 
     def add_text(self, text: str) -> "Section":
+        """A paragraph.
+
+        Parameters
+        ----------
+        text : str
+            Its text (escaped when rendered).
+
+        Returns
+        -------
+        Section
+            This section.
+        """
         self.blocks.append(("text", str(text)))
         return self
 
     def add_table(self, header, rows, caption: str = "") -> "Section":
+        """A table.
+
+        Parameters
+        ----------
+        header : sequence
+            The column headings.
+        rows : sequence of sequence
+            The rows; floats are written with 4 significant digits (non-finite ones as ``-``).
+        caption : str, optional
+            Shown below the table.
+
+        Returns
+        -------
+        Section
+            This section.
+        """
         self.blocks.append(("table", ([str(h) for h in header], [[_cell(c) for c in r] for r in rows],
                                       str(caption))))
         return self
 
     def add_figure(self, src: str, caption: str = "", width: int | None = None,
                    kind: str = "plot") -> "Section":
-        """One figure; ``kind`` ``"plot"`` (natural size) or ``"map"`` (pixels kept sharp, ``width``)."""
+        """One figure; ``kind`` ``"plot"`` (natural size) or ``"map"`` (pixels kept sharp, ``width``).
+
+        Parameters
+        ----------
+        src : str
+            The image's path relative to the report.
+        caption : str, optional
+            Shown below it (and its alt text).
+        width : int, optional
+            Display width in pixels of a map (a plot ignores it).
+        kind : str, optional
+            One of :data:`FIGURE_KINDS`.
+
+        Returns
+        -------
+        Section
+            This section.
+
+        Raises
+        ------
+        ValueError
+            An unknown kind.
+        """
         self.blocks.append(("figure", (str(src), str(caption), width, _kind(kind))))
         return self
 
     def add_link(self, href: str, text: str, note: str = "") -> "Section":
-        """A paragraph with a link to another page of the report (``viewer.html``) and a note."""
+        """A paragraph with a link to another page of the report (``viewer.html``) and a note.
+
+        Parameters
+        ----------
+        href : str
+            The page's path relative to the report.
+        text : str
+            The link's text (bold).
+        note : str, optional
+            Text after the link.
+
+        Returns
+        -------
+        Section
+            This section.
+        """
         self.blocks.append(("link", (str(href), str(text), str(note))))
         return self
 
     def add_figures(self, items, width: int | None = None, kind: str = "plot") -> "Section":
-        """Several figures side by side: ``items`` of (src, caption)."""
+        """Several figures side by side: ``items`` of (src, caption).
+
+        Parameters
+        ----------
+        items : iterable of tuple of (str, str)
+            ``(src, caption)`` of each figure.
+        width, kind : optional
+            As :meth:`add_figure`, for every figure.
+
+        Returns
+        -------
+        Section
+            This section.
+        """
         self.blocks.append(("figures", ([(str(s), str(c)) for s, c in items], width, _kind(kind))))
         return self
 
@@ -84,7 +172,22 @@ caption { caption-side: bottom; font-size: .85em; color: #555; text-align: left;
 
 
 def render_html(title: str, intro: str, sections) -> str:
-    """The whole page as text."""
+    """The whole page as text.
+
+    Parameters
+    ----------
+    title : str
+        The page's title and top heading.
+    intro : str
+        The paragraph below it.
+    sections : iterable of Section
+        The sections, in order.
+
+    Returns
+    -------
+    str
+        The HTML (everything escaped; deterministic).
+    """
     e = html.escape
     out = ["<!DOCTYPE html>", '<html lang="en">', "<head>", '<meta charset="utf-8">',
            f"<title>{e(title)}</title>", f"<style>{_STYLE}</style>", "</head>", "<body>",
@@ -127,7 +230,15 @@ def _figure(src, caption, width, kind="plot") -> str:
 
 
 def write_report(path, title: str, intro: str, sections) -> None:
-    """Write ``index.html`` atomically."""
+    """Write ``index.html`` atomically.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The output file.
+    title, intro, sections
+        As :func:`render_html`.
+    """
     from appear_cli.fileio import write_text
 
     write_text(path, render_html(title, intro, sections))
@@ -158,7 +269,23 @@ def plot_map(path, values, title: str, label: str, cmap: str = "viridis", pitch_
     """A scalar map (height, slope angle) with a colour bar; axes in mm when ``pitch_mm`` is given.
 
     Row 0 is drawn at the top and the y axis runs up the image, as the project's image axes do
-    (``appear_cli.softproof.normals``: y towards row 0; the light's azimuth 90 is the top of the image)."""
+    (``appear_cli.softproof.normals``: y towards row 0; the light's azimuth 90 is the top of the image).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The PNG written (atomically).
+    values : ndarray, shape (H, W)
+        The map.
+    title : str
+        The plot's title.
+    label : str
+        The colour bar's label (with the unit).
+    cmap : str, optional
+        A matplotlib colour map name.
+    pitch_mm : float, optional
+        The pixel pitch, mm (None: axes in pixels).
+    """
     plt = _pyplot()
     h, w = values.shape
     fig, ax = plt.subplots(figsize=(7.0, 7.0 * h / w + 0.8))
@@ -177,7 +304,23 @@ def plot_profiles(path, x, curves, title: str, xlabel: str, ylabel: str, shade=N
     """Line plot of several curves ``[(label, y), ...]`` over ``x``; ``shade``: [(x0, x1, text)].
 
     ``pairs``: the curves come in pairs (measured, estimated): each pair shares a colour, the
-    second of it dashed."""
+    second of it dashed.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The PNG written (atomically).
+    x : array_like, shape (n,)
+        The abscissae.
+    curves : sequence of tuple of (str, array_like)
+        ``(label, y)`` of each curve, y of shape (n,).
+    title, xlabel, ylabel : str
+        The plot's title and axis labels.
+    shade : sequence of tuple of (float, float, str), optional
+        ``(x0, x1, text)`` bands shaded behind the curves and labelled above the axes.
+    pairs : bool, optional
+        Draw the curves as (measured, estimated) pairs.
+    """
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(8.0, 4.2))
     for x0, x1, text in shade or ():
@@ -207,7 +350,8 @@ def relative_paths(obj, base):
 
     Returns
     -------
-    The same structure, paths below ``base`` relative to it.
+    object
+        The same structure, paths below ``base`` relative to it.
     """
     prefix = str(base).rstrip("/") + "/"
     if isinstance(obj, dict):

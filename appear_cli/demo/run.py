@@ -19,7 +19,23 @@ FACE_ANGLES = {FACE15: 15.0, FACE30: 30.0, FACE45: 45.0, FACE60: 60.0}
 
 @dataclass(frozen=True)
 class Relief:
-    """A generated height map (mm) with the label of every pixel and its pixel pitch (mm)."""
+    """A generated height map (mm) with the label of every pixel and its pixel pitch (mm).
+
+    Parameters
+    ----------
+    height_mm : ndarray, shape (H, W)
+        Heights in mm, float64.
+    labels : ndarray of uint8, shape (H, W)
+        The region of every pixel (the module's constants ``FLAT`` ... ``EDGE``).
+    pitch_mm : float
+        The pixel pitch, mm.
+    faces : dict
+        Label -> (first column, last column) of that face.
+    texture_box : tuple of int
+        ``(row0, row1, col0, col1)`` of the textured patch.
+    ridges_mm : tuple of float, optional
+        The nominal ridge height (mm) of each wedge pair, in order.
+    """
 
     height_mm: np.ndarray   # (H, W) float64
     labels: np.ndarray      # (H, W) uint8, see the module constants
@@ -47,6 +63,18 @@ def wedge_relief(scale: float = 1.0, pitch_mm: float = 0.05) -> Relief:
     ``scale`` (``ridges_mm`` holds the nominal ridge heights). Pixels whose finite differences straddle a
     kink (foot or ridge) are labelled ``EDGE``; every other pixel of a face has exactly the
     face's slope.
+
+    Parameters
+    ----------
+    scale : float, optional
+        The factor on every length (pixels and ridge heights).
+    pitch_mm : float, optional
+        The pixel pitch, mm.
+
+    Returns
+    -------
+    Relief
+        The height map and its labels (the patch's bumps from a fixed seed: deterministic).
     """
     m = lambda v: int(round(v * scale))  # noqa: E731
     rows = m(160)
@@ -106,6 +134,18 @@ def demo_colour_map(relief: Relief, primaries_xyz: dict) -> np.ndarray:
     ``primaries_xyz`` maps a primary name to its flat 45:0 XYZ (Y = 1). Each of the eight
     bands spans ``1/8`` of the rows; the textured patch is a smooth mix of C, M, Y and the
     substrate (a bilinear blend, like a vignette).
+
+    Parameters
+    ----------
+    relief : Relief
+        The relief (its shape and textured patch).
+    primaries_xyz : dict
+        Primary name (:data:`BANDS`) -> flat 45:0 XYZ, Y = 1 scale.
+
+    Returns
+    -------
+    ndarray, shape (H, W, 3)
+        The XYZ colour map, Y = 1 scale.
     """
     H, W = relief.labels.shape
     band = np.minimum((np.arange(H) * len(BANDS)) // H, len(BANDS) - 1)
@@ -133,7 +173,23 @@ SLOPES_DEG = (0.0, 15.0, 30.0, 45.0, 60.0)
 
 
 def simulated_slopes(white_flat_y100, black_flat_y100) -> dict:
-    """An ``appear-slopes`` file (INTERFACES.md) for the demo, Y = 100 scale."""
+    """An ``appear-slopes`` file (INTERFACES.md) for the demo, Y = 100 scale.
+
+    Made from the known parameters :data:`WHITE_LOSS` and :data:`BLACK_GAIN` at
+    :data:`SLOPES_DEG`.
+
+    Parameters
+    ----------
+    white_flat_y100 : array_like, shape (3,)
+        The flat white's XYZ, Y = 100 scale.
+    black_flat_y100 : array_like, shape (3,)
+        The flat black's XYZ, Y = 100 scale.
+
+    Returns
+    -------
+    dict
+        The slopes file's JSON content.
+    """
     W = np.asarray(white_flat_y100, dtype=float)
     K = np.asarray(black_flat_y100, dtype=float)
     whites, blacks = [], []
@@ -283,6 +339,28 @@ def run_demo(out_dir="appear-demo", size: str = "normal", quiet: bool = True, mo
 
     ``model``: the BRDF model fitted to the primaries and encoded in the MVIS profile
     (``ward`` by default; the seed's Article VIII used a 7-parameter Cook-Torrance, ``ct7``).
+
+    Parameters
+    ----------
+    out_dir : str or os.PathLike, optional
+        The output folder (made when missing).
+    size : str, optional
+        A key of :data:`SIZES` (``"small"`` or ``"normal"``).
+    quiet : bool, optional
+        No progress on stderr.
+    model : str, optional
+        A registered BRDF model's name.
+
+    Returns
+    -------
+    dict
+        ``index`` (the report's path), ``lines`` (the summary printed) and ``summary`` (the steps' figures).
+
+    Raises
+    ------
+    AppearError
+        An unknown size or model (before anything is written), or an output that exists and
+        is not a folder.
     """
     from pathlib import Path
 
