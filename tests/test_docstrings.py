@@ -61,6 +61,8 @@ MODULES = (
     "appear_cli.iccmax.cmm.zarr_output",
     "appear_cli.iccmax.cmm.distributed",
     "appear_cli.iccmax.cmm.icc1",
+    "appear_cli.demo.run",
+    "appear_cli.demo.report",
     "appear_cli.iccmax.calc.flatten",
     "appear_cli.iccmax.calc.kernels",
     "appear_cli.iccmax.calc.ops",
@@ -350,7 +352,7 @@ def test_numpydoc_parameters_match_signatures(module_name):
 PACKAGES = ("appear_cli.brdf", "appear_cli.sat", "appear_cli.target", "appear_cli.spectral",
             "appear_cli.iccmax.emit", "appear_cli.softproof", "appear_cli.iccmax.validate",
             "appear_cli.iccmax.mpe", "appear_cli.io", "appear_cli.iccmax.binary",
-            "appear_cli.iccmax.cmm")
+            "appear_cli.iccmax.cmm", "appear_cli.demo")
 NOT_COVERED = {
     "appear_cli.spectral.jobs": "the spectral area's job functions (issue #17 item 4 reshapes them)",
     "appear_cli.softproof.viewer": "the soft-proof viewer page, left to its own change",
