@@ -39,8 +39,25 @@ MAX_VIEWER_BYTES = 48_000_000
 
 
 def pixel_limit(n_parameters: int, n_sets: int = 1, max_pixels: int | None = None) -> int:
-    """The page's pixel limit: ``max_pixels`` when given, else :data:`MAX_VIEWER_PIXELS` and at
-    most :data:`MAX_VIEWER_BYTES` of planes (2 bytes per parameter per set, 6 for the normal)."""
+    """The page's pixel limit: ``max_pixels`` when given, else the default caps.
+
+    :data:`MAX_VIEWER_PIXELS` and at most :data:`MAX_VIEWER_BYTES` of planes (2 bytes per
+    parameter per set, 6 for the normal).
+
+    Parameters
+    ----------
+    n_parameters : int
+        The BRDF model's parameter count.
+    n_sets : int, optional
+        Parameter sets on the page (2 with the IB set beside the AIB one).
+    max_pixels : int, optional
+        The limit given (``--max-pixels``).
+
+    Returns
+    -------
+    int
+        The largest number of pixels the page holds.
+    """
     if max_pixels is not None:
         return int(max_pixels)
     return min(MAX_VIEWER_PIXELS, MAX_VIEWER_BYTES // (2 * n_parameters * n_sets + 6))
@@ -58,7 +75,25 @@ _DATA_MARK = "APPEAR_DATA"
 
 
 def stride_for(width: int, height: int, max_pixels: int = MAX_VIEWER_PIXELS) -> int:
-    """Smallest integer ``k`` with ``ceil(w/k) * ceil(h/k) <= max_pixels`` (1: the map fits)."""
+    """Smallest integer ``k`` with ``ceil(w/k) * ceil(h/k) <= max_pixels`` (1: the map fits).
+
+    Parameters
+    ----------
+    width, height : int
+        The map's size in pixels.
+    max_pixels : int, optional
+        The limit (:func:`pixel_limit`).
+
+    Returns
+    -------
+    int
+        The stride.
+
+    Raises
+    ------
+    AppearError
+        A limit under 1 pixel.
+    """
     if max_pixels < 1:
         raise AppearError(f"viewer size limit must be at least 1 pixel, got {max_pixels}")
     k = 1
@@ -68,7 +103,18 @@ def stride_for(width: int, height: int, max_pixels: int = MAX_VIEWER_PIXELS) -> 
 
 
 def ordinal(n: int) -> str:
-    """``2`` -> ``"2nd"``, ``11`` -> ``"11th"``, ``23`` -> ``"23rd"``."""
+    """``2`` -> ``"2nd"``, ``11`` -> ``"11th"``, ``23`` -> ``"23rd"``.
+
+    Parameters
+    ----------
+    n : int
+        The number.
+
+    Returns
+    -------
+    str
+        The English ordinal.
+    """
     n = int(n)
     suffix = "th" if 10 <= n % 100 <= 20 else {1: "st", 2: "nd", 3: "rd"}.get(n % 10, "th")
     return f"{n}{suffix}"
@@ -80,6 +126,16 @@ def srgb_matrix(white) -> np.ndarray:
     ``xyz / white_Y``, Bradford adaptation from ``white`` to D65, then the sRGB primaries:
     exactly the linear part of the PNG previews (colour-science's ``XYZ_to_sRGB``); the page
     applies it, clips to [0, 1] and applies the sRGB curve.
+
+    Parameters
+    ----------
+    white : array_like, shape (3,)
+        The primaries' white XYZ (any scale: the matrix is for XYZ on that scale).
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        Column j is the image of the j-th unit XYZ.
     """
     from appear_cli.colorimetry import srgb_linear_matrix
 
@@ -87,8 +143,30 @@ def srgb_matrix(white) -> np.ndarray:
 
 
 def read_strided(path, stride: int = 1, rows: int = 256, quiet: bool = True):
-    """``(info, params (h, w, P), normals (h, w, 3))`` of an appearance TIFF, every ``stride``-th
-    row and column, streamed by row blocks (memory grows with the output only)."""
+    """An appearance TIFF's every ``stride``-th row and column, streamed by row blocks.
+
+    Memory grows with the output only.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The appearance TIFF.
+    stride : int, optional
+        Keep every ``stride``-th row and column (from 0).
+    rows : int, optional
+        Rows per block read.
+    quiet : bool, optional
+        No progress on stderr.
+
+    Returns
+    -------
+    info : AppearanceInfo
+        The image's description.
+    params : ndarray, shape (h, w, P)
+        The BRDF parameters, float32.
+    normals : ndarray, shape (h, w, 3)
+        The unit normals, float32.
+    """
     from appear_cli.io.appearance import open_appearance
     from appear_cli.progress import Progress
 
@@ -113,6 +191,25 @@ def pack_planes(param_sets: dict, normals: np.ndarray) -> tuple:
     ``"f16"`` or ``"u16n"``, byte offset); ``text`` is base64url (no padding characters other
     than ``=``) of the zlib-deflated planes, little-endian. ``u16n`` stores a normal component
     ``c`` as ``round((c + 1) / 2 * 65535)``.
+
+    Parameters
+    ----------
+    param_sets : dict
+        Set name -> parameter maps of shape (h, w, P), in page order.
+    normals : array_like, shape (h, w, 3)
+        The unit normals (clipped to [-1, 1]).
+
+    Returns
+    -------
+    layout : list of dict
+        The planes in order.
+    text : str
+        The base64url blob.
+
+    Raises
+    ------
+    AppearError
+        A parameter plane beyond float16 or not finite.
     """
     chunks, layout, offset = [], [], 0
     for set_name, params in param_sets.items():
@@ -138,7 +235,22 @@ def pack_planes(param_sets: dict, normals: np.ndarray) -> tuple:
 
 
 def unpack_planes(layout: list, text: str, width: int, height: int) -> list:
-    """The planes of :func:`pack_planes` as float arrays ``(height, width)`` (the page's decoding)."""
+    """The planes of :func:`pack_planes` as float arrays ``(height, width)`` (the page's decoding).
+
+    Parameters
+    ----------
+    layout : list of dict
+        As :func:`pack_planes` returns it.
+    text : str
+        The base64url blob.
+    width, height : int
+        The planes' size.
+
+    Returns
+    -------
+    list of ndarray
+        One float64 plane per layout entry (normals back on [-1, 1]).
+    """
     raw = zlib.decompress(base64.urlsafe_b64decode(text))
     out = []
     for entry in layout:
@@ -154,7 +266,25 @@ def page_template() -> str:
 
 
 def build_page(config: dict, data_text: str) -> str:
-    """The viewer page: the template with its configuration (JSON) and data blob filled in."""
+    """The viewer page: the template with its configuration (JSON) and data blob filled in.
+
+    Parameters
+    ----------
+    config : dict
+        The page's configuration (written as JSON without ``<`` or ``/``).
+    data_text : str
+        The blob of :func:`pack_planes`.
+
+    Returns
+    -------
+    str
+        The HTML page.
+
+    Raises
+    ------
+    RuntimeError
+        A template without exactly one configuration and one data mark (a packaging fault).
+    """
     template = page_template()
     if template.count(_CONFIG_MARK) != 1 or template.count(_DATA_MARK) != 1:
         raise RuntimeError("viewer template lacks its configuration or data mark")
@@ -173,8 +303,44 @@ def write_viewer(appearance, out_html, ib=None, light=(45.0, 180.0), view=(0.0, 
     a params array of that size) of the same relief without slope adjustment, for the page's
     IB/AIB toggle. ``max_pixels``: the size limit (default :func:`pixel_limit`); above it
     the map is subsampled. ``light``/``view``: the page's starting directions; ``name``: what the
-    page and messages call the map (default: the file's name). Returns a summary dict (size,
-    stride, bytes, sets).
+    page and messages call the map (default: the file's name).
+
+    Parameters
+    ----------
+    appearance : str, Path or tuple
+        The appearance TIFF, or ``(info, params, normals)`` at the viewer's size.
+    out_html : str or os.PathLike
+        The page (``.html``), written atomically.
+    ib : str, Path or ndarray, optional
+        The IB twin (appearance TIFF, or params array of the viewer's size).
+    light, view : str or tuple of float, optional
+        The page's starting directions (zenith, azimuth in degrees).
+    max_pixels : int, optional
+        As :func:`pixel_limit`.
+    title : str, optional
+        The page's title.
+    inputs : tuple, optional
+        Further paths the page must not overwrite.
+    quiet : bool, optional
+        No progress on stderr (a subsampling note is always said).
+    rows : int, optional
+        As :func:`read_strided`.
+    name : str, optional
+        What the page and messages call the map.
+
+    Returns
+    -------
+    dict
+        ``path``, ``width``, ``height``, ``full_size``, ``stride``, ``sets``, ``bytes``,
+        ``data_bytes``, ``note``.
+
+    Raises
+    ------
+    AppearError
+        An output refused, channels that are not the model's parameters, an IB twin of
+        another model, size or relief, or planes beyond float16.
+    ValueError
+        An IB params array of another shape.
     """
     from appear_cli.brdf.models import get_model
     from appear_cli.fileio import write_text
@@ -253,8 +419,32 @@ def write_viewer(appearance, out_html, ib=None, light=(45.0, 180.0), view=(0.0, 
 
 def ib_parameters(color, primaries, stride: int = 1, color_profile=None, xyz_scale=None,
                   rows: int = 128) -> np.ndarray:
-    """IB parameters (Article V interpolation of the flat XYZ, no slope adjustment) of every
-    ``stride``-th row and column of a colour map: the viewer's IB set beside an AIB proof."""
+    """IB parameters of every ``stride``-th row and column of a colour map.
+
+    Article V interpolation of the flat XYZ, no slope adjustment: the viewer's IB set beside
+    an AIB proof.
+
+    Parameters
+    ----------
+    color : str or os.PathLike
+        The colour map, as :func:`appear_cli.softproof.pipeline.softproof` takes it.
+    primaries : str, os.PathLike or dict
+        The primaries' BRDF fit.
+    stride : int, optional
+        As :func:`read_strided`.
+    color_profile : str or os.PathLike, optional
+        The colour map's profile (RGB/CMYK maps).
+    xyz_scale : float, optional
+        The colour map's XYZ scale, 1 or 100 (None: as
+        :class:`~appear_cli.softproof.sources.ColourSource` finds it).
+    rows : int, optional
+        Rows per block read.
+
+    Returns
+    -------
+    ndarray, shape (h, w, P)
+        float32.
+    """
     from appear_cli.softproof.aib import AIB
     from appear_cli.softproof.sources import ColourSource
 
@@ -273,7 +463,20 @@ def ib_parameters(color, primaries, stride: int = 1, color_profile=None, xyz_sca
 
 
 def check_viewer_output(path, inputs: tuple = ()) -> None:
-    """Refuse a viewer output that is not an ``.html`` name, is an input, or has no folder."""
+    """Refuse a viewer output that is not an ``.html`` name, is an input, or has no folder.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The page's name.
+    inputs : tuple, optional
+        The run's input paths.
+
+    Raises
+    ------
+    AppearError
+        What :func:`appear_cli.fileio.check_output` refuses, or another extension.
+    """
     from appear_cli.fileio import check_output
 
     check_output(path, inputs)
@@ -288,8 +491,23 @@ def softproof_with_viewer(viewer, color, primaries, out_png, max_pixels: int | N
 
     The appearance TIFF is kept in a temporary folder unless ``appearance_out`` is given; with
     ``slopes`` the page also holds the IB parameters (no slope adjustment) for its IB/AIB
-    toggle. The page starts at the proof's light and view. Returns the proof's summary with
-    ``"viewer"`` added.
+    toggle. The page starts at the proof's light and view.
+
+    Parameters
+    ----------
+    viewer : str or os.PathLike
+        The page (``.html``).
+    color, primaries, out_png
+        As :func:`appear_cli.softproof.pipeline.softproof`.
+    max_pixels : int, optional
+        As :func:`pixel_limit`.
+    **options
+        Keywords of :func:`appear_cli.softproof.pipeline.softproof`.
+
+    Returns
+    -------
+    dict
+        The proof's summary with ``"viewer"`` (:func:`write_viewer`'s) added.
     """
     import tempfile
 
