@@ -130,6 +130,7 @@ MODULES = (
     "appear_cli.softproof.render",
     "appear_cli.softproof.sheet",
     "appear_cli.softproof.sources",
+    "appear_cli.softproof.viewer",
     "appear_cli.rowkeys",
     "appear_cli.iccmax.xmlsafe",
     "appear_cli.iccmax.templates",
@@ -355,7 +356,6 @@ PACKAGES = ("appear_cli.brdf", "appear_cli.sat", "appear_cli.target", "appear_cl
             "appear_cli.iccmax.cmm", "appear_cli.demo")
 NOT_COVERED = {
     "appear_cli.spectral.jobs": "the spectral area's job functions (issue #17 item 4 reshapes them)",
-    "appear_cli.softproof.viewer": "the soft-proof viewer page, left to its own change",
 }
 
 
