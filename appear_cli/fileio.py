@@ -615,7 +615,7 @@ def read_json(path: str | os.PathLike, what: str = "JSON file"):
     Returns
     -------
     object
-        The decoded value.
+        As :func:`parse_json`.
 
     Raises
     ------

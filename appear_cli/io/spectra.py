@@ -223,8 +223,8 @@ class TableSource:
 
         Yields
         ------
-        tuple of (int, list of str)
-            The line number and the row's cells.
+        tuple
+            ``(line number, cells)``, the cells a list of str.
 
         Raises
         ------

@@ -164,8 +164,8 @@ class ParametricCurve:
 
         Parameters
         ----------
-        y : array_like
-            Output values, clipped to [0, 1].
+        y
+            As :meth:`TableCurve.inverse`.
 
         Returns
         -------
@@ -559,10 +559,8 @@ def tag_spaces(profile, sig: str) -> tuple[str, str]:
 
     Parameters
     ----------
-    profile : Profile
-        The loaded profile.
-    sig : str
-        The tag signature.
+    profile, sig
+        As :func:`tag_curve` (``sig`` a lut tag: A2Bx, B2Ax, gamt, pre0-2).
 
     Returns
     -------
