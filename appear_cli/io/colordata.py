@@ -249,8 +249,9 @@ def _csv_rows(path: Path, info: dict):
 class ColorDataStream:
     """A colour data file read in blocks, in one pass: memory does not grow with its length.
 
-    CSV when the name ends in ``.csv``, else the reference format. After construction ``space``, ``encoding``, ``channels`` and ``n_channels`` are known
-    (the header, and a CSV's first colour); :meth:`chunks` yields :class:`ColorData` blocks
+    CSV when the name ends in ``.csv``, else the reference format. After construction
+    ``space``, ``encoding``, ``channels`` and ``n_channels`` are known (the header, and a
+    CSV's first colour); :meth:`chunks` yields :class:`ColorData` blocks
     (``lines`` of each colour kept) and may run once; ``n`` is the number of colours once
     it has run to the end. A file without colours is refused.
 

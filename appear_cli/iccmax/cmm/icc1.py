@@ -1,5 +1,5 @@
 """ICC.1 (v2 / v4) transforms run natively, in float, by the iccMAX CMM: matrix/TRC and
-gray TRC profiles, ``lut8Type`` / ``lut16Type``, and ``lutAtoBType`` / ``lutBtoAType`` with
+grey TRC profiles, ``lut8Type`` / ``lut16Type``, and ``lutAtoBType`` / ``lutBtoAType`` with
 CLUTs (ICC.1:2010 clauses 10.10-10.13, F.3; the reference's ``CIccXformMatrixTRC`` and
 ``CIccXform3DLut``).
 
@@ -346,15 +346,15 @@ def _from_pcs(profile):
 
 
 def matrix_trc(profile, is_input: bool) -> Icc1Transform:
-    """RGB matrix/TRC or gray TRC, and their inverses.
+    """RGB matrix/TRC or grey TRC, and their inverses.
 
-    RGB: ICC.1 F.3, XYZ = [rXYZ gXYZ bXYZ] (rTRC(R), gTRC(G), bTRC(B)); gray: XYZ =
-    kTRC(gray) times the PCS white.
+    RGB: ICC.1 F.3, XYZ = [rXYZ gXYZ bXYZ] (rTRC(R), gTRC(G), bTRC(B)); grey: XYZ =
+    kTRC(grey) times the PCS white.
 
     Parameters
     ----------
     profile : Profile
-        An RGB or gray profile without lut tags.
+        An RGB or grey profile without lut tags.
     is_input : bool
         Device -> PCS (else PCS -> device, through the inverse matrix and curves).
 
@@ -399,7 +399,7 @@ def matrix_trc(profile, is_input: bool) -> Icc1Transform:
 def has_matrix_trc(profile) -> bool:
     """True when the profile can run as matrix/TRC.
 
-    RGB with rXYZ gXYZ bXYZ rTRC gTRC bTRC, or gray with kTRC.
+    RGB with rXYZ gXYZ bXYZ rTRC gTRC bTRC, or grey with kTRC.
 
     Parameters
     ----------
