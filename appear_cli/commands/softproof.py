@@ -106,7 +106,7 @@ def softproof_command(colour, colour_profile, xyz_scale, height, normal_map, nor
         softproof = functools.partial(softproof_with_viewer, viewer)
     summary = softproof(colour, primaries, output, height=height, normal_map=normal_map,
                         normal_convention=normal_convention, pitch=pitch, height_unit=height_unit,
-                        slopes=slopes, color_profile=colour_profile,
+                        slopes=slopes, colour_profile=colour_profile,
                         xyz_scale=None if xyz_scale is None else float(xyz_scale), light=light, view=view,
                         sweep=sweep, appearance_out=appearance_out, xyz_out=xyz_out, engine=engine,
                         profile_dir=profile_dir, rows=rows, aib_method=aib_method, aib_points=aib_points,

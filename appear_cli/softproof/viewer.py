@@ -417,7 +417,7 @@ def write_viewer(appearance, out_html, ib=None, light=(45.0, 180.0), view=(0.0, 
             "note": note}
 
 
-def ib_parameters(color, primaries, stride: int = 1, color_profile=None, xyz_scale=None,
+def ib_parameters(colour, primaries, stride: int = 1, colour_profile=None, xyz_scale=None,
                   rows: int = 128) -> np.ndarray:
     """IB parameters of every ``stride``-th row and column of a colour map.
 
@@ -426,13 +426,13 @@ def ib_parameters(color, primaries, stride: int = 1, color_profile=None, xyz_sca
 
     Parameters
     ----------
-    color : str or os.PathLike
+    colour : str or os.PathLike
         The colour map, as :func:`appear_cli.softproof.pipeline.softproof` takes it.
     primaries : str, os.PathLike or dict
         The primaries' BRDF fit.
     stride : int, optional
         As :func:`read_strided`.
-    color_profile : str or os.PathLike, optional
+    colour_profile : str or os.PathLike, optional
         The colour map's profile (RGB/CMYK maps).
     xyz_scale : float, optional
         The colour map's XYZ scale, 1 or 100 (None: as
@@ -449,15 +449,15 @@ def ib_parameters(color, primaries, stride: int = 1, color_profile=None, xyz_sca
     from appear_cli.softproof.sources import ColourSource
 
     ib = AIB.from_files(primaries, None)
-    with ColourSource(color, ib.white, color_profile, xyz_scale) as colour:
-        h, w = -(-colour.height // stride), -(-colour.width // stride)
+    with ColourSource(colour, ib.white, colour_profile, xyz_scale) as source:
+        h, w = -(-source.height // stride), -(-source.width // stride)
         out = np.empty((h, w, ib.model.n_parameters), np.float32)
-        for y0 in range(0, colour.height, rows):
-            y1 = min(y0 + rows, colour.height)
+        for y0 in range(0, source.height, rows):
+            y1 = min(y0 + rows, source.height)
             sel = np.arange(-(-y0 // stride) * stride, y1, stride)
             if not len(sel):
                 continue
-            xyz = colour.rows(y0, y1)[sel - y0, ::stride].reshape(-1, 3)
+            xyz = source.rows(y0, y1)[sel - y0, ::stride].reshape(-1, 3)
             out[sel // stride] = ib(xyz, np.zeros(len(xyz))).reshape(len(sel), w, -1)
     return out
 
@@ -485,7 +485,7 @@ def check_viewer_output(path, inputs: tuple = ()) -> None:
                           f"(got {Path(path).suffix or 'no extension'!r})", where=str(path))
 
 
-def softproof_with_viewer(viewer, color, primaries, out_png, max_pixels: int | None = None,
+def softproof_with_viewer(viewer, colour, primaries, out_png, max_pixels: int | None = None,
                           **options) -> dict:
     """:func:`appear_cli.softproof.softproof` and its viewer page ``viewer`` (``--viewer``).
 
@@ -497,12 +497,13 @@ def softproof_with_viewer(viewer, color, primaries, out_png, max_pixels: int | N
     ----------
     viewer : str or os.PathLike
         The page (``.html``).
-    color, primaries, out_png
+    colour, primaries, out_png
         As :func:`appear_cli.softproof.pipeline.softproof`.
     max_pixels : int, optional
         As :func:`pixel_limit`.
     **options
-        Keywords of :func:`appear_cli.softproof.pipeline.softproof`.
+        Keywords of :func:`appear_cli.softproof.pipeline.softproof` (the fields of
+        :class:`~appear_cli.softproof.options.SoftProofOptions`).
 
     Returns
     -------
@@ -511,18 +512,21 @@ def softproof_with_viewer(viewer, color, primaries, out_png, max_pixels: int | N
     """
     import tempfile
 
-    from appear_cli.softproof.options import path_list
+    from appear_cli.softproof.options import SoftProofOptions, path_list
     from appear_cli.softproof.pipeline import softproof
 
-    inputs = path_list(color, options.get("height"), options.get("normal_map"), primaries,
-                       options.get("slopes"), options.get("color_profile"))
+    for old, new in SoftProofOptions.ALIASES.items():      # earlier spellings (color_profile)
+        if old in options:
+            options[new] = options.pop(old)
+    inputs = path_list(colour, options.get("height"), options.get("normal_map"), primaries,
+                       options.get("slopes"), options.get("colour_profile"))
     check_viewer_output(viewer, inputs + tuple(str(p) for p in (out_png, options.get("appearance_out"),
                                                          options.get("xyz_out"), options.get("json_out"))
                                         if p is not None))
     with tempfile.TemporaryDirectory(prefix="appear-viewer-") as tmp:
         keep = options.get("appearance_out")
         app = Path(keep) if keep else Path(tmp) / "appearance.tif"
-        summary = softproof(color, primaries, out_png, **dict(options, appearance_out=app))
+        summary = softproof(colour, primaries, out_png, **dict(options, appearance_out=app))
         if not keep:
             summary["appearance"]["path"] = None
         from appear_cli.io.appearance import open_appearance
@@ -535,13 +539,13 @@ def softproof_with_viewer(viewer, color, primaries, out_png, max_pixels: int | N
             stride = stride_for(src.width, src.height, max_pixels)
         ib = None
         if options.get("slopes") is not None:
-            ib = ib_parameters(color, primaries, stride, options.get("color_profile"),
+            ib = ib_parameters(colour, primaries, stride, options.get("colour_profile"),
                                options.get("xyz_scale"))
         light = options.get("light", "45,0")
         view = options.get("view", "0,0")
         summary["viewer"] = write_viewer(app, viewer, ib=ib, light=light, view=view,
                                          max_pixels=max_pixels, inputs=inputs,
-                                         name=Path(str(color)).name, quiet=options.get("quiet", True))
+                                         name=Path(str(colour)).name, quiet=options.get("quiet", True))
     if options.get("json_out") is not None:     # the summary again, now with the viewer
         from appear_cli.fileio import write_json
 
