@@ -98,6 +98,7 @@ MODULES = (
     "appear_cli.spectral.burns",
     "appear_cli.spectral.deviate",
     "appear_cli.spectral.estimators",
+    "appear_cli.spectral.jobs",
     "appear_cli.spectral.evaluation",
     "appear_cli.spectral.metrics",
     "appear_cli.spectral.plots",
@@ -355,7 +356,6 @@ PACKAGES = ("appear_cli.brdf", "appear_cli.sat", "appear_cli.target", "appear_cl
             "appear_cli.iccmax.mpe", "appear_cli.io", "appear_cli.iccmax.binary",
             "appear_cli.iccmax.cmm", "appear_cli.demo")
 NOT_COVERED = {
-    "appear_cli.spectral.jobs": "the spectral area's job functions (issue #17 item 4 reshapes them)",
 }
 
 

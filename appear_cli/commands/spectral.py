@@ -37,8 +37,8 @@ def fit_spectral_cmd(train, method, illuminant, observer, grid_text, extrapolati
     index's 99 colour evaluation samples)."""
     from appear_cli.spectral.jobs import fit_spectral, parse_options
 
-    model = fit_spectral(train, method.lower(), output, _grid(grid_text), illuminant, observer, extrapolation,
-                         parse_options(opts))
+    model = fit_spectral(train, method.lower(), output, grid=_grid(grid_text), illuminant=illuminant,
+                         observer=observer, extrapolation=extrapolation, options=parse_options(opts))
     rd = model["training"].get("reading", {})
     click.echo(f"{model['method']}: trained on {model['training']['n']} spectra ({model['training']['source']}), "
                f"grid {model['grid']}, {describe(model['illuminant'], model['observer'])}; "
@@ -57,7 +57,7 @@ def estimate_spectral_cmd(model, input_path, output, xyz_scale, quiet):
     """Estimate reflectances from XYZ (CGATS/CSV with XYZ_X, XYZ_Y, XYZ_Z, or a 3-channel TIFF)."""
     from appear_cli.spectral.jobs import estimate_spectral
 
-    rep = estimate_spectral(model, input_path, output, xyz_scale, quiet)
+    rep = estimate_spectral(model, input_path, output, xyz_scale=xyz_scale, quiet=quiet)
     n = rep.get("samples", rep.get("pixels"))
     extra = "".join(f", {k} {v}" for k, v in sorted(rep.get("notes", {}).items()) if v)
     scale = rep.get("input", {}).get("xyz_scale_in_file") or rep.get("xyz_scale_in_file")
@@ -91,9 +91,10 @@ def evaluate_spectral_cmd(train, test, kfold, methods, illuminants, source, obse
     from appear_cli.spectral.jobs import evaluate_spectral, method_options, parse_illuminants
 
     chosen = parse_methods(methods)
-    ev = evaluate_spectral(train, test, kfold, chosen, parse_illuminants(illuminants), seed,
-                           json_path, plots, _grid(grid_text), source, observer, quiet=quiet,
-                           timing=not no_timing, options=method_options(opts, chosen))
+    ev = evaluate_spectral(train, test, kfold=kfold, methods=chosen, illuminants=parse_illuminants(illuminants),
+                           seed=seed, json_path=json_path, plots=plots, grid=_grid(grid_text), source=source,
+                           observer=observer, quiet=quiet, timing=not no_timing,
+                           options=method_options(opts, chosen))
     click.echo(format_table(ev.summary, markdown=markdown, compact=compact))
 
 
@@ -123,8 +124,9 @@ def metrics_cmd(reference, estimate, json_path, source, illuminants, observer, g
             raise AppearError(f"--ci-weights is not JSON: {exc}") from None
         if not isinstance(weights, dict):
             raise AppearError("--ci-weights must be a JSON object")
-    res = compare_spectra(reference, estimate, json_path, _grid(grid_text), source, parse_illuminants(illuminants),
-                          observer, ci_weights=weights, plots=plots, quiet=quiet)
+    res = compare_spectra(reference, estimate, json_path, grid=_grid(grid_text), source=source,
+                          illuminants=parse_illuminants(illuminants), observer=observer, ci_weights=weights,
+                          plots=plots, quiet=quiet)
     click.echo(format_metrics(res))
 
 

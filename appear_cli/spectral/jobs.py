@@ -27,7 +27,22 @@ TABLE_BLOCK = 65536
 
 
 def load_training(path, grid: Grid = DEFAULT_GRID, extrapolation: str = "linear"):
-    """A training set: a spectral file, or ``"cie2017"`` / ``"demo"`` for the CIE 2017 99 CES."""
+    """A training set: a spectral file, or ``"cie2017"`` / ``"demo"`` for the CIE 2017 99 CES.
+
+    Parameters
+    ----------
+    path : str or path_like
+        A CGATS / CSV spectral file, or ``"cie2017"`` (``"demo"``).
+    grid : Grid, optional
+        The wavelengths the spectra are read onto (380:730:10 nm by default).
+    extrapolation : str, optional
+        How bands outside the file's range are filled (:func:`appear_cli.io.spectra.read_spectra`).
+
+    Returns
+    -------
+    SpectralSet
+        Reflectance factors ``(N, grid.n)`` in [0, 1], names and a reading report.
+    """
     if str(path).lower() in ("cie2017", "demo"):
         from appear_cli.spectral import demo_training_set
 
@@ -36,7 +51,18 @@ def load_training(path, grid: Grid = DEFAULT_GRID, extrapolation: str = "linear"
 
 
 def reading_note(sset) -> str:
-    """One line saying what reading did to a spectral set (scale, interpolation, extrapolation)."""
+    """One line saying what reading did to a spectral set (scale, interpolation, extrapolation).
+
+    Parameters
+    ----------
+    sset : SpectralSet
+        A set from :func:`load_training`.
+
+    Returns
+    -------
+    str
+        The note (the source, its range and step, the grid, the scale found).
+    """
     r = sset.report
     lo, hi = r.get("source_range_nm", ["?", "?"])
     text = (f"{sset.source}: {len(sset)} spectra, {lo}-{hi} nm step {r.get('source_step_nm', '?')} -> "
@@ -50,9 +76,35 @@ def reading_note(sset) -> str:
     return text
 
 
-def fit_spectral(train, method: str, output=None, grid: Grid = DEFAULT_GRID, illuminant="D50", observer="2",
-                 extrapolation: str = "linear", options: dict | None = None) -> dict:
-    """Fit ``method`` on the spectra in ``train`` and (if ``output``) write the model JSON; returns the model."""
+def fit_spectral(train, method: str, output=None, *, grid: Grid = DEFAULT_GRID, illuminant="D50",
+                 observer="2", extrapolation: str = "linear", options: dict | None = None) -> dict:
+    """Fit ``method`` on the spectra in ``train``; write the model JSON (``appear fit-spectral``).
+
+    Article II, eq. 2.2-2.9.
+
+    Parameters
+    ----------
+    train : str or path_like
+        The training spectra (:func:`load_training`).
+    method : str
+        An estimator of :data:`appear_cli.spectral.estimators.ESTIMATORS` (``pi``, ``wpi``,
+        ``wpca``, ``poly3`` ...).
+    output : str or path_like, optional
+        The model JSON to write.
+    grid : Grid, optional
+        As :func:`load_training`.
+    illuminant, observer : str, optional
+        The conditions of the XYZ the model estimates from (D50, 2 degree by default).
+    extrapolation : str, optional
+        As :func:`load_training`.
+    options : dict, optional
+        The estimator's own options (:func:`parse_options`).
+
+    Returns
+    -------
+    dict
+        The model (what the JSON holds), with the training set's reading report.
+    """
     sset = load_training(train, grid, extrapolation)
     est = fit_estimator(method, sset, grid, illuminant, observer, **(options or {}))
     model = est.to_model()
@@ -63,31 +115,63 @@ def fit_spectral(train, method: str, output=None, grid: Grid = DEFAULT_GRID, ill
 
 
 def read_model(path):
-    p = Path(path)
-    if not p.is_file():
-        raise AppearError("model file not found", where=str(p))
-    from appear_cli.fileio import parse_json
+    """The estimator of a model file written by :func:`fit_spectral`.
 
-    try:
-        text = p.read_text(encoding="utf-8")
-    except UnicodeDecodeError as exc:
-        raise AppearError(f"not a JSON model file: {exc}", where=str(p)) from None
-    model = parse_json(text, str(p))        # nesting, digits, NaN: file:line errors
+    Parameters
+    ----------
+    path : str or path_like
+        The model JSON.
+
+    Returns
+    -------
+    Estimator
+        Ready to predict.
+
+    Raises
+    ------
+    AppearError
+        A missing or unreadable file, bad JSON or a model that does not load (naming the file).
+    """
+    from appear_cli.fileio import read_json
+
+    p = Path(path)
+    model = read_json(p, "model file")       # file checks, size cap, UTF-8, nesting, NaN
     try:
         return load_estimator(model)
     except AppearError as exc:
         raise AppearError(str(exc), where=str(p)) from None
 
 
-def estimate_spectral(model_path, input_path, output_path, xyz_scale: str = "auto", quiet: bool = False) -> dict:
-    """Estimate reflectances for the XYZ in ``input_path`` with the model in ``model_path``.
+def estimate_spectral(model_path, input_path, output_path, *, xyz_scale: str = "auto",
+                      quiet: bool = False) -> dict:
+    """Estimate reflectances for the XYZ in ``input_path`` (``appear estimate-spectral``).
+
+    The model is the one in ``model_path``.
 
     Tables (CGATS / CSV with ``XYZ_X, XYZ_Y, XYZ_Z``) give a CGATS table (``.csv`` output: a
     CSV, one row per sample) with the input's other columns kept and ``SPECTRAL_NM_xxx``
     fields. A spectral table without XYZ fields (or ``cie2017``) is taken as the measured
     reference: its XYZ under the model's illuminant and observer are estimated (a round trip). A 3-channel TIFF (XYZ; float samples on the Y = 1 scale unless ``xyz_scale`` is
     ``100``, 8/16-bit divided by 255/65535) gives a float32 TIFF with one sample per band,
-    streamed block by block. Returns a report dict.
+    streamed block by block. Tables stream too (65,536 rows at a time).
+
+    Parameters
+    ----------
+    model_path : str or path_like
+        A model of :func:`fit_spectral`.
+    input_path : str or path_like
+        The XYZ (table or TIFF), or a spectral table / ``cie2017`` for a round trip.
+    output_path : str or path_like
+        CGATS / ``.csv`` for a table, float32 ``.tif`` for a TIFF.
+    xyz_scale : {"auto", "1", "100"}, optional
+        The input's XYZ scale (tables: ``auto`` detects Y = 1 or 100; TIFF: ``auto`` is Y = 1).
+    quiet : bool, optional
+        No progress on stderr.
+
+    Returns
+    -------
+    dict
+        The report (rows or pixels, grid, the XYZ scale found, the estimator's notes).
     """
     est = read_model(model_path)
     inp, out = Path(input_path), Path(output_path)
@@ -263,13 +347,47 @@ def _estimate_tiff(est, inp: Path, out: Path, xyz_scale: str, quiet: bool) -> di
                 "notes": dict(est.last_report)}
 
 
-def evaluate_spectral(train, test=None, kfold: int = 5, methods=None, illuminants=EVALUATION_ILLUMINANTS,
+def evaluate_spectral(train, test=None, *, kfold: int = 5, methods=None, illuminants=EVALUATION_ILLUMINANTS,
                       seed: int = 0, json_path=None, plots=None, grid: Grid = DEFAULT_GRID, source="D50",
                       observer="2", extrapolation="linear", quiet: bool = False, timing: bool = True,
                       options: dict | None = None):
-    """Article II Test 1 (``test`` None: k-fold) or Test 2; writes JSON / plots; returns the Evaluation.
+    """Article II Test 1 or Test 2 of the estimators (``appear evaluate-spectral``).
 
-    ``options``: method -> estimator options (:func:`method_options`)."""
+    Test 1 (``test`` None): k-fold within ``train``; Test 2: trained on ``train``, tested on
+    ``test``.
+
+    Parameters
+    ----------
+    train, test : str or path_like
+        The spectral sets (:func:`load_training`); ``test`` None for the k-fold test.
+    kfold : int, optional
+        Folds of Test 1.
+    methods : list of str, optional
+        The estimators compared (all by default).
+    illuminants : list of str, optional
+        The illuminants of the colour differences.
+    seed : int, optional
+        The fold shuffle's seed.
+    json_path, plots : str or path_like, optional
+        The results JSON, a folder of PNG plots.
+    grid : Grid, optional
+        As :func:`load_training`.
+    source, observer : str, optional
+        The conditions of the XYZ estimated from.
+    extrapolation : str, optional
+        As :func:`load_training`.
+    quiet : bool, optional
+        No progress on stderr.
+    timing : bool, optional
+        False writes 0 for the fit / predict seconds (byte-identical JSON).
+    options : dict, optional
+        Method -> estimator options (:func:`method_options`).
+
+    Returns
+    -------
+    Evaluation
+        Its ``summary`` is what the JSON holds.
+    """
     from appear_cli.spectral.evaluation import evaluate
     from appear_cli.spectral.plots import write_plots
 
@@ -295,12 +413,40 @@ def evaluate_spectral(train, test=None, kfold: int = 5, methods=None, illuminant
     return ev
 
 
-def compare_spectra(reference, estimate, json_path=None, grid: Grid = DEFAULT_GRID, source="D50",
+def compare_spectra(reference, estimate, json_path=None, *, grid: Grid = DEFAULT_GRID, source="D50",
                     illuminants=EVALUATION_ILLUMINANTS, observer="2", extrapolation="linear",
                     ci_weights: dict | None = None, plots=None, quiet: bool = True) -> dict:
-    """Every metric between two spectral files, sample by sample (matched by order); ``plots``: a folder.
+    """Every metric between two spectral files, sample by sample (``appear metrics``).
 
-    Progress on stderr by step (reading, metrics, JSON, plots) unless ``quiet``.
+    Samples are matched by order (Article II and IX metrics).
+
+    Parameters
+    ----------
+    reference, estimate : str or path_like
+        The spectral sets (:func:`load_training`), of equal length.
+    json_path : str or path_like, optional
+        All metrics as JSON.
+    grid : Grid, optional
+        As :func:`load_training`.
+    source : str, optional
+        The illuminant of the estimation.
+    illuminants : list of str, optional
+        The illuminants of the colour differences.
+    observer : str, optional
+        The CIE observer.
+    extrapolation : str, optional
+        As :func:`load_training`.
+    ci_weights : dict, optional
+        Weights of the combined index (:data:`appear_cli.spectral.metrics.CI_WEIGHTS`).
+    plots : str or path_like, optional
+        A folder for PNG plots.
+    quiet : bool, optional
+        No progress (by step: reading, metrics, JSON, plots) on stderr.
+
+    Returns
+    -------
+    dict
+        Summaries and per-sample values of every metric.
     """
     from appear_cli.progress import Progress
     from appear_cli.spectral import metrics as M
@@ -342,7 +488,18 @@ def compare_spectra(reference, estimate, json_path=None, grid: Grid = DEFAULT_GR
 
 
 def format_metrics(result: dict) -> str:
-    """A text table of the metric summaries of :func:`compare_spectra`."""
+    """A text table of the metric summaries of :func:`compare_spectra`.
+
+    Parameters
+    ----------
+    result : dict
+        What :func:`compare_spectra` returns.
+
+    Returns
+    -------
+    str
+        One line a metric: mean, 95th percentile and maximum.
+    """
     lines = [f"{result['n']} samples: {result['reference']} vs {result['estimate']} "
              f"(source {result['source_illuminant']}, {result['observer']} deg)",
              f"{'metric':22s} {'mean':>10s} {'p95':>10s} {'max':>10s}"]
@@ -352,7 +509,18 @@ def format_metrics(result: dict) -> str:
 
 
 def parse_options(pairs) -> dict:
-    """``["e=0.02", "variant=llss"]`` -> ``{"e": 0.02, "variant": "llss"}`` (numbers parsed)."""
+    """``["e=0.02", "variant=llss"]`` -> ``{"e": 0.02, "variant": "llss"}`` (numbers parsed).
+
+    Parameters
+    ----------
+    pairs : iterable of str
+        ``NAME=VALUE`` texts (``--option``).
+
+    Returns
+    -------
+    dict
+        Integers and floats parsed, other values kept as text.
+    """
     out = {}
     for p in pairs or ():
         if "=" not in p:
@@ -374,6 +542,18 @@ def method_options(pairs, methods) -> dict:
 
     Without ``METHOD:`` the option goes to every method in ``methods`` that accepts ``NAME``
     (``e`` to wpi and wpca); an option that no selected method accepts is a user mistake.
+
+    Parameters
+    ----------
+    pairs : iterable of str
+        The ``--option`` texts.
+    methods : list of str
+        The evaluated methods.
+
+    Returns
+    -------
+    dict
+        Method -> its options.
     """
     from appear_cli.spectral.estimators import get_estimator_class
 
@@ -393,6 +573,18 @@ def method_options(pairs, methods) -> dict:
 
 
 def parse_illuminants(text: str | None):
+    """``"D50,D65,A"`` -> the illuminant names, each checked (:func:`appear_cli.colorimetry.get_illuminant`).
+
+    Parameters
+    ----------
+    text : str or None
+        Comma-separated names; None or empty for the evaluation's default set.
+
+    Returns
+    -------
+    list of str
+        The names.
+    """
     from appear_cli.colorimetry import get_illuminant
 
     if not text:
