@@ -463,15 +463,13 @@ class Pipeline:
 
         Parameters
         ----------
-        X : numpy.ndarray
-            ``(n_in, 1)`` values.
-        tracer : ChainTracer
-            The trace being written.
+        X, tracer
+            As :meth:`Stage.trace`: the pixel, channel-first, and the trace being written.
 
         Returns
         -------
         numpy.ndarray
-            ``(n_out, 1)`` values.
+            The chain's output for the pixel, ``(n_out, 1)``.
         """
         for s in self.stages:
             X = s.trace(X, tracer)
