@@ -15,7 +15,8 @@ def _p(*parts):
     return shared_path("iccmax-conformance", "profiles", *parts)
 
 
-@pytest.mark.parametrize("intent,tag", [(1, "D2B3"), (3, "D2B3"), (13, "A2B3"), (11, "A2B3"), (0, "D2B3")])
+@pytest.mark.parametrize("intent,tag", [(1, "D2B3"), (3, "D2B3"), (13, "A2B3"), (11, "A2B3"), (0, "D2B3"),
+                                        (93, "A2B3"), (103, "D2B3")])
 def test_tag_choice_follows_the_reference(intent, tag):
     chain = Chain([Link(_p("SpecRef", "SixChanCameraRef.xml"), intent)], src_space="6CLR")
     assert chain.xforms[0].tag == tag
@@ -23,20 +24,23 @@ def test_tag_choice_follows_the_reference(intent, tag):
 
 @pytest.mark.parametrize("arg, decoded", [
     (None, (None, "color", True)), (0, (0, "color", True)), (3, (3, "color", True)),
-    (13, (3, "color", False)), (-13, (3, "color", False)), (22, (2, "colorimetric", True)),
-    (31, (1, "spectral", True)), (43, (3, "color", True)), (80, (0, "mcs", True)),
-    (1013, (3, "color", False)), (100003, (3, "color", True))])
+    (13, (3, "color", False)), (-13, (3, "color", False)), (92, (2, "colorimetric", True)),
+    (101, (1, "spectral", True)), (43, (3, "color", True)), (80, (0, "mcs", True)),
+    (1013, (3, "color", False)), (100003, (3, "color", True)), (1093, (3, "colorimetric", True))])
 def test_intent_argument_decoded_as_the_reference_reads_it(arg, decoded):
     """intent + 10 x kind, the thousands (luminance / sub-profile flags) dropped, as
-    CIccCfgProfileSequence::fromArgs does; 1 = no D2Bx/B2Dx, 4 = BPC hint (a colour lookup)."""
+    CIccCfgProfileSequence::fromArgs does; 1 = no D2Bx/B2Dx, 4 = BPC hint (a colour lookup);
+    other kinds are IccCmm.h's icXformLutType: 8 MCS, 9 colorimetric, 10 spectral (the
+    reference's usage text: '90 + Intent - Colorimetric Only', '100 + Intent - Spectral Only')."""
     from appear_cli.iccmax.cmm.spaces import decode_intent
 
     assert decode_intent(arg) == decoded
 
 
-@pytest.mark.parametrize("arg", [53, 63, 73, 93, 1093])
+@pytest.mark.parametrize("arg", [22, 30, 33, 53, 63, 73, 1023, 113])
 def test_unsupported_lookup_kind_is_refused(arg):
-    with pytest.raises(AppearError, match=f"intent {arg}: lookup kind {arg % 1000 // 10} is not supported"):
+    """Preview (2x), gamut (30, 33), the BRDF lookups (5x-7x) and unknown kinds: refused."""
+    with pytest.raises(AppearError, match=f"intent {arg}: lookup kind {arg % 1000 // 10}( \\([a-zA-Z ]+\\))? is not supported"):
         Chain([Link(_p("SpecRef", "SixChanCameraRef.xml"), arg)], src_space="6CLR")
 
 

@@ -228,7 +228,8 @@ def apply_command(args):
       -e NAME=VALUE        CMM environment variable for the next profile named
                            (e.g. appear apply mid.xml -e tI=30 -e tR=-10 mvis.xml in.tif out.tif)
       --intent N           rendering intent 0-3 (the reference's codes: +10 no D2B/B2D tags,
-                           80 MCS); default: each profile's header intent
+                           +40 BPC flag, 80 MCS, +90 colorimetric only, +100 spectral only);
+                           default: each profile's header intent
       --forward/--reverse  direction of the first profile for TIFF and CSV input
                            (default forward: device -> PCS); a reference-format data file
                            declares its colour space ('XYZ ' goes PCS -> device)

@@ -9,13 +9,20 @@ from appear_cli.io.colordata import space_channels
 
 from appear_cli.errors import AppearError
 
-#: Lookup-table kinds, numbered as the reference's intent argument (intent + 10 * kind):
-#: 'color' (D2Bx / B2Dx tags for a spectral PCS, else A2Bx / B2Ax), 'color-only' (the
-#: colour tags without D2Bx / B2Dx), 'colorimetric', 'spectral', 'color-bpc' (the
-#: reference's black-point compensation hint: run as 'color', no compensation is applied),
-#: 'mcs' (the multiplex connection).
-LUT_KINDS = {0: "color", 1: "color-only", 2: "colorimetric", 3: "spectral", 4: "color-bpc",
-             8: "mcs"}
+#: Lookup-table kinds, numbered as the reference's intent argument (intent + 10 * kind, read by
+#: ``CIccCfgProfileSequence::fromArgs``: kind 1 and 4 are flags on a colour lookup, every other
+#: kind is the ``icXformLutType`` of ``IccCmm.h``): 'color' (D2Bx / B2Dx tags for a spectral
+#: PCS, else A2Bx / B2Ax), 'color-only' (the colour tags without D2Bx / B2Dx), 'color-bpc' (the
+#: reference's black-point compensation flag: run as 'color', no compensation is applied),
+#: 'mcs' (the multiplex connection), 'colorimetric' (``icXformLutColorimetric``: A2Bx / B2Ax
+#: only), 'spectral' (``icXformLutSpectral``: D2Bx / B2Dx only). Not supported, refused by
+#: :func:`decode_intent`: 2 preview, 3 gamut, 5-7 the BRDF lookups.
+LUT_KINDS = {0: "color", 1: "color-only", 4: "color-bpc", 8: "mcs", 9: "colorimetric",
+             10: "spectral"}
+
+#: The reference's kinds this CMM does not run (named in the error).
+UNSUPPORTED_KINDS = {2: "preview", 3: "gamut", 5: "BRDF parameters", 6: "BRDF direct",
+                     7: "BRDF MCS parameters"}
 
 ABSOLUTE = 3
 RELATIVE = 1
@@ -52,8 +59,9 @@ def decode_intent(intent_arg: int | None, where=None) -> tuple[int | None, str, 
     rest = abs(int(intent_arg)) % 1000
     kind = LUT_KINDS.get(rest // 10)
     if kind is None:
-        raise AppearError(f"intent {intent_arg}: lookup kind {rest // 10} is not supported",
-                          where=where)
+        name = UNSUPPORTED_KINDS.get(rest // 10)
+        raise AppearError(f"intent {intent_arg}: lookup kind {rest // 10}"
+                          + (f" ({name})" if name else "") + " is not supported", where=where)
     if kind == "color-only":
         return rest % 10, "color", False
     return rest % 10, "color" if kind == "color-bpc" else kind, True
