@@ -159,6 +159,7 @@ def softproof(colour, primaries, out_png, options: SoftProofOptions | None = Non
     with tempfile.TemporaryDirectory(**({"prefix": "appear-softproof-"} | tmp_dir)) as tmp, \
             contextlib.ExitStack() as stack:
         app_path = Path(appearance_out) if appearance_out else Path(tmp) / "appearance.tif"
+        renderer = make_renderer(engine, aib, Path(profile_dir) if profile_dir else Path(tmp), inputs)
         with ColourSource(colour_path, aib.white, colour_profile, xyz_scale) as colour, \
                 open_surface(height, normal_map, normal_convention) as surface:
             check_same_size(colour, surface)
@@ -182,7 +183,6 @@ def softproof(colour, primaries, out_png, options: SoftProofOptions | None = Non
             if streamed:
                 source = StreamedAppearance(colour, surface, step, **build)
                 summary["appearance"] = None
-                renderer = make_renderer(engine, aib, Path(profile_dir) if profile_dir else Path(tmp), inputs)
                 r = render_appearance(source, light, view, renderer, xyz_out=xyz_out, png_out=out_png,
                                       rows=rows, quiet=quiet, inputs=inputs)
                 summary["appearance"] = source.summary().to_dict()
@@ -191,8 +191,6 @@ def softproof(colour, primaries, out_png, options: SoftProofOptions | None = Non
                                                          **build).to_dict()
         if appearance_out is None:
             summary["appearance"]["path"] = None
-        if not streamed:
-            renderer = make_renderer(engine, aib, Path(profile_dir) if profile_dir else Path(tmp), inputs)
         summary["profiles"] = getattr(renderer, "profiles", None)
         render = render_appearance
         if scheduler is not None:  # Dask only when asked for
