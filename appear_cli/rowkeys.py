@@ -66,10 +66,13 @@ def row_hashes(rows: np.ndarray) -> np.ndarray:
     return h
 
 
-def _bytewise(rows: np.ndarray):
-    w = _words(rows)
-    v = np.ascontiguousarray(w).view(np.dtype((np.void, 4 * w.shape[1]))).ravel()
-    _, first, inverse = np.unique(v, return_index=True, return_inverse=True)
+def _voids(w: np.ndarray) -> np.ndarray:
+    """One ``np.void`` item per row of uint32 words (what ``np.unique`` sorts byte-wise)."""
+    return np.ascontiguousarray(w).view(np.dtype((np.void, 4 * w.shape[1]))).ravel()
+
+
+def _bytewise(w: np.ndarray):
+    _, first, inverse = np.unique(_voids(w), return_index=True, return_inverse=True)
     return first, inverse.reshape(-1)
 
 
@@ -94,13 +97,13 @@ def unique_rows(rows: np.ndarray, hashes: np.ndarray | None = None):
         The distinct values' hashes, sorted; None after a collision, when the exact byte-wise
         grouping of ``np.unique`` was used instead.
     """
-    h = row_hashes(rows) if hashes is None else hashes
+    w = _words(rows)
+    h = row_hashes(w) if hashes is None else hashes
     uh, first, inverse = np.unique(h, return_index=True, return_inverse=True)
     inverse = inverse.reshape(-1)
-    w = _words(rows)
     if np.array_equal(w[first][inverse], w):
         return first, inverse, uh
-    first, inverse = _bytewise(rows)
+    first, inverse = _bytewise(w)
     return first, inverse, None
 
 
@@ -136,8 +139,7 @@ class DistinctRows:
         """
         w = _words(rows)
         if self._exact is not None:
-            v = np.ascontiguousarray(w).view(np.dtype((np.void, 4 * w.shape[1]))).ravel()
-            self._exact = np.union1d(self._exact, np.unique(v))
+            self._exact = np.union1d(self._exact, np.unique(_voids(w)))
             return self.count
         first, _, uh = unique_rows(w)
         block = w[first]
@@ -150,7 +152,5 @@ class DistinctRows:
                 return self.count
         # a collision somewhere: count byte-wise from here on (exact, slower)
         old = np.empty((0, w.shape[1]), np.uint32) if self._rows is None else self._rows
-        both = np.concatenate([old, block])
-        v = np.ascontiguousarray(both).view(np.dtype((np.void, 4 * w.shape[1]))).ravel()
-        self._exact = np.unique(v)
+        self._exact = np.unique(_voids(np.concatenate([old, block])))
         return self.count
