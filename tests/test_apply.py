@@ -123,9 +123,9 @@ def test_data_file_direction_follows_declared_space(tmp_path):
     out = tmp_path / "rgb.txt"
     result = _run([_kit("profiles", "Calc", "argbCalc.xml"), src, out, "--intent", "1"])
     assert result.exit_code == 0, result.output
-    from appear_cli.io.colordata import read_color_data
+    from appear_cli.io.colourdata import read_colour_data
 
-    got = read_color_data(out)
+    got = read_colour_data(out)
     assert got.space == "RGB " and got.encoding == "icEncodeFloat"
     ref = _values(case["outputs"])
     both_nan = np.isnan(got.values) & np.isnan(ref)

@@ -20,7 +20,7 @@ from appear_cli.iccmax.calc.trace import trace
 from appear_cli.iccmax.cmm import Chain, Link
 from appear_cli.iccmax.profile import load_profile
 from appear_cli.io import tiff
-from appear_cli.io.colordata import read_color_data
+from appear_cli.io.colourdata import read_colour_data
 from tests.conftest import shared_path
 
 
@@ -117,7 +117,7 @@ def test_apply_trace_reproduces_the_reference_traces(tmp_path, stem):
     folder = _kit("traces")
     meta = json.loads((folder / f"{stem}.json").read_text())
     data = folder / f"{stem}.in.txt"
-    n = read_color_data(data).values.shape[0]
+    n = read_colour_data(data).values.shape[0]
     args = []
     for link in meta["chain"]:
         for name, value in link.get("env", {}).items():

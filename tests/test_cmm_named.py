@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from appear_cli.iccmax.cmm import Chain, Link, apply_profiles
-from appear_cli.io.colordata import read_color_data
+from appear_cli.io.colourdata import read_colour_data
 from tests.conftest import shared_path
 
 
@@ -63,6 +63,6 @@ def test_named_data_files_match_the_reference_tool(tmp_path, name):
     ref_path.write_text(ref)
     out = tmp_path / "ours.txt"
     apply_profiles([(xml, {})], data, out, intent=3)
-    ours, theirs = read_color_data(out), read_color_data(ref_path)
+    ours, theirs = read_colour_data(out), read_colour_data(ref_path)
     assert ours.space == theirs.space
     np.testing.assert_allclose(ours.values, theirs.values, rtol=0, atol=1e-8)

@@ -66,7 +66,7 @@ def _bird() -> bytes:
 
 def _table_readers():
     from appear_cli.io.cgats import read_cgats
-    from appear_cli.io.colordata import read_color_data
+    from appear_cli.io.colourdata import read_colour_data
     from appear_cli.io.gonio import read_gonio
     from appear_cli.io.spectra import has_xyz_fields, read_spectra, read_xyz
 
@@ -88,8 +88,8 @@ def _table_readers():
             ("xyz.cgats", ".txt", _XYZ_CGATS, xyz),
             ("spectra-rows.csv", ".csv", _SPECTRA_ROWS, spectra),
             ("spectra-columns.csv", ".csv", _SPECTRA_COLS, spectra),
-            ("colours.csv", ".csv", _COLOR_CSV, read_color_data),
-            ("colours.txt", ".txt", _COLOR_TXT, read_color_data),
+            ("colours.csv", ".csv", _COLOR_CSV, read_colour_data),
+            ("colours.txt", ".txt", _COLOR_TXT, read_colour_data),
             ("gonio.csv", ".csv", _GONIO_CSV, gonio),
             ("bird.json", ".json", _bird(), gonio)]
 

@@ -10,7 +10,7 @@ import pytest
 
 from appear_cli.errors import AppearError
 from appear_cli.io import cgats
-from appear_cli.io.colordata import ColorDataStream, read_color_data
+from appear_cli.io.colourdata import ColourDataStream, read_colour_data
 from appear_cli.io.gonio import read_gonio
 from appear_cli.io.spectra import SpectraStream, XyzStream, read_spectra, read_xyz
 
@@ -35,11 +35,11 @@ CASES = [
     (read_xyz, "x.txt", _cgats("SAMPLE_ID XYZ_X XYZ_Y XYZ_Z", ["1 1 2 3", "2 1 2 q"]),
      7, "XYZ_Z", "expected a number"),
     (cgats.read_cgats, "t.txt", _cgats("A B C", ["1 2 3", "1 2 3 4"]), 7, "4", "ragged row"),
-    (read_color_data, "c.csv", "R,G,B\n1,2,3\n1,x,3\n", 3, "G", "bad number"),
-    (read_color_data, "c.csv", "1,2,3\n1,2\n", 2, "3", "2 values, 3 expected"),
-    (read_color_data, "c.txt", "'RGB '\nicEncodeFloat\n1 2 3\n1 2 y\n", 4, "3", "bad number"),
-    (read_color_data, "c.txt", "'RGB '\nicEncodeFloat\n1 2 3 4\n", 3, "4", "4 values, 3 expected"),
-    (read_color_data, "n.txt", "'nmcl'\nicEncodeValue\n{ \"Red\" } abc\n", 3, "2", "bad tint"),
+    (read_colour_data, "c.csv", "R,G,B\n1,2,3\n1,x,3\n", 3, "G", "bad number"),
+    (read_colour_data, "c.csv", "1,2,3\n1,2\n", 2, "3", "2 values, 3 expected"),
+    (read_colour_data, "c.txt", "'RGB '\nicEncodeFloat\n1 2 3\n1 2 y\n", 4, "3", "bad number"),
+    (read_colour_data, "c.txt", "'RGB '\nicEncodeFloat\n1 2 3 4\n", 3, "4", "4 values, 3 expected"),
+    (read_colour_data, "n.txt", "'nmcl'\nicEncodeValue\n{ \"Red\" } abc\n", 3, "2", "bad tint"),
     (read_gonio, "g.csv", "sample,theta_i,theta_r,X,Y,Z\na,10,20,1,2,3\na,10,20,1,2\n",
      3, "Z", "5 cells"),
     (read_gonio, "g.csv", "sample,theta_i,theta_r,X,Y,Z\na,10,20,1,2,3\na,10,20,1,2,3\n",
@@ -83,7 +83,7 @@ def test_streamed_readers_say_the_same(tmp_path):
     for stream, name, text in [
             (lambda p: list(XyzStream(p).chunks(1)), "x.csv", "name,X,Y,Z\na,1,2,3\nb,1,2,w\n"),
             (lambda p: list(SpectraStream(p).chunks(1)), "s.csv", "name,400,500\na,0.1,0.2\nb,0.3,v\n"),
-            (lambda p: list(ColorDataStream(p).chunks(1)), "c.csv", "R,G,B\n1,2,3\n1,2,u\n")]:
+            (lambda p: list(ColourDataStream(p).chunks(1)), "c.csv", "R,G,B\n1,2,3\n1,2,u\n")]:
         p = tmp_path / name
         p.write_text(text)
         with pytest.raises(AppearError, match=rf"{re.escape(str(p))}:3 \(column \w+\): "):

@@ -95,8 +95,8 @@ def test_cgats_writer_has_the_bytes_of_cgats_text_and_leaves_nothing_on_failure(
 def test_apply_on_colour_data_in_blocks_equals_each_colour_run_alone(tmp_path):
     from appear_cli.iccmax.cmm.apply import as_links
     from appear_cli.iccmax.cmm.chain import Chain
-    from appear_cli.iccmax.cmm.data_stream import run_color_data
-    from appear_cli.io.colordata import read_color_data
+    from appear_cli.iccmax.cmm.data_stream import run_colour_data
+    from appear_cli.io.colourdata import read_colour_data
 
     profile = GOLDEN / "mvis-ward.xml"
     chain = Chain(as_links([profile], None), first_input=True)
@@ -106,13 +106,13 @@ def test_apply_on_colour_data_in_blocks_equals_each_colour_run_alone(tmp_path):
     src.write_text("\n".join(",".join(f"{v:.6f}" for v in row) for row in values) + "\n")
     trace_a, trace_b = tmp_path / "a.trace", tmp_path / "b.trace"
     pixels = np.array([0, 5, 6, 40])
-    run_color_data(as_links([profile], None), True, src, tmp_path / "a.csv", (str(src),),
-                   pixels=pixels, trace_out=trace_a, chunk_rows=6)
-    run_color_data(as_links([profile], None), True, src, tmp_path / "b.csv", (str(src),),
-                   pixels=pixels, trace_out=trace_b, chunk_rows=10_000)
+    run_colour_data(as_links([profile], None), True, src, tmp_path / "a.csv", (str(src),),
+                    pixels=pixels, trace_out=trace_a, chunk_rows=6)
+    run_colour_data(as_links([profile], None), True, src, tmp_path / "b.csv", (str(src),),
+                    pixels=pixels, trace_out=trace_b, chunk_rows=10_000)
     assert (tmp_path / "a.csv").read_bytes() == (tmp_path / "b.csv").read_bytes()
     assert trace_a.read_bytes() == trace_b.read_bytes() and b"pixel 40" in trace_a.read_bytes()
-    out = read_color_data(tmp_path / "a.csv").values
+    out = read_colour_data(tmp_path / "a.csv").values
     for i in (0, 5, 6, 23, 40):
         alone = chain.run(values[i:i + 1], "icEncodeFloat", "icEncodeFloat")
         np.testing.assert_allclose(out[i], alone[0], rtol=0, atol=5e-10)   # 9 decimals written

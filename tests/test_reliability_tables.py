@@ -13,7 +13,7 @@ import pytest
 from appear_cli.errors import AppearError
 from appear_cli.fileio import MAX_JSON_DEPTH, parse_json
 from appear_cli.io import cgats
-from appear_cli.io.colordata import read_color_data
+from appear_cli.io.colourdata import read_colour_data
 from appear_cli.io.gonio import read_gonio
 from appear_cli.io.spectra import has_xyz_fields, read_spectra, read_xyz
 
@@ -30,11 +30,11 @@ def test_csv_field_over_the_csv_limit_names_the_line(tmp_path):
         read_spectra(p)
     q = _w(tmp_path, "c.csv", 'R,G,B\n1,2,3\n"' + "9" * 200_000 + '",1,1\n')
     with pytest.raises(AppearError, match=r"c.csv:3: not a readable CSV row"):
-        read_color_data(q)
+        read_colour_data(q)
 
 
 @pytest.mark.parametrize("reader, name", [(read_spectra, "t.csv"), (read_xyz, "t.csv"),
-                                          (read_color_data, "t.csv"), (cgats.read_cgats, "t.txt")])
+                                          (read_colour_data, "t.csv"), (cgats.read_cgats, "t.txt")])
 def test_line_longer_than_the_cap_refused_without_reading_it_whole(tmp_path, reader, name):
     head = ("CGATS.17\nBEGIN_DATA_FORMAT\nSAMPLE_ID XYZ_X XYZ_Y XYZ_Z\nEND_DATA_FORMAT\nBEGIN_DATA\n"
             if name.endswith(".txt") else "name,X,Y,Z\n")
@@ -67,7 +67,7 @@ def test_implausible_or_non_numeric_values_refused(tmp_path, text, needle):
 
 @pytest.mark.parametrize("reader, text", [
     (read_spectra, "name,400,500,600\n"), (read_spectra, "nm,a,b\n"), (read_xyz, "name,X,Y,Z\n"),
-    (read_color_data, "R,G,B\n"), (read_gonio, "sample,theta_i,theta_r,X,Y,Z\n"),
+    (read_colour_data, "R,G,B\n"), (read_gonio, "sample,theta_i,theta_r,X,Y,Z\n"),
 ])
 def test_header_only_is_refused_like_an_empty_file(tmp_path, reader, text):
     with pytest.raises(AppearError, match="no .*(rows|colours|header)"):

@@ -339,11 +339,11 @@ def apply_data(links: list[Link], input_path, output_path, *, inputs: tuple,
     dict
         ``chain``, ``src``, ``dst``, ``colours``, ``traced``.
     """
-    from appear_cli.iccmax.cmm.data_stream import run_color_data
+    from appear_cli.iccmax.cmm.data_stream import run_colour_data
 
     # streamed: a block of colours at a time, whatever the file's length (issue #13)
-    return run_color_data(links, first_input, input_path, output_path, inputs, encoding,
-                          pixels, trace_out, wavelengths=wavelengths)
+    return run_colour_data(links, first_input, input_path, output_path, inputs, encoding,
+                           pixels, trace_out, wavelengths=wavelengths)
 
 
 def _check_trace_pixels(pixels, total: int, what: str, input_path) -> None:

@@ -1,7 +1,7 @@
 """``appear apply`` on a colour data file (CSV or the reference's text format), streamed:
-:func:`run_color_data` reads, runs and writes :data:`~appear_cli.io.colordata.CHUNK_ROWS`
-colours at a time (:class:`~appear_cli.io.colordata.ColorDataStream`,
-:func:`~appear_cli.io.colordata.color_data_writer`), so memory does not grow with the
+:func:`run_colour_data` reads, runs and writes :data:`~appear_cli.io.colourdata.CHUNK_ROWS`
+colours at a time (:class:`~appear_cli.io.colourdata.ColourDataStream`,
+:func:`~appear_cli.io.colourdata.colour_data_writer`), so memory does not grow with the
 file's length; the output (and a ``--trace`` file) appears only when every colour has run.
 The bytes are those of the whole-file computation: every colour runs on its own.
 """
@@ -15,13 +15,13 @@ import numpy as np
 from appear_cli.errors import AppearError
 
 
-def run_color_data(links, first_input, input_path, output_path, inputs: tuple, encoding=None,
-                   pixels=None, trace_out=None, chunk_rows: int | None = None,
-                   wavelengths=None) -> dict:
+def run_colour_data(links, first_input, input_path, output_path, inputs: tuple, encoding=None,
+                    pixels=None, trace_out=None, chunk_rows: int | None = None,
+                    wavelengths=None) -> dict:
     """Run the chain of ``links`` over a colour data file, a block of colours at a time.
 
     The output is checked before the data is read; the colours are streamed in blocks of
-    ``chunk_rows`` (:class:`~appear_cli.io.colordata.ColorDataStream`), so memory does not
+    ``chunk_rows`` (:class:`~appear_cli.io.colourdata.ColourDataStream`), so memory does not
     grow with the file's length.
 
     Parameters
@@ -29,7 +29,7 @@ def run_color_data(links, first_input, input_path, output_path, inputs: tuple, e
     links, first_input, input_path, output_path, inputs, encoding, pixels, trace_out
         As :func:`appear_cli.iccmax.cmm.apply.apply_data`.
     chunk_rows : int, optional
-        Colours per block (None: :data:`appear_cli.io.colordata.CHUNK_ROWS`).
+        Colours per block (None: :data:`appear_cli.io.colourdata.CHUNK_ROWS`).
     wavelengths : optional
         As :func:`appear_cli.iccmax.cmm.apply.apply_data`: they name spectral output channels
         (:func:`~appear_cli.iccmax.cmm.output.channel_labels`).
@@ -49,12 +49,12 @@ def run_color_data(links, first_input, input_path, output_path, inputs: tuple, e
     from appear_cli.iccmax.cmm.chain import Chain
     from appear_cli.iccmax.cmm.formats import OUTPUT_ENCODINGS
     from appear_cli.iccmax.cmm.output import channel_labels
-    from appear_cli.io.colordata import (CHUNK_ROWS, ColorData, ColorDataStream,
-                                         check_color_data_output, color_data_writer)
+    from appear_cli.io.colourdata import (CHUNK_ROWS, ColourData, ColourDataStream,
+                                          check_colour_data_output, colour_data_writer)
 
     size = int(chunk_rows or CHUNK_ROWS)
-    check_color_data_output(output_path, inputs)      # before reading: o.tif, '.', a device...
-    data = ColorDataStream(input_path)
+    check_colour_data_output(output_path, inputs)      # before reading: o.tif, '.', a device...
+    data = ColourDataStream(input_path)
     if data.space is not None:
         chain = Chain(links, src_space=data.space)
         in_encoding = data.encoding
@@ -67,15 +67,15 @@ def run_color_data(links, first_input, input_path, output_path, inputs: tuple, e
                           f"{chain.n_in}", where=str(input_path))
     out_encoding = OUTPUT_ENCODINGS[encoding][1] if encoding else "icEncodeFloat"
     space, _ = chain.output_space_for_encoding()
-    header = ColorData(np.empty((0, 0)), space=space, encoding=out_encoding,
-                       channels=channel_labels(chain, wavelengths))
+    header = ColourData(np.empty((0, 0)), space=space, encoding=out_encoding,
+                        channels=channel_labels(chain, wavelengths))
     if pixels is not None and pixels.size and pixels[0] < 0:
         _check_trace_pixels(pixels, 1 << 62, "colours", input_path)
     done = 0
     with contextlib.ExitStack() as stack:
         stream = (stack.enter_context(_trace_stream(trace_out, inputs))
                   if pixels is not None else None)
-        writer = stack.enter_context(color_data_writer(output_path, header, inputs=inputs))
+        writer = stack.enter_context(colour_data_writer(output_path, header, inputs=inputs))
         for block in data.chunks(size):
             k = block.values.shape[0]
             if pixels is not None:
@@ -99,3 +99,7 @@ def run_color_data(links, first_input, input_path, output_path, inputs: tuple, e
     return {"chain": [repr(x) for x in chain.xforms], "src": "nmcl" if named else chain.src_space,
             "dst": chain.dst_space, "colours": done,
             "traced": 0 if pixels is None else int(pixels.size)}
+
+
+#: The earlier spelling of :func:`run_colour_data` (issue #17 item 7), kept for callers.
+run_color_data = run_colour_data

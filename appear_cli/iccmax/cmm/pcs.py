@@ -33,7 +33,7 @@ from appear_cli.defaults import PCS_WHITE
 from appear_cli.errors import AppearError
 from appear_cli.iccmax.float16 import round_f16
 from appear_cli.iccmax.float32 import cbrtf, cubeth, icubeth  # noqa: F401 (cbrtf: public here too)
-from appear_cli.io.colordata import space_channels
+from appear_cli.io.colourdata import space_channels
 
 #: The reference's D50 white (icD50XYZ, float32 values).
 D50 = np.array(PCS_WHITE, dtype=np.float32).astype(np.float64)
@@ -181,9 +181,225 @@ def xyz_from_internal(x):
     return f32(f32(x) * 65535.0 / 32768.0)
 
 
+class _Op:
+    """One operation of an encoding: ``forward`` towards the internal encoding, ``inverse`` back.
+
+    An encoding (:data:`ENCODINGS`) is a tuple of operations written from the data side to the
+    internal side; :func:`to_internal` runs them in order with ``forward`` and
+    :func:`from_internal` in reverse order with ``inverse``, so the one table serves both.
+    """
+
+    def forward(self, x, space: str, clip: bool):
+        """Data side -> internal side.
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            (..., channels) values.
+        space : str
+            The data's colour space signature.
+        clip : bool
+            Whether the caller asked for clipping.
+
+        Returns
+        -------
+        numpy.ndarray
+        """
+        return x
+
+    def inverse(self, x, space: str, clip: bool):
+        """Internal side -> data side (the parameters as :meth:`forward`).
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            (..., channels) values.
+        space : str
+            The data's colour space signature.
+        clip : bool
+            Whether the caller asked for clipping.
+
+        Returns
+        -------
+        numpy.ndarray
+        """
+        return x
+
+
+@dataclass(frozen=True)
+class _Pcs(_Op):
+    """The PCS encoding step (icLabToPcs / icXyzToPcs and back), in float32 as the reference.
+
+    ``both=False``: only on the way out; the way in takes the data's values as internal ones
+    (the reference's 16-bit XYZ: icUSFtoD without icXyzToPcs, but icXyzFromPcs before icDtoUSF).
+
+    Parameters
+    ----------
+    to_pcs, from_pcs
+        :func:`lab_to_internal` and :func:`lab_from_internal`, or the XYZ pair.
+    both : bool
+        Whether the way in encodes too.
+    """
+
+    to_pcs: object
+    from_pcs: object
+    both: bool = True
+
+    def forward(self, x, space, clip):
+        return self.to_pcs(x) if self.both else x
+
+    def inverse(self, x, space, clip):
+        return self.from_pcs(x)
+
+
+@dataclass(frozen=True)
+class _Scale(_Op):
+    """Data = internal x ``scale`` in the data's own float type (percent, unit float, float).
+
+    Parameters
+    ----------
+    scale : float
+        100 for percent, 1 for the float encodings (no arithmetic then).
+    clip_in, clip_out : bool
+        Whether ``clip=True`` clips to [0, 1] on the way in (after dividing) and on the way
+        out (before multiplying): icEncodeFloat clips only on the way in.
+    """
+
+    scale: float = 1.0
+    clip_in: bool = True
+    clip_out: bool = True
+
+    def forward(self, x, space, clip):
+        if self.scale != 1.0:
+            x = x / self.scale
+        return np.clip(x, 0.0, 1.0) if clip and self.clip_in else x
+
+    def inverse(self, x, space, clip):
+        if clip and self.clip_out:
+            x = np.clip(x, 0, 1)
+        return x * self.scale if self.scale != 1.0 else x
+
+
+@dataclass(frozen=True)
+class _Integers(_Op):
+    """Data = round(internal x ``levels``), the 8- and 16-bit encodings (icFtoU8, icFtoU16).
+
+    The way out always clips to [0, ``top``] and rounds half up (``floor(v + 0.5)``); the way
+    in divides by ``levels``, after flooring and clipping to [0, ``levels``] when ``whole``
+    (the reference's cast to an unsigned integer type).
+
+    Parameters
+    ----------
+    levels : float
+        255, 65535 or 32768 (u1Fixed15 XYZ).
+    whole : bool
+        Floor and clip on the way in.
+    top : float
+        The largest internal value written.
+    """
+
+    levels: float
+    whole: bool = True
+    top: float = 1.0
+
+    def forward(self, x, space, clip):
+        if self.whole:
+            x = np.clip(np.floor(x), 0, self.levels)
+        return x / self.levels
+
+    def inverse(self, x, space, clip):
+        return _round_offset(np.clip(x, 0, self.top) * self.levels)
+
+
+class _LabBytes(_Op):
+    """8-bit CIELAB: L x 255 / 100 and a, b + 128 (icU8toF, icU8toAB; icABtoU8 clips a, b)."""
+
+    def forward(self, x, space, clip):
+        return np.stack([x[..., 0] / 255.0 * 100.0, x[..., 1] - 128.0, x[..., 2] - 128.0],
+                        axis=-1)
+
+    def inverse(self, x, space, clip):
+        return np.stack([_round_offset(x[..., 0] / 100.0 * 255.0),
+                         _round_offset(np.clip(x[..., 1] + 128.0, 0, 255)),
+                         _round_offset(np.clip(x[..., 2] + 128.0, 0, 255))], axis=-1)
+
+
+class _DeviceValue(_Op):
+    """icEncodeValue of device data: three channels read as CIELAB; written back as CIELAB
+    from a CLR, 'nc' or device-Lab space of three channels, as XYZ (x 65535/32768, in the
+    data's float type) from a device-XYZ space, else as they are."""
+
+    def forward(self, x, space, clip):
+        return lab_to_internal(x) if x.shape[-1] == 3 else x
+
+    def inverse(self, x, space, clip):
+        if space == "XYZ ":
+            return x * XYZ_FROM_INTERNAL
+        labish = space.endswith("CLR") or space.startswith("nc") or space == "Lab "
+        return lab_from_internal(x) if x.shape[-1] == 3 and labish else x
+
+
+def _round_offset(x):
+    return np.floor(x + 0.5)
+
+
+_LAB = _Pcs(lab_to_internal, lab_from_internal)
+_XYZ = _Pcs(xyz_to_internal, xyz_from_internal)
+_BYTES, _WORDS = _Integers(255.0), _Integers(65535.0)
+
+#: The encodings of CIccCmm::ToInternalEncoding / FromInternalEncoding, as operations from
+#: the data side to the internal side (:class:`_Op`), for PCS Lab, PCS XYZ and device data
+#: (every other space, and 'Lab ' / 'XYZ ' as a profile's data space). The PCS steps compute
+#: in float32 (the reference's icFloatNumber); scaling and rounding keep the data's own
+#: float type (float64 unless float32 was given).
+ENCODINGS = {
+    "Lab": {
+        "icEncodeValue": (_LAB,),
+        "icEncodeFloat": (),
+        "icEncodeUnitFloat": (),
+        "icEncode8Bit": (_LabBytes(), _LAB),
+        "icEncode16Bit": (_Integers(65535.0, whole=False),),
+    },
+    "XYZ": {
+        "icEncodeValue": (_XYZ,),
+        "icEncodeFloat": (_XYZ,),
+        "icEncodeUnitFloat": (_XYZ,),
+        "icEncodePercent": (_Scale(100.0, clip_in=False, clip_out=False), _XYZ),
+        "icEncode16Bit": (_Integers(32768.0, whole=False, top=XYZ_FROM_INTERNAL),
+                          _Pcs(xyz_to_internal, xyz_from_internal, both=False)),
+    },
+    "device": {
+        "icEncodeValue": (_DeviceValue(),),
+        "icEncodePercent": (_Scale(100.0),),
+        "icEncodeFloat": (_Scale(clip_out=False),),
+        "icEncodeUnitFloat": (_Scale(),),
+        "icEncode8Bit": (_BYTES,),
+        "icEncode16Bit": (_WORDS,),
+        "icEncode16BitV2": (_WORDS,),
+    },
+}
+ENCODINGS["XYZ"]["icEncode16BitV2"] = ENCODINGS["XYZ"]["icEncode16Bit"]
+
+#: Encodings the reference writes but does not read: (family, encoding).
+_WRITE_ONLY = {("Lab", "icEncodeUnitFloat"), ("XYZ", "icEncodeUnitFloat")}
+
+
+def _encoding(space: str, encoding: str, device: bool, reading: bool):
+    """The operations of ``encoding`` for ``space`` (:data:`ENCODINGS`), or AppearError."""
+    family = space.strip() if space in ("Lab ", "XYZ ") and not device else "device"
+    ops = ENCODINGS[family].get(encoding)
+    if ops is None or (reading and (family, encoding) in _WRITE_ONLY):
+        if family == "device":
+            raise AppearError(f"unknown encoding {encoding}")
+        raise AppearError(f"encoding {encoding} is not available for {family} data")
+    return ops
+
+
 def to_internal(space: str, encoding: str, values, clip: bool = True,
                 device: bool = False) -> np.ndarray:
     """Colour data as written -> the CMM's internal encoding (reference ToInternalEncoding).
+
+    The operations of :data:`ENCODINGS` in order, each one's ``forward``.
 
     Parameters
     ----------
@@ -204,7 +420,7 @@ def to_internal(space: str, encoding: str, values, clip: bool = True,
     -------
     numpy.ndarray
         The values in the internal encoding.
-    
+
     Raises
     ------
     AppearError
@@ -216,48 +432,16 @@ def to_internal(space: str, encoding: str, values, clip: bool = True,
     n = space_channels(space)
     if x.shape[-1] != n:
         raise AppearError(f"{x.shape[-1]} channels given, {space!r} has {n}")
-    if space == "Lab " and not device:
-        if encoding == "icEncodeValue":
-            return lab_to_internal(x)
-        if encoding == "icEncodeFloat":
-            return x
-        if encoding == "icEncode8Bit":
-            return lab_to_internal(np.stack([x[..., 0] / 255.0 * 100.0, x[..., 1] - 128.0,
-                                             x[..., 2] - 128.0], axis=-1))
-        if encoding == "icEncode16Bit":
-            return x / 65535.0
-        raise AppearError(f"encoding {encoding} is not available for Lab data")
-    if space == "XYZ " and not device:
-        if encoding in ("icEncodeValue", "icEncodeFloat"):
-            return xyz_to_internal(x)
-        if encoding == "icEncodePercent":
-            return xyz_to_internal(f32(x / 100.0))
-        if encoding in ("icEncode16Bit", "icEncode16BitV2"):
-            return x / 32768.0
-        raise AppearError(f"encoding {encoding} is not available for XYZ data")
-    if encoding == "icEncodeValue":
-        if n == 3:
-            return lab_to_internal(x)
-        return x
-    if encoding == "icEncodePercent":
-        x = x / 100.0
-        return np.clip(x, 0.0, 1.0) if clip else x
-    if encoding in ("icEncodeFloat", "icEncodeUnitFloat"):
-        return np.clip(x, 0.0, 1.0) if clip else x
-    if encoding == "icEncode8Bit":
-        return np.clip(np.floor(x), 0, 255) / 255.0
-    if encoding in ("icEncode16Bit", "icEncode16BitV2"):
-        return np.clip(np.floor(x), 0, 65535) / 65535.0
-    raise AppearError(f"unknown encoding {encoding}")
-
-
-def _round_offset(x):
-    return np.floor(x + 0.5)
+    for op in _encoding(space, encoding, device, reading=True):
+        x = op.forward(x, space, clip)
+    return x
 
 
 def from_internal(space: str, encoding: str, values, clip: bool = False,
                   device: bool = False) -> np.ndarray:
     """Internal encoding -> colour data (reference FromInternalEncoding).
+
+    The operations of :data:`ENCODINGS` in reverse order, each one's ``inverse``.
 
     Parameters
     ----------
@@ -276,48 +460,16 @@ def from_internal(space: str, encoding: str, values, clip: bool = False,
     -------
     numpy.ndarray
         The values in ``encoding``.
+
+    Raises
+    ------
+    AppearError
+        An encoding the space does not have.
     """
     x = np.asarray(values)
-    if space == "Lab " and not device:
-        if encoding == "icEncodeValue":
-            return lab_from_internal(x)
-        if encoding in ("icEncodeFloat", "icEncodeUnitFloat"):
-            return x
-        if encoding == "icEncode8Bit":
-            lab = lab_from_internal(x)
-            return np.stack([np.floor(lab[..., 0] / 100.0 * 255.0 + 0.5),
-                             np.floor(np.clip(lab[..., 1] + 128.0, 0, 255) + 0.5),
-                             np.floor(np.clip(lab[..., 2] + 128.0, 0, 255) + 0.5)], axis=-1)
-        if encoding == "icEncode16Bit":
-            return _round_offset(np.clip(x, 0, 1) * 65535.0)
-        raise AppearError(f"encoding {encoding} is not available for Lab data")
-    if space == "XYZ " and not device:
-        xyz = xyz_from_internal(x)
-        if encoding in ("icEncodeValue", "icEncodeFloat", "icEncodeUnitFloat"):
-            return xyz
-        if encoding == "icEncodePercent":
-            return xyz * 100.0
-        if encoding in ("icEncode16Bit", "icEncode16BitV2"):
-            return _round_offset(np.clip(xyz, 0, 65535.0 / 32768.0) * 32768.0)
-        raise AppearError(f"encoding {encoding} is not available for XYZ data")
-    n = x.shape[-1]
-    if encoding == "icEncodeValue":
-        if space == "XYZ ":
-            return x * XYZ_FROM_INTERNAL
-        if n >= 3 and (space.endswith("CLR") or space.startswith("nc") or space == "Lab "):
-            return lab_from_internal(x) if n == 3 else x
-        return x
-    if encoding == "icEncodePercent":
-        return (np.clip(x, 0, 1) if clip else x) * 100.0
-    if encoding == "icEncodeFloat":
-        return x
-    if encoding == "icEncodeUnitFloat":
-        return np.clip(x, 0, 1) if clip else x
-    if encoding == "icEncode8Bit":
-        return _round_offset(np.clip(x, 0, 1) * 255.0)
-    if encoding in ("icEncode16Bit", "icEncode16BitV2"):
-        return _round_offset(np.clip(x, 0, 1) * 65535.0)
-    raise AppearError(f"unknown encoding {encoding}")
+    for op in reversed(_encoding(space, encoding, device, reading=False)):
+        x = op.inverse(x, space, clip)
+    return x
 
 
 # --------------------------------------------------------------------------- Lab / XYZ

@@ -29,7 +29,7 @@ from appear_cli.defaults import PCS_WHITE
 from appear_cli.errors import AppearError, located
 from appear_cli.fileio import require_file
 from appear_cli.iccmax.float16 import round_f16
-from appear_cli.io.colordata import space_channels
+from appear_cli.io.colourdata import space_channels
 
 INTENTS = {
     "perceptual": 0, "relative": 1, "relative colorimetric": 1, "saturation": 2,

@@ -5,7 +5,7 @@ aliases (``dXYZ``, ``dLab``), channel counts and the reference's space compatibi
 from __future__ import annotations
 
 from appear_cli.iccmax.cmm import pcs
-from appear_cli.io.colordata import space_channels
+from appear_cli.io.colourdata import space_channels
 
 from appear_cli.errors import AppearError
 

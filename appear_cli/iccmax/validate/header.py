@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import math
 
-from appear_cli.io.colordata import space_channels
+from appear_cli.io.colourdata import space_channels
 
 #: Classes that exist only from version 5 (ICC.2).
 V5_CLASSES = ("mid ", "mlnk", "mvis", "cenc")
