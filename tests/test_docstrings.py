@@ -1,15 +1,33 @@
 """Docstrings in one style (issue #17, item 7): numpydoc sections, as colour-science writes them.
 
-Every public function, class and method of the modules below has a one-line summary and, when
-it takes parameters, a ``Parameters`` section naming exactly those parameters in the order of
-its signature, so that the documentation cannot drift from the code. The section is read with
-a small parser of numpydoc's layout (a ``Parameters`` header underlined with dashes, one entry
-a line at the left margin, ``name : type`` or ``name``, ``x, y : type`` for two alike), which
-is tested on docstrings made to fail as well.
+Two rules, one for the library and one for the command line.
 
+**The library** (the modules in ``MODULES``). Every public function, class and method has a
+one-line summary and, when it takes parameters, a ``Parameters`` section naming exactly those
+parameters in the order of its signature, so that the documentation cannot drift from the
+code. The section is read with a small parser of numpydoc's layout (a ``Parameters`` header
+underlined with dashes, one entry a line at the left margin, ``name : type`` or ``name``,
+``x, y : type`` for two alike), which is tested on docstrings made to fail as well.
 A class documents its constructor's parameters when it defines the constructor itself (an
 ``__init__``, a dataclass or a named tuple); a subclass that inherits it (or passes only
 ``*args, **kwargs`` on to it) may leave them out.
+
+A module that defines no public function or class (a data table, a package that re-exports,
+an alias of a moved module, the codecs that only register themselves, a command module) is
+checked on what it holds instead: its module docstring has a one-line summary, each public
+constant has a ``#:`` comment (the form Sphinx's autodoc reads) and its private module-level
+functions follow the rule above. The modules of :mod:`appear_cli.commands` are checked so
+too, whatever else they define: there every module-level function that is not a click
+command, private helpers included, is numpydoc-checked. An alias (a module that puts
+another in its place in ``sys.modules``) is checked on its own file's docstring, and the
+module it stands for must be listed itself.
+
+**The commands** (the click group of :mod:`appear_cli.cli`, every command and subcommand).
+A command's docstring is its ``--help`` text, where numpydoc sections would print raw, so
+commands are checked on what the user reads instead: each command has help text with no
+numpydoc section in it, each option has a ``help=`` string, and, since click arguments
+carry no help, the command's help text names each argument by its metavar (or its name in
+capitals), word for word.
 """
 
 from __future__ import annotations
@@ -87,7 +105,7 @@ MODULES = (
     "appear_cli.io.tiff",
     "appear_cli.io.appearance",
     "appear_cli.io.cgats",
-    "appear_cli.io.colordata",
+    "appear_cli.io.colourdata",
     "appear_cli.io.gonio",
     "appear_cli.io.spectra",
     "appear_cli.fileio",

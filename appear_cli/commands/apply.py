@@ -47,7 +47,7 @@ def parse_apply_args(args: list[str]) -> dict:
     "trace_out", "threads"}.
     """
     from appear_cli.errors import AppearError
-    from appear_cli.io.colordata import is_number
+    from appear_cli.io.colourdata import is_number
 
     positional: list[tuple[str, dict]] = []
     pending: dict[str, float] = {}
