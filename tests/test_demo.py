@@ -80,7 +80,7 @@ def test_report_shows_plots_at_their_size_and_maps_sharp(demo_dir):
     maps = re.findall(r'<img class="map" src="([^"]+)"', html)
     assert {"spectral-estimates.png", "height.png", "profile-Y.png", "brdf-primaries.png"} <= {p for p, _ in plots}
     assert all("width=" not in rest for _, rest in plots)
-    assert "color.png" in maps
+    assert "colour.png" in maps
     assert "img.map { image-rendering: pixelated; }" in html
     assert "image-rendering" not in html.split("img.map")[0]
     assert "`" not in html and "simulated: simulated" not in html

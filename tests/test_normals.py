@@ -112,3 +112,17 @@ def test_parse_length_refuses(text):
 def test_height_scale():
     assert height_scale("0.1mm", "1mm") == pytest.approx(10.0)
     assert height_scale(0.05, 0.01) == pytest.approx(0.2)
+
+
+def test_normalise_gives_unit_vectors_and_refuses_zero_length():
+    from appear_cli.softproof import normals
+
+    # a 3-4-12 vector has length 13 exactly; (1, 1, 1) has length sqrt(3)
+    got = normals.normalise([[3.0, 4.0, 12.0], [1.0, 1.0, 1.0]])
+    np.testing.assert_allclose(got, [[3 / 13, 4 / 13, 12 / 13], [3 ** -0.5] * 3], rtol=0, atol=1e-15)
+    with pytest.raises(AppearError, match="n.tif: normal map has zero-length"):
+        normals.normalise([[0.0, 0.0, 0.0]], where="n.tif")
+    with pytest.raises(AppearError, match="non-finite"):
+        normals.normalise([[np.nan, 0.0, 1.0]])
+    # the earlier, American spelling is the same function (issue #17 item 7)
+    assert normals.normalize is normals.normalise

@@ -391,7 +391,7 @@ def run_demo(out_dir="appear-demo", size: str = "normal", quiet: bool = True, mo
     colour = demo_colour_map(relief, prim_xyz)
     write_tiff(out / "height.tif", relief.height_mm.astype(np.float32),
                metadata={"format": "appear-height", "unit": "mm", "pitch_mm": PITCH_MM})
-    write_tiff(out / "color-xyz.tif", colour.astype(np.float32),
+    write_tiff(out / "colour-xyz.tif", colour.astype(np.float32),
                metadata={"format": "appear-xyz", "xyz_scale": 1.0, "white": fit["white"],
                          "illuminant": fit["illuminant"]})
     normals = height_to_normals(relief.height_mm, 1.0 / PITCH_MM)
@@ -401,7 +401,7 @@ def run_demo(out_dir="appear-demo", size: str = "normal", quiet: bool = True, mo
     plot_map(out / "slope.png", slope, "slope angle from the height map", "slope (degrees)", "magma",
              PITCH_MM)
     rgb, _ = sp.preview_rgb8(colour, np.asarray(fit["white"]))
-    sp.write_png(out / "color.png", rgb)
+    sp.write_png(out / "colour.png", rgb)
     sec = Section("3. Relief and colour map")
     face_rows = [[f"{FACE_ANGLES[lab]:g} degree face", float(slope[relief.labels == lab].mean()),
                   float(slope[relief.labels == lab].min()), float(slope[relief.labels == lab].max()),
@@ -414,18 +414,18 @@ def run_demo(out_dir="appear-demo", size: str = "normal", quiet: bool = True, mo
                  f"pair B rises at 45 degrees to a ridge {ridge_b:g} mm high and falls at 60 degrees "
                  f"(Appendix C, scaled down; the highest pixel centres hold {peak_a:.2f} and {peak_b:.2f} mm, "
                  "the ridge lines fall between pixel centres); a patch of smooth bumps on the right. "
-                 "Normals: n = normalize(-s dh/dx, -s dh/dy, 1), s = height unit / pitch.")
+                 "Normals: n = normalise(-s dh/dx, -s dh/dy, 1), s = height unit / pitch.")
     sec.add_table(["region", "mean slope", "min", "max", "pixels"], face_rows,
                   "Slope angles measured from the normals (edge pixels next to a kink excluded).")
     sec.add_figures([("height.png", "height map"), ("slope.png", "slope angle")])
-    sec.add_figure("color.png", "colour map (flat 45:0 colours, sRGB), one pixel per pixel", kind="map")
+    sec.add_figure("colour.png", "colour map (flat 45:0 colours, sRGB), one pixel per pixel", kind="map")
     sections.append(sec)
 
     # 4.-5. the soft proof itself: appearance TIFF and light sweep through the profiles
     from appear_cli.softproof.viewer import softproof_with_viewer
 
     summary = softproof_with_viewer(out / "viewer.html",  # also the interactive page (issue #14)
-                           out / "color-xyz.tif", out / "primaries.json", out / "proof.png",
+                           out / "colour-xyz.tif", out / "primaries.json", out / "proof.png",
                            height=out / "height.tif", pitch=f"{PITCH_MM}mm", height_unit="1mm",
                            slopes=out / "slopes.json", light=f"45,{LIGHT_AZIMUTH:g}",
                            view=f"{VIEW[0]:g},{VIEW[1]:g}", sweep=cfg["sweep"],
@@ -521,7 +521,7 @@ def _proof_section(out, relief, summary, fit, slopes, sp):
     ib = sp.AIB.from_dicts(fit, None)
     from appear_cli.softproof.normals import height_to_normals, slope_angle
 
-    flat = _read_xyz(out / "color-xyz.tif")
+    flat = _read_xyz(out / "colour-xyz.tif")
     slope = slope_angle(height_to_normals(relief.height_mm, 1.0 / relief.pitch_mm)).reshape(-1)
     p_aib = aib(flat.reshape(-1, 3), slope)
     p_ib = ib(flat.reshape(-1, 3), slope)

@@ -10,7 +10,7 @@ Conventions (GUIDE.md, "Appearance image format"):
   (towards row 0), ``z`` out of the print towards the viewer. This is the OpenGL
   normal-map convention (green = +y = up); DirectX normal maps have ``y`` pointing down.
 * From a height map ``h`` (stored values, one per pixel) the normal is
-  ``n = normalize(-s dh/dx, -s dh/dy, 1)`` with ``s = height_unit / pixel_pitch``, the
+  ``n = normalise(-s dh/dx, -s dh/dy, 1)`` with ``s = height_unit / pixel_pitch``, the
   derivatives in stored units per pixel: central differences inside, one-sided
   differences on the first and last row and column.
 * The slope angle of a pixel is ``acos(n_z)`` in degrees (0 = flat).
@@ -198,7 +198,7 @@ def slope_angle(normals) -> np.ndarray:
     return np.degrees(np.arccos(np.clip(n[..., 2], -1.0, 1.0)))
 
 
-def normalize(v, where: str | None = None) -> np.ndarray:
+def normalise(v, where: str | None = None) -> np.ndarray:
     """Unit vectors along ``v (..., 3)``; zero-length vectors are an error.
 
     Parameters
@@ -222,6 +222,10 @@ def normalize(v, where: str | None = None) -> np.ndarray:
     if (norm <= 1e-12).any() or not np.isfinite(norm).all():
         raise AppearError("normal map has zero-length or non-finite normals", where=where)
     return v / norm
+
+
+#: The earlier, American spelling of :func:`normalise` (issue #17 item 7), kept for callers.
+normalize = normalise
 
 
 def decode_normal_map(block, convention: str = "opengl", where: str | None = None) -> np.ndarray:
@@ -259,7 +263,7 @@ def decode_normal_map(block, convention: str = "opengl", where: str | None = Non
     else:
         v = b.astype(np.float64)
     v[..., 1] *= _convention_sign(convention)
-    n = normalize(v, where)
+    n = normalise(v, where)
     if (n[..., 2] < 0).any():
         raise AppearError("normal map has normals pointing into the surface (n_z < 0)", where=where)
     return n
