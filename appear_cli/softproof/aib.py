@@ -147,11 +147,17 @@ class AIB:
     def __call__(self, xyz_y1, slope_deg) -> np.ndarray:
         from appear_cli.rowkeys import unique_rows
 
-        xyz100 = np.asarray(xyz_y1, dtype=np.float64) * 100.0
-        slope = np.asarray(slope_deg, dtype=np.float64)
-        keys = np.empty((xyz100.shape[0], 4), dtype=np.int32)
-        keys[:, :3] = np.rint(np.clip(xyz100, -1e5, 1e5) / XYZ_QUANTUM)
-        keys[:, 3] = np.rint(slope / SLOPE_QUANTUM) if self._adjust is not None else 0
+        # the quantised keys, computed in place in one float64 buffer (no temporaries)
+        q = np.multiply(xyz_y1, 100.0, dtype=np.float64)
+        np.clip(q, -1e5, 1e5, out=q)
+        q /= XYZ_QUANTUM
+        keys = np.empty((q.shape[0], 4), dtype=np.int32)
+        keys[:, :3] = np.rint(q, out=q)
+        if self._adjust is not None:
+            s = np.divide(slope_deg, SLOPE_QUANTUM, dtype=np.float64)
+            keys[:, 3] = np.rint(s, out=s)
+        else:
+            keys[:, 3] = 0
         first, inverse, hashes = unique_rows(keys)
         uniq = keys[first]
         out = np.empty((uniq.shape[0], self.model.n_parameters))

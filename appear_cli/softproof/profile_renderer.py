@@ -111,14 +111,17 @@ class ProfileRenderer:
         from appear_cli.iccmax import pcs
 
         h, w = params.shape[:2]
-        x = np.concatenate([params, normals], axis=-1).reshape(-1, params.shape[-1] + 3).astype(np.float64)
+        # one float64 buffer, scaled in place (the same operations as (x - lo) / span)
+        x = np.concatenate([params, normals], axis=-1, dtype=np.float64).reshape(-1, params.shape[-1] + 3)
         chain = self._chain_for(light, view)
         if x.shape[1] != chain.n_in:
             raise AppearError(f"the MID profile takes {chain.n_in} channels, the appearance image "
                               f"has {x.shape[1]}", where=self.profiles["mid"])
         if self.encoding == "unit":
-            u = (x - self._lo) / self._span
-            clipped = int(((u < 0.0) | (u > 1.0)).sum())
+            u = x
+            u -= self._lo
+            u /= self._span
+            clipped = int(np.count_nonzero(u < 0.0)) + int(np.count_nonzero(u > 1.0))
             with self._lock:                      # blocks may render on several threads
                 self.clipped_samples += clipped
             xyz = chain.run(u, "icEncodeFloat", "icEncodeFloat")      # clips device data as the reference
