@@ -23,10 +23,10 @@ def test_tag_choice_follows_the_reference(intent, tag):
 
 
 @pytest.mark.parametrize("arg, decoded", [
-    (None, (None, "color", True)), (0, (0, "color", True)), (3, (3, "color", True)),
-    (13, (3, "color", False)), (-13, (3, "color", False)), (92, (2, "colorimetric", True)),
-    (101, (1, "spectral", True)), (43, (3, "color", True)), (80, (0, "mcs", True)),
-    (1013, (3, "color", False)), (100003, (3, "color", True)), (1093, (3, "colorimetric", True))])
+    (None, (None, "colour", True)), (0, (0, "colour", True)), (3, (3, "colour", True)),
+    (13, (3, "colour", False)), (-13, (3, "colour", False)), (92, (2, "colorimetric", True)),
+    (101, (1, "spectral", True)), (43, (3, "colour", True)), (80, (0, "mcs", True)),
+    (1013, (3, "colour", False)), (100003, (3, "colour", True)), (1093, (3, "colorimetric", True))])
 def test_intent_argument_decoded_as_the_reference_reads_it(arg, decoded):
     """intent + 10 x kind, the thousands (luminance / sub-profile flags) dropped, as
     CIccCfgProfileSequence::fromArgs does; 1 = no D2Bx/B2Dx, 4 = BPC hint (a colour lookup);
@@ -134,3 +134,12 @@ def test_non_standard_conditions_without_their_conversion_tag(tmp_path, tag, art
     with pytest.raises(AppearError, match=f"{cut}: non-standard connection conditions without "
                                           f"{article} {tag} tag"):
         Chain([Link(cut, 3), Link(std, 3)] if first else [Link(std, 3), Link(cut, 3)])
+
+
+def test_lookup_kind_codes_are_the_references():
+    """The kinds keep the reference's numbers (IccCmmConfig.cpp, IccCmm.h's icXformLutType);
+    only the project's own names are spelled British (issue #17 item 7)."""
+    from appear_cli.iccmax.cmm.spaces import LUT_KINDS
+
+    assert LUT_KINDS == {0: "colour", 1: "colour-only", 4: "colour-bpc", 8: "mcs", 9: "colorimetric",
+                         10: "spectral"}

@@ -11,13 +11,13 @@ from appear_cli.errors import AppearError
 
 #: Lookup-table kinds, numbered as the reference's intent argument (intent + 10 * kind, read by
 #: ``CIccCfgProfileSequence::fromArgs``: kind 1 and 4 are flags on a colour lookup, every other
-#: kind is the ``icXformLutType`` of ``IccCmm.h``): 'color' (D2Bx / B2Dx tags for a spectral
-#: PCS, else A2Bx / B2Ax), 'color-only' (the colour tags without D2Bx / B2Dx), 'color-bpc' (the
-#: reference's black-point compensation flag: run as 'color', no compensation is applied),
+#: kind is the ``icXformLutType`` of ``IccCmm.h``): 'colour' (D2Bx / B2Dx tags for a spectral
+#: PCS, else A2Bx / B2Ax), 'colour-only' (the colour tags without D2Bx / B2Dx), 'colour-bpc' (the
+#: reference's black-point compensation flag: run as 'colour', no compensation is applied),
 #: 'mcs' (the multiplex connection), 'colorimetric' (``icXformLutColorimetric``: A2Bx / B2Ax
 #: only), 'spectral' (``icXformLutSpectral``: D2Bx / B2Dx only). Not supported, refused by
 #: :func:`decode_intent`: 2 preview, 3 gamut, 5-7 the BRDF lookups.
-LUT_KINDS = {0: "color", 1: "color-only", 4: "color-bpc", 8: "mcs", 9: "colorimetric",
+LUT_KINDS = {0: "colour", 1: "colour-only", 4: "colour-bpc", 8: "mcs", 9: "colorimetric",
              10: "spectral"}
 
 #: The reference's kinds this CMM does not run (named in the error).
@@ -46,8 +46,8 @@ def decode_intent(intent_arg: int | None, where=None) -> tuple[int | None, str, 
     -------
     tuple
         ``(intent, kind, use_d2b)``: the rendering intent 0-3 (None when
-        ``intent_arg`` is None), the kind ('color', 'colorimetric', 'spectral' or
-        'mcs') and whether D2Bx / B2Dx tags may be used (False for 'color-only').
+        ``intent_arg`` is None), the kind ('colour', 'colorimetric', 'spectral' or
+        'mcs') and whether D2Bx / B2Dx tags may be used (False for 'colour-only').
 
     Raises
     ------
@@ -55,16 +55,16 @@ def decode_intent(intent_arg: int | None, where=None) -> tuple[int | None, str, 
         A kind not in :data:`LUT_KINDS`.
     """
     if intent_arg is None:
-        return None, "color", True
+        return None, "colour", True
     rest = abs(int(intent_arg)) % 1000
     kind = LUT_KINDS.get(rest // 10)
     if kind is None:
         name = UNSUPPORTED_KINDS.get(rest // 10)
         raise AppearError(f"intent {intent_arg}: lookup kind {rest // 10}"
                           + (f" ({name})" if name else "") + " is not supported", where=where)
-    if kind == "color-only":
-        return rest % 10, "color", False
-    return rest % 10, "color" if kind == "color-bpc" else kind, True
+    if kind == "colour-only":
+        return rest % 10, "colour", False
+    return rest % 10, "colour" if kind == "colour-bpc" else kind, True
 
 DEVICE = {"XYZ ": "dXYZ", "Lab ": "dLab"}
 DEVICE_INV = {v: k for k, v in DEVICE.items()}

@@ -122,7 +122,7 @@ def select_colour_tag(profile, is_input: bool, intent: int, kind: str, use_d2b: 
         The rendering intent, 0-3.
     kind : str
         The lookup kind of :func:`~appear_cli.iccmax.cmm.spaces.decode_intent`
-        ('color', 'colorimetric', 'spectral' ...); 'spectral' uses only the spectral tags.
+        ('colour', 'colorimetric', 'spectral' ...); 'spectral' uses only the spectral tags.
     use_d2b : bool
         D2Bx / B2Dx tags may be used.
 
