@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import click
 
+#: The synopsis of ``appear apply`` that its errors quote (the options are parsed by hand).
 USAGE = ("appear apply PROFILE [PROFILE ...] INPUT OUTPUT [--intent N] [-e NAME=VALUE ...] "
          "[--forward|--reverse] [--encoding float32|16|8] [--preview FILE.png] [--tile N] "
          "[--compress] [--planar] [--embed] [--use-embedded] [--cmm native|lcms] "
@@ -15,8 +16,24 @@ USAGE = ("appear apply PROFILE [PROFILE ...] INPUT OUTPUT [--intent N] [-e NAME=
 
 
 def parse_pixels(text: str) -> list[int]:
-    """``--trace`` pixel list: indices and ranges ``0,17,100-103`` (reading order, from 0)
-    -> sorted distinct indices."""
+    """The pixels of ``--trace``: indices and ranges such as ``0,17,100-103``.
+
+    Parameters
+    ----------
+    text : str
+        Comma-separated pixel indices (reading order from 0: TIFF row by row, ``y * width +
+        x``; data files in line order) and inclusive ranges ``a-b`` of at most 10000 pixels.
+
+    Returns
+    -------
+    list of int
+        The distinct indices, sorted.
+
+    Raises
+    ------
+    AppearError
+        A part is not a number or a range, or a range is reversed or too long.
+    """
     from appear_cli.errors import AppearError
 
     out: set[int] = set()
@@ -38,13 +55,32 @@ def parse_pixels(text: str) -> list[int]:
 
 
 def parse_apply_args(args: list[str]) -> dict:
-    """Split the raw argument list of ``appear apply``.
+    """Split the raw argument list of ``appear apply`` into profiles, files and options.
 
     ``-e NAME=VALUE`` (or ``--env``) applies to the next profile named after it, as the
     reference's ``-ENV:`` does; the last two positional arguments are INPUT and OUTPUT.
-    Returns {"profiles": [(path, env), ...], "input", "output", "intent", "direction",
-    "encoding", "quiet", "block_rows", "preview", "tile", "compress", "planar", "trace",
-    "trace_out", "threads"}.
+
+    Parameters
+    ----------
+    args : list of str
+        The words after ``appear apply``, as the shell passed them (see :data:`USAGE`).
+
+    Returns
+    -------
+    dict
+        ``"profiles"``: ``[(path, env), ...]`` in chain order, ``env`` the ``{name: value}`` of
+        its ``-e`` options; ``"input"``, ``"output"``; and the options, None (or False, or the
+        default ``"native"`` of ``"cmm"``) when not given: ``"intent"``, ``"direction"``,
+        ``"encoding"``, ``"quiet"``, ``"block_rows"``, ``"preview"``, ``"tile"``,
+        ``"compress"``, ``"planar"``, ``"trace"`` (pixel indices), ``"trace_out"``,
+        ``"scheduler"``, ``"batch"``, ``"out_dir"``, ``"task_size"``, ``"threads"``,
+        ``"embed"``, ``"use_embedded"``, ``"cmm"``, ``"wavelengths"``.
+
+    Raises
+    ------
+    AppearError
+        An unknown option, an option without its value, a bad value, or too few positional
+        arguments.
     """
     from appear_cli.errors import AppearError
     from appear_cli.io.colourdata import is_number
@@ -195,7 +231,20 @@ def parse_apply_args(args: list[str]) -> dict:
 
 
 def _check_cluster_options(opts: dict) -> None:
-    """--scheduler / --batch / --out-dir / --task-size: what goes with what."""
+    """Check which of ``--scheduler``, ``--batch``, ``--out-dir`` and ``--task-size`` go together.
+
+    Parameters
+    ----------
+    opts : dict
+        The options as :func:`parse_apply_args` returns them.
+
+    Raises
+    ------
+    AppearError
+        ``--batch`` without ``--out-dir`` (or the reverse), ``--task-size`` without
+        ``--scheduler``, or an option that runs only locally on one image (``--trace``,
+        ``--embed``, ``--cmm lcms``, ...) with either.
+    """
     from appear_cli.errors import AppearError
 
     if (opts["batch"] is None) != (opts["out_dir"] is None):
@@ -219,7 +268,7 @@ def _check_cluster_options(opts: dict) -> None:
 
 @click.command("apply", context_settings={"ignore_unknown_options": True,
                                           "allow_interspersed_args": False})
-@click.argument("args", nargs=-1, type=click.UNPROCESSED)
+@click.argument("args", nargs=-1, type=click.UNPROCESSED, metavar="PROFILE... INPUT OUTPUT")
 def apply_command(args):
     """Apply iccMAX profiles to a TIFF image or a colour data file.
 
@@ -324,4 +373,5 @@ def apply_command(args):
              "pixels clipped to the sRGB gamut", quiet=opts["quiet"])
 
 
+#: The commands of this module, which :mod:`appear_cli.cli` registers.
 COMMANDS = [apply_command]

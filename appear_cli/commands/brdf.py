@@ -23,6 +23,18 @@ _READ_OPTIONS = [
 
 
 def _read_options(f):
+    """Add the options of reading a gonio table: ``--convention``, ``--quantity``, the conditions.
+
+    Parameters
+    ----------
+    f : callable or click.Command
+        The command function being decorated.
+
+    Returns
+    -------
+    callable or click.Command
+        ``f`` with the options, in the order ``--help`` lists them.
+    """
     for opt in reversed(_READ_OPTIONS):
         f = opt(f)
     return f
@@ -30,13 +42,16 @@ def _read_options(f):
 
 @click.command("synth-gonio")
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="CSV gonio table to write")
-@click.option("--model", "-m", default="ct5", show_default=True, type=_MODELS)
+@click.option("--model", "-m", default="ct5", show_default=True, type=_MODELS,
+              help="BRDF model the data are generated with (its known parameters per sample)")
 @click.option("--primaries-only", is_flag=True, help="only the 8 Neugebauer primaries, no test mixtures")
 @click.option("--noise-rel", default=0.0, show_default=True, type=float, help="relative noise (sigma)")
 @click.option("--noise-abs", default=0.0, show_default=True, type=float, help="absolute noise (sigma)")
 @click.option("--seed", default=0, show_default=True, type=int, help="random seed of the noise")
 @click.option("--xyz", "xyz_only", is_flag=True, help="write X, Y, Z (Y = 100) instead of spectra")
-@click.option("--convention", type=click.Choice(["guide", "seed"]), default="guide", show_default=True)
+@click.option("--convention", type=click.Choice(["guide", "seed"]), default="guide", show_default=True,
+              help="sign convention of the in-plane angles written: guide (mirror at theta_r = theta_i) "
+                   "or seed (the seed's tables, mirror at theta_r = -theta_i)")
 @gonio_conditions("illuminant of the XYZ written")
 @click.option("--truth", default=None, type=click.Path(dir_okay=False), help="also write the true parameters (JSON)")
 @quiet_option
@@ -54,8 +69,10 @@ def synth_gonio_cmd(output, model, primaries_only, noise_rel, noise_abs, seed, x
 
 @click.command("fit-brdf")
 @click.argument("data", type=click.Path(dir_okay=False))
-@click.option("--model", "-m", default="ct5", show_default=True, type=_MODELS)
-@click.option("--objective", default="de00", show_default=True, type=click.Choice(["de00", "rmse", "log"]))
+@click.option("--model", "-m", default="ct5", show_default=True, type=_MODELS, help="BRDF model to fit")
+@click.option("--objective", default="de00", show_default=True, type=click.Choice(["de00", "rmse", "log"]),
+              help="what the fit minimises over a sample's geometries: mean Delta E00 (Article V), "
+                   "RMS XYZ error, or RMS error of log(1 + XYZ)")
 @click.option("--starts", default=3, show_default=True, type=int, help="Nelder-Mead restarts (deterministic)")
 @click.option("--radiance", is_flag=True, help="the seed's radiance form: model times cos(theta_i)")
 @click.option("--exclude-invalid", is_flag=True,
@@ -67,7 +84,7 @@ def synth_gonio_cmd(output, model, primaries_only, noise_rel, noise_abs, seed, x
 @quiet_option
 def fit_brdf_cmd(data, model, objective, starts, radiance, exclude_invalid, samples, plots, convention,
                  quantity, illuminant, observer, output, quiet):
-    """Fit a BRDF model to every sample of a gonio table (CSV, CGATS or BiRD JSON)."""
+    """Fit a BRDF model to every sample of DATA, a gonio table (CSV, CGATS or BiRD JSON)."""
     from appear_cli.brdf.jobs import fit_brdf
 
     r = fit_brdf(data, output, model=model, objective=objective, starts=starts, plots=plots,
@@ -98,7 +115,11 @@ def fit_brdf_cmd(data, model, objective, starts, radiance, exclude_invalid, samp
 @quiet_option
 def estimate_brdf_cmd(train, test, training, samples, bases_diffuse, bases_specular, predictions, plots,
                       convention, quantity, illuminant, observer, output, quiet):
-    """Article IV: per-geometry poly3 in two base reflectances, trained on substrate, C, M, Y."""
+    """Article IV: per-geometry poly3 in two base reflectances, trained on substrate, C, M, Y.
+
+    TRAIN is the gonio table (CSV, CGATS or BiRD JSON) holding the training samples (see
+    --training) and, without --test, the samples to estimate.
+    """
     from appear_cli.brdf.jobs import estimate_brdf
 
     names = tuple(s.strip() for s in training.split(",") if s.strip())
@@ -135,6 +156,9 @@ def interpolate_brdf_cmd(primaries, input_path, output, xyz_scale, xyz_source, s
                          convention, quantity, illuminant, observer, quiet):
     """Article V: BRDF parameters for 45:0 XYZ from the fitted primaries (PRIMARIES.json of fit-brdf).
 
+    INPUT holds the 45:0 XYZ: a table (CSV), a 3-channel TIFF, or with
+    --gonio a gonio table.
+
     \b
     A table input gives a CSV with the columns
       sample, the model's parameters,
@@ -161,4 +185,5 @@ def interpolate_brdf_cmd(primaries, input_path, output, xyz_scale, xyz_source, s
         click.echo(f"{r['model']}: parameters for {n} inputs -> {output}")
 
 
+#: The commands of this module, which :mod:`appear_cli.cli` registers.
 COMMANDS = [synth_gonio_cmd, fit_brdf_cmd, estimate_brdf_cmd, interpolate_brdf_cmd]

@@ -35,4 +35,5 @@ def convert_command(input_path, output_path, to, date, quiet):
                    f"{info['bytes']} bytes)", err=True)
 
 
+#: The commands of this module, which :mod:`appear_cli.cli` registers.
 COMMANDS = [convert_command]

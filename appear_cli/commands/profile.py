@@ -65,4 +65,5 @@ def make_profile_command(kind, model_path, output, clut_points, form, normal, en
     info(f"{output}: {kind} profile; " + json.dumps(report, sort_keys=True), quiet)
 
 
+#: The commands of this module, which :mod:`appear_cli.cli` registers.
 COMMANDS = [make_profile_command]

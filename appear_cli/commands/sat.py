@@ -10,6 +10,23 @@ from appear_cli.commands._options import quiet_option
 
 
 def _plots_dir(path: str) -> Path:
+    """The folder of ``--plots``, made when it does not exist yet (its parent must).
+
+    Parameters
+    ----------
+    path : str
+        The folder as given.
+
+    Returns
+    -------
+    Path
+        The folder, existing.
+
+    Raises
+    ------
+    AppearError
+        ``path`` is a file, or its parent folder does not exist.
+    """
     from appear_cli.errors import AppearError
 
     d = Path(path)
@@ -111,4 +128,5 @@ def compare_sat_corresponding_command(data_path, train_path, methods, observer, 
     click.echo(format_corresponding_table(result), nl=False)
 
 
+#: The commands of this module, which :mod:`appear_cli.cli` registers.
 COMMANDS = [compare_sat_command, compare_sat_corresponding_command]

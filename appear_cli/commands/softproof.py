@@ -10,6 +10,15 @@ from appear_cli.commands._options import RegistryChoice
 
 
 def _echo_summary(summary: dict) -> None:
+    """Print what ``appear softproof`` made: the AIB table, the appearance map, each render.
+
+    Parameters
+    ----------
+    summary : dict
+        The summary :func:`appear_cli.softproof.pipeline.softproof` returns (its ``"aib"``,
+        ``"appearance"``, ``"renders"``, ``"mid_clipped_samples"`` and ``"contact_sheet"``
+        entries, each optional); clipping warnings go to stderr.
+    """
     aib = summary.get("aib") or {}
     if aib:
         text = f"AIB: {aib['method']}" + ("" if aib.get("slope_adjusted") else " (no slopes: IB)")
@@ -128,7 +137,11 @@ def softproof_command(colour, colour_profile, xyz_scale, height, normal_map, nor
               help="Size limit of the page in pixels (default 2,250,000 and 48 MB of data); larger maps are subsampled.")
 @click.option("-q", "--quiet", is_flag=True, help="No progress on stderr.")
 def view_command(appearance, output, ib, light, view, max_pixels, quiet):
-    """Interactive soft proof of an appearance TIFF: one self-contained HTML file (WebGL2)."""
+    """Interactive soft proof of an appearance TIFF: one self-contained HTML file (WebGL2).
+
+    APPEARANCE is the appearance TIFF of softproof --appearance-out (the BRDF parameters and
+    normals of each pixel).
+    """
     from appear_cli.fileio import require_file
     from appear_cli.softproof.viewer import write_viewer
 
@@ -141,6 +154,14 @@ def view_command(appearance, output, ib, light, view, max_pixels, quiet):
 
 
 def _echo_viewer(r: dict) -> None:
+    """Print the one line saying what viewer page was written.
+
+    Parameters
+    ----------
+    r : dict
+        What :func:`appear_cli.softproof.viewer.write_viewer` returns: its pixel size and
+        stride, the full size, the parameter sets, the page's bytes and path.
+    """
     from appear_cli.softproof.viewer import ordinal
 
     click.echo(f"viewer: {r['width']} x {r['height']} pixels"
@@ -166,4 +187,5 @@ def demo_command(out_dir, size, model, quiet):
     click.echo(f"open {result['index']}")
 
 
+#: The commands of this module, which :mod:`appear_cli.cli` registers.
 COMMANDS = [softproof_command, view_command, demo_command]

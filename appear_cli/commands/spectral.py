@@ -15,6 +15,18 @@ METHOD_CHOICE = RegistryChoice("appear_cli.spectral.estimators", "ESTIMATORS", c
 
 
 def _grid(text):
+    """The working wavelength grid of ``--grid``.
+
+    Parameters
+    ----------
+    text : str
+        ``START:STOP:STEP`` in nm, e.g. ``380:730:10``.
+
+    Returns
+    -------
+    appear_cli.colorimetry.Grid
+        The grid (:meth:`~appear_cli.colorimetry.Grid.parse`).
+    """
     from appear_cli.colorimetry import Grid
 
     return Grid.parse(text)
@@ -54,7 +66,10 @@ def fit_spectral_cmd(train, method, illuminant, observer, grid_text, extrapolati
               help="scale of the input XYZ (tables: auto detects Y = 1 vs 100; TIFF: auto means Y = 1)")
 @quiet_option
 def estimate_spectral_cmd(model, input_path, output, xyz_scale, quiet):
-    """Estimate reflectances from XYZ (CGATS/CSV with XYZ_X, XYZ_Y, XYZ_Z, or a 3-channel TIFF)."""
+    """Estimate reflectances from XYZ with MODEL, the JSON of fit-spectral.
+
+    INPUT: CGATS/CSV with XYZ_X, XYZ_Y, XYZ_Z, or a 3-channel TIFF.
+    """
     from appear_cli.spectral.jobs import estimate_spectral
 
     rep = estimate_spectral(model, input_path, output, xyz_scale=xyz_scale, quiet=quiet)
@@ -74,7 +89,8 @@ def estimate_spectral_cmd(model, input_path, output, xyz_scale, quiet):
 @click.option("--methods", default="all", show_default=True, help="all, or a comma list of fit-spectral's --method names")
 @click.option("--illuminants", default="D50,D65,A,F11,LED-V1", show_default=True, help="evaluation illuminants")
 @pcs_conditions("source", "source (estimation) illuminant")
-@click.option("--grid", "grid_text", default="380:730:10", show_default=True)
+@click.option("--grid", "grid_text", default="380:730:10", show_default=True,
+              help="working grid START:STOP:STEP nm")
 @click.option("--seed", default=0, show_default=True, type=int, help="shuffle seed of the k-fold split")
 @click.option("--option", "opts", multiple=True, metavar="[METHOD:]NAME=VALUE",
               help="method option, e.g. wpca:weights=mean1 (without METHOD: every method accepting NAME)")
@@ -103,14 +119,20 @@ def evaluate_spectral_cmd(train, test, kfold, methods, illuminants, source, obse
 @click.argument("estimate")
 @click.option("--json", "json_path", default=None, type=click.Path(dir_okay=False), help="write all metrics as JSON")
 @pcs_conditions("source", "source illuminant")
-@click.option("--illuminants", default="D50,D65,A,F11,LED-V1", show_default=True)
-@click.option("--grid", "grid_text", default="380:730:10", show_default=True)
+@click.option("--illuminants", default="D50,D65,A,F11,LED-V1", show_default=True,
+              help="illuminants of the colour differences")
+@click.option("--grid", "grid_text", default="380:730:10", show_default=True,
+              help="working grid START:STOP:STEP nm")
 @click.option("--ci-weights", default=None, help='JSON of CI weights, e.g. \'{"rmse": 10, "delta_si": 50}\'')
 @click.option("--plots", default=None, type=click.Path(file_okay=False), help="folder for PNG plots")
 @quiet_option
 def metrics_cmd(reference, estimate, json_path, source, illuminants, observer, grid_text, ci_weights, plots,
                 quiet):
-    """Compare two spectral sets sample by sample with every metric (RMSE ... CI)."""
+    """Compare two spectral sets sample by sample with every metric (RMSE ... CI).
+
+    REFERENCE and ESTIMATE are spectral files (CGATS/CSV) of equal length, their samples
+    matched by order.
+    """
     import json
 
     from appear_cli.errors import AppearError
@@ -130,4 +152,5 @@ def metrics_cmd(reference, estimate, json_path, source, illuminants, observer, g
     click.echo(format_metrics(res))
 
 
+#: The commands of this module, which :mod:`appear_cli.cli` registers.
 COMMANDS = [fit_spectral_cmd, estimate_spectral_cmd, evaluate_spectral_cmd, metrics_cmd]

@@ -28,4 +28,5 @@ def make_target_cmd(out_dir, layout, dpi, slopes, quiet):
                f"--pitch {s['pitch_mm']:.10g}mm --height-unit 1mm ...")
 
 
+#: The commands of this module, which :mod:`appear_cli.cli` registers.
 COMMANDS = [make_target_cmd]

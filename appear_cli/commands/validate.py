@@ -17,7 +17,7 @@ from appear_cli.commands._options import quiet_option
 def validate_command(profiles, json_path, errors_only, quiet):
     """Check ICC profiles (v2/v4 and iccMAX v5; XML or binary, told by their first bytes).
 
-    Prints one finding a line, 'FILE: SEVERITY: [tag SIG:] message [check]', then the
+    PROFILES: the files to check. Prints one finding a line, 'FILE: SEVERITY: [tag SIG:] message [check]', then the
     verdict of each file. Checked: the header (size field, 'acsp', version, class / colour
     space / PCS, rendering intent, illuminant, spectral range), the tag table of a binary
     (offsets and sizes inside the file, 4-byte alignment, overlaps other than shared tags),
@@ -54,4 +54,5 @@ def validate_command(profiles, json_path, errors_only, quiet):
     raise SystemExit(max(r.exit_code for r in reports))
 
 
+#: The commands of this module, which :mod:`appear_cli.cli` registers.
 COMMANDS = [validate_command]
