@@ -25,6 +25,18 @@ class AppearGroup(click.Group):
     """The command group: maps the library's :class:`AppearError` to a click error (exit 2)."""
 
     def invoke(self, ctx):
+        """Run the command ``ctx`` names; an :class:`AppearError` becomes ``Error: ...``, exit 2.
+
+        Parameters
+        ----------
+        ctx : click.Context
+            The group's context, holding the command and its arguments.
+
+        Returns
+        -------
+        object
+            What the command returns.
+        """
         from appear_cli.errors import AppearError
 
         try:

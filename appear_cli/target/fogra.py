@@ -26,5 +26,6 @@ MEDIA_WEDGE_V3 = (
     (0, 70, 0, 60), (70, 0, 0, 80),
 )
 
+#: Number of patches of the wedge (72).
 N_PATCHES = len(MEDIA_WEDGE_V3)
 assert N_PATCHES == 72
