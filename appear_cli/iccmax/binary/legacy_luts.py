@@ -1,5 +1,6 @@
-"""ICC.1 ``lut8Type`` ('mft1') and ``lut16Type`` ('mft2') (ICC.1:2010 10.10, 10.11), in
-binary and in the XML form the reference's ``iccToXml`` writes (``icMBBToXml``)::
+"""ICC.1 ``lut8Type`` ('mft1') and ``lut16Type`` ('mft2') (ICC.1:2010 10.10, 10.11).
+
+In binary and in the XML form the reference's ``iccToXml`` writes (``icMBBToXml``)::
 
     <lut16Type>
       <Channels InputChannels="3" OutputChannels="4"/>
@@ -33,10 +34,38 @@ _IDENTITY = (1 << 16, 0, 0, 0, 1 << 16, 0, 0, 0, 1 << 16)
 
 
 def _ramp(n: int, top: int) -> np.ndarray:
+    """The identity table of ``n`` entries from 0 to ``top``, rounded as the reference rounds it.
+
+    Parameters
+    ----------
+    n : int
+        The number of entries (at least 1).
+    top : int
+        The largest entry: 255 (lut8) or 65535 (lut16).
+
+    Returns
+    -------
+    ndarray of int64, shape (n,)
+        ``floor(i * top / (n - 1) + 0.5)``.
+    """
     return np.floor(np.arange(n, dtype=np.float64) * top / max(n - 1, 1) + 0.5).astype(np.int64)
 
 
 def _curve_text(vals: np.ndarray, top: int, parent, name: str) -> None:
+    """Add one set of tables as ``<name><Curve>...</Curve>...</name>`` (``<BCurves>``, ``<ACurves>``).
+
+    Parameters
+    ----------
+    vals : ndarray of int, shape (channels, entries)
+        The tables, one row a channel, in integer entries.
+    top : int
+        As :func:`_ramp`; a table equal to the identity ramp is written ``<Curve
+        IdentitySize="n"/>``.
+    parent : lxml.etree._Element
+        The type's element.
+    name : str
+        The set's element name.
+    """
     el = sub(parent, name)
     for v in vals:
         if v.size >= 2 and np.array_equal(v, _ramp(v.size, top)):
@@ -46,6 +75,37 @@ def _curve_text(vals: np.ndarray, top: int, parent, name: str) -> None:
 
 
 def _read(r, ctx, name: str, eight: bool):
+    """Decode a ``lut8Type`` / ``lut16Type`` body (ICC.1:2010 10.10, 10.11) into its XML element.
+
+    The body: input and output channels, grid points, a reserved byte, the 3x3 matrix
+    (s15Fixed16), for lut16 the input and output entry counts (lut8: 256 each), then the input
+    tables, the CLUT (grid points to the power of the inputs, times the outputs) and the
+    output tables, all 8-bit (lut8) or 16-bit (lut16) integers.
+
+    Parameters
+    ----------
+    r : ByteReader
+        The tag's reader, positioned after its type signature and reserved field
+        (:mod:`appear_cli.iccmax.binary.registry`).
+    ctx : Context
+        The conversion context.
+    name : str
+        ``"lut8Type"`` or ``"lut16Type"``, the element made.
+    eight : bool
+        Whether the entries are 8-bit (lut8).
+
+    Returns
+    -------
+    lxml.etree._Element
+        ``<Channels>``, ``<Matrix>`` (unless the identity), ``<BCurves>``, ``<CLUT>``,
+        ``<ACurves>``.
+
+    Raises
+    ------
+    AppearError
+        Channel counts outside 1-15, fewer than 2 grid points, table lengths outside
+        2-:data:`MAX_TABLE_ENTRIES`, or a body shorter than its counts say.
+    """
     node = new(name)
     n_in, n_out, grid = r.u8("input channels"), r.u8("output channels"), r.u8("grid points")
     r.u8("reserved")
@@ -77,6 +137,24 @@ def _read(r, ctx, name: str, eight: bool):
 
 
 def _numbers(text, cap: int, ctx, what: str) -> np.ndarray:
+    """The numbers of an element's text, at most ``cap - 1`` of them.
+
+    Parameters
+    ----------
+    text : str or None
+        The element's text.
+    cap : int
+        One more than the largest count accepted (so that a longer text is told apart).
+    ctx : Context
+        The conversion context, for the error.
+    what : str
+        What the numbers belong to, for the error.
+
+    Returns
+    -------
+    ndarray of float64
+        The numbers.
+    """
     try:
         return parse_numbers(text, cap)
     except ValueError:
@@ -84,6 +162,35 @@ def _numbers(text, cap: int, ctx, what: str) -> np.ndarray:
 
 
 def _tables(node, ctx, name: str, count: int, top: int, fixed: int | None) -> np.ndarray:
+    """The integer tables of one ``<BCurves>`` / ``<ACurves>`` set, for the binary form.
+
+    Parameters
+    ----------
+    node : lxml.etree._Element
+        The ``lut8Type`` / ``lut16Type`` element.
+    ctx : Context
+        The conversion context.
+    name : str
+        ``"BCurves"`` (input tables) or ``"ACurves"`` (output tables).
+    count : int
+        The curves the set must hold (the input or output channels).
+    top : int
+        As :func:`_ramp`; entries are truncated and clipped to 0-``top``.
+    fixed : int or None
+        The entries every table must have (256 for lut8), None for any one length.
+
+    Returns
+    -------
+    ndarray of int64, shape (count, entries)
+        The tables.
+
+    Raises
+    ------
+    AppearError
+        The set is missing, holds another number of curves, a table's length is outside
+        2-:data:`MAX_TABLE_ENTRIES`, or the tables differ in length (the binary stores one
+        count for all).
+    """
     el = node.find(name)
     if el is None:
         ctx.fail(f"{node.tag} without <{name}>")
@@ -113,6 +220,25 @@ def _tables(node, ctx, name: str, count: int, top: int, fixed: int | None) -> np
 
 
 def _write(w, node, ctx, eight: bool):
+    """Encode a ``lut8Type`` / ``lut16Type`` element as the body :func:`_read` reads.
+
+    Parameters
+    ----------
+    w : ByteWriter
+        The tag's writer, positioned after its type signature and reserved field.
+    node : lxml.etree._Element
+        The element.
+    ctx : Context
+        The conversion context.
+    eight : bool
+        As :func:`_read`.
+
+    Raises
+    ------
+    AppearError
+        No ``<Channels>`` or ``<CLUT>``, channel counts outside 1-15, a grid of unequal
+        sizes, a CLUT of the wrong length, or bad tables (:func:`_tables`).
+    """
     ch = node.find("Channels")
     if ch is None or ch.get("InputChannels") is None or ch.get("OutputChannels") is None:
         ctx.fail(f"{node.tag} needs <Channels InputChannels= OutputChannels=>")

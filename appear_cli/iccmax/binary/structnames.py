@@ -1,12 +1,17 @@
-"""Names of the reference XML's by-name forms of tag arrays, tag structures and structure
-members (``<namedColorArray>``, ``<namedColorStructure>``, ``<nmclPcsDataMbr>``), as
-``iccToXml`` writes them: XML name -> 4-character signature (ICC.2 clause 12)."""
+"""Names of the reference XML's by-name forms of tag arrays, structures and their members.
 
+``<namedColorArray>``, ``<namedColorStructure>``, ``<nmclPcsDataMbr>``, as ``iccToXml``
+writes them: XML name -> 4-character signature (ICC.2 clause 12).
+"""
+
+#: Tag-array type names (``tagArrayType``, ICC.2 10.23) -> the array's signature.
 ARRAY_NAMES = {
     'colorantInfoArray': 'cinf',
     'namedColorArray': 'nmcl',
     'UTF8TextArray': 'utf8',
 }
+#: Tag-structure type names (``tagStructType``, ICC.2 10.24) -> the structure's signature;
+#: the reference's misspelt forms (``brdfTransfromStructure``) are accepted too.
 STRUCT_NAMES = {
     'brdfTransfromStructure': 'brdf',
     'colorantInfoStruct': 'cinf',
@@ -18,6 +23,7 @@ STRUCT_NAMES = {
     'profileInfoStructure': 'pinf',
     'tintZeroStructure': 'tnt0',
 }
+#: Structure member names (``...Mbr``, ICC.2 clause 12) -> the member's tag signature.
 MEMBER_NAMES = {
     'brdfTypeMbr': 'type',
     'brdfFunctionMbr': 'func',

@@ -1,6 +1,10 @@
-"""Tag names of the reference XML's by-name form (``<AToB0Tag><multiProcessElementType>``):
-XML element name -> 4-character tag signature (the tag names of ICC.1 / ICC.2 clause 9)."""
+"""Tag names of the reference XML's by-name form (``<AToB0Tag><multiProcessElementType>``).
 
+XML element name -> 4-character tag signature (the tag names of ICC.1 / ICC.2 clause 9).
+"""
+
+#: XML element name of a tag (``"AToB0Tag"``) -> its signature (``"A2B0"``), as ``iccToXml``
+#: names them, the reference's misspellings included.
 TAG_NAMES = {
     'AToB0Tag': 'A2B0',
     'AToB1Tag': 'A2B1',

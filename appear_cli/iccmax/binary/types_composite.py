@@ -21,8 +21,36 @@ from appear_cli.iccmax.binary.xmlutil import elements, new, sig_text, sig_value,
 
 
 def _named_container(node, names: dict, sig_name: str, what: str, ctx):
-    """(signature, node holding the entries): ``<ArraySignature>`` / ``<StructureSignature>``
-    beside the entries, or ``iccToXml``'s by-name wrapper (``<namedColorArray>``)."""
+    """The signature of an array or structure element and the element holding its entries.
+
+    The signature is ``<ArraySignature>`` / ``<StructureSignature>`` beside the entries, or
+    given by ``iccToXml``'s by-name wrapper (``<namedColorArray>``), or by a
+    ``<privateArray>`` / ``<privateStruct>``'s attribute.
+
+    Parameters
+    ----------
+    node : lxml.etree._Element
+        The ``tagArrayType`` / ``tagStructType`` element.
+    names : dict
+        The by-name wrappers: :data:`~.structnames.ARRAY_NAMES` or
+        :data:`~.structnames.STRUCT_NAMES`.
+    sig_name : str
+        ``"ArraySignature"`` or ``"StructureSignature"``.
+    what : str
+        The type's name, for the error.
+    ctx : Context
+        The conversion context.
+
+    Returns
+    -------
+    tuple
+        ``(signature as int, element holding the entries)``.
+
+    Raises
+    ------
+    AppearError
+        No signature in any of the forms.
+    """
     sig_node = node.find(sig_name)
     if sig_node is not None:
         return sig_value(sig_node.text), node
@@ -35,6 +63,24 @@ def _named_container(node, names: dict, sig_name: str, what: str, ctx):
 
 
 def _write_array(w, node, ctx, start):
+    """Encode a ``tagArrayType`` (ICC.2 10.29): signature, count, position table, the entries.
+
+    Parameters
+    ----------
+    w : ByteWriter
+        The tag's writer, positioned after its type signature and reserved field.
+    node : lxml.etree._Element
+        The element; its ``<ArrayTags>`` children are written as whole tags.
+    ctx : Context
+        The conversion context; the entries get a nested one (depth-capped).
+    start : int
+        The tag's first byte in the file: the table's offsets are relative to it.
+
+    Raises
+    ------
+    AppearError
+        No array signature or no ``<ArrayTags>``, or an entry that cannot be written.
+    """
     from appear_cli.iccmax.binary.profile import write_tag
 
     sig, holder = _named_container(node, ARRAY_NAMES, "ArraySignature", "tagArrayType", ctx)
@@ -50,6 +96,21 @@ def _write_array(w, node, ctx, start):
 
 
 def _read_array(r, ctx):
+    """Decode a ``tagArrayType`` body: each entry of its position table read as a whole tag.
+
+    Parameters
+    ----------
+    r : ByteReader
+        The tag's reader, positioned after its type signature and reserved field; the
+        entries' offsets are relative to its window.
+    ctx : Context
+        The conversion context; the entries get a nested one.
+
+    Returns
+    -------
+    lxml.etree._Element
+        ``<tagArrayType>`` with ``<ArraySignature>`` and ``<ArrayTags>``.
+    """
     from appear_cli.iccmax.binary.profile import read_tag
 
     node = new("tagArrayType")
@@ -67,7 +128,31 @@ register_tag_type(Codec("tary", "tagArrayType", _read_array, _write_array))
 
 
 def _members(node, ctx) -> tuple[list, list]:
-    """(entries [(sig, member index)], member nodes) in the reference's attach order."""
+    """The member table of a structure element, in the order the reference attaches members.
+
+    A member may carry several ``<TagSignature>`` children (one element, several entries),
+    be a ``<PrivateSubTag TagSignature=>`` or a by-name member (:data:`~.structnames.MEMBER_NAMES`),
+    and refer to an earlier member with ``SameAs``; a signature seen again keeps its first member.
+
+    Parameters
+    ----------
+    node : lxml.etree._Element
+        The ``tagStructType`` element (``<MemberTags>`` directly or in a by-name wrapper).
+    ctx : Context
+        The conversion context.
+
+    Returns
+    -------
+    tuple of list
+        ``(entries, nodes)``: ``entries`` the ``(signature, index into nodes)`` pairs in
+        table order, ``nodes`` the type elements to write, each once.
+
+    Raises
+    ------
+    AppearError
+        No ``<MemberTags>``, a member without signature or type element, or a ``SameAs``
+        naming no earlier member.
+    """
     mt = node.find("MemberTags")
     if mt is None:
         _, holder = _named_container(node, STRUCT_NAMES, "StructureSignature",
@@ -115,6 +200,19 @@ def _members(node, ctx) -> tuple[list, list]:
 
 
 def _write_struct(w, node, ctx, start):
+    """Encode a ``tagStructType`` (ICC.2 10.30): signature, count, member table, the members.
+
+    Parameters
+    ----------
+    w : ByteWriter
+        As :func:`_write_array`.
+    node : lxml.etree._Element
+        The element; members shared by several signatures are written once (:func:`_members`).
+    ctx : Context
+        As :func:`_write_array`.
+    start : int
+        As :func:`_write_array`.
+    """
     from appear_cli.iccmax.binary.profile import write_tag
 
     sig, _ = _named_container(node, STRUCT_NAMES, "StructureSignature", "tagStructType", ctx)
@@ -128,6 +226,21 @@ def _write_struct(w, node, ctx, start):
 
 
 def _read_struct(r, ctx):
+    """Decode a ``tagStructType`` body; table entries at one position become one member.
+
+    Parameters
+    ----------
+    r : ByteReader
+        As :func:`_read_array`.
+    ctx : Context
+        As :func:`_read_array`.
+
+    Returns
+    -------
+    lxml.etree._Element
+        ``<tagStructureType>`` with ``<StructureSignature>`` and ``<MemberTags>``, each member
+        led by its ``<TagSignature>`` elements.
+    """
     from appear_cli.iccmax.binary.profile import read_tag
 
     node = new("tagStructureType")

@@ -1,5 +1,6 @@
-"""``gamutBoundaryDescType`` ('gbd ', ICC.2 10.11): vertices (PCS and optional device
-values) and triangles of vertex indices.
+"""``gamutBoundaryDescType`` ('gbd ', ICC.2 10.11) and ``sparseMatrixArrayType`` ('smat', 10.27).
+
+A gamut boundary: vertices (PCS and optional device values) and triangles of vertex indices.
 
 XML: ``<Vertices><PCSValues channels=n>...</PCSValues>[<DeviceValues channels=m>]``,
 ``<Triangles><T>i j k</T>...``; as the reference reads it, the vertex count is the PCS
@@ -19,6 +20,25 @@ from appear_cli.iccmax.binary.xmlutil import elements, new, sub
 
 
 def _write_gbd(w, node, ctx, start):
+    """Encode a ``gamutBoundaryDescType``: counts, triangles, PCS values, device values.
+
+    Parameters
+    ----------
+    w : ByteWriter
+        The tag's writer, positioned after its type signature and reserved field.
+    node : lxml.etree._Element
+        The element (``<Vertices>``, ``<Triangles>``, as the module describes).
+    ctx : Context
+        Names the tag in the errors below.
+    start : int
+        The tag's first byte; the boundary's arrays follow its counts, so no offset is written.
+
+    Raises
+    ------
+    AppearError
+        Missing parts or channel counts, fewer than 4 vertices, device values for another
+        number of vertices, or a triangle without 3 indices.
+    """
     verts = node.find("Vertices")
     if verts is None:
         ctx.fail("gamutBoundaryDescType without Vertices")
@@ -63,6 +83,27 @@ def _write_gbd(w, node, ctx, start):
 
 
 def _read_gbd(r, ctx):
+    """Decode a ``gamutBoundaryDescType`` body, the counts checked against the bytes left.
+
+    Parameters
+    ----------
+    r : ByteReader
+        At the PCS and device channel counts (uInt16), the vertex and triangle counts (uInt32),
+        then the triangles, PCS values and device values; errors go through it.
+    ctx : Context
+        Not used: a boundary nests no other tag.
+
+    Returns
+    -------
+    lxml.etree._Element
+        ``<gamutBoundaryDescType>`` with ``<Vertices>`` (``<PCSValues>``, ``<DeviceValues>``
+        when the device channels are not 0) and ``<Triangles>``.
+
+    Raises
+    ------
+    AppearError
+        No PCS channels, or counts the tag's bytes cannot hold.
+    """
     node = new("gamutBoundaryDescType")
     n_pcs, n_dev = r.u16("PCS channels"), r.u16("device channels")
     n_vert, n_tri = r.u32("vertex count"), r.u32("triangle count")
@@ -92,8 +133,33 @@ _SPARSE_STORAGE = {1: "u8", 2: "u16", 3: "f16", 4: "f32"}
 
 
 def _sparse_matrices(node, ctx, channels: int) -> list:
-    """[(rows, cols, row_starts, columns, values)] as ``CIccTagXmlSparseMatrixArray`` fills
-    them (full matrices keep entries whose magnitude exceeds 1e-8)."""
+    """The matrices of a ``<SparseMatrixArray>`` as ``CIccTagXmlSparseMatrixArray`` fills them.
+
+    ``<FullMatrix>`` keeps the entries whose magnitude exceeds 1e-8; ``<SparseMatrix>`` lists
+    ``<SparseRow>`` elements of ``<ColIndices>`` and ``<ColData>``.
+
+    Parameters
+    ----------
+    node : lxml.etree._Element
+        The ``<SparseMatrixArray>`` element.
+    ctx : Context
+        The conversion context.
+    channels : int
+        The output channels of each matrix: its storage (``channels`` x 4 bytes) caps the
+        entries it may hold.
+
+    Returns
+    -------
+    list of tuple
+        ``(rows, cols, row_starts, columns, values)`` a matrix: ``row_starts`` the rows + 1
+        positions into ``columns`` and ``values`` (float32).
+
+    Raises
+    ------
+    AppearError
+        A matrix without rows or cols, a FullMatrix of the wrong size, a row whose indices
+        and data differ in length, or more entries than the channels hold.
+    """
     out = []
     for m in elements(node):
         if m.tag not in ("SparseMatrix", "FullMatrix"):
@@ -140,6 +206,25 @@ def _sparse_matrices(node, ctx, channels: int) -> list:
 
 
 def _write_smat(w, node, ctx, start):
+    """Encode a ``sparseMatrixArrayType`` (ICC.2 10.27): channels, type, count, the matrices.
+
+    Parameters
+    ----------
+    w : ByteWriter
+        As :func:`_write_gbd`; each matrix's index arrays and values are padded to 4 bytes.
+    node : lxml.etree._Element
+        The element (``<SparseMatrixArray outputChannels= matrixType=>``).
+    ctx : Context
+        Names the tag in errors, and is passed to the storage of the values
+        (:func:`~.mpe.write_stored`).
+    start : int
+        Unused: the matrices follow one another without offsets.
+
+    Raises
+    ------
+    AppearError
+        A missing attribute, an unsupported matrix type, or bad matrices (:func:`_sparse_matrices`).
+    """
     from appear_cli.iccmax.binary.mpe import write_stored
 
     arr = node.find("SparseMatrixArray")
@@ -165,6 +250,28 @@ def _write_smat(w, node, ctx, start):
 
 
 def _read_smat(r, ctx):
+    """Decode a ``sparseMatrixArrayType`` body into ``<SparseMatrix>`` rows.
+
+    Parameters
+    ----------
+    r : ByteReader
+        At the channels per matrix and the matrix type (uInt16), the matrix count (uInt32),
+        then each matrix: rows, columns, row starts, column indices, values.
+    ctx : Context
+        Unused; the values' storage type (:data:`_SPARSE_STORAGE`) comes from the body.
+
+    Returns
+    -------
+    lxml.etree._Element
+        ``<sparseMatrixArrayType>`` with one ``<SparseMatrix rows= cols=>`` a matrix and one
+        ``<SparseRow>`` of ``<ColIndices>`` and ``<ColData>`` a row.
+
+    Raises
+    ------
+    AppearError
+        An unsupported matrix type, row starts not increasing from 0, or counts the bytes
+        cannot hold.
+    """
     from appear_cli.iccmax.binary.mpe import read_stored
 
     channels, mtype = r.u16("channels per matrix"), r.u16("matrix type")

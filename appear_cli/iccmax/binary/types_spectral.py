@@ -1,5 +1,6 @@
-"""Spectral tag types: ``spectralViewingConditionsType`` ('svcn') and
-``spectralDataInfoType`` ('sdin') (ICC.2 10.26, 10.25).
+"""Spectral tag types: ``spectralViewingConditionsType`` and ``spectralDataInfoType``.
+
+The signatures 'svcn' and 'sdin' (ICC.2 10.26, 10.25).
 
 XML as the reference reads it (``CIccTagXmlSpectralViewingConditions::ParseXml``): standard
 observer and illuminant by name (unknown names are 0, "custom"), ``ObserverFuncs`` and
@@ -16,6 +17,7 @@ from appear_cli.iccmax.binary.numbers import (atof, atoi, f16_to_float, f32, flo
 from appear_cli.iccmax.binary.registry import Codec, KeepRaw, register_tag_type
 from appear_cli.iccmax.binary.xmlutil import new, sig_text, sig_value, sub
 
+#: Standard observer names as the reference writes them -> the encoded value.
 OBSERVERS = {"Unknown observer": 0, "CIE 1931 (two degree) standard observer": 1,
              "CIE 1964 (ten degree) standard observer": 2}
 _OBSERVER_NAMES = {v: k for k, v in OBSERVERS.items()}
@@ -27,6 +29,8 @@ _ILLUMINANT_CODES = [("Illuminant Unknown", 0), ("Illuminant D50", 1), ("Illumin
                      ("Illuminant F3", 14), ("Illuminant F4", 15), ("Illuminant F5", 16),
                      ("Illuminant F6", 17), ("Illuminant F7", 18), ("Illuminant F9", 19),
                      ("Illuminant F10", 20), ("Illuminant F11", 21), ("Illuminant F12", 22)]
+#: Standard illuminant names -> the encoded value; the reference's names (``"Illuminant D50"``)
+#: and, read only, the short ones (``"D50"``, ``"E"`` for the equi-power ``EquiPowerE``).
 ILLUMINANTS = {name: code for name, code in _ILLUMINANT_CODES}
 ILLUMINANTS.update({name[len("Illuminant "):]: code for name, code in _ILLUMINANT_CODES
                     if code})
@@ -36,11 +40,38 @@ _ILLUMINANT_NAMES = {code: name for name, code in _ILLUMINANT_CODES}
 
 
 def _f16(text: str | None, use_atoi: bool = False) -> int:
+    """The float16 bits of a wavelength attribute, rounded through float32 as the reference does.
+
+    Parameters
+    ----------
+    text : str or None
+        The attribute's text (nm).
+    use_atoi : bool, optional
+        Read it with ``atoi``, dropping a fraction, as the reference reads ObserverFuncs'
+        ``end``.
+
+    Returns
+    -------
+    int
+        The 16 bits.
+    """
     v = float(atoi(text)) if use_atoi else atof(text)
     return int(float_to_f16([f32(v)])[0])
 
 
 def _xyz(node) -> list[float]:
+    """An element's ``X``, ``Y``, ``Z`` attributes, 0 for each that is missing.
+
+    Parameters
+    ----------
+    node : lxml.etree._Element or None
+        The element (``<IlluminantXYZ>``, ``<SurroundXYZ>``); None gives zeros.
+
+    Returns
+    -------
+    list of float
+        ``[X, Y, Z]``.
+    """
     out = [0.0, 0.0, 0.0]
     if node is not None:
         for i, k in enumerate("XYZ"):
@@ -50,6 +81,29 @@ def _xyz(node) -> list[float]:
 
 
 def _write_svcn(w, node, ctx, start):
+    """Encode a ``spectralViewingConditionsType`` (ICC.2 10.26) as the reference parses its XML.
+
+    The body: standard observer, the observer functions' range (float16 start and end, steps)
+    and values (3 x steps float32), standard illuminant, colour temperature, the
+    illuminant's range and SPD, then the illuminant and surround XYZ (float32).
+
+    Parameters
+    ----------
+    w : ByteWriter
+        The tag's writer, positioned after its type signature and reserved field.
+    node : lxml.etree._Element
+        The element; unknown observer and illuminant names encode as 0 ("custom").
+    ctx : Context
+        The conversion context.
+    start : int
+        The tag's first byte in the file (unused: the type has no offsets).
+
+    Raises
+    ------
+    AppearError
+        ObserverFuncs or IlluminantSPD whose values do not match their steps, or an
+        IlluminantSPD without values.
+    """
     obs = node.find("StdObserver")
     std_obs = OBSERVERS.get(obs.text or "", 0) if obs is not None and obs.text else 0
     ill_xyz = _xyz(node.find("IlluminantXYZ"))
@@ -101,11 +155,44 @@ def _write_svcn(w, node, ctx, start):
 
 
 def _range_attrs(rng) -> dict:
+    """The XML attributes of a spectral range read from the binary.
+
+    Parameters
+    ----------
+    rng : tuple of int
+        ``(start, end, steps)``: start and end as float16 bits (nm), steps a count.
+
+    Returns
+    -------
+    dict
+        ``{"start": text, "end": text, "steps": steps}``.
+    """
     start, end = f16_to_float([rng[0], rng[1]])
     return {"start": fmt_float(start), "end": fmt_float(end), "steps": rng[2]}
 
 
 def _read_svcn(r, ctx):
+    """Decode a ``spectralViewingConditionsType`` body, the layout :func:`_write_svcn` writes.
+
+    Parameters
+    ----------
+    r : ByteReader
+        At the standard observer; the observer functions and the illuminant's SPD are as many
+        float32 as their ranges' steps say (3 x steps for the observer).
+    ctx : Context
+        Unused: unnamed enumerations keep the tag raw.
+
+    Returns
+    -------
+    lxml.etree._Element
+        ``<spectralViewingConditionsType>``; the ranges' reserved fields are kept as
+        ``reserved=`` attributes when not 0.
+
+    Raises
+    ------
+    KeepRaw
+        A standard observer or illuminant value that has no XML name.
+    """
     node = new("spectralViewingConditionsType")
     std_obs = r.u32("standard observer")
     obs_rng = (r.u16(), r.u16(), r.u16())
@@ -143,6 +230,19 @@ register_tag_type(Codec("svcn", "spectralViewingConditionsType", _read_svcn, _wr
 
 
 def _sdin_range(node) -> tuple[int, int, int]:
+    """The binary spectral range of a ``<Wavelengths start= end= steps=>`` element.
+
+    Parameters
+    ----------
+    node : lxml.etree._Element
+        The element.
+
+    Returns
+    -------
+    tuple of int
+        ``(start, end, steps)``; start and end as float16 bits of the wavelength cast to an
+        unsigned 16-bit integer first, as the reference casts it (NaN gives 0).
+    """
     # the reference casts the wavelength to an unsigned 16-bit integer before float16
     def half(t):
         v = atof(t)
@@ -152,6 +252,25 @@ def _sdin_range(node) -> tuple[int, int, int]:
 
 
 def _write_sdin(w, node, ctx, start):
+    """Encode a ``spectralDataInfoType`` (ICC.2 10.25): spectral space, range, bispectral range.
+
+    Parameters
+    ----------
+    w : ByteWriter
+        As :func:`_write_svcn`.
+    node : lxml.etree._Element
+        The element (``<SpectralSpace>``, ``<SpectralRange><Wavelengths>``, optional
+        ``<BiSpectralRange>``, zeros without it).
+    ctx : Context
+        Names the tag when a part is missing.
+    start : int
+        Unused, as for :func:`_write_svcn`.
+
+    Raises
+    ------
+    AppearError
+        No SpectralSpace or no SpectralRange.
+    """
     space = node.find("SpectralSpace")
     rng = node.find("SpectralRange/Wavelengths")
     if space is None or rng is None:
@@ -165,6 +284,21 @@ def _write_sdin(w, node, ctx, start):
 
 
 def _read_sdin(r, ctx):
+    """Decode a ``spectralDataInfoType`` body; the bispectral range only when not all zero.
+
+    Parameters
+    ----------
+    r : ByteReader
+        At the spectral space signature and the two ranges (three uInt16 each).
+    ctx : Context
+        Not needed: the type is of fixed size.
+
+    Returns
+    -------
+    lxml.etree._Element
+        ``<spectralDataInfoType>`` with ``<SpectralSpace>``, ``<SpectralRange>`` and maybe
+        ``<BiSpectralRange>``.
+    """
     node = new("spectralDataInfoType")
     sub(node, "SpectralSpace", sig_text(r.u32("spectral space")))
     rng = (r.u16(), r.u16(), r.u16())
