@@ -28,12 +28,12 @@ def _read_options(f):
     Parameters
     ----------
     f : callable or click.Command
-        The command function being decorated.
+        As for :func:`~appear_cli.commands._options.quiet_option`.
 
     Returns
     -------
     callable or click.Command
-        ``f`` with the options, in the order ``--help`` lists them.
+        ``f`` with the options of ``_READ_OPTIONS``, in the order ``--help`` lists them.
     """
     for opt in reversed(_READ_OPTIONS):
         f = opt(f)
