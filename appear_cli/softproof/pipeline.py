@@ -121,111 +121,130 @@ def softproof(colour, primaries, out_png, options: SoftProofOptions | None = Non
     import contextlib
     import tempfile
 
-    from appear_cli.softproof.normals import height_scale
-
     o = SoftProofOptions.from_keywords(options, **keywords)
-    colour_path = colour
-    height, normal_map, normal_convention = o.height, o.normal_map, o.normal_convention
-    pitch, height_unit, slopes, colour_profile = o.pitch, o.height_unit, o.slopes, o.colour_profile
-    xyz_scale, light, view, sweep = o.xyz_scale, o.light, o.view, o.sweep
-    appearance_out, xyz_out, normals_out, json_out = o.appearance_out, o.xyz_out, o.normals_out, o.json_out
-    engine, profile_dir, rows, scheduler, quiet = o.engine, o.profile_dir, o.rows, o.scheduler, o.quiet
-    aib_method, aib_points = o.aib_method, o.aib_points
-
-    if engine not in ENGINES:
-        raise AppearError(f"unknown rendering engine {engine!r}; use {' or '.join(ENGINES)}")
-    if aib_method not in AIB_METHODS:
-        raise AppearError(f"unknown AIB method {aib_method!r}; use {', '.join(AIB_METHODS)}")
+    if o.engine not in ENGINES:
+        raise AppearError(f"unknown rendering engine {o.engine!r}; use {' or '.join(ENGINES)}")
+    if o.aib_method not in AIB_METHODS:
+        raise AppearError(f"unknown AIB method {o.aib_method!r}; use {', '.join(AIB_METHODS)}")
     out_png = Path(out_png)
-    light = parse_direction(light, "light")
-    view = parse_direction(view, "view")
-    zeniths = parse_sweep(sweep) if sweep else None
-    scale = None
-    if height is not None:
-        if pitch is None or height_unit is None:
-            raise AppearError("a height map needs --pitch and --height-unit (e.g. --pitch 0.1mm "
-                              "--height-unit 1um)", where=str(height))
-        scale = height_scale(pitch, height_unit)
-    inputs = path_list(colour_path, height, normal_map, primaries, slopes, colour_profile)
-    for out in (out_png, xyz_out, appearance_out, normals_out, json_out):
+    light = parse_direction(o.light, "light")
+    view = parse_direction(o.view, "view")
+    zeniths = parse_sweep(o.sweep) if o.sweep else None
+    scale = _height_scale(o)
+    inputs = path_list(colour, o.height, o.normal_map, primaries, o.slopes, o.colour_profile)
+    for out in (out_png, o.xyz_out, o.appearance_out, o.normals_out, o.json_out):
         if out is not None:  # all before the first is written: a bad last one leaves nothing behind
             check_output(out, inputs)
-    aib = AIB.from_files(primaries, slopes)
-    summary = {"inputs": {"colour": str(colour_path), "height": None if height is None else str(height),
-                          "normal_map": None if normal_map is None else str(normal_map),
-                          "primaries": str(primaries), "slopes": None if slopes is None else str(slopes)},
-               "model": aib.model.name, "engine": engine, "height_scale": scale}
-    tmp_dir = {} if scheduler is None else {"dir": out_png.parent, "prefix": ".appear-softproof-"}
+    aib = AIB.from_files(primaries, o.slopes)
+    summary = {"inputs": {"colour": str(colour), "height": _optional_str(o.height),
+                          "normal_map": _optional_str(o.normal_map), "primaries": str(primaries),
+                          "slopes": _optional_str(o.slopes)},
+               "model": aib.model.name, "engine": o.engine, "height_scale": scale}
+    each = dict(rows=o.rows, quiet=o.quiet, inputs=inputs)  # what every rendering takes
+    tmp_dir = {} if o.scheduler is None else {"dir": out_png.parent, "prefix": ".appear-softproof-"}
     with tempfile.TemporaryDirectory(**({"prefix": "appear-softproof-"} | tmp_dir)) as tmp, \
             contextlib.ExitStack() as stack:
-        app_path = Path(appearance_out) if appearance_out else Path(tmp) / "appearance.tif"
-        renderer = make_renderer(engine, aib, Path(profile_dir) if profile_dir else Path(tmp), inputs)
-        with ColourSource(colour_path, aib.white, colour_profile, xyz_scale) as colour, \
-                open_surface(height, normal_map, normal_convention) as surface:
-            check_same_size(colour, surface)
-            method, n_colours = aib_method, None
-            if method == "auto":
-                n_colours = count_colours(colour, AUTO_MAX_COLOURS, rows)
-                method = "exact" if n_colours <= AUTO_MAX_COLOURS else "table"
-            step = aib if method == "exact" else AIBTable(aib, aib_points)
-            summary["aib"] = {"method": method, "colours_counted": n_colours,
-                              "slope_adjusted": slopes is not None}
-            if method == "table":
-                summary["aib"]["check"] = step.check(*_sample_pixels(colour, surface, scale, rows))
-            build = dict(scale=scale, rows=rows, inputs=inputs,
-                         extra_metadata={"pitch_mm": None if pitch is None else _mm(pitch),
-                                         "source": Path(str(colour_path)).name},
-                         normals_out=normals_out, normals_convention=normal_convention)
+        app_path = Path(o.appearance_out) if o.appearance_out else Path(tmp) / "appearance.tif"
+        renderer = make_renderer(o.engine, aib, Path(o.profile_dir) if o.profile_dir else Path(tmp), inputs)
+        with ColourSource(colour, aib.white, o.colour_profile, o.xyz_scale) as colour_map, \
+                open_surface(o.height, o.normal_map, o.normal_convention) as surface:
+            check_same_size(colour_map, surface)
+            step, summary["aib"] = _aib_step(aib, colour_map, surface, scale, o)
+            build = dict(scale=scale, rows=o.rows, inputs=inputs,
+                         extra_metadata={"pitch_mm": None if o.pitch is None else _mm(o.pitch),
+                                         "source": Path(str(colour)).name},
+                         normals_out=o.normals_out, normals_convention=o.normal_convention)
             # one light, no appearance file asked for, rendered here: the appearance blocks go
             # straight to the renderer as they are built (no temporary TIFF written and read
             # back; building overlaps rendering), the same values to the bit
-            streamed = appearance_out is None and zeniths is None and scheduler is None
+            streamed = o.appearance_out is None and zeniths is None and o.scheduler is None
             if streamed:
-                source = StreamedAppearance(colour, surface, step, **build)
+                source = StreamedAppearance(colour_map, surface, step, **build)
                 summary["appearance"] = None
-                r = render_appearance(source, light, view, renderer, xyz_out=xyz_out, png_out=out_png,
-                                      rows=rows, quiet=quiet, inputs=inputs)
+                r = render_appearance(source, light, view, renderer, xyz_out=o.xyz_out, png_out=out_png,
+                                      **each)
                 summary["appearance"] = source.summary().to_dict()
             else:
-                summary["appearance"] = build_appearance(colour, surface, app_path, step, quiet=quiet,
+                summary["appearance"] = build_appearance(colour_map, surface, app_path, step, quiet=o.quiet,
                                                          **build).to_dict()
-        if appearance_out is None:
+        if o.appearance_out is None:
             summary["appearance"]["path"] = None
         summary["profiles"] = getattr(renderer, "profiles", None)
         render = render_appearance
-        if scheduler is not None:  # Dask only when asked for
+        if o.scheduler is not None:  # Dask only when asked for
             from appear_cli.softproof.distributed import cluster_render
 
-            render = stack.enter_context(cluster_render(scheduler, engine, aib, renderer, quiet))
+            render = stack.enter_context(cluster_render(o.scheduler, o.engine, aib, renderer, o.quiet))
         if streamed:
             summary["renders"] = [r.to_dict()]
         elif zeniths is None:
-            r = render(app_path, light, view, renderer, xyz_out=xyz_out, png_out=out_png,
-                       rows=rows, quiet=quiet, inputs=inputs)
+            r = render(app_path, light, view, renderer, xyz_out=o.xyz_out, png_out=out_png, **each)
             summary["renders"] = [r.to_dict()]
         else:
-            renders, images = [], []
-            for z in zeniths:
-                png = _sweep_name(out_png, z)
-                xyz = _sweep_name(Path(xyz_out), z) if xyz_out else None
-                r = render(app_path, (z, light[1]), view, renderer, xyz_out=xyz,
-                           png_out=png, rows=rows, quiet=quiet, inputs=inputs)
-                renders.append(r.to_dict())
-                images.append(r.thumbnail)
-            sheet = out_png.with_name(f"{out_png.stem}_sheet.png")
-            contact_sheet(sheet, images,
-                          [f"light {z:g}°, azimuth {light[1]:g}°  (clipped {100 * r['clipped_fraction']:.1f}%)"
-                           for z, r in zip(zeniths, renders)],
-                          heading=f"{Path(str(colour_path)).name}: light sweep, view {view[0]:g},{view[1]:g}",
-                          inputs=inputs)
-            summary["renders"] = renders
-            summary["contact_sheet"] = str(sheet)
-        if engine == "profiles":
+            summary["renders"], summary["contact_sheet"] = _render_sweep(
+                render, app_path, renderer, zeniths, light, view, out_png, o.xyz_out, each,
+                f"{Path(str(colour)).name}: light sweep, view {view[0]:g},{view[1]:g}")
+        if o.engine == "profiles":
             summary["mid_encoding"] = renderer.encoding
             summary["mid_clipped_samples"] = renderer.clipped_samples
-    if json_out is not None:
-        write_json(json_out, summary, inputs)
+    if o.json_out is not None:
+        write_json(o.json_out, summary, inputs)
     return summary
+
+
+def _optional_str(path) -> str | None:
+    return None if path is None else str(path)
+
+
+def _height_scale(o: SoftProofOptions) -> float | None:
+    """The height scale ``s = height_unit / pitch`` of a height map (GUIDE.md; seed 3.1.4), or
+    None for a normal map."""
+    from appear_cli.softproof.normals import height_scale
+
+    if o.height is None:
+        return None
+    if o.pitch is None or o.height_unit is None:
+        raise AppearError("a height map needs --pitch and --height-unit (e.g. --pitch 0.1mm "
+                          "--height-unit 1um)", where=str(o.height))
+    return height_scale(o.pitch, o.height_unit)
+
+
+def _aib_step(aib: AIB, colour_map: ColourSource, surface, scale, o: SoftProofOptions):
+    """The AIB evaluation of ``o.aib_method`` (``auto``: by :func:`count_colours`) and its summary.
+
+    Returns ``(step, summary)``: the :class:`AIB` itself (exact) or an :class:`AIBTable`, and
+    the method, the colours counted and, for a table, its check against the exact path.
+    """
+    method, n_colours = o.aib_method, None
+    if method == "auto":
+        n_colours = count_colours(colour_map, AUTO_MAX_COLOURS, o.rows)
+        method = "exact" if n_colours <= AUTO_MAX_COLOURS else "table"
+    step = aib if method == "exact" else AIBTable(aib, o.aib_points)
+    summary = {"method": method, "colours_counted": n_colours, "slope_adjusted": o.slopes is not None}
+    if method == "table":
+        summary["check"] = step.check(*_sample_pixels(colour_map, surface, scale, o.rows))
+    return step, summary
+
+
+def _render_sweep(render, app_path, renderer, zeniths, light, view, out_png: Path, xyz_out, each: dict,
+                  heading: str):
+    """One rendering per light zenith (the azimuth of ``light``) and their contact sheet.
+
+    Returns ``(renders, sheet)``: the renders' summaries and the contact sheet's path (str).
+    """
+    renders, images = [], []
+    for z in zeniths:
+        png = _sweep_name(out_png, z)
+        xyz = _sweep_name(Path(xyz_out), z) if xyz_out else None
+        r = render(app_path, (z, light[1]), view, renderer, xyz_out=xyz, png_out=png, **each)
+        renders.append(r.to_dict())
+        images.append(r.thumbnail)
+    sheet = out_png.with_name(f"{out_png.stem}_sheet.png")
+    contact_sheet(sheet, images,
+                  [f"light {z:g}°, azimuth {light[1]:g}°  (clipped {100 * r['clipped_fraction']:.1f}%)"
+                   for z, r in zip(zeniths, renders)],
+                  heading=heading, inputs=each["inputs"])
+    return renders, str(sheet)
 
 
 def _mm(value) -> float:
