@@ -32,10 +32,15 @@ capitals), word for word.
 
 from __future__ import annotations
 
+import ast
 import importlib
+import importlib.machinery
 import inspect
 import re
+import sys
+from pathlib import Path
 
+import click
 import pytest
 
 #: The modules whose docstrings follow numpydoc.
@@ -106,6 +111,7 @@ MODULES = (
     "appear_cli.io.appearance",
     "appear_cli.io.cgats",
     "appear_cli.io.colourdata",
+    "appear_cli.io.colordata",
     "appear_cli.io.gonio",
     "appear_cli.io.spectra",
     "appear_cli.fileio",
@@ -173,7 +179,39 @@ MODULES = (
     "appear_cli.iccmax.binary.xmlutil",
     "appear_cli.iccmax.binary",
     "appear_cli.iccmax.float16",
+    "appear_cli",
+    "appear_cli.__main__",
+    "appear_cli.cli",
+    "appear_cli.commands",
+    "appear_cli.commands._options",
+    "appear_cli.commands.apply",
+    "appear_cli.commands.brdf",
+    "appear_cli.commands.convert",
+    "appear_cli.commands.profile",
+    "appear_cli.commands.sat",
+    "appear_cli.commands.softproof",
+    "appear_cli.commands.spectral",
+    "appear_cli.commands.target",
+    "appear_cli.commands.validate",
+    "appear_cli.iccmax",
+    "appear_cli.iccmax.calc",
+    "appear_cli.iccmax.pcs",
+    "appear_cli.iccmax.profile",
+    "appear_cli.iccmax.binary.caps",
+    "appear_cli.iccmax.binary.legacy_luts",
+    "appear_cli.iccmax.binary.structnames",
+    "appear_cli.iccmax.binary.tagnames",
+    "appear_cli.iccmax.binary.types_composite",
+    "appear_cli.iccmax.binary.types_gamut",
+    "appear_cli.iccmax.binary.types_icc1",
+    "appear_cli.iccmax.binary.types_spectral",
+    "appear_cli.target.fogra",
 )
+
+#: Listed modules whose module docstring is all they hold: packages that only re-export,
+#: the aliases of moved modules and ``python -m appear_cli``.
+DOCSTRING_ONLY = ("appear_cli", "appear_cli.__main__", "appear_cli.commands", "appear_cli.iccmax",
+                  "appear_cli.iccmax.calc", "appear_cli.iccmax.pcs", "appear_cli.iccmax.profile")
 
 _RULE = re.compile(r"^-{3,}$")
 
@@ -331,6 +369,149 @@ def public_objects(module_name: str):
     return found
 
 
+def is_command_module(module_name: str) -> bool:
+    """Whether a module belongs to :mod:`appear_cli.commands` (its helpers are all checked).
+
+    Parameters
+    ----------
+    module_name : str
+        The module asked about.
+
+    Returns
+    -------
+    bool
+        True for the package and its modules.
+    """
+    return module_name == "appear_cli.commands" or module_name.startswith("appear_cli.commands.")
+
+
+def holds_only(module_name: str) -> bool:
+    """Whether a module is checked on what it holds: no public function or class, or a command module.
+
+    Parameters
+    ----------
+    module_name : str
+        The module asked about, as for :func:`is_command_module`.
+
+    Returns
+    -------
+    bool
+        True when its docstring, constants and private functions are checked as well.
+    """
+    return is_command_module(module_name) or not public_objects(module_name)
+
+
+def private_functions(module_name: str):
+    """``(name, function, "function")`` of the private module-level functions a module defines.
+
+    Parameters
+    ----------
+    module_name : str
+        The module whose own functions are read (not those it imports).
+
+    Returns
+    -------
+    list of tuple
+        In name order; dunder names, nested functions bound to a module name and functions
+        imported from elsewhere are left out.
+    """
+    module = importlib.import_module(module_name)
+    found = []
+    for name, obj in sorted(vars(module).items()):
+        if not name.startswith("_") or name.startswith("__"):
+            continue
+        func = inspect.unwrap(obj) if callable(obj) else obj
+        if (inspect.isfunction(func) and func.__module__ == module_name
+                and func.__qualname__ == name):
+            found.append((name, func, "function"))
+    return found
+
+
+def source_file(module_name: str) -> Path:
+    """The file of a module as found on its package's path (an alias's own file, not its target's).
+
+    Parameters
+    ----------
+    module_name : str
+        The module; for an alias, the alias's own name.
+
+    Returns
+    -------
+    Path
+        The ``.py`` file (``__init__.py`` for a package).
+    """
+    parent = module_name.rpartition(".")[0]
+    path = importlib.import_module(parent).__path__ if parent else None
+    return Path(importlib.machinery.PathFinder.find_spec(module_name, path).origin)
+
+
+def public_constants(module_name: str) -> list[tuple[str, bool]]:
+    """``(name, documented)`` of the public constants a module's file assigns at its top level.
+
+    Parameters
+    ----------
+    module_name : str
+        The module whose file is parsed (without importing more).
+
+    Returns
+    -------
+    list of tuple
+        Names in capitals not starting with ``_``, in file order; documented when the line
+        above the assignment is a ``#:`` comment or a string literal follows it. A name bound
+        to another name (``OLD = NEW``) re-exports what is defined elsewhere and is left out.
+    """
+    text = source_file(module_name).read_text(encoding="utf-8")
+    lines = text.splitlines()
+    body = ast.parse(text).body
+    found = []
+    for i, node in enumerate(body):
+        if isinstance(node, ast.Assign):
+            targets = node.targets
+        elif isinstance(node, ast.AnnAssign):
+            targets = [node.target]
+        else:
+            continue
+        if isinstance(node.value, (ast.Name, ast.Attribute)):
+            continue                            # ``OLD = NEW``: an object defined elsewhere, re-exported
+        names, stack = [], list(targets)
+        while stack:                            # ``A = ...``, ``A, B = ...``; not ``A[k] = ...``
+            target = stack.pop(0)
+            if isinstance(target, ast.Name):
+                names.append(target.id)
+            elif isinstance(target, (ast.Tuple, ast.List)):
+                stack += target.elts
+            elif isinstance(target, ast.Starred):
+                stack.append(target.value)
+        above = lines[node.lineno - 2].strip() if node.lineno >= 2 else ""
+        after = body[i + 1] if i + 1 < len(body) else None
+        documented = above.startswith("#:") or (
+            isinstance(after, ast.Expr) and isinstance(after.value, ast.Constant)
+            and isinstance(after.value.value, str))
+        found += [(name, documented) for name in names if not name.startswith("_") and name.isupper()]
+    return found
+
+
+def checked_names(module_name: str) -> list[str]:
+    """What the check of a module examines besides its module docstring.
+
+    Parameters
+    ----------
+    module_name : str
+        A listed module, or a module of one of the :data:`PACKAGES`.
+
+    Returns
+    -------
+    list of str
+        The names of its public objects, and for a module checked on what it holds
+        (:func:`holds_only`) its private functions and public constants too.
+    """
+    names = [qual for qual, _, _ in public_objects(module_name)]
+    if holds_only(module_name):
+        names += [name for name, _, _ in private_functions(module_name)]
+        names += [name for name, _ in public_constants(module_name)]
+    return names
+
+
 def problems(module_name: str) -> list[str]:
     """Every docstring fault of a module, one line each.
 
@@ -345,7 +526,9 @@ def problems(module_name: str) -> list[str]:
         ``module.name: fault`` lines; empty when the module follows the style.
     """
     out = []
-    for qual, obj, kind in public_objects(module_name):
+    whole = holds_only(module_name)
+    objects = public_objects(module_name) + (private_functions(module_name) if whole else [])
+    for qual, obj, kind in objects:
         func = obj.__func__ if isinstance(obj, (classmethod, staticmethod)) else obj
         doc = inspect.getdoc(func) if kind != "class" else inspect.cleandoc(obj.__doc__ or "")
         fault = summary_problem(doc)
@@ -359,6 +542,16 @@ def problems(module_name: str) -> list[str]:
                 fault = parameter_problem(doc, signature_names(func, skip_first=kind == "method"))
         if fault:
             out.append(f"{module_name}.{qual}: {fault}")
+    if whole:
+        doc = ast.get_docstring(ast.parse(source_file(module_name).read_text(encoding="utf-8")))
+        fault = summary_problem(doc)
+        if fault:
+            out.append(f"{module_name}: module docstring: {fault}")
+        out += [f"{module_name}.{name}: a public constant without a #: comment"
+                for name, documented in public_constants(module_name) if not documented]
+    target = importlib.import_module(module_name).__name__
+    if target != module_name and target not in MODULES:
+        out.append(f"{module_name}: an alias of {target}, which is not listed")
     return out
 
 
@@ -372,8 +565,10 @@ def test_numpydoc_parameters_match_signatures(module_name):
 PACKAGES = ("appear_cli.brdf", "appear_cli.sat", "appear_cli.target", "appear_cli.spectral",
             "appear_cli.iccmax.emit", "appear_cli.softproof", "appear_cli.iccmax.validate",
             "appear_cli.iccmax.mpe", "appear_cli.io", "appear_cli.iccmax.binary",
-            "appear_cli.iccmax.cmm", "appear_cli.demo")
+            "appear_cli.iccmax.cmm", "appear_cli.demo", "appear_cli.commands",
+            "appear_cli.iccmax.calc", "appear_cli.iccmax", "appear_cli")
 NOT_COVERED = {
+    "appear_cli.spectral": "demo_training_set's docstring is not numpydoc yet (the spectral package's)",
 }
 
 
@@ -387,15 +582,17 @@ def test_every_module_of_the_packages_is_listed():
             module = f"{name}.{info.name}"
             if module in MODULES or module in NOT_COVERED:
                 continue
-            if public_objects(module):            # re-exporting __init__s and data modules hold none
+            if checked_names(module):
                 missing.append(module)
     assert missing == []
 
 
-def test_every_listed_module_has_public_objects():
-    # A misspelt or emptied module name would make its check pass vacuously.
+def test_every_listed_module_holds_something_checked():
+    # A misspelt name fails to import; an emptied module would pass vacuously but for this.
+    assert len(set(MODULES)) == len(MODULES)
+    assert set(DOCSTRING_ONLY) <= set(MODULES)
     for name in MODULES:
-        assert public_objects(name), name
+        assert bool(checked_names(name)) != (name in DOCSTRING_ONLY), name
 
 
 # The checker itself, on docstrings made to pass and to fail.
@@ -504,3 +701,211 @@ def test_checker_reads_methods_and_constructors():
     assert parameter_problem(inspect.cleandoc(Thing.__doc__), signature_names(Thing)) is None
     assert (parameter_problem(inspect.getdoc(Thing.grow), signature_names(Thing.grow, skip_first=True))
             == "no Parameters section (signature: by)")
+
+
+# The commands: their help text is what the user reads.
+
+#: numpydoc's section headers, which ``--help`` would print raw.
+_SECTION = re.compile(r"^\s*(Parameters|Other Parameters|Returns|Yields|Raises|Warns|See Also|Notes|"
+                      r"References|Examples|Attributes|Methods)\s*\n\s*-{3,}\s*$", re.MULTILINE)
+
+
+def command_tree(command, path: str = "appear") -> list[tuple[str, click.Command]]:
+    """``(path, command)`` of a command and, for a group, every command below it, in name order.
+
+    Parameters
+    ----------
+    command : click.Command
+        The command or group, e.g. :func:`appear_cli.cli.main`.
+    path : str, optional
+        How the user calls it (``"appear"``, ``"appear apply"``).
+
+    Returns
+    -------
+    list of tuple
+        Depth first, the group before its commands.
+    """
+    found = [(path, command)]
+    if isinstance(command, click.Group):
+        for name in sorted(command.commands):
+            found += command_tree(command.commands[name], f"{path} {name}")
+    return found
+
+
+def command_problems(path: str, command: click.Command) -> list[str]:
+    """What a command's ``--help`` leaves undocumented, one line each.
+
+    Parameters
+    ----------
+    path : str
+        How the user calls it, for the messages.
+    command : click.Command
+        The command.
+
+    Returns
+    -------
+    list of str
+        ``path: fault`` lines: no help text, a numpydoc section in it, an option without
+        ``help=``, an argument whose metavar (or name in capitals) the help text does not
+        name; empty when ``--help`` documents everything.
+    """
+    text = command.help or ""
+    out = []
+    if not text.strip():
+        out.append(f"{path}: no help text")
+    elif _SECTION.search(text):
+        out.append(f"{path}: a numpydoc section in the help text ({_SECTION.search(text).group(1)})")
+    for param in command.params:
+        if getattr(param, "hidden", False):
+            continue
+        if isinstance(param, click.Option):
+            if not (param.help or "").strip():
+                out.append(f"{path} {'/'.join(param.opts)}: no help=")
+        elif isinstance(param, click.Argument):
+            for word in re.findall(r"\w+(?:[.-]\w+)*", param.human_readable_name):
+                if not re.search(rf"(?<![\w-]){re.escape(word)}(?![\w-])", text):
+                    out.append(f"{path} {param.human_readable_name}: the help text does not name {word}")
+    return out
+
+
+def test_every_command_documents_its_options_and_arguments():
+    from appear_cli.cli import main
+
+    tree = command_tree(main)
+    registered = {c for module in MODULES if is_command_module(module)
+                  for c in getattr(importlib.import_module(module), "COMMANDS", ())}
+    assert registered and registered <= {command for _, command in tree}
+    assert [fault for path, command in tree for fault in command_problems(path, command)] == []
+
+
+# The command checker, on commands made to pass and to fail.
+
+@click.group("tool")
+def _tool():
+    """A group of commands."""
+
+
+@_tool.command("good")
+@click.argument("model_path", metavar="MODEL.json")
+@click.argument("inputs", nargs=-1)
+@click.option("--size", default=1, help="How big.")
+@click.option("--secret", hidden=True)
+def _good_command(model_path, inputs, size, secret):
+    """Read MODEL.json and every one of INPUTS."""
+
+
+@_tool.command("bad")
+@click.argument("reference")
+@click.argument("estimate", metavar="EST")
+@click.option("--size", "-s", default=1)
+def _bad_command(reference, estimate, size):
+    """Compare REFERENCES with the ESTIMATE.
+
+    Parameters
+    ----------
+    reference : str
+        Printed raw by --help.
+    """
+
+
+@_tool.command("bare")
+def _bare_command():
+    pass
+
+
+def test_command_checker_walks_groups_and_accepts_a_documented_command():
+    assert [path for path, _ in command_tree(_tool, "tool")] == ["tool", "tool bad", "tool bare", "tool good"]
+    assert command_problems("tool good", _good_command) == []
+    assert command_problems("tool", _tool) == []
+
+
+def test_command_checker_finds_what_help_leaves_out():
+    assert command_problems("tool bad", _bad_command) == [
+        "tool bad: a numpydoc section in the help text (Parameters)",
+        "tool bad REFERENCE: the help text does not name REFERENCE",
+        "tool bad EST: the help text does not name EST",
+        "tool bad --size/-s: no help=",
+    ]
+    assert command_problems("tool bare", _bare_command) == ["tool bare: no help text"]
+
+
+# The rule for modules checked on what they hold, on a package made to pass and to fail.
+
+_HOLDER = '''"""A module of constants and codecs
+over two lines."""
+
+import sys
+
+#: Documented.
+GOOD = 1
+BAD = {"a": 1}
+BAD["b"] = 2                 # not a new constant
+ALIAS = GOOD                 # re-exports GOOD
+_PRIVATE = 3
+
+
+def _wrap(f):
+    """Wrap.
+
+    Parameters
+    ----------
+    f : callable
+        The function.
+    """
+    def inner(r, ctx):
+        return f(r, ctx)
+    return inner
+
+
+def _read(r, ctx):
+    """Read."""
+
+
+_bound = _wrap(_read)        # a closure: checked where it is defined, not here
+'''
+
+_ALIAS = '''"""Former home of holder
+(moved)."""
+
+import sys
+
+from {package} import holder as _module
+
+sys.modules[__name__] = _module
+'''
+
+
+def test_holders_are_checked_on_docstring_constants_and_private_functions(tmp_path, monkeypatch):
+    package = "docstring_probe_pkg"
+    (tmp_path / package).mkdir()
+    (tmp_path / package / "__init__.py").write_text('"""Probe."""\n')
+    (tmp_path / package / "holder.py").write_text(_HOLDER)
+    (tmp_path / package / "old.py").write_text(_ALIAS.format(package=package))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    for name in (package, f"{package}.holder", f"{package}.old"):
+        monkeypatch.delitem(sys.modules, name, raising=False)
+    holder, old = f"{package}.holder", f"{package}.old"
+
+    assert holds_only(holder) and not is_command_module(holder)
+    assert public_constants(holder) == [("GOOD", True), ("BAD", False)]
+    assert [name for name, _, _ in private_functions(holder)] == ["_read", "_wrap"]
+    assert problems(holder) == [
+        f"{holder}._read: no Parameters section (signature: r, ctx)",
+        f"{holder}: module docstring: the summary is more than one line "
+        "(numpydoc: one line, then a blank line)",
+        f"{holder}.BAD: a public constant without a #: comment",
+    ]
+    assert source_file(old).name == "old.py"
+    assert problems(old) == [
+        f"{old}: module docstring: the summary is more than one line "
+        "(numpydoc: one line, then a blank line)",
+        f"{old}: an alias of {holder}, which is not listed",
+    ]
+    assert checked_names(old) == []
+
+
+def test_command_modules_have_their_private_helpers_checked():
+    assert is_command_module("appear_cli.commands.apply") and holds_only("appear_cli.commands.apply")
+    assert public_objects("appear_cli.commands.apply")            # and yet checked whole
+    assert "_check_cluster_options" in checked_names("appear_cli.commands.apply")
+    assert not holds_only("appear_cli.fileio")
