@@ -44,8 +44,8 @@ END_DATA
 """
 _SPECTRA_ROWS = b"name,400,500,600,700\nwhite,0.81,0.85,0.86,0.88\nred,0.05,0.06,0.45,0.61\n"
 _SPECTRA_COLS = b"nm;white;red\n400;0.81;0.05\n500;0.85;0.06\n600;0.86;0.45\n700;0.88;0.61\n"
-_COLOR_CSV = b"R,G,B\n0.1,0.2,0.3\n1,0,0.5\n"
-_COLOR_TXT = b"'RGB '\nicEncodeFloat\n0.1 0.2 0.3 ; a comment\n1 0 0.5\n"
+_COLOUR_CSV = b"R,G,B\n0.1,0.2,0.3\n1,0,0.5\n"
+_COLOUR_TXT = b"'RGB '\nicEncodeFloat\n0.1 0.2 0.3 ; a comment\n1 0 0.5\n"
 _GONIO_CSV = (b"# quantity = reflectance-factor\nsample,theta_i,theta_r,CMYK_C,X,Y,Z\n"
               b"s1,45,0,0,20,21,22\ns1,45,45,0,400,420,350\ns2,30,10,100,5,6,7\n")
 
@@ -88,8 +88,8 @@ def _table_readers():
             ("xyz.cgats", ".txt", _XYZ_CGATS, xyz),
             ("spectra-rows.csv", ".csv", _SPECTRA_ROWS, spectra),
             ("spectra-columns.csv", ".csv", _SPECTRA_COLS, spectra),
-            ("colours.csv", ".csv", _COLOR_CSV, read_colour_data),
-            ("colours.txt", ".txt", _COLOR_TXT, read_colour_data),
+            ("colours.csv", ".csv", _COLOUR_CSV, read_colour_data),
+            ("colours.txt", ".txt", _COLOUR_TXT, read_colour_data),
             ("gonio.csv", ".csv", _GONIO_CSV, gonio),
             ("bird.json", ".json", _bird(), gonio)]
 
