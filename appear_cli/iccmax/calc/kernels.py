@@ -14,6 +14,10 @@ Every kernel works on float32 arrays of stack slots ``(n, pixels)``. Rules (see
 - ``min``/``max`` keep the reference's NaN behaviour (``a < b ? a : b`` for two operands, a
   running comparison for more); ``eq``/``neq``/``rnum`` compare NaN by bit pattern against
   the canonical quiet NaN as the reference's ``memcmp`` does.
+
+The operations are tables (:data:`ELEMENTWISE`, the reductions, the moves between the stack
+and memory, the coordinate conversions), and every kernel builder gives the one skeleton
+:func:`stack_kernel` a body working in place on the top slots.
 """
 
 from __future__ import annotations
@@ -27,6 +31,41 @@ INT_MIN = np.float32(-2147483648.0)
 #: Bit pattern of std::numeric_limits<float>::quiet_NaN().
 QNAN_BITS = np.uint32(0x7FC00000)
 PI32 = np.float32(np.pi)
+
+
+def _numpydoc(params, returns):
+    """A decorator appending numpydoc ``Parameters`` and ``Returns`` sections to a docstring.
+
+    One text for the many functions of this module that take and give the same things (the
+    float32 maps, the bit tests, the kernel builders), written once.
+
+    Parameters
+    ----------
+    params : sequence of tuple
+        ``(names, type, description)`` per entry (names ``"a, b"`` for two alike).
+    returns : tuple
+        ``(type, description)`` of the result.
+
+    Returns
+    -------
+    callable
+        The decorator: it gives back the function, its docstring extended.
+    """
+    text = "\n\n    Parameters\n    ----------\n"
+    text += "".join(f"    {names} : {kind}\n        {what}\n" for names, kind, what in params)
+    text += f"\n    Returns\n    -------\n    {returns[0]}\n        {returns[1]}\n    "
+
+    def extend(fn):
+        fn.__doc__ = (fn.__doc__ or "").rstrip() + text
+        return fn
+    return extend
+
+
+#: The sections of a float32 -> float32 map of stack values.
+_float32_map = _numpydoc([("a", "numpy.ndarray", "float32 values.")],
+                         ("numpy.ndarray", "float32."))
+#: What a bit-pattern test returns.
+_BOOL = ("numpy.ndarray", "bool.")
 
 
 def to_int(x: np.ndarray) -> np.ndarray:
@@ -98,182 +137,116 @@ def pow_ref(a, b) -> np.ndarray:
         return np.power(a, b)
 
 
+@_numpydoc([("x", "numpy.ndarray", "Values, taken as float32.")], _BOOL)
 def is_qnan(x: np.ndarray) -> np.ndarray:
-    """Whether each value is the reference's quiet NaN, bit for bit (:data:`QNAN_BITS`).
-
-    Parameters
-    ----------
-    x : numpy.ndarray
-        Values, taken as float32.
-
-    Returns
-    -------
-    numpy.ndarray
-        bool.
-    """
+    """Whether each value is the reference's quiet NaN, bit for bit (:data:`QNAN_BITS`)."""
     return np.ascontiguousarray(x, dtype=F32).view(np.uint32) == QNAN_BITS
 
 
+@_numpydoc([("a, b", "numpy.ndarray", "Values, taken as float32.")], _BOOL)
 def same_bits(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Whether ``a`` and ``b`` are the same float32 bit patterns (how ``eq`` / ``ne`` compare quiet NaNs).
-
-    Parameters
-    ----------
-    a, b : numpy.ndarray
-        Values, taken as float32.
-
-    Returns
-    -------
-    numpy.ndarray
-        bool.
-    """
+    """Whether ``a`` and ``b`` are the same float32 bit patterns (how ``eq`` / ``ne`` compare quiet NaNs)."""
     return (np.ascontiguousarray(a, dtype=F32).view(np.uint32)
             == np.ascontiguousarray(b, dtype=F32).view(np.uint32))
 
 
-def _log10(x):
-    return np.log10(x)
-
-
+@_float32_map
 def round_ref(a: np.ndarray) -> np.ndarray:
-    """``rond``: (int)(a - 0.5) for a < 0 else (int)(a + 0.5), in double.
-
-    Parameters
-    ----------
-    a : numpy.ndarray
-        float32 values.
-
-    Returns
-    -------
-    numpy.ndarray
-        float32.
-    """
+    """``rond``: (int)(a - 0.5) for a < 0 else (int)(a + 0.5), in double."""
     a64 = a.astype(np.float64)
     with np.errstate(invalid="ignore"):
         return np.where(a64 < 0.0, to_int(a64 - 0.5), to_int(a64 + 0.5)).astype(F32)
 
 
+@_float32_map
 def sign_ref(a):
-    """``sign``: -1, 0 or 1 (NaN gives 0, as C's comparisons do).
-
-    Parameters
-    ----------
-    a : numpy.ndarray
-        float32 values.
-
-    Returns
-    -------
-    numpy.ndarray
-        float32.
-    """
+    """``sign``: -1, 0 or 1 (NaN gives 0, as C's comparisons do)."""
     return np.where(a < 0, F32(-1.0), np.where(a > 0, F32(1.0), F32(0.0))).astype(F32)
 
 
+@_float32_map
 def abs_ref(a):
-    """``abs`` as C's ``a < 0 ? -a : a`` (-0 and NaN kept as they are).
-
-    Parameters
-    ----------
-    a : numpy.ndarray
-        float32 values.
-
-    Returns
-    -------
-    numpy.ndarray
-        float32.
-    """
+    """``abs`` as C's ``a < 0 ? -a : a`` (-0 and NaN kept as they are)."""
     return np.where(a < 0, -a, a)
 
 
+@_float32_map
 def rnum(a):
-    """``rnum``: 1 for a number, 0 for an infinity or the quiet NaN.
-
-    Parameters
-    ----------
-    a : numpy.ndarray
-        float32 values.
-
-    Returns
-    -------
-    numpy.ndarray
-        float32.
-    """
+    """``rnum``: 1 for a number, 0 for an infinity or the quiet NaN."""
     bad = np.isinf(a) | is_qnan(a)
     return np.where(bad, F32(0.0), F32(1.0)).astype(F32)
 
 
-def binary(sig: str, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Element-wise binary operations on float32 slots ``a`` (lower) and ``b`` (upper).
+# -- the element-wise operations: one table ---------------------------------------------
 
-    Parameters
-    ----------
-    sig : str
-        The operation (``add``, ``sub``, ``pow``, ``lt``, ``eq``, ...).
-    a, b : numpy.ndarray
-        float32 operands of one shape.
-
-    Returns
-    -------
-    numpy.ndarray
-        float32 results.
-    """
-    with np.errstate(all="ignore"):
-        if sig == "add":
-            return a + b
-        if sig == "sub":
-            return a - b
-        if sig == "mul":
-            return a * b
-        if sig == "div":
-            return a / b
-        if sig == "mod":
-            q = (a / b)
-            return (a - to_int(q).astype(F32) * b).astype(F32)
-        if sig == "pow":
-            return pow_ref(a, b).astype(F32)
-        if sig == "atn2":
-            return np.arctan2(b.astype(np.float64), a.astype(np.float64)).astype(F32)
-        if sig == "lt":
-            return (a < b).astype(F32)
-        if sig == "le":
-            return (a <= b).astype(F32)
-        if sig == "gt":
-            return (a > b).astype(F32)
-        if sig == "ge":
-            return (a >= b).astype(F32)
-        if sig == "eq":
-            return ((a == b) | (is_qnan(a) & same_bits(a, b))).astype(F32)
-        if sig == "neq":
-            return (~((a == b) | (is_qnan(a) & same_bits(a, b)))).astype(F32)
-        if sig == "near":
-            return (np.abs((a - b).astype(np.float64)) < 1.0e-5).astype(F32)
-        if sig == "vmin":
-            return np.where(a < b, a, b)
-        if sig == "vmax":
-            return np.where(a > b, a, b)
-        if sig == "vand":
-            return ((a >= 0.5) & (b >= 0.5)).astype(F32)
-        if sig == "vor":
-            return ((a >= 0.5) | (b >= 0.5)).astype(F32)
-    raise KeyError(sig)
+def _flag(test):
+    """The operation giving 1.0 where ``test`` holds and 0.0 elsewhere (comparisons, logic)."""
+    return lambda *x: test(*x).astype(F32)
 
 
-_UNARY64 = {
-    "sqrt": np.sqrt, "exp": np.exp, "log": _log10, "ln": np.log, "sin": np.sin,
-    "cos": np.cos, "tan": np.tan, "asin": np.arcsin, "acos": np.arccos, "atan": np.arctan,
-    "flor": np.floor, "ceil": np.ceil,
+def _pick(better):
+    """C's ``better(a, b) ? a : b``: NaN and equal operands give ``b`` (``vmin``, ``min``, ...)."""
+    return lambda a, b: np.where(better(a, b), a, b)
+
+
+def _libm(fn):
+    """A float function of libm: computed in float64, rounded to float32 (:func:`via64`)."""
+    return lambda a: via64(fn, a)
+
+
+def _equal(a, b):
+    """``eq``: equal values, or the quiet NaN against its own bit pattern (``memcmp``)."""
+    return (a == b) | (is_qnan(a) & same_bits(a, b))
+
+
+def _mod(a, b):
+    """``mod``: a - (int)(a / b) * b in float32, the quotient truncated as x86 does."""
+    return (a - to_int(a / b).astype(F32) * b).astype(F32)
+
+
+#: In-place float32 ufuncs of the four arithmetic operations.
+ARITH = {"add": np.add, "sub": np.subtract, "mul": np.multiply, "div": np.divide}
+
+#: Unary operations on float32 slots: name -> f(a).
+_UNARY = {
+    "sq": lambda a: a * a, "sqrt": np.sqrt, "cb": lambda a: a * a * a, "cbrt": cbrtf,
+    "sign": sign_ref, "abs": abs_ref, "trnc": lambda a: to_int(a).astype(F32),
+    "flor": np.floor, "ceil": np.ceil, "rond": round_ref, "rnum": rnum, "neg": np.negative,
+    "exp": _libm(np.exp), "log": _libm(np.log10), "ln": _libm(np.log), "sin": _libm(np.sin),
+    "cos": _libm(np.cos), "tan": _libm(np.tan), "asin": _libm(np.arcsin),
+    "acos": _libm(np.arccos), "atan": _libm(np.arctan),
+    "not": _flag(lambda a: ~(a >= F32(0.5))),
 }
+#: Binary operations on float32 slots ``a`` (lower) and ``b`` (upper): name -> f(a, b).
+_BINARY = {
+    **ARITH, "mod": _mod, "pow": lambda a, b: pow_ref(a, b).astype(F32),
+    "atn2": lambda a, b: np.arctan2(b.astype(np.float64), a.astype(np.float64)).astype(F32),
+    "lt": _flag(np.less), "le": _flag(np.less_equal), "eq": _flag(_equal),
+    "neq": _flag(lambda a, b: ~_equal(a, b)),
+    "near": _flag(lambda a, b: np.abs((a - b).astype(np.float64)) < 1.0e-5),
+    "ge": _flag(np.greater_equal), "gt": _flag(np.greater),
+    "vmin": _pick(np.less), "vmax": _pick(np.greater),
+    "vand": _flag(lambda a, b: (a >= 0.5) & (b >= 0.5)),
+    "vor": _flag(lambda a, b: (a >= 0.5) | (b >= 0.5)),
+}
+#: Slots ``a`` (c, n) with one operand ``p`` (n,) per pixel: name -> f(a, p).
+_SCALAR = {"gama": lambda a, p: pow_ref(a, p).astype(F32), "sadd": np.add,
+           "ssub": np.subtract, "smul": np.multiply, "sdiv": np.divide}
+#: Every element-wise operation: name -> its function of float32 operands.
+ELEMENTWISE = {**_UNARY, **_BINARY, **_SCALAR}
 
 
-def unary(sig: str, a: np.ndarray) -> np.ndarray:
-    """Element-wise unary operations on float32 slots.
+def elementwise(sig: str, *operands: np.ndarray) -> np.ndarray:
+    """An element-wise operation on float32 slots (:data:`ELEMENTWISE`).
 
     Parameters
     ----------
     sig : str
-        The operation (``sq``, ``sqrt``, ``cbrt``, ``abs``, ``sin``, ...).
-    a : numpy.ndarray
-        float32 operands.
+        The operation: unary (``sq``, ``sqrt``, ``cbrt``, ``abs``, ``sin``, ...), binary
+        (``add``, ``sub``, ``pow``, ``lt``, ``eq``, ...) or scalar (``gama``, ``sadd``, ...).
+    *operands : numpy.ndarray
+        float32 operands: ``a``; ``a, b`` of one shape (lower, upper); or (c, n) values ``a``
+        and the (n,) operand ``p`` per pixel.
 
     Returns
     -------
@@ -281,64 +254,7 @@ def unary(sig: str, a: np.ndarray) -> np.ndarray:
         float32 results.
     """
     with np.errstate(all="ignore"):
-        if sig in _UNARY64:
-            if sig == "sqrt":
-                return np.sqrt(a)
-            if sig in ("flor", "ceil"):
-                return _UNARY64[sig](a)
-            return via64(_UNARY64[sig], a)
-        if sig == "sq":
-            return a * a
-        if sig == "cb":
-            return a * a * a
-        if sig == "cbrt":
-            return cbrtf(a)
-        if sig == "sign":
-            return sign_ref(a)
-        if sig == "abs":
-            return abs_ref(a)
-        if sig == "trnc":
-            return to_int(a).astype(F32)
-        if sig == "rond":
-            return round_ref(a)
-        if sig == "rnum":
-            return rnum(a)
-        if sig == "neg":
-            return -a
-        if sig == "not":
-            return np.where(a >= F32(0.5), F32(0.0), F32(1.0)).astype(F32)
-    raise KeyError(sig)
-
-
-def scalar(sig: str, a: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """``gama``/``sadd``/``ssub``/``smul``/``sdiv``: slots ``a`` with one operand ``p``.
-
-    Parameters
-    ----------
-    sig : str
-        The operation.
-    a : numpy.ndarray
-        (c, n) float32 values.
-    p : numpy.ndarray
-        (n,) float32 operand per pixel.
-
-    Returns
-    -------
-    numpy.ndarray
-        (c, n) float32 results.
-    """
-    with np.errstate(all="ignore"):
-        if sig == "gama":
-            return pow_ref(a, p).astype(F32)
-        if sig == "sadd":
-            return a + p
-        if sig == "ssub":
-            return a - p
-        if sig == "smul":
-            return a * p
-        if sig == "sdiv":
-            return a / p
-    raise KeyError(sig)
+        return ELEMENTWISE[sig](*operands)
 
 
 def ctop(a1: np.ndarray, a2: np.ndarray):
@@ -463,14 +379,9 @@ def solve(mtx: np.ndarray, y: np.ndarray, r: int, c: int):
 
 # -- names of the element-wise families (the op table's entries) ----------------------
 
-UNARY_FUNCS = ("sq", "sqrt", "cb", "cbrt", "sign", "abs", "trnc", "flor", "ceil", "rond",
-               "rnum", "neg", "exp", "log", "ln", "sin", "cos", "tan", "asin", "acos",
-               "atan", "not")
-BINARY_FUNCS = ("add", "sub", "mul", "div", "mod", "pow", "atn2", "lt", "le", "eq", "neq",
-                "near", "ge", "gt", "vmin", "vmax", "vand", "vor")
-SCALAR_FUNCS = ("gama", "sadd", "ssub", "smul", "sdiv")
-#: In-place float32 ufuncs of the four arithmetic operations.
-ARITH = {"add": np.add, "sub": np.subtract, "mul": np.multiply, "div": np.divide}
+UNARY_FUNCS = tuple(_UNARY)
+BINARY_FUNCS = tuple(_BINARY)
+SCALAR_FUNCS = tuple(_SCALAR)
 #: The canonical quiet NaN (``std::numeric_limits<float>::quiet_NaN()``).
 QNAN = np.array([QNAN_BITS], dtype=np.uint32).view(F32)[0]
 CONSTANTS = {"pi": PI32, "+INF": F32(np.inf), "-INF": F32(-np.inf), "NaN": QNAN}
@@ -478,26 +389,42 @@ CONSTANTS = {"pi": PI32, "+INF": F32(np.inf), "-INF": F32(-np.inf), "NaN": QNAN}
 
 # -- kernel builders -------------------------------------------------------------------
 
-_BUILDER_DOC = """
+def stack_kernel(take: int, give: int, body=None):
+    """The runtime function of an operation taking the top ``take`` values and leaving ``give``.
+
+    The one skeleton of every kernel: ``body`` works in place on the window of the
+    ``max(take, give)`` slots from the first value taken (rows ``0 .. take - 1`` hold the
+    values taken, bottom first; rows ``0 .. give - 1`` receive the values left); the depth
+    moves by ``give - take``. The runtime runs kernels with floating-point warnings off.
 
     Parameters
     ----------
-    op : Op
-        The operation (its argument fields, as the op table reads them).
-    ctx : Program
-        The program being compiled (temporary map, sub-elements).
+    take, give : int
+        Values taken from and left on the stack.
+    body : callable or None
+        ``body(state, window)``, or None when the operation only moves the depth.
 
     Returns
     -------
     callable
         ``f(state, depth) -> depth`` on a :class:`~appear_cli.iccmax.calc.runtime.State`.
     """
+    net = give - take
+    if body is None:
+        return lambda st, d: d + net
+    span = max(take, give)
+
+    def f(st, d):
+        body(st, st.S[d - take:d - take + span])
+        return d + net
+    return f
 
 
-def _builder(fn):
-    """Give a kernel builder ``fn(op, ctx)`` the Parameters / Returns sections all of them share."""
-    fn.__doc__ = (fn.__doc__ or "").rstrip() + _BUILDER_DOC
-    return fn
+_builder = _numpydoc(
+    [("op", "Op", "The operation (its argument fields, as the op table reads them)."),
+     ("ctx", "Program", "The program being compiled (temporary map, sub-elements).")],
+    ("callable", "``f(state, depth) -> depth`` on a "
+                 ":class:`~appear_cli.iccmax.calc.runtime.State` (:func:`stack_kernel`)."))
 
 
 @_builder
@@ -508,10 +435,9 @@ def k_const(op, ctx):
     """
     v = CONSTANTS[op.sig]
 
-    def f(st, d):
-        st.S[d] = v
-        return d + 1
-    return f
+    def body(st, W):
+        W[0] = v
+    return stack_kernel(0, 1, body)
 
 
 def env_value(sig: int, env) -> tuple:
@@ -547,82 +473,36 @@ def k_env(op, ctx):
     """
     sig = op.size
 
-    def f(st, d):
-        v, ok = env_value(sig, st.env)
-        st.S[d] = v
-        st.S[d + 1] = ok
-        return d + 2
-    return f
+    def body(st, W):
+        W[0], W[1] = env_value(sig, st.env)
+    return stack_kernel(0, 2, body)
+
+
+#: Moves between the stack and the channels or temporary memory: operation -> (the
+#: :class:`~appear_cli.iccmax.calc.runtime.State` array, values pushed from it, values
+#: left on the stack after writing it).
+_MOVES = {"in": ("I", True, False), "tget": ("T", True, False),
+          "out": ("O", False, False), "tput": ("T", False, False), "tsav": ("T", False, True)}
 
 
 @_builder
-def k_in(op, ctx):
-    """Push input channels (``in(first,count)``).
+def k_move(op, ctx):
+    """Move values between the stack and channels or memory (``in``, ``out``, ``tget``, ``tput``, ``tsav``).
 
-    The ``in`` operation: first channel ``v1``, ``v2 + 1`` channels; the function pushes the channels.
+    The operation: first channel or slot ``v1``, ``v2 + 1`` of them; ``in`` / ``tget`` push
+    them, ``out`` / ``tput`` pop into them, ``tsav`` copies the top values, leaving them.
     """
-    a, c = op.v1, op.v2 + 1
+    mem, load, keep = _MOVES[op.sig]
+    a = ctx.tbase[op.v1] if mem == "T" else op.v1
+    c = op.v2 + 1
+    if load:
+        def body(st, W):
+            W[...] = getattr(st, mem)[a:a + c]
+        return stack_kernel(0, c, body)
 
-    def f(st, d):
-        st.S[d:d + c] = st.I[a:a + c]
-        return d + c
-    return f
-
-
-@_builder
-def k_out(op, ctx):
-    """Pop values into output channels (``out(first,count)``).
-
-    The ``out`` operation: first channel ``v1``, ``v2 + 1`` channels; the function pops the channels.
-    """
-    a, c = op.v1, op.v2 + 1
-
-    def f(st, d):
-        st.O[a:a + c] = st.S[d - c:d]
-        return d - c
-    return f
-
-
-@_builder
-def k_tget(op, ctx):
-    """Push temporary memory (``tget``).
-
-    The ``tget`` operation: first slot ``v1``, ``v2 + 1`` slots; the function pushes the slots.
-    """
-    a, c = ctx.tbase[op.v1], op.v2 + 1
-
-    def f(st, d):
-        st.S[d:d + c] = st.T[a:a + c]
-        return d + c
-    return f
-
-
-@_builder
-def k_tput(op, ctx):
-    """Pop values into temporary memory (``tput``).
-
-    The ``tput`` operation: first slot ``v1``, ``v2 + 1`` slots; the function pops into the slots.
-    """
-    a, c = ctx.tbase[op.v1], op.v2 + 1
-
-    def f(st, d):
-        st.T[a:a + c] = st.S[d - c:d]
-        return d - c
-    return f
-
-
-@_builder
-def k_tsav(op, ctx):
-    """Copy the top values into temporary memory, leaving them (``tsav``).
-
-    The ``tsav`` operation: first slot ``v1``, ``v2 + 1`` slots; the depth stays unchanged.
-    """
-    a, c = ctx.tbase[op.v1], op.v2 + 1
-
-    def f(st, d):
-        st.T[a:a + c] = st.S[d - c:d]
-        return d
-    return f
+    def body(st, W):
+        getattr(st, mem)[a:a + c] = W
+    return stack_kernel(c, c if keep else 0, body)
 
 
 @_builder
@@ -637,15 +517,14 @@ def k_sub(op, ctx):
     if into is not None:
         ctx.need_scratch(no)
 
-    def f(st, d):
-        X = st.S[d - ni:d]
+    def body(st, W):
+        X = W[:ni]
         if into is not None and st.scratch is not None:
             y = into(X, st.scratch[:no, :st.n])        # no fresh allocation per block
         else:
             y = elem.apply_cf(np.ascontiguousarray(X), st.env, st.tracer)
-        st.S[d - ni:d - ni + no] = y
-        return d - ni + no
-    return f
+        W[:no] = y
+    return stack_kernel(ni, no, body)
 
 
 @_builder
@@ -654,8 +533,7 @@ def k_pop(op, ctx):
 
     The ``pop`` operation: ``v1 + 1`` values; the function pops them.
     """
-    c = op.v1 + 1
-    return lambda st, d: d - c
+    return stack_kernel(op.v1 + 1, 0)
 
 
 @_builder
@@ -666,12 +544,10 @@ def k_copy(op, ctx):
     """
     c, t = op.v1 + 1, op.v2 + 1
 
-    def f(st, d):
-        src = st.S[d - c:d]
-        for k in range(t):
-            st.S[d + k * c:d + (k + 1) * c] = src
-        return d + c * t
-    return f
+    def body(st, W):
+        for k in range(1, t + 1):
+            W[k * c:(k + 1) * c] = W[:c]
+    return stack_kernel(c, c * (t + 1), body)
 
 
 @_builder
@@ -682,10 +558,19 @@ def k_posd(op, ctx):
     """
     c, t = op.v1 + 1, op.v2 + 1
 
-    def f(st, d):
-        st.S[d:d + t] = st.S[d - c]
-        return d + t
-    return f
+    def body(st, W):
+        W[c:] = W[0]
+    return stack_kernel(c, c + t, body)
+
+
+def _reorder(c: int, order):
+    """The kernel putting the top ``c`` values in ``order`` (None: as they are)."""
+    if order is None:
+        return stack_kernel(c, c)
+
+    def body(st, W):
+        W[...] = W[order]
+    return stack_kernel(c, c, body)
 
 
 @_builder
@@ -695,11 +580,7 @@ def k_flip(op, ctx):
     The ``flip`` operation: ``v1 + 2`` values; the depth stays unchanged.
     """
     c = op.v1 + 2
-
-    def f(st, d):
-        st.S[d - c:d] = st.S[d - c:d][::-1].copy()
-        return d
-    return f
+    return _reorder(c, list(range(c - 1, -1, -1)))
 
 
 @_builder
@@ -711,12 +592,7 @@ def k_rot(op, ctx):
     c = op.v1 + 1
     pos = op.v2 + 1
     nxt = pos % c if op.sig == "rotl" else (c - pos % c) % c
-    order = [(j + nxt) % c for j in range(c)]
-
-    def f(st, d):
-        st.S[d - c:d] = st.S[d - c:d][order]
-        return d
-    return f
+    return _reorder(c, [(j + nxt) % c for j in range(c)])
 
 
 @_builder
@@ -727,12 +603,7 @@ def k_tran(op, ctx):
     """
     r, c = op.v1 + 1, op.v2 + 1
     perm = [j * c + k for k in range(c) for j in range(r)]
-
-    def f(st, d):
-        if r > 1 and c > 1:
-            st.S[d - r * c:d] = st.S[d - r * c:d][perm]
-        return d
-    return f
+    return _reorder(r * c, perm if r > 1 and c > 1 else None)
 
 
 @_builder
@@ -742,163 +613,130 @@ def k_solv(op, ctx):
     The ``solv`` operation: M is ``(v1 + 1) x (v2 + 1)``; the function leaves x and the flag.
     """
     r, c = op.v1 + 1, op.v2 + 1
-    used = r * c + r
 
-    def f(st, d):
-        base = d - used
-        x, ok = solve(st.S[base:base + r * c], st.S[base + r * c:d], r, c)
-        st.S[base:base + c] = x
-        st.S[base + c] = ok
-        return base + c + 1
-    return f
+    def body(st, W):
+        x, ok = solve(W[:r * c], W[r * c:], r, c)
+        W[:c] = x
+        W[c] = ok
+    return stack_kernel(r * c + r, c + 1, body)
 
 
-@_builder
-def k_sum(op, ctx):
-    """Reduce the top values by sum or product (``sum`` / ``prod``).
-
-    The ``sum`` / ``prod`` operation: ``v1 + 2`` values; the function leaves one value.
-    """
-    c = op.v1 + 2
-    ufunc = np.add if op.sig == "sum" else np.multiply
-
-    def f(st, d):
-        acc = st.S[d - c]
-        for j in range(1, c):
-            ufunc(acc, st.S[d - c + j], out=acc)
-        return d - c + 1
-    return f
+def _fold(ufunc):
+    """``sum`` / ``prod``: float32 arithmetic from left to right, into the first value."""
+    def body(st, W):
+        acc = W[0]
+        for x in W[1:]:
+            ufunc(acc, x, out=acc)
+    return body
 
 
-@_builder
-def k_minmax(op, ctx):
-    """Reduce the top values to their minimum or maximum (``min`` / ``max``).
+def _extreme(better):
+    """``min`` / ``max``: ``a < b ? a : b`` for two values, a running comparison for more."""
+    pick = _pick(better)
 
-    The ``min`` / ``max`` operation: ``v1 + 2`` values; the function leaves one value.
-    """
-    c = op.v1 + 2
-    lt = op.sig == "min"
-
-    def f(st, d):
-        S = st.S
-        if c == 2:
-            a, b = S[d - 2], S[d - 1]
-            S[d - 2] = np.where(a < b, a, b) if lt else np.where(a > b, a, b)
+    def body(st, W):
+        if len(W) == 2:
+            W[0] = pick(W[0], W[1])
         else:
-            mv = S[d - c].copy()
-            for j in range(1, c):
-                x = S[d - c + j]
-                mv = np.where(x < mv, x, mv) if lt else np.where(x > mv, x, mv)
-            S[d - c] = mv
-        return d - c + 1
-    return f
+            mv = W[0].copy()
+            for x in W[1:]:
+                mv = pick(x, mv)
+            W[0] = mv
+    return body
+
+
+def _all(st, W):
+    """``and``: the reference breaks on s < 0.5, so NaN counts as true."""
+    W[0] = (~(W < F32(0.5)).any(axis=0)).astype(F32)
+
+
+def _any(st, W):
+    """``or``: the reference breaks on s >= 0.5, so NaN counts as false."""
+    W[0] = (W >= F32(0.5)).any(axis=0).astype(F32)
+
+
+#: The sequence reductions: operation -> ``body(state, window)`` leaving one value.
+_REDUCTIONS = {"sum": _fold(np.add), "prod": _fold(np.multiply),
+               "min": _extreme(np.less), "max": _extreme(np.greater),
+               "and": _all, "or": _any}
 
 
 @_builder
-def k_andor(op, ctx):
-    """Reduce the top values by logical and / or (``and`` / ``or``).
+def k_reduce(op, ctx):
+    """Reduce the top values to one (``sum``, ``prod``, ``min``, ``max``, ``and``, ``or``).
 
-    The ``and`` / ``or`` operation: ``v1 + 2`` values; the function leaves one value.
+    The sequence operation: ``v1 + 2`` values; the function leaves one value.
     """
-    c = op.v1 + 2
-    is_and = op.sig == "and"
-
-    def f(st, d):
-        # the reference breaks on s < 0.5 (and) / s >= 0.5 (or): NaN counts as true
-        # for 'and' and as false for 'or'
-        if is_and:
-            r = ~(st.S[d - c:d] < F32(0.5)).any(axis=0)
-        else:
-            r = (st.S[d - c:d] >= F32(0.5)).any(axis=0)
-        st.S[d - c] = r.astype(F32)
-        return d - c + 1
-    return f
-
-
-@_builder
-def k_binary(op, ctx):
-    """An element-wise binary operation on the top two vectors (:func:`binary`).
-
-    The binary operation: vectors of ``v1 + 1`` values; the function leaves one vector.
-    """
-    c = op.v1 + 1
-    s = op.sig
-    ufunc = ARITH.get(s)
-    if ufunc is not None:
-        def f(st, d):
-            lo = st.S[d - 2 * c:d - c]
-            ufunc(lo, st.S[d - c:d], out=lo)
-            return d - c
-        return f
-
-    def f(st, d):
-        st.S[d - 2 * c:d - c] = binary(s, st.S[d - 2 * c:d - c], st.S[d - c:d])
-        return d - c
-    return f
-
-
-@_builder
-def k_polar(op, ctx):
-    """Cartesian to polar or back (``ctop`` / ``ptoc``).
-
-    The ``ctop`` / ``ptoc`` operation: ``v1 + 1`` pairs; the depth stays unchanged.
-    """
-    c = op.v1 + 1
-    fn = ctop if op.sig == "ctop" else ptoc
-
-    def f(st, d):
-        a, b = fn(st.S[d - 2 * c:d - c], st.S[d - c:d])
-        st.S[d - 2 * c:d - c] = a
-        st.S[d - c:d] = b
-        return d
-    return f
-
-
-@_builder
-def k_scalar(op, ctx):
-    """A vector with one scalar operand (``gama``, ``sadd``, ..., :func:`scalar`).
-
-    The scalar operation: ``v1 + 1`` values and the operand; the function leaves the values.
-    """
-    c = op.v1 + 1
-    s = op.sig
-
-    def f(st, d):
-        st.S[d - c - 1:d - 1] = scalar(s, st.S[d - c - 1:d - 1], st.S[d - 1])
-        return d - 1
-    return f
+    return stack_kernel(op.v1 + 2, 1, _REDUCTIONS[op.sig])
 
 
 @_builder
 def k_unary(op, ctx):
-    """An element-wise unary operation on the top vector (:func:`unary`).
+    """An element-wise unary operation on the top vector (:func:`elementwise`).
 
     The unary operation: ``v1 + 1`` values; the depth stays unchanged.
     """
     c = op.v1 + 1
-    s = op.sig
+    fn = _UNARY[op.sig]
 
-    def f(st, d):
-        st.S[d - c:d] = unary(s, st.S[d - c:d])
-        return d
-    return f
+    def body(st, W):
+        W[...] = fn(W)
+    return stack_kernel(c, c, body)
 
 
 @_builder
-def k_triple(op, ctx):
-    """XYZ to L*a*b* or back on triples (``tLab`` / ``tXYZ``).
+def k_binary(op, ctx):
+    """An element-wise binary operation on the top two vectors (:func:`elementwise`).
 
-    The ``tLab`` / ``tXYZ`` operation: ``v1 + 1`` triples; the depth stays unchanged.
+    The binary operation: vectors of ``v1 + 1`` values; the function leaves one vector.
     """
     c = op.v1 + 1
-    fn = to_lab if op.sig == "tLab" else to_xyz
+    ufunc = ARITH.get(op.sig)
+    if ufunc is not None:
+        def body(st, W):
+            lo = W[:c]
+            ufunc(lo, W[c:], out=lo)
+    else:
+        fn = _BINARY[op.sig]
 
-    def f(st, d):
-        S = st.S
-        x, y, z = fn(S[d - 3 * c:d - 2 * c], S[d - 2 * c:d - c], S[d - c:d])
-        S[d - 3 * c:d - 2 * c], S[d - 2 * c:d - c], S[d - c:d] = x, y, z
-        return d
-    return f
+        def body(st, W):
+            W[:c] = fn(W[:c], W[c:])
+    return stack_kernel(2 * c, c, body)
+
+
+@_builder
+def k_scalar(op, ctx):
+    """A vector with one scalar operand (``gama``, ``sadd``, ..., :func:`elementwise`).
+
+    The scalar operation: ``v1 + 1`` values and the operand; the function leaves the values.
+    """
+    c = op.v1 + 1
+    fn = _SCALAR[op.sig]
+
+    def body(st, W):
+        W[:c] = fn(W[:c], W[c])
+    return stack_kernel(c + 1, c, body)
+
+
+#: Coordinate conversions in place: operation -> (function, coordinates).
+_COORDS = {"ctop": (ctop, 2), "ptoc": (ptoc, 2), "tLab": (to_lab, 3), "tXYZ": (to_xyz, 3)}
+
+
+@_builder
+def k_coords(op, ctx):
+    """Convert coordinates in place (``ctop`` / ``ptoc`` on pairs, ``tLab`` / ``tXYZ`` on triples).
+
+    Cartesian to polar or back (:func:`ctop`, :func:`ptoc`), XYZ to L*a*b* or back
+    (:func:`to_lab`, :func:`to_xyz`): ``v1 + 1`` pairs or triples, one vector per
+    coordinate; the depth stays unchanged.
+    """
+    c = op.v1 + 1
+    fn, k = _COORDS[op.sig]
+
+    def body(st, W):
+        for j, v in enumerate(fn(*(W[i * c:(i + 1) * c] for i in range(k)))):
+            W[j * c:(j + 1) * c] = v
+    return stack_kernel(k * c, k * c, body)
 
 
 # -- kernels with a constant operand (built by the compiler's constant folding) ---------
@@ -924,29 +762,26 @@ def k_scalar_const(sig: str, c: int, p) -> object:
         ``f(state, depth) -> depth``.
     """
     p = F32(p)
+    if sig != "gama":
+        ufunc = ARITH[sig[1:]]
 
-    def f(st, d):
-        lo = st.S[d - c - 1:d - 1]
-        if sig == "gama":
-            if p == F32(2.0):
-                np.multiply(lo, lo, out=lo)
-            elif p == F32(1.0):
-                pass
-            elif p == F32(3.0):
-                x = lo.astype(np.float64)
-                lo[...] = (x * x * x).astype(F32)
-            else:
-                lo[...] = pow_ref(lo, np.float64(p)).astype(F32)
-        elif sig == "sadd":
-            np.add(lo, p, out=lo)
-        elif sig == "ssub":
-            np.subtract(lo, p, out=lo)
-        elif sig == "smul":
-            np.multiply(lo, p, out=lo)
-        else:
-            np.divide(lo, p, out=lo)
-        return d - 1
-    return f
+        def body(st, W):
+            lo = W[:c]
+            ufunc(lo, p, out=lo)
+    elif p == F32(1.0):
+        body = None
+    elif p == F32(2.0):
+        def body(st, W):
+            lo = W[:c]
+            np.multiply(lo, lo, out=lo)
+    elif p == F32(3.0):
+        def body(st, W):
+            x = W[:c].astype(np.float64)
+            W[:c] = (x * x * x).astype(F32)
+    else:
+        def body(st, W):
+            W[:c] = pow_ref(W[:c], np.float64(p)).astype(F32)
+    return stack_kernel(c + 1, c, body)
 
 
 def k_arith_const(sig: str, c: int, consts, const_first: bool):
@@ -974,13 +809,10 @@ def k_arith_const(sig: str, c: int, consts, const_first: bool):
     col = np.asarray(consts, dtype=F32)[:, None]
 
     if const_first:
-        def f(st, d):
-            lo = st.S[d - 2 * c:d - c]
-            ufunc(col, st.S[d - c:d], out=lo)
-            return d - c
+        def body(st, W):
+            ufunc(col, W[c:], out=W[:c])
     else:
-        def f(st, d):
-            lo = st.S[d - 2 * c:d - c]
+        def body(st, W):
+            lo = W[:c]
             ufunc(lo, col, out=lo)
-            return d - c
-    return f
+    return stack_kernel(2 * c, c, body)

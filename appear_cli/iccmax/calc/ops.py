@@ -124,12 +124,12 @@ for _name in ("pi", "+INF", "-INF", "NaN"):
 _add("env", "environment", ("env", 0, 0), _n(0), _n(2),
      lambda op: f"env({env_name(op.size)})", K.k_env, fold=False)
 
-_add("in", "channel", ("chan", 0, 1), _n(0), lambda op, s: op.v2 + 1, _d_chan, K.k_in, False)
-_add("out", "channel", ("chan", 0, 1), lambda op, s: op.v2 + 1, _n(0), _d_chan, K.k_out, False)
-_add("tget", "memory", ("chan", 0, 1), _n(0), lambda op, s: op.v2 + 1, _d_chan, K.k_tget, False)
-_add("tput", "memory", ("chan", 0, 1), lambda op, s: op.v2 + 1, _n(0), _d_chan, K.k_tput, False)
+_add("in", "channel", ("chan", 0, 1), _n(0), lambda op, s: op.v2 + 1, _d_chan, K.k_move, False)
+_add("out", "channel", ("chan", 0, 1), lambda op, s: op.v2 + 1, _n(0), _d_chan, K.k_move, False)
+_add("tget", "memory", ("chan", 0, 1), _n(0), lambda op, s: op.v2 + 1, _d_chan, K.k_move, False)
+_add("tput", "memory", ("chan", 0, 1), lambda op, s: op.v2 + 1, _n(0), _d_chan, K.k_move, False)
 _add("tsav", "memory", ("chan", 0, 1), lambda op, s: op.v2 + 1, lambda op, s: op.v2 + 1,
-     _d_chan, K.k_tsav, False)
+     _d_chan, K.k_move, False)
 
 #: Sub-element operation -> the element types it accepts (``CIccMpeCalculator::GetElem``).
 SUB_TYPES = {
@@ -173,9 +173,8 @@ _add("solv", "matrix", ("copy", 1, 1), lambda op, s: (op.v1 + 1) * (op.v2 + 1) +
      lambda op, s: (op.v2 + 1) + 1, _d_two, K.k_solv)
 _add("tran", "matrix", ("copy", 1, 1), lambda op, s: (op.v1 + 1) * (op.v2 + 1),
      lambda op, s: (op.v1 + 1) * (op.v2 + 1), _d_two, K.k_tran)
-for _name, _k in (("sum", K.k_sum), ("prod", K.k_sum), ("min", K.k_minmax),
-                  ("max", K.k_minmax), ("and", K.k_andor), ("or", K.k_andor)):
-    _add(_name, "sequence", ("red", 2, 0), lambda op, s: op.v1 + 2, _n(1), _d_red, _k)
+for _name in ("sum", "prod", "min", "max", "and", "or"):
+    _add(_name, "sequence", ("red", 2, 0), lambda op, s: op.v1 + 2, _n(1), _d_red, K.k_reduce)
 
 for _name in K.UNARY_FUNCS:
     _add(_name, "unary", ("vec", 1, 0), lambda op, s: op.v1 + 1, lambda op, s: op.v1 + 1,
@@ -185,13 +184,13 @@ for _name in K.BINARY_FUNCS:
          lambda op, s: op.v1 + 1, _d_vec, K.k_binary)
 for _name in ("ctop", "ptoc"):
     _add(_name, "binary", ("vec", 1, 0), lambda op, s: (op.v1 + 1) * 2,
-         lambda op, s: (op.v1 + 1) * 2, _d_vec, K.k_polar)
+         lambda op, s: (op.v1 + 1) * 2, _d_vec, K.k_coords)
 for _name in K.SCALAR_FUNCS:
     _add(_name, "scalar", ("vec", 1, 0), lambda op, s: op.v1 + 2, lambda op, s: op.v1 + 1,
          _d_vec, K.k_scalar)
 for _name in ("tLab", "tXYZ"):
     _add(_name, "triple", ("vec", 1, 0), lambda op, s: (op.v1 + 1) * 3,
-         lambda op, s: (op.v1 + 1) * 3, _d_vec, K.k_triple)
+         lambda op, s: (op.v1 + 1) * 3, _d_vec, K.k_coords)
 
 #: Structure operations (laid out by the parser, run by the runtime's branch logic).
 CONTROL = ("if", "else", "sel", "case", "dflt")
