@@ -4,10 +4,11 @@ This module holds what happens *between* the profiles of a chain, following the 
 reference CMM (DemoIccMAX IccCmm.cpp, IccPcc.cpp) so that chains compute what the
 reference computes:
 
-* value encodings of colour data (:func:`to_internal`, :func:`from_internal`): the CMM
-  works on an internal encoding where Lab is L/100, (a+128)/255, (b+128)/255 and XYZ is
-  scaled by 32768/65535 (the "XYZ PCS encoding step"); device values are unit floats and
-  are clipped to [0, 1] on the way in;
+* value encodings of colour data (:func:`to_internal`, :func:`from_internal`, both reading
+  the one table :data:`ENCODINGS`, forwards and backwards): the CMM works on an internal
+  encoding where Lab is L/100, (a+128)/255, (b+128)/255 and XYZ is scaled by 32768/65535
+  (the "XYZ PCS encoding step"); device values are unit floats and are clipped to [0, 1]
+  on the way in;
 * profile connection conditions (:class:`ConnectionConditions`): the illuminant and
   observer of a profile's ``svcn`` tag (the seed's Article VI spectralViewingConditions),
   its custom PCC conversions ``c2sp`` / ``s2cp`` (to and from the standard D50 / 2 degree
@@ -181,49 +182,21 @@ def xyz_from_internal(x):
     return f32(f32(x) * 65535.0 / 32768.0)
 
 
+def _round_offset(x):
+    """floor(x + 0.5): the reference's rounding to an integer (icFtoU8, icFtoU16, icDtoUSF)."""
+    return np.floor(x + 0.5)
+
+
 class _Op:
-    """One operation of an encoding: ``forward`` towards the internal encoding, ``inverse`` back.
+    """One operation of an encoding, between the data side and the internal side.
 
-    An encoding (:data:`ENCODINGS`) is a tuple of operations written from the data side to the
-    internal side; :func:`to_internal` runs them in order with ``forward`` and
-    :func:`from_internal` in reverse order with ``inverse``, so the one table serves both.
+    ``forward(x, space, clip)`` goes towards the internal encoding, ``inverse(x, space, clip)``
+    back: ``x`` the (..., channels) values, ``space`` the data's colour space signature and
+    ``clip`` whether the caller asked for clipping; both return the new values. An encoding
+    (:data:`ENCODINGS`) is a tuple of operations written from the data side to the internal
+    side; :func:`to_internal` runs them in order with ``forward`` and :func:`from_internal` in
+    reverse order with ``inverse``, so that one table serves both directions.
     """
-
-    def forward(self, x, space: str, clip: bool):
-        """Data side -> internal side.
-
-        Parameters
-        ----------
-        x : numpy.ndarray
-            (..., channels) values.
-        space : str
-            The data's colour space signature.
-        clip : bool
-            Whether the caller asked for clipping.
-
-        Returns
-        -------
-        numpy.ndarray
-        """
-        return x
-
-    def inverse(self, x, space: str, clip: bool):
-        """Internal side -> data side (the parameters as :meth:`forward`).
-
-        Parameters
-        ----------
-        x : numpy.ndarray
-            (..., channels) values.
-        space : str
-            The data's colour space signature.
-        clip : bool
-            Whether the caller asked for clipping.
-
-        Returns
-        -------
-        numpy.ndarray
-        """
-        return x
 
 
 @dataclass(frozen=True)
@@ -293,7 +266,7 @@ class _Integers(_Op):
     levels : float
         255, 65535 or 32768 (u1Fixed15 XYZ).
     whole : bool
-        Floor and clip on the way in.
+        Floor and clip on the way in (device data); PCS data are divided as given.
     top : float
         The largest internal value written.
     """
@@ -312,7 +285,10 @@ class _Integers(_Op):
 
 
 class _LabBytes(_Op):
-    """8-bit CIELAB: L x 255 / 100 and a, b + 128 (icU8toF, icU8toAB; icABtoU8 clips a, b)."""
+    """8-bit CIELAB: L x 255 / 100 and a, b + 128 (icU8toF, icU8toAB; icABtoU8 clips a, b).
+
+    The way in takes the values as given (not floored); the way out rounds half up.
+    """
 
     def forward(self, x, space, clip):
         return np.stack([x[..., 0] / 255.0 * 100.0, x[..., 1] - 128.0, x[..., 2] - 128.0],
@@ -339,12 +315,9 @@ class _DeviceValue(_Op):
         return lab_from_internal(x) if x.shape[-1] == 3 and labish else x
 
 
-def _round_offset(x):
-    return np.floor(x + 0.5)
-
-
 _LAB = _Pcs(lab_to_internal, lab_from_internal)
 _XYZ = _Pcs(xyz_to_internal, xyz_from_internal)
+_XYZ_OUT = _Pcs(xyz_to_internal, xyz_from_internal, both=False)
 _BYTES, _WORDS = _Integers(255.0), _Integers(65535.0)
 
 #: The encodings of CIccCmm::ToInternalEncoding / FromInternalEncoding, as operations from
@@ -366,7 +339,7 @@ ENCODINGS = {
         "icEncodeUnitFloat": (_XYZ,),
         "icEncodePercent": (_Scale(100.0, clip_in=False, clip_out=False), _XYZ),
         "icEncode16Bit": (_Integers(32768.0, whole=False, top=XYZ_FROM_INTERNAL),
-                          _Pcs(xyz_to_internal, xyz_from_internal, both=False)),
+                          _XYZ_OUT),
     },
     "device": {
         "icEncodeValue": (_DeviceValue(),),
@@ -483,6 +456,9 @@ def _cubeth(v):
 def lab_to_xyz(lab, white):
     """CIELAB (real units) -> XYZ relative to ``white`` (reference icLabtoXYZ).
 
+    f_y = (L + 16) / 116, X = X_w f^-1(f_y + a / 500), Y = Y_w f^-1(f_y),
+    Z = Z_w f^-1(f_y - b / 200), with the reference's f^-1 (zero below 16/116).
+
     Parameters
     ----------
     lab : array_like
@@ -503,6 +479,9 @@ def lab_to_xyz(lab, white):
 
 def xyz_to_lab(xyz, white):
     """XYZ -> CIELAB relative to ``white`` (reference icXYZtoLab).
+
+    L = 116 f(Y / Y_w) - 16, a = 500 (f(X / X_w) - f(Y / Y_w)), b = 200 (f(Y / Y_w) - f(Z / Z_w)),
+    f the cube root above 0.008856 and its linear segment below (icCubeth, in float64).
 
     Parameters
     ----------
@@ -636,11 +615,12 @@ def scale(values) -> Matrix:
     Parameters
     ----------
     values : array_like
-        The scale of each channel.
+        (n,) factors, one a channel.
 
     Returns
     -------
     Matrix
+        ``diag(values)``, n x n, without offset.
     """
     return Matrix(np.diag(np.asarray(values, dtype=np.float64)))
 
@@ -651,19 +631,22 @@ def offset(values) -> Matrix:
     Parameters
     ----------
     values : array_like
-        The offset of each channel.
+        (n,) amounts added, one a channel.
 
     Returns
     -------
     Matrix
+        The n x n identity with ``values`` as its offset.
     """
     v = np.asarray(values, dtype=np.float64)
     return Matrix(np.eye(v.size), v)
 
 
 @dataclass
-class LabToXYZ(Step):
-    """Internal Lab -> actual XYZ under ``white`` (CIccPcsStepLabToXYZ).
+class _LabStep(Step):
+    """A step between internal Lab and actual XYZ under ``white`` (:class:`LabToXYZ`,
+    :class:`XYZToLab`): one followed by the other under the same white joins into
+    :class:`Identity` (CIccPcsLabStep and its isSameWhite).
 
     Parameters
     ----------
@@ -673,40 +656,40 @@ class LabToXYZ(Step):
 
     white: tuple
 
-    def apply(self, x):
-        return f32(lab_to_xyz(lab_from_internal(x), self.white))
-
     def concat(self, nxt):
-        if isinstance(nxt, XYZToLab) and tuple(nxt.white) == tuple(self.white):
+        if (isinstance(nxt, _LabStep) and type(nxt) is not type(self)
+                and tuple(nxt.white) == tuple(self.white)):
             return Identity()
         return None
 
 
-@dataclass
-class XYZToLab(Step):
-    """Actual XYZ -> internal Lab under ``white`` (CIccPcsStepXYZToLab).
+class LabToXYZ(_LabStep):
+    """Internal Lab -> actual XYZ under ``white`` (CIccPcsStepLabToXYZ).
+
+    Joins with a following :class:`XYZToLab` as :class:`_LabStep` says.
 
     Parameters
     ----------
     white : tuple
-        The white's XYZ.
+        The XYZ of the white the Lab values are relative to.
     """
 
-    white: tuple
+    def apply(self, x):
+        return f32(lab_to_xyz(lab_from_internal(x), self.white))
+
+
+class XYZToLab(_LabStep):
+    """Actual XYZ -> internal Lab under ``white`` (CIccPcsStepXYZToLab).
+
+    Computed in float32 throughout: icXYZtoLab, then the step's own Lab encoding.
+
+    Parameters
+    ----------
+    white : tuple
+        The XYZ of the white the Lab values are made relative to.
+    """
 
     def apply(self, x):
-        """icXYZtoLab then the step's own float32 encoding (float operands throughout).
-
-        Parameters
-        ----------
-        x : numpy.ndarray
-            (N, n_in) values.
-
-        Returns
-        -------
-        numpy.ndarray
-            (N, n_out) values.
-        """
         x = np.asarray(x, dtype=np.float32)
         w = np.asarray(self.white, dtype=np.float32)
         f = cubeth((x / w).astype(np.float32))
@@ -717,11 +700,6 @@ class XYZToLab(Step):
         f100, f128, f255 = np.float32(100), np.float32(128), np.float32(255)
         return np.stack([L / f100, (a + f128) / f255, (b + f128) / f255],
                         axis=-1).astype(np.float64)
-
-    def concat(self, nxt):
-        if isinstance(nxt, LabToXYZ) and tuple(nxt.white) == tuple(self.white):
-            return Identity()
-        return None
 
 
 class Identity(Step):
@@ -836,17 +814,17 @@ class Steps:
         return bool(self.steps)
 
     def apply(self, x: np.ndarray) -> np.ndarray:
-        """Run every step in order.
+        """Run every step in order, each on the previous one's output.
 
         Parameters
         ----------
         x : numpy.ndarray
-            (N, n_in) values.
+            (N, channels) input of the first step.
 
         Returns
         -------
         numpy.ndarray
-            (N, n_out) values.
+            (N, channels) output of the last step (``x`` itself without steps).
         """
         for s in self.steps:
             x = s.apply(x)
@@ -930,22 +908,25 @@ _OBSERVERS = {"Unknown observer": "unknown", "CIE 1931 (two degree) standard obs
               "CIE 1964 (ten degree) standard observer": "10"}
 
 
+def _reading(table: dict, name: str | None) -> str:
+    """``table[name]``, 'custom' for a text not in ``table``, 'unknown' for None."""
+    return "unknown" if name is None else table.get(name, "custom")
+
+
 def std_illuminant(name: str | None) -> str:
     """The reference's reading of a StdIlluminant text ('custom' when not one it knows).
 
     Parameters
     ----------
     name : str or None
-        The svcn tag's text.
+        The svcn tag's StdIlluminant text.
 
     Returns
     -------
     str
         'D50', 'D65', 'daylight', 'blackbody', ..., 'custom' or 'unknown' (None).
     """
-    if name is None:
-        return "unknown"
-    return _ILLUMINANTS.get(name, "custom")
+    return _reading(_ILLUMINANTS, name)
 
 
 def std_observer(name: str | None) -> str:
@@ -958,16 +939,14 @@ def std_observer(name: str | None) -> str:
     Parameters
     ----------
     name : str or None
-        The svcn tag's text.
+        The observer's name in the svcn tag.
 
     Returns
     -------
     str
         '2', '10', 'custom' or 'unknown' (None).
     """
-    if name is None:
-        return "unknown"
-    return _OBSERVERS.get(name, "custom")
+    return _reading(_OBSERVERS, name)
 
 
 class ConnectionConditions:
