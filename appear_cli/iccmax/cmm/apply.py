@@ -10,7 +10,6 @@ of a data file (the reference's text format or CSV). Every user mistake raises
 
 from __future__ import annotations
 
-import contextlib
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +19,7 @@ from appear_cli.iccmax.cmm.chain import Chain, Link
 from appear_cli.iccmax.cmm.formats import OUTPUT_ENCODINGS, is_tiff
 from appear_cli.iccmax.binary import legacy_binary
 from appear_cli.iccmax.cmm.lcms import apply_icc
+from appear_cli.iccmax.cmm.trace import check_trace_pixels, trace_stream
 from appear_cli.iccmax.cmm.output import (channel_labels, write_preview, tiff_layout,
                                           tiff_metadata, tiff_output_dtype)
 
@@ -276,8 +276,8 @@ def apply_tiff(links: list[Link], input_path, output_path, *, inputs: tuple,
             if last.header.colour_space == "CMYK" and chain.n_out == 4:
                 layout["photometric"] = "separated"     # as the profile says
         width = reader.width
-        _check_trace_pixels(pixels, width * reader.height, "pixels", input_path)
-        with _trace_stream(trace_out, inputs) as stream, \
+        check_trace_pixels(pixels, width * reader.height, "pixels", input_path)
+        with trace_stream(trace_out, inputs) as stream, \
                 TiffWriter(output_path, width, reader.height, chain.n_out, out_dtype,
                            metadata=meta, inputs=inputs, **layout) as writer:
 
@@ -344,28 +344,3 @@ def apply_data(links: list[Link], input_path, output_path, *, inputs: tuple,
     # streamed: a block of colours at a time, whatever the file's length (issue #13)
     return run_colour_data(links, first_input, input_path, output_path, inputs, encoding,
                            pixels, trace_out, wavelengths=wavelengths)
-
-
-def _check_trace_pixels(pixels, total: int, what: str, input_path) -> None:
-    if pixels is not None and pixels.size and (pixels[0] < 0 or pixels[-1] >= total):
-        bad = int(pixels[-1] if pixels[-1] >= total else pixels[0])
-        raise AppearError(f"--trace: pixel {bad} is outside the input's {total} {what} "
-                          f"(indices 0 to {total - 1})", where=str(input_path))
-
-
-@contextlib.contextmanager
-def _trace_stream(trace_out, inputs: tuple):
-    """The text stream a trace goes to: ``trace_out`` (a stream, or a path written
-    atomically: it appears only when the run succeeds), else stderr."""
-    import sys
-
-    from appear_cli.fileio import atomic_output
-
-    if trace_out is None:
-        yield sys.stderr
-    elif hasattr(trace_out, "write"):
-        yield trace_out
-    else:
-        with atomic_output(trace_out, inputs=inputs) as tmp, \
-                open(tmp, "w", encoding="utf-8", newline="\n") as fh:
-            yield fh

@@ -45,7 +45,7 @@ def run_colour_data(links, first_input, input_path, output_path, inputs: tuple, 
         An output refused, a malformed data file, a channel count that differs from the
         chain's, or a trace index outside the data.
     """
-    from appear_cli.iccmax.cmm.apply import _check_trace_pixels, _trace_stream
+    from appear_cli.iccmax.cmm.trace import check_trace_pixels, trace_stream
     from appear_cli.iccmax.cmm.chain import Chain
     from appear_cli.iccmax.cmm.formats import OUTPUT_ENCODINGS
     from appear_cli.iccmax.cmm.output import channel_labels
@@ -70,10 +70,10 @@ def run_colour_data(links, first_input, input_path, output_path, inputs: tuple, 
     header = ColourData(np.empty((0, 0)), space=space, encoding=out_encoding,
                         channels=channel_labels(chain, wavelengths))
     if pixels is not None and pixels.size and pixels[0] < 0:
-        _check_trace_pixels(pixels, 1 << 62, "colours", input_path)
+        check_trace_pixels(pixels, 1 << 62, "colours", input_path)
     done = 0
     with contextlib.ExitStack() as stack:
-        stream = (stack.enter_context(_trace_stream(trace_out, inputs))
+        stream = (stack.enter_context(trace_stream(trace_out, inputs))
                   if pixels is not None else None)
         writer = stack.enter_context(colour_data_writer(output_path, header, inputs=inputs))
         for block in data.chunks(size):
@@ -95,7 +95,7 @@ def run_colour_data(links, first_input, input_path, output_path, inputs: tuple, 
             writer.write(values)
             done += k
         # an index past the end is known once every colour was read (nothing is written then)
-        _check_trace_pixels(pixels, done, "colours", input_path)
+        check_trace_pixels(pixels, done, "colours", input_path)
     return {"chain": [repr(x) for x in chain.xforms], "src": "nmcl" if named else chain.src_space,
             "dst": chain.dst_space, "colours": done,
             "traced": 0 if pixels is None else int(pixels.size)}

@@ -26,9 +26,67 @@ so the traced values are the ones the image gets.
 
 from __future__ import annotations
 
+import contextlib
+
 import numpy as np
 
+from appear_cli.errors import AppearError
 from appear_cli.iccmax.calc.trace import Tracer, fmt_value
+
+
+def check_trace_pixels(pixels, total: int, what: str, input_path) -> None:
+    """Refuse ``--trace`` indices outside the input.
+
+    Parameters
+    ----------
+    pixels : ndarray of int or None
+        The sorted pixel (or colour) indices to trace; None or empty for none.
+    total : int
+        How many pixels (colours) the input holds, or has read so far.
+    what : str
+        Their name in the message (``"pixels"``, ``"colours"``).
+    input_path : path
+        The input, named in the error.
+
+    Raises
+    ------
+    AppearError
+        An index below 0 or at least ``total``.
+    """
+    if pixels is not None and pixels.size and (pixels[0] < 0 or pixels[-1] >= total):
+        bad = int(pixels[-1] if pixels[-1] >= total else pixels[0])
+        raise AppearError(f"--trace: pixel {bad} is outside the input's {total} {what} "
+                          f"(indices 0 to {total - 1})", where=str(input_path))
+
+
+@contextlib.contextmanager
+def trace_stream(trace_out, inputs: tuple):
+    """The text stream a trace goes to.
+
+    Parameters
+    ----------
+    trace_out : str, path, text stream or None
+        A stream (used as it is), a path (written atomically: it appears only when the run
+        succeeds) or None (standard error).
+    inputs : tuple of path
+        The run's inputs, which the trace file may not replace.
+
+    Yields
+    ------
+    text stream
+    """
+    import sys
+
+    from appear_cli.fileio import atomic_output
+
+    if trace_out is None:
+        yield sys.stderr
+    elif hasattr(trace_out, "write"):
+        yield trace_out
+    else:
+        with atomic_output(trace_out, inputs=inputs) as tmp, \
+                open(tmp, "w", encoding="utf-8", newline="\n") as fh:
+            yield fh
 
 
 class ChainTracer(Tracer):
