@@ -558,7 +558,20 @@ def _int(toks, where) -> int:
     return value
 
 
-def _quote(value: str) -> str:
+def quote_value(value: str) -> str:
+    """A CGATS value as written, quoted when it must be.
+
+    Double-quoted (its quotes doubled) when empty or holding a space, tab, quote or ``#``.
+
+    Parameters
+    ----------
+    value : str
+        The value.
+
+    Returns
+    -------
+    str
+    """
     s = str(value)
     if s == "" or any(c in s for c in ' \t"#'):
         return '"' + s.replace('"', '""') + '"'
@@ -668,7 +681,7 @@ def cgats_head(fields: list[str], n_rows: int, keywords: list[tuple[str, str]] =
     """
     out = [signature, ""]
     for key, value in keywords:
-        out.append(f"{key}\t{_quote(value)}")
+        out.append(f"{key}\t{quote_value(value)}")
     out.append(f"NUMBER_OF_FIELDS\t{len(fields)}")
     out.append("BEGIN_DATA_FORMAT")
     out.append("\t".join(fields))
@@ -700,7 +713,7 @@ def cgats_row(row, n_fields: int) -> str:
     """
     if len(row) != n_fields:
         raise ValueError("row length does not match the fields")
-    return "\t".join(_quote(v) if not _is_plain_number(v) else v for v in row) + "\n"
+    return "\t".join(quote_value(v) if not is_plain_number(v) else v for v in row) + "\n"
 
 
 #: The last line of a CGATS.17 table.
@@ -797,7 +810,18 @@ def cgats_writer(path, fields, n_rows: int, keywords=(), inputs=(), signature: s
         fh.write(CGATS_TAIL)
 
 
-def _is_plain_number(v: str) -> bool:
+def is_plain_number(v: str) -> bool:
+    """Whether a text reads as a number (``float(v)`` succeeds).
+
+    Parameters
+    ----------
+    v : str
+        The text.
+
+    Returns
+    -------
+    bool
+    """
     try:
         float(v)
         return True

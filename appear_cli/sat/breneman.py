@@ -278,7 +278,7 @@ def compare_corresponding(path, train=None, methods="all", observer: str = "2", 
              "missing": {METHOD: reason}, "skipped_experiments": {N: reason}, "settings": {...}}
     """
     from appear_cli.progress import Progress
-    from appear_cli.sat.compare import DECIMALS, _missing_text, _stats
+    from appear_cli.sat.compare import DECIMALS, missing_text, error_stats
     from appear_cli.sat.registry import make_sat, parse_methods, resolve_waypoint
 
     grid = train.grid if train is not None else (grid or DEFAULT_GRID)
@@ -303,12 +303,12 @@ def compare_corresponding(path, train=None, methods="all", observer: str = "2", 
                 pred = sat.from_source(e.source, train.reflectance if sat.trained else None).adapt(
                     e.xyz_test, [e.destination])[0]
                 de = delta_e_xyz(pred, e.xyz_match, e.destination.white, "de94")
-                out_exp[e.number]["methods"][m] = _stats(de)
+                out_exp[e.number]["methods"][m] = error_stats(de)
                 means.append(float(np.mean(de)))
             if means:
                 overall[m] = {"mean": round(float(np.mean(means)), DECIMALS), "experiments": len(means)}
             if skipped:
-                missing[m] = _missing_text(skipped, len(experiments))
+                missing[m] = missing_text(skipped, len(experiments))
     ran = [m for m in method_list if m in overall]
     common = [e.number for e in experiments if all(m in out_exp[e.number]["methods"] for m in ran)]
     common_out = {"experiments": common,

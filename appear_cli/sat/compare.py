@@ -109,7 +109,19 @@ def parse_pairs(text: str | Sequence, illuminants: Sequence[str]) -> list[tuple[
     return pairs
 
 
-def _stats(d: np.ndarray) -> dict:
+def error_stats(d: np.ndarray) -> dict:
+    """Mean, 95th percentile and maximum of colour differences, rounded to :data:`DECIMALS`.
+
+    Parameters
+    ----------
+    d : ndarray
+        Colour differences (one per sample).
+
+    Returns
+    -------
+    dict
+        ``{"mean", "p95", "max"}``.
+    """
     return {"mean": round(float(np.mean(d)), DECIMALS), "p95": round(float(np.percentile(d, 95)), DECIMALS),
             "max": round(float(np.max(d)), DECIMALS)}
 
@@ -202,7 +214,7 @@ def compare_sat(test, train=None, illuminants=EVALUATION_ILLUMINANTS,
                     de = delta_e_xyz(pred, xyz[d], views[d].white, "de00")
                     if not np.all(np.isfinite(de)):
                         raise AppearError(f"{m} gave non-finite XYZ for pair {src_name}:{d}")
-                    per_pair[f"{src_name}:{d}"] = _stats(de)
+                    per_pair[f"{src_name}:{d}"] = error_stats(de)
             for key in pairs_out:
                 if key in per_pair:
                     pairs_out[key][m] = per_pair[key]
@@ -211,7 +223,7 @@ def compare_sat(test, train=None, illuminants=EVALUATION_ILLUMINANTS,
                             "max_mean": round(float(np.mean([v["max"] for v in per_pair.values()])), DECIMALS),
                             "pairs": len(per_pair)}
             if skipped:
-                missing[m] = _missing_text(skipped, len(pair_list))
+                missing[m] = missing_text(skipped, len(pair_list))
     settings = {
         "metric": "de00",
         "observer": views[ills[0]].observer,
@@ -229,7 +241,20 @@ def _describe(sset) -> dict:
             "digest": sset.digest}
 
 
-def _missing_text(skipped, total: int) -> str:
+def missing_text(skipped, total: int) -> str:
+    """Why a method has no result for some pairs: its distinct reasons, and which pairs.
+
+    Parameters
+    ----------
+    skipped : list of (str, str)
+        ``(pair, reason)`` of each pair the method could not run.
+    total : int
+        How many pairs there were.
+
+    Returns
+    -------
+    str
+    """
     reasons = list(dict.fromkeys(r for _, r in skipped))
     text = "; ".join(reasons)
     if len(skipped) < total:

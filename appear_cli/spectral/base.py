@@ -217,7 +217,7 @@ class Estimator:
             "training": dict(self.training), "options": dict(self.options), "data": self._data(),
         }
         if _is_file_illuminant(self.illuminant.name):
-            model["illuminant_spd_360_780_1nm"] = _floats(self.illuminant.values)
+            model["illuminant_spd_360_780_1nm"] = float_list(self.illuminant.values)
         return model
 
     def _data(self) -> dict:  # pragma: no cover - abstract
@@ -241,11 +241,42 @@ def _is_file_illuminant(name: str) -> bool:
     return any(c in name for c in "/\\.")
 
 
-def _floats(a) -> list:
+def float_list(a) -> list:
+    """Numbers as a (nested) list of Python floats, for a model file's JSON.
+
+    Parameters
+    ----------
+    a : array_like
+        Numbers of any shape.
+
+    Returns
+    -------
+    list
+    """
     return np.asarray(a, dtype=float).tolist()
 
 
-def _array(data: dict, key: str, shape) -> np.ndarray:
+def model_array(data: dict, key: str, shape) -> np.ndarray:
+    """One array of a model file's ``data``, checked: present, numeric, of ``shape``, finite.
+
+    Parameters
+    ----------
+    data : dict
+        The model file's ``data`` object.
+    key : str
+        The array's name in it.
+    shape : tuple of int
+        The shape it must have.
+
+    Returns
+    -------
+    ndarray of float64
+
+    Raises
+    ------
+    AppearError
+        A missing, non-numeric, misshapen or non-finite array.
+    """
     try:
         a = np.asarray(data[key], dtype=float)
     except (KeyError, TypeError, ValueError):

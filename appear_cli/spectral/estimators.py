@@ -26,7 +26,7 @@ import numpy as np
 
 from appear_cli.colorimetry import DEFAULT_GRID, Grid
 from appear_cli.errors import AppearError
-from appear_cli.spectral.base import (MODEL_FORMAT, MODEL_VERSION, Estimator, _array, _floats, pca_affine,
+from appear_cli.spectral.base import (MODEL_FORMAT, MODEL_VERSION, Estimator, model_array, float_list, pca_affine,
                                       pca_basis, pseudo_inverse_matrix, solve_checked)
 from appear_cli.spectral.burns import Burns
 from appear_cli.spectral.waypoint import Waypoint
@@ -103,11 +103,11 @@ class AffineEstimator(Estimator):
         return xyz @ self.B.T + self.b
 
     def _data(self):
-        return {"matrix": _floats(self.B), "offset": _floats(self.b)}
+        return {"matrix": float_list(self.B), "offset": float_list(self.b)}
 
     def _load(self, data):
-        self.B = _array(data, "matrix", (self.grid.n, 3))
-        self.b = _array(data, "offset", (self.grid.n,))
+        self.B = model_array(data, "matrix", (self.grid.n, 3))
+        self.b = model_array(data, "offset", (self.grid.n,))
 
     def export(self):
         """The affine form for a profile.
@@ -117,7 +117,7 @@ class AffineEstimator(Estimator):
         dict
             ``kind="affine"``, ``matrix`` ``B`` (n, 3), ``offset`` ``b`` (n,), ``xyz_scale=100``.
         """
-        return {"kind": "affine", "matrix": _floats(self.B), "offset": _floats(self.b), "xyz_scale": 100}
+        return {"kind": "affine", "matrix": float_list(self.B), "offset": float_list(self.b), "xyz_scale": 100}
 
 
 class PseudoInverse(AffineEstimator):
@@ -182,10 +182,10 @@ class Polynomial(Estimator):
         return polynomial_terms(xyz, self.order) @ self.M.T
 
     def _data(self):
-        return {"order": self.order, "terms": list(TERMS[self.order]), "matrix": _floats(self.M)}
+        return {"order": self.order, "terms": list(TERMS[self.order]), "matrix": float_list(self.M)}
 
     def _load(self, data):
-        self.M = _array(data, "matrix", (self.grid.n, len(TERMS[self.order])))
+        self.M = model_array(data, "matrix", (self.grid.n, len(TERMS[self.order])))
 
     def export(self):
         """The polynomial form for a profile.
@@ -197,7 +197,7 @@ class Polynomial(Estimator):
             acting on terms of XYZ with ``xyz_scale=100``.
         """
         return {"kind": "polynomial", "order": self.order, "terms": list(TERMS[self.order]),
-                "matrix": _floats(self.M), "xyz_scale": 100}
+                "matrix": float_list(self.M), "xyz_scale": 100}
 
 
 class Poly2(Polynomial):

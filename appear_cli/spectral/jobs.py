@@ -305,9 +305,9 @@ def _wl(w) -> str:
 
 def _quote_cgats(s: str) -> str:
     """A text cell of a CGATS row as :func:`~appear_cli.io.cgats.cgats_row` writes it."""
-    from appear_cli.io.cgats import _is_plain_number, _quote
+    from appear_cli.io.cgats import is_plain_number, quote_value
 
-    return s if _is_plain_number(s) else _quote(s)
+    return s if is_plain_number(s) else quote_value(s)
 
 
 def _csv(s: str) -> str:

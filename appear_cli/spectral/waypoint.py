@@ -27,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from appear_cli.errors import AppearError
-from appear_cli.spectral.base import Estimator, _array, _floats, single_thread_blas
+from appear_cli.spectral.base import Estimator, model_array, float_list, single_thread_blas
 
 MIN_RANGE = 0.01
 
@@ -136,12 +136,12 @@ class Waypoint(Estimator):
         return R
 
     def _data(self):
-        return {"characteristic_reflectance": _floats(self.rho), "hue_deg": _floats(self.hue)}
+        return {"characteristic_reflectance": float_list(self.rho), "hue_deg": float_list(self.hue)}
 
     def _load(self, data):
         k = len(data.get("hue_deg") or [])
-        self.rho = _array(data, "characteristic_reflectance", (k, self.grid.n))
-        self.hue = _array(data, "hue_deg", (k,))
+        self.rho = model_array(data, "characteristic_reflectance", (k, self.grid.n))
+        self.hue = model_array(data, "hue_deg", (k,))
         if k < 2 or np.any(np.diff(self.hue) < 0):
             raise AppearError("model file: waypoint hue_deg must hold at least two increasing hues")
         self._prepare()

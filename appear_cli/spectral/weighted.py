@@ -24,7 +24,7 @@ import numpy as np
 
 from appear_cli.colorimetry import xyz_to_lab
 from appear_cli.errors import AppearError
-from appear_cli.spectral.base import Estimator, _array, _floats, single_thread_blas
+from appear_cli.spectral.base import Estimator, model_array, float_list, single_thread_blas
 
 DEFAULT_E = 0.01
 #: wpca's weight forms (option ``weights``): the seed's ``r' = r W`` first (the default).
@@ -220,11 +220,11 @@ class _Weighted(Estimator):
         return colorimetric_weights(xyz_to_lab(xyz, self.white), self.lab, self.e)
 
     def _data(self):
-        return {"training_reflectance": _floats(self.R)}
+        return {"training_reflectance": float_list(self.R)}
 
     def _load(self, data):
         n = len(data.get("training_reflectance") or [])
-        self.R = _array(data, "training_reflectance", (n, self.grid.n))
+        self.R = model_array(data, "training_reflectance", (n, self.grid.n))
         self._prepare()
 
 

@@ -426,11 +426,24 @@ def spectral_context(model: dict, options: dict, estimator=None) -> dict:
         "b2a": b2a,
         "svc": svc_context(grid, estimator.illuminant, estimator.observer),
         "tail": tail_context(white, options["copyright"]),
-        "report": _report(b2a, method),
+        "report": b2a_report(b2a, method),
     }
 
 
-def _report(b2a: dict, method: str) -> dict:
+def b2a_report(b2a: dict, method: str) -> dict:
+    """The report's summary of a spectral B2A encoding (and its CLUT errors when a CLUT).
+
+    Parameters
+    ----------
+    b2a : dict
+        The encoding (``kind``; for a CLUT its ``grid`` and error statistics).
+    method : str
+        The estimation method encoded.
+
+    Returns
+    -------
+    dict
+    """
     rep = {"method": method, "encoding": b2a["kind"]}
     if b2a["kind"] == "clut":
         rep.update(clut_points=b2a["grid"][0], clut_max_error=b2a["max_error"],

@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from appear_cli.iccmax.emit.common import header_context, tail_context
-from appear_cli.iccmax.emit.spectral import (DEFAULT_CLUT_POINTS, _report, b2a_context, model_estimator,
+from appear_cli.iccmax.emit.spectral import (DEFAULT_CLUT_POINTS, b2a_report, b2a_context, model_estimator,
                                              svc_context)
 
 
@@ -107,7 +107,7 @@ def spectral_pcs_context(model: dict, options: dict, estimator=None) -> dict:
         "d2b": d2b,
         "svc": svc_context(grid, estimator.illuminant, estimator.observer),
         "tail": tail_context(white, options["copyright"]),
-        "report": dict(_report(d2b, method), spectral_pcs=header["spectral_pcs"], range=str(grid), data_space=space.strip()),
+        "report": dict(b2a_report(d2b, method), spectral_pcs=header["spectral_pcs"], range=str(grid), data_space=space.strip()),
     }
 
 

@@ -121,12 +121,12 @@ def validate_bytes(data: bytes, path) -> Report:
 def _check_loaded(path: Path, report: Report, tree) -> None:
     """Load the profile from ``tree()`` (its <IccProfile> tree) and check it."""
     from appear_cli.iccmax.profile import profile_from_tree
-    from appear_cli.iccmax.validate.checks import _message
+    from appear_cli.iccmax.validate.checks import finding_message
 
     try:
         profile = profile_from_tree(tree(), path)
     except AppearError as exc:
-        report.error("read", _message(exc, report.path))
+        report.error("read", finding_message(exc, report.path))
         return
     report.profile = profile
     if report.version is None:

@@ -12,9 +12,22 @@ from appear_cli.iccmax.validate.rules import (TRANSFORM_SPACES, allowed_types, e
                                               missing_required)
 
 
-def _message(exc: AppearError, path: str) -> str:
-    """The error text without the file name (the report names the file once; a line
-    number stays: ``line 26 (CalculatorElement): ...``)."""
+def finding_message(exc: AppearError, path: str) -> str:
+    """The error text without the file name.
+
+    The report names the file once; a line number stays: ``line 26 (CalculatorElement): ...``.
+
+    Parameters
+    ----------
+    exc : AppearError
+        The error.
+    path : str
+        The file it names first.
+
+    Returns
+    -------
+    str
+    """
     text = exc.message
     if text.startswith(path):
         text = text[len(path):]
@@ -116,7 +129,7 @@ def check_transforms(profile, report) -> None:
         try:
             chain = profile.transform(sig)
         except AppearError as exc:
-            report.error("transform", _message(exc, report.path), tag=sig)
+            report.error("transform", finding_message(exc, report.path), tag=sig)
             continue
         except ArithmeticError as exc:
             # well-formed but numerically degenerate parameters (a CAM with luminance 0):
@@ -150,7 +163,7 @@ def check_values(profile, report) -> None:
         try:
             value = read()
         except AppearError as exc:
-            report.error(check, _message(exc, report.path), tag=check.split(".")[1].ljust(4))
+            report.error(check, finding_message(exc, report.path), tag=check.split(".")[1].ljust(4))
             continue
         if check == "tags.svcn" and value is not None and value.illuminant_xyz is not None:
             if value.illuminant_xyz[1] <= 1.0:
