@@ -240,9 +240,9 @@ class _NormalMapOut:
     """Optional normal-map output: 16-bit TIFF written block by block, or an 8-bit PNG."""
 
     def __init__(self, path, width, height, convention, inputs):
-        from appear_cli.softproof.normals import _convention_sign
+        from appear_cli.softproof.normals import convention_sign
 
-        _convention_sign(convention)
+        convention_sign(convention)
         self.path, self.convention, self.inputs = path, convention, inputs
         self._tiff = self._png = None
         if path is None:

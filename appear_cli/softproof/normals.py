@@ -31,7 +31,24 @@ from appear_cli.errors import AppearError
 CONVENTIONS = {"opengl": 1.0, "directx": -1.0}
 
 
-def _convention_sign(convention: str) -> float:
+def convention_sign(convention: str) -> float:
+    """The sign of a normal map's y (green) component relative to OpenGL's.
+
+    Parameters
+    ----------
+    convention : str
+        ``"opengl"`` or ``"directx"`` (any case, blanks ignored).
+
+    Returns
+    -------
+    float
+        1.0 or -1.0.
+
+    Raises
+    ------
+    AppearError
+        Another convention.
+    """
     key = str(convention).strip().lower()
     if key not in CONVENTIONS:
         raise AppearError(f"unknown normal-map convention {convention!r}; use opengl or directx")
@@ -262,7 +279,7 @@ def decode_normal_map(block, convention: str = "opengl", where: str | None = Non
         v = b.astype(np.float64) / float(np.iinfo(b.dtype).max) * 2.0 - 1.0
     else:
         v = b.astype(np.float64)
-    v[..., 1] *= _convention_sign(convention)
+    v[..., 1] *= convention_sign(convention)
     n = normalise(v, where)
     if (n[..., 2] < 0).any():
         raise AppearError("normal map has normals pointing into the surface (n_z < 0)", where=where)
@@ -288,7 +305,7 @@ def encode_normal_map(normals, dtype=np.uint8, convention: str = "opengl") -> np
     ndarray, shape (..., 3)
     """
     n = np.array(normals, dtype=np.float64)
-    n[..., 1] *= _convention_sign(convention)
+    n[..., 1] *= convention_sign(convention)
     dt = np.dtype(dtype)
     if np.issubdtype(dt, np.integer):
         top = float(np.iinfo(dt).max)

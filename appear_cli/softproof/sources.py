@@ -155,10 +155,10 @@ class NormalSource(_Source):
     """
 
     def __init__(self, path, convention: str = "opengl"):
-        from appear_cli.softproof.normals import _convention_sign
+        from appear_cli.softproof.normals import convention_sign
 
         super().__init__(path)
-        _convention_sign(convention)
+        convention_sign(convention)
         self.convention = convention
         if self.channels < 3:
             self.close()

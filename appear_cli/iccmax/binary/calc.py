@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from appear_cli.iccmax.binary.caps import MAX_ELEMENTS, MAX_OPS
-from appear_cli.iccmax.binary.mpe import (_channels, _head, _position_table_read,
+from appear_cli.iccmax.binary.mpe import (element_channels, write_element_head, read_position_table,
                                           read_element, write_element)
 from appear_cli.iccmax.binary.numbers import fmt_float
 from appear_cli.iccmax.binary.positions import reserve_table, write_parts
@@ -60,16 +60,16 @@ def function_ops(node, ctx) -> tuple[list, list]:
     from appear_cli.iccmax.calc.flatten import Scope, channel_map, flatten
     from appear_cli.iccmax.calc.parser import parse_function
     from appear_cli.iccmax.mpe.base import DEFAULT_LIMITS
-    from appear_cli.iccmax.mpe.calculator import _read_decls, _read_imports
+    from appear_cli.iccmax.mpe.calculator import read_declarations, read_imports
 
-    n_in, n_out = _channels(node, ctx)
+    n_in, n_out = element_channels(node, ctx)
     scope = Scope(where=ctx.where, n_in=n_in, n_out=n_out)
     scope.inputs = channel_map(node.get("InputNames"), n_in, scope, "InputNames")
     scope.outputs = channel_map(node.get("OutputNames"), n_out, scope, "OutputNames")
     keep = lambda s, base_dir, limits: s  # noqa: E731  (sub-elements stay XML nodes)
     base = Path(ctx.base_dir or ".").resolve()
-    _read_imports(node, scope, base, base, set(), DEFAULT_LIMITS, keep)
-    _read_decls(node, scope, False, base, DEFAULT_LIMITS, keep)
+    read_imports(node, scope, base, base, set(), DEFAULT_LIMITS, keep)
+    read_declarations(node, scope, False, base, DEFAULT_LIMITS, keep)
     main = node.find("MainFunction")
     if main is None or not (main.text or "").strip():
         ctx.fail("CalculatorElement without a MainFunction")
@@ -90,8 +90,8 @@ def _op_word(op) -> int:
 
 def _write_calc(w, node, ctx, start):
     ops, subs = function_ops(node, ctx)
-    n_in, n_out = _channels(node, ctx)
-    _head(w, n_in, n_out)
+    n_in, n_out = element_channels(node, ctx)
+    write_element_head(w, n_in, n_out)
     w.u32(len(subs))
     table = reserve_table(w, len(subs) + 1)
     off = w.tell() - start
@@ -199,7 +199,7 @@ def _ops_text(ops: list, r) -> str:
 
 def _read_calc(r, ctx, n_in, n_out):
     n_sub = r.u32("sub-element count")
-    positions = _position_table_read(r, n_sub + 1 if n_sub < MAX_ELEMENTS else n_sub,
+    positions = read_position_table(r, n_sub + 1 if n_sub < MAX_ELEMENTS else n_sub,
                                      "calculator")
     node = new("CalculatorElement", InputChannels=n_in, OutputChannels=n_out)
     sctx = ctx.nested("calculator sub-elements")

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from appear_cli.iccmax.binary.mpe import _grid, clut_points
+from appear_cli.iccmax.binary.mpe import clut_grid, clut_points
 from appear_cli.iccmax.binary.numbers import atof, atoi, parse_numbers, to_s15f16
 from appear_cli.iccmax.binary.registry import Codec, register_tag_type
 from appear_cli.iccmax.binary.xmlutil import elements, new, sub
@@ -250,7 +250,7 @@ def _write(w, node, ctx, eight: bool):
     clut = node.find("CLUT")
     if clut is None:
         ctx.fail(f"{node.tag} without <CLUT>")
-    grid = _grid(clut, ctx, n_in)
+    grid = clut_grid(clut, ctx, n_in)
     if len(set(grid)) != 1:
         ctx.fail(f"{node.tag}: grid {grid}; lut8 / lut16 have one size for every input")
     points = clut_points(grid, n_out, ctx)

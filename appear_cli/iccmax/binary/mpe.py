@@ -191,7 +191,21 @@ def data_file_values(node, ctx, storage: int, text_scale: bool) -> np.ndarray | 
     return read_data_file(path, fmt, enc, ctx.where, node.get("Endian") or "big")
 
 
-def _channels(node, ctx) -> tuple[int, int]:
+def element_channels(node, ctx) -> tuple[int, int]:
+    """An element's ``InputChannels`` and ``OutputChannels`` (16-bit, as the binary holds them).
+
+    Parameters
+    ----------
+    node : lxml element
+        The element's XML.
+    ctx : EncodeContext
+        The encoding context (its ``fail`` raises).
+
+    Returns
+    -------
+    tuple of int
+        ``(n_in, n_out)``, both non-zero.
+    """
     n_in = atoi(node.get("InputChannels")) & 0xFFFF
     n_out = atoi(node.get("OutputChannels")) & 0xFFFF
     if not n_in or not n_out:
@@ -199,7 +213,16 @@ def _channels(node, ctx) -> tuple[int, int]:
     return n_in, n_out
 
 
-def _head(w, n_in: int, n_out: int) -> None:
+def write_element_head(w, n_in: int, n_out: int) -> None:
+    """Write an element's channel counts after its signature and reserved bytes (ICC.2 11.2).
+
+    Parameters
+    ----------
+    w : ByteWriter
+        The element's bytes.
+    n_in, n_out : int
+        Its input and output channels (uInt16Number each).
+    """
     w.u16(n_in)
     w.u16(n_out)
 
@@ -279,7 +302,22 @@ def write_element(w, node, ctx) -> None:
     codec.write(w, node, ctx, start)
 
 
-def _position_table_read(r, n: int, what: str) -> list[tuple[int, int]]:
+def read_position_table(r, n: int, what: str) -> list[tuple[int, int]]:
+    """An element's table of ``n`` (offset, size) pairs of its sub-elements.
+
+    Parameters
+    ----------
+    r : ByteReader
+        Positioned at the table.
+    n : int
+        How many entries.
+    what : str
+        The element type, named in errors (``"<what> position table"``).
+
+    Returns
+    -------
+    list of (int, int)
+    """
     return read_table(r, n, f"{what} position table")
 
 
@@ -289,7 +327,7 @@ def _position_table_read(r, n: int, what: str) -> list[tuple[int, int]]:
 def _read_mpet(r, ctx):
     n_in, n_out = r.u16("input channels"), r.u16("output channels")
     count = r.u32("element count")
-    positions = _position_table_read(r, count, "multiProcessElementType")
+    positions = read_position_table(r, count, "multiProcessElementType")
     node = new("multiProcessElementType")
     mpe = sub(node, "MultiProcessElements", InputChannels=n_in, OutputChannels=n_out)
     ectx = ctx.nested("processing elements")
@@ -305,7 +343,7 @@ def _write_mpet(w, node, ctx, start):
     if mpe.get("InputChannels") is None or mpe.get("OutputChannels") is None:
         ctx.fail("MultiProcessElements needs InputChannels and OutputChannels")
     elems = elements(mpe)
-    _head(w, atoi(mpe.get("InputChannels")), atoi(mpe.get("OutputChannels")))
+    write_element_head(w, atoi(mpe.get("InputChannels")), atoi(mpe.get("OutputChannels")))
     w.u32(len(elems))
     if elems:
         ectx = ctx.nested("processing elements")
@@ -332,8 +370,8 @@ def _read_matrix(r, ctx, n_in, n_out):
 
 
 def _write_matrix(w, node, ctx, start):
-    n_in, n_out = _channels(node, ctx)
-    _head(w, n_in, n_out)
+    n_in, n_out = element_channels(node, ctx)
+    write_element_head(w, n_in, n_out)
     data = node.find("MatrixData")
     if data is not None:
         m = float_values(data, ctx, n_in * n_out, "MatrixData")
@@ -572,13 +610,13 @@ def _write_curve_set(w, node, ctx, start):
         lambda el: f"DuplicateCurve Index {el.get('Index')} refers to no earlier curve")
     if len(keys) != n:
         ctx.fail(f"CurveSetElement has {len(keys)} curves for {n} channels")
-    _head(w, n, n)
+    write_element_head(w, n, n)
     write_parts(w, reserve_table(w, n), keys, lambda k: write_curve(w, curves[k], ctx), start)
 
 
 def _read_curve_set(r, ctx, n_in, n_out):
     node = new("CurveSetElement", InputChannels=n_in, OutputChannels=n_out)
-    positions = _position_table_read(r, n_in, "curve set")
+    positions = read_position_table(r, n_in, "curve set")
     seen: dict[tuple[int, int], int] = {}
     for i, (off, size) in enumerate(positions):
         if (off, size) in seen:
@@ -594,7 +632,23 @@ register_element(Codec("cvst", "CurveSetElement", _read_curve_set, _write_curve_
 # -- CLUTs ---------------------------------------------------------------------------------
 
 
-def _grid(node, ctx, n_in: int) -> list[int]:
+def clut_grid(node, ctx, n_in: int) -> list[int]:
+    """A CLUT's grid points per input axis from ``GridPoints`` or ``GridGranularity``.
+
+    Parameters
+    ----------
+    node : lxml element
+        The CLUT's XML.
+    ctx : EncodeContext
+        The encoding context (its ``fail`` raises).
+    n_in : int
+        The input channels (at most 15 axes; each axis at least 2 points).
+
+    Returns
+    -------
+    list of int
+        One 8-bit count per axis.
+    """
     g = node.find("GridPoints")
     if g is not None:
         pts = parse_numbers(g.text, 16)
@@ -683,14 +737,14 @@ def clut_table(node, ctx, count: int) -> np.ndarray:
 
 
 def _write_clut(w, node, ctx, start, ext=False):
-    n_in, n_out = _channels(node, ctx)
-    _head(w, n_in, n_out)
+    n_in, n_out = element_channels(node, ctx)
+    write_element_head(w, n_in, n_out)
     storage = 0
     if ext:
         storage = atoi(node.get("StorageType") or "0") & 0xFFFF
         w.u16(storage)
         w.u16(atoi(node.get("Reserved2") or "0"))
-    grid = _grid(node, ctx, n_in)
+    grid = clut_grid(node, ctx, n_in)
     points = clut_points(grid, n_out, ctx)
     w.raw(bytes(grid + [0] * (16 - len(grid))))
     write_stored(w, clut_table(node, ctx, points * n_out), storage, ctx)
@@ -729,8 +783,8 @@ register_element(Codec("xclt", "ExtCLutElement",
 def _write_tint(w, node, ctx, start):
     from appear_cli.iccmax.binary.profile import write_tag
 
-    n_in, n_out = _channels(node, ctx)
-    _head(w, n_in, n_out)
+    n_in, n_out = element_channels(node, ctx)
+    write_element_head(w, n_in, n_out)
     inner = elements(node)
     if not inner:
         ctx.fail("TintArrayElement without its number array")
@@ -751,7 +805,7 @@ register_element(Codec("tint", "TintArrayElement", _read_tint, _write_tint))
 
 
 def _write_tonemap(w, node, ctx, start):
-    n_in, n_out = _channels(node, ctx)
+    n_in, n_out = element_channels(node, ctx)
     if n_in != n_out + 1:
         ctx.fail("ToneMapElement needs InputChannels = OutputChannels + 1")
     lum = node.find("LuminanceCurve")
@@ -775,7 +829,7 @@ def _write_tonemap(w, node, ctx, start):
                                   lambda el: "DuplicateFunction refers to no earlier function")
     if len(keys) < n_out:
         ctx.fail(f"ToneMapFunctions has {len(keys)} functions for {n_out} channels")
-    _head(w, n_in, n_out)
+    write_element_head(w, n_in, n_out)
     table = reserve_table(w, 1 + n_out)
     write_parts(w, table, [0], lambda _: write_curve(w, lum_curve, ctx), start)
 
@@ -792,7 +846,7 @@ def _write_tonemap(w, node, ctx, start):
 
 def _read_tonemap(r, ctx, n_in, n_out):
     node = new("ToneMapElement", InputChannels=n_in, OutputChannels=n_out)
-    positions = _position_table_read(r, n_out + 1, "tone map")
+    positions = read_position_table(r, n_out + 1, "tone map")
     lum = sub(node, "LuminanceCurve")
     off, size = positions[0]
     lum.append(read_curve(r.sub(off, size, "luminance curve"), ctx))
@@ -825,7 +879,7 @@ _CAM_FIELDS = ("Luminance", "BackgroundLuminance", "ImpactSurround",
 
 
 def _write_cam(w, node, ctx, start):
-    n_in, n_out = _channels(node, ctx)
+    n_in, n_out = element_channels(node, ctx)
     if (n_in, n_out) != (3, 3):
         ctx.fail(f"<{node.tag}> must have 3 input and 3 output channels")
     p = node.find("ColorAppearanceParams")
@@ -840,7 +894,7 @@ def _write_cam(w, node, ctx, start):
         if el is None or not el.text:
             ctx.fail(f"ColorAppearanceParams without {name}")
         vals.append(atof(el.text))
-    _head(w, 3, 3)
+    write_element_head(w, 3, 3)
     w.array("f32", np.array(vals, dtype=np.float32))
 
 
@@ -864,7 +918,7 @@ register_element(Codec("XtoJ", "XYZToJabElement",
 
 
 def _write_emission(w, node, ctx, start):
-    n_in, n_out = _channels(node, ctx)
+    n_in, n_out = element_channels(node, ctx)
     wl = node.find("Wavelengths")
     rng = (0, 0, 0)
     if wl is not None:
@@ -873,7 +927,7 @@ def _write_emission(w, node, ctx, start):
             ctx.fail("Wavelengths without steps")
     steps = rng[2]
     vectors = n_in if node.tag == "EmissionMatrixElement" else n_out
-    _head(w, n_in, n_out)
+    write_element_head(w, n_in, n_out)
     for v in rng:
         w.u16(v)
     w.u16(0)

@@ -391,9 +391,9 @@ def _write_desc(w, node, ctx, start):
     script = node.find("MacScript")
     code, data = 0, b""
     if script is not None and script.get("ScriptCode"):
-        from appear_cli.iccmax.binary.xmlutil import _hex_prefix
+        from appear_cli.iccmax.binary.xmlutil import hex_prefix
 
-        code = _hex_prefix(script.get("ScriptCode")) & 0xFFFF
+        code = hex_prefix(script.get("ScriptCode")) & 0xFFFF
         data = hex_data(script.text, 67) if script.text else b""
     w.u16(code)
     w.u8(len(data))

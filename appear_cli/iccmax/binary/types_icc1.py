@@ -15,7 +15,7 @@ import re
 from appear_cli.iccmax.binary.numbers import atof
 from appear_cli.iccmax.binary.registry import Codec, KeepRaw, register_tag_type
 from appear_cli.iccmax.binary.stream import ByteWriter
-from appear_cli.iccmax.binary.types_spectral import (_ILLUMINANT_NAMES, _OBSERVER_NAMES,
+from appear_cli.iccmax.binary.types_spectral import (ILLUMINANT_NAMES, OBSERVER_NAMES,
                                                      ILLUMINANTS, OBSERVERS)
 from appear_cli.iccmax.binary.xmlutil import elements, new, sub
 
@@ -222,15 +222,15 @@ def _read_meas(r, ctx):
     backing = _xyz_attrs(r, "measurement backing")
     geo, flare, ill = r.u32("geometry"), r.u32("flare"), r.u32("illuminant")
     names = {v: k for k, v in GEOMETRIES.items()}, {v: k for k, v in FLARES.items()}
-    if obs not in _OBSERVER_NAMES or geo not in names[0] or flare not in names[1] or \
-            ill not in _ILLUMINANT_NAMES:
+    if obs not in OBSERVER_NAMES or geo not in names[0] or flare not in names[1] or \
+            ill not in ILLUMINANT_NAMES:
         raise KeepRaw("measurement enumeration")
     node = new("measurementType")
-    sub(node, "StandardObserver", _OBSERVER_NAMES[obs])
+    sub(node, "StandardObserver", OBSERVER_NAMES[obs])
     sub(node, "MeasurementBacking", **backing)
     sub(node, "Geometry", names[0][geo])
     sub(node, "Flare", names[1][flare])
-    sub(node, "StandardIlluminant", _ILLUMINANT_NAMES[ill])
+    sub(node, "StandardIlluminant", ILLUMINANT_NAMES[ill])
     return node
 
 
@@ -284,12 +284,12 @@ def _read_view(r, ctx):
     ill = _xyz_attrs(r, "illuminant XYZ")
     sur = _xyz_attrs(r, "surround XYZ")
     kind = r.u32("illuminant type")
-    if kind not in _ILLUMINANT_NAMES:
+    if kind not in ILLUMINANT_NAMES:
         raise KeepRaw("illuminant type")
     node = new("viewingConditionsType")
     sub(node, "IlluminantXYZ", **ill)
     sub(node, "SurroundXYZ", **sur)
-    sub(node, "IllumType", _ILLUMINANT_NAMES[kind])
+    sub(node, "IllumType", ILLUMINANT_NAMES[kind])
     return node
 
 

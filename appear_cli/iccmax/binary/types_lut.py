@@ -210,9 +210,9 @@ def _write_mbb(w, node, ctx, start, kind):
 
 
 def _write_clut16(w, node, ctx, n_in, n_out):
-    from appear_cli.iccmax.binary.mpe import _grid, clut_points
+    from appear_cli.iccmax.binary.mpe import clut_grid, clut_points
 
-    grid = _grid(node, ctx, n_in)
+    grid = clut_grid(node, ctx, n_in)
     points = clut_points(grid, n_out, ctx)
     table = node.find("TableData")
     if table is None:

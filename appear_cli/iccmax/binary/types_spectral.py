@@ -20,7 +20,8 @@ from appear_cli.iccmax.binary.xmlutil import new, sig_text, sig_value, sub
 #: Standard observer names as the reference writes them -> the encoded value.
 OBSERVERS = {"Unknown observer": 0, "CIE 1931 (two degree) standard observer": 1,
              "CIE 1964 (ten degree) standard observer": 2}
-_OBSERVER_NAMES = {v: k for k, v in OBSERVERS.items()}
+#: The encoded observer value -> its name (the XML the decoder writes).
+OBSERVER_NAMES = {v: k for k, v in OBSERVERS.items()}
 _ILLUMINANT_CODES = [("Illuminant Unknown", 0), ("Illuminant D50", 1), ("Illuminant D65", 2),
                      ("Illuminant D93", 3), ("Illuminant F2", 4), ("Illuminant D55", 5),
                      ("Illuminant A", 6), ("Illuminant EquiPowerE", 7), ("Illuminant F8", 8),
@@ -36,7 +37,8 @@ ILLUMINANTS.update({name[len("Illuminant "):]: code for name, code in _ILLUMINAN
                     if code})
 ILLUMINANTS["Illuminant E"] = 7
 ILLUMINANTS["E"] = 7
-_ILLUMINANT_NAMES = {code: name for name, code in _ILLUMINANT_CODES}
+#: The encoded illuminant value -> the reference's name of it.
+ILLUMINANT_NAMES = {code: name for name, code in _ILLUMINANT_CODES}
 
 
 def _f16(text: str | None, use_atoi: bool = False) -> int:
@@ -204,9 +206,9 @@ def _read_svcn(r, ctx):
     res3 = r.u16()
     illum = r.array("f32", ill_rng[2], "illuminant")
     xyz = r.array("f32", 6, "illuminant and surround XYZ")
-    if std_obs not in _OBSERVER_NAMES or std_ill not in _ILLUMINANT_NAMES:
+    if std_obs not in OBSERVER_NAMES or std_ill not in ILLUMINANT_NAMES:
         raise KeepRaw(f"standard observer {std_obs} / illuminant {std_ill} has no XML name")
-    sub(node, "StdObserver", _OBSERVER_NAMES[std_obs])
+    sub(node, "StdObserver", OBSERVER_NAMES[std_obs])
     sub(node, "IlluminantXYZ", X=fmt_float(xyz[0]), Y=fmt_float(xyz[1]), Z=fmt_float(xyz[2]))
     if any(obs_rng) or res2:
         a = _range_attrs(obs_rng)
@@ -215,7 +217,7 @@ def _read_svcn(r, ctx):
         n = obs_rng[2]
         text = "\n" + "\n".join(fmt_floats(observer[i * n:(i + 1) * n]) for i in range(3)) + "\n"
         sub(node, "ObserverFuncs", text if n else None, **a)
-    sub(node, "StdIlluminant", _ILLUMINANT_NAMES[std_ill])
+    sub(node, "StdIlluminant", ILLUMINANT_NAMES[std_ill])
     sub(node, "ColorTemperature", fmt_float(cct))
     if any(ill_rng) or res3:
         a = _range_attrs(ill_rng)

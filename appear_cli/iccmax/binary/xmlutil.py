@@ -34,14 +34,25 @@ def sig_value(text: str | None) -> int:
     if n <= 3:
         return int.from_bytes(b.ljust(4, b" "), "big")
     if n == 6:
-        return ((b[0] << 24) + (b[1] << 16) + _hex_prefix(s[2:])) & 0xFFFFFFFF
+        return ((b[0] << 24) + (b[1] << 16) + hex_prefix(s[2:])) & 0xFFFFFFFF
     if n in (8, 9):
-        return _hex_prefix(s)
+        return hex_prefix(s)
     return int.from_bytes(b[:4], "big")
 
 
-def _hex_prefix(s: str) -> int:
-    """``sscanf("%x")``: leading hex digits (after blanks and an optional 0x), else 0."""
+def hex_prefix(s: str) -> int:
+    """``sscanf("%x")``: leading hex digits (after blanks and an optional 0x), else 0.
+
+    Parameters
+    ----------
+    s : str
+        The text.
+
+    Returns
+    -------
+    int
+        The value, as 32 bits.
+    """
     s = s.lstrip()
     if s[:2].lower() == "0x":
         s = s[2:]

@@ -66,7 +66,31 @@ class CalculatorElement(Element):
         self.program.run(X, env, None, out=out.T)     # outputs land in place
 
 
-def _read_decls(node, scope: Scope, imported: bool, base_dir, limits, parse_element) -> None:
+def read_declarations(node, scope: Scope, imported: bool, base_dir, limits, parse_element) -> None:
+    """Read the ``Variables``, ``Macros`` and ``SubElements`` of a calculator or import file.
+
+    They go into ``scope``, checked as ``CIccMpeXmlCalculator::ParseXml`` checks them.
+
+    Parameters
+    ----------
+    node : lxml element
+        The ``CalculatorElement`` or ``IccCalcImport``.
+    scope : Scope
+        What has been declared so far; extended in place.
+    imported : bool
+        True for an import file (no ``Position``; sub-elements must be named).
+    base_dir : path
+        The folder sub-elements' imports resolve in.
+    limits : Limits
+        The caps of the parse.
+    parse_element : callable
+        The element parser for the sub-elements.
+
+    Raises
+    ------
+    AppearError
+        A bad declaration, a redefinition, an unnamed imported sub-element.
+    """
     vars_node = node.find("Variables")
     if vars_node is not None:
         for d in vars_node:
@@ -140,8 +164,32 @@ def _read_decls(node, scope: Scope, imported: bool, base_dir, limits, parse_elem
                 scope.unnamed.append(elem)
 
 
-def _read_imports(node, scope: Scope, base_dir: Path, root_dir: Path, seen: set, limits,
-                  parse_element) -> None:
+def read_imports(node, scope: Scope, base_dir: Path, root_dir: Path, seen: set, limits,
+                 parse_element) -> None:
+    """Read a calculator's ``Imports``, each file once, only inside the profile's folder.
+
+    Parameters
+    ----------
+    node : lxml element
+        The element with the ``Imports``.
+    scope : Scope
+        Extended in place with the imported declarations.
+    base_dir : path
+        Where the file names resolve.
+    root_dir : path
+        The profile's folder; imports outside it are refused.
+    seen : set of Path
+        Files imported already (each is read once; cycles end).
+    limits : Limits
+        The caps of the parse.
+    parse_element : callable
+        The element parser for imported sub-elements.
+
+    Raises
+    ------
+    AppearError
+        A bad import specifier, a file outside ``root_dir`` or not an ``IccCalcImport``.
+    """
     imports = node.find("Imports")
     if imports is not None:
         for imp in imports:
@@ -165,8 +213,8 @@ def _read_imports(node, scope: Scope, base_dir: Path, root_dir: Path, seen: set,
             if root.tag != "IccCalcImport":
                 raise AppearError(f"invalid calculator import file (root <{root.tag}>, "
                                   f"IccCalcImport expected)", where=str(path))
-            _read_imports(root, scope, path.parent, root_dir, seen, limits, parse_element)
-            _read_decls(root, scope, True, path.parent, limits, parse_element)
+            read_imports(root, scope, path.parent, root_dir, seen, limits, parse_element)
+            read_declarations(root, scope, True, path.parent, limits, parse_element)
 
 
 def parse_calculator(node, base_dir, limits: Limits = DEFAULT_LIMITS) -> CalculatorElement:
@@ -201,8 +249,8 @@ def parse_calculator(node, base_dir, limits: Limits = DEFAULT_LIMITS) -> Calcula
     scope.inputs = channel_map(node.get("InputNames"), n_in, scope, "InputNames")
     scope.outputs = channel_map(node.get("OutputNames"), n_out, scope, "OutputNames")
     base = Path(base_dir).resolve()
-    _read_imports(node, scope, base, base, set(), limits, parse_element)
-    _read_decls(node, scope, False, base, limits, parse_element)
+    read_imports(node, scope, base, base, set(), limits, parse_element)
+    read_declarations(node, scope, False, base, limits, parse_element)
     main = node.find("MainFunction")
     if main is None or not (main.text or "").strip():
         raise AppearError("CalculatorElement without a MainFunction", where=label)
