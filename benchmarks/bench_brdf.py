@@ -26,83 +26,74 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 
-def _plain_ward(P, N, L, V, W):
-    ci = N @ L
-    cr = N @ V
+def _angles(N, L, V):
+    """cos(theta_i), cos(theta_r), cos(theta_h) and V.H of each pixel (plain numpy)."""
     H = (L + V) / np.linalg.norm(L + V)
-    ch = N @ H
+    return N @ L, N @ V, N @ H, V @ H
+
+
+def _lit(ci, cr, rf):
+    """The reflectance where both light and view are above the surface, else 0."""
+    return np.where(((ci > 1e-6) & (cr > 1e-6))[:, None], rf, 0.0)
+
+
+def _beckmann(ch, m):
+    """The Beckmann distribution of the Cook-Torrance models (without its 1/pi)."""
+    m2 = m ** 2
+    return np.exp(-(1 - ch ** 2) / ch ** 2 / m2) / (m2 * ch ** 4)
+
+
+def _shadowing(ci, cr, ch, vh):
+    """The Cook-Torrance geometric attenuation."""
+    return np.minimum(1, np.minimum(2 * ch * cr / vh, 2 * ch * ci / vh))
+
+
+def _schlick(P, vh):
+    """The Fresnel term of ct7 / ct9 (F0 and exponent in parameters 5 and 6)."""
+    return P[:, 5] + (1 - P[:, 5]) * (1 - vh) ** P[:, 6]
+
+
+def _plain_ward(P, N, L, V, W):
+    ci, cr, ch, _ = _angles(N, L, V)
     tan2 = (1 - ch ** 2) / ch ** 2
     m2 = P[:, 4] ** 2
     spec = P[:, 3] * np.exp(-tan2 / m2) / (4 * m2 * np.sqrt(ci * cr))
-    rf = P[:, :3] + spec[:, None] * W
-    return np.where(((ci > 1e-6) & (cr > 1e-6))[:, None], rf, 0.0)
+    return _lit(ci, cr, P[:, :3] + spec[:, None] * W)
 
 
 def _plain_ct5(P, N, L, V, W):
-    ci = N @ L
-    cr = N @ V
-    H = (L + V) / np.linalg.norm(L + V)
-    ch = N @ H
-    vh = V @ H
-    tan2 = (1 - ch ** 2) / ch ** 2
-    m2 = P[:, 4] ** 2
-    D = np.exp(-tan2 / m2) / (m2 * ch ** 4)
-    G = np.minimum(1, np.minimum(2 * ch * cr / vh, 2 * ch * ci / vh))
+    ci, cr, ch, vh = _angles(N, L, V)
     ks = P[:, 3]
-    rf = (1 - ks)[:, None] * P[:, :3] + (ks * D * G / (ci * cr))[:, None] * W
-    return np.where(((ci > 1e-6) & (cr > 1e-6))[:, None], rf, 0.0)
+    spec = ks * _beckmann(ch, P[:, 4]) * _shadowing(ci, cr, ch, vh) / (ci * cr)
+    return _lit(ci, cr, (1 - ks)[:, None] * P[:, :3] + spec[:, None] * W)
 
 
 def _plain_ct7(P, N, L, V, W):
-    ci = N @ L
-    cr = N @ V
-    H = (L + V) / np.linalg.norm(L + V)
-    ch = N @ H
-    vh = V @ H
-    tan2 = (1 - ch ** 2) / ch ** 2
-    m2 = P[:, 4] ** 2
-    D = np.exp(-tan2 / m2) / (m2 * ch ** 4)
-    G = np.minimum(1, np.minimum(2 * ch * cr / vh, 2 * ch * ci / vh))
-    F = P[:, 5] + (1 - P[:, 5]) * (1 - vh) ** P[:, 6]
+    ci, cr, ch, vh = _angles(N, L, V)
     ks = P[:, 3]
-    rf = (1 - ks)[:, None] * P[:, :3] + (ks * F * D * G / (ci * cr))[:, None] * W
-    return np.where(((ci > 1e-6) & (cr > 1e-6))[:, None], rf, 0.0)
+    spec = ks * _schlick(P, vh) * _beckmann(ch, P[:, 4]) * _shadowing(ci, cr, ch, vh) / (ci * cr)
+    return _lit(ci, cr, (1 - ks)[:, None] * P[:, :3] + spec[:, None] * W)
 
 
 def _plain_ct9(P, N, L, V, W):
-    ci = N @ L
-    cr = N @ V
-    H = (L + V) / np.linalg.norm(L + V)
-    ch = N @ H
-    vh = V @ H
-    tan2 = (1 - ch ** 2) / ch ** 2
-    m2, mm2 = P[:, 4] ** 2, P[:, 8] ** 2
-    D = np.exp(-tan2 / m2) / (m2 * ch ** 4)
-    D2 = np.exp(-tan2 / mm2) / (mm2 * ch ** 4)
-    G = np.minimum(1, np.minimum(2 * ch * cr / vh, 2 * ch * ci / vh))
-    F = P[:, 5] + (1 - P[:, 5]) * (1 - vh) ** P[:, 6]
+    ci, cr, ch, vh = _angles(N, L, V)
     ks, ks2 = P[:, 3], P[:, 7]
-    rf = ((1 - ks) * (1 - ks2))[:, None] * P[:, :3] + (F * G * (ks * D + ks2 * D2) / (ci * cr))[:, None] * W
-    return np.where(((ci > 1e-6) & (cr > 1e-6))[:, None], rf, 0.0)
+    lobes = ks * _beckmann(ch, P[:, 4]) + ks2 * _beckmann(ch, P[:, 8])
+    spec = _schlick(P, vh) * _shadowing(ci, cr, ch, vh) * lobes / (ci * cr)
+    return _lit(ci, cr, ((1 - ks) * (1 - ks2))[:, None] * P[:, :3] + spec[:, None] * W)
 
 
 def _plain_blinn_phong(P, N, L, V, W):
-    ci = N @ L
-    cr = N @ V
-    H = (L + V) / np.linalg.norm(L + V)
-    ch = N @ H
-    rf = P[:, :3] + (np.pi * P[:, 3] * ch ** P[:, 4])[:, None] * W
-    return np.where(((ci > 1e-6) & (cr > 1e-6))[:, None], rf, 0.0)
+    ci, cr, ch, _ = _angles(N, L, V)
+    return _lit(ci, cr, P[:, :3] + (np.pi * P[:, 3] * ch ** P[:, 4])[:, None] * W)
 
 
 def _plain_lafortune(P, N, L, V, W):
-    ci = N @ L
-    cr = N @ V
+    ci, cr = N @ L, N @ V
     cxy, cz, n = P[:, 4], P[:, 5], P[:, 6]
     s = cxy * (L @ V - ci * cr) + cz * ci * cr   # Cxy (Lx Vx + Ly Vy) + Cz Lz Vz in the frame of N
     ratio = np.maximum(s, 0) / np.maximum(np.abs(cxy), np.abs(cz))
-    rf = P[:, :3] + (P[:, 3] * 0.5 * (n + 2) * ratio ** n)[:, None] * W
-    return np.where(((ci > 1e-6) & (cr > 1e-6))[:, None], rf, 0.0)
+    return _lit(ci, cr, P[:, :3] + (P[:, 3] * 0.5 * (n + 2) * ratio ** n)[:, None] * W)
 
 
 #: Per-model parameters of the evaluation benchmark beyond Rd (uniform ranges; n, m on a log scale

@@ -83,26 +83,3 @@ def test_xyz_encoding_round_trip_is_float32_exact(xyz):
     x = np.array([xyz])
     back = pcs.xyz_from_internal(pcs.xyz_to_internal(x))
     np.testing.assert_allclose(back, x, rtol=2e-7)
-
-
-def test_cbrtf_is_glibc_cbrtf():
-    """The reference's XYZ -> Lab uses the C library's cbrtf; ours reproduces it bit for bit."""
-    import ctypes
-    import ctypes.util
-
-    name = ctypes.util.find_library("m")
-    if name is None:
-        pytest.skip("no C math library to compare with")
-    libm = ctypes.CDLL(name)
-    libm.cbrtf.restype = ctypes.c_float
-    libm.cbrtf.argtypes = [ctypes.c_float]
-    rng = np.random.default_rng(2)
-    x = np.concatenate([rng.random(4000) * 3, rng.random(2000) * 1e-3, -rng.random(2000) * 50,
-                        [0.0, -0.0, 1.0, 8.0, 0.008856, np.inf]]).astype(np.float32)
-    ref = np.array([libm.cbrtf(float(v)) for v in x], dtype=np.float32)
-    got = pcs.cbrtf(x)
-    if not np.array_equal(got.view(np.uint32), ref.view(np.uint32)):
-        # a C library with a correctly rounded cbrtf (glibc >= 2.41) gives the rounded
-        # double cube root instead; the reference build here is the older one
-        assert np.array_equal(ref, np.cbrt(x.astype(np.float64)).astype(np.float32))
-        pytest.skip("this C library's cbrtf is correctly rounded, not the reference's")

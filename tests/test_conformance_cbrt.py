@@ -24,7 +24,7 @@ F = np.float32
 def _values():
     rng = np.random.default_rng(11)
     return np.concatenate([rng.random(3000) * 2, rng.random(1000) * 0.02, -rng.random(500) * 9,
-                           [0.0, 1.0, 8.0, 0.008856, 27.0]]).astype(F)
+                           [0.0, -0.0, 1.0, 8.0, 0.008856, 27.0, np.inf]]).astype(F)
 
 
 def _libm_cbrtf():
@@ -41,6 +41,16 @@ def test_engine_and_pcs_share_one_function():
     assert kernels.cbrtf is float32.cbrtf is pcs.cbrtf
     assert kernels.cubeth is float32.cubeth is pcs.cubeth
     assert not hasattr(kernels, "cube_root")
+
+
+def test_cbrtf_is_the_c_librarys_cbrtf():
+    """The one cbrtf (the PCS's XYZ -> Lab, tLab, cbrt) is the C library's, bit for bit."""
+    x = _values()
+    c = _libm_cbrtf()
+    ref = np.array([c(float(v)) for v in x], dtype=F)
+    if np.array_equal(ref, np.cbrt(x.astype(np.float64)).astype(F)):
+        pytest.skip("this C library's cbrtf is correctly rounded, not the reference's")
+    assert np.array_equal(float32.cbrtf(x).view(np.uint32), ref.view(np.uint32))
 
 
 def test_calculator_cbrt_is_the_c_librarys_cbrtf():

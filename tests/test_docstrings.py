@@ -518,7 +518,7 @@ def problems(module_name: str) -> list[str]:
     Parameters
     ----------
     module_name : str
-        A dotted module name.
+        The module to check (imported by name; its own file is read for the ``#:`` comments).
 
     Returns
     -------
