@@ -119,7 +119,8 @@ def unique_rows(rows: np.ndarray, hashes: np.ndarray | None = None):
     w = _words(rows)
     h = row_hashes(w) if hashes is None else hashes
     uh, first, inverse = _unique_hashes(h)
-    if np.array_equal(w[first][inverse], w):
+    # np.take: fancy indexing of 2-D rows is ~6x slower (17 against 2.7 ms for 256k rows)
+    if np.array_equal(np.take(np.take(w, first, axis=0), inverse, axis=0), w):
         return first, inverse, uh
     first, inverse = _bytewise(w)
     return first, inverse, None
@@ -160,7 +161,7 @@ class DistinctRows:
             self._exact = np.union1d(self._exact, np.unique(_voids(w)))
             return self.count
         first, _, uh = unique_rows(w)
-        block = w[first]
+        block = np.take(w, first, axis=0)
         if uh is not None:
             allrows = block if self._rows is None else np.concatenate([self._rows, block])
             allh = np.concatenate([self._h, uh])

@@ -159,7 +159,7 @@ class AIB:
         else:
             keys[:, 3] = 0
         first, inverse, hashes = unique_rows(keys)
-        uniq = keys[first]
+        uniq = np.take(keys, first, axis=0)
         out = np.empty((uniq.shape[0], self.model.n_parameters))
         # memoised values: hash-sorted keys and their parameters (searchsorted, no Python loop;
         # a hit needs the whole key equal, not only its hash)
@@ -178,7 +178,8 @@ class AIB:
             self.distinct_evaluated += len(todo)
             if hashes is not None:
                 self._remember(hashes[todo], sel, params)
-        return out[inverse]
+        # np.take: the fast row gather (fancy indexing of a 2-D array is ~7x slower here)
+        return np.take(out, inverse, axis=0)
 
     def _remember(self, hashes, keys, values) -> None:
         if self._hashes is None:
