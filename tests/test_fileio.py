@@ -251,12 +251,24 @@ _WRITER = textwrap.dedent("""
 """)
 
 
+def _sigint_as_python_default():
+    """For ``preexec_fn``: SIGINT back to its default in the child before it starts.
+
+    A background job of a non-interactive shell (``make test &``) starts with SIGINT ignored,
+    its children inherit that, and a Python started with SIGINT ignored installs no
+    KeyboardInterrupt handler: the signal of these tests would then do nothing (the writer
+    runs on, apply finishes) instead of interrupting the run under test.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _writer(tmp_path, fallback):
     target = tmp_path / "out.bin"
     target.write_bytes(b"previous")
     env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1]))
     proc = subprocess.Popen([sys.executable, "-c", _WRITER, str(target), "1" if fallback else "0"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env,
+                            preexec_fn=_sigint_as_python_default)
     assert proc.stdout.readline().strip() == b"ready"
     time.sleep(0.05)
     return proc, target
@@ -374,7 +386,8 @@ def test_sigint_to_apply_at_any_moment_leaves_the_old_output_or_a_whole_new_one(
     env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1]))
     proc = subprocess.Popen([sys.executable, "-m", "appear_cli", "apply", str(profile), str(src),
                              str(out), "--block-rows", "16"], env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            preexec_fn=_sigint_as_python_default)
     time.sleep(delay)
     proc.send_signal(signal.SIGINT)
     proc.wait(120)
