@@ -111,8 +111,14 @@ class ProfileRenderer:
         from appear_cli.iccmax import pcs
 
         h, w = params.shape[:2]
-        # one float64 buffer, scaled in place (the same operations as (x - lo) / span)
-        x = np.concatenate([params, normals], axis=-1, dtype=np.float64).reshape(-1, params.shape[-1] + 3)
+        # one channel-first float64 buffer (the engine's layout), scaled in place (the same
+        # operations as (x - lo) / span); the chain gets its pixel-major view, so every step
+        # after this one runs on contiguous rows instead of transposing 8 channels
+        n_par, m = params.shape[-1], h * w
+        X = np.empty((n_par + 3, m), dtype=np.float64)
+        X[:n_par] = params.reshape(m, n_par).T
+        X[n_par:] = normals.reshape(m, 3).T
+        x = X.T
         chain = self._chain_for(light, view)
         if x.shape[1] != chain.n_in:
             raise AppearError(f"the MID profile takes {chain.n_in} channels, the appearance image "
