@@ -7,7 +7,7 @@ import pytest
 
 from appear_cli.colorimetry import Grid
 from appear_cli.errors import AppearError
-from appear_cli.io.cgats import cgats_text, read_cgats, spectral_wavelength, tokenize
+from appear_cli.io.cgats import cgats_text, read_cgats, spectral_wavelength, tokenise
 from appear_cli.io.spectra import align_spectra, read_spectra, read_xyz
 from tests.conftest import shared_path
 
@@ -39,11 +39,11 @@ def test_dialects_are_recognised():
     assert spectral_wavelength("SAMPLE_ID") is None
 
 
-def test_tokenize_quotes_and_comments():
-    assert tokenize('A\t"b c\td"  e # comment', "x") == ["A", "b c\td", "e"]
-    assert tokenize('"say ""hi"""', "x") == ['say "hi"']
+def test_tokenise_quotes_and_comments():
+    assert tokenise('A\t"b c\td"  e # comment', "x") == ["A", "b c\td", "e"]
+    assert tokenise('"say ""hi"""', "x") == ['say "hi"']
     with pytest.raises(AppearError, match="x"):
-        tokenize('"open', "x")
+        tokenise('"open', "x")
 
 
 @pytest.mark.parametrize("dialect", ["SPECTRAL_NM_{}", "SPECTRAL_NM{}", "nm{}"])

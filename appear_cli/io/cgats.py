@@ -269,7 +269,7 @@ def iter_csv_rows(path, delimiter: str = ",", encoding: str = "utf-8-sig",
         raise AppearError(f"not a readable CSV row ({exc})", where=located(path, current[0])) from None
 
 
-def tokenize(line: str, where: str) -> list[str]:
+def tokenise(line: str, where: str) -> list[str]:
     """Split a CGATS line into tokens: whitespace separated, double-quoted strings kept whole.
 
     Parameters
@@ -482,7 +482,7 @@ def _scan(p: Path, table: CgatsTable, header_only: bool):
     n_fields = 0
     for lineno, raw in iter_lines(p):
         where = located(p, lineno)
-        toks = tokenize(raw, where)
+        toks = tokenise(raw, where)
         if not toks:
             continue
         head = toks[0].upper()
