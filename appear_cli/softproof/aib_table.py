@@ -83,12 +83,11 @@ class AIBTable:
             v = (np.clip(np.asarray(slope_deg, dtype=np.float64), self.slopes[0], self.slopes[-1])
                  - self.slopes[0]) / (self.slopes[1] - self.slopes[0])
             j0 = np.minimum(v.astype(np.int64), ns - 2)
-            fs = (v - j0).astype(np.float32)[:, None]
+            fs = (v - j0).astype(np.float32)
         else:
             j0 = np.zeros(u.shape[0], np.int64)
-            fs = np.zeros((u.shape[0], 1), np.float32)
+            fs = np.zeros(u.shape[0], np.float32)
         origin = ((i0[:, 0] * g + i0[:, 1]) * g + i0[:, 2]) * nsp + j0
-        steps = [((dx * g + dy) * g + dz) * nsp for dx in (0, 1) for dy in (0, 1) for dz in (0, 1)]
         n = u.shape[0]
         out = np.empty((n, P), dtype=np.float64)
         # pieces of LOOKUP_PIECE pixels: each corner's rows are gathered (one row a pixel) and
@@ -97,26 +96,24 @@ class AIBTable:
         # corners: the same values as the whole-array expression, 1.7-2.3x faster
         fT = np.ascontiguousarray(f.T)
         gT = 1.0 - fT
-        fs1 = np.ascontiguousarray(fs[:, 0])
         for a in range(0, n, LOOKUP_PIECE):
             b = min(n, a + LOOKUP_PIECE)
-            fa, ga, fsa, oa = fT[:, a:b], gT[:, a:b], fs1[a:b], origin[a:b]
+            fa, ga, fsa, oa = fT[:, a:b], gT[:, a:b], fs[a:b], origin[a:b]
             acc = np.zeros((P, b - a), dtype=np.float32)
-            corner = 0
             for dx in (0, 1):
                 wx = fa[0] if dx else ga[0]
                 for dy in (0, 1):
                     wxy = wx * (fa[1] if dy else ga[1])
                     for dz in (0, 1):
                         w = wxy * (fa[2] if dz else ga[2])
-                        pair = np.ascontiguousarray(self._pairs.take(oa + steps[corner], axis=0).T)
+                        corner = ((dx * g + dy) * g + dz) * nsp
+                        pair = np.ascontiguousarray(self._pairs.take(oa + corner, axis=0).T)
                         lo, hi = pair[:P], pair[P:]
                         hi -= lo
                         hi *= fsa
                         hi += lo
                         hi *= w
                         acc += hi
-                        corner += 1
             out[a:b] = acc.T
         return out
 
