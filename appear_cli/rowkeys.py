@@ -9,6 +9,11 @@ integer sort, and the grouping is then *verified* against the rows themselves: i
 different rows ever share a hash (about 2^-64 per pair), the exact byte-wise path is taken
 instead. The result is the same grouping as ``np.unique`` of the rows' bytes (two rows are
 equal when all their bytes are: ``-0.0 != 0.0`` and NaN payloads count), in hash order.
+
+Rows of images come in runs (a patch of a chart is one colour along a row; quantised keys
+repeat over several pixels): a row equal to the one before it joins that row's group without
+being hashed or sorted. Only the starts of runs are grouped, which is exact (each row equals
+its run's start, byte for byte, by the comparison that found the run).
 """
 
 from __future__ import annotations
@@ -95,6 +100,18 @@ def _unique_hashes(h: np.ndarray):
     return s[new], perm[new], inverse
 
 
+def _run_starts(w: np.ndarray) -> np.ndarray:
+    """Flags of the rows of ``(n, k)`` words that differ from the row before them (the first
+    row is a start)."""
+    new = np.empty(w.shape[0], dtype=bool)
+    new[:1] = True
+    if w.shape[0] > 1:
+        np.not_equal(w[1:, 0], w[:-1, 0], out=new[1:])
+        for j in range(1, w.shape[1]):
+            new[1:] |= w[1:, j] != w[:-1, j]
+    return new
+
+
 def unique_rows(rows: np.ndarray, hashes: np.ndarray | None = None):
     """The distinct rows of a 2-D array, grouped by hash and verified byte for byte.
 
@@ -117,6 +134,17 @@ def unique_rows(rows: np.ndarray, hashes: np.ndarray | None = None):
         grouping of ``np.unique`` was used instead.
     """
     w = _words(rows)
+    if hashes is None and w.shape[0] > 1:
+        new = _run_starts(w)
+        starts = np.flatnonzero(new)
+        if 2 * len(starts) <= w.shape[0]:  # runs: group their starts, each row joins its run's
+            first, inverse, uh = _grouped(np.take(w, starts, axis=0), None)
+            return np.take(starts, first), np.take(inverse, np.cumsum(new) - 1), uh
+    return _grouped(w, hashes)
+
+
+def _grouped(w: np.ndarray, hashes: np.ndarray | None):
+    """:func:`unique_rows` of ``(n, k)`` words without looking for runs."""
     h = row_hashes(w) if hashes is None else hashes
     uh, first, inverse = _unique_hashes(h)
     # np.take: fancy indexing of 2-D rows is ~6x slower (17 against 2.7 ms for 256k rows)

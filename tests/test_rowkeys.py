@@ -34,6 +34,11 @@ def _cases():
     yield rng.integers(0, 3, (7000, 3)).astype(np.uint16)
     yield rng.choice(np.array([0.25, -0.0, 0.0, 7.0]), (7000, 3))           # float64
     yield np.zeros((0, 3), np.float32)
+    # image-like rows in runs (the run-start path): a chart's patches, quantised keys
+    rows = rng.integers(-3, 3, (400, 4)).astype(np.int32)
+    yield np.repeat(rows, rng.integers(1, 30, 400), axis=0)
+    yield np.repeat(f[:300], rng.integers(1, 4, 300), axis=0)               # runs of ~2: both paths
+    yield np.ones((1, 3), np.float32)
 
 
 @pytest.mark.parametrize("a", list(_cases()), ids=lambda a: f"{a.dtype}-{a.shape[0]}")
@@ -47,7 +52,7 @@ def test_unique_rows_is_the_bytewise_grouping(a):
     assert _same_partition(inverse, ref)
 
 
-@pytest.mark.parametrize("a", list(_cases())[:4], ids=lambda a: f"{a.dtype}-{a.shape[0]}")
+@pytest.mark.parametrize("a", list(_cases())[:4] + list(_cases())[7:9], ids=lambda a: f"{a.dtype}-{a.shape[0]}")
 def test_collisions_fall_back_to_the_exact_grouping(a, monkeypatch):
     # every row hashes alike: the verification must notice and group byte-wise
     monkeypatch.setattr(rowkeys, "row_hashes", lambda rows: np.zeros(len(rows), np.uint64))
@@ -70,3 +75,14 @@ def test_distinct_rows_counts_across_blocks(collide, monkeypatch):
     counts = [seen.add(a[i:i + 4096]) for i in range(0, len(a), 4096)]
     expected = [_bytes_groups(a[:i + 4096])[0] for i in range(0, len(a), 4096)]
     assert counts == expected and seen.count == expected[-1]
+
+
+def test_runs_are_grouped_from_their_starts(monkeypatch):
+    # a row equal to the one before it is not hashed: only the run starts reach row_hashes
+    rows = np.repeat(np.arange(30, dtype=np.int32).reshape(10, 3), 50, axis=0)
+    seen = []
+    real = rowkeys.row_hashes
+    monkeypatch.setattr(rowkeys, "row_hashes", lambda w: seen.append(len(w)) or real(w))
+    first, inverse, hashes = unique_rows(rows)
+    assert seen == [10] and len(first) == 10
+    assert rows[first][inverse].tobytes() == rows.tobytes()
