@@ -641,3 +641,148 @@ def xyz_to_srgb(xyz, white, clip: bool = True):
     if clip:
         rgb = np.clip(rgb, 0.0, 1.0)
     return rgb, frac
+
+
+#: Cells of the 8-bit sRGB encoder's table over [0, 1]: a power of two (the cell of ``v`` is
+#: ``floor(v * SRGB8_CELLS)``, exact), fine enough that no cell holds two code thresholds (the
+#: steepest part of the curve, 12.92 x 255 codes per unit below 0.0031308, puts them 3.0e-4 apart;
+#: a cell is 1.2e-4 wide).
+SRGB8_CELLS = 8192
+
+
+@dataclass(frozen=True, eq=False)
+class Srgb8Table:
+    """The 8-bit sRGB encoding as a step function: thresholds of colour-science's curve.
+
+    ``code(v) = rint(clip(eotf_inverse_sRGB(v), 0, 1) * 255)`` (IEC 61966-2-1) changes value at
+    255 linear values ``thresholds[c - 1]`` (the smallest float64 with ``code >= c``, found by
+    bisection over float64 bit patterns on colour-science's own function, then checked over
+    64 neighbouring floats each). Per cell of :data:`SRGB8_CELLS` over [0, 1]: the code at its
+    start (``base``) and the one threshold inside it, if any (``inner``, else +inf): a value's
+    code is ``base[k] + (v >= inner[k])``, the same byte as the formula.
+    """
+
+    thresholds: np.ndarray   # (255,) float64
+    top: float               # largest v with eotf_inverse_sRGB(v) <= 1 (above: clipped)
+    base: np.ndarray         # (SRGB8_CELLS + 1,) uint8
+    inner: np.ndarray        # (SRGB8_CELLS + 1,) float64
+
+
+def _srgb8_codes(v: np.ndarray) -> np.ndarray:
+    """The reference formula: colour-science's sRGB encoding, clipped, to 8-bit codes."""
+    from colour.models import eotf_inverse_sRGB
+
+    return np.rint(np.clip(eotf_inverse_sRGB(v), 0.0, 1.0) * 255.0)
+
+
+def _bisect_floats(pred, lo: float, hi: float, n: int) -> np.ndarray:
+    """For ``n`` monotone predicates (``pred(v) -> (n,) bool``, False at ``lo``, True at ``hi``,
+    both >= 0): the smallest float64 where each turns True (non-negative floats are ordered as
+    their bit patterns)."""
+    a = np.full(n, np.float64(lo)).view(np.int64)
+    b = np.full(n, np.float64(hi)).view(np.int64)
+    while np.any(b - a > 1):
+        mid = a + (b - a) // 2
+        ok = pred(mid.view(np.float64))
+        b = np.where(ok, mid, b)
+        a = np.where(ok, a, mid)
+    return b.view(np.float64)
+
+
+@functools.lru_cache(maxsize=1)
+def srgb8_table() -> Srgb8Table:
+    """The :class:`Srgb8Table` (built once, about 2 ms).
+
+    Returns
+    -------
+    Srgb8Table
+
+    Raises
+    ------
+    RuntimeError
+        If colour-science's curve were not monotone near a threshold (the table would not give
+        the formula's bytes there); :func:`encode_srgb8` then uses the formula.
+    """
+    from colour.models import eotf_inverse_sRGB
+
+    c = np.arange(1, 256, dtype=np.float64)
+    t = _bisect_floats(lambda v: _srgb8_codes(v) >= c, 0.0, 1.0, 255)
+    top = float(_bisect_floats(lambda v: eotf_inverse_sRGB(v) > 1.0, 0.0, 2.0, 1)[0])
+    top = float(np.nextafter(top, -np.inf))
+    steps = np.arange(-64, 65)
+    near = (t.view(np.int64)[:, None] + steps[None, :]).view(np.float64)
+    want = np.where(steps[None, :] < 0, c[:, None] - 1, c[:, None])
+    got = _srgb8_codes(near)
+    if not (np.all(got[:, steps < 0] <= want[:, steps < 0]) and np.all(got[:, steps >= 0] >= want[:, steps >= 0])):
+        raise RuntimeError("colour-science's sRGB curve is not monotone near an 8-bit threshold")
+    edges = np.arange(SRGB8_CELLS + 1, dtype=np.float64) / SRGB8_CELLS
+    at_start = np.searchsorted(t, edges, side="right")          # thresholds <= each cell's start
+    before_end = np.searchsorted(t, edges + 1.0 / SRGB8_CELLS, side="left")
+    if np.any(before_end[:-1] - at_start[:-1] > 1):
+        raise RuntimeError("an sRGB 8-bit table cell holds two thresholds")
+    inner = np.where(before_end > at_start, t[np.minimum(at_start, 254)], np.inf)
+    inner[-1] = np.inf
+    base = at_start.astype(np.uint8)
+    for a in (t, base, inner):
+        a.flags.writeable = False
+    return Srgb8Table(t, top, base, inner)
+
+
+def encode_srgb8(linear: np.ndarray) -> tuple:
+    """8-bit sRGB codes of linear sRGB and the pixels clipped, by :func:`srgb8_table`.
+
+    Byte for byte ``rint(clip(eotf_inverse_sRGB(linear), 0, 1) * 255)`` (colour-science's
+    curve; NaN gives 0 as the formula's cast does) at a tenth of its time: a table lookup, no
+    power per value.
+
+    Parameters
+    ----------
+    linear : ndarray, shape (..., 3)
+        Linear sRGB, float64; overwritten (clipped to [0, 1] in place).
+
+    Returns
+    -------
+    rgb8 : ndarray, shape (..., 3)
+        uint8.
+    clipped_fraction : float
+        The fraction of pixels with any channel whose encoded value is outside [0, 1].
+    """
+    try:
+        tab = srgb8_table()
+    except RuntimeError:  # pragma: no cover - a curve that is not monotone: the formula
+        tab = None
+    flags = (linear < 0) | (linear > (1.0 if tab is None else tab.top))
+    pixels = flags[..., 0] | flags[..., 1] | flags[..., 2]  # 13x faster than any(axis=-1)
+    frac = np.count_nonzero(pixels) / pixels.size if pixels.size else 0.0
+    if tab is None:  # pragma: no cover
+        with np.errstate(invalid="ignore"):
+            return _srgb8_codes(linear).astype(np.uint8), frac
+    np.clip(linear, 0.0, 1.0, out=linear)
+    cell = np.multiply(linear, SRGB8_CELLS)
+    with np.errstate(invalid="ignore"):  # NaN: any index, clipped into the table; its code is 0
+        k = cell.astype(np.intp)
+    codes = np.take(tab.base, k, mode="clip")
+    codes += np.greater_equal(linear, np.take(tab.inner, k, mode="clip"))
+    return codes, frac
+
+
+def xyz_to_srgb8(xyz, white) -> tuple:
+    """8-bit sRGB of ``xyz`` (adapted from ``white`` to D65) and the fraction of pixels clipped.
+
+    The bytes of ``rint(xyz_to_srgb(xyz, white)[0] * 255)`` (:func:`xyz_to_srgb`,
+    :func:`encode_srgb8`).
+
+    Parameters
+    ----------
+    xyz : array_like, shape (..., 3)
+        CIE XYZ on the scale of ``white``.
+    white : array_like, shape (3,)
+        The white of ``xyz``.
+
+    Returns
+    -------
+    tuple
+        ``(rgb8 (..., 3) uint8, clipped fraction)``.
+    """
+    xyz = np.asarray(xyz, dtype=float)
+    return encode_srgb8(xyz @ srgb_linear_matrix(np.asarray(white, dtype=float)))

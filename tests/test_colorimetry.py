@@ -90,6 +90,49 @@ def test_xyz_to_srgb_is_colour_sciences_conversion(white):
     assert clipped.min() >= 0 and clipped.max() <= 1
 
 
+def _srgb8_formula(linear):
+    """The reference: colour-science's encoding, clipped, rounded to 8 bits (NaN -> 0)."""
+    import colour
+
+    with np.errstate(invalid="ignore"):
+        return np.nan_to_num(np.rint(np.clip(colour.models.eotf_inverse_sRGB(linear), 0, 1) * 255)).astype(np.uint8)
+
+
+def test_srgb8_table_gives_the_formulas_bytes():
+    """encode_srgb8 (a table) = rint(clip(eotf_inverse_sRGB(v)) * 255) of colour-science, on
+    random values, on every float within 300 of each of the 255 thresholds, and on the
+    special values; the clipped fraction as the formula's (encoded value outside [0, 1])."""
+    import colour
+
+    from appear_cli.colorimetry import encode_srgb8, srgb8_table
+
+    tab = srgb8_table()
+    near = (tab.thresholds.view(np.int64)[:, None] + np.arange(-300, 301)[None, :]).view(np.float64)
+    special = np.array([0.0, -0.0, 5e-324, -5e-324, 1e-300, 1.0, np.nextafter(1.0, 2), tab.top,
+                        np.nextafter(tab.top, 2), 0.0031308, 0.04045, np.inf, -np.inf, np.nan, 2.0,
+                        -1.0, 0.5 / 8192, 1 - 1 / 8192])
+    rng = np.random.default_rng(17)
+    for v in (near.ravel(), special, rng.uniform(-0.2, 1.3, 300000), rng.uniform(0, 0.004, 300000)):
+        v = v[: len(v) // 3 * 3].reshape(-1, 3) if len(v) >= 3 else v
+        enc = colour.models.eotf_inverse_sRGB(v)
+        want_frac = ((enc < 0) | (enc > 1)).any(-1).mean()
+        codes, frac = encode_srgb8(v.copy())
+        assert codes.dtype == np.uint8
+        np.testing.assert_array_equal(codes, _srgb8_formula(v))
+        assert frac == want_frac
+    # published 8-bit sRGB codes: 18 % grey is 118, half linear light 188, the toe's end 10
+    np.testing.assert_array_equal(encode_srgb8(np.array([[0.18, 0.5, 0.0031308]]))[0], [[118, 188, 10]])
+
+
+def test_srgb8_table_cells_hold_one_threshold_at_most():
+    from appear_cli.colorimetry import SRGB8_CELLS, srgb8_table
+
+    tab = srgb8_table()
+    cells = np.floor(tab.thresholds * SRGB8_CELLS)
+    assert len(np.unique(cells)) == 255 and np.all(np.diff(tab.thresholds) > 0)
+    assert tab.base[0] == 0 and tab.base[-1] == 255
+
+
 @pytest.mark.parametrize("grid", ["400:700:100", "400:700:50", "380:730:7"])
 def test_intervals_without_astm_weights_are_refused(grid, tmp_path):
     """colour-science's E2022 table for these interval/range pairs has one row more than the

@@ -67,12 +67,13 @@ def preview_rgb8(xyz, white) -> tuple:
     Returns
     -------
     tuple
-        ``(rgb8 (..., 3) uint8, clipped fraction)`` (:func:`appear_cli.colorimetry.xyz_to_srgb`).
+        ``(rgb8 (..., 3) uint8, clipped fraction)``: the bytes of
+        ``rint(xyz_to_srgb(xyz, white) * 255)`` by a table of colour-science's curve
+        (:func:`appear_cli.colorimetry.xyz_to_srgb8`).
     """
-    from appear_cli.colorimetry import xyz_to_srgb
+    from appear_cli.colorimetry import xyz_to_srgb8
 
-    rgb, frac = xyz_to_srgb(xyz, white)
-    return np.rint(rgb * 255.0).astype(np.uint8), frac
+    return xyz_to_srgb8(xyz, white)
 
 
 def render_appearance(appearance_path, light, view, renderer=None, xyz_out=None, png_out=None,
