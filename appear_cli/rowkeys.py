@@ -103,6 +103,8 @@ def _unique_hashes(h: np.ndarray):
 def _run_starts(w: np.ndarray) -> np.ndarray:
     """Flags of the rows of ``(n, k)`` words that differ from the row before them (the first
     row is a start)."""
+    if w.shape[1] % 2 == 0 and w.flags.c_contiguous:
+        w = w.view(np.uint64)  # half as many comparisons; the same equality
     new = np.empty(w.shape[0], dtype=bool)
     new[:1] = True
     if w.shape[0] > 1:
@@ -134,13 +136,23 @@ def unique_rows(rows: np.ndarray, hashes: np.ndarray | None = None):
         grouping of ``np.unique`` was used instead.
     """
     w = _words(rows)
-    if hashes is None and w.shape[0] > 1:
-        new = _run_starts(w)
-        starts = np.flatnonzero(new)
-        if 2 * len(starts) <= w.shape[0]:  # runs: group their starts, each row joins its run's
+    if hashes is None:
+        runs = _runs(w)
+        if runs is not None:  # runs: group their starts, each row joins its run's
+            new, starts = runs
             first, inverse, uh = _grouped(np.take(w, starts, axis=0), None)
             return np.take(starts, first), np.take(inverse, np.cumsum(new) - 1), uh
     return _grouped(w, hashes)
+
+
+def _runs(w: np.ndarray):
+    """``(flags, indices)`` of the run starts of ``(n, k)`` words, or None when runs are too
+    few to be worth it (more than half the rows start one)."""
+    if w.shape[0] < 2:
+        return None
+    new = _run_starts(w)
+    starts = np.flatnonzero(new)
+    return (new, starts) if 2 * len(starts) <= w.shape[0] else None
 
 
 def _grouped(w: np.ndarray, hashes: np.ndarray | None):
@@ -188,7 +200,10 @@ class DistinctRows:
         if self._exact is not None:
             self._exact = np.union1d(self._exact, np.unique(_voids(w)))
             return self.count
-        first, _, uh = unique_rows(w)
+        runs = _runs(w)  # the distinct rows only (no inverse wanted): of the run starts
+        if runs is not None:
+            w = np.take(w, runs[1], axis=0)
+        first, _, uh = _grouped(w, None)
         block = np.take(w, first, axis=0)
         if uh is not None:
             allrows = block if self._rows is None else np.concatenate([self._rows, block])

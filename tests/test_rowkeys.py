@@ -64,10 +64,13 @@ def test_collisions_fall_back_to_the_exact_grouping(a, monkeypatch):
         assert hashes is None
 
 
+@pytest.mark.parametrize("runs", [False, True])
 @pytest.mark.parametrize("collide", [False, True])
-def test_distinct_rows_counts_across_blocks(collide, monkeypatch):
+def test_distinct_rows_counts_across_blocks(collide, runs, monkeypatch):
     rng = np.random.default_rng(11)
     a = rng.integers(0, 40, (30000, 3)).astype(np.float32) / 4
+    if runs:  # an image's rows: the same value over several pixels (only run starts counted)
+        a = np.repeat(a[:3000], rng.integers(1, 20, 3000), axis=0)[:30000]
     if collide:  # a few hash values only: collisions between blocks as well as inside them
         real = rowkeys.row_hashes
         monkeypatch.setattr(rowkeys, "row_hashes", lambda rows: real(rows) % np.uint64(7))

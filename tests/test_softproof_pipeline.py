@@ -273,6 +273,13 @@ def test_streamed_png_reads_back_exactly(tmp_path, shape, block):
         assert im.mode == "RGB"
         np.testing.assert_array_equal(np.asarray(im), img)
     np.testing.assert_array_equal(w.thumb, img[::w.step, ::w.step])
+    # the rows filtered beforehand (as the soft proof's workers do) give the same file
+    from appear_cli.softproof.png import filter_rows
+
+    with sp.PngWriter(tmp_path / "y.png", shape[1], shape[0], thumb_side=16) as w:
+        for y in range(0, shape[0], block):
+            w.write(img[y:y + block], filter_rows(img[y:y + block]))
+    assert (tmp_path / "y.png").read_bytes() == (tmp_path / "x.png").read_bytes()
 
 
 def test_png_writer_incomplete_leaves_nothing(tmp_path):

@@ -169,22 +169,31 @@ class StreamedAppearance:
         RuntimeError
             A second reading.
         """
+        from appear_cli.iccmax.cmm.stream import prefetched
         from appear_cli.softproof.normals import slope_angle
 
         if self._stats is not None:
             raise RuntimeError("a streamed appearance image is read once")
         s_min, s_max, s_sum, n = np.inf, -np.inf, 0.0, 0
         self._stats = (s_min, s_max, s_sum, n)
-        with self._normals:
+
+        def per_block():  # what does not depend on the blocks before: computed ahead
             for y0, normals in surface_normals(self.surface, self.scale, self.rows):
-                h = normals.shape[0]
-                xyz = self.colour.rows(y0, y0 + h)
+                xyz = self.colour.rows(y0, y0 + normals.shape[0])
                 slope = slope_angle(normals)
+                yield (y0, normals, xyz, slope,
+                       (float(slope.min()), float(slope.max()), float(slope.sum()), slope.size))
+
+        with self._normals:
+            # the AIB runs here, in order (its memo of distinct colours); reading, normals and
+            # slopes of the next blocks meanwhile on their own thread
+            for y0, normals, xyz, slope, (lo, hi, total, size) in prefetched(per_block()):
+                h = normals.shape[0]
                 params = self.aib(xyz.reshape(-1, 3), slope.reshape(-1)).reshape(h, self.width, -1)
                 self._normals.write(y0, normals)
-                s_min, s_max = min(s_min, float(slope.min())), max(s_max, float(slope.max()))
-                s_sum += float(slope.sum())
-                n += slope.size
+                s_min, s_max = min(s_min, lo), max(s_max, hi)
+                s_sum += total
+                n += size
                 self._stats = (s_min, s_max, s_sum, n)
                 yield y0, params.astype(np.float32), np.asarray(normals, dtype=np.float32)
 

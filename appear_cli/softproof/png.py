@@ -60,13 +60,16 @@ class PngWriter:
         self._fh.write(len(data).to_bytes(4, "big") + kind + data
                        + (zlib.crc32(kind + data) & 0xFFFFFFFF).to_bytes(4, "big"))
 
-    def write(self, rgb8: np.ndarray) -> None:
+    def write(self, rgb8: np.ndarray, lines: np.ndarray | None = None) -> None:
         """Append rows ``(h, width, 3)`` uint8.
 
         Parameters
         ----------
         rgb8 : array_like, shape (h, width, 3)
             The next rows, 8-bit RGB.
+        lines : ndarray, optional
+            ``filter_rows(rgb8)`` when already computed (e.g. on a worker thread, so that only
+            the deflate, which has to run in order, is left here).
 
         Raises
         ------
@@ -79,13 +82,7 @@ class PngWriter:
         y0 = self.rows_written
         sel = np.arange(-(-y0 // self.step) * self.step, y0 + a.shape[0], self.step)
         self.thumb[sel // self.step] = a[sel - y0, ::self.step]
-        flat = a.reshape(a.shape[0], -1)
-        sub = flat.copy()
-        sub[:, 3:] -= flat[:, :-3]                       # Sub filter: byte minus the byte 3 left
-        lines = np.empty((a.shape[0], flat.shape[1] + 1), np.uint8)
-        lines[:, 0] = 1
-        lines[:, 1:] = sub
-        data = self._z.compress(lines.tobytes())
+        data = self._z.compress(filter_rows(a) if lines is None else lines)
         if data:
             self._chunk(b"IDAT", data)
         self.rows_written += a.shape[0]
@@ -107,6 +104,29 @@ class PngWriter:
         if exc is None:
             raise failure
         return False
+
+
+def filter_rows(rgb8: np.ndarray) -> np.ndarray:
+    """PNG scanlines of 8-bit RGB rows with the "Sub" filter (type 1: each byte minus the byte
+    3 to its left, modulo 256), ready to deflate.
+
+    Parameters
+    ----------
+    rgb8 : ndarray, shape (h, width, 3)
+        uint8 rows.
+
+    Returns
+    -------
+    ndarray, shape (h, 1 + 3 width)
+        uint8, contiguous: the filter type byte, then the filtered bytes, per row.
+    """
+    a = np.ascontiguousarray(rgb8, dtype=np.uint8)
+    flat = a.reshape(a.shape[0], -1)
+    lines = np.empty((a.shape[0], flat.shape[1] + 1), np.uint8)
+    lines[:, 0] = 1
+    lines[:, 1:4] = flat[:, :3]
+    np.subtract(flat[:, 3:], flat[:, :-3], out=lines[:, 4:])
+    return lines
 
 
 def write_png(path, rgb8: np.ndarray, inputs: tuple = ()) -> None:

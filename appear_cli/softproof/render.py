@@ -15,7 +15,7 @@ import numpy as np
 
 from appear_cli.softproof.model import ModelRenderer
 from appear_cli.softproof.options import parse_direction
-from appear_cli.softproof.png import PngWriter
+from appear_cli.softproof.png import PngWriter, filter_rows
 from appear_cli.softproof.profile_renderer import ProfileRenderer
 from appear_cli.softproof.sources import DEFAULT_ROWS
 
@@ -144,22 +144,30 @@ def render_appearance(appearance_path, light, view, renderer=None, xyz_out=None,
                 preview.__enter__()
             try:
                 def work(block):
+                    # everything that does not depend on the order of blocks runs here, on
+                    # the worker: the float32 cast, the block's Y statistics, the preview
+                    # and its PNG filtering; finish() only appends, in order
                     xyz = np.asarray(renderer(*block, light, view), dtype=np.float64)
-                    return xyz, None if preview is None else preview_rgb8(xyz, white)
+                    Y = xyz[..., 1]
+                    stats = (xyz.shape[0], float(Y.min()), float(Y.max()), float(Y.sum()))
+                    png = None
+                    if preview is not None:
+                        rgb8, frac = preview_rgb8(xyz, white)
+                        png = (rgb8, filter_rows(rgb8), frac)
+                    return (None if writer is None else xyz.astype(np.float32)), png, stats
 
                 def finish(y0, result):
                     nonlocal clipped, y_min, y_max, y_sum
-                    xyz, rgb = result
+                    xyz32, png, (h, lo, hi, total) = result
                     if writer is not None:
-                        writer.write(xyz.astype(np.float32))
-                    if preview is not None:
-                        rgb8, frac = rgb
-                        preview.write(rgb8)
-                        clipped += frac * xyz.shape[0]
-                    Y = xyz[..., 1]
-                    y_min, y_max = min(y_min, float(Y.min())), max(y_max, float(Y.max()))
-                    y_sum += float(Y.sum())
-                    prog.advance(xyz.shape[0])
+                        writer.write(xyz32)
+                    if png is not None:
+                        rgb8, lines, frac = png
+                        preview.write(rgb8, lines)
+                        clipped += frac * h
+                    y_min, y_max = min(y_min, lo), max(y_max, hi)
+                    y_sum += total
+                    prog.advance(h)
 
                 # blocks render on threads (numpy releases the GIL), written in order
                 with one_blas_thread(), contextlib.closing(src.blocks(rows=rows)) as blocks:

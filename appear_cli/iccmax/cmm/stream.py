@@ -172,3 +172,68 @@ def run_ordered(work, finish, items, threads: int) -> None:
             for _, fut in pending:
                 fut.cancel()
             raise
+
+
+def prefetched(items, depth: int = 2):
+    """Iterate ``items`` with up to ``depth`` of the next ones computed ahead on a thread.
+
+    For a pipeline whose later step must run in order on the calling thread (the soft proof's
+    AIB, with its memo of distinct colours): the earlier, per-block step (reading, normals)
+    runs meanwhile on its own thread (numpy releases the GIL). The items and their order are
+    those of ``items``; an error there is raised here, at the item it replaced; leaving the
+    loop early stops the thread and closes ``items`` (before this generator returns).
+
+    Parameters
+    ----------
+    items : iterable
+        The source (a generator is closed on its thread when done or stopped).
+    depth : int, optional
+        Items computed ahead at most (memory: ``depth + 1`` items alive).
+
+    Yields
+    ------
+    object
+        The items of ``items``, in order.
+    """
+    import queue
+    import threading
+
+    box: queue.Queue = queue.Queue(maxsize=max(1, int(depth)))
+    stop = threading.Event()
+    end = object()
+
+    def put(entry) -> bool:
+        while not stop.is_set():
+            try:
+                box.put(entry, timeout=0.05)
+                return True
+            except queue.Full:
+                continue
+        return False
+
+    def produce() -> None:
+        try:
+            for item in items:
+                if not put((True, item)):
+                    return
+            put((True, end))
+        except BaseException as exc:  # handed to the consumer, raised there
+            put((False, exc))
+        finally:
+            close = getattr(items, "close", None)
+            if close is not None:
+                close()
+
+    thread = threading.Thread(target=produce, name="appear-prefetch", daemon=True)
+    thread.start()
+    try:
+        while True:
+            ok, item = box.get()
+            if not ok:
+                raise item
+            if item is end:
+                return
+            yield item
+    finally:
+        stop.set()
+        thread.join()
