@@ -660,12 +660,23 @@ class Srgb8Table:
     64 neighbouring floats each). Per cell of :data:`SRGB8_CELLS` over [0, 1]: the code at its
     start (``base``) and the one threshold inside it, if any (``inner``, else +inf): a value's
     code is ``base[k] + (v >= inner[k])``, the same byte as the formula.
+
+    Parameters
+    ----------
+    thresholds : ndarray, shape (255,)
+        float64, increasing.
+    top : float
+        The largest value whose encoding is at most 1 (above it a pixel counts as clipped).
+    base : ndarray, shape (SRGB8_CELLS + 1,)
+        uint8: the code at each cell's start.
+    inner : ndarray, shape (SRGB8_CELLS + 1,)
+        float64: the threshold inside each cell, +inf where none.
     """
 
-    thresholds: np.ndarray   # (255,) float64
-    top: float               # largest v with eotf_inverse_sRGB(v) <= 1 (above: clipped)
-    base: np.ndarray         # (SRGB8_CELLS + 1,) uint8
-    inner: np.ndarray        # (SRGB8_CELLS + 1,) float64
+    thresholds: np.ndarray
+    top: float
+    base: np.ndarray
+    inner: np.ndarray
 
 
 def _srgb8_codes(v: np.ndarray) -> np.ndarray:

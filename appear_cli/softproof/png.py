@@ -107,8 +107,9 @@ class PngWriter:
 
 
 def filter_rows(rgb8: np.ndarray) -> np.ndarray:
-    """PNG scanlines of 8-bit RGB rows with the "Sub" filter (type 1: each byte minus the byte
-    3 to its left, modulo 256), ready to deflate.
+    """PNG scanlines of 8-bit RGB rows with the "Sub" filter, ready to deflate.
+
+    Filter type 1: each byte minus the byte 3 to its left, modulo 256 (PNG 9.2).
 
     Parameters
     ----------
