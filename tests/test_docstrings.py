@@ -117,6 +117,7 @@ MODULES = (
     "appear_cli.fileio",
     "appear_cli.defaults",
     "appear_cli.progress",
+    "appear_cli.parallel",
     "appear_cli.colorimetry",
     "appear_cli.spectral.base",
     "appear_cli.spectral.burns",

@@ -141,6 +141,37 @@ def test_aib_table_agrees_with_exact(files, tmp_path):
     np.testing.assert_allclose(table(node, np.array([15.0])), aib(node, np.array([15.0])), rtol=1e-3, atol=1e-6)
 
 
+def test_aib_table_evaluates_only_the_nodes_pixels_touch(files):
+    """The table is filled lazily: the nodes evaluated are those of the cells the pixels fall
+    in, each node's value is the exact AIB's at it (as a whole-table evaluation gives it, byte
+    for byte), and lookups equal those of a table evaluated whole beforehand."""
+    from appear_cli import softproof as sp
+    fit = json.loads((files / "prim.json").read_text())
+    aib = sp.AIB.from_dicts(fit, slopes_file(fit))
+    lazy = sp.AIBTable(aib, points=17)
+    rng = np.random.default_rng(12)
+    names = list(fit["samples"])
+    X = np.array([fit["samples"][n]["xyz_045"] for n in names]) / 100.0
+    xyz = rng.dirichlet(np.ones(8) * 0.5, size=5000) @ X
+    slope = rng.uniform(0, 60, 5000)
+    got = np.concatenate([lazy(xyz[:2500], slope[:2500]), lazy(xyz[2500:], slope[2500:])])
+    n_nodes = len(lazy.table)
+    assert 0 < lazy.distinct_evaluated < n_nodes // 2        # a fraction of the 17^3 x S nodes
+    done = np.flatnonzero(~np.isnan(lazy.table[:, 0]))
+    assert len(done) == lazy.distinct_evaluated
+    # the whole table the direct way: every node, one call
+    g, ns = lazy.g, len(lazy.slopes)
+    Xn, Yn, Zn, S = np.meshgrid(lazy._nodes[:, 0], lazy._nodes[:, 1], lazy._nodes[:, 2], lazy.slopes,
+                                indexing="ij")
+    flat = np.stack([Xn.ravel(), Yn.ravel(), Zn.ravel()], axis=-1)
+    whole = np.asarray(aib._interpolate(aib._adjust(flat, S.ravel())), dtype=np.float64)
+    assert whole[done].tobytes() == lazy.table[done].tobytes()
+    full = sp.AIBTable(aib, points=17)
+    full._prepare(np.arange(len(full._cell_done)).reshape(g, g, g, -1)[:-1, :-1, :-1].ravel())
+    assert full.distinct_evaluated == n_nodes
+    assert full(xyz, slope).tobytes() == got.tobytes()
+
+
 def test_auto_picks_table_for_continuous_tone(files, tmp_path):
     g = np.linspace(0.05, 0.8, 12 * 70).reshape(12, 70)
     xyz = np.stack([g, g * 1.02, g * 0.8], -1)[:, :10]

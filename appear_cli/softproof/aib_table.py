@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from appear_cli.errors import AppearError
+from appear_cli.parallel import for_each_block
 from appear_cli.softproof.aib import AIB
 from appear_cli.softproof.model import render_model
 
@@ -26,6 +27,11 @@ class AIBTable:
     ``slope_step`` degrees over the measured slopes (the adjustment clamps beyond them);
     parameters in between by quadrilinear interpolation. Beyond the table the flat XYZ is
     clamped. ``check`` compares it with the exact path.
+
+    The nodes are evaluated when pixels first fall in a cell they bound (most of the XYZ cube
+    is no printable colour: the 4000^2 continuous-tone benchmark touches a fraction of the
+    467,181 nodes of 33^3 x 13 slopes); each node's value is the exact AIB's at it, so the
+    lookups are those of the whole table. ``distinct_evaluated`` counts the nodes evaluated.
 
     Parameters
     ----------
@@ -59,22 +65,56 @@ class AIBTable:
         else:
             self.slopes = np.zeros(1)
         t = (np.arange(self.g) / (self.g - 1.0)) ** 3
-        nodes = t[:, None] * self.xyz_max[None, :]                       # (g, 3)
-        X, Y, Z, S = np.meshgrid(nodes[:, 0], nodes[:, 1], nodes[:, 2], self.slopes, indexing="ij")
-        flat = np.stack([X.ravel(), Y.ravel(), Z.ravel()], axis=-1)
-        adjusted = flat if aib._adjust is None else aib._adjust(flat, S.ravel())
-        self.table = np.asarray(aib._interpolate(adjusted), dtype=np.float64)   # (g^3 S, P)
-        self.distinct_evaluated = len(self.table)
-        self._pairs = None
+        self._nodes = t[:, None] * self.xyz_max[None, :]                 # (g, 3)
+        g, ns = self.g, len(self.slopes)
+        nsp = max(ns - 1, 1)
+        P = aib.model.n_parameters
+        # filled as pixels need them (a node's value does not depend on which others are
+        # computed: the same table, only the nodes an image touches are evaluated)
+        self.table = np.full((g ** 3 * ns, P), np.nan)                   # (g^3 S, P)
+        self._node_done = np.zeros(g ** 3 * ns, dtype=bool)
+        # each row holds the parameters at two neighbouring slope nodes: 8 gathers, not 16
+        self._pairs = np.zeros((g ** 3 * nsp, 2 * P), dtype=np.float32)
+        self._cell_done = np.zeros(g ** 3 * nsp, dtype=bool)
+        self._corners = np.array([((dx * g + dy) * g + dz) * nsp
+                                  for dx in (0, 1) for dy in (0, 1) for dz in (0, 1)])
+        self.distinct_evaluated = 0
+
+    def _evaluate_nodes(self, ids: np.ndarray) -> None:
+        """Evaluate the exact AIB at table nodes ``ids`` (flat indices of (g, g, g, S))."""
+        g, ns = self.g, len(self.slopes)
+        ix, iy, iz, j = np.unravel_index(ids, (g, g, g, ns))
+        flat = np.stack([self._nodes[ix, 0], self._nodes[iy, 1], self._nodes[iz, 2]], axis=-1)
+        aib = self.exact
+        adjusted = flat if aib._adjust is None else aib._adjust(flat, self.slopes[j])
+        self.table[ids] = np.asarray(aib._interpolate(adjusted), dtype=np.float64)
+        self._node_done[ids] = True
+        self.distinct_evaluated += len(ids)
+
+    def _prepare(self, origin: np.ndarray) -> None:
+        """Make the pair rows of the cells at ``origin`` ready (their corner nodes evaluated)."""
+        ns = len(self.slopes)
+        nsp, P = max(ns - 1, 1), self.table.shape[1]
+        mark = np.zeros(len(self._cell_done), dtype=bool)
+        mark[origin] = True
+        cells = np.flatnonzero(mark & ~self._cell_done)
+        if not len(cells):
+            return
+        rows = np.unique((cells[:, None] + self._corners[None, :]).ravel())
+        m, j = np.divmod(rows, nsp)
+        lo = m * ns + j
+        hi = lo + 1 if ns > 1 else lo
+        need = np.unique(np.concatenate([lo, hi]))
+        need = need[~self._node_done[need]]
+        if len(need):
+            self._evaluate_nodes(need)
+        self._pairs[rows, :P] = self.table[lo]
+        self._pairs[rows, P:] = self.table[hi]
+        self._cell_done[cells] = True
 
     def __call__(self, xyz_y1, slope_deg) -> np.ndarray:
         g, ns = self.g, len(self.slopes)
         P = self.table.shape[1]
-        if self._pairs is None:
-            # each row holds the parameters at two neighbouring slope nodes: 8 gathers, not 16
-            t = self.table.reshape(g * g * g, ns, P)
-            t2 = np.concatenate([t[:, :-1], t[:, 1:]], axis=2) if ns > 1 else np.concatenate([t, t], axis=2)
-            self._pairs = np.ascontiguousarray(t2.reshape(-1, 2 * P), dtype=np.float32)
         nsp = max(ns - 1, 1)
         u = np.cbrt(np.clip(np.asarray(xyz_y1, dtype=np.float64) * 100.0 / self.xyz_max, 0.0, 1.0)) * (g - 1)
         i0 = np.minimum(u.astype(np.int64), g - 2)
@@ -88,6 +128,7 @@ class AIBTable:
             j0 = np.zeros(u.shape[0], np.int64)
             fs = np.zeros(u.shape[0], np.float32)
         origin = ((i0[:, 0] * g + i0[:, 1]) * g + i0[:, 2]) * nsp + j0
+        self._prepare(origin)
         n = u.shape[0]
         out = np.empty((n, P), dtype=np.float64)
         # pieces of LOOKUP_PIECE pixels: each corner's rows are gathered (one row a pixel) and
@@ -96,8 +137,8 @@ class AIBTable:
         # corners: the same values as the whole-array expression, 1.7-2.3x faster
         fT = np.ascontiguousarray(f.T)
         gT = 1.0 - fT
-        for a in range(0, n, LOOKUP_PIECE):
-            b = min(n, a + LOOKUP_PIECE)
+
+        def piece(a: int, b: int) -> None:  # pieces are independent: on threads, the same values
             fa, ga, fsa, oa = fT[:, a:b], gT[:, a:b], fs[a:b], origin[a:b]
             acc = np.zeros((P, b - a), dtype=np.float32)
             for dx in (0, 1):
@@ -115,6 +156,8 @@ class AIBTable:
                         hi *= w
                         acc += hi
             out[a:b] = acc.T
+
+        for_each_block(piece, n, LOOKUP_PIECE)
         return out
 
     def check(self, xyz_y1, slope_deg) -> dict:

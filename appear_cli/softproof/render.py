@@ -115,7 +115,8 @@ def render_appearance(appearance_path, light, view, renderer=None, xyz_out=None,
     -------
     RenderSummary
     """
-    from appear_cli.iccmax.cmm.stream import default_threads, one_blas_thread, run_ordered
+    from appear_cli.iccmax.cmm.stream import one_blas_thread, run_ordered
+    from appear_cli.parallel import default_threads
     from appear_cli.io.appearance import open_appearance
     from appear_cli.io.tiff import TiffWriter
     from appear_cli.progress import Progress

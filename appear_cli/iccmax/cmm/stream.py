@@ -17,24 +17,17 @@ number of threads or the chunk size.
 
 from __future__ import annotations
 
-import os
 from collections import deque
 
 import numpy as np
+
+from appear_cli.parallel import default_threads
 
 #: Pixels per chunk a thread runs through the chain (measured: docs/cmm.md).
 CHUNK_PIXELS = 1 << 14
 
 #: Pixels per block read from the input (rounded up to whole strips or tiles).
 READ_PIXELS = 1 << 18
-
-
-def default_threads() -> int:
-    """The cores this process may run on."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except (AttributeError, OSError):
-        return max(1, os.cpu_count() or 1)
 
 
 def one_blas_thread():
