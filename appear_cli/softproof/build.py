@@ -187,7 +187,7 @@ class StreamedAppearance:
         with self._normals:
             # the AIB runs here, in order (its memo of distinct colours); reading, normals and
             # slopes of the next blocks meanwhile on their own thread
-            for y0, normals, xyz, slope, (lo, hi, total, size) in prefetched(per_block()):
+            for y0, normals, xyz, slope, (lo, hi, total, size) in prefetched(per_block(), depth=1):
                 h = normals.shape[0]
                 params = self.aib(xyz.reshape(-1, 3), slope.reshape(-1)).reshape(h, self.width, -1)
                 self._normals.write(y0, normals)
