@@ -6,7 +6,7 @@ is its own. Printed ratios are against a baseline measured in the same run: a ba
 soft proof of the same images loaded whole (np.gradient normals, the Ward formula, no AIB, no
 profiles, no streaming), i.e. the floor of the work.
 
-    python benchmarks/bench_softproof.py [--full] [--size N] [--engine profiles|model|both]
+    python benchmarks/bench_softproof.py [--full] [--size N] [--engine profiles|model|both] [--repeat N]
 """
 
 from __future__ import annotations
@@ -113,6 +113,8 @@ def main() -> None:
     ap.add_argument("--size", type=int, default=None, help="image side in pixels (default 1000)")
     ap.add_argument("--engine", choices=["profiles", "model", "both"], default="both")
     ap.add_argument("--rows", type=int, default=128)
+    ap.add_argument("--repeat", type=int, default=2,
+                    help="interleaved rounds (baseline, then each engine), the best of each kept (2)")
     a = ap.parse_args()
     n = a.size or (4000 if a.full else 1000)
     configs = [("chart", "profiles"), ("chart", "model"), ("photo", "profiles")]
@@ -130,12 +132,21 @@ def main() -> None:
         with tempfile.TemporaryDirectory(prefix="bench-softproof-") as d:
             subprocess.run([sys.executable, "-c", MAKE_INPUTS.format(root=str(ROOT), n=n, d=d, kind=kind)],
                            check=True, cwd=ROOT)
-            base = _run(BASELINE.format(root=str(ROOT), d=d))
+            best: dict = {}
+            for _ in range(max(1, a.repeat)):  # interleaved: the machine's drift hits all alike
+                for key in ("baseline", *todo):
+                    code = (BASELINE.format(root=str(ROOT), d=d) if key == "baseline" else
+                            RUN_PROOF.format(root=str(ROOT), d=d, engine=key, rows=a.rows))
+                    r = _run(code)
+                    if key not in best or r["seconds"] < best[key]["seconds"]:
+                        best[key] = r
+            base = best["baseline"]
             label = "72-patch chart" if kind == "chart" else "continuous-tone colour map"
+            rounds = f" (best of {a.repeat})" if a.repeat > 1 else ""
             print(f"  {label}: baseline (bare numpy, whole arrays, no AIB/profiles): "
-                  f"{base['seconds']:.2f} s, peak RSS {base['rss_mb']:.0f} MB")
+                  f"{base['seconds']:.2f} s{rounds}, peak RSS {base['rss_mb']:.0f} MB")
             for eng in todo:
-                r = _run(RUN_PROOF.format(root=str(ROOT), d=d, engine=eng, rows=a.rows))
+                r = best[eng]
                 extra = ""
                 if r.get("check"):
                     c = r["check"]
