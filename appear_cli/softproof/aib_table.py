@@ -116,30 +116,38 @@ class AIBTable:
         g, ns = self.g, len(self.slopes)
         P = self.table.shape[1]
         nsp = max(ns - 1, 1)
-        u = np.cbrt(np.clip(np.asarray(xyz_y1, dtype=np.float64) * 100.0 / self.xyz_max, 0.0, 1.0)) * (g - 1)
-        i0 = np.minimum(u.astype(np.int64), g - 2)
-        f = (u - i0).astype(np.float32)
-        if ns > 1:
-            v = (np.clip(np.asarray(slope_deg, dtype=np.float64), self.slopes[0], self.slopes[-1])
-                 - self.slopes[0]) / (self.slopes[1] - self.slopes[0])
-            j0 = np.minimum(v.astype(np.int64), ns - 2)
-            fs = (v - j0).astype(np.float32)
-        else:
-            j0 = np.zeros(u.shape[0], np.int64)
-            fs = np.zeros(u.shape[0], np.float32)
-        origin = ((i0[:, 0] * g + i0[:, 1]) * g + i0[:, 2]) * nsp + j0
-        self._prepare(origin)
-        n = u.shape[0]
+        xyz = np.asarray(xyz_y1, dtype=np.float64)
+        slope = np.asarray(slope_deg, dtype=np.float64)
+        n = xyz.shape[0]
+        fT = np.empty((3, n), dtype=np.float32)     # cell fractions, channel-first
+        fs = np.empty(n, dtype=np.float32)          # slope fraction
+        origin = np.empty(n, dtype=np.int64)        # the cell's first pair row
+
+        def cells(a: int, b: int) -> None:  # per pixel: on threads, the same values
+            u = np.cbrt(np.clip(xyz[a:b] * 100.0 / self.xyz_max, 0.0, 1.0)) * (g - 1)
+            i0 = np.minimum(u.astype(np.int64), g - 2)
+            fT[:, a:b] = (u - i0).astype(np.float32).T
+            if ns > 1:
+                v = (np.clip(slope[a:b], self.slopes[0], self.slopes[-1])
+                     - self.slopes[0]) / (self.slopes[1] - self.slopes[0])
+                j0 = np.minimum(v.astype(np.int64), ns - 2)
+                fs[a:b] = (v - j0).astype(np.float32)
+            else:
+                j0 = 0
+                fs[a:b] = 0.0
+            origin[a:b] = ((i0[:, 0] * g + i0[:, 1]) * g + i0[:, 2]) * nsp + j0
+
+        for_each_block(cells, n, LOOKUP_PIECE)
+        self._prepare(origin)  # in order: the nodes the new cells need
         out = np.empty((n, P), dtype=np.float64)
         # pieces of LOOKUP_PIECE pixels: each corner's rows are gathered (one row a pixel) and
         # turned channel-first, so that every operation runs on contiguous float32 rows in the
         # cache, in the order of the formula out += w * (lo + fs * (hi - lo)) over the 8
         # corners: the same values as the whole-array expression, 1.7-2.3x faster
-        fT = np.ascontiguousarray(f.T)
-        gT = 1.0 - fT
 
         def piece(a: int, b: int) -> None:  # pieces are independent: on threads, the same values
-            fa, ga, fsa, oa = fT[:, a:b], gT[:, a:b], fs[a:b], origin[a:b]
+            fa, fsa, oa = fT[:, a:b], fs[a:b], origin[a:b]
+            ga = 1.0 - fa
             acc = np.zeros((P, b - a), dtype=np.float32)
             for dx in (0, 1):
                 wx = fa[0] if dx else ga[0]
