@@ -743,8 +743,8 @@ def encode_srgb8(linear: np.ndarray) -> tuple:
     """8-bit sRGB codes of linear sRGB and the pixels clipped, by :func:`srgb8_table`.
 
     Byte for byte ``rint(clip(eotf_inverse_sRGB(linear), 0, 1) * 255)`` (colour-science's
-    curve; NaN gives 0 as the formula's cast does) at a tenth of its time: a table lookup, no
-    power per value.
+    curve; NaN gives 0 as the formula's cast does) without a power per value: a table lookup
+    (the soft proof's preview 140 -> 28 ms per 512k pixels, the matrix product included).
 
     Parameters
     ----------

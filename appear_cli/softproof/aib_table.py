@@ -76,6 +76,7 @@ class AIBTable:
         # each row holds the parameters at two neighbouring slope nodes: 8 gathers, not 16
         self._pairs = np.zeros((g ** 3 * nsp, 2 * P), dtype=np.float32)
         self._cell_done = np.zeros(g ** 3 * nsp, dtype=bool)
+        # the 8 corners' offsets from a cell's first pair row, in (dx, dy, dz) order
         self._corners = np.array([((dx * g + dy) * g + dz) * nsp
                                   for dx in (0, 1) for dy in (0, 1) for dz in (0, 1)])
         self.distinct_evaluated = 0
@@ -155,7 +156,7 @@ class AIBTable:
                     wxy = wx * (fa[1] if dy else ga[1])
                     for dz in (0, 1):
                         w = wxy * (fa[2] if dz else ga[2])
-                        corner = ((dx * g + dy) * g + dz) * nsp
+                        corner = self._corners[(dx * 2 + dy) * 2 + dz]
                         pair = np.ascontiguousarray(self._pairs.take(oa + corner, axis=0).T)
                         lo, hi = pair[:P], pair[P:]
                         hi -= lo

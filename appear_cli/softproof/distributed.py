@@ -141,7 +141,7 @@ def render_band(plugin_name: str, path: str, y0: int, y1: int, n_params: int, li
         A worker without the plugin.
     """
     from appear_cli.io.tiff import open_tiff
-    from appear_cli.softproof.render import preview_rgb8
+    from appear_cli.softproof.render import block_outputs
 
     plugin = get_worker().plugins.get(plugin_name)
     if plugin is None or plugin.renderer is None:
@@ -153,10 +153,7 @@ def render_band(plugin_name: str, path: str, y0: int, y1: int, n_params: int, li
     xyz = np.asarray(renderer(block[..., :n_params], block[..., n_params:n_params + 3],
                               light, view), dtype=np.float64)
     clipped = getattr(renderer, "clipped_samples", 0) - before
-    rgb8, frac = preview_rgb8(xyz, np.asarray(white)) if want_png else (None, 0.0)
-    Y = xyz[..., 1]
-    return (xyz.astype(np.float32) if want_xyz else None, rgb8, frac,
-            float(Y.min()), float(Y.max()), float(Y.sum()), clipped)
+    return (*block_outputs(xyz, np.asarray(white), want_xyz, want_png), clipped)
 
 
 class ClusterRender:

@@ -76,6 +76,30 @@ def preview_rgb8(xyz, white) -> tuple:
     return xyz_to_srgb8(xyz, white)
 
 
+def block_outputs(xyz, white, want_xyz: bool, want_png: bool) -> tuple:
+    """What one rendered block gives the outputs, in any order of blocks (threads, Dask tasks).
+
+    Parameters
+    ----------
+    xyz : ndarray, shape (h, w, 3)
+        The block's XYZ, float64, Y = 1.
+    white : array_like, shape (3,)
+        The white of ``xyz``.
+    want_xyz, want_png : bool
+        Whether the float32 XYZ and the 8-bit preview are wanted.
+
+    Returns
+    -------
+    tuple
+        ``(xyz float32 or None, rgb8 or None, clipped fraction, Y min, Y max, Y sum)``; the
+        statistics are summed over blocks in order by the caller.
+    """
+    rgb8, frac = preview_rgb8(xyz, white) if want_png else (None, 0.0)
+    Y = xyz[..., 1]
+    return (xyz.astype(np.float32) if want_xyz else None, rgb8, frac,
+            float(Y.min()), float(Y.max()), float(Y.sum()))
+
+
 def render_appearance(appearance_path, light, view, renderer=None, xyz_out=None, png_out=None,
                       rows: int = DEFAULT_ROWS, quiet: bool = True, inputs: tuple = (),
                       threads: int | None = None) -> RenderSummary:
@@ -146,24 +170,18 @@ def render_appearance(appearance_path, light, view, renderer=None, xyz_out=None,
             try:
                 def work(block):
                     # everything that does not depend on the order of blocks runs here, on
-                    # the worker: the float32 cast, the block's Y statistics, the preview
-                    # and its PNG filtering; finish() only appends, in order
+                    # the worker (block_outputs and the PNG filtering); finish() only
+                    # appends, in order
                     xyz = np.asarray(renderer(*block, light, view), dtype=np.float64)
-                    Y = xyz[..., 1]
-                    stats = (xyz.shape[0], float(Y.min()), float(Y.max()), float(Y.sum()))
-                    png = None
-                    if preview is not None:
-                        rgb8, frac = preview_rgb8(xyz, white)
-                        png = (rgb8, filter_rows(rgb8), frac)
-                    return (None if writer is None else xyz.astype(np.float32)), png, stats
+                    out = block_outputs(xyz, white, writer is not None, preview is not None)
+                    return xyz.shape[0], out, None if out[1] is None else filter_rows(out[1])
 
                 def finish(y0, result):
                     nonlocal clipped, y_min, y_max, y_sum
-                    xyz32, png, (h, lo, hi, total) = result
+                    h, (xyz32, rgb8, frac, lo, hi, total), lines = result
                     if writer is not None:
                         writer.write(xyz32)
-                    if png is not None:
-                        rgb8, lines, frac = png
+                    if preview is not None:
                         preview.write(rgb8, lines)
                         clipped += frac * h
                     y_min, y_max = min(y_min, lo), max(y_max, hi)
