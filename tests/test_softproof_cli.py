@@ -123,17 +123,23 @@ def test_same_input_same_bytes(files, tmp_path):
         assert (tmp_path / f"d1{suffix}").read_bytes() == (tmp_path / f"d2{suffix}").read_bytes()
 
 
-def test_aib_table_agrees_with_exact(files, tmp_path):
-    """The sampled AIB table against the exact AIB: the 45:0 colours within 1 Delta E00."""
+def _aib_and_mixtures(files, n: int, seed: int):
+    """The exact slope-adjusted AIB of the test primaries, and ``n`` random mixtures of their
+    45:0 XYZ (Y = 1) with the generator that drew them (for the slopes drawn next)."""
     from appear_cli import softproof as sp
     fit = json.loads((files / "prim.json").read_text())
     aib = sp.AIB.from_dicts(fit, slopes_file(fit))
+    rng = np.random.default_rng(seed)
+    X = np.array([fit["samples"][k]["xyz_045"] for k in fit["samples"]]) / 100.0
+    return aib, rng.dirichlet(np.ones(8) * 0.5, size=n) @ X, rng
+
+
+def test_aib_table_agrees_with_exact(files, tmp_path):
+    """The sampled AIB table against the exact AIB: the 45:0 colours within 1 Delta E00."""
+    from appear_cli import softproof as sp
+    aib, xyz, rng = _aib_and_mixtures(files, 3000, 9)
     table = sp.AIBTable(aib, points=33)
-    rng = np.random.default_rng(9)
-    names = list(fit["samples"])
-    X = np.array([fit["samples"][n]["xyz_045"] for n in names]) / 100.0
-    w = rng.dirichlet(np.ones(8) * 0.5, size=3000)
-    c = table.check(w @ X, rng.uniform(0, 60, 3000))
+    c = table.check(xyz, rng.uniform(0, 60, 3000))
     assert c["n"] == 3000 and c["de00_mean"] < 0.5 and c["de00_p95"] < 1.0
     # at the nodes the table is exact
     node = np.array([[table.xyz_max[0] * (10 / 32) ** 3, table.xyz_max[1] * (20 / 32) ** 3,
@@ -146,13 +152,8 @@ def test_aib_table_evaluates_only_the_nodes_pixels_touch(files):
     in, each node's value is the exact AIB's at it (as a whole-table evaluation gives it, byte
     for byte), and lookups equal those of a table evaluated whole beforehand."""
     from appear_cli import softproof as sp
-    fit = json.loads((files / "prim.json").read_text())
-    aib = sp.AIB.from_dicts(fit, slopes_file(fit))
+    aib, xyz, rng = _aib_and_mixtures(files, 5000, 12)
     lazy = sp.AIBTable(aib, points=17)
-    rng = np.random.default_rng(12)
-    names = list(fit["samples"])
-    X = np.array([fit["samples"][n]["xyz_045"] for n in names]) / 100.0
-    xyz = rng.dirichlet(np.ones(8) * 0.5, size=5000) @ X
     slope = rng.uniform(0, 60, 5000)
     got = np.concatenate([lazy(xyz[:2500], slope[:2500]), lazy(xyz[2500:], slope[2500:])])
     n_nodes = len(lazy.table)
